@@ -1,0 +1,60 @@
+"""``workbench bench``: each benchmark measures the workbench and its peer in the same run.
+
+A benchmark is a function returning at least ``{"workbench_s", "peer", "peer_s", "ratio"}``
+(``ratio`` = peer_s / workbench_s, so larger is better for the workbench), plus whatever else it
+checked (e.g. the maximum deviation between the two answers). Registered by name in
+:data:`BENCHMARKS` as ``"module:function"`` so that importing this module stays cheap.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from typing import Any
+
+from workbench.errors import ParameterError
+from workbench.progress import Progress
+from workbench.results import Result
+
+BENCHMARKS: dict[str, str] = {
+    "modal_1000_elements": "workbench.beam.bench:modal_1000_elements",
+    "closed_loop_40s": "workbench.simulate_bench:closed_loop_40s",
+    "monte_carlo_1000": "workbench.simulate_bench:monte_carlo_1000",
+    "worstcase_linear": "workbench.worstcase.bench:worstcase_linear",
+    "falsification_peer": "workbench.worstcase.bench:falsification_peer",
+    "prove": "workbench.verify.bench:prove_speed",
+    "run_end_to_end": "workbench.pipeline:bench_run_end_to_end",
+}
+
+
+def run_benchmark(name: str) -> dict[str, Any]:
+    if name not in BENCHMARKS:
+        raise ParameterError(f"--only must be one of {', '.join(BENCHMARKS)}, got {name!r}")
+    module, func = BENCHMARKS[name].split(":")
+    t0 = time.perf_counter()
+    out: dict[str, Any] = importlib.import_module(module).__getattribute__(func)()
+    out.setdefault("total_s", time.perf_counter() - t0)
+    return out
+
+
+def command(*, only: list[str] | None = None) -> Result:
+    names = only or list(BENCHMARKS)
+    for name in names:
+        if name not in BENCHMARKS:
+            raise ParameterError(f"--only must be one of {', '.join(BENCHMARKS)}, got {name!r}")
+    results: dict[str, Any] = {}
+    with Progress("bench", total=len(names)) as progress:
+        for name in names:
+            progress.step(f"{name} ...", advance=0, force=True)
+            results[name] = run_benchmark(name)
+            progress.step(name, force=True)
+    return Result.create("bench", {"benchmarks": results})
+
+
+def format_text(result: Result) -> str:
+    lines = [f"{'benchmark':24s} {'workbench_s':>12s} {'peer_s':>10s} {'ratio':>9s}  peer"]
+    for name, b in result.data["benchmarks"].items():
+        ws, ps, ratio = b.get("workbench_s"), b.get("peer_s"), b.get("ratio")
+        fmt = lambda v: f"{v:.4g}" if isinstance(v, int | float) else str(v)  # noqa: E731
+        lines.append(f"{name:24s} {fmt(ws):>12s} {fmt(ps):>10s} {fmt(ratio):>9s}  {b.get('peer')}")
+    return "\n".join(lines)

@@ -1,0 +1,41 @@
+"""Exceptions and warnings of the workbench.
+
+A :class:`ParameterError` is broken user input: the CLI prints its message on one line and
+exits with status 2. A :class:`SolverError` is a numerical tool that crashed (not an
+infeasible or non-SPR outcome, which are results). Messages name the field, the allowed
+values and what was given, e.g. ``beam.elements must be an integer >= 1, got 0``.
+"""
+
+from __future__ import annotations
+
+
+class WorkbenchError(Exception):
+    """Base of every error the workbench raises on purpose."""
+
+
+class ParameterError(WorkbenchError, ValueError):
+    """Invalid user input (study file, command-line option, API argument)."""
+
+
+class SolverError(WorkbenchError, RuntimeError):
+    """A numerical solver or integrator crashed or returned garbage."""
+
+
+class DivergenceError(SolverError):
+    """A simulation blew up (NaN, inf or a state beyond the divergence threshold)."""
+
+
+class WorkbenchWarning(UserWarning):
+    """Something the user should know, e.g. a corrupt cached result that was recomputed."""
+
+
+def describe(value: object) -> str:
+    """Short, one-line representation of a user-given value for error messages."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def require(condition: bool, field: str, allowed: str, given: object) -> None:
+    """Raise ``ParameterError('<field> must be <allowed>, got <given>')`` unless *condition*."""
+    if not condition:
+        raise ParameterError(f"{field} must be {allowed}, got {describe(given)}")

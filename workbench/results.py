@@ -1,0 +1,198 @@
+"""Results: JSON-able data + named arrays + provenance, saved as ``result.json`` + ``arrays.npz``.
+
+Every command returns a :class:`Result`. Saving is atomic (a temporary folder beside the target,
+then a rename), so an interrupted save never leaves a half-written result behind, and an earlier
+result at the same place survives until the new one is complete. Nothing is pickled.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from workbench.errors import ParameterError
+
+SCHEMA = 1
+
+
+@lru_cache(maxsize=1)
+def versions() -> dict[str, str]:
+    """Versions of the workbench and the numerical packages it depends on."""
+    from importlib import metadata
+
+    out: dict[str, str] = {"python": platform.python_version()}
+    for name in ("beam-workbench", "casadi", "numpy", "scipy", "control", "cvxpy", "matplotlib"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+@lru_cache(maxsize=1)
+def git_commit() -> str:
+    """The commit of the working tree the package was loaded from (``unknown`` outside git)."""
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5
+        )
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    if out.returncode != 0:
+        return "unknown"
+    return out.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+
+
+def provenance(study_name: str = "", study_hash: str = "") -> dict[str, Any]:
+    return {
+        "study": study_name,
+        "study_hash": study_hash,
+        "versions": versions(),
+        "git_commit": git_commit(),
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "machine": f"{platform.machine()} {platform.system()} {os.cpu_count()} cores",
+    }
+
+
+def to_jsonable(value: Any) -> Any:
+    """Convert numpy scalars/arrays, tuples and paths into plain JSON types."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        value = float(value)
+    if isinstance(value, float) and not np.isfinite(value):
+        return None if np.isnan(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+@dataclass(frozen=True)
+class Result:
+    """The outcome of one command: ``kind`` (e.g. ``"simulate"``), ``data`` and ``arrays``."""
+
+    kind: str
+    data: dict[str, Any]
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def create(
+        cls,
+        kind: str,
+        data: dict[str, Any],
+        *,
+        study_name: str = "",
+        study_hash: str = "",
+        arrays: dict[str, np.ndarray] | None = None,
+    ) -> Result:
+        return cls(
+            kind=kind,
+            data=to_jsonable(data),
+            arrays={k: np.asarray(v) for k, v in (arrays or {}).items()},
+            meta=provenance(study_name, study_hash),
+        )
+
+    def document(self) -> dict[str, Any]:
+        """The JSON document: the data plus a ``provenance`` entry."""
+        return {**self.data, "provenance": self.meta}
+
+    def save(self, folder: str | Path) -> Path:
+        """Write ``result.json`` and ``arrays.npz`` into *folder*, atomically."""
+        target = Path(folder)
+        parent = target.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=parent))
+        except OSError as exc:
+            raise ParameterError(
+                f"--out must be a writable folder, got {str(target)!r} ({exc.strerror})"
+            ) from None
+        try:
+            doc = {"schema": SCHEMA, "kind": self.kind, "meta": self.meta, "data": self.data}
+            (tmp / "result.json").write_text(json.dumps(doc, indent=2, sort_keys=True))
+            np.savez_compressed(tmp / "arrays.npz", **self.arrays)  # type: ignore[arg-type]
+            replace_dir(tmp, target, keep=("figures",))
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        return target
+
+    @classmethod
+    def load(cls, folder: str | Path) -> Result:
+        """Load a saved result; a missing or corrupt one raises ParameterError."""
+        folder = Path(folder)
+        try:
+            doc = json.loads((folder / "result.json").read_text())
+            with np.load(folder / "arrays.npz", allow_pickle=False) as npz:
+                arrays = {k: npz[k] for k in npz.files}
+            if doc.get("schema") != SCHEMA:
+                raise ValueError(f"schema {doc.get('schema')!r}, expected {SCHEMA}")
+            return cls(kind=doc["kind"], data=doc["data"], arrays=arrays, meta=doc["meta"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ParameterError(
+                f"result folder {str(folder)!r} must hold a valid saved result, got: {exc}"
+            ) from None
+
+
+def replace_dir(new: Path, target: Path, keep: tuple[str, ...] = ()) -> None:
+    """Move folder *new* to *target*, replacing an existing *target* as atomically as possible.
+
+    Entries named in *keep* that exist in the old *target* but not in *new* are carried over.
+    """
+    if target.exists():
+        for name in keep:
+            if (target / name).exists() and not (new / name).exists():
+                os.replace(target / name, new / name)
+        old = target.with_name(f".{target.name}.old.{os.getpid()}")
+        os.replace(target, old)
+        os.replace(new, target)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(new, target)
+
+
+def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
+    """Write a file via a temporary sibling and a rename: readers never see a partial file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(payload)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    return atomic_write_bytes(path, text.encode("utf-8"))
