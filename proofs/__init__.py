@@ -1,0 +1,1 @@
+"""One module per claim about the paper's stability argument (see ``workbench prove``)."""

@@ -1,0 +1,1 @@
+"""Finite-element Euler-Bernoulli beam with bonded PZT patches (paper Section II)."""

@@ -1,0 +1,1 @@
+"""HTML and PDF reports rendered from saved results."""

@@ -1,0 +1,1 @@
+"""Checks of the stability proof: LMIs (cvxpy), strict positive realness, Lyapunov decrease."""

@@ -1,0 +1,1 @@
+"""Worst-case bounded disturbance search and the analytic bounds that validate it."""
