@@ -17,7 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from workbench.errors import ParameterError, WorkbenchError
+from workbench.errors import WorkbenchError
 from workbench.study import load_study
 
 CONTROLLERS = ("open_loop", "fixed", "mrac", "mrac_smc", "ideal")
@@ -39,15 +39,19 @@ COMMANDS: dict[str, str] = {
 }
 
 
+class _OptionError(WorkbenchError):
+    """A bad command-line value (not a ValueError, so argparse does not rewrite the message)."""
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> Any:  # one line, exit status 2
-        raise ParameterError(f"{self.prog}: {message}")
+        raise _OptionError(f"{self.prog}: {message}")
 
 
 def _choice(name: str, allowed: tuple[str, ...]) -> Any:
     def check(value: str) -> str:
         if value not in allowed:
-            raise ParameterError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
+            raise _OptionError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
         return value
 
     return check
@@ -58,9 +62,9 @@ def _positive_int(name: str) -> Any:
         try:
             number = int(value)
         except ValueError:
-            raise ParameterError(f"{name} must be an integer >= 1, got {value!r}") from None
+            raise _OptionError(f"{name} must be an integer >= 1, got {value!r}") from None
         if number < 1:
-            raise ParameterError(f"{name} must be an integer >= 1, got {number}")
+            raise _OptionError(f"{name} must be an integer >= 1, got {number}")
         return number
 
     return check
@@ -70,7 +74,7 @@ def _values(text: str) -> list[float]:
     try:
         return [float(v) for v in text.split(",") if v.strip() != ""]
     except ValueError:
-        raise ParameterError(f"--values must be comma-separated numbers, got {text!r}") from None
+        raise _OptionError(f"--values must be comma-separated numbers, got {text!r}") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -146,10 +150,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             build_parser().print_help()
             return 2
-        module = importlib.import_module(COMMANDS[args.command])
         options = {k: v for k, v in vars(args).items() if k not in ("command", "json")}
         if "study" in options:
             options["study"] = load_study(options["study"])
+        module = importlib.import_module(COMMANDS[args.command])
         with _stdout_to_stderr(args.json):
             result = module.command(**options)
         if args.json:

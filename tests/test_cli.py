@@ -1,0 +1,49 @@
+"""The CLI: user errors are one line on stderr with exit status 2, never a traceback."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from workbench.cli import main
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["modes", "no/such/study.toml"], "study must be an existing TOML file"),
+        (["modes", "--elements", "0"], "--elements must be an integer >= 1, got 0"),
+        (["modes", "--elements", "x"], "--elements must be an integer >= 1, got 'x'"),
+        (["worstcase", "--controller", "pid"], "--controller must be one of"),
+        (["export", "--format", "xls", "--out", "x"], "--format must be one of"),
+        (["frobnicate"], "invalid choice"),
+        (["bench", "--only", "nope"], "--only must be one of"),
+    ],
+)
+def test_user_errors_exit_2_with_one_line(argv, expected, capsys) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert expected in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_bad_study_file_from_a_real_process(tmp_path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        (__import__("workbench.study").study.DEFAULT_STUDY)
+        .read_text()
+        .replace("elements = 6", "elements = -3")
+    )
+    proc = subprocess.run(
+        [sys.executable, "-m", "workbench", "modes", str(bad), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    assert proc.stderr.strip() == (
+        "workbench: error: beam.elements must be an integer >= 1, got -3"
+    )

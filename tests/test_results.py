@@ -1,0 +1,62 @@
+"""Results save and load back identically; saving is atomic; corrupt results are refused."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from workbench.errors import ParameterError
+from workbench.results import Result, atomic_write_text, to_jsonable
+
+
+def _result() -> Result:
+    return Result.create(
+        "demo",
+        {"a": np.float64(1.5), "b": (1, 2), "c": {"d": np.int64(3)}, "e": np.array([1.0, 2.0])},
+        study_name="paper",
+        study_hash="0123456789abcdef",
+        arrays={"t": np.linspace(0, 1, 5), "y": np.arange(6.0).reshape(2, 3)},
+    )
+
+
+def test_round_trip_is_identical(tmp_path) -> None:
+    r = _result()
+    r.save(tmp_path / "out")
+    back = Result.load(tmp_path / "out")
+    assert back.kind == "demo"
+    assert back.data == {"a": 1.5, "b": [1, 2], "c": {"d": 3}, "e": [1.0, 2.0]}
+    assert back.meta == r.meta
+    assert back.meta["study_hash"] == "0123456789abcdef"
+    assert set(back.arrays) == {"t", "y"}
+    np.testing.assert_array_equal(back.arrays["y"], r.arrays["y"])
+    assert "casadi" in back.meta["versions"] and back.meta["git_commit"]
+
+
+def test_save_replaces_and_leaves_no_temporaries(tmp_path) -> None:
+    _result().save(tmp_path / "out")
+    _result().save(tmp_path / "out")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["arrays.npz", "result.json"]
+
+
+def test_corrupt_result_is_a_parameter_error(tmp_path) -> None:
+    _result().save(tmp_path / "out")
+    (tmp_path / "out" / "result.json").write_text("{not json")
+    with pytest.raises(ParameterError, match="valid saved result"):
+        Result.load(tmp_path / "out")
+    with pytest.raises(ParameterError):
+        Result.load(tmp_path / "missing")
+
+
+def test_jsonable_handles_non_finite_and_numpy() -> None:
+    out = to_jsonable({"x": float("nan"), "y": np.float32(2.0), "z": np.bool_(True)})
+    assert out == {"x": None, "y": 2.0, "z": True}
+    json.dumps(out, allow_nan=False)
+
+
+def test_atomic_write_text(tmp_path) -> None:
+    path = atomic_write_text(tmp_path / "a" / "f.txt", "hello")
+    assert path.read_text() == "hello"
+    assert [p.name for p in path.parent.iterdir()] == ["f.txt"]
