@@ -1,0 +1,189 @@
+"""Modal analysis of the FEM beam and the plants built from it.
+
+Undamped modes solve :math:`K \\phi = \\omega^2 M \\phi`, normalised to
+:math:`\\Phi^T M \\Phi = I` and signed so that the tip deflection is positive. With modal
+coordinates :math:`q = \\Phi \\eta`, modal damping :math:`\\zeta` and eq 10,
+
+.. math::
+
+    \\ddot\\eta_i + 2\\zeta\\omega_i\\dot\\eta_i + \\omega_i^2 \\eta_i
+        = -\\phi_i^T B_a\\,(u + d), \\qquad
+    e_s = \\frac{B_s^T \\Phi \\eta}{\\gamma_s}, \\qquad w(L) = \\Phi_{tip}\\,\\eta .
+
+Frequency sensitivities come from AD of the symbolic FEM through the simple-eigenvalue
+derivative :math:`\\partial\\lambda_i/\\partial p = \\phi_i^T (\\partial K/\\partial p
+- \\lambda_i \\partial M/\\partial p)\\phi_i`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse.linalg as spla
+
+from workbench.beam.fem import (
+    PARAMETERS,
+    BeamModel,
+    FemMatrices,
+    dense_matrices,
+    sparse_matrices,
+    symbolic_fem,
+)
+from workbench.errors import ParameterError
+from workbench.plant import Plant, modal_plant
+
+#: Meshes with more free degrees of freedom than this use the sparse path.
+DENSE_LIMIT = 400
+
+
+@dataclass(frozen=True, eq=False)
+class Modes:
+    """The first modes of a mesh: ``omegas`` (rad/s) and M-normalised ``shapes`` (dof x k)."""
+
+    omegas: np.ndarray
+    shapes: np.ndarray
+    model: BeamModel
+
+    @property
+    def hz(self) -> np.ndarray:
+        return self.omegas / (2 * np.pi)
+
+
+def _check_modes(model: BeamModel, modes: int) -> None:
+    if isinstance(modes, bool) or not isinstance(modes, int | np.integer) or modes < 1:
+        raise ParameterError(f"modes must be an integer >= 1, got {modes!r}")
+    if modes > model.n_dof:
+        raise ParameterError(
+            f"modes must be <= {model.n_dof} (2 x {model.elements} elements: the mesh has that "
+            f"many), got {modes}"
+        )
+
+
+def eigen(M: Any, K: Any, modes: int, *, method: str = "auto") -> tuple[np.ndarray, np.ndarray]:
+    """Lowest *modes* eigenpairs of :math:`K\\phi = \\lambda M\\phi`.
+
+    *method* is ``dense`` (LAPACK), ``sparse`` (ARPACK shift-invert at 0) or ``auto``.
+
+    Returns :math:`\\omega = \\sqrt{\\lambda}` (ascending) and M-normalised vectors.
+    """
+    if method not in ("auto", "dense", "sparse"):
+        raise ParameterError(f"method must be one of auto, dense, sparse, got {method!r}")
+    n = M.shape[0]
+    sparse_input = hasattr(M, "tocsc")
+    use_sparse = method == "sparse" or (method == "auto" and n > DENSE_LIMIT)
+    if use_sparse and modes < n - 1:
+        lam, vec = spla.eigsh(K.tocsc() if sparse_input else K, k=modes, M=M, sigma=0.0)
+    else:
+        Md = M.toarray() if sparse_input else np.asarray(M)
+        Kd = K.toarray() if sparse_input else np.asarray(K)
+        lam, vec = sla.eigh(Kd, Md, subset_by_index=[0, modes - 1])
+    order = np.argsort(lam)
+    lam, vec = lam[order], vec[:, order]
+    norms = np.sqrt(np.einsum("ik,ik->k", vec, M @ vec))
+    return np.sqrt(np.maximum(lam, 0.0)), vec / norms
+
+
+def matrices(model: BeamModel, *, method: str = "auto") -> FemMatrices:
+    """FEM matrices: dense from the symbolic model for small meshes, sparse for large ones."""
+    if method == "sparse" or (method == "auto" and model.n_dof > DENSE_LIMIT):
+        return sparse_matrices(model)
+    return dense_matrices(model)
+
+
+def modal_analysis(model: BeamModel, modes: int = 3, *, method: str = "auto") -> Modes:
+    """The first *modes* natural frequencies and mode shapes of *model*."""
+    _check_modes(model, modes)
+    fem = matrices(model, method=method)
+    omegas, shapes = eigen(fem.M, fem.K, modes, method=method)
+    signs = np.where(shapes[model.tip_dof] < 0, -1.0, 1.0)
+    return Modes(omegas=omegas, shapes=shapes * signs, model=model)
+
+
+def frequency_sensitivity(
+    model: BeamModel, modes: int, parameters: Sequence[str]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Natural frequencies and :math:`\\partial\\omega_i/\\partial p_j` from AD.
+
+    The derivative array has shape ``(modes, len(parameters))``.
+    """
+    for name in parameters:
+        if name not in PARAMETERS:
+            raise ParameterError(f"parameter must be one of {', '.join(PARAMETERS)}, got {name!r}")
+    _check_modes(model, modes)
+    fem = symbolic_fem(model)
+    p = ca.SX.sym("p", len(PARAMETERS))
+    M, K = fem(p)[:2]
+    res = modal_analysis(model, modes, method="dense")
+    phi = ca.DM(res.shapes)
+    lam = ca.DM(res.omegas**2)
+    g = ca.diag(phi.T @ K @ phi) - lam * ca.diag(phi.T @ M @ phi)
+    jac = ca.Function("dlam", [p], [ca.jacobian(g, p)])(ca.DM(model.values))
+    dlam = np.array(jac)[:, [PARAMETERS.index(n) for n in parameters]]
+    return res.omegas, dlam / (2 * res.omegas[:, None])
+
+
+# ---------------------------------------------------------------- plants
+
+_CACHE: dict[tuple[str, str], Plant] = {}
+
+
+def _build_plant(study: Any, name: str, k: int) -> Plant:
+    from workbench.beam.calibrate import effective_study
+
+    used = effective_study(study)
+    model = BeamModel.from_study(used)
+    _check_modes(model, k)
+    fem = matrices(model)
+    res = modal_analysis(model, k)
+    phi = res.shapes
+    b = -(phi.T @ fem.B_a)
+    c_tip = phi[fem.tip_dof, :]
+    if study.plant.output == "sensor_voltage":
+        if not fem.gamma_s > 0:
+            raise ParameterError(
+                "beam.patches.sensor must have positive width, length and capacitance for "
+                f"plant.output = 'sensor_voltage', got gamma_s = {fem.gamma_s:.3g}"
+            )
+        c = (phi.T @ fem.B_s) / fem.gamma_s
+    else:
+        c = c_tip
+    return modal_plant(
+        name=name,
+        omegas=res.omegas,
+        zetas=np.full(k, study.plant.damping_ratio),
+        b_modal=b,
+        c_modal=c,
+        c_tip_modal=c_tip,
+        output_label=study.plant.output,
+    )
+
+
+def plant_for(study: Any, which: str) -> Plant:
+    """The ``"design"`` (``plant.design_modes``) or ``"truth"`` (``plant.truth_modes``) plant.
+
+    Input ``u`` = actuator voltage (eq 10), ``d`` enters with ``u``; output per
+    ``plant.output``; parameters as given or calibrated per ``calibration.mode``. Cached per
+    study hash.
+    """
+    if which not in ("design", "truth"):
+        raise ParameterError(f"plant must be one of design, truth, got {which!r}")
+    key = (study.hash, which)
+    if key not in _CACHE:
+        k = study.plant.design_modes if which == "design" else study.plant.truth_modes
+        _CACHE[key] = _build_plant(study, which, k)
+    return _CACHE[key]
+
+
+def design_plant(study: Any) -> Plant:
+    """The design model of Section III (``plant.design_modes`` modes, n = 2 by default)."""
+    return plant_for(study, "design")
+
+
+def truth_plant(study: Any) -> Plant:
+    """The truth model (``plant.truth_modes`` modes, 3 by default) from the same FEM."""
+    return plant_for(study, "truth")
