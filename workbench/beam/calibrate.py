@@ -106,19 +106,25 @@ def calibrate(
             f"which has no effect on {target!r}"
         )
     converged, iterations = False, 0
-    for iterations in range(1, max_iterations + 1):  # noqa: B007
+    while iterations < max_iterations:
         delta = -float(J @ r) / float(J @ J)
+        if abs(delta) < 1e-10:  # relative change of the parameter: stationary
+            converged = True
+            break
+        iterations += 1
         step = 1.0
         while True:
             trial = value * math.exp(step * delta)
             w_t, r_t, J_t = evaluate(trial)
-            if float(r_t @ r_t) <= float(r @ r) or step < 1e-6:
+            if float(r_t @ r_t) <= float(r @ r):
                 break
             step /= 2
-        value, w, r, J = trial, w_t, r_t, J_t
-        if abs(step * delta) < 1e-12:
-            converged = True
+            if step < 1e-8:  # no descent along the Gauss-Newton direction
+                break
+        if step < 1e-8:
+            converged = abs(delta) < 1e-6
             break
+        value, w, r, J = trial, w_t, r_t, J_t
     fit = Fit(
         parameter=parameter,
         target=target,

@@ -258,11 +258,41 @@ def _section_args(model: BeamModel, P: Mapping[str, Any]) -> list[tuple[int, lis
 # ---------------------------------------------------------------- symbolic model
 
 
+def topology(model: BeamModel) -> tuple[Any, ...]:
+    """What the symbolic expressions depend on besides the parameter values.
+
+    Element count, faces, the uniform pieces and the elements holding the patch edges; models
+    with equal topology share one symbolic Function.
+    """
+    P = model.parameters
+    edges = tuple(
+        _element_of(
+            _position(f"{kind}:{patch}", P, model.elements), P["beam.length"], model.elements
+        )
+        for patch, _ in model.active_patches()
+        for kind in ("start", "end")
+    )
+    return (model.elements, model.faces, model.with_patches, tuple(_pieces(model)), edges)
+
+
+_SYMBOLIC: dict[tuple[Any, ...], ca.Function] = {}
+
+
 def symbolic_fem(model: BeamModel) -> ca.Function:
     """``fem(p) -> (M, K, B_a, B_s, gamma_a, gamma_s)`` with ``p`` ordered as :data:`PARAMETERS`.
 
-    Dense matrices of the free degrees of freedom; the piece topology is that of *model*.
+    Dense matrices of the free degrees of freedom; the piece topology is that of *model*
+    (cached per :func:`topology`).
     """
+    key = topology(model)
+    if key not in _SYMBOLIC:
+        if len(_SYMBOLIC) > 64:
+            _SYMBOLIC.clear()
+        _SYMBOLIC[key] = _build_symbolic(model)
+    return _SYMBOLIC[key]
+
+
+def _build_symbolic(model: BeamModel) -> ca.Function:
     p = ca.SX.sym("p", len(PARAMETERS))
     P = {name: p[i] for i, name in enumerate(PARAMETERS)}
     nfull = model.n_dof + 2

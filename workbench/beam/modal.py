@@ -31,8 +31,10 @@ from workbench.beam.fem import (
     BeamModel,
     FemMatrices,
     dense_matrices,
+    shape,
     sparse_matrices,
     symbolic_fem,
+    topology,
 )
 from workbench.errors import ParameterError
 from workbench.plant import Plant, modal_plant
@@ -115,16 +117,28 @@ def frequency_sensitivity(
         if name not in PARAMETERS:
             raise ParameterError(f"parameter must be one of {', '.join(PARAMETERS)}, got {name!r}")
     _check_modes(model, modes)
-    fem = symbolic_fem(model)
-    p = ca.SX.sym("p", len(PARAMETERS))
-    M, K = fem(p)[:2]
     res = modal_analysis(model, modes, method="dense")
-    phi = ca.DM(res.shapes)
-    lam = ca.DM(res.omegas**2)
-    g = ca.diag(phi.T @ K @ phi) - lam * ca.diag(phi.T @ M @ phi)
-    jac = ca.Function("dlam", [p], [ca.jacobian(g, p)])(ca.DM(model.values))
+    jac = _eigen_derivative(model, modes)(ca.DM(model.values), res.shapes, res.omegas**2)
     dlam = np.array(jac)[:, [PARAMETERS.index(n) for n in parameters]]
     return res.omegas, dlam / (2 * res.omegas[:, None])
+
+
+_DERIVATIVES: dict[tuple[Any, ...], ca.Function] = {}
+
+
+def _eigen_derivative(model: BeamModel, modes: int) -> ca.Function:
+    """``dlam(p, phi, lam)``: p-Jacobian of :math:`\\phi_i^T (K - \\lambda_i M) \\phi_i`."""
+    key = (topology(model), modes)
+    if key not in _DERIVATIVES:
+        if len(_DERIVATIVES) > 64:
+            _DERIVATIVES.clear()
+        p = ca.SX.sym("p", len(PARAMETERS))
+        phi = ca.SX.sym("phi", model.n_dof, modes)
+        lam = ca.SX.sym("lam", modes)
+        M, K = symbolic_fem(model)(p)[:2]
+        g = ca.diag(phi.T @ K @ phi) - lam * ca.diag(phi.T @ M @ phi)
+        _DERIVATIVES[key] = ca.Function("dlam", [p, phi, lam], [ca.jacobian(g, p)])
+    return _DERIVATIVES[key]
 
 
 # ---------------------------------------------------------------- plants
@@ -187,3 +201,20 @@ def design_plant(study: Any) -> Plant:
 def truth_plant(study: Any) -> Plant:
     """The truth model (``plant.truth_modes`` modes, 3 by default) from the same FEM."""
     return plant_for(study, "truth")
+
+
+def deflection(
+    model: BeamModel, shapes: np.ndarray, points_per_element: int = 8
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mode shapes :math:`w(x)` by Hermite interpolation: ``(x, W)``, W is points by modes."""
+    n, L = model.elements, model.value("beam.length")
+    h = L / n
+    full = np.vstack([np.zeros((2, shapes.shape[1])), shapes])
+    xs, rows = [0.0], [np.zeros(shapes.shape[1])]
+    for e in range(n):
+        for j in range(1, points_per_element + 1):
+            x_local = h * j / points_per_element
+            N = np.array(shape(x_local, h), dtype=float)
+            xs.append(e * h + x_local)
+            rows.append(N @ full[2 * e : 2 * e + 4])
+    return np.array(xs), np.array(rows)

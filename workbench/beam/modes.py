@@ -1,0 +1,183 @@
+"""``workbench modes``: natural frequencies with and without patches, beside Table III.
+
+The JSON document holds DESIGN.md's keys (``elements``, ``bare``, ``with_patches``, ``paper``)
+and, beyond them, the relative errors against Table III, the design and truth plants' numbers,
+the calibration report (which single parameter value would reproduce Table III) and Table III's
+own inconsistency. ``parameters`` says whether the study's values were used ``as_given`` or
+``calibrated``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from workbench.beam.calibrate import calibrate, effective_study, single_parameter_fits
+from workbench.beam.fem import BeamModel
+from workbench.beam.modal import deflection, modal_analysis, plant_for
+from workbench.errors import ParameterError
+from workbench.results import Result
+from workbench.study import Study, load_study, with_overrides
+
+MODES = 3
+
+MODEL_CHOICES = {
+    "elements": "Euler-Bernoulli, Hermite cubic, clamped at x = 0, 4-point Gauss quadrature",
+    "section": "bonded wafers: layered composite, EI about the composite neutral axis",
+    "coupling": "eq 6 over the patch span: B^T q = c (w'(x_start) - w'(x_end)), "
+    "c = -sign(face) d31 Ep Wp (T/2 + tp/2)",
+    "gamma": "eq 5 with h = patch length: gamma = Wp Lp (eps3 - d31^2 Ep) / tp",
+    "input": "u = actuator voltage, M q'' + K q = -B_a u (eq 10); d enters with u",
+    "targets": "Table III's rad/s column (its bare mode 2 in Hz disagrees with it)",
+}
+
+
+def _relative(values: np.ndarray, reference: tuple[float, ...]) -> list[float]:
+    ref = np.asarray(reference[: len(values)], float)
+    return list((np.asarray(values) - ref) / ref)
+
+
+def table3_inconsistencies(study: Study, rtol: float = 1e-3) -> list[dict[str, Any]]:
+    """Rows of Table III whose rad/s and Hz columns disagree by more than *rtol*."""
+    t3 = study.paper.table3
+    out = []
+    for column, rad, hz in (
+        ("bare", t3.bare_rad_s, t3.bare_hz),
+        ("with_patches", t3.with_patches_rad_s, t3.with_patches_hz),
+    ):
+        for i, (w, f) in enumerate(zip(rad, hz, strict=True)):
+            implied = w / (2 * math.pi)
+            if abs(implied - f) > rtol * f:
+                out.append(
+                    {
+                        "column": column,
+                        "mode": i + 1,
+                        "printed_rad_s": w,
+                        "printed_hz": f,
+                        "rad_s_as_hz": implied,
+                        "relative_difference": (f - implied) / implied,
+                    }
+                )
+    return out
+
+
+def command(*, study: Study | None = None, elements: int | None = None) -> Result:
+    """Natural frequencies of *study* (optionally on another mesh) beside Table III.
+
+    Parameters
+    ----------
+    study
+        The study (default ``studies/paper.toml``).
+    elements
+        Element count replacing ``beam.elements`` (also for the plants).
+    """
+    study = load_study() if study is None else study
+    if elements is not None:
+        if isinstance(elements, bool) or not isinstance(elements, int) or 2 * elements < MODES:
+            raise ParameterError(
+                f"--elements must be an integer >= 2 (the first {MODES} modes need "
+                f"2 x elements >= {MODES} degrees of freedom), got {elements!r}"
+            )
+        study = with_overrides(study, {"beam.elements": elements})
+    if 2 * study.beam.elements < MODES:
+        raise ParameterError(
+            f"beam.elements must be >= 2 for the first {MODES} modes, got {study.beam.elements}"
+        )
+    used = effective_study(study)
+    bare = modal_analysis(BeamModel.from_study(used, with_patches=False), MODES)
+    patched = modal_analysis(BeamModel.from_study(used, with_patches=True), MODES)
+    t3 = study.paper.table3
+    fits = single_parameter_fits(study)
+    cal: dict[str, Any] = {
+        "mode": study.calibration.mode,
+        "single_parameter_fits_table3_bare": {k: f.as_dict() for k, f in fits.items()},
+        "measured_fundamental": calibrate(study, target="measured_fundamental", modes=1).as_dict(),
+    }
+    if study.calibration.mode == "calibrated":
+        cal["fit"] = calibrate(study).as_dict()
+    x, w_bare = deflection(bare.model, bare.shapes)
+    _, w_patched = deflection(patched.model, patched.shapes)
+    patches = used.beam.patches
+    data = {
+        "elements": study.beam.elements,
+        "parameters": study.calibration.mode,
+        "bare": {"hz": list(bare.hz), "rad_s": list(bare.omegas)},
+        "with_patches": {"hz": list(patched.hz), "rad_s": list(patched.omegas)},
+        "paper": {
+            "bare_hz": list(t3.bare_hz),
+            "with_patches_hz": list(t3.with_patches_hz),
+            "bare_rad_s": list(t3.bare_rad_s),
+            "with_patches_rad_s": list(t3.with_patches_rad_s),
+            "measured_fundamental_hz": t3.measured_fundamental_hz,
+        },
+        "relative_error": {
+            "bare_vs_rad_s": _relative(bare.omegas, t3.bare_rad_s),
+            "with_patches_vs_rad_s": _relative(patched.omegas, t3.with_patches_rad_s),
+            "bare_vs_hz": _relative(bare.hz, t3.bare_hz),
+            "with_patches_vs_hz": _relative(patched.hz, t3.with_patches_hz),
+        },
+        "plants": {w: plant_for(study, w).summary() for w in ("design", "truth")},
+        "calibration": cal,
+        "table3_inconsistencies": table3_inconsistencies(study),
+        "patches": {
+            name: {"start": p.start, "length": p.length, "face": p.face}
+            for name, p in (("actuator", patches.actuator), ("sensor", patches.sensor))
+        },
+        "model": MODEL_CHOICES,
+    }
+    arrays = {
+        "x": x,
+        "bare_shapes": w_bare,
+        "with_patches_shapes": w_patched,
+        "bare_rad_s": bare.omegas,
+        "with_patches_rad_s": patched.omegas,
+    }
+    return Result.create("modes", data, study_name=study.name, study_hash=study.hash, arrays=arrays)
+
+
+def format_text(result: Result) -> str:
+    """A table of the first modes beside Table III, then the plants and the calibration."""
+    d = result.data
+    p, rel = d["paper"], d["relative_error"]
+    lines = [
+        f"Natural frequencies, {d['elements']} elements, parameters {d['parameters']}",
+        f"{'mode':>4}  {'bare Hz':>9} {'Table III':>9} {'error':>8}   "
+        f"{'patched Hz':>10} {'Table III':>9} {'error':>8}",
+    ]
+    for i in range(len(d["bare"]["hz"])):
+        lines.append(
+            f"{i + 1:>4}  {d['bare']['hz'][i]:>9.4f} {p['bare_hz'][i]:>9.4f} "
+            f"{rel['bare_vs_hz'][i]:>+8.2%}   {d['with_patches']['hz'][i]:>10.4f} "
+            f"{p['with_patches_hz'][i]:>9.4f} {rel['with_patches_vs_hz'][i]:>+8.2%}"
+        )
+    for row in d["table3_inconsistencies"]:
+        lines.append(
+            f"Table III itself: {row['column']} mode {row['mode']} {row['printed_rad_s']} rad/s "
+            f"is {row['rad_s_as_hz']:.4f} Hz, printed {row['printed_hz']} Hz"
+        )
+    lines.append("Single parameter reproducing Table III's bare beam (least squares, 3 modes):")
+    for name, fit in d["calibration"]["single_parameter_fits_table3_bare"].items():
+        lines.append(
+            f"  {name:22s} {fit['initial']:.5g} -> {fit['fitted']:.5g} "
+            f"(x{fit['ratio']:.4f}), rms residual {fit['residual_rms']:.2%}, "
+            f"{fit['iterations']} iterations"
+        )
+    m = d["calibration"]["measured_fundamental"]
+    lines.append(
+        f"Measured 1.6 Hz with patches: {m['parameter']} {m['initial']:.5g} -> {m['fitted']:.5g}"
+    )
+    if "fit" in d["calibration"]:
+        f = d["calibration"]["fit"]
+        lines.append(
+            f"Calibrated ({f['target']}, {f['modes']} modes): {f['parameter']} = "
+            f"{f['fitted']:.6g}, rms residual {f['residual_rms']:.3%}, {f['iterations']} iterations"
+        )
+    for name, s in d["plants"].items():
+        lines.append(
+            f"{name} plant ({len(s['natural_frequencies_rad_s'])} modes, y = {s['output']}): "
+            f"k_p = {s['k_p']:.4g}, DC gain = {s['dc_gain']:.4g}, "
+            f"relative degree {s['relative_degree']}, sign(k_p) = {s['sign_kp']:+d}"
+        )
+    return "\n".join(lines)
