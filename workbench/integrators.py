@@ -1,0 +1,116 @@
+"""Fixed-step RK4 (``mapaccum``, optionally compiled) and adaptive CVODES simulators of a loop.
+
+Both return a CasADi Function with the same interface:
+
+``sim(x0, d, r, on) -> (x, y, u, tip)``
+
+* ``x0``: ``nx x 1`` initial state; ``d``, ``r``, ``on``: ``1 x n_steps``, held constant over
+  each step :math:`[t_k, t_k + h)` (zero-order hold);
+* ``x``: ``nx x n_steps``, the state after each step, :math:`x(t_{k+1})`;
+* ``y``, ``u``, ``tip``: ``1 x n_steps``, the loop's outputs at :math:`x(t_{k+1})` with the
+  inputs of step ``k`` (left limits at :math:`t_{k+1}`).
+
+:func:`rk4_simulator` is differentiable (the worst-case search takes gradients through it); with
+``jit=True`` it is compiled to C through :func:`workbench.jit.compiled` (first derivatives
+compiled too) and falls back to CasADi's virtual machine when no compiler is present.
+
+:func:`cvodes_simulator` integrates the same right-hand side with CVODES (BDF, Newton), restarted
+at every step because the held inputs may jump there; tolerances ``rtol``/``atol`` (defaults
+1e-10/1e-12). With those defaults it agrees with RK4 at ``h = 1e-3`` to about ``1e-9`` relative
+on the paper's loops (RK4's local error is :math:`O(h^5)`), checked in ``tests/test_simulate.py``.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from workbench.control.loop import ClosedLoop
+from workbench.errors import ParameterError
+from workbench.jit import compiled
+
+
+def _check(dt: float, n_steps: int) -> None:
+    if not (isinstance(dt, int | float) and dt > 0 and dt == dt and dt != float("inf")):
+        raise ParameterError(f"dt must be a finite number > 0, got {dt!r}")
+    if not isinstance(n_steps, int) or isinstance(n_steps, bool) or n_steps < 1:
+        raise ParameterError(f"n_steps must be an integer >= 1, got {n_steps!r}")
+
+
+def rk4_step(loop: ClosedLoop, dt: float) -> ca.Function:
+    """One classical RK4 step ``step(x, d, r, on) -> (x_next, y, u, tip)`` with held inputs.
+
+    .. math::
+
+        k_1 = f(x), \\; k_2 = f(x + \\tfrac h2 k_1), \\; k_3 = f(x + \\tfrac h2 k_2), \\;
+        k_4 = f(x + h k_3), \\qquad x^+ = x + \\tfrac h6 (k_1 + 2k_2 + 2k_3 + k_4)
+    """
+    _check(dt, 1)
+    f = loop.rhs
+    x = ca.SX.sym("x", loop.n_states)
+    d, r, on = ca.SX.sym("d"), ca.SX.sym("r"), ca.SX.sym("on")
+
+    def rate(state: ca.SX) -> ca.SX:
+        return f(state, d, r, on)[0]
+
+    k1 = rate(x)
+    k2 = rate(x + dt / 2 * k1)
+    k3 = rate(x + dt / 2 * k2)
+    k4 = rate(x + dt * k3)
+    xn = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    _, y, u, tip = f(xn, d, r, on)
+    return ca.Function(
+        "rk4_step", [x, d, r, on], [xn, y, u, tip], ["x", "d", "r", "on"], ["xf", "y", "u", "tip"]
+    )
+
+
+def _accumulate(step: ca.Function, n_steps: int, name: str) -> ca.Function:
+    acc = step.mapaccum(n_steps)
+    x0 = ca.MX.sym("x0", step.size1_in(0))
+    d, r, on = (ca.MX.sym(s, 1, n_steps) for s in ("d", "r", "on"))
+    outs = acc(x0, d, r, on)
+    return ca.Function(
+        name, [x0, d, r, on], list(outs), ["x0", "d", "r", "on"], ["x", "y", "u", "tip"]
+    )
+
+
+def rk4_simulator(
+    loop: ClosedLoop, *, dt: float, n_steps: int, jit: bool = False, jit_derivatives: bool = True
+) -> ca.Function:
+    """RK4 over ``n_steps`` steps of ``dt``, built with ``mapaccum``; see the module docstring.
+
+    Parameters
+    ----------
+    loop
+        The closed loop.
+    dt
+        Step (s), > 0.
+    n_steps
+        Number of steps, >= 1.
+    jit
+        Compile to C (cached in the workbench's cache folder; falls back cleanly).
+    jit_derivatives
+        With ``jit``, also compile the first forward/reverse derivatives (needed for gradients
+        through the compiled Function; plain simulation does not need them).
+    """
+    _check(dt, n_steps)
+    name = f"rk4_{loop.rhs.name()}_{n_steps}"
+    sim = _accumulate(rk4_step(loop, dt), n_steps, name)
+    return compiled(sim, derivatives=jit_derivatives) if jit else sim
+
+
+def cvodes_simulator(
+    loop: ClosedLoop, *, dt: float, n_steps: int, rtol: float = 1e-10, atol: float = 1e-12
+) -> ca.Function:
+    """CVODES over ``n_steps`` steps of ``dt`` (restarted each step); same interface as RK4."""
+    _check(dt, n_steps)
+    x = ca.MX.sym("x", loop.n_states)
+    p = ca.MX.sym("p", 3)
+    xdot = loop.rhs(x, p[0], p[1], p[2])[0]
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000}
+    integ = ca.integrator("cvodes_step", "cvodes", {"x": x, "p": p, "ode": xdot}, 0.0, dt, opts)
+    xs = ca.MX.sym("x", loop.n_states)
+    d, r, on = ca.MX.sym("d"), ca.MX.sym("r"), ca.MX.sym("on")
+    xn = integ(x0=xs, p=ca.vertcat(d, r, on))["xf"]
+    _, y, u, tip = loop.rhs(xn, d, r, on)
+    step = ca.Function("cv_step", [xs, d, r, on], [xn, y, u, tip])
+    return _accumulate(step, n_steps, f"cvodes_{loop.rhs.name()}_{n_steps}")

@@ -1,0 +1,320 @@
+"""Simulate closed loops: single scenarios, batches, Monte Carlo; ``workbench simulate``.
+
+Public interface
+----------------
+``rk4_simulator(loop, *, dt, n_steps, jit=False) -> casadi.Function`` and
+``cvodes_simulator(loop, *, dt, n_steps, rtol=1e-10, atol=1e-12) -> casadi.Function``
+(from :mod:`workbench.integrators`): ``sim(x0, d, r, on) -> (x, y, u, tip)``, ``d, r, on`` of
+shape ``1 x n_steps`` held over each step, ``x`` the ``nx x n_steps`` states after each step.
+
+``simulate_scenario(study, scenario_name, controller, *, plant=None, method=None, jit=None,
+seed=None) -> Trajectory``: one scenario (signals from :mod:`workbench.signals`), ``plant``
+defaulting to ``workbench.beam.modal.plant_for(study, scenario.plant)``, ``method`` to
+``study.simulation.method`` (``"rk4"`` or ``"cvodes"``), ``jit`` to ``study.simulation.jit``.
+
+``simulate_batch(loop, *, dt, d, r, on, x0=None, jit=False) -> Batch``: ``N`` runs at once
+(``d``, ``r``, ``on``: ``N x n_steps``; ``x0``: ``N x nx`` for parameter sets in the initial
+state such as theta(0)), through ``Function.map``; :func:`monte_carlo` spreads noise seeds over
+processes.
+
+Divergence
+----------
+A blow-up is an outcome of the closed loop, not an error of the input, so it is *flagged*:
+:attr:`Trajectory.divergence` is ``None`` or ``{"time_s", "state", "value"}`` for the first
+state that became NaN/inf or exceeded ``study.simulation.divergence_threshold`` in magnitude, and
+the metrics of a diverged run are ``inf`` with ``diverged: true``. Callers that want an exception
+call :meth:`Trajectory.raise_if_diverged` (:class:`~workbench.errors.DivergenceError`).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from workbench.control.loop import CONTROLLERS, ClosedLoop, build_closed_loop
+from workbench.errors import DivergenceError, ParameterError
+from workbench.integrators import cvodes_simulator, rk4_simulator
+from workbench.plant import Plant
+from workbench.signals import scenario_signals
+from workbench.study import Study
+
+__all__ = [
+    "Batch",
+    "Trajectory",
+    "cvodes_simulator",
+    "find_divergence",
+    "monte_carlo",
+    "rk4_simulator",
+    "simulate_batch",
+    "simulate_scenario",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """One simulated run. Arrays have one row per output time ``t`` (``t[0] = 0``)."""
+
+    controller: str
+    plant: str
+    t: np.ndarray
+    x: np.ndarray  # (len(t), nx)
+    y: np.ndarray
+    u: np.ndarray
+    tip: np.ndarray
+    d: np.ndarray  # held disturbance, sampled at t (value of the step starting there)
+    r: np.ndarray
+    state_labels: tuple[str, ...]
+    setup: dict[str, Any]
+    control_on: float
+    divergence: dict[str, Any] | None
+
+    @property
+    def theta(self) -> np.ndarray:
+        """``(len(t), 2n)`` adaptive estimates over time."""
+        cols = [i for i, s in enumerate(self.state_labels) if s.startswith("theta_")]
+        return self.x[:, cols]
+
+    def state(self, label: str) -> np.ndarray:
+        """The trajectory of the state called *label*."""
+        if label not in self.state_labels:
+            raise ParameterError(f"state must be one of {list(self.state_labels)}, got {label!r}")
+        return self.x[:, self.state_labels.index(label)]
+
+    def raise_if_diverged(self) -> None:
+        if self.divergence is not None:
+            dv = self.divergence
+            raise DivergenceError(
+                f"{self.controller} on the {self.plant} plant diverged at t = {dv['time_s']:.6g} s "
+                f"(state {dv['state']} = {dv['value']:.3g})"
+            )
+
+
+def find_divergence(
+    x: np.ndarray, t: np.ndarray, labels: tuple[str, ...], threshold: float
+) -> dict[str, Any] | None:
+    """First (time, state) where ``x`` (rows = times) is non-finite or beyond *threshold*."""
+    bad = ~np.isfinite(x) | (np.abs(np.nan_to_num(x, nan=np.inf)) > threshold)
+    rows = np.flatnonzero(bad.any(axis=1))
+    if rows.size == 0:
+        return None
+    k = int(rows[0])
+    i = int(np.flatnonzero(bad[k])[0])
+    return {"time_s": float(t[k]), "state": labels[i], "value": float(x[k, i])}
+
+
+def _plant(study: Study, which: str, plant: Plant | None) -> Plant:
+    if plant is not None:
+        return plant
+    try:
+        from workbench.beam.modal import plant_for
+    except ImportError:
+        raise ParameterError(
+            "plant must be given: workbench.beam.modal.plant_for is not available"
+        ) from None
+    result: Plant = plant_for(study, which)
+    return result
+
+
+def _simulator(loop: ClosedLoop, dt: float, n: int, method: str, jit: bool) -> ca.Function:
+    if method == "rk4":
+        return rk4_simulator(loop, dt=dt, n_steps=n, jit=jit)
+    if method == "cvodes":
+        return cvodes_simulator(loop, dt=dt, n_steps=n)
+    raise ParameterError(f"method must be one of rk4, cvodes, got {method!r}")
+
+
+def simulate_scenario(
+    study: Study,
+    scenario_name: str,
+    controller: str,
+    *,
+    plant: Plant | None = None,
+    method: str | None = None,
+    jit: bool | None = None,
+    seed: int | None = None,
+) -> Trajectory:
+    """Simulate scenario *scenario_name* with *controller*; see the module docstring.
+
+    Raises
+    ------
+    ParameterError
+        Unknown scenario, controller or method.
+    """
+    sc = study.scenario(scenario_name)
+    if controller not in CONTROLLERS:
+        raise ParameterError(
+            f"controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}"
+        )
+    p = _plant(study, sc.plant, plant)
+    sim_opts = study.simulation
+    loop = build_closed_loop(
+        study, controller=controller, plant=p, eta=study.eta_for(scenario_name)
+    )
+    d, r, on = scenario_signals(study, scenario_name, p, seed=seed)
+    n, dt = d.size, sim_opts.dt
+    sim = _simulator(loop, dt, n, method or sim_opts.method, sim_opts.jit if jit is None else jit)
+    xs, ys, us, tips = (np.asarray(v) for v in sim(loop.x0, d[None, :], r[None, :], on[None, :]))
+    y0, u0, tip0 = (float(v) for v in loop.rhs(loop.x0, d[0], r[0], on[0])[1:])
+    every = int(round(sim_opts.output_dt / dt))
+    keep = slice(every - 1, None, every)
+    t = np.concatenate([[0.0], (np.arange(n)[keep] + 1) * dt])
+    x = np.vstack([loop.x0[None, :], xs.T[keep]])
+    hold = np.concatenate([[0], np.arange(n)[keep] + 1])
+    hold = np.minimum(hold, n - 1)
+    setup = {
+        **loop.setup,
+        "controller": {**loop.setup["controller"], "control_on_s": sc.control_on},
+    }
+    return Trajectory(
+        controller=controller,
+        plant=p.name,
+        t=t,
+        x=x,
+        y=np.concatenate([[y0], ys.ravel()[keep]]),
+        u=np.concatenate([[u0], us.ravel()[keep]]),
+        tip=np.concatenate([[tip0], tips.ravel()[keep]]),
+        d=d[hold],
+        r=r[hold],
+        state_labels=loop.state_labels,
+        setup=setup,
+        control_on=sc.control_on,
+        divergence=find_divergence(x, t, loop.state_labels, sim_opts.divergence_threshold),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Batch:
+    """``N`` runs of one loop: outputs ``(N, n_steps)``, final states ``(N, nx)``."""
+
+    y: np.ndarray
+    u: np.ndarray
+    tip: np.ndarray
+    x_final: np.ndarray
+    finite: np.ndarray  # (N,) bool: no NaN/inf anywhere in the run's outputs
+
+
+def _as_rows(name: str, value: np.ndarray | float, n_runs: int, n_steps: int) -> np.ndarray:
+    a = np.asarray(value, float)
+    if a.ndim == 0:
+        return np.full((n_runs, n_steps), float(a))
+    a = np.atleast_2d(a)
+    if a.shape == (1, n_steps):
+        return np.repeat(a, n_runs, axis=0)
+    if a.shape != (n_runs, n_steps):
+        raise ParameterError(f"{name} must have shape ({n_runs}, {n_steps}), got {a.shape}")
+    return a
+
+
+def simulate_batch(
+    loop: ClosedLoop,
+    *,
+    dt: float,
+    d: np.ndarray,
+    r: np.ndarray | float = 0.0,
+    on: np.ndarray | float = 1.0,
+    x0: np.ndarray | None = None,
+    jit: bool = False,
+    chunk: int = 64,
+    simulator: ca.Function | None = None,
+) -> Batch:
+    """RK4 runs of *loop* for every row of *d* (and *r*, *on*, *x0*), ``chunk`` at a time.
+
+    *simulator* (a prebuilt :func:`rk4_simulator` of the same loop, ``dt`` and length) saves
+    rebuilding it when called repeatedly.
+    """
+    d = np.atleast_2d(np.asarray(d, float))
+    n_runs, n_steps = d.shape
+    r_rows = _as_rows("r", r, n_runs, n_steps)
+    on_rows = _as_rows("on", on, n_runs, n_steps)
+    x0s = np.tile(loop.x0, (n_runs, 1)) if x0 is None else np.atleast_2d(np.asarray(x0, float))
+    if x0s.shape != (n_runs, loop.n_states):
+        raise ParameterError(f"x0 must have shape ({n_runs}, {loop.n_states}), got {x0s.shape}")
+    if not isinstance(chunk, int) or chunk < 1:
+        raise ParameterError(f"chunk must be an integer >= 1, got {chunk!r}")
+    sim = simulator or rk4_simulator(loop, dt=dt, n_steps=n_steps, jit=jit, jit_derivatives=False)
+    outs: dict[str, list[np.ndarray]] = {"y": [], "u": [], "tip": [], "x": []}
+    maps: dict[int, ca.Function] = {}
+    for lo in range(0, n_runs, chunk):
+        hi = min(lo + chunk, n_runs)
+        m = hi - lo
+        if m not in maps:
+            maps[m] = sim.map(m)
+        res = maps[m](x0s[lo:hi].T, _flat(d[lo:hi]), _flat(r_rows[lo:hi]), _flat(on_rows[lo:hi]))
+        xs, ys, us, tips = (np.asarray(v) for v in res)
+        outs["x"].append(xs.reshape(loop.n_states, m, n_steps)[:, :, -1].T)
+        for key, val in (("y", ys), ("u", us), ("tip", tips)):
+            outs[key].append(val.reshape(m, n_steps))
+    y, u, tip = (np.vstack(outs[k]) for k in ("y", "u", "tip"))
+    x_final = np.vstack(outs["x"])
+    finite = np.isfinite(y).all(axis=1) & np.isfinite(x_final).all(axis=1)
+    return Batch(y=y, u=u, tip=tip, x_final=x_final, finite=finite)
+
+
+def _flat(rows: np.ndarray) -> np.ndarray:
+    """Rows ``(m, n)`` -> ``1 x (m n)`` as ``Function.map`` expects (run after run)."""
+    return rows.reshape(1, -1)
+
+
+_MC: dict[str, Any] = {}
+
+
+def _mc_chunk(seeds: list[int]) -> dict[str, np.ndarray]:
+    st, name, loop, plant = _MC["study"], _MC["scenario"], _MC["loop"], _MC["plant"]
+    ds = np.vstack([scenario_signals(st, name, plant, seed=s)[0] for s in seeds])
+    _, r, on = scenario_signals(st, name, plant, seed=seeds[0])
+    b = simulate_batch(loop, dt=st.simulation.dt, d=ds, r=r, on=on, simulator=_MC["sim"])
+    after = np.arange(ds.shape[1]) * st.simulation.dt >= st.scenario(name).control_on - 1e-12
+    return {
+        "rms": np.sqrt(np.mean(b.tip**2, axis=1)),
+        "rms_after_on": np.sqrt(np.mean(b.tip[:, after] ** 2, axis=1)),
+        "peak": np.max(np.abs(b.tip), axis=1),
+        "control_rms": np.sqrt(np.mean(b.u**2, axis=1)),
+        "finite": b.finite,
+    }
+
+
+def monte_carlo(
+    study: Study,
+    scenario_name: str,
+    controller: str,
+    seeds: list[int],
+    *,
+    plant: Plant | None = None,
+    processes: int | None = None,
+    jit: bool = True,
+    chunk: int = 25,
+) -> dict[str, np.ndarray]:
+    """Per-seed tip metrics of *scenario_name* under *controller* for every noise seed.
+
+    Seeds are split into chunks of ``chunk`` runs (one ``Function.map`` call each) handed to
+    ``processes`` forked workers (default: ``os.cpu_count()``); the compiled simulator is built
+    once in the parent and inherited. Returns arrays ``rms``, ``rms_after_on``, ``peak``,
+    ``control_rms`` (tip metrics, over the samples after each step) and ``finite``, in seed order.
+    """
+    sc = study.scenario(scenario_name)
+    if sc.noise is None:
+        raise ParameterError(f"scenarios.{scenario_name} has no noise to draw seeds for")
+    if not seeds:
+        raise ParameterError("seeds must be a non-empty list of integers >= 0")
+    p = _plant(study, sc.plant, plant)
+    loop = build_closed_loop(
+        study, controller=controller, plant=p, eta=study.eta_for(scenario_name)
+    )
+    n_steps = int(round(sc.duration / study.simulation.dt))
+    sim = rk4_simulator(
+        loop, dt=study.simulation.dt, n_steps=n_steps, jit=jit, jit_derivatives=False
+    )
+    _MC.update(study=study, scenario=scenario_name, loop=loop, plant=p, sim=sim)
+    parts = [list(seeds[i : i + chunk]) for i in range(0, len(seeds), chunk)]
+    workers = max(1, min(processes or (os.cpu_count() or 1), len(parts)))
+    if workers == 1:
+        results = [_mc_chunk(part) for part in parts]
+    else:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            results = pool.map(_mc_chunk, parts)
+    return {k: np.concatenate([res[k] for res in results]) for k in results[0]}
