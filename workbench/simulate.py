@@ -31,6 +31,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -40,11 +41,14 @@ from workbench.control.loop import CONTROLLERS, ClosedLoop, build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
 from workbench.integrators import cvodes_simulator, rk4_simulator
 from workbench.plant import Plant
+from workbench.results import Result
 from workbench.signals import scenario_signals
 from workbench.study import Study
 
 __all__ = [
     "Batch",
+    "command",
+    "format_text",
     "Trajectory",
     "cvodes_simulator",
     "find_divergence",
@@ -122,7 +126,7 @@ def _plant(study: Study, which: str, plant: Plant | None) -> Plant:
 
 def _simulator(loop: ClosedLoop, dt: float, n: int, method: str, jit: bool) -> ca.Function:
     if method == "rk4":
-        return rk4_simulator(loop, dt=dt, n_steps=n, jit=jit)
+        return rk4_simulator(loop, dt=dt, n_steps=n, jit=jit, jit_derivatives=False)
     if method == "cvodes":
         return cvodes_simulator(loop, dt=dt, n_steps=n)
     raise ParameterError(f"method must be one of rk4, cvodes, got {method!r}")
@@ -318,3 +322,26 @@ def monte_carlo(
         with multiprocessing.get_context("fork").Pool(workers) as pool:
             results = pool.map(_mc_chunk, parts)
     return {k: np.concatenate([res[k] for res in results]) for k in results[0]}
+
+
+def command(*, study: Study, scenario: str, out: Path | None = None) -> Result:
+    """``workbench simulate``: every controller on the design and truth plants.
+
+    With *out*, saves the result (``result.json`` + ``arrays.npz``) and writes the figure
+    ``figures/<scenario>.png`` and ``.svg`` into that folder.
+    """
+    from workbench.figures.scenario import scenario_figure
+    from workbench.scenario_run import run_scenario
+
+    result = run_scenario(study, scenario)
+    if out is not None:
+        result.save(out)
+        scenario_figure(result, Path(out) / "figures")
+    return result
+
+
+def format_text(result: Result) -> str:
+    """The metrics table and the verdicts (see :func:`workbench.scenario_run.format_table`)."""
+    from workbench.scenario_run import format_table
+
+    return format_table(result)

@@ -1,0 +1,81 @@
+"""The scenario figure, laid out like the paper's Figs 2-6: tip response of each controller.
+
+``scenario_figure(result, folder) -> list[Path]`` draws one row per controller (open loop,
+non-adaptive, adaptive, adaptive + SMC, ideal; shared axes, time in s, tip displacement in mm)
+and one column per simulated plant (design, truth), with the instant the control switches on
+marked, and writes ``<scenario>.png`` and ``<scenario>.svg`` into *folder*. It reads only the
+saved :class:`~workbench.results.Result` (arrays ``t``, ``tip_<controller>``, and the
+``<plant>_``-prefixed ones of the second plant).
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from workbench.results import Result, atomic_write_bytes
+
+TITLES = {
+    "open_loop": "open loop",
+    "fixed": "non-adaptive (theta fixed at theta(0))",
+    "mrac": "adaptive (MRAC)",
+    "mrac_smc": "adaptive + sliding-mode compensator",
+    "ideal": "ideal (theta = theta*)",
+}
+
+
+def scenario_figure(result: Result, folder: Path) -> list[Path]:
+    """Write ``<scenario>.png`` and ``.svg`` of *result* into *folder*; return their paths."""
+    data, arrays = result.data, result.arrays
+    plants = list(data["plants"])
+    controllers = list(data["plants"][plants[0]]["controllers"])
+    fig, axes = plt.subplots(
+        len(controllers),
+        len(plants),
+        figsize=(5.0 * len(plants), 1.6 * len(controllers) + 0.8),
+        sharex=True,
+        sharey=True,
+        squeeze=False,
+    )
+    for j, which in enumerate(plants):
+        prefix = "" if j == 0 else f"{which}_"
+        t = arrays[f"{prefix}t"]
+        on = data["plants"][which]["setup"]["controller"]["control_on_s"]
+        for i, c in enumerate(controllers):
+            ax = axes[i][j]
+            tip = arrays[f"{prefix}tip_{c}"]
+            ax.plot(t, np.asarray(tip) * 1e3, lw=0.7, color="C0")
+            if on:
+                ax.axvline(on, color="0.5", ls="--", lw=0.8)
+            m = data["plants"][which]["controllers"][c]
+            label = (
+                "diverged" if m["diverged"] else f"rms after on {m['rms_after_on'] * 1e3:.3g} mm"
+            )
+            ax.set_title(f"{TITLES.get(c, c)}: {label}", fontsize=8, loc="left")
+            ax.grid(alpha=0.3)
+            if j == 0:
+                ax.set_ylabel("tip (mm)", fontsize=8)
+            ax.tick_params(labelsize=7)
+        axes[-1][j].set_xlabel("time (s)", fontsize=8)
+        axes[0][j].annotate(
+            f"{which} plant",
+            xy=(0.5, 1.35),
+            xycoords="axes fraction",
+            ha="center",
+            fontsize=10,
+            fontweight="bold",
+        )
+    fig.suptitle(f"{data['scenario']}: {data.get('description', '')}", fontsize=10)
+    fig.tight_layout()
+    folder = Path(folder)
+    paths = []
+    for ext in ("png", "svg"):
+        buf = io.BytesIO()
+        meta = {"Date": None} if ext == "svg" else {}
+        fig.savefig(buf, format=ext, dpi=120, metadata=meta)
+        paths.append(atomic_write_bytes(folder / f"{data['scenario']}.{ext}", buf.getvalue()))
+    plt.close(fig)
+    return paths
