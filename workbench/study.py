@@ -70,6 +70,7 @@ class Beam(_Model):
     density: float = Field(gt=0)  # kg/m^3, rho
     youngs_modulus: float = Field(gt=0)  # N/m^2, E
     elements: int = Field(ge=1, strict=True)
+    mesh: Literal["uniform", "conforming"] = "uniform"  # nodes at patch edges or not
     patches: Patches
 
 

@@ -21,20 +21,21 @@ assembles ``scipy.sparse`` matrices.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Any
 
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+from workbench.beam import mesh as mesh_
 from workbench.beam import piezo
 from workbench.errors import ParameterError, describe
 
 PATCHES = ("actuator", "sensor")
+MESH_KINDS = ("uniform", "conforming")
 PATCH_FIELDS = (
     "start",
     "length",
@@ -66,8 +67,13 @@ class BeamModel:
     values: tuple[float, ...]
     faces: tuple[str, str] = ("top", "bottom")
     with_patches: bool = True
+    mesh_kind: str = "uniform"
 
     def __post_init__(self) -> None:
+        if self.mesh_kind not in MESH_KINDS:
+            raise ParameterError(
+                f"beam.mesh must be one of {', '.join(MESH_KINDS)}, got {describe(self.mesh_kind)}"
+            )
         if isinstance(self.elements, bool) or not isinstance(self.elements, int | np.integer):
             raise ParameterError(f"elements must be an integer >= 1, got {describe(self.elements)}")
         if self.elements < 1:
@@ -95,6 +101,7 @@ class BeamModel:
             values=tuple(values),
             faces=(patches.actuator.face, patches.sensor.face),
             with_patches=with_patches,
+            mesh_kind=study.beam.mesh,
         )
 
     @property
@@ -110,15 +117,25 @@ class BeamModel:
         values[PARAMETERS.index(name)] = float(value)
         return replace(self, values=tuple(values))
 
+    @cached_property
+    def mesh(self) -> mesh_.Mesh:
+        """Nodes and uniform pieces (:mod:`workbench.beam.mesh`)."""
+        return mesh_.build(self.parameters, self.elements, self.active_patches(), self.mesh_kind)
+
     @property
     def n_dof(self) -> int:
         """Free degrees of freedom (the clamped node's two are removed)."""
-        return 2 * self.elements
+        return self.mesh.n_dof
 
     @property
     def tip_dof(self) -> int:
         """Index of the tip deflection among the free degrees of freedom."""
-        return 2 * self.elements - 2
+        return self.mesh.tip_dof
+
+    def node_positions(self) -> np.ndarray:
+        """Numeric node positions (m), the clamp first."""
+        P = self.parameters
+        return np.array([mesh_.position(lab, P, self.elements) for lab in self.mesh.nodes])
 
     def active_patches(self) -> list[tuple[str, str]]:
         """``(patch, face)`` of the wafers present (none on the bare beam)."""
@@ -173,69 +190,20 @@ def element_function() -> ca.Function:
 # ---------------------------------------------------------------- topology
 
 
-def _pieces(model: BeamModel) -> list[tuple[int, str, str, tuple[str, ...]]]:
-    """Uniform pieces ``(element, left, right, covering patches)``; ends are symbolic labels.
-
-    A label is ``"node:<i>"``, ``"start:<patch>"`` or ``"end:<patch>"``; which element a patch
-    edge falls in is decided from the numeric values (the expressions are valid nearby).
-    """
-    P = model.parameters
-    n = model.elements
-    h = P["beam.length"] / n
-    edges: list[tuple[float, str]] = []
-    for patch, _ in model.active_patches():
-        s, ln = P[f"beam.patches.{patch}.start"], P[f"beam.patches.{patch}.length"]
-        if ln > 0:
-            edges += [(s, f"start:{patch}"), (s + ln, f"end:{patch}")]
-    out = []
-    for e in range(n):
-        xl, xr = e * h, (e + 1) * h
-        points = [(xl, f"node:{e}"), (xr, f"node:{e + 1}")]
-        points += [(x, lab) for x, lab in edges if xl + 1e-12 * h < x < xr - 1e-12 * h]
-        points.sort()
-        for (x0, l0), (x1, l1) in zip(points[:-1], points[1:], strict=True):
-            if x1 - x0 <= 1e-12 * h:
-                continue
-            mid = (x0 + x1) / 2
-            cover = tuple(
-                patch
-                for patch, _ in model.active_patches()
-                if P[f"beam.patches.{patch}.length"] > 0
-                and P[f"beam.patches.{patch}.start"]
-                <= mid
-                <= P[f"beam.patches.{patch}.start"] + P[f"beam.patches.{patch}.length"]
-            )
-            out.append((e, l0, l1, cover))
-    return out
-
-
-def _position(label: str, P: Mapping[str, Any], n: int) -> Any:
-    kind, what = label.split(":")
-    if kind == "node":
-        return P["beam.length"] * int(what) / n
-    start = P[f"beam.patches.{what}.start"]
-    return start if kind == "start" else start + P[f"beam.patches.{what}.length"]
-
-
-def _element_of(x: float, length: float, n: int) -> int:
-    return min(max(int(math.floor(x / (length / n))), 0), n - 1)
-
-
 def _coupling(
     model: BeamModel, P: Mapping[str, Any], patch: str, face: str
 ) -> list[tuple[int, Any]]:
     """Entries ``(free dof, value)`` of eq 6's vector :math:`B` for one patch."""
     if not model.with_patches:
         return []
-    n, L = model.elements, P["beam.length"]
-    num = model.parameters
+    n, mesh, num = model.elements, model.mesh, model.parameters
     c = piezo.moment_coefficient(P, patch, face)
     entries: list[tuple[int, Any]] = []
     for label, sign in ((f"start:{patch}", 1), (f"end:{patch}", -1)):
-        x_num = _position(label, num, n)
-        e = _element_of(x_num, num["beam.length"], n)
-        x_local = _position(label, P, n) - L * e / n
-        for k, slope in enumerate(shape_slope(x_local, L / n)):
+        e = mesh_.element_of(mesh, mesh_.position(label, num, n), num, n)
+        x0 = mesh_.position(mesh.nodes[e], P, n)
+        he = mesh_.position(mesh.nodes[e + 1], P, n) - x0
+        for k, slope in enumerate(shape_slope(mesh_.position(label, P, n) - x0, he)):
             dof = 2 * e + k - 2
             if dof >= 0:
                 entries.append((dof, sign * c * slope))
@@ -244,14 +212,15 @@ def _coupling(
 
 def _section_args(model: BeamModel, P: Mapping[str, Any]) -> list[tuple[int, list[Any]]]:
     """Per piece: element index and the arguments ``(h, a, b, EI, rhoA)`` of the element."""
-    n = model.elements
+    n, mesh = model.elements, model.mesh
     faces = dict(model.active_patches())
-    h = P["beam.length"] / n
     out = []
-    for e, left, right, cover in _pieces(model):
-        x0 = P["beam.length"] * e / n
+    for e, left, right, cover in mesh.pieces:
+        x0 = mesh_.position(mesh.nodes[e], P, n)
+        he = mesh_.position(mesh.nodes[e + 1], P, n) - x0
         ei, rho_a = piezo.section(P, [(p, faces[p]) for p in cover])
-        out.append((e, [h, _position(left, P, n) - x0, _position(right, P, n) - x0, ei, rho_a]))
+        a, b = mesh_.position(left, P, n) - x0, mesh_.position(right, P, n) - x0
+        out.append((e, [he, a, b, ei, rho_a]))
     return out
 
 
@@ -261,18 +230,16 @@ def _section_args(model: BeamModel, P: Mapping[str, Any]) -> list[tuple[int, lis
 def topology(model: BeamModel) -> tuple[Any, ...]:
     """What the symbolic expressions depend on besides the parameter values.
 
-    Element count, faces, the uniform pieces and the elements holding the patch edges; models
-    with equal topology share one symbolic Function.
+    Element count, faces, the mesh and the elements holding the patch edges; models with equal
+    topology share one symbolic Function.
     """
-    P = model.parameters
+    n, mesh, P = model.elements, model.mesh, model.parameters
     edges = tuple(
-        _element_of(
-            _position(f"{kind}:{patch}", P, model.elements), P["beam.length"], model.elements
-        )
+        mesh_.element_of(mesh, mesh_.position(f"{kind}:{patch}", P, n), P, n)
         for patch, _ in model.active_patches()
         for kind in ("start", "end")
     )
-    return (model.elements, model.faces, model.with_patches, tuple(_pieces(model)), edges)
+    return (n, model.faces, model.with_patches, mesh, edges)
 
 
 _SYMBOLIC: dict[tuple[Any, ...], ca.Function] = {}

@@ -24,6 +24,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from workbench.beam.fem import (
@@ -61,29 +62,32 @@ def _check_modes(model: BeamModel, modes: int) -> None:
         raise ParameterError(f"modes must be an integer >= 1, got {modes!r}")
     if modes > model.n_dof:
         raise ParameterError(
-            f"modes must be <= {model.n_dof} (2 x {model.elements} elements: the mesh has that "
-            f"many), got {modes}"
+            f"modes must be <= {model.n_dof} (2 x {model.mesh.elements} elements: the mesh has "
+            f"that many), got {modes}"
         )
 
 
 def eigen(M: Any, K: Any, modes: int, *, method: str = "auto") -> tuple[np.ndarray, np.ndarray]:
     """Lowest *modes* eigenpairs of :math:`K\\phi = \\lambda M\\phi`.
 
-    *method* is ``dense`` (LAPACK), ``sparse`` (ARPACK shift-invert at 0) or ``auto``.
+    *method* is ``dense`` (LAPACK on the inverse problem :math:`M\\phi = \\lambda^{-1} K\\phi`),
+    ``sparse`` (ARPACK shift-invert at 0) or ``auto``.
 
     Returns :math:`\\omega = \\sqrt{\\lambda}` (ascending) and M-normalised vectors.
     """
     if method not in ("auto", "dense", "sparse"):
         raise ParameterError(f"method must be one of auto, dense, sparse, got {method!r}")
     n = M.shape[0]
-    sparse_input = hasattr(M, "tocsc")
     use_sparse = method == "sparse" or (method == "auto" and n > DENSE_LIMIT)
     if use_sparse and modes < n - 1:
-        lam, vec = spla.eigsh(K.tocsc() if sparse_input else K, k=modes, M=M, sigma=0.0)
+        lam, vec = spla.eigsh(sp.csc_matrix(K), k=modes, M=sp.csc_matrix(M), sigma=0.0)
     else:
-        Md = M.toarray() if sparse_input else np.asarray(M)
-        Kd = K.toarray() if sparse_input else np.asarray(K)
-        lam, vec = sla.eigh(Kd, Md, subset_by_index=[0, modes - 1])
+        Kd = K.toarray() if hasattr(K, "toarray") else np.asarray(K)
+        Md = M.toarray() if hasattr(M, "toarray") else np.asarray(M)
+        # the inverse problem M phi = mu K phi: its largest mu = 1/lambda keep full relative
+        # accuracy, where LAPACK on (K, M) loses the lowest modes to the eigenvalue spread
+        mu, vec = sla.eigh(Md, Kd, subset_by_index=[n - modes, n - 1])
+        lam = 1.0 / mu
     order = np.argsort(lam)
     lam, vec = lam[order], vec[:, order]
     norms = np.sqrt(np.einsum("ik,ik->k", vec, M @ vec))
@@ -207,14 +211,14 @@ def deflection(
     model: BeamModel, shapes: np.ndarray, points_per_element: int = 8
 ) -> tuple[np.ndarray, np.ndarray]:
     """Mode shapes :math:`w(x)` by Hermite interpolation: ``(x, W)``, W is points by modes."""
-    n, L = model.elements, model.value("beam.length")
-    h = L / n
+    xn = model.node_positions()
     full = np.vstack([np.zeros((2, shapes.shape[1])), shapes])
     xs, rows = [0.0], [np.zeros(shapes.shape[1])]
-    for e in range(n):
+    for e in range(model.mesh.elements):
+        h = xn[e + 1] - xn[e]
         for j in range(1, points_per_element + 1):
             x_local = h * j / points_per_element
             N = np.array(shape(x_local, h), dtype=float)
-            xs.append(e * h + x_local)
+            xs.append(xn[e] + x_local)
             rows.append(N @ full[2 * e : 2 * e + 4])
     return np.array(xs), np.array(rows)

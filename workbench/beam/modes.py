@@ -10,6 +10,7 @@ own inconsistency. ``parameters`` says whether the study's values were used ``as
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,8 @@ from workbench.results import Result
 from workbench.study import Study, load_study, with_overrides
 
 MODES = 3
+#: Uniform element count of the converged reference mesh (conforming: nodes at patch edges).
+REFERENCE_ELEMENTS = 48
 
 MODEL_CHOICES = {
     "elements": "Euler-Bernoulli, Hermite cubic, clamped at x = 0, 4-point Gauss quadrature",
@@ -97,6 +100,14 @@ def command(*, study: Study | None = None, elements: int | None = None) -> Resul
     }
     if study.calibration.mode == "calibrated":
         cal["fit"] = calibrate(study).as_dict()
+    reference = {}
+    for key, with_p in (("bare", False), ("with_patches", True)):
+        ref_model = replace(
+            BeamModel.from_study(used, elements=REFERENCE_ELEMENTS, with_patches=with_p),
+            mesh_kind="conforming",
+        )
+        ref = modal_analysis(ref_model, MODES)
+        reference[key] = {"hz": list(ref.hz), "rad_s": list(ref.omegas)}
     x, w_bare = deflection(bare.model, bare.shapes)
     _, w_patched = deflection(patched.model, patched.shapes)
     patches = used.beam.patches
@@ -117,6 +128,17 @@ def command(*, study: Study | None = None, elements: int | None = None) -> Resul
             "with_patches_vs_rad_s": _relative(patched.omegas, t3.with_patches_rad_s),
             "bare_vs_hz": _relative(bare.hz, t3.bare_hz),
             "with_patches_vs_hz": _relative(patched.hz, t3.with_patches_hz),
+        },
+        "mesh_reference": {
+            "mesh": "conforming",
+            "elements": REFERENCE_ELEMENTS,
+            **reference,
+            "discretisation_error": {
+                "bare": _relative(bare.omegas, tuple(reference["bare"]["rad_s"])),
+                "with_patches": _relative(
+                    patched.omegas, tuple(reference["with_patches"]["rad_s"])
+                ),
+            },
         },
         "plants": {w: plant_for(study, w).summary() for w in ("design", "truth")},
         "calibration": cal,
@@ -152,6 +174,14 @@ def format_text(result: Result) -> str:
             f"{rel['bare_vs_hz'][i]:>+8.2%}   {d['with_patches']['hz'][i]:>10.4f} "
             f"{p['with_patches_hz'][i]:>9.4f} {rel['with_patches_vs_hz'][i]:>+8.2%}"
         )
+    ref = d["mesh_reference"]
+    lines.append(
+        f"Converged mesh ({ref['mesh']}, {ref['elements']} elements): bare "
+        + ", ".join(f"{v:.4f}" for v in ref["bare"]["hz"])
+        + " Hz; with patches "
+        + ", ".join(f"{v:.4f}" for v in ref["with_patches"]["hz"])
+        + " Hz"
+    )
     for row in d["table3_inconsistencies"]:
         lines.append(
             f"Table III itself: {row['column']} mode {row['mode']} {row['printed_rad_s']} rad/s "
