@@ -16,8 +16,10 @@ compiled too) and falls back to CasADi's virtual machine when no compiler is pre
 
 :func:`cvodes_simulator` integrates the same right-hand side with CVODES (BDF, Newton), restarted
 at every step because the held inputs may jump there; tolerances ``rtol``/``atol`` (defaults
-1e-10/1e-12). With those defaults it agrees with RK4 at ``h = 1e-3`` to about ``1e-9`` relative
-on the paper's loops (RK4's local error is :math:`O(h^5)`), checked in ``tests/test_simulate.py``.
+1e-12/1e-14: restarted 1000 times a second, looser tolerances accumulate, 1e-10 gave 3e-7).
+With the defaults both agree with scipy's DOP853 (rtol 1e-12) on the paper's loop over 3 s to
+about 1e-9 of each state's range (RK4 at ``h = 1e-3``: local error :math:`O(h^5)`); the tests
+in ``tests/test_simulate.py`` hold both to 1e-8.
 """
 
 from __future__ import annotations
@@ -99,7 +101,7 @@ def rk4_simulator(
 
 
 def cvodes_simulator(
-    loop: ClosedLoop, *, dt: float, n_steps: int, rtol: float = 1e-10, atol: float = 1e-12
+    loop: ClosedLoop, *, dt: float, n_steps: int, rtol: float = 1e-12, atol: float = 1e-14
 ) -> ca.Function:
     """CVODES over ``n_steps`` steps of ``dt`` (restarted each step); same interface as RK4."""
     _check(dt, n_steps)

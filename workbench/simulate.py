@@ -3,7 +3,7 @@
 Public interface
 ----------------
 ``rk4_simulator(loop, *, dt, n_steps, jit=False) -> casadi.Function`` and
-``cvodes_simulator(loop, *, dt, n_steps, rtol=1e-10, atol=1e-12) -> casadi.Function``
+``cvodes_simulator(loop, *, dt, n_steps, rtol=1e-12, atol=1e-14) -> casadi.Function``
 (from :mod:`workbench.integrators`): ``sim(x0, d, r, on) -> (x, y, u, tip)``, ``d, r, on`` of
 shape ``1 x n_steps`` held over each step, ``x`` the ``nx x n_steps`` states after each step.
 

@@ -1,0 +1,282 @@
+"""Simulators against scipy solve_ivp on independently written equations; batches; divergence."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from workbench import jit as jitmod
+from workbench.cli import main
+from workbench.control.loop import build_closed_loop
+from workbench.errors import DivergenceError, ParameterError
+from workbench.plant import modal_plant
+from workbench.results import Result
+from workbench.simulate import (
+    command,
+    cvodes_simulator,
+    find_divergence,
+    rk4_simulator,
+    simulate_batch,
+    simulate_scenario,
+)
+from workbench.study import load_study, with_overrides
+
+STUDY = load_study()
+PLANT = modal_plant(
+    name="design",
+    omegas=np.array([9.0]),
+    zetas=np.array([0.01]),
+    b_modal=np.array([1.5]),
+    c_modal=np.array([0.8]),
+    c_tip_modal=np.array([1.0]),
+    output_label="y",
+)
+DT, N, HOLD = 1e-3, 3000, 100  # 3 s; inputs change every 0.1 s (HOLD steps)
+
+
+def paper_rhs(
+    t: float, x: np.ndarray, d: float, r: float, on: float, eta: float, tau: float | None
+):
+    """Eqs 11, 13, 32-36 typed from the paper (n = 2, one mode), independent of workbench."""
+    A, B, C = PLANT.A, PLANT.B_u.ravel(), PLANT.C.ravel()
+    xp, w1, w2, phi, th, ym, ymd = x[:2], x[2], x[3], x[4:8], x[8:12], x[12], x[13]
+    G = np.array([18.0, 10.0, 10.0, 10.0])
+    yp = C @ xp
+    e1 = yp - ym
+    w = np.array([w1, w2, yp, r])
+    up = th @ w - phi @ (G * phi) * e1  # sgn(rho*) = +1 for this plant
+    e1d = C @ (A @ xp) - ymd if tau is None else (e1 - x[14]) / tau
+    us = -eta * np.tanh(0.5 * (e1d + 4.0 * e1))
+    u = on * (up + us)
+    dx = np.concatenate(
+        [
+            A @ xp + B * (u + d),
+            [-2 * w1 + on * up, -2 * w2 + yp],
+            -phi + w,
+            -on * G * e1 * phi,
+            [ymd, -101 * ym - ymd + r],
+            [] if tau is None else [(e1 - x[14]) / tau],
+        ]
+    )
+    return dx
+
+
+def _inputs() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(5)
+    d = np.repeat(rng.normal(size=N // HOLD) * 2.0, HOLD)
+    r = np.repeat(0.5 * np.sin(np.arange(N // HOLD)), HOLD)
+    on = (np.arange(N) >= 500).astype(float)
+    return d, r, on
+
+
+def _reference(x0: np.ndarray, eta: float, tau: float | None) -> np.ndarray:
+    d, r, on = _inputs()
+    states, x = [], x0.copy()
+    for k in range(0, N, HOLD):  # one solve_ivp per constant-input segment
+        sol = solve_ivp(
+            paper_rhs,
+            (k * DT, (k + HOLD) * DT),
+            x,
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-14,
+            t_eval=(k + 1 + np.arange(HOLD)) * DT,
+            args=(d[k], r[k], on[k], eta, tau),
+        )
+        states.append(sol.y)
+        x = sol.y[:, -1]
+    return np.hstack(states)
+
+
+@pytest.mark.parametrize("derivative", ["ideal", "filtered"])
+def test_rk4_and_cvodes_match_solve_ivp_on_the_papers_equations(derivative: str) -> None:
+    study = with_overrides(STUDY, {"smc.derivative": derivative})
+    loop = build_closed_loop(study, controller="mrac_smc", plant=PLANT, eta=2.0)
+    x0 = loop.x0 + np.r_[1e-2, -0.05, np.zeros(loop.n_states - 2)]
+    tau = None if derivative == "ideal" else study.smc.derivative_tau
+    ref = _reference(x0, 2.0, tau)
+    d, r, on = _inputs()
+    rk4 = np.array(rk4_simulator(loop, dt=DT, n_steps=N)(x0, d[None], r[None], on[None])[0])
+    cv = np.array(cvodes_simulator(loop, dt=DT, n_steps=N)(x0, d[None], r[None], on[None])[0])
+    scale = np.max(np.abs(ref), axis=1, keepdims=True) + 1e-300
+    # RK4 at h = 1 ms (local error O(h^5)) lands 1e-9 of each state's range from DOP853 with
+    # the ideal derivative, 2.4e-8 with the 10 ms filter (|lambda h| = 0.1); CVODES at rtol
+    # 1e-12 about 1e-9 in both: allow 1e-8 (RK4 filtered: 1e-7)
+    rk4_tol = 1e-8 if derivative == "ideal" else 1e-7
+    assert np.max(np.abs(rk4 - ref) / scale) < rk4_tol
+    assert np.max(np.abs(cv - ref) / scale) < 1e-8
+
+
+def test_batch_equals_a_loop_of_single_runs() -> None:
+    loop = build_closed_loop(STUDY, controller="mrac_smc", plant=PLANT, eta=2.0)
+    rng = np.random.default_rng(0)
+    n = 500
+    ds = rng.normal(size=(5, n))
+    x0 = np.tile(loop.x0, (5, 1))
+    x0[:, loop.theta_slice()] += rng.normal(size=(5, 4)) * 0.1  # parameter sets via theta(0)
+    batch = simulate_batch(loop, dt=DT, d=ds, r=0.0, on=1.0, x0=x0, chunk=2)
+    sim = rk4_simulator(loop, dt=DT, n_steps=n)
+    for i in range(5):
+        xs, y, u, tip = (np.array(v) for v in sim(x0[i], ds[i][None], 0.0, 1.0))
+        assert np.allclose(batch.tip[i], tip.ravel(), rtol=1e-13, atol=0)
+        assert np.allclose(batch.u[i], u.ravel(), rtol=1e-13, atol=1e-300)
+        assert np.allclose(batch.x_final[i], xs[:, -1], rtol=1e-13, atol=0)
+    assert batch.finite.all()
+    with pytest.raises(ParameterError, match="x0 must have shape"):
+        simulate_batch(loop, dt=DT, d=ds, x0=x0[:2])
+
+
+def test_divergence_is_flagged_with_time_and_state() -> None:
+    zeta = -0.05  # an unstable plant: envelope exp(0.05 * 9 t)
+    unstable = modal_plant(
+        name="design",
+        omegas=np.array([9.0]),
+        zetas=np.array([zeta]),
+        b_modal=np.array([1.0]),
+        c_modal=np.array([1.0]),
+        c_tip_modal=np.array([1.0]),
+        output_label="y",
+    )
+    study = with_overrides(STUDY, {"simulation.divergence_threshold": 1e3})
+    tr = simulate_scenario(study, "fig2", "open_loop", plant=unstable, jit=False)
+    dv = tr.divergence
+    assert dv is not None and dv["state"] in ("eta_1", "eta_1_dot")
+    assert abs(dv["value"]) > 1e3
+    k = int(np.flatnonzero(tr.t == dv["time_s"])[0])
+    assert np.all(np.abs(tr.x[:k]) <= 1e3)  # it is the first crossing
+    # the envelope of eta_1_dot reaches 1e3 when A w exp(0.45 t) ~ 1e3: within a few periods
+    t_env = np.log(1e3) / (-zeta * 9.0)
+    assert t_env - 5.0 < dv["time_s"] < t_env + 10.0
+    with pytest.raises(DivergenceError, match=r"diverged at t = .* \(state eta_1"):
+        tr.raise_if_diverged()
+    x = np.array([[0.0, 1.0], [np.nan, 0.0]])
+    assert find_divergence(x, np.array([0.0, 0.1]), ("a", "b"), 10.0) == {
+        "time_s": 0.1,
+        "state": "a",
+        "value": pytest.approx(np.nan, nan_ok=True),
+    }
+
+
+def test_jit_matches_the_virtual_machine_and_caches_outside_the_cwd(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    cache, cwd = tmp_path / "cache", tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.setenv("WORKBENCH_CACHE", str(cache))
+    monkeypatch.chdir(cwd)
+    loop = build_closed_loop(STUDY, controller="mrac_smc", plant=PLANT, eta=2.0)
+    d = np.sin(np.arange(300) * 0.01)[None]
+    vm = np.array(rk4_simulator(loop, dt=DT, n_steps=300)(loop.x0, d, 0.0, 1.0)[3])
+    fast = rk4_simulator(loop, dt=DT, n_steps=300, jit=True)
+    if jitmod.compiler() is not None:
+        assert jitmod.last_status() == "compiled"
+        assert len(list((cache / "jit").glob("*.so"))) == 1
+        rk4_simulator(loop, dt=DT, n_steps=300, jit=True)
+        assert jitmod.last_status() == "cached"
+    assert np.allclose(np.array(fast(loop.x0, d, 0.0, 1.0)[3]), vm, rtol=1e-12, atol=1e-300)
+    assert os.listdir(cwd) == []
+    # gradients through the compiled function equal the virtual machine's
+    ds = ca.MX.sym("d", 1, 300)
+    for f in (fast, rk4_simulator(loop, dt=DT, n_steps=300)):
+        g = ca.Function("g", [ds], [ca.gradient(ca.sumsqr(f(loop.x0, ds, 0.0, 1.0)[3]), ds)])
+        grad = np.array(g(d))
+        if f is fast:
+            fast_grad = grad
+    assert np.allclose(fast_grad, grad, rtol=1e-10, atol=1e-300)
+    # no compiler: a clean fallback with the same answer
+    monkeypatch.setattr(jitmod, "compiler", lambda: None)
+    slow = rk4_simulator(loop, dt=DT, n_steps=300, jit=True)
+    assert jitmod.last_status().startswith("fallback")
+    assert np.allclose(np.array(slow(loop.x0, d, 0.0, 1.0)[3]), vm, rtol=0, atol=0)
+
+
+def test_gradient_through_rk4_matches_finite_differences() -> None:
+    loop = build_closed_loop(STUDY, controller="mrac_smc", plant=PLANT, eta=2.0)
+    n = 200
+    sim = rk4_simulator(loop, dt=DT, n_steps=n)
+    ds = ca.MX.sym("d", 1, n)
+    cost = ca.sumsqr(sim(loop.x0, ds, 0.0, 1.0)[3])
+    f = ca.Function("f", [ds], [cost, ca.gradient(cost, ds)])
+    d0 = np.cos(np.arange(n) * 0.05)[None]
+    _, grad = (np.array(v) for v in f(d0))
+    for k in (0, 57, 150):
+        h = 1e-6
+        e = np.zeros_like(d0)
+        e[0, k] = h
+        fd = (float(f(d0 + e)[0]) - float(f(d0 - e)[0])) / (2 * h)
+        assert grad.ravel()[k] == pytest.approx(fd, rel=1e-5)
+
+
+def test_bad_simulation_input_is_a_parameter_error() -> None:
+    loop = build_closed_loop(STUDY, controller="mrac", plant=PLANT)
+    with pytest.raises(ParameterError, match="dt must be a finite number > 0"):
+        rk4_simulator(loop, dt=-1e-3, n_steps=10)
+    with pytest.raises(ParameterError, match="n_steps must be an integer >= 1"):
+        rk4_simulator(loop, dt=1e-3, n_steps=0)
+    with pytest.raises(ParameterError, match="scenario must be one of"):
+        simulate_scenario(STUDY, "fig7", "mrac", plant=PLANT)
+    with pytest.raises(ParameterError, match="controller must be one of"):
+        simulate_scenario(STUDY, "fig2", "lqr", plant=PLANT)
+    with pytest.raises(ParameterError, match="method must be one of"):
+        simulate_scenario(STUDY, "fig2", "mrac", plant=PLANT, method="euler")
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "message"),
+    [
+        ("scenarios.fig2.duration", -1.0, "scenarios.fig2.duration must be a number > 0"),
+        ("simulation.dt", 0.0, "simulation.dt must be a number > 0"),
+        ("simulation.output_dt", 1.5e-3, "simulation.output_dt must be a multiple"),
+        ("scenarios.fig3.noise.sample_time", 0.007, "noise.sample_time must divide"),
+        ("scenarios.fig2.duration", 40.0005, "duration must be a multiple"),
+        ("mrac.reference_den", [1.0, -1.0, 101.0], "mrac.reference_den must be Hurwitz"),
+        ("mrac.reference_den", [2.0, 1.0, 101.0], "mrac.reference_den must be monic"),
+        ("mrac.lambda_den", [1.0, -2.0], "mrac.lambda_den must be Hurwitz"),
+        ("mrac.theta0", [-4.0, 2.0, -5.0], "mrac.theta0 must have 2n = 4 entries"),
+        ("mrac.gamma", [18.0, 10.0, 10.0], "mrac.gamma must have 2n = 4 positive entries"),
+        ("smc.eta", -1.0, "smc.eta must be a number >= 0"),
+    ],
+)
+def test_bad_study_values_are_rejected(path: str, value: object, message: str) -> None:
+    with pytest.raises(ParameterError, match=message.replace("(", r"\(")):
+        with_overrides(STUDY, {path: value})
+
+
+def test_cli_errors_exit_with_status_2(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["simulate", "--scenario", "fig9", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "scenario must be one of" in err and len(err.strip().splitlines()) == 1
+
+
+def test_simulate_command_saves_result_and_figure(tmp_path: Path) -> None:
+    study = with_overrides(
+        STUDY,
+        {"simulation.jit": False, "scenarios.fig3.duration": 6.0, "scenarios.fig3.control_on": 1.0},
+    )
+    result = command(study=study, scenario="fig3", out=tmp_path / "r")
+    data = result.data
+    assert set(data["controllers"]) == {"open_loop", "fixed", "mrac", "mrac_smc", "ideal"}
+    for m in data["controllers"].values():
+        assert {"rms", "peak", "rms_after_on", "control_rms"} <= set(m)
+    assert data["controllers"]["open_loop"]["control_rms"] == 0.0
+    ctrl = data["setup"]["controller"]
+    assert ctrl["control_on_s"] == 1.0 and ctrl["smc"]["eta"] == 2.0
+    assert {"A", "B_u", "B_d", "C", "D"} <= set(data["setup"]["plant"])
+    assert set(data["verdict"]) == {"design", "truth"}
+    assert data["verdict"]["design"]["verdict"] in ("holds", "fails", "inconclusive")
+    back = Result.load(tmp_path / "r")
+    for key in ("t", "d", "r", "y_mrac", "u_mrac_smc", "theta_mrac", "truth_tip_fixed"):
+        assert key in back.arrays
+    tip = back.arrays["tip_open_loop"]
+    m = data["controllers"]["open_loop"]
+    assert m["rms"] == pytest.approx(float(np.sqrt(np.mean(tip**2))), rel=1e-12)
+    assert m["peak"] == pytest.approx(float(np.max(np.abs(tip))), rel=1e-12)
+    assert (tmp_path / "r" / "figures" / "fig3.png").stat().st_size > 1000
+    assert (tmp_path / "r" / "figures" / "fig3.svg").read_text().startswith("<?xml")
+    json.dumps(result.document(), allow_nan=False)
