@@ -18,7 +18,7 @@ derivative :math:`\\partial\\lambda_i/\\partial p = \\phi_i^T (\\partial K/\\par
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import casadi as ca
@@ -31,7 +31,6 @@ from workbench.beam.fem import (
     PARAMETERS,
     BeamModel,
     FemMatrices,
-    dense_matrices,
     shape,
     sparse_matrices,
     symbolic_fem,
@@ -95,10 +94,15 @@ def eigen(M: Any, K: Any, modes: int, *, method: str = "auto") -> tuple[np.ndarr
 
 
 def matrices(model: BeamModel, *, method: str = "auto") -> FemMatrices:
-    """FEM matrices: dense from the symbolic model for small meshes, sparse for large ones."""
+    """FEM matrices, assembled by the mapped element Function; dense arrays for small meshes.
+
+    (:func:`~workbench.beam.fem.dense_matrices`, the symbolic model evaluated, gives the same
+    numbers; it is what AD differentiates, but building it costs more for a large mesh.)
+    """
+    fem = sparse_matrices(model)
     if method == "sparse" or (method == "auto" and model.n_dof > DENSE_LIMIT):
-        return sparse_matrices(model)
-    return dense_matrices(model)
+        return fem
+    return replace(fem, M=fem.M.toarray(), K=fem.K.toarray())
 
 
 def modal_analysis(model: BeamModel, modes: int = 3, *, method: str = "auto") -> Modes:
