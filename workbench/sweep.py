@@ -1,0 +1,416 @@
+"""Parameter sweeps and Monte Carlo runs over a study, on local processes or a Dask cluster.
+
+``workbench sweep [STUDY] --param PATH --values V1,V2,... --scenario S`` runs scenario ``S`` at
+every point of the grid spanned by the ``--param``/``--values`` pairs (the first parameter
+varies slowest, values in the order given) and reports, per point, the parameter values and
+the scenario's metrics per controller (``rms, peak, rms_after_on, control_rms``, ...) as
+computed by :func:`workbench.scenario_run.run_scenario` on the scenario's own plant. With
+``--worstcase`` each point also runs the worst-case search (:mod:`workbench.worstcase.search`).
+``--seeds N`` turns each point into a Monte Carlo run over the scenario's noise seeds
+``0 .. N-1`` and reports the mean, standard deviation and the 5/50/95 % quantiles of every
+metric (per-seed samples in the result's arrays).
+
+Every point is validated (path, type, range) in the calling process before any work starts, so
+bad input fails at once with a one-line :class:`~workbench.errors.ParameterError`. The points
+then run through :func:`workbench.executors.run_tasks`; their order in the result is the grid
+order, whatever executor ran them. An interrupted sweep returns the points that completed and
+says ``complete: false``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import Any
+
+import numpy as np
+
+from workbench.errors import ParameterError, WorkbenchError, describe
+from workbench.executors import run_tasks
+from workbench.results import Result
+from workbench.study import Study, Sweep, _did_you_mean, numeric_paths, with_overrides
+
+QUANTILES = (0.05, 0.5, 0.95)
+
+
+# ---------------------------------------------------------------- the grid
+
+
+def _lookup(study: Study, path: str) -> Any:
+    node: Any = study.model_dump(mode="python")
+    for key in path.split("."):
+        if not isinstance(node, dict) or key not in node:
+            with_overrides(study, {path: 0.0})  # raises the did-you-mean error
+            raise ParameterError(f"param must be a field path of the study, got {path!r}")
+        node = node[key]
+    return node
+
+
+def coerce_value(study: Study, path: str, value: Any) -> float | int:
+    """*value* converted to the type of the numeric study field at *path*.
+
+    Parameters
+    ----------
+    study : Study
+        The study whose field is swept.
+    path : str
+        Dotted field path, e.g. ``"smc.eta"`` or ``"scenarios.fig4.eta"``.
+    value : Any
+        A number; integral floats are accepted for integer fields (``beam.elements = 8.0``).
+
+    Returns
+    -------
+    float or int
+
+    Raises
+    ------
+    ParameterError
+        Unknown path (with a did-you-mean), a non-numeric field, or a value of the wrong type.
+    """
+    current = _lookup(study, path)
+    if isinstance(current, bool) or not (current is None or isinstance(current, int | float)):
+        kind = "a whole section" if isinstance(current, dict) else f"a {type(current).__name__}"
+        raise ParameterError(
+            f"param must name a numeric field of the study, got {path!r} ({kind})"
+            + _did_you_mean(path, numeric_paths(study))
+        )
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ParameterError(f"values of {path} must be numbers, got {describe(value)}")
+    if not math.isfinite(float(value)):
+        raise ParameterError(f"values of {path} must be finite numbers, got {value!r}")
+    if isinstance(current, int):
+        if float(value) != int(value):
+            raise ParameterError(f"values of {path} must be integers, got {value!r}")
+        return int(value)
+    return float(value)
+
+
+def grid(study: Study, param: list[str], values: list[list[float]]) -> list[dict[str, Any]]:
+    """Every grid point as an overrides dict, in grid order, each one validated.
+
+    Parameters
+    ----------
+    study : Study
+        The base study.
+    param : list of str
+        Dotted field paths, one per axis.
+    values : list of list of float
+        The values of each axis, paired with *param* by position.
+
+    Returns
+    -------
+    list of dict
+        ``{path: value}`` per point; the first axis varies slowest.
+
+    Raises
+    ------
+    ParameterError
+        Mismatched counts, repeated or unknown paths, wrong types, or out-of-range values.
+    """
+    if len(param) != len(values):
+        raise ParameterError(
+            f"each --param must be followed by one --values, got {len(param)} --param and "
+            f"{len(values)} --values"
+        )
+    if len(set(param)) != len(param):
+        raise ParameterError(f"--param must not repeat a path, got {param}")
+    axes: list[list[Any]] = []
+    for path, vals in zip(param, values, strict=True):
+        if len(vals) == 0:
+            raise ParameterError(f"--values for {path} must list at least one number, got none")
+        axes.append([coerce_value(study, path, v) for v in vals])
+    points = [dict(zip(param, combo, strict=True)) for combo in itertools.product(*axes)]
+    for point in points:
+        with_overrides(study, point)  # range and cross-field checks, before any work
+    return points
+
+
+def _seed_path(study: Study, scenario: str) -> str:
+    if study.scenario(scenario).noise is None:
+        raise ParameterError(
+            f"--seeds needs a scenario with noise, got {scenario!r} (it has no noise table); "
+            "scenarios with noise: "
+            + ", ".join(sorted(n for n, s in study.scenarios.items() if s.noise is not None))
+        )
+    return f"scenarios.{scenario}.noise.seed"
+
+
+# ---------------------------------------------------------------- one point (in a worker)
+
+
+def evaluate_point(task: dict[str, Any]) -> dict[str, Any]:
+    """Run one task: the scenario (and optionally a worst-case search) at one study variant.
+
+    Parameters
+    ----------
+    task : dict
+        ``study`` (a :class:`Study`), ``overrides`` (dotted path -> value), ``scenario`` and
+        ``worstcase`` (bool).
+
+    Returns
+    -------
+    dict
+        ``{"metrics": {...}}``, plus ``"worstcase"`` when asked; ``{"error": message}`` when the
+        point's own input or numerics failed (a workbench error), which is an outcome.
+    """
+    try:
+        study = with_overrides(task["study"], task["overrides"])
+        out: dict[str, Any] = {"metrics": scenario_metrics(study, task["scenario"])}
+        if task["worstcase"]:
+            out["worstcase"] = worstcase_metrics(study)
+        return out
+    except WorkbenchError as exc:
+        return {"error": str(exc)}
+
+
+def scenario_metrics(study: Study, scenario: str) -> dict[str, Any]:
+    """Metrics per controller on the scenario's own plant (:func:`run_scenario`'s ``controllers``).
+
+    Every controller of :data:`workbench.control.loop.CONTROLLERS` is simulated by
+    :func:`workbench.scenario_run.run_scenario`; each entry holds the numeric metrics of
+    :data:`workbench.scenario_run.METRICS` and ``diverged``.
+    """
+    from workbench.scenario_run import METRICS as NUMERIC
+    from workbench.scenario_run import run_scenario
+
+    plant = study.scenario(scenario).plant
+    controllers = run_scenario(study, scenario, plants=(plant,)).data["controllers"]
+    return {
+        name: {**{m: float(values[m]) for m in NUMERIC}, "diverged": bool(values["diverged"])}
+        for name, values in controllers.items()
+    }
+
+
+def worstcase_metrics(study: Study) -> dict[str, Any]:
+    """The worst-case search's headline numbers for the study's default search."""
+    from workbench.worstcase.search import command as worstcase
+
+    data = worstcase(study=study, controller="mrac_smc", objective="peak").data
+    keys = ("controller", "objective", "dbar", "found", "bound", "method", "simulations")
+    return {k: data.get(k) for k in keys}
+
+
+# ---------------------------------------------------------------- aggregation
+
+
+def _stats(samples: list[float]) -> dict[str, float | int]:
+    """Mean, std (ddof 1), 5/50/95 % quantiles over the finite samples; ``diverged`` counts inf."""
+    arr = np.asarray(samples, float)
+    finite = arr[np.isfinite(arr)]
+    out: dict[str, float | int] = {"n": int(finite.size), "diverged": int(arr.size - finite.size)}
+    if finite.size == 0:
+        return {
+            **out,
+            "mean": math.inf,
+            "std": 0.0,
+            "q05": math.inf,
+            "q50": math.inf,
+            "q95": math.inf,
+        }
+    q = np.quantile(finite, QUANTILES)
+    return {
+        **out,
+        "mean": float(finite.mean()),
+        "std": float(finite.std(ddof=1)) if finite.size > 1 else 0.0,
+        "q05": float(q[0]),
+        "q50": float(q[1]),
+        "q95": float(q[2]),
+    }
+
+
+def _aggregate(outcomes: list[dict[str, Any] | None]) -> dict[str, Any]:
+    """Monte Carlo statistics of the numeric metrics over the seeds that completed."""
+    good = [o["metrics"] for o in outcomes if o is not None and "metrics" in o]
+    if not good:
+        return {}
+    return {
+        name: {m: _stats([g[name][m] for g in good]) for m in good[0][name] if m != "diverged"}
+        for name in good[0]
+    }
+
+
+# ---------------------------------------------------------------- the command
+
+
+def command(
+    *,
+    study: Study,
+    param: list[str],
+    values: list[list[float]],
+    scenario: str,
+    executor: str = "local",
+    scheduler: str | None = None,
+    seeds: int | None = None,
+    worstcase: bool = False,
+    workers: int | None = None,
+    quiet: bool = False,
+) -> Result:
+    """Run *scenario* over the grid of *param* x *values* (and noise seeds when *seeds*).
+
+    Parameters
+    ----------
+    study : Study
+        The base study.
+    param, values : list
+        Paired dotted paths and their values (see :func:`grid`); may be empty with *seeds*,
+        which gives a plain Monte Carlo run of the study as it is.
+    scenario : str
+        Scenario name.
+    executor : {"local", "dask"}
+        See :func:`workbench.executors.run_tasks`.
+    scheduler : str, optional
+        Dask scheduler address.
+    seeds : int, optional
+        Monte Carlo over noise seeds ``0 .. seeds-1`` at every point.
+    worstcase : bool
+        Also run the worst-case search at every point.
+    workers : int, optional
+        Worker processes (default 2).
+    quiet : bool
+        No progress lines on stderr.
+
+    Returns
+    -------
+    Result
+        ``kind="sweep"``; ``data["points"]`` in grid order, each with ``index``, ``params``,
+        ``status`` (``done``, ``error`` or ``missing``) and ``metrics``; ``complete``.
+    """
+    study.scenario(scenario)
+    if seeds is not None and (isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1):
+        raise ParameterError(f"--seeds must be an integer >= 1, got {seeds!r}")
+    if not param and seeds is None:
+        raise ParameterError("--param must be given at least once (or --seeds for Monte Carlo)")
+    points = grid(study, list(param), [list(v) for v in values])
+    seed_list: list[int | None] = [None]
+    if seeds is not None:
+        path = _seed_path(study, scenario)
+        seed_list = list(range(seeds))
+    tasks = []
+    for point in points:
+        for seed in seed_list:
+            overrides = dict(point) if seed is None else {**point, path: seed}
+            tasks.append(
+                {
+                    "study": study,
+                    "overrides": overrides,
+                    "scenario": scenario,
+                    "worstcase": worstcase,
+                }
+            )
+    batch = run_tasks(
+        evaluate_point,
+        tasks,
+        executor=executor,
+        scheduler=scheduler,
+        workers=workers,
+        label="sweep",
+        quiet=quiet,
+    )
+    per = len(seed_list)
+    entries = []
+    for i, point in enumerate(points):
+        outcomes = list(batch.results[i * per : (i + 1) * per])
+        finished = [o for o in outcomes if o is not None]
+        entry: dict[str, Any] = {"index": i, "params": point}
+        if seeds is None:
+            outcome = outcomes[0]
+            entry["status"] = (
+                "missing" if outcome is None else "error" if "error" in outcome else "done"
+            )
+            entry["metrics"] = None if outcome is None else outcome.get("metrics")
+            if outcome is not None and "error" in outcome:
+                entry["error"] = outcome["error"]
+            if worstcase:
+                entry["worstcase"] = None if outcome is None else outcome.get("worstcase")
+        else:
+            errors = [o["error"] for o in finished if "error" in o]
+            entry["status"] = "done" if len(finished) == per else "missing"
+            entry["seeds_done"] = len(finished) - len(errors)
+            entry["seed_errors"] = errors
+            entry["metrics"] = _aggregate(outcomes) or None
+        entries.append(entry)
+    arrays = _seed_arrays(batch.results, len(points), per) if seeds is not None else {}
+    data = {
+        "scenario": scenario,
+        "params": list(param),
+        "values": [[p[k] for p in points] for k in param] if points else [],
+        "seeds": seeds,
+        "worstcase": worstcase,
+        "executor": batch.executor,
+        "workers": batch.workers,
+        "complete": batch.complete,
+        "interrupted": batch.interrupted,
+        "tasks_done": int(sum(batch.done)),
+        "tasks_total": len(tasks),
+        "points": entries,
+    }
+    return Result.create("sweep", data, study_name=study.name, study_hash=study.hash, arrays=arrays)
+
+
+def _seed_arrays(results: tuple[Any, ...], n_points: int, per: int) -> dict[str, np.ndarray]:
+    """Per-seed samples ``<controller>.<metric>`` of shape (points, seeds), NaN where missing."""
+    names: dict[str, None] = {}
+    for r in results:
+        if r is not None and "metrics" in r:
+            for c, ms in r["metrics"].items():
+                for m in ms:
+                    if m != "diverged":
+                        names[f"{c}.{m}"] = None
+    out = {k: np.full((n_points, per), np.nan) for k in names}
+    for j, r in enumerate(results):
+        if r is not None and "metrics" in r:
+            for c, ms in r["metrics"].items():
+                for m, v in ms.items():
+                    if m != "diverged":
+                        out[f"{c}.{m}"][j // per, j % per] = v
+    return out
+
+
+def study_sweep(study: Study, sweep: Sweep, **options: Any) -> Result:
+    """Run one of the study's own ``[[sweeps]]`` entries (used by the report)."""
+    return command(
+        study=study,
+        param=[sweep.param],
+        values=[list(sweep.values)],
+        scenario=sweep.scenario,
+        **options,
+    )
+
+
+def table(result: Result, *, metric: str = "rms_after_on") -> tuple[list[str], list[list[Any]]]:
+    """Header and rows (one per point) of *metric* per controller, for reports and text output."""
+    data = result.data
+    points = data["points"]
+    controllers: list[str] = []
+    for p in points:
+        for c in p.get("metrics") or {}:
+            if c not in controllers:
+                controllers.append(c)
+    header = list(data["params"]) + [f"{c}.{metric}" for c in controllers] + ["status"]
+    rows = []
+    for p in points:
+        metrics = p.get("metrics") or {}
+        cells: list[Any] = [p["params"][k] for k in data["params"]]
+        for c in controllers:
+            value = metrics.get(c, {}).get(metric)
+            cells.append(value["mean"] if isinstance(value, dict) else value)
+        rows.append(cells + [p["status"]])
+    return header, rows
+
+
+def format_text(result: Result) -> str:
+    """Plain-text table of the sweep (``rms_after_on`` per controller)."""
+    header, rows = table(result)
+    data = result.data
+    lines = [
+        f"sweep of {data['scenario']} over {', '.join(data['params']) or 'noise seeds'}"
+        + (f" ({data['seeds']} seeds, means)" if data["seeds"] else "")
+        + ("" if data["complete"] else f"  INCOMPLETE: {data['tasks_done']}/{data['tasks_total']}")
+    ]
+    width = max(12, *(len(h) for h in header))
+    lines.append("  ".join(h.rjust(width) for h in header))
+    for row in rows:
+        lines.append(
+            "  ".join((f"{c:.6g}" if isinstance(c, float) else str(c)).rjust(width) for c in row)
+        )
+    return "\n".join(lines)
