@@ -1,0 +1,51 @@
+"""Beyond the paper: the region where W_m(s)(s + p0) is SPR, and the design's place in it."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from workbench.verify.context import ProofContext, claim
+from workbench.verify.regions import design_point, spr_region
+
+ID = "spr-design-margin"
+EQUATION = "24-26 (sweep)"
+STATEMENT = (
+    "The design (p0, zeta_m, omega_m) lies strictly inside the region where W_m(s)(s + p0) is "
+    "SPR, which is exactly 0 < p0 < 2 zeta_m omega_m."
+)
+
+P0 = np.linspace(0.1, 3.0, 12)
+ZETA = np.linspace(0.01, 0.3, 8)
+OMEGA = np.linspace(2.0, 30.0, 6)
+
+
+def check(ctx: ProofContext) -> dict[str, Any]:
+    region = spr_region(p0=P0, zeta_m=ZETA, omega_m=OMEGA, k_m=ctx.em.k_m)
+    point = design_point(ctx.study.mrac)
+    inside = point["margin"] > 0
+    formula_ok = region["mismatches"] == 0
+    verdict = "holds" if inside and formula_ok else "fails"
+    if not formula_ok:
+        verdict = "inconclusive"
+    return claim(
+        ID,
+        EQUATION,
+        STATEMENT,
+        verdict=verdict,
+        margin=point["relative_margin"],
+        method=(
+            "exact SPR test at every point of a (p0, zeta_m, omega_m) grid, compared with the "
+            "analytic boundary p0 = 2 zeta_m omega_m; margin = (2 zeta_m omega_m - p0) / "
+            "(2 zeta_m omega_m) at the design (0: on the boundary)"
+        ),
+        evidence={
+            "design": point,
+            "grid_points": int(region["spr"].size),
+            "grid_spr_fraction": float(np.mean(region["spr"])),
+            "mismatches_with_formula": region["mismatches"],
+            "p0_max_for_design_reference": 2 * point["zeta_m"] * point["omega_m"],
+            "figure": "workbench.figures.spr_region",
+        },
+    )

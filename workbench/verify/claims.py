@@ -1,0 +1,96 @@
+"""``workbench prove``: every claim of :mod:`proofs` on one study, as a Result.
+
+Each claim is a module of the :mod:`proofs` package (listed in :data:`CLAIMS`) with ``ID``,
+``EQUATION``, ``STATEMENT`` and ``check(ctx)``; they share one
+:class:`~workbench.verify.context.ProofContext`, so LMIs and simulations run once.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from typing import Any
+
+from workbench.results import Result
+from workbench.study import Study
+from workbench.verify.context import ProofContext
+
+CLAIMS: tuple[str, ...] = (
+    "proofs.matching",
+    "proofs.matching_as_printed",
+    "proofs.a_c_hurwitz",
+    "proofs.error_model",
+    "proofs.control_law",
+    "proofs.kyp_as_printed",
+    "proofs.kyp_rel_deg_2",
+    "proofs.kyp_rel_deg_2_nonstrict",
+    "proofs.spr",
+    "proofs.lyapunov_decrease",
+    "proofs.eq27",
+    "proofs.sign_rho",
+    "proofs.smc_gain",
+    "proofs.spr_region",
+    "proofs.common_p",
+)
+
+
+def prove(study: Study, *, only: tuple[str, ...] | None = None) -> list[dict[str, Any]]:
+    """Run the claims (all, or the modules named in ``only``) and return their records.
+
+    Parameters
+    ----------
+    study : Study
+        The study whose design plant and MRAC design are checked.
+    only : tuple of str, optional
+        Module names from :data:`CLAIMS` to run.
+
+    Returns
+    -------
+    list of dict
+        ``{id, equation, statement, verdict, margin, method, evidence, wall_s}`` per claim.
+    """
+    ctx = ProofContext(study)
+    out = []
+    for name in only or CLAIMS:
+        t0 = time.perf_counter()
+        record = importlib.import_module(name).check(ctx)
+        record["wall_s"] = time.perf_counter() - t0
+        out.append(record)
+    return out
+
+
+def command(*, study: Study) -> Result:
+    """Run every claim; the Result's data is ``{"claims": [...], "summary": {...}, ...}``."""
+    t0 = time.perf_counter()
+    claims = prove(study)
+    summary = {v: sum(1 for c in claims if c["verdict"] == v) for v in ("holds", "fails")}
+    summary["inconclusive"] = sum(1 for c in claims if c["verdict"] == "inconclusive")
+    return Result.create(
+        "prove",
+        {
+            "claims": claims,
+            "summary": summary,
+            "wall_s": time.perf_counter() - t0,
+            "tolerances": {"transfer_functions": 1e-8, "trajectories": 1e-8, "lmi_recheck": 1e-7},
+        },
+        study_name=study.name,
+        study_hash=study.hash,
+    )
+
+
+def format_text(result: Result) -> str:
+    """A readable table: id, equation, verdict, margin, then the statement."""
+    rows = result.data["claims"]
+    lines = [f"{'claim':32s} {'eq.':26s} {'verdict':13s} {'margin':>11s}"]
+    lines.append("-" * len(lines[0]))
+    for c in rows:
+        m = c["margin"]
+        margin = f"{m:.4g}" if isinstance(m, int | float) else "-"
+        lines.append(f"{c['id']:32s} {c['equation']:26s} {c['verdict']:13s} {margin:>11s}")
+    s = result.data["summary"]
+    lines.append("-" * len(lines[0]))
+    lines.append(
+        f"{s['holds']} hold, {s['fails']} fail, {s['inconclusive']} inconclusive "
+        f"in {result.data['wall_s']:.2f} s (details: --json)"
+    )
+    return "\n".join(lines)

@@ -1,0 +1,319 @@
+r"""KYP conditions as cvxpy margin problems, solved twice and re-checked without the solver.
+
+Strict variant (the KYP/Meyer lemma behind eq 26 with :math:`Q > 0`)::
+
+    maximise t  s.t.  t I <= P <= kappa I,  P A + A^T P <= -t I,  P B = C,  t <= 1
+
+Non-strict variant (:math:`Q \ge 0`): the same with :math:`P A + A^T P \le 0`. Both are posed on
+a balanced, unit-scaled copy of the triple (:func:`~workbench.verify.realisation.balanced`), so
+the margin ``t`` is dimensionless; ``kappa`` only bounds :math:`P` to keep the problem bounded.
+
+Verdicts: ``holds`` only if the solver's :math:`P`, corrected to satisfy :math:`P B = C` to
+rounding, passes numpy eigenvalue checks against ``tol`` in the scaled coordinates (a congruence
+of the original ones, so definiteness is the same; the original-coordinate numbers are reported
+too); ``fails`` only with a certificate: a dual point re-checked here (stationarity repaired
+into a PSD multiplier, weak duality giving :math:`t^* \le` bound :math:`< -` ``tol``), or an
+exact frequency-domain argument supplied by the caller (the strict LMI implies SPR, the
+non-strict one PR, for any realisation); otherwise ``inconclusive``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+
+from workbench.verify.realisation import Triple, balanced, minimal, project_equality
+
+SOLVERS = ("CLARABEL", "SCS")
+TOL = 1e-7
+KAPPA = 1e3
+
+
+@dataclass(frozen=True, eq=False)
+class SolverRun:
+    """One solve: status, margin, statistics, the re-checked P and the dual bound."""
+
+    solver: str
+    status: str
+    margin: float | None
+    solve_s: float
+    iterations: int | None
+    P: np.ndarray | None
+    recheck: dict[str, Any]
+    dual_bound: float | None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "solver": self.solver,
+            "status": self.status,
+            "margin": self.margin,
+            "solve_s": self.solve_s,
+            "iterations": self.iterations,
+            "recheck": self.recheck,
+            "dual_bound": self.dual_bound,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class KypResult:
+    """Verdict of one KYP variant on one triple, from all solvers."""
+
+    variant: str
+    verdict: str
+    margin: float | None
+    reason: str
+    runs: tuple[SolverRun, ...]
+    dims: dict[str, int]
+    disagreement: float | None
+    P: np.ndarray | None = field(default=None)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "variant": self.variant,
+            "verdict": self.verdict,
+            "margin": self.margin,
+            "reason": self.reason,
+            "dims": self.dims,
+            "solver_disagreement": self.disagreement,
+            "runs": [r.as_dict() for r in self.runs],
+            "P": None if self.P is None else self.P.tolist(),
+        }
+
+
+def recheck(sys: Triple, P: np.ndarray, *, strict: bool, tol: float = TOL) -> dict[str, Any]:
+    """Numpy check of P > 0, P A + A^T P (< or <=) 0 and P B = C, relative to the data's size."""
+    P = 0.5 * (P + P.T)
+    normP = max(float(np.linalg.norm(P, 2)), 1e-300)
+    L = P @ sys.A + sys.A.T @ P
+    scaleL = normP * max(float(np.linalg.norm(sys.A, 2)), 1e-300)
+    p_min = float(np.min(np.linalg.eigvalsh(P))) / normP
+    l_max = float(np.max(np.linalg.eigvalsh(0.5 * (L + L.T)))) / scaleL
+    resid = float(np.linalg.norm(P @ sys.B - sys.C)) / max(float(np.linalg.norm(sys.C)), 1e-300)
+    ok_eq = resid <= tol
+    ok = p_min > tol and ok_eq and (l_max < -tol if strict else l_max <= tol)
+    margin = min(p_min, -l_max) if strict else p_min
+    return {
+        "lambda_min_P_rel": p_min,
+        "lambda_max_PA_ATP_rel": l_max,
+        "equality_residual_rel": resid,
+        "tol": tol,
+        "passes": bool(ok),
+        "margin": margin,
+    }
+
+
+def _psd(Z: Any) -> np.ndarray:
+    Z = 0.5 * (np.asarray(Z, float) + np.asarray(Z, float).T)
+    w, V = np.linalg.eigh(Z)
+    return np.asarray((V * np.clip(w, 0, None)) @ V.T)
+
+
+def _repair(
+    A: np.ndarray, B: np.ndarray, Z1: np.ndarray, Z2: np.ndarray, Z3: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """y and PSD Z1', Z2' with Z1' - Z2' - (A Z3 + Z3 A^T) + (y B^T + B y^T)/2 = 0 exactly.
+
+    y by least squares; the remaining residual R = R+ - R- is split into its positive and
+    negative parts, Z2' = Z2 + R+ and Z1' = Z1 + R-, both PSD by construction.
+    """
+    S = Z1 - Z2 - (A @ Z3 + Z3 @ A.T)
+    n = A.shape[0]
+    rows = []
+    for k in range(n):
+        e = np.zeros((n, 1))
+        e[k] = 1.0
+        rows.append((0.5 * (e @ B.T + B @ e.T)).ravel())
+    y = np.linalg.lstsq(np.array(rows).T, -S.ravel(), rcond=None)[0].reshape(-1, 1)
+    R = S + 0.5 * (y @ B.T + B @ y.T)
+    w, V = np.linalg.eigh(0.5 * (R + R.T))
+    R_pos = (V * np.clip(w, 0, None)) @ V.T
+    R_neg = (V * np.clip(-w, 0, None)) @ V.T
+    return y, Z1 + R_neg, Z2 + R_pos
+
+
+def _dual_bound(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, cons: list[Any], *, strict: bool, kappa: float
+) -> float | None:
+    """Weak-duality upper bound on t* from the solver's multipliers, repaired and re-checked.
+
+    For any feasible (P, t) and multipliers Z1, Z2, Z3 >= 0, y, mu >= 0 whose P- and
+    t-coefficients in the Lagrangian vanish, t <= kappa tr Z2 - y^T C + mu.
+    """
+    duals = [c.dual_value for c in cons]
+    if any(d is None for d in duals[:3]):
+        return None
+    Z1, Z2, Z3 = _psd(duals[0]), _psd(duals[1]), _psd(duals[2])
+    y, Z1, Z2 = _repair(A, B, Z1, Z2, Z3)
+    Z3_t = float(np.trace(Z3)) if strict else 0.0
+    total = float(np.trace(Z1)) + Z3_t
+    if total <= 0:
+        return None
+    mu = 1.0 - total
+    if mu < 0:  # scale every multiplier so the t-coefficient vanishes with mu = 0
+        y, Z1, Z2, Z3, mu = y / total, Z1 / total, Z2 / total, Z3 / total, 0.0
+    return float(kappa * np.trace(Z2) - float((y.T @ C)[0, 0]) + mu)
+
+
+def _farkas(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, cons: list[Any], *, kappa: float
+) -> float | None:
+    """Infeasibility certificate of the non-strict problem, re-checked (None if there is none).
+
+    Multipliers Z2, Z3 >= 0, y with -Z2 - (A Z3 + Z3 A^T) + (y B^T + B y^T)/2 = 0 and
+    kappa tr Z2 - y^T C < 0 make every (P, t) infeasible. Returns that constant, normalised
+    by the size of the multipliers (negative means certified).
+    """
+    duals = [c.dual_value for c in cons]
+    if any(d is None for d in duals[1:4]):
+        return None
+    Z2, Z3 = _psd(duals[1]), _psd(duals[2])
+    size = max(float(np.linalg.norm(Z2)) + float(np.linalg.norm(Z3)), 1e-300)
+    Z2, Z3 = Z2 / size, Z3 / size
+    y, Z1, Z2 = _repair(A, B, np.zeros_like(Z2), Z2, Z3)
+    if float(np.trace(Z1)) > 1e-9:  # the t-coefficient tr Z1 must vanish
+        return None
+    return float(kappa * np.trace(Z2) - float((y.T @ C)[0, 0]))
+
+
+def _solve(sys: Triple, *, strict: bool, solver: str, kappa: float, tol: float) -> SolverRun:
+    scaled, M = balanced(sys)
+    A, B, C = scaled.A, scaled.B, scaled.C
+    n = sys.n
+    P = cp.Variable((n, n), symmetric=True)
+    t = cp.Variable()
+    eye = np.eye(n)
+    lyap = P @ A + A.T @ P
+    cons = [
+        P - t * eye >> 0,
+        kappa * eye - P >> 0,
+        (-lyap - t * eye >> 0) if strict else (-lyap >> 0),
+        P @ B == C,
+        t <= 1,
+    ]
+    prob = cp.Problem(cp.Maximize(t), cons)
+    opts: dict[str, Any] = {}
+    if solver == "SCS":
+        opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 5_000}
+    t0 = time.perf_counter()
+    try:
+        prob.solve(solver=solver, **opts)
+        status = str(prob.status)
+    except cp.error.SolverError as exc:
+        status = f"solver_error: {exc}"
+    elapsed = time.perf_counter() - t0
+    stats = prob.solver_stats if status in ("optimal", "optimal_inaccurate") else None
+    iters = None if stats is None or stats.num_iters is None else int(stats.num_iters)
+    if P.value is None or t.value is None:
+        farkas = _farkas(A, B, C, cons, kappa=kappa) if status == "infeasible" else None
+        return SolverRun(solver, status, None, elapsed, iters, None, {"passes": False}, farkas)
+    P_scaled = project_equality(P.value, B, C)
+    check = recheck(scaled, P_scaled, strict=strict, tol=tol)
+    P_orig = project_equality(M.T @ P_scaled @ M, sys.B, sys.C)
+    check["original_coordinates"] = recheck(sys, P_orig, strict=strict, tol=tol)
+    bound = _dual_bound(A, B, C, cons, strict=strict, kappa=kappa)
+    if status == "infeasible" and not strict:
+        bound = _farkas(A, B, C, cons, kappa=kappa)
+    return SolverRun(solver, status, float(t.value), elapsed, iters, P_orig, check, bound)
+
+
+def kyp_lmi(
+    sys: Triple,
+    *,
+    strict: bool,
+    solvers: tuple[str, ...] = SOLVERS,
+    tol: float = TOL,
+    kappa: float = KAPPA,
+    not_certified_by_fd: str | None = None,
+) -> KypResult:
+    """Decide the KYP condition on ``sys`` (full realisation) with every solver.
+
+    Parameters
+    ----------
+    sys : Triple
+        ``(A, B, C)``; may be non-minimal (its minimal dimension is reported in ``dims``).
+    strict : bool
+        ``True``: :math:`P A + A^T P < 0`; ``False``: :math:`\\le 0`.
+    solvers : tuple of str
+        cvxpy solver names.
+    tol : float
+        Relative tolerance of the re-check (eigenvalues, equality residual) and the dual bound.
+    kappa : float
+        Upper bound on the scaled P.
+    not_certified_by_fd : str or None
+        An exact frequency-domain reason why the condition cannot hold (e.g. "not SPR: ..."),
+        used as the certificate for ``fails`` when no dual certificate is found.
+
+    Returns
+    -------
+    KypResult
+    """
+    _, dims = minimal(sys)
+    runs = tuple(_solve(sys, strict=strict, solver=s, kappa=kappa, tol=tol) for s in solvers)
+    margins = [r.margin for r in runs if r.margin is not None]
+    disagreement = float(max(margins) - min(margins)) if len(margins) > 1 else None
+    passing = [r for r in runs if r.recheck.get("passes")]
+    certified = [r for r in runs if r.dual_bound is not None and r.dual_bound < -tol]
+    variant = "strict" if strict else "non-strict"
+    if passing and not_certified_by_fd is None:
+        best = max(passing, key=lambda r: float(r.recheck["margin"]))
+        return KypResult(
+            variant,
+            "holds",
+            float(best.recheck["margin"]),
+            f"P from {best.solver} re-checked in numpy (tol {tol:g})",
+            runs,
+            dims,
+            disagreement,
+            best.P,
+        )
+    if passing and not_certified_by_fd is not None:
+        return KypResult(
+            variant,
+            "inconclusive",
+            None,
+            "a re-checked P contradicts the exact frequency-domain test: " + not_certified_by_fd,
+            runs,
+            dims,
+            disagreement,
+        )
+    if certified:
+        best = min(certified, key=lambda r: float(r.dual_bound or 0.0))
+        return KypResult(
+            variant,
+            "fails",
+            best.dual_bound,
+            (
+                f"Farkas certificate from {best.solver} (re-checked): "
+                f"kappa tr Z2 - y^T C = {best.dual_bound:.3g} < 0"
+                if best.status == "infeasible"
+                else f"dual certificate from {best.solver}: t* <= {best.dual_bound:.3g} < 0 "
+                "(re-checked)"
+            ),
+            runs,
+            dims,
+            disagreement,
+        )
+    if not_certified_by_fd is not None:
+        bounds = [r.dual_bound for r in runs if r.dual_bound is not None]
+        return KypResult(
+            variant,
+            "fails",
+            min(margins) if margins else (min(bounds) if bounds else None),
+            "exact frequency-domain certificate: " + not_certified_by_fd,
+            runs,
+            dims,
+            disagreement,
+        )
+    return KypResult(
+        variant,
+        "inconclusive",
+        max(margins) if margins else None,
+        "no re-checked P and no certificate of infeasibility",
+        runs,
+        dims,
+        disagreement,
+    )
