@@ -46,7 +46,7 @@ def test_single_parameter_fit_to_table3_bare_is_the_closed_form_scale(
 def test_measured_fundamental_is_met_exactly() -> None:
     fit = calibrate(STUDY, target="measured_fundamental")
     assert fit.modes == 1 and fit.converged
-    assert fit.fitted_rad_s[0] == pytest.approx(2 * math.pi * 1.6, rel=1e-10)
+    assert fit.fitted_rad_s[0] == pytest.approx(2 * math.pi * 1.6, rel=1e-8)
 
 
 def test_calibrated_study_uses_the_fitted_value_and_says_so() -> None:
@@ -74,3 +74,11 @@ def test_single_parameter_fits_cover_the_four_beam_parameters() -> None:
     assert sorted(fits) == sorted(
         ["beam.thickness", "beam.youngs_modulus", "beam.length", "beam.density"]
     )
+
+
+def test_an_unreachable_target_ends_unconverged_without_crashing() -> None:
+    # thicker or thinner actuator wafers never lift the patched f1 to 1.6 Hz (it peaks ~1.41 Hz)
+    fit = calibrate(
+        STUDY, parameter="beam.patches.actuator.thickness", target="measured_fundamental"
+    )
+    assert fit.residual_rms > 0.1 and fit.fitted_rad_s[0] < 2 * math.pi * 1.45

@@ -107,8 +107,11 @@ def calibrate(
         )
     converged, iterations = False, 0
     while iterations < max_iterations:
-        delta = -float(J @ r) / float(J @ J)
-        if abs(delta) < 1e-10:  # relative change of the parameter: stationary
+        if not float(J @ J) > 1e-24:  # the frequencies stopped depending on the parameter
+            break
+        # Gauss-Newton step in log(p), at most a factor e per iteration
+        delta = max(-1.0, min(1.0, -float(J @ r) / float(J @ J)))
+        if abs(delta) < 1e-9:  # relative change of the parameter: stationary
             converged = True
             break
         iterations += 1
@@ -116,7 +119,7 @@ def calibrate(
         while True:
             trial = value * math.exp(step * delta)
             w_t, r_t, J_t = evaluate(trial)
-            if float(r_t @ r_t) <= float(r @ r):
+            if float(r_t @ r_t) <= float(r @ r) * (1 + 1e-12):  # no worse, up to round-off
                 break
             step /= 2
             if step < 1e-8:  # no descent along the Gauss-Newton direction
