@@ -16,16 +16,27 @@ STATEMENT = (
     "SPR, which is exactly 0 < p0 < 2 zeta_m omega_m."
 )
 
-P0 = np.linspace(0.1, 3.0, 12)
+P0 = np.linspace(0.25, 3.0, 6)
 ZETA = np.linspace(0.01, 0.3, 8)
 OMEGA = np.linspace(2.0, 30.0, 6)
+FIG_ZETA = np.linspace(0.005, 0.2, 24)
+FIG_OMEGA = np.linspace(2.0, 25.0, 24)
 
 
 def check(ctx: ProofContext) -> dict[str, Any]:
     region = spr_region(p0=P0, zeta_m=ZETA, omega_m=OMEGA, k_m=ctx.em.k_m)
     point = design_point(ctx.study.mrac)
+    plane = spr_region(
+        p0=np.array([point["p0"]]), zeta_m=FIG_ZETA, omega_m=FIG_OMEGA, k_m=ctx.em.k_m
+    )
+    ctx.arrays.update(
+        spr_region_zeta=FIG_ZETA,
+        spr_region_omega=FIG_OMEGA,
+        spr_region_spr=plane["spr"][0].astype(np.uint8),
+        spr_region_design=np.array([point["p0"], point["zeta_m"], point["omega_m"]]),
+    )
     inside = point["margin"] > 0
-    formula_ok = region["mismatches"] == 0
+    formula_ok = region["mismatches"] == 0 and plane["mismatches"] == 0
     verdict = "holds" if inside and formula_ok else "fails"
     if not formula_ok:
         verdict = "inconclusive"
@@ -44,7 +55,8 @@ def check(ctx: ProofContext) -> dict[str, Any]:
             "design": point,
             "grid_points": int(region["spr"].size),
             "grid_spr_fraction": float(np.mean(region["spr"])),
-            "mismatches_with_formula": region["mismatches"],
+            "mismatches_with_formula": region["mismatches"] + plane["mismatches"],
+            "figure_plane_points": int(plane["spr"].size),
             "p0_max_for_design_reference": 2 * point["zeta_m"] * point["omega_m"],
             "figure": "workbench.figures.spr_region",
         },

@@ -34,7 +34,9 @@ CLAIMS: tuple[str, ...] = (
 )
 
 
-def prove(study: Study, *, only: tuple[str, ...] | None = None) -> list[dict[str, Any]]:
+def prove(
+    study: Study, *, only: tuple[str, ...] | None = None, ctx: ProofContext | None = None
+) -> list[dict[str, Any]]:
     """Run the claims (all, or the modules named in ``only``) and return their records.
 
     Parameters
@@ -43,13 +45,15 @@ def prove(study: Study, *, only: tuple[str, ...] | None = None) -> list[dict[str
         The study whose design plant and MRAC design are checked.
     only : tuple of str, optional
         Module names from :data:`CLAIMS` to run.
+    ctx : ProofContext, optional
+        A context to reuse (its ``arrays`` collect what claims want saved).
 
     Returns
     -------
     list of dict
         ``{id, equation, statement, verdict, margin, method, evidence, wall_s}`` per claim.
     """
-    ctx = ProofContext(study)
+    ctx = ctx if ctx is not None else ProofContext(study)
     out = []
     for name in only or CLAIMS:
         t0 = time.perf_counter()
@@ -62,7 +66,8 @@ def prove(study: Study, *, only: tuple[str, ...] | None = None) -> list[dict[str
 def command(*, study: Study) -> Result:
     """Run every claim; the Result's data is ``{"claims": [...], "summary": {...}, ...}``."""
     t0 = time.perf_counter()
-    claims = prove(study)
+    ctx = ProofContext(study)
+    claims = prove(study, ctx=ctx)
     summary = {v: sum(1 for c in claims if c["verdict"] == v) for v in ("holds", "fails")}
     summary["inconclusive"] = sum(1 for c in claims if c["verdict"] == "inconclusive")
     return Result.create(
@@ -75,6 +80,7 @@ def command(*, study: Study) -> Result:
         },
         study_name=study.name,
         study_hash=study.hash,
+        arrays=ctx.arrays,
     )
 
 

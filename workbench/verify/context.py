@@ -7,7 +7,7 @@ Each claim module in :mod:`proofs` exposes ``ID``, ``EQUATION``, ``STATEMENT`` a
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
@@ -72,6 +72,7 @@ class ProofContext:
     """Lazily computed, shared ingredients of the claims for one study."""
 
     study: Study
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)  # saved with the Result
 
     @cached_property
     def plant(self) -> Plant:

@@ -20,6 +20,7 @@ non-strict one PR, for any realisation); otherwise ``inconclusive``.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -200,7 +201,9 @@ def _solve(sys: Triple, *, strict: bool, solver: str, kappa: float, tol: float) 
         opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 5_000}
     t0 = time.perf_counter()
     try:
-        prob.solve(solver=solver, **opts)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # inaccuracy shows in the status and the re-check
+            prob.solve(solver=solver, **opts)
         status = str(prob.status)
     except cp.error.SolverError as exc:
         status = f"solver_error: {exc}"

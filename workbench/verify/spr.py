@@ -243,14 +243,18 @@ def spr_test(num: Any, den: Any, *, grid_points: int = 2000) -> SprResult:
     else:
         hf = None
     spr = hurwitz and re_positive and rel <= 1 and hf is not None and hf > 0
-    odd = _odd_multiplicity_part(E) if not zero_E else [Fraction(1)]
-    nonneg = zero_E or (e0 >= 0 and E[0] > 0 and count_roots_positive(odd) == 0)
+    if spr:  # SPR implies PR; skip the square-free factorisation
+        nonneg = True
+    else:
+        odd = _odd_multiplicity_part(E) if not zero_E else [Fraction(1)]
+        nonneg = zero_E or (e0 >= 0 and E[0] > 0 and count_roots_positive(odd) == 0)
     closed = bool(np.all(roots.real <= 1e-12))
     pr = rel <= 1 and nonneg and closed and _imag_axis_poles_ok(nn, dn, roots, 1e-9)
-    w = np.logspace(-3, 4, grid_points)
-    vals = np.polyval(nn, 1j * w) / np.polyval(dn, 1j * w)
+    w = np.logspace(-3, 4, max(grid_points, 1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vals = np.polyval(nn, 1j * w) / np.polyval(dn, 1j * w)
     finite = np.isfinite(vals)
-    min_re = float(np.min(vals[finite].real)) if np.any(finite) else float("nan")
+    min_re = float(np.min(vals[finite].real)) if grid_points and np.any(finite) else float("nan")
     pos_roots = _positive_roots_w(E) if not zero_E else ()
     if spr:
         reason = "SPR: D Hurwitz, Re G(jw) > 0 for all w (exact), high-frequency condition > 0"
