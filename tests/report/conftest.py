@@ -1,0 +1,340 @@
+"""A saved run made of fake step results (the documented shapes), rendered once per session.
+
+The fakes stand in for the modal analysis, scenarios, proofs, worst case, export and sweep so
+that the report is tested on fixed content, independent of how long the real steps take; one
+step is missing from the build and one fails, as happens while parts are being developed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from workbench.pipeline import Step, run
+from workbench.report import figures
+from workbench.report.store import ReportPaths
+from workbench.results import Result
+from workbench.study import Study, load_study
+
+CLAIM_IDS = (
+    "matching",
+    "error-model",
+    "kyp-as-printed",
+    "kyp-rel-deg-2",
+    "spr",
+    "lyapunov-decrease",
+)
+PAPER_RAD = ([9.5663, 60.085, 170.17], [10.266, 63.415, 176.96])
+COMPUTED_RAD = ([7.605091, 47.67175, 133.6935], [8.827725, 44.76265, 134.5325])
+CALIBRATED_RAD = ([9.610061, 60.2397, 168.9398], [10.88123, 58.31, 171.2])
+
+
+def _freqs(rad: list[float]) -> dict[str, list[float]]:
+    return {"rad_s": rad, "hz": [w / (2 * np.pi) for w in rad]}
+
+
+def fake_modes(*, study: Study) -> Result:
+    calibrated = study.calibration.mode == "calibrated"
+    bare, patched = CALIBRATED_RAD if calibrated else COMPUTED_RAD
+    fit = {
+        "parameter": "beam.thickness",
+        "initial": 1e-3,
+        "fitted": 1.2636e-3,
+        "ratio": 1.2636,
+        "residual_rms": 0.00516,
+        "iterations": 4,
+        "converged": True,
+    }
+    data: dict[str, Any] = {
+        "elements": 6,
+        "parameters": study.calibration.mode,
+        "bare": _freqs(bare),
+        "with_patches": _freqs(patched),
+        "paper": {
+            "bare_rad_s": PAPER_RAD[0],
+            "with_patches_rad_s": PAPER_RAD[1],
+            "bare_hz": [1.5225, 9.5286, 27.083],
+            "with_patches_hz": [1.6339, 10.093, 28.164],
+        },
+        "relative_error": {
+            "bare_vs_rad_s": [(c - p) / p for c, p in zip(bare, PAPER_RAD[0], strict=True)],
+            "with_patches_vs_rad_s": [
+                (c - p) / p for c, p in zip(patched, PAPER_RAD[1], strict=True)
+            ],
+        },
+        "plants": {
+            "design": {
+                "output": "sensor_voltage",
+                "k_p": 0.42,
+                "sign_kp": 1,
+                "relative_degree": 2,
+                "dc_gain": 0.0054,
+                "natural_frequencies_rad_s": [8.8277],
+                "damping_ratios": [0.01],
+            }
+        },
+        "calibration": {
+            "mode": study.calibration.mode,
+            "single_parameter_fits_table3_bare": {"beam.thickness": fit},
+            "measured_fundamental": {**fit, "fitted": 1.1428e-3, "ratio": 1.1428},
+            **({"fit": fit} if calibrated else {}),
+        },
+        "table3_inconsistencies": [
+            {
+                "column": "bare",
+                "mode": 2,
+                "printed_rad_s": 60.085,
+                "printed_hz": 9.5286,
+                "rad_s_as_hz": 9.5628,
+                "relative_difference": -0.0036,
+            }
+        ],
+        "model": {"elements": "Euler-Bernoulli, Hermite cubic"},
+    }
+    x = np.linspace(0, 0.826, 50)
+    arrays = {"x": x, "bare_shapes": np.stack([x**2, x**3, x**4], axis=1)}
+    return Result.create("modes", data, study_name=study.name, study_hash=study.hash, arrays=arrays)
+
+
+def fake_simulate(*, study: Study, scenario: str) -> Result:
+    metrics = {
+        "open_loop": 2.1e-5,
+        "fixed": 1.8e-5,
+        "mrac": 1.78e-5,
+        "mrac_smc": 1.1e-5,
+        "ideal": 0.9e-5,
+    }
+    controllers = {
+        c: {
+            "rms": v * 1.1,
+            "peak": 7.5e-5,
+            "rms_after_on": v,
+            "peak_after_on": 7.4e-5,
+            "control_rms": 0.1,
+            "control_peak": 0.5,
+            "diverged": False,
+        }
+        for c, v in metrics.items()
+    }
+    verdict = {
+        "verdict": "holds",
+        "metric": "rms_after_on",
+        "margin": 0.01,
+        "ratio_mrac_smc_to_mrac": 1.1 / 1.78,
+    }
+    plants = {
+        p: {
+            "controllers": controllers,
+            "verdict": verdict,
+            "setup": {"controller": {"control_on_s": 5.0}},
+        }
+        for p in ("design", "truth")
+    }
+    t = np.linspace(0, 2, 201)
+    arrays = {"t": t, **{f"tip_{c}": np.sin(5 * t) * v for c, v in metrics.items()}}
+    data = {
+        "scenario": scenario,
+        "description": f"fake {scenario}",
+        "plant": "design",
+        "controllers": controllers,
+        "verdict": {p: verdict for p in plants},
+        "plants": plants,
+        "setup": {"controller": {"control_on_s": 5.0, "filter_input": "u_p", "sign_kp": 1}},
+        "signals": {"eta": 2.0, "duration_s": 40.0, "dt_s": 1e-3, "method": "rk4"},
+    }
+    return Result.create(
+        "simulate", data, study_name=study.name, study_hash=study.hash, arrays=arrays
+    )
+
+
+def failing_simulate(*, study: Study, scenario: str) -> Result:
+    raise RuntimeError(f"integrator blew up in {scenario}")
+
+
+def fake_prove(*, study: Study) -> Result:
+    verdicts = ("holds", "holds", "fails", "holds", "holds", "inconclusive")
+    claims = [
+        {
+            "id": cid,
+            "equation": f"eq {20 + i}",
+            "statement": f"statement of {cid}",
+            "verdict": v,
+            "margin": 0.01 * (i + 1) * (-1 if v == "fails" else 1),
+            "method": "cvxpy CLARABEL and SCS, re-checked in numpy",
+            "evidence": {"min_eig_P": 0.1 * i, "residual": 1e-12},
+        }
+        for i, (cid, v) in enumerate(zip(CLAIM_IDS, verdicts, strict=True))
+    ]
+    data = {
+        "claims": claims,
+        "discrepancies": [
+            {"equation": "eq 21", "printed": "B_p theta_1*^T", "found": "derived block differs"}
+        ],
+    }
+    return Result.create("prove", data, study_name=study.name, study_hash=study.hash)
+
+
+def fake_worstcase(*, study: Study) -> Result:
+    studies = [
+        {
+            "controller": c,
+            "objective": "peak",
+            "plant": "design",
+            "method": "ocp",
+            "dbar": 1.0,
+            "found": f,
+            "bound": b,
+            "simulations": 40,
+            "wall_s": 1.5,
+        }
+        for c, f, b in (("fixed", 0.0099, 0.01), ("mrac", 0.02, None), ("mrac_smc", 0.015, None))
+    ]
+    data = {"studies": studies, "findings": ["the compensator helps against the worst case"]}
+    return Result.create("worstcase", data, study_name=study.name, study_hash=study.hash)
+
+
+def fake_export(*, study: Study, fmt: str, out: Path) -> Result:
+    out.mkdir(parents=True, exist_ok=True)
+    target = out / f"models.{fmt}"
+    target.write_text("{}")
+    return Result.create(
+        "export",
+        {"format": fmt, "out": str(out), "files": [str(target)]},
+        study_name=study.name,
+        study_hash=study.hash,
+    )
+
+
+def fake_sweep(
+    *, study: Study, param: list[str], values: list[list[float]], scenario: str
+) -> Result:
+    points = [
+        {
+            "index": i,
+            "params": {param[0]: v},
+            "status": "done",
+            "metrics": {"mrac_smc": {"rms_after_on": 1e-5 * (i + 1)}},
+        }
+        for i, v in enumerate(values[0])
+    ]
+    data = {"scenario": scenario, "params": param, "points": points}
+    return Result.create("sweep", data, study_name=study.name, study_hash=study.hash)
+
+
+def _tiny_figure(result: Result) -> Any:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(3, 2))
+    ax.plot([0, 1, 2], [0, 1, 0])
+    ax.set_title(result.kind)
+    return fig
+
+
+def _tiny_files(result: Result, folder: Path) -> list[Path]:
+    folder.mkdir(parents=True, exist_ok=True)
+    svg = folder / "tiny.svg"
+    svg.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="120" height="60">'
+        '<rect width="120" height="60" fill="#1f5f99"/></svg>'
+    )
+    return [svg]
+
+
+def fake_drawer(module: str, names: tuple[str, ...]) -> tuple[Any, str]:
+    """Stand-in for the figure modules: scenarios write files, the others return a Figure."""
+    if module == "worstcase":
+        return None, "figure module workbench.figures.worstcase not available (fake)"
+    return (_tiny_files if module == "scenario" else _tiny_figure), ""
+
+
+def fake_steps(study: Study, paths: ReportPaths) -> list[Step]:
+    from workbench.study import with_overrides
+
+    calibrated = with_overrides(study, {"calibration.mode": "calibrated"})
+    return [
+        Step("modes", "Modal analysis", "modes", (fake_modes,), study),
+        Step("modes-calibrated", "Modal analysis, calibrated", "modes", (fake_modes,), calibrated),
+        Step(
+            "simulate-fig2",
+            "Scenario fig2",
+            "simulate",
+            (fake_simulate,),
+            study,
+            {"scenario": "fig2"},
+        ),
+        Step(
+            "simulate-fig3",
+            "Scenario fig3",
+            "simulate",
+            (failing_simulate,),
+            study,
+            {"scenario": "fig3"},
+        ),
+        Step(
+            "simulate-fig6",
+            "Scenario fig6",
+            "simulate",
+            (fake_simulate,),
+            study,
+            {"scenario": "fig6"},
+        ),
+        Step("prove", "Proof claims", "prove", (fake_prove,), study),
+        Step("worstcase", "Worst-case studies", "worstcase", (fake_worstcase,), study),
+        Step(
+            "export-json",
+            "Export (json)",
+            "export",
+            (fake_export,),
+            study,
+            {"fmt": "json"},
+            paths.export / "json",
+        ),
+        Step(
+            "export-mat",
+            "Export (mat)",
+            "export",
+            ("workbench.no_such_module:command",),
+            study,
+            {"fmt": "mat"},
+            paths.export / "mat",
+        ),
+        Step(
+            "sweep-1",
+            "Sweep of smc.eta on fig2",
+            "sweep",
+            (fake_sweep,),
+            study,
+            {"param": ["smc.eta"], "values": [[1.0, 2.0]], "scenario": "fig2"},
+        ),
+    ]
+
+
+@pytest.fixture(scope="session")
+def claim_ids() -> tuple[str, ...]:
+    """The claim ids the fake proof step returns."""
+    return CLAIM_IDS
+
+
+@dataclass(frozen=True)
+class Rendered:
+    """The fake run, rendered: where it lives and what the pipeline returned."""
+
+    paths: ReportPaths
+    result: Result
+    study: Study
+
+
+@pytest.fixture(scope="session")
+def rendered(tmp_path_factory: pytest.TempPathFactory) -> Rendered:
+    """The fake run saved and rendered (HTML and PDF) once for the whole session."""
+    study = load_study()
+    out = tmp_path_factory.mktemp("reports")
+    paths = ReportPaths.for_study(study.name, out)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(figures, "_drawer", fake_drawer)
+        result = run(study, out=out, steps=fake_steps(study, paths), quiet=True)
+    return Rendered(paths=paths, result=result, study=study)

@@ -1,0 +1,68 @@
+"""The PDF report: opens, numbered pages, a table of contents that points right, whole figures."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from pypdf import PdfReader
+
+from workbench.report.context import SECTIONS
+
+
+@pytest.fixture(scope="module")
+def reader(rendered) -> PdfReader:
+    return PdfReader(str(rendered.paths.pdf))
+
+
+@pytest.fixture(scope="module")
+def texts(reader) -> list[str]:
+    return [page.extract_text() or "" for page in reader.pages]
+
+
+def test_pdf_opens_with_numbered_pages(rendered, reader, texts) -> None:
+    n = len(reader.pages)
+    assert n == rendered.result.data["pages"]
+    assert n >= len(SECTIONS)  # each major section starts a page
+    for i, text in enumerate(texts, start=1):
+        assert f"Page {i} of {n}" in text, f"page {i} lacks its number"
+
+
+def test_pdf_text_holds_table3_and_every_claim(texts, claim_ids) -> None:
+    text = " ".join(texts)
+    for value in ("9.5663", "60.085", "170.17", "10.266", "63.415", "176.96", "7.6051", "9.6101"):
+        assert value in text, value
+    for cid in claim_ids:
+        assert cid in text, cid
+
+
+def test_table_of_contents_matches_bookmarks(reader, texts) -> None:
+    outline: dict[str, int] = {}
+
+    def walk(items: list) -> None:
+        for item in items:
+            if isinstance(item, list):
+                walk(item)
+            else:
+                outline.setdefault(item.title, reader.get_destination_page_number(item) + 1)
+
+    walk(reader.outline)
+    contents = " ".join(texts[:2])
+    for _, title in SECTIONS:
+        assert title in outline, f"no bookmark for {title}"
+        match = re.search(re.escape(title) + r"\s*\.*\s*(\d+)", contents)
+        assert match, f"{title} not in the table of contents"
+        assert int(match.group(1)) == outline[title], title
+
+
+def test_figures_are_not_split_across_pages(rendered) -> None:
+    from weasyprint import HTML
+
+    document = HTML(string=rendered.paths.html.read_text()).render()
+    pages_of: dict[int, set[int]] = {}
+    for number, page in enumerate(document.pages):
+        for box in page._page_box.descendants():
+            if getattr(box, "element_tag", None) == "figure":
+                pages_of.setdefault(id(box.element), set()).add(number)
+    assert pages_of, "the report has figures"
+    assert all(len(pages) == 1 for pages in pages_of.values())

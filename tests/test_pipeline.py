@@ -1,0 +1,225 @@
+"""``workbench run``: order, cache, corrupt results, missing parts, interruption, bad input.
+
+The steps here are small fakes counting their calls (the real steps are tested by their own
+modules); one test runs the real modal analysis and a 2-second scenario end to end.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+import warnings
+from pathlib import Path
+
+import pytest
+
+from workbench import pipeline
+from workbench.cli import main
+from workbench.errors import ParameterError, WorkbenchWarning
+from workbench.pipeline import Step, plan_steps, run
+from workbench.report import store
+from workbench.report.store import ReportPaths
+from workbench.results import Result
+from workbench.study import DEFAULT_STUDY, Study, load_study, study_from_dict
+
+CALLS: list[str] = []
+
+
+def counted(*, study: Study) -> Result:
+    CALLS.append("counted")
+    return Result.create("fake", {"value": 1.5}, study_name=study.name, study_hash=study.hash)
+
+
+def interrupted(*, study: Study) -> Result:
+    raise KeyboardInterrupt
+
+
+def broken(*, study: Study) -> Result:
+    raise ValueError("no convergence")
+
+
+@pytest.fixture
+def study() -> Study:
+    return load_study()
+
+
+@pytest.fixture(autouse=True)
+def _reset() -> None:
+    CALLS.clear()
+
+
+def _steps(study: Study, *targets) -> list[Step]:
+    return [Step(f"step-{i}", f"Step {i}", "modes", (t,), study) for i, t in enumerate(targets)]
+
+
+def _run(study: Study, out: Path, steps: list[Step], **kw) -> Result:
+    return run(study, out=out, steps=steps, no_pdf=True, quiet=True, **kw)
+
+
+def test_plan_runs_every_part_in_the_documented_order(study, tmp_path) -> None:
+    names = [s.name for s in plan_steps(study, ReportPaths.for_study("paper", tmp_path))]
+    scenarios = [f"simulate-{n}" for n in study.scenarios]
+    exports = [f"export-{f}" for f in pipeline.EXPORT_FORMATS]
+    sweeps = [f"sweep-{i + 1}" for i in range(len(study.sweeps))]
+    expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase", *exports, *sweeps]
+    assert names == expected
+    export = plan_steps(study, ReportPaths.for_study("paper", tmp_path))[names.index("export-json")]
+    assert export.out == tmp_path / "paper" / "export" / "json"
+
+
+def test_sweeps_listed_in_the_study_become_steps(tmp_path) -> None:
+    raw = tomllib.loads(DEFAULT_STUDY.read_text())
+    raw["sweeps"] = [
+        {"param": "smc.eta", "values": [1.0, 2.0], "scenario": "fig2"},
+        {"param": "smc.a", "values": [0.5], "scenario": "fig3"},
+    ]
+    steps = plan_steps(study_from_dict(raw), ReportPaths.for_study("paper", tmp_path))
+    assert [s.name for s in steps[-2:]] == ["sweep-1", "sweep-2"]
+    assert steps[-2].args == {"param": ["smc.eta"], "values": [[1.0, 2.0]], "scenario": "fig2"}
+
+
+def test_unchanged_steps_are_reused_and_force_recomputes(study, tmp_path) -> None:
+    steps = _steps(study, counted)
+    first = _run(study, tmp_path, steps)
+    assert first.data["steps"][0]["status"] == "computed" and CALLS == ["counted"]
+    second = _run(study, tmp_path, steps)
+    assert second.data["steps"][0]["status"] == "cached" and CALLS == ["counted"]
+    _run(study, tmp_path, steps, force=True)
+    assert CALLS == ["counted", "counted"]
+    saved = Result.load(tmp_path / "paper" / "results" / "step-0")
+    assert saved.data == {"value": 1.5} and saved.meta["study_hash"] == study.hash
+
+
+def test_a_code_or_study_change_invalidates_the_cache(study, tmp_path, monkeypatch) -> None:
+    steps = _steps(study, counted)
+    _run(study, tmp_path, steps)
+    monkeypatch.setattr(store, "code_version", lambda: "another-version")
+    _run(study, tmp_path, steps)
+    assert len(CALLS) == 2
+    from workbench.study import with_overrides
+
+    changed = with_overrides(study, {"smc.eta": 0.7})
+    _run(changed, tmp_path, _steps(changed, counted))
+    assert len(CALLS) == 3
+
+
+def test_code_version_covers_the_computing_sources() -> None:
+    root = store.PACKAGE_DIR.parent
+    files = {p.relative_to(root).as_posix() for p in store._source_files()}
+    assert "workbench/study.py" in files and "workbench/results.py" in files
+    assert any(f.startswith("proofs/") for f in files)
+    computing = [f.removeprefix("workbench/") for f in files]
+    assert not any(f.startswith(("report/", "figures/")) or f == "pipeline.py" for f in computing)
+    assert len(store.code_version()) == 16
+
+
+@pytest.mark.parametrize("damage", ["garbage-json", "truncated-npz", "edited-json"])
+def test_a_corrupt_cached_result_is_recomputed_with_a_warning(study, tmp_path, damage) -> None:
+    steps = _steps(study, counted)
+    _run(study, tmp_path, steps)
+    folder = tmp_path / "paper" / "results" / "step-0"
+    if damage == "garbage-json":
+        (folder / "result.json").write_text("{not json")
+    elif damage == "truncated-npz":
+        (folder / "arrays.npz").write_bytes((folder / "arrays.npz").read_bytes()[:10])
+    else:  # still valid JSON, but not what was written
+        doc = json.loads((folder / "result.json").read_text())
+        doc["data"]["value"] = 99.0
+        (folder / "result.json").write_text(json.dumps(doc))
+    with pytest.warns(WorkbenchWarning, match="corrupt, recomputing"):
+        again = _run(study, tmp_path, steps)
+    assert again.data["steps"][0]["status"] == "computed" and len(CALLS) == 2
+    assert Result.load(folder).data == {"value": 1.5}
+
+
+def test_missing_and_failing_steps_are_reported_and_the_run_goes_on(study, tmp_path) -> None:
+    steps = _steps(study, "workbench.not_landed_yet:command", broken, counted)
+    result = _run(study, tmp_path, steps)
+    status = [s["status"] for s in result.data["steps"]]
+    assert status == ["unavailable", "failed", "computed"]
+    assert "not available in this build" in result.data["steps"][0]["message"]
+    assert result.data["steps"][1]["message"] == "ValueError: no convergence"
+    html = (tmp_path / "paper" / "index.html").read_text()
+    assert "not available in this build" in html and "no convergence" in html
+    assert "step-1" in pipeline.format_text(result)
+
+
+def test_an_interrupted_run_leaves_the_previous_report_intact(study, tmp_path) -> None:
+    _run(study, tmp_path, _steps(study, counted))
+    html = tmp_path / "paper" / "index.html"
+    before = html.read_bytes()
+    with pytest.raises(KeyboardInterrupt):
+        _run(study, tmp_path, _steps(study, counted, interrupted), force=True)
+    assert html.read_bytes() == before
+    manifest = json.loads((tmp_path / "paper" / "results" / "manifest.json").read_text())
+    assert manifest["steps"]["step-0"]["status"] == "computed"
+    assert not [p for p in (tmp_path / "paper").rglob(".*") if p.name != ".gitignore"]
+
+
+def test_report_re_renders_from_saved_results_alone(study, tmp_path, capsys) -> None:
+    _run(study, tmp_path, _steps(study, counted))
+    (tmp_path / "paper" / "index.html").unlink()
+    assert main(["report", "--out", str(tmp_path), "--no-pdf"]) == 0
+    assert (tmp_path / "paper" / "index.html").is_file() and CALLS == ["counted"]
+    assert "index.html" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "no/such/study.toml"],
+        ["report", "no/such/study.toml"],
+        ["run", "--out", "{file}/sub"],
+        ["report", "--out", "{empty}"],
+    ],
+    ids=["run-unknown-study", "report-unknown-study", "unwritable-out", "no-results"],
+)
+def test_bad_input_is_one_line_and_exit_status_2(tmp_path, capsys, argv) -> None:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    argv = [a.format(file=blocker, empty=tmp_path / "empty") for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("workbench: error: ") and "\n" not in err
+
+
+def test_unwritable_output_folder_names_the_option(study, tmp_path) -> None:
+    (tmp_path / "f").write_text("")
+    with pytest.raises(ParameterError, match=r"--out must be a writable folder"):
+        _run(study, tmp_path / "f", _steps(study, counted))
+
+
+def test_export_is_recomputed_when_its_files_are_gone(study, tmp_path) -> None:
+    def export(*, study: Study, fmt: str, out: Path) -> Result:
+        CALLS.append(fmt)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "m.json").write_text("{}")
+        return Result.create("export", {"files": [str(out / "m.json")]})
+
+    out = tmp_path / "paper" / "export" / "json"
+    steps = [Step("export-json", "Export", "export", (export,), study, {"fmt": "json"}, out)]
+    _run(study, tmp_path, steps)
+    _run(study, tmp_path, steps)
+    assert CALLS == ["json"]
+    (out / "m.json").unlink()
+    _run(study, tmp_path, steps)
+    assert CALLS == ["json", "json"]
+
+
+def test_real_steps_end_to_end_on_a_short_study(tmp_path) -> None:
+    raw = tomllib.loads(DEFAULT_STUDY.read_text())
+    raw["study"]["name"] = "short"
+    raw["scenarios"] = {"fig2": {**raw["scenarios"]["fig2"], "duration": 2.0, "control_on": 1.0}}
+    raw["sweeps"] = []
+    raw["scenarios"]["fig2"]["excitation"] = {**raw["scenarios"]["fig2"]["excitation"], "stop": 1.0}
+    short = study_from_dict(raw)
+    paths = ReportPaths.for_study("short", tmp_path)
+    steps = [s for s in plan_steps(short, paths) if s.name in ("modes", "simulate-fig2")]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = run(short, out=tmp_path, steps=steps, no_pdf=True, quiet=True)
+    status = {s["name"]: s["status"] for s in result.data["steps"]}
+    assert status == {"modes": "computed", "simulate-fig2": "computed"}, result.data["steps"]
+    html = paths.html.read_text()
+    assert "1.2104" in html  # the computed fundamental, Tables I-II as printed
+    assert html.count("<img ") == 2  # mode shapes and the scenario figure, drawn by their modules

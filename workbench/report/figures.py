@@ -1,0 +1,188 @@
+"""Figures for the report: drawn by the figure modules from saved results, embedded as data URIs.
+
+Each kind of figure has its own module in :mod:`workbench.figures` (owned with the results it
+draws). This module only finds the drawing function, renders its matplotlib figure to SVG (or
+PNG when the SVG would be large), caches the file under ``reports/<study>/figures/`` keyed by
+the result's digest and the figure code, and returns it ready to embed.
+"""
+
+from __future__ import annotations
+
+import base64
+import hashlib
+import importlib
+import inspect
+import io
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from workbench.report.store import PACKAGE_DIR, ReportPaths
+from workbench.results import Result, atomic_write_bytes
+
+#: Names a figure module may give its drawing function: ``f(result) -> matplotlib Figure``
+#: or ``f(result, folder) -> [paths of the SVG/PNG files written]``.
+DRAW_NAMES = ("figure", "make_figure", "plot", "draw")
+#: SVG files above this size are embedded as PNG instead (keeps the HTML and PDF light).
+SVG_LIMIT = 150_000
+
+
+@dataclass(frozen=True)
+class Embedded:
+    """A figure ready for ``<img src=...>``: a data URI, its alt text, and a caption."""
+
+    uri: str
+    alt: str
+    caption: str = ""
+
+
+@dataclass(frozen=True)
+class Missing:
+    """Why a figure is not shown (module absent, drawing failed, no data)."""
+
+    reason: str
+    caption: str = ""
+
+
+def _drawer(module_name: str, names: tuple[str, ...]) -> tuple[Any, str]:
+    try:
+        module = importlib.import_module(f"workbench.figures.{module_name}")
+    except ImportError as exc:
+        return None, f"figure module workbench.figures.{module_name} not available ({exc})"
+    for name in names:
+        func = getattr(module, name, None)
+        if callable(func):
+            return func, ""
+    return None, f"workbench.figures.{module_name} has none of {', '.join(names)}()"
+
+
+def _code_key(module_name: str) -> str:
+    digest = hashlib.sha256()
+    for path in (
+        PACKAGE_DIR / "figures" / "__init__.py",
+        PACKAGE_DIR / "figures" / f"{module_name}.py",
+    ):
+        if path.is_file():
+            digest.update(path.read_bytes())
+    import matplotlib
+
+    digest.update(matplotlib.__version__.encode())
+    return digest.hexdigest()[:12]
+
+
+def _call(func: Any, result: Result, folder: Path, options: dict[str, Any]) -> Any:
+    """``func(result)`` returning a Figure, or ``func(result, folder)`` writing files."""
+    params = list(inspect.signature(func).parameters.values())
+    kwargs = {k: v for k, v in options.items() if k in {p.name for p in params}}
+    positional = [p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    if len(positional) >= 2 and positional[1].name not in kwargs:
+        return func(result, folder, **kwargs)
+    return func(result, **kwargs)
+
+
+def _render(fig: Any) -> tuple[bytes, str]:
+    import matplotlib.pyplot as plt
+
+    try:
+        buf = io.BytesIO()
+        fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
+        if buf.tell() <= SVG_LIMIT:
+            return buf.getvalue(), "svg"
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=150, bbox_inches="tight")
+        return buf.getvalue(), "png"
+    finally:
+        plt.close(fig)
+
+
+def _pick(files: list[Path]) -> tuple[bytes, str] | None:
+    """The SVG among written *files* when small enough, else the PNG (None if neither)."""
+    by_ext = {f.suffix.lstrip("."): f for f in files if f.is_file()}
+    svg, png = by_ext.get("svg"), by_ext.get("png")
+    if svg is not None and (svg.stat().st_size <= SVG_LIMIT or png is None):
+        return svg.read_bytes(), "svg"
+    if png is not None:
+        return png.read_bytes(), "png"
+    return None
+
+
+def _scratch(paths: ReportPaths) -> Path:
+    paths.figures.mkdir(parents=True, exist_ok=True)
+    return paths.figures
+
+
+def embed_file(path: Path, alt: str, caption: str = "") -> Embedded:
+    """A saved SVG or PNG file as an :class:`Embedded` data URI."""
+    mime = "image/svg+xml" if path.suffix == ".svg" else "image/png"
+    payload = base64.b64encode(path.read_bytes()).decode("ascii")
+    return Embedded(uri=f"data:{mime};base64,{payload}", alt=alt, caption=caption)
+
+
+def figure(
+    paths: ReportPaths,
+    *,
+    module: str,
+    step: str,
+    result: Result | None,
+    digest: str,
+    alt: str,
+    caption: str = "",
+    names: tuple[str, ...] = DRAW_NAMES,
+    options: dict[str, Any] | None = None,
+    tag: str = "",
+) -> Embedded | Missing:
+    """Draw (or reuse) one figure of a step's saved result.
+
+    Parameters
+    ----------
+    paths
+        The study's report paths (the cache lives in ``paths.figures``).
+    module
+        Figure module name inside :mod:`workbench.figures`, e.g. ``"scenario"``.
+    step
+        The step whose result is drawn (part of the cache file name).
+    result
+        The saved result, or None when the step has none.
+    digest
+        The saved result's digest (part of the cache key).
+    alt, caption
+        Alternative text and caption of the figure.
+    names
+        Function names to look for in the module.
+    options
+        Keyword arguments passed to the drawing function when it accepts them.
+    tag
+        Distinguishes several figures of one module for the same step.
+    """
+    if result is None:
+        return Missing("no saved result", caption)
+    func, reason = _drawer(module, names)
+    if func is None:
+        return Missing(reason, caption)
+    recipe = f"{digest}|{_code_key(module)}|{SVG_LIMIT}|{sorted((options or {}).items())}|{names}"
+    key = hashlib.sha256(recipe.encode()).hexdigest()[:12]
+    stem = f"{step}.{module}" + (f"-{tag}" if tag else "")
+    for ext in ("svg", "png"):
+        cached = paths.figures / f"{stem}.{key}.{ext}"
+        if cached.is_file():
+            return embed_file(cached, alt, caption)
+    try:
+        with tempfile.TemporaryDirectory(prefix=".draw-", dir=_scratch(paths)) as tmp:
+            drawn = _call(func, result, Path(tmp), options or {})
+            if isinstance(drawn, str | Path):
+                drawn = [drawn]
+            if isinstance(drawn, list | tuple):
+                picked = _pick([Path(p) for p in drawn])
+            else:
+                picked = None if drawn is None else _render(drawn)
+    except Exception as exc:  # a drawing bug must not take the whole report down
+        return Missing(f"drawing failed: {type(exc).__name__}: {exc}", caption)
+    if picked is None:
+        return Missing("nothing to draw for this result", caption)
+    payload, ext = picked
+    target = paths.figures / f"{stem}.{key}.{ext}"
+    for stale in paths.figures.glob(f"{stem}.*"):
+        stale.unlink(missing_ok=True)
+    atomic_write_bytes(target, payload)
+    return embed_file(target, alt, caption)

@@ -1,0 +1,96 @@
+"""Small, total formatting helpers for the report: any value in, a short string out."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+#: Verdict words of the steps, mapped to the report's three outcomes for a claim of the paper.
+OUTCOME = {
+    "holds": "reproduced",
+    "reproduced": "reproduced",
+    "true": "reproduced",
+    "yes": "reproduced",
+    "fails": "contradicted",
+    "contradicted": "contradicted",
+    "false": "contradicted",
+    "no": "contradicted",
+    "inconclusive": "inconclusive",
+}
+
+
+def num(value: Any, digits: int = 5) -> str:
+    """A number with *digits* significant digits; other values as text; None as an em dash."""
+    if value is None:
+        return "\u2014"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "NaN"
+        if math.isinf(value):
+            return "\u221e" if value > 0 else "-\u221e"
+        if value != 0 and (abs(value) >= 10**digits or abs(value) < 1e-3):
+            return f"{value:.{max(digits - 1, 1)}e}"
+        return f"{value:.{digits}g}"
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(num(v, digits) for v in value) + "]"
+    if isinstance(value, dict):
+        return json.dumps(value, sort_keys=True, default=str)
+    return str(value)
+
+
+def pct(value: Any) -> str:
+    """A relative error as a signed percentage (0.0123 -> ``+1.23 %``)."""
+    if not isinstance(value, int | float) or isinstance(value, bool) or not math.isfinite(value):
+        return num(value)
+    return f"{100 * value:+.3g} %"
+
+
+def rel_error(computed: Any, reference: Any) -> float | None:
+    """(computed - reference) / reference, or None when either is not a finite number."""
+    try:
+        c, r = float(computed), float(reference)
+    except (TypeError, ValueError):
+        return None
+    if not (math.isfinite(c) and math.isfinite(r)) or r == 0:
+        return None
+    return (c - r) / r
+
+
+def outcome(verdict: Any) -> str:
+    """``reproduced``, ``contradicted``, ``inconclusive`` or ``not available`` for a verdict."""
+    if isinstance(verdict, bool):
+        return "reproduced" if verdict else "contradicted"
+    return OUTCOME.get(str(verdict).strip().lower(), "inconclusive" if verdict else "not available")
+
+
+def text(value: Any) -> str:
+    """Evidence of any shape as readable text (dicts as ``key: value`` parts)."""
+    if value is None:
+        return ""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, dict):
+        return "; ".join(
+            f"{k}: {text(v) if isinstance(v, dict | list) else num(v)}" for k, v in value.items()
+        )
+    if isinstance(value, list):
+        return "; ".join(text(v) if isinstance(v, dict | list) else num(v) for v in value)
+    return num(value)
+
+
+def get(data: Any, path: str, default: Any = None) -> Any:
+    """``data["a"]["b"]`` for ``path="a.b"``, or *default* where any level is missing."""
+    node = data
+    for key in path.split("."):
+        if isinstance(node, dict) and key in node:
+            node = node[key]
+        elif isinstance(node, list) and key.isdigit() and int(key) < len(node):
+            node = node[int(key)]
+        else:
+            return default
+    return node

@@ -1,0 +1,97 @@
+"""``workbench report``: render ``index.html`` and ``report.pdf`` from saved results alone.
+
+The page is built from the Jinja2 templates in ``workbench/report/templates/`` and holds
+everything inline (styles, figures as data URIs), so the single file can be mailed or archived.
+Both files are written atomically, after both were rendered: an interrupted rendering leaves
+the previous report as it was.
+"""
+
+from __future__ import annotations
+
+import time
+from functools import lru_cache
+from pathlib import Path
+
+from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
+
+from workbench.report import pdf as pdf_module
+from workbench.report.context import SECTIONS, build_context
+from workbench.report.saved import load_run
+from workbench.report.store import ReportPaths, ensure_writable
+from workbench.results import Result, atomic_write_bytes, atomic_write_text
+from workbench.study import Study
+
+TEMPLATES = Path(__file__).resolve().parent / "templates"
+TEMPLATE = "report.html.j2"
+
+
+@lru_cache(maxsize=1)
+def environment() -> Environment:
+    """The Jinja2 environment of the report templates (autoescaped, strict about typos)."""
+    return Environment(
+        loader=FileSystemLoader(TEMPLATES),
+        autoescape=select_autoescape(["html", "j2"], default_for_string=True),
+        undefined=StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+
+
+def render_html(paths: ReportPaths, *, current_hash: str | None = None) -> str:
+    """The report page for the run saved under *paths*."""
+    context = build_context(load_run(paths), current_hash=current_hash)
+    return environment().get_template(TEMPLATE).render(**context)
+
+
+def render_report(
+    paths: ReportPaths, *, no_pdf: bool = False, current_hash: str | None = None
+) -> Result:
+    """Render and write ``index.html`` (and ``report.pdf`` unless *no_pdf*).
+
+    Parameters
+    ----------
+    paths
+        Where the run was saved and where the report goes.
+    no_pdf
+        Skip the PDF.
+    current_hash
+        Hash of the study as loaded now, to flag results of an older version of it.
+
+    Returns
+    -------
+    Result
+        Kind ``report``: the paths written, the PDF's page count and the seconds taken.
+    """
+    t0 = time.perf_counter()
+    ensure_writable(paths.root)
+    html = render_html(paths, current_hash=current_hash)
+    document = None if no_pdf else pdf_module.html_to_pdf(html, base_url=paths.root)
+    atomic_write_text(paths.html, html)
+    if document is not None:
+        atomic_write_bytes(paths.pdf, document.payload)
+    data = {
+        "html": str(paths.html),
+        "pdf": None if document is None else str(paths.pdf),
+        "pages": None if document is None else document.pages,
+        "html_bytes": len(html.encode()),
+        "sections": [name for name, _ in SECTIONS],
+        "render_s": time.perf_counter() - t0,
+    }
+    return Result.create("report", data)
+
+
+def command(*, study: Study, out: Path | None = None, no_pdf: bool = False) -> Result:
+    """CLI entry point of ``workbench report``: re-render from the results of ``workbench run``."""
+    paths = ReportPaths.for_study(study.name, out)
+    result = render_report(paths, no_pdf=no_pdf, current_hash=study.hash)
+    return Result.create("report", result.data, study_name=study.name, study_hash=study.hash)
+
+
+def format_text(result: Result) -> str:
+    """Where the report was written."""
+    d = result.data
+    lines = [f"report: {d['html']}"]
+    if d.get("pdf"):
+        lines.append(f"pdf:    {d['pdf']} ({d['pages']} pages)")
+    lines.append(f"rendered in {d['render_s']:.1f} s")
+    return "\n".join(lines)

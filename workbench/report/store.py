@@ -1,0 +1,199 @@
+"""Where a study's saved results live, and how the run cache decides they are still valid.
+
+Layout under the reports folder (``reports/`` by default)::
+
+    reports/<study>/index.html            the report (written last, atomically)
+    reports/<study>/report.pdf            the same report as PDF
+    reports/<study>/results/manifest.json one entry per step: status, cache key, digest
+    reports/<study>/results/<step>/       result.json + arrays.npz (see workbench.results)
+    reports/<study>/export/<format>/      the symbolic export
+    reports/<study>/figures/              rendered figures, keyed by result digest
+
+A cached step is reused only when its cache key (study hash, code version, step arguments)
+matches and the saved files still have the digest recorded when they were written; anything
+else is recomputed, with a warning when the saved files were unreadable or altered.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from workbench.errors import ParameterError
+from workbench.results import Result, atomic_write_text, to_jsonable, versions
+
+MANIFEST_SCHEMA = 1
+PACKAGE_DIR = Path(__file__).resolve().parent.parent
+PROOFS_DIR = PACKAGE_DIR.parent / "proofs"
+
+#: Parts of the package that never change a step's numbers: the report itself, the pipeline
+#: driving the steps, and the figures (re-rendered from saved results with their own key).
+_NOT_COMPUTATION = ("report", "pipeline.py", "figures", "bench.py", "cli.py", "__main__.py")
+
+
+@dataclass(frozen=True)
+class ReportPaths:
+    """Folders and files of one study's report under a reports root."""
+
+    root: Path
+
+    @classmethod
+    def for_study(cls, name: str, out: str | Path | None = None) -> ReportPaths:
+        """Paths for study *name* under *out* (default ``reports`` in the working folder)."""
+        return cls(Path(out if out is not None else "reports") / name)
+
+    @property
+    def results(self) -> Path:
+        return self.root / "results"
+
+    @property
+    def manifest(self) -> Path:
+        return self.results / "manifest.json"
+
+    @property
+    def export(self) -> Path:
+        return self.root / "export"
+
+    @property
+    def figures(self) -> Path:
+        return self.root / "figures"
+
+    @property
+    def html(self) -> Path:
+        return self.root / "index.html"
+
+    @property
+    def pdf(self) -> Path:
+        return self.root / "report.pdf"
+
+    def step(self, name: str) -> Path:
+        """The folder holding step *name*'s saved result."""
+        return self.results / name
+
+
+def ensure_writable(folder: Path, option: str = "--out") -> None:
+    """Create *folder* if needed and prove it writable, else a one-line ParameterError.
+
+    Parameters
+    ----------
+    folder
+        The folder that will receive the report.
+    option
+        The command-line option to name in the error message.
+    """
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise ParameterError(
+            f"{option} must be a writable folder, got {str(folder)!r} ({reason})"
+        ) from None
+
+
+def _source_files() -> list[Path]:
+    files = []
+    for path in sorted(PACKAGE_DIR.rglob("*")):
+        rel = path.relative_to(PACKAGE_DIR)
+        if rel.parts and rel.parts[0] in _NOT_COMPUTATION:
+            continue
+        if path.suffix in (".py", ".toml") and "__pycache__" not in rel.parts:
+            files.append(path)
+    if PROOFS_DIR.is_dir():
+        files += sorted(p for p in PROOFS_DIR.rglob("*.py") if "__pycache__" not in p.parts)
+    return files
+
+
+@lru_cache(maxsize=1)
+def code_version() -> str:
+    """Hash of every source file that can change a step's numbers, plus dependency versions.
+
+    An uncommitted edit changes it too, so the cache never reuses results of older code.
+
+    Returns
+    -------
+    str
+        The first 16 hex digits of a SHA-256.
+    """
+    digest = hashlib.sha256()
+    digest.update(json.dumps(versions(), sort_keys=True).encode())
+    for path in _source_files():
+        digest.update(str(path.relative_to(PACKAGE_DIR.parent)).encode())
+        digest.update(b"\0")
+        digest.update(path.read_bytes())
+        digest.update(b"\0")
+    return digest.hexdigest()[:16]
+
+
+def cache_key(*, step: str, target: str, args: dict[str, Any], study_hash: str, code: str) -> str:
+    """The cache key of one step: what it runs, with which arguments, on which study and code."""
+    text = json.dumps(
+        {
+            "step": step,
+            "target": target,
+            "args": to_jsonable(args),
+            "study": study_hash,
+            "code": code,
+        },
+        sort_keys=True,
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def digest_folder(folder: Path) -> str:
+    """SHA-256 of a saved result's ``result.json`` and ``arrays.npz`` (raises OSError if absent)."""
+    digest = hashlib.sha256()
+    for name in ("result.json", "arrays.npz"):
+        digest.update(name.encode())
+        digest.update((folder / name).read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def read_manifest(paths: ReportPaths) -> dict[str, Any]:
+    """The manifest of saved steps; an empty one when absent, unreadable or of another schema."""
+    try:
+        doc = json.loads(paths.manifest.read_text())
+    except (OSError, ValueError):
+        return {"schema": MANIFEST_SCHEMA, "steps": {}}
+    if not isinstance(doc, dict) or doc.get("schema") != MANIFEST_SCHEMA:
+        return {"schema": MANIFEST_SCHEMA, "steps": {}}
+    if not isinstance(doc.get("steps"), dict):
+        doc["steps"] = {}
+    return doc
+
+
+def write_manifest(paths: ReportPaths, manifest: dict[str, Any]) -> None:
+    """Write the manifest atomically (an interrupted write keeps the previous one)."""
+    atomic_write_text(paths.manifest, json.dumps(to_jsonable(manifest), indent=2, sort_keys=True))
+
+
+class CorruptResult(Exception):
+    """A saved result that cannot be read, or whose files changed since they were written."""
+
+
+def load_verified(folder: Path, digest: str | None) -> Result:
+    """Load the result in *folder*, checking its digest when one was recorded.
+
+    Raises
+    ------
+    CorruptResult
+        The files are missing, unreadable, or differ from what the run wrote.
+    """
+    try:
+        actual = digest_folder(folder)
+    except OSError as exc:
+        raise CorruptResult(f"{folder}: {exc.strerror or exc}") from None
+    if digest is not None and actual != digest:
+        raise CorruptResult(f"{folder}: files changed since they were saved (digest mismatch)")
+    try:
+        return Result.load(folder)
+    except ParameterError as exc:
+        raise CorruptResult(str(exc)) from None
