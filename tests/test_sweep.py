@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -248,3 +251,26 @@ def test_the_paper_study_lists_a_valid_cheap_sweep() -> None:
     first = sweeps[0]
     assert first.param == "scenarios.fig4.eta" and first.scenario == "fig4"
     assert sweep.grid(load_study(), [first.param], [list(first.values)])
+
+
+def test_ctrl_c_on_the_cli_prints_the_completed_points(short_study_file) -> None:
+    """A real SIGINT after the first point: the JSON still comes, marked incomplete."""
+    argv = [sys.executable, "-m", "workbench", "sweep", str(short_study_file), "--scenario"]
+    argv += ["fig4", "--param", "scenarios.fig4.eta", "--values", ",".join(["1"] * 12), "--json"]
+    argv += ["--workers", "1"]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stderr is not None
+        for line in proc.stderr:  # wait for the first finished point
+            if line.startswith("[sweep 1/12]"):
+                break
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    doc = json.loads(out)
+    assert doc["interrupted"] and not doc["complete"]
+    done = [p for p in doc["points"] if p["status"] == "done"]
+    assert 1 <= len(done) < 12
+    assert all(p["metrics"] is None for p in doc["points"] if p["status"] == "missing")

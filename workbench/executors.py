@@ -187,17 +187,17 @@ def _local(
                 yield futures[future], future.result()
         finished = True
     finally:
-        if not finished:
-            for future in futures:
-                future.cancel()
-            # running tasks cannot be cancelled: end their processes so nothing lingers
-            for process in list(getattr(pool, "_processes", {}).values()):
+        if finished:
+            pool.shutdown(wait=True)
+        else:
+            # the pool cancels what has not started; wait for that before ending the workers,
+            # whose running tasks cannot be cancelled, so nothing lingers
+            processes = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            wait([f for f in futures if not f.running()], timeout=5.0)
+            for process in processes:
                 with contextlib.suppress(Exception):
                     process.terminate()
-        pool.shutdown(wait=finished, cancel_futures=True)
-
-
-# ---------------------------------------------------------------- dask.distributed
 
 
 def _dask(

@@ -42,9 +42,6 @@ MANIFEST = "manifest.json"
 MANIFEST_KIND = "beam-workbench export"
 
 
-# ---------------------------------------------------------------- what is exported
-
-
 def _renamed(f: ca.Function, name: str) -> ca.Function:
     """*f* under another name, same inputs and outputs (an SX Function stays SX)."""
     if f.name() == name:
@@ -158,8 +155,6 @@ def export_matrices(study: Study) -> dict[str, np.ndarray]:
     return out
 
 
-# ---------------------------------------------------------------- README
-
 _MEANING = {
     "plant_design": "design plant (plant.design_modes modes): xdot = A x + B u + B_d d, y, tip",
     "plant_truth": "truth plant (plant.truth_modes modes), same signature",
@@ -258,9 +253,6 @@ def readme(study: Study, fmt: str, info: dict[str, Any]) -> str:
         _HOW[fmt],
     ]
     return "\n".join(lines)
-
-
-# ---------------------------------------------------------------- writers
 
 
 def _signature(f: ca.Function) -> dict[str, Any]:

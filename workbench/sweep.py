@@ -28,12 +28,9 @@ import numpy as np
 from workbench.errors import ParameterError, WorkbenchError, describe
 from workbench.executors import run_tasks
 from workbench.results import Result
-from workbench.study import Study, Sweep, _did_you_mean, numeric_paths, with_overrides
+from workbench.study import Study, _did_you_mean, numeric_paths, with_overrides
 
 QUANTILES = (0.05, 0.5, 0.95)
-
-
-# ---------------------------------------------------------------- the grid
 
 
 def _lookup(study: Study, path: str) -> Any:
@@ -135,9 +132,6 @@ def _seed_path(study: Study, scenario: str) -> str:
     return f"scenarios.{scenario}.noise.seed"
 
 
-# ---------------------------------------------------------------- one point (in a worker)
-
-
 def evaluate_point(task: dict[str, Any]) -> dict[str, Any]:
     """Run one task: the scenario (and optionally a worst-case search) at one study variant.
 
@@ -190,9 +184,6 @@ def worstcase_metrics(study: Study) -> dict[str, Any]:
     return {k: data.get(k) for k in keys}
 
 
-# ---------------------------------------------------------------- aggregation
-
-
 def _stats(samples: list[float]) -> dict[str, float | int]:
     """Mean, std (ddof 1), 5/50/95 % quantiles over the finite samples; ``diverged`` counts inf."""
     arr = np.asarray(samples, float)
@@ -203,15 +194,14 @@ def _stats(samples: list[float]) -> dict[str, float | int]:
             **out,
             "mean": math.inf,
             "std": 0.0,
-            "q05": math.inf,
-            "q50": math.inf,
-            "q95": math.inf,
+            **dict.fromkeys(("q05", "q50", "q95"), math.inf),
         }
     q = np.quantile(finite, QUANTILES)
+    std = float(finite.std(ddof=1)) if finite.size > 1 else 0.0
     return {
         **out,
         "mean": float(finite.mean()),
-        "std": float(finite.std(ddof=1)) if finite.size > 1 else 0.0,
+        "std": std,
         "q05": float(q[0]),
         "q50": float(q[1]),
         "q95": float(q[2]),
@@ -227,9 +217,6 @@ def _aggregate(outcomes: list[dict[str, Any] | None]) -> dict[str, Any]:
         name: {m: _stats([g[name][m] for g in good]) for m in good[0][name] if m != "diverged"}
         for name in good[0]
     }
-
-
-# ---------------------------------------------------------------- the command
 
 
 def command(
@@ -281,54 +268,37 @@ def command(
     if not param and seeds is None:
         raise ParameterError("--param must be given at least once (or --seeds for Monte Carlo)")
     points = grid(study, list(param), [list(v) for v in values])
-    seed_list: list[int | None] = [None]
-    if seeds is not None:
-        path = _seed_path(study, scenario)
-        seed_list = list(range(seeds))
-    tasks = []
-    for point in points:
-        for seed in seed_list:
-            overrides = dict(point) if seed is None else {**point, path: seed}
-            tasks.append(
-                {
-                    "study": study,
-                    "overrides": overrides,
-                    "scenario": scenario,
-                    "worstcase": worstcase,
-                }
-            )
-    batch = run_tasks(
-        evaluate_point,
-        tasks,
-        executor=executor,
-        scheduler=scheduler,
-        workers=workers,
-        label="sweep",
-        quiet=quiet,
-    )
+    if worstcase:
+        try:
+            import workbench.worstcase.search  # noqa: F401
+        except ImportError:
+            raise ParameterError(
+                "--worstcase needs workbench.worstcase.search, which this installation lacks"
+            ) from None
+    seed_list: list[int | None] = [None] if seeds is None else list(range(seeds))
+    seed_key = "" if seeds is None else _seed_path(study, scenario)
+    tasks = [
+        {
+            "study": study,
+            "overrides": {**point, **({} if seed is None else {seed_key: seed})},
+            "scenario": scenario,
+            "worstcase": worstcase,
+        }
+        for point in points
+        for seed in seed_list
+    ]
+    options: dict[str, Any] = {
+        "executor": executor,
+        "scheduler": scheduler,
+        "workers": workers,
+        "quiet": quiet,
+    }
+    batch = run_tasks(evaluate_point, tasks, label="sweep", **options)
     per = len(seed_list)
-    entries = []
-    for i, point in enumerate(points):
-        outcomes = list(batch.results[i * per : (i + 1) * per])
-        finished = [o for o in outcomes if o is not None]
-        entry: dict[str, Any] = {"index": i, "params": point}
-        if seeds is None:
-            outcome = outcomes[0]
-            entry["status"] = (
-                "missing" if outcome is None else "error" if "error" in outcome else "done"
-            )
-            entry["metrics"] = None if outcome is None else outcome.get("metrics")
-            if outcome is not None and "error" in outcome:
-                entry["error"] = outcome["error"]
-            if worstcase:
-                entry["worstcase"] = None if outcome is None else outcome.get("worstcase")
-        else:
-            errors = [o["error"] for o in finished if "error" in o]
-            entry["status"] = "done" if len(finished) == per else "missing"
-            entry["seeds_done"] = len(finished) - len(errors)
-            entry["seed_errors"] = errors
-            entry["metrics"] = _aggregate(outcomes) or None
-        entries.append(entry)
+    entries = [
+        _entry(i, point, list(batch.results[i * per : (i + 1) * per]), seeds, worstcase)
+        for i, point in enumerate(points)
+    ]
     arrays = _seed_arrays(batch.results, len(points), per) if seeds is not None else {}
     data = {
         "scenario": scenario,
@@ -347,34 +317,40 @@ def command(
     return Result.create("sweep", data, study_name=study.name, study_hash=study.hash, arrays=arrays)
 
 
+def _entry(
+    index: int, point: dict[str, Any], outcomes: list[Any], seeds: int | None, worstcase: bool
+) -> dict[str, Any]:
+    """The JSON entry of one grid point from its task outcomes (one, or one per seed)."""
+    entry: dict[str, Any] = {"index": index, "params": point}
+    finished = [o for o in outcomes if o is not None]
+    errors = [o["error"] for o in finished if "error" in o]
+    if seeds is None:
+        outcome = outcomes[0]
+        entry["status"] = "missing" if outcome is None else "error" if errors else "done"
+        entry["metrics"] = None if outcome is None else outcome.get("metrics")
+        if errors:
+            entry["error"] = errors[0]
+        if worstcase:
+            entry["worstcase"] = None if outcome is None else outcome.get("worstcase")
+        return entry
+    entry["status"] = "done" if len(finished) == len(outcomes) else "missing"
+    entry["seeds_done"] = len(finished) - len(errors)
+    entry["seed_errors"] = errors
+    entry["metrics"] = _aggregate(outcomes) or None
+    return entry
+
+
 def _seed_arrays(results: tuple[Any, ...], n_points: int, per: int) -> dict[str, np.ndarray]:
     """Per-seed samples ``<controller>.<metric>`` of shape (points, seeds), NaN where missing."""
-    names: dict[str, None] = {}
-    for r in results:
-        if r is not None and "metrics" in r:
-            for c, ms in r["metrics"].items():
-                for m in ms:
-                    if m != "diverged":
-                        names[f"{c}.{m}"] = None
-    out = {k: np.full((n_points, per), np.nan) for k in names}
+    out: dict[str, np.ndarray] = {}
     for j, r in enumerate(results):
-        if r is not None and "metrics" in r:
-            for c, ms in r["metrics"].items():
-                for m, v in ms.items():
-                    if m != "diverged":
-                        out[f"{c}.{m}"][j // per, j % per] = v
+        for c, ms in ((r or {}).get("metrics") or {}).items():
+            for m, v in ms.items():
+                if m != "diverged":
+                    out.setdefault(f"{c}.{m}", np.full((n_points, per), np.nan))[
+                        j // per, j % per
+                    ] = v
     return out
-
-
-def study_sweep(study: Study, sweep: Sweep, **options: Any) -> Result:
-    """Run one of the study's own ``[[sweeps]]`` entries (used by the report)."""
-    return command(
-        study=study,
-        param=[sweep.param],
-        values=[list(sweep.values)],
-        scenario=sweep.scenario,
-        **options,
-    )
 
 
 def table(result: Result, *, metric: str = "rms_after_on") -> tuple[list[str], list[list[Any]]]:
