@@ -7,6 +7,9 @@ from typing import Any
 import numpy as np
 
 from workbench.verify.context import S_POINTS, TF_TOL, ProofContext, claim, decades, tf_error
+from workbench.verify.matched import matched_response
+
+SIM_MATCH_TOL = 1e-7  # relative: RK4 at 1 ms against lsim (first-order hold)
 
 ID = "matching"
 EQUATION = "14-21"
@@ -43,17 +46,21 @@ def check(ctx: ProofContext) -> dict[str, Any]:
     expected = np.polymul(np.polymul(ctx.study.mrac.lambda_den, lam0), den)
     expected = np.polymul(expected, np.asarray(ctx.plant.transfer_function.num) / ctx.em.k_p)
     err_poly = float(np.max(np.abs(poly - expected)) / np.max(np.abs(expected)))
+    sim = matched_response(ctx.plant, ctx.study.mrac, ctx.em.theta_star)
     worst = max(err_loop, err_ss)
+    ok = worst <= TF_TOL and sim["rel_error"] <= SIM_MATCH_TOL
     return claim(
         ID,
         EQUATION,
         STATEMENT,
-        verdict="holds" if worst <= TF_TOL else "fails",
-        margin=decades(worst, TF_TOL),
+        verdict="holds" if ok else "fails",
+        margin=min(decades(worst, TF_TOL), decades(sim["rel_error"], SIM_MATCH_TOL)),
         method=(
             "transfer functions evaluated at complex test points: eq 14 closed loop from the "
             "plant's G_p(s) and the filters alpha/Lambda, and the state-space (A_c, Bbar_c, C_c) "
-            f"by linear solves, against W_m(s); margin = log10(tol / max rel. error), tol {TF_TOL}"
+            "by linear solves, against W_m(s); and a simulation of plant + filters with "
+            "u = theta*^T w (RK4, CasADi) against W_m r (scipy lsim); margin = log10(tol / max "
+            f"rel. error), tol {TF_TOL} (transfer functions), {SIM_MATCH_TOL} (simulation)"
         ),
         evidence={
             "theta_star": ctx.em.theta_star.tolist(),
@@ -69,5 +76,6 @@ def check(ctx: ProofContext) -> dict[str, Any]:
             "Lambda_Zp_Lambda0_Rm": expected.tolist(),
             "char_poly_rel_error": err_poly,
             "test_points": [[p.real, p.imag] for p in S_POINTS],
+            "simulation": sim,
         },
     )
