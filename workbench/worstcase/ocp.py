@@ -1,0 +1,232 @@
+r"""Gradient-based direct optimal control of the worst disturbance (method ``ocp``).
+
+Single shooting on the compiled fixed-step integrator: the decision variables are the
+piecewise-constant disturbance values :math:`d_j`, the response is the integrator's output and
+every derivative is CasADi's algorithmic differentiation of that same integrator (exact, no finite
+differences).
+
+Smooth objective. The peak :math:`\max_k |y(t_k)|` is not differentiable; it is replaced by
+:math:`y(t_{k^*})` at one candidate time :math:`k^*` per start (the end of the window first, then
+the times where the best response so far peaks), so each start solves a smooth problem, and the
+true peak of every iterate is recorded. The loops are odd in ``d`` (``-d`` gives ``-y``), so the
+sign of the target does not matter.
+
+Solvers (``solver="auto"`` picks):
+
+* peak or final value of a linear loop (``open_loop``, ``fixed``, ``ideal``), and any problem
+  with rate or energy bounds: IPOPT with the exact Hessian (for a linear loop's ``y(t_k)`` it is
+  zero and IPOPT converges in about ten iterations) or otherwise L-BFGS (``limited-memory``), the
+  objective scaled to O(1) by the gradient's l1 norm at the start so that L-BFGS does not crawl;
+* everything else (adaptive loops, the convex energy of a linear loop) without extra bounds:
+  sign-of-gradient ascent, the bang-bang update
+  :math:`d \leftarrow \bar d\,\mathrm{sign}(\nabla_d J)` from one adjoint sweep, with a
+  backtracking convex combination when a full switch does not improve :math:`J` (exact Hessians
+  over a thousand values are impractical for the adaptive loop).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from workbench.worstcase.problem import (
+    BudgetExhausted,
+    SearchOutcome,
+    Tracker,
+    Trajectory,
+    WorstCaseProblem,
+)
+
+SOLVERS = ("auto", "ipopt", "sign")
+
+
+def _pick(problem: WorstCaseProblem, index: int) -> np.ndarray:
+    row = np.zeros(problem.n_steps)
+    row[index] = 1.0
+    return row
+
+
+def _starts(problem: WorstCaseProblem, count: int, seed: int) -> list[np.ndarray]:
+    """Initial signals: rest (or a resonant sine for energy/drift), then seeded random ones."""
+    rng = np.random.default_rng(seed)
+    t = problem.cell_times + 0.5 * problem.grid
+    freq = problem.natural_frequencies_hz[0] if problem.natural_frequencies_hz else 1.0
+    first = (
+        np.zeros(problem.n_cells)
+        if problem.objective in ("peak", "final")
+        else problem.dbar * np.sin(2 * math.pi * freq * t)
+    )
+    out = [problem.project(first)]
+    for _ in range(count - 1):
+        out.append(problem.project(problem.dbar * rng.uniform(-1, 1, problem.n_cells)))
+    return out
+
+
+class _Functions:
+    """The compiled objective, its gradient and the response, shared by every start."""
+
+    def __init__(self, problem: WorstCaseProblem) -> None:
+        d = ca.MX.sym("d", problem.n_cells)
+        pick = ca.MX.sym("pick", problem.n_steps)
+        J, y, x_final = problem.symbolic_target(d, pick)
+        self.d, self.pick, self.J = d, pick, J
+        self.fg = ca.Function("wc_fg", [d, pick], [J, ca.gradient(J, d), y, x_final])
+
+    def evaluate(
+        self, problem: WorstCaseProblem, tracker: Tracker, d: np.ndarray, pick: np.ndarray
+    ) -> tuple[float, np.ndarray]:
+        """Smooth objective and gradient at *d*; records the true objective of the response."""
+        if tracker.simulations >= tracker.budget:
+            raise BudgetExhausted
+        tracker.simulations += 1
+        tracker.gradients += 1
+        if tracker.progress is not None:
+            tracker.progress.count = tracker.simulations
+        J, g, y, xf = self.fg(d, pick)
+        traj = Trajectory(problem.times, np.array(y).ravel(), np.array(xf).ravel())
+        tracker.offer(d, problem.value(traj))
+        self.last = traj
+        return float(J), np.array(g).ravel()
+
+
+def _sign_ascent(
+    problem: WorstCaseProblem, tracker: Tracker, fun: _Functions, d0: np.ndarray,
+    pick: np.ndarray, max_iter: int,
+) -> dict[str, Any]:
+    d = d0.copy()
+    J, g = fun.evaluate(problem, tracker, d, pick)
+    iterations = 0
+    for _ in range(max_iter):
+        target = np.where(g != 0, problem.dbar * np.sign(g), d)
+        if np.array_equal(target, d):
+            break
+        alpha, accepted = 1.0, False
+        while alpha >= 1 / 16:
+            trial = d + alpha * (target - d)
+            Jt, gt = fun.evaluate(problem, tracker, trial, pick)
+            if Jt > J * (1 + 1e-12) + 1e-300:
+                d, J, g, accepted = trial, Jt, gt, True
+                break
+            alpha /= 2
+        iterations += 1
+        if not accepted:
+            break
+    return {"solver": "sign", "iterations": iterations, "target": J}
+
+
+def _ipopt(
+    problem: WorstCaseProblem, tracker: Tracker, fun: _Functions, d0: np.ndarray,
+    pick: np.ndarray, max_iter: int,
+) -> dict[str, Any]:
+    _, g0 = fun.evaluate(problem, tracker, d0, pick)
+    scale = 1.0 / max(problem.dbar * float(np.abs(g0).sum()), 1e-300)
+    d = fun.d
+    cons, lbg, ubg = [], [], []
+    if problem.rate_bound is not None:
+        step = problem.rate_bound * problem.grid
+        cons.append(d[1:] - d[:-1])
+        lbg += [-step] * (problem.n_cells - 1)
+        ubg += [step] * (problem.n_cells - 1)
+    if problem.energy_bound is not None:
+        cons.append(problem.grid * ca.sumsqr(d))
+        lbg.append(-math.inf)
+        ubg.append(problem.energy_bound)
+    exact = problem.linear and problem.objective in ("peak", "final")
+    opts = {
+        "print_time": False,
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "ipopt.max_iter": max(1, max_iter),
+        "ipopt.tol": 1e-10,
+        "ipopt.hessian_approximation": "exact" if exact else "limited-memory",
+    }
+    nlp = {"x": d, "p": fun.pick, "f": -scale * fun.J, "g": ca.vertcat(*cons)}
+    solver = ca.nlpsol("wc_ipopt", "ipopt", nlp, opts)
+    sol = solver(x0=d0, p=pick, lbx=-problem.dbar, ubx=problem.dbar, lbg=lbg, ubg=ubg)
+    stats = solver.stats()
+    calls = [stats.get(f"n_call_nlp_{k}", 0) for k in ("f", "grad_f", "hess_l")]
+    tracker.simulations += int(calls[0] + calls[1] + calls[2])
+    tracker.gradients += int(calls[1] + calls[2])
+    d_opt = problem.project(np.array(sol["x"]).ravel())
+    tracker.simulations += 1  # the solution's response, simulated even past the budget
+    value = problem.value(problem.simulate(d_opt))
+    tracker.offer(d_opt, value)
+    return {
+        "solver": "ipopt",
+        "hessian": "exact" if exact else "limited-memory",
+        "iterations": int(stats.get("iter_count", 0)),
+        "status": str(stats.get("return_status", "")),
+        "value": value,
+    }
+
+
+def solve_ocp(
+    problem: WorstCaseProblem,
+    *,
+    budget: int,
+    starts: int = 3,
+    solver: str = "auto",
+    seed: int = 0,
+    progress: Any = None,
+) -> SearchOutcome:
+    """Multi-start gradient search; see the module docstring.
+
+    Parameters
+    ----------
+    problem : WorstCaseProblem
+    budget : int
+        Simulations allowed (each gradient costs one forward simulation plus one adjoint sweep).
+    starts : int
+        Number of starts (initial signals and candidate times).
+    solver : {"auto", "ipopt", "sign"}
+    seed : int
+        Seed of the random initial signals.
+    progress : workbench.progress.Progress, optional
+
+    Returns
+    -------
+    SearchOutcome
+        Interrupted (KeyboardInterrupt) searches return the best signal found so far.
+    """
+    tracker = Tracker(problem, budget, progress=progress)
+    use = solver
+    if use == "auto":
+        smooth_linear = problem.linear and problem.objective in ("peak", "final")
+        use = "ipopt" if (smooth_linear or problem.constrained) else "sign"
+    if use == "sign" and problem.constrained:
+        use = "ipopt"  # the bang-bang update ignores rate and energy bounds
+    runs: list[dict[str, Any]] = []
+    interrupted = False
+    used_targets: set[int] = set()
+    try:
+        fun = _Functions(problem)
+        for i, d0 in enumerate(_starts(problem, starts, seed)):
+            if tracker.remaining <= 1:
+                break
+            index = problem.n_steps - 1
+            if problem.objective == "peak" and i > 0 and tracker.best_d is not None:
+                best = problem.simulate(tracker.best_d)
+                tracker.simulations += 1
+                index = problem.peak_index(best)
+            if index in used_targets and problem.linear and problem.objective != "energy":
+                continue  # a linear target is an LP, already solved to its global optimum
+            used_targets.add(index)
+            per_start = max(2, tracker.remaining // max(1, starts - i))
+            pick = _pick(problem, index)
+            if use == "sign":
+                info = _sign_ascent(problem, tracker, fun, d0, pick, per_start)
+            else:
+                info = _ipopt(problem, tracker, fun, d0, pick, max(1, per_start // 3))
+            info["target_time_s"] = float(problem.times[index])
+            info["best_so_far"] = tracker.best_value
+            runs.append(info)
+    except BudgetExhausted:
+        pass
+    except KeyboardInterrupt:
+        interrupted = True
+    return SearchOutcome.from_tracker(
+        "ocp", tracker, interrupted=interrupted, details={"solver": use, "starts": runs}
+    )

@@ -1,0 +1,241 @@
+"""``workbench worstcase``: search the worst bounded disturbance, check it, report it.
+
+One function per step: :func:`run_method` (``ocp`` | ``global`` | ``random`` on the same
+:class:`~workbench.worstcase.problem.WorstCaseProblem`), :func:`resimulate` (the best signal
+through the adaptive CVODES integrator), :func:`problem_bounds` (the analytic bounds of linear
+loops) and :func:`command`, which puts them together into a :class:`~workbench.results.Result`.
+
+The reported ``found`` is the CVODES re-simulation's objective value. CVODES is restarted at
+every jump of the piecewise-constant disturbance (one output per grid cell), so its objective is
+evaluated on the cell-end times; ``resimulation`` gives the fixed-step value on those same times
+and on the full output grid (``found_rk4``) beside it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from workbench.errors import ParameterError
+from workbench.progress import Progress
+from workbench.results import Result
+from workbench.study import Study
+from workbench.worstcase.bounds import linear_bounds, linearise
+from workbench.worstcase.global_search import global_search, random_search
+from workbench.worstcase.ocp import solve_ocp
+from workbench.worstcase.problem import (
+    METHODS,
+    SearchOutcome,
+    Trajectory,
+    WorstCaseProblem,
+    build_problem,
+    validate,
+)
+
+
+def run_method(
+    problem: WorstCaseProblem,
+    method: str,
+    *,
+    budget: int,
+    starts: int = 3,
+    seed: int = 0,
+    quiet: bool = False,
+) -> SearchOutcome:
+    """Run one search method on *problem* with *budget* simulations (progress on stderr)."""
+    if method not in METHODS:
+        raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if not isinstance(budget, int) or budget < 1:
+        raise ParameterError(f"budget must be an integer >= 1, got {budget!r}")
+    label = f"worstcase {method} {problem.controller}/{problem.objective}"
+    with Progress(label, total=budget, quiet=quiet) as progress:
+        if method == "ocp":
+            return solve_ocp(problem, budget=budget, starts=starts, seed=seed, progress=progress)
+        if method == "global":
+            return global_search(problem, budget=budget, seed=seed, progress=progress)
+        return random_search(problem, budget=budget, seed=seed, progress=progress)
+
+
+def _cell_problem(problem: WorstCaseProblem) -> WorstCaseProblem:
+    """The same problem with one output per grid cell (for values on the cell-end times)."""
+    from dataclasses import replace
+
+    return replace(problem, dt=problem.grid, extra={**problem.extra, "cells": True})
+
+
+def resimulate(problem: WorstCaseProblem, d: np.ndarray) -> dict[str, Any]:
+    """Objective of *d* re-simulated by CVODES, beside the fixed-step values.
+
+    Returns
+    -------
+    dict
+        ``integrator``, ``value`` (CVODES, on the cell-end times), ``rk4_same_times``,
+        ``rk4_full`` (every output step), ``rel_diff`` (CVODES vs RK4 on the same times) and the
+        CVODES response ``y`` (not JSON; removed by :func:`command`).
+    """
+    from workbench.integrators import cvodes_simulator
+
+    cells = _cell_problem(problem)
+    sim = cvodes_simulator(problem.loop, dt=problem.grid, n_steps=problem.n_cells)
+    out = sim(
+        x0=problem.loop.x0,
+        d=np.asarray(d, float).reshape(1, -1),
+        r=np.zeros((1, problem.n_cells)),
+        on=np.ones((1, problem.n_cells)),
+    )
+    t_cells = (np.arange(problem.n_cells) + 1) * problem.grid
+    x = np.array(out["x"])
+    cv = Trajectory(t_cells, np.array(out["y"]).ravel(), x[:, -1].copy())
+    rk = problem.simulate(d)
+    k = problem.steps_per_cell
+    rk_cells = Trajectory(t_cells, rk.y[k - 1 :: k], rk.x_final)
+    value = cells.value(cv)
+    same = cells.value(rk_cells)
+    return {
+        "integrator": "cvodes",
+        "output_step_s": problem.grid,
+        "value": value,
+        "rk4_same_times": same,
+        "rk4_full": problem.value(rk),
+        "rel_diff": abs(value - same) / max(abs(same), 1e-300),
+        "y": cv.y,
+        "t": t_cells,
+        "rk4": rk,
+    }
+
+
+def problem_bounds(problem: WorstCaseProblem) -> dict[str, Any] | None:
+    """Analytic bounds (see :mod:`workbench.worstcase.bounds`) if the loop is linear, else None."""
+    lin = linearise(problem.loop)
+    if lin is None:
+        return None
+    return linear_bounds(
+        lin,
+        dbar=problem.dbar,
+        horizon=problem.horizon,
+        grid=problem.grid,
+        energy_bound=problem.energy_bound,
+    )
+
+
+def summarise(
+    problem: WorstCaseProblem, outcome: SearchOutcome, *, check: dict[str, Any] | None,
+    bounds: dict[str, Any] | None,
+) -> dict[str, Any]:
+    """The JSON data of one search (DESIGN.md's ``worstcase`` document)."""
+    bound = None
+    if bounds is not None and problem.objective in ("peak", "final", "energy"):
+        bound = bounds[problem.objective]
+    found = check["value"] if check is not None else outcome.best_value
+    data: dict[str, Any] = {
+        "controller": problem.controller,
+        "objective": problem.objective,
+        "plant": problem.plant_name,
+        "dbar": problem.dbar,
+        "horizon_s": problem.horizon,
+        "grid_s": problem.grid,
+        "window_start_s": problem.window_start,
+        "rate_bound": problem.rate_bound,
+        "energy_bound": problem.energy_bound,
+        "found": found,
+        "found_rk4": outcome.best_value,
+        "bound": bound,
+        "fraction_of_bound": (found / bound) if bound else None,
+        "bound_details": None
+        if bounds is None
+        else {k: v for k, v in bounds.items() if k != "worst_sign"},
+        "method": outcome.method,
+        "simulations": outcome.simulations,
+        "gradients": outcome.gradients,
+        "wall_s": outcome.wall_s,
+        "interrupted": outcome.interrupted,
+        "details": outcome.details,
+        "setup": problem.loop.setup,
+    }
+    if check is not None:
+        data["resimulation"] = {k: v for k, v in check.items() if k not in ("y", "t", "rk4")}
+    return data
+
+
+def command(
+    *,
+    study: Study,
+    controller: str,
+    objective: str = "peak",
+    method: str = "ocp",
+    budget: int | None = None,
+    plant: str | None = None,
+    dbar: float | None = None,
+    out: Path | None = None,
+) -> Result:
+    """Search, re-simulate with CVODES, bound, and (with *out*) save arrays and a figure.
+
+    A KeyboardInterrupt during the search keeps the best signal so far (``interrupted: true``).
+    """
+    w = study.worstcase
+    budget = w.budget if budget is None else budget
+    validate(
+        controller=controller,
+        objective=objective,
+        dbar=w.dbar if dbar is None else dbar,
+        horizon=w.horizon,
+        grid=w.grid,
+        dt=study.simulation.dt,
+        method=method,
+        budget=budget,
+    )
+    problem = build_problem(study, controller=controller, objective=objective, plant=plant,
+                            dbar=dbar)
+    outcome = run_method(problem, method, budget=budget, starts=w.starts)
+    check = resimulate(problem, outcome.best_d) if outcome.best_d is not None else None
+    bounds = problem_bounds(problem)
+    data = summarise(problem, outcome, check=check, bounds=bounds)
+    rk = check["rk4"] if check is not None else problem.simulate(outcome.best_d)
+    arrays = {
+        "d_cells": outcome.best_d,
+        "t_cells": problem.cell_times,
+        "t": rk.t,
+        "y": rk.y,
+        "history": np.asarray(outcome.history, float),
+    }
+    if check is not None:
+        arrays["t_cvodes"], arrays["y_cvodes"] = check["t"], check["y"]
+    if bounds is not None:
+        arrays["d_bound_signal"] = problem.dbar * bounds["worst_sign"]
+    result = Result.create("worstcase", data, study_name=study.name, study_hash=study.hash,
+                           arrays=arrays)
+    if out is not None:
+        result.save(out)
+        from workbench.figures.worstcase import worstcase_figure
+
+        import matplotlib.pyplot as plt
+
+        fig = worstcase_figure(result)
+        figure = Path(out) / "figures" / "worstcase.png"
+        figure.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(figure, dpi=120)
+        plt.close(fig)
+    return result
+
+
+def format_text(result: Result) -> str:
+    """A few lines for a terminal."""
+    d = result.data
+    bound = d.get("bound")
+    frac = f" ({100 * d['fraction_of_bound']:.3f} % of the bound {bound:.6g})" if bound else ""
+    lines = [
+        f"worst case of {d['controller']} on the {d['plant']} plant, objective {d['objective']}, "
+        f"|d| <= {d['dbar']:g} over {d['horizon_s']:g} s",
+        f"  {d['method']}: found {d['found']:.6g}{frac}",
+        f"  {d['simulations']} simulations, {d['wall_s']:.2f} s"
+        + (" (interrupted: best so far)" if d.get("interrupted") else ""),
+    ]
+    re = d.get("resimulation")
+    if re:
+        lines.append(
+            f"  CVODES re-simulation {re['value']:.6g} vs RK4 {re['rk4_same_times']:.6g} "
+            f"(relative difference {re['rel_diff']:.2e})"
+        )
+    return "\n".join(lines)
