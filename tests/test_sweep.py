@@ -274,3 +274,27 @@ def test_ctrl_c_on_the_cli_prints_the_completed_points(short_study_file) -> None
     done = [p for p in doc["points"] if p["status"] == "done"]
     assert 1 <= len(done) < 12
     assert all(p["metrics"] is None for p in doc["points"] if p["status"] == "missing")
+
+
+def test_worstcase_per_point_equals_a_direct_search(study) -> None:
+    from workbench.worstcase.search import command as worstcase
+
+    small = with_overrides(
+        study, {"worstcase.horizon": 0.5, "worstcase.budget": 3, "worstcase.starts": 1}
+    )
+    result = sweep.command(
+        study=small,
+        param=["worstcase.dbar"],
+        values=[[0.5, 1.0]],
+        scenario="fig4",
+        worstcase=True,
+        quiet=True,
+    )
+    for p in result.data["points"]:
+        assert p["status"] == "done"
+        direct = worstcase(
+            study=with_overrides(small, p["params"]), controller="mrac_smc", objective="peak"
+        ).data
+        assert p["worstcase"]["dbar"] == p["params"]["worstcase.dbar"]
+        assert p["worstcase"]["found"] == direct["found"]
+        assert "wall_s" not in p["worstcase"]  # results must not depend on the executor

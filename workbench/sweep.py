@@ -31,6 +31,10 @@ from workbench.results import Result
 from workbench.study import Study, _did_you_mean, numeric_paths, with_overrides
 
 QUANTILES = (0.05, 0.5, 0.95)
+WORSTCASE_KEYS = tuple(
+    "controller objective plant dbar horizon_s found bound fraction_of_bound method simulations"
+    " interrupted".split()
+)
 
 
 def _lookup(study: Study, path: str) -> Any:
@@ -176,12 +180,16 @@ def scenario_metrics(study: Study, scenario: str) -> dict[str, Any]:
 
 
 def worstcase_metrics(study: Study) -> dict[str, Any]:
-    """The worst-case search's headline numbers for the study's default search."""
+    """Headline numbers of the study's worst-case search (``worstcase`` settings) for mrac_smc.
+
+    The objective is ``peak``; the method, budget and horizon come from the study's
+    ``[worstcase]`` table (override them like any other field, e.g. ``worstcase.dbar``).
+    Wall-clock times are left out so that results do not depend on the executor.
+    """
     from workbench.worstcase.search import command as worstcase
 
     data = worstcase(study=study, controller="mrac_smc", objective="peak").data
-    keys = ("controller", "objective", "dbar", "found", "bound", "method", "simulations")
-    return {k: data.get(k) for k in keys}
+    return {k: data.get(k) for k in WORSTCASE_KEYS}
 
 
 def _stats(samples: list[float]) -> dict[str, float | int]:
@@ -268,13 +276,6 @@ def command(
     if not param and seeds is None:
         raise ParameterError("--param must be given at least once (or --seeds for Monte Carlo)")
     points = grid(study, list(param), [list(v) for v in values])
-    if worstcase:
-        try:
-            import workbench.worstcase.search  # noqa: F401
-        except ImportError:
-            raise ParameterError(
-                "--worstcase needs workbench.worstcase.search, which this installation lacks"
-            ) from None
     seed_list: list[int | None] = [None] if seeds is None else list(range(seeds))
     seed_key = "" if seeds is None else _seed_path(study, scenario)
     tasks = [
@@ -282,7 +283,7 @@ def command(
             "study": study,
             "overrides": {**point, **({} if seed is None else {seed_key: seed})},
             "scenario": scenario,
-            "worstcase": worstcase,
+            "worstcase": worstcase and not seed,  # the worst case does not depend on the seed
         }
         for point in points
         for seed in seed_list
@@ -333,6 +334,8 @@ def _entry(
         if worstcase:
             entry["worstcase"] = None if outcome is None else outcome.get("worstcase")
         return entry
+    if worstcase:
+        entry["worstcase"] = (outcomes[0] or {}).get("worstcase")
     entry["status"] = "done" if len(finished) == len(outcomes) else "missing"
     entry["seeds_done"] = len(finished) - len(errors)
     entry["seed_errors"] = errors
