@@ -21,6 +21,7 @@ from workbench.simulate import (
     command,
     cvodes_simulator,
     find_divergence,
+    monte_carlo,
     rk4_simulator,
     simulate_batch,
     simulate_scenario,
@@ -280,3 +281,22 @@ def test_simulate_command_saves_result_and_figure(tmp_path: Path) -> None:
     assert (tmp_path / "r" / "figures" / "fig3.png").stat().st_size > 1000
     assert (tmp_path / "r" / "figures" / "fig3.svg").read_text().startswith("<?xml")
     json.dumps(result.document(), allow_nan=False)
+
+
+def test_monte_carlo_metrics_equal_single_runs() -> None:
+    from workbench.scenario_run import metrics
+
+    study = with_overrides(
+        STUDY, {"scenarios.fig3.duration": 2.0, "scenarios.fig3.control_on": 0.5}
+    )
+    seeds = [4, 9, 13]
+    out = monte_carlo(study, "fig3", "mrac_smc", seeds, plant=PLANT, jit=False, chunk=2)
+    assert out["finite"].all()
+    for i, s in enumerate(seeds):
+        single = metrics(
+            simulate_scenario(study, "fig3", "mrac_smc", plant=PLANT, seed=s, jit=False)
+        )
+        for key in ("rms", "rms_after_on", "peak", "control_rms"):
+            assert out[key][i] == pytest.approx(single[key], rel=1e-12)
+    with pytest.raises(ParameterError, match="no noise"):
+        monte_carlo(study, "fig2", "mrac", [1], plant=PLANT, jit=False)

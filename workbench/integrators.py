@@ -116,3 +116,53 @@ def cvodes_simulator(
     _, y, u, tip = loop.rhs(xn, d, r, on)
     step = ca.Function("cv_step", [xs, d, r, on], [xn, y, u, tip])
     return _accumulate(step, n_steps, f"cvodes_{loop.rhs.name()}_{n_steps}")
+
+
+def rk4_summary_simulator(
+    loop: ClosedLoop, *, dt: float, n_steps: int, jit: bool = False
+) -> ca.Function:
+    """RK4 that returns only the final state and running sums, for Monte Carlo.
+
+    ``summary(x0, d, r, on, after) -> (x_final, acc)`` with inputs as for :func:`rk4_simulator`
+    plus ``after`` (``1 x n_steps``, weight 0/1 of the sample after each step), and
+
+    .. math::
+
+        acc = \\Big[\\sum_k tip_k^2,\\; \\sum_k after_k\\, tip_k^2,\\; \\max_k |tip_k|,\\;
+        \\sum_k u_k^2,\\; \\max_k |u_k|\\Big]
+
+    over the samples after each step. The horizon is run as blocks inside blocks (``mapaccum``
+    of a ``mapaccum``) so that no per-step state history is kept: memory stays small for
+    thousands of runs.
+    """
+    _check(dt, n_steps)
+    step = rk4_step(loop, dt)
+    nx = loop.n_states
+    z = ca.SX.sym("z", nx + 5)
+    d, r, on, after = (ca.SX.sym(s) for s in ("d", "r", "on", "after"))
+    xn, _, u, tip = step(z[:nx], d, r, on)
+    acc = ca.vertcat(
+        z[nx] + tip**2,
+        z[nx + 1] + after * tip**2,
+        ca.fmax(z[nx + 2], ca.fabs(tip)),
+        z[nx + 3] + u**2,
+        ca.fmax(z[nx + 4], ca.fabs(u)),
+    )
+    aug = ca.Function("rk4_acc_step", [z, d, r, on, after], [ca.vertcat(xn, acc)])
+    block = next(b for b in range(min(256, n_steps), 0, -1) if n_steps % b == 0)
+    inner = aug.mapaccum(block)
+    zs = ca.MX.sym("z", nx + 5)
+    blocks = [ca.MX.sym(s, 1, block) for s in ("d", "r", "on", "after")]
+    blk = ca.Function("rk4_block", [zs, *blocks], [inner(zs, *blocks)[:, -1]])
+    outer = blk.mapaccum(n_steps // block)
+    x0 = ca.MX.sym("x0", nx)
+    rows = [ca.MX.sym(s, 1, n_steps) for s in ("d", "r", "on", "after")]
+    zf = outer(ca.vertcat(x0, ca.DM.zeros(5)), *rows)[:, -1]
+    f = ca.Function(
+        f"rk4sum_{loop.rhs.name()}_{n_steps}",
+        [x0, *rows],
+        [zf[:nx], zf[nx:]],
+        ["x0", "d", "r", "on", "after"],
+        ["x_final", "acc"],
+    )
+    return compiled(f, derivatives=False) if jit else f

@@ -39,7 +39,7 @@ import numpy as np
 
 from workbench.control.loop import CONTROLLERS, ClosedLoop, build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
-from workbench.integrators import cvodes_simulator, rk4_simulator
+from workbench.integrators import cvodes_simulator, rk4_simulator, rk4_summary_simulator
 from workbench.plant import Plant
 from workbench.results import Result
 from workbench.signals import scenario_signals
@@ -268,18 +268,35 @@ _MC: dict[str, Any] = {}
 
 
 def _mc_chunk(seeds: list[int]) -> dict[str, np.ndarray]:
-    st, name, loop, plant = _MC["study"], _MC["scenario"], _MC["loop"], _MC["plant"]
-    ds = np.vstack([scenario_signals(st, name, plant, seed=s)[0] for s in seeds])
+    st, name, loop, plant, sim = (
+        _MC["study"],
+        _MC["scenario"],
+        _MC["loop"],
+        _MC["plant"],
+        _MC["sim"],
+    )
+    sc = st.scenario(name)
+    dt = st.simulation.dt
     _, r, on = scenario_signals(st, name, plant, seed=seeds[0])
-    b = simulate_batch(loop, dt=st.simulation.dt, d=ds, r=r, on=on, simulator=_MC["sim"])
-    after = np.arange(ds.shape[1]) * st.simulation.dt >= st.scenario(name).control_on - 1e-12
-    return {
-        "rms": np.sqrt(np.mean(b.tip**2, axis=1)),
-        "rms_after_on": np.sqrt(np.mean(b.tip[:, after] ** 2, axis=1)),
-        "peak": np.max(np.abs(b.tip), axis=1),
-        "control_rms": np.sqrt(np.mean(b.u**2, axis=1)),
-        "finite": b.finite,
-    }
+    n = r.size
+    after = ((np.arange(n) + 1) * dt >= sc.control_on - 1e-9 * dt).astype(float)[None]
+    # the sample at t = 0 (outputs at x0) counts too, as in simulate_scenario
+    _, u0, tip0 = (float(v) for v in loop.rhs(loop.x0, 0.0, r[0], on[0])[1:])
+    n_after = after.sum() + (sc.control_on <= 0)
+    out: dict[str, list[float]] = {k: [] for k in ("rms", "rms_after_on", "peak", "control_rms")}
+    finite = []
+    for s in seeds:
+        d = scenario_signals(st, name, plant, seed=s)[0]
+        xf, acc = (np.asarray(v).ravel() for v in sim(loop.x0, d[None], r[None], on[None], after))
+        a2 = acc[1] + (tip0**2 if sc.control_on <= 0 else 0.0)
+        out["rms"].append(float(np.sqrt((acc[0] + tip0**2) / (n + 1))))
+        out["rms_after_on"].append(float(np.sqrt(a2 / n_after)))
+        out["peak"].append(float(max(acc[2], abs(tip0))))
+        out["control_rms"].append(float(np.sqrt((acc[3] + u0**2) / (n + 1))))
+        finite.append(bool(np.isfinite(xf).all() and np.isfinite(acc).all()))
+    result = {k: np.array(v) for k, v in out.items()}
+    result["finite"] = np.array(finite)
+    return result
 
 
 def monte_carlo(
@@ -291,14 +308,15 @@ def monte_carlo(
     plant: Plant | None = None,
     processes: int | None = None,
     jit: bool = True,
-    chunk: int = 25,
+    chunk: int = 50,
 ) -> dict[str, np.ndarray]:
     """Per-seed tip metrics of *scenario_name* under *controller* for every noise seed.
 
-    Seeds are split into chunks of ``chunk`` runs (one ``Function.map`` call each) handed to
-    ``processes`` forked workers (default: ``os.cpu_count()``); the compiled simulator is built
-    once in the parent and inherited. Returns arrays ``rms``, ``rms_after_on``, ``peak``,
-    ``control_rms`` (tip metrics, over the samples after each step) and ``finite``, in seed order.
+    Each run goes through :func:`workbench.integrators.rk4_summary_simulator` (final state and
+    running sums only, compiled once in the parent and inherited by ``processes`` forked
+    workers, default ``os.cpu_count()``), in chunks of ``chunk`` seeds. Returns arrays ``rms``,
+    ``rms_after_on``, ``peak``, ``control_rms`` (the metrics of
+    :func:`workbench.scenario_run.metrics`, same samples) and ``finite``, in seed order.
     """
     sc = study.scenario(scenario_name)
     if sc.noise is None:
@@ -310,9 +328,7 @@ def monte_carlo(
         study, controller=controller, plant=p, eta=study.eta_for(scenario_name)
     )
     n_steps = int(round(sc.duration / study.simulation.dt))
-    sim = rk4_simulator(
-        loop, dt=study.simulation.dt, n_steps=n_steps, jit=jit, jit_derivatives=False
-    )
+    sim = rk4_summary_simulator(loop, dt=study.simulation.dt, n_steps=n_steps, jit=jit)
     _MC.update(study=study, scenario=scenario_name, loop=loop, plant=p, sim=sim)
     parts = [list(seeds[i : i + chunk]) for i in range(0, len(seeds), chunk)]
     workers = max(1, min(processes or (os.cpu_count() or 1), len(parts)))
