@@ -103,3 +103,20 @@ def test_cli_json(capsys: pytest.CaptureFixture[str]) -> None:
     doc = json.loads(capsys.readouterr().out)
     assert {c["id"] for c in doc["claims"]} >= set(REQUIRED)
     assert doc["provenance"]["study"] == "paper"
+
+
+def test_strictly_spr_design_passes_every_kyp_claim() -> None:
+    """p0 = 0.5 < b1 = 1: the strict condition holds, in both domains, and V uses Q > 0."""
+    from workbench.study import with_overrides
+    from workbench.verify.claims import prove
+
+    study = with_overrides(load_study(), {"mrac.p0": 0.5})
+    only = ("proofs.kyp_rel_deg_2", "proofs.spr", "proofs.lyapunov_decrease", "proofs.spr_region")
+    v = {c["id"]: c for c in prove(study, only=only)}
+    assert v["kyp-rel-deg-2"]["verdict"] == "holds"
+    assert v["kyp-rel-deg-2"]["margin"] > 1e-6
+    assert v["spr"]["verdict"] == "holds"
+    assert v["spr"]["margin"] == pytest.approx(0.5, rel=1e-12)  # lim w^2 Re G = b1 - p0
+    assert v["lyapunov-decrease"]["verdict"] == "holds"
+    assert v["lyapunov-decrease"]["evidence"]["P_from"] == "strict (Q > 0)"
+    assert v["spr-design-margin"]["margin"] == pytest.approx(0.5, rel=1e-12)

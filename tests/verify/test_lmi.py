@@ -106,3 +106,15 @@ def test_mismatched_dimensions() -> None:
         triple(np.eye(3), np.ones(2), np.ones(3))
     with pytest.raises(ParameterError, match="square"):
         triple(np.ones((2, 3)), np.ones(2), np.ones(2))
+
+
+def test_exact_rational_check() -> None:
+    """Exact decisions: the analytic boundary P (Q psd, singular), a strict SPR certificate."""
+    from workbench.verify.exact import exact_check
+
+    sys = triple([[0.0, 1.0], [-101.0, -1.0]], [0.0, 1.0], [1.0, 1.0])
+    r = exact_check(sys.A, sys.B, sys.C, np.array([[102.0, 1.0], [1.0, 1.0]]))
+    assert r == {"P": "pd", "Q": "psd", "equality_exact": True}
+    assert exact_check(sys.A, sys.B, sys.C, np.array([[1.0, 1.0], [1.0, 1.0]]))["P"] == "psd"
+    strict = kyp_lmi(ss([1.0, 0.5], [1.0, 1.0, 101.0]), strict=True)
+    assert strict.exact is not None and strict.exact["certified"]

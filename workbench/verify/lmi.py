@@ -27,11 +27,13 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
+from workbench.verify.exact import exact_check
 from workbench.verify.realisation import Triple, balanced, minimal, project_equality
 
 SOLVERS = ("CLARABEL", "SCS")
 TOL = 1e-7
 KAPPA = 1e3
+EXACT_MAX_N = 8  # exact rational re-check of a returned P up to this size
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,6 +73,7 @@ class KypResult:
     dims: dict[str, int]
     disagreement: float | None
     P: np.ndarray | None = field(default=None)
+    exact: dict[str, Any] | None = field(default=None)
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -80,6 +83,7 @@ class KypResult:
             "reason": self.reason,
             "dims": self.dims,
             "solver_disagreement": self.disagreement,
+            "exact_rational_check": self.exact,
             "runs": [r.as_dict() for r in self.runs],
             "P": None if self.P is None else self.P.tolist(),
         }
@@ -263,15 +267,23 @@ def kyp_lmi(
     variant = "strict" if strict else "non-strict"
     if passing and not_certified_by_fd is None:
         best = max(passing, key=lambda r: float(r.recheck["margin"]))
+        exact = None
+        if best.P is not None and sys.n <= EXACT_MAX_N:
+            exact = exact_check(sys.A, sys.B, sys.C, best.P)
+            exact["certified"] = exact["P"] == "pd" and (
+                exact["Q"] == "pd" if strict else exact["Q"] in ("pd", "psd")
+            )
         return KypResult(
             variant,
             "holds",
             float(best.recheck["margin"]),
-            f"P from {best.solver} re-checked in numpy (tol {tol:g})",
+            f"P from {best.solver} re-checked in numpy (tol {tol:g})"
+            + ("; exactly over the rationals too" if exact and exact["certified"] else ""),
             runs,
             dims,
             disagreement,
             best.P,
+            exact,
         )
     if passing and not_certified_by_fd is not None:
         return KypResult(
