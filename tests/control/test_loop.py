@@ -161,3 +161,25 @@ def test_bad_loop_input_is_a_parameter_error() -> None:
     with pytest.raises(ParameterError, match="C_p B_p = 0"):
         build_closed_loop(STUDY, controller="mrac_smc", plant=with_cb)
     assert set(CONTROLLERS) == {"open_loop", "fixed", "mrac", "mrac_smc", "ideal"}
+
+
+def test_eq36_as_printed_fails_for_negative_kp(monkeypatch: pytest.MonkeyPatch) -> None:
+    """k_p < 0: e1 grows far faster under eq 36 (no sign) than under eqs 30-31 (plant's sign)."""
+    plant = hand_plant(-0.75)  # k_p = 2 * -0.75 < 0
+    n = 30000
+    t = np.arange(n) * 1e-3
+    r = (np.sin(2 * t) + np.sin(5.3 * t))[None]
+
+    def growth() -> float:
+        loop = build_closed_loop(STUDY, controller="mrac", plant=plant)
+        xs, y, _, _ = (
+            np.array(v) for v in rk4_simulator(loop, dt=1e-3, n_steps=n)(loop.x0, 0, r, 1)
+        )
+        e1 = y.ravel() - xs[loop.index("ym")]
+        return float(np.sqrt(np.mean(e1[-5000:] ** 2)) / np.sqrt(np.mean(e1[:5000] ** 2)))
+
+    as_in_eq30 = growth()
+    monkeypatch.setattr("workbench.control.loop.sign_rho", lambda plant, mrac: 1)
+    as_printed_eq36 = growth()
+    # measured: 1.56 with eqs 30-31, 7.6 with eq 36 as printed
+    assert as_in_eq30 < 2.0 and as_printed_eq36 > 3.0 * as_in_eq30

@@ -18,9 +18,12 @@ with :math:`(F, g)` a realization of :math:`\\alpha(s)/\\Lambda(s)`,
 \\,\\mathrm{sgn}(k_m)` is taken from the simulated plant's high-frequency gain and the
 reference model's leading numerator coefficient. Eq 36 prints the law without the sign
 (:math:`\\dot\\theta = -\\Gamma e_1 \\varphi`), which is the same law when :math:`k_p > 0`
-(``k_m = 1`` here); for a plant with :math:`k_p < 0` eq 36 as printed would adapt in the wrong
-direction (the Lyapunov derivative, eq 27, gains the term :math:`+2|\\rho^*| e_1
-\\tilde\\theta^T\\varphi` instead of cancelling it) and the estimates would drift away.
+(``k_m = 1`` here); for a plant with :math:`k_p < 0` eq 36 as printed adapts in the wrong
+direction: in the Lyapunov derivative (eq 27) the sign-indefinite cross term
+:math:`\\rho^* e_1 \\tilde\\theta^T\\varphi` is doubled instead of cancelled. On a
+:math:`k_p < 0` test plant tracking a two-sine reference (``tests/control/test_loop.py``)
+the RMS tracking error over the last 5 of 30 s is 7.6 times that of the first 5 s with eq 36
+as printed, 1.6 times with eqs 30-31.
 
 Public functions
 ----------------
