@@ -105,6 +105,8 @@ def test_scenario_signals_use_the_plants_natural_frequency_and_switch_on() -> No
 def test_bad_signal_input_is_a_parameter_error() -> None:
     with pytest.raises(ParameterError, match="noise.power"):
         band_limited_white_noise(np.array([0.0]), power=-1.0, sample_time=0.01, seed=0)
+    with pytest.raises(ParameterError, match="seed must be an integer >= 0"):
+        band_limited_white_noise(np.array([0.0]), power=1.0, sample_time=0.01, seed=-2)
     with pytest.raises(ParameterError, match="excitation.stop"):
         linear_chirp(np.array([0.0]), amplitude=1, f0_hz=1, f1_hz=2, start=1.0, stop=1.0)
     study = with_overrides(load_study(), {"scenarios.fig2.excitation.mode": 3})

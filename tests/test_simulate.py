@@ -300,3 +300,23 @@ def test_monte_carlo_metrics_equal_single_runs() -> None:
             assert out[key][i] == pytest.approx(single[key], rel=1e-12)
     with pytest.raises(ParameterError, match="no noise"):
         monte_carlo(study, "fig2", "mrac", [1], plant=PLANT, jit=False)
+
+
+def test_verdict_rules() -> None:
+    from workbench.scenario_run import verdict
+
+    def m(rms: float, diverged: bool = False) -> dict[str, object]:
+        return {
+            "rms_after_on": rms,
+            "peak_after_on": 2 * rms,
+            "control_rms": 1.0,
+            "diverged": diverged,
+        }
+
+    assert verdict({"mrac": m(1.0), "mrac_smc": m(0.5)})["verdict"] == "holds"
+    assert verdict({"mrac": m(1.0), "mrac_smc": m(1.5)})["verdict"] == "fails"
+    assert verdict({"mrac": m(1.0), "mrac_smc": m(0.995)})["verdict"] == "inconclusive"
+    assert verdict({"mrac": m(1.0, True), "mrac_smc": m(1.0)})["verdict"] == "holds"
+    assert verdict({"mrac": m(1.0), "mrac_smc": m(1.0, True)})["verdict"] == "fails"
+    assert verdict({"mrac": m(1.0, True), "mrac_smc": m(1.0, True)})["verdict"] == "inconclusive"
+    assert verdict({"mrac": m(1.0)})["verdict"] == "inconclusive"

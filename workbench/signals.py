@@ -78,6 +78,8 @@ def band_limited_white_noise(
         Seed of the ``numpy.random.Generator``; the k-th draw belongs to :math:`[kT_s, (k+1)T_s)`.
     """
     t = np.asarray(t, float)
+    if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
+        raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
     if power <= 0 or sample_time <= 0:
         raise ParameterError(
             f"noise.power and noise.sample_time must be > 0, got {power} and {sample_time}"

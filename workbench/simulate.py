@@ -14,8 +14,17 @@ defaulting to ``workbench.beam.modal.plant_for(study, scenario.plant)``, ``metho
 
 ``simulate_batch(loop, *, dt, d, r, on, x0=None, jit=False) -> Batch``: ``N`` runs at once
 (``d``, ``r``, ``on``: ``N x n_steps``; ``x0``: ``N x nx`` for parameter sets in the initial
-state such as theta(0)), through ``Function.map``; :func:`monte_carlo` spreads noise seeds over
-processes.
+state such as theta(0)), through ``Function.map``.
+
+``monte_carlo(study, scenario_name, controller, seeds, *, plant=None, processes=None, jit=True,
+chunk=50) -> dict[str, np.ndarray]``: per-seed ``rms``, ``rms_after_on``, ``peak``,
+``control_rms``, ``finite`` over forked processes, each run through
+:func:`workbench.integrators.rk4_summary_simulator` (no state history kept). Lockstep batching
+(K runs in one compiled step) was measured and gave no gain per run on this loop, so runs are
+independent calls spread over processes.
+
+``command(*, study, scenario, out=None) -> Result`` and ``format_text(result) -> str``: the
+``workbench simulate`` command (:func:`workbench.scenario_run.run_scenario`).
 
 Divergence
 ----------
