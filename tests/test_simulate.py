@@ -268,6 +268,8 @@ def test_simulate_command_saves_result_and_figure(tmp_path: Path) -> None:
     assert data["controllers"]["open_loop"]["control_rms"] == 0.0
     ctrl = data["setup"]["controller"]
     assert ctrl["control_on_s"] == 1.0 and ctrl["smc"]["eta"] == 2.0
+    assert ctrl["filter_input"] == "u_p" and ctrl["filters_before_on"] is True
+    assert ctrl["reference_input"]["kind"] == "zero" and ctrl["smc"]["derivative"] == "ideal"
     assert {"A", "B_u", "B_d", "C", "D"} <= set(data["setup"]["plant"])
     assert set(data["verdict"]) == {"design", "truth"}
     assert data["verdict"]["design"]["verdict"] in ("holds", "fails", "inconclusive")

@@ -181,7 +181,11 @@ def simulate_scenario(
     hold = np.minimum(hold, n - 1)
     setup = {
         **loop.setup,
-        "controller": {**loop.setup["controller"], "control_on_s": sc.control_on},
+        "controller": {
+            **loop.setup["controller"],
+            "control_on_s": sc.control_on,
+            "reference_input": sc.reference.model_dump(mode="json"),
+        },
     }
     return Trajectory(
         controller=controller,
