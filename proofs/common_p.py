@@ -17,6 +17,16 @@ DELTA = 0.2
 
 
 def check(ctx: ProofContext) -> dict[str, Any]:
+    if ctx.plant.n_states != 2:
+        return claim(
+            ID,
+            EQUATION,
+            STATEMENT,
+            verdict="inconclusive",
+            margin=None,
+            method="the box of first-mode frequency and damping is defined for one-mode plants",
+            evidence={"plant_states": ctx.plant.n_states},
+        )
     obstruction = common_p_obstruction(ctx.plant, ctx.study.mrac, DELTA)
     quad = largest_quadratic_stability(ctx.plant, ctx.study.mrac)
     verdict = "fails" if obstruction["impossible"] else "inconclusive"

@@ -24,6 +24,16 @@ FIG_OMEGA = np.linspace(2.0, 25.0, 24)
 
 
 def check(ctx: ProofContext) -> dict[str, Any]:
+    if len(ctx.study.mrac.reference_num) != 1 or len(ctx.study.mrac.reference_den) != 3:
+        return claim(
+            ID,
+            EQUATION,
+            STATEMENT,
+            verdict="inconclusive",
+            margin=None,
+            method="the (zeta_m, omega_m) region is defined for W_m = k_m / (s^2 + b1 s + b0)",
+            evidence={"reference_den": list(ctx.study.mrac.reference_den)},
+        )
     region = spr_region(p0=P0, zeta_m=ZETA, omega_m=OMEGA, k_m=ctx.em.k_m)
     point = design_point(ctx.study.mrac)
     plane = spr_region(

@@ -117,15 +117,8 @@ def _psd(Z: Any) -> np.ndarray:
     return np.asarray((V * np.clip(w, 0, None)) @ V.T)
 
 
-def _repair(
-    A: np.ndarray, B: np.ndarray, Z1: np.ndarray, Z2: np.ndarray, Z3: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """y and PSD Z1', Z2' with Z1' - Z2' - (A Z3 + Z3 A^T) + (y B^T + B y^T)/2 = 0 exactly.
-
-    y by least squares; the remaining residual R = R+ - R- is split into its positive and
-    negative parts, Z2' = Z2 + R+ and Z1' = Z1 + R-, both PSD by construction.
-    """
-    S = Z1 - Z2 - (A @ Z3 + Z3 @ A.T)
+def _stationary_y(A: np.ndarray, B: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares y for S + (y B^T + B y^T)/2 = 0, and the residual R it leaves."""
     n = A.shape[0]
     rows = []
     for k in range(n):
@@ -134,54 +127,64 @@ def _repair(
         rows.append((0.5 * (e @ B.T + B @ e.T)).ravel())
     y = np.linalg.lstsq(np.array(rows).T, -S.ravel(), rcond=None)[0].reshape(-1, 1)
     R = S + 0.5 * (y @ B.T + B @ y.T)
-    w, V = np.linalg.eigh(0.5 * (R + R.T))
-    R_pos = (V * np.clip(w, 0, None)) @ V.T
-    R_neg = (V * np.clip(-w, 0, None)) @ V.T
-    return y, Z1 + R_neg, Z2 + R_pos
+    return y, 0.5 * (R + R.T)
 
 
 def _dual_bound(
-    A: np.ndarray, B: np.ndarray, C: np.ndarray, cons: list[Any], *, strict: bool, kappa: float
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, cons: list[Any], *, strict: bool
 ) -> float | None:
-    """Weak-duality upper bound on t* from the solver's multipliers, repaired and re-checked.
+    """Weak-duality upper bound on t*, valid without the bound P <= kappa I, re-checked.
 
-    For any feasible (P, t) and multipliers Z1, Z2, Z3 >= 0, y, mu >= 0 whose P- and
-    t-coefficients in the Lagrangian vanish, t <= kappa tr Z2 - y^T C + mu.
+    For multipliers Z1, Z3 >= 0, y, mu >= 0 with Z1 - (A Z3 + Z3 A^T) + (y B^T + B y^T)/2 = 0
+    and tr Z1 + tr Z3 + mu = 1 (strict; tr Z1 + mu = 1 non-strict), every feasible (P, t) of
+    the unbounded problem has t <= mu - y^T C. The solver's Z1, Z3 are projected on the PSD
+    cone, y is refitted by least squares and the residual moved into Z1 (Z1' = Z1 - R), which
+    must stay PSD (to 1e-10 of its size); otherwise there is no certificate.
     """
     duals = [c.dual_value for c in cons]
-    if any(d is None for d in duals[:3]):
+    if duals[0] is None or duals[2] is None:
         return None
-    Z1, Z2, Z3 = _psd(duals[0]), _psd(duals[1]), _psd(duals[2])
-    y, Z1, Z2 = _repair(A, B, Z1, Z2, Z3)
-    Z3_t = float(np.trace(Z3)) if strict else 0.0
-    total = float(np.trace(Z1)) + Z3_t
-    if total <= 0:
+    Z1, Z3 = _psd(duals[0]), _psd(duals[2])
+    y, R = _stationary_y(A, B, Z1 - (A @ Z3 + Z3 @ A.T))
+    Z1 = Z1 - R
+    size = max(float(np.linalg.norm(Z1)) + float(np.linalg.norm(Z3)), 1e-300)
+    if float(np.min(np.linalg.eigvalsh(Z1))) < -1e-10 * size:
+        return None
+    total = float(np.trace(Z1)) + (float(np.trace(Z3)) if strict else 0.0)
+    if total <= 1e-12 * size:
         return None
     mu = 1.0 - total
     if mu < 0:  # scale every multiplier so the t-coefficient vanishes with mu = 0
-        y, Z1, Z2, Z3, mu = y / total, Z1 / total, Z2 / total, Z3 / total, 0.0
-    return float(kappa * np.trace(Z2) - float((y.T @ C)[0, 0]) + mu)
+        y, mu = y / total, 0.0
+    return float(mu - float((y.T @ C)[0, 0]))
 
 
-def _farkas(
-    A: np.ndarray, B: np.ndarray, C: np.ndarray, cons: list[Any], *, kappa: float
-) -> float | None:
-    """Infeasibility certificate of the non-strict problem, re-checked (None if there is none).
+def _farkas(A: np.ndarray, B: np.ndarray, C: np.ndarray, solver: str) -> float | None:
+    """Infeasibility certificate of {P A + A^T P <= 0, P B = C} (any P), solved and re-checked.
 
-    Multipliers Z2, Z3 >= 0, y with -Z2 - (A Z3 + Z3 A^T) + (y B^T + B y^T)/2 = 0 and
-    kappa tr Z2 - y^T C < 0 make every (P, t) infeasible. Returns that constant, normalised
-    by the size of the multipliers (negative means certified).
+    The alternative system: Z3 >= 0 and y with (y B^T + B y^T)/2 = A Z3 + Z3 A^T and
+    y^T C = 1. For any P of the set, 0 <= <Z3, -(PA + A^T P)> = -y^T P B = -y^T C = -1: a
+    contradiction. Solved as a small SDP, then re-checked in numpy (PSD to 1e-10, stationarity
+    residual to 1e-9 of the multipliers' size). Returns -y^T C / ||Z3|| (negative: certified).
     """
-    duals = [c.dual_value for c in cons]
-    if any(d is None for d in duals[1:4]):
+    n = A.shape[0]
+    Z3, y = cp.Variable((n, n), symmetric=True), cp.Variable((n, 1))
+    cons = [Z3 >> 0, 0.5 * (y @ B.T + B @ y.T) == A @ Z3 + Z3 @ A.T, y.T @ C == 1]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            cp.Problem(cp.Minimize(cp.trace(Z3)), cons).solve(solver=solver)
+    except cp.error.SolverError:
         return None
-    Z2, Z3 = _psd(duals[1]), _psd(duals[2])
-    size = max(float(np.linalg.norm(Z2)) + float(np.linalg.norm(Z3)), 1e-300)
-    Z2, Z3 = Z2 / size, Z3 / size
-    y, Z1, Z2 = _repair(A, B, np.zeros_like(Z2), Z2, Z3)
-    if float(np.trace(Z1)) > 1e-9:  # the t-coefficient tr Z1 must vanish
+    if Z3.value is None or y.value is None:
         return None
-    return float(kappa * np.trace(Z2) - float((y.T @ C)[0, 0]))
+    Zv, yv = _psd(Z3.value), np.asarray(y.value)
+    size = max(float(np.linalg.norm(Zv)), 1e-300)
+    R = 0.5 * (yv @ B.T + B @ yv.T) - (A @ Zv + Zv @ A.T)
+    if float(np.linalg.norm(R)) > 1e-9 * max(size, float(np.linalg.norm(yv))):
+        return None
+    value = float((yv.T @ C)[0, 0])
+    return -value / size if value > 0 else None
 
 
 def _solve(sys: Triple, *, strict: bool, solver: str, kappa: float, tol: float) -> SolverRun:
@@ -215,15 +218,13 @@ def _solve(sys: Triple, *, strict: bool, solver: str, kappa: float, tol: float) 
     stats = prob.solver_stats if status in ("optimal", "optimal_inaccurate") else None
     iters = None if stats is None or stats.num_iters is None else int(stats.num_iters)
     if P.value is None or t.value is None:
-        farkas = _farkas(A, B, C, cons, kappa=kappa) if status == "infeasible" else None
+        farkas = _farkas(A, B, C, solver) if status == "infeasible" and not strict else None
         return SolverRun(solver, status, None, elapsed, iters, None, {"passes": False}, farkas)
     P_scaled = project_equality(P.value, B, C)
     check = recheck(scaled, P_scaled, strict=strict, tol=tol)
     P_orig = project_equality(M.T @ P_scaled @ M, sys.B, sys.C)
     check["original_coordinates"] = recheck(sys, P_orig, strict=strict, tol=tol)
-    bound = _dual_bound(A, B, C, cons, strict=strict, kappa=kappa)
-    if status == "infeasible" and not strict:
-        bound = _farkas(A, B, C, cons, kappa=kappa)
+    bound = _dual_bound(A, B, C, cons, strict=strict)
     return SolverRun(solver, status, float(t.value), elapsed, iters, P_orig, check, bound)
 
 
@@ -303,7 +304,7 @@ def kyp_lmi(
             best.dual_bound,
             (
                 f"Farkas certificate from {best.solver} (re-checked): "
-                f"kappa tr Z2 - y^T C = {best.dual_bound:.3g} < 0"
+                f"-y^T C / ||Z3|| = {best.dual_bound:.3g} < 0"
                 if best.status == "infeasible"
                 else f"dual certificate from {best.solver}: t* <= {best.dual_bound:.3g} < 0 "
                 "(re-checked)"

@@ -76,20 +76,27 @@ def _krylov(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 def minimal(sys: Triple, *, rtol: float = 1e-8) -> tuple[Triple, dict[str, int]]:
     """Minimal realisation by orthogonal projection on the controllable, then observable part.
 
+    Works in the coordinates of a diagonal balancing similarity of ``A`` (same transfer
+    function), so the rank decisions do not depend on the units of the states.
+
     Returns the reduced triple and ``{"n", "controllable", "minimal"}`` dimensions. The
     controllable subspace is the range of the (column-normalised) Krylov matrix; within it the
     observable part is the row space of the observability matrix. Both are A-invariant (or
     have an A-invariant complement), so the projected triple has the same transfer function.
     """
-    Tc = _range_basis(_krylov(sys.A, sys.B), rtol)
-    A1, B1, C1 = Tc.T @ sys.A @ Tc, Tc.T @ sys.B, Tc.T @ sys.C
+    _, T = sla.matrix_balance(sys.A, permute=False, separate=False)
+    Ti = np.linalg.inv(T)  # diagonal similarity first: rank decisions on balanced data
+    A0, B0, C0 = Ti @ sys.A @ T, Ti @ sys.B, T.T @ sys.C
+    B0n, C0n = B0 / max(np.linalg.norm(B0), 1e-300), C0 / max(np.linalg.norm(C0), 1e-300)
+    Tc = _range_basis(_krylov(A0, B0n), rtol)
+    A1, B1, C1 = Tc.T @ A0 @ Tc, Tc.T @ B0, Tc.T @ C0
     if A1.shape[0] == 0:
         return Triple(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((0, 1))), {
             "n": sys.n,
             "controllable": 0,
             "minimal": 0,
         }
-    V = _range_basis(_krylov(A1.T, C1), rtol)  # observable directions (columns)
+    V = _range_basis(_krylov(A1.T, Tc.T @ C0n), rtol)  # observable directions (columns)
     A2, B2, C2 = V.T @ A1 @ V, V.T @ B1, V.T @ C1
     return Triple(A2, B2, C2), {"n": sys.n, "controllable": A1.shape[0], "minimal": A2.shape[0]}
 
