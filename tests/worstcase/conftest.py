@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Any
 
 import casadi as ca
@@ -27,7 +28,11 @@ class FakeLoop:
 
 
 def second_order_loop(
-    omega: float = 6.0, zeta: float = 0.05, b: float = 2.0, c: float = 0.5, k: float = 1.0,
+    omega: float = 6.0,
+    zeta: float = 0.05,
+    b: float = 2.0,
+    c: float = 0.5,
+    k: float = 1.0,
     adaptive: bool = False,
 ) -> FakeLoop:
     """xdd + 2 zeta omega xd + omega^2 x = b (u + d), y = c x, u = -theta y.
@@ -35,8 +40,12 @@ def second_order_loop(
     Fixed: theta = k (constant state). Adaptive: theta_dot = y^2 (gain grows with the output).
     """
     plant = modal_plant(
-        name="design", omegas=np.array([omega]), zetas=np.array([zeta]),
-        b_modal=np.array([b]), c_modal=np.array([c]), c_tip_modal=np.array([1.0]),
+        name="design",
+        omegas=np.array([omega]),
+        zetas=np.array([zeta]),
+        b_modal=np.array([b]),
+        c_modal=np.array([c]),
+        c_tip_modal=np.array([1.0]),
         output_label="y",
     )
     x = ca.SX.sym("x", 3)
@@ -45,11 +54,15 @@ def second_order_loop(
     u = -on * x[2] * y
     theta_dot = on * y**2 if adaptive else 0 * y
     xdot = ca.vertcat(x[1], -(omega**2) * x[0] - 2 * zeta * omega * x[1] + b * (u + d), theta_dot)
-    rhs = ca.Function("rhs", [x, d, r, on], [xdot, y, u, x[0]], ["x", "d", "r", "on"],
-                      ["xdot", "y", "u", "tip"])
+    rhs = ca.Function(
+        "rhs", [x, d, r, on], [xdot, y, u, x[0]], ["x", "d", "r", "on"], ["xdot", "y", "u", "tip"]
+    )
     return FakeLoop(
-        controller="mrac" if adaptive else "fixed", plant=plant, rhs=rhs,
-        x0=np.array([0.0, 0.0, k]), state_labels=("eta_1", "eta_1_dot", "theta_1"),
+        controller="mrac" if adaptive else "fixed",
+        plant=plant,
+        rhs=rhs,
+        x0=np.array([0.0, 0.0, k]),
+        state_labels=("eta_1", "eta_1_dot", "theta_1"),
         setup={"controller": {"variant": "fake", "k": k}, "theta_star": [k]},
     )
 
@@ -68,16 +81,20 @@ def l1_closed_form(omega: float, zeta: float, b: float, c: float, k: float, T: f
     half = math.pi / wd
     total, j = 0.0, 0
     while (j + 1) * half <= T:
-        total += math.exp(-sigma * j * half) * wd / (sigma**2 + wd**2) * (
-            1 + math.exp(-sigma * half)
+        total += (
+            math.exp(-sigma * j * half) * wd / (sigma**2 + wd**2) * (1 + math.exp(-sigma * half))
         )
         j += 1
     a = j * half  # remaining partial half period [a, T], sin has one sign there
+
     # int e^{-s t} sin(w t) dt = -e^{-s t} (s sin(w t) + w cos(w t)) / (s^2 + w^2)
     def prim(t: float) -> float:
-        return -math.exp(-sigma * t) * (sigma * math.sin(wd * t) + wd * math.cos(wd * t)) / (
-            sigma**2 + wd**2
+        return (
+            -math.exp(-sigma * t)
+            * (sigma * math.sin(wd * t) + wd * math.cos(wd * t))
+            / (sigma**2 + wd**2)
         )
+
     total += abs(prim(T) - prim(a))
     return gain * total
 
@@ -97,16 +114,30 @@ def rk4_mapaccum(loop: Any, *, dt: float, n_steps: int) -> ca.Function:
     k4 = f(x + dt * k3)
     xn = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     out = loop.rhs(x=xn, d=d, r=r, on=on)
-    step = ca.Function("step", [x, d, r, on], [xn, out["y"], out["u"], out["tip"]],
-                       ["x", "d", "r", "on"], ["xn", "y", "u", "tip"])
+    step = ca.Function(
+        "step",
+        [x, d, r, on],
+        [xn, out["y"], out["u"], out["tip"]],
+        ["x", "d", "r", "on"],
+        ["xn", "y", "u", "tip"],
+    )
     acc = step.mapaccum("acc", n_steps, ["x"], ["xn"])
     x0 = ca.MX.sym("x0", n)
     dd, rr, oo = (ca.MX.sym(name, 1, n_steps) for name in ("d", "r", "on"))
     res = acc(x0, dd, rr, oo)
-    return ca.Function("sim", [x0, dd, rr, oo], list(res), ["x0", "d", "r", "on"],
-                       ["x", "y", "u", "tip"])
+    return ca.Function(
+        "sim", [x0, dd, rr, oo], list(res), ["x0", "d", "r", "on"], ["x", "y", "u", "tip"]
+    )
 
 
 @pytest.fixture(scope="session")
 def small_study() -> Any:
     return with_overrides(load_study(), {"worstcase.horizon": 2.0, "worstcase.grid": 0.01})
+
+
+@pytest.fixture(scope="session")
+def fake() -> SimpleNamespace:
+    """The helpers above, for tests (conftest is not importable under importlib mode)."""
+    return SimpleNamespace(
+        loop=second_order_loop, closed_form=closed_form, l1=l1_closed_form, rk4=rk4_mapaccum
+    )

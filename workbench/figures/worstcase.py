@@ -44,8 +44,14 @@ def worstcase_figure(result: Result) -> Figure:
     ax_d.legend(loc="upper left", fontsize=7, ncol=2)
     ax_y.plot(arrays["t"], arrays["y"], color="C0", lw=0.8, label="RK4")
     if "y_cvodes" in arrays:
-        ax_y.plot(arrays["t_cvodes"], arrays["y_cvodes"], ".", ms=1.5, color="C1",
-                  label="CVODES re-simulation")
+        ax_y.plot(
+            arrays["t_cvodes"],
+            arrays["y_cvodes"],
+            ".",
+            ms=1.5,
+            color="C1",
+            label="CVODES re-simulation",
+        )
     bound = data.get("bound")
     if bound and data["objective"] in ("peak", "final"):
         for sign in (1, -1):

@@ -76,7 +76,8 @@ def linearise(loop: Any, *, rtol: float = 1e-8) -> LinearLoop | None:
     xdot, y = out["xdot"], out["y"]
     f = ca.Function("lin_f", [x, d], [xdot, y])
     jac = ca.Function(
-        "lin_jac", [x, d],
+        "lin_jac",
+        [x, d],
         [ca.jacobian(xdot, x), ca.jacobian(xdot, d), ca.jacobian(y, x), ca.jacobian(y, d)],
     )
     f0, y0 = (np.array(v, float).ravel() for v in f(x0, 0.0))
@@ -225,9 +226,7 @@ def hinf_norm(lin: LinearLoop, *, rtol: float = 1e-9) -> tuple[float, float]:
             break
         r = gamma**2 - lin.D**2
         a = lin.A + lin.B @ lin.C * (lin.D / r)
-        ham = np.block(
-            [[a, bb / r], [-cc * (1 + lin.D**2 / r), -a.T]]
-        ) if n else np.zeros((0, 0))
+        ham = np.block([[a, bb / r], [-cc * (1 + lin.D**2 / r), -a.T]]) if n else np.zeros((0, 0))
         ev = np.linalg.eigvals(ham)
         scale = max(1.0, float(np.max(np.abs(ev))))
         imag = np.sort([float(e.imag) for e in ev if abs(e.real) < 1e-7 * scale and e.imag > 0])

@@ -11,8 +11,9 @@ Families (amplitude :math:`\bar d`, sampled at the grid cells' midpoints, then m
 
 Frequencies are searched on a log scale between ``1/T`` and the smaller of the grid's Nyquist
 frequency and twice the loop plant's highest natural frequency. Each family gets an equal share of
-the budget and is searched with scipy's ``differential_evolution`` (Latin hypercube start, no
-gradient polish, fixed seed); the budget is enforced exactly by counting simulations.
+the budget and is searched with scipy's ``differential_evolution`` (Latin hypercube start that
+includes the family tuned to the plant's first natural frequency, no gradient polish, fixed
+seed); the budget is enforced exactly by counting simulations.
 
 The random baseline draws, at the same budget, seeded random telegraph signals (``±dbar`` with
 exponentially distributed hold times of random mean) and uniformly random cell values.
@@ -76,6 +77,22 @@ def _dimension(family: str) -> int:
     return {"sinusoid": 2, "chirp": 3, "multisine": 9, "bangbang": 1 + SWITCHES}[family]
 
 
+def _resonant_guess(problem: WorstCaseProblem, family: str) -> np.ndarray:
+    """One member of the initial population: the family tuned to the first natural frequency."""
+    dim = _dimension(family)
+    guess = np.full(dim, 0.5)
+    if not problem.natural_frequencies_hz or family == "bangbang":
+        return guess
+    f_lo, f_hi = frequency_range(problem)
+    f1 = min(max(problem.natural_frequencies_hz[0], f_lo), f_hi)
+    u = math.log(f1 / f_lo) / math.log(f_hi / f_lo)
+    if family in ("sinusoid", "multisine"):
+        guess[0] = u
+    elif family == "chirp":
+        guess[:2] = u
+    return guess
+
+
 def _search_family(
     problem: WorstCaseProblem,
     tracker: Tracker,
@@ -87,7 +104,7 @@ def _search_family(
     dim = _dimension(family)
     start = tracker.simulations
     stop_at = start + budget
-    best = {"value": -math.inf, "params": None}
+    best: dict[str, Any] = {"value": -math.inf, "params": None}
 
     def cost(p: np.ndarray) -> float:
         if tracker.simulations >= stop_at:
@@ -102,6 +119,7 @@ def _search_family(
         differential_evolution(
             cost,
             bounds=[(0.0, 1.0)] * dim,
+            x0=_resonant_guess(problem, family),
             maxiter=10**6,
             popsize=popsize,
             init="latinhypercube",
@@ -140,8 +158,7 @@ def global_search(
             share = (budget - tracker.simulations) // (len(families) - i)
             if share < 1:
                 continue
-            runs.append(_search_family(problem, tracker, family, share, seed + i,
-                                       tracker.evaluate))
+            runs.append(_search_family(problem, tracker, family, share, seed + i, tracker.evaluate))
     except KeyboardInterrupt:
         interrupted = True
     return SearchOutcome.from_tracker(

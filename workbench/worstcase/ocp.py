@@ -16,7 +16,11 @@ Solvers (``solver="auto"`` picks):
 * peak or final value of a linear loop (``open_loop``, ``fixed``, ``ideal``), and any problem
   with rate or energy bounds: IPOPT with the exact Hessian (for a linear loop's ``y(t_k)`` it is
   zero and IPOPT converges in about ten iterations) or otherwise L-BFGS (``limited-memory``), the
-  objective scaled to O(1) by the gradient's l1 norm at the start so that L-BFGS does not crawl;
+  objective scaled to O(1) by the gradient's l1 norm at the start so that L-BFGS does not crawl.
+  When :func:`~workbench.worstcase.bounds.linearise` verifies that the loop is linear, the
+  single-shooting objective is written in its exact affine form
+  :math:`y_k(d) = y_k(d_0) + \nabla y_k(d_0)^T (d - d_0)`, the gradient from one adjoint sweep of
+  the (compiled) integrator, so that IPOPT need not differentiate the integrator twice;
 * everything else (adaptive loops, the convex energy of a linear loop) without extra bounds:
   sign-of-gradient ascent, the bang-bang update
   :math:`d \leftarrow \bar d\,\mathrm{sign}(\nabla_d J)` from one adjoint sweep, with a
@@ -32,6 +36,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from workbench.worstcase.bounds import linearise
 from workbench.worstcase.problem import (
     BudgetExhausted,
     SearchOutcome,
@@ -68,10 +73,10 @@ def _starts(problem: WorstCaseProblem, count: int, seed: int) -> list[np.ndarray
 class _Functions:
     """The compiled objective, its gradient and the response, shared by every start."""
 
-    def __init__(self, problem: WorstCaseProblem) -> None:
+    def __init__(self, problem: WorstCaseProblem, *, fast: bool) -> None:
         d = ca.MX.sym("d", problem.n_cells)
         pick = ca.MX.sym("pick", problem.n_steps)
-        J, y, x_final = problem.symbolic_target(d, pick)
+        J, y, x_final = problem.symbolic_target(d, pick, fast=fast)
         self.d, self.pick, self.J = d, pick, J
         self.fg = ca.Function("wc_fg", [d, pick], [J, ca.gradient(J, d), y, x_final])
 
@@ -93,8 +98,12 @@ class _Functions:
 
 
 def _sign_ascent(
-    problem: WorstCaseProblem, tracker: Tracker, fun: _Functions, d0: np.ndarray,
-    pick: np.ndarray, max_iter: int,
+    problem: WorstCaseProblem,
+    tracker: Tracker,
+    fun: _Functions,
+    d0: np.ndarray,
+    pick: np.ndarray,
+    max_iter: int,
 ) -> dict[str, Any]:
     d = d0.copy()
     J, g = fun.evaluate(problem, tracker, d, pick)
@@ -118,10 +127,16 @@ def _sign_ascent(
 
 
 def _ipopt(
-    problem: WorstCaseProblem, tracker: Tracker, fun: _Functions, d0: np.ndarray,
-    pick: np.ndarray, max_iter: int,
+    problem: WorstCaseProblem,
+    tracker: Tracker,
+    fun: _Functions,
+    d0: np.ndarray,
+    pick: np.ndarray,
+    max_iter: int,
+    *,
+    affine: bool = False,
 ) -> dict[str, Any]:
-    _, g0 = fun.evaluate(problem, tracker, d0, pick)
+    J0, g0 = fun.evaluate(problem, tracker, d0, pick)
     scale = 1.0 / max(problem.dbar * float(np.abs(g0).sum()), 1e-300)
     d = fun.d
     cons, lbg, ubg = [], [], []
@@ -135,7 +150,7 @@ def _ipopt(
         lbg.append(-math.inf)
         ubg.append(problem.energy_bound)
     exact = problem.linear and problem.objective in ("peak", "final")
-    opts = {
+    opts: dict[str, Any] = {
         "print_time": False,
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
@@ -143,13 +158,25 @@ def _ipopt(
         "ipopt.tol": 1e-10,
         "ipopt.hessian_approximation": "exact" if exact else "limited-memory",
     }
-    nlp = {"x": d, "p": fun.pick, "f": -scale * fun.J, "g": ca.vertcat(*cons)}
-    solver = ca.nlpsol("wc_ipopt", "ipopt", nlp, opts)
-    sol = solver(x0=d0, p=pick, lbx=-problem.dbar, ubx=problem.dbar, lbg=lbg, ubg=ubg)
+    if exact:  # y(t_k) of a linear loop is linear in d: its (zero) Hessian is evaluated once
+        opts["ipopt.hessian_constant"] = "yes"
+        opts["ipopt.jac_c_constant"] = "yes"
+    if affine:
+        # verified linear loop: y(t_k) = J(d0) + g0 . (d - d0) exactly (superposition), with g0
+        # the integrator's exact adjoint gradient; the same NLP, its Hessian structurally zero
+        target = float(J0) + ca.dot(ca.DM(g0), d - ca.DM(d0))
+        nlp: dict[str, Any] = {"x": d, "f": -scale * target, "g": ca.vertcat(*cons)}
+        solver = ca.nlpsol("wc_ipopt_affine", "ipopt", nlp, opts)
+        sol = solver(x0=d0, lbx=-problem.dbar, ubx=problem.dbar, lbg=lbg, ubg=ubg)
+    else:
+        nlp = {"x": d, "p": fun.pick, "f": -scale * fun.J, "g": ca.vertcat(*cons)}
+        solver = ca.nlpsol("wc_ipopt", "ipopt", nlp, opts)
+        sol = solver(x0=d0, p=pick, lbx=-problem.dbar, ubx=problem.dbar, lbg=lbg, ubg=ubg)
     stats = solver.stats()
     calls = [stats.get(f"n_call_nlp_{k}", 0) for k in ("f", "grad_f", "hess_l")]
-    tracker.simulations += int(calls[0] + calls[1] + calls[2])
-    tracker.gradients += int(calls[1] + calls[2])
+    if not affine:  # the affine model's evaluations cost no simulation
+        tracker.simulations += int(calls[0] + calls[1] + calls[2])
+        tracker.gradients += int(calls[1] + calls[2])
     d_opt = problem.project(np.array(sol["x"]).ravel())
     tracker.simulations += 1  # the solution's response, simulated even past the budget
     value = problem.value(problem.simulate(d_opt))
@@ -157,7 +184,9 @@ def _ipopt(
     return {
         "solver": "ipopt",
         "hessian": "exact" if exact else "limited-memory",
+        "objective": "affine (verified linear loop)" if affine else "single shooting",
         "iterations": int(stats.get("iter_count", 0)),
+        "ipopt_evaluations": {"f": calls[0], "grad_f": calls[1], "hess_l": calls[2]},
         "status": str(stats.get("return_status", "")),
         "value": value,
     }
@@ -202,7 +231,9 @@ def solve_ocp(
     interrupted = False
     used_targets: set[int] = set()
     try:
-        fun = _Functions(problem)
+        exact = use == "ipopt" and problem.linear and problem.objective in ("peak", "final")
+        affine = exact and linearise(problem.loop) is not None
+        fun = _Functions(problem, fast=not exact or affine)
         for i, d0 in enumerate(_starts(problem, starts, seed)):
             if tracker.remaining <= 1:
                 break
@@ -219,7 +250,9 @@ def solve_ocp(
             if use == "sign":
                 info = _sign_ascent(problem, tracker, fun, d0, pick, per_start)
             else:
-                info = _ipopt(problem, tracker, fun, d0, pick, max(1, per_start // 3))
+                info = _ipopt(
+                    problem, tracker, fun, d0, pick, max(1, per_start // 3), affine=affine
+                )
             info["target_time_s"] = float(problem.times[index])
             info["best_so_far"] = tracker.best_value
             runs.append(info)

@@ -12,11 +12,13 @@ Objectives (the value to *maximise*), all over the window :math:`[t_w, T]`:
 ``energy``  :math:`\sum_k y(t_k)^2\, h` (rectangle rule, :math:`h` the integration step);
 ``final``   :math:`|y(T)|`;
 ``drift``   :math:`\|\theta(T) - \theta^*\|_2`, :math:`\theta^*` the matching parameters of the
-            *design* plant (the values the adaptive law is meant to learn).
+            *design* plant (the values the adaptive law is meant to learn); or, with
+            ``drift_from="theta0"``, :math:`\|\theta(T) - \theta(0)\|_2`.
 
 Every simulation goes through the compiled fixed-step integrator
-:func:`workbench.integrators.rk4_simulator` (re-exported by :mod:`workbench.simulate`) of the loop (the one the gradient method differentiates);
-the reported value of the best signal is re-simulated by the adaptive integrator.
+:func:`workbench.integrators.rk4_simulator` (re-exported by :mod:`workbench.simulate`) of the
+loop, the one the gradient method differentiates; the reported value of the best signal is
+re-simulated by the adaptive integrator.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property, partial
 from typing import Any
 
 import casadi as ca
@@ -68,7 +71,8 @@ class WorstCaseProblem:
     simulator : casadi.Function
         ``(x0, d, r, on) -> (x, y, u, tip)`` over ``n_steps`` steps of ``dt``.
     theta_star : numpy.ndarray or None
-        Matching parameters for the ``drift`` objective (adaptive loops only).
+        Reference of the ``drift`` objective (adaptive loops only): the design plant's matching
+        parameters, or ``theta(0)`` when ``drift_from == "theta0"``.
     """
 
     controller: str
@@ -86,7 +90,14 @@ class WorstCaseProblem:
     theta_index: tuple[int, ...] = ()
     theta_star: np.ndarray | None = None
     natural_frequencies_hz: tuple[float, ...] = ()
+    drift_from: str = "theta_star"
+    fast_factory: Callable[[], ca.Function] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+
+    @cached_property
+    def fast_simulator(self) -> ca.Function:
+        """The compiled (JIT, first derivatives) simulator if available, else ``simulator``."""
+        return self.fast_factory() if self.fast_factory is not None else self.simulator
 
     @property
     def n_cells(self) -> int:
@@ -160,7 +171,7 @@ class WorstCaseProblem:
 
     def simulate(self, d: np.ndarray) -> Trajectory:
         """Simulate the loop under cell values *d* with the fixed-step integrator."""
-        out = self.simulator(
+        out = self.fast_simulator(
             x0=self.loop.x0,
             d=self.expand(d),
             r=np.zeros((1, self.n_steps)),
@@ -168,6 +179,23 @@ class WorstCaseProblem:
         )
         x = np.array(out["x"])
         return Trajectory(self.times, np.array(out["y"]).ravel(), x[:, -1].copy())
+
+    def states(self, d: np.ndarray) -> np.ndarray:
+        """The loop's states after every step under *d* (``nx x n_steps``)."""
+        out = self.fast_simulator(
+            x0=self.loop.x0,
+            d=self.expand(d),
+            r=np.zeros((1, self.n_steps)),
+            on=np.ones((1, self.n_steps)),
+        )
+        return np.array(out["x"])
+
+    def with_dbar(self, dbar: float) -> WorstCaseProblem:
+        """The same problem (same compiled simulators) with another disturbance bound."""
+        from dataclasses import replace
+
+        fast = self.fast_simulator
+        return replace(self, dbar=float(dbar), fast_factory=lambda: fast)
 
     def value(self, traj: Trajectory) -> float:
         """The objective (to maximise) of a simulated trajectory."""
@@ -191,19 +219,23 @@ class WorstCaseProblem:
         y[~(traj.t >= self.window_start - 1e-12)] = -1.0
         return int(np.argmax(y))
 
-    def symbolic_target(self, d: ca.MX, pick: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX]:
+    def symbolic_target(
+        self, d: ca.MX, pick: ca.MX, *, fast: bool = True
+    ) -> tuple[ca.MX, ca.MX, ca.MX]:
         r"""Smooth CasADi objective of the gradient method (to maximise) and the response.
 
         ``peak`` and ``final`` become :math:`\sum_k p_k y(t_k)`, with *pick* a one-hot row over
         the output times choosing a candidate time (the sign does not matter for these loops,
         which are odd in ``d``: ``-d`` gives ``-y`` and the same ``theta``). ``energy`` is used as
-        it is, ``drift`` squared; *pick* is then ignored.
+        it is, ``drift`` squared; *pick* is then ignored. ``fast=False`` uses the uncompiled
+        simulator, which has derivatives of every order (for exact Hessians).
 
         Returns
         -------
         J, y, x_final : casadi.MX
         """
-        out = self.simulator(
+        sim = self.fast_simulator if fast else self.simulator
+        out = sim(
             x0=self.loop.x0,
             d=self.expand(d),
             r=ca.DM.zeros(1, self.n_steps),
@@ -273,6 +305,8 @@ def build_problem(
     horizon: float | None = None,
     loop: Any | None = None,
     simulator: Simulator | None = None,
+    jit: bool | None = None,
+    drift_from: str = "theta_star",
 ) -> WorstCaseProblem:
     """Assemble the problem from ``study.worstcase`` (arguments override the study's values).
 
@@ -299,8 +333,7 @@ def build_problem(
     T = float(w.horizon if horizon is None else horizon)
     d_max = float(w.dbar if dbar is None else dbar)
     dt = float(study.simulation.dt)
-    validate(controller=controller, objective=objective, dbar=d_max, horizon=T, grid=w.grid,
-             dt=dt)
+    validate(controller=controller, objective=objective, dbar=d_max, horizon=T, grid=w.grid, dt=dt)
     if loop is None:
         from workbench.beam.modal import plant_for
         from workbench.control.loop import build_closed_loop
@@ -308,12 +341,24 @@ def build_problem(
         loop = build_closed_loop(study, controller=controller, plant=plant_for(study, which))
     theta_index: tuple[int, ...] = ()
     theta_star = None
+    if drift_from not in ("theta_star", "theta0"):
+        raise ParameterError(f"drift_from must be one of theta_star, theta0, got {drift_from!r}")
     if objective == "drift":
         theta_index = tuple(i for i, s in enumerate(loop.state_labels) if s.startswith("theta_"))
-        theta_star = _theta_star_design(study, loop)
+        if drift_from == "theta0":
+            theta_star = np.asarray(loop.x0, float)[list(theta_index)]
+        else:
+            theta_star = _theta_star_design(study, loop)
     n_steps = int(round(T / w.grid)) * int(round(w.grid / dt))
     t0 = time.perf_counter()
     sim = (simulator or _default_simulator)(loop, dt=dt, n_steps=n_steps)
+    use_jit = study.simulation.jit if jit is None else jit
+    fast: Callable[[], ca.Function] | None = None
+    if simulator is None and use_jit:
+        from workbench.integrators import rk4_simulator
+
+        fast = partial(rk4_simulator, loop, dt=dt, n_steps=n_steps, jit=True)
+
     omegas = tuple(getattr(loop.plant, "natural_frequencies_rad_s", ()) or ())
     return WorstCaseProblem(
         controller=controller,
@@ -331,6 +376,8 @@ def build_problem(
         theta_index=theta_index,
         theta_star=theta_star,
         natural_frequencies_hz=tuple(o / (2 * math.pi) for o in omegas),
+        drift_from=drift_from,
+        fast_factory=fast,
         extra={"build_s": time.perf_counter() - t0},
     )
 

@@ -121,7 +121,10 @@ def problem_bounds(problem: WorstCaseProblem) -> dict[str, Any] | None:
 
 
 def summarise(
-    problem: WorstCaseProblem, outcome: SearchOutcome, *, check: dict[str, Any] | None,
+    problem: WorstCaseProblem,
+    outcome: SearchOutcome,
+    *,
+    check: dict[str, Any] | None,
     bounds: dict[str, Any] | None,
 ) -> dict[str, Any]:
     """The JSON data of one search (DESIGN.md's ``worstcase`` document)."""
@@ -186,8 +189,9 @@ def command(
         method=method,
         budget=budget,
     )
-    problem = build_problem(study, controller=controller, objective=objective, plant=plant,
-                            dbar=dbar)
+    problem = build_problem(
+        study, controller=controller, objective=objective, plant=plant, dbar=dbar
+    )
     outcome = run_method(problem, method, budget=budget, starts=w.starts)
     check = resimulate(problem, outcome.best_d) if outcome.best_d is not None else None
     bounds = problem_bounds(problem)
@@ -204,13 +208,14 @@ def command(
         arrays["t_cvodes"], arrays["y_cvodes"] = check["t"], check["y"]
     if bounds is not None:
         arrays["d_bound_signal"] = problem.dbar * bounds["worst_sign"]
-    result = Result.create("worstcase", data, study_name=study.name, study_hash=study.hash,
-                           arrays=arrays)
+    result = Result.create(
+        "worstcase", data, study_name=study.name, study_hash=study.hash, arrays=arrays
+    )
     if out is not None:
         result.save(out)
-        from workbench.figures.worstcase import worstcase_figure
-
         import matplotlib.pyplot as plt
+
+        from workbench.figures.worstcase import worstcase_figure
 
         fig = worstcase_figure(result)
         figure = Path(out) / "figures" / "worstcase.png"

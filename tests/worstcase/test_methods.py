@@ -1,0 +1,154 @@
+"""Every method on the same problem: at or below the analytic bound; OCP within 0.1 % of it."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from workbench.errors import ParameterError
+from workbench.study import with_overrides
+from workbench.worstcase import bounds
+from workbench.worstcase.global_search import FAMILIES, family_signal, global_search, random_search
+from workbench.worstcase.ocp import solve_ocp
+from workbench.worstcase.problem import WorstCaseProblem, build_problem, validate
+
+CASE = (6.0, 0.05, 2.0, 0.5, 1.0)
+HORIZON = 3.0
+
+
+@pytest.fixture(scope="module")
+def linear(small_study: Any, fake: Any) -> tuple[Any, Any]:
+    study = with_overrides(small_study, {"worstcase.horizon": HORIZON})
+    loop = fake.loop(*CASE)
+    exact = fake.l1(*CASE, T=HORIZON)
+    return study, loop, exact
+
+
+def _problem(linear: Any, fake: Any, objective: str = "peak", **kw: Any) -> WorstCaseProblem:
+    study, loop, _ = linear
+    return build_problem(
+        study, controller="fixed", objective=objective, loop=loop, simulator=fake.rk4, **kw
+    )
+
+
+def test_ocp_reaches_l1_bound(linear: Any, fake: Any) -> None:
+    exact = linear[2]
+    out = solve_ocp(_problem(linear, fake), budget=60, starts=2)
+    lin = bounds.linearise(linear[1])
+    assert lin is not None
+    on_grid, sign = bounds.l1_grid(lin, horizon=HORIZON, grid=0.01)
+    assert out.best_value <= exact * (1 + 1e-6)
+    assert out.best_value >= 0.999 * exact
+    assert out.best_value == pytest.approx(on_grid, rel=1e-6)  # the grid optimum itself
+    assert np.mean(np.sign(out.best_d) == sign) > 0.98  # bang-bang, sign of h(T - t)
+    assert out.simulations >= 2 and out.details["solver"] == "ipopt"
+
+
+@pytest.mark.parametrize("method", ["global", "random"])
+def test_search_methods_stay_below_bound(linear: Any, fake: Any, method: str) -> None:
+    exact = linear[2]
+    problem = _problem(linear, fake)
+    run = global_search if method == "global" else random_search
+    out = run(problem, budget=40, seed=1)
+    assert out.simulations == 40
+    assert 0.2 * exact < out.best_value <= exact * (1 + 1e-6)
+    assert problem.feasible(out.best_d)
+
+
+def test_dbar_scales_the_worst_case(linear: Any, fake: Any) -> None:
+    out = solve_ocp(_problem(linear, fake, dbar=0.25), budget=30, starts=1)
+    assert out.best_value == pytest.approx(0.25 * linear[2], rel=2e-3)
+    assert np.max(np.abs(out.best_d)) <= 0.25 * (1 + 1e-9)
+
+
+def test_energy_objective_below_hinf_bound(linear: Any, fake: Any) -> None:
+    problem = _problem(linear, fake, "energy")
+    lin = bounds.linearise(linear[1])
+    assert lin is not None
+    hinf, _ = bounds.hinf_norm(lin)
+    out = solve_ocp(problem, budget=20, starts=1)
+    assert 0 < out.best_value <= hinf**2 * HORIZON * (1 + 1e-6)
+    # the sign ascent only climbs: better than the resonant sine it started from
+    assert out.best_value >= out.history[0]
+
+
+def test_rate_bound_is_respected(linear: Any, fake: Any) -> None:
+    study, loop, exact = linear
+    limited = with_overrides(study, {"worstcase.rate_bound": 20.0})
+    problem = build_problem(
+        limited, controller="fixed", objective="final", loop=loop, simulator=fake.rk4
+    )
+    out = solve_ocp(problem, budget=40, starts=1)
+    assert problem.feasible(out.best_d, tol=1e-6)
+    assert out.best_value < exact  # cannot switch instantly any more
+
+
+def test_adaptive_loop_sign_ascent_and_drift(linear: Any, fake: Any) -> None:
+    study, _, _ = linear
+    loop = fake.loop(*CASE, adaptive=True)
+    problem = build_problem(
+        study, controller="mrac", objective="drift", loop=loop, simulator=fake.rk4
+    )
+    out = solve_ocp(problem, budget=15, starts=1)
+    assert out.details["solver"] == "sign"
+    traj = problem.simulate(out.best_d)
+    # independent: theta(T) - theta(0) = int y^2 dt, rectangle rule on the output grid
+    drift = float(np.sum(traj.y**2) * problem.dt)
+    assert out.best_value == pytest.approx(drift, rel=2e-3)
+    assert out.simulations <= 15
+
+
+def test_family_signals_are_feasible(linear: Any, fake: Any) -> None:
+    problem = _problem(linear, fake)
+    rng = np.random.default_rng(0)
+    for family in FAMILIES:
+        dim = {"sinusoid": 2, "chirp": 3, "multisine": 9, "bangbang": 13}[family]
+        d = family_signal(problem, family, rng.uniform(size=dim))
+        assert d.shape == (problem.n_cells,) and problem.feasible(d)
+
+
+def test_interrupt_keeps_best_so_far(linear: Any, fake: Any, monkeypatch: Any) -> None:
+    problem = _problem(linear, fake)
+    calls = {"n": 0}
+    original = WorstCaseProblem.simulate
+
+    def flaky(self: WorstCaseProblem, d: np.ndarray) -> Any:
+        calls["n"] += 1
+        if calls["n"] > 5:
+            raise KeyboardInterrupt
+        return original(self, d)
+
+    monkeypatch.setattr(WorstCaseProblem, "simulate", flaky)
+    out = random_search(problem, budget=50)
+    assert out.interrupted and out.simulations == 6 and out.best_d is not None
+    assert np.isfinite(out.best_value)
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"dbar": 0.0}, "dbar must be a finite number > 0, got 0.0"),
+        ({"dbar": -1.0}, "dbar must be"),
+        ({"horizon": 0.005}, "horizon must be >= one grid step"),
+        ({"objective": "worst"}, "objective must be one of peak, energy, final, drift"),
+        ({"method": "newton"}, "method must be one of ocp, global, random"),
+        ({"budget": 0}, "budget must be an integer >= 1, got 0"),
+        ({"controller": "pid"}, "controller must be one of"),
+        ({"objective": "drift", "controller": "fixed"}, "needs an adaptive controller"),
+    ],
+)
+def test_bad_input_one_line(kw: dict[str, Any], match: str) -> None:
+    args: dict[str, Any] = {
+        "controller": "fixed",
+        "objective": "peak",
+        "dbar": 1.0,
+        "horizon": 1.0,
+        "grid": 0.01,
+        "dt": 0.001,
+    }
+    args.update(kw)
+    with pytest.raises(ParameterError, match=match) as err:
+        validate(**args)
+    assert "\n" not in str(err.value)

@@ -1,0 +1,147 @@
+"""Benchmarks of the worst-case search (``workbench bench``), each with its peer in the same run.
+
+``worstcase_linear``    the gradient method on the paper's fixed-gain loop against the analytic
+                        l1 bound (the peer is the bound's own computation): fraction of the bound
+                        reached (target >= 99.9 %) and seconds (target < 10 s).
+``falsification_peer``  PSY-TaLiRo (package ``staliro``) searching the same compiled closed loop
+                        for the largest peak, falsifying ``always(abs(y) <= y_max)`` (an RTAMT
+                        discrete-time spec on a 10 ms trace, as NOTES.md advises) with its dual
+                        annealing optimiser, at the same simulation budget as our global search.
+                        Both objective values are re-evaluated by the same simulator.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from workbench.study import Study, load_study
+from workbench.worstcase.global_search import global_search
+from workbench.worstcase.ocp import solve_ocp
+from workbench.worstcase.problem import WorstCaseProblem, build_problem
+from workbench.worstcase.search import problem_bounds
+
+CONTROL_POINTS = 50
+
+
+def worstcase_linear(study: Study | None = None) -> dict[str, Any]:
+    """Fixed loop, peak objective: the gradient method against the analytic l1 bound."""
+    study = study or load_study()
+    t0 = time.perf_counter()
+    problem = build_problem(study, controller="fixed", objective="peak", jit=False)
+    out = solve_ocp(problem, budget=study.worstcase.budget, starts=study.worstcase.starts)
+    workbench_s = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    bounds = problem_bounds(problem)
+    peer_s = time.perf_counter() - t1
+    assert bounds is not None
+    fraction = out.best_value / bounds["peak"]
+    return {
+        "workbench_s": workbench_s,
+        "peer": "analytic l1 bound dbar ||h||_1 (matrix exponentials)",
+        "peer_s": peer_s,
+        "ratio": peer_s / workbench_s,
+        "found": out.best_value,
+        "bound": bounds["peak"],
+        "bound_grid": bounds["peak_grid"],
+        "fraction": fraction,
+        "simulations": out.simulations,
+        "target": ">= 0.999 of the bound in < 10 s",
+        "passed": bool(fraction >= 0.999 and workbench_s < 10.0),
+    }
+
+
+def _staliro_search(
+    problem: WorstCaseProblem, budget: int, y_max: float, seed: int
+) -> tuple[np.ndarray, float, int]:
+    """Run PSY-TaLiRo; returns (worst signal on the cells, its robustness, simulations)."""
+    import staliro
+    from staliro.optimizers import DualAnnealing
+    from staliro.signals import piecewise_constant
+    from staliro.specifications import rtamt
+
+    cells = problem.cell_times
+    k = problem.steps_per_cell
+    t_end = (np.arange(problem.n_cells) + 1) * problem.grid
+
+    @staliro.blackbox(step_size=problem.grid)
+    def model(inputs: Any) -> Any:
+        times = sorted(inputs.times)[: problem.n_cells]
+        d = np.array([inputs.times[t]["d"] for t in times])
+        y = problem.simulate(d).y[k - 1 :: k]
+        return staliro.Trace(times=t_end.tolist(), states=[[float(v)] for v in y])
+
+    spec = rtamt.parse_discrete(f"always (abs(y) <= {y_max!r})", {"y": 0})
+    options = staliro.TestOptions(
+        tspan=(0.0, problem.horizon),
+        iterations=budget,
+        runs=1,
+        seed=seed + 1,
+        signals={
+            "d": staliro.SignalInput(
+                control_points=[(-problem.dbar, problem.dbar)] * CONTROL_POINTS,
+                factory=piecewise_constant,
+            )
+        },
+    )
+    runs = staliro.staliro(model, spec, DualAnnealing(), options)
+    evaluations = runs[0].evaluations
+    best = min(evaluations, key=lambda e: e.cost)
+    d = np.clip(np.asarray(best.inputs.signals["d"].at_times(cells.tolist()), float), -1e300, 1e300)
+    return problem.project(d), float(best.cost), len(evaluations)
+
+
+def falsification_peer(study: Study | None = None, budget: int | None = None) -> dict[str, Any]:
+    """Our global search and PSY-TaLiRo on the same loop (``fixed``), same budget."""
+    study = study or load_study()
+    budget = budget or study.worstcase.budget
+    problem = build_problem(study, controller="fixed", objective="peak")
+    problem.fast_simulator  # compile (or load) once, outside both timings  # noqa: B018
+    t0 = time.perf_counter()
+    ours = global_search(problem, budget=budget)
+    workbench_s = time.perf_counter() - t0
+    bounds = problem_bounds(problem)
+    bound = bounds["peak"] if bounds is not None else None
+    result: dict[str, Any] = {
+        "workbench_s": workbench_s,
+        "workbench_found": ours.best_value,
+        "workbench_simulations": ours.simulations,
+        "controller": "fixed",
+        "budget": budget,
+        "bound": bound,
+    }
+    try:
+        import staliro  # noqa: F401
+    except ImportError as exc:
+        return {
+            **result,
+            "peer": "unavailable",
+            "reason": f"staliro: {exc}",
+            "peer_s": None,
+            "ratio": None,
+        }
+    y_max = float(bound) if bound else 1.0
+    t1 = time.perf_counter()
+    try:
+        d, robustness, sims = _staliro_search(problem, budget, y_max, seed=0)
+    except Exception as exc:  # the peer failing is a benchmark outcome, not a crash
+        return {
+            **result,
+            "peer": "unavailable",
+            "reason": f"staliro failed: {exc}",
+            "peer_s": None,
+            "ratio": None,
+        }
+    peer_s = time.perf_counter() - t1
+    return {
+        **result,
+        "peer": "PSY-TaLiRo (staliro, DualAnnealing, RTAMT discrete spec)",
+        "peer_s": peer_s,
+        "ratio": peer_s / workbench_s,
+        "peer_found": problem.value(problem.simulate(d)),
+        "peer_found_trace": y_max - robustness,
+        "peer_simulations": sims,
+        "peer_control_points": CONTROL_POINTS,
+    }
