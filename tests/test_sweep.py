@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 
 from workbench import sweep
 from workbench.cli import main
+from workbench.control.loop import CONTROLLERS
 from workbench.errors import ParameterError
 from workbench.figures.sweep import sweep_figure
 from workbench.results import Result
@@ -107,6 +108,8 @@ def test_result_round_trips_and_draws(eta_sweep, tmp_path) -> None:
     assert len(fig.axes[0].lines) == len(loaded.data["points"][0]["metrics"])
     header, rows = sweep.table(loaded)
     assert header[0] == "scenarios.fig4.eta" and header[-1] == "status" and len(rows) == 2
+    # saved JSON sorts keys; the table keeps the controllers' own order
+    assert header[1:-1] == [f"{c}.rms_after_on" for c in CONTROLLERS]
     assert "scenarios.fig4.eta" in sweep.format_text(loaded)
 
 
@@ -121,7 +124,8 @@ def test_dask_and_local_executors_give_identical_points(study, eta_sweep) -> Non
         quiet=True,
     )
     assert on_dask.data["executor"] == "dask"
-    assert on_dask.data["points"] == eta_sweep.data["points"]
+    for a, b in zip(on_dask.data["points"], eta_sweep.data["points"], strict=True):
+        assert a == b, (a, b)
 
 
 def test_monte_carlo_over_seeds_matches_per_seed_runs(study) -> None:

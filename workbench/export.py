@@ -35,7 +35,7 @@ import numpy as np
 
 from workbench.errors import ParameterError
 from workbench.results import Result, git_commit, replace_dir, to_jsonable, versions
-from workbench.study import Study, with_overrides
+from workbench.study import Study
 
 FORMATS = ("casadi", "c", "mat", "json")
 MANIFEST = "manifest.json"
@@ -85,14 +85,14 @@ def export_functions(
     dict
         ``plant_design``, ``plant_truth``: ``(x, u, d) -> (xdot, y, tip)``;
         ``closed_loop``: ``(x, d, r, on) -> (xdot, y, u, tip)``;
-        ``rk4_step``: one RK4 step of ``simulation.dt``, ``(x, d, r, on) -> (x_next, y, u, tip)``;
+        ``rk4_step``: one RK4 step of ``simulation.dt``, ``(x, d, r, on)`` -> (the state after
+        the step, ``y, u, tip``); the serialised ones are never JIT-compiled stubs;
         ``simulator``: :func:`horizon_steps` steps, ``(x0, d, r, on) -> (x, y, u, tip)`` with
         ``d, r, on`` rows of length ``n_steps`` (held over each step).
     """
     from workbench.beam.modal import plant_for
     from workbench.integrators import rk4_simulator, rk4_step
 
-    study = with_overrides(study, {"simulation.jit": False})  # exported: never a compiled stub
     loop = _loop(study, controller, plant)
     dt = study.simulation.dt
     return {

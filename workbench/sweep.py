@@ -356,15 +356,19 @@ def _seed_arrays(results: tuple[Any, ...], n_points: int, per: int) -> dict[str,
     return out
 
 
+def controller_order(points: list[dict[str, Any]]) -> list[str]:
+    """Controllers present in *points*, in :data:`~workbench.control.loop.CONTROLLERS` order."""
+    from workbench.control.loop import CONTROLLERS
+
+    names = {c for p in points for c in (p.get("metrics") or {})}
+    return sorted(names, key=lambda c: (CONTROLLERS.index(c) if c in CONTROLLERS else 99, c))
+
+
 def table(result: Result, *, metric: str = "rms_after_on") -> tuple[list[str], list[list[Any]]]:
     """Header and rows (one per point) of *metric* per controller, for reports and text output."""
     data = result.data
     points = data["points"]
-    controllers: list[str] = []
-    for p in points:
-        for c in p.get("metrics") or {}:
-            if c not in controllers:
-                controllers.append(c)
+    controllers = controller_order(points)
     header = list(data["params"]) + [f"{c}.{metric}" for c in controllers] + ["status"]
     rows = []
     for p in points:

@@ -23,6 +23,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from workbench.results import Result
+from workbench.sweep import controller_order
 
 LABELS = {
     "open_loop": "open loop",
@@ -45,15 +46,6 @@ def _value(metrics: dict[str, Any] | None, controller: str, metric: str) -> tupl
     if entry == "inf":
         return (np.inf,) * 3
     return (np.nan,) * 3
-
-
-def _controllers(points: list[dict[str, Any]]) -> list[str]:
-    names: list[str] = []
-    for p in points:
-        for c in p.get("metrics") or {}:
-            if c not in names:
-                names.append(c)
-    return names
 
 
 def _scale(metric: str) -> tuple[float, str]:
@@ -116,7 +108,7 @@ def sweep_figure(result: Result, *, metric: str = "rms_after_on") -> Figure:
     """
     data = result.data
     points = data["points"]
-    controllers = _controllers(points)
+    controllers = controller_order(points)
     fig, axes = plt.subplots(1, 2, figsize=(10.0, 3.8), squeeze=False)
     for ax, m in zip(axes[0], (metric, "control_rms"), strict=True):
         if data["params"]:
