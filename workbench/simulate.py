@@ -51,7 +51,7 @@ from workbench.errors import DivergenceError, ParameterError
 from workbench.integrators import cvodes_simulator, rk4_simulator, rk4_summary_simulator
 from workbench.plant import Plant
 from workbench.results import Result
-from workbench.signals import scenario_signals
+from workbench.signals import excitation_signal, noise_signal, scenario_signals, step_times
 from workbench.study import Study
 
 __all__ = [
@@ -292,6 +292,8 @@ def _mc_chunk(seeds: list[int]) -> dict[str, np.ndarray]:
     dt = st.simulation.dt
     _, r, on = scenario_signals(st, name, plant, seed=seeds[0])
     n = r.size
+    tm = step_times(dt, n)
+    excitation = excitation_signal(tm, sc.excitation, plant)  # the same for every seed
     after = ((np.arange(n) + 1) * dt >= sc.control_on - 1e-9 * dt).astype(float)[None]
     # the sample at t = 0 (outputs at x0) counts too, as in simulate_scenario
     _, u0, tip0 = (float(v) for v in loop.rhs(loop.x0, 0.0, r[0], on[0])[1:])
@@ -299,7 +301,7 @@ def _mc_chunk(seeds: list[int]) -> dict[str, np.ndarray]:
     out: dict[str, list[float]] = {k: [] for k in ("rms", "rms_after_on", "peak", "control_rms")}
     finite = []
     for s in seeds:
-        d = scenario_signals(st, name, plant, seed=s)[0]
+        d = excitation + noise_signal(tm, sc.noise, seed=s)
         xf, acc = (np.asarray(v).ravel() for v in sim(loop.x0, d[None], r[None], on[None], after))
         a2 = acc[1] + (tip0**2 if sc.control_on <= 0 else 0.0)
         out["rms"].append(float(np.sqrt((acc[0] + tip0**2) / (n + 1))))
