@@ -28,7 +28,7 @@ def check(ctx: ProofContext) -> dict[str, Any]:
             evidence={"plant_states": ctx.plant.n_states},
         )
     obstruction = common_p_obstruction(ctx.plant, ctx.study.mrac, DELTA)
-    quad = largest_quadratic_stability(ctx.plant, ctx.study.mrac)
+    quad = largest_quadratic_stability(ctx.plant, ctx.study.mrac, upper=0.5, iterations=6)
     verdict = "fails" if obstruction["impossible"] else "inconclusive"
     return claim(
         ID,

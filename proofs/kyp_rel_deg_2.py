@@ -28,7 +28,9 @@ def check(ctx: ProofContext) -> dict[str, Any]:
             "on a minimal one; holds only with a P re-checked in numpy; fails only with a dual "
             "certificate or the exact frequency-domain test (the strict LMI implies SPR for any "
             "realisation: Re G(jw) = B^T X* Q X B > 0 and w^2 Re G(jw) -> B^T Q B > 0). "
-            "margin: re-checked eigenvalue margin (holds) or the solvers' optimal t"
+            "The full realisation has hidden modes at the roots of Lambda Z_p Lambda_0 (dims in "
+            "the evidence); its verdict is the one V needs, the minimal one is the KYP lemma's "
+            "setting. margin: re-checked eigenvalue margin (holds) or the smallest optimal t"
         ),
         evidence={
             "full": full.as_dict(),

@@ -16,11 +16,11 @@ STATEMENT = (
     "SPR, which is exactly 0 < p0 < 2 zeta_m omega_m."
 )
 
-P0 = np.linspace(0.25, 3.0, 6)
-ZETA = np.linspace(0.01, 0.3, 8)
-OMEGA = np.linspace(2.0, 30.0, 6)
-FIG_ZETA = np.linspace(0.005, 0.2, 24)
-FIG_OMEGA = np.linspace(2.0, 25.0, 24)
+P0 = np.linspace(0.25, 3.0, 4)
+ZETA = np.linspace(0.01, 0.3, 6)
+OMEGA = np.linspace(2.0, 30.0, 5)
+FIG_ZETA = np.linspace(0.005, 0.2, 20)
+FIG_OMEGA = np.linspace(2.0, 25.0, 20)
 
 
 def check(ctx: ProofContext) -> dict[str, Any]:

@@ -17,7 +17,7 @@ from workbench.control.matching import ErrorModel, error_model
 from workbench.plant import Plant
 from workbench.study import Study
 from workbench.verify.lmi import KypResult, kyp_lmi
-from workbench.verify.lyapunov import LyapunovTrace, trace
+from workbench.verify.lyapunov import LyapunovTrace, lyapunov_functions, trace
 from workbench.verify.realisation import Triple, minimal, triple
 from workbench.verify.spr import SprResult, spr_test
 
@@ -156,6 +156,7 @@ class ProofContext:
         if P is None:
             P = np.eye(self.em.A_c.shape[0])  # only the error-model residuals are used then
         m = self.study.mrac
+        funcs = lyapunov_functions(self.plant, self.em, np.asarray(m.gamma, float), P)
         out = []
         for name, ref in (("r=0", (0.0, 0.0)), ("r=sin 1 Hz", (1.0, 1.0)), ("r=step", (1.0, 0.0))):
             out.append(
@@ -170,6 +171,7 @@ class ProofContext:
                     duration=20.0,
                     dt=1e-3,
                     name=name,
+                    functions=funcs,
                 )
             )
         return tuple(out)

@@ -33,6 +33,7 @@ from workbench.verify.realisation import Triple, balanced, minimal, project_equa
 SOLVERS = ("CLARABEL", "SCS")
 TOL = 1e-7
 KAPPA = 1e3
+PSD_TOL = 1e-8  # relative PSD tolerance of re-checked dual multipliers
 EXACT_MAX_N = 8  # exact rational re-check of a returned P up to this size
 
 
@@ -139,7 +140,8 @@ def _dual_bound(
     and tr Z1 + tr Z3 + mu = 1 (strict; tr Z1 + mu = 1 non-strict), every feasible (P, t) of
     the unbounded problem has t <= mu - y^T C. The solver's Z1, Z3 are projected on the PSD
     cone, y is refitted by least squares and the residual moved into Z1 (Z1' = Z1 - R), which
-    must stay PSD (to 1e-10 of its size); otherwise there is no certificate.
+    must stay PSD up to ``PSD_TOL`` of its size (interior-point multipliers sit on the cone's
+    boundary, so exact PSD-ness cannot be asked for); otherwise there is no certificate.
     """
     duals = [c.dual_value for c in cons]
     if duals[0] is None or duals[2] is None:
@@ -148,7 +150,7 @@ def _dual_bound(
     y, R = _stationary_y(A, B, Z1 - (A @ Z3 + Z3 @ A.T))
     Z1 = Z1 - R
     size = max(float(np.linalg.norm(Z1)) + float(np.linalg.norm(Z3)), 1e-300)
-    if float(np.min(np.linalg.eigvalsh(Z1))) < -1e-10 * size:
+    if float(np.min(np.linalg.eigvalsh(Z1))) < -PSD_TOL * size:
         return None
     total = float(np.trace(Z1)) + (float(np.trace(Z3)) if strict else 0.0)
     if total <= 1e-12 * size:

@@ -189,13 +189,14 @@ def trace(
     dt: float,
     every: int = 10,
     name: str = "",
+    functions: tuple[ca.Function, ca.Function, int] | None = None,
 ) -> LyapunovTrace:
     """Simulate (RK4, step ``dt``) and sample V, dV/dt and the residuals every ``every`` steps.
 
     ``reference = (amplitude, frequency_hz)``: :math:`r = a \\sin(2\\pi f t)` (``f = 0``: a step
-    of height ``a``).
+    of height ``a``). ``functions``: the result of :func:`lyapunov_functions` to reuse.
     """
-    step, check, nx = lyapunov_functions(plant, em, np.asarray(gamma, float), P)
+    step, check, _ = functions or lyapunov_functions(plant, em, np.asarray(gamma, float), P)
     steps = int(round(duration / dt))
     amp, freq = reference
     t = np.arange(steps + 1) * dt
