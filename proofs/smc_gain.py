@@ -48,6 +48,7 @@ def check(ctx: ProofContext) -> dict[str, Any]:
             "dbar": wc.dbar,
             "holds": study.smc.eta > wc.dbar,
             "margin": study.smc.eta - wc.dbar,
+            "counted": False,  # a search setting, not one of the paper's scenarios
         }
     )
     verdict = "holds" if bounded_ok and not any_noise else "fails"
