@@ -178,7 +178,11 @@ def format_table(result: Result) -> str:
             f"  {'controller':10s} {'rms':>10s} {'peak':>10s} {'rms_after_on':>13s} "
             f"{'control_rms':>12s}"
         )
-        for c, m in block["controllers"].items():
+        table = block["controllers"]
+        for c in [c for c in CONTROLLERS if c in table] + [
+            c for c in table if c not in CONTROLLERS
+        ]:
+            m = table[c]
             cells = [_fmt(m[k]) for k in ("rms", "peak", "rms_after_on", "control_rms")]
             lines.append(
                 f"  {c:10s} {cells[0]:>10s} {cells[1]:>10s} {cells[2]:>13s} {cells[3]:>12s}"

@@ -16,6 +16,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from workbench.control.loop import CONTROLLERS
 from workbench.results import Result, atomic_write_bytes
 
 TITLES = {
@@ -30,8 +31,11 @@ TITLES = {
 def scenario_figure(result: Result, folder: Path) -> list[Path]:
     """Write ``<scenario>.png`` and ``.svg`` of *result* into *folder*; return their paths."""
     data, arrays = result.data, result.arrays
-    plants = list(data["plants"])
-    controllers = list(data["plants"][plants[0]]["controllers"])
+    first = data.get("plant", next(iter(data["plants"])))  # its arrays carry no prefix
+    plants = [first, *[p for p in data["plants"] if p != first]]
+    run = data["plants"][plants[0]]["controllers"]
+    # saved JSON has sorted keys: restore the paper's order (open loop ... adaptive + SMC)
+    controllers = [c for c in CONTROLLERS if c in run] + [c for c in run if c not in CONTROLLERS]
     fig, axes = plt.subplots(
         len(controllers),
         len(plants),
@@ -75,7 +79,8 @@ def scenario_figure(result: Result, folder: Path) -> list[Path]:
     for ext in ("png", "svg"):
         buf = io.BytesIO()
         meta = {"Date": None} if ext == "svg" else {}
-        fig.savefig(buf, format=ext, dpi=120, metadata=meta)
+        with plt.rc_context({"svg.hashsalt": "beam-workbench"}):  # reproducible SVG ids
+            fig.savefig(buf, format=ext, dpi=120, metadata=meta)
         paths.append(atomic_write_bytes(folder / f"{data['scenario']}.{ext}", buf.getvalue()))
     plt.close(fig)
     return paths
