@@ -154,7 +154,7 @@ def _ipopt(
         "print_time": False,
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
-        "ipopt.max_iter": max(1, max_iter),
+        "ipopt.max_iter": 500 if affine else max(1, max_iter),  # affine iterations are free
         "ipopt.tol": 1e-10,
         "ipopt.hessian_approximation": "exact" if exact else "limited-memory",
     }

@@ -35,6 +35,7 @@ import numpy as np
 
 from workbench.errors import ParameterError, describe
 from workbench.study import Study
+from workbench.worstcase.tracking import BudgetExhausted, SearchOutcome, Tracker  # noqa: F401
 
 CONTROLLERS = ("open_loop", "fixed", "mrac", "mrac_smc", "ideal")
 LINEAR_CONTROLLERS = ("open_loop", "fixed", "ideal")
@@ -390,87 +391,3 @@ def _theta_star_design(study: Study, loop: Any) -> np.ndarray:
     from workbench.control.matching import theta_star
 
     return np.asarray(theta_star(plant_for(study, "design"), study.mrac), float).ravel()
-
-
-class BudgetExhausted(Exception):
-    """Raised inside a search when the simulation budget is used up."""
-
-
-@dataclass
-class Tracker:
-    """Counts simulations and keeps the best signal seen; shared by every method.
-
-    ``simulations`` counts forward simulations, including the one inside each gradient
-    evaluation; ``gradients`` counts adjoint (reverse) sweeps.
-    """
-
-    problem: WorstCaseProblem
-    budget: int
-    simulations: int = 0
-    gradients: int = 0
-    best_value: float = -math.inf
-    best_d: np.ndarray | None = None
-    history: list[float] = field(default_factory=list)
-    t0: float = field(default_factory=time.perf_counter)
-    progress: Any = None
-
-    @property
-    def remaining(self) -> int:
-        return self.budget - self.simulations
-
-    def offer(self, d: np.ndarray, value: float) -> None:
-        """Record a signal whose objective value is already known."""
-        if not math.isnan(value) and value > self.best_value:
-            self.best_value, self.best_d = value, np.array(d, float).ravel().copy()
-        self.history.append(value)
-        if self.progress is not None:
-            self.progress.step(f"best {self.best_value:.6g}", advance=0)
-
-    def evaluate(self, d: np.ndarray) -> float:
-        """Simulate *d* (one of the budget) and return its objective value."""
-        if self.simulations >= self.budget:
-            raise BudgetExhausted
-        self.simulations += 1
-        if self.progress is not None:
-            self.progress.count = self.simulations
-        value = self.problem.value(self.problem.simulate(d))
-        self.offer(d, value)
-        return value
-
-    @property
-    def wall_s(self) -> float:
-        return time.perf_counter() - self.t0
-
-
-@dataclass
-class SearchOutcome:
-    """What a method returns: the best signal (cell values) and how it was found."""
-
-    method: str
-    best_d: np.ndarray
-    best_value: float
-    simulations: int
-    gradients: int
-    wall_s: float
-    interrupted: bool = False
-    details: dict[str, Any] = field(default_factory=dict)
-    history: list[float] = field(default_factory=list)
-
-    @classmethod
-    def from_tracker(
-        cls, method: str, tracker: Tracker, *, interrupted: bool, details: dict[str, Any]
-    ) -> SearchOutcome:
-        """Collect a tracker's best signal (zeros if nothing was simulated) and its counters."""
-        n = tracker.problem.n_cells
-        best = tracker.best_d if tracker.best_d is not None else np.zeros(n)
-        return cls(
-            method=method,
-            best_d=best,
-            best_value=tracker.best_value if tracker.best_d is not None else float("nan"),
-            simulations=tracker.simulations,
-            gradients=tracker.gradients,
-            wall_s=tracker.wall_s,
-            interrupted=interrupted,
-            details=details,
-            history=list(tracker.history),
-        )
