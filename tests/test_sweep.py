@@ -302,3 +302,13 @@ def test_worstcase_per_point_equals_a_direct_search(study) -> None:
         assert p["worstcase"]["dbar"] == p["params"]["worstcase.dbar"]
         assert p["worstcase"]["found"] == direct["found"]
         assert "wall_s" not in p["worstcase"]  # results must not depend on the executor
+
+
+def test_seed_chunks_merge_in_seed_order(study, monkeypatch) -> None:
+    whole = sweep.command(study=study, param=[], values=[], scenario="fig5", seeds=3, quiet=True)
+    monkeypatch.setattr(sweep, "SEED_CHUNK", 2)  # seeds [0, 1] and [2] in two tasks
+    split = sweep.command(study=study, param=[], values=[], scenario="fig5", seeds=3, quiet=True)
+    assert split.data["tasks_total"] == 2 and whole.data["tasks_total"] == 1
+    assert split.data["points"] == whole.data["points"]
+    for key, value in whole.arrays.items():
+        assert np.array_equal(split.arrays[key], value), key

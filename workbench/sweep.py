@@ -31,6 +31,8 @@ from workbench.results import Result
 from workbench.study import Study, _did_you_mean, numeric_paths, with_overrides
 
 QUANTILES = (0.05, 0.5, 0.95)
+MC_METRICS = ("rms", "peak", "rms_after_on", "control_rms")
+SEED_CHUNK = 50  # seeds per task: one batched simulation per controller and chunk
 WORSTCASE_KEYS = tuple(
     "controller objective plant dbar horizon_s found bound fraction_of_bound method simulations"
     " interrupted".split()
@@ -62,11 +64,8 @@ def coerce_value(study: Study, path: str, value: Any) -> float | int:
     Returns
     -------
     float or int
-
-    Raises
-    ------
-    ParameterError
-        Unknown path (with a did-you-mean), a non-numeric field, or a value of the wrong type.
+        The value, as an ``int`` for integer fields. Raises :class:`ParameterError` for an
+        unknown path (with a did-you-mean), a non-numeric field or a value of the wrong type.
     """
     current = _lookup(study, path)
     if isinstance(current, bool) or not (current is None or isinstance(current, int | float)):
@@ -101,12 +100,9 @@ def grid(study: Study, param: list[str], values: list[list[float]]) -> list[dict
     Returns
     -------
     list of dict
-        ``{path: value}`` per point; the first axis varies slowest.
-
-    Raises
-    ------
-    ParameterError
-        Mismatched counts, repeated or unknown paths, wrong types, or out-of-range values.
+        ``{path: value}`` per point; the first axis varies slowest. Raises
+        :class:`ParameterError` for mismatched counts, repeated or unknown paths, wrong types or
+        out-of-range values.
     """
     if len(param) != len(values):
         raise ParameterError(
@@ -126,14 +122,13 @@ def grid(study: Study, param: list[str], values: list[list[float]]) -> list[dict
     return points
 
 
-def _seed_path(study: Study, scenario: str) -> str:
+def _check_noise(study: Study, scenario: str) -> None:
     if study.scenario(scenario).noise is None:
         raise ParameterError(
             f"--seeds needs a scenario with noise, got {scenario!r} (it has no noise table); "
             "scenarios with noise: "
             + ", ".join(sorted(n for n, s in study.scenarios.items() if s.noise is not None))
         )
-    return f"scenarios.{scenario}.noise.seed"
 
 
 def evaluate_point(task: dict[str, Any]) -> dict[str, Any]:
@@ -142,18 +137,22 @@ def evaluate_point(task: dict[str, Any]) -> dict[str, Any]:
     Parameters
     ----------
     task : dict
-        ``study`` (a :class:`Study`), ``overrides`` (dotted path -> value), ``scenario`` and
-        ``worstcase`` (bool).
+        ``study`` (a :class:`Study`), ``overrides`` (dotted path -> value), ``scenario``,
+        ``worstcase`` (bool) and, for Monte Carlo, ``seeds`` (a chunk of noise seeds).
 
     Returns
     -------
     dict
-        ``{"metrics": {...}}``, plus ``"worstcase"`` when asked; ``{"error": message}`` when the
+        ``{"metrics": {...}}`` (``{"samples": ...}`` for a task with ``seeds``), plus
+        ``"worstcase"`` when asked; ``{"error": message}`` when the
         point's own input or numerics failed (a workbench error), which is an outcome.
     """
     try:
         study = with_overrides(task["study"], task["overrides"])
-        out: dict[str, Any] = {"metrics": scenario_metrics(study, task["scenario"])}
+        if "seeds" in task:
+            out: dict[str, Any] = {"samples": seed_samples(study, task["scenario"], task["seeds"])}
+        else:
+            out = {"metrics": scenario_metrics(study, task["scenario"])}
         if task["worstcase"]:
             out["worstcase"] = worstcase_metrics(study)
         return out
@@ -179,6 +178,25 @@ def scenario_metrics(study: Study, scenario: str) -> dict[str, Any]:
     }
 
 
+def seed_samples(study: Study, scenario: str, seeds: list[int]) -> dict[str, list[float]]:
+    """Per-seed metrics ``<controller>.<metric>`` from :func:`workbench.simulate.monte_carlo`.
+
+    The seeds run as one batch per controller in this process (the executor spreads the chunks);
+    the metrics are those of :func:`workbench.scenario_run.metrics` on the same samples, ``inf``
+    for a run that diverged.
+    """
+    from workbench.control.loop import CONTROLLERS
+    from workbench.simulate import monte_carlo
+
+    out: dict[str, list[float]] = {}
+    for c in CONTROLLERS:
+        mc = monte_carlo(study, scenario, c, list(seeds), processes=1, jit=study.simulation.jit)
+        bad = ~np.asarray(mc["finite"], bool)
+        for m in MC_METRICS:
+            out[f"{c}.{m}"] = np.where(bad, np.inf, np.asarray(mc[m], float)).tolist()
+    return out
+
+
 def worstcase_metrics(study: Study) -> dict[str, Any]:
     """Headline numbers of the study's worst-case search (``worstcase`` settings) for mrac_smc.
 
@@ -196,7 +214,7 @@ def _stats(samples: list[float]) -> dict[str, float | int]:
     """Mean, std (ddof 1), 5/50/95 % quantiles over the finite samples; ``diverged`` counts inf."""
     arr = np.asarray(samples, float)
     finite = arr[np.isfinite(arr)]
-    out: dict[str, float | int] = {"n": int(finite.size), "diverged": int(arr.size - finite.size)}
+    out: dict[str, float | int] = {"n": int(finite.size), "diverged": int(np.isinf(arr).sum())}
     if finite.size == 0:
         return {
             **out,
@@ -213,17 +231,6 @@ def _stats(samples: list[float]) -> dict[str, float | int]:
         "q05": float(q[0]),
         "q50": float(q[1]),
         "q95": float(q[2]),
-    }
-
-
-def _aggregate(outcomes: list[dict[str, Any] | None]) -> dict[str, Any]:
-    """Monte Carlo statistics of the numeric metrics over the seeds that completed."""
-    good = [o["metrics"] for o in outcomes if o is not None and "metrics" in o]
-    if not good:
-        return {}
-    return {
-        name: {m: _stats([g[name][m] for g in good]) for m in good[0][name] if m != "diverged"}
-        for name in good[0]
     }
 
 
@@ -276,31 +283,25 @@ def command(
     if not param and seeds is None:
         raise ParameterError("--param must be given at least once (or --seeds for Monte Carlo)")
     points = grid(study, list(param), [list(v) for v in values])
-    seed_list: list[int | None] = [None] if seeds is None else list(range(seeds))
-    seed_key = "" if seeds is None else _seed_path(study, scenario)
-    tasks = [
-        {
-            "study": study,
-            "overrides": {**point, **({} if seed is None else {seed_key: seed})},
-            "scenario": scenario,
-            "worstcase": worstcase and not seed,  # the worst case does not depend on the seed
-        }
-        for point in points
-        for seed in seed_list
-    ]
-    options: dict[str, Any] = {
-        "executor": executor,
-        "scheduler": scheduler,
-        "workers": workers,
-        "quiet": quiet,
-    }
-    batch = run_tasks(evaluate_point, tasks, label="sweep", **options)
-    per = len(seed_list)
-    entries = [
-        _entry(i, point, list(batch.results[i * per : (i + 1) * per]), seeds, worstcase)
-        for i, point in enumerate(points)
-    ]
-    arrays = _seed_arrays(batch.results, len(points), per) if seeds is not None else {}
+    chunks: list[list[int] | None] = [None]
+    if seeds is not None:
+        _check_noise(study, scenario)
+        chunks = [list(range(k, min(k + SEED_CHUNK, seeds))) for k in range(0, seeds, SEED_CHUNK)]
+    tasks = []
+    for point in points:
+        for k, chunk in enumerate(chunks):
+            task = {"study": study, "overrides": point, "scenario": scenario}
+            task["worstcase"] = worstcase and k == 0  # the worst case does not depend on the seed
+            tasks.append(task if chunk is None else {**task, "seeds": chunk})
+    options: dict[str, Any] = {"executor": executor, "scheduler": scheduler, "workers": workers}
+    batch = run_tasks(evaluate_point, tasks, label="sweep", quiet=quiet, **options)
+    per = len(chunks)
+    outcomes = [list(batch.results[i * per : (i + 1) * per]) for i in range(len(points))]
+    entries = [_entry(i, p, outcomes[i], chunks, worstcase) for i, p in enumerate(points)]
+    arrays: dict[str, np.ndarray] = {}
+    for i, entry in enumerate(entries):
+        for key, samples in entry.pop("_samples", {}).items():
+            arrays.setdefault(key, np.full((len(points), seeds or 0), np.nan))[i] = samples
     data = {
         "scenario": scenario,
         "params": list(param),
@@ -319,41 +320,39 @@ def command(
 
 
 def _entry(
-    index: int, point: dict[str, Any], outcomes: list[Any], seeds: int | None, worstcase: bool
+    index: int,
+    point: dict[str, Any],
+    outcomes: list[Any],
+    chunks: list[list[int] | None],
+    worstcase: bool,
 ) -> dict[str, Any]:
-    """The JSON entry of one grid point from its task outcomes (one, or one per seed)."""
+    """The JSON entry of one grid point from its task outcomes (one, or one per seed chunk)."""
     entry: dict[str, Any] = {"index": index, "params": point}
     finished = [o for o in outcomes if o is not None]
     errors = [o["error"] for o in finished if "error" in o]
-    if seeds is None:
-        outcome = outcomes[0]
-        entry["status"] = "missing" if outcome is None else "error" if errors else "done"
-        entry["metrics"] = None if outcome is None else outcome.get("metrics")
-        if errors:
-            entry["error"] = errors[0]
-        if worstcase:
-            entry["worstcase"] = None if outcome is None else outcome.get("worstcase")
-        return entry
+    entry["status"] = "missing" if len(finished) < len(outcomes) else "error" if errors else "done"
+    if errors:
+        entry["error"] = errors[0]
     if worstcase:
         entry["worstcase"] = (outcomes[0] or {}).get("worstcase")
-    entry["status"] = "done" if len(finished) == len(outcomes) else "missing"
-    entry["seeds_done"] = len(finished) - len(errors)
-    entry["seed_errors"] = errors
-    entry["metrics"] = _aggregate(outcomes) or None
+    if chunks == [None]:
+        entry["metrics"] = (outcomes[0] or {}).get("metrics")
+        return entry
+    samples: dict[str, np.ndarray] = {}
+    for chunk, outcome in zip(chunks, outcomes, strict=True):
+        got = (outcome or {}).get("samples") or {}
+        for key in got:
+            samples.setdefault(key, np.full(sum(len(c or ()) for c in chunks), np.nan))
+        for key in samples:
+            samples[key][chunk[0] : chunk[-1] + 1] = got.get(key, np.nan)  # type: ignore[index]
+    entry["seeds_done"] = sum(len(c or ()) for c, o in zip(chunks, outcomes, strict=True) if o)
+    metrics: dict[str, Any] = {}
+    for key, values in samples.items():
+        c, m = key.split(".", 1)
+        metrics.setdefault(c, {})[m] = _stats(values[~np.isnan(values)].tolist())
+    entry["metrics"] = metrics or None
+    entry["_samples"] = samples
     return entry
-
-
-def _seed_arrays(results: tuple[Any, ...], n_points: int, per: int) -> dict[str, np.ndarray]:
-    """Per-seed samples ``<controller>.<metric>`` of shape (points, seeds), NaN where missing."""
-    out: dict[str, np.ndarray] = {}
-    for j, r in enumerate(results):
-        for c, ms in ((r or {}).get("metrics") or {}).items():
-            for m, v in ms.items():
-                if m != "diverged":
-                    out.setdefault(f"{c}.{m}", np.full((n_points, per), np.nan))[
-                        j // per, j % per
-                    ] = v
-    return out
 
 
 def controller_order(points: list[dict[str, Any]]) -> list[str]:
