@@ -12,10 +12,9 @@
             package versions, git commit) and the study's values;
 
 and in every case a ``README.md`` (what each file is and how to load it from MATLAB, Python and
-C) and a ``manifest.json``. Nothing is re-derived here: the plants come from
-:func:`workbench.beam.modal.plant_for`, the loop from
-:func:`workbench.control.loop.build_closed_loop`, the step and simulator from
-:mod:`workbench.integrators`, the error model from :func:`workbench.control.matching.error_model`.
+C) and a ``manifest.json``. Nothing is re-derived here: plants, loop, RK4 step and simulator
+and the error model come from :mod:`workbench.beam.modal`, :mod:`workbench.control.loop`,
+:mod:`workbench.integrators` and :mod:`workbench.control.matching`.
 
 The folder is written atomically: everything goes into a temporary sibling folder that is renamed
 to ``DIR`` at the end, so an error leaves no partial output (and an earlier export survives).
@@ -171,6 +170,10 @@ _MEANING = {
     "Bbar_c": "B_c theta_4* (eq 22)",
     "B_1": "A_c Bbar_c + p0 Bbar_c (eq 24)",
     "C_c": "output column, C_c' = [C_p', 0, 0]",
+    "B_c_printed": "eq 21's B_c exactly as printed, [B_p; 0; 0]",
+    "gamma_a": "actuator capacitance term gamma (eq 5)",
+    "gamma_s": "sensor capacitance term gamma (eq 5); e_s = B_s' q / gamma_s",
+    "loop_x0": "initial state of the closed loop (state order as in the casadi/c export)",
 }
 
 _HOW = {
@@ -198,7 +201,7 @@ dense, column-major).
 """,
     "mat": """MATLAB: `S = load('matrices.mat');
 sys = ss(S.design_A, S.design_B, S.design_C, S.design_D);`
-Python: `S = scipy.io.loadmat("matrices.mat"); A = S["design_A"]`.
+Python: `S = scipy.io.loadmat("matrices.mat"); A = S["design_A"]`. Also `study_name`, `study_hash`.
 C: read the JSON export instead.
 """,
     "json": """Python: `doc = json.load(open("matrices.json"));
@@ -226,7 +229,7 @@ def readme(study: Study, fmt: str, info: dict[str, Any]) -> str:
         files = f"`{name}.casadi`" if fmt == "casadi" else f"`{name}.c`, `{name}.h`"
         lines.append(f"- {files}: {_MEANING.get(name, name)}; `({ins}) -> ({outs})`")
     if "matrices" in info:
-        lines.append(f"- `matrices.{fmt}`: these matrices (every one 2-D):")
+        lines.append(f"- `matrices.{fmt}` ({study.calibration.mode} parameters), every one 2-D:")
         for name, shape in info["matrices"].items():
             base = name.split("_", 1)[1] if name.startswith(("design_", "truth_")) else name
             meaning = _MEANING.get(name) or {
