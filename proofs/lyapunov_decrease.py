@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from workbench.verify.context import SIM_TOL, ProofContext, claim
+from workbench.verify.lyapunov import cross_check
 
 ID = "lyapunov-decrease"
 EQUATION = "25-29"
@@ -53,6 +54,7 @@ def check(ctx: ProofContext) -> dict[str, Any]:
         )
     ok = worst_rate <= SIM_TOL and worst_step <= SIM_TOL and worst_model <= SIM_TOL
     Q = -(P @ ctx.em.A_c + ctx.em.A_c.T @ P)
+    other = cross_check(ctx.study, ctx.plant, ctx.em, ctx.lyapunov_funcs)
     return claim(
         ID,
         EQUATION,
@@ -70,6 +72,7 @@ def check(ctx: ProofContext) -> dict[str, Any]:
             "P_from": which,
             "eig_Q": np.linalg.eigvalsh(0.5 * (Q + Q.T)).tolist(),
             "trajectories": per,
+            "cross_check_workbench_control_loop": other,
             "note": (
                 "with Q >= 0 singular, V' <= 0 gives bounded e_bar and theta~, but not e_bar in "
                 "L2 as the paper concludes after eq 29"

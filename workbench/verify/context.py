@@ -150,13 +150,20 @@ class ProofContext:
         return None, "none"
 
     @cached_property
+    def lyapunov_funcs(self) -> tuple[Any, Any, int]:
+        P, _ = self.lyapunov_P
+        if P is None:
+            P = np.eye(self.em.A_c.shape[0])  # only the error-model residuals are used then
+        return lyapunov_functions(self.plant, self.em, np.asarray(self.study.mrac.gamma), P)
+
+    @cached_property
     def traces(self) -> tuple[LyapunovTrace, ...]:
         """Disturbance-free closed-loop trajectories (r = 0, a sine, a step), 20 s at 1 ms."""
         P, _ = self.lyapunov_P
         if P is None:
             P = np.eye(self.em.A_c.shape[0])  # only the error-model residuals are used then
         m = self.study.mrac
-        funcs = lyapunov_functions(self.plant, self.em, np.asarray(m.gamma, float), P)
+        funcs = self.lyapunov_funcs
         out = []
         for name, ref in (("r=0", (0.0, 0.0)), ("r=sin 1 Hz", (1.0, 1.0)), ("r=step", (1.0, 0.0))):
             out.append(

@@ -22,6 +22,7 @@ and eq 25 gives :math:`V = \bar e^T P_c \bar e/2 + |\rho^*|\tilde\theta^T\Gamma^
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -212,3 +213,52 @@ def trace(
     ev = check.map(X.shape[1])
     out = [np.asarray(o).ravel() for o in ev(X, rs.reshape(1, -1), rds.reshape(1, -1))]
     return LyapunovTrace(name, ts, *out)
+
+
+def cross_check(
+    study: Any,
+    plant: Plant,
+    em: ErrorModel,
+    functions: tuple[ca.Function, ca.Function, int],
+    *,
+    duration: float = 5.0,
+    dt: float = 1e-3,
+) -> dict[str, Any] | None:
+    """Same initial state through :func:`workbench.control.loop.build_closed_loop` ("mrac").
+
+    Both loops are integrated with RK4 (``r = 0``, ``d = 0``, control on); returns the largest
+    deviation of ``y_p`` and ``theta`` relative to their size, or None if that loop is missing.
+    """
+    try:
+        from workbench.control.loop import build_closed_loop
+    except ImportError:  # pragma: no cover - the other implementation is optional
+        return None
+    loop = build_closed_loop(study, controller="mrac", plant=plant)
+    step, _, _ = functions
+    n = plant.n_states
+    theta0 = np.asarray(study.mrac.theta0, float)
+    x_mine = initial_state(plant, em, theta0, 1.0)
+    x_other = np.zeros(loop.n_states)
+    x_other[:n] = x_mine[:n]
+    idx = [loop.index(f"theta_{i + 1}") for i in range(len(theta0))]
+    x_other[idx] = theta0
+    xs = ca.SX.sym("x", loop.n_states)
+    f = ca.Function("f", [xs], [loop.rhs(xs, 0.0, 0.0, 1.0)[0]])
+    k1 = f(xs)
+    k2 = f(xs + dt / 2 * k1)
+    k3 = f(xs + dt / 2 * k2)
+    k4 = f(xs + dt * k3)
+    other = ca.Function("rk4", [xs], [xs + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+    steps = int(round(duration / dt))
+    X_other = np.asarray(other.mapaccum("o", steps)(x_other))
+    zeros = np.zeros(steps)
+    X_mine = np.asarray(step.mapaccum("m", steps)(x_mine, zeros, zeros, dt))
+    C = np.asarray(plant.C, float).reshape(1, -1)
+    y_mine, y_other = C @ X_mine[:n], C @ X_other[:n]
+    j = n + 2 * (em.n - 1) + 2 * em.n
+    th_mine, th_other = X_mine[j : j + 2 * em.n], X_other[idx]
+    return {
+        "duration_s": duration,
+        "max_rel_dev_y": float(np.max(np.abs(y_mine - y_other)) / np.max(np.abs(y_other))),
+        "max_rel_dev_theta": float(np.max(np.abs(th_mine - th_other)) / np.max(np.abs(th_other))),
+    }
