@@ -152,3 +152,19 @@ def test_bad_input_one_line(kw: dict[str, Any], match: str) -> None:
     with pytest.raises(ParameterError, match=match) as err:
         validate(**args)
     assert "\n" not in str(err.value)
+
+
+def test_window_start_beyond_horizon_is_an_error(linear: Any, fake: Any) -> None:
+    study = with_overrides(linear[0], {"worstcase.window_start": 2.0})
+    with pytest.raises(ParameterError, match="window_start must be < the horizon 1.0 s"):
+        build_problem(study, controller="fixed", loop=linear[1], simulator=fake.rk4, horizon=1.0)
+
+
+def test_window_restricts_the_peak(linear: Any, fake: Any) -> None:
+    study = with_overrides(linear[0], {"worstcase.window_start": 2.5})
+    problem = build_problem(study, controller="fixed", loop=linear[1], simulator=fake.rk4)
+    d = np.zeros(problem.n_cells)
+    d[:10] = 1.0  # a pulse at the start: its response has decayed by the window
+    traj = problem.simulate(d)
+    assert problem.value(traj) == pytest.approx(np.max(np.abs(traj.y[traj.t >= 2.5])), rel=1e-12)
+    assert problem.value(traj) < np.max(np.abs(traj.y))

@@ -335,6 +335,10 @@ def build_problem(
     d_max = float(w.dbar if dbar is None else dbar)
     dt = float(study.simulation.dt)
     validate(controller=controller, objective=objective, dbar=d_max, horizon=T, grid=w.grid, dt=dt)
+    if w.window_start >= T:
+        raise ParameterError(
+            f"worstcase.window_start must be < the horizon {T} s, got {w.window_start}"
+        )
     if loop is None:
         from workbench.beam.modal import plant_for
         from workbench.control.loop import build_closed_loop
@@ -369,7 +373,7 @@ def build_problem(
         horizon=T,
         grid=float(w.grid),
         dt=dt,
-        window_start=float(w.window_start) if w.window_start < T else 0.0,
+        window_start=float(w.window_start),
         rate_bound=w.rate_bound,
         energy_bound=w.energy_bound,
         loop=loop,

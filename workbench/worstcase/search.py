@@ -120,6 +120,14 @@ def problem_bounds(problem: WorstCaseProblem) -> dict[str, Any] | None:
     )
 
 
+def _setup(problem: WorstCaseProblem) -> dict[str, Any]:
+    """The loop's setup, as ``simulate`` prints it, with the control on from t = 0."""
+    setup = {k: (dict(v) if isinstance(v, dict) else v) for k, v in problem.loop.setup.items()}
+    if isinstance(setup.get("controller"), dict):
+        setup["controller"]["control_on_s"] = 0.0
+    return setup
+
+
 def summarise(
     problem: WorstCaseProblem,
     outcome: SearchOutcome,
@@ -155,7 +163,7 @@ def summarise(
         "wall_s": outcome.wall_s,
         "interrupted": outcome.interrupted,
         "details": outcome.details,
-        "setup": problem.loop.setup,
+        "setup": _setup(problem),
     }
     if check is not None:
         data["resimulation"] = {k: v for k, v in check.items() if k not in ("y", "t", "rk4")}
