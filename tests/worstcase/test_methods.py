@@ -104,7 +104,7 @@ def test_family_signals_are_feasible(linear: Any, fake: Any) -> None:
     problem = _problem(linear, fake)
     rng = np.random.default_rng(0)
     for family in FAMILIES:
-        dim = {"sinusoid": 2, "chirp": 3, "multisine": 9, "bangbang": 13}[family]
+        dim = {"sinusoid": 2, "square": 2, "chirp": 3, "multisine": 9, "bangbang": 13}[family]
         d = family_signal(problem, family, rng.uniform(size=dim))
         assert d.shape == (problem.n_cells,) and problem.feasible(d)
 
@@ -168,3 +168,18 @@ def test_window_restricts_the_peak(linear: Any, fake: Any) -> None:
     traj = problem.simulate(d)
     assert problem.value(traj) == pytest.approx(np.max(np.abs(traj.y[traj.t >= 2.5])), rel=1e-12)
     assert problem.value(traj) < np.max(np.abs(traj.y))
+
+
+def test_square_wave_family_at_resonance(linear: Any, fake: Any) -> None:
+    """A square wave at the damped frequency is close to the bang-bang optimum of this loop."""
+    from workbench.worstcase.global_search import frequency_range
+
+    problem = _problem(linear, fake)
+    sigma, wd = fake.closed_form(*CASE)
+    f_lo, f_hi = frequency_range(problem)
+    u = np.log(wd / (2 * np.pi) / f_lo) / np.log(f_hi / f_lo)
+    best = max(
+        problem.value(problem.simulate(family_signal(problem, "square", np.array([u, ph]))))
+        for ph in np.linspace(0, 1, 16, endpoint=False)
+    )
+    assert 0.9 * linear[2] < best <= linear[2] * (1 + 1e-6)

@@ -4,6 +4,7 @@ Families (amplitude :math:`\bar d`, sampled at the grid cells' midpoints, then m
 :meth:`WorstCaseProblem.project`):
 
 ``sinusoid``   :math:`\bar d \sin(2\pi f t + \varphi)`;
+``square``     :math:`\bar d\,\mathrm{sign}\sin(2\pi f t + \varphi)` (periodic bang-bang);
 ``chirp``      :math:`\bar d \sin(\varphi + 2\pi(f_0 t + (f_1 - f_0) t^2 / 2T))`;
 ``multisine``  three components :math:`\sum_i a_i \sin(2\pi f_i t + \varphi_i)` scaled so that
                :math:`\sum_i |a_i| = \bar d`;
@@ -30,7 +31,7 @@ from scipy.optimize import differential_evolution
 
 from workbench.worstcase.problem import BudgetExhausted, SearchOutcome, Tracker, WorstCaseProblem
 
-FAMILIES = ("sinusoid", "chirp", "multisine", "bangbang")
+FAMILIES = ("sinusoid", "square", "chirp", "multisine", "bangbang")
 SWITCHES = 12
 
 
@@ -54,6 +55,8 @@ def family_signal(problem: WorstCaseProblem, family: str, p: np.ndarray) -> np.n
     two_pi = 2 * math.pi
     if family == "sinusoid":
         d = np.sin(two_pi * freq(p[0]) * t + two_pi * p[1])
+    elif family == "square":
+        d = np.sign(np.sin(two_pi * freq(p[0]) * t + two_pi * p[1]))
     elif family == "chirp":
         f0, f1 = freq(p[0]), freq(p[1])
         d = np.sin(two_pi * p[2] + two_pi * (f0 * t + (f1 - f0) * t**2 / (2 * problem.horizon)))
@@ -74,7 +77,9 @@ def family_signal(problem: WorstCaseProblem, family: str, p: np.ndarray) -> np.n
 
 
 def _dimension(family: str) -> int:
-    return {"sinusoid": 2, "chirp": 3, "multisine": 9, "bangbang": 1 + SWITCHES}[family]
+    return {"sinusoid": 2, "square": 2, "chirp": 3, "multisine": 9, "bangbang": 1 + SWITCHES}[
+        family
+    ]
 
 
 def _resonant_guess(problem: WorstCaseProblem, family: str) -> np.ndarray:
@@ -86,7 +91,7 @@ def _resonant_guess(problem: WorstCaseProblem, family: str) -> np.ndarray:
     f_lo, f_hi = frequency_range(problem)
     f1 = min(max(problem.natural_frequencies_hz[0], f_lo), f_hi)
     u = math.log(f1 / f_lo) / math.log(f_hi / f_lo)
-    if family in ("sinusoid", "multisine"):
+    if family in ("sinusoid", "square", "multisine"):
         guess[0] = u
     elif family == "chirp":
         guess[:2] = u
