@@ -224,6 +224,18 @@ def test_bad_simulation_input_is_a_parameter_error() -> None:
         simulate_scenario(STUDY, "fig7", "mrac", plant=PLANT)
     with pytest.raises(ParameterError, match="controller must be one of"):
         simulate_scenario(STUDY, "fig2", "lqr", plant=PLANT)
+    coarse = with_overrides(STUDY, {"simulation.dt": 0.01, "simulation.output_dt": 0.01})
+    fast = modal_plant(
+        name="design",
+        omegas=np.array([300.0]),
+        zetas=np.array([0.01]),
+        b_modal=np.array([1.0]),
+        c_modal=np.array([1.0]),
+        c_tip_modal=np.array([1.0]),
+        output_label="y",
+    )
+    with pytest.raises(ParameterError, match=r"simulation.dt must be < 0.0083\d* s for RK4"):
+        simulate_scenario(coarse, "fig2", "open_loop", plant=fast, jit=False)
     with pytest.raises(ParameterError, match="method must be one of"):
         simulate_scenario(STUDY, "fig2", "mrac", plant=PLANT, method="euler")
 

@@ -133,8 +133,27 @@ def _plant(study: Study, which: str, plant: Plant | None) -> Plant:
     return result
 
 
+RK4_LIMIT = 2.5  # |lambda h| below RK4's stability boundary on the imaginary axis (2.83)
+
+
+def check_rk4_step(loop: ClosedLoop, dt: float) -> None:
+    """ParameterError unless ``dt`` keeps RK4 stable on the loop linearized at ``x0``.
+
+    .. math:: h \\max_i |\\lambda_i(\\partial f/\\partial x)| < 2.5
+    """
+    x = ca.SX.sym("x", loop.n_states)
+    jac = ca.Function("loop_jacobian", [x], [ca.jacobian(loop.rhs(x, 0.0, 0.0, 1.0)[0], x)])
+    fastest = float(np.max(np.abs(np.linalg.eigvals(np.array(jac(loop.x0))))))
+    if dt * fastest >= RK4_LIMIT:
+        raise ParameterError(
+            f"simulation.dt must be < {RK4_LIMIT / fastest:.3g} s for RK4 to be stable on the "
+            f"{loop.plant.name} loop (fastest pole {fastest:.4g} rad/s), got {dt}"
+        )
+
+
 def _simulator(loop: ClosedLoop, dt: float, n: int, method: str, jit: bool) -> ca.Function:
     if method == "rk4":
+        check_rk4_step(loop, dt)
         return rk4_simulator(loop, dt=dt, n_steps=n, jit=jit, jit_derivatives=False)
     if method == "cvodes":
         return cvodes_simulator(loop, dt=dt, n_steps=n)
