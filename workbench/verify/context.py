@@ -27,6 +27,7 @@ VERDICTS = ("holds", "fails", "inconclusive")
 S_POINTS = (0.1j, 1j, 3j, 10j, 30j, 300j, 0.5 + 2j, -0.3 + 7j, 2.0 + 0.0j)
 TF_TOL = 1e-8  # relative, transfer-function identities evaluated pointwise
 SIM_TOL = 1e-8  # relative, identities evaluated along simulated trajectories
+TRACE_S, TRACE_DT = 20.0, 1e-3  # length and RK4 step of the Lyapunov trajectories
 
 
 def claim(
@@ -164,6 +165,7 @@ class ProofContext:
             P = np.eye(self.em.A_c.shape[0])  # only the error-model residuals are used then
         m = self.study.mrac
         funcs = self.lyapunov_funcs
+        acc = funcs[0].mapaccum("sim", int(round(TRACE_S / TRACE_DT)))  # shared by the runs
         out = []
         for name, ref in (("r=0", (0.0, 0.0)), ("r=sin 1 Hz", (1.0, 1.0)), ("r=step", (1.0, 0.0))):
             out.append(
@@ -175,10 +177,11 @@ class ProofContext:
                     theta0=np.asarray(m.theta0, float),
                     y0=1.0,
                     reference=ref,
-                    duration=20.0,
-                    dt=1e-3,
+                    duration=TRACE_S,
+                    dt=TRACE_DT,
                     name=name,
                     functions=funcs,
+                    accumulated=acc,
                 )
             )
         return tuple(out)

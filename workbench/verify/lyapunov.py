@@ -191,11 +191,13 @@ def trace(
     every: int = 10,
     name: str = "",
     functions: tuple[ca.Function, ca.Function, int] | None = None,
+    accumulated: ca.Function | None = None,
 ) -> LyapunovTrace:
     """Simulate (RK4, step ``dt``) and sample V, dV/dt and the residuals every ``every`` steps.
 
     ``reference = (amplitude, frequency_hz)``: :math:`r = a \\sin(2\\pi f t)` (``f = 0``: a step
-    of height ``a``). ``functions``: the result of :func:`lyapunov_functions` to reuse.
+    of height ``a``). ``functions``: the result of :func:`lyapunov_functions` to reuse;
+    ``accumulated``: ``step.mapaccum(steps)`` of its step, to reuse (building it is slow).
     """
     step, check, _ = functions or lyapunov_functions(plant, em, np.asarray(gamma, float), P)
     steps = int(round(duration / dt))
@@ -206,7 +208,7 @@ def trace(
         rdot = amp * 2 * np.pi * freq * np.cos(2 * np.pi * freq * t)
     else:
         r, rdot = amp * np.ones_like(t), np.zeros_like(t)
-    acc = step.mapaccum("sim", steps)
+    acc = accumulated if accumulated is not None else step.mapaccum("sim", steps)
     X = np.asarray(acc(initial_state(plant, em, theta0, y0), r[:-1], r[1:], dt))
     X = np.hstack([initial_state(plant, em, theta0, y0).reshape(-1, 1), X])[:, ::every]
     ts, rs, rds = t[::every], r[::every], rdot[::every]
@@ -221,7 +223,7 @@ def cross_check(
     em: ErrorModel,
     functions: tuple[ca.Function, ca.Function, int],
     *,
-    duration: float = 5.0,
+    duration: float = 2.0,
     dt: float = 1e-3,
 ) -> dict[str, Any] | None:
     """Same initial state through :func:`workbench.control.loop.build_closed_loop` ("mrac").

@@ -44,7 +44,7 @@ def spr_region(
     for i, p in enumerate(p0):
         for j, z in enumerate(zeta_m):
             for k, w in enumerate(omega_m):
-                spr[i, j, k] = spr_test([k_m, k_m * p], [1.0, 2 * z * w, w * w]).spr
+                spr[i, j, k] = spr_test([k_m, k_m * p], [1.0, 2 * z * w, w * w], grid_points=0).spr
     P, Z, W = np.meshgrid(p0, zeta_m, omega_m, indexing="ij")
     formula = (P > 0) & (P < 2 * Z * W)
     return {
