@@ -2,7 +2,7 @@
 
 Public interface
 ----------------
-``rk4_simulator(loop, *, dt, n_steps, jit=False) -> casadi.Function`` and
+``rk4_simulator(loop, *, dt, n_steps, jit=False, jit_derivatives=True) -> casadi.Function`` and
 ``cvodes_simulator(loop, *, dt, n_steps, rtol=1e-12, atol=1e-14) -> casadi.Function``
 (from :mod:`workbench.integrators`): ``sim(x0, d, r, on) -> (x, y, u, tip)``, ``d, r, on`` of
 shape ``1 x n_steps`` held over each step, ``x`` the ``nx x n_steps`` states after each step.
@@ -11,6 +11,8 @@ shape ``1 x n_steps`` held over each step, ``x`` the ``nx x n_steps`` states aft
 seed=None) -> Trajectory``: one scenario (signals from :mod:`workbench.signals`), ``plant``
 defaulting to ``workbench.beam.modal.plant_for(study, scenario.plant)``, ``method`` to
 ``study.simulation.method`` (``"rk4"`` or ``"cvodes"``), ``jit`` to ``study.simulation.jit``.
+A step that makes RK4 unstable on the loop (``check_rk4_step(loop, dt)``:
+:math:`h \\max|\\lambda| \\ge 2.5` at ``x0``) is a :class:`~workbench.errors.ParameterError`.
 
 ``simulate_batch(loop, *, dt, d, r, on, x0=None, jit=False) -> Batch``: ``N`` runs at once
 (``d``, ``r``, ``on``: ``N x n_steps``; ``x0``: ``N x nx`` for parameter sets in the initial
