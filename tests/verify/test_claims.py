@@ -120,3 +120,13 @@ def test_strictly_spr_design_passes_every_kyp_claim() -> None:
     assert v["lyapunov-decrease"]["verdict"] == "holds"
     assert v["lyapunov-decrease"]["evidence"]["P_from"] == "strict (Q > 0)"
     assert v["spr-design-margin"]["margin"] == pytest.approx(0.5, rel=1e-12)
+
+
+def test_every_proofs_module_is_registered() -> None:
+    import pkgutil
+
+    import proofs
+    from workbench.verify.claims import CLAIMS
+
+    modules = {f"proofs.{m.name}" for m in pkgutil.iter_modules(proofs.__path__)}
+    assert modules == set(CLAIMS)
