@@ -334,3 +334,5 @@ def test_verdict_rules() -> None:
     assert verdict({"mrac": m(1.0), "mrac_smc": m(1.0, True)})["verdict"] == "fails"
     assert verdict({"mrac": m(1.0, True), "mrac_smc": m(1.0, True)})["verdict"] == "inconclusive"
     assert verdict({"mrac": m(1.0)})["verdict"] == "inconclusive"
+    full = verdict({"fixed": m(2.0), "mrac": m(1.0), "mrac_smc": m(0.5)})
+    assert full["ratio_mrac_to_fixed"] == 0.5 and full["ratio_mrac_smc_to_mrac"] == 0.5

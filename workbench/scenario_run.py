@@ -86,7 +86,16 @@ def verdict(by_controller: dict[str, dict[str, Any]]) -> dict[str, Any]:
         "control_rms_ratio": b["control_rms"] / a["control_rms"]
         if a["control_rms"] > 0
         else float("inf"),
+        # not the claim, but context for it: how much adaptation alone adds to theta(0)
+        "ratio_mrac_to_fixed": _ratio(by_controller, "mrac", "fixed"),
     }
+
+
+def _ratio(table: dict[str, dict[str, Any]], top: str, bottom: str) -> float | None:
+    if bottom not in table or table[bottom]["diverged"] or table[top]["diverged"]:
+        return None
+    den = table[bottom]["rms_after_on"]
+    return float(table[top]["rms_after_on"] / den) if den > 0 else None
 
 
 def _plant(study: Study, which: str) -> Plant:
@@ -191,6 +200,9 @@ def format_table(result: Result) -> str:
         v = block["verdict"]
         ratio = v.get("ratio_mrac_smc_to_mrac")
         extra = f" (mrac_smc/mrac rms_after_on = {ratio:.3f})" if isinstance(ratio, float) else ""
+        fixed = v.get("ratio_mrac_to_fixed")
+        if isinstance(fixed, float):
+            extra += f"; mrac/fixed = {fixed:.3f}"
         lines.append(f"  paper's claim: {v['verdict']}{extra}")
     return "\n".join(lines)
 
