@@ -336,3 +336,27 @@ def test_verdict_rules() -> None:
     assert verdict({"mrac": m(1.0)})["verdict"] == "inconclusive"
     full = verdict({"fixed": m(2.0), "mrac": m(1.0), "mrac_smc": m(0.5)})
     assert full["ratio_mrac_to_fixed"] == 0.5 and full["ratio_mrac_smc_to_mrac"] == 0.5
+
+
+def test_midpoint_hold_of_a_sine_is_second_order_accurate() -> None:
+    """Held inputs sampled at step midpoints vs the continuous sine (solve_ivp on A, B)."""
+    loop = build_closed_loop(STUDY, controller="open_loop", plant=PLANT)
+    w, n = 9.0, 5000
+    A, B = PLANT.A, PLANT.B_u.ravel()
+
+    def forced(t: float, x: np.ndarray) -> np.ndarray:
+        return A @ x + B * np.sin(w * t)
+
+    errors = []
+    for h in (2e-3, 1e-3):
+        steps = int(round(n * 1e-3 / h))
+        d = np.sin(w * (np.arange(steps) + 0.5) * h)[None]
+        tip = np.array(rk4_simulator(loop, dt=h, n_steps=steps)(loop.x0, d, 0.0, 0.0)[3]).ravel()
+        t = (np.arange(steps) + 1) * h
+        opts = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14, "t_eval": t}
+        sol = solve_ivp(forced, (0, t[-1]), np.zeros(2), **opts)
+        ref = PLANT.C_tip.ravel() @ sol.y
+        errors.append(np.max(np.abs(tip - ref)) / np.max(np.abs(ref)))
+    # (w h)^2 / 24 = 3.4e-6 at h = 1 ms; halving h quarters the error
+    assert errors[1] < 1e-5
+    assert errors[0] / errors[1] == pytest.approx(4.0, rel=0.1)

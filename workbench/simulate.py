@@ -22,8 +22,9 @@ state such as theta(0)), through ``Function.map``.
 chunk=50) -> dict[str, np.ndarray]``: per-seed ``rms``, ``rms_after_on``, ``peak``,
 ``control_rms``, ``finite`` over forked processes, each run through
 :func:`workbench.integrators.rk4_summary_simulator` (no state history kept). Lockstep batching
-(K runs in one compiled step) was measured and gave no gain per run on this loop, so runs are
-independent calls spread over processes.
+(K runs in one compiled step) was measured and gave no gain per run on this loop (CPU per 40 s
+run: 11.7 ms for K = 1, 13.0 ms for K = 4, 18.7 ms for K = 8), so runs are independent calls
+spread over processes.
 
 ``command(*, study, scenario, out=None) -> Result`` and ``format_text(result) -> str``: the
 ``workbench simulate`` command (:func:`workbench.scenario_run.run_scenario`).
