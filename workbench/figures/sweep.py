@@ -120,7 +120,10 @@ def sweep_figure(result: Result, *, metric: str = "rms_after_on") -> Figure:
     failed = sum(1 for p in points if p.get("status") != "done")
     if failed:
         status += f" ({failed} of {len(points)} points missing or failed)"
-    seeds = f", mean and 5-95 % over {data['seeds']} noise seeds" if data.get("seeds") else ""
+    seeds = ""
+    if data.get("seeds"):
+        shown = "mean and 5-95 % over" if data["params"] else "distribution over"
+        seeds = f", {shown} {data['seeds']} noise seeds"
     over = ", ".join(data["params"]) or "noise seeds"
     fig.suptitle(f"{data['scenario']}: sweep over {over}{seeds}{status}", fontsize=10)
     fig.tight_layout()
