@@ -11,7 +11,18 @@ from workbench.verify.lmi import kyp_lmi, recheck
 from workbench.verify.realisation import Triple, balanced, minimal, project_equality, triple
 from workbench.verify.spr import spr_test
 
-from .test_spr import CASES
+# (num, den, SPR, PR), strictly proper textbook cases (as in test_spr.py)
+CASES = [
+    ([1, 1], [1, 2, 2], True, True),
+    ([1], [1, 1], True, True),
+    ([1], [1, 0], False, True),
+    ([1, 0], [1, 0, 1], False, True),
+    ([1, 1], [1, 1, 101], False, True),
+    ([1], [1, 1, 1], False, False),
+    ([1, -1], [1, 4, 4], False, False),
+    ([1, 2], [1, 1, 101], False, False),
+    ([1, 3], [1, -1, 2], False, False),
+]
 
 
 def ss(num: list[float], den: list[float]) -> Triple:
@@ -26,7 +37,7 @@ def fd(num: list[float], den: list[float], strict: bool) -> str | None:
     return None if r.pr else "not PR"
 
 
-PROPER_STRICT = [c for c in CASES if len(c[1]) > len(c[0])]
+PROPER_STRICT = CASES
 
 
 @pytest.mark.parametrize("num,den,spr,pr", PROPER_STRICT)
