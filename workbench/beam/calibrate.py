@@ -1,14 +1,14 @@
 """Fit one physical parameter to target natural frequencies (Table III or the measured 1.6 Hz).
 
-Least squares on the relative frequency errors, in the logarithm of the parameter (which keeps
-it positive), by Gauss-Newton with the AD Jacobian of
-:func:`~workbench.beam.modal.frequency_sensitivity`:
+Least squares on the relative frequency errors, in :math:`x = \\log(p/p_0)` (which keeps the
+parameter positive), by ``scipy.optimize.least_squares`` (trust-region reflective, bounded to a
+factor 1000 either way) with the AD Jacobian of :func:`~workbench.beam.modal.frequency_sensitivity`:
 
 .. math::
 
-    r_i(p) = \\frac{\\omega_i(p)}{\\omega_i^\\ast} - 1, \\qquad
-    \\delta = -\\frac{J^T r}{J^T J}, \\quad J_i = \\frac{p}{\\omega_i^\\ast}
-    \\frac{\\partial \\omega_i}{\\partial p}, \\qquad p \\leftarrow p\\, e^{\\delta}.
+    r_i(x) = \\frac{\\omega_i(p_0 e^x)}{\\omega_i^\\ast} - 1, \\qquad
+    \\frac{\\partial r_i}{\\partial x} = \\frac{p}{\\omega_i^\\ast}
+    \\frac{\\partial \\omega_i}{\\partial p}.
 
 Targets use Table III's rad/s column: it is self-consistent except that the printed bare
 second mode, 9.5286 Hz, is not 60.085 rad/s (that is 9.563 Hz).
@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from workbench.beam.fem import BeamModel
 from workbench.beam.modal import frequency_sensitivity
@@ -28,6 +29,8 @@ from workbench.errors import ParameterError
 from workbench.study import CALIBRATION_PARAMETERS, Study, with_overrides
 
 TARGETS = ("table3_bare", "table3_with_patches", "measured_fundamental")
+#: The fit searches the parameter within a factor exp(BOUND) = 1000 of its given value.
+BOUND = math.log(1000.0)
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,7 @@ class Fit:
     residual_rms: float
     iterations: int
     converged: bool
+    at_bound: bool
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -93,41 +97,47 @@ def calibrate(
     model = BeamModel.from_study(study, with_patches=with_patches)
     p0 = model.value(parameter)
 
-    def evaluate(value: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        w, dw = frequency_sensitivity(model.with_value(parameter, value), modes, [parameter])
-        return w, w / goal - 1.0, value * dw[:, 0] / goal
+    cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
-    value = p0
-    w, r, J = evaluate(value)
-    w_initial = w
-    if not float(J @ J) > 0:
+    def evaluate(x: float) -> tuple[np.ndarray, np.ndarray]:
+        """Frequencies and the Jacobian of the residuals in x = log(p / p0), from AD."""
+        if x not in cache:
+            value = p0 * math.exp(x)
+            w, dw = frequency_sensitivity(model.with_value(parameter, value), modes, [parameter])
+            cache.clear()
+            cache[x] = (w, (value * dw[:, 0] / goal)[:, None])
+        return cache[x]
+
+    w_initial, J0 = evaluate(0.0)
+    if not float(np.sum(J0**2)) > 0:
         raise ParameterError(
             f"calibration.parameter must change the target frequencies, got {parameter!r} "
             f"which has no effect on {target!r}"
         )
-    converged, iterations = False, 0
-    while iterations < max_iterations:
-        if not float(J @ J) > 1e-24:  # the frequencies stopped depending on the parameter
-            break
-        # Gauss-Newton step in log(p), at most a factor e per iteration
-        delta = max(-1.0, min(1.0, -float(J @ r) / float(J @ J)))
-        if abs(delta) < 1e-9:  # relative change of the parameter: stationary
-            converged = True
-            break
-        iterations += 1
-        step = 1.0
-        while True:
-            trial = value * math.exp(step * delta)
-            w_t, r_t, J_t = evaluate(trial)
-            if float(r_t @ r_t) <= float(r @ r) * (1 + 1e-12):  # no worse, up to round-off
-                break
-            step /= 2
-            if step < 1e-8:  # no descent along the Gauss-Newton direction
-                break
-        if step < 1e-8:
-            converged = abs(delta) < 1e-6
-            break
-        value, w, r, J = trial, w_t, r_t, J_t
+    solution = least_squares(
+        lambda x: evaluate(float(x[0]))[0] / goal - 1.0,
+        x0=[0.0],
+        jac=lambda x: evaluate(float(x[0]))[1],
+        bounds=([-BOUND], [BOUND]),
+        method="trf",
+        x_scale=1.0,
+        xtol=1e-12,
+        ftol=None,  # stop on the step or the gradient: the cost is flat at the optimum
+        gtol=1e-12,
+        max_nfev=max_iterations,
+    )
+    x = float(solution.x[0])
+    # one Gauss-Newton polish: the trust region stalls on round-off where the cost is flat
+    w, J = evaluate(x)
+    r = w / goal - 1.0
+    x_gn = min(BOUND, max(-BOUND, x - float(J[:, 0] @ r) / float(J[:, 0] @ J[:, 0])))
+    w_gn, J_gn = evaluate(x_gn)
+    r_gn = w_gn / goal - 1.0
+    if abs(float(J_gn[:, 0] @ r_gn)) < abs(float(J[:, 0] @ r)):
+        x, w, r = x_gn, w_gn, r_gn
+    value = p0 * math.exp(x)
+    converged = bool(solution.status > 0)
+    iterations = int(solution.njev or solution.nfev)
     fit = Fit(
         parameter=parameter,
         target=target,
@@ -142,6 +152,7 @@ def calibrate(
         residual_rms=float(np.sqrt(np.mean(r**2))),
         iterations=iterations,
         converged=converged,
+        at_bound=bool(abs(x) >= BOUND * (1 - 1e-9)),
     )
     _FITS[key] = fit
     return fit

@@ -31,10 +31,11 @@ from workbench.beam.fem import (
     PARAMETERS,
     BeamModel,
     FemMatrices,
+    element_residual_gradient,
+    piece_arguments,
+    piece_elements,
     shape,
     sparse_matrices,
-    symbolic_fem,
-    topology,
 )
 from workbench.errors import ParameterError
 from workbench.plant import Plant, modal_plant
@@ -125,28 +126,22 @@ def frequency_sensitivity(
         if name not in PARAMETERS:
             raise ParameterError(f"parameter must be one of {', '.join(PARAMETERS)}, got {name!r}")
     _check_modes(model, modes)
-    res = modal_analysis(model, modes, method="dense")
-    jac = _eigen_derivative(model, modes)(ca.DM(model.values), res.shapes, res.omegas**2)
-    dlam = np.array(jac)[:, [PARAMETERS.index(n) for n in parameters]]
-    return res.omegas, dlam / (2 * res.omegas[:, None])
-
-
-_DERIVATIVES: dict[tuple[Any, ...], ca.Function] = {}
-
-
-def _eigen_derivative(model: BeamModel, modes: int) -> ca.Function:
-    """``dlam(p, phi, lam)``: p-Jacobian of :math:`\\phi_i^T (K - \\lambda_i M) \\phi_i`."""
-    key = (topology(model), modes)
-    if key not in _DERIVATIVES:
-        if len(_DERIVATIVES) > 64:
-            _DERIVATIVES.clear()
-        p = ca.SX.sym("p", len(PARAMETERS))
-        phi = ca.SX.sym("phi", model.n_dof, modes)
-        lam = ca.SX.sym("lam", modes)
-        M, K = symbolic_fem(model)(p)[:2]
-        g = ca.diag(phi.T @ K @ phi) - lam * ca.diag(phi.T @ M @ phi)
-        _DERIVATIVES[key] = ca.Function("dlam", [p, phi, lam], [ca.jacobian(g, p)])
-    return _DERIVATIVES[key]
+    res = modal_analysis(model, modes)
+    args_dm, jac_dm = piece_arguments(model)(ca.DM(model.values))
+    args = args_dm.full()
+    jac = sp.csc_matrix(jac_dm.sparse())  # (5 x pieces) x parameters, mostly zeros
+    elements = piece_elements(model)
+    m = len(elements)
+    rows = 2 * elements[:, None] + np.arange(4)[None, :] - 2  # piece x 4 free-dof indices
+    gradient = element_residual_gradient().map(m)
+    dlam = np.empty((modes, len(PARAMETERS)))
+    for i in range(modes):
+        full = np.concatenate([[0.0, 0.0], res.shapes[:, i]])
+        v = full[rows + 2].T  # 4 x pieces
+        g = gradient(args, v, res.omegas[i] ** 2).full()  # 5 x pieces
+        dlam[i] = jac.T @ g.ravel(order="F")  # chain rule through the section expressions
+    columns = [PARAMETERS.index(n) for n in parameters]
+    return res.omegas, dlam[:, columns] / (2 * res.omegas[:, None])
 
 
 # ---------------------------------------------------------------- plants
