@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 from workbench import sweep
 from workbench.cli import main
 from workbench.control.loop import CONTROLLERS
-from workbench.errors import ParameterError
+from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.figures.sweep import sweep_figure
 from workbench.results import Result
 from workbench.simulate import simulate_scenario
@@ -209,7 +209,7 @@ def test_seeds_need_a_noisy_scenario(study) -> None:
         (
             [
                 "--param",
-                "smc.eta",
+                "scenarios.fig4.eta",
                 "--values",
                 "1",
                 "--executor",
@@ -312,3 +312,13 @@ def test_seed_chunks_merge_in_seed_order(study, monkeypatch) -> None:
     assert split.data["points"] == whole.data["points"]
     for key, value in whole.arrays.items():
         assert np.array_equal(split.arrays[key], value), key
+
+
+def test_sweeping_smc_eta_on_a_scenario_with_its_own_eta_says_it_is_inert(study) -> None:
+    with pytest.warns(WorkbenchWarning, match="sweep scenarios.fig4.eta instead"):
+        result = sweep.command(
+            study=study, param=["smc.eta"], values=[[0.5, 3.0]], scenario="fig4", quiet=True
+        )
+    a, b = (p["metrics"]["mrac_smc"] for p in result.data["points"])
+    assert a == b  # indeed inert: fig4's own eta = 4 is used at both points
+    assert result.data["notes"] and "sweep scenarios.fig4.eta instead" in sweep.format_text(result)

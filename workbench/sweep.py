@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from typing import Any
 
 import numpy as np
 
-from workbench.errors import ParameterError, WorkbenchError, describe
+from workbench.errors import ParameterError, WorkbenchError, WorkbenchWarning, describe
 from workbench.executors import run_tasks
 from workbench.results import Result
 from workbench.study import Study, _did_you_mean, numeric_paths, with_overrides
@@ -37,16 +38,6 @@ WORSTCASE_KEYS = tuple(
     "controller objective plant dbar horizon_s found bound fraction_of_bound method simulations"
     " interrupted".split()
 )
-
-
-def _lookup(study: Study, path: str) -> Any:
-    node: Any = study.model_dump(mode="python")
-    for key in path.split("."):
-        if not isinstance(node, dict) or key not in node:
-            with_overrides(study, {path: 0.0})  # raises the did-you-mean error
-            raise ParameterError(f"param must be a field path of the study, got {path!r}")
-        node = node[key]
-    return node
 
 
 def coerce_value(study: Study, path: str, value: Any) -> float | int:
@@ -67,7 +58,11 @@ def coerce_value(study: Study, path: str, value: Any) -> float | int:
         The value, as an ``int`` for integer fields. Raises :class:`ParameterError` for an
         unknown path (with a did-you-mean), a non-numeric field or a value of the wrong type.
     """
-    current = _lookup(study, path)
+    current: Any = study.model_dump(mode="python")
+    for key in path.split("."):
+        if not isinstance(current, dict) or key not in current:
+            with_overrides(study, {path: 0.0})  # raises the did-you-mean error
+        current = current[key]
     if isinstance(current, bool) or not (current is None or isinstance(current, int | float)):
         kind = "a whole section" if isinstance(current, dict) else f"a {type(current).__name__}"
         raise ParameterError(
@@ -124,10 +119,10 @@ def grid(study: Study, param: list[str], values: list[list[float]]) -> list[dict
 
 def _check_noise(study: Study, scenario: str) -> None:
     if study.scenario(scenario).noise is None:
+        noisy = ", ".join(sorted(n for n, s in study.scenarios.items() if s.noise is not None))
         raise ParameterError(
             f"--seeds needs a scenario with noise, got {scenario!r} (it has no noise table); "
-            "scenarios with noise: "
-            + ", ".join(sorted(n for n, s in study.scenarios.items() if s.noise is not None))
+            f"scenarios with noise: {noisy}"
         )
 
 
@@ -181,9 +176,8 @@ def scenario_metrics(study: Study, scenario: str) -> dict[str, Any]:
 def seed_samples(study: Study, scenario: str, seeds: list[int]) -> dict[str, list[float]]:
     """Per-seed metrics ``<controller>.<metric>`` from :func:`workbench.simulate.monte_carlo`.
 
-    The seeds run as one batch per controller in this process (the executor spreads the chunks);
-    the metrics are those of :func:`workbench.scenario_run.metrics` on the same samples, ``inf``
-    for a run that diverged.
+    One batch per controller in this process (the executor spreads the chunks); the metrics of
+    :func:`workbench.scenario_run.metrics` on the same samples, ``inf`` for a diverged run.
     """
     from workbench.control.loop import CONTROLLERS
     from workbench.simulate import monte_carlo
@@ -198,11 +192,10 @@ def seed_samples(study: Study, scenario: str, seeds: list[int]) -> dict[str, lis
 
 
 def worstcase_metrics(study: Study) -> dict[str, Any]:
-    """Headline numbers of the study's worst-case search (``worstcase`` settings) for mrac_smc.
+    """Headline numbers of the study's worst-case search (``[worstcase]`` table) for mrac_smc.
 
-    The objective is ``peak``; the method, budget and horizon come from the study's
-    ``[worstcase]`` table (override them like any other field, e.g. ``worstcase.dbar``).
-    Wall-clock times are left out so that results do not depend on the executor.
+    Objective ``peak``; method, budget and horizon from the study (sweepable, e.g.
+    ``worstcase.dbar``). Wall-clock times are left out: results must not depend on the executor.
     """
     from workbench.worstcase.search import command as worstcase
 
@@ -283,6 +276,14 @@ def command(
     if not param and seeds is None:
         raise ParameterError("--param must be given at least once (or --seeds for Monte Carlo)")
     points = grid(study, list(param), [list(v) for v in values])
+    notes = [  # a trap: the scenario's own eta overrides smc.eta
+        f"{p} does not act on {scenario}, whose own eta = {study.eta_for(scenario):g} overrides "
+        f"it; sweep scenarios.{scenario}.eta instead"
+        for p in param
+        if p == "smc.eta" and study.scenario(scenario).eta is not None
+    ]
+    for note in notes:
+        warnings.warn(note, WorkbenchWarning, stacklevel=2)
     chunks: list[list[int] | None] = [None]
     if seeds is not None:
         _check_noise(study, scenario)
@@ -314,6 +315,7 @@ def command(
         "interrupted": batch.interrupted,
         "tasks_done": int(sum(batch.done)),
         "tasks_total": len(tasks),
+        "notes": notes,
         "points": entries,
     }
     return Result.create("sweep", data, study_name=study.name, study_hash=study.hash, arrays=arrays)
@@ -381,18 +383,15 @@ def table(result: Result, *, metric: str = "rms_after_on") -> tuple[list[str], l
 
 
 def format_text(result: Result) -> str:
-    """Plain-text table of the sweep (``rms_after_on`` per controller)."""
+    """Plain-text table of the sweep (``rms_after_on`` per controller), then any notes."""
     header, rows = table(result)
     data = result.data
+    width = max(12, *(len(h) for h in header))
+    cells = [[f"{c:.6g}" if isinstance(c, float) else str(c) for c in row] for row in rows]
     lines = [
         f"sweep of {data['scenario']} over {', '.join(data['params']) or 'noise seeds'}"
         + (f" ({data['seeds']} seeds, means)" if data["seeds"] else "")
         + ("" if data["complete"] else f"  INCOMPLETE: {data['tasks_done']}/{data['tasks_total']}")
     ]
-    width = max(12, *(len(h) for h in header))
-    lines.append("  ".join(h.rjust(width) for h in header))
-    for row in rows:
-        lines.append(
-            "  ".join((f"{c:.6g}" if isinstance(c, float) else str(c)).rjust(width) for c in row)
-        )
-    return "\n".join(lines)
+    lines += ["  ".join(c.rjust(width) for c in row) for row in [header, *cells]]
+    return "\n".join(lines + data.get("notes", []))
