@@ -214,13 +214,22 @@ def _section_args(model: BeamModel, P: Mapping[str, Any]) -> list[tuple[int, lis
     """Per piece: element index and the arguments ``(h, a, b, EI, rhoA)`` of the element."""
     n, mesh = model.elements, model.mesh
     faces = dict(model.active_patches())
+    sections: dict[tuple[str, ...], tuple[Any, Any]] = {}
+    positions: dict[str, Any] = {}
+
+    def at(label: str) -> Any:
+        if label not in positions:
+            positions[label] = mesh_.position(label, P, n)
+        return positions[label]
+
     out = []
     for e, left, right, cover in mesh.pieces:
-        x0 = mesh_.position(mesh.nodes[e], P, n)
-        he = mesh_.position(mesh.nodes[e + 1], P, n) - x0
-        ei, rho_a = piezo.section(P, [(p, faces[p]) for p in cover])
-        a, b = mesh_.position(left, P, n) - x0, mesh_.position(right, P, n) - x0
-        out.append((e, [he, a, b, ei, rho_a]))
+        if cover not in sections:  # one expression per kind of section, shared by its pieces
+            sections[cover] = piezo.section(P, [(p, faces[p]) for p in cover])
+        x0 = at(mesh.nodes[e])
+        out.append(
+            (e, [at(mesh.nodes[e + 1]) - x0, at(left) - x0, at(right) - x0, *sections[cover]])
+        )
     return out
 
 
