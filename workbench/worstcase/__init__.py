@@ -1,1 +1,10 @@
-"""Worst-case bounded disturbance search and the analytic bounds that validate it."""
+"""Worst-case bounded disturbance search and the analytic bounds that validate it.
+
+Modules: :mod:`~workbench.worstcase.problem` (the problem every method shares),
+:mod:`~workbench.worstcase.ocp` (CasADi + IPOPT / sign-of-gradient direct optimal control),
+:mod:`~workbench.worstcase.global_search` (differential evolution over signal families, random
+baseline), :mod:`~workbench.worstcase.bounds` (l1 and H-infinity bounds of linear loops),
+:mod:`~workbench.worstcase.search` (``workbench worstcase``), :mod:`~workbench.worstcase.studies`
+(:func:`~workbench.worstcase.studies.worstcase_studies` for the report) and
+:mod:`~workbench.worstcase.bench` (``worstcase_linear``, ``falsification_peer``).
+"""
