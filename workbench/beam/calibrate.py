@@ -79,7 +79,35 @@ def calibrate(
     modes: int | None = None,
     max_iterations: int = 50,
 ) -> Fit:
-    """Fit *parameter* (default ``calibration.parameter``) so the first modes meet *target*."""
+    """Fit one parameter so that the first natural frequencies meet a target, least squares.
+
+    Parameters
+    ----------
+    study
+        The study; its values are the starting point.
+    parameter
+        Dotted path from :data:`~workbench.study.CALIBRATION_PARAMETERS`
+        (default ``calibration.parameter``).
+    target
+        ``table3_bare``, ``table3_with_patches`` (Table III's rad/s) or ``measured_fundamental``
+        (1.6 Hz, one mode, with patches); default ``calibration.target``.
+    modes
+        How many of the first modes to fit (default ``calibration.modes``; 1 for the measured).
+    max_iterations
+        Budget of residual evaluations.
+
+    Returns
+    -------
+    Fit
+        Fitted value, ratio to the given one, frequencies before and after, residuals,
+        iterations (Jacobian evaluations), whether it converged and whether it sits on the
+        search bound.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown parameter or target, or a parameter the target does not depend on.
+    """
     cal = study.calibration
     parameter = cal.parameter if parameter is None else parameter
     target = cal.target if target is None else target

@@ -39,6 +39,7 @@ from workbench.beam.fem import (
 )
 from workbench.errors import ParameterError
 from workbench.plant import Plant, modal_plant
+from workbench.study import Study
 
 #: Meshes with more free degrees of freedom than this use the sparse path.
 DENSE_LIMIT = 400
@@ -107,7 +108,28 @@ def matrices(model: BeamModel, *, method: str = "auto") -> FemMatrices:
 
 
 def modal_analysis(model: BeamModel, modes: int = 3, *, method: str = "auto") -> Modes:
-    """The first *modes* natural frequencies and mode shapes of *model*."""
+    """The first *modes* natural frequencies and mode shapes of *model*.
+
+    Parameters
+    ----------
+    model
+        Mesh and parameter values.
+    modes
+        How many modes, at most ``model.n_dof``.
+    method
+        ``auto`` (dense up to :data:`DENSE_LIMIT` degrees of freedom, sparse above),
+        ``dense`` or ``sparse``.
+
+    Returns
+    -------
+    Modes
+        Frequencies (rad/s, ascending) and M-normalised shapes with a positive tip deflection.
+
+    Raises
+    ------
+    ParameterError
+        If *modes* is not an integer in ``1..model.n_dof``.
+    """
     _check_modes(model, modes)
     fem = matrices(model, method=method)
     omegas, shapes = eigen(fem.M, fem.K, modes, method=method)
@@ -118,9 +140,30 @@ def modal_analysis(model: BeamModel, modes: int = 3, *, method: str = "auto") ->
 def frequency_sensitivity(
     model: BeamModel, modes: int, parameters: Sequence[str]
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Natural frequencies and :math:`\\partial\\omega_i/\\partial p_j` from AD.
+    """Natural frequencies and their derivatives in physical parameters, from AD.
 
-    The derivative array has shape ``(modes, len(parameters))``.
+    .. math::
+
+        \\frac{\\partial \\omega_i}{\\partial p} = \\frac{1}{2\\omega_i} \\sum_e
+        v_{ei}^T \\left(\\frac{\\partial K_e}{\\partial p}
+        - \\omega_i^2 \\frac{\\partial M_e}{\\partial p}\\right) v_{ei}
+
+    with :math:`v_{ei}` the element's part of mode :math:`i`; the element derivatives come from
+    AD of the element Function and of the section expressions (chain rule, element by element).
+
+    Parameters
+    ----------
+    model
+        Mesh and parameter values.
+    modes
+        How many modes.
+    parameters
+        Dotted study paths from :data:`~workbench.beam.fem.PARAMETERS`.
+
+    Returns
+    -------
+    omegas, derivatives
+        Frequencies (rad/s) and an array of shape ``(modes, len(parameters))``.
     """
     for name in parameters:
         if name not in PARAMETERS:
@@ -149,7 +192,7 @@ def frequency_sensitivity(
 _CACHE: dict[tuple[str, str], Plant] = {}
 
 
-def _build_plant(study: Any, name: str, k: int) -> Plant:
+def _build_plant(study: Study, name: str, k: int) -> Plant:
     from workbench.beam.calibrate import effective_study
 
     used = effective_study(study)
@@ -180,12 +223,29 @@ def _build_plant(study: Any, name: str, k: int) -> Plant:
     )
 
 
-def plant_for(study: Any, which: str) -> Plant:
+def plant_for(study: Study, which: str) -> Plant:
     """The ``"design"`` (``plant.design_modes``) or ``"truth"`` (``plant.truth_modes``) plant.
 
     Input ``u`` = actuator voltage (eq 10), ``d`` enters with ``u``; output per
-    ``plant.output``; parameters as given or calibrated per ``calibration.mode``. Cached per
-    study hash.
+    ``plant.output`` (``sensor_voltage``: :math:`e_s = B_s^T q/\\gamma_s`, or
+    ``tip_displacement``); ``C_tip`` is always the tip deflection; modal damping
+    ``plant.damping_ratio``; parameters as given or calibrated per ``calibration.mode``.
+
+    Parameters
+    ----------
+    study
+        The study; plants are cached per :attr:`~workbench.study.Study.hash`.
+    which
+        ``"design"`` or ``"truth"``.
+
+    Returns
+    -------
+    Plant
+
+    Raises
+    ------
+    ParameterError
+        For another *which*, more modes than the mesh has, or a sensor without capacitance.
     """
     if which not in ("design", "truth"):
         raise ParameterError(f"plant must be one of design, truth, got {which!r}")
@@ -196,12 +256,12 @@ def plant_for(study: Any, which: str) -> Plant:
     return _CACHE[key]
 
 
-def design_plant(study: Any) -> Plant:
+def design_plant(study: Study) -> Plant:
     """The design model of Section III (``plant.design_modes`` modes, n = 2 by default)."""
     return plant_for(study, "design")
 
 
-def truth_plant(study: Any) -> Plant:
+def truth_plant(study: Study) -> Plant:
     """The truth model (``plant.truth_modes`` modes, 3 by default) from the same FEM."""
     return plant_for(study, "truth")
 
