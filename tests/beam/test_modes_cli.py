@@ -83,3 +83,31 @@ def test_saved_result_reloads_and_draws_the_mode_shapes(tmp_path: Path) -> None:
     assert len(fig.axes) == 3
     fig.savefig(tmp_path / "modes.png")
     assert (tmp_path / "modes.png").stat().st_size > 0
+
+
+PAPER = Path(__file__).resolve().parents[2] / "studies" / "paper.toml"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("start = 0.1835 ", "start = 0.9 ", "beam.patches.actuator must lie on the beam"),
+        ('face = "bottom"', 'face = "top"', "must not overlap"),
+        ("elements = 6 ", "elements = 0 ", "beam.elements must be an integer >= 1"),
+        ("thickness = 1.0e-3 ", "thickness = -1.0e-3 ", "beam.thickness must be a number > 0"),
+        ("length = 0.826 ", 'length = "long" ', "beam.length must be a number"),
+        ("elements = 6 ", "elements = 6\nelemnts = 3 ", "did you mean 'elements'"),
+    ],
+)
+def test_bad_study_files_exit_2_with_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, old: str, new: str, message: str
+) -> None:
+    text = PAPER.read_text()
+    assert old in text
+    study = tmp_path / "bad.toml"
+    study.write_text(text.replace(old, new, 1))
+    assert main(["modes", str(study), "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    (line,) = captured.err.strip().splitlines()
+    assert message in line
