@@ -183,3 +183,28 @@ def test_square_wave_family_at_resonance(linear: Any, fake: Any) -> None:
         for ph in np.linspace(0, 1, 16, endpoint=False)
     )
     assert 0.9 * linear[2] < best <= linear[2] * (1 + 1e-6)
+
+
+class _StopAfter:
+    """A progress sink that raises KeyboardInterrupt at its n-th report (as Ctrl-C would)."""
+
+    def __init__(self, n: int) -> None:
+        self.n, self.count = n, 0
+
+    def step(self, message: str = "", *, advance: int = 1, force: bool = False) -> None:
+        self.n -= 1
+        if self.n <= 0:
+            raise KeyboardInterrupt
+
+
+@pytest.mark.parametrize("method", ["ocp", "global"])
+def test_interrupt_every_method(linear: Any, fake: Any, method: str) -> None:
+    study = linear[0]
+    loop = fake.loop(*CASE, adaptive=True)
+    problem = build_problem(study, controller="mrac", loop=loop, simulator=fake.rk4)
+    if method == "ocp":
+        out = solve_ocp(problem, budget=50, starts=2, progress=_StopAfter(3))
+    else:
+        out = global_search(problem, budget=50, progress=_StopAfter(3))
+    assert out.interrupted and len(out.history) == 3 and out.simulations <= 4
+    assert np.isfinite(out.best_value) and problem.feasible(out.best_d)
