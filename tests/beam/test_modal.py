@@ -11,11 +11,11 @@ from workbench.beam.fem import BeamModel, sparse_matrices
 from workbench.beam.modal import (
     design_plant,
     eigen,
-    frequency_sensitivity,
     modal_analysis,
     plant_for,
     truth_plant,
 )
+from workbench.beam.sensitivity import frequency_sensitivity
 from workbench.errors import ParameterError
 from workbench.study import load_study, with_overrides
 

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from workbench.beam.fem import BeamModel
-from workbench.beam.modal import frequency_sensitivity
+from workbench.beam.sensitivity import frequency_sensitivity
 from workbench.errors import ParameterError
 from workbench.study import CALIBRATION_PARAMETERS, Study, with_overrides
 

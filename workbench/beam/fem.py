@@ -210,7 +210,7 @@ def _coupling(
     return entries
 
 
-def _section_args(model: BeamModel, P: Mapping[str, Any]) -> list[tuple[int, list[Any]]]:
+def section_arguments(model: BeamModel, P: Mapping[str, Any]) -> list[tuple[int, list[Any]]]:
     """Per piece: element index and the arguments ``(h, a, b, EI, rhoA)`` of the element."""
     n, mesh = model.elements, model.mesh
     faces = dict(model.active_patches())
@@ -275,7 +275,7 @@ def _build_symbolic(model: BeamModel) -> ca.Function:
     K = ca.SX.zeros(nfull, nfull)
     M = ca.SX.zeros(nfull, nfull)
     elem = element_function()
-    for e, args in _section_args(model, P):
+    for e, args in section_arguments(model, P):
         ke, me = elem(*args)
         dofs = list(range(2 * e, 2 * e + 4))
         K[dofs, dofs] = K[dofs, dofs] + ke
@@ -327,7 +327,7 @@ def sparse_matrices(model: BeamModel) -> FemMatrices:
     The element Function is mapped over all pieces in one call; nothing is symbolic per element.
     """
     P = model.parameters
-    pieces = _section_args(model, P)
+    pieces = section_arguments(model, P)
     cols = np.array([args for _, args in pieces], dtype=float).T  # 5 x pieces
     m = cols.shape[1]
     k_all, m_all = element_function().map(m)(*[ca.DM(row).T for row in cols])
@@ -354,40 +354,3 @@ def sparse_matrices(model: BeamModel) -> FemMatrices:
     return FemMatrices(
         build(m_blocks), build(k_blocks), vectors[0], vectors[1], ga, gs, model.tip_dof
     )
-
-
-@lru_cache(maxsize=1)
-def element_residual_gradient() -> ca.Function:
-    """``dg(args, v, lam)``: d[v^T (K_e - lam M_e) v] / d(h, a, b, EI, rhoA)."""
-    args = ca.SX.sym("args", 5)
-    v = ca.SX.sym("v", 4)
-    lam = ca.SX.sym("lam")
-    ke, me = element_function()(*ca.vertsplit(args))
-    g = v.T @ (ke - lam * me) @ v
-    return ca.Function("element_residual_gradient", [args, v, lam], [ca.gradient(g, args)])
-
-
-_ARGUMENTS: dict[tuple[Any, ...], ca.Function] = {}
-
-
-def piece_arguments(model: BeamModel) -> ca.Function:
-    """``pieces(p) -> (args, jac)``: element arguments (5 x pieces) and their p-Jacobian.
-
-    ``jac`` is d vec(args)/dp, vec column-major (piece by piece); cached per :func:`topology`.
-    """
-    key = topology(model)
-    if key not in _ARGUMENTS:
-        if len(_ARGUMENTS) > 64:
-            _ARGUMENTS.clear()
-        p = ca.SX.sym("p", len(PARAMETERS))
-        P = {name: p[i] for i, name in enumerate(PARAMETERS)}
-        args = ca.horzcat(*[ca.vertcat(*a) for _, a in _section_args(model, P)])
-        _ARGUMENTS[key] = ca.Function(
-            "pieces", [p], [args, ca.jacobian(ca.vec(args), p)], ["p"], ["args", "jac"]
-        )
-    return _ARGUMENTS[key]
-
-
-def piece_elements(model: BeamModel) -> np.ndarray:
-    """Element index of every piece, in the order of :func:`piece_arguments`."""
-    return np.array([e for e, _, _, _ in model.mesh.pieces], dtype=int)

@@ -10,30 +10,22 @@ coordinates :math:`q = \\Phi \\eta`, modal damping :math:`\\zeta` and eq 10,
         = -\\phi_i^T B_a\\,(u + d), \\qquad
     e_s = \\frac{B_s^T \\Phi \\eta}{\\gamma_s}, \\qquad w(L) = \\Phi_{tip}\\,\\eta .
 
-Frequency sensitivities come from AD of the symbolic FEM through the simple-eigenvalue
-derivative :math:`\\partial\\lambda_i/\\partial p = \\phi_i^T (\\partial K/\\partial p
-- \\lambda_i \\partial M/\\partial p)\\phi_i`.
+Frequency sensitivities (AD) are in :mod:`workbench.beam.sensitivity`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
-import casadi as ca
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from workbench.beam.fem import (
-    PARAMETERS,
     BeamModel,
     FemMatrices,
-    element_residual_gradient,
-    piece_arguments,
-    piece_elements,
     shape,
     sparse_matrices,
 )
@@ -58,7 +50,8 @@ class Modes:
         return self.omegas / (2 * np.pi)
 
 
-def _check_modes(model: BeamModel, modes: int) -> None:
+def check_modes(model: BeamModel, modes: int) -> None:
+    """ParameterError unless *modes* is an integer in ``1..model.n_dof``."""
     if isinstance(modes, bool) or not isinstance(modes, int | np.integer) or modes < 1:
         raise ParameterError(f"modes must be an integer >= 1, got {modes!r}")
     if modes > model.n_dof:
@@ -130,61 +123,11 @@ def modal_analysis(model: BeamModel, modes: int = 3, *, method: str = "auto") ->
     ParameterError
         If *modes* is not an integer in ``1..model.n_dof``.
     """
-    _check_modes(model, modes)
+    check_modes(model, modes)
     fem = matrices(model, method=method)
     omegas, shapes = eigen(fem.M, fem.K, modes, method=method)
     signs = np.where(shapes[model.tip_dof] < 0, -1.0, 1.0)
     return Modes(omegas=omegas, shapes=shapes * signs, model=model)
-
-
-def frequency_sensitivity(
-    model: BeamModel, modes: int, parameters: Sequence[str]
-) -> tuple[np.ndarray, np.ndarray]:
-    """Natural frequencies and their derivatives in physical parameters, from AD.
-
-    .. math::
-
-        \\frac{\\partial \\omega_i}{\\partial p} = \\frac{1}{2\\omega_i} \\sum_e
-        v_{ei}^T \\left(\\frac{\\partial K_e}{\\partial p}
-        - \\omega_i^2 \\frac{\\partial M_e}{\\partial p}\\right) v_{ei}
-
-    with :math:`v_{ei}` the element's part of mode :math:`i`; the element derivatives come from
-    AD of the element Function and of the section expressions (chain rule, element by element).
-
-    Parameters
-    ----------
-    model
-        Mesh and parameter values.
-    modes
-        How many modes.
-    parameters
-        Dotted study paths from :data:`~workbench.beam.fem.PARAMETERS`.
-
-    Returns
-    -------
-    omegas, derivatives
-        Frequencies (rad/s) and an array of shape ``(modes, len(parameters))``.
-    """
-    for name in parameters:
-        if name not in PARAMETERS:
-            raise ParameterError(f"parameter must be one of {', '.join(PARAMETERS)}, got {name!r}")
-    _check_modes(model, modes)
-    res = modal_analysis(model, modes)
-    args_dm, jac_dm = piece_arguments(model)(ca.DM(model.values))
-    args = args_dm.full()
-    jac = sp.csc_matrix(jac_dm.sparse())  # (5 x pieces) x parameters, mostly zeros
-    elements = piece_elements(model)
-    m = len(elements)
-    rows = 2 * elements[:, None] + np.arange(4)[None, :] - 2  # piece x 4 free-dof indices
-    gradient = element_residual_gradient().map(m)
-    dlam = np.empty((modes, len(PARAMETERS)))
-    for i in range(modes):
-        full = np.concatenate([[0.0, 0.0], res.shapes[:, i]])
-        v = full[rows + 2].T  # 4 x pieces
-        g = gradient(args, v, res.omegas[i] ** 2).full()  # 5 x pieces
-        dlam[i] = jac.T @ g.ravel(order="F")  # chain rule through the section expressions
-    columns = [PARAMETERS.index(n) for n in parameters]
-    return res.omegas, dlam[:, columns] / (2 * res.omegas[:, None])
 
 
 # ---------------------------------------------------------------- plants
@@ -197,7 +140,7 @@ def _build_plant(study: Study, name: str, k: int) -> Plant:
 
     used = effective_study(study)
     model = BeamModel.from_study(used)
-    _check_modes(model, k)
+    check_modes(model, k)
     fem = matrices(model)
     res = modal_analysis(model, k)
     phi = res.shapes
