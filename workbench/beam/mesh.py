@@ -13,7 +13,9 @@ Two kinds (``beam.mesh``):
 
 Positions are symbolic labels, ``"node:<i>"`` (at :math:`iL/n`), ``"start:<patch>"`` or
 ``"end:<patch>"``, so the same mesh yields expressions in the physical parameters. Which element
-a label falls in is decided from the numeric values: the expressions are valid nearby.
+a label falls in is decided from the numeric values: the expressions are valid nearby. A patch
+edge that coincides with a node takes the node's label, so the derivative in that patch's
+position is not captured there (the frequencies have a kink in it at a node anyway).
 """
 
 from __future__ import annotations
