@@ -61,7 +61,9 @@ def test_plan_runs_every_part_in_the_documented_order(study, tmp_path) -> None:
     scenarios = [f"simulate-{n}" for n in study.scenarios]
     exports = [f"export-{f}" for f in pipeline.EXPORT_FORMATS]
     sweeps = [f"sweep-{i + 1}" for i in range(len(study.sweeps))]
-    expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase", *exports, *sweeps]
+    searches = [f"worstcase-{c}" for c in pipeline.WORSTCASE_CONTROLLERS]
+    expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase", *searches]
+    expected += [*exports, *sweeps]
     assert names == expected
     export = plan_steps(study, ReportPaths.for_study("paper", tmp_path))[names.index("export-json")]
     assert export.out == tmp_path / "paper" / "export" / "json"
@@ -223,3 +225,29 @@ def test_real_steps_end_to_end_on_a_short_study(tmp_path) -> None:
     html = paths.html.read_text()
     assert "1.2104" in html  # the computed fundamental, Tables I-II as printed
     assert html.count("<img ") == 2  # mode shapes and the scenario figure, drawn by their modules
+
+
+def test_an_unchanged_run_keeps_the_report_and_a_change_re_renders_it(study, tmp_path) -> None:
+    first = _run(study, tmp_path, _steps(study, counted))
+    html = tmp_path / "paper" / "index.html"
+    stamp = html.stat().st_mtime_ns
+    again = _run(study, tmp_path, _steps(study, counted))
+    assert again.data["report_s"] == 0.0 and html.stat().st_mtime_ns == stamp
+    _run(study, tmp_path, _steps(study, counted, broken))
+    assert html.stat().st_mtime_ns != stamp and "no convergence" in html.read_text()
+    assert first.data["steps"][0]["status"] == "computed"
+
+
+def test_steps_run_side_by_side_give_the_same_manifest(study, tmp_path) -> None:
+    one = _run(study, tmp_path / "one", _steps(study, counted, broken, counted), workers=1)
+    two = _run(study, tmp_path / "two", _steps(study, counted, broken, counted), workers=2)
+    strip = [{k: s[k] for k in ("name", "status", "title")} for s in one.data["steps"]]
+    assert strip == [{k: s[k] for k in ("name", "status", "title")} for s in two.data["steps"]]
+
+
+def test_bench_times_a_cold_and_a_warm_run(study, monkeypatch) -> None:
+    monkeypatch.setattr(pipeline, "plan_steps", lambda s, paths: _steps(s, counted))
+    out = pipeline.bench_run_end_to_end()
+    assert set(out) >= {"workbench_s", "peer", "peer_s", "ratio", "warm_s", "steps"}
+    assert out["peer_s"] == 60.0 and out["ratio"] == pytest.approx(60.0 / out["workbench_s"])
+    assert out["steps"] == {"step-0": "computed"} and CALLS == ["counted"]

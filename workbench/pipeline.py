@@ -7,72 +7,43 @@ saves the returned :class:`~workbench.results.Result` under ``reports/<study>/re
 A step whose module is not importable is recorded as *unavailable* and the run goes on; a step
 that raises is recorded as *failed* with its message; the report shows both.
 
+Steps to compute run side by side in forked processes (see :mod:`workbench.report.runner`).
 A step is not recomputed when its cache key (the study's content hash, the code version, the
 step's arguments; see :mod:`workbench.report.store`) is unchanged and its saved files still have
 the digest written with them. A saved result that cannot be read or was altered is recomputed
 with a :class:`~workbench.errors.WorkbenchWarning`, never used. ``force=True`` recomputes all.
+The report is re-rendered only when a step's outcome, the study or the report's code changed.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
-import importlib
-import inspect
+import hashlib
+import json
+import os
 import shutil
-import sys
 import tempfile
 import time
-import warnings
-from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from workbench.errors import WorkbenchWarning
 from workbench.progress import Progress
-from workbench.report import store
+from workbench.report import runner, store
+from workbench.report.runner import Step
 from workbench.report.store import ReportPaths
 from workbench.results import Result
 from workbench.study import Study, with_overrides
 
+__all__ = ["Step", "bench_run_end_to_end", "command", "format_text", "plan_steps", "run"]
+
 EXPORT_FORMATS = ("casadi", "c", "mat", "json")
 WORSTCASE_TARGETS = (
-    "workbench.worstcase.search:worstcase_studies",
     "workbench.worstcase.studies:worstcase_studies",
+    "workbench.worstcase.search:worstcase_studies",
 )
-
-
-@dataclass(frozen=True)
-class Step:
-    """One unit of work of a run.
-
-    Attributes
-    ----------
-    name
-        Folder name under ``results/`` and key in the manifest, e.g. ``simulate-fig2``.
-    title
-        Human-readable title for progress lines and the report.
-    group
-        Report section the step feeds: ``modes``, ``simulate``, ``prove``, ``worstcase``,
-        ``export`` or ``sweep``.
-    targets
-        ``"module:function"`` candidates (or the functions themselves), the first importable
-        one is called.
-    study
-        The study passed to the function (a calibrated variant for ``modes-calibrated``).
-    args
-        Further keyword arguments (JSON-able), e.g. ``{"scenario": "fig2"}``.
-    out
-        Folder passed as ``out=`` (the export's destination), or None.
-    """
-
-    name: str
-    title: str
-    group: str
-    targets: tuple[str | Callable[..., Result], ...]
-    study: Study
-    args: dict[str, Any] = field(default_factory=dict)
-    out: Path | None = None
+#: Worst-case peak searches shown with their figure: a linear loop with a known bound, and the
+#: paper's controller.
+WORSTCASE_CONTROLLERS = ("fixed", "mrac_smc")
 
 
 def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
@@ -105,6 +76,17 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
         Step("prove", "Proof claims", "prove", ("workbench.verify.claims:command",), study)
     )
     steps.append(Step("worstcase", "Worst-case studies", "worstcase", WORSTCASE_TARGETS, study))
+    for controller in WORSTCASE_CONTROLLERS:
+        steps.append(
+            Step(
+                f"worstcase-{controller}",
+                f"Worst-case search, {controller}",
+                "worstcase",
+                ("workbench.worstcase.search:command",),
+                study,
+                {"controller": controller, "objective": "peak"},
+            )
+        )
     for fmt in EXPORT_FORMATS:
         steps.append(
             Step(
@@ -135,113 +117,24 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
     return steps
 
 
-def resolve(
-    targets: tuple[str | Callable[..., Result], ...],
-) -> tuple[Callable[..., Result] | None, str, str]:
-    """The first importable ``module:function`` of *targets* (callables are taken as they are).
-
-    Returns
-    -------
-    (function or None, target, reason)
-        *target* names the function (``module:qualname``); *reason* says why no candidate was
-        usable (empty when one was).
-    """
-    reasons = []
-    for target in targets:
-        if callable(target):
-            return target, f"{target.__module__}:{target.__qualname__}", ""
-        module_name, func_name = target.split(":")
-        try:
-            module = importlib.import_module(module_name)
-        except ImportError as exc:  # not landed yet, or needs a part that has not
-            reasons.append(f"{module_name}: {exc}")
-            continue
-        func = getattr(module, func_name, None)
-        if callable(func):
-            return func, target, ""
-        reasons.append(f"{module_name} has no {func_name}()")
-    first = targets[0] if targets else "nothing"
-    return None, first if isinstance(first, str) else repr(first), "; ".join(reasons)
-
-
-def call_step(func: Callable[..., Result], step: Step) -> Result:
-    """Call *func* with the study and the step's arguments it accepts (keyword-only API)."""
-    offered: dict[str, Any] = {"study": step.study, **step.args}
-    if step.out is not None:
-        offered["out"] = step.out
-    params = inspect.signature(func).parameters
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
-        kwargs = offered
-    else:
-        kwargs = {k: v for k, v in offered.items() if k in params}
-    result = func(**kwargs)
-    if not isinstance(result, Result):
-        raise TypeError(f"{step.name} returned {type(result).__name__}, expected a Result")
-    return result
-
-
-def _outputs_present(step: Step, result: Result) -> bool:
-    if step.out is None:
-        return True
-    files = result.data.get("files", [])
-    return step.out.is_dir() and all(Path(f).exists() for f in files if isinstance(f, str))
-
-
-def _cached(step: Step, paths: ReportPaths, entry: dict[str, Any], key: str) -> Result | None:
-    """The saved result of *step* if its key matches and its files are intact, else None."""
-    if entry.get("key") != key or entry.get("status") not in ("computed", "cached"):
-        return None
-    try:
-        result = store.load_verified(paths.step(step.name), entry.get("digest"))
-    except store.CorruptResult as exc:
-        message = f"cached result of step {step.name} is corrupt, recomputing: {exc}"
-        warnings.warn(message, WorkbenchWarning, stacklevel=3)
-        print(f"workbench: warning: {message}", file=sys.stderr)
-        return None
-    return result if _outputs_present(step, result) else None
-
-
-def run_step(step: Step, paths: ReportPaths, entry: dict[str, Any], *, force: bool) -> dict:
-    """Run (or reuse) one step and return its manifest entry."""
-    func, target, reason = resolve(step.targets)
-    base = {"title": step.title, "group": step.group, "target": target, "args": step.args}
-    if func is None:
-        return {
-            **base,
-            "status": "unavailable",
-            "message": f"not available in this build: {reason}",
-        }
-    key = store.cache_key(
-        step=step.name,
-        target=target,
-        args=step.args,
-        study_hash=step.study.hash,
-        code=store.code_version(),
-    )
-    if not force and _cached(step, paths, entry, key) is not None:
-        return {**entry, **base, "status": "cached", "wall_s": 0.0}
-    t0 = time.perf_counter()
-    try:
-        result = call_step(func, step)
-        result.save(paths.step(step.name))
-    except Exception as exc:  # a step's failure is shown in the report; the run goes on
-        return {
-            **base,
-            "status": "failed",
-            "message": f"{type(exc).__name__}: {exc}",
-            "wall_s": time.perf_counter() - t0,
-        }
-    wall = time.perf_counter() - t0
-    return {
-        **base,
-        "status": "computed",
-        "key": key,
-        "digest": store.digest_folder(paths.step(step.name)),
-        "compute_s": wall,
-        "wall_s": wall,
-        "study_hash": step.study.hash,
-        "finished": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+def _report_key(paths: ReportPaths, manifest: dict[str, Any], no_pdf: bool) -> str:
+    """What the report is rendered from: step outcomes, the study, and the report's own code."""
+    parts = {
+        "steps": {
+            name: [
+                "ok" if e.get("status") in ("computed", "cached") else e.get("status"),
+                e.get("digest"),
+                e.get("message"),
+            ]
+            for name, e in manifest["steps"].items()
+        },
+        "order": manifest["order"],
+        "study": manifest["study_hash"],
+        "study_file": manifest["study_file"],
+        "code": store.report_code_version(),
+        "pdf": not no_pdf,
     }
+    return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def run(
@@ -252,6 +145,7 @@ def run(
     no_pdf: bool = False,
     steps: list[Step] | None = None,
     quiet: bool = False,
+    workers: int | None = None,
 ) -> Result:
     """Run every step of *study* (cached), save the results, render HTML and PDF.
 
@@ -269,6 +163,8 @@ def run(
         Steps to run instead of :func:`plan_steps` (for tests and partial runs).
     quiet
         No progress lines on stderr.
+    workers
+        Processes computing steps side by side (default: the CPU count, at most 4).
 
     Returns
     -------
@@ -283,6 +179,7 @@ def run(
     plan = plan_steps(study, paths) if steps is None else steps
     manifest = store.read_manifest(paths)
     old = manifest["steps"]
+    previous_report = manifest.get("report_key")
     manifest.update(
         study=study.name,
         study_hash=study.hash,
@@ -292,17 +189,32 @@ def run(
         order=[s.name for s in plan],
         started=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     )
+    manifest.pop("report_key", None)
     manifest["steps"] = {name: entry for name, entry in old.items() if name in manifest["order"]}
+    count = workers if workers is not None else min(4, os.cpu_count() or 1)
     with Progress("run", total=len(plan), quiet=quiet) as progress:
-        for step in plan:
+
+        def starting(step: Step) -> None:
             progress.step(f"{step.title} ...", advance=0, force=True)
-            entry = run_step(step, paths, old.get(step.name, {}), force=force)
+
+        def done(step: Step, entry: dict[str, Any]) -> None:
             manifest["steps"][step.name] = entry
             store.write_manifest(paths, manifest)
             note = f" ({entry['wall_s']:.1f} s)" if "wall_s" in entry else ""
             progress.step(f"{step.name}: {entry['status']}{note}", force=True)
-        progress.step("report ...", advance=0, force=True)
-        report = render.render_report(paths, no_pdf=no_pdf)
+
+        runner.execute(plan, paths, old, force=force, workers=count, done=done, starting=starting)
+        key = _report_key(paths, manifest, no_pdf)
+        fresh = paths.html.is_file() and (no_pdf or paths.pdf.is_file())
+        if key == previous_report and fresh and not force:
+            progress.step("report: unchanged", advance=0, force=True)
+            report_data: dict[str, Any] = {"render_s": 0.0, "pages": manifest.get("pages")}
+        else:
+            progress.step("report ...", advance=0, force=True)
+            report_data = render.render_report(paths, no_pdf=no_pdf).data
+            manifest["pages"] = report_data.get("pages")
+        manifest["report_key"] = key
+        store.write_manifest(paths, manifest)
     data = {
         "study": study.name,
         "study_hash": study.hash,
@@ -310,8 +222,8 @@ def run(
         "steps": [{"name": s.name, **manifest["steps"][s.name]} for s in plan],
         "html": str(paths.html),
         "pdf": None if no_pdf else str(paths.pdf),
-        "pages": report.data.get("pages"),
-        "report_s": report.data.get("render_s"),
+        "pages": report_data.get("pages"),
+        "report_s": report_data.get("render_s"),
         "wall_s": time.perf_counter() - t0,
     }
     return Result.create("run", data, study_name=study.name, study_hash=study.hash)

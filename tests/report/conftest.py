@@ -178,22 +178,47 @@ def fake_prove(*, study: Study) -> Result:
     return Result.create("prove", data, study_name=study.name, study_hash=study.hash)
 
 
-def fake_worstcase(*, study: Study) -> Result:
-    studies = [
-        {
-            "controller": c,
-            "objective": "peak",
-            "plant": "design",
-            "method": "ocp",
-            "dbar": 1.0,
-            "found": f,
-            "bound": b,
-            "simulations": 40,
-            "wall_s": 1.5,
-        }
-        for c, f, b in (("fixed", 0.0099, 0.01), ("mrac", 0.02, None), ("mrac_smc", 0.015, None))
-    ]
-    data = {"studies": studies, "findings": ["the compensator helps against the worst case"]}
+def fake_worstcase_studies(*, study: Study) -> Result:
+    data = {
+        "dbar": 1.0,
+        "horizon_s": 20.0,
+        "cross": {
+            "peaks": {
+                "mrac_signal": {"mrac": 0.2153, "mrac_smc": 0.1655},
+                "mrac_smc_signal": {"mrac": 0.2134, "mrac_smc": 0.1662},
+            },
+            "eta": 0.5,
+            "smc_helps_against_own_worst": True,
+            "smc_helps_against_mrac_worst": True,
+            "smc_reduction_own": 0.228,
+            "smc_reduction_mrac_worst": 0.231,
+        },
+        "plants": {"controller": "mrac_smc", "design_worst_on_truth": 0.1725},
+        "drift": {
+            "controller": "mrac",
+            "drift_bound": 1.0,
+            "threshold_dbar": 2.453125,
+            "bracket": [2.40625, 2.453125],
+            "evaluations": [{"dbar": 1.0, "drift": 0.177}, {"dbar": 4.0, "drift": 2.48}],
+        },
+    }
+    return Result.create("worstcase_studies", data, study_name=study.name, study_hash=study.hash)
+
+
+def fake_worstcase_search(*, study: Study, controller: str, objective: str) -> Result:
+    data = {
+        "controller": controller,
+        "objective": objective,
+        "plant": "design",
+        "dbar": 1.0,
+        "found": 0.21626,
+        "bound": 0.21634,
+        "fraction_of_bound": 0.21626 / 0.21634,
+        "method": "ocp",
+        "simulations": 4,
+        "wall_s": 0.95,
+        "resimulation": {"rel_diff": 7e-10},
+    }
     return Result.create("worstcase", data, study_name=study.name, study_hash=study.hash)
 
 
@@ -283,7 +308,15 @@ def fake_steps(study: Study, paths: ReportPaths) -> list[Step]:
             {"scenario": "fig6"},
         ),
         Step("prove", "Proof claims", "prove", (fake_prove,), study),
-        Step("worstcase", "Worst-case studies", "worstcase", (fake_worstcase,), study),
+        Step("worstcase", "Worst-case studies", "worstcase", (fake_worstcase_studies,), study),
+        Step(
+            "worstcase-fixed",
+            "Worst-case search, fixed",
+            "worstcase",
+            (fake_worstcase_search,),
+            study,
+            {"controller": "fixed", "objective": "peak"},
+        ),
         Step(
             "export-json",
             "Export (json)",

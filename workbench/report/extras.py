@@ -62,13 +62,11 @@ def sweeps(run: SavedRun) -> list[dict[str, Any]]:
             except Exception as exc:  # a table helper bug must not take the report down
                 entry["error"] = f"{type(exc).__name__}: {exc}"
             digest = run.manifest["steps"].get(step.name, {}).get("digest", "")
-            entry["figure"] = figures.figure(
+            entry["figure"] = figures.for_result(
                 run.paths,
-                module="sweep",
                 step=step.name,
                 result=step.result,
                 digest=digest,
-                names=("sweep_figure", *figures.DRAW_NAMES),
                 alt=f"Metrics over the grid of {step.title}",
                 caption=step.title,
             )

@@ -186,3 +186,54 @@ def figure(
         stale.unlink(missing_ok=True)
     atomic_write_bytes(target, payload)
     return embed_file(target, alt, caption)
+
+
+@dataclass(frozen=True)
+class Spec:
+    """Which figure module draws results of one kind, and its drawing function's name."""
+
+    module: str
+    names: tuple[str, ...]
+
+
+#: Result kind -> the figure drawn from it.
+SPECS: dict[str, Spec] = {
+    "modes": Spec("modes", ("mode_shapes_figure",)),
+    "simulate": Spec("scenario", ("scenario_figure",)),
+    "prove": Spec("spr_region", ("spr_region_figure",)),
+    "worstcase": Spec("worstcase", ("worstcase_figure",)),
+    "sweep": Spec("sweep", ("sweep_figure",)),
+}
+
+
+def for_result(
+    paths: ReportPaths,
+    *,
+    step: str,
+    result: Result | None,
+    digest: str,
+    alt: str = "",
+    caption: str = "",
+) -> Embedded | Missing:
+    """The figure of a step's result, by the result's kind (see :data:`SPECS`)."""
+    if result is None:
+        return Missing("no saved result", caption)
+    spec = SPECS.get(result.kind)
+    if spec is None:
+        return Missing(f"no figure is drawn from {result.kind!r} results", caption)
+    return figure(
+        paths,
+        module=spec.module,
+        step=step,
+        result=result,
+        digest=digest,
+        alt=alt,
+        caption=caption,
+        names=(*spec.names, *DRAW_NAMES),
+    )
+
+
+def prerender(paths: ReportPaths, step: str, result: Result, digest: str) -> None:
+    """Draw a freshly computed step's figure into the cache (so rendering only embeds it)."""
+    if result.kind in SPECS:
+        for_result(paths, step=step, result=result, digest=digest)

@@ -94,3 +94,46 @@ def get(data: Any, path: str, default: Any = None) -> Any:
         else:
             return default
     return node
+
+
+def _item(value: Any, depth: int) -> str:
+    if isinstance(value, str):
+        return value if len(value) <= 400 else value[:400].rsplit(" ", 1)[0] + " \u2026"
+    if value is None or isinstance(value, bool | int | float):
+        return num(value)
+    if isinstance(value, list | tuple):
+        if all(not isinstance(v, list | tuple | dict) for v in value):
+            return num(list(value)) if len(value) <= 6 else f"{len(value)} values"
+        if all(isinstance(v, list | tuple) for v in value):
+            return f"{len(value)}\u00d7{len(value[0]) if value else 0} matrix"
+        return f"{len(value)} items"
+    if isinstance(value, dict):
+        if depth > 0:
+            return f"{len(value)} entries"
+        return "{" + ", ".join(f"{k}: {_item(v, depth + 1)}" for k, v in value.items()) + "}"
+    return str(value)
+
+
+def brief(value: Any, limit: int = 700) -> str:
+    """Evidence shortened for reading: explanations first, then numbers; matrices summarised.
+
+    The full evidence stays in the saved result; this is what fits in a table cell.
+    """
+    if not isinstance(value, dict):
+        out = _item(value, 0)
+    else:
+        ordered = sorted(value.items(), key=lambda kv: (not isinstance(kv[1], str), 0))
+        out = "; ".join(f"{k}: {_item(v, 0)}" for k, v in ordered)
+    if len(out) <= limit:
+        return out
+    return out[:limit].rsplit(" ", 1)[0] + " \u2026"
+
+
+def equation(value: Any) -> str:
+    """``"14-21"`` -> ``"eqs 14-21"``, ``"27"`` -> ``"eq 27"``; other text unchanged."""
+    label = text(value).strip()
+    if not label or not label[0].isdigit():
+        return label
+    head = label.split(" ", 1)[0]
+    plural = any(ch in head for ch in "-,")
+    return ("eqs " if plural else "eq ") + label

@@ -82,13 +82,11 @@ def modal(run: SavedRun) -> dict[str, Any]:
     cal = data.get("calibration") or {}
     fit = get(cal_ok.data, "calibration.fit") if cal_ok is not None else cal.get("fit")
     entry = run.manifest["steps"].get("modes", {})
-    shapes = figures.figure(
+    shapes = figures.for_result(
         run.paths,
-        module="modes",
         step="modes",
         result=given.result,
         digest=entry.get("digest", ""),
-        names=("mode_shapes_figure", *figures.DRAW_NAMES),
         alt="First mode shapes of the beam with and without patches",
         caption="Mode shapes of the first three modes, bare beam and beam with patches.",
     )

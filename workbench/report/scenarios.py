@@ -107,13 +107,11 @@ def _scenario(run: SavedRun, step: SavedStep) -> dict[str, Any]:
             ("sign(k_p)", num(controller.get("sign_kp"))),
         ],
         "quantity": data.get("metric_quantity", ""),
-        "figure": figures.figure(
+        "figure": figures.for_result(
             run.paths,
-            module="scenario",
             step=step.name,
             result=step.result,
             digest=entry.get("digest", ""),
-            names=("scenario_figure", *figures.DRAW_NAMES),
             alt=f"Tip response of every controller in scenario {name}",
             caption=data.get("description", ""),
         ),

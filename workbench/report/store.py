@@ -197,3 +197,22 @@ def load_verified(folder: Path, digest: str | None) -> Result:
         return Result.load(folder)
     except ParameterError as exc:
         raise CorruptResult(str(exc)) from None
+
+
+@lru_cache(maxsize=1)
+def report_code_version() -> str:
+    """Hash of the report's own code, templates and figure modules (what a rendering uses)."""
+    digest = hashlib.sha256()
+    for folder in (PACKAGE_DIR / "report", PACKAGE_DIR / "figures"):
+        for path in sorted(folder.rglob("*")):
+            if path.is_file() and path.suffix in (".py", ".j2", ".css"):
+                digest.update(str(path.relative_to(PACKAGE_DIR)).encode())
+                digest.update(path.read_bytes())
+    from importlib import metadata
+
+    for name in ("weasyprint", "matplotlib", "jinja2"):
+        try:
+            digest.update(metadata.version(name).encode())
+        except metadata.PackageNotFoundError:
+            digest.update(b"-")
+    return digest.hexdigest()[:16]

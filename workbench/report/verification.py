@@ -5,35 +5,34 @@ from __future__ import annotations
 from typing import Any
 
 from workbench.report import figures
-from workbench.report.fmt import num, outcome, text
-from workbench.report.saved import SavedRun
+from workbench.report.fmt import brief, equation, num, outcome, pct, text
+from workbench.report.saved import SavedRun, SavedStep
 
-#: Columns of the worst-case table: (key in a study entry, header).
-WORST_COLUMNS = (
-    ("controller", "controller"),
-    ("objective", "objective"),
-    ("plant", "plant"),
-    ("method", "method"),
-    ("dbar", "dbar (V)"),
-    ("found", "found"),
-    ("bound", "bound"),
-    ("simulations", "simulations"),
-    ("wall_s", "wall (s)"),
+SEARCH_HEADERS = (
+    "controller",
+    "objective",
+    "plant",
+    "method",
+    "dbar (V)",
+    "found",
+    "bound",
+    "found / bound",
+    "simulations",
+    "search (s)",
+    "re-simulation rel. diff",
 )
 
 
-def _figure(run: SavedRun, step: str, module: str, alt: str, caption: str, **kw: Any) -> Any:
+def _figure(run: SavedRun, step: str, alt: str, caption: str) -> Any:
     saved = run.first(step)
     entry = run.manifest["steps"].get(step, {})
-    return figures.figure(
+    return figures.for_result(
         run.paths,
-        module=module,
         step=step,
         result=None if saved is None else saved.result,
         digest=entry.get("digest", ""),
         alt=alt,
         caption=caption,
-        **kw,
     )
 
 
@@ -47,25 +46,25 @@ def proofs(run: SavedRun) -> dict[str, Any]:
         claims.append(
             {
                 "id": str(c.get("id", "")),
-                "equation": text(c.get("equation")),
+                "equation": equation(c.get("equation")),
                 "statement": text(c.get("statement")),
                 "verdict": str(c.get("verdict", "")),
                 "outcome": outcome(c.get("verdict")),
                 "margin": num(c.get("margin")),
                 "method": text(c.get("method")),
-                "evidence": text(c.get("evidence")),
+                "evidence": brief(c.get("evidence")),
             }
         )
     return {
         "available": True,
         "claims": claims,
+        "counts": step.data.get("summary") or {},
         "figure": _figure(
             run,
             "prove",
-            "spr_region",
             "Region of the design parameters where the SPR condition holds",
-            "Where the KYP/SPR condition holds, and the paper's design point.",
-            names=("spr_region_figure", *figures.DRAW_NAMES),
+            "Where W_m(s)(s + p0) is SPR in the plane of the reference model's damping and "
+            "frequency, and the paper's design point.",
         ),
     }
 
@@ -89,89 +88,143 @@ def proof_claims(run: SavedRun) -> list[dict[str, Any]]:
         rows.append(
             {
                 "claim": f"{c.get('id')}: {text(c.get('statement'))}",
-                "where": text(c.get("equation")) or "Section III",
+                "where": equation(c.get("equation")) or "Section III",
                 "outcome": outcome(c.get("verdict")),
-                "evidence": f"margin {num(c.get('margin'))}; {text(c.get('evidence'))}",
+                "evidence": f"margin {num(c.get('margin'))}; {brief(c.get('evidence'), 300)}",
                 "anchor": f"claim-{c.get('id')}",
             }
         )
     return rows
 
 
-def _entries(data: dict[str, Any]) -> list[dict[str, Any]]:
-    """The individual searches of a worst-case result, whatever its nesting."""
-    for key in ("studies", "searches", "runs", "results", "cases"):
-        value = data.get(key)
-        if isinstance(value, list) and all(isinstance(v, dict) for v in value):
-            return value
-        if isinstance(value, dict) and all(isinstance(v, dict) for v in value.values()):
-            return [{"name": k, **v} for k, v in value.items()]
-    return [data] if "found" in data else []
-
-
-def worstcase(run: SavedRun) -> dict[str, Any]:
-    """Context of the worst-case section: found vs bound per search, findings, the figure."""
+def worstcase_claims(run: SavedRun) -> list[dict[str, Any]]:
+    """Summary row: does the compensator still help under the worst-case disturbance?"""
     step = run.first("worstcase")
-    if step is None or not step.ok:
-        return {"available": False, "step": step}
-    data = step.data
-    rows = []
-    for e in _entries(data):
-        found, bound = e.get("found"), e.get("bound")
-        share = (
-            f"{100 * found / bound:.2f} %"
-            if isinstance(found, int | float) and isinstance(bound, int | float) and bound
-            else "\u2014"
-        )
-        cells = [num(e.get(k)) for k, _ in WORST_COLUMNS]
-        rows.append({"name": str(e.get("name", "")), "cells": cells, "share": share})
-    findings = []
-    for key in ("findings", "conclusions", "answers"):
-        value = data.get(key)
-        if isinstance(value, list):
-            findings += [text(v) for v in value]
-        elif isinstance(value, dict):
-            findings += [f"{k}: {text(v)}" for k, v in value.items()]
+    if step is None:
+        return []
+    claim = (
+        "The sliding-mode compensator improves robustness to bounded disturbances "
+        "(Section IV), also under the worst-case disturbance"
+    )
+    if not step.ok:
+        return [
+            {
+                "claim": claim,
+                "where": "Section IV, eq 35",
+                "outcome": "not available",
+                "evidence": step.message or step.status,
+                "anchor": "worstcase",
+            }
+        ]
+    cross = step.data.get("cross") or {}
+    own, other = cross.get("smc_helps_against_own_worst"), cross.get("smc_helps_against_mrac_worst")
+    if own is None or other is None:
+        return []
+    peaks = cross.get("peaks") or {}
+    evidence = "; ".join(
+        f"worst signal for {sig.removesuffix('_signal')}: peak {num(p.get('mrac'), 4)} without "
+        f"SMC, {num(p.get('mrac_smc'), 4)} with"
+        for sig, p in peaks.items()
+        if isinstance(p, dict)
+    )
+    return [
+        {
+            "claim": claim,
+            "where": "Section IV, eq 35",
+            "outcome": "reproduced" if own and other else "contradicted",
+            "evidence": f"{evidence} (eta = {num(cross.get('eta'))}, dbar = "
+            f"{num(step.data.get('dbar'))})",
+            "anchor": "worstcase",
+        }
+    ]
+
+
+def _search(run: SavedRun, step: SavedStep) -> dict[str, Any]:
+    d = step.data
+    share = d.get("fraction_of_bound")
     return {
-        "available": True,
-        "headers": [h for _, h in WORST_COLUMNS],
-        "rows": rows,
-        "findings": findings,
+        "step": step,
+        "name": step.name,
+        "title": step.title,
+        "cells": [
+            str(d.get("controller", "")),
+            str(d.get("objective", "")),
+            str(d.get("plant", "")),
+            str(d.get("method", "")),
+            num(d.get("dbar")),
+            num(d.get("found")),
+            num(d.get("bound")),
+            "\u2014" if share is None else f"{100 * share:.3f} %",
+            num(d.get("simulations")),
+            num(d.get("wall_s"), 3),
+            num((d.get("resimulation") or {}).get("rel_diff"), 2),
+        ],
         "figure": _figure(
             run,
-            "worstcase",
-            "worstcase",
-            "Worst disturbance found and the response it causes",
-            "Worst-case disturbances and responses.",
-            names=("worstcase_figure", *figures.DRAW_NAMES),
+            step.name,
+            f"Worst disturbance found for {d.get('controller')} and the response",
+            f"{d.get('controller')}: the worst disturbance found (|d| <= {num(d.get('dbar'))}) "
+            f"and the {d.get('objective')} response it causes"
+            + ("" if d.get("bound") is None else ", with the analytic worst signal"),
         ),
     }
 
 
-def worstcase_claims(run: SavedRun) -> list[dict[str, Any]]:
-    """Summary rows for verdicts the worst-case studies state (``claims`` or ``verdicts``)."""
-    step = run.first("worstcase")
-    if step is None or not step.ok:
-        return []
-    rows = []
-    verdicts = step.data.get("claims") or step.data.get("verdicts") or []
-    if isinstance(verdicts, dict):
-        verdicts = [
-            {"id": k, **(v if isinstance(v, dict) else {"verdict": v})} for k, v in verdicts.items()
-        ]
-    for v in verdicts:
-        if not isinstance(v, dict):
-            continue
-        rows.append(
+def worstcase(run: SavedRun) -> dict[str, Any]:
+    """Context of the worst-case section: each search against its bound, and the studies."""
+    studies = run.first("worstcase")
+    searches = [s for s in run.group("worstcase") if s.name != "worstcase"]
+    out: dict[str, Any] = {
+        "studies_step": studies,
+        "searches": [_search(run, s) if s.ok else {"step": s, "title": s.title} for s in searches],
+        "headers": SEARCH_HEADERS,
+    }
+    if studies is None or not studies.ok:
+        out["studies"] = None
+        return out
+    d = studies.data
+    cross = d.get("cross") or {}
+    plants = d.get("plants") or {}
+    drift = d.get("drift") or {}
+    out["studies"] = {
+        "cross": [
             {
-                "claim": text(v.get("statement") or v.get("claim") or v.get("id")),
-                "where": text(v.get("equation")) or "Section IV",
-                "outcome": outcome(v.get("verdict")),
-                "evidence": text(v.get("evidence") or v.get("reason")),
-                "anchor": "worstcase",
+                "signal": sig.removesuffix("_signal"),
+                "mrac": num(p.get("mrac"), 4),
+                "mrac_smc": num(p.get("mrac_smc"), 4),
             }
-        )
-    return rows
+            for sig, p in (cross.get("peaks") or {}).items()
+            if isinstance(p, dict)
+        ],
+        "cross_facts": [
+            ("eta", num(cross.get("eta"))),
+            ("peak reduction by SMC, its own worst case", pct(cross.get("smc_reduction_own"))),
+            (
+                "peak reduction by SMC, MRAC's worst case",
+                pct(cross.get("smc_reduction_mrac_worst")),
+            ),
+        ],
+        "plants": [
+            (k.replace("_", " "), text(v) if isinstance(v, dict) else num(v, 4))
+            for k, v in plants.items()
+        ],
+        "drift_facts": [
+            ("controller", str(drift.get("controller", ""))),
+            ("drift bound", num(drift.get("drift_bound"))),
+            ("measured from", str(drift.get("measured_from", ""))),
+            ("smallest dbar that drifts beyond the bound", num(drift.get("threshold_dbar"), 4)),
+            ("bisection bracket", num(drift.get("bracket"), 4)),
+            ("initial distance to theta*", num(drift.get("initial_distance_to_theta_star"), 4)),
+        ],
+        "drift": [
+            {"dbar": num(e.get("dbar"), 4), "drift": num(e.get("drift"), 4)}
+            for e in drift.get("evaluations") or []
+            if isinstance(e, dict)
+        ],
+        "dbar": num(d.get("dbar")),
+        "horizon": num(d.get("horizon_s")),
+    }
+    return out
 
 
 def discrepancy_rows(run: SavedRun) -> list[dict[str, Any]]:
@@ -193,7 +246,7 @@ def discrepancy_rows(run: SavedRun) -> list[dict[str, Any]]:
         for d in step.data.get("discrepancies") or []:
             if isinstance(d, dict):
                 add(
-                    text(d.get("equation") or d.get("where") or d.get("table")),
+                    equation(d.get("equation") or d.get("where") or d.get("table")),
                     text(d.get("printed") or d.get("paper")),
                     text(d.get("found") or d.get("statement") or d.get("detail")),
                     step.title,
@@ -216,9 +269,10 @@ def discrepancy_rows(run: SavedRun) -> list[dict[str, Any]]:
         for c in prove.data.get("claims") or []:
             if str(c.get("verdict")) == "fails":
                 add(
-                    text(c.get("equation")),
+                    equation(c.get("equation")),
                     text(c.get("statement")),
-                    f"{c.get('id')} fails: {text(c.get('evidence'))}",
+                    f"{c.get('id')} fails (margin {num(c.get('margin'))}): "
+                    f"{brief(c.get('evidence'), 400)}",
                     prove.title,
                 )
     return rows

@@ -1,0 +1,240 @@
+"""Run the steps of ``workbench run``: find each step's function, reuse or compute, in parallel.
+
+The parent process decides for every step whether it is unavailable (its module is not in this
+build), cached (key and digest match; a corrupt saved result is reported with a
+:class:`~workbench.errors.WorkbenchWarning` and recomputed) or to be computed. Steps to compute
+run in forked worker processes (they are independent: each reads the study and writes its own
+folder); a worker saves the result, draws its figures into the figure cache, and returns the
+step's manifest entry. The parent writes the manifest after every step, so an interrupted run
+keeps what finished.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import importlib
+import inspect
+import multiprocessing
+import sys
+import time
+import warnings
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from workbench.errors import WorkbenchWarning
+from workbench.report import store
+from workbench.report.store import ReportPaths
+from workbench.results import Result
+from workbench.study import Study
+
+
+@dataclass(frozen=True)
+class Step:
+    """One unit of work of a run.
+
+    Attributes
+    ----------
+    name
+        Folder name under ``results/`` and key in the manifest, e.g. ``simulate-fig2``.
+    title
+        Human-readable title for progress lines and the report.
+    group
+        Report section the step feeds: ``modes``, ``simulate``, ``prove``, ``worstcase``,
+        ``export`` or ``sweep``.
+    targets
+        ``"module:function"`` candidates (or the functions themselves), the first importable
+        one is called.
+    study
+        The study passed to the function (a calibrated variant for ``modes-calibrated``).
+    args
+        Further keyword arguments (JSON-able), e.g. ``{"scenario": "fig2"}``.
+    out
+        Folder passed as ``out=`` (the export's destination), or None.
+    """
+
+    name: str
+    title: str
+    group: str
+    targets: tuple[str | Callable[..., Result], ...]
+    study: Study
+    args: dict[str, Any] = field(default_factory=dict)
+    out: Path | None = None
+
+
+def resolve(
+    targets: tuple[str | Callable[..., Result], ...],
+) -> tuple[Callable[..., Result] | None, str, str]:
+    """The first importable ``module:function`` of *targets* (callables are taken as they are).
+
+    Returns
+    -------
+    (function or None, target, reason)
+        *target* names the function (``module:qualname``); *reason* says why no candidate was
+        usable (empty when one was).
+    """
+    reasons = []
+    for target in targets:
+        if callable(target):
+            return target, f"{target.__module__}:{target.__qualname__}", ""
+        module_name, func_name = target.split(":")
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError as exc:  # not landed yet, or needs a part that has not
+            reasons.append(f"{module_name}: {exc}")
+            continue
+        func = getattr(module, func_name, None)
+        if callable(func):
+            return func, target, ""
+        reasons.append(f"{module_name} has no {func_name}()")
+    first = targets[0] if targets else "nothing"
+    return None, first if isinstance(first, str) else repr(first), "; ".join(reasons)
+
+
+def call_step(func: Callable[..., Result], step: Step) -> Result:
+    """Call *func* with the study and the step's arguments it accepts (keyword-only API)."""
+    offered: dict[str, Any] = {"study": step.study, **step.args}
+    if step.out is not None:
+        offered["out"] = step.out
+    params = inspect.signature(func).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        kwargs = offered
+    else:
+        kwargs = {k: v for k, v in offered.items() if k in params}
+    result = func(**kwargs)
+    if not isinstance(result, Result):
+        raise TypeError(f"{step.name} returned {type(result).__name__}, expected a Result")
+    return result
+
+
+def _outputs_present(step: Step, result: Result) -> bool:
+    if step.out is None:
+        return True
+    files = result.data.get("files", [])
+    return step.out.is_dir() and all(Path(f).exists() for f in files if isinstance(f, str))
+
+
+def _cached(step: Step, paths: ReportPaths, entry: dict[str, Any], key: str) -> bool:
+    """Whether the saved result of *step* has this key and intact files (warns if corrupt)."""
+    if entry.get("key") != key or entry.get("status") not in ("computed", "cached"):
+        return False
+    try:
+        result = store.load_verified(paths.step(step.name), entry.get("digest"))
+    except store.CorruptResult as exc:
+        message = f"cached result of step {step.name} is corrupt, recomputing: {exc}"
+        warnings.warn(message, WorkbenchWarning, stacklevel=4)
+        print(f"workbench: warning: {message}", file=sys.stderr)
+        return False
+    return _outputs_present(step, result)
+
+
+def compute(step: Step, paths: ReportPaths, key: str) -> dict[str, Any]:
+    """Compute one step, save its result, draw its figures; return its manifest entry."""
+    from workbench.report import figures
+
+    func, target, reason = resolve(step.targets)
+    base = {"title": step.title, "group": step.group, "target": target, "args": step.args}
+    t0 = time.perf_counter()
+    try:
+        if func is None:
+            raise ImportError(reason)
+        result = call_step(func, step)
+        result.save(paths.step(step.name))
+    except Exception as exc:  # a step's failure is shown in the report; the run goes on
+        message = f"{type(exc).__name__}: {exc}"
+        return {**base, "status": "failed", "message": message, "wall_s": time.perf_counter() - t0}
+    wall = time.perf_counter() - t0
+    digest = store.digest_folder(paths.step(step.name))
+    try:
+        figures.prerender(paths, step.name, result, digest)
+    except Exception:  # drawing again at rendering time shows the problem in the report
+        pass
+    return {
+        **base,
+        "status": "computed",
+        "key": key,
+        "digest": digest,
+        "compute_s": wall,
+        "wall_s": wall,
+        "study_hash": step.study.hash,
+        "finished": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+    }
+
+
+def triage(
+    step: Step, paths: ReportPaths, entry: dict[str, Any], *, force: bool
+) -> tuple[dict[str, Any] | None, str]:
+    """Decide in the parent: an entry for an unavailable or cached step, or None and the key."""
+    func, target, reason = resolve(step.targets)
+    base = {"title": step.title, "group": step.group, "target": target, "args": step.args}
+    if func is None:
+        message = f"not available in this build: {reason}"
+        return {**base, "status": "unavailable", "message": message}, ""
+    key = store.cache_key(
+        step=step.name,
+        target=target,
+        args=step.args,
+        study_hash=step.study.hash,
+        code=store.code_version(),
+    )
+    if not force and _cached(step, paths, entry, key):
+        return {**entry, **base, "status": "cached", "wall_s": 0.0}, key
+    return None, key
+
+
+def execute(
+    plan: list[Step],
+    paths: ReportPaths,
+    previous: dict[str, dict[str, Any]],
+    *,
+    force: bool,
+    workers: int,
+    done: Callable[[Step, dict[str, Any]], None],
+    starting: Callable[[Step], None],
+) -> None:
+    """Run *plan*, calling ``done(step, entry)`` as each step finishes (in completion order).
+
+    Parameters
+    ----------
+    plan
+        The steps.
+    paths
+        Where results go.
+    previous
+        The manifest entries of the last run, by step name.
+    force
+        Recompute cached steps too.
+    workers
+        Worker processes for the steps to compute (1: in this process, in order).
+    done, starting
+        Callbacks for the manifest and progress (``starting`` only when running in order).
+    """
+    pending: list[tuple[Step, str]] = []
+    for step in plan:
+        entry, key = triage(step, paths, previous.get(step.name, {}), force=force)
+        if entry is not None:
+            done(step, entry)
+        else:
+            pending.append((step, key))
+    if workers <= 1 or len(pending) <= 1:
+        for step, key in pending:
+            starting(step)
+            done(step, compute(step, paths, key))
+        return
+    context = multiprocessing.get_context("fork")
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=context)
+    try:
+        running: dict[Future[dict[str, Any]], Step] = {}
+        for step, key in pending:
+            running[pool.submit(compute, step, paths, key)] = step
+        while running:
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                step = running.pop(future)
+                done(step, future.result())
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
