@@ -165,6 +165,10 @@ def summarise(
         "details": outcome.details,
         "setup": _setup(problem),
     }
+    if problem.objective == "drift" and problem.theta_star is not None:
+        theta0 = np.asarray(problem.loop.x0, float)[list(problem.theta_index)]
+        data["drift_reference"] = problem.drift_from
+        data["drift_at_rest"] = float(np.linalg.norm(theta0 - problem.theta_star))
     if check is not None:
         data["resimulation"] = {k: v for k, v in check.items() if k not in ("y", "t", "rk4")}
     return data
