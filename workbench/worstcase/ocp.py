@@ -234,6 +234,10 @@ def solve_ocp(
         exact = use == "ipopt" and problem.linear and problem.objective in ("peak", "final")
         affine = exact and linearise(problem.loop) is not None
         fun = _Functions(problem, fast=not exact or affine)
+        if problem.objective == "drift":
+            # d = 0 is a stationary point of the drift (its gradient vanishes there), and the
+            # estimates at rest may already be the farthest from the reference: count it
+            tracker.evaluate(np.zeros(problem.n_cells))
         for i, d0 in enumerate(_starts(problem, starts, seed)):
             if tracker.remaining <= 1:
                 break
