@@ -152,3 +152,17 @@ def test_bad_element_counts_are_parameter_errors(elements: object) -> None:
 def test_an_unknown_mesh_kind_is_a_parameter_error() -> None:
     with pytest.raises(ParameterError, match="beam.mesh must be one of uniform, conforming"):
         replace(BeamModel.from_study(STUDY), mesh_kind="adaptive")
+
+
+def test_conforming_mesh_with_patches_converges_like_h_to_the_fourth() -> None:
+    def omegas(n: int) -> np.ndarray:
+        m = replace(BeamModel.from_study(STUDY, elements=n), mesh_kind="conforming")
+        return modal_analysis(m, 3).omegas
+
+    reference = omegas(96)
+    errors = [np.abs(omegas(n) / reference - 1) for n in (6, 12, 24)]
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    # every element has a uniform section again: h^4, refining by 2 gains ~16 (at 24 elements
+    # the first mode's error, 3e-9, already reaches the reference's own, hence only a floor)
+    assert np.all(ratios > 10), ratios
+    assert np.all((ratios[0] > 12) & (ratios[0] < 20)), ratios
