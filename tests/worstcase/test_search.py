@@ -169,3 +169,5 @@ def test_worstcase_studies_on_a_short_horizon(small_study: Any) -> None:
         lo, hi = drift["bracket"]
         assert lo < hi == drift["threshold_dbar"]
     assert res.arrays["d_mrac"].shape == (100,)
+    etas = [row["eta"] for row in data["cross"]["scenario_etas"]]
+    assert etas == [2.0, 4.0]  # the scenarios' SMC gains other than smc.eta

@@ -5,7 +5,9 @@ gradient iterations each, so that the whole set stays within seconds on the pape
 
 ``cross``     the worst peak disturbance of ``mrac`` and of ``mrac_smc``, each applied to both
               controllers: does the sliding-mode compensator still help against a worst case,
-              its own and the other's?
+              its own and the other's? Repeated (``scenario_etas``) for the other SMC gains the
+              study's scenarios use (the paper's eta = 2 and 4), each against its own worst case
+              and against MRAC's.
 ``plants``    the worst peak disturbance of ``mrac_smc`` on the design and on the truth plant,
               each applied to the truth plant, with the share of the disturbance's power above
               the frequency midway (geometric mean) between the first two natural frequencies and
@@ -25,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from workbench.beam.modal import plant_for
+from workbench.control.loop import build_closed_loop
 from workbench.results import Result
 from workbench.study import Study
 from workbench.worstcase.ocp import solve_ocp
@@ -51,6 +55,14 @@ def cross_study(study: Study, *, budget: int) -> dict[str, Any]:
         f"{sig}_signal": {c: _peak(p, worst[sig]) for c, p in problems.items()} for sig in worst
     }
     own_mrac, own_smc = table["mrac_signal"]["mrac"], table["mrac_smc_signal"]["mrac_smc"]
+    by_eta = []
+    for eta in sorted({study.eta_for(name) for name in study.scenarios} - {study.smc.eta}):
+        loop = build_closed_loop(
+            study, controller="mrac_smc", plant=plant_for(study, study.worstcase.plant), eta=eta
+        )
+        p = build_problem(study, controller="mrac_smc", loop=loop, jit=False)
+        own = solve_ocp(p, budget=budget, starts=1).best_value
+        by_eta.append({"eta": eta, "own_worst": own, "mrac_worst": _peak(p, worst["mrac"])})
     return {
         "peaks": table,
         "eta": problems["mrac_smc"].loop.setup["controller"]["smc"]["eta"],
@@ -58,6 +70,7 @@ def cross_study(study: Study, *, budget: int) -> dict[str, Any]:
         "smc_helps_against_mrac_worst": table["mrac_signal"]["mrac_smc"] < own_mrac,
         "smc_reduction_own": 1 - own_smc / own_mrac,
         "smc_reduction_mrac_worst": 1 - table["mrac_signal"]["mrac_smc"] / own_mrac,
+        "scenario_etas": by_eta,
         "signals": worst,
     }
 
