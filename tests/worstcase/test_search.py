@@ -73,6 +73,10 @@ def test_cli_json_out_and_resimulation(short_file: Path, tmp_path: Path, capsys:
     assert saved.arrays["d_cells"].shape == (100,) and saved.arrays["y"].shape == (1000,)
     assert np.max(np.abs(saved.arrays["d_cells"])) <= 1.0 + 1e-9
     assert (out / "figures" / "worstcase.png").stat().st_size > 1000
+    from workbench.figures.worstcase import worstcase_figure
+
+    fig = worstcase_figure(saved)  # drawn again from the saved result alone
+    assert len(fig.axes) == 2 and "fixed" in fig.texts[0].get_text()
 
 
 @pytest.mark.parametrize(
