@@ -59,6 +59,7 @@ def fake_modes(*, study: Study) -> Result:
             "with_patches_rad_s": PAPER_RAD[1],
             "bare_hz": [1.5225, 9.5286, 27.083],
             "with_patches_hz": [1.6339, 10.093, 28.164],
+            "measured_fundamental_hz": 1.6,
         },
         "relative_error": {
             "bare_vs_rad_s": [(c - p) / p for c, p in zip(bare, PAPER_RAD[0], strict=True)],

@@ -38,29 +38,33 @@ def _safe(build: Callable[[], Any]) -> Any:
         }
 
 
-def summary_rows(run: SavedRun) -> list[dict[str, Any]]:
-    """Every claim of the paper the run checked, with outcome and evidence."""
-    rows: list[dict[str, Any]] = []
-    for build in (
-        modal.table3_claims,
-        scenarios.scenario_claims,
-        verification.proof_claims,
-        verification.worstcase_claims,
-    ):
+#: Summary groups: (title, builder of its rows).
+TOPICS = (
+    ("Modal analysis (Section II, Table III)", modal.table3_claims),
+    ("Simulations (Section V, Figs 2-6)", scenarios.scenario_claims),
+    ("Stability proof (Sections III-IV)", verification.proof_claims),
+    ("Worst-case disturbances", verification.worstcase_claims),
+)
+
+
+def summary_groups(run: SavedRun) -> list[dict[str, Any]]:
+    """Every claim of the paper the run checked, with outcome and evidence, by topic."""
+    groups: list[dict[str, Any]] = []
+    for title, build in TOPICS:
         got = _safe(lambda b=build: b(run))  # type: ignore[misc]
-        if isinstance(got, list):
-            rows += got
-        else:
-            rows.append(
+        if not isinstance(got, list):
+            got = [
                 {
-                    "claim": build.__name__,
+                    "claim": title,
                     "where": "",
                     "outcome": "not available",
                     "evidence": got.get("error", ""),
                     "anchor": "summary",
                 }
-            )
-    return rows
+            ]
+        if got:
+            groups.append({"title": title, "rows": got})
+    return groups
 
 
 def _counts(rows: list[dict[str, Any]]) -> dict[str, int]:
@@ -80,14 +84,15 @@ def build_context(run: SavedRun, *, current_hash: str | None = None) -> dict[str
     current_hash
         Hash of the study as loaded now; a mismatch with the run's is flagged in the report.
     """
-    rows = summary_rows(run)
+    groups = summary_groups(run)
+    rows = [r for g in groups for r in g["rows"]]
     manifest = run.manifest
     missing = [s for s in run.steps if s.status in ("unavailable", "failed", "corrupt", "not run")]
     return {
         "sections": SECTIONS,
         "study_name": manifest.get("study", ""),
         "title": (manifest.get("study_dump") or {}).get("study", {}).get("title", ""),
-        "summary": {"rows": rows, "counts": _counts(rows), "missing": missing},
+        "summary": {"groups": groups, "counts": _counts(rows), "missing": missing},
         "parameters": _safe(lambda: parameters.parameters(manifest)),
         "modal": _safe(lambda: modal.modal(run)),
         "scenarios": _safe(lambda: scenarios.scenarios(run)),

@@ -150,6 +150,23 @@ def table3_claims(run: SavedRun, tolerance: float = 0.01) -> list[dict[str, Any]
                 "anchor": "modal",
             }
         )
+    measured = get(d, "paper.measured_fundamental_hz")
+    first = get(d, "with_patches.hz.0")
+    if isinstance(measured, int | float) and isinstance(first, int | float):
+        err = rel_error(first, measured)
+        about = 0.05
+        out.append(
+            {
+                "claim": "The fundamental frequency is about 1.6 Hz, as measured (Section V)",
+                "where": "Section V",
+                "outcome": "reproduced"
+                if err is not None and abs(err) <= about
+                else "contradicted",
+                "evidence": f"Tables I-II as printed give {num(first)} Hz with patches against "
+                f"the measured {num(measured)} Hz ({pct(err)}; 'about' taken as {pct(about)})",
+                "anchor": "modal",
+            }
+        )
     bare, patched = get(d, "bare.hz", []) or [], get(d, "with_patches.hz", []) or []
     if bare and patched:
         raised = [p > b for b, p in zip(bare, patched, strict=False)]

@@ -184,6 +184,17 @@ def triage(
     return None, key
 
 
+#: Typical seconds of a step by group, for ordering the first run.
+TYPICAL_S = {"worstcase": 8.0, "sweep": 4.0, "simulate": 4.0, "prove": 2.0, "export": 0.5}
+
+
+def _estimate(step: Step, entry: dict[str, Any]) -> float:
+    seconds = entry.get("compute_s")
+    if isinstance(seconds, int | float):
+        return float(seconds)
+    return TYPICAL_S.get(step.group, 1.0)
+
+
 def execute(
     plan: list[Step],
     paths: ReportPaths,
@@ -219,10 +230,13 @@ def execute(
         else:
             pending.append((step, key))
     if workers <= 1 or len(pending) <= 1:
+        pending.sort(key=lambda sk: plan.index(sk[0]))
         for step, key in pending:
             starting(step)
             done(step, compute(step, paths, key))
         return
+    # Longest first (by the last run's time, else a typical one), so no long step starts last.
+    pending.sort(key=lambda sk: -_estimate(sk[0], previous.get(sk[0].name, {})))
     context = multiprocessing.get_context("fork")
     pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=context)
     try:
