@@ -66,9 +66,9 @@ def render_report(
     ensure_writable(paths.root)
     html = render_html(paths, current_hash=current_hash)
     document = None if no_pdf else pdf_module.html_to_pdf(html, base_url=paths.root)
-    atomic_write_text(paths.html, html)
+    atomic_write_text(paths.html, html).chmod(0o644)  # a report is meant to be read
     if document is not None:
-        atomic_write_bytes(paths.pdf, document.payload)
+        atomic_write_bytes(paths.pdf, document.payload).chmod(0o644)
     data = {
         "html": str(paths.html),
         "pdf": None if document is None else str(paths.pdf),

@@ -6,8 +6,12 @@ from typing import Any
 
 from workbench.report import figures
 from workbench.report.fmt import brief, equation, num, outcome, pct, text
+from workbench.report.modal import table3_claims
 from workbench.report.saved import SavedRun, SavedStep
+from workbench.report.scenarios import scenario_claims
 
+#: Which step a summary row's anchor comes from, for the discrepancies table.
+SOURCES = {"modal": "Modal analysis", "worstcase": "Worst-case studies"}
 SEARCH_HEADERS = (
     "controller",
     "objective",
@@ -264,6 +268,12 @@ def discrepancy_rows(run: SavedRun) -> list[dict[str, Any]]:
                 "printed columns disagree",
                 modes.title,
             )
+    for build in (table3_claims, scenario_claims, worstcase_claims):
+        for row in build(run):
+            if row["outcome"] == "contradicted":
+                anchor = str(row["anchor"])
+                source = SOURCES.get(anchor, anchor.replace("scenario-", "Scenario "))
+                add(row["where"], row["claim"], row["evidence"], source)
     prove = run.first("prove")
     if prove is not None and prove.ok:
         for c in prove.data.get("claims") or []:
