@@ -176,6 +176,7 @@ def run(
     t0 = time.perf_counter()
     paths = ReportPaths.for_study(study.name, out)
     store.ensure_writable(paths.root)
+    store.remove_leftovers(paths)
     plan = plan_steps(study, paths) if steps is None else steps
     manifest = store.read_manifest(paths)
     old = manifest["steps"]

@@ -3,10 +3,10 @@
 The parent process decides for every step whether it is unavailable (its module is not in this
 build), cached (key and digest match; a corrupt saved result is reported with a
 :class:`~workbench.errors.WorkbenchWarning` and recomputed) or to be computed. Steps to compute
-run in forked worker processes (they are independent: each reads the study and writes its own
-folder); a worker saves the result, draws its figures into the figure cache, and returns the
-step's manifest entry. The parent writes the manifest after every step, so an interrupted run
-keeps what finished.
+run in forked worker processes, one per step (they are independent: each reads the study and
+writes its own folder); a worker saves the result, draws its figures into the figure cache
+and sends back the step's manifest entry. The parent writes the manifest after every step, so
+an interrupted run keeps what finished, and stops its workers.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ import sys
 import time
 import warnings
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
+from multiprocessing import connection
 from pathlib import Path
 from typing import Any
 
@@ -238,17 +238,54 @@ def execute(
     # Longest first (by the last run's time, else a typical one), so no long step starts last.
     pending.sort(key=lambda sk: -_estimate(sk[0], previous.get(sk[0].name, {})))
     context = multiprocessing.get_context("fork")
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=context)
+    running: dict[Any, tuple[Step, Any]] = {}  # receiving end -> (step, its process)
     try:
-        running: dict[Future[dict[str, Any]], Step] = {}
-        for step, key in pending:
-            running[pool.submit(compute, step, paths, key)] = step
-        while running:
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
-            for future in finished:
-                step = running.pop(future)
-                done(step, future.result())
+        while pending or running:
+            while pending and len(running) < workers:
+                step, key = pending.pop(0)
+                receive, send = context.Pipe(duplex=False)
+                process = context.Process(target=_child, args=(step, paths, key, send))
+                process.start()
+                send.close()
+                running[receive] = (step, process)
+            for ready in connection.wait(list(running)):
+                step, process = running.pop(ready)
+                channel: Any = ready
+                try:
+                    entry = channel.recv()
+                except EOFError:  # the worker died without an answer (a crash, a signal)
+                    process.join()
+                    entry = _died(step, process.exitcode)
+                channel.close()
+                process.join()
+                if entry.get("status") == "interrupted":
+                    raise KeyboardInterrupt
+                done(step, entry)
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        for _, process in running.values():
+            process.terminate()
+        for _, process in running.values():
+            process.join()
         raise
-    pool.shutdown(wait=True)
+
+
+def _child(step: Step, paths: ReportPaths, key: str, send: Any) -> None:
+    """Worker process: compute one step and send its manifest entry back."""
+    try:
+        send.send(compute(step, paths, key))
+    except KeyboardInterrupt:  # stop the whole run, as an interrupt of the parent does
+        send.send({"status": "interrupted"})
+    finally:
+        send.close()
+
+
+def _died(step: Step, exitcode: int | None) -> dict[str, Any]:
+    func, target, _ = resolve(step.targets)
+    return {
+        "title": step.title,
+        "group": step.group,
+        "target": target,
+        "args": step.args,
+        "status": "failed",
+        "message": f"the worker process computing {step.name} died (exit code {exitcode})",
+    }

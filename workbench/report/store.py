@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import tempfile
 from dataclasses import dataclass
 from functools import lru_cache
@@ -75,6 +76,18 @@ class ReportPaths:
     def step(self, name: str) -> Path:
         """The folder holding step *name*'s saved result."""
         return self.results / name
+
+
+def remove_leftovers(paths: ReportPaths) -> None:
+    """Delete temporary files a killed run left behind (hidden names beside results/figures)."""
+    for folder in (paths.results, paths.figures, paths.root):
+        if not folder.is_dir():
+            continue
+        for leftover in folder.glob(".*"):
+            if leftover.is_dir():
+                shutil.rmtree(leftover, ignore_errors=True)
+            else:
+                leftover.unlink(missing_ok=True)
 
 
 def ensure_writable(folder: Path, option: str = "--out") -> None:
