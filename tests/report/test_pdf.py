@@ -55,14 +55,29 @@ def test_table_of_contents_matches_bookmarks(reader, texts) -> None:
         assert int(match.group(1)) == outline[title], title
 
 
-def test_figures_are_not_split_across_pages(rendered) -> None:
+@pytest.fixture(scope="module")
+def layout(rendered):
+    """WeasyPrint's laid-out pages of the same HTML (to look at the boxes)."""
     from weasyprint import HTML
 
-    document = HTML(string=rendered.paths.html.read_text()).render()
+    return HTML(string=rendered.paths.html.read_text()).render()
+
+
+def test_figures_are_not_split_across_pages(layout) -> None:
     pages_of: dict[int, set[int]] = {}
-    for number, page in enumerate(document.pages):
+    for number, page in enumerate(layout.pages):
         for box in page._page_box.descendants():
             if getattr(box, "element_tag", None) == "figure":
                 pages_of.setdefault(id(box.element), set()).add(number)
     assert pages_of, "the report has figures"
     assert all(len(pages) == 1 for pages in pages_of.values())
+
+
+def test_nothing_is_wider_than_the_page(layout) -> None:
+    for number, page in enumerate(layout.pages, start=1):
+        box = page._page_box
+        right = box.content_box_x() + box.width
+        for child in box.descendants():
+            if getattr(child, "element_tag", None) in ("table", "figure", "img", "p", "dl"):
+                overflow = child.position_x + child.margin_width() - right
+                assert overflow <= 1, f"a {child.element_tag} on page {number} overflows"
