@@ -247,6 +247,8 @@ def format_text(result: Result) -> str:
     lines.append(
         f"report: {result.data['html']}" + (f", {result.data['pdf']}" * bool(result.data["pdf"]))
     )
+    if result.data.get("report_s") == 0.0:
+        lines.append("report unchanged (no step, study or report code changed)")
     lines.append(f"total: {result.data['wall_s']:.1f} s")
     return "\n".join(lines)
 

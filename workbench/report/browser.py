@@ -79,6 +79,7 @@ class _Pipe:
         self.events: list[dict[str, Any]] = []
 
     def send(self, method: str, params: dict[str, Any] | None = None, session: str = "") -> int:
+        """Send one DevTools command; return its id."""
         self.next_id += 1
         msg: dict[str, Any] = {"id": self.next_id, "method": method, "params": params or {}}
         if session:
@@ -108,6 +109,7 @@ class _Pipe:
         session: str = "",
         timeout: float = 30.0,
     ) -> dict[str, Any]:
+        """Send a command and wait for its answer, keeping events that arrive meanwhile."""
         wanted = self.send(method, params, session)
         deadline = time.monotonic() + timeout
         while True:
@@ -120,6 +122,7 @@ class _Pipe:
             self.events.append(msg)
 
     def wait_event(self, method: str, timeout: float = 30.0) -> dict[str, Any]:
+        """The first event called *method* (already received or still to come)."""
         for i, msg in enumerate(self.events):
             if msg.get("method") == method:
                 return self.events.pop(i)

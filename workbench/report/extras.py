@@ -95,10 +95,12 @@ def provenance(run: SavedRun, current_hash: str | None) -> dict[str, Any]:
     """Versions, commit, study hash, dates and machine of the results and of this rendering."""
     per_step = []
     commits, hashes = set(), set()
+    computed: dict[str, str] = {}
     for s in run.steps:
         if s.result is None:
             continue
         meta = s.result.meta
+        computed = computed or dict(meta.get("versions") or {})
         commits.add(str(meta.get("git_commit")))
         hashes.add(str(meta.get("study_hash")))
         per_step.append(
@@ -121,7 +123,8 @@ def provenance(run: SavedRun, current_hash: str | None) -> dict[str, Any]:
         "render_commit": git_commit(),
         "machine": f"{platform.node()}: {platform.machine()} {platform.system()} "
         f"{platform.release()}, {os.cpu_count()} cores",
-        "versions": sorted(versions().items()),
+        "versions": sorted((computed or versions()).items()),
+        "versions_differ": bool(computed) and computed != versions(),
         "steps": per_step,
         "commits": sorted(commits),
         "stale": current_hash is not None and bool(stored) and current_hash != stored,

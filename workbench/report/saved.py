@@ -31,10 +31,12 @@ class SavedStep:
 
     @property
     def ok(self) -> bool:
+        """Whether a result was loaded."""
         return self.result is not None
 
     @property
     def data(self) -> dict[str, Any]:
+        """The result's data (empty when there is none)."""
         return self.result.data if self.result is not None else {}
 
 

@@ -51,26 +51,32 @@ class ReportPaths:
 
     @property
     def results(self) -> Path:
+        """Saved step results and the manifest."""
         return self.root / "results"
 
     @property
     def manifest(self) -> Path:
+        """The run manifest (one entry per step)."""
         return self.results / "manifest.json"
 
     @property
     def export(self) -> Path:
+        """Destination of the symbolic export."""
         return self.root / "export"
 
     @property
     def figures(self) -> Path:
+        """Figure cache, keyed by result digest and figure code."""
         return self.root / "figures"
 
     @property
     def html(self) -> Path:
+        """The HTML report."""
         return self.root / "index.html"
 
     @property
     def pdf(self) -> Path:
+        """The PDF report."""
         return self.root / "report.pdf"
 
     def step(self, name: str) -> Path:
