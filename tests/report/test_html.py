@@ -104,3 +104,26 @@ def test_report_flags_results_of_an_older_study(rendered, tmp_path) -> None:
     html = render_html(rendered.paths, current_hash="0000000000000000")
     assert "The study has changed since these results were computed" in html
     assert "has changed since" not in rendered.paths.html.read_text()
+
+
+def test_a_section_of_unexpected_shape_does_not_take_the_report_down(rendered, monkeypatch):
+    from workbench.report import verification
+    from workbench.report.render import render_html
+
+    monkeypatch.setattr(verification, "proofs", lambda run: {"available": True})  # no claims
+    html = render_html(rendered.paths)
+    assert "could not show this section" in html
+    assert 'id="summary"' in html and "9.5663" not in html.split('id="modal"')[0]
+
+
+def test_a_builder_that_raises_shows_its_error_in_place(rendered, monkeypatch):
+    from workbench.report import modal
+    from workbench.report.render import render_html
+
+    def broken(run):
+        raise KeyError("bare")
+
+    monkeypatch.setattr(modal, "modal", broken)
+    html = render_html(rendered.paths)
+    assert "This section could not be rendered: KeyError" in html
+    assert 'id="claim-spr"' in html  # the other sections are still there

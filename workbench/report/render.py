@@ -12,7 +12,13 @@ import time
 from functools import lru_cache
 from pathlib import Path
 
-from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
+from jinja2 import (
+    Environment,
+    FileSystemLoader,
+    StrictUndefined,
+    TemplateError,
+    select_autoescape,
+)
 
 from workbench.report import pdf as pdf_module
 from workbench.report.context import SECTIONS, build_context
@@ -23,6 +29,8 @@ from workbench.study import Study
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 TEMPLATE = "report.html.j2"
+#: Sections built from step results; replaced by an error note if the template trips on one.
+RESULT_SECTIONS = ("modal", "scenarios", "proofs", "worstcase", "discrepancies", "export", "sweeps")
 
 
 @lru_cache(maxsize=1)
@@ -40,7 +48,14 @@ def environment() -> Environment:
 def render_html(paths: ReportPaths, *, current_hash: str | None = None) -> str:
     """The report page for the run saved under *paths*."""
     context = build_context(load_run(paths), current_hash=current_hash)
-    return environment().get_template(TEMPLATE).render(**context)
+    template = environment().get_template(TEMPLATE)
+    try:
+        return template.render(**context)
+    except TemplateError as exc:  # a result of an unexpected shape: keep the rest readable
+        reason = {"error": f"the template could not show this section ({exc})"}
+        for name in RESULT_SECTIONS:
+            context[name] = reason
+        return template.render(**context)
 
 
 def render_report(
