@@ -251,3 +251,12 @@ def test_bench_times_a_cold_and_a_warm_run(study, monkeypatch) -> None:
     assert set(out) >= {"workbench_s", "peer", "peer_s", "ratio", "warm_s", "steps"}
     assert out["peer_s"] == 60.0 and out["ratio"] == pytest.approx(60.0 / out["workbench_s"])
     assert out["steps"] == {"step-0": "computed"} and CALLS == ["counted"]
+
+
+def test_a_calibrated_study_also_runs_the_modes_as_given(study, tmp_path) -> None:
+    from workbench.study import with_overrides
+
+    calibrated = with_overrides(study, {"calibration.mode": "calibrated"})
+    steps = plan_steps(calibrated, ReportPaths.for_study("paper", tmp_path))
+    assert [s.name for s in steps[:2]] == ["modes", "modes-as-given"]
+    assert steps[1].study.calibration.mode == "as_given"

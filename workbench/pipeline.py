@@ -48,19 +48,23 @@ WORSTCASE_CONTROLLERS = ("fixed", "mrac_smc")
 
 def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
     """The steps of ``workbench run`` for *study*, in the order they run."""
+    cal = study.calibration
     steps = [Step("modes", "Modal analysis", "modes", ("workbench.beam.modes:command",), study)]
-    if study.calibration.mode == "as_given":
-        calibrated = with_overrides(study, {"calibration.mode": "calibrated"})
-        cal = study.calibration
-        steps.append(
-            Step(
-                "modes-calibrated",
-                f"Modal analysis, {cal.parameter} calibrated to {cal.target}",
-                "modes",
-                ("workbench.beam.modes:command",),
-                calibrated,
-            )
+    # Table III is shown as given and calibrated: the study's own mode, then the other one.
+    if cal.mode == "as_given":
+        other, name, title = "calibrated", "modes-calibrated", "calibrated"
+    else:
+        other, name, title = "as_given", "modes-as-given", "Tables I-II as given"
+    steps.append(
+        Step(
+            name,
+            f"Modal analysis, {title}"
+            + (f" ({cal.parameter} fitted to {cal.target})" if other == "calibrated" else ""),
+            "modes",
+            ("workbench.beam.modes:command",),
+            with_overrides(study, {"calibration.mode": other}),
         )
+    )
     for name in study.scenarios:
         steps.append(
             Step(

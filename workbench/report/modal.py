@@ -71,20 +71,34 @@ def _plants(data: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
+def variant(run: SavedRun, parameters: str) -> SavedStep | None:
+    """The modal-analysis step run with ``as_given`` or ``calibrated`` parameters.
+
+    The study's own mode is step ``modes``; the other one is ``modes-calibrated`` or
+    ``modes-as-given``. A step without a result counts by its name.
+    """
+    steps = run.group("modes")
+    for step in steps:
+        if step.ok and step.data.get("parameters") == parameters:
+            return step
+    wanted = "modes-as-given" if parameters == "as_given" else "modes-calibrated"
+    named = next((s for s in steps if s.name == wanted), None)
+    return named or next((s for s in steps if s.name == "modes" and not s.ok), None)
+
+
 def modal(run: SavedRun) -> dict[str, Any]:
     """Context of the Table III section (``available`` False when the step has no result)."""
-    given = run.first("modes")
-    calibrated = run.first("modes-calibrated")
+    given, calibrated = variant(run, "as_given"), variant(run, "calibrated")
     if given is None or not given.ok:
         return {"available": False, "step": given}
     cal_ok = calibrated if calibrated is not None and calibrated.ok else None
     data = given.data
     cal = data.get("calibration") or {}
     fit = get(cal_ok.data, "calibration.fit") if cal_ok is not None else cal.get("fit")
-    entry = run.manifest["steps"].get("modes", {})
+    entry = run.manifest["steps"].get(given.name, {})
     shapes = figures.for_result(
         run.paths,
-        step="modes",
+        step=given.name,
         result=given.result,
         digest=entry.get("digest", ""),
         alt="First mode shapes of the beam with and without patches",
@@ -117,7 +131,7 @@ def modal(run: SavedRun) -> dict[str, Any]:
 
 def table3_claims(run: SavedRun, tolerance: float = 0.01) -> list[dict[str, Any]]:
     """Summary rows for the paper's modal claims (Table III, patches raise the frequencies)."""
-    given = run.first("modes")
+    given = variant(run, "as_given")
     if given is None or not given.ok:
         reason = given.message if given is not None else "no modal analysis in this run"
         return [

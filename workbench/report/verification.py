@@ -257,7 +257,7 @@ def discrepancy_rows(run: SavedRun) -> list[dict[str, Any]]:
                 )
             else:
                 add("", "", text(d), step.title)
-    modes = run.first("modes")
+    modes = run.first("modes")  # Table III's own columns do not depend on the parameters
     if modes is not None and modes.ok:
         for r in modes.data.get("table3_inconsistencies") or []:
             add(
