@@ -189,6 +189,7 @@ def fake_worstcase_studies(*, study: Study) -> Result:
                 "mrac_smc_signal": {"mrac": 0.2134, "mrac_smc": 0.1662},
             },
             "eta": 0.5,
+            "scenario_etas": [{"eta": 2.0, "mrac_worst": 0.0876, "own_worst": 0.0903}],
             "smc_helps_against_own_worst": True,
             "smc_helps_against_mrac_worst": True,
             "smc_reduction_own": 0.228,

@@ -200,6 +200,15 @@ def worstcase(run: SavedRun) -> dict[str, Any]:
             for sig, p in (cross.get("peaks") or {}).items()
             if isinstance(p, dict)
         ],
+        "etas": [
+            {
+                "eta": num(e.get("eta")),
+                "mrac_worst": num(e.get("mrac_worst"), 4),
+                "own_worst": num(e.get("own_worst"), 4),
+            }
+            for e in cross.get("scenario_etas") or []
+            if isinstance(e, dict)
+        ],
         "cross_facts": [
             ("eta", num(cross.get("eta"))),
             ("peak reduction by SMC, its own worst case", pct(cross.get("smc_reduction_own"))),
