@@ -96,7 +96,7 @@ def get(data: Any, path: str, default: Any = None) -> Any:
     return node
 
 
-def _item(value: Any, depth: int) -> str:
+def _item(value: Any, depth: int, *, flat: bool = False) -> str:
     if isinstance(value, str):
         return value if len(value) <= 400 else value[:400].rsplit(" ", 1)[0] + " \u2026"
     if value is None or isinstance(value, bool | int | float):
@@ -106,8 +106,14 @@ def _item(value: Any, depth: int) -> str:
             return num(list(value)) if len(value) <= 6 else f"{len(value)} values"
         if all(isinstance(v, list | tuple) for v in value):
             return f"{len(value)}\u00d7{len(value[0]) if value else 0} matrix"
+        if depth == 0 and len(value) <= 8 and all(isinstance(v, dict) for v in value):
+            return "[" + "; ".join(_item(v, 1, flat=True) for v in value) + "]"
         return f"{len(value)} items"
     if isinstance(value, dict):
+        if flat:  # one record of a list: its scalar fields
+            return ", ".join(
+                f"{k}: {_item(v, depth + 1)}" for k, v in value.items() if not isinstance(v, dict)
+            )
         if depth > 0:
             return f"{len(value)} entries"
         return "{" + ", ".join(f"{k}: {_item(v, depth + 1)}" for k, v in value.items()) + "}"
