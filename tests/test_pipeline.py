@@ -262,3 +262,11 @@ def test_a_calibrated_study_also_runs_the_modes_as_given(study, tmp_path) -> Non
     steps = plan_steps(calibrated, ReportPaths.for_study("paper", tmp_path))
     assert [s.name for s in steps[:2]] == ["modes", "modes-as-given"]
     assert steps[1].study.calibration.mode == "as_given"
+
+
+def test_a_second_run_into_the_same_folder_is_refused(study, tmp_path) -> None:
+    paths = ReportPaths.for_study("paper", tmp_path)
+    with store.exclusive(paths):
+        with pytest.raises(ParameterError, match="another `workbench run` is writing there"):
+            _run(study, tmp_path, _steps(study, counted))
+    assert _run(study, tmp_path, _steps(study, counted)).data["steps"][0]["status"] == "computed"

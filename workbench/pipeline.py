@@ -175,11 +175,25 @@ def run(
     Result
         Kind ``run``: the status and time of each step and the report's paths.
     """
-    from workbench.report import render, studyfile
-
     t0 = time.perf_counter()
     paths = ReportPaths.for_study(study.name, out)
     store.ensure_writable(paths.root)
+    with store.exclusive(paths):
+        return _run_locked(study, paths, force, no_pdf, steps, quiet, workers, t0)
+
+
+def _run_locked(
+    study: Study,
+    paths: ReportPaths,
+    force: bool,
+    no_pdf: bool,
+    steps: list[Step] | None,
+    quiet: bool,
+    workers: int | None,
+    t0: float,
+) -> Result:
+    from workbench.report import render, studyfile
+
     store.remove_leftovers(paths)
     plan = plan_steps(study, paths) if steps is None else steps
     manifest = store.read_manifest(paths)

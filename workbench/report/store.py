@@ -16,11 +16,14 @@ else is recomputed, with a warning when the saved files were unreadable or alter
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -82,6 +85,30 @@ class ReportPaths:
     def step(self, name: str) -> Path:
         """The folder holding step *name*'s saved result."""
         return self.results / name
+
+
+@contextlib.contextmanager
+def exclusive(paths: ReportPaths) -> Iterator[None]:
+    """Hold ``results/run.lock`` while a run writes, so two runs never mix their files.
+
+    Raises
+    ------
+    ParameterError
+        Another run holds the lock.
+    """
+    paths.results.mkdir(parents=True, exist_ok=True)
+    with open(paths.results / "run.lock", "a+") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise ParameterError(
+                f"--out must not be in use by another run, got {str(paths.root)!r} (another "
+                "`workbench run` is writing there; wait for it or choose another --out)"
+            ) from None
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def remove_leftovers(paths: ReportPaths) -> None:
