@@ -220,7 +220,7 @@ def execute(
     workers
         Worker processes for the steps to compute (1: in this process, in order).
     done, starting
-        Callbacks for the manifest and progress (``starting`` only when running in order).
+        Callbacks for the manifest and progress.
     """
     pending: list[tuple[Step, str]] = []
     for step in plan:
@@ -247,6 +247,7 @@ def execute(
                 process = context.Process(target=_child, args=(step, paths, key, send))
                 process.start()
                 send.close()
+                starting(step)
                 running[receive] = (step, process)
             for ready in connection.wait(list(running)):
                 step, process = running.pop(ready)
