@@ -47,3 +47,23 @@ def test_bad_study_file_from_a_real_process(tmp_path) -> None:
     assert proc.stderr.strip() == (
         "workbench: error: beam.elements must be an integer >= 1, got -3"
     )
+
+
+def test_drift_from_reaches_the_worstcase_problem(monkeypatch, capsys) -> None:
+    """--drift-from is passed through unchanged; a bad value is a one-line error."""
+    import workbench.worstcase.search as search
+    from workbench.results import Result
+
+    seen: dict = {}
+
+    def fake(**kw):
+        seen.update(kw)
+        return Result.create("worstcase", {"interrupted": True})
+
+    monkeypatch.setattr(search, "command", fake)
+    argv = ["worstcase", "--controller", "mrac", "--objective", "drift", "--json"]
+    assert main([*argv, "--drift-from", "theta0"]) == 130  # an interrupted result
+    assert seen["drift_from"] == "theta0" and seen["objective"] == "drift"
+    capsys.readouterr()
+    assert main([*argv, "--drift-from", "zero"]) == 2
+    assert "--drift-from must be one of theta_star, theta0, got 'zero'" in capsys.readouterr().err

@@ -274,6 +274,7 @@ def test_ctrl_c_on_the_cli_prints_the_completed_points(short_study_file) -> None
         if proc.poll() is None:
             proc.kill()
     doc = json.loads(out)
+    assert proc.returncode == 130
     assert doc["interrupted"] and not doc["complete"]
     done = [p for p in doc["points"] if p["status"] == "done"]
     assert 1 <= len(done) < 12

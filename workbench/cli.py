@@ -108,6 +108,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--budget", type=_positive_int("--budget"), default=None)
     p.add_argument("--plant", type=_choice("--plant", ("design", "truth")), default=None)
     p.add_argument("--dbar", type=float, default=None)
+    p.add_argument(
+        "--drift-from",
+        type=_choice("--drift-from", ("theta_star", "theta0")),
+        default="theta_star",
+        help="reference of the drift objective",
+    )
     p.add_argument("--out", type=Path, default=None)
     p = add("sweep", "run a scenario over a grid of study parameters")
     p.add_argument("--param", action="append", default=[], help="dotted study path (repeatable)")
@@ -160,6 +166,9 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps(result.document(), indent=2, allow_nan=False))
         else:
             print(module.format_text(result))
+        if result.data.get("interrupted"):
+            print("workbench: interrupted; the output holds what finished", file=sys.stderr)
+            return 130
         return 0
     except WorkbenchError as exc:
         if debug:

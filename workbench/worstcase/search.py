@@ -183,9 +183,13 @@ def command(
     budget: int | None = None,
     plant: str | None = None,
     dbar: float | None = None,
+    drift_from: str = "theta_star",
     out: Path | None = None,
 ) -> Result:
     """Search, re-simulate with CVODES, bound, and (with *out*) save arrays and a figure.
+
+    ``drift_from`` (objective ``drift`` only) measures the drift from ``theta_star`` or from
+    ``theta0``.
 
     A KeyboardInterrupt during the search keeps the best signal so far (``interrupted: true``).
     """
@@ -202,7 +206,12 @@ def command(
         budget=budget,
     )
     problem = build_problem(
-        study, controller=controller, objective=objective, plant=plant, dbar=dbar
+        study,
+        controller=controller,
+        objective=objective,
+        plant=plant,
+        dbar=dbar,
+        drift_from=drift_from,
     )
     outcome = run_method(problem, method, budget=budget, starts=w.starts)
     check = resimulate(problem, outcome.best_d) if outcome.best_d is not None else None
