@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.control.matching import error_model, filter_realisation, theta_star
+from workbench.control.matching import error_model, theta_star
 from workbench.errors import ParameterError
 from workbench.plant import Plant, modal_plant
 from workbench.study import Mrac, load_study
@@ -88,13 +88,6 @@ def test_a_c_eigenvalues_are_lambda_z_lambda0_rm() -> None:
     em = error_model(one_mode(), mrac())
     expected = np.polymul(np.polymul([1, 2.0], [1, 2.0]), [1, 1.0, 101.0])
     np.testing.assert_allclose(np.real(np.poly(em.A_c)), expected, rtol=1e-7, atol=1e-6)
-
-
-def test_filter_realisation_second_order() -> None:
-    F, g = filter_realisation((1.0, 3.0, 2.0))
-    for s in POINTS:
-        x = np.linalg.solve(s * np.eye(2) - F, g.ravel())
-        np.testing.assert_allclose(x, np.array([s, 1.0]) / (s**2 + 3 * s + 2), rtol=1e-12)
 
 
 def test_wrong_relative_degree() -> None:

@@ -49,6 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.control.mrac import filter_realization
 from workbench.errors import ParameterError
 from workbench.plant import Plant, TransferFunction
 from workbench.study import Mrac
@@ -104,34 +105,6 @@ class ErrorModel:
     def sign_rho(self) -> int:
         """sgn(rho*), as used by the adaptive law (eq 28)."""
         return 1 if self.rho_star > 0 else -1
-
-
-def filter_realisation(lambda_den: tuple[float, ...] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    r"""Controllable realisation (F, g) of :math:`\alpha(s)/\Lambda(s)`.
-
-    Parameters
-    ----------
-    lambda_den : sequence of float
-        Monic :math:`\Lambda(s)` of degree :math:`n - 1 \geq 1`, highest power first.
-
-    Returns
-    -------
-    F : ndarray, shape (n-1, n-1)
-    g : ndarray, shape (n-1, 1)
-        :math:`(sI - F)^{-1} g = [s^{n-2}, \dots, 1]^T / \Lambda(s)`.
-    """
-    lam = np.asarray(lambda_den, float)
-    m = len(lam) - 1
-    if m < 1 or lam[0] != 1.0:
-        raise ParameterError(
-            f"mrac.lambda_den must be monic of degree >= 1, got {list(lam.tolist())}"
-        )
-    F = np.zeros((m, m))
-    F[0, :] = -lam[1:]
-    F[1:, :-1] += np.eye(m - 1)
-    g = np.zeros((m, 1))
-    g[0, 0] = 1.0
-    return F, g
 
 
 def _plant_parts(plant: Plant) -> tuple[TransferFunction, np.ndarray, np.ndarray, np.ndarray]:
@@ -272,7 +245,8 @@ def error_model(plant: Plant, mrac: Mrac, *, require_hurwitz: bool = True) -> Er
     theta = theta_star(plant, mrac)
     tf, A_p, B_p, C_p = _plant_parts(plant)
     n = A_p.shape[0]
-    F, g = filter_realisation(mrac.lambda_den)
+    F, g_flat = filter_realization(mrac.lambda_den)
+    g = g_flat.reshape(-1, 1)
     m = n - 1
     t1 = theta[:m].reshape(1, -1)
     t2 = theta[m : 2 * m].reshape(1, -1)

@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 import scipy.signal as sig
 
-from workbench.control.matching import filter_realisation
+from workbench.control.mrac import filter_realization
 from workbench.plant import Plant
 from workbench.study import Mrac
 
@@ -34,7 +34,7 @@ def matched_response(
     A_p = np.asarray(plant.A, float)
     B_p = np.asarray(plant.B_u, float).reshape(-1, 1)
     C_p = np.asarray(plant.C, float).reshape(1, -1)
-    F, g = filter_realisation(mrac.lambda_den)
+    F, g = filter_realization(mrac.lambda_den)
     n, m = A_p.shape[0], F.shape[0]
     x = ca.SX.sym("x", n + 2 * m)
     r = ca.SX.sym("r")
