@@ -270,3 +270,12 @@ def test_a_second_run_into_the_same_folder_is_refused(study, tmp_path) -> None:
         with pytest.raises(ParameterError, match="another `workbench run` is writing there"):
             _run(study, tmp_path, _steps(study, counted))
     assert _run(study, tmp_path, _steps(study, counted)).data["steps"][0]["status"] == "computed"
+
+
+def test_an_unreadable_manifest_is_reported_and_everything_recomputed(study, tmp_path) -> None:
+    steps = _steps(study, counted)
+    _run(study, tmp_path, steps)
+    (tmp_path / "paper" / "results" / "manifest.json").write_text("[1, 2")
+    with pytest.warns(WorkbenchWarning, match="unreadable"):
+        again = _run(study, tmp_path, steps)
+    assert again.data["steps"][0]["status"] == "computed" and len(CALLS) == 2

@@ -15,16 +15,13 @@ import datetime as _dt
 import importlib
 import inspect
 import multiprocessing
-import sys
 import time
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from multiprocessing import connection
 from pathlib import Path
 from typing import Any
 
-from workbench.errors import WorkbenchWarning
 from workbench.report import store
 from workbench.report.store import ReportPaths
 from workbench.results import Result
@@ -124,8 +121,7 @@ def _cached(step: Step, paths: ReportPaths, entry: dict[str, Any], key: str) -> 
         result = store.load_verified(paths.step(step.name), entry.get("digest"))
     except store.CorruptResult as exc:
         message = f"cached result of step {step.name} is corrupt, recomputing: {exc}"
-        warnings.warn(message, WorkbenchWarning, stacklevel=4)
-        print(f"workbench: warning: {message}", file=sys.stderr)
+        store.warn(message)
         return False
     return _outputs_present(step, result)
 

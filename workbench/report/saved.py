@@ -82,6 +82,7 @@ def load_run(paths: ReportPaths) -> SavedRun:
                 result = store.load_verified(paths.step(name), entry.get("digest"))
             except store.CorruptResult as exc:
                 status, message = "corrupt", str(exc)
+                store.warn(f"saved result of step {name} is corrupt, not shown: {exc}")
         steps.append(
             SavedStep(
                 name=name,

@@ -23,13 +23,14 @@ import json
 import os
 import shutil
 import tempfile
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from workbench.errors import ParameterError
+from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.results import Result, atomic_write_text, to_jsonable, versions
 
 MANIFEST_SCHEMA = 1
@@ -203,14 +204,32 @@ def digest_folder(folder: Path) -> str:
     return digest.hexdigest()[:16]
 
 
+def warn(message: str) -> None:
+    """Issue a :class:`~workbench.errors.WorkbenchWarning`, shown as one line on stderr.
+
+    (``workbench:0: WorkbenchWarning: <message>``: the warning is about the user's files, so
+    no source line of the workbench is printed with it.)
+    """
+    warnings.warn_explicit(message, WorkbenchWarning, filename="workbench", lineno=0)
+
+
 def read_manifest(paths: ReportPaths) -> dict[str, Any]:
-    """The manifest of saved steps; an empty one when absent, unreadable or of another schema."""
+    """The manifest of saved steps; an empty one when absent, unreadable or of another schema.
+
+    An unreadable manifest is reported with a :class:`~workbench.errors.WorkbenchWarning`:
+    without it no saved result can be trusted, so every step is recomputed.
+    """
+    empty: dict[str, Any] = {"schema": MANIFEST_SCHEMA, "steps": {}}
+    if not paths.manifest.exists():
+        return empty
     try:
         doc = json.loads(paths.manifest.read_text())
-    except (OSError, ValueError):
-        return {"schema": MANIFEST_SCHEMA, "steps": {}}
-    if not isinstance(doc, dict) or doc.get("schema") != MANIFEST_SCHEMA:
-        return {"schema": MANIFEST_SCHEMA, "steps": {}}
+        if not isinstance(doc, dict) or doc.get("schema") != MANIFEST_SCHEMA:
+            raise ValueError(f"schema {doc.get('schema') if isinstance(doc, dict) else doc!r}")
+    except (OSError, ValueError) as exc:
+        message = f"{paths.manifest} is unreadable ({exc}); its results are not used"
+        warn(message)
+        return empty
     if not isinstance(doc.get("steps"), dict):
         doc["steps"] = {}
     return doc
