@@ -279,3 +279,13 @@ def test_an_unreadable_manifest_is_reported_and_everything_recomputed(study, tmp
     with pytest.warns(WorkbenchWarning, match="unreadable"):
         again = _run(study, tmp_path, steps)
     assert again.data["steps"][0]["status"] == "computed" and len(CALLS) == 2
+
+
+def test_report_shows_a_corrupt_saved_result_as_such(study, tmp_path) -> None:
+    from workbench.report.render import render_report
+
+    _run(study, tmp_path, _steps(study, counted))
+    (tmp_path / "paper" / "results" / "step-0" / "result.json").write_text("{}")
+    with pytest.warns(WorkbenchWarning, match="step-0 is corrupt"):
+        render_report(ReportPaths.for_study("paper", tmp_path), no_pdf=True)
+    assert "the saved result could not be read" in (tmp_path / "paper" / "index.html").read_text()

@@ -83,7 +83,7 @@ def variant(run: SavedRun, parameters: str) -> SavedStep | None:
             return step
     wanted = "modes-as-given" if parameters == "as_given" else "modes-calibrated"
     named = next((s for s in steps if s.name == wanted), None)
-    return named or next((s for s in steps if s.name == "modes" and not s.ok), None)
+    return named or next((s for s in steps if not s.ok), None)
 
 
 def modal(run: SavedRun) -> dict[str, Any]:
