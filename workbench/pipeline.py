@@ -1,13 +1,14 @@
-"""``workbench run``: every step of a study in order, cached, then the HTML and PDF report.
+"""``workbench run``: every step of a study, cached, then the HTML and PDF report.
 
-The steps, in order: modal analysis (as given, and calibrated when the study is not), every
+The steps, in the order the report shows them: modal analysis (as given, and calibrated when the study is not), every
 scenario, every proof, the worst-case studies, the symbolic export in each format, and the
 sweeps the study lists. Each step calls the command function of the module that owns it and
 saves the returned :class:`~workbench.results.Result` under ``reports/<study>/results/<step>/``.
 A step whose module is not importable is recorded as *unavailable* and the run goes on; a step
 that raises is recorded as *failed* with its message; the report shows both.
 
-Steps to compute run side by side in forked processes (see :mod:`workbench.report.runner`).
+Steps to compute run side by side in forked processes, the longest first, as they are
+independent (see :mod:`workbench.report.runner`).
 A step is not recomputed when its cache key (the study's content hash, the code version, the
 step's arguments; see :mod:`workbench.report.store`) is unchanged and its saved files still have
 the digest written with them. A saved result that cannot be read or was altered is recomputed
@@ -47,7 +48,7 @@ WORSTCASE_CONTROLLERS = ("fixed", "mrac_smc")
 
 
 def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
-    """The steps of ``workbench run`` for *study*, in the order they run."""
+    """The steps of ``workbench run`` for *study*, in the order the report shows them."""
     cal = study.calibration
     steps = [Step("modes", "Modal analysis", "modes", ("workbench.beam.modes:command",), study)]
     # Table III is shown as given and calibrated: the study's own mode, then the other one.
