@@ -1,19 +1,20 @@
 """``workbench run``: every step of a study, cached, then the HTML and PDF report.
 
-The steps, in the order the report shows them: modal analysis (as given, and calibrated when the study is not), every
-scenario, every proof, the worst-case studies, the symbolic export in each format, and the
-sweeps the study lists. Each step calls the command function of the module that owns it and
-saves the returned :class:`~workbench.results.Result` under ``reports/<study>/results/<step>/``.
-A step whose module is not importable is recorded as *unavailable* and the run goes on; a step
-that raises is recorded as *failed* with its message; the report shows both.
+The steps, in the order the report shows them: modal analysis (as given and calibrated),
+every scenario, every proof, the worst-case studies and searches, the symbolic export in each
+format, and the sweeps the study lists. Each step calls the command function of the module
+that owns it and saves the returned :class:`~workbench.results.Result` under
+``reports/<study>/results/<step>/``. A step whose module is not importable is recorded as
+*unavailable* and the run goes on; a step that raises is recorded as *failed* with its
+message; the report shows both.
 
 Steps to compute run side by side in forked processes, the longest first, as they are
-independent (see :mod:`workbench.report.runner`).
-A step is not recomputed when its cache key (the study's content hash, the code version, the
-step's arguments; see :mod:`workbench.report.store`) is unchanged and its saved files still have
-the digest written with them. A saved result that cannot be read or was altered is recomputed
-with a :class:`~workbench.errors.WorkbenchWarning`, never used. ``force=True`` recomputes all.
-The report is re-rendered only when a step's outcome, the study or the report's code changed.
+independent (see :mod:`workbench.report.runner`). A step is not recomputed when its cache key
+(the study's content hash, the code version, the step's arguments; see
+:mod:`workbench.report.store`) is unchanged and its saved files still have the digest written
+with them. A saved result that cannot be read or was altered is recomputed with a
+:class:`~workbench.errors.WorkbenchWarning`, never used. ``force=True`` recomputes all. The
+report is re-rendered only when a step's outcome, the study or the report's code changed.
 """
 
 from __future__ import annotations
