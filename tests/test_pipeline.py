@@ -289,3 +289,13 @@ def test_report_shows_a_corrupt_saved_result_as_such(study, tmp_path) -> None:
     with pytest.warns(WorkbenchWarning, match="step-0 is corrupt"):
         render_report(ReportPaths.for_study("paper", tmp_path), no_pdf=True)
     assert "the saved result could not be read" in (tmp_path / "paper" / "index.html").read_text()
+
+
+def partial(*, study: Study) -> Result:
+    return Result.create("worstcase", {"found": 0.1, "interrupted": True})
+
+
+def test_a_step_that_was_interrupted_stops_the_run_and_is_not_saved(study, tmp_path) -> None:
+    with pytest.raises(KeyboardInterrupt):
+        _run(study, tmp_path, _steps(study, partial), workers=1)
+    assert not (tmp_path / "paper" / "results" / "step-0").exists()

@@ -137,6 +137,8 @@ def compute(step: Step, paths: ReportPaths, key: str) -> dict[str, Any]:
         if func is None:
             raise ImportError(reason)
         result = call_step(func, step)
+        if result.data.get("interrupted") is True:  # a search that kept its best so far
+            raise KeyboardInterrupt
         result.save(paths.step(step.name))
     except Exception as exc:  # a step's failure is shown in the report; the run goes on
         message = f"{type(exc).__name__}: {exc}"
