@@ -40,6 +40,8 @@ _PROBE = """JSON.stringify({
   scrollWidth: document.documentElement.scrollWidth,
   innerWidth: window.innerWidth,
   sections: Array.from(document.querySelectorAll('section[id]')).map(s => s.id),
+  offsets: Object.fromEntries(Array.from(document.querySelectorAll('section[id]'))
+    .map(s => [s.id, Math.round(s.getBoundingClientRect().top + window.scrollY)])),
   title: document.title
 })"""
 
@@ -63,6 +65,7 @@ class PageCheck:
     scroll_width: int = 0
     viewport_width: int = 0
     sections: list[str] = field(default_factory=list)
+    offsets: dict[str, int] = field(default_factory=dict)  # section id -> px from the top
     title: str = ""
 
     @property
@@ -237,6 +240,7 @@ def inspect_page(
             scroll_width=int(seen["scrollWidth"]),
             viewport_width=int(seen["innerWidth"]),
             sections=list(seen["sections"]),
+            offsets={str(k): int(v) for k, v in seen["offsets"].items()},
             title=str(seen["title"]),
         )
     finally:
