@@ -15,6 +15,7 @@ from workbench import jit as jitmod
 from workbench.cli import main
 from workbench.control.loop import build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
+from workbench.integrators import rk4_summary_simulator
 from workbench.plant import modal_plant
 from workbench.results import Result
 from workbench.simulate import (
@@ -197,6 +198,47 @@ def test_jit_matches_the_virtual_machine_and_caches_outside_the_cwd(
     assert np.allclose(np.array(slow(loop.x0, d, 0.0, 1.0)[3]), vm, rtol=0, atol=0)
 
 
+def test_summary_simulator_compiled_and_in_the_vm_equals_the_full_trajectory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    cache, cwd = tmp_path / "cache", tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.setenv("WORKBENCH_CACHE", str(cache))
+    monkeypatch.chdir(cwd)
+    loop = build_closed_loop(STUDY, controller="mrac_smc", plant=PLANT, eta=2.0)
+    d, r, on = _inputs()
+    after = (np.arange(N) >= 1200).astype(float)
+    xs, _, u, tip = (np.array(v) for v in rk4_simulator(loop, dt=DT, n_steps=N)(loop.x0, d, r, on))
+    tip, u = tip.ravel(), u.ravel()
+    expected = [
+        np.sum(tip**2),
+        np.sum(after * tip**2),
+        np.max(np.abs(tip)),
+        np.sum(u**2),
+        np.max(np.abs(u)),
+    ]
+    vm = rk4_summary_simulator(loop, dt=DT, n_steps=N)
+    fast = rk4_summary_simulator(loop, dt=DT, n_steps=N, jit=True)
+    if jitmod.compiler() is not None:
+        assert jitmod.last_status() == "compiled"
+        assert fast.name() == vm.name() and fast.name_in() == vm.name_in()
+    results = []
+    for f in (vm, fast):
+        xf, acc = (np.array(v).ravel() for v in f(loop.x0, d, r, on, after[None]))
+        assert np.allclose(xf, xs[:, -1], rtol=1e-12, atol=0)
+        assert np.allclose(acc, expected, rtol=1e-12, atol=0)
+        results.append(np.concatenate([xf, acc]))
+    # the same operations in C and in the VM: the same numbers
+    assert np.array_equal(results[0], results[1])
+    assert os.listdir(cwd) == []
+    monkeypatch.setattr(jitmod, "compiler", lambda: None)
+    slow = rk4_summary_simulator(loop, dt=DT, n_steps=N, jit=True)
+    assert jitmod.last_status().startswith("fallback")
+    assert np.array_equal(
+        np.array(slow(loop.x0, d, r, on, after[None])[1]).ravel(), results[0][-5:]
+    )
+
+
 def test_gradient_through_rk4_matches_finite_differences() -> None:
     loop = build_closed_loop(STUDY, controller="mrac_smc", plant=PLANT, eta=2.0)
     n = 200
@@ -297,14 +339,18 @@ def test_simulate_command_saves_result_and_figure(tmp_path: Path) -> None:
     json.dumps(result.document(), allow_nan=False)
 
 
-def test_monte_carlo_metrics_equal_single_runs() -> None:
+@pytest.mark.parametrize("jit", [False, True])
+def test_monte_carlo_metrics_equal_single_runs(
+    jit: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from workbench.scenario_run import metrics
 
+    monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path / "cache"))
     study = with_overrides(
         STUDY, {"scenarios.fig3.duration": 2.0, "scenarios.fig3.control_on": 0.5}
     )
     seeds = [4, 9, 13]
-    out = monte_carlo(study, "fig3", "mrac_smc", seeds, plant=PLANT, jit=False, chunk=2)
+    out = monte_carlo(study, "fig3", "mrac_smc", seeds, plant=PLANT, jit=jit, chunk=2)
     assert out["finite"].all()
     for i, s in enumerate(seeds):
         single = metrics(

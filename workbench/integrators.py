@@ -28,7 +28,7 @@ import casadi as ca
 
 from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
-from workbench.jit import compiled
+from workbench.jit import compiled, compiled_scan
 
 
 def _check(dt: float, n_steps: int) -> None:
@@ -118,6 +118,48 @@ def cvodes_simulator(
     return _accumulate(step, n_steps, f"cvodes_{loop.rhs.name()}_{n_steps}")
 
 
+def _summary_parts(
+    loop: ClosedLoop, dt: float, prefix: str
+) -> tuple[ca.Function, ca.Function, ca.Function]:
+    """``init(x0, p0) -> z``, ``step(z, p, p_next) -> z``, ``final(z) -> (x, acc)``.
+
+    ``z = [x; k1; acc]`` carries the first RK4 stage :math:`f(x_k, p_k)` of the coming step: it
+    is evaluated at the end of the previous step, beside the outputs ``u``, ``tip`` at
+    :math:`x_{k+1}`, so the two share their subexpressions (the SMC's ``tanh``) under CSE and
+    a step costs four evaluations of the loop's right-hand side instead of five. ``p`` is the
+    column ``(d, r, on, after)`` of the step. The same operations as :func:`rk4_step`, so the
+    same numbers.
+    """
+    f, nx = loop.rhs, loop.n_states
+    z = ca.SX.sym("z", 2 * nx + 5)
+    p, pn = ca.SX.sym("p", 4), ca.SX.sym("p_next", 4)
+    x, k1, acc = z[:nx], z[nx : 2 * nx], z[2 * nx :]
+    d, r, on, after = (p[i] for i in range(4))
+
+    def rate(state: ca.SX) -> ca.SX:
+        return f(state, d, r, on)[0]
+
+    k2 = rate(x + dt / 2 * k1)
+    k3 = rate(x + dt / 2 * k2)
+    k4 = rate(x + dt * k3)
+    xn = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    _, _, u, tip = f(xn, d, r, on)
+    k1n = f(xn, pn[0], pn[1], pn[2])[0]
+    acc_n = ca.vertcat(
+        acc[0] + tip**2,
+        acc[1] + after * tip**2,
+        ca.fmax(acc[2], ca.fabs(tip)),
+        acc[3] + u**2,
+        ca.fmax(acc[4], ca.fabs(u)),
+    )
+    step = ca.Function(f"{prefix}_step", [z, p, pn], [ca.vertcat(xn, k1n, acc_n)], {"cse": True})
+    x0, p0 = ca.SX.sym("x0", nx), ca.SX.sym("p0", 4)
+    k10 = f(x0, p0[0], p0[1], p0[2])[0]
+    init = ca.Function(f"{prefix}_init", [x0, p0], [ca.vertcat(x0, k10, ca.SX.zeros(5))])
+    final = ca.Function(f"{prefix}_final", [z], [x, acc])
+    return init, step, final
+
+
 def rk4_summary_simulator(
     loop: ClosedLoop, *, dt: float, n_steps: int, jit: bool = False
 ) -> ca.Function:
@@ -131,38 +173,31 @@ def rk4_summary_simulator(
         acc = \\Big[\\sum_k tip_k^2,\\; \\sum_k after_k\\, tip_k^2,\\; \\max_k |tip_k|,\\;
         \\sum_k u_k^2,\\; \\max_k |u_k|\\Big]
 
-    over the samples after each step. The horizon is run as blocks inside blocks (``mapaccum``
-    of a ``mapaccum``) so that no per-step state history is kept: memory stays small for
-    thousands of runs.
+    over the samples after each step. No per-step state history is kept: with ``jit`` the steps
+    run in one compiled C loop (:func:`workbench.jit.compiled_scan`); otherwise, and as the
+    fallback, as blocks inside blocks (``mapaccum`` of a ``mapaccum``) in CasADi's virtual
+    machine, so memory stays small for thousands of runs either way.
     """
     _check(dt, n_steps)
-    step = rk4_step(loop, dt)
     nx = loop.n_states
-    z = ca.SX.sym("z", nx + 5)
-    d, r, on, after = (ca.SX.sym(s) for s in ("d", "r", "on", "after"))
-    xn, _, u, tip = step(z[:nx], d, r, on)
-    acc = ca.vertcat(
-        z[nx] + tip**2,
-        z[nx + 1] + after * tip**2,
-        ca.fmax(z[nx + 2], ca.fabs(tip)),
-        z[nx + 3] + u**2,
-        ca.fmax(z[nx + 4], ca.fabs(u)),
-    )
-    aug = ca.Function("rk4_acc_step", [z, d, r, on, after], [ca.vertcat(xn, acc)])
+    name = f"rk4sum_{loop.rhs.name()}_{n_steps}"
+    init, step, final = _summary_parts(loop, dt, name)
+    names_in, names_out = ["x0", "d", "r", "on", "after"], ["x_final", "acc"]
+    if jit:
+        fast = compiled_scan(name, init, step, final, n_steps, names_in, names_out)
+        if fast is not None:
+            return fast
+    nz = 2 * nx + 5
     block = next(b for b in range(min(256, n_steps), 0, -1) if n_steps % b == 0)
-    inner = aug.mapaccum(block)
-    zs = ca.MX.sym("z", nx + 5)
-    blocks = [ca.MX.sym(s, 1, block) for s in ("d", "r", "on", "after")]
-    blk = ca.Function("rk4_block", [zs, *blocks], [inner(zs, *blocks)[:, -1]])
+    inner = step.mapaccum(block)
+    zs = ca.MX.sym("z", nz)
+    ps, pns = ca.MX.sym("p", 4, block), ca.MX.sym("p_next", 4, block)
+    blk = ca.Function("rk4_block", [zs, ps, pns], [inner(zs, ps, pns)[:, -1]])
     outer = blk.mapaccum(n_steps // block)
     x0 = ca.MX.sym("x0", nx)
-    rows = [ca.MX.sym(s, 1, n_steps) for s in ("d", "r", "on", "after")]
-    zf = outer(ca.vertcat(x0, ca.DM.zeros(5)), *rows)[:, -1]
-    f = ca.Function(
-        f"rk4sum_{loop.rhs.name()}_{n_steps}",
-        [x0, *rows],
-        [zf[:nx], zf[nx:]],
-        ["x0", "d", "r", "on", "after"],
-        ["x_final", "acc"],
-    )
-    return compiled(f, derivatives=False) if jit else f
+    rows = [ca.MX.sym(s, 1, n_steps) for s in names_in[1:]]
+    ps_all = ca.vertcat(*rows)
+    pns_all = ca.horzcat(ps_all[:, 1:], ps_all[:, -1]) if n_steps > 1 else ps_all
+    z0 = init(x0, ps_all[:, 0])
+    xf, acc = final(outer(z0, ps_all, pns_all)[:, -1])
+    return ca.Function(name, [x0, *rows], [xf, acc], names_in, names_out)

@@ -66,33 +66,160 @@ def compiled(f: ca.Function, *, derivatives: bool = True) -> ca.Function:
     if derivatives:
         gen.add(f.forward(1))
         gen.add(f.reverse(1))
-    source = gen.dump()
-    key = hashlib.sha256((source + " ".join(FLAGS) + cc).encode()).hexdigest()[:16]
-    folder = cache_dir()
-    library = folder / f"{name}_{key}.so"
-    if library.exists():
-        _STATUS["status"] = "cached"
-    else:
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
-                src = Path(tmp) / f"{name}.c"
-                src.write_text(source)
-                out = Path(tmp) / f"{name}.so"
-                subprocess.run(
-                    [cc, *FLAGS, "-o", str(out), str(src), "-lm"],
-                    check=True,
-                    capture_output=True,
-                    timeout=300,
-                )
-                os.replace(out, library)
-        except (OSError, subprocess.SubprocessError) as exc:
-            _STATUS["status"] = f"fallback: compilation failed ({type(exc).__name__})"
-            return f
-        _STATUS["status"] = "compiled"
+    library = _library(name, gen.dump(), cc)
+    if library is None:
+        return f
     try:
         return ca.external(name, str(library))
     except RuntimeError as exc:  # a corrupt cache entry
         library.unlink(missing_ok=True)
         _STATUS["status"] = f"fallback: could not load the library ({exc})"[:200]
         return f
+
+
+def _library(name: str, source: str, cc: str) -> Path | None:
+    """The cached shared library of C *source* (compiled on a miss), or None on failure."""
+    key = hashlib.sha256((source + " ".join(FLAGS) + cc).encode()).hexdigest()[:16]
+    folder = cache_dir()
+    library = folder / f"{name}_{key}.so"
+    if library.exists():
+        _STATUS["status"] = "cached"
+        return library
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
+            src = Path(tmp) / f"{name}.c"
+            src.write_text(source)
+            out = Path(tmp) / f"{name}.so"
+            subprocess.run(
+                [cc, *FLAGS, "-o", str(out), str(src), "-lm"],
+                check=True,
+                capture_output=True,
+                timeout=300,
+            )
+            os.replace(out, library)
+    except (OSError, subprocess.SubprocessError) as exc:
+        _STATUS["status"] = f"fallback: compilation failed ({type(exc).__name__})"
+        return None
+    _STATUS["status"] = "compiled"
+    return library
+
+
+_SCAN_C = """
+/* {name}: z = init(x0, p_0); z = step(z, p_k, p_(k+1)) for k < {n} (p_n = p_(n-1));
+   outputs = final(z), where p_k is column k of the {m} row inputs */
+static const casadi_int {name}_sp_x0[3] = {{{nx}, 1, 1}};
+static const casadi_int {name}_sp_row[3] = {{1, {n}, 1}};
+{out_sparsities}
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  const casadi_real** a = arg + {n_in};
+  casadi_real** r = res + {n_out};
+  casadi_real *z = w, *zn = w + {nz}, *p = w + 2 * {nz}, *pn = p + {m}, *ws = pn + {m}, *t;
+  casadi_int i, k, kn;
+  for (i = 0; i < {m}; ++i) p[i] = arg[1 + i] ? arg[1 + i][0] : 0;
+  a[0] = arg[0];
+  a[1] = p;
+  r[0] = z;
+  if ({init}(a, r, iw, ws, 0)) return 1;
+  for (k = 0; k < {n}; ++k) {{
+    kn = k + 1 < {n} ? k + 1 : k;
+    for (i = 0; i < {m}; ++i) pn[i] = arg[1 + i] ? arg[1 + i][kn] : 0;
+    a[0] = z;
+    a[1] = p;
+    a[2] = pn;
+    r[0] = zn;
+    if ({step}(a, r, iw, ws, 0)) return 1;
+    t = z; z = zn; zn = t;
+    t = p; p = pn; pn = t;
+  }}
+  a[0] = z;
+  for (i = 0; i < {n_out}; ++i) r[i] = res[i];
+  return {final}(a, r, iw, ws, 0);
+}}
+CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return {n_in}; }}
+CASADI_SYMBOL_EXPORT casadi_int {name}_n_out(void) {{ return {n_out}; }}
+CASADI_SYMBOL_EXPORT const char* {name}_name_in(casadi_int i) {{
+  switch (i) {{ {names_in} default: return 0; }}
+}}
+CASADI_SYMBOL_EXPORT const char* {name}_name_out(casadi_int i) {{
+  switch (i) {{ {names_out} default: return 0; }}
+}}
+CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_in(casadi_int i) {{
+  return i == 0 ? {name}_sp_x0 : i < {n_in} ? {name}_sp_row : 0;
+}}
+CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_out(casadi_int i) {{
+  switch (i) {{ {out_cases} default: return 0; }}
+}}
+CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
+                                     casadi_int* sz_w) {{
+  if (sz_arg) *sz_arg = {sz_arg};
+  if (sz_res) *sz_res = {sz_res};
+  if (sz_iw) *sz_iw = {sz_iw};
+  if (sz_w) *sz_w = {sz_w};
+  return 0;
+}}
+"""
+
+
+def compiled_scan(
+    name: str,
+    init: ca.Function,
+    step: ca.Function,
+    final: ca.Function,
+    n_steps: int,
+    names_in: list[str],
+    names_out: list[str],
+) -> ca.Function | None:
+    """A compiled loop over ``n_steps`` columns of row inputs, or None (use the VM instead).
+
+    The loaded Function maps ``(x0, row_1, ..., row_m)`` (``x0`` dense column, rows
+    ``1 x n_steps``) to the outputs of ``final(z)``, with ``z = init(x0, p_0)`` and then
+    ``z = step(z, p_k, p_{k+1})`` for every step ``k`` (``p_k``: column ``k`` of the rows, the
+    last step sees its own column as the next one). The same loop as a ``mapaccum``, without its
+    per-step copies of the history: one C ``for`` around the generated body of *step*.
+    """
+    cc = compiler()
+    if cc is None:
+        _STATUS["status"] = "fallback: no C compiler found"
+        return None
+    nz, m = step.nnz_in(0), step.nnz_in(1)
+    n_in, n_out = 1 + m, final.n_out()
+    subs = (init, step, final)
+    gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    for sub in subs:
+        gen.add(sub)
+    out_sp = "".join(
+        f"static const casadi_int {name}_sp_o{i}[3] = {{{final.size1_out(i)}, "
+        f"{final.size2_out(i)}, 1}};\n"
+        for i in range(n_out)
+    )
+    driver = _SCAN_C.format(
+        name=name,
+        n=n_steps,
+        m=m,
+        nz=nz,
+        nx=init.nnz_in(0),
+        n_in=n_in,
+        n_out=n_out,
+        init=init.name(),
+        step=step.name(),
+        final=final.name(),
+        out_sparsities=out_sp,
+        names_in=" ".join(f'case {i}: return "{s}";' for i, s in enumerate(names_in)),
+        names_out=" ".join(f'case {i}: return "{s}";' for i, s in enumerate(names_out)),
+        out_cases=" ".join(f"case {i}: return {name}_sp_o{i};" for i in range(n_out)),
+        sz_arg=n_in + max(f.sz_arg() for f in subs),
+        sz_res=n_out + max(f.sz_res() for f in subs),
+        sz_iw=max(f.sz_iw() for f in subs),
+        sz_w=2 * nz + 2 * m + max(f.sz_w() for f in subs),
+    )
+    library = _library(name, gen.dump() + driver, cc)
+    if library is None:
+        return None
+    try:
+        return ca.external(name, str(library))
+    except RuntimeError as exc:  # a corrupt cache entry
+        library.unlink(missing_ok=True)
+        _STATUS["status"] = f"fallback: could not load the library ({exc})"[:200]
+        return None

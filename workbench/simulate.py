@@ -322,9 +322,19 @@ def _mc_chunk(seeds: list[int]) -> dict[str, np.ndarray]:
     n_after = after.sum() + (sc.control_on <= 0)
     out: dict[str, list[float]] = {k: [] for k in ("rms", "rms_after_on", "peak", "control_rms")}
     finite = []
+    # numpy arrays bound to the Function's buffers once: a call through the usual typemaps
+    # converts each 40000-sample row to a DM (about 2.5 ms a row, more than the run itself)
+    d = np.empty(n)
+    xf, acc = np.empty(loop.n_states), np.empty(5)
+    inputs = [np.array(loop.x0, float), d, np.array(r, float), np.array(on, float), after[0]]
+    buf, run = sim.buffer()
+    for i, a in enumerate(inputs):
+        buf.set_arg(i, a.data)
+    buf.set_res(0, xf.data)
+    buf.set_res(1, acc.data)
     for s in seeds:
-        d = excitation + noise_signal(tm, sc.noise, seed=s)
-        xf, acc = (np.asarray(v).ravel() for v in sim(loop.x0, d[None], r[None], on[None], after))
+        np.add(excitation, noise_signal(tm, sc.noise, seed=s), out=d)
+        run()
         a2 = acc[1] + (tip0**2 if sc.control_on <= 0 else 0.0)
         out["rms"].append(float(np.sqrt((acc[0] + tip0**2) / (n + 1))))
         out["rms_after_on"].append(float(np.sqrt(a2 / n_after)))
