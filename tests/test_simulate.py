@@ -15,7 +15,7 @@ from workbench import jit as jitmod
 from workbench.cli import main
 from workbench.control.loop import build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
-from workbench.integrators import rk4_summary_simulator
+from workbench.integrators import rk4_summary_lanes, rk4_summary_simulator
 from workbench.plant import modal_plant
 from workbench.results import Result
 from workbench.simulate import (
@@ -237,6 +237,41 @@ def test_summary_simulator_compiled_and_in_the_vm_equals_the_full_trajectory(
     assert np.array_equal(
         np.array(slow(loop.x0, d, r, on, after[None])[1]).ravel(), results[0][-5:]
     )
+
+
+def test_lockstep_summary_gives_each_run_the_numbers_of_a_single_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path / "cache"))
+    monkeypatch.chdir(tmp_path)
+    loop = build_closed_loop(STUDY, controller="mrac_smc", plant=PLANT, eta=2.0)
+    n, lanes = 800, 4
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=(lanes, n))
+    r = np.tile(0.2 * np.sin(np.arange(n) * 0.01), (lanes, 1))
+    on = np.tile((np.arange(n) >= 100).astype(float), (lanes, 1))
+    after = np.tile((np.arange(n) >= 300).astype(float), (lanes, 1))
+    x0 = np.tile(loop.x0, (lanes, 1))
+    x0[:, loop.theta_slice()] += rng.normal(size=(lanes, 4)) * 0.1
+    batch = rk4_summary_lanes(loop, dt=DT, n_steps=n, lanes=lanes)
+    if jitmod.compiler() is None:
+        assert batch is None
+        return
+    assert batch is not None
+    xf, acc = (np.array(v) for v in batch(x0.T, d.T, r.T, on.T, after.T))
+    assert xf.shape == (loop.n_states, lanes) and acc.shape == (5, lanes)
+    single = rk4_summary_simulator(loop, dt=DT, n_steps=n)
+    for q in range(lanes):
+        args = (x0[q], d[q][None], r[q][None], on[q][None], after[q][None])
+        xq, aq = (np.array(v).ravel() for v in single(*args))
+        assert np.array_equal(xf[:, q], xq) and np.array_equal(acc[:, q], aq)
+    assert [p.name for p in tmp_path.iterdir()] == ["cache"]
+    # an operation the lane emitter does not know: no lockstep version (the caller falls back)
+    z, p = ca.SX.sym("z", 2), ca.SX.sym("p", 1)
+    init = ca.Function("t_init", [ca.SX.sym("x", 2), p], [ca.SX.zeros(2)])
+    step = ca.Function("t_step", [z, p, ca.SX.sym("pn", 1)], [ca.atan(z) + p])
+    final = ca.Function("t_final", [z], [z])
+    assert jitmod.compiled_scan_lanes("t", init, step, final, 5, 2, ["x0", "p"], ["z"]) is None
 
 
 def test_gradient_through_rk4_matches_finite_differences() -> None:

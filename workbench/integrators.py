@@ -28,7 +28,7 @@ import casadi as ca
 
 from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
-from workbench.jit import compiled, compiled_scan
+from workbench.jit import compiled, compiled_scan, compiled_scan_lanes
 
 
 def _check(dt: float, n_steps: int) -> None:
@@ -201,3 +201,29 @@ def rk4_summary_simulator(
     z0 = init(x0, ps_all[:, 0])
     xf, acc = final(outer(z0, ps_all, pns_all)[:, -1])
     return ca.Function(name, [x0, *rows], [xf, acc], names_in, names_out)
+
+
+def rk4_summary_lanes(
+    loop: ClosedLoop, *, dt: float, n_steps: int, lanes: int
+) -> ca.Function | None:
+    """:func:`rk4_summary_simulator` (compiled) for ``lanes`` runs in lockstep, or None.
+
+    ``summary(x0, d, r, on, after) -> (x_final, acc)`` with ``x0``: ``nx x lanes``, the row
+    inputs ``n_steps x lanes`` and the outputs ``nx x lanes``, ``5 x lanes``: column ``q`` is
+    run ``q``, with exactly the numbers of :func:`rk4_summary_simulator`
+    (:func:`workbench.jit.compiled_scan_lanes`). None when it cannot be compiled; use
+    :func:`rk4_summary_simulator` then.
+    """
+    _check(dt, n_steps)
+    name = f"rk4sum_{loop.rhs.name()}_{n_steps}"
+    init, step, final = _summary_parts(loop, dt, name)
+    return compiled_scan_lanes(
+        f"{name}_x{lanes}",
+        init,
+        step,
+        final,
+        n_steps,
+        lanes,
+        ["x0", "d", "r", "on", "after"],
+        ["x_final", "acc"],
+    )

@@ -20,11 +20,14 @@ state such as theta(0)), through ``Function.map``.
 
 ``monte_carlo(study, scenario_name, controller, seeds, *, plant=None, processes=None, jit=True,
 chunk=50) -> dict[str, np.ndarray]``: per-seed ``rms``, ``rms_after_on``, ``peak``,
-``control_rms``, ``finite`` over forked processes, each run through
-:func:`workbench.integrators.rk4_summary_simulator` (no state history kept). Lockstep batching
-(K runs in one compiled step) was measured and gave no gain per run on this loop (CPU per 40 s
-run: 11.7 ms for K = 1, 13.0 ms for K = 4, 18.7 ms for K = 8), so runs are independent calls
-spread over processes.
+``control_rms``, ``finite`` over forked processes. No state history is kept: with ``jit`` the
+runs go :data:`LANES` at a time through :func:`workbench.integrators.rk4_summary_lanes` (one
+compiled loop whose variables are SIMD vectors of the runs, each run getting exactly the numbers
+of a single run), else one by one through :func:`workbench.integrators.rk4_summary_simulator`.
+Lockstep batching through CasADi's ``map`` (K runs in one compiled call, scalar code) gave no
+gain per run (CPU per 40 s run: 11.7 ms for K = 1, 13.0 ms for K = 4, 18.7 ms for K = 8); the
+vectorised loop did (fig3, 40 s: 5.5 ms for K = 1, 3.0 ms for K = 2, 2.3 ms for K = 4, 2.2 ms
+for K = 8).
 
 ``command(*, study, scenario, out=None) -> Result`` and ``format_text(result) -> str``: the
 ``workbench simulate`` command (:func:`workbench.scenario_run.run_scenario`).
@@ -51,7 +54,12 @@ import numpy as np
 
 from workbench.control.loop import CONTROLLERS, ClosedLoop, build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
-from workbench.integrators import cvodes_simulator, rk4_simulator, rk4_summary_simulator
+from workbench.integrators import (
+    cvodes_simulator,
+    rk4_simulator,
+    rk4_summary_lanes,
+    rk4_summary_simulator,
+)
 from workbench.plant import Plant
 from workbench.results import Result
 from workbench.signals import excitation_signal, noise_signal, scenario_signals, step_times
@@ -300,16 +308,59 @@ def _flat(rows: np.ndarray) -> np.ndarray:
 
 
 _MC: dict[str, Any] = {}
+LANES = 4  # runs a compiled Monte Carlo call advances in lockstep (see the module docstring)
+
+
+def _bind(f: ca.Function, inputs: list[np.ndarray], outputs: list[np.ndarray]) -> Any:
+    """``f.buffer()`` bound to C-contiguous float arrays (kept alive by the caller)."""
+    bound: Any = f.buffer()  # (FunctionBuffer, trigger); the stubs want a size the typemap fills
+    buf, run = bound
+    for i, a in enumerate(inputs):
+        buf.set_arg(i, a.data)
+    for i, a in enumerate(outputs):
+        buf.set_res(i, a.data)
+    return bound
+
+
+def _mc_runs(
+    seeds: list[int],
+    loop: ClosedLoop,
+    excitation: np.ndarray,
+    tm: np.ndarray,
+    noise: Any,
+    shared: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Final states ``(len(seeds), nx)`` and running sums ``(len(seeds), 5)`` of the seeds.
+
+    Through the lockstep simulator ``_MC["lanes"]`` (K runs a call, the last group padded
+    with copies of its last run) when there is one, else run by run through ``_MC["sim"]``.
+    Inputs and outputs are numpy arrays bound to the Function's buffers once: a call through
+    the usual typemaps converts each 40000-sample row to a DM (about 2.5 ms a row, four rows a
+    run: more than the run itself).
+    """
+    n, nx, m = tm.size, loop.n_states, len(seeds)
+    xfs, accs = np.empty((m, nx)), np.empty((m, 5))
+    lanes: ca.Function | None = _MC.get("lanes")
+    k = lanes.size2_in(0) if lanes is not None else 1
+    d = np.empty((k, n))
+    x0 = np.tile(np.asarray(loop.x0, float), (k, 1))
+    rows = [np.tile(np.asarray(v, float), (k, 1)) for v in shared]
+    xf, acc = np.empty((k, nx)), np.empty((k, 5))
+    buf, run = _bind(lanes if lanes is not None else _MC["sim"], [x0, d, *rows], [xf, acc])
+    for lo in range(0, m, k):
+        group = seeds[lo : lo + k]
+        for q, s in enumerate(group):
+            np.add(excitation, noise_signal(tm, noise, seed=s), out=d[q])
+        d[len(group) :] = d[len(group) - 1]
+        run()
+        xfs[lo : lo + len(group)] = xf[: len(group)]
+        accs[lo : lo + len(group)] = acc[: len(group)]
+    del buf
+    return xfs, accs
 
 
 def _mc_chunk(seeds: list[int]) -> dict[str, np.ndarray]:
-    st, name, loop, plant, sim = (
-        _MC["study"],
-        _MC["scenario"],
-        _MC["loop"],
-        _MC["plant"],
-        _MC["sim"],
-    )
+    st, name, loop, plant = _MC["study"], _MC["scenario"], _MC["loop"], _MC["plant"]
     sc = st.scenario(name)
     dt = st.simulation.dt
     _, r, on = scenario_signals(st, name, plant, seed=seeds[0])
@@ -320,21 +371,10 @@ def _mc_chunk(seeds: list[int]) -> dict[str, np.ndarray]:
     # the sample at t = 0 (outputs at x0) counts too, as in simulate_scenario
     _, u0, tip0 = (float(v) for v in loop.rhs(loop.x0, 0.0, r[0], on[0])[1:])
     n_after = after.sum() + (sc.control_on <= 0)
+    xfs, accs = _mc_runs(seeds, loop, excitation, tm, sc.noise, (r, on, after[0]))
     out: dict[str, list[float]] = {k: [] for k in ("rms", "rms_after_on", "peak", "control_rms")}
     finite = []
-    # numpy arrays bound to the Function's buffers once: a call through the usual typemaps
-    # converts each 40000-sample row to a DM (about 2.5 ms a row, more than the run itself)
-    d = np.empty(n)
-    xf, acc = np.empty(loop.n_states), np.empty(5)
-    inputs = [np.array(loop.x0, float), d, np.array(r, float), np.array(on, float), after[0]]
-    buf, run = sim.buffer()
-    for i, a in enumerate(inputs):
-        buf.set_arg(i, a.data)
-    buf.set_res(0, xf.data)
-    buf.set_res(1, acc.data)
-    for s in seeds:
-        np.add(excitation, noise_signal(tm, sc.noise, seed=s), out=d)
-        run()
+    for xf, acc in zip(xfs, accs, strict=True):
         a2 = acc[1] + (tip0**2 if sc.control_on <= 0 else 0.0)
         out["rms"].append(float(np.sqrt((acc[0] + tip0**2) / (n + 1))))
         out["rms_after_on"].append(float(np.sqrt(a2 / n_after)))
@@ -375,8 +415,10 @@ def monte_carlo(
         study, controller=controller, plant=p, eta=study.eta_for(scenario_name)
     )
     n_steps = int(round(sc.duration / study.simulation.dt))
-    sim = rk4_summary_simulator(loop, dt=study.simulation.dt, n_steps=n_steps, jit=jit)
-    _MC.update(study=study, scenario=scenario_name, loop=loop, plant=p, sim=sim)
+    dt = study.simulation.dt
+    sim = rk4_summary_simulator(loop, dt=dt, n_steps=n_steps, jit=jit)
+    lanes = rk4_summary_lanes(loop, dt=dt, n_steps=n_steps, lanes=LANES) if jit else None
+    _MC.update(study=study, scenario=scenario_name, loop=loop, plant=p, sim=sim, lanes=lanes)
     parts = [list(seeds[i : i + chunk]) for i in range(0, len(seeds), chunk)]
     workers = max(1, min(processes or (os.cpu_count() or 1), len(parts)))
     if workers == 1:
