@@ -77,9 +77,26 @@ def compiled(f: ca.Function, *, derivatives: bool = True) -> ca.Function:
         return f
 
 
-def _library(name: str, source: str, cc: str) -> Path | None:
-    """The cached shared library of C *source* (compiled on a miss), or None on failure."""
-    key = hashlib.sha256((source + " ".join(FLAGS) + cc).encode()).hexdigest()[:16]
+def _cpu_flags() -> set[str]:
+    """The CPU's feature flags from ``/proc/cpuinfo`` (empty where there is none)."""
+    try:
+        with open("/proc/cpuinfo") as info:
+            for line in info:
+                if line.startswith("flags"):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
+
+
+def _library(name: str, source: str, cc: str, extra: tuple[str, ...] = ()) -> Path | None:
+    """The cached shared library of C *source* (compiled on a miss), or None on failure.
+
+    *extra* flags join :data:`FLAGS` (and the cache key, so a library built with them is
+    never loaded where they were not chosen).
+    """
+    flags = (*FLAGS, *extra)
+    key = hashlib.sha256((source + " ".join(flags) + cc).encode()).hexdigest()[:16]
     folder = cache_dir()
     library = folder / f"{name}_{key}.so"
     if library.exists():
@@ -92,7 +109,7 @@ def _library(name: str, source: str, cc: str) -> Path | None:
             src.write_text(source)
             out = Path(tmp) / f"{name}.so"
             subprocess.run(
-                [cc, *FLAGS, "-o", str(out), str(src), "-lm"],
+                [cc, *flags, "-o", str(out), str(src), "-lm"],
                 check=True,
                 capture_output=True,
                 timeout=300,
@@ -415,7 +432,10 @@ def compiled_scan_lanes(
         sz_w=(2 * nz + 2 * m) * lanes + nz + m + max(init.sz_w(), final.sz_w()),
     )
     source = gen.dump() + "#include <string.h>\n" + vec + driver
-    library = _library(name, source, cc)
+    # 256-bit vectors where the CPU has them (AVX2 without FMA: the same roundings as SSE2;
+    # measured 2.3 -> 2.0 ms a 40 s run of fig3 at 4 lanes, bit-identical results)
+    extra = ("-mavx2",) if "avx2" in _cpu_flags() else ()
+    library = _library(name, source, cc, extra)
     if library is None:
         return None
     try:
