@@ -8,6 +8,12 @@ with :func:`casadi.external`. A library already in the cache is reused, so the c
 compiler is paid once per expression and machine, and nothing is written into the current
 folder. Without a working compiler (``cc`` or ``$CC``), or when compilation fails, *f* itself is
 returned (CasADi's virtual machine: same answers, slower) and :func:`last_status` says why.
+
+``compiled_scan(name, init, step, final, n_steps, names_in, names_out)`` compiles a loop over
+``n_steps`` columns of row inputs (``z = step(z, p_k, p_{k+1})``) as one C ``for`` around the
+generated step, and ``compiled_scan_lanes(...)`` the same loop for several runs in lockstep with
+every variable a SIMD vector of the runs; both return None (use the virtual machine) where
+:func:`compiled` would fall back.
 """
 
 from __future__ import annotations
@@ -381,7 +387,7 @@ def compiled_scan_lanes(
     names_in: list[str],
     names_out: list[str],
 ) -> ca.Function | None:
-    """:func:`compiled_scan` of ``lanes`` independent runs in lockstep, or None.
+    """:func:`compiled_scan` of ``lanes`` (a power of two) independent runs in lockstep, or None.
 
     The loaded Function takes ``x0`` as ``nx x lanes`` and every row input as
     ``n_steps x lanes`` (one column per run) and returns each output of ``final`` (column
@@ -391,6 +397,8 @@ def compiled_scan_lanes(
     :func:`compiled_scan`. None (use :func:`compiled_scan`) without a compiler, for an SX
     operation the emitter does not know, or when compilation fails.
     """
+    if not isinstance(lanes, int) or lanes < 1 or lanes & (lanes - 1):
+        raise ValueError(f"lanes must be a power of two (a GCC vector size), got {lanes!r}")
     cc = compiler()
     if cc is None:
         _STATUS["status"] = "fallback: no C compiler found"

@@ -399,10 +399,11 @@ def monte_carlo(
 ) -> dict[str, np.ndarray]:
     """Per-seed tip metrics of *scenario_name* under *controller* for every noise seed.
 
-    Each run goes through :func:`workbench.integrators.rk4_summary_simulator` (final state and
-    running sums only, compiled once in the parent and inherited by ``processes`` forked
-    workers, default ``os.cpu_count()``), in chunks of ``chunk`` seeds. Returns arrays ``rms``,
-    ``rms_after_on``, ``peak``, ``control_rms`` (the metrics of
+    Each run goes through :func:`workbench.integrators.rk4_summary_lanes` (with ``jit``,
+    :data:`LANES` runs a call) or :func:`workbench.integrators.rk4_summary_simulator` (final
+    state and running sums only, compiled once in the parent and inherited by ``processes``
+    forked workers, default ``os.cpu_count()``), in chunks of ``chunk`` seeds. Returns arrays
+    ``rms``, ``rms_after_on``, ``peak``, ``control_rms`` (the metrics of
     :func:`workbench.scenario_run.metrics`, same samples) and ``finite``, in seed order.
     """
     sc = study.scenario(scenario_name)
@@ -416,8 +417,8 @@ def monte_carlo(
     )
     n_steps = int(round(sc.duration / study.simulation.dt))
     dt = study.simulation.dt
-    sim = rk4_summary_simulator(loop, dt=dt, n_steps=n_steps, jit=jit)
     lanes = rk4_summary_lanes(loop, dt=dt, n_steps=n_steps, lanes=LANES) if jit else None
+    sim = rk4_summary_simulator(loop, dt=dt, n_steps=n_steps, jit=jit) if lanes is None else None
     _MC.update(study=study, scenario=scenario_name, loop=loop, plant=p, sim=sim, lanes=lanes)
     parts = [list(seeds[i : i + chunk]) for i in range(0, len(seeds), chunk)]
     workers = max(1, min(processes or (os.cpu_count() or 1), len(parts)))
