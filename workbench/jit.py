@@ -206,6 +206,10 @@ def compiled_scan(
     if cc is None:
         _STATUS["status"] = "fallback: no C compiler found"
         return None
+    dense_out = all(final.sparsity_out(i).is_dense() for i in range(final.n_out()))
+    if not (dense_out and _scan_shapes_ok(init, step, final)):
+        _STATUS["status"] = "fallback: the scan's state or outputs are not dense"
+        return None
     nz, m = step.nnz_in(0), step.nnz_in(1)
     n_in, n_out = 1 + m, final.n_out()
     subs = (init, step, final)
@@ -256,6 +260,18 @@ _VEC_UNARY.update({ca.OP_TWICE: "2. * {a}", ca.OP_INV: "1. / {a}"})
 _LANE_UNARY = {ca.OP_TANH: "tanh", ca.OP_EXP: "exp", ca.OP_SQRT: "sqrt", ca.OP_FABS: "fabs"}
 _LANE_UNARY.update({ca.OP_SIN: "sin", ca.OP_COS: "cos", ca.OP_LOG: "log"})
 _LANE_BINARY = {ca.OP_FMAX: "fmax", ca.OP_FMIN: "fmin", ca.OP_POW: "pow", ca.OP_CONSTPOW: "pow"}
+
+
+def _scan_shapes_ok(init: ca.Function, step: ca.Function, final: ca.Function) -> bool:
+    """Dense ``z`` of the same size in and out of every part (the loops index it by nonzero)."""
+    sp = step.sparsity_in(0)
+    return (
+        sp.is_dense()
+        and step.sparsity_out(0) == sp
+        and init.sparsity_out(0) == sp
+        and final.sparsity_in(0) == sp
+        and all(step.sparsity_in(i).is_dense() for i in (1, 2))
+    )
 
 
 def _c_constant(value: float) -> str:
@@ -405,7 +421,9 @@ def compiled_scan_lanes(
         return None
     vec_name = f"{name}_lanes_step"
     vec = _lane_step(step, vec_name, lanes)
-    if vec is None or any(final.size2_out(i) != 1 for i in range(final.n_out())):
+    dense_out = all(final.sparsity_out(i).is_dense() for i in range(final.n_out()))
+    columns = all(final.size2_out(i) == 1 for i in range(final.n_out()))
+    if vec is None or not (dense_out and columns and _scan_shapes_ok(init, step, final)):
         _STATUS["status"] = "fallback: operation not supported in lanes"
         return None
     nz, m, n_out = step.nnz_in(0), step.nnz_in(1), final.n_out()
