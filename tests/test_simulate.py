@@ -12,17 +12,18 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from workbench import jit as jitmod
+from workbench import jit_lanes
 from workbench.cli import main
 from workbench.control.loop import build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
 from workbench.integrators import rk4_summary_lanes, rk4_summary_simulator
+from workbench.monte_carlo import monte_carlo
 from workbench.plant import modal_plant
 from workbench.results import Result
 from workbench.simulate import (
     command,
     cvodes_simulator,
     find_divergence,
-    monte_carlo,
     rk4_simulator,
     simulate_batch,
     simulate_scenario,
@@ -271,7 +272,7 @@ def test_lockstep_summary_gives_each_run_the_numbers_of_a_single_run(
     init = ca.Function("t_init", [ca.SX.sym("x", 2), p], [ca.SX.zeros(2)])
     step = ca.Function("t_step", [z, p, ca.SX.sym("pn", 1)], [ca.atan(z) + p])
     final = ca.Function("t_final", [z], [z])
-    assert jitmod.compiled_scan_lanes("t", init, step, final, 5, 2, ["x0", "p"], ["z"]) is None
+    assert jit_lanes.compiled_scan_lanes("t", init, step, final, 5, 2, ["x0", "p"], ["z"]) is None
 
 
 def test_gradient_through_rk4_matches_finite_differences() -> None:

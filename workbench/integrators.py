@@ -28,7 +28,8 @@ import casadi as ca
 
 from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
-from workbench.jit import compiled, compiled_scan, compiled_scan_lanes
+from workbench.jit import compiled, compiled_scan
+from workbench.jit_lanes import compiled_scan_lanes
 
 
 def _check(dt: float, n_steps: int) -> None:
@@ -211,7 +212,7 @@ def rk4_summary_lanes(
     ``summary(x0, d, r, on, after) -> (x_final, acc)`` with ``x0``: ``nx x lanes``, the row
     inputs ``n_steps x lanes`` and the outputs ``nx x lanes``, ``5 x lanes``: column ``q`` is
     run ``q``, with exactly the numbers of :func:`rk4_summary_simulator`
-    (:func:`workbench.jit.compiled_scan_lanes`). None when it cannot be compiled; use
+    (:func:`workbench.jit_lanes.compiled_scan_lanes`). None when it cannot be compiled; use
     :func:`rk4_summary_simulator` then.
     """
     _check(dt, n_steps)
