@@ -10,7 +10,7 @@
 
 ``monte_carlo_1000() -> dict``
     1000 noise seeds of Fig. 3 (MRAC + SMC, design plant, 40 s each) through
-    :func:`workbench.simulate.monte_carlo` on forked processes (target < 10 s wall on 2 cores).
+    :func:`workbench.monte_carlo.monte_carlo` on forked processes (target < 10 s wall on 2 cores).
     The peer is the same 1000 runs one by one in CasADi's virtual machine, extrapolated from 20
     measured runs; ``max_deviation`` (relative, on the peak) compares the Monte Carlo metrics of
     three seeds with single :func:`~workbench.simulate.simulate_scenario` runs. Also reported:
@@ -149,8 +149,9 @@ def closed_loop_40s() -> dict[str, Any]:
 
 def monte_carlo_1000(runs: int = 1000) -> dict[str, Any]:
     """1000 noise seeds of Fig. 3 on forked processes against serial VM runs; see above."""
+    from workbench.monte_carlo import monte_carlo
     from workbench.scenario_run import metrics
-    from workbench.simulate import monte_carlo, rk4_simulator, simulate_scenario
+    from workbench.simulate import rk4_simulator, simulate_scenario
 
     study = load_study()
     plant = _design_plant(study)

@@ -26,10 +26,16 @@ from typing import Any
 
 import numpy as np
 
-from workbench.errors import ParameterError, WorkbenchError, WorkbenchWarning, describe
+from workbench.errors import (
+    ParameterError,
+    WorkbenchError,
+    WorkbenchWarning,
+    describe,
+    did_you_mean,
+)
 from workbench.executors import run_tasks
 from workbench.results import Result
-from workbench.study import Study, _did_you_mean, numeric_paths, with_overrides
+from workbench.study import Study, numeric_paths, with_overrides
 
 QUANTILES = (0.05, 0.5, 0.95)
 MC_METRICS = ("rms", "peak", "rms_after_on", "control_rms")
@@ -67,7 +73,7 @@ def coerce_value(study: Study, path: str, value: Any) -> float | int:
         kind = "a whole section" if isinstance(current, dict) else f"a {type(current).__name__}"
         raise ParameterError(
             f"param must name a numeric field of the study, got {path!r} ({kind})"
-            + _did_you_mean(path, numeric_paths(study))
+            + did_you_mean(path, numeric_paths(study))
         )
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise ParameterError(f"values of {path} must be numbers, got {describe(value)}")
@@ -174,13 +180,13 @@ def scenario_metrics(study: Study, scenario: str) -> dict[str, Any]:
 
 
 def seed_samples(study: Study, scenario: str, seeds: list[int]) -> dict[str, list[float]]:
-    """Per-seed metrics ``<controller>.<metric>`` from :func:`workbench.simulate.monte_carlo`.
+    """Per-seed metrics ``<controller>.<metric>`` from :func:`workbench.monte_carlo.monte_carlo`.
 
     One batch per controller in this process (the executor spreads the chunks); the metrics of
     :func:`workbench.scenario_run.metrics` on the same samples, ``inf`` for a diverged run.
     """
     from workbench.control.loop import CONTROLLERS
-    from workbench.simulate import monte_carlo
+    from workbench.monte_carlo import monte_carlo
 
     out: dict[str, list[float]] = {}
     for c in CONTROLLERS:
