@@ -35,6 +35,14 @@ def describe(value: object) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+def did_you_mean(word: str, options: list[str]) -> str:
+    """`` (did you mean 'x'?)`` for the closest of *options* to *word*, or an empty string."""
+    import difflib
+
+    close = difflib.get_close_matches(str(word), [str(o) for o in options], n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def require(condition: bool, field: str, allowed: str, given: object) -> None:
     """Raise ``ParameterError('<field> must be <allowed>, got <given>')`` unless *condition*."""
     if not condition:
