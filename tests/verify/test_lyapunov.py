@@ -71,29 +71,30 @@ def test_v_integral_matches_samples(setup: tuple) -> None:
 
 
 def test_same_trajectory_as_the_workbench_closed_loop(setup: tuple) -> None:
-    """y_p and theta from this module's loop against workbench.control.loop's 'mrac' loop."""
-    loop_mod = pytest.importorskip("workbench.control.loop")
+    """y_p and theta of the error-system loop against workbench.control.loop's 'mrac' loop."""
+    from workbench.control.loop import build_closed_loop
+
     study, plant, em, P, _ = setup
-    loop = loop_mod.build_closed_loop(study, controller="mrac", plant=plant)
+    loop = build_closed_loop(study, controller="mrac", plant=plant)
     labels = loop.state_labels
     step, _, nx = lyapunov_functions(plant, em, np.asarray(study.mrac.gamma), P)
     x_mine = initial_state(plant, em, np.asarray(study.mrac.theta0), 1.0)
-    x_theirs = np.zeros(loop.n_states)
-    x_theirs[: plant.n_states] = x_mine[: plant.n_states]
+    x_loop = np.zeros(loop.n_states)
+    x_loop[: plant.n_states] = x_mine[: plant.n_states]
     for i in range(4):
-        x_theirs[labels.index(f"theta_{i + 1}")] = study.mrac.theta0[i]
+        x_loop[labels.index(f"theta_{i + 1}")] = study.mrac.theta0[i]
     xs, rs = ca.SX.sym("x", loop.n_states), ca.SX.sym("r")
     f = ca.Function("f", [xs, rs], [loop.rhs(xs, 0.0, rs, 1.0)[0]])
     h = 1e-3
     for _ in range(2000):  # 2 s, r = 0, RK4 on both
-        k1 = f(x_theirs, 0)
-        k2 = f(x_theirs + h / 2 * k1, 0)
-        k3 = f(x_theirs + h / 2 * k2, 0)
-        k4 = f(x_theirs + h * k3, 0)
-        x_theirs = np.asarray(x_theirs + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)).ravel()
+        k1 = f(x_loop, 0)
+        k2 = f(x_loop + h / 2 * k1, 0)
+        k3 = f(x_loop + h / 2 * k2, 0)
+        k4 = f(x_loop + h * k3, 0)
+        x_loop = np.asarray(x_loop + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)).ravel()
         x_mine = np.asarray(step(x_mine, 0.0, 0.0, h)).ravel()
-    th_theirs = [x_theirs[labels.index(f"theta_{i + 1}")] for i in range(4)]
+    th_theirs = [x_loop[labels.index(f"theta_{i + 1}")] for i in range(4)]
     n = plant.n_states
     theta_mine = x_mine[n + 2 + 4 : n + 2 + 8]
     np.testing.assert_allclose(theta_mine, th_theirs, rtol=1e-8, atol=1e-10)
-    np.testing.assert_allclose(x_mine[:n], x_theirs[:n], rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(x_mine[:n], x_loop[:n], rtol=1e-8, atol=1e-12)
