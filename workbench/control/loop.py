@@ -91,13 +91,8 @@ def _numbered(prefix: str, count: int) -> list[str]:
 
 def _theta_star(study: Study, plant: Plant) -> tuple[np.ndarray, str]:
     """theta* of *plant*, or of the design plant when *plant* has unmodelled modes."""
-    try:
-        from workbench.control.matching import theta_star
-    except ImportError:
-        raise ParameterError(
-            "controller 'ideal' needs workbench.control.matching.theta_star, "
-            "which this installation does not provide"
-        ) from None
+    from workbench.control.matching import theta_star  # matching builds on this package too
+
     if plant.n_states == 2 * study.plant.design_modes:
         return np.asarray(theta_star(plant, study.mrac), float).ravel(), plant.name
     from workbench.beam.modal import plant_for

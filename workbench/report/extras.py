@@ -35,20 +35,11 @@ def export(run: SavedRun) -> list[dict[str, Any]]:
 
 
 def _sweep_table(result: Any) -> tuple[list[str], list[list[str]]]:
-    """The sweep's own table (:func:`workbench.sweep.table`), or its points' parameters."""
-    try:
-        from workbench.sweep import table
+    """The sweep's own table (:func:`workbench.sweep.table`), cells formatted for the report."""
+    from workbench.sweep import table
 
-        header, rows = table(result)
-        return [str(h) for h in header], [[num(c) for c in row] for row in rows]
-    except ImportError:
-        pass
-    points = result.data.get("points") or []
-    names = sorted({k for p in points for k in (p.get("params") or {})})
-    return names + ["status"], [
-        [num((p.get("params") or {}).get(k)) for k in names] + [str(p.get("status"))]
-        for p in points
-    ]
+    header, rows = table(result)
+    return [str(h) for h in header], [[num(c) for c in row] for row in rows]
 
 
 def sweeps(run: SavedRun) -> list[dict[str, Any]]:

@@ -229,12 +229,10 @@ def cross_check(
     """Same initial state through :func:`workbench.control.loop.build_closed_loop` ("mrac").
 
     Both loops are integrated with RK4 (``r = 0``, ``d = 0``, control on); returns the largest
-    deviation of ``y_p`` and ``theta`` relative to their size, or None if that loop is missing.
+    deviation of ``y_p`` and ``theta`` relative to their size.
     """
-    try:
-        from workbench.control.loop import build_closed_loop
-    except ImportError:  # pragma: no cover - the other implementation is optional
-        return None
+    from workbench.control.loop import build_closed_loop
+
     loop = build_closed_loop(study, controller="mrac", plant=plant)
     step, _, _ = functions
     n = plant.n_states
