@@ -74,12 +74,18 @@ def compiled(f: ca.Function, *, derivatives: bool = True) -> ca.Function:
     library = _library(name, gen.dump(), cc)
     if library is None:
         return f
+    loaded = _load(name, library)
+    return f if loaded is None else loaded
+
+
+def _load(name: str, library: Path) -> ca.Function | None:
+    """The Function *name* of a compiled library, or None (and the library removed) if corrupt."""
     try:
         return ca.external(name, str(library))
     except RuntimeError as exc:  # a corrupt cache entry
         library.unlink(missing_ok=True)
         _STATUS["status"] = f"fallback: could not load the library ({exc})"[:200]
-        return f
+        return None
 
 
 def _cpu_flags() -> set[str]:
@@ -159,7 +165,11 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   for (i = 0; i < {n_out}; ++i) r[i] = res[i];
   return {final}(a, r, iw, ws, 0);
 }}
-CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return {n_in}; }}
+"""
+
+
+# the metadata functions casadi.external looks up, shared by the scan drivers
+_C_INTERFACE = """CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return {n_in}; }}
 CASADI_SYMBOL_EXPORT casadi_int {name}_n_out(void) {{ return {n_out}; }}
 CASADI_SYMBOL_EXPORT const char* {name}_name_in(casadi_int i) {{
   switch (i) {{ {names_in} default: return 0; }}
@@ -220,7 +230,7 @@ def compiled_scan(
         f"{final.size2_out(i)}, 1}};\n"
         for i in range(n_out)
     )
-    driver = _SCAN_C.format(
+    driver = (_SCAN_C + _C_INTERFACE).format(
         name=name,
         n=n_steps,
         m=m,
@@ -243,12 +253,7 @@ def compiled_scan(
     library = _library(name, gen.dump() + driver, cc)
     if library is None:
         return None
-    try:
-        return ca.external(name, str(library))
-    except RuntimeError as exc:  # a corrupt cache entry
-        library.unlink(missing_ok=True)
-        _STATUS["status"] = f"fallback: could not load the library ({exc})"[:200]
-        return None
+    return _load(name, library)
 
 
 def _scan_shapes_ok(init: ca.Function, step: ca.Function, final: ca.Function) -> bool:

@@ -117,28 +117,6 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   }}
   return 0;
 }}
-CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return {n_in}; }}
-CASADI_SYMBOL_EXPORT casadi_int {name}_n_out(void) {{ return {n_out}; }}
-CASADI_SYMBOL_EXPORT const char* {name}_name_in(casadi_int i) {{
-  switch (i) {{ {names_in} default: return 0; }}
-}}
-CASADI_SYMBOL_EXPORT const char* {name}_name_out(casadi_int i) {{
-  switch (i) {{ {names_out} default: return 0; }}
-}}
-CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_in(casadi_int i) {{
-  return i == 0 ? {name}_sp_x0 : i < {n_in} ? {name}_sp_row : 0;
-}}
-CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_out(casadi_int i) {{
-  switch (i) {{ {out_cases} default: return 0; }}
-}}
-CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
-                                     casadi_int* sz_w) {{
-  if (sz_arg) *sz_arg = {sz_arg};
-  if (sz_res) *sz_res = {sz_res};
-  if (sz_iw) *sz_iw = {sz_iw};
-  if (sz_w) *sz_w = {sz_w};
-  return 0;
-}}
 """
 
 
@@ -184,7 +162,7 @@ def compiled_scan_lanes(
         f"static const casadi_int {name}_sp_o{i}[3] = {{{final.size1_out(i)}, {lanes}, 1}};\n"
         for i in range(n_out)
     )
-    driver = _LANES_C.format(
+    driver = (_LANES_C + jit._C_INTERFACE).format(
         name=name,
         lanes=lanes,
         n=n_steps,
@@ -213,9 +191,4 @@ def compiled_scan_lanes(
     library = jit._library(name, source, cc, extra)
     if library is None:
         return None
-    try:
-        return ca.external(name, str(library))
-    except RuntimeError as exc:  # a corrupt cache entry
-        library.unlink(missing_ok=True)
-        jit._STATUS["status"] = f"fallback: could not load the library ({exc})"[:200]
-        return None
+    return jit._load(name, library)
