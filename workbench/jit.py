@@ -194,6 +194,17 @@ CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, cas
 """
 
 
+def _interface_cases(
+    name: str, names_in: list[str], names_out: list[str], n_out: int
+) -> dict[str, str]:
+    """The ``switch`` cases of :data:`_C_INTERFACE`: input/output names and output patterns."""
+    return {
+        "names_in": " ".join(f'case {i}: return "{s}";' for i, s in enumerate(names_in)),
+        "names_out": " ".join(f'case {i}: return "{s}";' for i, s in enumerate(names_out)),
+        "out_cases": " ".join(f"case {i}: return {name}_sp_o{i};" for i in range(n_out)),
+    }
+
+
 def compiled_scan(
     name: str,
     init: ca.Function,
@@ -242,9 +253,7 @@ def compiled_scan(
         step=step.name(),
         final=final.name(),
         out_sparsities=out_sp,
-        names_in=" ".join(f'case {i}: return "{s}";' for i, s in enumerate(names_in)),
-        names_out=" ".join(f'case {i}: return "{s}";' for i, s in enumerate(names_out)),
-        out_cases=" ".join(f"case {i}: return {name}_sp_o{i};" for i in range(n_out)),
+        **_interface_cases(name, names_in, names_out, n_out),
         sz_arg=n_in + max(f.sz_arg() for f in subs),
         sz_res=n_out + max(f.sz_res() for f in subs),
         sz_iw=max(f.sz_iw() for f in subs),
