@@ -151,28 +151,15 @@ def parse_annotations(text: str) -> dict[str, Any]:
 
 def describe_study(study: Study) -> dict[str, Any]:
     """Annotations of *study*'s file, with where they came from (for the manifest)."""
+    none: dict[str, Any] = {"path": None, "exact": False, "fields": {}, "sections": {}}
+    none.update({"notes": [], "choices": [], "preamble": ""})
     path, exact = find_study_file(study)
     if path is None:
-        return {
-            "path": None,
-            "exact": False,
-            "fields": {},
-            "sections": {},
-            "notes": [],
-            "choices": [],
-            "preamble": "",
-        }
+        return none
     try:
-        tomllib.loads(path.read_text(encoding="utf-8"))
-        annotations = parse_annotations(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
+        tomllib.loads(text)
+        annotations = parse_annotations(text)
     except (OSError, tomllib.TOMLDecodeError):
-        return {
-            "path": None,
-            "exact": False,
-            "fields": {},
-            "sections": {},
-            "notes": [],
-            "choices": [],
-            "preamble": "",
-        }
+        return none
     return {"path": str(path), "exact": exact, **annotations}
