@@ -18,7 +18,7 @@ from workbench.control.loop import build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
 from workbench.integrators import rk4_summary_lanes, rk4_summary_simulator
 from workbench.monte_carlo import monte_carlo
-from workbench.plant import modal_plant
+from workbench.plant import Plant, modal_plant
 from workbench.results import Result
 from workbench.simulate import (
     command,
@@ -31,15 +31,22 @@ from workbench.simulate import (
 from workbench.study import load_study, with_overrides
 
 STUDY = load_study()
-PLANT = modal_plant(
-    name="design",
-    omegas=np.array([9.0]),
-    zetas=np.array([0.01]),
-    b_modal=np.array([1.5]),
-    c_modal=np.array([0.8]),
-    c_tip_modal=np.array([1.0]),
-    output_label="y",
-)
+
+
+def one_mode(omega: float, zeta: float, b: float, c: float) -> Plant:
+    """A one-mode design plant b c / (s^2 + 2 zeta omega s + omega^2), tip = eta_1."""
+    return modal_plant(
+        name="design",
+        omegas=np.array([omega]),
+        zetas=np.array([zeta]),
+        b_modal=np.array([b]),
+        c_modal=np.array([c]),
+        c_tip_modal=np.array([1.0]),
+        output_label="y",
+    )
+
+
+PLANT = one_mode(9.0, 0.01, 1.5, 0.8)
 DT, N, HOLD = 1e-3, 3000, 100  # 3 s; inputs change every 0.1 s (HOLD steps)
 
 
@@ -137,15 +144,7 @@ def test_batch_equals_a_loop_of_single_runs() -> None:
 
 def test_divergence_is_flagged_with_time_and_state() -> None:
     zeta = -0.05  # an unstable plant: envelope exp(0.05 * 9 t)
-    unstable = modal_plant(
-        name="design",
-        omegas=np.array([9.0]),
-        zetas=np.array([zeta]),
-        b_modal=np.array([1.0]),
-        c_modal=np.array([1.0]),
-        c_tip_modal=np.array([1.0]),
-        output_label="y",
-    )
+    unstable = one_mode(9.0, zeta, 1.0, 1.0)
     study = with_overrides(STUDY, {"simulation.divergence_threshold": 1e3})
     tr = simulate_scenario(study, "fig2", "open_loop", plant=unstable, jit=False)
     dv = tr.divergence
@@ -303,15 +302,7 @@ def test_bad_simulation_input_is_a_parameter_error() -> None:
     with pytest.raises(ParameterError, match="controller must be one of"):
         simulate_scenario(STUDY, "fig2", "lqr", plant=PLANT)
     coarse = with_overrides(STUDY, {"simulation.dt": 0.01, "simulation.output_dt": 0.01})
-    fast = modal_plant(
-        name="design",
-        omegas=np.array([300.0]),
-        zetas=np.array([0.01]),
-        b_modal=np.array([1.0]),
-        c_modal=np.array([1.0]),
-        c_tip_modal=np.array([1.0]),
-        output_label="y",
-    )
+    fast = one_mode(300.0, 0.01, 1.0, 1.0)
     with pytest.raises(ParameterError, match=r"simulation.dt must be < 0.0083\d* s for RK4"):
         simulate_scenario(coarse, "fig2", "open_loop", plant=fast, jit=False)
     with pytest.raises(ParameterError, match="method must be one of"):
