@@ -225,7 +225,7 @@ def test_bad_format_and_foreign_folder_are_parameter_errors(study, tmp_path, cap
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "thesis.tex").write_text("precious")
-    with pytest.raises(ParameterError, match="empty folder or an earlier export"):
+    with pytest.raises(ParameterError, match="new or empty folder"):
         export.command(study=study, fmt="json", out=mine)
     assert (mine / "thesis.tex").read_text() == "precious"
     assert main(["export", "--format", "xls", "--out", str(tmp_path / "y")]) == 2

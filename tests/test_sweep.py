@@ -205,7 +205,10 @@ def test_seeds_need_a_noisy_scenario(study) -> None:
     [
         (["--param", "smc.eta"], "1 --param and 0 --values"),
         (["--param", "smc.eat", "--values", "1"], "did you mean 'eta'"),
-        (["--param", "smc.eta", "--values", "1,x"], "--values must be comma-separated numbers"),
+        (
+            ["--param", "smc.eta", "--values", "1,x"],
+            "--values must be comma-separated finite numbers",
+        ),
         (
             [
                 "--param",

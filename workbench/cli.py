@@ -2,22 +2,32 @@
 
 Each command is a row of :data:`COMMANDS`: the module holding ``command(...)`` (returns a
 :class:`~workbench.results.Result`) and ``format_text(result)``. User errors print one line and
-exit with status 2; nothing else (no traceback) reaches the user.
+exit with status 2; nothing else (no traceback) reaches the user. The same holds for the
+machine's environment: an unreadable file, a full disk, a closed or full stdout are one line and
+status 2. Ctrl-C exits with status 130 (with what was found so far where a command keeps it).
+Warnings are one line each (``workbench: warning: ...``), without a source line. Bare
+``workbench`` prints the usage on stderr and exits with status 2 (``workbench -h``: the help on
+stdout, status 0).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import importlib
 import json
+import math
 import os
+import signal
 import sys
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from workbench.errors import WorkbenchError
+from workbench.errors import WorkbenchError, describe
+from workbench.limits import MAX_BUDGET, MAX_ELEMENTS, MAX_SEEDS, MAX_SWEEP_VALUES, MAX_WORKERS
 from workbench.study import load_study
 
 CONTROLLERS = ("open_loop", "fixed", "mrac", "mrac_smc", "ideal")
@@ -57,24 +67,58 @@ def _choice(name: str, allowed: tuple[str, ...]) -> Any:
     return check
 
 
-def _positive_int(name: str) -> Any:
+def _positive_int(name: str, maximum: int) -> Any:
+    allowed = f"an integer from 1 to {maximum}"
+
     def check(value: str) -> int:
         try:
             number = int(value)
         except ValueError:
-            raise _OptionError(f"{name} must be an integer >= 1, got {value!r}") from None
-        if number < 1:
-            raise _OptionError(f"{name} must be an integer >= 1, got {number}")
+            raise _OptionError(f"{name} must be {allowed}, got {describe(value)}") from None
+        if not 1 <= number <= maximum:
+            raise _OptionError(f"{name} must be {allowed}, got {number}")
         return number
 
     return check
 
 
+def _positive_float(name: str) -> Any:
+    def check(value: str) -> float:
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if not (math.isfinite(number) and number > 0):
+            raise _OptionError(f"{name} must be a finite number > 0, got {describe(value)}")
+        return number
+
+    return check
+
+
+def _folder(name: str) -> Any:
+    def check(value: str) -> Path:
+        if value.strip() == "":
+            raise _OptionError(f"{name} must be a folder path, got {value!r}")
+        return Path(value)
+
+    return check
+
+
 def _values(text: str) -> list[float]:
+    items = text.split(",")
     try:
-        return [float(v) for v in text.split(",") if v.strip() != ""]
+        numbers = [float(v) for v in items]
     except ValueError:
-        raise _OptionError(f"--values must be comma-separated numbers, got {text!r}") from None
+        numbers = []
+    if not numbers or not all(math.isfinite(v) for v in numbers):
+        raise _OptionError(
+            f"--values must be comma-separated finite numbers (V1,V2,...), got {describe(text)}"
+        )
+    if len(numbers) > MAX_SWEEP_VALUES:
+        raise _OptionError(
+            f"--values must list at most {MAX_SWEEP_VALUES} numbers, got {len(numbers)}"
+        )
+    return numbers
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -90,43 +134,43 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = add("run", "run every step and write reports/<study>/index.html and report.pdf")
     p.add_argument("--force", action="store_true", help="recompute even cached steps")
-    p.add_argument("--out", type=Path, default=None, help="reports folder (default: reports)")
+    p.add_argument("--out", type=_folder("--out"), default=None, help="reports folder")
     p.add_argument("--no-pdf", action="store_true", help="skip the PDF")
     p = add("report", "re-render the report from saved results alone")
-    p.add_argument("--out", type=Path, default=None, help="reports folder (default: reports)")
+    p.add_argument("--out", type=_folder("--out"), default=None, help="reports folder")
     p.add_argument("--no-pdf", action="store_true", help="skip the PDF")
     p = add("modes", "natural frequencies with and without patches, beside Table III")
-    p.add_argument("--elements", type=_positive_int("--elements"), default=None)
+    p.add_argument("--elements", type=_positive_int("--elements", MAX_ELEMENTS), default=None)
     p = add("simulate", "simulate one scenario for every controller")
     p.add_argument("--scenario", required=True)
-    p.add_argument("--out", type=Path, default=None)
+    p.add_argument("--out", type=_folder("--out"), default=None)
     add("prove", "check the stability proof's claims (LMIs, SPR, Lyapunov)")
     p = add("worstcase", "search the worst bounded disturbance")
     p.add_argument("--controller", type=_choice("--controller", CONTROLLERS), required=True)
     p.add_argument("--objective", type=_choice("--objective", OBJECTIVES), default="peak")
     p.add_argument("--method", type=_choice("--method", METHODS), default="ocp")
-    p.add_argument("--budget", type=_positive_int("--budget"), default=None)
+    p.add_argument("--budget", type=_positive_int("--budget", MAX_BUDGET), default=None)
     p.add_argument("--plant", type=_choice("--plant", ("design", "truth")), default=None)
-    p.add_argument("--dbar", type=float, default=None)
+    p.add_argument("--dbar", type=_positive_float("--dbar"), default=None)
     p.add_argument(
         "--drift-from",
         type=_choice("--drift-from", ("theta_star", "theta0")),
         default="theta_star",
         help="reference of the drift objective",
     )
-    p.add_argument("--out", type=Path, default=None)
+    p.add_argument("--out", type=_folder("--out"), default=None)
     p = add("sweep", "run a scenario over a grid of study parameters")
     p.add_argument("--param", action="append", default=[], help="dotted study path (repeatable)")
     p.add_argument("--values", action="append", type=_values, default=[], help="V1,V2,...")
     p.add_argument("--scenario", required=True)
     p.add_argument("--executor", type=_choice("--executor", ("local", "dask")), default="local")
     p.add_argument("--scheduler", default=None, help="dask scheduler address")
-    p.add_argument("--seeds", type=_positive_int("--seeds"), default=None)
+    p.add_argument("--seeds", type=_positive_int("--seeds", MAX_SEEDS), default=None)
     p.add_argument("--worstcase", action="store_true")
-    p.add_argument("--workers", type=_positive_int("--workers"), default=None)
+    p.add_argument("--workers", type=_positive_int("--workers", MAX_WORKERS), default=None)
     p = add("export", "export the symbolic models")
     p.add_argument("--format", type=_choice("--format", FORMATS), required=True, dest="fmt")
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--out", type=_folder("--out"), required=True)
     p = add("bench", "benchmarks against peers, reported as ratios", study=False)
     p.add_argument("--only", action="append", default=None, help="benchmark name (repeatable)")
     return parser
@@ -149,44 +193,163 @@ def _stdout_to_stderr(active: bool) -> Iterator[None]:
         os.close(saved)
 
 
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """``warnings.showwarning`` for the CLI: one line, no source line of the workbench."""
+    text = " ".join(str(message).split())
+    with contextlib.suppress(OSError, ValueError):
+        print(f"workbench: warning: {category.__name__}: {text}", file=sys.stderr)
+
+
+@contextlib.contextmanager
+def _interrupt_flag() -> Iterator[list[bool]]:
+    """Note a Ctrl-C (then raise KeyboardInterrupt as usual) so any error it causes is one."""
+    seen = [False]
+
+    def handler(signum: int, frame: Any) -> None:
+        seen[0] = True
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGINT, handler)
+    except ValueError:  # not the main thread: leave signals alone
+        yield seen
+        return
+    try:
+        yield seen
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+#: errno values of OSErrors that are the machine's environment (exit 2), not a bug (exit 1).
+ENVIRONMENT_ERRNO = frozenset(
+    {
+        errno.ENOSPC,
+        errno.EDQUOT,
+        errno.EACCES,
+        errno.EPERM,
+        errno.EROFS,
+        errno.EISDIR,
+        errno.ENOTDIR,
+        errno.ENAMETOOLONG,
+        errno.EFBIG,
+        errno.EIO,
+        errno.EMFILE,
+        errno.ENFILE,
+        errno.ENOMEM,
+        errno.EPIPE,
+    }
+)
+
+
+def _environment_message(exc: OSError) -> str:
+    where = exc.filename if exc.filename is not None else "a file"
+    reason = exc.strerror or type(exc).__name__
+    return f"{describe(str(where))} could not be read or written ({reason})"
+
+
+def _quiet_stdout() -> None:
+    """Point fd 1 at /dev/null, so the final flush of a closed stdout raises nothing."""
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def _emit(text: str) -> None:
+    """Print the output; a closed or full stdout is a one-line error (exit 2)."""
+    try:
+        print(text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _quiet_stdout()
+        raise _StdoutError(
+            "stdout was closed before the output was written (broken pipe)"
+        ) from None
+    except OSError as exc:
+        _quiet_stdout()
+        reason = exc.strerror or type(exc).__name__
+        raise _StdoutError(f"stdout could not be written ({reason})") from None
+
+
+class _StdoutError(WorkbenchError):
+    """The output could not be written to stdout."""
+
+
 def main(argv: list[str] | None = None) -> int:
     debug = os.environ.get("WORKBENCH_DEBUG") == "1"
-    try:
-        args = build_parser().parse_args(argv)
-        if args.command is None:
-            build_parser().print_help()
+    with _interrupt_flag() as interrupted, warnings.catch_warnings():
+        warnings.showwarning = _one_line_warning
+        try:
+            return _main(argv, debug)
+        except WorkbenchError as exc:
+            if debug:
+                raise
+            if interrupted[0] and not isinstance(exc, _OptionError | _StdoutError):
+                print("workbench: interrupted; results saved earlier are intact", file=sys.stderr)
+                return 130
+            print(f"workbench: error: {' '.join(str(exc).split())}", file=sys.stderr)
             return 2
-        options = {k: v for k, v in vars(args).items() if k not in ("command", "json")}
-        if "study" in options:
-            options["study"] = load_study(options["study"])
-        module = importlib.import_module(COMMANDS[args.command])
-        with _stdout_to_stderr(args.json):
-            result = module.command(**options)
-        if args.json:
-            print(json.dumps(result.document(), indent=2, allow_nan=False))
-        else:
-            print(module.format_text(result))
-        if result.data.get("interrupted"):
-            print("workbench: interrupted; the output holds what finished", file=sys.stderr)
+        except KeyboardInterrupt:
+            print("workbench: interrupted; results saved earlier are intact", file=sys.stderr)
             return 130
-        return 0
-    except WorkbenchError as exc:
-        if debug:
-            raise
-        print(f"workbench: error: {exc}", file=sys.stderr)
+        except OSError as exc:
+            if debug:
+                raise
+            if interrupted[0]:
+                print("workbench: interrupted; results saved earlier are intact", file=sys.stderr)
+                return 130
+            if exc.errno not in ENVIRONMENT_ERRNO:
+                return _internal(exc)
+            print(f"workbench: error: {_environment_message(exc)}", file=sys.stderr)
+            return 2
+        except Exception as exc:  # a bug: one line, not a traceback, unless asked for
+            if debug:
+                raise
+            if interrupted[0]:  # an error raised by the interruption (e.g. inside a solver)
+                print("workbench: interrupted; results saved earlier are intact", file=sys.stderr)
+                return 130
+            return _internal(exc)
+
+
+def _internal(exc: BaseException) -> int:
+    text = " ".join(str(exc).split())
+    text = text if len(text) <= 300 else text[:297] + "..."
+    print(
+        f"workbench: internal error: {type(exc).__name__}: {text} "
+        "(set WORKBENCH_DEBUG=1 for the traceback)",
+        file=sys.stderr,
+    )
+    return 1
+
+
+def _main(argv: list[str] | None, debug: bool) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_usage(sys.stderr)
+        print("workbench: error: a COMMAND is required (workbench -h lists them)", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("workbench: interrupted; results saved earlier are intact", file=sys.stderr)
+    options = {k: v for k, v in vars(args).items() if k not in ("command", "json")}
+    if "study" in options:
+        options["study"] = load_study(options["study"])
+    module = importlib.import_module(COMMANDS[args.command])
+    with _stdout_to_stderr(args.json):
+        result = module.command(**options)
+    if args.json:
+        _emit(json.dumps(result.document(), indent=2, allow_nan=False))
+    else:
+        _emit(module.format_text(result))
+    if result.data.get("interrupted"):
+        print("workbench: interrupted; the output holds what finished", file=sys.stderr)
         return 130
-    except Exception as exc:  # a bug: one line, not a traceback, unless asked for
-        if debug:
-            raise
-        print(
-            f"workbench: internal error: {type(exc).__name__}: {exc} "
-            "(set WORKBENCH_DEBUG=1 for the traceback)",
-            file=sys.stderr,
-        )
-        return 1
+    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -18,14 +18,13 @@ and the error model come from :mod:`workbench.beam.modal`, :mod:`workbench.contr
 
 The folder is written atomically: everything goes into a temporary sibling folder that is renamed
 to ``DIR`` at the end, so an error leaves no partial output (and an earlier export survives).
-An existing ``DIR`` is only replaced if it is empty or an earlier export (it has the manifest).
+An existing ``DIR`` is only replaced if it is empty or holds nothing but an earlier export (the
+files its manifest lists): see :func:`workbench.results.check_output`.
 """
 
 from __future__ import annotations
 
 import json
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +32,15 @@ import casadi as ca
 import numpy as np
 
 from workbench.errors import ParameterError
-from workbench.results import Result, git_commit, replace_dir, to_jsonable, versions
+from workbench.results import (
+    Result,
+    check_output,
+    git_commit,
+    only,
+    to_jsonable,
+    versions,
+    write_folder,
+)
 from workbench.study import Study
 
 FORMATS = ("casadi", "c", "mat", "json")
@@ -309,22 +316,15 @@ def _write_json(folder: Path, mats: dict[str, np.ndarray], study: Study) -> list
     return ["matrices.json"]
 
 
-def _target(out: str | Path) -> Path:
-    target = Path(out)
-    if target.exists() and not target.is_dir():
-        raise ParameterError(f"--out must be a folder, got {str(target)!r} (an existing file)")
-    if target.is_dir() and any(target.iterdir()):
-        manifest = target / MANIFEST
-        try:
-            ours = json.loads(manifest.read_text()).get("kind") == MANIFEST_KIND
-        except (OSError, ValueError, AttributeError):
-            ours = False
-        if not ours:
-            raise ParameterError(
-                f"--out must be an empty folder or an earlier export, got {str(target)!r} "
-                "(it holds other files, which would be replaced)"
-            )
-    return target
+def is_export(folder: Path) -> bool:
+    """Whether *folder* holds nothing but an earlier export (the files its manifest lists)."""
+    try:
+        doc = json.loads((folder / MANIFEST).read_text())
+        files = doc.get("files", []) if isinstance(doc, dict) else []
+    except (OSError, ValueError):
+        files = []
+    names = [f for f in files if isinstance(f, str)] + ["README.md"]
+    return only(names, MANIFEST, MANIFEST_KIND)(folder)
 
 
 def command(*, study: Study, fmt: str, out: str | Path) -> Result:
@@ -352,26 +352,21 @@ def command(*, study: Study, fmt: str, out: str | Path) -> Result:
     """
     if fmt not in FORMATS:
         raise ParameterError(f"--format must be one of {', '.join(FORMATS)}, got {fmt!r}")
-    target = _target(out)
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
-    except OSError as exc:
-        raise ParameterError(
-            f"--out must be a writable folder, got {str(target)!r} ({exc.strerror})"
-        ) from None
-    try:
-        info: dict[str, Any] = {}
+    target = check_output(out, ours=is_export)
+    info: dict[str, Any] = {}
+    names: list[str] = []
+
+    def write(tmp: Path) -> None:
         if fmt in ("casadi", "c"):
             functions = export_functions(study)
-            names = (_write_casadi if fmt == "casadi" else _write_c)(tmp, functions)
+            names.extend((_write_casadi if fmt == "casadi" else _write_c)(tmp, functions))
             info["functions"] = {k: _signature(f) for k, f in functions.items()}
             info["loop_states"] = list(_loop(study, "mrac_smc", "design").state_labels)
         else:
             mats = export_matrices(study)
-            names = (_write_mat if fmt == "mat" else _write_json)(tmp, mats, study)
+            names.extend((_write_mat if fmt == "mat" else _write_json)(tmp, mats, study))
             info["matrices"] = {k: list(v.shape) for k, v in mats.items()}
-        names += ["README.md", MANIFEST]
+        names.extend(["README.md", MANIFEST])
         (tmp / "README.md").write_text(readme(study, fmt, info))
         manifest = {
             "kind": MANIFEST_KIND,
@@ -382,11 +377,9 @@ def command(*, study: Study, fmt: str, out: str | Path) -> Result:
             **info,
         }
         (tmp / MANIFEST).write_text(json.dumps(to_jsonable(manifest), indent=1))
-        tmp.chmod(0o755)  # mkdtemp makes it private; an export is meant to be shared
-        replace_dir(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+
+    # mode: mkdtemp makes the folder private; an export is meant to be shared
+    write_folder(target, write, mode=0o755)
     data = {"format": fmt, "out": str(target), "files": [str(target / n) for n in names], **info}
     return Result.create("export", data, study_name=study.name, study_hash=study.hash)
 

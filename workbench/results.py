@@ -3,17 +3,27 @@
 Every command returns a :class:`Result`. Saving is atomic (a temporary folder beside the target,
 then a rename), so an interrupted save never leaves a half-written result behind, and an earlier
 result at the same place survives until the new one is complete. Nothing is pickled.
+
+Every output location a command writes (``--out`` of simulate, worstcase, export, run and report)
+goes through :func:`check_output` before any work and again when written: a folder is only
+created, or replaced when everything in it is something the workbench writes there (a saved
+result, an export, a report); a user's files are never deleted or overwritten, the command
+refuses with one line instead. Write failures (a full disk, a read-only folder) become a
+one-line :class:`~workbench.errors.ParameterError`, and the temporary files are removed.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import errno
 import json
 import os
 import platform
+import re
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -21,9 +31,14 @@ from typing import Any
 
 import numpy as np
 
-from workbench.errors import ParameterError
+from workbench.errors import ParameterError, describe
 
 SCHEMA = 1
+#: Files of a saved result (and its figures folder, see :meth:`Result.save`).
+RESULT_FILES = ("result.json", "arrays.npz", "figures")
+#: Names of the temporary files and folders the workbench writes before a rename:
+#: ``.<name>.<8 random characters>`` (tempfile), ``.<name>.old.<pid>`` (a replaced folder).
+TEMPORARY = re.compile(r"^\.(.+\.(old\.\d+|[A-Za-z0-9_]{8})|write-test\.[A-Za-z0-9_]{8})$")
 
 
 @lru_cache(maxsize=1)
@@ -124,26 +139,20 @@ class Result:
         """The JSON document: the data plus a ``provenance`` entry."""
         return {**self.data, "provenance": self.meta}
 
-    def save(self, folder: str | Path) -> Path:
-        """Write ``result.json`` and ``arrays.npz`` into *folder*, atomically."""
-        target = Path(folder)
-        parent = target.parent
-        try:
-            parent.mkdir(parents=True, exist_ok=True)
-            tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=parent))
-        except OSError as exc:
-            raise ParameterError(
-                f"--out must be a writable folder, got {str(target)!r} ({exc.strerror})"
-            ) from None
-        try:
+    def save(self, folder: str | Path, *, option: str = "--out") -> Path:
+        """Write ``result.json`` and ``arrays.npz`` into *folder*, atomically.
+
+        *folder* must be new, empty or an earlier saved result (see :func:`check_output`);
+        *option* names it in error messages.
+        """
+        target = check_output(folder, option=option, ours=is_saved_result)
+
+        def write(tmp: Path) -> None:
             doc = {"schema": SCHEMA, "kind": self.kind, "meta": self.meta, "data": self.data}
             (tmp / "result.json").write_text(json.dumps(doc, indent=2, sort_keys=True))
             np.savez_compressed(tmp / "arrays.npz", **self.arrays)  # type: ignore[arg-type]
-            replace_dir(tmp, target, keep=("figures",))
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        return target
+
+        return write_folder(target, write, option=option, keep=("figures",))
 
     @classmethod
     def load(cls, folder: str | Path) -> Result:
@@ -160,6 +169,180 @@ class Result:
             raise ParameterError(
                 f"result folder {str(folder)!r} must hold a valid saved result, got: {exc}"
             ) from None
+
+
+# ---------------------------------------------------------------- output locations
+
+
+def _entries(folder: Path) -> list[str]:
+    """Names in *folder* other than the workbench's own temporaries."""
+    return sorted(p.name for p in folder.iterdir() if not TEMPORARY.match(p.name))
+
+
+def only(names: Iterable[str], marker: str, kind: str | None = None) -> Callable[[Path], bool]:
+    """A predicate: *folder* holds nothing but *names*, including *marker* (a JSON file).
+
+    With *kind*, the marker's ``kind`` key must equal it.
+    """
+    allowed = set(names) | {marker}
+
+    def ours(folder: Path) -> bool:
+        entries = _entries(folder)
+        if not entries:
+            return True
+        if marker not in entries or not set(entries) <= allowed:
+            return False
+        if kind is None:
+            return True
+        try:
+            doc = json.loads((folder / marker).read_text())
+        except (OSError, ValueError):
+            return False
+        return isinstance(doc, dict) and doc.get("kind") == kind
+
+    return ours
+
+
+def is_saved_result(folder: Path) -> bool:
+    """Whether *folder* holds nothing but a saved :class:`Result` (``result.json`` among them).
+
+    Names decide, not contents: a damaged earlier result may be replaced.
+    """
+    entries = _entries(folder)
+    return not entries or ("result.json" in entries and set(entries) <= set(RESULT_FILES))
+
+
+def shown_path(path: str | Path) -> str:
+    """A path quoted for a message, shortened in the middle beyond 160 characters."""
+    text = str(path)
+    return repr(text) if len(text) <= 160 else repr(text[:80] + "..." + text[-77:])
+
+
+def _nearest_existing(path: Path) -> Path:
+    for candidate in (path, *path.parents):
+        if candidate.exists():
+            return candidate
+    return Path(".")
+
+
+def check_output(
+    out: str | Path | None,
+    *,
+    option: str = "--out",
+    ours: Callable[[Path], bool] = is_saved_result,
+) -> Path:
+    """Validate an output folder before any work; return it as a Path.
+
+    Parameters
+    ----------
+    out
+        The folder to write (it need not exist).
+    option
+        The option or argument to name in messages.
+    ours
+        Whether an existing, non-empty folder holds only what this command writes there (it
+        may then be replaced).
+
+    Raises
+    ------
+    ParameterError
+        *out* is empty, an existing file, a folder holding other files, below a file, or not
+        writable.
+    """
+    text = "" if out is None else str(out)
+    if text.strip() == "":
+        raise ParameterError(f"{option} must be a folder path, got {text!r}")
+    target = Path(text)
+    shown = shown_path(text)
+    for name in target.parts:
+        if len(name.encode()) > 255:
+            raise ParameterError(
+                f"{option} must have names of at most 255 bytes, got {shown} "
+                f"(a name of {len(name.encode())} bytes)"
+            )
+    if target.is_symlink() and not target.exists():
+        raise ParameterError(f"{option} must not be a dangling link, got {shown}")
+    if target.exists():
+        if not target.is_dir():
+            raise ParameterError(f"{option} must be a folder, got {shown} (an existing file)")
+        try:
+            mine = ours(target)
+        except OSError as exc:
+            reason = _why(exc)
+            raise ParameterError(
+                f"{option} must be a readable folder, got {shown} ({reason})"
+            ) from None
+        if not mine:
+            entries = _entries(target)
+            raise ParameterError(
+                f"{option} must be a new or empty folder, or one the workbench wrote, got {shown} "
+                f"(it holds {len(entries)} entries the workbench did not write, e.g. "
+                f"{describe(entries[0])}; nothing was changed: choose another folder)"
+            )
+    base = _nearest_existing(target.parent if not target.exists() else target)
+    if not base.is_dir():
+        raise ParameterError(
+            f"{option} must be a writable folder, got {shown} ({shown_path(base)} is a file)"
+        )
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=base)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ParameterError(
+            f"{option} must be a writable folder, got {shown} ({_why(exc)})"
+        ) from None
+    return target
+
+
+def _why(exc: OSError) -> str:
+    return exc.strerror or type(exc).__name__
+
+
+def write_folder(
+    target: Path,
+    write: Callable[[Path], None],
+    *,
+    option: str = "--out",
+    keep: tuple[str, ...] = (),
+    mode: int | None = None,
+) -> Path:
+    """Fill a temporary sibling of *target* with ``write(tmp)``, then rename it to *target*.
+
+    The caller checked *target* with :func:`check_output`. Any failure removes the temporary
+    folder; an :class:`OSError` (a full disk, a read-only folder) becomes a one-line
+    ParameterError naming *option*.
+    """
+    tmp: Path | None = None
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+        write(tmp)
+        if mode is not None:
+            tmp.chmod(mode)
+        replace_dir(tmp, target, keep=keep)
+    except OSError as exc:
+        raise ParameterError(
+            f"{option} must be a writable folder with free space, got {shown_path(target)} "
+            f"({_why(exc)})"
+        ) from None
+    finally:
+        if tmp is not None and tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return target
+
+
+def remove_temporaries(folder: Path) -> None:
+    """Delete the workbench's temporaries in *folder* (see :data:`TEMPORARY`), nothing else."""
+    if not folder.is_dir():
+        return
+    for leftover in folder.iterdir():
+        if not TEMPORARY.match(leftover.name):
+            continue
+        if leftover.is_dir() and not leftover.is_symlink():
+            shutil.rmtree(leftover, ignore_errors=True)
+        else:
+            leftover.unlink(missing_ok=True)
 
 
 def replace_dir(new: Path, target: Path, keep: tuple[str, ...] = ()) -> None:
@@ -180,18 +363,48 @@ def replace_dir(new: Path, target: Path, keep: tuple[str, ...] = ()) -> None:
 
 
 def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
-    """Write a file via a temporary sibling and a rename: readers never see a partial file."""
+    """Write a file via a temporary sibling and a rename: readers never see a partial file.
+
+    A failed write (e.g. a full disk) removes the temporary file and raises a one-line
+    ParameterError naming the file.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    tmp: str | None = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
         with os.fdopen(fd, "wb") as handle:
             handle.write(payload)
         os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        tmp = None
+    except OSError as exc:
+        if exc.errno not in _ENVIRONMENT:
+            raise
+        raise ParameterError(
+            f"{shown_path(path)} must be writable, with free space ({_why(exc)})"
+        ) from None
+    finally:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
     return path
+
+
+#: errno values that mean the machine's environment, not a bug: full disk, no permission, ...
+_ENVIRONMENT = frozenset(
+    {
+        errno.ENOSPC,
+        errno.EDQUOT,
+        errno.EACCES,
+        errno.EPERM,
+        errno.EROFS,
+        errno.EISDIR,
+        errno.ENOTDIR,
+        errno.ENAMETOOLONG,
+        errno.EEXIST,
+        errno.EFBIG,
+        errno.EIO,
+    }
+)
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:

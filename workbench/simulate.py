@@ -50,7 +50,7 @@ from workbench.integrators import (
     rk4_simulator,
 )
 from workbench.plant import Plant
-from workbench.results import Result
+from workbench.results import Result, check_output
 from workbench.signals import scenario_signals
 from workbench.study import Study
 
@@ -296,6 +296,8 @@ def command(*, study: Study, scenario: str, out: Path | None = None) -> Result:
     from workbench.figures.scenario import scenario_figure
     from workbench.scenario_run import run_scenario
 
+    if out is not None:
+        out = check_output(out)  # before computing: never replace a user's folder
     result = run_scenario(study, scenario)
     if out is not None:
         result.save(out)

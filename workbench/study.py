@@ -16,41 +16,65 @@ import hashlib
 import json
 import tomllib
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    StringConstraints,
+    ValidationError,
+)
 
 from workbench.errors import ParameterError, describe, did_you_mean
+from workbench.limits import MAX_BUDGET, MAX_ELEMENTS, MAX_MODES, MAX_STARTS, MAX_SWEEP_VALUES
 
 DEFAULT_STUDY = Path(__file__).resolve().parent.parent / "studies" / "paper.toml"
 
 Positive = Field(gt=0)
 
+MAX_NAME = 64
+MAX_STUDY_BYTES = 1_000_000  # a study is a few kB; a huge file is a mistake
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # no "..", no hidden names
+
+
+def _list_to_tuple(value: Any) -> Any:
+    return tuple(value) if isinstance(value, list) else value
+
+
+#: An array of numbers: TOML arrays are lists, every entry is strictly a number.
+Floats = Annotated[tuple[float, ...], BeforeValidator(_list_to_tuple)]
+#: A name that is also used as a file or folder name.
+Name = Annotated[str, StringConstraints(min_length=1, max_length=MAX_NAME, pattern=NAME_PATTERN)]
+
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+    # strict: no "0.826" for a number, no true for 1.0, no "yes" for true (ints are numbers);
+    # allow_inf_nan=False: every number finite, named in the message
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 # ---------------------------------------------------------------- study sections
 
 
 class StudyInfo(_Model):
-    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
-    title: str = ""
-    description: str = ""
+    name: Name
+    title: str = Field(default="", max_length=200)
+    description: str = Field(default="", max_length=4000)
 
 
 class Patch(_Model):
     """A rectangular PZT wafer bonded on one face of the beam (Table II)."""
 
     start: float = Field(ge=0)  # m, distance of the clamped-side edge from the clamp
-    length: float = Field(ge=0)  # m
-    width: float = Field(ge=0)  # m
-    thickness: float = Field(ge=0)  # m, t_p
+    length: float = Field(gt=0)  # m
+    width: float = Field(gt=0)  # m
+    thickness: float = Field(gt=0)  # m, t_p
     face: Literal["top", "bottom"]
     youngs_modulus: float = Field(gt=0)  # N/m^2, E_p
-    density: float = Field(ge=0)  # kg/m^3, rho_p
-    d31: float  # m/V, piezoelectric charge coefficient
+    density: float = Field(gt=0)  # kg/m^3, rho_p
+    d31: float  # m/V, piezoelectric charge coefficient (non-zero, see study_checks)
     permittivity: float = Field(gt=0)  # F/m (printed as N/V^2), epsilon_3^T
 
 
@@ -67,7 +91,7 @@ class Beam(_Model):
     thickness: float = Field(gt=0)  # m, T
     density: float = Field(gt=0)  # kg/m^3, rho
     youngs_modulus: float = Field(gt=0)  # N/m^2, E
-    elements: int = Field(ge=1, strict=True)
+    elements: int = Field(ge=1, le=MAX_ELEMENTS)
     mesh: Literal["uniform", "conforming"] = "uniform"  # nodes at patch edges or not
     patches: Patches
 
@@ -75,10 +99,10 @@ class Beam(_Model):
 class Table3(_Model):
     """The paper's printed modal results, kept only for comparison."""
 
-    bare_rad_s: tuple[float, ...]
-    bare_hz: tuple[float, ...]
-    with_patches_rad_s: tuple[float, ...]
-    with_patches_hz: tuple[float, ...]
+    bare_rad_s: Floats
+    bare_hz: Floats
+    with_patches_rad_s: Floats
+    with_patches_hz: Floats
     measured_fundamental_hz: float = Field(gt=0)
 
 
@@ -105,12 +129,12 @@ class Calibration(_Model):
         "beam.patches.actuator.thickness",
     ] = "beam.thickness"
     target: Literal["table3_bare", "table3_with_patches", "measured_fundamental"] = "table3_bare"
-    modes: int = Field(default=3, ge=1, le=3, strict=True)
+    modes: int = Field(default=3, ge=1, le=3)
 
 
 class PlantOptions(_Model):
-    design_modes: int = Field(default=1, ge=1, strict=True)
-    truth_modes: int = Field(default=3, ge=1, strict=True)
+    design_modes: int = Field(default=1, ge=1, le=MAX_MODES)
+    truth_modes: int = Field(default=3, ge=1, le=MAX_MODES)
     damping_ratio: float = Field(default=0.01, ge=0, lt=1)
     output: Literal["sensor_voltage", "tip_displacement"] = "sensor_voltage"
 
@@ -118,12 +142,12 @@ class PlantOptions(_Model):
 class Mrac(_Model):
     """Section III/V controller: eqs 15-17, 30-31 with eq 36's choices."""
 
-    lambda_den: tuple[float, ...]  # Lambda(s), monic, Hurwitz, degree n - 1
+    lambda_den: Floats  # Lambda(s), monic, Hurwitz, degree n - 1
     p0: float = Field(gt=0)  # filter 1/(s + p0)
-    theta0: tuple[float, ...]
-    gamma: tuple[float, ...]  # diagonal of Gamma, positive
-    reference_num: tuple[float, ...]
-    reference_den: tuple[float, ...]  # W_m(s) denominator, monic, Hurwitz
+    theta0: Floats
+    gamma: Floats  # diagonal of Gamma, positive
+    reference_num: Floats
+    reference_den: Floats  # W_m(s) denominator, monic, Hurwitz
     filter_input: Literal["u_p", "u"] = "u_p"
     filters_before_on: bool = True
 
@@ -151,7 +175,7 @@ class Excitation(_Model):
     amplitude: float = 0.0  # V at the actuator input (enters with u, eq 11)
     start: float = Field(default=0.0, ge=0)  # s
     stop: float = Field(default=0.0, ge=0)  # s
-    mode: int = Field(default=1, ge=1, strict=True)  # "natural": which natural frequency
+    mode: int = Field(default=1, ge=1)  # "natural": which natural frequency
     frequency_hz: float = Field(default=1.0, gt=0)  # "sine"
     f0_hz: float = Field(default=0.1, gt=0)  # "chirp" start frequency
     f1_hz: float = Field(default=4.0, gt=0)  # "chirp" end frequency
@@ -162,7 +186,7 @@ class Noise(_Model):
 
     power: float = Field(gt=0)
     sample_time: float = Field(gt=0)
-    seed: int = Field(default=0, ge=0, strict=True)
+    seed: int = Field(default=0, ge=0)
 
 
 class Reference(_Model):
@@ -190,14 +214,14 @@ class WorstCase(_Model):
     window_start: float = Field(default=0.0, ge=0)  # s, objectives look at [window_start, T]
     rate_bound: float | None = Field(default=None, gt=0)
     energy_bound: float | None = Field(default=None, gt=0)
-    starts: int = Field(default=3, ge=1, strict=True)
-    budget: int = Field(default=200, ge=1, strict=True)
+    starts: int = Field(default=3, ge=1, le=MAX_STARTS)
+    budget: int = Field(default=200, ge=1, le=MAX_BUDGET)
     drift_bound: float = Field(default=1.0, gt=0)
 
 
 class Sweep(_Model):
     param: str
-    values: tuple[float, ...] = Field(min_length=1)
+    values: Floats = Field(min_length=1, max_length=MAX_SWEEP_VALUES)
     scenario: str
 
 
@@ -212,9 +236,9 @@ class Study(_Model):
     mrac: Mrac
     smc: Smc
     simulation: Simulation
-    scenarios: dict[str, Scenario] = Field(min_length=1)
+    scenarios: dict[Name, Scenario] = Field(min_length=1)
     worstcase: WorstCase
-    sweeps: tuple[Sweep, ...] = ()
+    sweeps: Annotated[tuple[Sweep, ...], BeforeValidator(_list_to_tuple)] = ()
 
     @property
     def name(self) -> str:
@@ -247,12 +271,35 @@ class Study(_Model):
 def load_study(path: str | Path | None = None) -> Study:
     """Load and validate a study file (default ``studies/paper.toml``)."""
     file = Path(path) if path is not None else DEFAULT_STUDY
+    shown = describe(str(file))
+    if not file.exists():
+        raise ParameterError(f"study must be an existing TOML file, got {shown} (not found)")
+    if file.is_dir():
+        raise ParameterError(f"study must be a TOML file, got {shown} (a directory)")
     if not file.is_file():
-        raise ParameterError(f"study must be an existing TOML file, got {str(file)!r} (not found)")
+        raise ParameterError(f"study must be a regular TOML file, got {shown} (a device or pipe)")
     try:
-        raw = tomllib.loads(file.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"study {str(file)!r} must be valid TOML: {exc}") from None
+        data = file.read_bytes()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise ParameterError(
+            f"study must be a readable TOML file, got {shown} ({reason})"
+        ) from None
+    if len(data) > MAX_STUDY_BYTES:
+        raise ParameterError(
+            f"study must be a TOML file of at most {MAX_STUDY_BYTES} bytes, got {shown} "
+            f"({len(data)} bytes)"
+        )
+    try:
+        raw = tomllib.loads(data.decode("utf-8-sig"))  # a UTF-8 byte-order mark is allowed
+    except UnicodeDecodeError as exc:
+        raise ParameterError(
+            f"study must be UTF-8 text, got {shown} (byte {exc.start}: not UTF-8)"
+        ) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"study {shown} must be valid TOML: {exc}") from None
+    except RecursionError:
+        raise ParameterError(f"study {shown} must be valid TOML: nested too deeply") from None
     return study_from_dict(raw)
 
 
@@ -337,6 +384,22 @@ def _annotation_at(loc: tuple[Any, ...]) -> Any:
     return node
 
 
+def _range_at(loc: tuple[Any, ...]) -> str:
+    """The range constraints of the field at *loc*, e.g. ``" > 0"`` (empty if none)."""
+    parent = _annotation_at(loc[:-1])
+    if not loc or not (isinstance(parent, type) and issubclass(parent, BaseModel)):
+        return ""
+    field = parent.model_fields.get(str(loc[-1]))
+    symbols = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
+    parts = []
+    for item in getattr(field, "metadata", ()):
+        for attr, symbol in symbols.items():
+            bound = getattr(item, attr, None)
+            if bound is not None:
+                parts.append(f"{symbol} {bound}")
+    return (" " + " and ".join(parts)) if parts else ""
+
+
 def _fields_at(loc: tuple[Any, ...]) -> list[str]:
     """Field names of the table reached by *loc* (for did-you-mean on unknown keys)."""
     node = _annotation_at(loc)
@@ -345,10 +408,21 @@ def _fields_at(loc: tuple[Any, ...]) -> list[str]:
     return []
 
 
+def _dotted(loc: tuple[Any, ...]) -> str:
+    """``("mrac", "theta0", 1)`` -> ``"mrac.theta0[1]"``."""
+    text = ""
+    for part in loc:
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text
+
+
 def _first_error(exc: ValidationError) -> str:
     err = exc.errors()[0]
     loc = tuple(err.get("loc", ()))
-    path = ".".join(str(p) for p in loc) or "study"
+    path = _dotted(loc) or "study"
+    if loc and loc[-1] == "[key]":  # a table key that must be a name
+        loc = loc[:-1]
+        path = f"every key of {_dotted(loc[:-1])} (here {str(loc[-1])!r})"
     kind = err.get("type", "")
     ctx = err.get("ctx", {}) or {}
     given = err.get("input")
@@ -377,7 +451,11 @@ def _first_error(exc: ValidationError) -> str:
         "bool_parsing": "must be true or false",
         "string_type": "must be a string",
         "string_too_short": "must be a non-empty string",
-        "string_pattern_mismatch": "must be a name of letters, digits, '_', '.', '-'",
+        "string_pattern_mismatch": (
+            "must be a name of letters, digits, '_', '.', '-' starting with a letter or digit"
+        ),
+        "string_too_long": "must have at most {max_length} characters",
+        "too_long": "must have at most {max_length} entries",
         "literal_error": "must be one of {expected}",
         "tuple_type": "must be an array",
         "dict_type": "must be a table",
@@ -391,6 +469,8 @@ def _first_error(exc: ValidationError) -> str:
         text = template.format(**ctx)
     except (KeyError, IndexError):
         text = template
+    if kind == "finite_number":
+        text += _range_at(loc)
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
         kind_of = "an integer" if _annotation_at(loc) is int else "a number"
         text = text.replace("must be", f"must be {kind_of}")

@@ -7,12 +7,12 @@ fields. Each broken rule is a one-line :class:`~workbench.errors.ParameterError`
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 
 from workbench.errors import ParameterError, did_you_mean
+from workbench.limits import MAX_STEPS
 from workbench.study import Patch, Study, numeric_paths
 
 
@@ -34,15 +34,27 @@ def _divides(whole: float, step: float) -> bool:
     return abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio)
 
 
+def _steps(field: str, whole: float, step_field: str, step: float) -> None:
+    """Refuse a horizon that needs more than :data:`MAX_STEPS` steps of *step*."""
+    if whole / step > MAX_STEPS:
+        raise ParameterError(
+            f"{field} / {step_field} must be at most {MAX_STEPS} steps, got "
+            f"{whole:g} / {step:g} = {whole / step:.4g} (shorten {field} or enlarge {step_field})"
+        )
+
+
 def check_study(s: Study) -> None:
     """Raise a one-line ParameterError for the first cross-field rule *s* breaks."""
-    floats = json.dumps(s.model_dump(mode="json"))
-    if "NaN" in floats or "Infinity" in floats:
-        raise ParameterError("study values must be finite numbers, got NaN or inf")
     b = s.beam
     for name in ("actuator", "sensor"):
         p: Patch = getattr(b.patches, name)
         field = f"beam.patches.{name}"
+        if p.d31 == 0:
+            what = "no control input" if name == "actuator" else "no measured output"
+            raise ParameterError(
+                f"{field}.d31 must be a non-zero number (with d31 = 0 the plant has {what}, "
+                f"k_p = 0), got {p.d31}"
+            )
         if p.start + p.length > b.length * (1 + 1e-12):
             raise ParameterError(
                 f"{field} must lie on the beam (start + length <= beam.length = {b.length}), "
@@ -106,6 +118,10 @@ def check_study(s: Study) -> None:
             f"mrac.gamma must have 2n = {2 * n} positive entries, got {list(m.gamma)}"
         )
     sim = s.simulation
+    if sim.output_dt < sim.dt:
+        raise ParameterError(
+            f"simulation.output_dt must be >= simulation.dt = {sim.dt}, got {sim.output_dt}"
+        )
     if not _divides(sim.output_dt, sim.dt):
         raise ParameterError(
             f"simulation.output_dt must be a multiple of simulation.dt = {sim.dt}, "
@@ -113,6 +129,7 @@ def check_study(s: Study) -> None:
         )
     for name, sc in s.scenarios.items():
         field = f"scenarios.{name}"
+        _steps(f"{field}.duration", sc.duration, "simulation.dt", sim.dt)
         if not _divides(sc.duration, sim.output_dt):
             raise ParameterError(
                 f"{field}.duration must be a multiple of simulation.output_dt = {sim.output_dt}, "
@@ -145,6 +162,8 @@ def check_study(s: Study) -> None:
                     f"got {sc.noise.sample_time}"
                 )
     w = s.worstcase
+    _steps("worstcase.horizon", w.horizon, "simulation.dt", sim.dt)
+    _steps("worstcase.horizon", w.horizon, "worstcase.grid", w.grid)
     if w.horizon < w.grid:
         raise ParameterError(
             f"worstcase.horizon must be >= worstcase.grid = {w.grid} (one grid step), "

@@ -34,6 +34,7 @@ from workbench.errors import (
     did_you_mean,
 )
 from workbench.executors import run_tasks
+from workbench.limits import MAX_GRID_POINTS
 from workbench.results import Result
 from workbench.study import Study, numeric_paths, with_overrides
 
@@ -117,6 +118,12 @@ def grid(study: Study, param: list[str], values: list[list[float]]) -> list[dict
         if len(vals) == 0:
             raise ParameterError(f"--values for {path} must list at least one number, got none")
         axes.append([coerce_value(study, path, v) for v in vals])
+    size = math.prod(len(axis) for axis in axes)
+    if size > MAX_GRID_POINTS:
+        raise ParameterError(
+            f"--values must give at most {MAX_GRID_POINTS} grid points, got "
+            f"{' x '.join(str(len(axis)) for axis in axes)} = {size}"
+        )
     points = [dict(zip(param, combo, strict=True)) for combo in itertools.product(*axes)]
     for point in points:
         with_overrides(study, point)  # range and cross-field checks, before any work

@@ -61,6 +61,13 @@ def check_modes(model: BeamModel, modes: int) -> None:
         )
 
 
+_SINGULAR = (
+    "beam and beam.patches dimensions and moduli must give positive definite mass and stiffness "
+    "matrices; these span too many orders of magnitude for floating point (check "
+    "beam.thickness, beam.youngs_modulus, beam.density and the patches' thickness and moduli)"
+)
+
+
 def eigen(M: Any, K: Any, modes: int, *, method: str = "auto") -> tuple[np.ndarray, np.ndarray]:
     """Lowest *modes* eigenpairs of :math:`K\\phi = \\lambda M\\phi`.
 
@@ -73,15 +80,20 @@ def eigen(M: Any, K: Any, modes: int, *, method: str = "auto") -> tuple[np.ndarr
         raise ParameterError(f"method must be one of auto, dense, sparse, got {method!r}")
     n = M.shape[0]
     use_sparse = method == "sparse" or (method == "auto" and n > DENSE_LIMIT)
-    if use_sparse and modes < n - 1:
-        lam, vec = spla.eigsh(sp.csc_matrix(K), k=modes, M=sp.csc_matrix(M), sigma=0.0)
-    else:
-        Kd = K.toarray() if hasattr(K, "toarray") else np.asarray(K)
-        Md = M.toarray() if hasattr(M, "toarray") else np.asarray(M)
-        # the inverse problem M phi = mu K phi: its largest mu = 1/lambda keep full relative
-        # accuracy, where LAPACK on (K, M) loses the lowest modes to the eigenvalue spread
-        mu, vec = sla.eigh(Md, Kd, subset_by_index=[n - modes, n - 1])
-        lam = 1.0 / mu
+    try:
+        if use_sparse and modes < n - 1:
+            lam, vec = spla.eigsh(sp.csc_matrix(K), k=modes, M=sp.csc_matrix(M), sigma=0.0)
+        else:
+            Kd = K.toarray() if hasattr(K, "toarray") else np.asarray(K)
+            Md = M.toarray() if hasattr(M, "toarray") else np.asarray(M)
+            # the inverse problem M phi = mu K phi: its largest mu = 1/lambda keep full relative
+            # accuracy, where LAPACK on (K, M) loses the lowest modes to the eigenvalue spread
+            mu, vec = sla.eigh(Md, Kd, subset_by_index=[n - modes, n - 1])
+            lam = 1.0 / mu
+    except (np.linalg.LinAlgError, ValueError, RuntimeError, ArithmeticError) as exc:
+        raise ParameterError(_SINGULAR + f" ({type(exc).__name__}: {str(exc)[:80]})") from None
+    if not (np.all(np.isfinite(lam)) and np.all(lam > 0)):
+        raise ParameterError(_SINGULAR + " (non-positive or non-finite eigenvalues)")
     order = np.argsort(lam)
     lam, vec = lam[order], vec[:, order]
     norms = np.sqrt(np.einsum("ik,ik->k", vec, M @ vec))

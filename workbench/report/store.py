@@ -20,9 +20,6 @@ import contextlib
 import fcntl
 import hashlib
 import json
-import os
-import shutil
-import tempfile
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -31,7 +28,15 @@ from pathlib import Path
 from typing import Any
 
 from workbench.errors import ParameterError, WorkbenchWarning
-from workbench.results import Result, atomic_write_text, to_jsonable, versions
+from workbench.results import (
+    Result,
+    atomic_write_text,
+    check_output,
+    only,
+    remove_temporaries,
+    to_jsonable,
+    versions,
+)
 
 MANIFEST_SCHEMA = 1
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
@@ -113,32 +118,37 @@ def exclusive(paths: ReportPaths) -> Iterator[None]:
 
 
 def remove_leftovers(paths: ReportPaths) -> None:
-    """Delete temporary files a killed run left behind (hidden names beside results/figures)."""
-    for folder in (paths.results, paths.figures, paths.root):
-        if not folder.is_dir():
-            continue
-        for leftover in folder.glob(".*"):
-            if leftover.is_dir():
-                shutil.rmtree(leftover, ignore_errors=True)
-            else:
-                leftover.unlink(missing_ok=True)
+    """Delete the temporaries a killed run left behind (the workbench's names only)."""
+    for folder in (paths.root, paths.results, paths.figures, paths.export):
+        remove_temporaries(folder)
+
+
+#: What a report folder holds besides ``results/`` (see :class:`ReportPaths`).
+REPORT_ENTRIES = ("index.html", "report.pdf", "export", "figures")
 
 
 def ensure_writable(folder: Path, option: str = "--out") -> None:
-    """Create *folder* if needed and prove it writable, else a one-line ParameterError.
+    """Check that *folder* can receive a report, create it, else a one-line ParameterError.
+
+    *folder* must be new, empty or an earlier report (``results/`` and the files of
+    :data:`REPORT_ENTRIES`, nothing else), so a user's own files are never overwritten.
 
     Parameters
     ----------
     folder
-        The folder that will receive the report.
+        The folder that will receive the report (``<reports>/<study>``).
     option
         The command-line option to name in the error message.
     """
+    check_output(folder, option=option, ours=only(REPORT_ENTRIES, "results"))
+    for sub in ("results", "figures", "export"):
+        if (folder / sub).exists() and not (folder / sub).is_dir():
+            raise ParameterError(
+                f"{option} must hold a report's folders, got {str(folder)!r} "
+                f"({str(folder / sub)!r} is a file, not a folder)"
+            )
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=folder)
-        os.close(fd)
-        os.unlink(probe)
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__
         raise ParameterError(

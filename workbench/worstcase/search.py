@@ -20,7 +20,7 @@ import numpy as np
 
 from workbench.errors import ParameterError
 from workbench.progress import Progress
-from workbench.results import Result
+from workbench.results import Result, check_output
 from workbench.study import Study
 from workbench.worstcase.bounds import linear_bounds, linearise
 from workbench.worstcase.global_search import global_search, random_search
@@ -195,6 +195,8 @@ def command(
     """
     w = study.worstcase
     budget = w.budget if budget is None else budget
+    if out is not None:
+        out = check_output(out)  # before searching: never replace a user's folder
     validate(
         controller=controller,
         objective=objective,
