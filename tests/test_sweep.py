@@ -17,7 +17,7 @@ from workbench.control.loop import CONTROLLERS
 from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.figures.sweep import sweep_figure
 from workbench.results import Result
-from workbench.simulate import simulate_scenario
+from workbench.sim.simulate import simulate_scenario
 from workbench.study import DEFAULT_STUDY, load_study, with_overrides
 
 try:

@@ -18,8 +18,8 @@ from workbench.results import Result
 
 BENCHMARKS: dict[str, str] = {
     "modal_1000_elements": "workbench.beam.bench:modal_1000_elements",
-    "closed_loop_40s": "workbench.simulate_bench:closed_loop_40s",
-    "monte_carlo_1000": "workbench.simulate_bench:monte_carlo_1000",
+    "closed_loop_40s": "workbench.sim.bench:closed_loop_40s",
+    "monte_carlo_1000": "workbench.sim.bench:monte_carlo_1000",
     "worstcase_linear": "workbench.worstcase.bench:worstcase_linear",
     "falsification_peer": "workbench.worstcase.bench:falsification_peer",
     "prove": "workbench.verify.bench:prove_speed",

@@ -30,7 +30,7 @@ COMMANDS: dict[str, str] = {
     "run": "workbench.pipeline",
     "report": "workbench.report.render",
     "modes": "workbench.beam.modes",
-    "simulate": "workbench.simulate",
+    "simulate": "workbench.sim.scenario",
     "prove": "workbench.verify.claims",
     "worstcase": "workbench.worstcase.search",
     "sweep": "workbench.sweep",

@@ -14,7 +14,7 @@
 and in every case a ``README.md`` (what each file is and how to load it from MATLAB, Python and
 C) and a ``manifest.json``. Nothing is re-derived here: plants, loop, RK4 step and simulator
 and the error model come from :mod:`workbench.beam.modal`, :mod:`workbench.control.loop`,
-:mod:`workbench.integrators` and :mod:`workbench.control.matching`.
+:mod:`workbench.sim.integrators` and :mod:`workbench.control.matching`.
 
 The folder is written atomically: everything goes into a temporary sibling folder that is renamed
 to ``DIR`` at the end, so an error leaves no partial output (and an earlier export survives).
@@ -90,7 +90,7 @@ def export_functions(
         ``d, r, on`` rows of length ``n_steps`` (held over each step).
     """
     from workbench.beam.modal import plant_for
-    from workbench.integrators import rk4_simulator, rk4_step
+    from workbench.sim.integrators import rk4_simulator, rk4_step
 
     loop = _loop(study, controller, plant)
     dt = study.simulation.dt

@@ -73,7 +73,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 f"simulate-{name}",
                 f"Scenario {name}",
                 "simulate",
-                ("workbench.simulate:command",),
+                ("workbench.sim.scenario:command",),
                 study,
                 {"scenario": name},
             )

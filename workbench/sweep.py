@@ -4,7 +4,7 @@
 every point of the grid spanned by the ``--param``/``--values`` pairs (the first parameter
 varies slowest, values in the order given) and reports, per point, the parameter values and
 the scenario's metrics per controller (``rms, peak, rms_after_on, control_rms``, ...) as
-computed by :func:`workbench.scenario_run.run_scenario` on the scenario's own plant. With
+computed by :func:`workbench.sim.scenario.run_scenario` on the scenario's own plant. With
 ``--worstcase`` each point also runs the worst-case search (:mod:`workbench.worstcase.search`).
 ``--seeds N`` turns each point into a Monte Carlo run over the scenario's noise seeds
 ``0 .. N-1`` and reports the mean, standard deviation and the 5/50/95 % quantiles of every
@@ -165,11 +165,11 @@ def scenario_metrics(study: Study, scenario: str) -> dict[str, Any]:
     """Metrics per controller on the scenario's own plant (:func:`run_scenario`'s ``controllers``).
 
     Every controller of :data:`workbench.control.loop.CONTROLLERS` is simulated by
-    :func:`workbench.scenario_run.run_scenario`; each entry holds the numeric metrics of
-    :data:`workbench.scenario_run.METRICS` and ``diverged``.
+    :func:`workbench.sim.scenario.run_scenario`; each entry holds the numeric metrics of
+    :data:`workbench.sim.scenario.METRICS` and ``diverged``.
     """
-    from workbench.scenario_run import METRICS as NUMERIC
-    from workbench.scenario_run import run_scenario
+    from workbench.sim.scenario import METRICS as NUMERIC
+    from workbench.sim.scenario import run_scenario
 
     plant = study.scenario(scenario).plant
     controllers = run_scenario(study, scenario, plants=(plant,)).data["controllers"]
@@ -180,13 +180,13 @@ def scenario_metrics(study: Study, scenario: str) -> dict[str, Any]:
 
 
 def seed_samples(study: Study, scenario: str, seeds: list[int]) -> dict[str, list[float]]:
-    """Per-seed metrics ``<controller>.<metric>`` from :func:`workbench.monte_carlo.monte_carlo`.
+    """Per-seed metrics ``<controller>.<metric>`` of :func:`workbench.sim.monte_carlo.monte_carlo`.
 
     One batch per controller in this process (the executor spreads the chunks); the metrics of
-    :func:`workbench.scenario_run.metrics` on the same samples, ``inf`` for a diverged run.
+    :func:`workbench.sim.scenario.metrics` on the same samples, ``inf`` for a diverged run.
     """
     from workbench.control.loop import CONTROLLERS
-    from workbench.monte_carlo import monte_carlo
+    from workbench.sim.monte_carlo import monte_carlo
 
     out: dict[str, list[float]] = {}
     for c in CONTROLLERS:

@@ -10,7 +10,7 @@ import pytest
 from workbench.control.loop import CONTROLLERS, build_closed_loop
 from workbench.errors import ParameterError
 from workbench.plant import Plant, modal_plant
-from workbench.simulate import rk4_simulator
+from workbench.sim.simulate import rk4_simulator
 from workbench.study import load_study, with_overrides
 
 STUDY = load_study()

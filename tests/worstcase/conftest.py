@@ -100,7 +100,7 @@ def l1_closed_form(omega: float, zeta: float, b: float, c: float, k: float, T: f
 
 
 def rk4_mapaccum(loop: Any, *, dt: float, n_steps: int) -> ca.Function:
-    """Test-only RK4 mapaccum with the interface of workbench.simulate.rk4_simulator."""
+    """Test-only RK4 mapaccum with the interface of workbench.sim.simulate.rk4_simulator."""
     n = loop.rhs.size1_in(0)
     x = ca.MX.sym("x", n)
     d, r, on = ca.MX.sym("d"), ca.MX.sym("r"), ca.MX.sym("on")

@@ -37,7 +37,7 @@ outputs ``xdot, y, u, tip``:
 
 :attr:`ClosedLoop.setup` is the JSON-able description of what is simulated (plant matrices,
 controller parameters and every ambiguity resolved); ``control_on_s`` is filled in per scenario
-by :func:`workbench.simulate.simulate_scenario`.
+by :func:`workbench.sim.simulate.simulate_scenario`.
 """
 
 from __future__ import annotations

@@ -39,9 +39,9 @@ import numpy as np
 from workbench.worstcase.bounds import linearise
 from workbench.worstcase.problem import (
     BudgetExhausted,
+    Response,
     SearchOutcome,
     Tracker,
-    Trajectory,
     WorstCaseProblem,
 )
 
@@ -91,7 +91,7 @@ class _Functions:
         if tracker.progress is not None:
             tracker.progress.count = tracker.simulations
         J, g, y, xf = self.fg(d, pick)
-        traj = Trajectory(problem.times, np.array(y).ravel(), np.array(xf).ravel())
+        traj = Response(problem.times, np.array(y).ravel(), np.array(xf).ravel())
         tracker.offer(d, problem.value(traj))
         self.last = traj
         return float(J), np.array(g).ravel()

@@ -16,7 +16,7 @@ Objectives (the value to *maximise*), all over the window :math:`[t_w, T]`:
             ``drift_from="theta0"``, :math:`\|\theta(T) - \theta(0)\|_2`.
 
 Every simulation goes through the compiled fixed-step integrator
-:func:`workbench.integrators.rk4_simulator` (re-exported by :mod:`workbench.simulate`) of the
+:func:`workbench.sim.integrators.rk4_simulator` of the
 loop, the one the gradient method differentiates; the reported value of the best signal is
 re-simulated by the adaptive integrator.
 """
@@ -47,13 +47,13 @@ Simulator = Callable[..., ca.Function]
 
 
 def _default_simulator(loop: Any, *, dt: float, n_steps: int) -> ca.Function:
-    from workbench.integrators import rk4_simulator
+    from workbench.sim.integrators import rk4_simulator
 
     return rk4_simulator(loop, dt=dt, n_steps=n_steps)
 
 
 @dataclass(frozen=True, eq=False)
-class Trajectory:
+class Response:
     """One simulated response: output times ``t``, output ``y``, final state ``x_final``."""
 
     t: np.ndarray
@@ -170,7 +170,7 @@ class WorstCaseProblem:
 
     # ------------------------------------------------------------ simulation and objectives
 
-    def simulate(self, d: np.ndarray) -> Trajectory:
+    def simulate(self, d: np.ndarray) -> Response:
         """Simulate the loop under cell values *d* with the fixed-step integrator."""
         out = self.fast_simulator(
             x0=self.loop.x0,
@@ -179,7 +179,7 @@ class WorstCaseProblem:
             on=np.ones((1, self.n_steps)),
         )
         x = np.array(out["x"])
-        return Trajectory(self.times, np.array(out["y"]).ravel(), x[:, -1].copy())
+        return Response(self.times, np.array(out["y"]).ravel(), x[:, -1].copy())
 
     def states(self, d: np.ndarray) -> np.ndarray:
         """The loop's states after every step under *d* (``nx x n_steps``)."""
@@ -198,7 +198,7 @@ class WorstCaseProblem:
         fast = self.fast_simulator
         return replace(self, dbar=float(dbar), fast_factory=lambda: fast)
 
-    def value(self, traj: Trajectory) -> float:
+    def value(self, traj: Response) -> float:
         """The objective (to maximise) of a simulated trajectory."""
         y = np.asarray(traj.y).ravel()
         if not np.all(np.isfinite(y)) or not np.all(np.isfinite(traj.x_final)):
@@ -214,7 +214,7 @@ class WorstCaseProblem:
         assert self.theta_star is not None
         return float(np.linalg.norm(theta - self.theta_star))
 
-    def peak_index(self, traj: Trajectory) -> int:
+    def peak_index(self, traj: Response) -> int:
         """Index of the largest ``|y|`` inside the window."""
         y = np.abs(np.asarray(traj.y).ravel())
         y[~(traj.t >= self.window_start - 1e-12)] = -1.0
@@ -325,7 +325,7 @@ def build_problem(
         A ready loop (default: :func:`workbench.control.loop.build_closed_loop`).
     simulator : callable, optional
         ``(loop, *, dt, n_steps) -> casadi.Function``; default
-        :func:`workbench.integrators.rk4_simulator` (re-exported by :mod:`workbench.simulate`).
+        :func:`workbench.sim.integrators.rk4_simulator`.
     """
     w = study.worstcase
     which = plant or w.plant
@@ -360,7 +360,7 @@ def build_problem(
     use_jit = study.simulation.jit if jit is None else jit
     fast: Callable[[], ca.Function] | None = None
     if simulator is None and use_jit:
-        from workbench.integrators import rk4_simulator
+        from workbench.sim.integrators import rk4_simulator
 
         fast = partial(rk4_simulator, loop, dt=dt, n_steps=n_steps, jit=True)
 

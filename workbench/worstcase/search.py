@@ -27,8 +27,8 @@ from workbench.worstcase.global_search import global_search, random_search
 from workbench.worstcase.ocp import solve_ocp
 from workbench.worstcase.problem import (
     METHODS,
+    Response,
     SearchOutcome,
-    Trajectory,
     WorstCaseProblem,
     build_problem,
     validate,
@@ -75,7 +75,7 @@ def resimulate(problem: WorstCaseProblem, d: np.ndarray) -> dict[str, Any]:
         ``rk4_full`` (every output step), ``rel_diff`` (CVODES vs RK4 on the same times) and the
         CVODES response ``y`` (not JSON; removed by :func:`command`).
     """
-    from workbench.integrators import cvodes_simulator
+    from workbench.sim.integrators import cvodes_simulator
 
     cells = _cell_problem(problem)
     sim = cvodes_simulator(problem.loop, dt=problem.grid, n_steps=problem.n_cells)
@@ -87,10 +87,10 @@ def resimulate(problem: WorstCaseProblem, d: np.ndarray) -> dict[str, Any]:
     )
     t_cells = (np.arange(problem.n_cells) + 1) * problem.grid
     x = np.array(out["x"])
-    cv = Trajectory(t_cells, np.array(out["y"]).ravel(), x[:, -1].copy())
+    cv = Response(t_cells, np.array(out["y"]).ravel(), x[:, -1].copy())
     rk = problem.simulate(d)
     k = problem.steps_per_cell
-    rk_cells = Trajectory(t_cells, rk.y[k - 1 :: k], rk.x_final)
+    rk_cells = Response(t_cells, rk.y[k - 1 :: k], rk.x_final)
     value = cells.value(cv)
     same = cells.value(rk_cells)
     return {

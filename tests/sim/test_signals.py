@@ -8,7 +8,7 @@ from scipy import signal as sps
 
 from workbench.errors import ParameterError
 from workbench.plant import modal_plant
-from workbench.signals import (
+from workbench.sim.signals import (
     band_limited_white_noise,
     chirp_frequency_hz,
     linear_chirp,

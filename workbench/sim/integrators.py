@@ -11,7 +11,7 @@ Both return a CasADi Function with the same interface:
   inputs of step ``k`` (left limits at :math:`t_{k+1}`).
 
 :func:`rk4_simulator` is differentiable (the worst-case search takes gradients through it); with
-``jit=True`` it is compiled to C through :func:`workbench.jit.compiled` (first derivatives
+``jit=True`` it is compiled to C through :func:`workbench.sim.jit.compiled` (first derivatives
 compiled too) and falls back to CasADi's virtual machine when no compiler is present.
 
 :func:`cvodes_simulator` integrates the same right-hand side with CVODES (BDF, Newton), restarted
@@ -28,8 +28,8 @@ import casadi as ca
 
 from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
-from workbench.jit import compiled, compiled_scan
-from workbench.jit_lanes import compiled_scan_lanes
+from workbench.sim.jit import compiled, compiled_scan
+from workbench.sim.jit_lanes import compiled_scan_lanes
 
 
 def _check(dt: float, n_steps: int) -> None:
@@ -175,7 +175,7 @@ def rk4_summary_simulator(
         \\sum_k u_k^2,\\; \\max_k |u_k|\\Big]
 
     over the samples after each step. No per-step state history is kept: with ``jit`` the steps
-    run in one compiled C loop (:func:`workbench.jit.compiled_scan`); otherwise, and as the
+    run in one compiled C loop (:func:`workbench.sim.jit.compiled_scan`); otherwise, and as the
     fallback, as blocks inside blocks (``mapaccum`` of a ``mapaccum``) in CasADi's virtual
     machine, so memory stays small for thousands of runs either way.
     """
@@ -212,7 +212,7 @@ def rk4_summary_lanes(
     ``summary(x0, d, r, on, after) -> (x_final, acc)`` with ``x0``: ``nx x lanes``, the row
     inputs ``n_steps x lanes`` and the outputs ``nx x lanes``, ``5 x lanes``: column ``q`` is
     run ``q``, with exactly the numbers of :func:`rk4_summary_simulator`
-    (:func:`workbench.jit_lanes.compiled_scan_lanes`). None when it cannot be compiled; use
+    (:func:`workbench.sim.jit_lanes.compiled_scan_lanes`). None when it cannot be compiled; use
     :func:`rk4_summary_simulator` then.
     """
     _check(dt, n_steps)

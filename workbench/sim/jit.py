@@ -11,7 +11,7 @@ returned (CasADi's virtual machine: same answers, slower) and :func:`last_status
 
 ``compiled_scan(name, init, step, final, n_steps, names_in, names_out)`` compiles a loop over
 ``n_steps`` columns of row inputs (``z = step(z, p_k, p_{k+1})``) as one C ``for`` around the
-generated step (:mod:`workbench.jit_lanes` has the same loop for several runs in lockstep); it
+generated step (:mod:`workbench.sim.jit_lanes` has the same loop for several runs in lockstep); it
 returns None (use the virtual machine) where :func:`compiled` would fall back.
 """
 

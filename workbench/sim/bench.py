@@ -10,10 +10,10 @@
 
 ``monte_carlo_1000() -> dict``
     1000 noise seeds of Fig. 3 (MRAC + SMC, design plant, 40 s each) through
-    :func:`workbench.monte_carlo.monte_carlo` on forked processes (target < 10 s wall on 2 cores).
+    :func:`workbench.sim.monte_carlo.monte_carlo` on forked processes (target < 10 s wall, 2 cores).
     The peer is the same 1000 runs one by one in CasADi's virtual machine, extrapolated from 20
     measured runs; ``max_deviation`` (relative, on the peak) compares the Monte Carlo metrics of
-    three seeds with single :func:`~workbench.simulate.simulate_scenario` runs. Also reported:
+    three seeds with single :func:`~workbench.sim.simulate.simulate_scenario` runs. Also reported:
     ``cpu_s`` (all processes) and the load average before the run, since the wall time on a
     shared machine depends on what else runs.
 """
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from workbench.control.loop import ClosedLoop, build_closed_loop
-from workbench.signals import scenario_signals
+from workbench.sim.signals import scenario_signals
 from workbench.study import Study, load_study
 
 
@@ -97,8 +97,8 @@ def closed_loop_40s() -> dict[str, Any]:
     """Fig. 6 closed loop, 40 s at 1 kHz: compiled RK4 against python-control; see above."""
     import control
 
-    from workbench.jit import last_status
-    from workbench.simulate import rk4_simulator
+    from workbench.sim.jit import last_status
+    from workbench.sim.simulate import rk4_simulator
 
     study = load_study()
     plant = _design_plant(study)
@@ -117,7 +117,7 @@ def closed_loop_40s() -> dict[str, Any]:
     sc = study.scenario("fig6")
     t = np.arange(n + 1) * dt
     ex = sc.excitation
-    from workbench.signals import linear_chirp
+    from workbench.sim.signals import linear_chirp
 
     d_peer = linear_chirp(
         t, amplitude=ex.amplitude, f0_hz=ex.f0_hz, f1_hz=ex.f1_hz, start=ex.start, stop=ex.stop
@@ -149,9 +149,9 @@ def closed_loop_40s() -> dict[str, Any]:
 
 def monte_carlo_1000(runs: int = 1000) -> dict[str, Any]:
     """1000 noise seeds of Fig. 3 on forked processes against serial VM runs; see above."""
-    from workbench.monte_carlo import monte_carlo
-    from workbench.scenario_run import metrics
-    from workbench.simulate import rk4_simulator, simulate_scenario
+    from workbench.sim.monte_carlo import monte_carlo
+    from workbench.sim.scenario import metrics
+    from workbench.sim.simulate import rk4_simulator, simulate_scenario
 
     study = load_study()
     plant = _design_plant(study)

@@ -3,9 +3,9 @@
 ``monte_carlo(study, scenario_name, controller, seeds, *, plant=None, processes=None, jit=True,
 chunk=50) -> dict[str, np.ndarray]``: per-seed ``rms``, ``rms_after_on``, ``peak``,
 ``control_rms``, ``finite`` over forked processes. With ``jit`` the runs go :data:`LANES` at a
-time through :func:`workbench.integrators.rk4_summary_lanes` (one compiled loop whose variables
+time through :func:`workbench.sim.integrators.rk4_summary_lanes` (one compiled loop whose variables
 are SIMD vectors of the runs, each run getting exactly the numbers of a single run), else one by
-one through :func:`workbench.integrators.rk4_summary_simulator`. Lockstep batching through
+one through :func:`workbench.sim.integrators.rk4_summary_simulator`. Lockstep batching through
 CasADi's ``map`` (K runs in one compiled call, scalar code) gave no gain per run (CPU per 40 s
 run: 11.7 ms for K = 1, 13.0 ms for K = 4, 18.7 ms for K = 8); the vectorised loop did (fig3,
 40 s: 5.5 ms for K = 1, 3.0 ms for K = 2, 2.3 ms for K = 4, 2.2 ms for K = 8).
@@ -23,9 +23,9 @@ import numpy as np
 from workbench.beam.modal import plant_for
 from workbench.control.loop import ClosedLoop, build_closed_loop
 from workbench.errors import ParameterError
-from workbench.integrators import rk4_summary_lanes, rk4_summary_simulator
 from workbench.plant import Plant
-from workbench.signals import excitation_signal, noise_signal, scenario_signals, step_times
+from workbench.sim.integrators import rk4_summary_lanes, rk4_summary_simulator
+from workbench.sim.signals import excitation_signal, noise_signal, scenario_signals, step_times
 from workbench.study import Study
 
 _MC: dict[str, Any] = {}
@@ -120,12 +120,12 @@ def monte_carlo(
 ) -> dict[str, np.ndarray]:
     """Per-seed tip metrics of *scenario_name* under *controller* for every noise seed.
 
-    Each run goes through :func:`workbench.integrators.rk4_summary_lanes` (with ``jit``,
-    :data:`LANES` runs a call) or :func:`workbench.integrators.rk4_summary_simulator` (final
+    Each run goes through :func:`workbench.sim.integrators.rk4_summary_lanes` (with ``jit``,
+    :data:`LANES` runs a call) or :func:`workbench.sim.integrators.rk4_summary_simulator` (final
     state and running sums only, compiled once in the parent and inherited by ``processes``
     forked workers, default ``os.cpu_count()``), in chunks of ``chunk`` seeds. Returns arrays
     ``rms``, ``rms_after_on``, ``peak``, ``control_rms`` (the metrics of
-    :func:`workbench.scenario_run.metrics`, same samples) and ``finite``, in seed order.
+    :func:`workbench.sim.scenario.metrics`, same samples) and ``finite``, in seed order.
     """
     sc = study.scenario(scenario_name)
     if sc.noise is None:

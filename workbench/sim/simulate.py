@@ -1,28 +1,28 @@
-"""Simulate closed loops: single scenarios, batches, Monte Carlo; ``workbench simulate``.
+"""Simulate closed loops: single scenario runs and batches of runs.
 
 Public interface
 ----------------
 ``rk4_simulator(loop, *, dt, n_steps, jit=False, jit_derivatives=True) -> casadi.Function`` and
 ``cvodes_simulator(loop, *, dt, n_steps, rtol=1e-12, atol=1e-14) -> casadi.Function``
-(from :mod:`workbench.integrators`): ``sim(x0, d, r, on) -> (x, y, u, tip)``, ``d, r, on`` of
+(from :mod:`workbench.sim.integrators`): ``sim(x0, d, r, on) -> (x, y, u, tip)``, ``d, r, on`` of
 shape ``1 x n_steps`` held over each step, ``x`` the ``nx x n_steps`` states after each step.
 
 ``simulate_scenario(study, scenario_name, controller, *, plant=None, method=None, jit=None,
-seed=None) -> Trajectory``: one scenario (signals from :mod:`workbench.signals`), ``plant``
+seed=None) -> Trajectory``: one scenario (signals from :mod:`workbench.sim.signals`), ``plant``
 defaulting to ``workbench.beam.modal.plant_for(study, scenario.plant)``, ``method`` to
 ``study.simulation.method`` (``"rk4"`` or ``"cvodes"``), ``jit`` to ``study.simulation.jit``.
 A step that makes RK4 unstable on the loop (``check_rk4_step(loop, dt)``:
 :math:`h \\max|\\lambda| \\ge 2.5` at ``x0``) is a :class:`~workbench.errors.ParameterError`.
 
-``simulate_batch(loop, *, dt, d, r, on, x0=None, jit=False) -> Batch``: ``N`` runs at once
-(``d``, ``r``, ``on``: ``N x n_steps``; ``x0``: ``N x nx`` for parameter sets in the initial
+``simulate_batch(loop, *, dt, d, r, on, x0=None, jit=False) -> BatchRuns``: ``N`` runs at
+once (``d``, ``r``, ``on``: ``N x n_steps``; ``x0``: ``N x nx`` for parameter sets in the initial
 state such as theta(0)), through ``Function.map``.
 
-``monte_carlo(...)`` lives in :mod:`workbench.monte_carlo` (per-seed metrics over forked
+``monte_carlo(...)`` lives in :mod:`workbench.sim.monte_carlo` (per-seed metrics over forked
 processes, several seeds in lockstep through one compiled loop).
 
-``command(*, study, scenario, out=None) -> Result`` and ``format_text(result) -> str``: the
-``workbench simulate`` command (:func:`workbench.scenario_run.run_scenario`).
+The ``workbench simulate`` command (every controller on a scenario) is in
+:mod:`workbench.sim.scenario`.
 
 Divergence
 ----------
@@ -36,7 +36,6 @@ call :meth:`Trajectory.raise_if_diverged` (:class:`~workbench.errors.DivergenceE
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -45,19 +44,16 @@ import numpy as np
 from workbench.beam.modal import plant_for
 from workbench.control.loop import CONTROLLERS, ClosedLoop, build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
-from workbench.integrators import (
+from workbench.plant import Plant
+from workbench.sim.integrators import (
     cvodes_simulator,
     rk4_simulator,
 )
-from workbench.plant import Plant
-from workbench.results import Result
-from workbench.signals import scenario_signals
+from workbench.sim.signals import scenario_signals
 from workbench.study import Study
 
 __all__ = [
-    "Batch",
-    "command",
-    "format_text",
+    "BatchRuns",
     "Trajectory",
     "cvodes_simulator",
     "find_divergence",
@@ -215,7 +211,7 @@ def simulate_scenario(
 
 
 @dataclass(frozen=True, eq=False)
-class Batch:
+class BatchRuns:
     """``N`` runs of one loop: outputs ``(N, n_steps)``, final states ``(N, nx)``."""
 
     y: np.ndarray
@@ -248,7 +244,7 @@ def simulate_batch(
     jit: bool = False,
     chunk: int = 64,
     simulator: ca.Function | None = None,
-) -> Batch:
+) -> BatchRuns:
     """RK4 runs of *loop* for every row of *d* (and *r*, *on*, *x0*), ``chunk`` at a time.
 
     *simulator* (a prebuilt :func:`rk4_simulator` of the same loop, ``dt`` and length) saves
@@ -279,32 +275,9 @@ def simulate_batch(
     y, u, tip = (np.vstack(outs[k]) for k in ("y", "u", "tip"))
     x_final = np.vstack(outs["x"])
     finite = np.isfinite(y).all(axis=1) & np.isfinite(x_final).all(axis=1)
-    return Batch(y=y, u=u, tip=tip, x_final=x_final, finite=finite)
+    return BatchRuns(y=y, u=u, tip=tip, x_final=x_final, finite=finite)
 
 
 def _flat(rows: np.ndarray) -> np.ndarray:
     """Rows ``(m, n)`` -> ``1 x (m n)`` as ``Function.map`` expects (run after run)."""
     return rows.reshape(1, -1)
-
-
-def command(*, study: Study, scenario: str, out: Path | None = None) -> Result:
-    """``workbench simulate``: every controller on the design and truth plants.
-
-    With *out*, saves the result (``result.json`` + ``arrays.npz``) and writes the figure
-    ``figures/<scenario>.png`` and ``.svg`` into that folder.
-    """
-    from workbench.figures.scenario import scenario_figure
-    from workbench.scenario_run import run_scenario
-
-    result = run_scenario(study, scenario)
-    if out is not None:
-        result.save(out)
-        scenario_figure(result, Path(out) / "figures")
-    return result
-
-
-def format_text(result: Result) -> str:
-    """The metrics table and the verdicts (see :func:`workbench.scenario_run.format_table`)."""
-    from workbench.scenario_run import format_table
-
-    return format_table(result)

@@ -18,6 +18,7 @@ when above by more than 1 %, ``inconclusive`` in between (or when both diverged)
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -26,7 +27,7 @@ from workbench.control.loop import CONTROLLERS
 from workbench.errors import ParameterError
 from workbench.plant import Plant
 from workbench.results import Result
-from workbench.simulate import Trajectory, simulate_scenario
+from workbench.sim.simulate import Trajectory, simulate_scenario
 from workbench.study import Study
 
 CLAIM = (
@@ -209,3 +210,23 @@ def format_table(result: Result) -> str:
 
 def _fmt(v: Any) -> str:
     return f"{v:.4g}" if isinstance(v, int | float) else str(v)
+
+
+def command(*, study: Study, scenario: str, out: Path | None = None) -> Result:
+    """``workbench simulate``: every controller on the design and truth plants.
+
+    With *out*, saves the result (``result.json`` + ``arrays.npz``) and writes the figure
+    ``figures/<scenario>.png`` and ``.svg`` into that folder.
+    """
+    from workbench.figures.scenario import scenario_figure
+
+    result = run_scenario(study, scenario)
+    if out is not None:
+        result.save(out)
+        scenario_figure(result, Path(out) / "figures")
+    return result
+
+
+def format_text(result: Result) -> str:
+    """The metrics table and the verdicts (see :func:`format_table`)."""
+    return format_table(result)

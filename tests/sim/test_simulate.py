@@ -11,17 +11,17 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from workbench import jit as jitmod
-from workbench import jit_lanes
 from workbench.cli import main
 from workbench.control.loop import build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
-from workbench.integrators import rk4_summary_lanes, rk4_summary_simulator
-from workbench.monte_carlo import monte_carlo
 from workbench.plant import Plant, modal_plant
 from workbench.results import Result
-from workbench.simulate import (
-    command,
+from workbench.sim import jit as jitmod
+from workbench.sim import jit_lanes
+from workbench.sim.integrators import rk4_summary_lanes, rk4_summary_simulator
+from workbench.sim.monte_carlo import monte_carlo
+from workbench.sim.scenario import command
+from workbench.sim.simulate import (
     cvodes_simulator,
     find_divergence,
     rk4_simulator,
@@ -370,7 +370,7 @@ def test_simulate_command_saves_result_and_figure(tmp_path: Path) -> None:
 def test_monte_carlo_metrics_equal_single_runs(
     jit: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from workbench.scenario_run import metrics
+    from workbench.sim.scenario import metrics
 
     monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path / "cache"))
     study = with_overrides(
@@ -390,7 +390,7 @@ def test_monte_carlo_metrics_equal_single_runs(
 
 
 def test_verdict_rules() -> None:
-    from workbench.scenario_run import verdict
+    from workbench.sim.scenario import verdict
 
     def m(rms: float, diverged: bool = False) -> dict[str, object]:
         return {

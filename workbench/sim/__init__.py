@@ -1,0 +1,19 @@
+"""Simulation: signals, integrators, JIT, batches, Monte Carlo, scenarios.
+
+Modules
+-------
+:mod:`workbench.sim.signals`
+    Scenario disturbances and references (excitation, noise, chirps, step times).
+:mod:`workbench.sim.jit`, :mod:`workbench.sim.jit_lanes`
+    Compiled C loops of a CasADi step, cached by the expression's hash.
+:mod:`workbench.sim.integrators`
+    RK4 and CVODES simulators of a closed loop.
+:mod:`workbench.sim.simulate`
+    One scenario run (:class:`~workbench.sim.simulate.Trajectory`) and batches of runs.
+:mod:`workbench.sim.monte_carlo`
+    Per-seed metrics of many runs over forked processes.
+:mod:`workbench.sim.scenario`
+    Every controller on one scenario: metrics, the paper's claim, ``workbench simulate``.
+:mod:`workbench.sim.bench`
+    The closed-loop and Monte Carlo benchmarks of ``workbench bench``.
+"""
