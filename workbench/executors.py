@@ -14,15 +14,23 @@ on the executor or on scheduling:
 
 An interruption (``KeyboardInterrupt`` while collecting) cancels what has not finished and
 returns a :class:`Batch` that keeps every completed result and says it is incomplete.
+
+Every local worker process dies with its parent (:func:`die_with_parent`): after a ``kill -9``
+of the workbench no worker keeps computing, holds its lock or writes results later.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import logging
 import multiprocessing
+import os
 import signal
 import socket
+import sys
+import threading
+import time
 import uuid
 from collections.abc import Callable, Generator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -165,9 +173,44 @@ def run_tasks(
 # ---------------------------------------------------------------- local processes
 
 
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C is handled by the parent, which cancels the workers."""
+#: prctl option: signal sent to this process when its parent dies (Linux, <sys/prctl.h>).
+_PR_SET_PDEATHSIG = 1
+#: Seconds between two checks of the parent by the watchdog thread.
+WATCHDOG_S = 0.5
+
+
+def die_with_parent(parent: int) -> None:
+    """Make this (forked) process end as soon as process *parent* ends.
+
+    On Linux the kernel sends SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``);
+    everywhere a daemon thread also checks the parent every :data:`WATCHDOG_S` seconds and
+    exits at once (``os._exit``, no cleanup that could write files) when it is gone.
+
+    Parameters
+    ----------
+    parent
+        The process id of the parent, read before forking (``os.getpid()`` in the parent).
+    """
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(WATCHDOG_S)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="workbench-parent-watchdog", daemon=True).start()
+
+
+def _worker_init(parent: int) -> None:
+    """Worker initializer: Ctrl-C is handled by the parent; the worker dies with it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent)
 
 
 def _local(
@@ -175,7 +218,10 @@ def _local(
 ) -> Generator[tuple[int, Any], None, None]:
     context = multiprocessing.get_context(START_METHOD)
     pool = ProcessPoolExecutor(
-        max_workers=min(workers, len(tasks)), mp_context=context, initializer=_ignore_sigint
+        max_workers=min(workers, len(tasks)),
+        mp_context=context,
+        initializer=_worker_init,
+        initargs=(os.getpid(),),
     )
     futures: dict[Future[Any], int] = {pool.submit(fn, task): i for i, task in enumerate(tasks)}
     finished = False

@@ -15,6 +15,7 @@ import datetime as _dt
 import importlib
 import inspect
 import multiprocessing
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -22,6 +23,7 @@ from multiprocessing import connection
 from pathlib import Path
 from typing import Any
 
+from workbench.executors import die_with_parent
 from workbench.report import store
 from workbench.report.store import ReportPaths
 from workbench.results import Result
@@ -117,6 +119,9 @@ def _cached(step: Step, paths: ReportPaths, entry: dict[str, Any], key: str) -> 
     """Whether the saved result of *step* has this key and intact files (warns if corrupt)."""
     if entry.get("key") != key or entry.get("status") not in ("computed", "cached"):
         return False
+    folder = paths.step(step.name)
+    if not all((folder / name).is_file() for name in ("result.json", "arrays.npz")):
+        return False  # never finished (a killed run mid-save) or removed: recompute, no warning
     try:
         result = store.load_verified(paths.step(step.name), entry.get("digest"))
     except store.CorruptResult as exc:
@@ -242,7 +247,7 @@ def execute(
             while pending and len(running) < workers:
                 step, key = pending.pop(0)
                 receive, send = context.Pipe(duplex=False)
-                process = context.Process(target=_child, args=(step, paths, key, send))
+                process = context.Process(target=_child, args=(step, paths, key, send, os.getpid()))
                 process.start()
                 send.close()
                 starting(step)
@@ -268,8 +273,12 @@ def execute(
         raise
 
 
-def _child(step: Step, paths: ReportPaths, key: str, send: Any) -> None:
-    """Worker process: compute one step and send its manifest entry back."""
+def _child(step: Step, paths: ReportPaths, key: str, send: Any, parent: int) -> None:
+    """Worker process: compute one step and send its manifest entry back.
+
+    It dies with the run (*parent*): a killed run leaves no worker computing or writing.
+    """
+    die_with_parent(parent)
     try:
         send.send(compute(step, paths, key))
     except KeyboardInterrupt:  # stop the whole run, as an interrupt of the parent does

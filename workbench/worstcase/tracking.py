@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from workbench.interrupts import deferred_interrupt
+
 if TYPE_CHECKING:
     from workbench.worstcase.problem import WorstCaseProblem
 
@@ -54,7 +56,8 @@ class Tracker:
         self.simulations += 1
         if self.progress is not None:
             self.progress.count = self.simulations
-        value = self.problem.value(self.problem.simulate(d))
+        with deferred_interrupt():  # a Ctrl-C inside CasADi would wreck the call
+            value = self.problem.value(self.problem.simulate(d))
         self.offer(d, value)
         return value
 

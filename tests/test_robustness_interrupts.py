@@ -1,0 +1,114 @@
+"""Ctrl-C (SIGINT) during every search method and every long command: exit 130, no traceback.
+
+A search keeps what it found so far and prints it (one JSON document with ``interrupted``);
+other commands leave no partial output. The signal is sent from outside, as a terminal does,
+while the command computes (after its first progress line on stderr, or after a delay).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from workbench.study import DEFAULT_STUDY
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+
+
+@pytest.fixture(scope="module")
+def short_study(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The default study with 4 s scenarios and a 2 s worst-case horizon (quick to build)."""
+    text = DEFAULT_STUDY.read_text().replace("horizon = 20.0", "horizon = 2.0")
+    text = text.replace("duration = 40.0", "duration = 4.0").replace(
+        "control_on = 5.0", "control_on = 1.0"
+    )
+    path = tmp_path_factory.mktemp("study") / "short.toml"
+    path.write_text(text)
+    return path
+
+
+def _interrupt(argv: list[str], *, after: str | None, delay: float = 0.0) -> tuple[int, str, str]:
+    """Run ``workbench *argv``, send SIGINT after a stderr line matching *after* (+ *delay* s)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "workbench", *argv],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    seen = []
+    try:
+        assert proc.stderr is not None
+        if after is not None:
+            deadline = time.monotonic() + 60
+            for line in proc.stderr:
+                seen.append(line)
+                if re.search(after, line) or time.monotonic() > deadline:
+                    break
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+        proc.wait()
+    return proc.returncode, out, "".join(seen) + err
+
+
+def _clean(err: str) -> None:
+    assert "Traceback" not in err and "internal error" not in err, err[-2000:]
+
+
+@pytest.mark.parametrize("method", ["ocp", "global", "random"])
+def test_every_search_method_keeps_what_it_found(short_study: Path, method: str) -> None:
+    argv = ["worstcase", str(short_study), "--controller", "mrac_smc", "--method", method]
+    code, out, err = _interrupt(
+        [*argv, "--budget", "100000", "--json"], after=r"\[worstcase .* [1-9]\d*/100000\]"
+    )
+    _clean(err)
+    assert code == 130
+    doc = json.loads(out)  # exactly one JSON document
+    assert doc["interrupted"] is True and doc["method"] == method
+    assert doc["simulations"] >= 1 and doc["found"] is not None
+
+
+def test_an_interrupted_simulation_leaves_no_output(tmp_path: Path) -> None:
+    out_dir = tmp_path / "sim"
+    code, out, err = _interrupt(
+        ["simulate", "--scenario", "fig3", "--out", str(out_dir)], after=None, delay=3.0
+    )
+    _clean(err)
+    assert code == 130 and out == ""
+    assert not out_dir.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_an_interrupted_sweep_prints_every_point_and_its_status(short_study: Path) -> None:
+    argv = ["sweep", str(short_study), "--param", "scenarios.fig2.eta", "--values", "1,2,3,4,5,6"]
+    code, out, err = _interrupt(
+        [*argv, "--scenario", "fig2", "--workers", "1", "--json"], after=None, delay=4.0
+    )
+    _clean(err)
+    assert code == 130
+    doc = json.loads(out)
+    done = [p for p in doc["points"] if p["status"] == "done"]
+    assert doc["interrupted"] is True and len(doc["points"]) == 6 and len(done) < 6
+
+
+def test_an_interrupted_run_exits_130_and_frees_its_folder(short_study: Path, tmp_path) -> None:
+    code, _, err = _interrupt(
+        ["run", str(short_study), "--out", str(tmp_path), "--no-pdf"], after=None, delay=4.0
+    )
+    _clean(err)
+    assert code == 130
+    results = tmp_path / "paper" / "results"
+    hidden = [p.name for p in results.iterdir() if p.name.startswith(".")]
+    assert hidden == []  # no temporaries of the steps that were stopped
