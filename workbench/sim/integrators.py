@@ -102,18 +102,37 @@ def rk4_simulator(
 
 
 def cvodes_simulator(
-    loop: ClosedLoop, *, dt: float, n_steps: int, rtol: float = 1e-12, atol: float = 1e-14
+    loop: ClosedLoop,
+    *,
+    dt: float,
+    n_steps: int,
+    rtol: float = 1e-12,
+    atol: float = 1e-14,
+    divergence_threshold: float = 1e8,
 ) -> ca.Function:
-    """CVODES over ``n_steps`` steps of ``dt`` (restarted each step); same interface as RK4."""
+    """CVODES over ``n_steps`` steps of ``dt`` (restarted each step); same interface as RK4.
+
+    Once a state exceeds *divergence_threshold* in magnitude (or is NaN), the remaining
+    steps return NaN without integrating: a diverging input ends quickly, with no warning per
+    failed step on stderr, and is reported as diverged by the caller.
+    """
     _check(dt, n_steps)
     x = ca.MX.sym("x", loop.n_states)
     p = ca.MX.sym("p", 3)
     xdot = loop.rhs(x, p[0], p[1], p[2])[0]
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000}
+    opts = {
+        "abstol": atol,
+        "reltol": rtol,
+        "max_num_steps": 100000,
+        "disable_internal_warnings": True,
+        "show_eval_warnings": False,
+    }
     integ = ca.integrator("cvodes_step", "cvodes", {"x": x, "p": p, "ode": xdot}, 0.0, dt, opts)
     xs = ca.MX.sym("x", loop.n_states)
     d, r, on = ca.MX.sym("d"), ca.MX.sym("r"), ca.MX.sym("on")
-    xn = integ(x0=xs, p=ca.vertcat(d, r, on))["xf"]
+    bounded = ca.norm_inf(xs) < divergence_threshold  # False for NaN too
+    nan = ca.DM.nan(loop.n_states, 1)
+    xn = ca.if_else(bounded, integ(x0=xs, p=ca.vertcat(d, r, on))["xf"], nan, True)
     _, y, u, tip = loop.rhs(xn, d, r, on)
     step = ca.Function("cv_step", [xs, d, r, on], [xn, y, u, tip])
     return _accumulate(step, n_steps, f"cvodes_{loop.rhs.name()}_{n_steps}")

@@ -138,12 +138,14 @@ def check_rk4_step(loop: ClosedLoop, dt: float) -> None:
         )
 
 
-def _simulator(loop: ClosedLoop, dt: float, n: int, method: str, jit: bool) -> ca.Function:
+def _simulator(
+    loop: ClosedLoop, dt: float, n: int, method: str, jit: bool, threshold: float = 1e8
+) -> ca.Function:
     if method == "rk4":
         check_rk4_step(loop, dt)
         return rk4_simulator(loop, dt=dt, n_steps=n, jit=jit, jit_derivatives=False)
     if method == "cvodes":
-        return cvodes_simulator(loop, dt=dt, n_steps=n)
+        return cvodes_simulator(loop, dt=dt, n_steps=n, divergence_threshold=threshold)
     raise ParameterError(f"method must be one of rk4, cvodes, got {method!r}")
 
 
@@ -176,7 +178,14 @@ def simulate_scenario(
     )
     d, r, on = scenario_signals(study, scenario_name, p, seed=seed)
     n, dt = d.size, sim_opts.dt
-    sim = _simulator(loop, dt, n, method or sim_opts.method, sim_opts.jit if jit is None else jit)
+    sim = _simulator(
+        loop,
+        dt,
+        n,
+        method or sim_opts.method,
+        sim_opts.jit if jit is None else jit,
+        sim_opts.divergence_threshold,
+    )
     xs, ys, us, tips = (np.asarray(v) for v in sim(loop.x0, d[None, :], r[None, :], on[None, :]))
     y0, u0, tip0 = (float(v) for v in loop.rhs(loop.x0, d[0], r[0], on[0])[1:])
     every = int(round(sim_opts.output_dt / dt))
