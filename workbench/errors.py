@@ -35,6 +35,12 @@ def describe(value: object) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+def describe_path(path: object) -> str:
+    """A path quoted for a message, shortened in the middle beyond 160 characters."""
+    text = str(path)
+    return repr(text) if len(text) <= 160 else repr(text[:80] + "..." + text[-77:])
+
+
 def did_you_mean(word: str, options: list[str]) -> str:
     """`` (did you mean 'x'?)`` for the closest of *options* to *word*, or an empty string."""
     import difflib

@@ -316,8 +316,8 @@ def _write_json(folder: Path, mats: dict[str, np.ndarray], study: Study) -> list
     return ["matrices.json"]
 
 
-def is_export(folder: Path) -> bool:
-    """Whether *folder* holds nothing but an earlier export (the files its manifest lists)."""
+def not_exported(folder: Path) -> list[str]:
+    """The entries of *folder* that are not part of an earlier export (its manifest's files)."""
     try:
         doc = json.loads((folder / MANIFEST).read_text())
         files = doc.get("files", []) if isinstance(doc, dict) else []
@@ -352,7 +352,7 @@ def command(*, study: Study, fmt: str, out: str | Path) -> Result:
     """
     if fmt not in FORMATS:
         raise ParameterError(f"--format must be one of {', '.join(FORMATS)}, got {fmt!r}")
-    target = check_output(out, ours=is_export)
+    target = check_output(out, foreign=not_exported)
     info: dict[str, Any] = {}
     names: list[str] = []
 

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.errors import ParameterError, describe
+from workbench.errors import ParameterError, describe, describe_path
 
 SCHEMA = 1
 #: Files of a saved result (and its figures folder, see :meth:`Result.save`).
@@ -145,7 +145,7 @@ class Result:
         *folder* must be new, empty or an earlier saved result (see :func:`check_output`);
         *option* names it in error messages.
         """
-        target = check_output(folder, option=option, ours=is_saved_result)
+        target = check_output(folder, option=option)
 
         def write(tmp: Path) -> None:
             doc = {"schema": SCHEMA, "kind": self.kind, "meta": self.meta, "data": self.data}
@@ -179,43 +179,35 @@ def _entries(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if not TEMPORARY.match(p.name))
 
 
-def only(names: Iterable[str], marker: str, kind: str | None = None) -> Callable[[Path], bool]:
-    """A predicate: *folder* holds nothing but *names*, including *marker* (a JSON file).
+def only(names: Iterable[str], marker: str, kind: str | None = None) -> Callable[[Path], list[str]]:
+    """A check: the entries of a folder that are not *names* plus *marker* (a JSON file).
 
-    With *kind*, the marker's ``kind`` key must equal it.
+    Without *marker* in the folder (or, with *kind*, with a marker of another ``kind``) every
+    entry counts as foreign; an empty folder has none.
     """
     allowed = set(names) | {marker}
 
-    def ours(folder: Path) -> bool:
+    def foreign(folder: Path) -> list[str]:
         entries = _entries(folder)
         if not entries:
-            return True
-        if marker not in entries or not set(entries) <= allowed:
-            return False
-        if kind is None:
-            return True
-        try:
-            doc = json.loads((folder / marker).read_text())
-        except (OSError, ValueError):
-            return False
-        return isinstance(doc, dict) and doc.get("kind") == kind
+            return []
+        if marker not in entries:
+            return entries
+        if kind is not None:
+            try:
+                doc = json.loads((folder / marker).read_text())
+            except (OSError, ValueError):
+                doc = None
+            if not (isinstance(doc, dict) and doc.get("kind") == kind):
+                return entries
+        return [e for e in entries if e not in allowed]
 
-    return ours
-
-
-def is_saved_result(folder: Path) -> bool:
-    """Whether *folder* holds nothing but a saved :class:`Result` (``result.json`` among them).
-
-    Names decide, not contents: a damaged earlier result may be replaced.
-    """
-    entries = _entries(folder)
-    return not entries or ("result.json" in entries and set(entries) <= set(RESULT_FILES))
+    return foreign
 
 
-def shown_path(path: str | Path) -> str:
-    """A path quoted for a message, shortened in the middle beyond 160 characters."""
-    text = str(path)
-    return repr(text) if len(text) <= 160 else repr(text[:80] + "..." + text[-77:])
+#: The check of a saved :class:`Result` folder (names decide, not contents: a damaged earlier
+#: result may be replaced).
+saved_result = only(RESULT_FILES, "result.json")
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -229,7 +221,7 @@ def check_output(
     out: str | Path | None,
     *,
     option: str = "--out",
-    ours: Callable[[Path], bool] = is_saved_result,
+    foreign: Callable[[Path], list[str]] = saved_result,
 ) -> Path:
     """Validate an output folder before any work; return it as a Path.
 
@@ -239,9 +231,9 @@ def check_output(
         The folder to write (it need not exist).
     option
         The option or argument to name in messages.
-    ours
-        Whether an existing, non-empty folder holds only what this command writes there (it
-        may then be replaced).
+    foreign
+        The entries of an existing folder that this command did not write there; the folder
+        may be replaced only when there are none.
 
     Raises
     ------
@@ -253,7 +245,7 @@ def check_output(
     if text.strip() == "":
         raise ParameterError(f"{option} must be a folder path, got {text!r}")
     target = Path(text)
-    shown = shown_path(text)
+    shown = describe_path(text)
     for name in target.parts:
         if len(name.encode()) > 255:
             raise ParameterError(
@@ -266,23 +258,22 @@ def check_output(
         if not target.is_dir():
             raise ParameterError(f"{option} must be a folder, got {shown} (an existing file)")
         try:
-            mine = ours(target)
+            others = foreign(target)
         except OSError as exc:
             reason = _why(exc)
             raise ParameterError(
                 f"{option} must be a readable folder, got {shown} ({reason})"
             ) from None
-        if not mine:
-            entries = _entries(target)
+        if others:
             raise ParameterError(
                 f"{option} must be a new or empty folder, or one the workbench wrote, got {shown} "
-                f"(it holds {len(entries)} entries the workbench did not write, e.g. "
-                f"{describe(entries[0])}; nothing was changed: choose another folder)"
+                f"(it holds {len(others)} entries the workbench did not write, e.g. "
+                f"{describe(others[0])}; nothing was changed: choose another folder)"
             )
     base = _nearest_existing(target.parent if not target.exists() else target)
     if not base.is_dir():
         raise ParameterError(
-            f"{option} must be a writable folder, got {shown} ({shown_path(base)} is a file)"
+            f"{option} must be a writable folder, got {shown} ({describe_path(base)} is a file)"
         )
     try:
         fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=base)
@@ -323,7 +314,7 @@ def write_folder(
         replace_dir(tmp, target, keep=keep)
     except OSError as exc:
         raise ParameterError(
-            f"{option} must be a writable folder with free space, got {shown_path(target)} "
+            f"{option} must be a writable folder with free space, got {describe_path(target)} "
             f"({_why(exc)})"
         ) from None
     finally:
@@ -381,7 +372,7 @@ def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
         if exc.errno not in _ENVIRONMENT:
             raise
         raise ParameterError(
-            f"{shown_path(path)} must be writable, with free space ({_why(exc)})"
+            f"{describe_path(path)} must be writable, with free space ({_why(exc)})"
         ) from None
     finally:
         if tmp is not None:

@@ -27,7 +27,7 @@ from pydantic import (
     ValidationError,
 )
 
-from workbench.errors import ParameterError, describe, did_you_mean
+from workbench.errors import ParameterError, describe, describe_path, did_you_mean
 from workbench.limits import MAX_BUDGET, MAX_ELEMENTS, MAX_MODES, MAX_STARTS, MAX_SWEEP_VALUES
 
 DEFAULT_STUDY = Path(__file__).resolve().parent.parent / "studies" / "paper.toml"
@@ -271,7 +271,7 @@ class Study(_Model):
 def load_study(path: str | Path | None = None) -> Study:
     """Load and validate a study file (default ``studies/paper.toml``)."""
     file = Path(path) if path is not None else DEFAULT_STUDY
-    shown = describe(str(file))
+    shown = describe_path(file)
     if not file.exists():
         raise ParameterError(f"study must be an existing TOML file, got {shown} (not found)")
     if file.is_dir():

@@ -140,7 +140,7 @@ def ensure_writable(folder: Path, option: str = "--out") -> None:
     option
         The command-line option to name in the error message.
     """
-    check_output(folder, option=option, ours=only(REPORT_ENTRIES, "results"))
+    check_output(folder, option=option, foreign=only(REPORT_ENTRIES, "results"))
     for sub in ("results", "figures", "export"):
         if (folder / sub).exists() and not (folder / sub).is_dir():
             raise ParameterError(

@@ -1,0 +1,207 @@
+"""Output folders and the machine's environment: no data loss, one line, exit status 2.
+
+Every ``--out`` refuses, before computing, a folder holding files the workbench did not write
+(the user's files stay byte for byte), a path that is a file, an empty path; write failures
+(a full disk, simulated here) leave no temporary behind; an unreadable study, a closed or full
+stdout and a results path that is a file are one line with exit status 2.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from workbench.cli import main
+from workbench.errors import ParameterError
+from workbench.report.store import ReportPaths, ensure_writable, remove_leftovers
+from workbench.results import Result, check_output, write_folder
+from workbench.study import DEFAULT_STUDY
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _user_folder(tmp_path: Path) -> Path:
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "thesis.tex").write_text("precious")
+    (folder / "data").mkdir()
+    (folder / "data" / "run1.csv").write_text("1,2,3")
+    return folder
+
+
+def _unchanged(folder: Path) -> None:
+    assert (folder / "thesis.tex").read_text() == "precious"
+    assert (folder / "data" / "run1.csv").read_text() == "1,2,3"
+    assert sorted(p.name for p in folder.iterdir()) == ["data", "thesis.tex"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "--scenario", "fig2", "--out"],
+        ["worstcase", "--controller", "fixed", "--out"],
+        ["export", "--format", "json", "--out"],
+    ],
+)
+def test_every_out_refuses_a_users_folder_before_computing(argv, tmp_path, capsys) -> None:
+    folder = _user_folder(tmp_path)
+    assert main([*argv, str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--out must be a new or empty folder" in err
+    assert "'data'" in err or "'thesis.tex'" in err
+    _unchanged(folder)
+    file = tmp_path / "notes.txt"
+    file.write_text("keep")
+    assert main([*argv, str(file)]) == 2
+    assert "(an existing file)" in capsys.readouterr().err and file.read_text() == "keep"
+    assert main([*argv, ""]) == 2
+    assert "--out must be a folder path, got ''" in capsys.readouterr().err
+
+
+def test_run_and_report_refuse_a_users_folder(tmp_path, capsys) -> None:
+    reports = tmp_path / "reports"
+    reports.mkdir()
+    folder = _user_folder(reports)
+    (reports / "paper").symlink_to(folder)  # the study's report folder is the user's
+    for command in (["run", "--no-pdf"], ["report", "--no-pdf"]):
+        assert main([*command, "--out", str(reports)]) == 2
+        assert "--out must be a new or empty folder" in capsys.readouterr().err
+    _unchanged(folder)
+
+
+def test_a_saved_result_is_replaced_but_not_a_result_with_user_files(tmp_path) -> None:
+    result = Result.create("x", {"v": 1.0}, arrays={"a": np.arange(3.0)})
+    result.save(tmp_path / "r")
+    (tmp_path / "r" / "figures").mkdir()
+    result.save(tmp_path / "r")  # an earlier result (and its figures) is ours to replace
+    assert sorted(p.name for p in (tmp_path / "r").iterdir()) == [
+        "arrays.npz",
+        "figures",
+        "result.json",
+    ]
+    (tmp_path / "r" / "notes.md").write_text("mine")
+    with pytest.raises(ParameterError, match="'notes.md'"):
+        result.save(tmp_path / "r")
+    assert (tmp_path / "r" / "notes.md").read_text() == "mine"
+
+
+def test_a_full_disk_is_one_line_and_leaves_no_temporary(tmp_path, monkeypatch) -> None:
+    def full(tmp: Path) -> None:
+        (tmp / "part").write_text("half")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    target = check_output(tmp_path / "out")
+    with pytest.raises(ParameterError, match=r"--out must be a writable folder with free space"):
+        write_folder(target, full)
+    assert list(tmp_path.iterdir()) == []  # neither the target nor a .out.XXXXXXXX folder
+
+    def no_space(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(np, "savez_compressed", no_space)
+    with pytest.raises(ParameterError, match="No space left on device"):
+        Result.create("x", {}).save(tmp_path / "res")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a tmpfs needs root")
+def test_a_really_full_disk_during_export(tmp_path, capsys) -> None:
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(disk)])
+    if mounted.returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        assert main(["export", "--format", "c", "--out", str(disk / "exp")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "Traceback" not in err and "internal error" not in err
+        assert list(disk.iterdir()) == []  # no export/.exp.XXXXXXXX left behind
+    finally:
+        subprocess.run(["umount", str(disk)])
+
+
+def test_leftover_temporaries_are_removed_and_user_dotfiles_kept(tmp_path) -> None:
+    paths = ReportPaths.for_study("paper", tmp_path)
+    for folder in (paths.root, paths.results, paths.export):
+        folder.mkdir(parents=True, exist_ok=True)
+    (paths.export / ".casadi.a1b2c3d4").mkdir()  # an export killed mid-way
+    (paths.results / ".simulate-fig2.old.1234").mkdir()
+    (paths.results / ".manifest.json.zz_9abcd").write_text("")
+    (paths.root / ".gitignore").write_text("*.pdf")  # the user's
+    remove_leftovers(paths)
+    assert list(paths.export.iterdir()) == [] and list(paths.results.iterdir()) == []
+    assert (paths.root / ".gitignore").read_text() == "*.pdf"
+
+
+def test_a_results_path_that_is_a_file(tmp_path, capsys) -> None:
+    root = tmp_path / "paper"
+    root.mkdir()
+    (root / "results").write_text("not a folder")
+    with pytest.raises(ParameterError, match="'results' is a file|results' is a file"):
+        ensure_writable(root)
+    assert main(["run", "--out", str(tmp_path), "--no-pdf"]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err
+
+
+def test_an_unreadable_study_is_one_line(tmp_path, monkeypatch, capsys) -> None:
+    study = tmp_path / "s.toml"
+    study.write_text(DEFAULT_STUDY.read_text())
+
+    def denied(self: Path) -> bytes:
+        raise PermissionError(errno.EACCES, "Permission denied", str(self))
+
+    monkeypatch.setattr(Path, "read_bytes", denied)
+    assert main(["modes", str(study)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"workbench: error: study must be a readable TOML file, got '{study}' " + (
+        "(Permission denied)\n"
+    )
+
+
+def test_an_environment_oserror_anywhere_is_exit_2(monkeypatch, capsys) -> None:
+    import workbench.beam.modes as modes
+
+    def read_only(**kwargs):
+        raise OSError(errno.EROFS, "Read-only file system", "/somewhere/cache")
+
+    monkeypatch.setattr(modes, "command", read_only)
+    assert main(["modes"]) == 2
+    assert capsys.readouterr().err == (
+        "workbench: error: '/somewhere/cache' could not be read or written "
+        "(Read-only file system)\n"
+    )
+
+
+# A command with real output, without the computation: modes.command returns a fixed result.
+QUICK = (
+    "import sys, workbench.beam.modes as m; from workbench.results import Result; "
+    "m.command = lambda **kw: Result.create('modes', {'x': list(range(20000))}); "
+    "from workbench.cli import main; sys.exit(main(['modes', '--json']))"
+)
+
+
+def test_a_closed_or_full_stdout_from_a_real_process() -> None:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    argv = [sys.executable, "-c", QUICK]
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(argv, stdout=full, stderr=subprocess.PIPE, text=True, env=env)
+    assert proc.returncode == 2
+    assert (
+        proc.stderr == "workbench: error: stdout could not be written (No space left on device)\n"
+    )
+    head = subprocess.Popen(["head", "-c1"], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+    proc = subprocess.run(argv, stdout=head.stdin, stderr=subprocess.PIPE, text=True, env=env)
+    assert head.stdin is not None and head.stdout is not None
+    head.stdin.close()
+    assert head.stdout.read() == b"{"
+    head.wait()
+    assert proc.returncode == 2
+    assert proc.stderr == (
+        "workbench: error: stdout was closed before the output was written (broken pipe)\n"
+    )
