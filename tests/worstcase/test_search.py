@@ -82,10 +82,10 @@ def test_cli_json_out_and_resimulation(short_file: Path, tmp_path: Path, capsys:
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["--budget", "0"], "--budget must be an integer >= 1, got 0"),
+        (["--budget", "0"], "--budget must be an integer from 1 to 100000, got 0"),
         (["--objective", "worst"], "--objective must be one of"),
         (["--method", "newton"], "--method must be one of"),
-        (["--dbar", "0"], "dbar must be a finite number > 0, got 0.0"),
+        (["--dbar", "0"], "--dbar must be a finite number > 0, got '0'"),
         (["--dbar", "-2"], "dbar must be a finite number > 0"),
         (["--objective", "drift"], "needs an adaptive controller"),
     ],
