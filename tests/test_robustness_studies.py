@@ -211,3 +211,28 @@ def test_a_byte_order_mark_and_odd_files(tmp_path: Path) -> None:
     deep.write_text("a = " + "[" * 5000 + "]" * 5000)
     with pytest.raises(ParameterError, match="valid TOML"):
         load_study(deep)
+
+
+def test_a_simulation_larger_than_memory_is_refused_before_it_starts(monkeypatch) -> None:
+    import workbench.limits as limits
+    from workbench.sim.simulate import simulate_scenario
+
+    study = load_study()
+    steps = 40_000  # fig2: 40 s at 1 ms
+    monkeypatch.setattr(limits, "available_memory", lambda: steps * 8)  # far too little
+    with pytest.raises(ParameterError) as info:
+        simulate_scenario(study, "fig2", "open_loop")
+    text = str(info.value)
+    assert text.startswith("scenarios.fig2.duration / simulation.dt = 40000 steps of")
+    assert "must fit in memory: it needs about" in text and "GiB available" in text
+
+
+def test_memory_estimate_and_refusal() -> None:
+    from workbench.limits import available_memory, require_memory, simulation_bytes
+
+    assert simulation_bytes(1000, 10, runs=2) == 1000 * 14 * 2 * 32
+    have = available_memory()
+    assert have is None or have > 0
+    require_memory(10, "tiny", available=100)  # fits: no error
+    with pytest.raises(ParameterError, match=r"^--seeds 5 must fit in memory: it needs about"):
+        require_memory(2**31, "--seeds 5", available=2**30)

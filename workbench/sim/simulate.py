@@ -44,6 +44,7 @@ import numpy as np
 from workbench.beam.modal import plant_for
 from workbench.control.loop import CONTROLLERS, ClosedLoop, build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
+from workbench.limits import require_memory, simulation_bytes
 from workbench.plant import Plant
 from workbench.sim.integrators import (
     cvodes_simulator,
@@ -175,6 +176,12 @@ def simulate_scenario(
     sim_opts = study.simulation
     loop = build_closed_loop(
         study, controller=controller, plant=p, eta=study.eta_for(scenario_name)
+    )
+    steps = int(round(sc.duration / sim_opts.dt))
+    require_memory(
+        simulation_bytes(steps, loop.n_states),
+        f"scenarios.{scenario_name}.duration / simulation.dt = {steps} steps of "
+        f"{loop.n_states} states",
     )
     d, r, on = scenario_signals(study, scenario_name, p, seed=seed)
     n, dt = d.size, sim_opts.dt
