@@ -15,6 +15,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -236,3 +237,20 @@ def test_memory_estimate_and_refusal() -> None:
     require_memory(10, "tiny", available=100)  # fits: no error
     with pytest.raises(ParameterError, match=r"^--seeds 5 must fit in memory: it needs about"):
         require_memory(2**31, "--seeds 5", available=2**30)
+
+
+def test_a_plant_without_input_gain_names_the_patches() -> None:
+    from workbench.control.matching import theta_star
+    from workbench.plant import modal_plant
+
+    plant = modal_plant(
+        name="design",
+        omegas=np.array([10.0]),
+        zetas=np.array([0.01]),
+        b_modal=np.array([0.0]),  # an actuator that does not move the mode
+        c_modal=np.array([1.0]),
+        c_tip_modal=np.array([1.0]),
+        output_label="y",
+    )
+    with pytest.raises(ParameterError, match="k_p must be a finite non-zero number"):
+        theta_star(plant, load_study().mrac)

@@ -123,6 +123,13 @@ def _plant_parts(plant: Plant) -> tuple[TransferFunction, np.ndarray, np.ndarray
 
 
 def _check_design(tf: TransferFunction, mrac: Mrac, n: int) -> None:
+    k_p = tf.high_frequency_gain if len(tf.num) else 0.0
+    if not (np.isfinite(k_p) and abs(k_p) > 1e-300):
+        raise ParameterError(
+            "the design plant's high-frequency gain k_p must be a finite non-zero number (it "
+            "follows from beam.patches.actuator and beam.patches.sensor: d31, position, size), "
+            f"got {k_p}"
+        )
     rel_m = len(mrac.reference_den) - len(mrac.reference_num)
     if rel_m != tf.relative_degree:
         raise ParameterError(
@@ -131,7 +138,8 @@ def _check_design(tf: TransferFunction, mrac: Mrac, n: int) -> None:
         )
     if tf.relative_degree != 2:
         raise ParameterError(
-            f"plant relative degree must be 2 (paper: n* = 2), got {tf.relative_degree}"
+            "the design plant's relative degree must be 2 (paper: n* = 2; it follows from "
+            f"plant.output and the patches), got {tf.relative_degree}"
         )
     if len(mrac.lambda_den) != n:
         raise ParameterError(
