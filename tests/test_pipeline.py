@@ -109,7 +109,8 @@ def test_code_version_covers_the_computing_sources() -> None:
     root = store.PACKAGE_DIR.parent
     files = {p.relative_to(root).as_posix() for p in store._source_files()}
     assert "workbench/study.py" in files and "workbench/results.py" in files
-    assert any(f.startswith("proofs/") for f in files)
+    assert any(f.startswith("workbench/proofs/") for f in files)
+    assert not any(f.startswith("workbench/studies/") for f in files)
     computing = [f.removeprefix("workbench/") for f in files]
     assert not any(f.startswith(("report/", "figures/")) or f == "pipeline.py" for f in computing)
     assert len(store.code_version()) == 16

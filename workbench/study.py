@@ -22,7 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from workbench.errors import ParameterError, describe, did_you_mean
 
-DEFAULT_STUDY = Path(__file__).resolve().parent.parent / "studies" / "paper.toml"
+DEFAULT_STUDY = Path(__file__).resolve().parent / "studies" / "paper.toml"
 
 Positive = Field(gt=0)
 

@@ -11,7 +11,7 @@ from workbench.beam.modes import command, format_text
 from workbench.cli import main
 from workbench.figures.modes import mode_shapes_figure
 from workbench.results import Result
-from workbench.study import load_study, with_overrides
+from workbench.study import DEFAULT_STUDY, load_study, with_overrides
 
 
 def run_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict:
@@ -85,7 +85,7 @@ def test_saved_result_reloads_and_draws_the_mode_shapes(tmp_path: Path) -> None:
     assert (tmp_path / "modes.png").stat().st_size > 0
 
 
-PAPER = Path(__file__).resolve().parents[2] / "studies" / "paper.toml"
+PAPER = DEFAULT_STUDY
 
 
 @pytest.mark.parametrize(

@@ -111,7 +111,9 @@ def test_strictly_spr_design_passes_every_kyp_claim() -> None:
     from workbench.verify.claims import prove
 
     study = with_overrides(load_study(), {"mrac.p0": 0.5})
-    only = ("proofs.kyp_rel_deg_2", "proofs.spr", "proofs.lyapunov_decrease", "proofs.spr_region")
+    only = tuple(
+        f"workbench.proofs.{m}" for m in ("kyp_rel_deg_2", "spr", "lyapunov_decrease", "spr_region")
+    )
     v = {c["id"]: c for c in prove(study, only=only)}
     assert v["kyp-rel-deg-2"]["verdict"] == "holds"
     assert v["kyp-rel-deg-2"]["margin"] > 1e-6
@@ -125,8 +127,8 @@ def test_strictly_spr_design_passes_every_kyp_claim() -> None:
 def test_every_proofs_module_is_registered() -> None:
     import pkgutil
 
-    import proofs
+    from workbench import proofs
     from workbench.verify.claims import CLAIMS
 
-    modules = {f"proofs.{m.name}" for m in pkgutil.iter_modules(proofs.__path__)}
+    modules = {f"workbench.proofs.{m.name}" for m in pkgutil.iter_modules(proofs.__path__)}
     assert modules == set(CLAIMS)

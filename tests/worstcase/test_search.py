@@ -12,11 +12,11 @@ import pytest
 from workbench.cli import main
 from workbench.errors import ParameterError
 from workbench.results import Result
-from workbench.study import with_overrides
+from workbench.study import DEFAULT_STUDY, with_overrides
 from workbench.worstcase import bench, search
 from workbench.worstcase.problem import build_problem
 
-STUDY_FILE = Path(__file__).resolve().parents[2] / "studies" / "paper.toml"
+STUDY_FILE = DEFAULT_STUDY
 
 
 @pytest.fixture(scope="module")

@@ -35,11 +35,19 @@ from workbench.results import Result, atomic_write_text, to_jsonable, versions
 
 MANIFEST_SCHEMA = 1
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
-PROOFS_DIR = PACKAGE_DIR.parent / "proofs"
 
 #: Parts of the package that never change a step's numbers: the report itself, the pipeline
-#: driving the steps, and the figures (re-rendered from saved results with their own key).
-_NOT_COMPUTATION = ("report", "pipeline.py", "figures", "bench.py", "cli.py", "__main__.py")
+#: driving the steps, and the figures (re-rendered from saved results with their own key); the
+#: study files count through the study's own hash.
+_NOT_COMPUTATION = (
+    "report",
+    "pipeline.py",
+    "figures",
+    "bench.py",
+    "cli.py",
+    "__main__.py",
+    "studies",
+)
 
 
 @dataclass(frozen=True)
@@ -154,8 +162,6 @@ def _source_files() -> list[Path]:
             continue
         if path.suffix in (".py", ".toml") and "__pycache__" not in rel.parts:
             files.append(path)
-    if PROOFS_DIR.is_dir():
-        files += sorted(p for p in PROOFS_DIR.rglob("*.py") if "__pycache__" not in p.parts)
     return files
 
 

@@ -1,7 +1,7 @@
-"""``workbench prove``: every claim of :mod:`proofs` on one study, as a Result.
+"""``workbench prove``: every claim of :mod:`workbench.proofs` on one study, as a Result.
 
-Each claim is a module of the :mod:`proofs` package (listed in :data:`CLAIMS`) with ``ID``,
-``EQUATION``, ``STATEMENT`` and ``check(ctx)``; they share one
+Each claim is a module of the :mod:`workbench.proofs` package (listed in :data:`CLAIMS`) with
+``ID``, ``EQUATION``, ``STATEMENT`` and ``check(ctx)``; they share one
 :class:`~workbench.verify.context.ProofContext`, so LMIs and simulations run once.
 """
 
@@ -16,21 +16,21 @@ from workbench.study import Study
 from workbench.verify.context import ProofContext
 
 CLAIMS: tuple[str, ...] = (
-    "proofs.matching",
-    "proofs.matching_as_printed",
-    "proofs.a_c_hurwitz",
-    "proofs.error_model",
-    "proofs.control_law",
-    "proofs.kyp_as_printed",
-    "proofs.kyp_rel_deg_2",
-    "proofs.kyp_rel_deg_2_nonstrict",
-    "proofs.spr",
-    "proofs.lyapunov_decrease",
-    "proofs.eq27",
-    "proofs.sign_rho",
-    "proofs.smc_gain",
-    "proofs.spr_region",
-    "proofs.common_p",
+    "workbench.proofs.matching",
+    "workbench.proofs.matching_as_printed",
+    "workbench.proofs.a_c_hurwitz",
+    "workbench.proofs.error_model",
+    "workbench.proofs.control_law",
+    "workbench.proofs.kyp_as_printed",
+    "workbench.proofs.kyp_rel_deg_2",
+    "workbench.proofs.kyp_rel_deg_2_nonstrict",
+    "workbench.proofs.spr",
+    "workbench.proofs.lyapunov_decrease",
+    "workbench.proofs.eq27",
+    "workbench.proofs.sign_rho",
+    "workbench.proofs.smc_gain",
+    "workbench.proofs.spr_region",
+    "workbench.proofs.common_p",
 )
 
 

@@ -1,6 +1,6 @@
 """Everything the claims share, computed once per study (LMI solves, traces, the error model).
 
-Each claim module in :mod:`proofs` exposes ``ID``, ``EQUATION``, ``STATEMENT`` and
+Each claim module in :mod:`workbench.proofs` exposes ``ID``, ``EQUATION``, ``STATEMENT`` and
 ``check(ctx: ProofContext) -> dict`` returning ``verdict``, ``margin``, ``method`` and
 ``evidence``; :func:`claim` assembles the full record.
 """
