@@ -213,12 +213,15 @@ def fake_worstcase_search(*, study: Study, controller: str, objective: str) -> R
         "objective": objective,
         "plant": "design",
         "dbar": 1.0,
+        "horizon_s": 20.0,
         "found": 0.21626,
         "bound": 0.21634,
         "fraction_of_bound": 0.21626 / 0.21634,
+        "bound_details": {"peak": 0.21634, "final": 0.21634},
         "method": "ocp",
         "simulations": 4,
         "wall_s": 0.95,
+        "setup": {},
         "resimulation": {"rel_diff": 7e-10},
     }
     return Result.create("worstcase", data, study_name=study.name, study_hash=study.hash)

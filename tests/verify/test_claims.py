@@ -114,7 +114,7 @@ def test_strictly_spr_design_passes_every_kyp_claim() -> None:
     only = tuple(
         f"workbench.proofs.{m}" for m in ("kyp_rel_deg_2", "spr", "lyapunov_decrease", "spr_region")
     )
-    v = {c["id"]: c for c in prove(study, only=only)}
+    v = {c.id: c.to_dict() for c in prove(study, only=only)}
     assert v["kyp-rel-deg-2"]["verdict"] == "holds"
     assert v["kyp-rel-deg-2"]["margin"] > 1e-6
     assert v["spr"]["verdict"] == "holds"
@@ -132,3 +132,29 @@ def test_every_proofs_module_is_registered() -> None:
 
     modules = {f"workbench.proofs.{m.name}" for m in pkgutil.iter_modules(proofs.__path__)}
     assert modules == set(CLAIMS)
+
+
+def test_prove_entries_are_claim_records_key_for_key(result: Result) -> None:
+    from workbench.verify.claim import Claim
+
+    entries = result.data["claims"]
+    assert [c["id"] for c in entries][:3] == ["matching", "matching-as-printed", "a-c-hurwitz"]
+    for entry in entries:
+        claim = Claim.from_dict(entry)
+        assert claim.to_dict() == entry and list(claim.to_dict()) == list(entry)
+        assert list(entry)[:7] == [
+            "id",
+            "equation",
+            "statement",
+            "verdict",
+            "margin",
+            "method",
+            "evidence",
+        ]
+        assert claim.wall_s is not None and claim.wall_s >= 0
+    counts = result.data["summary"]
+    assert sum(counts.values()) == len(entries)
+    spr = Claim.from_dict(next(c for c in entries if c["id"] == "spr"))
+    assert spr.verdict == "fails" and not spr.holds
+    html = spr._repr_html_()
+    assert "<th>verdict</th><td>fails</td>" in html and "24-26" in html

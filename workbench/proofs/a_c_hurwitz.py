@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import ProofContext, claim
 
 ID = "a-c-hurwitz"
@@ -13,7 +12,7 @@ EQUATION = "21, 26"
 STATEMENT = "A_c is Hurwitz (needed for P_c A_c + A_c^T P_c = -Q with Q > 0 and P_c > 0)."
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     eig = np.linalg.eigvals(ctx.em.A_c)
     worst = float(np.max(eig.real))
     return claim(

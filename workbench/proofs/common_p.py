@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
-
+from workbench.verify.claim import Claim
 from workbench.verify.context import ProofContext, claim
 from workbench.verify.regions import common_p_obstruction, largest_quadratic_stability
 
@@ -16,7 +15,7 @@ STATEMENT = (
 DELTA = 0.2
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     if ctx.plant.n_states != 2:
         return claim(
             ID,

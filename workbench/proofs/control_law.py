@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import SIM_TOL, ProofContext, claim, decades
 
 ID = "control-law"
@@ -16,7 +15,7 @@ STATEMENT = (
 )
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     worst = max(float(np.max(np.abs(t.up_residual))) for t in ctx.traces)
     return claim(
         ID,

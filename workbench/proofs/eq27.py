@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import SIM_TOL, ProofContext, claim, decades
 
 ID = "lyapunov-derivative-as-printed"
@@ -16,7 +15,7 @@ STATEMENT = (
 )
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     P, which = ctx.lyapunov_P
     if P is None:
         return claim(

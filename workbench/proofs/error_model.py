@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import SIM_TOL, TF_TOL, ProofContext, claim, decades, tf_error
 
 ID = "error-model"
@@ -17,7 +16,7 @@ STATEMENT = (
 )
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     em = ctx.em
     cb = float((em.C_c.T @ em.Bbar_c)[0, 0])
     cb_rel = abs(cb) / (np.linalg.norm(em.C_c) * np.linalg.norm(em.Bbar_c))

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import ProofContext, claim
 
 ID = "kyp-as-printed"
@@ -16,7 +15,7 @@ STATEMENT = (
 )
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     em = ctx.em
     cb = float((em.C_c.T @ em.Bbar_c)[0, 0])
     bb = float(np.linalg.norm(em.Bbar_c))

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
-
+from workbench.verify.claim import Claim
 from workbench.verify.context import ProofContext, claim
 
 ID = "kyp-rel-deg-2"
@@ -14,7 +13,7 @@ STATEMENT = (
 )
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     full, mini = ctx.kyp_strict, ctx.kyp_strict_minimal
     return claim(
         ID,

@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import ProofContext, claim
 from workbench.verify.exact import exact_check
 
@@ -37,7 +38,7 @@ STATEMENT = (
 )
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     res = ctx.kyp_nonstrict
     evidence: dict[str, Any] = {
         "full": res.as_dict(),

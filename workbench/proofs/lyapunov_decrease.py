@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import SIM_TOL, ProofContext, claim
 from workbench.verify.lyapunov import cross_check
 
@@ -17,7 +18,7 @@ STATEMENT = (
 )
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     P, which = ctx.lyapunov_P
     if P is None:
         return claim(

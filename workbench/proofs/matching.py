@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import S_POINTS, TF_TOL, ProofContext, claim, decades, tf_error
 from workbench.verify.matched import matched_response
 
@@ -37,7 +36,7 @@ def _loop_tf_error(ctx: ProofContext) -> float:
     return worst
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     num, den = ctx.wm
     err_loop = _loop_tf_error(ctx)
     err_ss = tf_error(ctx.sys_bbar, num, den)

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import SIM_TOL, TF_TOL, ProofContext, claim, decades, tf_error
 from workbench.verify.realisation import triple
 
@@ -17,7 +16,7 @@ STATEMENT = (
 )
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     em = ctx.em
     num, den = ctx.wm
     printed = triple(em.A_c, em.Bbar_c_printed, em.C_c)

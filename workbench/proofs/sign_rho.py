@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
-
+from workbench.verify.claim import Claim
 from workbench.verify.context import ProofContext, claim
 
 ID = "sgn-rho-eq36"
@@ -11,7 +10,7 @@ EQUATION = "31, 36"
 STATEMENT = "sgn(rho*) = sgn(k_p / k_m) = +1, so eq 36 (without sgn) equals eqs 30-31."
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     rho = ctx.em.rho_star
     return claim(
         ID,

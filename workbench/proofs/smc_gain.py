@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import ProofContext, claim
 
 ID = "smc-gain"
@@ -12,7 +13,7 @@ EQUATION = "12, 35"
 STATEMENT = "The SMC gain exceeds the disturbance bound, eta > dbar, in every scenario."
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     study = ctx.study
     rows: list[dict[str, Any]] = []
     margin = math.inf

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
-
+from workbench.verify.claim import Claim
 from workbench.verify.context import TF_TOL, ProofContext, claim, tf_error
 
 ID = "spr"
@@ -11,7 +10,7 @@ EQUATION = "24-26"
 STATEMENT = "W_m(s)(s + p0) is strictly positive real."
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     r = ctx.spr
     num, den = ctx.wm_p0
     err = tf_error(ctx.sys_b1, num, den)

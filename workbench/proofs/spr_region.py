@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from workbench.verify.claim import Claim
 from workbench.verify.context import ProofContext, claim
 from workbench.verify.regions import design_point, spr_region
 
@@ -23,7 +22,7 @@ FIG_ZETA = np.linspace(0.005, 0.2, 20)
 FIG_OMEGA = np.linspace(2.0, 25.0, 20)
 
 
-def check(ctx: ProofContext) -> dict[str, Any]:
+def check(ctx: ProofContext) -> Claim:
     if len(ctx.study.mrac.reference_num) != 1 or len(ctx.study.mrac.reference_den) != 3:
         return claim(
             ID,

@@ -9,6 +9,8 @@ from workbench.report.fmt import brief, equation, num, outcome, pct, text
 from workbench.report.modal import table3_claims
 from workbench.report.saved import SavedRun, SavedStep
 from workbench.report.scenarios import scenario_claims
+from workbench.verify.claim import Claim
+from workbench.worstcase.record import WorstCase
 
 #: Which step a summary row's anchor comes from, for the discrepancies table.
 SOURCES = {"modal": "Modal analysis", "worstcase": "Worst-case studies"}
@@ -40,25 +42,29 @@ def _figure(run: SavedRun, step: str, alt: str, caption: str) -> Any:
     )
 
 
+def _claims(step: SavedStep) -> list[Claim]:
+    """The claims of a saved ``prove`` step, as records."""
+    return [Claim.from_dict(c) for c in step.data.get("claims") or []]
+
+
 def proofs(run: SavedRun) -> dict[str, Any]:
     """Context of the proofs section: every claim with verdict, margin, method, evidence."""
     step = run.first("prove")
     if step is None or not step.ok:
         return {"available": False, "step": step}
-    claims = []
-    for c in step.data.get("claims") or []:
-        claims.append(
-            {
-                "id": str(c.get("id", "")),
-                "equation": equation(c.get("equation")),
-                "statement": text(c.get("statement")),
-                "verdict": str(c.get("verdict", "")),
-                "outcome": outcome(c.get("verdict")),
-                "margin": num(c.get("margin")),
-                "method": text(c.get("method")),
-                "evidence": brief(c.get("evidence")),
-            }
-        )
+    claims = [
+        {
+            "id": c.id,
+            "equation": equation(c.equation),
+            "statement": c.statement,
+            "verdict": c.verdict,
+            "outcome": outcome(c.verdict),
+            "margin": num(c.margin),
+            "method": c.method,
+            "evidence": brief(c.evidence),
+        }
+        for c in _claims(step)
+    ]
     return {
         "available": True,
         "claims": claims,
@@ -87,18 +93,16 @@ def proof_claims(run: SavedRun) -> list[dict[str, Any]]:
                 "anchor": "proofs",
             }
         ]
-    rows = []
-    for c in step.data.get("claims") or []:
-        rows.append(
-            {
-                "claim": f"{c.get('id')}: {text(c.get('statement'))}",
-                "where": equation(c.get("equation")) or "Section III",
-                "outcome": outcome(c.get("verdict")),
-                "evidence": f"margin {num(c.get('margin'))}; {brief(c.get('evidence'), 300)}",
-                "anchor": f"claim-{c.get('id')}",
-            }
-        )
-    return rows
+    return [
+        {
+            "claim": f"{c.id}: {c.statement}",
+            "where": equation(c.equation) or "Section III",
+            "outcome": outcome(c.verdict),
+            "evidence": f"margin {num(c.margin)}; {brief(c.evidence, 300)}",
+            "anchor": f"claim-{c.id}",
+        }
+        for c in _claims(step)
+    ]
 
 
 def worstcase_claims(run: SavedRun) -> list[dict[str, Any]]:
@@ -144,32 +148,38 @@ def worstcase_claims(run: SavedRun) -> list[dict[str, Any]]:
 
 
 def _search(run: SavedRun, step: SavedStep) -> dict[str, Any]:
-    d = step.data
-    share = d.get("fraction_of_bound")
+    """One row of the searches table (just the step, shown with its status, when unreadable)."""
+    try:
+        wc = WorstCase.from_dict(step.data) if step.ok else None
+    except ValueError:
+        wc = None
+    if wc is None:
+        return {"step": step, "title": step.title}
+    share = wc.fraction_of_bound
     return {
         "step": step,
         "name": step.name,
         "title": step.title,
         "cells": [
-            str(d.get("controller", "")),
-            str(d.get("objective", "")),
-            str(d.get("plant", "")),
-            str(d.get("method", "")),
-            num(d.get("dbar")),
-            num(d.get("found")),
-            num(d.get("bound")),
+            wc.controller,
+            wc.objective,
+            wc.plant,
+            wc.method,
+            num(wc.dbar),
+            num(wc.found),
+            num(wc.bound),
             "\u2014" if share is None else f"{100 * share:.3f} %",
-            num(d.get("simulations")),
-            num(d.get("wall_s"), 3),
-            num((d.get("resimulation") or {}).get("rel_diff"), 2),
+            num(wc.simulations),
+            num(wc.wall_s, 3),
+            num(wc.resimulation_rel_diff, 2),
         ],
         "figure": _figure(
             run,
             step.name,
-            f"Worst disturbance found for {d.get('controller')} and the response",
-            f"{d.get('controller')}: the worst disturbance found (|d| <= {num(d.get('dbar'))}) "
-            f"and the {d.get('objective')} response it causes"
-            + ("" if d.get("bound") is None else ", with the analytic worst signal"),
+            f"Worst disturbance found for {wc.controller} and the response",
+            f"{wc.controller}: the worst disturbance found (|d| <= {num(wc.dbar)}) "
+            f"and the {wc.objective} response it causes"
+            + ("" if wc.bound is None else ", with the analytic worst signal"),
         ),
     }
 
@@ -180,7 +190,7 @@ def worstcase(run: SavedRun) -> dict[str, Any]:
     searches = [s for s in run.group("worstcase") if s.name != "worstcase"]
     out: dict[str, Any] = {
         "studies_step": studies,
-        "searches": [_search(run, s) if s.ok else {"step": s, "title": s.title} for s in searches],
+        "searches": [_search(run, s) for s in searches],
         "headers": SEARCH_HEADERS,
     }
     if studies is None or not studies.ok:
@@ -285,13 +295,12 @@ def discrepancy_rows(run: SavedRun) -> list[dict[str, Any]]:
                 add(row["where"], row["claim"], row["evidence"], source)
     prove = run.first("prove")
     if prove is not None and prove.ok:
-        for c in prove.data.get("claims") or []:
-            if str(c.get("verdict")) == "fails":
+        for c in _claims(prove):
+            if c.verdict == "fails":
                 add(
-                    equation(c.get("equation")),
-                    text(c.get("statement")),
-                    f"{c.get('id')} fails (margin {num(c.get('margin'))}): "
-                    f"{brief(c.get('evidence'), 400)}",
+                    equation(c.equation),
+                    c.statement,
+                    f"{c.id} fails (margin {num(c.margin)}): {brief(c.evidence, 400)}",
                     prove.title,
                 )
     return rows

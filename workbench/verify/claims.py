@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import importlib
 import time
-from typing import Any
 
 from workbench.results import Result
 from workbench.study import Study
+from workbench.verify.claim import VERDICTS, Claim
 from workbench.verify.context import ProofContext
 
 CLAIMS: tuple[str, ...] = (
@@ -36,7 +36,7 @@ CLAIMS: tuple[str, ...] = (
 
 def prove(
     study: Study, *, only: tuple[str, ...] | None = None, ctx: ProofContext | None = None
-) -> list[dict[str, Any]]:
+) -> list[Claim]:
     """Run the claims (all, or the modules named in ``only``) and return their records.
 
     Parameters
@@ -50,16 +50,22 @@ def prove(
 
     Returns
     -------
-    list of dict
-        ``{id, equation, statement, verdict, margin, method, evidence, wall_s}`` per claim.
+    list of Claim
+        One :class:`~workbench.verify.claim.Claim` per claim, timed (``wall_s``).
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> [c] = wb.prove(wb.load_study(), only=("workbench.proofs.spr",))
+    >>> c.id, c.verdict, round(c.margin, 12)
+    ('spr', 'fails', 0.0)
     """
     ctx = ctx if ctx is not None else ProofContext(study)
     out = []
     for name in only or CLAIMS:
         t0 = time.perf_counter()
-        record = importlib.import_module(name).check(ctx)
-        record["wall_s"] = time.perf_counter() - t0
-        out.append(record)
+        record: Claim = importlib.import_module(name).check(ctx)
+        out.append(record.timed(time.perf_counter() - t0))
     return out
 
 
@@ -68,12 +74,11 @@ def command(*, study: Study) -> Result:
     t0 = time.perf_counter()
     ctx = ProofContext(study)
     claims = prove(study, ctx=ctx)
-    summary = {v: sum(1 for c in claims if c["verdict"] == v) for v in ("holds", "fails")}
-    summary["inconclusive"] = sum(1 for c in claims if c["verdict"] == "inconclusive")
+    summary = {v: sum(1 for c in claims if c.verdict == v) for v in VERDICTS}
     return Result.create(
         "prove",
         {
-            "claims": claims,
+            "claims": [c.to_dict() for c in claims],
             "summary": summary,
             "wall_s": time.perf_counter() - t0,
             "tolerances": {"transfer_functions": 1e-8, "trajectories": 1e-8, "lmi_recheck": 1e-7},
@@ -86,13 +91,12 @@ def command(*, study: Study) -> Result:
 
 def format_text(result: Result) -> str:
     """A readable table: id, equation, verdict, margin, then the statement."""
-    rows = result.data["claims"]
+    rows = [Claim.from_dict(c) for c in result.data["claims"]]
     lines = [f"{'claim':32s} {'eq.':26s} {'verdict':13s} {'margin':>11s}"]
     lines.append("-" * len(lines[0]))
     for c in rows:
-        m = c["margin"]
-        margin = f"{m:.4g}" if isinstance(m, int | float) else "-"
-        lines.append(f"{c['id']:32s} {c['equation']:26s} {c['verdict']:13s} {margin:>11s}")
+        margin = "-" if c.margin is None else f"{c.margin:.4g}"
+        lines.append(f"{c.id:32s} {c.equation:26s} {c.verdict:13s} {margin:>11s}")
     s = result.data["summary"]
     lines.append("-" * len(lines[0]))
     lines.append(

@@ -1,8 +1,9 @@
 """Everything the claims share, computed once per study (LMI solves, traces, the error model).
 
 Each claim module in :mod:`workbench.proofs` exposes ``ID``, ``EQUATION``, ``STATEMENT`` and
-``check(ctx: ProofContext) -> dict`` returning ``verdict``, ``margin``, ``method`` and
-``evidence``; :func:`claim` assembles the full record.
+``check(ctx: ProofContext) -> Claim``; :func:`claim` assembles the
+:class:`~workbench.verify.claim.Claim` from its ``verdict``, ``margin``, ``method`` and
+``evidence``.
 """
 
 from __future__ import annotations
@@ -16,12 +17,11 @@ import numpy as np
 from workbench.control.matching import ErrorModel, error_model
 from workbench.plant import Plant
 from workbench.study import Study
+from workbench.verify.claim import Claim, as_verdict
 from workbench.verify.lmi import KypResult, kyp_lmi
 from workbench.verify.lyapunov import LyapunovTrace, lyapunov_functions, trace
 from workbench.verify.realisation import Triple, minimal, triple
 from workbench.verify.spr import SprResult, spr_test
-
-VERDICTS = ("holds", "fails", "inconclusive")
 
 # test points in the s-plane for transfer-function identities (off every pole)
 S_POINTS = (0.1j, 1j, 3j, 10j, 30j, 300j, 0.5 + 2j, -0.3 + 7j, 2.0 + 0.0j)
@@ -39,19 +39,17 @@ def claim(
     margin: float | None,
     method: str,
     evidence: dict[str, Any],
-) -> dict[str, Any]:
-    """The record of one claim, in the order of the ``prove`` JSON contract."""
-    if verdict not in VERDICTS:
-        raise ValueError(f"verdict must be one of {VERDICTS}, got {verdict!r}")
-    return {
-        "id": ident,
-        "equation": equation,
-        "statement": statement,
-        "verdict": verdict,
-        "margin": None if margin is None else float(margin),
-        "method": method,
-        "evidence": evidence,
-    }
+) -> Claim:
+    """The record of one claim (``ValueError`` for a verdict that is not a ``Verdict``)."""
+    return Claim(
+        ident,
+        equation,
+        statement,
+        verdict=as_verdict(verdict),
+        margin=margin,
+        method=method,
+        evidence=evidence,
+    )
 
 
 def decades(error: float, tol: float) -> float:
