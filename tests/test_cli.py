@@ -67,3 +67,18 @@ def test_drift_from_reaches_the_worstcase_problem(monkeypatch, capsys) -> None:
     capsys.readouterr()
     assert main([*argv, "--drift-from", "zero"]) == 2
     assert "--drift-from must be one of theta_star, theta0, got 'zero'" in capsys.readouterr().err
+
+
+def test_library_errors_name_the_argument_and_the_cli_its_option(capsys) -> None:
+    import pickle
+
+    from workbench.bench import run_benchmark
+    from workbench.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="^only must be one of") as raised:
+        run_benchmark("nope")
+    assert raised.value.parameter == "only"
+    copy = pickle.loads(pickle.dumps(raised.value))  # crosses worker processes intact
+    assert copy.parameter == "only" and str(copy) == str(raised.value)
+    assert main(["bench", "--only", "nope"]) == 2
+    assert capsys.readouterr().err.startswith("workbench: error: --only must be one of")

@@ -16,6 +16,7 @@ import pytest
 from workbench import pipeline
 from workbench.cli import main
 from workbench.errors import ParameterError, WorkbenchWarning
+from workbench.export import FORMATS
 from workbench.pipeline import Step, plan_steps, run
 from workbench.report import store
 from workbench.report.store import ReportPaths
@@ -59,7 +60,7 @@ def _run(study: Study, out: Path, steps: list[Step], **kw) -> Result:
 def test_plan_runs_every_part_in_the_documented_order(study, tmp_path) -> None:
     names = [s.name for s in plan_steps(study, ReportPaths.for_study("paper", tmp_path))]
     scenarios = [f"simulate-{n}" for n in study.scenarios]
-    exports = [f"export-{f}" for f in pipeline.EXPORT_FORMATS]
+    exports = [f"export-{f}" for f in FORMATS]
     sweeps = [f"sweep-{i + 1}" for i in range(len(study.sweeps))]
     searches = [f"worstcase-{c}" for c in pipeline.WORSTCASE_CONTROLLERS]
     expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase", *searches]

@@ -29,7 +29,9 @@ BENCHMARKS: dict[str, str] = {
 
 def run_benchmark(name: str) -> dict[str, Any]:
     if name not in BENCHMARKS:
-        raise ParameterError(f"--only must be one of {', '.join(BENCHMARKS)}, got {name!r}")
+        raise ParameterError(
+            f"only must be one of {', '.join(BENCHMARKS)}, got {name!r}", parameter="only"
+        )
     module, func = BENCHMARKS[name].split(":")
     t0 = time.perf_counter()
     out: dict[str, Any] = importlib.import_module(module).__getattribute__(func)()
@@ -41,7 +43,9 @@ def command(*, only: list[str] | None = None) -> Result:
     names = only or list(BENCHMARKS)
     for name in names:
         if name not in BENCHMARKS:
-            raise ParameterError(f"--only must be one of {', '.join(BENCHMARKS)}, got {name!r}")
+            raise ParameterError(
+                f"only must be one of {', '.join(BENCHMARKS)}, got {name!r}", parameter="only"
+            )
     results: dict[str, Any] = {}
     with Progress("bench", total=len(names)) as progress:
         for name in names:

@@ -17,13 +17,11 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from workbench.control.loop import CONTROLLERS
 from workbench.errors import WorkbenchError
+from workbench.export import FORMATS
 from workbench.study import load_study
-
-CONTROLLERS = ("open_loop", "fixed", "mrac", "mrac_smc", "ideal")
-OBJECTIVES = ("peak", "energy", "final", "drift")
-METHODS = ("ocp", "global", "random")
-FORMATS = ("casadi", "c", "mat", "json")
+from workbench.worstcase.problem import METHODS, OBJECTIVES
 
 # command name -> module implementing command() and format_text()
 COMMANDS: dict[str, str] = {
@@ -149,10 +147,30 @@ def _stdout_to_stderr(active: bool) -> Iterator[None]:
         os.close(saved)
 
 
+def _as_option(exc: WorkbenchError, command: str | None) -> str:
+    """The error's message, naming the command's option where the library named its argument.
+
+    A :class:`~workbench.errors.ParameterError` with ``parameter="fmt"`` raised under
+    ``workbench export`` reads ``--format must be ...``: the option stored in that argument.
+    """
+    message = str(exc)
+    name = getattr(exc, "parameter", None)
+    if command is None or not name or not message.startswith(name):
+        return message
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for action in commands.choices[command]._actions:
+        if action.dest == name and action.option_strings:
+            return max(action.option_strings, key=len) + message[len(name) :]
+    return message
+
+
 def main(argv: list[str] | None = None) -> int:
     debug = os.environ.get("WORKBENCH_DEBUG") == "1"
+    command = None
     try:
         args = build_parser().parse_args(argv)
+        command = args.command
         if args.command is None:
             build_parser().print_help()
             return 2
@@ -173,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     except WorkbenchError as exc:
         if debug:
             raise
-        print(f"workbench: error: {exc}", file=sys.stderr)
+        print(f"workbench: error: {_as_option(exc, command)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("workbench: interrupted; results saved earlier are intact", file=sys.stderr)

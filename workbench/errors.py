@@ -14,7 +14,30 @@ class WorkbenchError(Exception):
 
 
 class ParameterError(WorkbenchError, ValueError):
-    """Invalid user input (study file, command-line option, API argument)."""
+    """Invalid user input (study file, command-line option, API argument).
+
+    Parameters
+    ----------
+    message : str
+        ``<name> must be <allowed>, got <given>``.
+    parameter : str, optional
+        The argument *message* starts with (``"out"``, ``"fmt"``), when it is one of a
+        function's arguments: the CLI then names its own option instead (``--out``,
+        ``--format``), so the library never has to know the command line.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> try:
+    ...     wb.with_overrides(wb.load_study(), {"smc.etta": 1.0})
+    ... except wb.ParameterError as exc:
+    ...     print(exc)
+    param must be a field path of the study, got 'smc.etta' (no 'etta' in smc) (did you mean 'eta'?)
+    """
+
+    def __init__(self, message: str, *, parameter: str | None = None) -> None:
+        super().__init__(message)
+        self.parameter = parameter
 
 
 class SolverError(WorkbenchError, RuntimeError):

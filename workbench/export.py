@@ -312,7 +312,9 @@ def _write_json(folder: Path, mats: dict[str, np.ndarray], study: Study) -> list
 def _target(out: str | Path) -> Path:
     target = Path(out)
     if target.exists() and not target.is_dir():
-        raise ParameterError(f"--out must be a folder, got {str(target)!r} (an existing file)")
+        raise ParameterError(
+            f"out must be a folder, got {str(target)!r} (an existing file)", parameter="out"
+        )
     if target.is_dir() and any(target.iterdir()):
         manifest = target / MANIFEST
         try:
@@ -321,8 +323,9 @@ def _target(out: str | Path) -> Path:
             ours = False
         if not ours:
             raise ParameterError(
-                f"--out must be an empty folder or an earlier export, got {str(target)!r} "
-                "(it holds other files, which would be replaced)"
+                f"out must be an empty folder or an earlier export, got {str(target)!r} "
+                "(it holds other files, which would be replaced)",
+                parameter="out",
             )
     return target
 
@@ -351,14 +354,17 @@ def command(*, study: Study, fmt: str, out: str | Path) -> Result:
         Unknown format, or *out* not usable.
     """
     if fmt not in FORMATS:
-        raise ParameterError(f"--format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+        raise ParameterError(
+            f"fmt must be one of {', '.join(FORMATS)}, got {fmt!r}", parameter="fmt"
+        )
     target = _target(out)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     except OSError as exc:
         raise ParameterError(
-            f"--out must be a writable folder, got {str(target)!r} ({exc.strerror})"
+            f"out must be a writable folder, got {str(target)!r} ({exc.strerror})",
+            parameter="out",
         ) from None
     try:
         info: dict[str, Any] = {}
@@ -397,3 +403,34 @@ def format_text(result: Result) -> str:
     lines = [f"exported {data['format']} to {data['out']}:"]
     lines += [f"  {f}" for f in data["files"]]
     return "\n".join(lines)
+
+
+def export_models(study: Study, *, fmt: str, out: str | Path) -> list[Path]:
+    """Export the study's symbolic models into folder *out*; the files written.
+
+    The library side of ``workbench export`` (:func:`command`, which also returns the
+    signatures and shapes).
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    fmt : {"casadi", "c", "mat", "json"}
+        Export format (see the module docstring).
+    out : str or Path
+        Target folder; created, or replaced if empty or an earlier export.
+
+    Returns
+    -------
+    list of Path
+        Every file written, inside *out*.
+
+    Examples
+    --------
+    >>> import tempfile, workbench as wb
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     files = wb.export_models(wb.load_study(), fmt="json", out=folder)
+    ...     print(sorted(p.name for p in files))
+    ['README.md', 'manifest.json', 'matrices.json']
+    """
+    return [Path(f) for f in command(study=study, fmt=fmt, out=out).data["files"]]

@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from workbench.export import FORMATS
 from workbench.progress import Progress
 from workbench.report import runner, store
 from workbench.report.runner import Step
@@ -38,7 +39,6 @@ from workbench.study import Study, with_overrides
 
 __all__ = ["Step", "bench_run_end_to_end", "command", "format_text", "plan_steps", "run"]
 
-EXPORT_FORMATS = ("casadi", "c", "mat", "json")
 WORSTCASE_TARGETS = (
     "workbench.worstcase.studies:worstcase_studies",
     "workbench.worstcase.search:worstcase_studies",
@@ -93,7 +93,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 {"controller": controller, "objective": "peak"},
             )
         )
-    for fmt in EXPORT_FORMATS:
+    for fmt in FORMATS:
         steps.append(
             Step(
                 f"export-{fmt}",
@@ -176,6 +176,16 @@ def run(
     -------
     Result
         Kind ``run``: the status and time of each step and the report's paths.
+
+    Examples
+    --------
+    Every step of the paper's study, a few minutes on two cores the first time:
+
+    >>> import tempfile, workbench as wb
+    >>> with tempfile.TemporaryDirectory() as reports:
+    ...     result = wb.run(wb.load_study(), out=reports, no_pdf=True, quiet=True)
+    ...     print(sorted({step["status"] for step in result.data["steps"]}))
+    ['computed']
     """
     t0 = time.perf_counter()
     paths = ReportPaths.for_study(study.name, out)
