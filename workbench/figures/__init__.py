@@ -1,5 +1,5 @@
-"""Matplotlib figures, one module per kind of result; the Agg backend, no display needed."""
+"""Matplotlib figures, one module per kind of result.
 
-import matplotlib
-
-matplotlib.use("Agg")
+Every drawing function builds a :class:`matplotlib.figure.Figure` directly, without pyplot, so
+that drawing needs no display and never changes the backend a user (or a notebook) chose.
+"""

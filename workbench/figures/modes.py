@@ -8,7 +8,6 @@ positive tip) and the data's ``bare``/``with_patches`` frequencies and ``patches
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -32,7 +31,8 @@ def mode_shapes_figure(result: Result) -> Figure:
     bare = np.asarray(arrays["bare_shapes"])
     patched = np.asarray(arrays["with_patches_shapes"])
     k = bare.shape[1]
-    fig, axes = plt.subplots(k, 1, figsize=(6.0, 1.7 * k + 0.6), sharex=True, squeeze=False)
+    fig = Figure(figsize=(6.0, 1.7 * k + 0.6))
+    axes = fig.subplots(k, 1, sharex=True, squeeze=False)
     for i in range(k):
         ax = axes[i][0]
         for spec in data.get("patches", {}).values():

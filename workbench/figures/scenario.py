@@ -13,8 +13,9 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-import matplotlib.pyplot as plt
+import matplotlib
 import numpy as np
+from matplotlib.figure import Figure
 
 from workbench.control.loop import CONTROLLERS
 from workbench.results import Result, atomic_write_bytes
@@ -36,10 +37,10 @@ def scenario_figure(result: Result, folder: Path) -> list[Path]:
     run = data["plants"][plants[0]]["controllers"]
     # saved JSON has sorted keys: restore the paper's order (open loop ... adaptive + SMC)
     controllers = [c for c in CONTROLLERS if c in run] + [c for c in run if c not in CONTROLLERS]
-    fig, axes = plt.subplots(
+    fig = Figure(figsize=(5.0 * len(plants), 1.6 * len(controllers) + 0.8))
+    axes = fig.subplots(
         len(controllers),
         len(plants),
-        figsize=(5.0 * len(plants), 1.6 * len(controllers) + 0.8),
         sharex=True,
         sharey=True,
         squeeze=False,
@@ -79,8 +80,7 @@ def scenario_figure(result: Result, folder: Path) -> list[Path]:
     for ext in ("png", "svg"):
         buf = io.BytesIO()
         meta = {"Date": None} if ext == "svg" else {}
-        with plt.rc_context({"svg.hashsalt": "beam-workbench"}):  # reproducible SVG ids
+        with matplotlib.rc_context({"svg.hashsalt": "beam-workbench"}):  # reproducible SVG ids
             fig.savefig(buf, format=ext, dpi=120, metadata=meta)
         paths.append(atomic_write_bytes(folder / f"{data['scenario']}.{ext}", buf.getvalue()))
-    plt.close(fig)
     return paths

@@ -13,8 +13,8 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from workbench.errors import ParameterError
 from workbench.results import Result, atomic_write_bytes
@@ -43,7 +43,8 @@ def spr_region_figure(result: Result, folder: Path) -> list[Path]:
     zeta, omega = np.asarray(arrays["spr_region_zeta"]), np.asarray(arrays["spr_region_omega"])
     spr = np.asarray(arrays["spr_region_spr"]).astype(bool)
     p0, z0, w0 = (float(v) for v in arrays["spr_region_design"])
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig = Figure(figsize=(6.4, 4.4))
+    ax = fig.subplots()
     Z, W = np.meshgrid(zeta, omega, indexing="ij")
     ax.scatter(Z[spr], W[spr], s=9, c="tab:green", label=f"SPR (exact test), p0 = {p0:g}")
     ax.scatter(Z[~spr], W[~spr], s=9, c="lightgray", label="not SPR")
@@ -65,5 +66,4 @@ def spr_region_figure(result: Result, folder: Path) -> list[Path]:
         buf = io.BytesIO()
         fig.savefig(buf, format=ext, dpi=120)
         out.append(atomic_write_bytes(folder / f"spr_region.{ext}", buf.getvalue()))
-    plt.close(fig)
     return out

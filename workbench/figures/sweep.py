@@ -18,7 +18,6 @@ from __future__ import annotations
 import itertools
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -109,7 +108,8 @@ def sweep_figure(result: Result, *, metric: str = "rms_after_on") -> Figure:
     data = result.data
     points = data["points"]
     controllers = controller_order(points)
-    fig, axes = plt.subplots(1, 2, figsize=(10.0, 3.8), squeeze=False)
+    fig = Figure(figsize=(10.0, 3.8))
+    axes = fig.subplots(1, 2, squeeze=False)
     for ax, m in zip(axes[0], (metric, "control_rms"), strict=True):
         if data["params"]:
             _grid_axes(ax, data, controllers, m)

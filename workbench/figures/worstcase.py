@@ -9,7 +9,6 @@ re-simulation) and ``d_bound_signal`` (the analytic worst signal of a linear loo
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -29,7 +28,8 @@ def worstcase_figure(result: Result) -> Figure:
     matplotlib.figure.Figure
     """
     data, arrays = result.data, result.arrays
-    fig, (ax_d, ax_y) = plt.subplots(2, 1, figsize=(7.0, 4.6), sharex=True)
+    fig = Figure(figsize=(7.0, 4.6))
+    ax_d, ax_y = fig.subplots(2, 1, sharex=True)
     t_cells = np.asarray(arrays["t_cells"])
     grid = float(data.get("grid_s", t_cells[1] - t_cells[0] if t_cells.size > 1 else 1.0))
     edges = np.append(t_cells, t_cells[-1] + grid) if t_cells.size else t_cells

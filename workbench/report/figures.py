@@ -82,18 +82,13 @@ def _call(func: Any, result: Result, folder: Path, options: dict[str, Any]) -> A
 
 
 def _render(fig: Any) -> tuple[bytes, str]:
-    import matplotlib.pyplot as plt
-
-    try:
-        buf = io.BytesIO()
-        fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
-        if buf.tell() <= SVG_LIMIT:
-            return buf.getvalue(), "svg"
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=150, bbox_inches="tight")
-        return buf.getvalue(), "png"
-    finally:
-        plt.close(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
+    if buf.tell() <= SVG_LIMIT:
+        return buf.getvalue(), "svg"
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=150, bbox_inches="tight")
+    return buf.getvalue(), "png"
 
 
 def _pick(files: list[Path]) -> tuple[bytes, str] | None:

@@ -234,15 +234,12 @@ def command(
     )
     if out is not None:
         result.save(out)
-        import matplotlib.pyplot as plt
-
         from workbench.figures.worstcase import worstcase_figure
 
         fig = worstcase_figure(result)
         figure = Path(out) / "figures" / "worstcase.png"
         figure.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(figure, dpi=120)
-        plt.close(fig)
     return result
 
 
