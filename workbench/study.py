@@ -21,6 +21,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from workbench.errors import ParameterError, describe, did_you_mean
+from workbench.study_checks import check_study
 
 DEFAULT_STUDY = Path(__file__).resolve().parent / "studies" / "paper.toml"
 
@@ -245,7 +246,30 @@ class Study(_Model):
 
 
 def load_study(path: str | Path | None = None) -> Study:
-    """Load and validate a study file (default ``studies/paper.toml``)."""
+    """Load and validate a study file (default: the paper's, ``workbench/studies/paper.toml``).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        A study TOML file; None loads :data:`DEFAULT_STUDY`.
+
+    Returns
+    -------
+    Study
+        The validated, frozen study (``study.hash`` identifies its content).
+
+    Raises
+    ------
+    ParameterError
+        A missing file, invalid TOML, or a field out of its allowed range.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> study = wb.load_study()
+    >>> study.name, study.smc.eta, sorted(study.scenarios)[:2]
+    ('paper', 0.5, ['fig2', 'fig3'])
+    """
     file = Path(path) if path is not None else DEFAULT_STUDY
     if not file.is_file():
         raise ParameterError(f"study must be an existing TOML file, got {str(file)!r} (not found)")
@@ -266,14 +290,38 @@ def study_from_dict(raw: Any) -> Study:
         raise ParameterError(_first_error(exc)) from None
     except (TypeError, ValueError, RecursionError) as exc:  # pragma: no cover - defensive
         raise ParameterError(f"study is malformed: {exc}") from None
-    from workbench.study_checks import check_study  # the rules need the models above
-
     check_study(study)
     return study
 
 
 def with_overrides(study: Study, overrides: dict[str, Any]) -> Study:
-    """A new study with dotted-path fields replaced, e.g. ``{"smc.eta": 3.0}``; re-validated."""
+    """A new study with dotted-path fields replaced, e.g. ``{"smc.eta": 3.0}``; re-validated.
+
+    Parameters
+    ----------
+    study : Study
+        The study to start from (unchanged).
+    overrides : dict
+        Dotted field path -> new value.
+
+    Returns
+    -------
+    Study
+        The new study, with its own hash.
+
+    Raises
+    ------
+    ParameterError
+        An unknown path (with the closest field name) or a value the study rejects.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> paper = wb.load_study()
+    >>> changed = wb.with_overrides(paper, {"smc.eta": 3.0, "scenarios.fig2.duration": 10.0})
+    >>> changed.smc.eta, changed.scenario("fig2").duration, changed.hash == paper.hash
+    (3.0, 10.0, False)
+    """
     raw = study.model_dump(mode="python")
     for path, value in overrides.items():
         node: Any = raw
@@ -295,21 +343,6 @@ def with_overrides(study: Study, overrides: dict[str, Any]) -> Study:
             else:
                 node = node[key]
     return study_from_dict(raw)
-
-
-def numeric_paths(study: Study) -> list[str]:
-    """Every dotted path of a numeric (int or float) field, for did-you-mean and docs."""
-    out: list[str] = []
-
-    def walk(node: Any, prefix: str) -> None:
-        if isinstance(node, dict):
-            for key, value in node.items():
-                walk(value, f"{prefix}.{key}" if prefix else key)
-        elif isinstance(node, int | float) and not isinstance(node, bool):
-            out.append(prefix)
-
-    walk(study.model_dump(mode="python"), "")
-    return out
 
 
 # ---------------------------------------------------------------- error messages

@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import json
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from workbench.errors import ParameterError, did_you_mean
-from workbench.study import Patch, Study, numeric_paths
+
+if TYPE_CHECKING:  # the models are checked here, never built: no import of workbench.study
+    from workbench.study import Patch, Study
 
 
 def _is_monic_hurwitz(coeffs: tuple[float, ...]) -> tuple[bool, str]:
@@ -32,6 +35,21 @@ def _is_monic_hurwitz(coeffs: tuple[float, ...]) -> tuple[bool, str]:
 def _divides(whole: float, step: float) -> bool:
     ratio = whole / step
     return abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio)
+
+
+def numeric_paths(study: Study) -> list[str]:
+    """Every dotted path of a numeric (int or float) field, for did-you-mean and docs."""
+    out: list[str] = []
+
+    def walk(node: Any, prefix: str) -> None:
+        if isinstance(node, dict):
+            for key, value in node.items():
+                walk(value, f"{prefix}.{key}" if prefix else key)
+        elif isinstance(node, int | float) and not isinstance(node, bool):
+            out.append(prefix)
+
+    walk(study.model_dump(mode="python"), "")
+    return out
 
 
 def check_study(s: Study) -> None:

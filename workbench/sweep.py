@@ -35,7 +35,8 @@ from workbench.errors import (
 )
 from workbench.executors import run_tasks
 from workbench.results import Result
-from workbench.study import Study, numeric_paths, with_overrides
+from workbench.study import Study, with_overrides
+from workbench.study_checks import numeric_paths
 
 QUANTILES = (0.05, 0.5, 0.95)
 MC_METRICS = ("rms", "peak", "rms_after_on", "control_rms")
