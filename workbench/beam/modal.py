@@ -189,6 +189,13 @@ def plant_for(study: Study, which: str) -> Plant:
     ------
     ParameterError
         For another *which*, more modes than the mesh has, or a sensor without capacitance.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> plant = wb.plant_for(wb.load_study(), "design")
+    >>> plant.state_labels, round(plant.natural_frequencies_rad_s[0], 3)
+    (('eta_1', 'eta_1_dot'), 8.828)
     """
     if which not in ("design", "truth"):
         raise ParameterError(f"plant must be one of design, truth, got {which!r}")

@@ -126,6 +126,15 @@ def build_closed_loop(
     ParameterError
         Unknown controller, negative ``eta``, a plant with feed-through, or ``"ideal"``
         derivative on a plant with :math:`C_p B_p \\ne 0`.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> study = wb.load_study()
+    >>> plant = wb.plant_for(study, "design")
+    >>> loop = wb.build_closed_loop(study, controller="mrac_smc", plant=plant)
+    >>> loop.n_states, loop.state_labels[:3], loop.rhs.name_in()
+    (14, ('eta_1', 'eta_1_dot', 'w1'), ['x', 'd', 'r', 'on'])
     """
     if controller not in CONTROLLERS:
         raise ParameterError(

@@ -126,6 +126,16 @@ def monte_carlo(
     forked workers, default ``os.cpu_count()``), in chunks of ``chunk`` seeds. Returns arrays
     ``rms``, ``rms_after_on``, ``peak``, ``control_rms`` (the metrics of
     :func:`workbench.sim.scenario.metrics`, same samples) and ``finite``, in seed order.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> study = wb.with_overrides(
+    ...     wb.load_study(), {"scenarios.fig3.duration": 2.0, "scenarios.fig3.control_on": 0.5}
+    ... )
+    >>> runs = wb.monte_carlo(study, "fig3", "mrac_smc", [1, 2, 3], jit=False, processes=1)
+    >>> sorted(runs), runs["rms"].shape, bool(runs["finite"].all())
+    (['control_rms', 'finite', 'peak', 'rms', 'rms_after_on'], (3,), True)
     """
     sc = study.scenario(scenario_name)
     if sc.noise is None:

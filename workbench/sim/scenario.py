@@ -117,6 +117,35 @@ def run_scenario(
     The scenario's own plant (``scenarios.<name>.plant``) comes first: its metrics are the
     top-level ``controllers`` and its arrays are stored without prefix (``y_mrac``); the other
     plant's arrays carry its name (``truth_y_mrac``, ``truth_d``).
+
+    Parameters
+    ----------
+    study : Study
+        The study holding the scenario.
+    name : str
+        A key of ``study.scenarios``.
+    controllers : tuple of str, optional
+        Controllers to simulate; default every one of
+        :data:`workbench.control.loop.CONTROLLERS`.
+    plants : tuple of str
+        ``"design"`` and/or ``"truth"``.
+
+    Returns
+    -------
+    Result
+        ``kind="simulate"``, the document ``workbench simulate --json`` prints (metrics per
+        controller and plant, the verdict on the paper's claim), with the time series as
+        arrays.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> study = wb.with_overrides(
+    ...     wb.load_study(), {"scenarios.fig2.duration": 2.0, "scenarios.fig2.control_on": 0.5}
+    ... )
+    >>> result = wb.run_scenario(study, "fig2", controllers=("mrac", "mrac_smc"))
+    >>> result.data["plants"]["design"]["verdict"]["verdict"], sorted(result.data["plants"])
+    ('holds', ['design', 'truth'])
     """
     sc = study.scenario(name)
     chosen = controllers or CONTROLLERS

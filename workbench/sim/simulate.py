@@ -65,7 +65,18 @@ __all__ = [
 
 @dataclass(frozen=True, eq=False)
 class Trajectory:
-    """One simulated run. Arrays have one row per output time ``t`` (``t[0] = 0``)."""
+    """One simulated run. Arrays have one row per output time ``t`` (``t[0] = 0``).
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> study = wb.with_overrides(
+    ...     wb.load_study(), {"scenarios.fig2.duration": 1.0, "scenarios.fig2.control_on": 0.5}
+    ... )
+    >>> tr = wb.simulate_scenario(study, "fig2", "mrac", jit=False)
+    >>> tr.controller, tr.plant, tr.state_labels[-2:], float(tr.state("theta_1")[0])
+    ('mrac', 'design', ('ym', 'ym_dot'), -4.0)
+    """
 
     controller: str
     plant: str
@@ -159,10 +170,41 @@ def simulate_scenario(
 ) -> Trajectory:
     """Simulate scenario *scenario_name* with *controller*; see the module docstring.
 
+    Parameters
+    ----------
+    study : Study
+        Supplies the scenario, the controller settings and ``simulation`` (step, method, JIT).
+    scenario_name : str
+        A key of ``study.scenarios`` (``"fig2"`` ... ``"fig6"`` in the paper's study).
+    controller : str
+        One of :data:`workbench.control.loop.CONTROLLERS`.
+    plant : Plant, optional
+        The plant to control; default the scenario's own (``scenarios.<name>.plant``).
+    method : {"rk4", "cvodes"}, optional
+        Integrator; default ``study.simulation.method``.
+    jit : bool, optional
+        Compile the RK4 loop to C; default ``study.simulation.jit``.
+    seed : int, optional
+        Seed of the scenario's noise, replacing the study's.
+
+    Returns
+    -------
+    Trajectory
+
     Raises
     ------
     ParameterError
         Unknown scenario, controller or method.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> study = wb.with_overrides(
+    ...     wb.load_study(), {"scenarios.fig2.duration": 2.0, "scenarios.fig2.control_on": 0.5}
+    ... )
+    >>> tr = wb.simulate_scenario(study, "fig2", "mrac_smc", jit=False)
+    >>> float(tr.t[-1]), tr.t.shape, tr.theta.shape, tr.divergence
+    (2.0, (2001,), (2001, 4), None)
     """
     sc = study.scenario(scenario_name)
     if controller not in CONTROLLERS:
