@@ -312,9 +312,7 @@ def _write_json(folder: Path, mats: dict[str, np.ndarray], study: Study) -> list
 def _target(out: str | Path) -> Path:
     target = Path(out)
     if target.exists() and not target.is_dir():
-        raise ParameterError(
-            f"out must be a folder, got {str(target)!r} (an existing file)", parameter="out"
-        )
+        raise ParameterError(f"--out must be a folder, got {str(target)!r} (an existing file)")
     if target.is_dir() and any(target.iterdir()):
         manifest = target / MANIFEST
         try:
@@ -323,9 +321,8 @@ def _target(out: str | Path) -> Path:
             ours = False
         if not ours:
             raise ParameterError(
-                f"out must be an empty folder or an earlier export, got {str(target)!r} "
-                "(it holds other files, which would be replaced)",
-                parameter="out",
+                f"--out must be an empty folder or an earlier export, got {str(target)!r} "
+                "(it holds other files, which would be replaced)"
             )
     return target
 
@@ -354,17 +351,14 @@ def command(*, study: Study, fmt: str, out: str | Path) -> Result:
         Unknown format, or *out* not usable.
     """
     if fmt not in FORMATS:
-        raise ParameterError(
-            f"fmt must be one of {', '.join(FORMATS)}, got {fmt!r}", parameter="fmt"
-        )
+        raise ParameterError(f"--format must be one of {', '.join(FORMATS)}, got {fmt!r}")
     target = _target(out)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     except OSError as exc:
         raise ParameterError(
-            f"out must be a writable folder, got {str(target)!r} ({exc.strerror})",
-            parameter="out",
+            f"--out must be a writable folder, got {str(target)!r} ({exc.strerror})"
         ) from None
     try:
         info: dict[str, Any] = {}

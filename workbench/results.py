@@ -133,8 +133,7 @@ class Result:
             tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=parent))
         except OSError as exc:
             raise ParameterError(
-                f"out must be a writable folder, got {str(target)!r} ({exc.strerror})",
-                parameter="out",
+                f"--out must be a writable folder, got {str(target)!r} ({exc.strerror})"
             ) from None
         try:
             doc = {"schema": SCHEMA, "kind": self.kind, "meta": self.meta, "data": self.data}
