@@ -26,14 +26,12 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from workbench.control.loop import CONTROLLERS
 from workbench.errors import WorkbenchError, describe
+from workbench.export import FORMATS
 from workbench.limits import MAX_BUDGET, MAX_ELEMENTS, MAX_SEEDS, MAX_SWEEP_VALUES, MAX_WORKERS
 from workbench.study import load_study
-
-CONTROLLERS = ("open_loop", "fixed", "mrac", "mrac_smc", "ideal")
-OBJECTIVES = ("peak", "energy", "final", "drift")
-METHODS = ("ocp", "global", "random")
-FORMATS = ("casadi", "c", "mat", "json")
+from workbench.worstcase.problem import METHODS, OBJECTIVES
 
 # command name -> module implementing command() and format_text()
 COMMANDS: dict[str, str] = {
@@ -282,19 +280,39 @@ class _StdoutError(WorkbenchError):
     """The output could not be written to stdout."""
 
 
+def _as_option(exc: WorkbenchError, command: str | None) -> str:
+    """The error's message, naming the command's option where the library named its argument.
+
+    A :class:`~workbench.errors.ParameterError` with ``parameter="fmt"`` raised under
+    ``workbench export`` reads ``--format must be ...``: the option stored in that argument.
+    """
+    message = str(exc)
+    name = getattr(exc, "parameter", None)
+    if command is None or not name or not message.startswith(name):
+        return message
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for action in commands.choices[command]._actions:
+        if action.dest == name and action.option_strings:
+            return max(action.option_strings, key=len) + message[len(name) :]
+    return message
+
+
 def main(argv: list[str] | None = None) -> int:
     debug = os.environ.get("WORKBENCH_DEBUG") == "1"
     with _interrupt_flag() as interrupted, warnings.catch_warnings():
         warnings.showwarning = _one_line_warning
+        command: list[str | None] = [None]
         try:
-            return _main(argv, debug)
+            return _main(argv, command)
         except WorkbenchError as exc:
             if debug:
                 raise
             if interrupted[0] and not isinstance(exc, _OptionError | _StdoutError):
                 print("workbench: interrupted; results saved earlier are intact", file=sys.stderr)
                 return 130
-            print(f"workbench: error: {' '.join(str(exc).split())}", file=sys.stderr)
+            message = " ".join(_as_option(exc, command[0]).split())
+            print(f"workbench: error: {message}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             print("workbench: interrupted; results saved earlier are intact", file=sys.stderr)
@@ -329,9 +347,11 @@ def _internal(exc: BaseException) -> int:
     return 1
 
 
-def _main(argv: list[str] | None, debug: bool) -> int:
+def _main(argv: list[str] | None, command: list[str | None]) -> int:
+    """Parse, run, print; ``command[0]`` receives the command's name (for error messages)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    command[0] = args.command
     if args.command is None:
         parser.print_usage(sys.stderr)
         print("workbench: error: a COMMAND is required (workbench -h lists them)", file=sys.stderr)

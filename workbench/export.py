@@ -390,3 +390,34 @@ def format_text(result: Result) -> str:
     lines = [f"exported {data['format']} to {data['out']}:"]
     lines += [f"  {f}" for f in data["files"]]
     return "\n".join(lines)
+
+
+def export_models(study: Study, *, fmt: str, out: str | Path) -> list[Path]:
+    """Export the study's symbolic models into folder *out*; the files written.
+
+    The library side of ``workbench export`` (:func:`command`, which also returns the
+    signatures and shapes).
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    fmt : {"casadi", "c", "mat", "json"}
+        Export format (see the module docstring).
+    out : str or Path
+        Target folder; created, or replaced if empty or an earlier export.
+
+    Returns
+    -------
+    list of Path
+        Every file written, inside *out*.
+
+    Examples
+    --------
+    >>> import tempfile, workbench as wb
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     files = wb.export_models(wb.load_study(), fmt="json", out=folder)
+    ...     print(sorted(p.name for p in files))
+    ['README.md', 'manifest.json', 'matrices.json']
+    """
+    return [Path(f) for f in command(study=study, fmt=fmt, out=out).data["files"]]

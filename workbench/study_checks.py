@@ -8,12 +8,15 @@ fields. Each broken rule is a one-line :class:`~workbench.errors.ParameterError`
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from workbench.errors import ParameterError, did_you_mean
 from workbench.limits import MAX_STEPS
-from workbench.study import Patch, Study, numeric_paths
+
+if TYPE_CHECKING:  # the models are checked here, never built: no import of workbench.study
+    from workbench.study import Patch, Study
 
 
 def _is_monic_hurwitz(coeffs: tuple[float, ...]) -> tuple[bool, str]:
@@ -41,6 +44,21 @@ def _steps(field: str, whole: float, step_field: str, step: float) -> None:
             f"{field} / {step_field} must be at most {MAX_STEPS} steps, got "
             f"{whole:g} / {step:g} = {whole / step:.4g} (shorten {field} or enlarge {step_field})"
         )
+
+
+def numeric_paths(study: Study) -> list[str]:
+    """Every dotted path of a numeric (int or float) field, for did-you-mean and docs."""
+    out: list[str] = []
+
+    def walk(node: Any, prefix: str) -> None:
+        if isinstance(node, dict):
+            for key, value in node.items():
+                walk(value, f"{prefix}.{key}" if prefix else key)
+        elif isinstance(node, int | float) and not isinstance(node, bool):
+            out.append(prefix)
+
+    walk(study.model_dump(mode="python"), "")
+    return out
 
 
 def check_study(s: Study) -> None:
