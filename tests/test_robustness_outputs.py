@@ -205,3 +205,22 @@ def test_a_closed_or_full_stdout_from_a_real_process() -> None:
     assert proc.stderr == (
         "workbench: error: stdout was closed before the output was written (broken pipe)\n"
     )
+
+
+def test_an_output_file_never_replaces_a_users_file(tmp_path) -> None:
+    from workbench.results import check_output_file
+
+    mine = tmp_path / "study.toml"
+    mine.write_text("# my study")
+    with pytest.raises(ParameterError, match="must be a new file or one the workbench wrote"):
+        check_output_file(mine)
+    assert mine.read_text() == "# my study"
+    assert check_output_file(mine, ours=lambda p: True) == mine
+    with pytest.raises(ParameterError, match=r"\(an existing folder\)"):
+        check_output_file(tmp_path)
+    with pytest.raises(ParameterError, match="must be a file path, got ''"):
+        check_output_file("")
+    with pytest.raises(ParameterError, match=r"\(an existing file\)"):
+        check_output_file(mine / "below.toml")  # its folder would be a file
+    assert check_output_file(tmp_path / "new" / "x.toml") == tmp_path / "new" / "x.toml"
+    assert not (tmp_path / "new").exists()  # checked, not created

@@ -286,6 +286,34 @@ def check_output(
     return target
 
 
+def check_output_file(
+    out: str | Path | None,
+    *,
+    option: str = "--out",
+    ours: Callable[[Path], bool] = lambda path: False,
+) -> Path:
+    """Validate an output *file* before any work (e.g. ``design --out FILE.toml``).
+
+    An existing file is replaced only when ``ours(path)`` says the workbench wrote it (by
+    default never); the folder it goes into is checked as by :func:`check_output`.
+    Write it with :func:`atomic_write_text` or :func:`atomic_write_bytes`.
+    """
+    text = "" if out is None else str(out)
+    if text.strip() == "" or text.endswith(("/", os.sep)):
+        raise ParameterError(f"{option} must be a file path, got {text!r}")
+    target = Path(text)
+    shown = describe_path(text)
+    if target.is_dir():
+        raise ParameterError(f"{option} must be a file, got {shown} (an existing folder)")
+    if target.exists() and not ours(target):
+        raise ParameterError(
+            f"{option} must be a new file or one the workbench wrote, got {shown} (it exists "
+            "and was not written by the workbench; nothing was changed: choose another name)"
+        )
+    check_output(target.parent if str(target.parent) else ".", option=option, foreign=lambda p: [])
+    return target
+
+
 def _why(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
 
