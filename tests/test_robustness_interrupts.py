@@ -2,7 +2,8 @@
 
 A search keeps what it found so far and prints it (one JSON document with ``interrupted``);
 other commands leave no partial output. The signal is sent from outside, as a terminal does,
-while the command computes (after its first progress line on stderr, or after a delay).
+while the command computes (after its first progress line on stderr, or after a delay). The
+sweep's interruption is tested with the sweep (tests/test_sweep.py).
 """
 
 from __future__ import annotations
@@ -89,18 +90,6 @@ def test_an_interrupted_simulation_leaves_no_output(tmp_path: Path) -> None:
     _clean(err)
     assert code == 130 and out == ""
     assert not out_dir.exists() and list(tmp_path.iterdir()) == []
-
-
-def test_an_interrupted_sweep_prints_every_point_and_its_status(short_study: Path) -> None:
-    argv = ["sweep", str(short_study), "--param", "scenarios.fig2.eta", "--values", "1,2,3,4,5,6"]
-    code, out, err = _interrupt(
-        [*argv, "--scenario", "fig2", "--workers", "1", "--json"], after=None, delay=4.0
-    )
-    _clean(err)
-    assert code == 130
-    doc = json.loads(out)
-    done = [p for p in doc["points"] if p["status"] == "done"]
-    assert doc["interrupted"] is True and len(doc["points"]) == 6 and len(done) < 6
 
 
 def test_an_interrupted_run_exits_130_and_frees_its_folder(short_study: Path, tmp_path) -> None:
