@@ -14,8 +14,8 @@ from workbench.cli import main
     ("argv", "expected"),
     [
         (["modes", "no/such/study.toml"], "study must be an existing TOML file"),
-        (["modes", "--elements", "0"], "--elements must be an integer from 1 to 10000, got 0"),
-        (["modes", "--elements", "x"], "--elements must be an integer from 1 to 10000, got 'x'"),
+        (["modes", "--elements", "0"], "--elements must be an integer from 1 to 5000, got 0"),
+        (["modes", "--elements", "x"], "--elements must be an integer from 1 to 5000, got 'x'"),
         (["worstcase", "--controller", "pid"], "--controller must be one of"),
         (["export", "--format", "xls", "--out", "x"], "--format must be one of"),
         (["frobnicate"], "invalid choice"),

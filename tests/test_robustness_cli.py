@@ -38,7 +38,7 @@ SWEEP = ["sweep", "--scenario", "fig2", "--param", "scenarios.fig2.eta"]
 @pytest.mark.parametrize(
     ("argv", "expected"),
     [
-        (["modes", "--elements", "10000000"], "--elements must be an integer from 1 to 10000"),
+        (["modes", "--elements", "10000000"], "--elements must be an integer from 1 to 5000"),
         (["worstcase", "--controller", "fixed", "--budget", "10**9"], "--budget must be"),
         (["worstcase", "--controller", "fixed", "--budget", "1000000000"], "from 1 to 100000"),
         (["worstcase", "--controller", "fixed", "--dbar", "nan"], "--dbar must be a finite"),

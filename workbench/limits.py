@@ -29,7 +29,7 @@ __all__ = [
     "simulation_bytes",
 ]
 
-MAX_ELEMENTS = 10_000  # beam.elements, --elements
+MAX_ELEMENTS = 5_000  # beam.elements, --elements (1000 take 44 s today: raise with the mesh speed)
 MAX_MODES = 100  # plant.design_modes, plant.truth_modes
 MAX_STEPS = 2_000_000  # integration steps of one simulation (duration / dt), 50x the paper's
 MAX_BUDGET = 100_000  # worstcase.budget, --budget (simulations of one search)
