@@ -154,8 +154,9 @@ def test_mat_round_trip_and_independent_relations(study, tmp_path):
     # independent checks of what was exported
     M, K = mats["M"], mats["K"]
     assert np.allclose(M, M.T, rtol=0, atol=1e-14 * np.abs(M).max())
+    # M, K are the study's mesh, the design plant's (the truth plant's mesh is the converged one)
     omega = np.sqrt(scipy.linalg.eigh(K, M, eigvals_only=True)[:3])
-    np.testing.assert_allclose(mats["truth_omega"].ravel(), omega, rtol=1e-9)
+    np.testing.assert_allclose(mats["design_omega"].ravel(), omega[:1], rtol=1e-9)
     for which in ("design", "truth"):
         poles = np.linalg.eigvals(mats[f"{which}_A"])
         np.testing.assert_allclose(

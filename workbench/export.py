@@ -13,7 +13,7 @@
 
 and in every case a ``README.md`` (what each file is and how to load it from MATLAB, Python and
 C) and a ``manifest.json``. Nothing is re-derived here: plants, loop, RK4 step and simulator
-and the error model come from :mod:`workbench.beam.modal`, :mod:`workbench.control.loop`,
+and the error model come from :mod:`workbench.plants`, :mod:`workbench.control.loop`,
 :mod:`workbench.integrators` and :mod:`workbench.control.matching`.
 
 The folder is written atomically: everything goes into a temporary sibling folder that is renamed
@@ -59,8 +59,8 @@ def horizon_steps(study: Study) -> int:
 
 
 def _loop(study: Study, controller: str, plant: str) -> Any:
-    from workbench.beam.modal import plant_for
     from workbench.control.loop import build_closed_loop
+    from workbench.plants import plant_for
 
     return build_closed_loop(study, controller=controller, plant=plant_for(study, plant))
 
@@ -89,8 +89,8 @@ def export_functions(
         ``simulator``: :func:`horizon_steps` steps, ``(x0, d, r, on) -> (x, y, u, tip)`` with
         ``d, r, on`` rows of length ``n_steps`` (held over each step).
     """
-    from workbench.beam.modal import plant_for
     from workbench.integrators import rk4_simulator, rk4_step
+    from workbench.plants import plant_for
 
     loop = _loop(study, controller, plant)
     dt = study.simulation.dt
@@ -117,16 +117,18 @@ def _dense(m: Any) -> np.ndarray:
 def export_matrices(study: Study) -> dict[str, np.ndarray]:
     """The model matrices under MATLAB-friendly names (every value a 2-D float array).
 
-    ``M, K`` (free DOFs, clamp removed), ``B_a, B_s`` (columns), ``gamma_a, gamma_s``; per plant
-    ``design_A, design_B, design_B_d, design_C, design_D, design_C_tip, design_omega`` and the same
-    with ``truth_``; from the error model of the design plant ``theta_star`` (column), ``A_c,
-    B_c, Bbar_c, B_1, C_c`` (eq 21 derived, see :mod:`workbench.control.matching`) and
-    ``B_c_printed``; ``loop_x0``, the closed loop's initial state.
+    ``M, K`` (free DOFs, clamp removed; the study's mesh, the design plant's), ``B_a, B_s``
+    (columns), ``gamma_a, gamma_s``; per plant ``design_A, design_B, design_B_d, design_C,
+    design_D, design_C_tip, design_omega`` and the same with ``truth_``; from the error model of
+    the design plant ``theta_star`` (column), ``A_c, B_c, Bbar_c, B_1, C_c`` (eq 21 derived, see
+    :mod:`workbench.control.matching`) and ``B_c_printed``; ``loop_x0``, the closed loop's
+    initial state.
     """
     from workbench.beam.calibrate import effective_study
     from workbench.beam.fem import BeamModel
-    from workbench.beam.modal import matrices, plant_for
+    from workbench.beam.modal import matrices
     from workbench.control.matching import error_model
+    from workbench.plants import plant_for
 
     fem = matrices(BeamModel.from_study(effective_study(study)))
     out: dict[str, np.ndarray] = {

@@ -20,11 +20,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from workbench.beam.modal import plant_for
 from workbench.control.loop import ClosedLoop, build_closed_loop
 from workbench.errors import ParameterError
 from workbench.integrators import rk4_summary_lanes, rk4_summary_simulator
 from workbench.plant import Plant
+from workbench.plants import plant_for
 from workbench.signals import excitation_signal, noise_signal, scenario_signals, step_times
 from workbench.study import Study
 

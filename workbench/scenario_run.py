@@ -99,7 +99,7 @@ def _ratio(table: dict[str, dict[str, Any]], top: str, bottom: str) -> float | N
 
 
 def _plant(study: Study, which: str) -> Plant:
-    from workbench.beam.modal import plant_for
+    from workbench.plants import plant_for
 
     return plant_for(study, which)
 

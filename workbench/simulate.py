@@ -9,7 +9,7 @@ shape ``1 x n_steps`` held over each step, ``x`` the ``nx x n_steps`` states aft
 
 ``simulate_scenario(study, scenario_name, controller, *, plant=None, method=None, jit=None,
 seed=None) -> Trajectory``: one scenario (signals from :mod:`workbench.signals`), ``plant``
-defaulting to ``workbench.beam.modal.plant_for(study, scenario.plant)``, ``method`` to
+defaulting to ``workbench.plants.plant_for(study, scenario.plant)``, ``method`` to
 ``study.simulation.method`` (``"rk4"`` or ``"cvodes"``), ``jit`` to ``study.simulation.jit``.
 A step that makes RK4 unstable on the loop (``check_rk4_step(loop, dt)``:
 :math:`h \\max|\\lambda| \\ge 2.5` at ``x0``) is a :class:`~workbench.errors.ParameterError`.
@@ -42,7 +42,6 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from workbench.beam.modal import plant_for
 from workbench.control.loop import CONTROLLERS, ClosedLoop, build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
 from workbench.integrators import (
@@ -50,6 +49,7 @@ from workbench.integrators import (
     rk4_simulator,
 )
 from workbench.plant import Plant
+from workbench.plants import plant_for
 from workbench.results import Result
 from workbench.signals import scenario_signals
 from workbench.study import Study

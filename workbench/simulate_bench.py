@@ -32,7 +32,7 @@ from workbench.study import Study, load_study
 
 
 def _design_plant(study: Study) -> Any:
-    from workbench.beam.modal import plant_for
+    from workbench.plants import plant_for
 
     return plant_for(study, "design")
 

@@ -108,11 +108,26 @@ class Calibration(_Model):
     modes: int = Field(default=3, ge=1, le=3, strict=True)
 
 
+class StateSpaceData(_Model):
+    """A user's own plant: x' = A x + B u + B_d d, y = C x, tip = C_tip x (D = 0)."""
+
+    A: tuple[tuple[float, ...], ...] = Field(min_length=1)  # n x n, row by row
+    B: tuple[float, ...] = Field(min_length=1)  # n entries (a column)
+    C: tuple[float, ...] = Field(min_length=1)  # n entries (a row)
+    B_d: tuple[float, ...] | None = None  # default B: d enters with u (eq 11)
+    C_tip: tuple[float, ...] | None = None  # default C: tip repeats y
+
+
 class PlantOptions(_Model):
     design_modes: int = Field(default=1, ge=1, strict=True)
     truth_modes: int = Field(default=3, ge=1, strict=True)
     damping_ratio: float = Field(default=0.01, ge=0, lt=1)
     output: Literal["sensor_voltage", "tip_displacement"] = "sensor_voltage"
+    # "converged": conforming mesh refined until the first modes settle; "study": beam.elements
+    truth_mesh: Literal["converged", "study"] = "converged"
+    truth_tolerance: float = Field(default=1e-3, ge=1e-6, lt=0.1)  # relative, between meshes
+    design: StateSpaceData | None = None  # the design plant from matrices, not the beam
+    truth: StateSpaceData | None = None  # the truth plant from matrices, not the beam
 
 
 class Mrac(_Model):

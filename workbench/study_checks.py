@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from workbench.errors import ParameterError, did_you_mean
+from workbench.plant import plant_from_study_table
 from workbench.study import Patch, Study, numeric_paths
 
 
@@ -170,3 +171,5 @@ def check_study(s: Study) -> None:
                 f"sweeps[{i}].param must be a numeric field path of the study, got {sw.param!r}"
                 + did_you_mean(sw.param, numeric_paths(s))
             )
+    for which in ("design", "truth"):
+        plant_from_study_table(pl, m, which)  # user matrices: shapes, stability, k_p, n*

@@ -9,8 +9,9 @@ import pytest
 
 from workbench.beam.calibrate import calibrate, effective_study, single_parameter_fits
 from workbench.beam.fem import BeamModel
-from workbench.beam.modal import design_plant, modal_analysis
+from workbench.beam.modal import modal_analysis
 from workbench.errors import ParameterError
+from workbench.plants import design_plant
 from workbench.study import load_study, with_overrides
 
 STUDY = load_study()

@@ -127,8 +127,8 @@ def test_ideal_controller_makes_the_plant_track_the_reference_model() -> None:
 
 
 def test_ideal_on_the_truth_plant_uses_the_design_theta_star() -> None:
-    from workbench.beam.modal import plant_for
     from workbench.control.matching import theta_star
+    from workbench.plants import plant_for
 
     loop = build_closed_loop(STUDY, controller="ideal", plant=plant_for(STUDY, "truth"))
     expected = theta_star(plant_for(STUDY, "design"), STUDY.mrac)

@@ -2,7 +2,8 @@
 
 Modules: :mod:`~workbench.beam.piezo` (eqs 1-6, composite section), :mod:`~workbench.beam.mesh`
 (nodes and uniform pieces), :mod:`~workbench.beam.fem` (Hermite elements, symbolic and sparse
-assembly), :mod:`~workbench.beam.modal` (modes, the design and truth plants),
+assembly), :mod:`~workbench.beam.modal` (natural frequencies and mode shapes),
+:mod:`~workbench.beam.convergence` (the converged mesh of the truth plant),
 :mod:`~workbench.beam.sensitivity` (AD derivatives of the frequencies),
 :mod:`~workbench.beam.calibrate` (one-parameter fits), :mod:`~workbench.beam.modes` (the
 ``workbench modes`` command) and :mod:`~workbench.beam.bench`.

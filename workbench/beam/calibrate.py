@@ -2,7 +2,8 @@
 
 Least squares on the relative frequency errors, in :math:`x = \\log(p/p_0)` (which keeps the
 parameter positive), by ``scipy.optimize.least_squares`` (trust-region reflective, bounded to a
-factor 1000 either way) with the AD Jacobian of :func:`~workbench.beam.modal.frequency_sensitivity`:
+factor 1000 either way) with the AD Jacobian of
+:func:`~workbench.beam.sensitivity.frequency_sensitivity`:
 
 .. math::
 

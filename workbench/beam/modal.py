@@ -1,16 +1,9 @@
-"""Modal analysis of the FEM beam and the plants built from it.
+"""Modal analysis of the FEM beam: natural frequencies and mass-normalised mode shapes.
 
 Undamped modes solve :math:`K \\phi = \\omega^2 M \\phi`, normalised to
-:math:`\\Phi^T M \\Phi = I` and signed so that the tip deflection is positive. With modal
-coordinates :math:`q = \\Phi \\eta`, modal damping :math:`\\zeta` and eq 10,
-
-.. math::
-
-    \\ddot\\eta_i + 2\\zeta\\omega_i\\dot\\eta_i + \\omega_i^2 \\eta_i
-        = -\\phi_i^T B_a\\,(u + d), \\qquad
-    e_s = \\frac{B_s^T \\Phi \\eta}{\\gamma_s}, \\qquad w(L) = \\Phi_{tip}\\,\\eta .
-
-Frequency sensitivities (AD) are in :mod:`workbench.beam.sensitivity`.
+:math:`\\Phi^T M \\Phi = I` and signed so that the tip deflection is positive. The plants built
+from them are in :mod:`workbench.plants`, frequency sensitivities (AD) in
+:mod:`workbench.beam.sensitivity`, mesh convergence in :mod:`workbench.beam.convergence`.
 """
 
 from __future__ import annotations
@@ -30,8 +23,6 @@ from workbench.beam.fem import (
     sparse_matrices,
 )
 from workbench.errors import ParameterError
-from workbench.plant import Plant, modal_plant
-from workbench.study import Study
 
 #: Meshes with more free degrees of freedom than this use the sparse path.
 DENSE_LIMIT = 400
@@ -130,97 +121,26 @@ def modal_analysis(model: BeamModel, modes: int = 3, *, method: str = "auto") ->
     return Modes(omegas=omegas, shapes=shapes * signs, model=model)
 
 
-# ---------------------------------------------------------------- plants
-
-_CACHE: dict[tuple[str, str], Plant] = {}
-
-
-def _build_plant(study: Study, name: str, k: int) -> Plant:
-    from workbench.beam.calibrate import effective_study
-
-    used = effective_study(study)
-    model = BeamModel.from_study(used)
-    check_modes(model, k)
-    fem = matrices(model)
-    res = modal_analysis(model, k)
-    phi = res.shapes
-    b = -(phi.T @ fem.B_a)
-    c_tip = phi[fem.tip_dof, :]
-    if study.plant.output == "sensor_voltage":
-        if not fem.gamma_s > 0:
-            raise ParameterError(
-                "beam.patches.sensor must have positive width, length and capacitance for "
-                f"plant.output = 'sensor_voltage', got gamma_s = {fem.gamma_s:.3g}"
-            )
-        c = (phi.T @ fem.B_s) / fem.gamma_s
-    else:
-        c = c_tip
-    return modal_plant(
-        name=name,
-        omegas=res.omegas,
-        zetas=np.full(k, study.plant.damping_ratio),
-        b_modal=b,
-        c_modal=c,
-        c_tip_modal=c_tip,
-        output_label=study.plant.output,
-    )
-
-
-def plant_for(study: Study, which: str) -> Plant:
-    """The ``"design"`` (``plant.design_modes``) or ``"truth"`` (``plant.truth_modes``) plant.
-
-    Input ``u`` = actuator voltage (eq 10), ``d`` enters with ``u``; output per
-    ``plant.output`` (``sensor_voltage``: :math:`e_s = B_s^T q/\\gamma_s`, or
-    ``tip_displacement``); ``C_tip`` is always the tip deflection; modal damping
-    ``plant.damping_ratio``; parameters as given or calibrated per ``calibration.mode``.
-
-    Parameters
-    ----------
-    study
-        The study; plants are cached per :attr:`~workbench.study.Study.hash`.
-    which
-        ``"design"`` or ``"truth"``.
-
-    Returns
-    -------
-    Plant
-
-    Raises
-    ------
-    ParameterError
-        For another *which*, more modes than the mesh has, or a sensor without capacitance.
-    """
-    if which not in ("design", "truth"):
-        raise ParameterError(f"plant must be one of design, truth, got {which!r}")
-    key = (study.hash, which)
-    if key not in _CACHE:
-        k = study.plant.design_modes if which == "design" else study.plant.truth_modes
-        _CACHE[key] = _build_plant(study, which, k)
-    return _CACHE[key]
-
-
-def design_plant(study: Study) -> Plant:
-    """The design model of Section III (``plant.design_modes`` modes, n = 2 by default)."""
-    return plant_for(study, "design")
-
-
-def truth_plant(study: Study) -> Plant:
-    """The truth model (``plant.truth_modes`` modes, 3 by default) from the same FEM."""
-    return plant_for(study, "truth")
-
-
 def deflection(
     model: BeamModel, shapes: np.ndarray, points_per_element: int = 8
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Mode shapes :math:`w(x)` by Hermite interpolation: ``(x, W)``, W is points by modes."""
+    """Mode shapes :math:`w(x)` by Hermite interpolation: ``(x, W)``, W is points by modes.
+
+    *points_per_element* equally spaced points in every element (its right end included), the
+    clamp first; the cubics :func:`~workbench.beam.fem.shape` evaluated for all elements at once.
+    """
     xn = model.node_positions()
-    full = np.vstack([np.zeros((2, shapes.shape[1])), shapes])
-    xs, rows = [0.0], [np.zeros(shapes.shape[1])]
-    for e in range(model.mesh.elements):
-        h = xn[e + 1] - xn[e]
-        for j in range(1, points_per_element + 1):
-            x_local = h * j / points_per_element
-            N = np.array(shape(x_local, h), dtype=float)
-            xs.append(xn[e] + x_local)
-            rows.append(N @ full[2 * e : 2 * e + 4])
-    return np.array(xs), np.array(rows)
+    k = shapes.shape[1]
+    full = np.vstack([np.zeros((2, k)), shapes]).reshape(-1, 2, k)  # node x (w, w') x mode
+    h = np.diff(xn)[:, None]  # element x 1
+    s = np.arange(1, points_per_element + 1)[None, :] / points_per_element  # 1 x point
+    n0, n1, n2, n3 = shape(s * h, h)  # each element x point
+    left, right = full[:-1], full[1:]
+    W = (
+        n0[..., None] * left[:, None, 0]
+        + n1[..., None] * left[:, None, 1]
+        + n2[..., None] * right[:, None, 0]
+        + n3[..., None] * right[:, None, 1]
+    )
+    x = (xn[:-1, None] + s * h).ravel()
+    return np.concatenate([[0.0], x]), np.vstack([np.zeros((1, k)), W.reshape(-1, k)])

@@ -95,7 +95,7 @@ def _theta_star(study: Study, plant: Plant) -> tuple[np.ndarray, str]:
 
     if plant.n_states == 2 * study.plant.design_modes:
         return np.asarray(theta_star(plant, study.mrac), float).ravel(), plant.name
-    from workbench.beam.modal import plant_for
+    from workbench.plants import plant_for
 
     design = plant_for(study, "design")
     return np.asarray(theta_star(design, study.mrac), float).ravel(), "design"

@@ -77,7 +77,7 @@ class ProofContext:
 
     @cached_property
     def plant(self) -> Plant:
-        from workbench.beam.modal import design_plant
+        from workbench.plants import design_plant
 
         return design_plant(self.study)
 

@@ -340,8 +340,8 @@ def build_problem(
             f"worstcase.window_start must be < the horizon {T} s, got {w.window_start}"
         )
     if loop is None:
-        from workbench.beam.modal import plant_for
         from workbench.control.loop import build_closed_loop
+        from workbench.plants import plant_for
 
         loop = build_closed_loop(study, controller=controller, plant=plant_for(study, which))
     theta_index: tuple[int, ...] = ()
@@ -391,7 +391,7 @@ def _theta_star_design(study: Study, loop: Any) -> np.ndarray:
     given = loop.setup.get("theta_star") if isinstance(loop.setup, dict) else None
     if given is not None:
         return np.asarray(given, float).ravel()
-    from workbench.beam.modal import plant_for
     from workbench.control.matching import theta_star
+    from workbench.plants import plant_for
 
     return np.asarray(theta_star(plant_for(study, "design"), study.mrac), float).ravel()

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from workbench.beam.modal import plant_for
 from workbench.control.loop import build_closed_loop
+from workbench.plants import plant_for
 from workbench.results import Result
 from workbench.study import Study
 from workbench.worstcase.ocp import solve_ocp
