@@ -18,6 +18,7 @@ from workbench.results import Result
 
 BENCHMARKS: dict[str, str] = {
     "modal_1000_elements": "workbench.beam.bench:modal_1000_elements",
+    "modes_command_1000": "workbench.beam.bench:modes_command_1000",
     "closed_loop_40s": "workbench.simulate_bench:closed_loop_40s",
     "monte_carlo_1000": "workbench.simulate_bench:monte_carlo_1000",
     "worstcase_linear": "workbench.worstcase.bench:worstcase_linear",

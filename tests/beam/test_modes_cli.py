@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from workbench.beam.modes import command, format_text
@@ -35,14 +36,31 @@ def test_modes_json_has_the_interface_keys(capsys: pytest.CaptureFixture[str]) -
     for which in ("design", "truth"):
         plant = doc["plants"][which]
         assert plant["relative_degree"] == 2 and plant["sign_kp"] == 1
+    # the fits are made on the converged mesh: the closed-form least-squares thickness of the
+    # analytic cantilever, beta_i^2 / L^2 sqrt(E T^2 / 12 rho) scaled by s = sum q / sum q^2
+    beta_l = np.array([1.875104068711961, 4.694091132974175, 7.854757438237613])
+    b = load_study().beam
+    analytic = beta_l**2 / b.length**2 * np.sqrt(b.youngs_modulus * b.thickness**2 / 12 / b.density)
+    q = analytic / np.array(doc["paper"]["bare_rad_s"])
     fits = doc["calibration"]["single_parameter_fits_table3_bare"]
-    assert fits["beam.thickness"]["fitted"] == pytest.approx(1.2636e-3, rel=1e-4)
+    assert fits["beam.thickness"]["fitted"] == pytest.approx(
+        b.thickness * q.sum() / (q**2).sum(), rel=1e-4
+    )
+    conv = doc["truth_mesh"]
+    assert conv["truth_plant"] == "converged" and conv["converged"]
+    assert max(conv["levels"][-1]["change"]) < conv["tolerance"] == 1e-3
+    assert doc["calibration"]["report_mesh"]["elements"] == conv["elements"]
 
 
 def test_modes_elements_option_changes_the_mesh(capsys: pytest.CaptureFixture[str]) -> None:
     doc = run_json(capsys, "--elements", "20")
     assert doc["elements"] == 20
     assert doc["bare"]["hz"][0] == pytest.approx(doc["mesh_reference"]["bare"]["hz"][0], rel=1e-6)
+    # the calibration report and the truth plant belong to the beam, not to the chosen mesh
+    default = json.loads(json.dumps(command(study=load_study()).data))
+    assert doc["calibration"] == default["calibration"]
+    assert doc["plants"]["truth"] == default["plants"]["truth"]
+    assert doc["plants"]["design"] != default["plants"]["design"]
 
 
 @pytest.mark.parametrize("value", ["0", "-2", "1", "abc", "2.5"])

@@ -95,6 +95,26 @@ def fake_modes(*, study: Study) -> Result:
             }
         ],
         "model": {"elements": "Euler-Bernoulli, Hermite cubic"},
+        "truth_mesh": {
+            "truth_plant": "converged",
+            "modes": 3,
+            "tolerance": 1e-3,
+            "converged": True,
+            "levels": [
+                {
+                    "uniform_elements": 6,
+                    "elements": 10,
+                    "hz": [1.2639, 6.9918, 18.7111],
+                    "change": None,
+                },
+                {
+                    "uniform_elements": 12,
+                    "elements": 16,
+                    "hz": [1.2639, 6.9908, 18.6972],
+                    "change": [6.56e-06, 1.43e-04, 7.41e-04],
+                },
+            ],
+        },
     }
     x = np.linspace(0, 0.826, 50)
     arrays = {"x": x, "bare_shapes": np.stack([x**2, x**3, x**4], axis=1)}

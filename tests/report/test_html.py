@@ -90,6 +90,13 @@ def test_html_shows_table3_claims_choices_and_missing_steps(rendered, claim_ids)
     assert rendered.study.hash in html
 
 
+def test_modal_section_shows_the_mesh_convergence_of_the_truth_plant(rendered) -> None:
+    html = rendered.paths.html.read_text()
+    section = html.split('id="mesh-convergence"', 1)[1].split("</table>", 1)[0]
+    assert "18.6972" in section and "7.4e-04" in section and "18.7111" in section
+    assert "by less than 0.1 %" in html
+
+
 def test_summary_counts_each_outcome(rendered) -> None:
     html = rendered.paths.html.read_text()
     summary = html.split('id="summary"', 1)[1].split('id="parameters"', 1)[0]

@@ -1,4 +1,4 @@
-"""Benchmark: first three modes of a 1000-element beam, sparse workbench against dense LAPACK."""
+"""Benchmarks of the beam: the modal solve of a 1000-element mesh, and ``workbench modes`` on it."""
 
 from __future__ import annotations
 
@@ -49,4 +49,66 @@ def modal_1000_elements(elements: int = 1000, modes: int = 3) -> dict[str, Any]:
         "max_rel_freq_diff_dense_inverse": float(np.max(np.abs(w_wb - w_inverse) / w_inverse)),
         "elements": elements,
         "hz": list(w_wb / (2 * np.pi)),
+    }
+
+
+#: ``workbench modes --elements 1000`` should answer within this many seconds (DESIGN.md).
+MODES_TARGET_S = 3.0
+
+_PEER_SCRIPT = """
+import numpy as np, scipy.linalg as sla
+from workbench.beam.fem import BeamModel, sparse_matrices
+from workbench.study import load_study
+study = load_study()
+for patches in (False, True):
+    fem = sparse_matrices(BeamModel.from_study(study, elements={elements}, with_patches=patches))
+    K, M = fem.K.toarray(), fem.M.toarray()
+    n = K.shape[0]
+    mu = sla.eigh(M, K, eigvals_only=True, subset_by_index=[n - 3, n - 1])
+    print(np.sort(1 / np.sqrt(mu)) / (2 * np.pi))
+"""
+
+
+def _child(args: list[str]) -> tuple[float, float]:
+    """Wall and CPU (user + system) seconds of a fresh Python process running *args*."""
+    import os
+    import resource
+    import subprocess
+    import sys
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(
+        [sys.executable, *args],
+        check=True,
+        stdout=subprocess.DEVNULL,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
+def modes_command_1000(elements: int = 1000) -> dict[str, Any]:
+    """``workbench modes --elements 1000 --json`` in a fresh process, against a hand-written peer.
+
+    The peer is what a user would write without the workbench, also in a fresh process: the same
+    1000-element matrices, bare and with patches, and the three lowest frequencies of each by
+    dense LAPACK (``scipy.linalg.eigh`` on :math:`(M, K)`). The command does that and more (the
+    plants, the convergence study, the calibration report on the converged mesh, the mode
+    shapes). ``cpu_s`` is the command's user + system time, less sensitive to a busy machine.
+    """
+    workbench_s, cpu_s = _child(["-m", "workbench", "modes", "--elements", str(elements), "--json"])
+    peer_s, peer_cpu_s = _child(["-c", _PEER_SCRIPT.format(elements=elements)])
+    return {
+        "workbench_s": workbench_s,
+        "cpu_s": cpu_s,
+        "peer": "fresh process: FEM matrices + scipy.linalg.eigh (dense), bare and patched",
+        "peer_s": peer_s,
+        "peer_cpu_s": peer_cpu_s,
+        "ratio": peer_s / workbench_s,
+        "target_s": MODES_TARGET_S,
+        "within_target": workbench_s <= MODES_TARGET_S,
+        "elements": elements,
     }

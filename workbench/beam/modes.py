@@ -2,9 +2,14 @@
 
 The JSON document holds DESIGN.md's keys (``elements``, ``bare``, ``with_patches``, ``paper``)
 and, beyond them, the relative errors against Table III, the design and truth plants' numbers,
-the calibration report (which single parameter value would reproduce Table III) and Table III's
-own inconsistency. ``parameters`` says whether the study's values were used ``as_given`` or
-``calibrated``.
+the mesh convergence study of the truth plant (``truth_mesh``), the calibration report (which
+single parameter value would reproduce Table III) and Table III's own inconsistency.
+``parameters`` says whether the study's values were used ``as_given`` or ``calibrated``.
+
+The calibration report asks a question about the physical beam, so it is fitted on the
+converged mesh of the truth plant, whatever ``--elements`` says: the discretisation error of a
+coarse mesh would otherwise be absorbed into the fitted parameter (the paper's six elements put
+the patched fundamental 11 % high), and a fine ``--elements`` mesh would be refitted for nothing.
 """
 
 from __future__ import annotations
@@ -17,8 +22,9 @@ import numpy as np
 
 from workbench.beam.calibrate import calibrate, effective_study, single_parameter_fits
 from workbench.beam.fem import BeamModel
-from workbench.beam.modal import deflection, modal_analysis, plant_for
+from workbench.beam.modal import deflection, modal_analysis
 from workbench.errors import ParameterError
+from workbench.plants import converged_mesh, plant_for
 from workbench.results import Result
 from workbench.study import Study, load_study, with_overrides
 
@@ -92,11 +98,22 @@ def command(*, study: Study | None = None, elements: int | None = None) -> Resul
     bare = modal_analysis(BeamModel.from_study(used, with_patches=False), MODES)
     patched = modal_analysis(BeamModel.from_study(used, with_patches=True), MODES)
     t3 = study.paper.table3
-    fits = single_parameter_fits(study)
+    convergence = converged_mesh(study)
+    converged = with_overrides(
+        study, {"beam.elements": convergence.uniform_elements, "beam.mesh": "conforming"}
+    )
+    fits = single_parameter_fits(converged)
     cal: dict[str, Any] = {
         "mode": study.calibration.mode,
+        "report_mesh": {
+            "mesh": "conforming",
+            "uniform_elements": convergence.uniform_elements,
+            "elements": convergence.final.elements,
+        },
         "single_parameter_fits_table3_bare": {k: f.as_dict() for k, f in fits.items()},
-        "measured_fundamental": calibrate(study, target="measured_fundamental", modes=1).as_dict(),
+        "measured_fundamental": calibrate(
+            converged, target="measured_fundamental", modes=1
+        ).as_dict(),
     }
     if study.calibration.mode == "calibrated":
         cal["fit"] = calibrate(study).as_dict()
@@ -141,6 +158,10 @@ def command(*, study: Study | None = None, elements: int | None = None) -> Resul
             },
         },
         "plants": {w: plant_for(study, w).summary() for w in ("design", "truth")},
+        "truth_mesh": {
+            "truth_plant": "matrices" if study.plant.truth is not None else study.plant.truth_mesh,
+            **convergence.as_dict(),
+        },
         "calibration": cal,
         "table3_inconsistencies": table3_inconsistencies(study),
         "patches": {
@@ -187,7 +208,24 @@ def format_text(result: Result) -> str:
             f"Table III itself: {row['column']} mode {row['mode']} {row['printed_rad_s']} rad/s "
             f"is {row['rad_s_as_hz']:.4f} Hz, printed {row['printed_hz']} Hz"
         )
-    lines.append("Single parameter reproducing Table III's bare beam (least squares, 3 modes):")
+    conv = d["truth_mesh"]
+    lines.append(
+        f"Truth plant mesh ({conv['truth_plant']}): conforming meshes refined until the first "
+        f"{conv['modes']} patched modes change by < {conv['tolerance']:.2g}"
+    )
+    for level in conv["levels"]:
+        change = level["change"]
+        lines.append(
+            f"  {level['elements']:>5} elements: "
+            + ", ".join(f"{v:.5f}" for v in level["hz"])
+            + " Hz"
+            + ("" if change is None else "; change " + ", ".join(f"{c:.1e}" for c in change))
+        )
+    mesh = d["calibration"]["report_mesh"]
+    lines.append(
+        "Single parameter reproducing Table III's bare beam (least squares, 3 modes, "
+        f"converged mesh of {mesh['elements']} elements):"
+    )
     for name, fit in d["calibration"]["single_parameter_fits_table3_bare"].items():
         lines.append(
             f"  {name:22s} {fit['initial']:.5g} -> {fit['fitted']:.5g} "

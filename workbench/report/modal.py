@@ -1,4 +1,5 @@
-"""The report's Table III section: paper vs computed vs calibrated, the fits and the mode shapes."""
+"""The report's Table III section: paper vs computed vs calibrated, the fits, the mode shapes,
+the plants and the mesh convergence study behind the truth plant."""
 
 from __future__ import annotations
 
@@ -71,6 +72,43 @@ def _plants(data: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
+TRUTH_MESH = {
+    "converged": "the truth plant is built on the last (converged) mesh",
+    "study": "plant.truth_mesh = 'study': the truth plant stays on the study's mesh",
+    "matrices": "the truth plant comes from the study's [plant.truth] matrices",
+}
+
+
+def convergence(data: dict[str, Any]) -> dict[str, Any] | None:
+    """The mesh convergence table of the truth plant (None when the result has none).
+
+    One row per conforming mesh: elements (nodes at the patch edges included), the first
+    frequencies and their relative change from the previous mesh.
+    """
+    conv = data.get("truth_mesh")
+    if not isinstance(conv, dict) or not conv.get("levels"):
+        return None
+    rows = []
+    for level in conv["levels"]:
+        change = level.get("change") or []
+        rows.append(
+            {
+                "elements": num(level.get("elements")),
+                "uniform": num(level.get("uniform_elements")),
+                "hz": [num(v, 6) for v in level.get("hz") or []],
+                "change": [f"{c:.1e}" for c in change] if change else [],
+            }
+        )
+    return {
+        "modes": conv.get("modes"),
+        "tolerance": pct(conv.get("tolerance")).lstrip("+"),
+        "converged": bool(conv.get("converged")),
+        "use": TRUTH_MESH.get(str(conv.get("truth_plant")), str(conv.get("truth_plant"))),
+        "rows": rows,
+        "fit_mesh": get(data, "calibration.report_mesh.elements"),
+    }
+
+
 def variant(run: SavedRun, parameters: str) -> SavedStep | None:
     """The modal-analysis step run with ``as_given`` or ``calibrated`` parameters.
 
@@ -125,6 +163,7 @@ def modal(run: SavedRun) -> dict[str, Any]:
         ],
         "model": [{"name": k, "text": str(v)} for k, v in (data.get("model") or {}).items()],
         "plants": _plants(data),
+        "convergence": convergence(data),
         "figure": shapes,
     }
 
