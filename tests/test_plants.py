@@ -21,7 +21,7 @@ from workbench.plants import (
     truth_plant,
     with_plant,
 )
-from workbench.simulate import simulate_scenario
+from workbench.sim.simulate import simulate_scenario
 from workbench.study import load_study, with_overrides
 from workbench.verify.claims import prove
 
