@@ -27,7 +27,7 @@ from workbench.verify.claims import prove
 
 STUDY = load_study()
 PAPER = Path(__file__).resolve().parents[1] / "studies" / "paper.toml"
-#: The claims DESIGN.md names (the slower robustness-region claims are left out for time).
+#: The claims DESIGN.md names, and the sign of rho (the other claims cost time for no more cover).
 CONTRACT_CLAIMS = (
     "matching",
     "error_model",
@@ -243,7 +243,7 @@ def test_a_non_minimum_phase_design_model_is_refused() -> None:
         check_usable(plant, field="plant.design", relative_degree=2, minimum_phase=True)
 
 
-def test_a_user_copy_of_the_design_plant_gives_the_same_simulation_and_proofs() -> None:
+def test_user_copies_of_the_design_plant_give_the_same_simulation_and_proofs() -> None:
     short = with_overrides(STUDY, {"scenarios.fig4.duration": 8.0, "simulation.jit": False})
     own = with_plant(short, "design", design_plant(short).to_statespace())
     assert own.hash != short.hash and own.plant.design is not None
@@ -254,9 +254,15 @@ def test_a_user_copy_of_the_design_plant_gives_the_same_simulation_and_proofs() 
         b = simulate_scenario(own, "fig4", controller)
         np.testing.assert_allclose(b.y, a.y, rtol=0, atol=1e-12 * np.abs(a.y).max())
         np.testing.assert_allclose(b.x, a.x, rtol=1e-9, atol=1e-12)
-    only = tuple(f"proofs.{name}" for name in CONTRACT_CLAIMS)
+    only = tuple(f"proofs.{name}" for name in (*CONTRACT_CLAIMS, "common_p"))
     beam, user = prove(short, only=only), prove(own, only=only)
     assert [c["id"] for c in user] == [c["id"] for c in beam]
     for c_beam, c_user in zip(beam, user, strict=True):
         assert c_user["verdict"] == c_beam["verdict"], c_beam["id"]
         assert c_user["margin"] == pytest.approx(c_beam["margin"], rel=1e-6, abs=1e-9), c_beam["id"]
+    # the same transfer function in controllable canonical form: margins are measured in the
+    # realisation's coordinates, the verdicts are not (nor may the claims assume modal form)
+    g = control.ss2tf(design_plant(short).to_statespace()[0, 0])
+    canonical = with_plant(short, "design", g)
+    assert not np.allclose(design_plant(canonical).A, design_plant(short).A)
+    assert [c["verdict"] for c in prove(canonical, only=only)] == [c["verdict"] for c in beam]

@@ -197,7 +197,7 @@ class Plant:
         >>> import control
         >>> from workbench.plant import Plant
         >>> g = control.ss([[0, 1], [-64, -0.16]], [[0], [-0.3]], [[-2, 0]], [[0]])
-        >>> Plant.from_statespace(g).k_p
+        >>> round(Plant.from_statespace(g).k_p, 12)
         0.6
 
         Raises

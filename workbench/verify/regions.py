@@ -70,6 +70,28 @@ def design_point(mrac: Mrac) -> dict[str, float]:
     }
 
 
+def _modal_gains(plant: Plant) -> tuple[float, float, float]:
+    """``(b, c, c_tip)`` of a one-mode plant in the coordinates :math:`(\\eta, \\dot\\eta)`.
+
+    A plant already in that form (``A = [[0, 1], [-w^2, -2 zeta w]]``, ``B = [0, b]``,
+    ``C = [c, 0]``: the beam's) keeps its own; any other realisation (a user's) is taken to
+    :math:`\\eta = y`, :math:`T = [C; CA]`, so ``b = CAB = k_p`` and ``c = 1``.
+    """
+    A = np.asarray(plant.A, float)
+    B, C = np.asarray(plant.B_u, float).ravel(), np.asarray(plant.C, float).ravel()
+    tip = np.asarray(plant.C_tip, float).ravel()
+    if A[0, 0] == 0 and A[0, 1] == 1 and B[0] == 0 and C[1] == 0:
+        return float(B[1]), float(C[0]), float(tip[0])
+    T = np.vstack([C, C @ A])
+    if abs(float(C @ B)) > 1e-12 * float(np.linalg.norm(C) * np.linalg.norm(B)) or (
+        abs(np.linalg.det(T)) <= 1e-12 * float(np.linalg.norm(T)) ** 2
+    ):
+        raise ParameterError(
+            "plant must have relative degree 2 and an invertible [C; CA] for the robustness box"
+        )
+    return float(C @ A @ B), 1.0, float(np.linalg.solve(T.T, tip)[0])
+
+
 def perturbed(plant: Plant, omega_scale: float, zeta_scale: float) -> Plant:
     """The one-mode plant with its frequency and damping scaled (same b, c, coordinates)."""
     if plant.n_states != 2:
@@ -78,13 +100,14 @@ def perturbed(plant: Plant, omega_scale: float, zeta_scale: float) -> Plant:
         )
     w = plant.natural_frequencies_rad_s[0] * omega_scale
     z = plant.damping_ratios[0] * zeta_scale
+    b, c, c_tip = _modal_gains(plant)
     return modal_plant(
         name="perturbed",
         omegas=np.array([w]),
         zetas=np.array([z]),
-        b_modal=np.array([float(np.asarray(plant.B_u, float).ravel()[1])]),
-        c_modal=np.array([float(np.asarray(plant.C, float).ravel()[0])]),
-        c_tip_modal=np.array([float(np.asarray(plant.C_tip, float).ravel()[0])]),
+        b_modal=np.array([b]),
+        c_modal=np.array([c]),
+        c_tip_modal=np.array([c_tip]),
         output_label=plant.output_label,
     )
 
