@@ -93,7 +93,7 @@ def beam_plant(study: Study, which: str) -> Plant:
         model = converged_mesh(study).model(model)
     check_modes(model, k)
     fem = matrices(model)
-    res = modal_analysis(model, k)
+    res = modal_analysis(model, k, fem=fem)
     phi = res.shapes
     b = -(phi.T @ fem.B_a)
     c_tip = phi[fem.tip_dof, :]

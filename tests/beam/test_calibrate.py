@@ -36,9 +36,17 @@ def optimal_scale() -> float:
 def test_single_parameter_fit_to_table3_bare_is_the_closed_form_scale(
     parameter: str, power: float
 ) -> None:
-    fit = calibrate(STUDY, parameter=parameter, target="table3_bare", modes=3)
-    assert fit.converged and fit.iterations <= 10
+    fit = calibrate(
+        STUDY, parameter=parameter, target="table3_bare", modes=3, method="least_squares"
+    )
+    assert fit.converged and fit.iterations <= 10 and fit.method == "least_squares"
     assert fit.ratio == pytest.approx(optimal_scale() ** power, rel=1e-7)
+    # the default takes the closed form (one modal analysis) and must land on the same value
+    closed = calibrate(STUDY, parameter=parameter, target="table3_bare", modes=3)
+    assert closed.method == "closed_form" and closed.iterations == 0
+    assert closed.fitted == pytest.approx(fit.fitted, rel=1e-8)
+    np.testing.assert_allclose(closed.fitted_rad_s, fit.fitted_rad_s, rtol=1e-8)
+    assert closed.residual_rms == pytest.approx(fit.residual_rms, rel=1e-6)
     # the bare frequencies of Tables I/II are ~20 % low; the fitted beam misses Table III's
     # mode ratios by 0.5 % rms (they are not those of a uniform 6-element cantilever)
     assert 0.004 < fit.residual_rms < 0.007

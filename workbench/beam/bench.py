@@ -56,16 +56,14 @@ def modal_1000_elements(elements: int = 1000, modes: int = 3) -> dict[str, Any]:
 MODES_TARGET_S = 3.0
 
 _PEER_SCRIPT = """
-import numpy as np, scipy.linalg as sla
+import numpy as np, scipy.sparse.linalg as spla
 from workbench.beam.fem import BeamModel, sparse_matrices
 from workbench.study import load_study
 study = load_study()
 for patches in (False, True):
     fem = sparse_matrices(BeamModel.from_study(study, elements={elements}, with_patches=patches))
-    K, M = fem.K.toarray(), fem.M.toarray()
-    n = K.shape[0]
-    mu = sla.eigh(M, K, eigvals_only=True, subset_by_index=[n - 3, n - 1])
-    print(np.sort(1 / np.sqrt(mu)) / (2 * np.pi))
+    lam = spla.eigsh(fem.K, k=3, M=fem.M, sigma=0.0, return_eigenvectors=False)
+    print(np.sort(np.sqrt(lam)) / (2 * np.pi))
 """
 
 
@@ -93,18 +91,19 @@ def _child(args: list[str]) -> tuple[float, float]:
 def modes_command_1000(elements: int = 1000) -> dict[str, Any]:
     """``workbench modes --elements 1000 --json`` in a fresh process, against a hand-written peer.
 
-    The peer is what a user would write without the workbench, also in a fresh process: the same
+    The peer is the bare minimum a user would write, also in a fresh process: the same
     1000-element matrices, bare and with patches, and the three lowest frequencies of each by
-    dense LAPACK (``scipy.linalg.eigh`` on :math:`(M, K)`). The command does that and more (the
-    plants, the convergence study, the calibration report on the converged mesh, the mode
-    shapes). ``cpu_s`` is the command's user + system time, less sensitive to a busy machine.
+    ARPACK shift-invert (``scipy.sparse.linalg.eigsh``; dense LAPACK takes about 20 s of CPU
+    here). The command does that and more (the plants, the convergence study, the calibration
+    report on the converged mesh, the mode shapes), so the ratio stays below 1. ``cpu_s`` is the
+    command's user + system time, less sensitive to a busy machine than ``workbench_s``.
     """
     workbench_s, cpu_s = _child(["-m", "workbench", "modes", "--elements", str(elements), "--json"])
     peer_s, peer_cpu_s = _child(["-c", _PEER_SCRIPT.format(elements=elements)])
     return {
         "workbench_s": workbench_s,
         "cpu_s": cpu_s,
-        "peer": "fresh process: FEM matrices + scipy.linalg.eigh (dense), bare and patched",
+        "peer": "fresh process: FEM matrices + scipy.sparse.linalg.eigsh, bare and patched",
         "peer_s": peer_s,
         "peer_cpu_s": peer_cpu_s,
         "ratio": peer_s / workbench_s,

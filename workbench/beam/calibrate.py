@@ -13,6 +13,16 @@ factor 1000 either way) with the AD Jacobian of
 
 Targets use Table III's rad/s column: it is self-consistent except that the printed bare
 second mode, 9.5286 Hz, is not 60.085 rad/s (that is 9.563 Hz).
+
+On the bare beam the thickness, modulus, length and density only scale the frequencies, exactly
+and on any uniform mesh: :math:`\\omega_i \\propto T E^{1/2} \\rho^{-1/2} L^{-2}` (:data:`SCALING`).
+With :math:`q_i = \\omega_i(p_0)/\\omega_i^\\ast` the least-squares scale is then closed form,
+
+.. math::
+
+    s^\\ast = \\frac{\\sum_i q_i}{\\sum_i q_i^2}, \\qquad p = p_0\\,(s^\\ast)^{1/k},
+
+one modal analysis instead of an iteration (``method="auto"``; ``"least_squares"`` iterates).
 """
 
 from __future__ import annotations
@@ -25,11 +35,20 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from workbench.beam.fem import BeamModel
+from workbench.beam.modal import modal_analysis
 from workbench.beam.sensitivity import frequency_sensitivity
 from workbench.errors import ParameterError
 from workbench.study import CALIBRATION_PARAMETERS, Study, with_overrides
 
 TARGETS = ("table3_bare", "table3_with_patches", "measured_fundamental")
+METHODS = ("auto", "least_squares")
+#: Bare-beam frequencies scale as p^k in these parameters (exactly, on any uniform mesh).
+SCALING = {
+    "beam.thickness": 1.0,
+    "beam.youngs_modulus": 0.5,
+    "beam.length": -2.0,
+    "beam.density": -0.5,
+}
 #: The fit searches the parameter within a factor exp(BOUND) = 1000 of its given value.
 BOUND = math.log(1000.0)
 
@@ -52,6 +71,7 @@ class Fit:
     iterations: int
     converged: bool
     at_bound: bool
+    method: str = "least_squares"
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -79,6 +99,7 @@ def calibrate(
     target: str | None = None,
     modes: int | None = None,
     max_iterations: int = 50,
+    method: str = "auto",
 ) -> Fit:
     """Fit one parameter so that the first natural frequencies meet a target, least squares.
 
@@ -96,6 +117,9 @@ def calibrate(
         How many of the first modes to fit (default ``calibration.modes``; 1 for the measured).
     max_iterations
         Budget of residual evaluations.
+    method
+        ``auto`` (the closed-form scale of :data:`SCALING` where it is exact, else least
+        squares) or ``least_squares``.
 
     Returns
     -------
@@ -118,13 +142,19 @@ def calibrate(
             f"calibration.parameter must be one of {', '.join(CALIBRATION_PARAMETERS)}, "
             f"got {parameter!r}"
         )
+    if method not in METHODS:
+        raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     with_patches, goal = targets(study, target, modes)
     modes = len(goal)
-    key = (study.hash, parameter, target, modes, max_iterations)
+    closed = method == "auto" and not with_patches and parameter in SCALING
+    key = (study.hash, parameter, target, modes, max_iterations, closed)
     if key in _FITS:
         return _FITS[key]
     model = BeamModel.from_study(study, with_patches=with_patches)
     p0 = model.value(parameter)
+    if closed:
+        _FITS[key] = _scaling_fit(model, parameter, target, goal)
+        return _FITS[key]
 
     cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -185,6 +215,35 @@ def calibrate(
     )
     _FITS[key] = fit
     return fit
+
+
+def _scaling_fit(model: BeamModel, parameter: str, target: str, goal: np.ndarray) -> Fit:
+    """The closed-form least-squares fit of a pure scaling parameter (module docstring)."""
+    p0 = model.value(parameter)
+    k = SCALING[parameter]
+    w0 = modal_analysis(model, len(goal)).omegas
+    q = w0 / goal
+    scale = float(q.sum() / (q**2).sum())
+    x = min(BOUND, max(-BOUND, math.log(scale) / k))  # x = log(p / p0), as the iteration's
+    w = w0 * math.exp(k * x)
+    r = w / goal - 1.0
+    return Fit(
+        parameter=parameter,
+        target=target,
+        modes=len(goal),
+        initial=p0,
+        fitted=p0 * math.exp(x),
+        ratio=math.exp(x),
+        target_rad_s=tuple(float(v) for v in goal),
+        initial_rad_s=tuple(float(v) for v in w0),
+        fitted_rad_s=tuple(float(v) for v in w),
+        relative_residuals=tuple(float(v) for v in r),
+        residual_rms=float(np.sqrt(np.mean(r**2))),
+        iterations=0,
+        converged=True,
+        at_bound=bool(abs(x) >= BOUND * (1 - 1e-9)),
+        method="closed_form",
+    )
 
 
 def effective_study(study: Study) -> Study:

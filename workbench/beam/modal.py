@@ -91,7 +91,9 @@ def matrices(model: BeamModel, *, method: str = "auto") -> FemMatrices:
     return replace(fem, M=fem.M.toarray(), K=fem.K.toarray())
 
 
-def modal_analysis(model: BeamModel, modes: int = 3, *, method: str = "auto") -> Modes:
+def modal_analysis(
+    model: BeamModel, modes: int = 3, *, method: str = "auto", fem: FemMatrices | None = None
+) -> Modes:
     """The first *modes* natural frequencies and mode shapes of *model*.
 
     Parameters
@@ -103,6 +105,8 @@ def modal_analysis(model: BeamModel, modes: int = 3, *, method: str = "auto") ->
     method
         ``auto`` (dense up to :data:`DENSE_LIMIT` degrees of freedom, sparse above),
         ``dense`` or ``sparse``.
+    fem
+        The model's matrices when the caller already has them (``matrices(model, method)``).
 
     Returns
     -------
@@ -115,7 +119,7 @@ def modal_analysis(model: BeamModel, modes: int = 3, *, method: str = "auto") ->
         If *modes* is not an integer in ``1..model.n_dof``.
     """
     check_modes(model, modes)
-    fem = matrices(model, method=method)
+    fem = matrices(model, method=method) if fem is None else fem
     omegas, shapes = eigen(fem.M, fem.K, modes, method=method)
     signs = np.where(shapes[model.tip_dof] < 0, -1.0, 1.0)
     return Modes(omegas=omegas, shapes=shapes * signs, model=model)
