@@ -89,7 +89,7 @@ def targets(study: Study, target: str, modes: int) -> tuple[bool, np.ndarray]:
     raise ParameterError(f"calibration.target must be one of {', '.join(TARGETS)}, got {target!r}")
 
 
-_FITS: dict[tuple[str, str, str, int, int], Fit] = {}
+_FITS: dict[tuple[str, str, str, int, int, bool], Fit] = {}
 
 
 def calibrate(
