@@ -262,7 +262,8 @@ def test_user_copies_of_the_design_plant_give_the_same_simulation_and_proofs() -
         assert c_user["margin"] == pytest.approx(c_beam["margin"], rel=1e-6, abs=1e-9), c_beam["id"]
     # the same transfer function in controllable canonical form: margins are measured in the
     # realisation's coordinates, the verdicts are not (nor may the claims assume modal form)
-    g = control.ss2tf(design_plant(short).to_statespace()[0, 0])
+    tf = design_plant(short).transfer_function
+    g = control.tf(list(tf.num), list(tf.den))
     canonical = with_plant(short, "design", g)
     assert not np.allclose(design_plant(canonical).A, design_plant(short).A)
     assert [c["verdict"] for c in prove(canonical, only=only)] == [c["verdict"] for c in beam]
