@@ -230,7 +230,11 @@ def format_text(result: Result) -> str:
         lines.append(
             f"  {name:22s} {fit['initial']:.5g} -> {fit['fitted']:.5g} "
             f"(x{fit['ratio']:.4f}), rms residual {fit['residual_rms']:.2%}, "
-            f"{fit['iterations']} iterations"
+            + (
+                "closed form"
+                if fit["method"] == "closed_form"
+                else f"{fit['iterations']} iterations"
+            )
         )
     m = d["calibration"]["measured_fundamental"]
     lines.append(

@@ -48,7 +48,11 @@ def _fit_text(fit: dict[str, Any]) -> str:
     return (
         f"{fit.get('parameter')}: {num(fit.get('initial'))} \u2192 {num(fit.get('fitted'))} "
         f"(\u00d7{num(fit.get('ratio'), 4)}), rms residual {pct(fit.get('residual_rms'))}, "
-        f"{fit.get('iterations')} iterations"
+        + (
+            "closed form"
+            if fit.get("method") == "closed_form"
+            else f"{fit.get('iterations')} iterations"
+        )
         + ("" if fit.get("converged", True) else ", not converged")
     )
 
