@@ -232,7 +232,7 @@ def format_text(result: Result) -> str:
             f"(x{fit['ratio']:.4f}), rms residual {fit['residual_rms']:.2%}, "
             + (
                 "closed form"
-                if fit["method"] == "closed_form"
+                if fit.get("method") == "closed_form"
                 else f"{fit['iterations']} iterations"
             )
         )
