@@ -45,7 +45,22 @@ class TransferFunction:
 
 @dataclass(frozen=True, eq=False)
 class Plant:
-    """Linear plant with labelled states; ``name`` is ``"design"`` or ``"truth"``."""
+    """Linear plant with labelled states; ``name`` is ``"design"`` or ``"truth"``.
+
+    Build one from the study (:func:`workbench.plants.plant_for`), from matrices
+    (:meth:`from_matrices`) or from python-control (:meth:`from_statespace`,
+    :meth:`from_transfer_function`); :meth:`to_statespace` goes back.
+
+    Examples
+    --------
+    >>> import control
+    >>> import workbench as wb
+    >>> plant = wb.Plant.from_transfer_function(control.tf([0.6], [1, 0.16, 64]))
+    >>> plant.transfer_function.relative_degree, round(plant.natural_frequencies_rad_s[0], 9)
+    (2, 8.0)
+    >>> wb.Plant.from_statespace(plant.to_statespace()).A.tolist() == plant.A.tolist()
+    True
+    """
 
     name: str
     A: np.ndarray

@@ -156,10 +156,12 @@ def plant_for(study: Study, which: str) -> Plant:
 
     Examples
     --------
-    >>> from workbench.study import load_study
-    >>> from workbench.plants import plant_for
-    >>> plant_for(load_study(), "truth").n_states
-    6
+    >>> import workbench as wb
+    >>> plant = wb.plant_for(wb.load_study(), "design")
+    >>> plant.state_labels, round(plant.natural_frequencies_rad_s[0], 3)
+    (('eta_1', 'eta_1_dot'), 8.828)
+    >>> round(wb.plant_for(wb.load_study(), "truth").natural_frequencies_rad_s[0], 3)
+    7.941
     """
     _check_which(which)
     key = (study.hash, which)
@@ -218,10 +220,10 @@ def with_plant(study: Study, which: str, system: Any) -> Study:
     Examples
     --------
     >>> import control
-    >>> from workbench.study import load_study
+    >>> import workbench as wb
     >>> g = control.tf([0.6], [1, 0.16, 64])
-    >>> study = with_plant(load_study(), "design", g)
-    >>> round(plant_for(study, "design").k_p, 12)
+    >>> study = wb.with_plant(wb.load_study(), "design", g)
+    >>> round(wb.plant_for(study, "design").k_p, 12)
     0.6
     """
     _check_which(which)
