@@ -256,14 +256,14 @@ def test_user_copies_of_the_design_plant_give_the_same_simulation_and_proofs() -
         np.testing.assert_allclose(b.x, a.x, rtol=1e-9, atol=1e-12)
     only = tuple(f"proofs.{name}" for name in (*CONTRACT_CLAIMS, "common_p"))
     beam, user = prove(short, only=only), prove(own, only=only)
-    assert [c["id"] for c in user] == [c["id"] for c in beam]
+    assert [c.id for c in user] == [c.id for c in beam]
     for c_beam, c_user in zip(beam, user, strict=True):
-        assert c_user["verdict"] == c_beam["verdict"], c_beam["id"]
-        assert c_user["margin"] == pytest.approx(c_beam["margin"], rel=1e-6, abs=1e-9), c_beam["id"]
+        assert c_user.verdict == c_beam.verdict, c_beam.id
+        assert c_user.margin == pytest.approx(c_beam.margin, rel=1e-6, abs=1e-9), c_beam.id
     # the same transfer function in controllable canonical form: margins are measured in the
     # realisation's coordinates, the verdicts are not (nor may the claims assume modal form)
     tf = design_plant(short).transfer_function
     g = control.tf(list(tf.num), list(tf.den))
     canonical = with_plant(short, "design", g)
     assert not np.allclose(design_plant(canonical).A, design_plant(short).A)
-    assert [c["verdict"] for c in prove(canonical, only=only)] == [c["verdict"] for c in beam]
+    assert [c.verdict for c in prove(canonical, only=only)] == [c.verdict for c in beam]
