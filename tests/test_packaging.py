@@ -33,4 +33,7 @@ def test_the_default_study_and_the_proofs_live_inside_the_package() -> None:
     from workbench import proofs
 
     assert Path(proofs.__file__).resolve().parent == here / "proofs"
-    assert not (ROOT / "proofs").exists() and not (ROOT / "studies").exists()
+    # the checkout's top-level folders are links into the package, never second copies
+    for name in ("proofs", "studies"):
+        top = ROOT / name
+        assert top.is_symlink() and top.resolve() == (ROOT / "workbench" / name).resolve()
