@@ -8,6 +8,7 @@ worst case, export -> report)::
     study = wb.load_study()                                   # the paper's study
     short = wb.with_overrides(study, {"scenarios.fig2.duration": 10.0})
     plant = wb.plant_for(study, "design")                     # or "truth"
+    own = wb.with_plant(study, "design", my_statespace)       # verify your own plant
     loop = wb.build_closed_loop(study, controller="mrac_smc", plant=plant)
     tr = wb.simulate_scenario(short, "fig2", "mrac_smc")      # a Trajectory
     table = wb.run_scenario(short, "fig2")                    # every controller, both plants
@@ -32,7 +33,9 @@ __version__ = "0.1.0"
 _EXPORTS: dict[str, str] = {
     "load_study": "workbench.study",
     "with_overrides": "workbench.study",
-    "plant_for": "workbench.beam.modal",
+    "plant_for": "workbench.plants",
+    "with_plant": "workbench.plants",
+    "Plant": "workbench.plant",
     "build_closed_loop": "workbench.control.loop",
     "simulate_scenario": "workbench.sim.simulate",
     "Trajectory": "workbench.sim.simulate",
@@ -53,6 +56,8 @@ __all__ = [
     "load_study",
     "with_overrides",
     "plant_for",
+    "with_plant",
+    "Plant",
     "build_closed_loop",
     "simulate_scenario",
     "Trajectory",
@@ -69,11 +74,12 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
-    from workbench.beam.modal import plant_for
     from workbench.control.loop import build_closed_loop
     from workbench.errors import ParameterError
     from workbench.export import export_models
     from workbench.pipeline import run
+    from workbench.plant import Plant
+    from workbench.plants import plant_for, with_plant
     from workbench.sim.monte_carlo import monte_carlo
     from workbench.sim.scenario import run_scenario
     from workbench.sim.simulate import Trajectory, simulate_scenario

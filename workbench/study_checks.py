@@ -14,6 +14,7 @@ import numpy as np
 
 from workbench.errors import ParameterError, did_you_mean
 from workbench.limits import MAX_STEPS
+from workbench.plant import plant_from_study_table
 
 if TYPE_CHECKING:  # the models are checked here, never built: no import of workbench.study
     from workbench.study import Patch, Study
@@ -207,3 +208,5 @@ def check_study(s: Study) -> None:
                 f"sweeps[{i}].param must be a numeric field path of the study, got {sw.param!r}"
                 + did_you_mean(sw.param, numeric_paths(s))
             )
+    for which in ("design", "truth"):
+        plant_from_study_table(pl, m, which)  # user matrices: shapes, stability, k_p, n*
