@@ -191,7 +191,7 @@ def test_scenario_names_are_folder_safe() -> None:
 
 
 def test_singular_matrices_are_a_parameter_error_naming_the_fields() -> None:
-    from workbench.beam.modal import plant_for
+    from workbench.plants import plant_for
 
     study = study_from_dict(_mutate("beam.thickness", 1e-9))
     with pytest.raises(ParameterError, match="beam.thickness"):

@@ -136,11 +136,13 @@ class Calibration(_Model):
 class StateSpaceData(_Model):
     """A user's own plant: x' = A x + B u + B_d d, y = C x, tip = C_tip x (D = 0)."""
 
-    A: tuple[tuple[float, ...], ...] = Field(min_length=1)  # n x n, row by row
-    B: tuple[float, ...] = Field(min_length=1)  # n entries (a column)
-    C: tuple[float, ...] = Field(min_length=1)  # n entries (a row)
-    B_d: tuple[float, ...] | None = None  # default B: d enters with u (eq 11)
-    C_tip: tuple[float, ...] | None = None  # default C: tip repeats y
+    A: Annotated[tuple[Floats, ...], BeforeValidator(_list_to_tuple)] = Field(
+        min_length=1, max_length=2 * MAX_MODES
+    )  # n x n, row by row
+    B: Floats = Field(min_length=1)  # n entries (a column)
+    C: Floats = Field(min_length=1)  # n entries (a row)
+    B_d: Floats | None = None  # default B: d enters with u (eq 11)
+    C_tip: Floats | None = None  # default C: tip repeats y
 
 
 class PlantOptions(_Model):
