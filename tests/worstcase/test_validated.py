@@ -1,0 +1,102 @@
+"""Validated l1 norms against closed forms and the floating-point integral."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from workbench.worstcase import bounds
+from workbench.worstcase.validated import balance, l1_upper, l1_upper_channels, reduce_structurally
+
+
+@pytest.mark.parametrize(("a", "T"), [(0.7, 5.0), (3.0, 0.2), (0.05, 20.0)])
+def test_first_order_lag_brackets_closed_form(a: float, T: float) -> None:
+    exact = (1 - math.exp(-a * T)) / a
+    res = l1_upper(np.array([[-a]]), [1.0], [1.0], horizon=T)
+    assert res.certified and res.upper is not None and res.lower is not None
+    assert res.lower <= exact <= res.upper
+    assert res.upper - res.lower <= 1e-12 * exact
+
+
+def test_feedthrough_adds_its_magnitude() -> None:
+    a, T = 2.0, 3.0
+    res = l1_upper(np.array([[-a]]), [2.0], [1.5], -0.25, horizon=T)
+    exact = 3.0 * (1 - math.exp(-a * T)) / a + 0.25
+    assert res.lower is not None and res.upper is not None
+    assert res.lower <= exact <= res.upper and res.upper == pytest.approx(exact, rel=1e-12)
+
+
+@pytest.mark.parametrize("case", [(6.0, 0.05, 2.0, 0.5, 1.0), (10.0, 0.02, 1.0, 1.0, 3.0)])
+def test_damped_oscillator_brackets_half_period_sum(case: tuple[float, ...], fake: Any) -> None:
+    lin = bounds.linearise(fake.loop(*case))
+    assert lin is not None
+    for T in (0.7, 4.0):
+        exact = fake.l1(*case, T=T)
+        res = l1_upper(lin.A, lin.B, lin.C, lin.D, horizon=T)
+        assert res.certified and res.upper is not None and res.lower is not None
+        # the closed form is itself a float sum: allow its rounding
+        assert res.lower <= exact * (1 + 1e-13) and exact <= res.upper * (1 + 1e-13)
+        assert res.upper == pytest.approx(bounds.l1_continuous(lin, horizon=T), rel=1e-9)
+        assert res.details["crossings"] == math.floor(T / (math.pi / fake.closed_form(*case)[1]))
+
+
+def test_double_pole_needs_no_eigenvectors() -> None:
+    # h(t) = t e^{-t} (a Jordan block): int_0^T = 1 - (1 + T) e^{-T}
+    A = np.array([[-1.0, 1.0], [0.0, -1.0]])
+    T = 6.0
+    res = l1_upper(A, [0.0, 1.0], [1.0, 0.0], horizon=T)
+    exact = 1 - (1 + T) * math.exp(-T)
+    assert res.lower is not None and res.upper is not None
+    assert res.lower <= exact <= res.upper and res.upper - res.lower < 1e-12
+
+
+def test_reduction_and_balancing_keep_the_response() -> None:
+    rng = np.random.default_rng(1)
+    A = np.diag([-1.0, -2.0, -3.0, -0.5]) + np.triu(rng.normal(size=(4, 4)), 1) * 1e3
+    A[3, :3] = 0.0
+    A[:3, 3] = 0.0  # state 3 is isolated: neither reachable nor observable
+    B, C = np.array([[0.0], [0.0], [1.0], [1.0]]), np.array([[1.0, 0.0, 0.0, 0.0]])
+    Ar, Br, Cr = balance(*reduce_structurally(A, B, C))
+    assert Ar.shape == (3, 3)
+    for t in (0.1, 1.0, 3.0):
+        full = (C @ bounds.sla.expm(A * t) @ B).item()
+        assert (Cr @ bounds.sla.expm(Ar * t) @ Br).item() == pytest.approx(full, rel=1e-10)
+
+
+def test_unstable_loop_still_bounded_over_finite_horizon() -> None:
+    a, T = 0.5, 4.0
+    res = l1_upper(np.array([[a]]), [1.0], [1.0], horizon=T)
+    exact = (math.exp(a * T) - 1) / a
+    assert res.lower is not None and res.upper is not None
+    assert res.lower <= exact <= res.upper
+
+
+def test_bad_data_is_not_certified() -> None:
+    res = l1_upper(np.array([[np.nan]]), [1.0], [1.0], horizon=1.0)
+    assert not res.certified and res.upper is None and "non-finite" in (res.reason or "")
+    assert l1_upper(np.array([[-1.0]]), [1.0], [1.0], horizon=0.0).reason is not None
+
+
+def test_channels_are_the_single_norms() -> None:
+    A = np.array([[-1.0, 0.0], [0.0, -2.0]])
+    res = l1_upper_channels(A, np.eye(2), np.eye(2), horizon=1.0)
+    assert res[0][1].upper == 0.0 and res[1][0].upper == 0.0
+    assert res[1][1].upper == pytest.approx((1 - math.exp(-2.0)) / 2, rel=1e-12)
+
+
+def test_paper_fixed_loop_agrees_with_float_integral() -> None:
+    from workbench.beam.modal import plant_for
+    from workbench.control.loop import build_closed_loop
+    from workbench.study import load_study
+
+    study = load_study()
+    loop = build_closed_loop(study, controller="fixed", plant=plant_for(study, "design"))
+    lin = bounds.linearise(loop)
+    assert lin is not None
+    res = l1_upper(lin.A, lin.B, lin.C, lin.D, horizon=20.0)
+    assert res.certified and res.upper is not None and res.lower is not None
+    assert res.upper - res.lower < 1e-12 * res.upper
+    assert res.upper == pytest.approx(bounds.l1_continuous(lin, horizon=20.0), rel=1e-9)

@@ -1,0 +1,421 @@
+r"""Validated (ball-arithmetic) l1 norms of linear impulse responses over a finite horizon.
+
+For :math:`h(t) = C e^{A t} B` the function :func:`l1_upper` encloses
+
+.. math::
+
+    \|h\|_{1,[0,T]} + |D| = \int_0^T |C e^{A t} B|\, dt + |D|
+
+between two floats that are proven bounds, computed with arb balls (python-flint). Every float
+of ``A, B, C, D`` is taken as the exact rational number it represents.
+
+The argument, step by step:
+
+1. *Exact reduction.* States that ``B`` cannot reach or that cannot reach ``C`` in the
+   sparsity graph of ``A`` are removed; the impulse response is unchanged (unreachable states
+   stay zero, unobserved states never feed the observed ones).
+2. *Partition.* The zero crossings of ``h`` are located in floating point (a fine grid, then
+   Newton steps). They only place the cuts: nothing below depends on their accuracy.
+3. *Sign proofs.* On each piece ``[a, b]`` between crossings, ``h`` is enclosed by a Taylor
+   model around the midpoint :math:`m`,
+   :math:`h(m + \tau) \in \sum_{k < K} C A^k v_m \tau^k / k! + R_K`,
+   :math:`v_m = e^{A m} B` (one ball exponential per point, no stepping, so no wrapping),
+   :math:`|R_K| \le \|C A^K\|_1 e^{\|A\|_\infty r} \|v_m\|_\infty r^K / K!`, :math:`r = (b-a)/2`.
+   A piece has a proven constant sign when that enclosure excludes 0, or when the enclosure of
+   :math:`h'` excludes 0 and the point values :math:`h(a), h(b)` have the same proven sign.
+   Pieces that fail are bisected; below a minimum width they are kept as *unsigned* pieces.
+4. *Integrals.* Over a run of signed pieces :math:`\int_a^b |h| = |F(b) - F(a)|` exactly, with
+   :math:`F(t) = C \Psi(t) B`, :math:`\Psi(t) = \int_0^t e^{As} ds` from one ball exponential of
+   the block matrix :math:`[[A, I], [0, 0]]\, t`. Unsigned pieces (tiny intervals around the
+   crossings) add at most width times :math:`\sup |h|` to the upper bound and nothing to the
+   lower one.
+
+The upper bound is rounded upward to a float, the lower one downward.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+from flint import arb, arb_mat, ctx
+
+PRECISION = 96  # bits of the ball arithmetic
+TAYLOR_ORDER = 4
+
+
+@dataclass(frozen=True)
+class L1Bound:
+    """A proven enclosure of :math:`\\int_0^T |C e^{At} B| dt + |D|`.
+
+    Attributes
+    ----------
+    upper, lower : float or None
+        Proven upper and lower bounds (rounded outward); ``None`` when not certified.
+    certified : bool
+        True when both bounds were proven in ball arithmetic.
+    reason : str or None
+        Why the bound is not certified.
+    intervals : int
+        Number of pieces the horizon was cut into (signed and unsigned).
+    details : dict
+        ``states`` (kept after the exact reduction), ``signed`` and ``unsigned`` piece counts,
+        ``unsigned_width`` (total width of the unsigned pieces, s), ``crossings``.
+    """
+
+    upper: float | None
+    lower: float | None
+    certified: bool
+    reason: str | None = None
+    intervals: int = 0
+    details: dict[str, Any] = field(default_factory=dict)
+
+
+@contextmanager
+def _precision(bits: int) -> Iterator[None]:
+    old = ctx.prec
+    ctx.prec = bits
+    try:
+        yield
+    finally:
+        ctx.prec = old
+
+
+def float_up(x: arb) -> float:
+    """The smallest float found that is proven ``>=`` every point of the ball *x*."""
+    f = float(x.upper().mid()) + float(x.rad())
+    while not arb(f) >= x:
+        f = math.nextafter(f, math.inf)
+    return f
+
+
+def float_down(x: arb) -> float:
+    """A float proven ``<=`` every point of the ball *x*."""
+    f = float(x.lower().mid()) - float(x.rad())
+    while not arb(f) <= x:
+        f = math.nextafter(f, -math.inf)
+    return f
+
+
+def reduce_structurally(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Drop states unreachable from ``B`` or unobservable from ``C`` in the sparsity graph of A.
+
+    Exact: the impulse response ``C e^{At} B`` of the reduced system is the same function.
+    """
+    n = A.shape[0]
+    link = A != 0  # link[i, j]: state j drives state i
+
+    def closure(start: np.ndarray, adj: np.ndarray) -> np.ndarray:
+        seen = start.copy()
+        frontier = start.copy()
+        while frontier.any():
+            nxt = adj[:, frontier].any(axis=1) & ~seen
+            seen |= nxt
+            frontier = nxt
+        return seen
+
+    reach = closure(np.asarray(B).ravel() != 0, link)
+    observe = closure(np.asarray(C).ravel() != 0, link.T)
+    keep = np.nonzero(reach & observe)[0] if n else np.zeros(0, int)
+    return (
+        A[np.ix_(keep, keep)],
+        np.asarray(B).reshape(-1, 1)[keep],
+        np.asarray(C).reshape(1, -1)[:, keep],
+    )
+
+
+def balance(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(T^-1 A T, T^-1 B, C T)`` with ``T`` diagonal, powers of two (exact in floats).
+
+    Balancing makes the infinity norms of the Taylor remainders realistic; the impulse response
+    is the same function, and no rounding happens (a scaling that would round is not applied).
+    """
+    if A.shape[0] == 0:
+        return A, B, C
+    _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+    scale = np.asarray(scale, float)
+    mant, _ = np.frexp(scale)
+    if not np.all(mant == 0.5):
+        return A, B, C
+    Ab = A / scale[:, None] * scale[None, :]
+    Bb, Cb = B / scale[:, None], C * scale[None, :]
+    back = (Ab * scale[:, None] / scale[None, :], Bb * scale[:, None], Cb / scale[None, :])
+    if not (
+        np.array_equal(back[0], A) and np.array_equal(back[1], B) and np.array_equal(back[2], C)
+    ):
+        return A, B, C
+    return Ab, Bb, Cb
+
+
+def float_crossings(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, horizon: float) -> list[float]:
+    """Zero crossings of ``C e^{At} B`` in ``(0, T)``, in floating point (they only place cuts)."""
+    eig = np.linalg.eigvals(A)
+    fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
+    n = int(min(2_000_000, max(20000, np.ceil(horizon * fastest * 20 / np.pi))))
+    step = horizon / n
+    ad = sla.expm(A * step)
+    # powers of ad in blocks, without accumulating a long chain of products
+    block = 256
+    rows = np.empty((block, A.shape[0]))
+    v = B.ravel().copy()
+    for k in range(block):
+        rows[k] = v
+        v = ad @ v
+    jump = np.linalg.matrix_power(ad, block).T
+    h = np.empty(n + 1)
+    c = C.ravel()
+    for start in range(0, n + 1, block):
+        stop = min(n + 1, start + block)
+        h[start:stop] = rows[: stop - start] @ c
+        rows = rows @ jump
+    cross = []
+    for k in (int(i) for i in np.nonzero(np.sign(h[:-1]) * np.sign(h[1:]) < 0)[0]):
+        t = step * (k + h[k] / (h[k] - h[k + 1]))
+        for _ in range(3):  # Newton on h, h' from one exponential each
+            x = sla.expm(A * t) @ B.ravel()
+            hv, dh = float(c @ x), float(c @ (A @ x))
+            if dh == 0:
+                break
+            t_new = t - hv / dh
+            if not (k * step <= t_new <= (k + 1) * step):
+                break
+            t = t_new
+        cross.append(float(t))
+    return cross
+
+
+class _Response:
+    """Ball data of ``h(t) = C e^{At} B`` and its Taylor enclosures (cached per point)."""
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray) -> None:
+        n = A.shape[0]
+        self.n = n
+        self.A = arb_mat([[float(v) for v in row] for row in A])
+        self.B = arb_mat([[float(v)] for v in B.ravel()])
+        c = arb_mat([[float(v) for v in C.ravel()]])
+        self.rows = [c]
+        for _ in range(TAYLOR_ORDER + 1):
+            self.rows.append(self.rows[-1] * self.A)
+        self.row_norm = [sum((abs(r[0, j]) for j in range(n)), arb(0)) for r in self.rows]
+        self.a_norm = max(
+            (sum((abs(self.A[i, j]) for j in range(n)), arb(0)) for i in range(n)),
+            key=lambda x: float(x.upper()),
+        )
+        big = np.zeros((2 * n, 2 * n))
+        big[:n, :n] = A
+        big[:n, n:] = np.eye(n)
+        self.big = arb_mat([[float(v) for v in row] for row in big])
+        self._v: dict[float, arb_mat] = {}
+
+    def state(self, t: float) -> arb_mat:
+        """Ball enclosure of ``e^{A t} B``."""
+        v = self._v.get(t)
+        if v is None:
+            v = (self.A * arb(t)).exp() * self.B
+            self._v[t] = v
+        return v
+
+    def value(self, t: float, order: int = 0) -> arb:
+        """Ball enclosure of the *order*-th derivative of ``h`` at the point *t*."""
+        return (self.rows[order] * self.state(t))[0, 0]
+
+    def enclose(self, a: float, b: float, order: int = 0) -> arb:
+        """Ball containing ``h^{(order)}(t)`` for every ``t`` in ``[a, b]``."""
+        m = 0.5 * (a + b)
+        r = math.nextafter(max(m - a, b - m), math.inf)
+        v = self.state(m)
+        tau = arb(0, r)
+        coeffs = [(self.rows[order + k] * v)[0, 0] for k in range(TAYLOR_ORDER)]
+        total, power = arb(0), arb(1)
+        for k in range(TAYLOR_ORDER):  # arb ** int gives nan on balls around 0: multiply
+            total += coeffs[k] * power / math.factorial(k)
+            power *= tau
+        vnorm = max((abs(v[i, 0]) for i in range(self.n)), key=lambda x: float(x.upper()))
+        rem = (
+            self.row_norm[order + TAYLOR_ORDER]
+            * (self.a_norm * arb(r)).exp()
+            * vnorm
+            * abs(power)
+            / math.factorial(TAYLOR_ORDER)
+        )
+        return total + arb(0, float_up(rem))
+
+    def primitive(self, t: float) -> arb:
+        """Ball enclosure of ``F(t) = int_0^t h``."""
+        e = (self.big * arb(t)).exp()
+        n = self.n
+        psi = arb_mat([[e[i, n + j] for j in range(n)] for i in range(n)])
+        return (self.rows[0] * psi * self.B)[0, 0]
+
+
+def _sign(x: arb) -> int:
+    return 1 if x > 0 else (-1 if x < 0 else 0)
+
+
+def _pieces(
+    resp: _Response, a: float, b: float, min_width: float, budget: list[int]
+) -> list[tuple[float, float, int, arb]]:
+    """Cut ``[a, b]`` into pieces ``(a, b, sign, enclosure)``; sign 0 marks an unsigned piece."""
+    out: list[tuple[float, float, int, arb]] = []
+    stack = [(a, b)]
+    while stack:
+        lo, hi = stack.pop()
+        budget[0] -= 1
+        enc = resp.enclose(lo, hi)
+        s = _sign(enc)
+        if s == 0:
+            s_lo, s_hi = _sign(resp.value(lo)), _sign(resp.value(hi))
+            if s_lo != 0 and s_lo == s_hi and _sign(resp.enclose(lo, hi, order=1)) != 0:
+                s = s_lo
+        if s != 0 or hi - lo <= min_width or budget[0] <= 0:
+            out.append((lo, hi, s, enc))
+            continue
+        mid = 0.5 * (lo + hi)
+        stack.append((mid, hi))
+        stack.append((lo, mid))
+    return out
+
+
+def l1_upper(
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+    D: float = 0.0,
+    *,
+    horizon: float,
+    max_pieces: int = 200_000,
+) -> L1Bound:
+    """Proven bounds of :math:`\\int_0^T |C e^{At} B| dt + |D|` (single input, single output).
+
+    Parameters
+    ----------
+    A, B, C : numpy.ndarray
+        ``n x n``, ``n x 1`` (or length n) and ``1 x n`` (or length n) state-space data.
+    D : float
+        Feed-through.
+    horizon : float
+        ``T`` in seconds (> 0).
+    max_pieces : int
+        Work limit; beyond it the bound is returned uncertified.
+
+    Returns
+    -------
+    L1Bound
+        ``upper`` (rounded up) and ``lower`` (rounded down), both proven, or ``None`` with a
+        reason.
+    """
+    A = np.atleast_2d(np.asarray(A, float))
+    B = np.asarray(B, float).reshape(-1, 1)
+    C = np.asarray(C, float).reshape(1, -1)
+    D = float(D)
+    if not (math.isfinite(horizon) and horizon > 0):
+        return L1Bound(None, None, False, f"horizon must be a finite number > 0, got {horizon}")
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B)) and np.all(np.isfinite(C))):
+        return L1Bound(None, None, False, "A, B or C has a non-finite entry")
+    if not math.isfinite(D):
+        return L1Bound(None, None, False, "D is not finite")
+    A, B, C = balance(*reduce_structurally(A, B, C))
+    n = A.shape[0]
+    if n == 0:
+        return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0})
+    cross = [t for t in float_crossings(A, B, C, horizon=horizon) if 0 < t < horizon]
+    with _precision(PRECISION):
+        resp = _Response(A, B, C)
+        spacing = horizon / max(1, len(cross) + 1)
+        # a short unsigned interval around every crossing (and t = 0), wide enough for the
+        # values at its ends to have proven signs
+        cuts: list[tuple[float, float]] = []
+        for t in [0.0, *cross]:
+            if t == 0.0 and _sign(resp.value(0.0)) != 0:
+                continue  # h(0) != 0: no crossing at the start
+            delta = 1e-10 * max(1.0, horizon)
+            while delta < 1e-3 * spacing:
+                lo, hi = max(0.0, t - delta), min(horizon, t + delta)
+                if (lo == 0.0 or _sign(resp.value(lo)) != 0) and _sign(resp.value(hi)) != 0:
+                    break
+                delta *= 10
+            cuts.append((max(0.0, t - delta), min(horizon, t + delta)))
+        merged: list[tuple[float, float]] = []
+        for lo, hi in cuts:
+            if merged and lo <= merged[-1][1]:
+                merged[-1] = (merged[-1][0], max(hi, merged[-1][1]))
+            else:
+                merged.append((lo, hi))
+        min_width = 1e-13 * horizon
+        budget = [max_pieces]
+        pieces: list[tuple[float, float, int, arb | None]] = []
+        if not merged or merged[0][0] > 0.0:
+            first = merged[0][0] if merged else horizon
+            pieces.extend(_pieces(resp, 0.0, first, min_width, budget))
+        for j, (lo, hi) in enumerate(merged):
+            pieces.append((lo, hi, 0, None))
+            nxt = merged[j + 1][0] if j + 1 < len(merged) else horizon
+            if nxt > hi:
+                pieces.extend(_pieces(resp, hi, nxt, min_width, budget))
+        if budget[0] <= 0:
+            return L1Bound(
+                None, None, False, f"more than {max_pieces} pieces needed", len(pieces), {}
+            )
+        upper, lower = arb(0), arb(0)
+        unsigned_width = 0.0
+        signed = unsigned = 0
+        k = 0
+        while k < len(pieces):
+            lo, hi, s, enc = pieces[k]
+            if s == 0:
+                sup = resp.enclose(lo, hi) if enc is None else enc
+                width = arb(hi) - arb(lo)
+                upper += width * sup.abs_upper()
+                unsigned_width += hi - lo
+                unsigned += 1
+                k += 1
+                continue
+            end = k
+            while end + 1 < len(pieces) and pieces[end + 1][2] == s:
+                end += 1
+            integral = abs(resp.primitive(pieces[end][1]) - resp.primitive(lo))
+            upper += integral.abs_upper()
+            lower += integral.abs_lower()
+            signed += end - k + 1
+            k = end + 1
+        upper += abs(arb(D))
+        lower += abs(arb(D))
+        if not (upper.is_finite() and lower.is_finite()):
+            return L1Bound(None, None, False, "ball arithmetic overflowed", len(pieces), {})
+        return L1Bound(
+            upper=float_up(upper),
+            lower=max(0.0, float_down(lower)),
+            certified=True,
+            reason=None,
+            intervals=len(pieces),
+            details={
+                "states": n,
+                "signed": signed,
+                "unsigned": unsigned,
+                "unsigned_width": unsigned_width,
+                "crossings": len(cross),
+            },
+        )
+
+
+def l1_upper_channels(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray | None = None, *, horizon: float
+) -> list[list[L1Bound]]:
+    """:func:`l1_upper` of every output-input pair: ``result[i][j]`` for output i, input j."""
+    B = np.asarray(B, float)
+    C = np.atleast_2d(np.asarray(C, float))
+    B = B.reshape(-1, 1) if B.ndim == 1 else B
+    Dm = np.zeros((C.shape[0], B.shape[1])) if D is None else np.atleast_2d(np.asarray(D, float))
+    return [
+        [l1_upper(A, B[:, j], C[i], float(Dm[i, j]), horizon=horizon) for j in range(B.shape[1])]
+        for i in range(C.shape[0])
+    ]
