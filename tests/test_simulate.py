@@ -343,7 +343,14 @@ def test_simulate_command_saves_result_and_figure(tmp_path: Path) -> None:
     )
     result = command(study=study, scenario="fig3", out=tmp_path / "r")
     data = result.data
-    assert set(data["controllers"]) == {"open_loop", "fixed", "mrac", "mrac_smc", "ideal"}
+    assert set(data["controllers"]) == {
+        "open_loop",
+        "fixed",
+        "fixed_smc",
+        "mrac",
+        "mrac_smc",
+        "ideal",
+    }
     for m in data["controllers"].values():
         assert {"rms", "peak", "rms_after_on", "control_rms"} <= set(m)
     assert data["controllers"]["open_loop"]["control_rms"] == 0.0

@@ -17,10 +17,10 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from workbench.control.loop import CONTROLLERS
 from workbench.errors import WorkbenchError
 from workbench.study import load_study
 
-CONTROLLERS = ("open_loop", "fixed", "mrac", "mrac_smc", "ideal")
 OBJECTIVES = ("peak", "energy", "final", "drift")
 METHODS = ("ocp", "global", "random")
 FORMATS = ("casadi", "c", "mat", "json")

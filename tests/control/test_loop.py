@@ -112,6 +112,37 @@ def test_fixed_loop_equals_python_control_interconnection() -> None:
     assert np.max(np.abs(ours - ref_tip)) <= 1e-7 * np.max(np.abs(ref_tip))
 
 
+def test_fixed_smc_is_fixed_plus_the_compensator() -> None:
+    """fixed_smc = fixed theta(0) control plus -eta tanh(a s), s = C A x_p + lam C x_p - ..."""
+    rng = np.random.default_rng(4)
+    plant = hand_plant()
+    fixed = build_closed_loop(STUDY, controller="fixed", plant=plant)
+    smc = build_closed_loop(STUDY, controller="fixed_smc", plant=plant, eta=3.0)
+    assert smc.state_labels == fixed.state_labels and np.array_equal(smc.x0, fixed.x0)
+    assert smc.setup["controller"]["adaptive"] is False
+    assert smc.setup["controller"]["smc"]["enabled"] is True and fixed.compensator is None
+    A, Bu, C = plant.A, np.ravel(plant.B_u), np.ravel(plant.C)
+    for _ in range(3):
+        x = rng.normal(size=smc.n_states)
+        d = float(rng.normal())
+        xp, xm = x[:2], x[smc.index("ym") : smc.index("ym") + 2]
+        e1 = C @ xp - xm[0]  # W_m = 1/(s^2 + s + 101): ym is the first reference state
+        e1_dot = C @ A @ xp - xm[1]
+        law = -3.0 * np.tanh(STUDY.smc.a * (e1_dot + STUDY.smc.lam * e1))
+        xdot_f, _, u_f, _ = _eval(fixed, x, d=d)
+        xdot_s, _, u_s, _ = _eval(smc, x, d=d)
+        expected = xdot_f.copy()
+        expected[:2] += Bu * law  # the filter w1 is driven by u_p only (filter_input = "u_p")
+        assert np.allclose(xdot_s, expected, rtol=1e-12, atol=1e-12)
+        assert u_s == pytest.approx(u_f + law, rel=1e-12)
+        assert smc.compensator is not None
+        comp = smc.compensator(x=x, d=d, r=0.0, on=1.0, v=law)
+        assert np.allclose(np.ravel(comp["xdot"]), xdot_s, rtol=1e-12, atol=1e-12)
+        assert float(comp["s"]) == pytest.approx(e1_dot + STUDY.smc.lam * e1, rel=1e-12)
+    # the theta states never move
+    assert np.all(_eval(smc, rng.normal(size=smc.n_states))[0][smc.theta_slice()] == 0)
+
+
 def test_ideal_controller_makes_the_plant_track_the_reference_model() -> None:
     plant = hand_plant()
     loop = build_closed_loop(STUDY, controller="ideal", plant=plant)
@@ -160,7 +191,7 @@ def test_bad_loop_input_is_a_parameter_error() -> None:
     with_cb = Plant(**{**p.__dict__, "C": np.array([[1.0, 1.0]])})
     with pytest.raises(ParameterError, match="C_p B_p = 0"):
         build_closed_loop(STUDY, controller="mrac_smc", plant=with_cb)
-    assert set(CONTROLLERS) == {"open_loop", "fixed", "mrac", "mrac_smc", "ideal"}
+    assert set(CONTROLLERS) == {"open_loop", "fixed", "fixed_smc", "mrac", "mrac_smc", "ideal"}
 
 
 def test_eq36_as_printed_fails_for_negative_kp(monkeypatch: pytest.MonkeyPatch) -> None:

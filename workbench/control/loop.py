@@ -9,9 +9,12 @@ Public interface
 ``open_loop``  ``u = 0``.
 ``fixed``      :math:`u = \\theta_0^T w`, theta frozen at ``mrac.theta0``, no SMC (the paper's
                "non-adaptive" controller).
+``fixed_smc``  ``fixed`` plus :math:`u_s = -\\eta\\tanh(a s)` (the paper's non-adaptive
+               control with the sliding-mode compensator).
 ``mrac``       eqs 15-17, 30-31 (:mod:`workbench.control.mrac`).
 ``mrac_smc``   ``mrac`` plus :math:`u_s = -\\eta\\tanh(a s)`, eqs 32-35
-               (:mod:`workbench.control.smc`); ``eta`` defaults to ``study.smc.eta``.
+               (:mod:`workbench.control.smc`); ``eta`` defaults to ``study.smc.eta`` (also for
+               ``fixed_smc``).
 ``ideal``      :math:`u = \\theta^{*T} w` with the matching parameters of
                :func:`workbench.control.matching.theta_star`, no adaptation. A plant with more
                modes than the design model (the truth model) has no exact matching parameters
@@ -24,9 +27,9 @@ outputs ``xdot, y, u, tip``:
 * ``x`` is the full state, in this order (labels in :attr:`ClosedLoop.state_labels`): the plant's
   states (``eta_1, eta_1_dot, ...``), ``w1`` and ``w2`` (``w1_1, ...`` when n > 2), ``phi_1 ..
   phi_2n``, ``theta_1 .. theta_2n``, the reference model (``ym, ym_dot``) and, for ``mrac_smc``
-  with ``smc.derivative = "filtered"``, the differentiator state ``z_e1``. Every controller has the
-  same states (apart from ``z_e1``), so states can be looked up by name in any loop; the
-  non-adaptive controllers simply keep ``theta`` constant.
+  and ``fixed_smc`` with ``smc.derivative = "filtered"``, the differentiator state ``z_e1``.
+  Every controller has the same states (apart from ``z_e1``), so states can be looked up by
+  name in any loop; the non-adaptive controllers simply keep ``theta`` constant.
 * ``d`` is the disturbance, entering with ``u`` (eq 11); ``r`` the reference input.
 * ``on`` (0 or 1) gates the control: with ``on = 0`` the plant input is ``u = 0`` and theta does
   not adapt; the filters ``w1, w2, phi`` keep running when ``mrac.filters_before_on`` is true
@@ -54,12 +57,20 @@ from workbench.errors import ParameterError
 from workbench.plant import Plant
 from workbench.study import Study
 
-CONTROLLERS = ("open_loop", "fixed", "mrac", "mrac_smc", "ideal")
+CONTROLLERS = ("open_loop", "fixed", "fixed_smc", "mrac", "mrac_smc", "ideal")
+SMC_CONTROLLERS = ("fixed_smc", "mrac_smc")
+ADAPTIVE_CONTROLLERS = ("mrac", "mrac_smc")
 
 
 @dataclass(frozen=True, eq=False)
 class ClosedLoop:
-    """A closed loop as one ODE :math:`\\dot x = f(x, d, r, on)`; see the module docstring."""
+    """A closed loop as one ODE :math:`\\dot x = f(x, d, r, on)`; see the module docstring.
+
+    ``compensator`` (SMC loops only) is the same ODE with the compensator's output left free:
+    inputs ``x, d, r, on, v`` and outputs ``xdot, y, s``, where ``rhs`` is this function at
+    :math:`v = -\\eta \\tanh(a s)`. The worst-case bounds separate the linear part from the
+    nonlinearity through it.
+    """
 
     controller: str
     plant: Plant
@@ -67,6 +78,7 @@ class ClosedLoop:
     x0: np.ndarray
     state_labels: tuple[str, ...]
     setup: dict[str, Any]
+    compensator: ca.Function | None = None
 
     @property
     def n_states(self) -> int:
@@ -141,7 +153,7 @@ def build_closed_loop(
     if np.any(np.asarray(plant.D, float) != 0):
         raise ParameterError(f"plant.D must be 0 (a strictly proper plant), got {plant.D.tolist()}")
     derivative = s.derivative
-    uses_smc = controller == "mrac_smc"
+    uses_smc = controller in SMC_CONTROLLERS
     if uses_smc and derivative == "ideal":
         cb = float((Cp @ Bu).item())
         if abs(cb) > 1e-12 * max(1.0, float(np.linalg.norm(Cp) * np.linalg.norm(Bu))):
@@ -192,7 +204,7 @@ def build_closed_loop(
     z_dot = ca.SX(0, 1)
     if controller == "open_loop":
         u_p, theta_dot = zero, ca.SX.zeros(n_theta)
-    elif controller in ("fixed", "ideal"):
+    elif controller in ("fixed", "fixed_smc", "ideal"):
         u_p, theta_dot = ca.dot(theta, w), ca.SX.zeros(n_theta)
     else:
         u_p, theta_dot = mrac_law(theta, w, phi, e1, np.asarray(m.gamma), sign)
@@ -202,7 +214,8 @@ def build_closed_loop(
         else:
             ym_dot = ca.dot(ca.DM(Cm), ca.mtimes(ca.DM(Am), xm) + ca.DM(Bm) * r)
             e1_dot = ca.mtimes(ca.DM(Cp @ A), xp) - ym_dot
-        u_s = smc_control(sliding_surface(e1, e1_dot, s.lam), eta_value, s.a)
+        surface = sliding_surface(e1, e1_dot, s.lam)
+        u_s = ca.SX.sym("v")  # the compensator's output, substituted below
     u_p_applied = on * u_p
     u = on * (u_p + u_s)
     drive = u_p_applied if m.filter_input == "u_p" else u
@@ -214,6 +227,17 @@ def build_closed_loop(
     xm_dot = ca.mtimes(ca.DM(Am), xm) + ca.DM(Bm) * r
     xdot = ca.vertcat(xp_dot, w1_dot, w2_dot, phi_dot, on * theta_dot, xm_dot, z_dot)
     tip = ca.mtimes(ca.DM(np.asarray(plant.C_tip, float).reshape(1, -1)), xp)
+    compensator = None
+    if uses_smc:
+        compensator = ca.Function(
+            f"compensator_{controller}_{plant.name}",
+            [x, d, r, on, u_s],
+            [xdot, yp, surface],
+            ["x", "d", "r", "on", "v"],
+            ["xdot", "y", "s"],
+        )
+        law = smc_control(surface, eta_value, s.a)
+        xdot, u = ca.substitute([xdot, u], [u_s], [law])
     rhs = ca.Function(
         f"loop_{controller}_{plant.name}",
         [x, d, r, on],
@@ -250,7 +274,7 @@ def build_closed_loop(
             "control_on_s": None,
             "filter_input": m.filter_input,
             "filters_before_on": m.filters_before_on,
-            "adaptive": controller in ("mrac", "mrac_smc"),
+            "adaptive": controller in ADAPTIVE_CONTROLLERS,
             "smc": {
                 "enabled": uses_smc,
                 "lam": s.lam,
@@ -261,4 +285,4 @@ def build_closed_loop(
             },
         },
     }
-    return ClosedLoop(controller, plant, rhs, x0, tuple(labels), setup)
+    return ClosedLoop(controller, plant, rhs, x0, tuple(labels), setup, compensator)

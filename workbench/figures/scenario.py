@@ -22,6 +22,7 @@ from workbench.results import Result, atomic_write_bytes
 TITLES = {
     "open_loop": "open loop",
     "fixed": "non-adaptive (theta fixed at theta(0))",
+    "fixed_smc": "non-adaptive + sliding-mode compensator",
     "mrac": "adaptive (MRAC)",
     "mrac_smc": "adaptive + sliding-mode compensator",
     "ideal": "ideal (theta = theta*)",

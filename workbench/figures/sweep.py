@@ -28,6 +28,7 @@ from workbench.sweep import controller_order
 LABELS = {
     "open_loop": "open loop",
     "fixed": "non-adaptive",
+    "fixed_smc": "non-adaptive + SMC",
     "mrac": "MRAC",
     "mrac_smc": "MRAC + SMC",
     "ideal": "ideal (theta*)",

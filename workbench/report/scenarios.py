@@ -11,6 +11,7 @@ from workbench.report.saved import SavedRun, SavedStep
 LABELS = {
     "open_loop": "open loop",
     "fixed": "non-adaptive (theta fixed)",
+    "fixed_smc": "non-adaptive + SMC",
     "mrac": "adaptive (MRAC)",
     "mrac_smc": "adaptive + SMC",
     "ideal": "ideal (theta = theta*)",

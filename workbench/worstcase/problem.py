@@ -33,13 +33,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from workbench.control.loop import ADAPTIVE_CONTROLLERS, CONTROLLERS
 from workbench.errors import ParameterError, describe
 from workbench.study import Study
 from workbench.worstcase.tracking import BudgetExhausted, SearchOutcome, Tracker  # noqa: F401
 
-CONTROLLERS = ("open_loop", "fixed", "mrac", "mrac_smc", "ideal")
 LINEAR_CONTROLLERS = ("open_loop", "fixed", "ideal")
-ADAPTIVE_CONTROLLERS = ("mrac", "mrac_smc")
 OBJECTIVES = ("peak", "energy", "final", "drift")
 METHODS = ("ocp", "global", "random")
 
