@@ -1,0 +1,271 @@
+r"""Certified peak bound of ``fixed_smc``: loop transformation and a finite-horizon small gain.
+
+With theta frozen the loop is linear apart from the compensator :math:`v = -\eta \tanh(a s)`,
+:math:`s` linear in the state (:attr:`~workbench.control.loop.ClosedLoop.compensator`):
+
+.. math::
+
+    \dot x = A x + b_d d + b_v v, \quad y = c_y x, \quad s = c_s x.
+
+For :math:`c \in [0, 1]` write :math:`v = -c k s + r(s)`, :math:`k = \eta a`,
+:math:`r(s) = c k s - \eta \tanh(a s)`; on :math:`|s| \le S`,
+:math:`|r| \le \rho(S) = \max_{|s| \le S} |r(s)|`, reached at :math:`S` or at the critical point
+:math:`s_c = \operatorname{acosh}(c^{-1/2}) / a` (:math:`r` is odd, decreasing on
+:math:`[0, s_c]`, increasing beyond). The transformed loop
+:math:`A_c = A - c k b_v c_s` driven by ``d`` and ``r`` has l1 norms :math:`N_{sd}, N_{sr},
+N_{yd}, N_{yr}` over :math:`[0, T]`. If :math:`\Phi(\bar S) = \bar d N_{sd} + \rho(\bar S) N_{sr}
+< \bar S`, then :math:`|s(t)| < \bar S` on :math:`[0, T]`: :math:`s(0) = 0`, :math:`s` is
+continuous, and at a first time with :math:`\sup_{\tau \le t} |s| = \bar S` the convolution
+bound would give :math:`\bar S \le \Phi(\bar S)`. Hence
+
+.. math::
+
+    |y(t)| \le \bar d N_{yd} + \rho(\bar S) N_{yr}, \qquad t \le T.
+
+:math:`\bar S` is just above the least fixed point of :math:`\Phi` (iterated from 0); the
+factor :math:`c` is chosen by a floating-point scan, and only the chosen one is validated: the
+four norms by :func:`~workbench.worstcase.validated.l1_upper`, :math:`\rho` and the inequalities
+in arb balls (:func:`recheck_small_gain`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from flint import arb
+
+from workbench.worstcase.affine import AffineModel
+from workbench.worstcase.certificate import BoundCertificate
+from workbench.worstcase.certify_linear import (
+    ASSUMPTIONS,
+    claims_hold,
+    loop_model,
+    model_arrays,
+    same_model,
+)
+from workbench.worstcase.validated import L1Bound, float_up, l1_float, l1_upper
+
+METHOD = "small-gain"
+SMC_ASSUMPTIONS = (
+    *ASSUMPTIONS,
+    "compensator v = -eta tanh(a s) with s linear in the state, no direct feed-through into s",
+)
+C_GRID = tuple(np.linspace(0.0, 1.0, 21))
+
+
+def _smc(problem: Any) -> tuple[float, float]:
+    smc = problem.loop.setup["controller"]["smc"]
+    return float(smc["eta"]), float(smc["a"])
+
+
+def rho_float(S: float, c: float, eta: float, a: float) -> float:
+    """``max_{|s| <= S} |c eta a s - eta tanh(a s)|`` in floating point."""
+    k = eta * a
+    points = [S]
+    if 0 < c < 1:
+        points.append(min(S, math.acosh(1 / math.sqrt(c)) / a))
+    return max(abs(c * k * s - eta * math.tanh(a * s)) for s in points)
+
+
+def rho_ball(S: arb, c: float, eta: float, a: float) -> arb:
+    """Ball containing ``rho(S)`` (both candidate points evaluated in arb)."""
+    k = arb(eta) * arb(a)
+
+    def r(s: arb) -> arb:
+        return abs(arb(c) * k * s - arb(eta) * (arb(a) * s).tanh())
+
+    best = r(S)
+    if 0 < c < 1:
+        crit = (1 / arb(c).sqrt()).acosh() / arb(a)
+        other = r(crit) if crit < S else (r(S) if crit > S else r(crit).union(r(S)))
+        best = (
+            best.union(other)
+            if not (best > other or best < other)
+            else max(best, other, key=lambda x: float(x.upper()))
+        )
+    return best
+
+
+def transformed(model: AffineModel, c: float, k: float) -> dict[str, tuple[Any, ...]]:
+    """The four channels ``(A_c, b, c, d)`` of the loop with ``-c k s`` moved into it."""
+    A, B, C, D = model.A, model.B, model.C, model.D
+    iy, is_ = model.outputs.index("y"), model.outputs.index("s")
+    jd, jv = model.inputs.index("d"), model.inputs.index("v")
+    bd, bv = B[:, [jd]], B[:, [jv]]
+    cy, cs = C[[iy], :], C[[is_], :]
+    g = c * k
+    Ac = A - g * bv @ cs
+    bd_c = bd - g * bv * D[is_, jd]
+    cy_c = cy - g * D[iy, jv] * cs
+    dyd = D[iy, jd] - g * D[iy, jv] * D[is_, jd]
+    return {
+        "yd": (Ac, bd_c, cy_c, dyd),
+        "yr": (Ac, bv, cy_c, D[iy, jv]),
+        "sd": (Ac, bd_c, cs, D[is_, jd]),
+        "sr": (Ac, bv, cs, 0.0),
+    }
+
+
+def _unique(channels: dict[str, tuple[Any, ...]], norm: Any) -> dict[str, Any]:
+    """*norm* of every channel, computed once per distinct channel (d and v often coincide)."""
+    out: dict[str, Any] = {}
+    for key, ch in channels.items():
+        same = next(
+            (
+                k
+                for k in out
+                if all(
+                    np.array_equal(np.asarray(x), np.asarray(y))
+                    for x, y in zip(channels[k], ch, strict=True)
+                )
+            ),
+            None,
+        )
+        out[key] = out[same] if same is not None else norm(ch)
+    return out
+
+
+def fixed_point(
+    norms: dict[str, float], dbar: float, c: float, eta: float, a: float, *, limit: int = 500
+) -> tuple[float | None, list[float]]:
+    """Least fixed point of ``S = dbar N_sd + rho(S) N_sr`` (iterated from 0), or None."""
+    S, iterates = 0.0, [0.0]
+    for _ in range(limit):
+        nxt = dbar * norms["sd"] + rho_float(S, c, eta, a) * norms["sr"]
+        iterates.append(nxt)
+        if not math.isfinite(nxt) or nxt > 1e12:
+            return None, iterates
+        if abs(nxt - S) <= 1e-13 * max(1.0, nxt):
+            return nxt, iterates
+        S = nxt
+    return None, iterates
+
+
+def _float_bound(
+    model: AffineModel, c: float, dbar: float, eta: float, a: float, T: float
+) -> float:
+    norms = _unique(transformed(model, c, eta * a), lambda ch: l1_float(*ch, horizon=T))
+    S, _ = fixed_point(norms, dbar, c, eta, a)
+    if S is None:
+        return math.inf
+    return dbar * norms["yd"] + rho_float(S * (1 + 1e-9), c, eta, a) * norms["yr"]
+
+
+def scan_c(model: AffineModel, dbar: float, eta: float, a: float, T: float) -> tuple[float, dict]:
+    """The factor ``c`` with the smallest floating-point bound (grid, then golden section)."""
+    values = {float(c): _float_bound(model, float(c), dbar, eta, a, T) for c in C_GRID}
+    best = min(values, key=lambda c: values[c])
+    lo, hi = max(0.0, best - 0.05), min(1.0, best + 0.05)
+    ratio = (math.sqrt(5) - 1) / 2
+    for _ in range(12):
+        m1, m2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+        f1 = values.setdefault(m1, _float_bound(model, m1, dbar, eta, a, T))
+        f2 = values.setdefault(m2, _float_bound(model, m2, dbar, eta, a, T))
+        if f1 <= f2:
+            hi = m2
+        else:
+            lo = m1
+    best = min(values, key=lambda c: values[c])
+    return best, values
+
+
+def certify_small_gain(problem: Any) -> BoundCertificate:
+    """The small-gain bound of a ``fixed_smc`` loop (see the module docstring)."""
+    model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
+    if isinstance(model, str):
+        return BoundCertificate.none(METHOD, model)
+    is_, jv = model.outputs.index("s"), model.inputs.index("v")
+    if model.D[is_, jv] != 0:
+        return BoundCertificate.none(METHOD, "the sliding variable s depends directly on v")
+    eta, a = _smc(problem)
+    dbar, T = problem.dbar, problem.horizon
+    c, scan = scan_c(model, dbar, eta, a, T)
+    if not math.isfinite(scan[c]):
+        return BoundCertificate.none(
+            METHOD, "the small-gain fixed point does not close for any c in [0, 1]"
+        )
+    norms = _unique(transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=T))
+    for key, n in norms.items():
+        if n.upper is None:
+            return BoundCertificate.none(METHOD, f"l1 norm {key} not validated: {n.reason}")
+    claims = {key: float(n.upper) for key, n in norms.items() if n.upper is not None}
+    S, iterates = fixed_point(claims, dbar, c, eta, a)
+    if S is None:
+        return BoundCertificate.none(METHOD, "the small-gain fixed point does not close")
+    S_bar = math.nextafter(S * (1 + 1e-9), math.inf)
+    bound = float_up(
+        arb(dbar) * arb(claims["yd"]) + rho_ball(arb(S_bar), c, eta, a) * arb(claims["yr"])
+    )
+    cert = BoundCertificate(
+        bound=bound,
+        certified=False,
+        method=METHOD,
+        assumptions=SMC_ASSUMPTIONS,
+        candidates={METHOD: bound},
+        arrays={**model_arrays(model), "fixed_point_iterates": np.asarray(iterates, float)},
+        details={
+            "l1": claims,
+            "l1_lower": {key: n.lower for key, n in norms.items()},
+            "c": c,
+            "S_bar": S_bar,
+            "eta": eta,
+            "a": a,
+            "dbar": dbar,
+            "horizon_s": T,
+            "c_scan": {
+                f"{k:.6f}": (v if math.isfinite(v) else None) for k, v in sorted(scan.items())
+            },
+            "states": list(model.states),
+        },
+    )
+    ok, why = recheck_small_gain(cert, problem, norms=norms)
+    if ok:
+        from dataclasses import replace
+
+        return replace(cert, certified=True)
+    return BoundCertificate.none(METHOD, f"re-check failed: {why}", candidates={METHOD: None})
+
+
+def recheck_small_gain(
+    cert: BoundCertificate, problem: Any, *, norms: dict[str, L1Bound] | None = None
+) -> tuple[bool, str | None]:
+    """Independent re-check of a small-gain certificate in ball arithmetic.
+
+    The stored model must be the loop's; each claimed l1 norm of the transformed loop at the
+    stored ``c`` at least its validated upper bound (recomputed unless *norms* are given);
+    :math:`\\Phi(\\bar S) < \\bar S` and the bound at least
+    :math:`\\bar d N_{yd} + \\rho(\\bar S) N_{yr}`, in arb.
+    """
+    model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
+    if isinstance(model, str):
+        return False, model
+    if not same_model(cert, model):
+        return False, "the stored state-space data are not the loop's"
+    det = cert.details
+    eta, a = _smc(problem)
+    if det.get("eta") != eta or det.get("a") != a or det.get("dbar") != problem.dbar:
+        return False, "the certificate is for another eta, a or dbar"
+    c = float(det.get("c", -1.0))
+    if not 0.0 <= c <= 1.0 or cert.bound is None:
+        return False, "the certificate has no c in [0, 1] or no bound"
+    claims = dict(det.get("l1", {}))
+    if set(claims) != {"yd", "yr", "sd", "sr"}:
+        return False, "the certificate lacks an l1 claim"
+    if norms is None:
+        norms = _unique(
+            transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=problem.horizon)
+        )
+    ok, why, _ = claims_hold(claims, norms, model, problem.horizon)
+    if not ok:
+        return False, why
+    S_bar = arb(float(det["S_bar"]))
+    rho = rho_ball(S_bar, c, eta, a)
+    phi = arb(problem.dbar) * arb(float(claims["sd"])) + rho * arb(float(claims["sr"]))
+    if not phi < S_bar:
+        return False, "the small-gain inequality Phi(S) < S does not hold at the stored S"
+    y = arb(problem.dbar) * arb(float(claims["yd"])) + rho * arb(float(claims["yr"]))
+    if not arb(cert.bound) >= y:
+        return False, "the bound is below dbar N_yd + rho(S) N_yr"
+    return True, None
