@@ -121,7 +121,7 @@ def test_format_text(short_file: Path, capsys: Any) -> None:
         == 0
     )
     text = capsys.readouterr().out
-    assert "random: found" in text and "% of the bound" in text and "CVODES" in text
+    assert "random: found" in text and "% of the certified bound" in text and "CVODES" in text
 
 
 def test_falsification_peer_reports_unavailable(small_study: Any, monkeypatch: Any) -> None:

@@ -2,8 +2,10 @@
 
 One function per step: :func:`run_method` (``ocp`` | ``global`` | ``random`` on the same
 :class:`~workbench.worstcase.problem.WorstCaseProblem`), :func:`resimulate` (the best signal
-through the adaptive CVODES integrator), :func:`problem_bounds` (the analytic bounds of linear
-loops) and :func:`command`, which puts them together into a :class:`~workbench.results.Result`.
+through the adaptive CVODES integrator), :func:`problem_bounds` (the floating-point analytic
+bounds of linear loops, kept in ``bound_details``),
+:func:`~workbench.worstcase.certify.certify_bound` (the certified ``bound``) and :func:`command`,
+which puts them together into a :class:`~workbench.results.Result`.
 
 The reported ``found`` is the CVODES re-simulation's objective value. CVODES is restarted at
 every jump of the piecewise-constant disturbance (one output per grid cell), so its objective is
@@ -23,6 +25,8 @@ from workbench.progress import Progress
 from workbench.results import Result
 from workbench.study import Study
 from workbench.worstcase.bounds import linear_bounds, linearise
+from workbench.worstcase.certificate import BoundCertificate
+from workbench.worstcase.certify import certify_bound
 from workbench.worstcase.global_search import global_search, random_search
 from workbench.worstcase.ocp import solve_ocp
 from workbench.worstcase.problem import (
@@ -134,12 +138,23 @@ def summarise(
     *,
     check: dict[str, Any] | None,
     bounds: dict[str, Any] | None,
+    certificate: BoundCertificate | None = None,
 ) -> dict[str, Any]:
-    """The JSON data of one search (DESIGN.md's ``worstcase`` document)."""
-    bound = None
-    if bounds is not None and problem.objective in ("peak", "final", "energy"):
-        bound = bounds[problem.objective]
+    """The JSON data of one search (DESIGN.md's ``worstcase`` document).
+
+    ``bound`` is the certificate's (certified) bound or None; ``bound_details`` is
+    :meth:`BoundCertificate.to_dict` plus the floating-point values of *bounds* (``peak_grid``,
+    ``energy``, ``hinf``, ...) under their old names.
+    """
+    if certificate is None:
+        certificate = BoundCertificate.none("none", "no certified bound was computed")
+    bound = certificate.bound if certificate.certified else None
     found = check["value"] if check is not None else outcome.best_value
+    details = certificate.to_dict()
+    if bounds is not None:
+        extra = {k: v for k, v in bounds.items() if k != "worst_sign"}
+        details["float_bounds"] = extra
+        details.update({k: v for k, v in extra.items() if k not in details})
     data: dict[str, Any] = {
         "controller": problem.controller,
         "objective": problem.objective,
@@ -154,9 +169,7 @@ def summarise(
         "found_rk4": outcome.best_value,
         "bound": bound,
         "fraction_of_bound": (found / bound) if bound else None,
-        "bound_details": None
-        if bounds is None
-        else {k: v for k, v in bounds.items() if k != "worst_sign"},
+        "bound_details": details,
         "method": outcome.method,
         "simulations": outcome.simulations,
         "gradients": outcome.gradients,
@@ -216,7 +229,8 @@ def command(
     outcome = run_method(problem, method, budget=budget, starts=w.starts)
     check = resimulate(problem, outcome.best_d) if outcome.best_d is not None else None
     bounds = problem_bounds(problem)
-    data = summarise(problem, outcome, check=check, bounds=bounds)
+    certificate = certify_bound(problem)
+    data = summarise(problem, outcome, check=check, bounds=bounds, certificate=certificate)
     rk = check["rk4"] if check is not None else problem.simulate(outcome.best_d)
     arrays = {
         "d_cells": outcome.best_d,
@@ -229,6 +243,9 @@ def command(
         arrays["t_cvodes"], arrays["y_cvodes"] = check["t"], check["y"]
     if bounds is not None:
         arrays["d_bound_signal"] = problem.dbar * bounds["worst_sign"]
+    for key, value in certificate.arrays.items():
+        name = "".join(ch if ch.isalnum() else "_" for ch in key)
+        arrays[f"certificate_{name}"] = np.asarray(value)
     result = Result.create(
         "worstcase", data, study_name=study.name, study_hash=study.hash, arrays=arrays
     )
@@ -250,7 +267,13 @@ def format_text(result: Result) -> str:
     """A few lines for a terminal."""
     d = result.data
     bound = d.get("bound")
-    frac = f" ({100 * d['fraction_of_bound']:.3f} % of the bound {bound:.6g})" if bound else ""
+    info = d.get("bound_details") or {}
+    frac = (
+        f" ({100 * d['fraction_of_bound']:.3f} % of the certified bound {bound:.6g}, "
+        f"{info.get('method')})"
+        if bound
+        else f" (no certified bound: {info.get('reason')})"
+    )
     lines = [
         f"worst case of {d['controller']} on the {d['plant']} plant, objective {d['objective']}, "
         f"|d| <= {d['dbar']:g} over {d['horizon_s']:g} s",

@@ -107,7 +107,8 @@ def reduce_structurally(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Drop states unreachable from ``B`` or unobservable from ``C`` in the sparsity graph of A.
 
-    Exact: the impulse response ``C e^{At} B`` of the reduced system is the same function.
+    Exact: the impulse response ``C e^{At} B`` of the reduced system is the same function (of
+    every input-output pair, for several columns of ``B`` and rows of ``C``).
     """
     n = A.shape[0]
     link = A != 0  # link[i, j]: state j drives state i
@@ -121,14 +122,11 @@ def reduce_structurally(
             frontier = nxt
         return seen
 
-    reach = closure(np.asarray(B).ravel() != 0, link)
-    observe = closure(np.asarray(C).ravel() != 0, link.T)
+    B2, C2 = np.asarray(B).reshape(n, -1), np.asarray(C).reshape(-1, n)
+    reach = closure(np.any(B2 != 0, axis=1), link)
+    observe = closure(np.any(C2 != 0, axis=0), link.T)
     keep = np.nonzero(reach & observe)[0] if n else np.zeros(0, int)
-    return (
-        A[np.ix_(keep, keep)],
-        np.asarray(B).reshape(-1, 1)[keep],
-        np.asarray(C).reshape(1, -1)[:, keep],
-    )
+    return A[np.ix_(keep, keep)], B2[keep], C2[:, keep]
 
 
 def balance(

@@ -1,0 +1,104 @@
+"""One entry point for every certified worst-case bound: :func:`certify_bound`.
+
+========================  ==========================================================
+controller                argument
+========================  ==========================================================
+``open_loop``, ``fixed``, validated l1 norm (:mod:`~workbench.worstcase.certify_linear`)
+``ideal``
+``fixed_smc``             loop transformation + small gain
+                          (:mod:`~workbench.worstcase.certify_smc`) and the star-norm
+                          LMI (:mod:`~workbench.worstcase.certify_lmi`): the tighter
+                          certified one is the bound, both are ``candidates``
+``mrac``, ``mrac_smc``    :func:`workbench.worstcase.certify_adaptive.adaptive_bound`
+                          when that module exists
+========================  ==========================================================
+
+The linear and ``fixed_smc`` arguments bound ``sup_{t<=T} |y(t)|``, so they serve the ``peak``
+and ``final`` objectives alike; other objectives get no bound (``None`` with the reason). A bound
+is ``certified`` only after its independent re-check in validated or exact arithmetic.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from workbench.control.loop import ADAPTIVE_CONTROLLERS
+from workbench.worstcase.certificate import BoundCertificate
+
+PEAK_OBJECTIVES = ("peak", "final")
+
+
+def _tightest(certs: list[BoundCertificate]) -> BoundCertificate:
+    """The certified certificate with the smallest bound; every method's value as candidates."""
+    candidates: dict[str, float | None] = {}
+    for c in certs:
+        candidates.update({c.method: c.bound if c.certified else None})
+    sound = [c for c in certs if c.certified and c.bound is not None]
+    if not sound:
+        reasons = "; ".join(f"{c.method}: {c.reason}" for c in certs)
+        return BoundCertificate.none(certs[0].method, reasons, candidates=candidates)
+    best = min(sound, key=lambda c: float(c.bound))  # type: ignore[arg-type]
+    others = {
+        f"{c.method}.{key}": value
+        for c in certs
+        if c is not best
+        for key, value in c.arrays.items()
+        if not (key in best.arrays and np.array_equal(best.arrays[key], value))
+    }
+    notes = {c.method: c.reason for c in certs if c.reason}
+    details = {**best.details, **({"other_methods": notes} if notes else {})}
+    return replace(best, candidates=candidates, arrays={**best.arrays, **others}, details=details)
+
+
+def _adaptive(problem: Any) -> BoundCertificate:
+    try:
+        module = importlib.import_module("workbench.worstcase.certify_adaptive")
+    except ModuleNotFoundError:
+        return BoundCertificate.none(
+            "adaptive", "no certified bound for adaptive loops is available in this version"
+        )
+    cert: BoundCertificate = module.adaptive_bound(problem)
+    return cert
+
+
+def certify_bound(problem: Any) -> BoundCertificate:
+    """The certified upper bound of *problem*'s objective over every ``|d| <= dbar``.
+
+    Parameters
+    ----------
+    problem : WorstCaseProblem
+        Its ``loop``, ``controller``, ``objective``, ``dbar`` and ``horizon`` are used.
+
+    Returns
+    -------
+    BoundCertificate
+        ``details.wall_s`` holds the time spent.
+    """
+    t0 = time.perf_counter()
+    cert = _dispatch(problem)
+    return replace(cert, details={**cert.details, "wall_s": time.perf_counter() - t0})
+
+
+def _dispatch(problem: Any) -> BoundCertificate:
+    controller = problem.controller
+    if controller in ADAPTIVE_CONTROLLERS:
+        return _adaptive(problem)
+    if problem.objective not in PEAK_OBJECTIVES:
+        return BoundCertificate.none(
+            "none",
+            f"certified bounds cover the objectives {', '.join(PEAK_OBJECTIVES)}, "
+            f"not {problem.objective}",
+        )
+    if getattr(problem.loop, "compensator", None) is not None:
+        from workbench.worstcase.certify_lmi import certify_lmi
+        from workbench.worstcase.certify_smc import certify_small_gain
+
+        return _tightest([certify_small_gain(problem), certify_lmi(problem)])
+    from workbench.worstcase.certify_linear import certify_linear
+
+    return certify_linear(problem)
