@@ -22,6 +22,7 @@ BENCHMARKS: dict[str, str] = {
     "monte_carlo_1000": "workbench.sim.bench:monte_carlo_1000",
     "worstcase_linear": "workbench.worstcase.bench:worstcase_linear",
     "falsification_peer": "workbench.worstcase.bench:falsification_peer",
+    "certified_bounds": "workbench.worstcase.certify_bench:certified_bounds",
     "prove": "workbench.verify.bench:prove_speed",
     "run_end_to_end": "workbench.pipeline:bench_run_end_to_end",
 }

@@ -56,7 +56,8 @@ def worstcase_figure(result: Result) -> Figure:
     if bound and data["objective"] in ("peak", "final"):
         for sign in (1, -1):
             ax_y.axhline(sign * bound, color="k", ls="--", lw=0.7)
-        ax_y.text(0.01, 0.92, f"l1 bound {bound:.4g}", transform=ax_y.transAxes, fontsize=7)
+        method = (data.get("bound_details") or {}).get("method", "certified")
+        ax_y.text(0.01, 0.92, f"{method} bound {bound:.4g}", transform=ax_y.transAxes, fontsize=7)
     ax_y.set_xlabel("t (s)")
     ax_y.set_ylabel("y")
     ax_y.legend(loc="lower left", fontsize=7)

@@ -1,0 +1,199 @@
+"""The report's worst-case brackets: found <= worst <= certified bound, for every controller.
+
+:func:`bound_brackets` (a ``workbench run`` step) searches each controller of
+:data:`~workbench.control.loop.CONTROLLERS` with a short gradient search (objective ``peak``,
+the study's plant, ``dbar`` and horizon), certifies its bound
+(:func:`~workbench.worstcase.certify.certify_bound`), and traces the *certified region*: the
+certified bound against ``dbar`` (:data:`REGION_DBARS`), ``None`` where certification stops.
+
+The region reuses the validated work across ``dbar``: a linear bound is ``dbar`` times one
+validated l1 norm; the small gain of ``fixed_smc`` validates the transformed loop's norms for a
+few factors ``c`` once (:data:`REGION_C` and the certificate's own) and closes the fixed point
+per ``dbar``. Every point is
+re-checked (:func:`~workbench.worstcase.certify_linear.recheck_linear`,
+:func:`~workbench.worstcase.certify_smc.recheck_small_gain`) before it counts.
+
+The claim "the compensator lowers the worst case" is *certified* when the certified bound of
+``mrac_smc`` is below the worst case found for ``mrac`` (a value ``mrac`` does reach).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from workbench.control.loop import CONTROLLERS
+from workbench.results import Result
+from workbench.study import Study
+from workbench.worstcase.certificate import BoundCertificate
+from workbench.worstcase.certify import certify_bound
+from workbench.worstcase.problem import WorstCaseProblem, build_problem
+from workbench.worstcase.search import run_method
+
+REGION_DBARS = (0.25, 0.5, 1.0, 2.0, 4.0)
+REGION_C = (0.0, 0.7, 1.0)
+
+
+def _region_linear(problem: WorstCaseProblem, cert: BoundCertificate) -> list[float | None]:
+    from flint import arb
+
+    from workbench.worstcase.certify_linear import recheck_linear
+    from workbench.worstcase.validated import float_up
+
+    claim = float(cert.details["l1"]["yd"])
+    out: list[float | None] = []
+    for dbar in REGION_DBARS:
+        bound = float_up(arb(dbar) * arb(claim))
+        scaled = replace(cert, bound=bound, details={**cert.details, "dbar": dbar})
+        # the norm claim was validated for this loop; re-check the arithmetic at this dbar
+        norm = _validated(cert)
+        ok, _ = recheck_linear(scaled, problem.with_dbar(dbar), norms=norm)
+        out.append(bound if ok else None)
+    return out
+
+
+def _validated(cert: BoundCertificate) -> dict[str, Any]:
+    from workbench.worstcase.validated import L1Bound
+
+    return {
+        key: L1Bound(upper=value, lower=cert.details.get("l1_lower", {}).get(key), certified=True)
+        for key, value in cert.details["l1"].items()
+    }
+
+
+def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> list[float | None]:
+    import math
+
+    from flint import arb
+
+    from workbench.worstcase.certify_linear import loop_model
+    from workbench.worstcase.certify_smc import (
+        SMC_ASSUMPTIONS,
+        _unique,
+        fixed_point,
+        recheck_small_gain,
+        rho_ball,
+        transformed,
+    )
+    from workbench.worstcase.validated import float_up, l1_upper
+
+    model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
+    if isinstance(model, str):
+        return [None] * len(REGION_DBARS)
+    smc = problem.loop.setup["controller"]["smc"]
+    eta, a = float(smc["eta"]), float(smc["a"])
+    arrays = {"A": model.A, "B": model.B, "C": model.C, "D": model.D}
+    norms = {
+        c: _unique(
+            transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=problem.horizon)
+        )
+        for c in REGION_C
+        if c != cert.details["c"]
+    }
+    norms[float(cert.details["c"])] = _validated(cert)  # the certificate's own, validated
+    out: list[float | None] = []
+    for dbar in REGION_DBARS:
+        best: float | None = None
+        for c, n in norms.items():
+            if any(v.upper is None for v in n.values()):
+                continue
+            claims = {k: float(v.upper) for k, v in n.items() if v.upper is not None}
+            S, _ = fixed_point(claims, dbar, c, eta, a)
+            if S is None:
+                continue
+            S_bar = math.nextafter(S * (1 + 1e-9), math.inf)
+            rho = rho_ball(arb(S_bar), c, eta, a)
+            bound = float_up(arb(dbar) * arb(claims["yd"]) + rho * arb(claims["yr"]))
+            cert = BoundCertificate(
+                bound=bound,
+                certified=False,
+                method="small-gain",
+                assumptions=SMC_ASSUMPTIONS,
+                arrays=arrays,
+                details={"l1": claims, "c": c, "S_bar": S_bar, "eta": eta, "a": a, "dbar": dbar},
+            )
+            ok, _ = recheck_small_gain(cert, problem.with_dbar(dbar), norms=n)
+            if ok and (best is None or bound < best):
+                best = bound
+        out.append(best)
+    return out
+
+
+def certified_region(problem: WorstCaseProblem, cert: BoundCertificate) -> list[float | None]:
+    """Certified bound at each of :data:`REGION_DBARS` (None where there is none)."""
+    if not cert.certified:
+        return [None] * len(REGION_DBARS)
+    if cert.method == "validated-l1":
+        return _region_linear(problem, cert)
+    if cert.method == "small-gain":
+        return _region_small_gain(problem, cert)
+    out: list[float | None] = []
+    for dbar in REGION_DBARS:
+        c = certify_bound(problem.with_dbar(dbar))
+        out.append(c.bound if c.certified else None)
+    return out
+
+
+def bound_brackets(study: Study, *, budget: int = 8) -> Result:
+    """Search, certify and trace the certified region for every controller (see module doc).
+
+    Returns
+    -------
+    Result
+        ``kind = "worstcase_bounds"``; data ``controllers`` (per controller ``found``,
+        ``bound``, ``fraction_of_bound``, ``certified``, ``method``, ``reason``, ``candidates``,
+        ``region``), ``region_dbar``, ``claim`` (the compensator claim), ``dbar``,
+        ``horizon_s``, ``wall_s``.
+    """
+    t0 = time.perf_counter()
+    rows: dict[str, Any] = {}
+    for controller in CONTROLLERS:
+        t1 = time.perf_counter()
+        problem = build_problem(study, controller=controller, objective="peak")
+        outcome = run_method(problem, "ocp", budget=budget, starts=1, quiet=True)
+        cert = certify_bound(problem)
+        bound = cert.bound if cert.certified else None
+        rows[controller] = {
+            "found": outcome.best_value,
+            "bound": bound,
+            "fraction_of_bound": outcome.best_value / bound if bound else None,
+            "certified": cert.certified,
+            "method": cert.method,
+            "reason": cert.reason,
+            "candidates": cert.candidates,
+            "region": certified_region(problem, cert),
+            "wall_s": time.perf_counter() - t1,
+        }
+    smc_bound, mrac_found = rows["mrac_smc"]["bound"], rows["mrac"]["found"]
+    claim = {
+        "statement": "the sliding-mode compensator lowers the worst case: the certified bound "
+        "of mrac_smc is below the worst case found for mrac",
+        "certified": bool(smc_bound is not None and smc_bound < mrac_found),
+        "bound_mrac_smc": smc_bound,
+        "found_mrac": mrac_found,
+        "reason": None
+        if smc_bound is not None
+        else f"mrac_smc has no certified bound: {rows['mrac_smc']['reason']}",
+    }
+    data = {
+        "controllers": rows,
+        "region_dbar": list(REGION_DBARS),
+        "claim": claim,
+        "dbar": study.worstcase.dbar,
+        "horizon_s": study.worstcase.horizon,
+        "plant": study.worstcase.plant,
+        "wall_s": time.perf_counter() - t0,
+    }
+    arrays = {
+        "region_dbar": np.asarray(REGION_DBARS, float),
+        **{
+            f"region_{c}": np.array([np.nan if v is None else v for v in r["region"]], float)
+            for c, r in rows.items()
+        },
+    }
+    return Result.create(
+        "worstcase_bounds", data, study_name=study.name, study_hash=study.hash, arrays=arrays
+    )
