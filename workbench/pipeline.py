@@ -82,6 +82,15 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
         Step("prove", "Proof claims", "prove", ("workbench.verify.claims:command",), study)
     )
     steps.append(Step("worstcase", "Worst-case studies", "worstcase", WORSTCASE_TARGETS, study))
+    steps.append(
+        Step(
+            "worstcase-bounds",
+            "Certified worst-case bounds",
+            "worstcase",
+            ("workbench.worstcase.brackets:bound_brackets",),
+            study,
+        )
+    )
     for controller in WORSTCASE_CONTROLLERS:
         steps.append(
             Step(

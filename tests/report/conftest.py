@@ -224,6 +224,43 @@ def fake_worstcase_search(*, study: Study, controller: str, objective: str) -> R
     return Result.create("worstcase", data, study_name=study.name, study_hash=study.hash)
 
 
+def fake_worstcase_bounds(*, study: Study) -> Result:
+    """The documented shape of ``workbench.worstcase.brackets.bound_brackets``."""
+
+    def row(found: float, bound: float | None, method: str, reason: str | None) -> dict:
+        return {
+            "found": found,
+            "bound": bound,
+            "fraction_of_bound": None if bound is None else found / bound,
+            "certified": bound is not None,
+            "method": method,
+            "reason": reason,
+            "candidates": {method: bound},
+            "region": [None if bound is None else bound * d for d in (0.5, 1.0, 2.0)],
+        }
+
+    none = "weakly SPR: Q has a zero eigenvalue"
+    data = {
+        "controllers": {
+            "fixed": row(0.21627, 0.21634, "validated-l1", None),
+            "fixed_smc": row(0.16668, 0.17038, "small-gain", None),
+            "mrac": row(0.21534, None, "adaptive", none),
+            "mrac_smc": row(0.16624, None, "adaptive", none),
+        },
+        "region_dbar": [0.5, 1.0, 2.0],
+        "claim": {
+            "statement": "the sliding-mode compensator lowers the worst case",
+            "certified": False,
+            "bound_mrac_smc": None,
+            "found_mrac": 0.21534,
+            "reason": f"mrac_smc has no certified bound: {none}",
+        },
+        "dbar": 1.0,
+        "horizon_s": 20.0,
+    }
+    return Result.create("worstcase_bounds", data, study_name=study.name, study_hash=study.hash)
+
+
 def fake_export(*, study: Study, fmt: str, out: Path) -> Result:
     out.mkdir(parents=True, exist_ok=True)
     target = out / f"models.{fmt}"
@@ -311,6 +348,13 @@ def fake_steps(study: Study, paths: ReportPaths) -> list[Step]:
         ),
         Step("prove", "Proof claims", "prove", (fake_prove,), study),
         Step("worstcase", "Worst-case studies", "worstcase", (fake_worstcase_studies,), study),
+        Step(
+            "worstcase-bounds",
+            "Certified worst-case bounds",
+            "worstcase",
+            (fake_worstcase_bounds,),
+            study,
+        ),
         Step(
             "worstcase-fixed",
             "Worst-case search, fixed",

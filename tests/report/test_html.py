@@ -127,3 +127,15 @@ def test_a_builder_that_raises_shows_its_error_in_place(rendered, monkeypatch):
     html = render_html(rendered.paths)
     assert "This section could not be rendered: KeyError" in html
     assert 'id="claim-spr"' in html  # the other sections are still there
+
+
+def test_certified_bounds_section_shows_brackets_claim_and_region(rendered) -> None:
+    html = rendered.paths.html.read_text()
+    section = html.split('id="worstcase-bounds"', 1)[1].split('id="worstcase-studies"', 1)[0]
+    assert "small-gain" in section and "validated-l1" in section
+    assert "0.17038" in section and "97.83 %" in section  # fixed_smc found / bound
+    assert "weakly SPR: Q has a zero eigenvalue" in section  # why mrac has none
+    assert "<strong>not certified</strong>" in section
+    assert section.count("<img") == 2  # the bracket chart and the certified region
+    summary = html.split('id="summary"', 1)[1].split('id="parameters"', 1)[0]
+    assert "lowers the worst case (certified" in summary

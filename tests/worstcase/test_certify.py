@@ -179,3 +179,22 @@ def test_channel_norms_match_the_transformed_loop(smc: tuple[Any, Any]) -> None:
     Ac = A - k * B[:, [1]] @ C[[1], :]
     yd = l1_upper(Ac, B[:, 0], C[0], horizon=problem.horizon)
     assert yd.upper == pytest.approx(cert.details["l1"]["yd"], rel=1e-12)
+
+
+def test_certified_region_scales_and_keeps_the_bound(
+    fixed: tuple[Any, Any], smc: tuple[Any, Any]
+) -> None:
+    from workbench.worstcase.brackets import REGION_DBARS, certified_region
+
+    problem, cert = fixed
+    region = certified_region(problem, cert)
+    assert region == pytest.approx([d * cert.bound for d in REGION_DBARS], rel=1e-15)
+    problem, cert = smc
+    region = certified_region(problem, cert)
+    assert all(v is not None for v in region)
+    assert region[REGION_DBARS.index(1.0)] == pytest.approx(cert.bound, rel=1e-12)
+    assert all(a < b for a, b in zip(region[:-1], region[1:], strict=True))
+    # a certified point is above what a search reaches at that dbar
+    big = problem.with_dbar(4.0)
+    found = run_method(big, "ocp", budget=6, starts=1, quiet=True).best_value
+    assert found <= region[-1]

@@ -11,7 +11,11 @@ from workbench.report.saved import SavedRun, SavedStep
 from workbench.report.scenarios import scenario_claims
 
 #: Which step a summary row's anchor comes from, for the discrepancies table.
-SOURCES = {"modal": "Modal analysis", "worstcase": "Worst-case studies"}
+SOURCES = {
+    "modal": "Modal analysis",
+    "worstcase": "Worst-case studies",
+    "worstcase-bounds": "Certified worst-case bounds",
+}
 SEARCH_HEADERS = (
     "controller",
     "objective",
@@ -102,6 +106,11 @@ def proof_claims(run: SavedRun) -> list[dict[str, Any]]:
 
 
 def worstcase_claims(run: SavedRun) -> list[dict[str, Any]]:
+    """Summary rows: the compensator under the worst case found, and certified."""
+    return _studies_claims(run) + bound_claims(run)
+
+
+def _studies_claims(run: SavedRun) -> list[dict[str, Any]]:
     """Summary row: does the compensator still help under the worst-case disturbance?"""
     step = run.first("worstcase")
     if step is None:
@@ -143,6 +152,31 @@ def worstcase_claims(run: SavedRun) -> list[dict[str, Any]]:
     ]
 
 
+def bound_claims(run: SavedRun) -> list[dict[str, Any]]:
+    """Summary row: is "the compensator lowers the worst case" certified?"""
+    step = run.first(BOUNDS_STEP)
+    if step is None or not step.ok:
+        return []
+    claim = step.data.get("claim") or {}
+    found, bound = claim.get("found_mrac"), claim.get("bound_mrac_smc")
+    evidence = (
+        f"certified bound of mrac_smc {num(bound, 5)} against the worst case found for mrac "
+        f"{num(found, 5)}"
+        if bound is not None
+        else f"{text(claim.get('reason'))}; worst case found for mrac {num(found, 5)}"
+    )
+    return [
+        {
+            "claim": "The sliding-mode compensator lowers the worst case (certified: the bound "
+            "of mrac_smc is below a worst case mrac reaches)",
+            "where": "Section IV, eq 35",
+            "outcome": "reproduced" if claim.get("certified") else "inconclusive",
+            "evidence": evidence,
+            "anchor": "worstcase-bounds",
+        }
+    ]
+
+
 def _search(run: SavedRun, step: SavedStep) -> dict[str, Any]:
     d = step.data
     share = d.get("fraction_of_bound")
@@ -174,14 +208,80 @@ def _search(run: SavedRun, step: SavedStep) -> dict[str, Any]:
     }
 
 
+BOUNDS_STEP = "worstcase-bounds"
+BOUNDS_HEADERS = ("controller", "found", "certified bound", "found / bound", "method", "why none")
+
+
+def bounds(run: SavedRun) -> dict[str, Any] | None:
+    """Context of the certified brackets: one row per controller, the claim, two figures."""
+    step = run.first(BOUNDS_STEP)
+    if step is None:
+        return None
+    if not step.ok:
+        return {"step": step, "available": False}
+    d = step.data
+    rows = []
+    for name, r in (d.get("controllers") or {}).items():
+        share = r.get("fraction_of_bound")
+        rows.append(
+            [
+                name,
+                num(r.get("found"), 5),
+                num(r.get("bound"), 5) if r.get("bound") is not None else "none",
+                "\u2014" if share is None else f"{100 * share:.2f} %",
+                str(r.get("method", "")) if r.get("bound") is not None else "\u2014",
+                "" if r.get("bound") is not None else text(r.get("reason")),
+            ]
+        )
+    entry = run.manifest["steps"].get(BOUNDS_STEP, {})
+    digest = entry.get("digest", "")
+
+    def draw(name: str, alt: str, caption: str) -> Any:
+        return figures.figure(
+            run.paths,
+            module="bounds",
+            step=BOUNDS_STEP,
+            result=step.result,
+            digest=digest,
+            alt=alt,
+            caption=caption,
+            names=(name,),
+            tag=name,
+        )
+
+    claim = d.get("claim") or {}
+    return {
+        "available": True,
+        "headers": BOUNDS_HEADERS,
+        "rows": rows,
+        "claim": claim,
+        "claim_outcome": "certified" if claim.get("certified") else "not certified",
+        "dbar": num(d.get("dbar")),
+        "horizon": num(d.get("horizon_s")),
+        "bracket": draw(
+            "bracket_figure",
+            "Worst case found and certified bound per controller",
+            "Each controller's worst peak found by a short gradient search (dot) and its certified "
+            "upper bound (bar end), with the method that proved it.",
+        ),
+        "region": draw(
+            "region_figure",
+            "Certified bound against dbar",
+            "The certified bound on the peak against the disturbance bound dbar; crosses mark "
+            "where no bound is certified.",
+        ),
+    }
+
+
 def worstcase(run: SavedRun) -> dict[str, Any]:
     """Context of the worst-case section: each search against its bound, and the studies."""
     studies = run.first("worstcase")
-    searches = [s for s in run.group("worstcase") if s.name != "worstcase"]
+    searches = [s for s in run.group("worstcase") if s.name not in ("worstcase", BOUNDS_STEP)]
     out: dict[str, Any] = {
         "studies_step": studies,
         "searches": [_search(run, s) if s.ok else {"step": s, "title": s.title} for s in searches],
         "headers": SEARCH_HEADERS,
+        "bounds": bounds(run),
     }
     if studies is None or not studies.ok:
         out["studies"] = None
