@@ -62,7 +62,8 @@ def test_plan_runs_every_part_in_the_documented_order(study, tmp_path) -> None:
     exports = [f"export-{f}" for f in pipeline.EXPORT_FORMATS]
     sweeps = [f"sweep-{i + 1}" for i in range(len(study.sweeps))]
     searches = [f"worstcase-{c}" for c in pipeline.WORSTCASE_CONTROLLERS]
-    expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase", *searches]
+    expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase"]
+    expected += ["worstcase-bounds", *searches]
     expected += [*exports, *sweeps]
     assert names == expected
     export = plan_steps(study, ReportPaths.for_study("paper", tmp_path))[names.index("export-json")]

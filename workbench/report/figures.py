@@ -202,7 +202,6 @@ SPECS: dict[str, Spec] = {
     "simulate": Spec("scenario", ("scenario_figure",)),
     "prove": Spec("spr_region", ("spr_region_figure",)),
     "worstcase": Spec("worstcase", ("worstcase_figure",)),
-    "worstcase_bounds": Spec("bounds", ("bracket_figure",)),
     "sweep": Spec("sweep", ("sweep_figure",)),
 }
 

@@ -221,7 +221,12 @@ def bounds(run: SavedRun) -> dict[str, Any] | None:
         return {"step": step, "available": False}
     d = step.data
     rows = []
-    for name, r in (d.get("controllers") or {}).items():
+    from workbench.control.loop import CONTROLLERS
+
+    saved = d.get("controllers") or {}
+    order = [c for c in CONTROLLERS if c in saved] + [c for c in saved if c not in CONTROLLERS]
+    for name in order:  # saved JSON has sorted keys: back to the controllers' own order
+        r = saved[name]
         share = r.get("fraction_of_bound")
         rows.append(
             [
