@@ -8,7 +8,6 @@ dbar shows a cross on the axis there (where certification stops).
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -26,7 +25,8 @@ def bracket_figure(result: Result) -> Figure:
     """Horizontal bars from the worst case found to the certified bound, per controller."""
     rows = result.data["controllers"]
     names = _order(result)
-    fig, ax = plt.subplots(figsize=(7.0, 0.45 * len(names) + 1.2))
+    fig = Figure(figsize=(7.0, 0.45 * len(names) + 1.2))
+    ax = fig.subplots()
     top = max(
         [float(rows[c]["found"]) for c in names] + [float(rows[c]["bound"] or 0) for c in names]
     )
@@ -42,7 +42,7 @@ def bracket_figure(result: Result) -> Figure:
             label = f"{r['method']}, found/bound {100 * float(r['fraction_of_bound']):.2f} %"
         else:
             label = "no certified bound"
-        ax.text(1.02 * top, i, label, va="center", fontsize=7)
+        ax.text(1.08 * top, i, label, va="center", fontsize=7)
     ax.set_yticks(range(len(names)), names)
     ax.set_xlim(0, 1.9 * top)
     ax.invert_yaxis()
@@ -58,7 +58,8 @@ def region_figure(result: Result) -> Figure:
     """Certified bound against dbar, log-log, one line per controller; crosses: no bound."""
     rows = result.data["controllers"]
     dbar = np.asarray(result.data["region_dbar"], float)
-    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    fig = Figure(figsize=(7.0, 3.6))
+    ax = fig.subplots()
     floor = min((float(v) for c in rows for v in rows[c]["region"] if v is not None), default=1e-3)
     for k, c in enumerate(_order(result)):
         values = np.array([np.nan if v is None else v for v in rows[c]["region"]], float)
