@@ -14,6 +14,7 @@ upper bound, and the bound at least :math:`\bar d` times the claim (in ball arit
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -67,6 +68,8 @@ def certify_linear(problem: Any) -> BoundCertificate:
     if not norm.certified or norm.upper is None:
         return BoundCertificate.none(METHOD, f"l1 norm not validated: {norm.reason}")
     bound = float_up(arb(problem.dbar) * arb(norm.upper))
+    if not math.isfinite(bound):
+        return BoundCertificate.none(METHOD, "the l1 bound is not finite")
     cert = BoundCertificate(
         bound=bound,
         certified=False,

@@ -36,7 +36,7 @@ from workbench.verify.exact import definiteness
 from workbench.worstcase.affine import AffineModel
 from workbench.worstcase.certificate import BoundCertificate
 from workbench.worstcase.certify_linear import loop_model, model_arrays, same_model
-from workbench.worstcase.certify_smc import SMC_ASSUMPTIONS
+from workbench.worstcase.certify_smc import SMC_ASSUMPTIONS, compensator_matches
 from workbench.worstcase.validated import balance, float_up, reduce_structurally
 
 METHOD = "star-norm-lmi"
@@ -179,6 +179,9 @@ def recheck_lmi(cert: BoundCertificate, problem: Any) -> tuple[bool, str | None]
         return False, model
     if not same_model(cert, model):
         return False, "the stored state-space data are not the loop's"
+    mismatch = compensator_matches(problem)
+    if mismatch:
+        return False, mismatch
     data = lmi_data(model)
     if isinstance(data, str):
         return False, data

@@ -50,7 +50,8 @@ from workbench.worstcase.validated import L1Bound, float_up, l1_float, l1_upper
 METHOD = "small-gain"
 SMC_ASSUMPTIONS = (
     *ASSUMPTIONS,
-    "compensator v = -eta tanh(a s) with s linear in the state, no direct feed-through into s",
+    "compensator v = -eta tanh(a s) with s linear in the state, no direct feed-through into s "
+    "(the loop's expression graph is proven to be its linear part closed by that law)",
 )
 C_GRID = tuple(np.linspace(0.0, 1.0, 21))
 
@@ -58,6 +59,30 @@ C_GRID = tuple(np.linspace(0.0, 1.0, 21))
 def _smc(problem: Any) -> tuple[float, float]:
     smc = problem.loop.setup["controller"]["smc"]
     return float(smc["eta"]), float(smc["a"])
+
+
+def compensator_matches(problem: Any) -> str | None:
+    """None when ``loop.rhs`` is, expression for expression, the compensator ODE at
+    :math:`v = -\\eta \\tanh(a s)` (a structural proof on the CasADi graphs); else a reason."""
+    import casadi as ca
+
+    from workbench.control.smc import smc_control
+
+    loop = problem.loop
+    eta, a = _smc(problem)
+    n = int(loop.rhs.size1_in(0))
+    x, d = ca.SX.sym("x", n), ca.SX.sym("d")
+    free = loop.compensator(x=x, d=d, r=0.0, on=1.0, v=0.0)
+    law = smc_control(ca.SX(free["s"]), eta, a)
+    closed = loop.compensator(x=x, d=d, r=0.0, on=1.0, v=law)
+    real = loop.rhs(x=x, d=d, r=0.0, on=1.0)
+    for key in ("xdot", "y"):
+        a_, b_ = ca.SX(real[key]), ca.SX(closed[key])
+        if a_.shape != b_.shape or not all(
+            ca.is_equal(a_[i], b_[i], 10_000) for i in range(a_.numel())
+        ):
+            return "the loop is not its linear part closed by v = -eta tanh(a s)"
+    return None
 
 
 def rho_float(S: float, c: float, eta: float, a: float) -> float:
@@ -179,6 +204,9 @@ def certify_small_gain(problem: Any) -> BoundCertificate:
     is_, jv = model.outputs.index("s"), model.inputs.index("v")
     if model.D[is_, jv] != 0:
         return BoundCertificate.none(METHOD, "the sliding variable s depends directly on v")
+    mismatch = compensator_matches(problem)
+    if mismatch:
+        return BoundCertificate.none(METHOD, mismatch)
     eta, a = _smc(problem)
     dbar, T = problem.dbar, problem.horizon
     c, scan = scan_c(model, dbar, eta, a, T)
@@ -198,6 +226,8 @@ def certify_small_gain(problem: Any) -> BoundCertificate:
     bound = float_up(
         arb(dbar) * arb(claims["yd"]) + rho_ball(arb(S_bar), c, eta, a) * arb(claims["yr"])
     )
+    if not math.isfinite(bound):
+        return BoundCertificate.none(METHOD, "the small-gain bound is not finite")
     cert = BoundCertificate(
         bound=bound,
         certified=False,
@@ -243,6 +273,9 @@ def recheck_small_gain(
         return False, model
     if not same_model(cert, model):
         return False, "the stored state-space data are not the loop's"
+    mismatch = compensator_matches(problem)
+    if mismatch:
+        return False, mismatch
     det = cert.details
     eta, a = _smc(problem)
     if det.get("eta") != eta or det.get("a") != a or det.get("dbar") != problem.dbar:

@@ -87,16 +87,24 @@ def _precision(bits: int) -> Iterator[None]:
 
 
 def float_up(x: arb) -> float:
-    """The smallest float found that is proven ``>=`` every point of the ball *x*."""
+    """The smallest float found that is proven ``>=`` every point of the ball *x* (inf if none)."""
+    if not x.is_finite():
+        return math.inf
     f = float(x.upper().mid()) + float(x.rad())
+    if not math.isfinite(f):
+        return math.inf
     while not arb(f) >= x:
         f = math.nextafter(f, math.inf)
     return f
 
 
 def float_down(x: arb) -> float:
-    """A float proven ``<=`` every point of the ball *x*."""
+    """A float proven ``<=`` every point of the ball *x* (-inf if none)."""
+    if not x.is_finite():
+        return -math.inf
     f = float(x.lower().mid()) - float(x.rad())
+    if not math.isfinite(f):
+        return -math.inf
     while not arb(f) <= x:
         f = math.nextafter(f, -math.inf)
     return f
