@@ -3,7 +3,8 @@
 ``bracket_figure(result)``: per controller, the bracket found <= worst <= certified bound, with
 the method that certified it (or the word "no certified bound"). ``region_figure(result)``: the
 certified bound against dbar for each controller; a controller without a certified bound at some
-dbar shows a cross on the axis there (where certification stops).
+dbar shows a cross on the axis there (where certification stops); points not computed (status
+``skipped``) are left out.
 """
 
 from __future__ import annotations
@@ -63,12 +64,14 @@ def region_figure(result: Result) -> Figure:
     floor = min((float(v) for c in rows for v in rows[c]["region"] if v is not None), default=1e-3)
     for k, c in enumerate(_order(result)):
         values = np.array([np.nan if v is None else v for v in rows[c]["region"]], float)
+        status = rows[c].get("region_status") or ["none"] * len(values)
         color = f"C{k}"
         ok = np.isfinite(values)
+        missing = np.array([st == "none" for st in status])
         if ok.any():
             ax.plot(dbar[ok], values[ok], "o-", color=color, ms=3, lw=1, label=c)
-        if (~ok).any():
-            ax.plot(dbar[~ok], np.full((~ok).sum(), 0.6 * floor), "x", color=color, ms=6,
+        if missing.any():
+            ax.plot(dbar[missing], np.full(missing.sum(), 0.6 * floor), "x", color=color, ms=6,
                     label=f"{c}: not certified")  # fmt: skip
     ax.set_xscale("log")
     ax.set_yscale("log")

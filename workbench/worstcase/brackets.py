@@ -5,6 +5,8 @@
 the study's plant, ``dbar`` and horizon), certifies its bound
 (:func:`~workbench.worstcase.certify.certify_bound`), and traces the *certified region*: the
 certified bound against ``dbar`` (:data:`REGION_DBARS`), ``None`` where certification stops.
+Methods without a cheap sweep (the adaptive bounds, about a minute each) are certified afresh
+only at :data:`COSTLY_DBARS`; the other points are ``skipped``.
 
 The region reuses the validated work across ``dbar``: a linear bound is ``dbar`` times one
 validated l1 norm; the small gain of ``fixed_smc`` validates the transformed loop's norms for a
@@ -35,6 +37,9 @@ from workbench.worstcase.search import run_method
 
 REGION_DBARS = (0.25, 0.5, 1.0, 2.0, 4.0)
 REGION_C = (0.0, 0.7, 1.0)
+#: The dbar at which methods without a cheap sweep (the adaptive bounds) are certified afresh.
+COSTLY_DBARS = (0.5, 1.0, 2.0)
+SKIPPED = -1.0  # marks a dbar not computed, turned into status "skipped"
 
 
 def _region_linear(problem: WorstCaseProblem, cert: BoundCertificate) -> list[float | None]:
@@ -131,10 +136,18 @@ def certified_region(problem: WorstCaseProblem, cert: BoundCertificate) -> list[
     if cert.method == "small-gain":
         return _region_small_gain(problem, cert)
     out: list[float | None] = []
-    for dbar in REGION_DBARS:
-        c = certify_bound(problem.with_dbar(dbar))
+    for dbar in REGION_DBARS:  # any other method: certified afresh at a few dbar (costly)
+        if dbar not in COSTLY_DBARS:
+            out.append(SKIPPED)
+            continue
+        c = cert if dbar == problem.dbar else certify_bound(problem.with_dbar(dbar))
         out.append(c.bound if c.certified else None)
     return out
+
+
+def region_status(region: list[float | None]) -> list[str]:
+    """``certified``, ``none`` (no certified bound) or ``skipped`` (not computed) per dbar."""
+    return ["skipped" if v == SKIPPED else ("none" if v is None else "certified") for v in region]
 
 
 def bound_brackets(study: Study, *, budget: int = 8) -> Result:
@@ -145,7 +158,8 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
     Result
         ``kind = "worstcase_bounds"``; data ``controllers`` (per controller ``found``,
         ``bound``, ``fraction_of_bound``, ``certified``, ``method``, ``reason``, ``candidates``,
-        ``region``), ``region_dbar``, ``claim`` (the compensator claim), ``dbar``,
+        ``region`` (bound or None per dbar), ``region_status`` (``certified``, ``none``,
+        ``skipped``)), ``region_dbar``, ``claim`` (the compensator claim), ``dbar``,
         ``horizon_s``, ``wall_s``.
     """
     t0 = time.perf_counter()
@@ -164,9 +178,12 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
             "method": cert.method,
             "reason": cert.reason,
             "candidates": cert.candidates,
-            "region": certified_region(problem, cert),
             "wall_s": time.perf_counter() - t1,
         }
+        region = certified_region(problem, cert)
+        rows[controller]["region_status"] = region_status(region)
+        rows[controller]["region"] = [None if v == SKIPPED else v for v in region]
+        rows[controller]["wall_s"] = time.perf_counter() - t1
     smc_bound, mrac_found = rows["mrac_smc"]["bound"], rows["mrac"]["found"]
     claim = {
         "statement": "the sliding-mode compensator lowers the worst case: the certified bound "
