@@ -23,8 +23,8 @@ def _frac(M: np.ndarray) -> Matrix:
     return [[Fraction(float(v)) for v in row] for row in np.atleast_2d(M)]
 
 
-def _definiteness(M: Matrix) -> str:
-    """``"pd"``, ``"psd"`` or ``"indefinite"`` for a symmetric rational matrix."""
+def definiteness(M: Matrix) -> str:
+    """``"pd"``, ``"psd"`` or ``"indefinite"`` for a symmetric rational matrix (list of rows)."""
     a = [row[:] for row in M]
     n = len(a)
     zero_pivot = False
@@ -68,4 +68,4 @@ def exact_check(A: np.ndarray, B: np.ndarray, C: np.ndarray, P: np.ndarray) -> d
         for i in range(n)
     ]
     Q = [[-(PA[i][j] + PA[j][i]) for j in range(n)] for i in range(n)]
-    return {"P": _definiteness(Pf), "Q": _definiteness(Q), "equality_exact": eq}
+    return {"P": definiteness(Pf), "Q": definiteness(Q), "equality_exact": eq}

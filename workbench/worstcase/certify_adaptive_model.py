@@ -1,0 +1,363 @@
+r"""The adaptive loops as a linear system driven by three bounded signals (exact rational data).
+
+For ``mrac`` and ``mrac_smc`` with ``r = 0`` (so :math:`y_m = 0`, :math:`e_1 = y`) write
+:math:`\theta = \theta_0 + \tilde\theta` (here :math:`\tilde\theta` is the excursion from
+:math:`\theta(0)`, not from :math:`\theta^*`) and collect the non-adaptive states in
+:math:`z = [x_p; w_1; w_2; \varphi; z_{e_1}]`. With the frozen loop
+:math:`\dot z = A_0 z + B_d d + B_v u_p'` (``fixed`` at :math:`\theta_0`) the adaptive loop is
+
+.. math::
+
+    \dot z = A_0 z + B_d d + B_v v + B_s u_s, \qquad
+    v = \tilde\theta^T w - \mathrm{sgn}(\rho^*)\,\varphi^T\Gamma\varphi\, y, \qquad
+    \dot{\tilde\theta} = -\mathrm{sgn}(\rho^*)\,\Gamma\, y\, \varphi,
+
+:math:`u_s = -\eta\tanh(a s)`, :math:`s = C_s z`. Since :math:`\dot\varphi = -p_0\varphi + w`,
+:math:`v = \dot\psi + p_0\psi` exactly, with :math:`\psi = \tilde\theta^T\varphi` (eq 30's
+:math:`u_p = (s + p_0)[\theta^T\varphi]`), so :math:`\zeta = z - B_v\psi` (:math:`\zeta(0) = 0`)
+obeys the *linear* system (the transformation of eq 24)
+
+.. math::
+
+    \dot\zeta = A\zeta + B_d d + B_\psi \psi + B_s r, \qquad
+    A = A_0 - k B_s C_s, \quad B_\psi = (A_0 + p_0 I) B_v - k B_s C_s B_v,
+
+after the loop transformation :math:`u_s = -k s + r`, :math:`k = c\,\eta a`,
+:math:`|r| \le \rho_c(S) = \max_{|s| \le S} |k s - \eta\tanh(a s)|` while :math:`|s| \le S`.
+Every output is :math:`C\zeta + (C B_v)\psi`: ``y``, ``s`` and each :math:`\varphi_i`.
+Nothing is linearised: the identity holds along every solution.
+
+:func:`build_model` computes all matrices in exact rational arithmetic from the loop's
+setup (every float there is the rational number it represents), removes the states that no
+input reaches (they stay exactly zero, e.g. :math:`\varphi_{2n}`, the filtered ``r``), scales
+the states by powers of two (exact) and rounds to floats for the floating-point solvers;
+``error`` keeps the exact difference so that validated checks can account for it.
+:func:`mismatch` compares the model with the loop's CasADi right-hand side at random states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+INPUTS = ("d", "psi", "r")
+
+
+def _q(x: Any) -> Fraction:
+    return Fraction(float(x))
+
+
+def qarray(M: Any) -> np.ndarray:
+    """*M* as an object array of exact :class:`~fractions.Fraction` (floats taken exactly)."""
+    a = np.asarray(M, float)
+    out = np.empty(a.shape, dtype=object)
+    for idx in np.ndindex(a.shape):
+        out[idx] = _q(a[idx])
+    return out
+
+
+def qzeros(*shape: int) -> np.ndarray:
+    out = np.empty(shape, dtype=object)
+    out.fill(Fraction(0))
+    return out
+
+
+def to_float(M: np.ndarray) -> np.ndarray:
+    """Round an exact array to the nearest floats."""
+    return np.vectorize(float, otypes=[float])(M) if M.size else np.zeros(M.shape)
+
+
+@dataclass(frozen=True, eq=False)
+class AdaptiveModel:
+    r"""The linear :math:`\zeta`-system of the module docstring for one loop and one ``c``.
+
+    Attributes
+    ----------
+    A, B : numpy.ndarray of Fraction
+        Exact ``A`` (``n x n``) and ``B = [B_d, B_psi, B_r]`` (``n x 3``; ``B_r = 0`` without SMC).
+    outputs : dict
+        Name (``"y"``, ``"s"``, ``"phi_i"``) -> ``(C, D)``, exact rows (``D`` per input).
+    Af, Bf, outputs_f
+        The same rounded to floats (what the solvers see).
+    gamma, active : tuple
+        Adaptation gains and the 0-based indices of the theta entries whose regressor
+        :math:`\varphi_i` is reachable; the others never move.
+    sign : int
+        :math:`\mathrm{sgn}(\rho^*)`.
+    smc : bool
+        Whether the loop has the tanh compensator (``eta > 0``).
+    eta, a, c : Fraction
+        Compensator gain and slope, loop-transformation coefficient (``k = c eta a``).
+    theta0 : numpy.ndarray
+        :math:`\theta(0)`.
+    states : tuple of str
+        Labels of the kept states.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    outputs: dict[str, tuple[np.ndarray, np.ndarray]]
+    Af: np.ndarray
+    Bf: np.ndarray
+    outputs_f: dict[str, tuple[np.ndarray, np.ndarray]]
+    gamma: tuple[float, ...]
+    active: tuple[int, ...]
+    sign: int
+    smc: bool
+    eta: Fraction
+    a: Fraction
+    c: Fraction
+    theta0: np.ndarray
+    states: tuple[str, ...]
+
+    @property
+    def n(self) -> int:
+        return int(self.A.shape[0])
+
+    @property
+    def k(self) -> Fraction:
+        """Slope of the linear part of the loop transformation, ``c eta a``."""
+        return self.c * self.eta * self.a
+
+    def phi_names(self) -> list[str]:
+        return [f"phi_{i + 1}" for i in self.active]
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """The z-system in exact arithmetic, before the transformation."""
+
+    A0: np.ndarray
+    Bd: np.ndarray
+    Bv: np.ndarray
+    Bs: np.ndarray
+    Cy: np.ndarray
+    Cs: np.ndarray
+    Cphi: np.ndarray
+    Cw: np.ndarray
+    labels: tuple[str, ...]
+    loop_index: tuple[int, ...]
+
+
+def _parts(loop: Any) -> _Parts | str:
+    """Exact z-system of the loop's setup, or the reason it does not fit the argument."""
+    from workbench.control.mrac import filter_realization
+
+    setup = loop.setup
+    ctrl, plant = setup["controller"], setup["plant"]
+    Ap, Bu, Bd = qarray(plant["A"]), qarray(plant["B_u"]).ravel(), qarray(plant["B_d"]).ravel()
+    Cp = qarray(plant["C"]).ravel()
+    F, g = filter_realization(tuple(ctrl["lambda_den"]))
+    Fq, gq = qarray(F), qarray(g)
+    nf, npl = F.shape[0], Ap.shape[0]
+    n_theta = 2 * nf + 2
+    theta0 = qarray(ctrl["theta0"])
+    p0 = _q(ctrl["p0"])
+    smc = ctrl["smc"]
+    filtered = bool(smc["enabled"]) and smc["derivative"] == "filtered"
+    labels = list(loop.state_labels)
+    plant_labels = list(plant["state_labels"])
+    w1 = [s for s in labels if s == "w1" or s.startswith("w1_")]
+    w2 = [s for s in labels if s == "w2" or s.startswith("w2_")]
+    phis = [f"phi_{i + 1}" for i in range(n_theta)]
+    z_labels = plant_labels + w1 + w2 + phis + (["z_e1"] if filtered else [])
+    if len(w1) != nf or len(w2) != nf or any(s not in labels for s in z_labels):
+        return "the loop's states are not the MRAC states this argument is written for"
+    x0 = np.asarray(loop.x0, float)
+    th = loop.theta_slice()
+    rest = np.delete(x0, np.arange(th.start, th.stop))
+    if np.any(rest != 0) or not np.array_equal(x0[th], np.asarray(ctrl["theta0"], float)):
+        return "the loop does not start at rest with theta(0) = mrac.theta0"
+    n = len(z_labels)
+    iw1, iw2, iph = npl, npl + nf, npl + 2 * nf
+    Cy = qzeros(n)
+    Cy[:npl] = Cp
+    Cw = qzeros(n_theta, n)  # w = [w1, w2, y, r = 0]
+    for j in range(nf):
+        Cw[j, iw1 + j] = Fraction(1)
+        Cw[nf + j, iw2 + j] = Fraction(1)
+    Cw[2 * nf, :] = Cy
+    up0 = theta0 @ Cw  # u_p of the frozen loop, as a row over z
+    A0 = qzeros(n, n)
+    A0[:npl, :npl] = Ap
+    A0[:npl, :] += np.outer(Bu, up0)
+    A0[iw1 : iw1 + nf, iw1 : iw1 + nf] += Fq
+    A0[iw1 : iw1 + nf, :] += np.outer(gq, up0)
+    A0[iw2 : iw2 + nf, iw2 : iw2 + nf] += Fq
+    A0[iw2 : iw2 + nf, :] += np.outer(gq, Cy)
+    for i in range(n_theta):
+        A0[iph + i, :] += Cw[i]
+        A0[iph + i, iph + i] -= p0
+    Bdz = qzeros(n)
+    Bdz[:npl] = Bd
+    Bv = qzeros(n)
+    Bv[:npl] = Bu
+    Bv[iw1 : iw1 + nf] = gq
+    Bs = qzeros(n)
+    Cs = qzeros(n)
+    if smc["enabled"]:
+        Bs[:npl] = Bu
+        if ctrl["filter_input"] == "u":
+            Bs[iw1 : iw1 + nf] = gq
+        lam = _q(smc["lam"])
+        if filtered:
+            tau = _q(smc["derivative_tau"])
+            iz = n - 1
+            A0[iz, :] += Cy / tau
+            A0[iz, iz] -= 1 / tau
+            Cs = Cy * (1 / tau + lam)
+            Cs[iz] -= 1 / tau
+        else:
+            Cs[:npl] = Cp @ Ap + lam * Cp
+    Cphi = qzeros(n_theta, n)
+    for i in range(n_theta):
+        Cphi[i, iph + i] = Fraction(1)
+    index = tuple(labels.index(s) for s in z_labels)
+    return _Parts(A0, Bdz, Bv, Bs, Cy, Cs, Cphi, Cw, tuple(z_labels), index)
+
+
+def _reachable(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """States reached from B's columns in the sparsity graph of A (the rest stay zero)."""
+    nz = np.vectorize(lambda v: v != 0, otypes=[bool])
+    adj = nz(A) if A.size else np.zeros(A.shape, bool)
+    seen = np.any(nz(B), axis=1) if B.size else np.zeros(A.shape[0], bool)
+    while True:
+        new = seen | np.any(adj[:, seen], axis=1)
+        if np.array_equal(new, seen):
+            return seen
+        seen = new
+
+
+def build_model(loop: Any, c: float | Fraction = 0) -> AdaptiveModel | str:
+    """The exact :class:`AdaptiveModel` of an ``mrac``/``mrac_smc`` loop, or a reason string.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        An adaptive loop of :func:`workbench.control.loop.build_closed_loop`.
+    c : float or Fraction
+        Loop-transformation coefficient (``k = c eta a``); ignored without SMC.
+    """
+    setup = loop.setup
+    ctrl = setup.get("controller", {}) if isinstance(setup, dict) else {}
+    if not ctrl.get("adaptive"):
+        return "the loop is not adaptive (mrac or mrac_smc)"
+    parts = _parts(loop)
+    if isinstance(parts, str):
+        return parts
+    smc = ctrl["smc"]
+    eta, a = _q(smc["eta"]), _q(smc["a"])
+    uses_smc = bool(smc["enabled"]) and eta != 0
+    cq = Fraction(c) if uses_smc else Fraction(0)
+    k = cq * eta * a
+    p0 = _q(ctrl["p0"])
+    A0, Bv, Bs, Cs = parts.A0, parts.Bv, parts.Bs, parts.Cs
+    n = A0.shape[0]
+    ident = qzeros(n, n)
+    for i in range(n):
+        ident[i, i] = Fraction(1)
+    CsBv = Cs @ Bv
+    A = A0 - k * np.outer(Bs, Cs)
+    Bpsi = (A0 + p0 * ident) @ Bv - k * CsBv * Bs
+    Br = Bs if uses_smc else qzeros(n)
+    B = np.column_stack([parts.Bd, Bpsi, Br])
+    raw: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+    def out(C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        D = qzeros(3)
+        D[1] = C @ Bv
+        return C, D
+
+    raw["y"] = out(parts.Cy)
+    if uses_smc:
+        raw["s"] = out(Cs)
+    keep = _reachable(A, B)
+    n_theta = parts.Cphi.shape[0]
+    active = tuple(i for i in range(n_theta) if keep[parts.labels.index(f"phi_{i + 1}")])
+    for i in active:
+        raw[f"phi_{i + 1}"] = out(parts.Cphi[i])
+    A, B = A[np.ix_(keep, keep)], B[keep]
+    raw = {name: (C[keep], D) for name, (C, D) in raw.items()}
+    states = tuple(s for s, k_ in zip(parts.labels, keep, strict=True) if k_)
+    # exact power-of-two scaling for conditioning: zeta_new = diag(1/sc) zeta
+    Af0 = to_float(A)
+    if Af0.size:
+        _, (sc, _perm) = sla.matrix_balance(Af0, permute=False, separate=True)
+    else:
+        sc = np.ones(0)
+    scq = [Fraction(float(v)) for v in sc]
+    for i in range(A.shape[0]):
+        for j in range(A.shape[0]):
+            A[i, j] = A[i, j] * scq[j] / scq[i]
+        for j in range(B.shape[1]):
+            B[i, j] = B[i, j] / scq[i]
+    raw = {
+        name: (np.array([C[j] * scq[j] for j in range(len(scq))], dtype=object), D)
+        for name, (C, D) in raw.items()
+    }
+    gamma = tuple(float(ctrl["gamma"][i]) for i in active)
+    return AdaptiveModel(
+        A=A,
+        B=B,
+        outputs=raw,
+        Af=to_float(A),
+        Bf=to_float(B),
+        outputs_f={name: (to_float(C), to_float(D)) for name, (C, D) in raw.items()},
+        gamma=gamma,
+        active=active,
+        sign=int(ctrl["sign_rho"]),
+        smc=uses_smc,
+        eta=eta,
+        a=a,
+        c=cq,
+        theta0=np.asarray(ctrl["theta0"], float),
+        states=states,
+    )
+
+
+def mismatch(loop: Any, *, probes: int = 4, seed: int = 0) -> float:
+    """Largest relative difference between the model's z-system and the loop's rhs.
+
+    The nonlinear adaptive loop written with the exact parts of :func:`build_model` (theta
+    free, tanh compensator, ``v`` and the adaptive law) is evaluated at random states and
+    disturbances and compared with ``loop.rhs`` (reference-model states at zero, ``r = 0``).
+    """
+    parts = _parts(loop)
+    if isinstance(parts, str):
+        return float("inf")
+    ctrl = loop.setup["controller"]
+    f = {
+        k: to_float(getattr(parts, k)) for k in ("A0", "Bd", "Bv", "Bs", "Cy", "Cs", "Cphi", "Cw")
+    }
+    gamma = np.asarray(ctrl["gamma"], float)
+    theta0 = np.asarray(ctrl["theta0"], float)
+    sign = int(ctrl["sign_rho"])
+    smc = ctrl["smc"]
+    eta, a = float(smc["eta"]), float(smc["a"])
+    rng = np.random.default_rng(seed)
+    th = loop.theta_slice()
+    worst = 0.0
+    for _ in range(probes):
+        x = np.zeros(loop.n_states)
+        z = rng.normal(size=len(parts.labels)) * 1e-2
+        theta = theta0 + rng.normal(size=theta0.size)
+        x[list(parts.loop_index)] = z
+        x[th] = theta
+        d = float(rng.normal())
+        got = np.array(loop.rhs(x=x, d=d, r=0.0, on=1.0)["xdot"], float).ravel()
+        y = float(f["Cy"] @ z)
+        phi = f["Cphi"] @ z
+        w = f["Cw"] @ z
+        v = (theta - theta0) @ w - sign * float(phi @ (gamma * phi)) * y
+        u_s = -eta * np.tanh(a * float(f["Cs"] @ z)) if smc["enabled"] else 0.0
+        zdot = f["A0"] @ z + f["Bd"] * d + f["Bv"] * v + f["Bs"] * u_s
+        want = np.zeros(loop.n_states)
+        want[list(parts.loop_index)] = zdot
+        want[th] = -sign * gamma * y * phi
+        scale = 1.0 + np.abs(want)
+        worst = max(worst, float(np.max(np.abs(got - want) / scale)))
+    return worst
