@@ -61,10 +61,10 @@ from flint import arb, ctx, fmpq
 from workbench.worstcase.bounds import _powers, _psi
 from workbench.worstcase.certificate import BoundCertificate
 from workbench.worstcase.certify_adaptive_lmi import (
+    RateSolver,
     check_lyapunov,
     check_rate,
     lyapunov_weight,
-    solve_rate,
     state_coefficients,
 )
 from workbench.worstcase.certify_adaptive_model import AdaptiveModel, build_model, mismatch
@@ -148,14 +148,17 @@ def rho_ball(model: AdaptiveModel, S: arb) -> arb:
     return eta * best
 
 
-def _step(
-    s: Search, x: Any, dbar: Any, horizon: Any, *, ball: bool
-) -> tuple[Any, dict[str, Any]]:
+def _max(a: Any, b: Any) -> Any:
+    """Maximum of two floats or two arb balls (a ball containing both maxima)."""
+    return a.max(b) if isinstance(a, arb) else max(a, b)
+
+
+def _step(s: Search, x: Any, dbar: Any, horizon: Any, *, ball: bool) -> tuple[Any, dict[str, Any]]:
     """One application of the excursion map; ``x = (delta_active..., S, Psi)``."""
     m = s.model
     na = len(m.active)
     delta, S, Psi = x[:na], x[na], x[na + 1]
-    rho = rho_ball(m, S) if ball else rho_float(m, S)
+    rho = rho_ball(m, S) if ball else rho_float(m, float(S))
     U = [dbar, Psi, rho]
 
     def lin(row: Any) -> Any:
@@ -164,7 +167,7 @@ def _step(
     names = m.phi_names()
     Phi = [lin(s.table[nm]) for nm in names]
     Psi_new = sum((delta[j] * Phi[j] for j in range(na)), arb(0) if ball else 0.0)
-    S_new = lin(s.table["s"]) if m.smc else (arb(0) if ball else 0.0)
+    S_new: Any = lin(s.table["s"]) if m.smc else (arb(0) if ball else 0.0)
     X = lin(s.xcoef)
     d_new = []
     for j, nm in enumerate(names):
@@ -175,11 +178,11 @@ def _step(
             nu = arb(float(r.nu)) if ball else r.nu
             val = horizon * (lam[0] * U[0] ** 2 + lam[1] * U[1] ** 2 + lam[2] * U[2] ** 2)
             val = val + nu * X**2
-            worst = worst.max(val) if ball else max(worst, val)
+            worst = _max(worst, val)
         gam = arb(float(m.gamma[j])) if ball else m.gamma[j]
         d_new.append(gam * worst)
     new = [*d_new, S_new, Psi_new]
-    rho_new = rho_ball(m, S_new) if ball else rho_float(m, S_new)
+    rho_new = rho_ball(m, S_new) if ball else rho_float(m, float(S_new))
     Y = s.table["y"][0] * dbar + s.table["y"][1] * Psi_new + s.table["y"][2] * rho_new
     return new, {"Y": Y, "Phi": Phi, "rho": rho_new, "delta": d_new, "S": S_new, "Psi": Psi_new}
 
@@ -230,13 +233,17 @@ def l1_float(model: AdaptiveModel, horizon: float) -> dict[str, np.ndarray]:
     return out
 
 
-def _solve_rates(s: Search, U: np.ndarray, horizon: float) -> str | None:
+def _solve_rates(s: Search, solver: RateSolver, U: np.ndarray) -> str | None:
+    """Multipliers for every regressor and sign at the weights *U* (into ``s.rates``)."""
+    X = float(s.xcoef @ U)
+    rates: dict[tuple[str, int], Rates] = {}
     for nm in s.model.phi_names():
         for sign in (1, -1):
-            got = solve_rate(s.model, nm, sign, U, horizon=horizon, PL=s.PL, xcoef=s.xcoef)
+            got = solver.solve(nm, sign, U, X)
             if got is None:
                 return f"dissipation LMI for {'+' if sign > 0 else '-'}int y {nm} not solved"
-            s.rates[(nm, sign)] = Rates(*got)
+            rates[(nm, sign)] = Rates(*got)
+    s.rates = rates
     return None
 
 
@@ -257,11 +264,11 @@ def search_c(loop: Any, c: float, dbar: float, horizon: float) -> Search | str:
         rates={},
     )
     rho0 = rho_float(model, float(s.table["s"][0]) * dbar) if model.smc else 0.0
+    solver = RateSolver(model, PL, horizon=horizon)
     best: tuple[np.ndarray, dict] | None = None
-    U = best_U = np.zeros(3)
+    best_rates: dict[tuple[str, int], Rates] = {}
     for guess in PSI_GUESSES:  # first weights for the multipliers: a guess of Psi / dbar
-        U = np.array([dbar, guess * dbar, rho0])
-        why = _solve_rates(s, U, horizon)
+        why = _solve_rates(s, solver, np.array([dbar, guess * dbar, rho0]))
         if why:
             s.reason = why
             return s
@@ -269,29 +276,20 @@ def search_c(loop: Any, c: float, dbar: float, horizon: float) -> Search | str:
         if isinstance(got, str):
             s.reason = got
             continue
-        best, best_U = got, U
+        best, best_rates = got, s.rates
         break
     if best is None:
         return s
-    for _round in range(3):  # re-solve the multipliers at the fixed point's weights
+    na = len(model.active)
+    for _round in range(2):  # re-solve the multipliers at the fixed point's weights
         x = best[0]
-        na = len(model.active)
-        U = np.array([dbar, x[na + 1], rho_float(model, x[na])])
-        why = _solve_rates(s, U, horizon)
-        got = None if why else _fixed_point(s, dbar, horizon)
-        if got is None or isinstance(got, str) or got[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
+        why = _solve_rates(s, solver, np.array([dbar, x[na + 1], rho_float(model, x[na])]))
+        again = None if why else _fixed_point(s, dbar, horizon)
+        if again is None or isinstance(again, str) or again[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
             break
-        best, best_U = got, U
-    # the multipliers of the best round
-    s.reason = None
-    if _solve_rates(s, best_U, horizon):
-        s.reason = "dissipation LMI failed on the final round"
-        return s
-    got = _fixed_point(s, dbar, horizon)
-    if isinstance(got, str):
-        s.reason = got
-        return s
-    x, info = got
+        best, best_rates = again, s.rates
+    s.rates, s.reason = best_rates, None
+    x, info = best
     # a strict post-fixed point: the least fixed point of (1 + INFLATE) F + tiny, from x
     claimed = x
     for _ in range(MAX_ITER):
@@ -310,8 +308,10 @@ def search_c(loop: Any, c: float, dbar: float, horizon: float) -> Search | str:
         )
         return s
     s.claimed = claimed
-    s.values = {k: (np.asarray(v, float).tolist() if k in ("Phi", "delta") else float(v))
-                for k, v in info.items()}
+    s.values = {
+        k: (np.asarray(v, float).tolist() if k in ("Phi", "delta") else float(v))
+        for k, v in info.items()
+    }
     return s
 
 
@@ -344,14 +344,20 @@ def _frob(M: np.ndarray) -> arb:
     return _q(total).sqrt()
 
 
-def _rounding(model: AdaptiveModel, PL: np.ndarray, alpha: Fraction, horizon: float,
-              mu: Fraction, lam_up: Fraction) -> tuple[dict[str, list[arb]], list[arb]]:
+def _rounding(
+    model: AdaptiveModel,
+    PL: np.ndarray,
+    alpha: Fraction,
+    horizon: float,
+    mu: Fraction,
+    lam_up: Fraction,
+) -> tuple[dict[str, list[arb]], list[arb]]:
     r"""Proven extra l1 per channel for the float model's rounding, and the state coefficients.
 
     With :math:`E = ` exact minus float data, the exact state obeys the float system driven by the
     extra input :math:`w = E_A\zeta + E_B u`; in the :math:`P_L` norm
-    :math:`\|\zeta\|_{P_L} \le \tau\sum_k\|B_k\|_{P_L}U_k`, :math:`\tau = (1 - e^{-\alpha T})/\alpha`,
-    and each output gains at most
+    :math:`\|\zeta\|_{P_L} \le \tau\sum_k\|B_k\|_{P_L}U_k`,
+    :math:`\tau = (1 - e^{-\alpha T})/\alpha`, and each output gains at most
     :math:`\frac{|C|}{\sqrt\mu}\tau\sqrt\Lambda(\frac{\|E_A\|_F}{\sqrt\mu} X_P + \|E_B\|U)
     + \frac{\|E_C\|}{\sqrt\mu}X_P + |E_D| U`.
     """
@@ -439,7 +445,10 @@ def recheck_adaptive(problem: WorstCaseProblem, cert: BoundCertificate) -> dict[
         new, info = _step(s, claimed, arb(problem.dbar), arb(problem.horizon), ball=True)
         below = all(n < c for n, c in zip(new, claimed, strict=True))
         if not below:
-            return {**fail, "reason": "the claimed excursion bounds are not a strict post-fixed point"}
+            return {
+                **fail,
+                "reason": "the claimed excursion bounds are not a strict post-fixed point",
+            }
         from workbench.worstcase.validated import float_up
 
         delta = [0.0] * len(model.theta0)
@@ -486,12 +495,18 @@ def _objective_bound(
 # ------------------------------------------------------------------ the public entry
 
 
-def _certificate(problem: WorstCaseProblem, s: Search, candidates: dict[str, float | None],
-                 scan: list[dict[str, Any]], wall: float) -> BoundCertificate:
+def _candidate(
+    problem: WorstCaseProblem, s: Search, scan: list[dict[str, Any]], wall: float
+) -> BoundCertificate:
+    """The float search's unproven candidate (``certified`` false), the re-check's input."""
     m = s.model
     assert s.claimed is not None
-    arrays: dict[str, np.ndarray] = {"claimed": np.asarray(s.claimed, float), "P_L": s.PL,
-                                     "A_float": m.Af, "B_float": m.Bf}
+    arrays: dict[str, np.ndarray] = {
+        "claimed": np.asarray(s.claimed, float),
+        "P_L": s.PL,
+        "A_float": m.Af,
+        "B_float": m.Bf,
+    }
     for (nm, sign), r in s.rates.items():
         key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
         arrays[f"P_{key}"] = r.P
@@ -519,17 +534,18 @@ def _certificate(problem: WorstCaseProblem, s: Search, candidates: dict[str, flo
         "search_wall_s": wall,
     }
     return BoundCertificate(
-        bound=None if False else 0.0,  # replaced below
+        bound=float(s.values["Y"]),
         certified=False,
         method=METHOD,
         assumptions=ASSUMPTIONS,
-        candidates=candidates,
         arrays=arrays,
         details=details,
     )
 
 
-def adaptive_bound(problem: WorstCaseProblem, *, c_grid: tuple[float, ...] = C_GRID) -> BoundCertificate:
+def adaptive_bound(
+    problem: WorstCaseProblem, *, c_grid: tuple[float, ...] = C_GRID
+) -> BoundCertificate:
     """Certified upper bound on the objective of an ``mrac``/``mrac_smc`` worst-case problem.
 
     ``peak`` and ``final`` get :math:`\\sup_{t \\le T}|y|`; ``drift`` a bound on
@@ -564,17 +580,24 @@ def adaptive_bound(problem: WorstCaseProblem, *, c_grid: tuple[float, ...] = C_G
     wall = time.perf_counter() - t0
     if best is None:
         return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
-    cert = _certificate(problem, best, {}, scan, wall)
+    cert = _candidate(problem, best, scan, wall)
     check = recheck_adaptive(problem, cert)
-    cand = {f"{METHOD} (float)": float(best.values["Y"]) if problem.objective in ("peak", "final")
-            else None}
+    cand = {
+        f"{METHOD} (float)": float(best.values["Y"])
+        if problem.objective in ("peak", "final")
+        else None
+    }
     if not check["ok"] or check["bound"] is None:
         return BoundCertificate.none(
             METHOD, f"validated re-check failed: {check['reason']}", candidates=cand
         )
     cand[METHOD] = check["bound"]
-    details = {**cert.details, "recheck": {k: v for k, v in check.items() if k != "ok"},
-               "delta_bound": check["delta"], "peak_bound": check["peak"]}
+    details = {
+        **cert.details,
+        "recheck": {k: v for k, v in check.items() if k != "ok"},
+        "delta_bound": check["delta"],
+        "peak_bound": check["peak"],
+    }
     return BoundCertificate(
         bound=check["bound"],
         certified=True,

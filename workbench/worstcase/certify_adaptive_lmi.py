@@ -72,9 +72,7 @@ def lyapunov_weight(Af: np.ndarray) -> tuple[np.ndarray, float]:
     return P / np.max(np.abs(np.linalg.eigvalsh(P))), alpha
 
 
-def check_lyapunov(
-    A_list: list[np.ndarray], PL: np.ndarray, alpha: float
-) -> dict[str, Any] | str:
+def check_lyapunov(A_list: list[np.ndarray], PL: np.ndarray, alpha: float) -> dict[str, Any] | str:
     """Exact: :math:`P_L \\succ 0`, :math:`A^T P_L + P_L A + 2\\alpha P_L \\preceq 0` for each A.
 
     Returns ``{"mu": Fraction, "Lam": Fraction}`` with :math:`\\mu I \\preceq P_L \\preceq
@@ -108,52 +106,64 @@ def state_coefficients(B: np.ndarray, PL: np.ndarray, alpha: float, horizon: flo
     return np.array([tau * np.sqrt(max(0.0, float(b @ PL @ b))) for b in B.T])
 
 
-def solve_rate(
-    model: AdaptiveModel,
-    phi: str,
-    sign: int,
-    U: np.ndarray,
-    *,
-    horizon: float,
-    PL: np.ndarray,
-    xcoef: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, float] | None:
-    """Minimise :math:`T\\sum_k\\lambda_k U_k^2 + \\nu X_P^2` over the LMI (floats).
+class RateSolver:
+    r"""The LMI of the module docstring, compiled once per model (cvxpy parameters).
 
-    Returns ``(P, lam, nu)`` with a small safety margin, or None when the solver fails.
+    :meth:`solve` minimises :math:`T\sum_k\lambda_k U_k^2 + \nu X_P^2` for one regressor,
+    one sign and the weights *U*, and returns ``(P, lam, nu)`` (with a small safety margin so
+    that the rounded numbers pass the exact check), or None when the solver fails.
     """
-    A, B = model.Af, model.Bf
-    n, m = A.shape[0], B.shape[1]
-    M = sign * quadratic_form(model, phi, exact=False)
-    P = cp.Variable((n, n), symmetric=True)
-    lam = cp.Variable(m, nonneg=True)
-    nu = cp.Variable(nonneg=True)
-    used = np.array([np.any(B[:, k] != 0) or np.any(M[n + k] != 0) for k in range(m)])
-    zeros = np.zeros((m, m))
-    top = cp.hstack([A.T @ P + P @ A, P @ B])
-    bottom = cp.hstack([B.T @ P, zeros])
-    lam_used = cp.multiply(lam, used.astype(float))
-    L = cp.vstack([top, bottom]) + M - cp.bmat([[np.zeros((n, n)), np.zeros((n, m))],
-                                               [np.zeros((m, n)), cp.diag(lam_used)]])
-    scale = max(1e-30, float(np.max(np.abs(M))))
-    X = float(xcoef @ U)
-    weights = np.where(used, np.maximum(U, 1e-12 * max(1.0, float(np.max(U)))) ** 2, 0.0)
-    for rel, solver in ((1e-9, "CLARABEL"), (1e-11, "CLARABEL"), (1e-9, "SCS"), (0.0, "CLARABEL")):
-        margin = rel * scale
+
+    def __init__(self, model: AdaptiveModel, PL: np.ndarray, *, horizon: float) -> None:
+        A, B = model.Af, model.Bf
+        n, m = A.shape[0], B.shape[1]
+        self.model, self.n, self.m, self.horizon = model, n, m, horizon
+        self.P = cp.Variable((n, n), symmetric=True)
+        self.lam = cp.Variable(m, nonneg=True)
+        self.nu = cp.Variable(nonneg=True)
+        self.M = cp.Parameter((n + m, n + m), symmetric=True)
+        self.weights = cp.Parameter(m, nonneg=True)
+        self.X2 = cp.Parameter(nonneg=True)
+        self.margin = cp.Parameter(nonneg=True)
+        P, lam = self.P, self.lam
+        top = cp.hstack([A.T @ P + P @ A, P @ B])
+        bottom = cp.hstack([B.T @ P, np.zeros((m, m))])
+        L = cp.vstack([top, bottom]) + self.M
+        L = L - cp.bmat([[np.zeros((n, n)), np.zeros((n, m))], [np.zeros((m, n)), cp.diag(lam)]])
         cons = [
-            0.5 * (L + L.T) << -margin * np.eye(n + m),
-            P + nu * PL >> margin * np.eye(n),
+            0.5 * (L + L.T) << -self.margin * np.eye(n + m),
+            P + self.nu * PL >> self.margin * np.eye(n),
         ]
-        prob = cp.Problem(cp.Minimize(horizon * (weights @ lam) + X**2 * nu), cons)
-        try:
-            prob.solve(solver=solver)
-        except cp.SolverError:
-            continue
-        if prob.status in ("optimal", "optimal_inaccurate") and P.value is not None:
-            lam_v = np.where(used, np.maximum(lam.value, 0.0), 0.0) * (1 + 1e-7) + used * margin
-            nu_v = float(max(nu.value, 0.0)) * (1 + 1e-7) + 1e-12
-            return 0.5 * (P.value + P.value.T), lam_v, nu_v
-    return None
+        objective = cp.Minimize(horizon * (self.weights @ lam) + self.X2 * self.nu)
+        self.problem = cp.Problem(objective, cons)
+
+    def solve(
+        self, phi: str, sign: int, U: np.ndarray, X: float
+    ) -> tuple[np.ndarray, np.ndarray, float] | None:
+        n, m = self.n, self.m
+        M = sign * quadratic_form(self.model, phi, exact=False)
+        B = self.model.Bf
+        used = np.array([np.any(B[:, k] != 0) or np.any(M[n + k] != 0) for k in range(m)])
+        scale = max(1e-30, float(np.max(np.abs(M))))
+        floor = 1e-12 * max(1.0, float(np.max(U)))
+        self.M.value = M
+        # an unused input still gets a tiny weight so that its multiplier stays bounded
+        self.weights.value = np.where(used, np.maximum(U, floor) ** 2, floor**2)
+        self.X2.value = X**2
+        for rel, solver in ((1e-9, "CLARABEL"), (1e-11, "CLARABEL"), (1e-9, "SCS")):
+            margin = rel * scale
+            self.margin.value = margin
+            try:
+                self.problem.solve(solver=solver)
+            except cp.SolverError:
+                continue
+            P, lam, nu = self.P.value, self.lam.value, self.nu.value
+            ok = self.problem.status in ("optimal", "optimal_inaccurate")
+            if ok and P is not None and lam is not None and nu is not None:
+                lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
+                nu_v = max(float(nu), 0.0) * (1 + 1e-7) + 1e-12
+                return 0.5 * (P + P.T), lam_v, nu_v
+        return None
 
 
 def check_rate(

@@ -330,9 +330,7 @@ def mismatch(loop: Any, *, probes: int = 4, seed: int = 0) -> float:
     if isinstance(parts, str):
         return float("inf")
     ctrl = loop.setup["controller"]
-    f = {
-        k: to_float(getattr(parts, k)) for k in ("A0", "Bd", "Bv", "Bs", "Cy", "Cs", "Cphi", "Cw")
-    }
+    f = {k: to_float(getattr(parts, k)) for k in ("A0", "Bd", "Bv", "Bs", "Cy", "Cs", "Cphi", "Cw")}
     gamma = np.asarray(ctrl["gamma"], float)
     theta0 = np.asarray(ctrl["theta0"], float)
     sign = int(ctrl["sign_rho"])

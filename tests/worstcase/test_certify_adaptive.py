@@ -1,0 +1,141 @@
+"""Certified bounds of the adaptive loops: above every signal found, exact when Gamma = 0,
+null with a reason where the argument does not close, and a re-check that rejects tampering."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import pytest
+
+from workbench.study import load_study, with_overrides
+from workbench.worstcase import bounds
+from workbench.worstcase.certificate import BoundCertificate
+from workbench.worstcase.certify_adaptive import adaptive_bound, recheck_adaptive
+from workbench.worstcase.certify_adaptive_model import build_model, mismatch
+from workbench.worstcase.ocp import solve_ocp
+from workbench.worstcase.problem import build_problem
+
+HORIZON = 4.0  # short: the validated l1 norms cost per zero crossing of the impulse response
+
+
+@pytest.fixture(scope="module")
+def study() -> Any:
+    return with_overrides(load_study(), {"worstcase.horizon": HORIZON, "worstcase.grid": 0.01})
+
+
+@pytest.fixture(scope="module")
+def mrac(study: Any) -> tuple[Any, BoundCertificate]:
+    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
+    return problem, adaptive_bound(problem)
+
+
+def _drift_values(problem: Any, signals: list[np.ndarray]) -> np.ndarray:
+    """max_t |theta_i(t) - theta_i(0)| per entry, over the given signals."""
+    sl = problem.loop.theta_slice()
+    theta0 = problem.loop.x0[sl]
+    worst = np.zeros(theta0.size)
+    for d in signals:
+        x = problem.states(d)
+        worst = np.maximum(worst, np.max(np.abs(x[sl] - theta0[:, None]), axis=1))
+    return worst
+
+
+def _signals(problem: Any, best: np.ndarray, seed: int = 0) -> list[np.ndarray]:
+    """Random bang-bang and uniform signals, perturbations of *best*, resonant sines/squares."""
+    rng = np.random.default_rng(seed)
+    n, dbar = problem.n_cells, problem.dbar
+    out = [dbar * np.sign(rng.normal(size=n)) for _ in range(3)]
+    out += [rng.uniform(-dbar, dbar, size=n) for _ in range(2)]
+    for _ in range(3):
+        flip = rng.random(n) < 0.05
+        out.append(problem.project(np.where(flip, -best, best) + 0.1 * dbar * rng.normal(size=n)))
+    t = problem.cell_times
+    for omega in (8.6, 8.9, 9.2):  # the frozen loop's resonance is near 8.92 rad/s
+        out.append(dbar * np.sin(omega * t))
+        out.append(dbar * np.sign(np.sin(omega * t)))
+    return out
+
+
+def test_bound_is_certified_and_above_every_signal(mrac: tuple[Any, BoundCertificate]) -> None:
+    problem, cert = mrac
+    assert cert.certified and cert.bound is not None, cert.reason
+    found = solve_ocp(problem, budget=12, starts=1, seed=0)
+    signals = [found.best_d, *_signals(problem, found.best_d)]
+    values = [problem.value(problem.simulate(d)) for d in signals]
+    assert max(values) <= cert.bound
+    # and not loose: the search gets within 15 % on this short horizon
+    assert max(values) >= 0.85 * cert.bound
+    # the excursion bounds hold on every one of those signals
+    drift = _drift_values(problem, signals)
+    delta = np.asarray(cert.details["delta_bound"])
+    assert np.all(drift <= delta)
+    assert np.all(drift[:3] > 0) and delta[3] == 0.0  # theta_4 multiplies r = 0: never moves
+
+
+def test_drift_bound_is_above_the_drift_found(study: Any, mrac: Any) -> None:
+    problem = build_problem(
+        study, controller="mrac", objective="drift", jit=False, drift_from="theta0"
+    )
+    cert = adaptive_bound(problem)
+    assert cert.certified and cert.bound is not None
+    delta = np.asarray(mrac[1].details["delta_bound"])
+    assert cert.bound == pytest.approx(float(np.linalg.norm(delta)), rel=1e-9)
+    found = solve_ocp(problem, budget=8, starts=1, seed=1)
+    assert found.best_value <= cert.bound
+
+
+def test_no_adaptation_gives_the_frozen_loop_l1_norm(study: Any) -> None:
+    # the study wants Gamma > 0: 1e-300 is no adaptation in every digit
+    still = with_overrides(study, {"mrac.gamma": [1e-300, 1e-300, 1e-300, 1e-300]})
+    problem = build_problem(still, controller="mrac", objective="peak", jit=False)
+    cert = adaptive_bound(problem)
+    assert cert.certified and cert.bound is not None, cert.reason
+    fixed = build_problem(study, controller="fixed", objective="peak", jit=False)
+    lin = bounds.linearise(fixed.loop)
+    assert lin is not None
+    exact = bounds.l1_continuous(lin, horizon=HORIZON) * problem.dbar
+    assert exact <= cert.bound <= exact * (1 + 1e-6)
+    assert max(cert.details["delta_bound"]) < 1e-290
+
+
+@pytest.mark.parametrize(
+    ("override", "dbar"), [({"mrac.gamma": [1.0e5, 1.0e5, 1.0e5, 1.0e5]}, 1.0), ({}, 400.0)]
+)
+def test_violated_assumptions_give_null_with_reason(
+    study: Any, override: dict[str, Any], dbar: float
+) -> None:
+    problem = build_problem(
+        with_overrides(study, override), controller="mrac", objective="peak", dbar=dbar, jit=False
+    )
+    cert = adaptive_bound(problem)
+    assert cert.bound is None and not cert.certified
+    assert cert.reason is not None and "diverges" in cert.reason
+
+
+def test_recheck_rejects_tampered_certificates(mrac: tuple[Any, BoundCertificate]) -> None:
+    problem, cert = mrac
+    arrays = dict(cert.arrays)
+    arrays["lam_phi_1_plus"] = arrays["lam_phi_1_plus"] * 0.5  # a multiplier made too small
+    got = recheck_adaptive(problem, replace(cert, arrays=arrays))
+    assert not got["ok"] and "exact check" in got["reason"]
+    arrays = dict(cert.arrays)
+    arrays["claimed"] = arrays["claimed"] * np.r_[0.9, 1, 1, 1, 1]  # delta_1 claimed too small
+    got = recheck_adaptive(problem, replace(cert, arrays=arrays))
+    assert not got["ok"] and "post-fixed point" in got["reason"]
+    other = problem.with_dbar(2 * problem.dbar)
+    assert not recheck_adaptive(other, cert)["ok"]
+
+
+def test_model_is_the_loop(study: Any) -> None:
+    for controller in ("mrac", "mrac_smc"):
+        for plant in ("design", "truth"):
+            problem = build_problem(study, controller=controller, plant=plant, jit=False)
+            assert mismatch(problem.loop) < 1e-12
+    loop = build_problem(study, controller="mrac", jit=False).loop
+    setup = {**loop.setup, "controller": {**loop.setup["controller"], "gamma": [9.0, 9, 9, 9]}}
+    assert mismatch(replace(loop, setup=setup)) > 1e-3  # a setup that is not the ODE is caught
+    model = build_model(loop)
+    assert not isinstance(model, str)
+    assert model.active == (0, 1, 2) and "phi_4" not in model.states
