@@ -17,7 +17,7 @@ from workbench.worstcase.certify_adaptive_model import build_model, mismatch
 from workbench.worstcase.ocp import solve_ocp
 from workbench.worstcase.problem import build_problem
 
-HORIZON = 4.0  # short: the validated l1 norms cost per zero crossing of the impulse response
+HORIZON = 2.5  # short: the validated l1 norms cost per zero crossing of the impulse response
 
 
 @pytest.fixture(scope="module")
@@ -78,12 +78,13 @@ def test_drift_bound_is_above_the_drift_found(study: Any, mrac: Any) -> None:
     problem = build_problem(
         study, controller="mrac", objective="drift", jit=False, drift_from="theta0"
     )
-    cert = adaptive_bound(problem)
-    assert cert.certified and cert.bound is not None
+    # the same certificate re-checked for the drift objective
+    got = recheck_adaptive(problem, mrac[1])
+    assert got["ok"], got["reason"]
     delta = np.asarray(mrac[1].details["delta_bound"])
-    assert cert.bound == pytest.approx(float(np.linalg.norm(delta)), rel=1e-9)
+    assert got["bound"] == pytest.approx(float(np.linalg.norm(delta)), rel=1e-9)
     found = solve_ocp(problem, budget=8, starts=1, seed=1)
-    assert found.best_value <= cert.bound
+    assert 0 < found.best_value <= got["bound"]
 
 
 def test_no_adaptation_gives_the_frozen_loop_l1_norm(study: Any) -> None:

@@ -61,10 +61,12 @@ from flint import arb, ctx, fmpq
 from workbench.worstcase.bounds import _powers, _psi
 from workbench.worstcase.certificate import BoundCertificate
 from workbench.worstcase.certify_adaptive_lmi import (
+    SEGMENTS,
     RateSolver,
     check_lyapunov,
     check_rate,
     lyapunov_weight,
+    node_values,
     state_coefficients,
 )
 from workbench.worstcase.certify_adaptive_model import AdaptiveModel, build_model, mismatch
@@ -73,7 +75,8 @@ from workbench.worstcase.problem import WorstCaseProblem
 METHOD = "excursion_fixed_point"
 C_GRID = (0.0, 0.5, 0.8, 0.9, 1.0)
 MAX_ITER = 400
-PSI_GUESSES = (1e-2, 3e-3, 3e-2, 1e-1, 1e-3)
+PSI_GUESSES = (1e-2, 1e-1, 1e-3)
+HOPELESS = "already with psi = 0 the dissipation bound puts theta past 10 |theta(0)|"
 INFLATE = 1e-4
 MISMATCH_TOL = 1e-9
 PRECISION = 128
@@ -96,7 +99,7 @@ class Rates:
 
     P: np.ndarray
     lam: np.ndarray
-    nu: float
+    nu: np.ndarray
 
 
 @dataclass(eq=False)
@@ -112,6 +115,7 @@ class Search:
     claimed: np.ndarray | None = None
     values: dict[str, Any] = field(default_factory=dict)
     reason: str | None = None
+    hopeless: bool = False
 
 
 # ------------------------------------------------------------------ the map, in floats and balls
@@ -174,11 +178,11 @@ def _step(s: Search, x: Any, dbar: Any, horizon: Any, *, ball: bool) -> tuple[An
         worst = arb(0) if ball else 0.0
         for sign in (1, -1):
             r = s.rates[(nm, sign)]
-            lam = [arb(float(v)) for v in r.lam] if ball else r.lam
-            nu = arb(float(r.nu)) if ball else r.nu
-            val = horizon * (lam[0] * U[0] ** 2 + lam[1] * U[1] ** 2 + lam[2] * U[2] ** 2)
-            val = val + nu * X**2
-            worst = _max(worst, val)
+            lam: Any = [[arb(float(v)) for v in row] for row in r.lam] if ball else r.lam
+            nu: Any = [arb(float(v)) for v in r.nu] if ball else r.nu
+            U2 = [U[0] ** 2, U[1] ** 2, U[2] ** 2]
+            for val in node_values(lam, nu, U2, X**2, horizon):
+                worst = _max(worst, val)
         gam = arb(float(m.gamma[j])) if ball else m.gamma[j]
         d_new.append(gam * worst)
     new = [*d_new, S_new, Psi_new]
@@ -199,6 +203,7 @@ def _fixed_point(s: Search, dbar: float, horizon: float) -> tuple[np.ndarray, di
             return (
                 f"excursion fixed point diverges: delta = {np.array2string(new[:na], precision=3)}"
                 f" after {it + 1} iterations (theta(0) has size {scale - 1:.3g})"
+                + (f"; {HOPELESS}" if it == 0 else "")
             )
         if np.all(np.abs(new - x) <= 1e-13 * (np.abs(new) + 1e-300)):
             return new, info
@@ -247,8 +252,23 @@ def _solve_rates(s: Search, solver: RateSolver, U: np.ndarray) -> str | None:
     return None
 
 
-def search_c(loop: Any, c: float, dbar: float, horizon: float) -> Search | str:
-    """Model, multipliers and a strict post-fixed point for one loop-transformation ``c``."""
+def search_c(
+    loop: Any,
+    c: float,
+    dbar: float,
+    horizon: float,
+    *,
+    segments: int = 1,
+    guesses: tuple[float, ...] = PSI_GUESSES,
+    rounds: int = 2,
+) -> Search | str:
+    """Model, multipliers and a strict post-fixed point for one loop-transformation ``c``.
+
+    *segments* is the number of pieces of the time-varying storage (1: affine in t); the
+    first multipliers are solved at the weights ``Psi = guess * dbar`` for the first of
+    *guesses* whose fixed point closes, then re-solved at most *rounds* times at the weights of
+    the fixed point found.
+    """
     model = build_model(loop, Fraction(c).limit_denominator(1000))
     if isinstance(model, str):
         return model
@@ -264,10 +284,13 @@ def search_c(loop: Any, c: float, dbar: float, horizon: float) -> Search | str:
         rates={},
     )
     rho0 = rho_float(model, float(s.table["s"][0]) * dbar) if model.smc else 0.0
-    solver = RateSolver(model, PL, horizon=horizon)
+    solver = RateSolver(model, PL, horizon=horizon, segments=segments)
     best: tuple[np.ndarray, dict] | None = None
     best_rates: dict[tuple[str, int], Rates] = {}
-    for guess in PSI_GUESSES:  # first weights for the multipliers: a guess of Psi / dbar
+    for guess in (
+        *guesses,
+        *PSI_GUESSES,
+    ):  # first weights for the multipliers: a guess of Psi / dbar
         why = _solve_rates(s, solver, np.array([dbar, guess * dbar, rho0]))
         if why:
             s.reason = why
@@ -275,13 +298,16 @@ def search_c(loop: Any, c: float, dbar: float, horizon: float) -> Search | str:
         got = _fixed_point(s, dbar, horizon)
         if isinstance(got, str):
             s.reason = got
+            if HOPELESS in got:  # the disturbance alone already moves theta too far
+                s.hopeless = True
+                return s
             continue
         best, best_rates = got, s.rates
         break
     if best is None:
         return s
     na = len(model.active)
-    for _round in range(2):  # re-solve the multipliers at the fixed point's weights
+    for _round in range(rounds):  # re-solve the multipliers at the fixed point's weights
         x = best[0]
         why = _solve_rates(s, solver, np.array([dbar, x[na + 1], rho_float(model, x[na])]))
         again = None if why else _fixed_point(s, dbar, horizon)
@@ -428,8 +454,8 @@ def recheck_adaptive(problem: WorstCaseProblem, cert: BoundCertificate) -> dict[
     for nm in model.phi_names():
         for sign in (1, -1):
             key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
-            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], float(arr[f"nu_{key}"][0])
-            if not check_rate(model, nm, sign, P, lam, nu, PL):
+            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
+            if not check_rate(model, nm, sign, P, lam, nu, PL, problem.horizon):
                 return {**fail, "reason": f"dissipation inequality for {key} fails the exact check"}
             rates[(nm, sign)] = Rates(P, lam, nu)
     old = ctx.prec
@@ -511,7 +537,7 @@ def _candidate(
         key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
         arrays[f"P_{key}"] = r.P
         arrays[f"lam_{key}"] = np.asarray(r.lam, float)
-        arrays[f"nu_{key}"] = np.array([r.nu])
+        arrays[f"nu_{key}"] = np.asarray(r.nu, float)
     for nm, row in s.table.items():
         arrays[f"l1_float_{nm}"] = np.asarray(row, float)
     details = {
@@ -564,17 +590,45 @@ def adaptive_bound(
     best: Search | None = None
     reasons: list[str] = []
     scan: list[dict[str, Any]] = []
-    for c in grid:
+    for c in grid:  # a quick scan with the affine storage
         got = search_c(problem.loop, c, problem.dbar, problem.horizon)
         if isinstance(got, str):
             reasons.append(f"c = {c}: {got}")
-            scan.append({"c": c, "peak": None, "reason": got})
+            scan.append({"c": c, "segments": 1, "peak": None, "reason": got})
             continue
         if got.claimed is None:
             reasons.append(f"c = {c}: {got.reason}")
-            scan.append({"c": c, "peak": None, "reason": got.reason})
+            scan.append({"c": c, "segments": 1, "peak": None, "reason": got.reason})
             continue
-        scan.append({"c": c, "peak": got.values["Y"], "reason": None})
+        scan.append({"c": c, "segments": 1, "peak": got.values["Y"], "reason": None})
+        if best is None or got.values["Y"] < best.values["Y"]:
+            best = got
+    # refine the best c (or, if none closed, the last ones of the grid) with a storage
+    # piecewise affine on SEGMENTS pieces
+    if all(r["reason"] and HOPELESS in r["reason"] for r in scan):
+        refine: list[float] = []
+        guesses: tuple[float, ...] = ()
+    elif best is not None:
+        refine = [float(best.model.c)]
+        guesses = (best.values["Psi"] / problem.dbar,)
+    else:
+        refine, guesses = [grid[-1]], PSI_GUESSES[:1]
+    for c in refine:
+        got = search_c(
+            problem.loop,
+            c,
+            problem.dbar,
+            problem.horizon,
+            segments=SEGMENTS,
+            guesses=guesses,
+            rounds=1,
+        )
+        if isinstance(got, str) or got.claimed is None:
+            why = got if isinstance(got, str) else got.reason
+            reasons.append(f"c = {c}, {SEGMENTS} storage pieces: {why}")
+            scan.append({"c": c, "segments": SEGMENTS, "peak": None, "reason": why})
+            continue
+        scan.append({"c": c, "segments": SEGMENTS, "peak": got.values["Y"], "reason": None})
         if best is None or got.values["Y"] < best.values["Y"]:
             best = got
     wall = time.perf_counter() - t0

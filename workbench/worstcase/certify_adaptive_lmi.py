@@ -4,29 +4,37 @@ The excursion :math:`\tilde\theta_i(t) = -\mathrm{sgn}(\rho^*)\Gamma_i\int_0^t y
 keeps the sign cancellations of :math:`y\varphi_i` when the integral is bounded as a quadratic
 form. For the linear :math:`\zeta`-system of
 :mod:`workbench.worstcase.certify_adaptive_model` with inputs :math:`u = (d, \psi, r)`,
-:math:`y\varphi_i = [\zeta; u]^T M_i [\zeta; u]`, find :math:`P = P^T`,
-:math:`\Lambda = \mathrm{diag}(\lambda_d, \lambda_\psi, \lambda_r) \ge 0`, :math:`\nu \ge 0` with
+:math:`y\varphi_i = [\zeta; u]^T M_i [\zeta; u]`. On the nodes :math:`t_j = jT/N` take symmetric
+:math:`P_j`, multipliers :math:`\Lambda_j = \mathrm{diag}(\lambda_{j,d}, \lambda_{j,\psi},
+\lambda_{j,r}) \ge 0` on each segment and :math:`\nu_j \ge 0`, with :math:`P(t)` the continuous
+piecewise-affine interpolation of the :math:`P_j` (a finite-horizon storage
+:math:`V = \zeta^T P(t)\zeta`). Require, on every segment at both of its ends
+(:math:`\dot P_j = (P_{j+1} - P_j)N/T`),
 
 .. math::
 
-    \begin{bmatrix} A^T P + P A & P B \\ B^T P & 0 \end{bmatrix} \pm M_i
-    - \begin{bmatrix} 0 & 0 \\ 0 & \Lambda \end{bmatrix} \preceq 0, \qquad
-    P + \nu P_L \succeq 0 .
+    L_j(t) = \begin{bmatrix} \dot P_j + A^T P(t) + P(t) A & P(t) B \\ B^T P(t) & -\Lambda_j
+    \end{bmatrix} \pm M_i \preceq 0, \qquad P_j + \nu_j P_L \succeq 0 .
 
-Along any solution :math:`\frac{d}{dt}\zeta^T P\zeta \pm y\varphi_i \le u^T\Lambda u` (the
-first matrix inequality applied to :math:`[\zeta; u]`); integrating from :math:`\zeta(0) = 0`,
+:math:`L_j(t)` is affine in :math:`t` on the segment, so it is :math:`\preceq 0` on all of it;
+likewise :math:`P(t) + \nu(t) P_L \succeq 0` for the interpolated :math:`\nu`. Along any
+solution :math:`\frac{d}{dt}V \pm y\varphi_i \le u^T\Lambda(t)u` for almost every t;
+integrating from :math:`\zeta(0) = 0`,
 
 .. math::
 
-    \pm\int_0^t y\varphi_i \le \int_0^t u^T\Lambda u - \zeta(t)^T P\zeta(t)
-    \le t\,(\lambda_d \bar d^2 + \lambda_\psi \Psi^2 + \lambda_r \rho^2) + \nu\, X_P^2,
+    \pm\int_0^t y\varphi_i \le \int_0^t u^T\Lambda u - \zeta(t)^T P(t)\zeta(t)
+    \le \sum_k U_k^2 \int_0^t \lambda_k + \nu(t)\, X_P^2,
 
 for every measurable input with :math:`|d| \le \bar d`, :math:`|\psi| \le \Psi`,
-:math:`|r| \le \rho`, where :math:`X_P` bounds :math:`\|\zeta(t)\|_{P_L}`. That bound comes
-from a Lyapunov weight :math:`P_L \succ 0`, :math:`A^T P_L + P_L A + 2\alpha P_L \preceq 0`:
+:math:`|r| \le \rho`; the right side is piecewise affine in t, so its largest value over
+:math:`[0, T]` is at a node. :math:`X_P` bounds :math:`\|\zeta(t)\|_{P_L}`, from a Lyapunov weight
+:math:`P_L \succ 0`, :math:`A^T P_L + P_L A + 2\alpha P_L \preceq 0`:
 :math:`\|\zeta(t)\|_{P_L} \le \frac{1 - e^{-\alpha T}}{\alpha}\sum_k \|B_k\|_{P_L} U_k`.
-Every matrix inequality is decided in exact rational arithmetic on the exact model
-(:func:`workbench.verify.exact.definiteness`); the solver only proposes the numbers.
+The time-varying storage is what lets the bound see the finite horizon (the resonant build-up
+of the loop takes several of its 8 s time constants). Every matrix inequality is decided in
+exact rational arithmetic on the exact model (:func:`workbench.verify.exact.definiteness`); the
+solver only proposes the numbers.
 """
 
 from __future__ import annotations
@@ -106,40 +114,67 @@ def state_coefficients(B: np.ndarray, PL: np.ndarray, alpha: float, horizon: flo
     return np.array([tau * np.sqrt(max(0.0, float(b @ PL @ b))) for b in B.T])
 
 
-class RateSolver:
-    r"""The LMI of the module docstring, compiled once per model (cvxpy parameters).
+SEGMENTS = 5
 
-    :meth:`solve` minimises :math:`T\sum_k\lambda_k U_k^2 + \nu X_P^2` for one regressor,
-    one sign and the weights *U*, and returns ``(P, lam, nu)`` (with a small safety margin so
-    that the rounded numbers pass the exact check), or None when the solver fails.
+
+def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
+    r"""The bound :math:`\sum_k U_k^2\int_0^{t_j}\lambda_k + \nu_j X_P^2` at every node.
+
+    Works on floats and on arb balls alike (*U2*, *X2*, *horizon* of the same kind).
+    """
+    N = len(lam)
+    h = horizon / N
+    out, cum = [], 0 * X2
+    for j in range(N + 1):
+        out.append(cum + nu[j] * X2)
+        if j < N:
+            cum = cum + h * (lam[j][0] * U2[0] + lam[j][1] * U2[1] + lam[j][2] * U2[2])
+    return out
+
+
+class RateSolver:
+    r"""The LMIs of the module docstring, compiled once per model (cvxpy parameters).
+
+    :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
+    the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
+    ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
+    the exact check, or None when the solver fails.
     """
 
-    def __init__(self, model: AdaptiveModel, PL: np.ndarray, *, horizon: float) -> None:
+    def __init__(
+        self, model: AdaptiveModel, PL: np.ndarray, *, horizon: float, segments: int = SEGMENTS
+    ) -> None:
         A, B = model.Af, model.Bf
         n, m = A.shape[0], B.shape[1]
-        self.model, self.n, self.m, self.horizon = model, n, m, horizon
-        self.P = cp.Variable((n, n), symmetric=True)
-        self.lam = cp.Variable(m, nonneg=True)
-        self.nu = cp.Variable(nonneg=True)
+        N = segments
+        self.model, self.n, self.m, self.N = model, n, m, N
+        self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
+        self.lam = cp.Variable((N, m), nonneg=True)
+        self.nu = cp.Variable(N + 1, nonneg=True)
+        beta = cp.Variable()
         self.M = cp.Parameter((n + m, n + m), symmetric=True)
         self.weights = cp.Parameter(m, nonneg=True)
         self.X2 = cp.Parameter(nonneg=True)
         self.margin = cp.Parameter(nonneg=True)
-        P, lam = self.P, self.lam
-        top = cp.hstack([A.T @ P + P @ A, P @ B])
-        bottom = cp.hstack([B.T @ P, np.zeros((m, m))])
-        L = cp.vstack([top, bottom]) + self.M
-        L = L - cp.bmat([[np.zeros((n, n)), np.zeros((n, m))], [np.zeros((m, n)), cp.diag(lam)]])
-        cons = [
-            0.5 * (L + L.T) << -self.margin * np.eye(n + m),
-            P + self.nu * PL >> self.margin * np.eye(n),
-        ]
-        objective = cp.Minimize(horizon * (self.weights @ lam) + self.X2 * self.nu)
-        self.problem = cp.Problem(objective, cons)
+        h = horizon / N
+        cons = []
+        cum: Any = 0
+        for j in range(N):
+            dP = (self.P[j + 1] - self.P[j]) / h
+            for P in (self.P[j], self.P[j + 1]):
+                L = cp.bmat([[dP + A.T @ P + P @ A, P @ B], [B.T @ P, -cp.diag(self.lam[j])]])
+                L = L + self.M
+                cons.append(0.5 * (L + L.T) << -self.margin * np.eye(n + m))
+            cum = cum + h * (self.lam[j] @ self.weights)
+            cons.append(beta >= cum + self.X2 * self.nu[j + 1])
+        cons.append(beta >= self.X2 * self.nu[0])
+        for j in range(N + 1):
+            cons.append(self.P[j] + self.nu[j] * PL >> self.margin * np.eye(n))
+        self.problem = cp.Problem(cp.Minimize(beta), cons)
 
     def solve(
         self, phi: str, sign: int, U: np.ndarray, X: float
-    ) -> tuple[np.ndarray, np.ndarray, float] | None:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         n, m = self.n, self.m
         M = sign * quadratic_form(self.model, phi, exact=False)
         B = self.model.Bf
@@ -157,12 +192,14 @@ class RateSolver:
                 self.problem.solve(solver=solver)
             except cp.SolverError:
                 continue
-            P, lam, nu = self.P.value, self.lam.value, self.nu.value
+            Ps = [P.value for P in self.P if P.value is not None]
+            lam, nu = self.lam.value, self.nu.value
             ok = self.problem.status in ("optimal", "optimal_inaccurate")
-            if ok and P is not None and lam is not None and nu is not None:
+            if ok and len(Ps) == len(self.P) and lam is not None and nu is not None:
                 lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
-                nu_v = max(float(nu), 0.0) * (1 + 1e-7) + 1e-12
-                return 0.5 * (P + P.T), lam_v, nu_v
+                nu_v = np.maximum(nu, 0.0) * (1 + 1e-7) + 1e-12
+                P_v = np.array([0.5 * (P + P.T) for P in Ps])
+                return P_v, lam_v, nu_v
         return None
 
 
@@ -172,26 +209,36 @@ def check_rate(
     sign: int,
     P: np.ndarray,
     lam: np.ndarray,
-    nu: float,
+    nu: np.ndarray,
     PL: np.ndarray,
+    horizon: float,
 ) -> bool:
-    """Exact check of both matrix inequalities of the module docstring on the exact model."""
+    """Exact check of every matrix inequality of the module docstring on the exact model."""
     A, B = model.A, model.B
     n, m = A.shape[0], B.shape[1]
-    if np.any(np.asarray(lam) < 0) or nu < 0:
+    P, lam, nu = np.asarray(P, float), np.asarray(lam, float), np.asarray(nu, float)
+    N = lam.shape[0]
+    if P.shape != (N + 1, n, n) or nu.shape != (N + 1,) or lam.shape != (N, m):
         return False
-    Pq = _sym_q(qarray(P))
+    if np.any(lam < 0) or np.any(nu < 0) or not np.all(np.isfinite(P)):
+        return False
+    h = Fraction(float(horizon)) / N
+    Pq = [_sym_q(qarray(Pj)) for Pj in P]
     M = quadratic_form(model, phi, exact=True) * sign
-    big = np.empty((n + m, n + m), dtype=object)
-    big[:n, :n] = A.T @ Pq + Pq @ A
-    big[:n, n:] = Pq @ B
-    big[n:, :n] = (Pq @ B).T
-    big[n:, n:] = np.empty((m, m), dtype=object)
-    for i in range(m):
-        for j in range(m):
-            big[n + i, n + j] = Fraction(0)
-        big[n + i, n + i] = -Fraction(float(lam[i]))
-    big = big + M
-    if definiteness(_rows(-big)) == "indefinite":
-        return False
-    return definiteness(_rows(Pq + Fraction(float(nu)) * _sym_q(qarray(PL)))) != "indefinite"
+    PLq = _sym_q(qarray(PL))
+    for j in range(N):
+        dP = (Pq[j + 1] - Pq[j]) / h
+        for Pe in (Pq[j], Pq[j + 1]):
+            big = np.empty((n + m, n + m), dtype=object)
+            big.fill(Fraction(0))
+            big[:n, :n] = dP + A.T @ Pe + Pe @ A
+            big[:n, n:] = Pe @ B
+            big[n:, :n] = (Pe @ B).T
+            for i in range(m):
+                big[n + i, n + i] = -Fraction(float(lam[j, i]))
+            if definiteness(_rows(-(big + M))) == "indefinite":
+                return False
+    return all(
+        definiteness(_rows(Pq[j] + Fraction(float(nu[j])) * PLq)) != "indefinite"
+        for j in range(N + 1)
+    )
