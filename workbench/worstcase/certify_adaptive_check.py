@@ -1,0 +1,193 @@
+r"""Independent validated re-check of an adaptive-loop certificate (:func:`recheck_adaptive`).
+
+The model is rebuilt exactly from the loop's setup and compared with its CasADi right-hand side;
+every matrix inequality (each dissipation certificate and the Lyapunov weight) is decided in
+exact rational arithmetic on the exact model; every l1 norm is a validated ball-arithmetic bound
+(:func:`workbench.worstcase.validated.l1_upper`) of the float model plus a proven bound on the
+difference to the exact model (:func:`rounding_terms`); the excursion map is evaluated in arb
+balls at the claimed point, which must be a strict post-fixed point.
+"""
+
+from __future__ import annotations
+
+import time
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+from flint import arb, ctx
+
+from workbench.worstcase.certificate import BoundCertificate
+from workbench.worstcase.certify_adaptive_lmi import check_lyapunov, check_rate
+from workbench.worstcase.certify_adaptive_map import Rates, Search, excursion_step, qball
+from workbench.worstcase.certify_adaptive_model import (
+    AdaptiveModel,
+    build_model,
+    mismatch,
+    qarray,
+)
+from workbench.worstcase.problem import WorstCaseProblem
+from workbench.worstcase.validated import float_up, l1_upper
+
+MISMATCH_TOL = 1e-9
+PRECISION = 128
+
+
+def _l1_validated(model: AdaptiveModel, horizon: float) -> dict[str, list[arb]] | str:
+    out: dict[str, list[arb]] = {}
+    for name, (C, D) in model.outputs_f.items():
+        row = [arb(0), arb(0), arb(0)]
+        for k in range(3):
+            if np.any(model.Bf[:, k] != 0) or D[k] != 0:
+                got = l1_upper(model.Af, model.Bf[:, k], C, float(D[k]), horizon=horizon)
+                if not got.certified or got.upper is None:
+                    return f"validated l1 norm of {name} <- {('d', 'psi', 'r')[k]}: {got.reason}"
+                row[k] = arb(got.upper)
+        out[name] = row
+    return out
+
+
+def _frob(M: np.ndarray) -> arb:
+    """Upper ball for the Frobenius norm of an exact array."""
+    total = Fraction(0)
+    for v in np.ravel(M):
+        total += v * v
+    return qball(total).sqrt()
+
+
+def rounding_terms(
+    model: AdaptiveModel,
+    PL: np.ndarray,
+    alpha: Fraction,
+    horizon: float,
+    mu: Fraction,
+    lam_up: Fraction,
+) -> tuple[dict[str, list[arb]], list[arb]]:
+    r"""Proven extra l1 per channel for the float model's rounding, and the state coefficients.
+
+    With :math:`E = ` exact minus float data, the exact state obeys the float system driven by the
+    extra input :math:`w = E_A\zeta + E_B u`; in the :math:`P_L` norm
+    :math:`\|\zeta\|_{P_L} \le \tau\sum_k\|B_k\|_{P_L}U_k`,
+    :math:`\tau = (1 - e^{-\alpha T})/\alpha`, and each output gains at most
+    :math:`\frac{|C|}{\sqrt\mu}\tau\sqrt\Lambda(\frac{\|E_A\|_F}{\sqrt\mu} X_P + \|E_B\|U)
+    + \frac{\|E_C\|}{\sqrt\mu}X_P + |E_D| U`.
+    """
+    a = qball(alpha)
+    tau = (1 - (-a * arb(horizon)).exp()) / a
+    Pq = qarray(PL)
+    Pq = (Pq + Pq.T) * Fraction(1, 2)
+    xco = []
+    for k in range(3):
+        b = model.B[:, k]
+        xco.append(tau * qball(max(Fraction(0), b @ Pq @ b)).sqrt())
+    smu, slam = qball(mu).sqrt(), qball(lam_up).sqrt()
+    EA = _frob(model.A - qarray(model.Af))
+    EB = [_frob(model.B[:, k] - qarray(model.Bf[:, k])) for k in range(3)]
+    corr: dict[str, list[arb]] = {}
+    for name, (C, D) in model.outputs.items():
+        Cf, Df = model.outputs_f[name]
+        EC = _frob(C - qarray(Cf))
+        cf = _frob(qarray(Cf))
+        row = []
+        for k in range(3):
+            w = slam * (EA * xco[k] / smu + EB[k])
+            ED = abs(qball(D[k] - Fraction(float(Df[k]))))
+            row.append(cf / smu * tau * w + EC / smu * xco[k] + ED)
+        corr[name] = row
+    return corr, xco
+
+
+def recheck_adaptive(problem: WorstCaseProblem, cert: BoundCertificate) -> dict[str, Any]:
+    """Independent validated re-check of an adaptive certificate.
+
+    Returns
+    -------
+    dict
+        ``ok`` (bool), ``reason`` (when not ok), ``peak`` (proven upper bound on
+        :math:`\\sup_{t\\le T}|y|`), ``delta`` (proven bounds on
+        :math:`|\\theta_i - \\theta_i(0)|`, one per entry of theta), ``bound`` (the problem's
+        objective) and ``wall_s``.
+    """
+    t0 = time.perf_counter()
+    fail = {"ok": False, "bound": None}
+    d = cert.details
+    arr = cert.arrays
+    if cert.bound is None or "c" not in d or "claimed" not in arr:
+        return {**fail, "reason": "the certificate carries no excursion fixed point"}
+    if abs(problem.dbar - d.get("dbar", -1)) > 0 or problem.horizon != d.get("horizon_s"):
+        return {**fail, "reason": "the certificate is for another dbar or horizon"}
+    loop = problem.loop
+    err = mismatch(loop)
+    if not err <= MISMATCH_TOL:
+        return {**fail, "reason": f"model differs from the loop's rhs by {err:.3g} (relative)"}
+    model = build_model(loop, Fraction(d["c"]))
+    if isinstance(model, str):
+        return {**fail, "reason": model}
+    if list(model.active) != list(d["active"]):
+        return {**fail, "reason": "the certificate's active regressors differ from the loop's"}
+    PL, alpha = arr["P_L"], Fraction(d["alpha"])
+    lyap = check_lyapunov([model.A, qarray(model.Af)], PL, float(alpha))
+    if isinstance(lyap, str):
+        return {**fail, "reason": lyap}
+    rates: dict[tuple[str, int], Rates] = {}
+    for nm in model.phi_names():
+        for sign in (1, -1):
+            key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
+            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
+            if not check_rate(model, nm, sign, P, lam, nu, PL, problem.horizon):
+                return {**fail, "reason": f"dissipation inequality for {key} fails the exact check"}
+            rates[(nm, sign)] = Rates(P, lam, nu)
+    old = ctx.prec
+    ctx.prec = PRECISION
+    try:
+        table = _l1_validated(model, problem.horizon)
+        if isinstance(table, str):
+            return {**fail, "reason": table}
+        corr, xco = rounding_terms(model, PL, alpha, problem.horizon, lyap["mu"], lyap["Lam"])
+        table = {nm: [row[k] + corr[nm][k] for k in range(3)] for nm, row in table.items()}
+        s = Search(model, table, PL, float(alpha), xco, rates)  # type: ignore[arg-type]
+        claimed = [arb(float(v)) for v in arr["claimed"]]
+        new, info = excursion_step(s, claimed, arb(problem.dbar), arb(problem.horizon), ball=True)
+        below = all(n < c for n, c in zip(new, claimed, strict=True))
+        if not below:
+            return {
+                **fail,
+                "reason": "the claimed excursion bounds are not a strict post-fixed point",
+            }
+        delta = [0.0] * len(model.theta0)
+        for j, i in enumerate(model.active):
+            delta[i] = float_up(info["delta"][j])
+        peak = float_up(info["Y"])
+        bound = objective_bound(problem, peak, info["delta"], model)
+    finally:
+        ctx.prec = old
+    return {
+        "ok": True,
+        "reason": None,
+        "peak": peak,
+        "delta": delta,
+        "bound": bound,
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+def objective_bound(
+    problem: WorstCaseProblem, peak: Any, delta: list[Any], model: AdaptiveModel
+) -> float | None:
+    """The bound on the problem's objective from the peak and the excursion bounds."""
+    if problem.objective in ("peak", "final"):
+        return float(peak) if isinstance(peak, float) else float_up(peak)
+    if problem.objective == "energy":
+        span = arb(problem.horizon) - arb(problem.window_start) + arb(problem.dt)
+        return float_up(span * arb(peak) ** 2)
+    full = [arb(0)] * len(model.theta0)
+    for j, i in enumerate(model.active):
+        full[i] = delta[j]
+    ref = problem.theta_star
+    if ref is None:
+        return None
+    total = arb(0)
+    for i, di in enumerate(full):
+        offset = abs(arb(float(model.theta0[i])) - arb(float(ref[i])))
+        total += (offset + di) ** 2
+    return float_up(total.sqrt())

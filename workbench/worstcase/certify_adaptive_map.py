@@ -1,0 +1,142 @@
+r"""The excursion map of the adaptive-loop bound, in floats (search) and in arb balls (re-check).
+
+State ``x = (delta_i for the active regressors, S, Psi)``; one application gives the derived
+bounds of :mod:`workbench.worstcase.certify_adaptive` (the argument is written there).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+from flint import arb, fmpq
+
+from workbench.worstcase.certify_adaptive_lmi import node_values
+from workbench.worstcase.certify_adaptive_model import AdaptiveModel
+
+MAX_ITER = 400
+HOPELESS = "already with psi = 0 the dissipation bound puts theta past 10 |theta(0)|"
+
+
+@dataclass(frozen=True, eq=False)
+class Rates:
+    """Dissipation multipliers for one regressor and one sign of :math:`\\int y\\varphi_i`."""
+
+    P: np.ndarray
+    lam: np.ndarray
+    nu: np.ndarray
+
+
+@dataclass(eq=False)
+class Search:
+    """The float search's result for one ``c``: model, weights, multipliers, claimed point."""
+
+    model: AdaptiveModel
+    table: dict[str, np.ndarray]
+    PL: np.ndarray
+    alpha: float
+    xcoef: np.ndarray
+    rates: dict[tuple[str, int], Rates]
+    claimed: np.ndarray | None = None
+    values: dict[str, Any] = field(default_factory=dict)
+    reason: str | None = None
+    hopeless: bool = False
+
+
+# ------------------------------------------------------------------ the map, in floats and balls
+
+
+def rho_float(model: AdaptiveModel, S: float) -> float:
+    """:math:`\\max_{|s|\\le S}|c\\eta a s - \\eta\\tanh(a s)|` (floats)."""
+    if not model.smc:
+        return 0.0
+    eta, c, X = float(model.eta), float(model.c), float(model.a) * S
+    vals = [abs(c * X - math.tanh(X))]
+    if 0 < c < 1:
+        xs = math.atanh(math.sqrt(1 - c))
+        if xs < X:
+            vals.append(abs(c * xs - math.tanh(xs)))
+    return eta * max(vals)
+
+
+def qball(x: Fraction) -> arb:
+    """An exact rational as an arb ball (at the working precision)."""
+    return arb(fmpq(x.numerator, x.denominator))
+
+
+def rho_ball(model: AdaptiveModel, S: arb) -> arb:
+    """The same maximum as an arb ball: endpoint and the one interior critical point."""
+    if not model.smc:
+        return arb(0)
+    eta, c, a = qball(model.eta), qball(model.c), qball(model.a)
+    X = a * S
+    best = abs(c * X - X.tanh())
+    if 0 < model.c < 1:
+        xs = (1 - c).sqrt().atanh()
+        if not xs >= X:  # the critical point may lie inside [0, X]: include it
+            best = best.max(abs(c * xs - xs.tanh()))
+    return eta * best
+
+
+def _max(a: Any, b: Any) -> Any:
+    """Maximum of two floats or two arb balls (a ball containing both maxima)."""
+    return a.max(b) if isinstance(a, arb) else max(a, b)
+
+
+def excursion_step(
+    s: Search, x: Any, dbar: Any, horizon: Any, *, ball: bool
+) -> tuple[Any, dict[str, Any]]:
+    """One application of the excursion map; ``x = (delta_active..., S, Psi)``."""
+    m = s.model
+    na = len(m.active)
+    delta, S, Psi = x[:na], x[na], x[na + 1]
+    rho = rho_ball(m, S) if ball else rho_float(m, float(S))
+    U = [dbar, Psi, rho]
+
+    def lin(row: Any) -> Any:
+        return row[0] * U[0] + row[1] * U[1] + row[2] * U[2]
+
+    names = m.phi_names()
+    Phi = [lin(s.table[nm]) for nm in names]
+    Psi_new = sum((delta[j] * Phi[j] for j in range(na)), arb(0) if ball else 0.0)
+    S_new: Any = lin(s.table["s"]) if m.smc else (arb(0) if ball else 0.0)
+    X = lin(s.xcoef)
+    d_new = []
+    for j, nm in enumerate(names):
+        worst = arb(0) if ball else 0.0
+        for sign in (1, -1):
+            r = s.rates[(nm, sign)]
+            lam: Any = [[arb(float(v)) for v in row] for row in r.lam] if ball else r.lam
+            nu: Any = [arb(float(v)) for v in r.nu] if ball else r.nu
+            U2 = [U[0] ** 2, U[1] ** 2, U[2] ** 2]
+            for val in node_values(lam, nu, U2, X**2, horizon):
+                worst = _max(worst, val)
+        gam = arb(float(m.gamma[j])) if ball else m.gamma[j]
+        d_new.append(gam * worst)
+    new = [*d_new, S_new, Psi_new]
+    rho_new = rho_ball(m, S_new) if ball else rho_float(m, float(S_new))
+    Y = s.table["y"][0] * dbar + s.table["y"][1] * Psi_new + s.table["y"][2] * rho_new
+    return new, {"Y": Y, "Phi": Phi, "rho": rho_new, "delta": d_new, "S": S_new, "Psi": Psi_new}
+
+
+def fixed_point(s: Search, dbar: float, horizon: float) -> tuple[np.ndarray, dict] | str:
+    """Least fixed point from zero, or why it does not close."""
+    na = len(s.model.active)
+    x = np.zeros(na + 2)
+    scale = 1.0 + float(np.max(np.abs(s.model.theta0)))
+    for it in range(MAX_ITER):
+        new, info = excursion_step(s, x, dbar, horizon, ball=False)
+        new = np.asarray(new, float)
+        if not np.all(np.isfinite(new)) or np.any(new[:na] > 10 * scale) or new[na + 1] > 1e6:
+            return (
+                f"excursion fixed point diverges: delta = {np.array2string(new[:na], precision=3)}"
+                f" after {it + 1} iterations (theta(0) has size {scale - 1:.3g})"
+                + (f"; {HOPELESS}" if it == 0 else "")
+            )
+        if np.all(np.abs(new - x) <= 1e-13 * (np.abs(new) + 1e-300)):
+            return new, info
+        x = new
+    return f"excursion fixed point not reached in {MAX_ITER} iterations: delta = {x[:na]}"
