@@ -24,7 +24,7 @@ def _frac(M: np.ndarray) -> Matrix:
 
 
 def definiteness(M: Matrix) -> str:
-    """``"pd"``, ``"psd"`` or ``"indefinite"`` for a symmetric rational matrix (list of rows)."""
+    """``"pd"``, ``"psd"`` or ``"indefinite"`` for a symmetric rational matrix."""
     a = [row[:] for row in M]
     n = len(a)
     zero_pivot = False
