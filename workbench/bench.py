@@ -18,10 +18,11 @@ from workbench.results import Result
 
 BENCHMARKS: dict[str, str] = {
     "modal_1000_elements": "workbench.beam.bench:modal_1000_elements",
-    "closed_loop_40s": "workbench.simulate_bench:closed_loop_40s",
-    "monte_carlo_1000": "workbench.simulate_bench:monte_carlo_1000",
+    "closed_loop_40s": "workbench.sim.bench:closed_loop_40s",
+    "monte_carlo_1000": "workbench.sim.bench:monte_carlo_1000",
     "worstcase_linear": "workbench.worstcase.bench:worstcase_linear",
     "falsification_peer": "workbench.worstcase.bench:falsification_peer",
+    "certified_bounds": "workbench.worstcase.certify_bench:certified_bounds",
     "prove": "workbench.verify.bench:prove_speed",
     "run_end_to_end": "workbench.pipeline:bench_run_end_to_end",
 }

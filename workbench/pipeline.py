@@ -73,7 +73,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 f"simulate-{name}",
                 f"Scenario {name}",
                 "simulate",
-                ("workbench.simulate:command",),
+                ("workbench.sim.scenario:command",),
                 study,
                 {"scenario": name},
             )
@@ -82,6 +82,15 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
         Step("prove", "Proof claims", "prove", ("workbench.verify.claims:command",), study)
     )
     steps.append(Step("worstcase", "Worst-case studies", "worstcase", WORSTCASE_TARGETS, study))
+    steps.append(
+        Step(
+            "worstcase-bounds",
+            "Certified worst-case bounds",
+            "worstcase",
+            ("workbench.worstcase.brackets:bound_brackets",),
+            study,
+        )
+    )
     for controller in WORSTCASE_CONTROLLERS:
         steps.append(
             Step(
