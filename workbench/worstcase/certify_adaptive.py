@@ -78,7 +78,7 @@ from workbench.worstcase.problem import WorstCaseProblem
 __all__ = ["adaptive_bound", "recheck_adaptive", "search_c"]
 
 METHOD = "excursion_fixed_point"
-C_GRID = (0.0, 0.5, 0.8, 0.9, 1.0)
+C_GRID = (0.5, 0.8, 0.9, 1.0)
 PSI_GUESSES = (1e-2, 1e-1, 1e-3)
 INFLATE = 1e-4
 
