@@ -1,0 +1,371 @@
+r"""Certified finite-horizon worst-case bounds for the adaptive loops ``mrac`` and ``mrac_smc``.
+
+The argument (``method = "excursion_fixed_point"``)
+----------------------------------------------------
+With :math:`\tilde\theta = \theta - \theta(0)` and :math:`\psi = \tilde\theta^T\varphi`, the loop is
+*exactly* the linear system :math:`\dot\zeta = A\zeta + B_d d + B_\psi\psi + B_r r`
+(:mod:`workbench.worstcase.certify_adaptive_model`: the frozen loop at :math:`\theta(0)`, eq 24's
+transformation :math:`\zeta = z - B_v\psi`, and for ``mrac_smc`` the loop transformation
+:math:`-\eta\tanh(a s) = -c\eta a\, s + r`). Outputs ``y``, ``s``, :math:`\varphi_i` are linear in
+:math:`(\zeta, \psi)`. Suppose that on :math:`[0, t]` (:math:`t \le T`)
+
+.. math::
+
+    |\tilde\theta_i| \le \delta_i, \qquad |s| \le S, \qquad |\psi| \le \Psi .
+
+Then :math:`|r| \le \rho = \max_{|s|\le S}|c\eta a s - \eta\tanh(a s)|`, and with
+:math:`U = (\bar d, \Psi, \rho)` and :math:`L_{o,k}` the l1 norm over :math:`[0, T]` of the
+channel from input *k* to output *o* (plus its feed-through),
+
+.. math::
+
+    |\varphi_i| \le \Phi_i = \textstyle\sum_k L_{\varphi_i,k} U_k, \quad
+    |\psi| \le \Psi' = \sum_i \delta_i\Phi_i, \quad
+    |s| \le S' = \sum_k L_{s,k} U_k, \quad
+    |y| \le Y = \sum_k L_{y,k} U_k,
+
+and, since :math:`\tilde\theta_i(t) = -\mathrm{sgn}(\rho^*)\Gamma_i\int_0^t y\varphi_i`, the
+dissipation certificates of :mod:`workbench.worstcase.certify_adaptive_lmi` give
+:math:`|\tilde\theta_i(t)| \le \delta_i' = \Gamma_i\max_{\pm, j}
+[\sum_k U_k^2\int_0^{t_j}\lambda^\pm_{i,k} + \nu^\pm_{i,j} X_P^2]` over the nodes
+:math:`t_j` of a storage piecewise affine in t (this keeps the sign cancellations of
+:math:`y\varphi_i` that the naive :math:`\Gamma_i T\sup|\varphi_i|\sup|y|` throws away). If the
+claimed :math:`(\delta, S, \Psi)` satisfies :math:`\delta' < \delta`, :math:`S' < S`,
+:math:`\Psi' < \Psi` strictly, the assumed bounds can never be reached first (all signals are
+continuous and start at 0, and each derived bound on :math:`[0, t]` only uses the input on
+:math:`[0, t]`), so they hold on all of :math:`[0, T]` for every measurable
+:math:`|d(t)| \le \bar d`, the solution exists there, and :math:`\sup_{t \le T}|y| \le Y`,
+:math:`|\theta_i(t) - \theta_i(0)| \le \delta_i'`. The claimed point is found by iterating the
+(monotone) map from zero to its least fixed point and inflating it slightly; ``c`` is scanned.
+
+The search (floats) scans ``c`` with an affine-in-t storage, refines the best ``c`` with
+:data:`~workbench.worstcase.certify_adaptive_lmi.SEGMENTS` pieces, and hands its candidate to
+the independent validated re-check (:mod:`workbench.worstcase.certify_adaptive_check`,
+exact-rational matrix inequalities, ball-arithmetic l1 norms and map). Only then is
+``certified`` true. The map itself is in :mod:`workbench.worstcase.certify_adaptive_map`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from workbench.worstcase.bounds import _powers, _psi
+from workbench.worstcase.certificate import BoundCertificate
+from workbench.worstcase.certify_adaptive_check import recheck_adaptive
+from workbench.worstcase.certify_adaptive_lmi import (
+    SEGMENTS,
+    RateSolver,
+    lyapunov_weight,
+    state_coefficients,
+)
+from workbench.worstcase.certify_adaptive_map import (
+    HOPELESS,
+    MAX_ITER,
+    Rates,
+    Search,
+    excursion_step,
+    fixed_point,
+    rho_float,
+)
+from workbench.worstcase.certify_adaptive_model import AdaptiveModel, build_model
+from workbench.worstcase.problem import WorstCaseProblem
+
+__all__ = ["adaptive_bound", "recheck_adaptive", "search_c"]
+
+METHOD = "excursion_fixed_point"
+C_GRID = (0.5, 0.8, 0.9, 1.0)
+PSI_GUESSES = (1e-2, 1e-1, 1e-3)
+INFLATE = 1e-4
+
+ASSUMPTIONS = (
+    "d measurable with |d(t)| <= dbar on [0, T]; r = 0; the loop starts at rest with "
+    "theta(0) = mrac.theta0",
+    "the loop equals the exact rational model rebuilt from its setup (checked against the "
+    "CasADi right-hand side at random states)",
+    "theta - theta(0) is bounded by a strict post-fixed point of the excursion map (bootstrap "
+    "over [0, T]); y, s, phi bounded by l1 norms of the transformed linear loop",
+    "the adaptation integrals int y phi_i bounded by dissipation inequalities with a "
+    "sign-indefinite storage piecewise affine in t, checked in exact rational arithmetic",
+    "l1 norms validated in ball arithmetic (python-flint arb), plus a proven bound for the "
+    "rounding of the model to floats",
+)
+
+
+# ------------------------------------------------------------------ float search
+
+
+def l1_float(model: AdaptiveModel, horizon: float) -> dict[str, np.ndarray]:
+    """Floating-point l1 norms (plus feed-through) of every output-input channel.
+
+    Trapezoidal rule on a grid that resolves the fastest pole 50 times per radian; only the
+    search uses these (the re-check uses validated norms, and the claimed point is inflated).
+    """
+    eig = np.linalg.eigvals(model.Af)
+    fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
+    count = int(max(40000, math.ceil(horizon * fastest * 50)))
+    step = horizon / count
+    ad, _ = _psi(model.Af, step)
+    out: dict[str, np.ndarray] = {name: np.zeros(3) for name in model.outputs_f}
+    for k in range(3):
+        b = model.Bf[:, k]
+        states = _powers(ad, b, count + 1) if np.any(b != 0) else None
+        for name, (C, D) in model.outputs_f.items():
+            if states is None:
+                out[name][k] = abs(float(D[k]))
+                continue
+            h = np.abs(states @ C)
+            out[name][k] = step * (h.sum() - 0.5 * (h[0] + h[-1])) + abs(float(D[k]))
+    return out
+
+
+def _solve_rates(s: Search, solver: RateSolver, U: np.ndarray) -> str | None:
+    """Multipliers for every regressor and sign at the weights *U* (into ``s.rates``)."""
+    X = float(s.xcoef @ U)
+    rates: dict[tuple[str, int], Rates] = {}
+    for nm in s.model.phi_names():
+        for sign in (1, -1):
+            got = solver.solve(nm, sign, U, X)
+            if got is None:
+                return f"dissipation LMI for {'+' if sign > 0 else '-'}int y {nm} not solved"
+            rates[(nm, sign)] = Rates(*got)
+    s.rates = rates
+    return None
+
+
+def search_c(
+    loop: Any,
+    c: float,
+    dbar: float,
+    horizon: float,
+    *,
+    segments: int = 1,
+    guesses: tuple[float, ...] = PSI_GUESSES,
+    rounds: int = 2,
+) -> Search | str:
+    """Model, multipliers and a strict post-fixed point for one loop-transformation ``c``.
+
+    *segments* is the number of pieces of the time-varying storage (1: affine in t); the
+    first multipliers are solved at the weights ``Psi = guess * dbar`` for the first of
+    *guesses* whose fixed point closes, then re-solved at most *rounds* times at the weights of
+    the fixed point found.
+    """
+    model = build_model(loop, Fraction(c).limit_denominator(1000))
+    if isinstance(model, str):
+        return model
+    if not np.all(np.linalg.eigvals(model.Af).real < 0):
+        return f"the transformed frozen loop is unstable at c = {c}"
+    PL, alpha = lyapunov_weight(model.Af)
+    s = Search(
+        model=model,
+        table=l1_float(model, horizon),
+        PL=PL,
+        alpha=alpha,
+        xcoef=state_coefficients(model.Bf, PL, alpha, horizon),
+        rates={},
+    )
+    rho0 = rho_float(model, float(s.table["s"][0]) * dbar) if model.smc else 0.0
+    solver = RateSolver(model, PL, horizon=horizon, segments=segments)
+    best: tuple[np.ndarray, dict] | None = None
+    best_rates: dict[tuple[str, int], Rates] = {}
+    for guess in (
+        *guesses,
+        *PSI_GUESSES,
+    ):  # first weights for the multipliers: a guess of Psi / dbar
+        why = _solve_rates(s, solver, np.array([dbar, guess * dbar, rho0]))
+        if why:
+            s.reason = why
+            return s
+        got = fixed_point(s, dbar, horizon)
+        if isinstance(got, str):
+            s.reason = got
+            if HOPELESS in got:  # the disturbance alone already moves theta too far
+                s.hopeless = True
+                return s
+            continue
+        best, best_rates = got, s.rates
+        break
+    if best is None:
+        return s
+    na = len(model.active)
+    for _round in range(rounds):  # re-solve the multipliers at the fixed point's weights
+        x = best[0]
+        why = _solve_rates(s, solver, np.array([dbar, x[na + 1], rho_float(model, x[na])]))
+        again = None if why else fixed_point(s, dbar, horizon)
+        if again is None or isinstance(again, str) or again[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
+            break
+        best, best_rates = again, s.rates
+    s.rates, s.reason = best_rates, None
+    x, info = best
+    # a strict post-fixed point: the least fixed point of (1 + INFLATE) F + tiny, from x
+    claimed = x
+    for _ in range(MAX_ITER):
+        image, _ = excursion_step(s, claimed, dbar, horizon, ball=False)
+        nxt = (1 + INFLATE) * np.asarray(image, float) + 1e-30 * (1.0 + dbar)
+        if np.all(np.abs(nxt - claimed) <= 1e-12 * np.abs(nxt)):
+            claimed = nxt
+            break
+        claimed = nxt
+    new, info = excursion_step(s, claimed, dbar, horizon, ball=False)
+    if not np.all(np.asarray(new) < claimed):
+        s.reason = (
+            "no strict post-fixed point: the excursion map is not contracting there "
+            f"(claimed {np.array2string(claimed, precision=6)}, "
+            f"image {np.array2string(np.asarray(new), precision=6)})"
+        )
+        return s
+    s.claimed = claimed
+    s.values = {
+        k: (np.asarray(v, float).tolist() if k in ("Phi", "delta") else float(v))
+        for k, v in info.items()
+    }
+    return s
+
+
+# ------------------------------------------------------------------ the public entry
+
+
+def _candidate(
+    problem: WorstCaseProblem, s: Search, scan: list[dict[str, Any]], wall: float
+) -> BoundCertificate:
+    """The float search's unproven candidate (``certified`` false), the re-check's input."""
+    m = s.model
+    assert s.claimed is not None
+    arrays: dict[str, np.ndarray] = {
+        "claimed": np.asarray(s.claimed, float),
+        "P_L": s.PL,
+        "A_float": m.Af,
+        "B_float": m.Bf,
+    }
+    for (nm, sign), r in s.rates.items():
+        key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
+        arrays[f"P_{key}"] = r.P
+        arrays[f"lam_{key}"] = np.asarray(r.lam, float)
+        arrays[f"nu_{key}"] = np.asarray(r.nu, float)
+    for nm, row in s.table.items():
+        arrays[f"l1_float_{nm}"] = np.asarray(row, float)
+    details = {
+        "c": str(m.c),
+        "k": float(m.k),
+        "alpha": str(Fraction(s.alpha)),
+        "active": list(m.active),
+        "states": list(m.states),
+        "dbar": problem.dbar,
+        "horizon_s": problem.horizon,
+        "fixed_point": s.values,
+        "scan": scan,
+        "argument": (
+            "theta~ = theta - theta(0), psi = theta~' phi; zeta = z - B_v psi obeys a linear "
+            "system in (d, psi, r); |y|, |s|, |phi_i| <= l1 norms times (dbar, Psi, rho(S)); "
+            "+-int_0^t y phi_i <= t sum_k lam_k U_k^2 + nu X_P^2 (exact-checked dissipation "
+            "LMIs); a strict post-fixed point of (delta, S, Psi) -> (delta', S', Psi') closes "
+            "the bootstrap on [0, T]"
+        ),
+        "search_wall_s": wall,
+    }
+    return BoundCertificate(
+        bound=float(s.values["Y"]),
+        certified=False,
+        method=METHOD,
+        assumptions=ASSUMPTIONS,
+        arrays=arrays,
+        details=details,
+    )
+
+
+def adaptive_bound(
+    problem: WorstCaseProblem, *, c_grid: tuple[float, ...] = C_GRID
+) -> BoundCertificate:
+    """Certified upper bound on the objective of an ``mrac``/``mrac_smc`` worst-case problem.
+
+    ``peak`` and ``final`` get :math:`\\sup_{t \\le T}|y|`; ``drift`` a bound on
+    :math:`\\|\\theta(T) - \\theta_{ref}\\|_2` (reference ``theta*`` or ``theta(0)``, as the
+    problem says); ``energy`` the window length times the squared peak bound. The float search
+    scans the loop-transformation coefficient ``c`` (``mrac_smc`` only), keeps the tightest
+    value and returns it only after :func:`recheck_adaptive` has validated it
+    (``certified: true``); otherwise ``bound`` is None with the reason.
+    """
+    t0 = time.perf_counter()
+    if problem.controller not in ("mrac", "mrac_smc"):
+        return BoundCertificate.none(METHOD, f"not an adaptive loop: {problem.controller}")
+    smc = bool(problem.loop.setup["controller"]["smc"]["enabled"])
+    smc = smc and float(problem.loop.setup["controller"]["smc"]["eta"]) > 0
+    grid = c_grid if smc else (0.0,)
+    best: Search | None = None
+    reasons: list[str] = []
+    scan: list[dict[str, Any]] = []
+    for c in grid:  # a quick scan with the affine storage
+        got = search_c(problem.loop, c, problem.dbar, problem.horizon)
+        if isinstance(got, str):
+            reasons.append(f"c = {c}: {got}")
+            scan.append({"c": c, "segments": 1, "peak": None, "reason": got})
+            continue
+        if got.claimed is None:
+            reasons.append(f"c = {c}: {got.reason}")
+            scan.append({"c": c, "segments": 1, "peak": None, "reason": got.reason})
+            continue
+        scan.append({"c": c, "segments": 1, "peak": got.values["Y"], "reason": None})
+        if best is None or got.values["Y"] < best.values["Y"]:
+            best = got
+    # refine the best c (or, if none closed, the last ones of the grid) with a storage
+    # piecewise affine on SEGMENTS pieces
+    if all(r["reason"] and HOPELESS in r["reason"] for r in scan):
+        refine: list[float] = []
+        guesses: tuple[float, ...] = ()
+    elif best is not None:
+        refine = [float(best.model.c)]
+        guesses = (best.values["Psi"] / problem.dbar,)
+    else:
+        refine, guesses = [grid[-1]], PSI_GUESSES[:1]
+    for c in refine:
+        got = search_c(
+            problem.loop,
+            c,
+            problem.dbar,
+            problem.horizon,
+            segments=SEGMENTS,
+            guesses=guesses,
+            rounds=1,
+        )
+        if isinstance(got, str) or got.claimed is None:
+            why = got if isinstance(got, str) else got.reason
+            reasons.append(f"c = {c}, {SEGMENTS} storage pieces: {why}")
+            scan.append({"c": c, "segments": SEGMENTS, "peak": None, "reason": why})
+            continue
+        scan.append({"c": c, "segments": SEGMENTS, "peak": got.values["Y"], "reason": None})
+        if best is None or got.values["Y"] < best.values["Y"]:
+            best = got
+    wall = time.perf_counter() - t0
+    if best is None:
+        return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
+    cert = _candidate(problem, best, scan, wall)
+    check = recheck_adaptive(problem, cert)
+    cand = {
+        f"{METHOD} (float)": float(best.values["Y"])
+        if problem.objective in ("peak", "final")
+        else None
+    }
+    if not check["ok"] or check["bound"] is None:
+        return BoundCertificate.none(
+            METHOD, f"validated re-check failed: {check['reason']}", candidates=cand
+        )
+    cand[METHOD] = check["bound"]
+    details = {
+        **cert.details,
+        "recheck": {k: v for k, v in check.items() if k != "ok"},
+        "delta_bound": check["delta"],
+        "peak_bound": check["peak"],
+    }
+    return BoundCertificate(
+        bound=check["bound"],
+        certified=True,
+        method=METHOD,
+        assumptions=ASSUMPTIONS,
+        candidates=cand,
+        arrays=cert.arrays,
+        details=details,
+    )

@@ -1,0 +1,244 @@
+r"""Dissipation certificates for the adaptation integrals, solved in floats, checked exactly.
+
+The excursion :math:`\tilde\theta_i(t) = -\mathrm{sgn}(\rho^*)\Gamma_i\int_0^t y\varphi_i`
+keeps the sign cancellations of :math:`y\varphi_i` when the integral is bounded as a quadratic
+form. For the linear :math:`\zeta`-system of
+:mod:`workbench.worstcase.certify_adaptive_model` with inputs :math:`u = (d, \psi, r)`,
+:math:`y\varphi_i = [\zeta; u]^T M_i [\zeta; u]`. On the nodes :math:`t_j = jT/N` take symmetric
+:math:`P_j`, multipliers :math:`\Lambda_j = \mathrm{diag}(\lambda_{j,d}, \lambda_{j,\psi},
+\lambda_{j,r}) \ge 0` on each segment and :math:`\nu_j \ge 0`, with :math:`P(t)` the continuous
+piecewise-affine interpolation of the :math:`P_j` (a finite-horizon storage
+:math:`V = \zeta^T P(t)\zeta`). Require, on every segment at both of its ends
+(:math:`\dot P_j = (P_{j+1} - P_j)N/T`),
+
+.. math::
+
+    L_j(t) = \begin{bmatrix} \dot P_j + A^T P(t) + P(t) A & P(t) B \\ B^T P(t) & -\Lambda_j
+    \end{bmatrix} \pm M_i \preceq 0, \qquad P_j + \nu_j P_L \succeq 0 .
+
+:math:`L_j(t)` is affine in :math:`t` on the segment, so it is :math:`\preceq 0` on all of it;
+likewise :math:`P(t) + \nu(t) P_L \succeq 0` for the interpolated :math:`\nu`. Along any
+solution :math:`\frac{d}{dt}V \pm y\varphi_i \le u^T\Lambda(t)u` for almost every t;
+integrating from :math:`\zeta(0) = 0`,
+
+.. math::
+
+    \pm\int_0^t y\varphi_i \le \int_0^t u^T\Lambda u - \zeta(t)^T P(t)\zeta(t)
+    \le \sum_k U_k^2 \int_0^t \lambda_k + \nu(t)\, X_P^2,
+
+for every measurable input with :math:`|d| \le \bar d`, :math:`|\psi| \le \Psi`,
+:math:`|r| \le \rho`; the right side is piecewise affine in t, so its largest value over
+:math:`[0, T]` is at a node. :math:`X_P` bounds :math:`\|\zeta(t)\|_{P_L}`, from a Lyapunov weight
+:math:`P_L \succ 0`, :math:`A^T P_L + P_L A + 2\alpha P_L \preceq 0`:
+:math:`\|\zeta(t)\|_{P_L} \le \frac{1 - e^{-\alpha T}}{\alpha}\sum_k \|B_k\|_{P_L} U_k`.
+The time-varying storage is what lets the bound see the finite horizon (the resonant build-up
+of the loop takes several of its 8 s time constants). Every matrix inequality is decided in
+exact rational arithmetic on the exact model (:func:`workbench.verify.exact.definiteness`); the
+solver only proposes the numbers.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+import scipy.linalg as sla
+
+from workbench.verify.exact import definiteness
+from workbench.worstcase.certify_adaptive_model import AdaptiveModel, qarray
+
+
+def _rows(M: np.ndarray) -> list[list[Fraction]]:
+    return [list(row) for row in M]
+
+
+def _sym_q(M: np.ndarray) -> np.ndarray:
+    return (M + M.T) * Fraction(1, 2)
+
+
+def quadratic_form(model: AdaptiveModel, phi: str, *, exact: bool) -> np.ndarray:
+    """:math:`M` with :math:`y\\varphi = [\\zeta; u]^T M [\\zeta; u]` (exact or float)."""
+    outs = model.outputs if exact else model.outputs_f
+    Cy, Dy = outs["y"]
+    Cp, Dp = outs[phi]
+    ry = np.concatenate([Cy, Dy])
+    rp = np.concatenate([Cp, Dp])
+    M = np.outer(ry, rp)
+    return _sym_q(M) if exact else 0.5 * (M + M.T)
+
+
+def lyapunov_weight(Af: np.ndarray) -> tuple[np.ndarray, float]:
+    """A float :math:`P_L` and decay rate :math:`\\alpha` (half the slowest pole's)."""
+    eig = np.linalg.eigvals(Af)
+    alpha = 0.5 * float(-np.max(eig.real))
+    alpha = float(Fraction(alpha).limit_denominator(1 << 20)) if alpha > 0 else 0.0
+    n = Af.shape[0]
+    P = sla.solve_continuous_lyapunov((Af + alpha * np.eye(n)).T, -np.eye(n))
+    P = 0.5 * (P + P.T)
+    return P / np.max(np.abs(np.linalg.eigvalsh(P))), alpha
+
+
+def check_lyapunov(A_list: list[np.ndarray], PL: np.ndarray, alpha: float) -> dict[str, Any] | str:
+    """Exact: :math:`P_L \\succ 0`, :math:`A^T P_L + P_L A + 2\\alpha P_L \\preceq 0` for each A.
+
+    Returns ``{"mu": Fraction, "Lam": Fraction}`` with :math:`\\mu I \\preceq P_L \\preceq
+    \\Lambda I` (both proven), or the reason the check failed.
+    """
+    if not alpha > 0:
+        return "the frozen loop is not exponentially stable (no decay rate alpha > 0)"
+    P = _sym_q(qarray(PL))
+    a = Fraction(float(alpha))
+    for A in A_list:
+        lyap = -(A.T @ P + P @ A + 2 * a * P)
+        if definiteness(_rows(lyap)) == "indefinite":
+            return "Lyapunov weight check failed: A'P_L + P_L A + 2 alpha P_L is not <= 0"
+    ev = np.linalg.eigvalsh(np.asarray(PL, float))
+    mu, lam = Fraction(float(ev[0]) * 0.5), Fraction(float(ev[-1]) * 2.0)
+    n = P.shape[0]
+    ident = np.empty((n, n), dtype=object)
+    ident.fill(Fraction(0))
+    for i in range(n):
+        ident[i, i] = Fraction(1)
+    if not mu > 0 or definiteness(_rows(P - mu * ident)) == "indefinite":
+        return "Lyapunov weight P_L is not positive definite"
+    if definiteness(_rows(lam * ident - P)) == "indefinite":
+        return "Lyapunov weight P_L has no proven upper eigenvalue bound"
+    return {"mu": mu, "Lam": lam}
+
+
+def state_coefficients(B: np.ndarray, PL: np.ndarray, alpha: float, horizon: float) -> np.ndarray:
+    """Float :math:`\\tau\\|B_k\\|_{P_L}`: :math:`X_P \\le \\sum_k` coefficient_k :math:`U_k`."""
+    tau = (1.0 - np.exp(-alpha * horizon)) / alpha if alpha > 0 else horizon
+    return np.array([tau * np.sqrt(max(0.0, float(b @ PL @ b))) for b in B.T])
+
+
+SEGMENTS = 5
+
+
+def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
+    r"""The bound :math:`\sum_k U_k^2\int_0^{t_j}\lambda_k + \nu_j X_P^2` at every node.
+
+    Works on floats and on arb balls alike (*U2*, *X2*, *horizon* of the same kind).
+    """
+    N = len(lam)
+    h = horizon / N
+    out, cum = [], 0 * X2
+    for j in range(N + 1):
+        out.append(cum + nu[j] * X2)
+        if j < N:
+            cum = cum + h * (lam[j][0] * U2[0] + lam[j][1] * U2[1] + lam[j][2] * U2[2])
+    return out
+
+
+class RateSolver:
+    r"""The LMIs of the module docstring, compiled once per model (cvxpy parameters).
+
+    :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
+    the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
+    ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
+    the exact check, or None when the solver fails.
+    """
+
+    def __init__(
+        self, model: AdaptiveModel, PL: np.ndarray, *, horizon: float, segments: int = SEGMENTS
+    ) -> None:
+        A, B = model.Af, model.Bf
+        n, m = A.shape[0], B.shape[1]
+        N = segments
+        self.model, self.n, self.m, self.N = model, n, m, N
+        self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
+        self.lam = cp.Variable((N, m), nonneg=True)
+        self.nu = cp.Variable(N + 1, nonneg=True)
+        beta = cp.Variable()
+        self.M = cp.Parameter((n + m, n + m), symmetric=True)
+        self.weights = cp.Parameter(m, nonneg=True)
+        self.X2 = cp.Parameter(nonneg=True)
+        self.margin = cp.Parameter(nonneg=True)
+        h = horizon / N
+        cons = []
+        cum: Any = 0
+        for j in range(N):
+            dP = (self.P[j + 1] - self.P[j]) / h
+            for P in (self.P[j], self.P[j + 1]):
+                L = cp.bmat([[dP + A.T @ P + P @ A, P @ B], [B.T @ P, -cp.diag(self.lam[j])]])
+                L = L + self.M
+                cons.append(0.5 * (L + L.T) << -self.margin * np.eye(n + m))
+            cum = cum + h * (self.lam[j] @ self.weights)
+            cons.append(beta >= cum + self.X2 * self.nu[j + 1])
+        cons.append(beta >= self.X2 * self.nu[0])
+        for j in range(N + 1):
+            cons.append(self.P[j] + self.nu[j] * PL >> self.margin * np.eye(n))
+        self.problem = cp.Problem(cp.Minimize(beta), cons)
+
+    def solve(
+        self, phi: str, sign: int, U: np.ndarray, X: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        n, m = self.n, self.m
+        M = sign * quadratic_form(self.model, phi, exact=False)
+        B = self.model.Bf
+        used = np.array([np.any(B[:, k] != 0) or np.any(M[n + k] != 0) for k in range(m)])
+        scale = max(1e-30, float(np.max(np.abs(M))))
+        floor = 1e-12 * max(1.0, float(np.max(U)))
+        self.M.value = M
+        # an unused input still gets a tiny weight so that its multiplier stays bounded
+        self.weights.value = np.where(used, np.maximum(U, floor) ** 2, floor**2)
+        self.X2.value = X**2
+        for rel, solver in ((1e-9, "CLARABEL"), (1e-11, "CLARABEL"), (1e-9, "SCS")):
+            margin = rel * scale
+            self.margin.value = margin
+            try:
+                self.problem.solve(solver=solver)
+            except cp.SolverError:
+                continue
+            Ps = [P.value for P in self.P if P.value is not None]
+            lam, nu = self.lam.value, self.nu.value
+            ok = self.problem.status in ("optimal", "optimal_inaccurate")
+            if ok and len(Ps) == len(self.P) and lam is not None and nu is not None:
+                lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
+                nu_v = np.maximum(nu, 0.0) * (1 + 1e-7) + 1e-12
+                P_v = np.array([0.5 * (P + P.T) for P in Ps])
+                return P_v, lam_v, nu_v
+        return None
+
+
+def check_rate(
+    model: AdaptiveModel,
+    phi: str,
+    sign: int,
+    P: np.ndarray,
+    lam: np.ndarray,
+    nu: np.ndarray,
+    PL: np.ndarray,
+    horizon: float,
+) -> bool:
+    """Exact check of every matrix inequality of the module docstring on the exact model."""
+    A, B = model.A, model.B
+    n, m = A.shape[0], B.shape[1]
+    P, lam, nu = np.asarray(P, float), np.asarray(lam, float), np.asarray(nu, float)
+    N = lam.shape[0]
+    if P.shape != (N + 1, n, n) or nu.shape != (N + 1,) or lam.shape != (N, m):
+        return False
+    if np.any(lam < 0) or np.any(nu < 0) or not np.all(np.isfinite(P)):
+        return False
+    h = Fraction(float(horizon)) / N
+    Pq = [_sym_q(qarray(Pj)) for Pj in P]
+    M = quadratic_form(model, phi, exact=True) * sign
+    PLq = _sym_q(qarray(PL))
+    for j in range(N):
+        dP = (Pq[j + 1] - Pq[j]) / h
+        for Pe in (Pq[j], Pq[j + 1]):
+            big = np.empty((n + m, n + m), dtype=object)
+            big.fill(Fraction(0))
+            big[:n, :n] = dP + A.T @ Pe + Pe @ A
+            big[:n, n:] = Pe @ B
+            big[n:, :n] = (Pe @ B).T
+            for i in range(m):
+                big[n + i, n + i] = -Fraction(float(lam[j, i]))
+            if definiteness(_rows(-(big + M))) == "indefinite":
+                return False
+    return all(
+        definiteness(_rows(Pq[j] + Fraction(float(nu[j])) * PLq)) != "indefinite"
+        for j in range(N + 1)
+    )
