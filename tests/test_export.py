@@ -113,6 +113,64 @@ def test_casadi_files_load_in_a_fresh_process_with_identical_outputs(study, case
     assert list(tmp_path.glob("jit_tmp*")) == []
 
 
+def test_casadi_export_is_small_and_chained_blocks_equal_one_long_call(tmp_path):
+    """The paper's 40 s study: the folder stays under 4 MB; a fresh process chaining the block
+    simulator over 2.5 blocks reproduces one 2500-step in-process RK4 call bit for bit."""
+    from workbench.integrators import rk4_simulator
+
+    study = load_study()
+    out = tmp_path / "casadi"
+    export.command(study=study, fmt="casadi", out=out)
+    total = sum(f.stat().st_size for f in out.iterdir())
+    assert total <= 4e6, total
+    assert export.block_steps(study) == export.BLOCK_STEPS < export.horizon_steps(study)
+    n = 2 * export.BLOCK_STEPS + export.BLOCK_STEPS // 2
+    loop = export._loop(study, "mrac_smc", "design")
+    x0 = np.asarray(loop.x0, float).reshape(-1, 1)
+    d = 0.5 * np.sin(2 * np.pi * 1.6 * 1e-3 * np.arange(n)).reshape(1, n)
+    r = np.zeros((1, n))
+    on = (np.arange(n) >= 300).astype(float).reshape(1, n)
+    np.savez(tmp_path / "inputs.npz", x0=x0, d=d, r=r, on=on)
+    script = textwrap.dedent(
+        """
+        import sys, casadi, numpy as np
+        folder = sys.argv[1]
+        f = casadi.Function.load(folder + "/simulator.casadi")
+        given = np.load(folder + "/../inputs.npz")
+        block, n = f.size2_in(1), given["d"].shape[1]
+        state, parts = given["x0"], {k: [] for k in f.name_out()}
+        for start in range(0, n, block):
+            stop = min(n, start + block)
+            args = {"x0": state}
+            for k in ("d", "r", "on"):
+                chunk = np.zeros((1, block))
+                chunk[:, : stop - start] = given[k][:, start:stop]
+                args[k] = chunk
+            res = f.call({k: casadi.DM(v) for k, v in args.items()})
+            for k in parts:
+                parts[k].append(np.array(res[k])[:, : stop - start])
+            state = parts["x"][-1][:, -1:]
+        np.savez(folder + "/../outputs.npz", **{k: np.hstack(v) for k, v in parts.items()})
+        """
+    )
+    proc = subprocess.run(
+        [sys.executable, "-I", "-c", script, str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    loaded = np.load(tmp_path / "outputs.npz")
+    long_call = rk4_simulator(loop, dt=study.simulation.dt, n_steps=n)(x0, d, r, on)
+    chained = export.simulate_chained(export.export_functions(study)["simulator"], x0, d, r, on)
+    for key, value in zip(("x", "y", "u", "tip"), long_call, strict=True):
+        expected = np.array(value)
+        assert expected.shape[1] == n and np.all(np.isfinite(expected))
+        assert np.array_equal(loaded[key], expected), key
+        assert np.array_equal(chained[key], expected), key
+
+
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
 def test_generated_c_compiles_and_matches_in_process_functions(study, functions, cases, tmp_path):
     out = tmp_path / "c"

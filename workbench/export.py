@@ -52,10 +52,25 @@ def _renamed(f: ca.Function, name: str) -> ca.Function:
     return ca.Function(name, mx, f.call(mx), f.name_in(), f.name_out())
 
 
+BLOCK_STEPS = 1000
+
+
 def horizon_steps(study: Study) -> int:
-    """Steps of the exported simulator: the longest scenario at ``simulation.dt``."""
+    """Steps of the longest scenario at ``simulation.dt`` (what chained simulator calls cover)."""
     longest = max(sc.duration for sc in study.scenarios.values())
     return int(round(longest / study.simulation.dt))
+
+
+def block_steps(study: Study) -> int:
+    """Steps of one call of the exported simulator: :data:`BLOCK_STEPS`, or fewer for a short study.
+
+    A serialised CasADi Function stores the sparsity pattern of every input and output in full
+    (8 bytes written as 16 characters per index), so a 14-state simulator over 40 000 steps
+    weighs 16.7 MB of patterns alone. One block of 1000 steps weighs about 0.4 MB; calls chained
+    from the last state give the whole horizon, bit for bit the same as one long call (the same
+    RK4 step, evaluated in the same order).
+    """
+    return min(BLOCK_STEPS, horizon_steps(study))
 
 
 def _loop(study: Study, controller: str, plant: str) -> Any:
@@ -86,8 +101,9 @@ def export_functions(
         ``closed_loop``: ``(x, d, r, on) -> (xdot, y, u, tip)``;
         ``rk4_step``: one RK4 step of ``simulation.dt``, ``(x, d, r, on)`` -> (the state after
         the step, ``y, u, tip``); the serialised ones are never JIT-compiled stubs;
-        ``simulator``: :func:`horizon_steps` steps, ``(x0, d, r, on) -> (x, y, u, tip)`` with
-        ``d, r, on`` rows of length ``n_steps`` (held over each step).
+        ``simulator``: :func:`block_steps` steps, ``(x0, d, r, on) -> (x, y, u, tip)`` with
+        ``d, r, on`` rows of that length (held over each step); chain calls for longer runs
+        (:func:`simulate_chained`).
     """
     from workbench.beam.modal import plant_for
     from workbench.integrators import rk4_simulator, rk4_step
@@ -100,9 +116,36 @@ def export_functions(
         "closed_loop": _renamed(loop.rhs, "closed_loop"),
         "rk4_step": _renamed(rk4_step(loop, dt), "rk4_step"),
         "simulator": _renamed(
-            rk4_simulator(loop, dt=dt, n_steps=horizon_steps(study), jit=False), "simulator"
+            rk4_simulator(loop, dt=dt, n_steps=block_steps(study), jit=False), "simulator"
         ),
     }
+
+
+def simulate_chained(
+    simulator: ca.Function, x0: Any, d: Any, r: Any, on: Any
+) -> dict[str, np.ndarray]:
+    """Run the block *simulator* over rows ``d, r, on`` of any length by chaining calls.
+
+    Each call starts from the last state of the previous one; the last block is padded with
+    zeros and cut back (the response is causal). Returns ``x, y, u, tip`` over the whole length.
+    """
+    block = simulator.size2_in(1)
+    rows = [np.atleast_2d(np.asarray(v, float)) for v in (d, r, on)]
+    n = rows[0].shape[1]
+    state = np.asarray(x0, float).reshape(-1, 1)
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in simulator.name_out()}
+    for start in range(0, n, block):
+        stop = min(n, start + block)
+        args = []
+        for v in rows:
+            chunk = np.zeros((1, block))
+            chunk[:, : stop - start] = v[:, start:stop]
+            args.append(chunk)
+        out = simulator.call(dict(zip(simulator.name_in(), [state, *args], strict=True)))
+        for k in parts:
+            parts[k].append(np.array(out[k])[:, : stop - start])
+        state = parts["x"][-1][:, -1:]
+    return {k: np.hstack(v) for k, v in parts.items()}
 
 
 def _col(v: Any) -> np.ndarray:
@@ -159,7 +202,8 @@ _MEANING = {
     "plant_truth": "truth plant (plant.truth_modes modes), same signature",
     "closed_loop": "closed-loop right-hand side (MRAC + SMC around the design plant)",
     "rk4_step": "one RK4 step of simulation.dt with d, r, on held over the step",
-    "simulator": "the whole horizon: RK4 steps accumulated (mapaccum); rows d, r, on per step",
+    "simulator": "a block of RK4 steps (mapaccum); rows d, r, on per step; chain blocks from "
+    "the last state for longer runs",
     "M": "FEM mass matrix (free DOFs [w_2, w_2', ..., w_n, w_n'], clamp removed)",
     "K": "FEM stiffness matrix (same DOFs)",
     "B_a": "actuator coupling: M q'' + K q = -B_a e_a (eq 10)",
@@ -182,6 +226,11 @@ _HOW = {
     import casadi
     f = casadi.Function.load("simulator.casadi")
     out = f(x0=x0, d=d, r=r, on=on)        # out["x"], out["y"], out["u"], out["tip"]
+
+One call covers one block of steps (the row length of `d`); for a longer run, call it again
+from the last state, `x0 = out["x"][:, -1]`, with the next block of `d, r, on` (zero-padded at
+the end, keeping only the steps asked for). The chained outputs are bit for bit those of one
+long call; `workbench.export.simulate_chained` does this loop.
 
 MATLAB (CasADi for MATLAB): `f = casadi.Function.load('simulator.casadi');
 out = f('x0', x0, 'd', d, 'r', r, 'on', on);`
@@ -247,7 +296,9 @@ def readme(study: Study, fmt: str, info: dict[str, Any]) -> str:
         lines += ["", "Closed-loop state order (`x`, `x0`): " + ", ".join(info["loop_states"])]
         lines.append(
             f"Controller mrac_smc with eta = {study.smc.eta:g} (smc.eta); step "
-            f"{study.simulation.dt:g} s; the simulator runs {horizon_steps(study)} steps."
+            f"{study.simulation.dt:g} s; one simulator call runs {block_steps(study)} steps "
+            f"({horizon_steps(study)} steps, the longest scenario, take "
+            f"{-(-horizon_steps(study) // block_steps(study))} chained calls)."
         )
     lines += [
         "",
