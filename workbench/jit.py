@@ -9,6 +9,13 @@ compiler is paid once per expression and machine, and nothing is written into th
 folder. Without a working compiler (``cc`` or ``$CC``), or when compilation fails, *f* itself is
 returned (CasADi's virtual machine: same answers, slower) and :func:`last_status` says why.
 
+The cache is capped: after each new library is written, :func:`prune` deletes the least
+recently used libraries (a cache hit refreshes a library's time) until the folder holds at most
+``$WORKBENCH_CACHE_MAX_MB`` megabytes (default :data:`DEFAULT_CAP_MB`). A library used or
+written in the last :data:`IN_USE_S` seconds is never deleted, and lookups and pruning take a
+shared and an exclusive lock on ``jit/.lock`` so that a library is not deleted between being
+found and being loaded (a library already loaded stays mapped after its file goes).
+
 ``compiled_scan(name, init, step, final, n_steps, names_in, names_out)`` compiles a loop over
 ``n_steps`` columns of row inputs (``z = step(z, p_k, p_{k+1})``) as one C ``for`` around the
 generated step (:mod:`workbench.jit_lanes` has the same loop for several runs in lockstep); it
@@ -17,17 +24,26 @@ returns None (use the virtual machine) where :func:`compiled` would fall back.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import os
 import shutil
 import subprocess
 import tempfile
+import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import casadi as ca
 
+from workbench.errors import ParameterError
+
 FLAGS = ("-O3", "-shared", "-fPIC", "-fno-math-errno")
 _STATUS: dict[str, str] = {"status": "not used"}
+CAP_ENV = "WORKBENCH_CACHE_MAX_MB"
+DEFAULT_CAP_MB = 500.0
+IN_USE_S = 120.0
 
 
 def cache_dir() -> Path:
@@ -35,6 +51,74 @@ def cache_dir() -> Path:
     root = os.environ.get("WORKBENCH_CACHE")
     base = Path(root) if root else Path.home() / ".cache" / "beam-workbench"
     return base / "jit"
+
+
+def cache_cap_bytes() -> int:
+    """The cache's size cap: ``$WORKBENCH_CACHE_MAX_MB`` megabytes, else :data:`DEFAULT_CAP_MB`."""
+    raw = os.environ.get(CAP_ENV, "").strip()
+    if not raw:
+        return int(DEFAULT_CAP_MB * 1e6)
+    try:
+        value = float(raw)
+    except ValueError:
+        value = float("nan")
+    if not (value >= 0 and value != float("inf")):
+        raise ParameterError(f"{CAP_ENV} must be a number of megabytes >= 0, got {raw!r}")
+    return int(value * 1e6)
+
+
+@contextlib.contextmanager
+def _locked(folder: Path, *, exclusive: bool) -> Iterator[None]:
+    """Hold ``folder/.lock`` shared (lookups) or exclusive (pruning)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / ".lock", "a+") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[Path]:
+    """Delete the least recently used libraries until *folder* fits *cap_bytes*.
+
+    Parameters
+    ----------
+    folder
+        The cache folder (default :func:`cache_dir`).
+    cap_bytes
+        The cap (default :func:`cache_cap_bytes`).
+
+    Returns
+    -------
+    list of Path
+        The libraries deleted, oldest first. Libraries used or written in the last
+        :data:`IN_USE_S` seconds are kept even when the folder stays above the cap.
+    """
+    folder = cache_dir() if folder is None else folder
+    cap = cache_cap_bytes() if cap_bytes is None else cap_bytes
+    if not folder.is_dir():
+        return []
+    removed: list[Path] = []
+    with _locked(folder, exclusive=True):
+        entries = []
+        for lib in folder.glob("*.so"):
+            with contextlib.suppress(OSError):
+                st = lib.stat()
+                entries.append((st.st_mtime, st.st_size, lib))
+        entries.sort()
+        total = sum(size for _, size, _ in entries)
+        recent = time.time() - IN_USE_S
+        for mtime, size, lib in entries:
+            if total <= cap:
+                break
+            if mtime >= recent:
+                continue
+            with contextlib.suppress(OSError):
+                lib.unlink()
+                removed.append(lib)
+                total -= size
+    return removed
 
 
 def compiler() -> str | None:
@@ -110,9 +194,12 @@ def _library(name: str, source: str, cc: str, extra: tuple[str, ...] = ()) -> Pa
     key = hashlib.sha256((source + " ".join(flags) + cc).encode()).hexdigest()[:16]
     folder = cache_dir()
     library = folder / f"{name}_{key}.so"
-    if library.exists():
-        _STATUS["status"] = "cached"
-        return library
+    with _locked(folder, exclusive=False):
+        if library.exists():
+            with contextlib.suppress(OSError):
+                os.utime(library)  # most recently used: the last to be pruned
+            _STATUS["status"] = "cached"
+            return library
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
@@ -130,6 +217,8 @@ def _library(name: str, source: str, cc: str, extra: tuple[str, ...] = ()) -> Pa
         _STATUS["status"] = f"fallback: compilation failed ({type(exc).__name__})"
         return None
     _STATUS["status"] = "compiled"
+    with contextlib.suppress(OSError):
+        prune(folder)
     return library
 
 
