@@ -61,7 +61,9 @@ def _mutate(path: str, value: object) -> dict:
         ("scenarios.fig3.noise.sample_time", 0.03, "noise.sample_time must divide"),
         ("plant.truth_modes", 13, "plant.truth_modes must be <= 2 * beam.elements = 12"),
         ("worstcase.dbar", 0.0, "worstcase.dbar must be a number > 0"),
-        ("worstcase.horizon", 0.001, "worstcase.horizon must be >= worstcase.grid"),
+        ("worstcase.horizon", 0.0015, "worstcase.horizon must be a multiple of simulation.dt"),
+        ("worstcase.grid", 0.0, "worstcase.grid is invalid: must be 'auto' or a number > 0"),
+        ("worstcase.grid", "fine", "worstcase.grid is invalid: must be 'auto' or a number > 0"),
     ],
 )
 def test_bad_fields_name_themselves(path: str, value: object, expected: str) -> None:

@@ -15,10 +15,12 @@ from __future__ import annotations
 import hashlib
 import json
 import tomllib
+from math import inf
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic_core import PydanticCustomError
 
 from workbench.errors import ParameterError, describe, did_you_mean
 
@@ -185,7 +187,8 @@ class Scenario(_Model):
 class WorstCase(_Model):
     dbar: float = Field(gt=0)
     horizon: float = Field(gt=0)  # s
-    grid: float = Field(gt=0)  # s, piecewise-constant disturbance step
+    # s, piecewise-constant disturbance step; "auto": from the loop (workbench.worstcase.grid)
+    grid: float | Literal["auto"] = "auto"
     plant: Literal["design", "truth"] = "design"
     window_start: float = Field(default=0.0, ge=0)  # s, objectives look at [window_start, T]
     rate_bound: float | None = Field(default=None, gt=0)
@@ -193,6 +196,16 @@ class WorstCase(_Model):
     starts: int = Field(default=3, ge=1, strict=True)
     budget: int = Field(default=200, ge=1, strict=True)
     drift_bound: float = Field(default=1.0, gt=0)
+
+    @field_validator("grid", mode="before")
+    @classmethod
+    def _grid(cls, value: Any) -> Any:
+        ok = value == "auto" or (
+            isinstance(value, int | float) and not isinstance(value, bool) and 0 < value < inf
+        )
+        if not ok:
+            raise PydanticCustomError("grid", "must be 'auto' or a number > 0")
+        return value
 
 
 class Sweep(_Model):

@@ -145,12 +145,18 @@ def check_study(s: Study) -> None:
                     f"got {sc.noise.sample_time}"
                 )
     w = s.worstcase
-    if w.horizon < w.grid:
+    if w.grid == "auto":  # resolved per loop (workbench.worstcase.grid), a divisor of dt
+        if not _divides(w.horizon, sim.dt):
+            raise ParameterError(
+                f"worstcase.horizon must be a multiple of simulation.dt = {sim.dt} "
+                f"(worstcase.grid = 'auto'), got {w.horizon}"
+            )
+    elif w.horizon < w.grid:
         raise ParameterError(
             f"worstcase.horizon must be >= worstcase.grid = {w.grid} (one grid step), "
             f"got {w.horizon}"
         )
-    if not _divides(w.horizon, w.grid):
+    elif not _divides(w.horizon, w.grid):
         raise ParameterError(
             f"worstcase.grid must divide worstcase.horizon = {w.horizon}, got {w.grid}"
         )

@@ -26,6 +26,10 @@ class FakeLoop:
     state_labels: tuple[str, ...]
     setup: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def n_states(self) -> int:
+        return int(np.asarray(self.x0).size)
+
 
 def second_order_loop(
     omega: float = 6.0,

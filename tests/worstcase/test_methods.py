@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -11,6 +12,7 @@ from workbench.errors import ParameterError
 from workbench.study import with_overrides
 from workbench.worstcase import bounds
 from workbench.worstcase.global_search import FAMILIES, family_signal, global_search, random_search
+from workbench.worstcase.grid import NONLINEAR_GRID
 from workbench.worstcase.ocp import solve_ocp
 from workbench.worstcase.problem import WorstCaseProblem, build_problem, validate
 
@@ -43,7 +45,11 @@ def test_ocp_reaches_l1_bound(linear: Any, fake: Any) -> None:
     assert out.best_value >= 0.999 * exact
     assert out.best_value == pytest.approx(on_grid, rel=1e-6)  # the grid optimum itself
     assert np.mean(np.sign(out.best_d) == sign) > 0.98  # bang-bang, sign of h(T - t)
-    assert out.simulations >= 2 and out.details["solver"] == "ipopt"
+    # a verified linear loop: the affine target's box optimum is one sign step from rest
+    assert out.details["solver"] == "sign" and out.gradients == 2
+    ipopt = solve_ocp(_problem(linear, fake), budget=60, starts=1, solver="ipopt")
+    assert ipopt.details["solver"] == "ipopt"
+    assert ipopt.best_value == pytest.approx(on_grid, rel=1e-6)
 
 
 @pytest.mark.parametrize("method", ["global", "random"])
@@ -208,3 +214,39 @@ def test_interrupt_every_method(linear: Any, fake: Any, method: str) -> None:
         out = global_search(problem, budget=50, progress=_StopAfter(3))
     assert out.interrupted and len(out.history) == 3 and out.simulations <= 4
     assert np.isfinite(out.best_value) and problem.feasible(out.best_d)
+
+
+def test_default_grid_reaches_the_continuous_l1_bound_on_a_fast_loop(
+    small_study: Any, fake: Any
+) -> None:
+    """A 60 rad/s mode: the old 0.01 s grid caps the search near 98.6 % of the continuous bound;
+    the default ("auto") grid, derived from the loop, reaches 99.9 % of bounds.l1_continuous."""
+    from workbench.worstcase.search import resimulate, run_method
+
+    case = (60.0, 0.02, 2.0, 0.5, 1.0)
+    loop = fake.loop(*case)
+    study = with_overrides(small_study, {"worstcase.horizon": HORIZON, "worstcase.grid": "auto"})
+    lin = bounds.linearise(loop)
+    assert lin is not None
+    exact = bounds.l1_continuous(lin, horizon=HORIZON)
+    assert exact == pytest.approx(fake.l1(*case, T=HORIZON), rel=1e-9)
+    assert bounds.l1_grid(lin, horizon=HORIZON, grid=0.01)[0] < 0.99 * exact
+    problem = build_problem(study, controller="fixed", loop=loop, jit=False)
+    assert problem.grid_method == "fastest_dynamics"
+    assert problem.extra["grid"]["omega_max_rad_s"] == pytest.approx(
+        math.sqrt(60.0**2 + 2.0 * 0.5 * 1.0), rel=1e-9
+    )
+    out = run_method(problem, "ocp", budget=study.worstcase.budget, quiet=True)
+    assert 0.999 * exact <= out.best_value <= exact * (1 + 1e-6)
+    check = resimulate(problem, out.best_d)  # CVODES, restarted at the switches only
+    assert 0.999 * exact <= check["value"] <= exact * (1 + 1e-6)
+    assert check["rel_diff"] < 1e-6  # RK4 at omega h = 0.06: (omega h)^4 ~ 1e-7
+
+
+def test_user_grid_is_kept_and_auto_grid_of_an_adaptive_loop(small_study: Any, fake: Any) -> None:
+    user = build_problem(small_study, controller="fixed", loop=fake.loop(*CASE), jit=False)
+    assert (user.grid, user.dt, user.grid_method) == (0.01, 1e-3, "user")
+    study = with_overrides(small_study, {"worstcase.grid": "auto"})
+    adaptive = fake.loop(*CASE, adaptive=True)
+    wc = build_problem(study, controller="mrac", loop=adaptive, jit=False, simulator=fake.rk4)
+    assert (wc.grid, wc.grid_method) == (pytest.approx(NONLINEAR_GRID), "nonlinear_default")

@@ -70,7 +70,9 @@ def test_cli_json_out_and_resimulation(short_file: Path, tmp_path: Path, capsys:
     assert doc["resimulation"]["rel_diff"] < 1e-6
     saved = Result.load(out)
     assert saved.data["found"] == doc["found"]
-    assert saved.arrays["d_cells"].shape == (100,) and saved.arrays["y"].shape == (1000,)
+    # the default grid, from the design loop's fastest pole (|lambda| = 10 rad/s): simulation.dt
+    assert doc["grid_method"] == "fastest_dynamics" and doc["grid_s"] == doc["dt_s"] == 1e-3
+    assert saved.arrays["d_cells"].shape == (1000,) and saved.arrays["y"].shape == (1000,)
     assert np.max(np.abs(saved.arrays["d_cells"])) <= 1.0 + 1e-9
     assert (out / "figures" / "worstcase.png").stat().st_size > 1000
     from workbench.figures.worstcase import worstcase_figure

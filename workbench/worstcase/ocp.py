@@ -13,7 +13,12 @@ sign of the target does not matter.
 
 Solvers (``solver="auto"`` picks):
 
-* peak or final value of a linear loop (``open_loop``, ``fixed``, ``ideal``), and any problem
+* peak or final value of a loop that :func:`~workbench.worstcase.bounds.linearise` verifies to be
+  linear, with no rate or energy bound: :math:`y(t_k)` is affine in :math:`d` and the feasible set
+  a box, so the optimum is the vertex :math:`\bar d\,\mathrm{sign}(\nabla_d y(t_k))`: the
+  sign-of-gradient ascent below reaches it in one step and confirms it with a second gradient
+  (two adjoint sweeps, however fine the grid);
+* peak or final value of another linear loop (``open_loop``, ``fixed``, ``ideal``), and any problem
   with rate or energy bounds: IPOPT with the exact Hessian (for a linear loop's ``y(t_k)`` it is
   zero and IPOPT converges in about ten iterations) or otherwise L-BFGS (``limited-memory``), the
   objective scaled to O(1) by the gradient's l1 norm at the start so that L-BFGS does not crawl.
@@ -178,6 +183,11 @@ def _ipopt(
         tracker.simulations += int(calls[0] + calls[1] + calls[2])
         tracker.gradients += int(calls[1] + calls[2])
     d_opt = problem.project(np.array(sol["x"]).ravel())
+    if not problem.constrained:
+        # interior-point iterates stop just inside the box: put the values IPOPT left within its
+        # tolerance of a bound on the bound (the LP's vertex), so a bang-bang signal is one exactly
+        near = np.abs(np.abs(d_opt) - problem.dbar) <= 1e-6 * problem.dbar
+        d_opt[near] = problem.dbar * np.sign(d_opt[near])
     tracker.simulations += 1  # the solution's response, simulated even past the budget
     value = problem.value(problem.simulate(d_opt))
     tracker.offer(d_opt, value)
@@ -224,7 +234,10 @@ def solve_ocp(
     use = solver
     if use == "auto":
         smooth_linear = problem.linear and problem.objective in ("peak", "final")
-        use = "ipopt" if (smooth_linear or problem.constrained) else "sign"
+        if smooth_linear and not problem.constrained and linearise(problem.loop) is not None:
+            use = "sign"  # an affine target over a box: its optimum is one sign step away
+        else:
+            use = "ipopt" if (smooth_linear or problem.constrained) else "sign"
     if use == "sign" and problem.constrained:
         use = "ipopt"  # the bang-bang update ignores rate and energy bounds
     runs: list[dict[str, Any]] = []

@@ -1,7 +1,8 @@
 r"""The worst-case disturbance problem: one object that every search method shares.
 
 A disturbance :math:`d` enters with the control input (eq 11), is piecewise constant on a grid of
-step :math:`\Delta` (``worstcase.grid``) over the horizon :math:`T`, bounded by
+step :math:`\Delta` (``worstcase.grid``: a number, or ``"auto"`` for the step derived from the
+loop by :func:`workbench.worstcase.grid.resolve_grid`) over the horizon :math:`T`, bounded by
 :math:`|d_j| \le \bar d` (eq 12) and optionally by a rate bound
 :math:`|d_{j+1} - d_j| \le \rho \Delta` and an energy bound :math:`\Delta \sum_j d_j^2 \le E`.
 The closed loop starts at rest (``loop.x0``) with the control on and ``r = 0``.
@@ -35,6 +36,7 @@ import numpy as np
 
 from workbench.errors import ParameterError, describe
 from workbench.study import Study
+from workbench.worstcase.grid import AUTO, resolve_grid
 from workbench.worstcase.tracking import BudgetExhausted, SearchOutcome, Tracker  # noqa: F401
 
 CONTROLLERS = ("open_loop", "fixed", "mrac", "mrac_smc", "ideal")
@@ -92,6 +94,7 @@ class WorstCaseProblem:
     theta_star: np.ndarray | None = None
     natural_frequencies_hz: tuple[float, ...] = ()
     drift_from: str = "theta_star"
+    grid_method: str = "user"
     fast_factory: Callable[[], ca.Function] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
@@ -260,7 +263,7 @@ def validate(
     objective: str,
     dbar: float,
     horizon: float,
-    grid: float,
+    grid: float | str,
     dt: float,
     method: str | None = None,
     budget: int | None = None,
@@ -283,12 +286,18 @@ def validate(
         )
     if not (isinstance(dbar, int | float) and math.isfinite(dbar) and dbar > 0):
         raise ParameterError(f"dbar must be a finite number > 0, got {describe(dbar)}")
+    if budget is not None and (not isinstance(budget, int) or budget < 1):
+        raise ParameterError(f"budget must be an integer >= 1, got {describe(budget)}")
+    if grid == AUTO:  # resolved from the loop by build_problem
+        if not (math.isfinite(horizon) and horizon > 0):
+            raise ParameterError(f"horizon must be a finite number > 0, got {describe(horizon)}")
+        return
+    if isinstance(grid, str):
+        raise ParameterError(f"worstcase.grid must be 'auto' or a number > 0, got {grid!r}")
     if not (math.isfinite(horizon) and horizon >= grid > 0):
         raise ParameterError(
             f"horizon must be >= one grid step ({grid} s), got {describe(horizon)}"
         )
-    if budget is not None and (not isinstance(budget, int) or budget < 1):
-        raise ParameterError(f"budget must be an integer >= 1, got {describe(budget)}")
     ratio = grid / dt
     if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
         raise ParameterError(
@@ -344,6 +353,9 @@ def build_problem(
         from workbench.control.loop import build_closed_loop
 
         loop = build_closed_loop(study, controller=controller, plant=plant_for(study, which))
+    cells = resolve_grid(w.grid, loop, dt=dt, horizon=T)
+    grid, dt = cells.grid, cells.dt
+    validate(controller=controller, objective=objective, dbar=d_max, horizon=T, grid=grid, dt=dt)
     theta_index: tuple[int, ...] = ()
     theta_star = None
     if drift_from not in ("theta_star", "theta0"):
@@ -354,7 +366,7 @@ def build_problem(
             theta_star = np.asarray(loop.x0, float)[list(theta_index)]
         else:
             theta_star = _theta_star_design(study, loop)
-    n_steps = int(round(T / w.grid)) * int(round(w.grid / dt))
+    n_steps = int(round(T / grid)) * int(round(grid / dt))
     t0 = time.perf_counter()
     sim = (simulator or _default_simulator)(loop, dt=dt, n_steps=n_steps)
     use_jit = study.simulation.jit if jit is None else jit
@@ -371,7 +383,7 @@ def build_problem(
         plant_name=which,
         dbar=d_max,
         horizon=T,
-        grid=float(w.grid),
+        grid=float(grid),
         dt=dt,
         window_start=float(w.window_start),
         rate_bound=w.rate_bound,
@@ -382,8 +394,9 @@ def build_problem(
         theta_star=theta_star,
         natural_frequencies_hz=tuple(o / (2 * math.pi) for o in omegas),
         drift_from=drift_from,
+        grid_method=cells.method,
         fast_factory=fast,
-        extra={"build_s": time.perf_counter() - t0},
+        extra={"build_s": time.perf_counter() - t0, "grid": cells.as_dict()},
     )
 
 

@@ -6,7 +6,8 @@ through the adaptive CVODES integrator), :func:`problem_bounds` (the analytic bo
 loops) and :func:`command`, which puts them together into a :class:`~workbench.results.Result`.
 
 The reported ``found`` is the CVODES re-simulation's objective value. CVODES is restarted at
-every jump of the piecewise-constant disturbance (one output per grid cell), so its objective is
+every jump of the piecewise-constant disturbance (:mod:`workbench.worstcase.segments`; one output
+per grid cell), so its objective is
 evaluated on the cell-end times; ``resimulation`` gives the fixed-step value on those same times
 and on the full output grid (``found_rk4``) beside it.
 """
@@ -33,6 +34,7 @@ from workbench.worstcase.problem import (
     build_problem,
     validate,
 )
+from workbench.worstcase.segments import cvodes_cells
 
 
 def run_method(
@@ -75,19 +77,10 @@ def resimulate(problem: WorstCaseProblem, d: np.ndarray) -> dict[str, Any]:
         ``rk4_full`` (every output step), ``rel_diff`` (CVODES vs RK4 on the same times) and the
         CVODES response ``y`` (not JSON; removed by :func:`command`).
     """
-    from workbench.integrators import cvodes_simulator
-
     cells = _cell_problem(problem)
-    sim = cvodes_simulator(problem.loop, dt=problem.grid, n_steps=problem.n_cells)
-    out = sim(
-        x0=problem.loop.x0,
-        d=np.asarray(d, float).reshape(1, -1),
-        r=np.zeros((1, problem.n_cells)),
-        on=np.ones((1, problem.n_cells)),
-    )
+    x, y = cvodes_cells(problem.loop, d, grid=problem.grid)
     t_cells = (np.arange(problem.n_cells) + 1) * problem.grid
-    x = np.array(out["x"])
-    cv = Trajectory(t_cells, np.array(out["y"]).ravel(), x[:, -1].copy())
+    cv = Trajectory(t_cells, y, x[:, -1].copy())
     rk = problem.simulate(d)
     k = problem.steps_per_cell
     rk_cells = Trajectory(t_cells, rk.y[k - 1 :: k], rk.x_final)
@@ -147,6 +140,8 @@ def summarise(
         "dbar": problem.dbar,
         "horizon_s": problem.horizon,
         "grid_s": problem.grid,
+        "grid_method": problem.grid_method,
+        "dt_s": problem.dt,
         "window_start_s": problem.window_start,
         "rate_bound": problem.rate_bound,
         "energy_bound": problem.energy_bound,

@@ -1,0 +1,98 @@
+r"""The disturbance grid of a worst-case search: the user's, or one derived from the loop.
+
+``worstcase.grid = "auto"`` (the default) derives the step :math:`\Delta` of the
+piecewise-constant disturbance from the loop's fastest dynamics; a number is used as given.
+
+On a linear loop (verified by :func:`~workbench.worstcase.bounds.linearise`) the worst
+peak is a bang-bang signal switching at the zero crossings of the impulse response :math:`h`
+(:mod:`workbench.worstcase.bounds`). On a grid, each switch lands up to :math:`\Delta/2` away from
+its crossing; the loss there is about :math:`|h'|\,\delta^2`, which for an oscillation of
+frequency :math:`\omega` is a fraction :math:`(\omega\Delta)^2/24` of the l1 norm on average and
+at most :math:`(\omega\Delta)^2/8`. Bounding :math:`\omega` by the spectral radius
+:math:`\omega_{\max} = \max|\lambda(A)|` of the loop and asking
+:math:`\omega_{\max}\Delta \le` :data:`PHASE_PER_CELL` (0.08 rad) keeps the worst-case loss below
+0.08 %, so the grid search reaches at least 99.9 % of the continuous-time bound. The grid is
+``simulation.dt / k`` with the smallest integer :math:`k \ge 1` that satisfies the rule, and the
+search integrates with that step (never coarser than ``simulation.dt``).
+
+Nonlinear (adaptive, sliding-mode) loops have no such rule: their cost grows with the number of
+disturbance values (every sign-of-gradient step and every L-BFGS vector has one entry per cell),
+so ``"auto"`` gives them :data:`NONLINEAR_GRID` (rounded to a multiple of ``simulation.dt``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from workbench.errors import ParameterError
+
+AUTO = "auto"
+PHASE_PER_CELL = 0.08  # rad of the fastest mode per grid cell
+NONLINEAR_GRID = 0.01  # s
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A resolved grid: cell step ``grid``, integration step ``dt`` and how it was chosen.
+
+    ``method`` is ``"user"`` (a number in the study), ``"fastest_dynamics"`` (linear loop,
+    :data:`PHASE_PER_CELL`) or ``"nonlinear_default"`` (:data:`NONLINEAR_GRID`);
+    ``omega_max_rad_s`` is the spectral radius used by the rule (``None`` otherwise).
+    """
+
+    grid: float
+    dt: float
+    method: str
+    omega_max_rad_s: float | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "grid_s": self.grid,
+            "dt_s": self.dt,
+            "grid_method": self.method,
+            "omega_max_rad_s": self.omega_max_rad_s,
+        }
+
+
+def resolve_grid(setting: float | str, loop: Any, *, dt: float, horizon: float) -> Grid:
+    """The grid of a search on *loop* for the study's ``worstcase.grid`` *setting*.
+
+    Parameters
+    ----------
+    setting : float or "auto"
+        ``worstcase.grid``.
+    loop : ClosedLoop
+        The loop searched (its right-hand side is linearised for ``"auto"``).
+    dt : float
+        ``simulation.dt``; a user grid must be a multiple of it (checked by
+        :func:`~workbench.worstcase.problem.validate`).
+    horizon : float
+        ``T``; with ``"auto"`` it must be a multiple of ``dt``.
+    """
+    if setting != AUTO:
+        if isinstance(setting, str) or not isinstance(setting, int | float):
+            raise ParameterError(f"worstcase.grid must be 'auto' or a number > 0, got {setting!r}")
+        return Grid(grid=float(setting), dt=dt, method="user")
+    steps = horizon / dt
+    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps) or round(steps) < 1:
+        raise ParameterError(
+            f"worstcase.horizon must be a multiple of simulation.dt = {dt} with "
+            f"worstcase.grid = 'auto', got {horizon}"
+        )
+    from workbench.worstcase.bounds import linearise
+
+    lin = linearise(loop)
+    if lin is None:
+        cells = max(1, round(NONLINEAR_GRID / dt))
+        while cells > 1 and round(steps) % cells:
+            cells -= 1  # the grid must divide the horizon
+        return Grid(grid=cells * dt, dt=dt, method="nonlinear_default")
+    eig = np.linalg.eigvals(lin.A) if lin.A.size else np.zeros(0)
+    omega = float(np.max(np.abs(eig))) if eig.size else 0.0
+    k = max(1, math.ceil(omega * dt / PHASE_PER_CELL - 1e-12))
+    step = dt / k
+    return Grid(grid=step, dt=step, method="fastest_dynamics", omega_max_rad_s=omega)
