@@ -373,3 +373,88 @@ def rendered(tmp_path_factory: pytest.TempPathFactory) -> Rendered:
         mp.setattr(figures, "_drawer", fake_drawer)
         result = run(study, out=out, steps=fake_steps(study, paths), quiet=True)
     return Rendered(paths=paths, result=result, study=study)
+
+
+def _dense_trace(t: np.ndarray, scale: float, seed: int) -> np.ndarray:
+    """A tip response as dense as the real ones: three decaying modes plus sensor noise."""
+    rng = np.random.default_rng(seed)
+    modes = sum(
+        a * np.exp(-s * t) * np.sin(2 * np.pi * f * t + p)
+        for a, s, f, p in ((1.0, 0.05, 1.4, 0.0), (0.3, 0.2, 9.6, 1.0), (0.1, 0.5, 27.1, 2.0))
+    )
+    return scale * (modes + 0.05 * rng.standard_normal(t.size))
+
+
+def dense_simulate(*, study: Study, scenario: str) -> Result:
+    """:func:`fake_simulate` with 40 s at 1 kHz on both plants, like the real scenarios."""
+    base = fake_simulate(study=study, scenario=scenario)
+    t = np.linspace(0.0, 40.0, 40_001)
+    arrays: dict[str, np.ndarray] = {"t": t, "truth_t": t}
+    for i, c in enumerate(base.data["controllers"]):
+        arrays[f"tip_{c}"] = _dense_trace(t, 1e-4 / (i + 1), seed=i)
+        arrays[f"truth_tip_{c}"] = _dense_trace(t, 1.2e-4 / (i + 1), seed=10 + i)
+    return Result.create(
+        "simulate", base.data, study_name=study.name, study_hash=study.hash, arrays=arrays
+    )
+
+
+def dense_worstcase_search(*, study: Study, controller: str, objective: str) -> Result:
+    """A worst-case result on a 1/3 ms grid over 20 s (60 000 bang-bang cells), as on truth."""
+    base = fake_worstcase_search(study=study, controller=controller, objective=objective)
+    grid, n = 1e-3 / 3, 60_000
+    t_cells = np.arange(n) * grid
+    t = t_cells + grid
+    h = np.exp(-0.1 * (20.0 - t)) * (np.sin(9.0 * t) + 0.3 * np.sin(137.0 * t))
+    y = 0.2 * np.cumsum(np.abs(h)) * grid * np.sin(9.0 * t)
+    arrays = {
+        "d_cells": np.sign(h[::-1]),
+        "t_cells": t_cells,
+        "t": t,
+        "y": y,
+        "t_cvodes": t,
+        "y_cvodes": y,
+        "d_bound_signal": np.sign(h[::-1]),
+        "history": np.linspace(0.0, 0.2, 3),
+    }
+    data = {**base.data, "grid_s": grid, "grid_method": "fastest_dynamics"}
+    return Result.create(
+        "worstcase", data, study_name=study.name, study_hash=study.hash, arrays=arrays
+    )
+
+
+#: Scenario and worst-case figures the dense run draws; ``workbench run`` on the paper's study
+#: draws five and two (the weight test adds the ones not drawn, at the size of those drawn).
+DENSE_SCENARIOS = ("fig2", "fig3")
+DENSE_WORSTCASES = ("fixed",)
+
+
+@pytest.fixture(scope="session")
+def dense_rendered(tmp_path_factory: pytest.TempPathFactory) -> Rendered:
+    """The fake run with real-sized scenario and worst-case arrays, drawn by the real figure
+    modules, HTML only."""
+    study = load_study()
+    out = tmp_path_factory.mktemp("dense")
+    paths = ReportPaths.for_study(study.name, out)
+    steps = [s for s in fake_steps(study, paths) if not s.name.startswith(("simulate", "worst"))]
+    steps += [
+        Step(
+            f"simulate-{n}", f"Scenario {n}", "simulate", (dense_simulate,), study, {"scenario": n}
+        )
+        for n in DENSE_SCENARIOS
+    ]
+    steps += [
+        Step(
+            f"worstcase-{c}",
+            f"Worst-case search, {c}",
+            "worstcase",
+            (dense_worstcase_search,),
+            study,
+            {"controller": c, "objective": "peak"},
+        )
+        for c in DENSE_WORSTCASES
+    ]
+    steps.append(
+        Step("worstcase", "Worst-case studies", "worstcase", (fake_worstcase_studies,), study)
+    )
+    result = run(study, out=out, steps=steps, quiet=True, no_pdf=True)
+    return Rendered(paths=paths, result=result, study=study)

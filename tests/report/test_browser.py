@@ -34,3 +34,15 @@ def test_the_probe_sees_errors_and_broken_images(tmp_path) -> None:
     seen = inspect_page(page, width=800, height=600)
     assert seen.broken_images == ["gone"]
     assert any("boom" in e for e in seen.console_errors)
+
+
+@pytest.mark.parametrize(
+    ("width", "height", "density"), [(390, 844, 2.0), (1440, 900, 1.0)], ids=["phone", "wide"]
+)
+def test_dense_report_figures_are_sharp(dense_rendered, width: int, height: int, density: float):
+    """The light (palette PNG) figures still carry at least *density* image pixels per CSS pixel
+    they are shown on: twice at phone width (retina screens), once on a desktop."""
+    seen = inspect_page(dense_rendered.paths.html, width=width, height=height)
+    assert seen.console_errors == [] and seen.broken_images == []
+    assert len(seen.raster) >= 3
+    assert seen.raster_density >= density, seen.raster

@@ -3,7 +3,8 @@
 ``scenario_figure(result, folder) -> list[Path]`` draws one row per controller (open loop,
 non-adaptive, adaptive, adaptive + SMC, ideal; shared axes, time in s, tip displacement in mm)
 and one column per simulated plant (design, truth), with the instant the control switches on
-marked, and writes ``<scenario>.png`` and ``<scenario>.svg`` into *folder*. It reads only the
+marked, and writes ``<scenario>.png`` and ``<scenario>.svg`` into *folder*. Traces are
+thinned to their min/max envelope (:mod:`workbench.figures.envelope`). It reads only the
 saved :class:`~workbench.results.Result` (arrays ``t``, ``tip_<controller>``, and the
 ``<plant>_``-prefixed ones of the second plant).
 """
@@ -17,6 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from workbench.control.loop import CONTROLLERS
+from workbench.figures.envelope import envelope
 from workbench.results import Result, atomic_write_bytes
 
 TITLES = {
@@ -51,7 +53,7 @@ def scenario_figure(result: Result, folder: Path) -> list[Path]:
         for i, c in enumerate(controllers):
             ax = axes[i][j]
             tip = arrays[f"{prefix}tip_{c}"]
-            ax.plot(t, np.asarray(tip) * 1e3, lw=0.7, color="C0")
+            ax.plot(*envelope(t, np.asarray(tip) * 1e3), lw=0.7, color="C0")
             if on:
                 ax.axvline(on, color="0.5", ls="--", lw=0.8)
             m = data["plants"][which]["controllers"][c]

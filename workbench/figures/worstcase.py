@@ -4,7 +4,8 @@
 :class:`~workbench.results.Result`: arrays ``t_cells``/``d_cells`` (the piecewise-constant
 disturbance), ``t``/``y`` (fixed-step response), optionally ``t_cvodes``/``y_cvodes`` (the
 re-simulation) and ``d_bound_signal`` (the analytic worst signal of a linear loop), and the data's
-``found``, ``bound``, ``dbar`` and labels.
+``found``, ``bound``, ``dbar`` and labels. Long traces are thinned to their min/max envelope
+(:mod:`workbench.figures.envelope`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
+from workbench.figures.envelope import BUCKETS, envelope
 from workbench.results import Result
 
 
@@ -34,19 +36,25 @@ def worstcase_figure(result: Result) -> Figure:
     grid = float(data.get("grid_s", t_cells[1] - t_cells[0] if t_cells.size > 1 else 1.0))
     edges = np.append(t_cells, t_cells[-1] + grid) if t_cells.size else t_cells
     d = np.asarray(arrays["d_cells"])
+
+    def stairs(values: np.ndarray, **style: object) -> None:
+        if values.size <= 2 * BUCKETS:
+            ax_d.stairs(values, edges, **style)
+        else:  # thousands of cells: their envelope, held over each kept cell
+            ax_d.plot(*envelope(t_cells, values), drawstyle="steps-post", **style)
+
     if "d_bound_signal" in arrays:
         ref = np.asarray(arrays["d_bound_signal"])
-        ax_d.stairs(ref, edges, color="0.7", lw=2.5, label="dbar sign h(T - t)")
-    ax_d.stairs(d, edges, color="C3", lw=1.0, label=f"worst found ({data['method']})")
+        stairs(ref, color="0.7", lw=2.5, label="dbar sign h(T - t)")
+    stairs(d, color="C3", lw=1.0, label=f"worst found ({data['method']})")
     dbar = float(data["dbar"])
     ax_d.set_ylim(-1.15 * dbar, 1.15 * dbar)
     ax_d.set_ylabel("d (V)")
     ax_d.legend(loc="upper left", fontsize=7, ncol=2)
-    ax_y.plot(arrays["t"], arrays["y"], color="C0", lw=0.8, label="RK4")
+    ax_y.plot(*envelope(arrays["t"], arrays["y"]), color="C0", lw=0.8, label="RK4")
     if "y_cvodes" in arrays:
         ax_y.plot(
-            arrays["t_cvodes"],
-            arrays["y_cvodes"],
+            *envelope(arrays["t_cvodes"], arrays["y_cvodes"], BUCKETS // 4),
             ".",
             ms=1.5,
             color="C1",

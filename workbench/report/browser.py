@@ -42,7 +42,10 @@ _PROBE = """JSON.stringify({
   sections: Array.from(document.querySelectorAll('section[id]')).map(s => s.id),
   offsets: Object.fromEntries(Array.from(document.querySelectorAll('section[id]'))
     .map(s => [s.id, Math.round(s.getBoundingClientRect().top + window.scrollY)])),
-  title: document.title
+  title: document.title,
+  raster: Array.from(document.images)
+    .filter(i => i.src.startsWith('data:image/png') && i.clientWidth > 0)
+    .map(i => [i.alt || i.src.slice(0, 40), i.naturalWidth, i.clientWidth])
 })"""
 
 
@@ -67,6 +70,12 @@ class PageCheck:
     sections: list[str] = field(default_factory=list)
     offsets: dict[str, int] = field(default_factory=dict)  # section id -> px from the top
     title: str = ""
+    raster: list[tuple[str, int, int]] = field(default_factory=list)  # PNGs: alt, natural, shown
+
+    @property
+    def raster_density(self) -> float:
+        """Smallest ratio of a PNG's own pixels to the CSS pixels it is shown on (inf: none)."""
+        return min((n / shown for _, n, shown in self.raster), default=float("inf"))
 
     @property
     def overflow_px(self) -> int:
@@ -242,6 +251,7 @@ def inspect_page(
             sections=list(seen["sections"]),
             offsets={str(k): int(v) for k, v in seen["offsets"].items()},
             title=str(seen["title"]),
+            raster=[(str(a), int(n), int(w)) for a, n, w in seen["raster"]],
         )
     finally:
         try:

@@ -2,8 +2,11 @@
 
 Each kind of figure has its own module in :mod:`workbench.figures` (owned with the results it
 draws). This module only finds the drawing function, renders its matplotlib figure to SVG (or
-PNG when the SVG would be large), caches the file under ``reports/<study>/figures/`` keyed by
-the result's digest and the figure code, and returns it ready to embed.
+PNG when the SVG would be large; every PNG is re-encoded with a palette of :data:`PNG_COLORS`
+colours, about a third of the size of matplotlib's RGBA and the same to the eye for line art,
+so that the self-contained HTML stays light), caches the file under
+``reports/<study>/figures/`` keyed by the result's digest and the figure code, and returns it
+ready to embed.
 """
 
 from __future__ import annotations
@@ -26,6 +29,9 @@ from workbench.results import Result, atomic_write_bytes
 DRAW_NAMES = ("figure", "make_figure", "plot", "draw")
 #: SVG files above this size are embedded as PNG instead (keeps the HTML and PDF light).
 SVG_LIMIT = 150_000
+#: Colours of the palette PNGs are re-encoded with (line art: white, text, a few line colours
+#: and their anti-aliased blends).
+PNG_COLORS = 32
 
 
 @dataclass(frozen=True)
@@ -61,6 +67,7 @@ def _code_key(module_name: str) -> str:
     digest = hashlib.sha256()
     for path in (
         PACKAGE_DIR / "figures" / "__init__.py",
+        PACKAGE_DIR / "figures" / "envelope.py",
         PACKAGE_DIR / "figures" / f"{module_name}.py",
     ):
         if path.is_file():
@@ -79,6 +86,20 @@ def _call(func: Any, result: Result, folder: Path, options: dict[str, Any]) -> A
     if len(positional) >= 2 and positional[1].name not in kwargs:
         return func(result, folder, **kwargs)
     return func(result, **kwargs)
+
+
+def compress_png(payload: bytes, colors: int = PNG_COLORS) -> bytes:
+    """*payload* (a PNG) as an optimised palette PNG of *colors* colours, if that is smaller."""
+    from PIL import Image
+
+    with Image.open(io.BytesIO(payload)) as image:
+        rgb = image.convert("RGB")
+    paletted = rgb.quantize(
+        colors=colors, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
+    )
+    buf = io.BytesIO()
+    paletted.save(buf, format="PNG", optimize=True)
+    return buf.getvalue() if buf.tell() < len(payload) else payload
 
 
 def _render(fig: Any) -> tuple[bytes, str]:
@@ -160,7 +181,10 @@ def figure(
     func, reason = _drawer(module, names)
     if func is None:
         return Missing(reason, caption)
-    recipe = f"{digest}|{_code_key(module)}|{SVG_LIMIT}|{sorted((options or {}).items())}|{names}"
+    recipe = (
+        f"{digest}|{_code_key(module)}|{SVG_LIMIT}|{PNG_COLORS}|"
+        f"{sorted((options or {}).items())}|{names}"
+    )
     key = hashlib.sha256(recipe.encode()).hexdigest()[:12]
     stem = f"{step}.{module}" + (f"-{tag}" if tag else "")
     for ext in ("svg", "png"):
@@ -181,6 +205,8 @@ def figure(
     if picked is None:
         return Missing("nothing to draw for this result", caption)
     payload, ext = picked
+    if ext == "png":
+        payload = compress_png(payload)
     target = paths.figures / f"{stem}.{key}.{ext}"
     for stale in paths.figures.glob(f"{stem}.*"):
         stale.unlink(missing_ok=True)
