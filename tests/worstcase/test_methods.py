@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 from workbench.errors import ParameterError
 from workbench.study import with_overrides
@@ -250,3 +251,24 @@ def test_user_grid_is_kept_and_auto_grid_of_an_adaptive_loop(small_study: Any, f
     adaptive = fake.loop(*CASE, adaptive=True)
     wc = build_problem(study, controller="mrac", loop=adaptive, jit=False, simulator=fake.rk4)
     assert (wc.grid, wc.grid_method) == (pytest.approx(NONLINEAR_GRID), "nonlinear_default")
+
+
+def test_cvodes_stops_on_a_diverging_loop(fake: Any) -> None:
+    """u = +1000 y on the 6 rad/s mode: a real pole at about +31 rad/s. The re-simulation stops
+    once the state passes DIVERGED (instead of CVODES crawling towards overflow) and reads inf
+    from there; before that it matches the closed-form growth."""
+    from workbench.worstcase import segments
+
+    loop = fake.loop(6.0, 0.05, 2.0, 0.5, -1000.0)
+    grid, n = 0.01, 600  # 6 s
+    x, y = segments.cvodes_cells(loop, np.ones(n), grid=grid)
+    lin = bounds.linearise(loop)
+    assert lin is not None and not lin.stable
+    crossed = np.flatnonzero(~np.isfinite(y))
+    assert crossed.size > 0 and np.all(np.isinf(x[:, crossed[0] :]))
+    assert np.max(np.abs(x[:, : crossed[0]])) < segments.DIVERGED * 1e4
+    k = crossed[0] // 2  # well before: CVODES against the matrix exponential
+    t = (k + 1) * grid
+    big = np.block([[lin.A, lin.B], [np.zeros((1, lin.A.shape[0] + 1))]])
+    expected = (lin.C @ scipy.linalg.expm(big * t)[: lin.A.shape[0], -1:]).item()
+    assert y[k] == pytest.approx(expected, rel=1e-8)

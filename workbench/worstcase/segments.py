@@ -6,6 +6,10 @@ A signal on a grid of step :math:`\Delta` is split into runs of equal cell value
 restarted once per jump of the signal rather than once per cell: a bang-bang signal on a fine grid
 (tens of thousands of cells, a thousand switches) costs about as much as on a coarse one. The
 integrators are built once per run length and reused.
+
+Runs longer than :data:`CHUNK_S` are integrated a chunk at a time, and the integration stops
+once the state leaves :data:`DIVERGED` (or CVODES fails): an unstable loop's response then reads
+``inf`` from there on instead of CVODES crawling towards overflow.
 """
 
 from __future__ import annotations
@@ -14,6 +18,9 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+
+CHUNK_S = 0.25  # s, longest single CVODES call
+DIVERGED = 1e12  # |x| beyond this counts as diverged (CVODES at rtol 1e-12 stalls near 1e23)
 
 
 def runs(d: np.ndarray) -> list[tuple[int, int, float]]:
@@ -58,15 +65,26 @@ def cvodes_cells(
     dae = {"x": xs, "p": p, "ode": loop.rhs(xs, p[0], p[1], p[2])[0]}
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000}
     made: dict[int, ca.Function] = {}
-    x = np.empty((n, d.size))
+    x = np.full((n, d.size), np.inf)
     state = np.asarray(loop.x0, float).ravel()
-    for first, length, value in runs(d):
+    chunk = max(1, int(round(CHUNK_S / grid)))
+    pieces = [
+        (first + k, min(chunk, length - k), value)
+        for first, length, value in runs(d)
+        for k in range(0, length, chunk)
+    ]
+    for first, length, value in pieces:
         if length not in made:
             times = [grid * (k + 1) for k in range(length)]
             made[length] = ca.integrator(f"cv_run_{length}", "cvodes", dae, 0.0, times, opts)
-        out = np.array(made[length](x0=state, p=[value, 0.0, 1.0])["xf"]).reshape(n, length)
+        try:
+            out = np.array(made[length](x0=state, p=[value, 0.0, 1.0])["xf"]).reshape(n, length)
+        except RuntimeError:  # CVODES gave up: the response is diverging
+            break
         x[:, first : first + length] = out
         state = out[:, -1]
+        if not np.all(np.abs(state) < DIVERGED):
+            break
     y_fun = loop.rhs.map(d.size)
     y = np.array(y_fun(x, d[None, :], np.zeros((1, d.size)), np.ones((1, d.size)))[1]).ravel()
     return x, y
