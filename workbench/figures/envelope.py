@@ -15,9 +15,7 @@ import numpy as np
 BUCKETS = 1500
 
 
-def envelope(
-    t: np.ndarray, y: np.ndarray, buckets: int = BUCKETS
-) -> tuple[np.ndarray, np.ndarray]:
+def envelope(t: np.ndarray, y: np.ndarray, buckets: int = BUCKETS) -> tuple[np.ndarray, np.ndarray]:
     """``(t, y)`` reduced to at most ``2 * buckets`` samples, extremes of each run kept.
 
     Parameters
