@@ -116,7 +116,7 @@ def test_casadi_files_load_in_a_fresh_process_with_identical_outputs(study, case
 def test_casadi_export_is_small_and_chained_blocks_equal_one_long_call(tmp_path):
     """The paper's 40 s study: the folder stays under 4 MB; a fresh process chaining the block
     simulator over 2.5 blocks reproduces one 2500-step in-process RK4 call bit for bit."""
-    from workbench.integrators import rk4_simulator
+    from workbench.sim.integrators import rk4_simulator
 
     study = load_study()
     out = tmp_path / "casadi"

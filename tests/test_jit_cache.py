@@ -9,7 +9,7 @@ from pathlib import Path
 import casadi as ca
 import pytest
 
-from workbench import jit
+from workbench.sim import jit
 from workbench.errors import ParameterError
 
 HOUR = 3600.0

@@ -28,8 +28,8 @@ from workbench.worstcase.global_search import global_search, random_search
 from workbench.worstcase.ocp import solve_ocp
 from workbench.worstcase.problem import (
     METHODS,
+    Response,
     SearchOutcome,
-    Trajectory,
     WorstCaseProblem,
     build_problem,
     validate,
@@ -80,10 +80,10 @@ def resimulate(problem: WorstCaseProblem, d: np.ndarray) -> dict[str, Any]:
     cells = _cell_problem(problem)
     x, y = cvodes_cells(problem.loop, d, grid=problem.grid)
     t_cells = (np.arange(problem.n_cells) + 1) * problem.grid
-    cv = Trajectory(t_cells, y, x[:, -1].copy())
+    cv = Response(t_cells, y, x[:, -1].copy())
     rk = problem.simulate(d)
     k = problem.steps_per_cell
-    rk_cells = Trajectory(t_cells, rk.y[k - 1 :: k], rk.x_final)
+    rk_cells = Response(t_cells, rk.y[k - 1 :: k], rk.x_final)
     value = cells.value(cv)
     same = cells.value(rk_cells)
     return {

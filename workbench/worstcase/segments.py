@@ -49,7 +49,7 @@ def cvodes_cells(
     grid : float
         Cell length (s).
     rtol, atol : float
-        CVODES tolerances (the defaults of :func:`workbench.integrators.cvodes_simulator`).
+        CVODES tolerances (the defaults of :func:`workbench.sim.integrators.cvodes_simulator`).
 
     Returns
     -------
