@@ -9,8 +9,8 @@ from pathlib import Path
 import casadi as ca
 import pytest
 
-from workbench.sim import jit
 from workbench.errors import ParameterError
+from workbench.sim import jit
 
 HOUR = 3600.0
 
