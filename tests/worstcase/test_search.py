@@ -144,9 +144,15 @@ def test_falsification_peer_reports_unavailable(small_study: Any, monkeypatch: A
 
 
 def test_worstcase_linear_benchmark_reaches_bound(small_study: Any) -> None:
-    out = bench.worstcase_linear(small_study)
-    assert out["fraction"] >= 0.999 and out["found"] <= out["bound"] * (1 + 1e-6)
+    auto = with_overrides(small_study, {"worstcase.grid": "auto", "worstcase.horizon": 1.0})
+    loops = (("fixed", "design"), ("ideal", "truth"))
+    out = bench.worstcase_linear(auto, loops=loops, jit=False)
     assert {"workbench_s", "peer", "peer_s", "ratio"} <= set(out)
+    assert [(r["controller"], r["plant"]) for r in out["loops"]] == list(loops)
+    for row in out["loops"]:
+        assert row["grid_method"] == "fastest_dynamics"
+        assert 0.999 <= row["fraction"] and row["found"] <= row["bound"] * (1 + 1e-6)
+    assert out["fraction"] == min(r["fraction"] for r in out["loops"])
 
 
 def test_falsification_peer_runs_staliro(small_study: Any) -> None:

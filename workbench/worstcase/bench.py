@@ -1,8 +1,10 @@
 """Benchmarks of the worst-case search (``workbench bench``), each with its peer in the same run.
 
-``worstcase_linear``    the gradient method on the paper's fixed-gain loop against the analytic
-                        l1 bound (the peer is the bound's own computation): fraction of the bound
-                        reached (target >= 99.9 %) and seconds (target < 10 s).
+``worstcase_linear``    the gradient method on every linear loop (``open_loop``, ``fixed``,
+                        ``ideal`` on the design and truth plants, the study's default grid)
+                        against the analytic l1 bound (the peer is the bound's own computation):
+                        found/bound (CVODES re-simulation) and seconds per loop (target >= 99.9 %
+                        in under 30 s on each).
 ``falsification_peer``  PSY-TaLiRo (package ``staliro``) searching the same compiled closed loop
                         for the largest peak, falsifying ``always(abs(y) <= y_max)`` (an RTAMT
                         discrete-time spec on a 10 ms trace, as NOTES.md advises) with its dual
@@ -19,37 +21,76 @@ import numpy as np
 
 from workbench.study import Study, load_study
 from workbench.worstcase.global_search import global_search
-from workbench.worstcase.ocp import solve_ocp
-from workbench.worstcase.problem import WorstCaseProblem, build_problem
-from workbench.worstcase.search import problem_bounds
+from workbench.worstcase.problem import LINEAR_CONTROLLERS, WorstCaseProblem, build_problem
+from workbench.worstcase.search import problem_bounds, resimulate, run_method
 
 CONTROL_POINTS = 50
 
 
-def worstcase_linear(study: Study | None = None) -> dict[str, Any]:
-    """Fixed loop, peak objective: the gradient method against the analytic l1 bound."""
-    study = study or load_study()
+LINEAR_LOOPS = tuple((c, p) for c in LINEAR_CONTROLLERS for p in ("design", "truth"))
+TARGET_FRACTION, TARGET_S = 0.999, 30.0
+
+
+def _linear_loop(study: Study, controller: str, plant: str, jit: bool | None) -> dict[str, Any]:
+    """One linear loop as ``workbench worstcase`` runs it: build, search, CVODES check, bound."""
     t0 = time.perf_counter()
-    problem = build_problem(study, controller="fixed", objective="peak", jit=False)
-    out = solve_ocp(problem, budget=study.worstcase.budget, starts=study.worstcase.starts)
+    problem = build_problem(study, controller=controller, objective="peak", plant=plant, jit=jit)
+    w = study.worstcase
+    out = run_method(problem, "ocp", budget=w.budget, starts=w.starts, quiet=True)
+    check = resimulate(problem, out.best_d) if out.best_d is not None else None
     workbench_s = time.perf_counter() - t0
     t1 = time.perf_counter()
     bounds = problem_bounds(problem)
     peer_s = time.perf_counter() - t1
     assert bounds is not None
-    fraction = out.best_value / bounds["peak"]
+    found = check["value"] if check is not None else out.best_value
+    return {
+        "controller": controller,
+        "plant": plant,
+        "grid_s": problem.grid,
+        "grid_method": problem.grid_method,
+        "cells": problem.n_cells,
+        "found": found,
+        "found_rk4": out.best_value,
+        "bound": bounds["peak"],
+        "bound_grid": bounds["peak_grid"],
+        "fraction": found / bounds["peak"],
+        "search_s": out.wall_s,
+        "workbench_s": workbench_s,
+        "peer_s": peer_s,
+        "simulations": out.simulations,
+    }
+
+
+def worstcase_linear(
+    study: Study | None = None,
+    *,
+    loops: tuple[tuple[str, str], ...] = LINEAR_LOOPS,
+    jit: bool | None = None,
+) -> dict[str, Any]:
+    """Every linear loop (controller x plant), peak objective, the study's default grid.
+
+    Each loop runs as ``workbench worstcase`` does (build with the JIT when the study asks,
+    gradient search, CVODES re-simulation) and is compared with the analytic l1 bound, whose
+    computation is the peer. ``loops`` lists the rows; the target is found/bound >= 99.9 % in
+    under 30 s for every loop.
+    """
+    study = study or load_study()
+    rows = [_linear_loop(study, c, p, jit) for c, p in loops]
+    workbench_s = sum(r["workbench_s"] for r in rows)
+    peer_s = sum(r["peer_s"] for r in rows)
     return {
         "workbench_s": workbench_s,
         "peer": "analytic l1 bound dbar ||h||_1 (matrix exponentials)",
         "peer_s": peer_s,
         "ratio": peer_s / workbench_s,
-        "found": out.best_value,
-        "bound": bounds["peak"],
-        "bound_grid": bounds["peak_grid"],
-        "fraction": fraction,
-        "simulations": out.simulations,
-        "target": ">= 0.999 of the bound in < 10 s",
-        "passed": bool(fraction >= 0.999 and workbench_s < 10.0),
+        "loops": rows,
+        "fraction": min(r["fraction"] for r in rows),
+        "slowest_s": max(r["workbench_s"] for r in rows),
+        "target": f">= {TARGET_FRACTION} of the bound in < {TARGET_S:g} s on every loop",
+        "passed": all(
+            r["fraction"] >= TARGET_FRACTION and r["workbench_s"] < TARGET_S for r in rows
+        ),
     }
 
 
