@@ -28,7 +28,7 @@ from workbench.results import Result, atomic_write_bytes
 #: or ``f(result, folder) -> [paths of the SVG/PNG files written]``.
 DRAW_NAMES = ("figure", "make_figure", "plot", "draw")
 #: SVG files above this size are embedded as PNG instead (keeps the HTML and PDF light).
-SVG_LIMIT = 150_000
+SVG_LIMIT = 100_000
 #: Colours of the palette PNGs are re-encoded with (line art: white, text, a few line colours
 #: and their anti-aliased blends).
 PNG_COLORS = 32
