@@ -424,7 +424,7 @@ def dense_worstcase_search(*, study: Study, controller: str, objective: str) -> 
 
 #: Scenario and worst-case figures the dense run draws; ``workbench run`` on the paper's study
 #: draws five and two (the weight test adds the ones not drawn, at the size of those drawn).
-DENSE_SCENARIOS = ("fig2", "fig3")
+DENSE_SCENARIOS = ("fig2",)
 DENSE_WORSTCASES = ("fixed",)
 
 

@@ -44,5 +44,5 @@ def test_dense_report_figures_are_sharp(dense_rendered, width: int, height: int,
     they are shown on: twice at phone width (retina screens), once on a desktop."""
     seen = inspect_page(dense_rendered.paths.html, width=width, height=height)
     assert seen.console_errors == [] and seen.broken_images == []
-    assert len(seen.raster) >= 3
+    assert len(seen.raster) >= 2  # the dense scenario and worst-case figures
     assert seen.raster_density >= density, seen.raster

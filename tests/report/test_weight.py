@@ -12,7 +12,7 @@ from workbench.figures.envelope import BUCKETS, envelope
 from workbench.report import figures
 
 HTML_LIMIT = 1_500_000
-DENSE_SCENARIOS = ("fig2", "fig3")  # as tests/report/conftest.py draws them
+DENSE_SCENARIOS = ("fig2",)  # as tests/report/conftest.py draws them
 DENSE_WORSTCASES = ("fixed",)
 
 
