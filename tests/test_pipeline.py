@@ -16,6 +16,7 @@ import pytest
 from workbench import pipeline
 from workbench.cli import main
 from workbench.errors import ParameterError, WorkbenchWarning
+from workbench.export import FORMATS
 from workbench.pipeline import Step, plan_steps, run
 from workbench.report import store
 from workbench.report.store import ReportPaths
@@ -59,7 +60,7 @@ def _run(study: Study, out: Path, steps: list[Step], **kw) -> Result:
 def test_plan_runs_every_part_in_the_documented_order(study, tmp_path) -> None:
     names = [s.name for s in plan_steps(study, ReportPaths.for_study("paper", tmp_path))]
     scenarios = [f"simulate-{n}" for n in study.scenarios]
-    exports = [f"export-{f}" for f in pipeline.EXPORT_FORMATS]
+    exports = [f"export-{f}" for f in FORMATS]
     sweeps = [f"sweep-{i + 1}" for i in range(len(study.sweeps))]
     searches = [f"worstcase-{c}" for c in pipeline.WORSTCASE_CONTROLLERS]
     expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase", *searches]
@@ -109,7 +110,8 @@ def test_code_version_covers_the_computing_sources() -> None:
     root = store.PACKAGE_DIR.parent
     files = {p.relative_to(root).as_posix() for p in store._source_files()}
     assert "workbench/study.py" in files and "workbench/results.py" in files
-    assert any(f.startswith("proofs/") for f in files)
+    assert any(f.startswith("workbench/proofs/") for f in files)
+    assert not any(f.startswith("workbench/studies/") for f in files)
     computing = [f.removeprefix("workbench/") for f in files]
     assert not any(f.startswith(("report/", "figures/")) or f == "pipeline.py" for f in computing)
     assert len(store.code_version()) == 16

@@ -103,18 +103,13 @@ def compress_png(payload: bytes, colors: int = PNG_COLORS) -> bytes:
 
 
 def _render(fig: Any) -> tuple[bytes, str]:
-    import matplotlib.pyplot as plt
-
-    try:
-        buf = io.BytesIO()
-        fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
-        if buf.tell() <= SVG_LIMIT:
-            return buf.getvalue(), "svg"
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=150, bbox_inches="tight")
-        return buf.getvalue(), "png"
-    finally:
-        plt.close(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
+    if buf.tell() <= SVG_LIMIT:
+        return buf.getvalue(), "svg"
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=150, bbox_inches="tight")
+    return buf.getvalue(), "png"
 
 
 def _pick(files: list[Path]) -> tuple[bytes, str] | None:
