@@ -1,6 +1,8 @@
 """Worst-case bounded disturbance search and the analytic bounds that validate it.
 
 Modules: :mod:`~workbench.worstcase.problem` (the problem every method shares),
+:mod:`~workbench.worstcase.grid` (its disturbance grid, ``"auto"`` from the loop's fastest pole),
+:mod:`~workbench.worstcase.segments` (CVODES re-simulation restarted at the signal's jumps),
 :mod:`~workbench.worstcase.ocp` (CasADi + IPOPT / sign-of-gradient direct optimal control),
 :mod:`~workbench.worstcase.global_search` (differential evolution over signal families, random
 baseline), :mod:`~workbench.worstcase.bounds` (l1 and H-infinity bounds of linear loops),

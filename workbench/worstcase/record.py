@@ -30,6 +30,8 @@ ORDER = (
     "dbar",
     "horizon_s",
     "grid_s",
+    "grid_method",
+    "dt_s",
     "window_start_s",
     "rate_bound",
     "energy_bound",
