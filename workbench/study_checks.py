@@ -182,16 +182,23 @@ def check_study(s: Study) -> None:
                 )
     w = s.worstcase
     _steps("worstcase.horizon", w.horizon, "simulation.dt", sim.dt)
-    _steps("worstcase.horizon", w.horizon, "worstcase.grid", w.grid)
-    if w.horizon < w.grid:
-        raise ParameterError(
-            f"worstcase.horizon must be >= worstcase.grid = {w.grid} (one grid step), "
-            f"got {w.horizon}"
-        )
-    if not _divides(w.horizon, w.grid):
-        raise ParameterError(
-            f"worstcase.grid must divide worstcase.horizon = {w.horizon}, got {w.grid}"
-        )
+    if w.grid == "auto":  # resolved per loop (workbench.worstcase.grid), a divisor of dt
+        if not _divides(w.horizon, sim.dt):
+            raise ParameterError(
+                f"worstcase.horizon must be a multiple of simulation.dt = {sim.dt} "
+                f"(worstcase.grid = 'auto'), got {w.horizon}"
+            )
+    else:
+        _steps("worstcase.horizon", w.horizon, "worstcase.grid", w.grid)
+        if w.horizon < w.grid:
+            raise ParameterError(
+                f"worstcase.horizon must be >= worstcase.grid = {w.grid} (one grid step), "
+                f"got {w.horizon}"
+            )
+        if not _divides(w.horizon, w.grid):
+            raise ParameterError(
+                f"worstcase.grid must divide worstcase.horizon = {w.horizon}, got {w.grid}"
+            )
     if w.window_start >= w.horizon:
         raise ParameterError(
             f"worstcase.window_start must be < worstcase.horizon = {w.horizon}, "

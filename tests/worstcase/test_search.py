@@ -70,7 +70,9 @@ def test_cli_json_out_and_resimulation(short_file: Path, tmp_path: Path, capsys:
     assert doc["resimulation"]["rel_diff"] < 1e-6
     saved = Result.load(out)
     assert saved.data["found"] == doc["found"]
-    assert saved.arrays["d_cells"].shape == (100,) and saved.arrays["y"].shape == (1000,)
+    # the default grid, from the design loop's fastest pole (|lambda| = 10 rad/s): simulation.dt
+    assert doc["grid_method"] == "fastest_dynamics" and doc["grid_s"] == doc["dt_s"] == 1e-3
+    assert saved.arrays["d_cells"].shape == (1000,) and saved.arrays["y"].shape == (1000,)
     assert np.max(np.abs(saved.arrays["d_cells"])) <= 1.0 + 1e-9
     assert (out / "figures" / "worstcase.png").stat().st_size > 1000
     from workbench.figures.worstcase import worstcase_figure
@@ -142,9 +144,15 @@ def test_falsification_peer_reports_unavailable(small_study: Any, monkeypatch: A
 
 
 def test_worstcase_linear_benchmark_reaches_bound(small_study: Any) -> None:
-    out = bench.worstcase_linear(small_study)
-    assert out["fraction"] >= 0.999 and out["found"] <= out["bound"] * (1 + 1e-6)
+    auto = with_overrides(small_study, {"worstcase.grid": "auto", "worstcase.horizon": 1.0})
+    loops = (("fixed", "design"), ("ideal", "truth"))
+    out = bench.worstcase_linear(auto, loops=loops, jit=False)
     assert {"workbench_s", "peer", "peer_s", "ratio"} <= set(out)
+    assert [(r["controller"], r["plant"]) for r in out["loops"]] == list(loops)
+    for row in out["loops"]:
+        assert row["grid_method"] == "fastest_dynamics"
+        assert 0.999 <= row["fraction"] and row["found"] <= row["bound"] * (1 + 1e-6)
+    assert out["fraction"] == min(r["fraction"] for r in out["loops"])
 
 
 def test_falsification_peer_runs_staliro(small_study: Any) -> None:
