@@ -71,8 +71,8 @@ def region_figure(result: Result) -> Figure:
         if ok.any():
             ax.plot(dbar[ok], values[ok], "o-", color=color, ms=3, lw=1, label=c)
         if missing.any():
-            ax.plot(dbar[missing], np.full(missing.sum(), 0.6 * floor), "x", color=color, ms=6,
-                    label=f"{c}: not certified")  # fmt: skip
+            level = np.full(missing.sum(), (0.7 - 0.06 * k) * floor)  # crosses side by side
+            ax.plot(dbar[missing], level, "x", ms=6, color=color, label=f"{c}: not certified")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xticks(dbar, [f"{v:g}" for v in dbar])
