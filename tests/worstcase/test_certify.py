@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from workbench.beam.modal import plant_for
 from workbench.control.loop import build_closed_loop
+from workbench.plants import plant_for
 from workbench.study import with_overrides
 from workbench.worstcase import bounds
 from workbench.worstcase.certify import certify_bound

@@ -88,8 +88,8 @@ def test_channels_are_the_single_norms() -> None:
 
 
 def test_paper_fixed_loop_agrees_with_float_integral() -> None:
-    from workbench.beam.modal import plant_for
     from workbench.control.loop import build_closed_loop
+    from workbench.plants import plant_for
     from workbench.study import load_study
 
     study = load_study()
