@@ -26,7 +26,7 @@ import numpy as np
 from workbench.control.loop import CONTROLLERS
 from workbench.errors import ParameterError
 from workbench.plant import Plant
-from workbench.results import Result
+from workbench.results import Result, check_output
 from workbench.sim.simulate import Trajectory, simulate_scenario
 from workbench.study import Study
 
@@ -249,6 +249,8 @@ def command(*, study: Study, scenario: str, out: Path | None = None) -> Result:
     """
     from workbench.figures.scenario import scenario_figure
 
+    if out is not None:
+        out = check_output(out)  # before computing: never replace a user's folder
     result = run_scenario(study, scenario)
     if out is not None:
         result.save(out)
