@@ -272,3 +272,14 @@ def test_cvodes_stops_on_a_diverging_loop(fake: Any) -> None:
     big = np.block([[lin.A, lin.B], [np.zeros((1, lin.A.shape[0] + 1))]])
     expected = (lin.C @ scipy.linalg.expm(big * t)[: lin.A.shape[0], -1:]).item()
     assert y[k] == pytest.approx(expected, rel=1e-8)
+
+
+def test_auto_grid_beyond_the_step_limit_is_a_parameter_error(
+    small_study: Any, fake: Any, monkeypatch: Any
+) -> None:
+    from workbench.worstcase import grid
+
+    monkeypatch.setattr(grid, "MAX_STEPS", 1000)
+    study = with_overrides(small_study, {"worstcase.grid": "auto"})  # 2 s: 2000 cells needed
+    with pytest.raises(ParameterError, match="worstcase.grid = 'auto' needs 2000 cells"):
+        build_problem(study, controller="fixed", loop=fake.loop(*CASE), jit=False)

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from workbench.errors import ParameterError
+from workbench.limits import MAX_STEPS
 
 AUTO = "auto"
 PHASE_PER_CELL = 0.08  # rad of the fastest mode per grid cell
@@ -95,4 +96,10 @@ def resolve_grid(setting: float | str, loop: Any, *, dt: float, horizon: float) 
     omega = float(np.max(np.abs(eig))) if eig.size else 0.0
     k = max(1, math.ceil(omega * dt / PHASE_PER_CELL - 1e-12))
     step = dt / k
+    if round(steps) * k > MAX_STEPS:
+        raise ParameterError(
+            f"worstcase.grid = 'auto' needs {round(steps) * k} cells of {step:.3g} s for this loop "
+            f"(fastest pole {omega:.4g} rad/s), more than {MAX_STEPS}; set worstcase.grid to a "
+            "number or shorten worstcase.horizon"
+        )
     return Grid(grid=step, dt=step, method="fastest_dynamics", omega_max_rad_s=omega)
