@@ -1,4 +1,4 @@
-"""Beyond the paper: one P for a box of plants (first-mode frequency and damping +-20 %)."""
+"""Beyond the paper: one P for a box of plants (the study's ``[uncertainty]`` box)."""
 
 from __future__ import annotations
 
@@ -11,9 +11,8 @@ ID = "common-p-robustness"
 EQUATION = "25-26 (robustness)"
 STATEMENT = (
     "One P_c satisfies the rel-deg-2 KYP conditions for every plant whose first-mode frequency "
-    "and damping are within +-20 % of the design plant's."
+    "and damping lie in the study's uncertainty box (uncertainty.omega_scale, zeta_scale)."
 )
-DELTA = 0.2
 
 
 def check(ctx: ProofContext) -> dict[str, Any]:
@@ -27,7 +26,15 @@ def check(ctx: ProofContext) -> dict[str, Any]:
             method="the box of first-mode frequency and damping is defined for one-mode plants",
             evidence={"plant_states": ctx.plant.n_states},
         )
-    obstruction = common_p_obstruction(ctx.plant, ctx.study.mrac, DELTA)
+    box = ctx.study.uncertainty
+    delta = max(abs(v - 1) for v in (*box.omega_scale, *box.zeta_scale))
+    obstruction = common_p_obstruction(
+        ctx.plant,
+        ctx.study.mrac,
+        delta,
+        omega_scale=box.omega_scale,
+        zeta_scale=box.zeta_scale,
+    )
     quad = largest_quadratic_stability(ctx.plant, ctx.study.mrac, upper=0.5, iterations=6)
     verdict = "fails" if obstruction["impossible"] else "inconclusive"
     return claim(
@@ -44,6 +51,7 @@ def check(ctx: ProofContext) -> dict[str, Any]:
             "cover the box), largest relative box by bisection, P re-checked in numpy"
         ),
         evidence={
+            "box": box.model_dump(mode="json"),
             "obstruction": obstruction,
             "largest_uncertainty_common_kyp_P": 0.0 if obstruction["impossible"] else None,
             "frozen_theta_quadratic_stability": quad,

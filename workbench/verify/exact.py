@@ -45,11 +45,10 @@ def _definiteness(M: Matrix) -> str:
     return "psd" if zero_pivot else "pd"
 
 
-def exact_check(A: np.ndarray, B: np.ndarray, C: np.ndarray, P: np.ndarray) -> dict[str, Any]:
-    """Decide P > 0, Q = -(PA + A^T P) definiteness and P B = C exactly (after an exact fix).
-
-    Returns ``{"P": "pd"|"psd"|"indefinite", "Q": ..., "equality_exact": bool}``.
-    """
+def _corrected(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, P: np.ndarray
+) -> tuple[Matrix, Matrix, Matrix, bool]:
+    """``(A, P, Q)`` as rationals, P corrected exactly onto P B = C, and whether it holds."""
     n = A.shape[0]
     Af, Pf = _frac(A), _frac(0.5 * (P + P.T))
     b = [Fraction(float(v)) for v in np.ravel(B)]
@@ -68,4 +67,60 @@ def exact_check(A: np.ndarray, B: np.ndarray, C: np.ndarray, P: np.ndarray) -> d
         for i in range(n)
     ]
     Q = [[-(PA[i][j] + PA[j][i]) for j in range(n)] for i in range(n)]
+    return Af, Pf, Q, eq
+
+
+def exact_check(A: np.ndarray, B: np.ndarray, C: np.ndarray, P: np.ndarray) -> dict[str, Any]:
+    """Decide P > 0, Q = -(PA + A^T P) definiteness and P B = C exactly (after an exact fix).
+
+    Returns ``{"P": "pd"|"psd"|"indefinite", "Q": ..., "equality_exact": bool}``.
+    """
+    _, Pf, Q, eq = _corrected(A, B, C, P)
     return {"P": _definiteness(Pf), "Q": _definiteness(Q), "equality_exact": eq}
+
+
+def _norm_bound(M: Matrix) -> Fraction:
+    """A rational upper bound on the spectral norm: max(||M||_1, ||M||_inf)."""
+    rows = max(sum(abs(v) for v in row) for row in M)
+    cols = max(sum(abs(M[i][j]) for i in range(len(M))) for j in range(len(M[0])))
+    return max(rows, cols)
+
+
+def _shifted(M: Matrix, shift: Fraction) -> Matrix:
+    return [[v - (shift if i == j else 0) for j, v in enumerate(row)] for i, row in enumerate(M)]
+
+
+def exact_margin(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, P: np.ndarray, candidate: float, tries: int = 12
+) -> dict[str, Any]:
+    r"""A strict KYP margin proven over the rationals: the largest of ``candidate / 2^k`` with
+
+    .. math::
+
+        P \succeq m\, \bar p\, I, \qquad -(P A + A^T P) \succeq m\, \bar p\, \bar a\, I,
+        \qquad P B = C,
+
+    where :math:`\bar p \ge \|P\|_2` and :math:`\bar a \ge \|A\|_2` are rational bounds
+    (:math:`\max(\|\cdot\|_1, \|\cdot\|_\infty)`), P corrected exactly onto
+    :math:`P B = C`. Then :math:`\lambda_{min}(P)/\|P\| \ge m` and
+    :math:`\lambda_{min}(Q)/(\|P\|\|A\|) \ge m`: the relative margin of
+    :func:`workbench.verify.lmi.recheck` is at least ``m``. ``margin`` is None when no
+    ``m > 0`` passes (or ``candidate <= 0``).
+    """
+    Af, Pf, Q, eq = _corrected(A, B, C, P)
+    out: dict[str, Any] = {"margin": None, "equality_exact": eq, "tries": 0}
+    if not eq or not candidate > 0:
+        return out
+    pbar, abar = _norm_bound(Pf), _norm_bound(Af)
+    m = Fraction(float(candidate))
+    for k in range(tries):
+        out["tries"] = k + 1
+        if (
+            _definiteness(_shifted(Pf, m * pbar)) != "indefinite"
+            and _definiteness(_shifted(Q, m * pbar * abar)) != "indefinite"
+        ):
+            out["margin"] = float(m)
+            out["margin_exact"] = str(m)
+            return out
+        m /= 2
+    return out

@@ -70,8 +70,13 @@ def design_point(mrac: Mrac) -> dict[str, float]:
     }
 
 
-def perturbed(plant: Plant, omega_scale: float, zeta_scale: float) -> Plant:
-    """The one-mode plant with its frequency and damping scaled (same b, c, coordinates)."""
+def perturbed(
+    plant: Plant, omega_scale: float, zeta_scale: float, kp_scale: float = 1.0
+) -> Plant:
+    """The one-mode plant with its frequency, damping and k_p scaled (same c, coordinates).
+
+    ``k_p = c b`` is scaled through the input gain ``b``, which the disturbance shares (eq 11).
+    """
     if plant.n_states != 2:
         raise ParameterError(
             f"plant must have one mode (2 states) for the robustness box, got {plant.n_states}"
@@ -82,21 +87,34 @@ def perturbed(plant: Plant, omega_scale: float, zeta_scale: float) -> Plant:
         name="perturbed",
         omegas=np.array([w]),
         zetas=np.array([z]),
-        b_modal=np.array([float(np.asarray(plant.B_u, float).ravel()[1])]),
+        b_modal=np.array([kp_scale * float(np.asarray(plant.B_u, float).ravel()[1])]),
         c_modal=np.array([float(np.asarray(plant.C, float).ravel()[0])]),
         c_tip_modal=np.array([float(np.asarray(plant.C_tip, float).ravel()[0])]),
         output_label=plant.output_label,
     )
 
 
-def common_p_obstruction(plant: Plant, mrac: Mrac, delta: float) -> dict[str, Any]:
-    """Exact obstruction (a): the spread of B_1 over the corners of the +-delta box."""
+def common_p_obstruction(
+    plant: Plant,
+    mrac: Mrac,
+    delta: float,
+    *,
+    omega_scale: tuple[float, float] | None = None,
+    zeta_scale: tuple[float, float] | None = None,
+) -> dict[str, Any]:
+    """Exact obstruction (a): the spread of B_1 over the corners of the box.
+
+    The box is ``omega_scale x zeta_scale`` (factors on the first mode's frequency and damping),
+    by default ``[1 - delta, 1 + delta]`` on both.
+    """
     ref = error_model(plant, mrac)
     base = perturbed(plant, 1.0, 1.0)
     B = error_model(base, mrac).B_1
     spread = 0.0
-    for sw in (1 - delta, 1 + delta):
-        for sz in (1 - delta, 1 + delta):
+    ws = omega_scale or (1 - delta, 1 + delta)
+    zs = zeta_scale or (1 - delta, 1 + delta)
+    for sw in ws:
+        for sz in zs:
             spread = max(
                 spread, float(np.linalg.norm(error_model(perturbed(plant, sw, sz), mrac).B_1 - B))
             )
