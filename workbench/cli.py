@@ -36,6 +36,7 @@ COMMANDS: dict[str, str] = {
     "sweep": "workbench.sweep",
     "export": "workbench.export",
     "bench": "workbench.bench",
+    "design": "workbench.design.command",
 }
 
 
@@ -127,6 +128,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("export", "export the symbolic models")
     p.add_argument("--format", type=_choice("--format", FORMATS), required=True, dest="fmt")
     p.add_argument("--out", type=Path, required=True)
+    p = add("design", "re-tune the controller to a certified margin and worst case")
+    p.add_argument("--out", type=Path, required=True, help="study file to write (.toml)")
+    p.add_argument("--executor", type=_choice("--executor", ("local", "dask")), default="local")
+    p.add_argument("--scheduler", default=None, help="dask scheduler address")
+    p.add_argument("--workers", type=_positive_int("--workers"), default=None)
     p = add("bench", "benchmarks against peers, reported as ratios", study=False)
     p.add_argument("--only", action="append", default=None, help="benchmark name (repeatable)")
     return parser

@@ -81,8 +81,8 @@ def exact_check(A: np.ndarray, B: np.ndarray, C: np.ndarray, P: np.ndarray) -> d
 
 def _norm_bound(M: Matrix) -> Fraction:
     """A rational upper bound on the spectral norm: max(||M||_1, ||M||_inf)."""
-    rows = max(sum(abs(v) for v in row) for row in M)
-    cols = max(sum(abs(M[i][j]) for i in range(len(M))) for j in range(len(M[0])))
+    rows = max(sum((abs(v) for v in row), Fraction(0)) for row in M)
+    cols = max(sum((abs(M[i][j]) for i in range(len(M))), Fraction(0)) for j in range(len(M[0])))
     return max(rows, cols)
 
 

@@ -1,0 +1,289 @@
+"""``workbench design [STUDY] --out FILE.toml``: re-tune the controller to certified figures.
+
+Steps: check that the ranges can meet the strict KYP margin at all (else a one-line
+:class:`~workbench.errors.ParameterError` naming ``design.kyp_margin_min``); decide how to rank
+(:class:`workbench.design.search.Mode`); run the differential evolution
+(:mod:`workbench.design.search`); take the Pareto points (worst-case peak against control RMS,
+at least five) and re-evaluate them and the input design with the full gradient search; choose
+the best; check it over the uncertainty box (:mod:`workbench.design.robust`); write the
+redesigned study file (:mod:`workbench.design.studyfile`) and the design result beside it
+(``FILE.json``), both atomically and only when everything succeeded.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from workbench.design.evaluate import evaluate_task
+from workbench.design.margin import kyp_margin
+from workbench.design.search import SEARCH_BUDGET, Mode, pareto_layers, peak_of, score, search
+from workbench.design.space import bounds, current, free, overrides, point
+from workbench.design.studyfile import redesign_text
+from workbench.errors import ParameterError
+from workbench.executors import run_tasks
+from workbench.results import Result, atomic_write_text
+from workbench.study import Study
+
+PARETO_MIN = 5
+PARETO_MAX = 8
+FIGURES = ("p0", "zeta_m", "omega_m", "lam", "eta", "a", "gamma_scale", "theta0_scale")
+
+
+def check_margin_reachable(study: Study) -> dict[str, Any]:
+    """The best proven KYP margin on a 3-point grid of the (p0, zeta_m, omega_m) ranges.
+
+    Raises a ParameterError naming ``design.kyp_margin_min`` when no grid point reaches it.
+    The strict condition is monotone in none of the three, so a grid is a screen, not a
+    proof; the search itself decides every candidate exactly.
+    """
+    base = current(study)
+    axes = []
+    for name in ("p0", "zeta_m", "omega_m"):
+        lo, hi = study.design.ranges.get(name, (base[name], base[name]))
+        axes.append(sorted({lo, 0.5 * (lo + hi), hi}))
+    k_m = float(study.mrac.reference_num[0])
+    best: tuple[float, tuple[float, float, float]] = (-math.inf, (0.0, 0.0, 0.0))
+    for p0, z, w in itertools.product(*axes):
+        m = kyp_margin(k_m=k_m, p0=p0, b1=2 * z * w, b0=w * w).margin
+        value = -math.inf if m is None else m
+        if value > best[0]:
+            best = (value, (p0, z, w))
+    need = study.design.kyp_margin_min
+    if best[0] < need:
+        p0, z, w = best[1]
+        got = "none proven" if best[0] == -math.inf else f"at most {best[0]:.3g}"
+        raise ParameterError(
+            f"design.kyp_margin_min must be reachable in design.ranges, got {need:g} but the "
+            f"strict KYP margin is {got} (best at p0 = {p0:g}, zeta_m = {z:g}, omega_m = {w:g})"
+        )
+    return {
+        "best_margin": best[0],
+        "at": dict(zip(("p0", "zeta_m", "omega_m"), best[1], strict=True)),
+    }
+
+
+def _no_feasible(records: list[dict[str, Any]], mode: Mode) -> ParameterError:
+    counts: dict[str, int] = {}
+    for r in records:
+        for name in r.get("violated", []) or ["certified bound"]:
+            counts[name] = counts.get(name, 0) + 1
+    worst = max(counts, key=lambda k: counts[k]) if counts else "design.ranges"
+    limit = {
+        "design.kyp_margin_min": "the strict KYP margin",
+        "design.control_peak_v": "the actuator limit on |u| in Figs 2-6",
+    }.get(worst, worst)
+    return ParameterError(
+        f"{worst} must be met by some design in design.ranges, got none: {limit} failed for "
+        f"{counts.get(worst, 0)} of {len(records)} candidates (mode: {mode.used})"
+    )
+
+
+def _point_record(rec: dict[str, Any], mode: Mode) -> dict[str, Any]:
+    keys = ("parameters", "bound", "found", "kyp_margin", "control_peak_v", "control_rms")
+    out = {k: rec.get(k) for k in keys}
+    out["certified"] = bool(rec.get("bound_details") and rec["bound_details"]["certified"])
+    out["bound_details"] = rec.get("bound_details")
+    out["found_method"] = rec.get("found_method")
+    out["objective"] = (
+        peak_of(rec, mode) if mode.objective != "control_rms" else rec.get("control_rms")
+    )
+    out["feasible"] = score(rec, mode) < 1e3 and not rec.get("violated")
+    out["violated"] = list(rec.get("violated", []))
+    out["scenarios"] = rec.get("scenarios")
+    return out
+
+
+def _mode(study: Study, paper: dict[str, Any], probe: dict[str, Any]) -> Mode:
+    certified = any(r.get("bound") is not None for r in (paper, probe))
+    reference = None
+    if study.design.objective == "control_rms":
+        reference = paper.get("bound") if certified else paper.get("found")
+    return Mode(study.design.objective, certified, reference)
+
+
+def design(
+    study: Study,
+    *,
+    executor: str = "local",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    quiet: bool = False,
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The whole design run: the JSON data and the chosen candidate's record."""
+    t0 = time.perf_counter()
+    names = free(study)
+    if not names:
+        raise ParameterError(
+            "design.ranges must give at least one parameter a range with low < high, got none"
+        )
+    reach = check_margin_reachable(study)
+    opts: dict[str, Any] = {
+        "executor": executor,
+        "scheduler": scheduler,
+        "workers": workers,
+        "quiet": quiet,
+    }
+    centre = point(study, [0.5 * (lo + hi) for lo, hi in bounds(study)])
+    first = run_tasks(
+        evaluate_task,
+        [(study, None, SEARCH_BUDGET, True), (study, centre, SEARCH_BUDGET, False)],
+        label="design reference points",
+        **opts,
+    )
+    if first.interrupted:
+        raise KeyboardInterrupt
+    paper, probe = first.results
+    mode = _mode(study, paper, probe)
+    found = search(study, mode=mode, executor=executor, scheduler=scheduler, workers=workers)
+    records = [probe, *found["records"]]
+    feasible = [r for r in records if score(r, mode) < 1e3]
+    if not feasible:
+        raise _no_feasible(records, mode)
+    pts = [(float(peak_of(r, mode) or math.inf), float(r["control_rms"])) for r in feasible]
+    picked = pareto_layers(pts, PARETO_MIN)[: max(PARETO_MIN, PARETO_MAX)]
+    final = [feasible[i] for i in picked]
+    best = min(feasible, key=lambda r: score(r, mode))
+    if best not in final:
+        final.insert(0, best)
+    pareto = [_point_record(r, mode) for r in final]
+    pareto.sort(key=lambda p: (p["objective"] is None, p["objective"] or 0.0))
+    chosen = _point_record(best, mode)
+    return {
+        "objective": study.design.objective,
+        "objective_used": mode.used,
+        "controller": "mrac_smc",
+        "dbar": study.worstcase.dbar,
+        "horizon_s": study.worstcase.horizon,
+        "pareto": pareto,
+        "chosen": chosen,
+        "paper": _point_record(paper, mode),
+        "limits": {
+            "control_peak_v": study.design.control_peak_v,
+            "kyp_margin_min": study.design.kyp_margin_min,
+        },
+        "ranges": {k: list(v) for k, v in study.design.ranges.items()},
+        "free_parameters": names,
+        "margin_screen": reach,
+        "optimiser": {
+            "name": "scipy.optimize.differential_evolution",
+            "seed": study.design.seed,
+            "population": found["population"],
+            "generations": found["generations"],
+            "evaluations": len(records),
+            "search_worst_case": "one simulation of the linearised worst signal per candidate",
+            "chosen_worst_case": f"gradient search (ocp), budget {SEARCH_BUDGET}",
+        },
+        "wall_s_search": time.perf_counter() - t0,
+    }, best
+
+
+NOTE = "workbench design, seed {seed}, ranked by {used}"
+
+
+def _same(a: Any, b: Any) -> bool:
+    return bool(np.allclose(np.asarray(a, float), np.asarray(b, float), rtol=1e-12, atol=0))
+
+
+def command(
+    *,
+    study: Study,
+    out: Path,
+    executor: str = "local",
+    scheduler: str | None = None,
+    workers: int | None = None,
+) -> Result:
+    """Run :func:`design`, check robustness, and write ``out`` (study) and ``out.json``."""
+    from workbench.design.robust import robustness
+
+    out = Path(out)
+    if out.suffix != ".toml":
+        raise ParameterError(f"--out must be a .toml file, got {str(out)!r}")
+    if out.exists() and out.is_dir():
+        raise ParameterError(f"--out must be a file path, got the folder {str(out)!r}")
+    t0 = time.perf_counter()
+    data, best = design(study, executor=executor, scheduler=scheduler, workers=workers)
+    values = best["parameters"]
+    base = overrides(study, current(study))
+    base.update({k: study.eta_for(k.split(".")[1]) for k in base if k.startswith("scenarios.")})
+    changes: dict[str, Any] = {
+        k: v for k, v in overrides(study, values).items() if not _same(v, base.get(k))
+    }
+    name = f"{study.name}-redesign" if not study.name.endswith("-redesign") else study.name
+    changes["study.name"] = name
+    note = NOTE.format(used=data["objective_used"], seed=study.design.seed)
+    notes = {k: note for k in changes}
+    notes["study.name"] = f"the redesign of {study.name!r} by workbench design"
+    text = redesign_text(study, changes, notes)
+    import tomllib
+
+    from workbench.study import study_from_dict
+
+    redesigned = study_from_dict(tomllib.loads(text))
+    data["robust"] = robustness(
+        redesigned, budget=SEARCH_BUDGET, executor=executor, scheduler=scheduler, workers=workers
+    )
+    nominal = data["robust"].pop("nominal")
+    if nominal["found"] >= (data["chosen"]["found"] or 0.0):
+        for point_ in [data["chosen"], *[q for q in data["pareto"] if q["parameters"] == values]]:
+            point_["found"] = nominal["found"]
+            point_["found_method"] = nominal["found_method"]
+    data["study_file"] = str(out)
+    data["result_file"] = str(out.with_suffix(".json"))
+    data["redesign_hash"] = redesigned.hash
+    data["wall_s"] = time.perf_counter() - t0
+    result = Result.create("design", data, study_name=study.name, study_hash=study.hash)
+    doc = json.dumps(light(result.document()), indent=1, allow_nan=False) + "\n"
+    try:
+        atomic_write_text(out.with_suffix(".json"), doc)
+        atomic_write_text(out, text)
+    except OSError as exc:
+        raise ParameterError(f"--out must be a writable path, got {str(out)!r} ({exc})") from None
+    return result
+
+
+def light(doc: dict[str, Any]) -> dict[str, Any]:
+    """The document without per-scenario tables and certificate details (a small file)."""
+
+    def strip(p: dict[str, Any]) -> dict[str, Any]:
+        return {k: v for k, v in p.items() if k not in ("scenarios",)}
+
+    out = dict(doc)
+    out["pareto"] = [strip(p) for p in doc["pareto"]]
+    out["chosen"] = strip(doc["chosen"])
+    out["paper"] = strip(doc["paper"])
+    return out
+
+
+def format_text(result: Result) -> str:
+    """A few lines: the chosen design beside the paper's, and where the study was written."""
+    d = result.data
+    c, p = d["chosen"], d["paper"]
+
+    def fig(v: Any) -> str:
+        return "-" if v is None else f"{v:.4g}"
+
+    lines = [
+        f"objective: {d['objective']} (ranked by {d['objective_used']})",
+        f"{'':14s} {'paper':>10s} {'chosen':>10s}",
+    ]
+    for key in ("bound", "found", "kyp_margin", "control_peak_v", "control_rms"):
+        lines.append(f"{key:14s} {fig(p[key]):>10s} {fig(c[key]):>10s}")
+    for key in FIGURES:
+        lines.append(f"{key:14s} {fig(p['parameters'][key]):>10s} {fig(c['parameters'][key]):>10s}")
+    r = d["robust"]
+    lines.append(
+        f"robust over the box: KYP {'certified' if r['kyp']['certified'] else 'not certified'}, "
+        f"bound {'certified' if r['bound']['certified'] else 'not certified'}; worst plant found "
+        f"peak {fig((r['worst_plant'] or {}).get('found'))}"
+    )
+    lines.append(
+        f"{len(d['pareto'])} Pareto points; wrote {d['study_file']} and {d['result_file']}"
+    )
+    return "\n".join(lines)

@@ -1,0 +1,154 @@
+r"""The outer search of ``workbench design``: differential evolution over the design space.
+
+Optimiser: :func:`scipy.optimize.differential_evolution` (fixed ``seed``, Latin-hypercube
+initial population, ``updating="deferred"``). Why: the objective is an expensive black box of
+5-8 bounded parameters that is not smooth (an SMC ``tanh``, a worst case over signals, the
+constraint that switches the certificate off); DE needs no gradients, copes with that, evaluates
+each generation as one batch, which maps directly onto :func:`workbench.executors.run_tasks`
+(local processes or Dask) through its ``workers`` map hook, and is reproducible with a seed.
+CMA-ES (``cma``) batches as well but is not a dependency of the workbench and adapts a
+covariance that a few dozen evaluations cannot estimate; scipy already is one.
+
+Objective. ``certified_peak``: the certified bound of ``mrac_smc``'s worst-case peak; where no
+candidate at all has one (the certifier gives none for the adaptive loop), the peak found by
+simulation (a lower bound) ranks the candidates instead, and the result says so
+(``objective_used``). ``control_rms``: the pooled control RMS over Figs 2-6, with the worst-case
+peak not above the input design's as an extra constraint. Constraints (strict KYP margin,
+actuator limit) enter as a penalty above every feasible value, so infeasible candidates always
+rank below feasible ones.
+
+During the search each candidate's worst case is the cheap one (one simulation of the
+linearised worst signal, :func:`workbench.design.evaluate.sign_signal`); the Pareto points are
+then re-evaluated with the full gradient search.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.optimize import differential_evolution
+
+from workbench.design.evaluate import evaluate_task
+from workbench.design.space import bounds, free, point
+from workbench.errors import ParameterError
+from workbench.executors import run_tasks
+from workbench.study import Study
+
+PENALTY = 1e3
+SEARCH_BUDGET = 20  # simulations of each full gradient search
+
+
+@dataclass(frozen=True)
+class Mode:
+    """How candidates are ranked: by the certified bound, or (none anywhere) by the found peak."""
+
+    objective: str
+    certified: bool
+    reference: float | None  # control_rms objective: the input design's peak, an upper limit
+
+    @property
+    def used(self) -> str:
+        if self.objective == "control_rms":
+            return "control_rms"
+        return "certified bound" if self.certified else "found peak (no certified bound)"
+
+
+def peak_of(rec: dict[str, Any], mode: Mode) -> float | None:
+    """The worst-case figure a candidate is ranked by: its certified bound or its found peak."""
+    return rec.get("bound") if mode.certified else rec.get("found")
+
+
+def score(rec: dict[str, Any], mode: Mode) -> float:
+    """Penalised objective (smaller is better); infeasible candidates above every feasible one."""
+    violated = list(rec.get("violated", []))
+    peak = peak_of(rec, mode)
+    if not violated and peak is None:
+        violated.append("certified bound")
+    if mode.reference is not None and peak is not None and peak > mode.reference:
+        violated.append("worst-case peak of the input design")
+    if violated:
+        return PENALTY * (1 + len(violated) + float(min(rec.get("violation", 1.0), 1e3)))
+    value = rec["control_rms"] if mode.objective == "control_rms" else peak
+    return float(value) if value is not None and math.isfinite(value) else PENALTY
+
+
+def dominated(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Whether *a* is dominated by *b* (both minimised)."""
+    return b[0] <= a[0] and b[1] <= a[1] and b != a
+
+
+def pareto_layers(points: list[tuple[float, float]], at_least: int) -> list[int]:
+    """Indices of the non-dominated points, then of the next layers until *at_least* are taken.
+
+    Within a layer the points are ordered by the first coordinate.
+    """
+    left = list(range(len(points)))
+    chosen: list[int] = []
+    while left and len(chosen) < at_least:
+        layer = [i for i in left if not any(dominated(points[i], points[j]) for j in left)]
+        layer.sort(key=lambda i: points[i])
+        chosen += layer
+        left = [i for i in left if i not in layer]
+    return chosen
+
+
+def search(
+    study: Study, *, mode: Mode, executor: str, scheduler: str | None, workers: int | None
+) -> dict[str, Any]:
+    """Run the differential evolution; every evaluated candidate in evaluation order.
+
+    Returns
+    -------
+    dict
+        ``records`` (one per candidate), ``generations``, ``population``, ``nfev``.
+    """
+    names = free(study)
+    if not names:
+        raise ParameterError(
+            "design.ranges must give at least one parameter a range with low < high, got none "
+            f"(parameters: {', '.join(sorted(study.design.ranges)) or 'no ranges'})"
+        )
+    n = len(names)
+    population = max(5, 2 * n)
+    generations = max(0, study.design.budget // population - 1)
+    records: list[dict[str, Any]] = []
+    run_opts: dict[str, Any] = {"executor": executor, "scheduler": scheduler, "workers": workers}
+    hook_opts = {**run_opts, "_mode": mode}
+
+    def evaluate_all(_func: Any, xs: Any) -> list[float]:
+        xs = [np.asarray(x, float) for x in xs]
+        tasks = [(study, point(study, x), SEARCH_BUDGET, False) for x in xs]
+        batch = run_tasks(evaluate_task, tasks, label="design candidates", **run_opts)
+        if batch.interrupted:
+            raise KeyboardInterrupt
+        records.extend(batch.results)
+        return [score(r, hook_opts["_mode"]) for r in batch.results]
+
+    rng = np.random.default_rng(study.design.seed)
+    lo = np.array([b[0] for b in bounds(study)])
+    hi = np.array([b[1] for b in bounds(study)])
+    # Latin hypercube start, drawn here so that the population size is exactly `population`
+    cells = np.argsort(rng.random((population, n)), axis=0) + rng.random((population, n))
+    init = lo + (hi - lo) * cells / population
+    result = differential_evolution(
+        lambda x: 0.0,  # never called: every evaluation goes through `workers`
+        bounds=list(zip(lo, hi, strict=True)),
+        init=init,
+        maxiter=generations,
+        seed=study.design.seed,
+        polish=False,
+        updating="deferred",
+        workers=evaluate_all,
+        tol=0.0,
+        atol=0.0,
+    )
+    return {
+        "records": records,
+        "generations": generations,
+        "population": population,
+        "nfev": int(result.nfev),
+        "parameters": names,
+    }

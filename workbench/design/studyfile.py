@@ -1,0 +1,155 @@
+"""Write the redesigned study: the input study's text with the new values, each commented.
+
+The input file is found as the report finds it (:func:`workbench.report.studyfile.find_study_file`,
+by content hash); every changed key is rewritten in place, keeping the file's own comments, with a
+trailing ``# design: ...`` comment saying where the value came from and what it was. Keys that
+point a study at its committed redesign (``design.redesign``, ``design.result``) are dropped, so
+the redesign does not refer to itself. When the file cannot be found, a complete TOML is written
+from the study's fields instead (:func:`dump_toml`), with the same comments on the changed keys.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from typing import Any
+
+from workbench.report.studyfile import find_study_file
+from workbench.study import Study, study_from_dict
+
+_HEADER = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
+_KEY = re.compile(r"^(\s*)([A-Za-z0-9_\-]+)(\s*=\s*)(.*)$")
+DROPPED = ("design.redesign", "design.result")
+
+
+def toml_value(value: Any) -> str:
+    """A TOML literal of a number, string, bool, list or inline table."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(float(value)) if isinstance(value, float) else str(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        inner = ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items() if v is not None)
+        return "{ " + inner + " }"
+    raise TypeError(f"no TOML literal for {type(value).__name__}")
+
+
+def _split_comment(text: str) -> tuple[str, str]:
+    quote = ""
+    for i, ch in enumerate(text):
+        if quote:
+            if ch == quote:
+                quote = ""
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "#":
+            return text[:i].rstrip(), text[i:]
+    return text.rstrip(), ""
+
+
+def rewrite(text: str, changes: dict[str, Any], notes: dict[str, str]) -> str:
+    """*text* with each dotted key of *changes* set (in its table), commented with *notes*.
+
+    Keys of :data:`DROPPED` are removed. A changed key missing from its table is added at the
+    table's end; a missing table is appended.
+    """
+    lines = text.splitlines()
+    table = ""
+    done: set[str] = set()
+    out: list[str] = []
+    ends: dict[str, int] = {}
+    for line in lines:
+        header = _HEADER.match(line)
+        if header:
+            table = header.group(1)
+            out.append(line)
+            ends[table] = len(out)
+            continue
+        key = _KEY.match(line)
+        if key and not line.lstrip().startswith("#"):
+            path = f"{table}.{key.group(2)}" if table else key.group(2)
+            if path in DROPPED:
+                continue
+            if path in changes:
+                old, _ = _split_comment(key.group(4))
+                note = notes.get(path, "workbench design")
+                line = (
+                    f"{key.group(1)}{key.group(2)}{key.group(3)}{toml_value(changes[path])}"
+                    f"  # design: {note} (was {old.strip()})"
+                )
+                done.add(path)
+        out.append(line)
+        if line.strip() and not line.lstrip().startswith("#"):
+            ends[table] = len(out)
+    missing = [p for p in changes if p not in done]
+    inserts: dict[int, list[str]] = {}
+    appended: dict[str, list[str]] = {}
+    for path in missing:
+        table_name, _, key_name = path.rpartition(".")
+        entry = f"{key_name} = {toml_value(changes[path])}  # design: {notes.get(path, '')}"
+        if table_name in ends and table_name:
+            inserts.setdefault(ends[table_name], []).append(entry)
+        else:
+            appended.setdefault(table_name, []).append(entry)
+    for at in sorted(inserts, reverse=True):
+        out[at:at] = inserts[at]
+    for table_name, entries in appended.items():
+        out += ["", f"[{table_name}]", *entries]
+    return "\n".join(out) + "\n"
+
+
+def dump_toml(study: Study, notes: dict[str, str]) -> str:
+    """A complete TOML file of *study* (tables in field order), commented where *notes* say."""
+    raw = study.model_dump(mode="json", exclude_none=True)
+    lines: list[str] = []
+
+    def table(prefix: str, node: dict[str, Any]) -> None:
+        scalars = {k: v for k, v in node.items() if not isinstance(v, dict) or _inline(k, v)}
+        if scalars and prefix:
+            lines.extend(["", f"[{prefix}]"])
+        for k, v in scalars.items():
+            path = f"{prefix}.{k}" if prefix else k
+            if path in DROPPED:
+                continue
+            note = f"  # design: {notes[path]}" if path in notes else ""
+            if isinstance(v, list) and v and isinstance(v[0], dict):
+                continue
+            lines.append(f"{k} = {toml_value(v)}{note}")
+        for k, v in node.items():
+            if isinstance(v, dict) and not _inline(k, v):
+                table(f"{prefix}.{k}" if prefix else k, v)
+            if isinstance(v, list) and v and isinstance(v[0], dict):
+                for item in v:
+                    lines.extend(["", f"[[{k}]]"])
+                    lines.extend(f"{ik} = {toml_value(iv)}" for ik, iv in item.items())
+
+    table("", raw)
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def _inline(key: str, value: dict[str, Any]) -> bool:
+    return key in ("excitation", "noise", "reference", "ranges")
+
+
+def redesign_text(study: Study, changes: dict[str, Any], notes: dict[str, str]) -> str:
+    """The redesigned study file's text; re-validated (a ParameterError if it does not load)."""
+    import tomllib
+
+    path, exact = find_study_file(study)
+    if path is not None and exact:
+        text = rewrite(path.read_text(encoding="utf-8"), changes, notes)
+    else:
+        from workbench.study import with_overrides
+
+        changed = with_overrides(study, {k: v for k, v in changes.items() if k != "study.name"})
+        raw = changed.model_dump(mode="python")
+        raw["study"]["name"] = changes.get("study.name", raw["study"]["name"])
+        raw["design"]["redesign"] = None
+        raw["design"]["result"] = None
+        text = dump_toml(study_from_dict(raw), notes)
+    study_from_dict(tomllib.loads(text))
+    return text
