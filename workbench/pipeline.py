@@ -93,6 +93,9 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 {"controller": controller, "objective": "peak"},
             )
         )
+    from workbench.design.redesign import steps as redesign_steps  # the committed redesign
+
+    steps += redesign_steps(study)
     for fmt in EXPORT_FORMATS:
         steps.append(
             Step(

@@ -96,7 +96,6 @@ def _point_record(rec: dict[str, Any], mode: Mode) -> dict[str, Any]:
     )
     out["feasible"] = score(rec, mode) < 1e3 and not rec.get("violated")
     out["violated"] = list(rec.get("violated", []))
-    out["scenarios"] = rec.get("scenarios")
     return out
 
 
@@ -239,26 +238,13 @@ def command(
     data["redesign_hash"] = redesigned.hash
     data["wall_s"] = time.perf_counter() - t0
     result = Result.create("design", data, study_name=study.name, study_hash=study.hash)
-    doc = json.dumps(light(result.document()), indent=1, allow_nan=False) + "\n"
+    doc = json.dumps(result.document(), indent=1, allow_nan=False) + "\n"
     try:
         atomic_write_text(out.with_suffix(".json"), doc)
         atomic_write_text(out, text)
     except OSError as exc:
         raise ParameterError(f"--out must be a writable path, got {str(out)!r} ({exc})") from None
     return result
-
-
-def light(doc: dict[str, Any]) -> dict[str, Any]:
-    """The document without per-scenario tables and certificate details (a small file)."""
-
-    def strip(p: dict[str, Any]) -> dict[str, Any]:
-        return {k: v for k, v in p.items() if k not in ("scenarios",)}
-
-    out = dict(doc)
-    out["pareto"] = [strip(p) for p in doc["pareto"]]
-    out["chosen"] = strip(doc["chosen"])
-    out["paper"] = strip(doc["paper"])
-    return out
 
 
 def format_text(result: Result) -> str:

@@ -10,7 +10,7 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
-from workbench.report import extras, modal, parameters, scenarios, verification
+from workbench.report import extras, modal, parameters, redesign, scenarios, verification
 from workbench.report.saved import SavedRun
 
 #: Report sections in order: (anchor, title). The table of contents follows this list.
@@ -21,6 +21,7 @@ SECTIONS = (
     ("scenarios", "Figs 2-6: the paper's simulations"),
     ("proofs", "The stability proof, claim by claim"),
     ("worstcase", "Worst-case disturbances"),
+    ("redesign", "A certified redesign"),
     ("discrepancies", "Discrepancies with the printed paper"),
     ("export", "Symbolic export"),
     ("sweeps", "Sweeps"),
@@ -99,6 +100,7 @@ def build_context(run: SavedRun, *, current_hash: str | None = None) -> dict[str
         "scenario_steps": run.group("simulate"),
         "proofs": _safe(lambda: verification.proofs(run)),
         "worstcase": _safe(lambda: verification.worstcase(run)),
+        "redesign": _safe(lambda: redesign.redesign(run)),
         "discrepancies": _safe(lambda: verification.discrepancy_rows(run)),
         "export": _safe(lambda: extras.export(run)),
         "sweeps": _safe(lambda: extras.sweeps(run)),

@@ -30,7 +30,16 @@ from workbench.study import Study
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 TEMPLATE = "report.html.j2"
 #: Sections built from step results; replaced by an error note if the template trips on one.
-RESULT_SECTIONS = ("modal", "scenarios", "proofs", "worstcase", "discrepancies", "export", "sweeps")
+RESULT_SECTIONS = (
+    "modal",
+    "scenarios",
+    "proofs",
+    "worstcase",
+    "redesign",
+    "discrepancies",
+    "export",
+    "sweeps",
+)
 
 
 @lru_cache(maxsize=1)

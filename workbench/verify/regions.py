@@ -70,9 +70,7 @@ def design_point(mrac: Mrac) -> dict[str, float]:
     }
 
 
-def perturbed(
-    plant: Plant, omega_scale: float, zeta_scale: float, kp_scale: float = 1.0
-) -> Plant:
+def perturbed(plant: Plant, omega_scale: float, zeta_scale: float, kp_scale: float = 1.0) -> Plant:
     """The one-mode plant with its frequency, damping and k_p scaled (same c, coordinates).
 
     ``k_p = c b`` is scaled through the input gain ``b``, which the disturbance shares (eq 11).

@@ -1,0 +1,128 @@
+"""``workbench design`` end to end on a tiny study and search budget (the machinery, not the paper).
+
+The tiny study keeps the paper's plant and controller but one 4 s scenario, a 2 s worst-case
+horizon, no JIT compilation, and two free parameters, so that the whole command runs in seconds.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from workbench.cli import main
+from workbench.design.bound import certified_bound
+from workbench.design.command import command
+from workbench.design.evaluate import control_effort
+from workbench.design.margin import design_margin
+from workbench.design.space import apply, current
+from workbench.design.studyfile import dump_toml
+from workbench.errors import ParameterError
+from workbench.study import load_study, study_from_dict
+from workbench.worstcase.problem import build_problem
+
+
+def tiny_raw(**ranges: list[float]) -> dict[str, Any]:
+    raw = load_study().model_dump(mode="python")
+    fig2 = raw["scenarios"]["fig2"]
+    fig2.update(duration=4.0, control_on=1.0)
+    fig2["excitation"].update(stop=1.0)
+    raw["scenarios"] = {"fig2": fig2}
+    raw["sweeps"] = ()
+    raw["study"]["name"] = "tiny"
+    raw["simulation"]["jit"] = False
+    raw["worstcase"]["horizon"] = 2.0
+    raw["design"].update(
+        budget=8,
+        kyp_margin_min=1e-3,
+        redesign=None,
+        result=None,
+        ranges=ranges or {"p0": [0.3, 0.8], "eta": [0.5, 3.0]},
+    )
+    return raw
+
+
+@pytest.fixture(scope="module")
+def designed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Any, Path, Any]:
+    study = study_from_dict(tiny_raw())
+    out = tmp_path_factory.mktemp("design") / "tiny-redesign.toml"
+    result = command(study=study, out=out, workers=2)
+    return study, out, result
+
+
+def test_contract_keys(designed: tuple[Any, Path, Any]) -> None:
+    _, out, result = designed
+    d = result.data
+    assert len(d["pareto"]) >= 5
+    for p in d["pareto"]:
+        for key in ("parameters", "bound", "found", "kyp_margin", "control_peak_v", "control_rms"):
+            assert key in p
+        assert p["kyp_margin"] >= 1e-3 and p["control_peak_v"] <= d["limits"]["control_peak_v"]
+    assert d["limits"]["control_peak_v"] == 10.0
+    assert set(d["robust"]) >= {"box", "certified", "worst_plant"}
+    assert d["robust"]["kyp"]["certified"] is True
+    assert d["paper"]["kyp_margin"] is None  # the paper's design is on the SPR boundary
+    assert json.loads(out.with_suffix(".json").read_text())["chosen"] == d["chosen"]
+
+
+def test_written_study_reloads_and_reproduces_the_figures(designed: tuple[Any, Path, Any]) -> None:
+    _, out, result = designed
+    chosen = result.data["chosen"]
+    again = load_study(out)
+    assert again.name == "tiny-redesign"
+    got = current(again)
+    for key, value in chosen["parameters"].items():
+        if key not in ("gamma_scale", "theta0_scale"):
+            assert got[key] == pytest.approx(value, rel=1e-12), key
+    effort = control_effort(again)
+    assert effort["control_peak_v"] == pytest.approx(chosen["control_peak_v"], rel=1e-9)
+    assert effort["control_rms"] == pytest.approx(chosen["control_rms"], rel=1e-9)
+    assert design_margin(again.mrac).margin == pytest.approx(chosen["kyp_margin"], rel=1e-6)
+    assert "# design: workbench design" in out.read_text()
+
+
+def test_every_pareto_bound_is_recertified_independently(
+    designed: tuple[Any, Path, Any],
+) -> None:
+    study, _, result = designed
+    for p in result.data["pareto"]:
+        s = apply(study, p["parameters"])
+        cert = certified_bound(build_problem(s, controller="mrac_smc", jit=False))
+        assert cert.certified == p["certified"]
+        if p["bound"] is None:
+            assert cert.bound is None or not cert.certified
+        else:
+            assert cert.bound == pytest.approx(p["bound"], rel=1e-9)
+            assert p["found"] <= p["bound"]
+
+
+def test_chosen_is_the_best_feasible_pareto_point(designed: tuple[Any, Path, Any]) -> None:
+    d = designed[2].data
+    key = "bound" if d["objective_used"] == "certified bound" else "found"
+    values = [p[key] for p in d["pareto"] if p["feasible"]]
+    assert d["chosen"][key] == pytest.approx(min(values), rel=1e-12) or d["chosen"][key] <= min(
+        values
+    )
+
+
+def test_infeasible_margin_is_a_one_line_error_naming_the_constraint(tmp_path: Path) -> None:
+    study = study_from_dict(tiny_raw(p0=[1.5, 3.0]))  # p0 > 2 zeta_m omega_m = 1: never SPR
+    out = tmp_path / "never.toml"
+    with pytest.raises(ParameterError, match=r"^design\.kyp_margin_min must be reachable"):
+        command(study=study, out=out)
+    assert not out.exists()
+
+
+def test_cli_infeasible_exits_2_without_output(tmp_path: Path, capsys) -> None:
+    raw = tiny_raw(p0=[1.5, 3.0])
+    file = tmp_path / "never-study.toml"
+    file.write_text(dump_toml(study_from_dict(raw), {}))
+    tomllib.loads(file.read_text())
+    out = tmp_path / "never.toml"
+    assert main(["design", str(file), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "design.kyp_margin_min" in err and "Traceback" not in err
+    assert not out.exists() and not out.with_suffix(".json").exists()
