@@ -41,8 +41,8 @@ def control_effort(study: Study) -> dict[str, Any]:
     """
     from workbench.beam.modal import plant_for
     from workbench.control.loop import build_closed_loop
-    from workbench.integrators import rk4_summary_simulator
-    from workbench.signals import scenario_signals
+    from workbench.sim.integrators import rk4_summary_simulator
+    from workbench.sim.signals import scenario_signals
 
     dt = study.simulation.dt
     loops: dict[tuple[str, float, int], Any] = {}

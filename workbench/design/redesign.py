@@ -113,8 +113,8 @@ def bound_step(*, study: Study) -> Result:
 
 def scenarios_step(*, study: Study) -> Result:
     """``redesign-scenarios``: ``mrac_smc`` tip and control, input design and redesign."""
-    from workbench.scenario_run import metrics
-    from workbench.simulate import simulate_scenario
+    from workbench.sim.scenario import metrics
+    from workbench.sim.simulate import simulate_scenario
 
     redesign = load_redesign(study)
     arrays: dict[str, np.ndarray] = {}
