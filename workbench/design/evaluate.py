@@ -8,7 +8,7 @@ For a design point (:mod:`workbench.design.space`) on a study:
 2. the control effort in Figs 2-6: the largest :math:`|u|` (``control_peak_v``, against
    ``design.control_peak_v``) and the RMS of :math:`u` over the samples of all the figures
    together (``control_rms``), for ``mrac_smc`` on each scenario's plant, through the compiled
-   running-sum simulator (:func:`workbench.integrators.rk4_summary_simulator`, the same RK4
+   running-sum simulator (:func:`workbench.sim.integrators.rk4_summary_simulator`, the same RK4
    steps and samples as ``workbench simulate``);
 3. the worst-case peak of ``mrac_smc`` at the study's ``dbar``: the certified bound from the
    certification dispatcher (:mod:`workbench.design.bound`), and the peak the gradient search
@@ -36,7 +36,7 @@ CONTROLLER = "mrac_smc"
 def control_effort(study: Study) -> dict[str, Any]:
     """Largest ``|u|`` and the pooled RMS of ``u`` of ``mrac_smc`` over every scenario.
 
-    The sample at ``t = 0`` counts, as in :func:`workbench.scenario_run.metrics`. Loops are
+    The sample at ``t = 0`` counts, as in :func:`workbench.sim.scenario.metrics`. Loops are
     built and compiled once per ``(plant, eta)``.
     """
     from workbench.beam.modal import plant_for

@@ -23,8 +23,8 @@ def _frac(M: np.ndarray) -> Matrix:
     return [[Fraction(float(v)) for v in row] for row in np.atleast_2d(M)]
 
 
-def _definiteness(M: Matrix) -> str:
-    """``"pd"``, ``"psd"`` or ``"indefinite"`` for a symmetric rational matrix."""
+def definiteness(M: Matrix) -> str:
+    """``"pd"``, ``"psd"`` or ``"indefinite"`` for a symmetric rational matrix (list of rows)."""
     a = [row[:] for row in M]
     n = len(a)
     zero_pivot = False
@@ -76,7 +76,7 @@ def exact_check(A: np.ndarray, B: np.ndarray, C: np.ndarray, P: np.ndarray) -> d
     Returns ``{"P": "pd"|"psd"|"indefinite", "Q": ..., "equality_exact": bool}``.
     """
     _, Pf, Q, eq = _corrected(A, B, C, P)
-    return {"P": _definiteness(Pf), "Q": _definiteness(Q), "equality_exact": eq}
+    return {"P": definiteness(Pf), "Q": definiteness(Q), "equality_exact": eq}
 
 
 def _norm_bound(M: Matrix) -> Fraction:
@@ -116,8 +116,8 @@ def exact_margin(
     for k in range(tries):
         out["tries"] = k + 1
         if (
-            _definiteness(_shifted(Pf, m * pbar)) != "indefinite"
-            and _definiteness(_shifted(Q, m * pbar * abar)) != "indefinite"
+            definiteness(_shifted(Pf, m * pbar)) != "indefinite"
+            and definiteness(_shifted(Q, m * pbar * abar)) != "indefinite"
         ):
             out["margin"] = float(m)
             out["margin_exact"] = str(m)
