@@ -1,11 +1,17 @@
-"""The certified worst-case bound a design is judged by, from the one certification dispatcher.
+"""The certified worst-case bound a design is judged by, from the one certification mechanism.
 
-:func:`certified_bound` hands the worst-case problem to
-``workbench.worstcase.certify.certify_bound`` (every controller's certified bound, returned
-as a :class:`~workbench.worstcase.certificate.BoundCertificate`). Where that dispatcher is not
-part of the installed workbench, or gives no bound for the loop, the certificate says so
-(``bound = None`` with the reason): the design then reports the bound as missing and never
-substitutes a number that is not proven.
+:func:`certified_bound` hands the worst-case problem to the certification dispatcher
+``workbench.worstcase.certify.certify_bound`` and, where the dispatcher is not part of this
+build, to the adaptive loops' certifier ``workbench.worstcase.certify_adaptive.adaptive_bound``
+(``mrac``, ``mrac_smc``). Both return a :class:`~workbench.worstcase.certificate.BoundCertificate`
+that is ``certified`` only after a validated re-check; without a certifier, or when it gives no
+bound, the certificate says so (``bound = None`` with the reason) and the design reports the
+bound as missing. No number that is not proven is ever reported as a bound.
+
+:func:`estimated_bound` is the same argument without its validated re-check (the float
+fixed point of :func:`workbench.worstcase.certify_adaptive.search_c` at one loop-transformation
+coefficient): it ranks candidates inside the search, where validating every candidate would
+not fit the time budget, and is never reported as a bound.
 """
 
 from __future__ import annotations
@@ -15,6 +21,17 @@ from typing import Any
 
 from workbench.worstcase.certificate import BoundCertificate
 
+ESTIMATE_C = 1.0  # loop-transformation coefficient of the estimate (tightest on these loops)
+
+
+def _module(name: str) -> Any:
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        if exc.name != name:
+            raise
+        return None
+
 
 def certified_bound(problem: Any) -> BoundCertificate:
     """The certified bound of *problem* (a :class:`~workbench.worstcase.problem.WorstCaseProblem`).
@@ -22,23 +39,41 @@ def certified_bound(problem: Any) -> BoundCertificate:
     Returns
     -------
     BoundCertificate
-        From the dispatcher; ``bound = None`` with a reason when there is no certifier or it
-        gives no bound.
+        ``bound = None`` with a reason when there is no certifier or it gives no bound.
     """
-    try:
-        module = importlib.import_module("workbench.worstcase.certify")
-    except ModuleNotFoundError:
-        return BoundCertificate.none(
-            "none",
-            f"no certified bound for {problem.controller}: this workbench has no "
-            "certification dispatcher (workbench.worstcase.certify)",
-        )
-    cert: BoundCertificate = module.certify_bound(problem)
-    return cert
+    dispatcher = _module("workbench.worstcase.certify")
+    if dispatcher is not None:
+        cert: BoundCertificate = dispatcher.certify_bound(problem)
+        return cert
+    adaptive = _module("workbench.worstcase.certify_adaptive")
+    if adaptive is not None and problem.controller in ("mrac", "mrac_smc"):
+        cert = adaptive.adaptive_bound(problem)
+        return cert
+    return BoundCertificate.none(
+        "none",
+        f"no certified bound for {problem.controller}: this workbench has no certifier for it",
+    )
+
+
+def estimated_bound(problem: Any) -> tuple[float | None, str]:
+    """The certifier's float value (not validated) for ranking, or None with the reason."""
+    adaptive = _module("workbench.worstcase.certify_adaptive")
+    if adaptive is None or problem.controller not in ("mrac", "mrac_smc"):
+        return None, f"no estimate of the certified bound for {problem.controller}"
+    smc = bool(problem.loop.setup["controller"]["smc"]["enabled"])
+    got = adaptive.search_c(problem.loop, ESTIMATE_C if smc else 0.0, problem.dbar, problem.horizon)
+    if isinstance(got, str):
+        return None, got
+    if got.claimed is None:
+        return None, str(got.reason)
+    return float(got.values["Y"]), "float fixed point of the excursion argument (not validated)"
 
 
 def certificate_dict(cert: BoundCertificate) -> dict[str, Any]:
-    """``{bound, certified, method, reason, candidates}`` of a certificate, JSON-able."""
+    """``{bound, certified, method, reason, assumptions, candidates}``, JSON-able.
+
+    ``bound`` is the certificate's bound only when it is certified.
+    """
     return {
         "bound": cert.bound if cert.certified else None,
         "certified": cert.certified,

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.design.evaluate import evaluate_task
+from workbench.design.evaluate import certify_task, evaluate_task
 from workbench.design.margin import kyp_margin
 from workbench.design.search import SEARCH_BUDGET, Mode, pareto_layers, peak_of, score, search
 from workbench.design.space import bounds, current, free, overrides, point
@@ -32,7 +32,7 @@ from workbench.results import Result, atomic_write_text
 from workbench.study import Study
 
 PARETO_MIN = 5
-PARETO_MAX = 8
+PARETO_MAX = 6
 FIGURES = ("p0", "zeta_m", "omega_m", "lam", "eta", "a", "gamma_scale", "theta0_scale")
 
 
@@ -86,7 +86,15 @@ def _no_feasible(records: list[dict[str, Any]], mode: Mode) -> ParameterError:
 
 
 def _point_record(rec: dict[str, Any], mode: Mode) -> dict[str, Any]:
-    keys = ("parameters", "bound", "found", "kyp_margin", "control_peak_v", "control_rms")
+    keys = (
+        "parameters",
+        "bound",
+        "found",
+        "estimate",
+        "kyp_margin",
+        "control_peak_v",
+        "control_rms",
+    )
     out = {k: rec.get(k) for k in keys}
     out["certified"] = bool(rec.get("bound_details") and rec["bound_details"]["certified"])
     out["bound_details"] = rec.get("bound_details")
@@ -100,11 +108,11 @@ def _point_record(rec: dict[str, Any], mode: Mode) -> dict[str, Any]:
 
 
 def _mode(study: Study, paper: dict[str, Any], probe: dict[str, Any]) -> Mode:
-    certified = any(r.get("bound") is not None for r in (paper, probe))
+    ranking = "estimate" if any(r.get("estimate") is not None for r in (paper, probe)) else "found"
     reference = None
     if study.design.objective == "control_rms":
-        reference = paper.get("bound") if certified else paper.get("found")
-    return Mode(study.design.objective, certified, reference)
+        reference = paper.get("estimate") if ranking == "estimate" else paper.get("found")
+    return Mode(study.design.objective, ranking, reference)
 
 
 def design(
@@ -132,7 +140,7 @@ def design(
     centre = point(study, [0.5 * (lo + hi) for lo, hi in bounds(study)])
     first = run_tasks(
         evaluate_task,
-        [(study, None, SEARCH_BUDGET, True), (study, centre, SEARCH_BUDGET, False)],
+        [(study, None, SEARCH_BUDGET, True, False), (study, centre, SEARCH_BUDGET, False, False)],
         label="design reference points",
         **opts,
     )
@@ -146,11 +154,23 @@ def design(
     if not feasible:
         raise _no_feasible(records, mode)
     pts = [(float(peak_of(r, mode) or math.inf), float(r["control_rms"])) for r in feasible]
-    picked = pareto_layers(pts, PARETO_MIN)[: max(PARETO_MIN, PARETO_MAX)]
-    final = [feasible[i] for i in picked]
+    final = [feasible[i] for i in pareto_layers(pts, PARETO_MIN)[:PARETO_MAX]]
     best = min(feasible, key=lambda r: score(r, mode))
     if best not in final:
         final.insert(0, best)
+    certs = run_tasks(
+        certify_task,
+        [(study, None), *[(study, r["parameters"]) for r in final]],
+        label="design certificates",
+        **opts,
+    )
+    if certs.interrupted:
+        raise KeyboardInterrupt
+    for rec, cert in zip([paper, *final], certs.results, strict=True):
+        rec["bound"], rec["bound_details"] = cert["bound"], cert
+    certified = [r for r in final if r["bound"] is not None]
+    if certified and study.design.objective == "certified_peak":
+        best = min(certified, key=lambda r: float(r["bound"]))
     pareto = [_point_record(r, mode) for r in final]
     pareto.sort(key=lambda p: (p["objective"] is None, p["objective"] or 0.0))
     chosen = _point_record(best, mode)
@@ -177,6 +197,7 @@ def design(
             "generations": found["generations"],
             "evaluations": len(records),
             "search_worst_case": "one simulation of the linearised worst signal per candidate",
+            "search_ranking": mode.used,
             "chosen_worst_case": f"gradient search (ocp), budget {SEARCH_BUDGET}",
         },
         "wall_s_search": time.perf_counter() - t0,

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.design.bound import certificate_dict, certified_bound
+from workbench.design.bound import certificate_dict, certified_bound, estimated_bound
 from workbench.design.margin import design_margin
 from workbench.design.space import apply
 from workbench.study import Study
@@ -104,14 +104,22 @@ def sign_signal(problem: Any) -> np.ndarray:
 
 
 def worst_case(
-    study: Study, *, budget: int, plant: Any | None = None, full: bool = True
+    study: Study,
+    *,
+    budget: int,
+    plant: Any | None = None,
+    search: bool = False,
+    certify: bool = False,
 ) -> dict[str, Any]:
-    """Worst-case peak of ``mrac_smc`` at ``worstcase.dbar``: found, and the certified bound.
+    """Worst-case peak of ``mrac_smc`` at ``worstcase.dbar``: found, estimated, certified.
 
-    ``full``: the gradient search (:func:`workbench.worstcase.search.run_method`, ``ocp``,
-    *budget* simulations, compiled); otherwise one simulation of :func:`sign_signal` through
-    CasADi's virtual machine (no compilation), a cheaper lower bound. *plant* (a
-    :class:`~workbench.plant.Plant`) replaces the study's worst-case plant.
+    ``search``: the found peak from the gradient search
+    (:func:`workbench.worstcase.search.run_method`, ``ocp``, *budget* simulations, compiled);
+    otherwise from one simulation of
+    :func:`sign_signal` in CasADi's virtual machine (no compilation), a cheaper lower bound.
+    ``certify``: the certified bound (:func:`workbench.design.bound.certified_bound`, validated);
+    otherwise only the certifier's float estimate (:func:`workbench.design.bound.estimated_bound`).
+    *plant* (a :class:`~workbench.plant.Plant`) replaces the study's worst-case plant.
     """
     from workbench.control.loop import build_closed_loop
     from workbench.worstcase.problem import build_problem
@@ -121,25 +129,35 @@ def worst_case(
     if plant is not None:
         loop = build_closed_loop(study, controller=CONTROLLER, plant=plant)
     problem = build_problem(
-        study, controller=CONTROLLER, objective="peak", loop=loop, jit=None if full else False
+        study, controller=CONTROLLER, objective="peak", loop=loop, jit=None if search else False
     )
-    if full:
+    if search:
         outcome = run_method(problem, "ocp", budget=budget, starts=1, quiet=True)
         found, sims, how = float(outcome.best_value), outcome.simulations, "ocp"
     else:
         found = problem.value(problem.simulate(sign_signal(problem)))
         sims, how = 1, "linearised sign signal"
-    cert = certified_bound(problem)
-    return {
+    estimate, why = estimated_bound(problem)
+    out: dict[str, Any] = {
         "found": found if math.isfinite(found) else math.inf,
         "found_method": how,
         "simulations": sims,
-        "certificate": certificate_dict(cert),
+        "estimate": estimate,
+        "estimate_note": why,
+        "certificate": None,
     }
+    if certify:
+        out["certificate"] = certificate_dict(certified_bound(problem))
+    return out
 
 
 def evaluate(
-    study: Study, values: dict[str, float] | None, *, budget: int, full: bool = True
+    study: Study,
+    values: dict[str, float] | None,
+    *,
+    budget: int,
+    search: bool = False,
+    certify: bool = False,
 ) -> dict[str, Any]:
     """Every figure of one candidate (``values``; None: the study's own design).
 
@@ -147,8 +165,10 @@ def evaluate(
     -------
     dict
         ``parameters``, ``kyp_margin`` (proven, or None), ``kyp`` (details), and, when the
-        margin constraint holds, ``control_peak_v``, ``control_rms``, ``found``, ``bound``
-        (certified, or None), ``bound_details``; ``violated``: names of the broken constraints.
+        margin constraint holds (always for the study's own design), ``control_peak_v``,
+        ``control_rms``, ``found``, ``estimate`` (the certifier's float value, for ranking),
+        ``bound`` (certified, or None) and ``bound_details`` (with *certify*);
+        ``violated``: names of the broken constraints.
     """
     from workbench.design.space import current
 
@@ -164,6 +184,7 @@ def evaluate(
         "control_peak_v": None,
         "control_rms": None,
         "found": None,
+        "estimate": None,
         "bound": None,
         "bound_details": None,
         "violated": [],
@@ -183,19 +204,34 @@ def evaluate(
         rec["violated"].append("design.control_peak_v")
         excess = effort["control_peak_v"] / lim.control_peak_v - 1
         rec["violation"] = rec.get("violation", 0.0) + (excess if math.isfinite(excess) else 1e3)
-    wc = worst_case(cand, budget=budget, full=full)
+    wc = worst_case(cand, budget=budget, search=search, certify=certify)
     rec["found"] = wc["found"]
     rec["found_method"] = wc["found_method"]
-    rec["bound"] = wc["certificate"]["bound"]
-    rec["bound_details"] = wc["certificate"]
+    rec["estimate"] = wc["estimate"]
+    rec["estimate_note"] = wc["estimate_note"]
+    if wc["certificate"] is not None:
+        rec["bound"] = wc["certificate"]["bound"]
+        rec["bound_details"] = wc["certificate"]
     rec["wall_s"] = time.perf_counter() - t0
     return rec
 
 
-def evaluate_task(task: tuple[Study, dict[str, float] | None, int, bool]) -> dict[str, Any]:
-    """Picklable unit for :func:`workbench.executors.run_tasks`: ``(study, values, budget, full)``.
+def evaluate_task(
+    task: tuple[Study, dict[str, float] | None, int, bool, bool],
+) -> dict[str, Any]:
+    """Picklable unit for :func:`workbench.executors.run_tasks`.
 
-    ``full``: the gradient search for the worst case, else the one-simulation estimate.
+    ``(study, values, budget, search, certify)``, as for :func:`evaluate`.
     """
-    study, values, budget, full = task
-    return evaluate(study, values, budget=budget, full=full)
+    study, values, budget, search, certify = task
+    return evaluate(study, values, budget=budget, search=search, certify=certify)
+
+
+def certify_task(task: tuple[Study, dict[str, float] | None]) -> dict[str, Any]:
+    """Picklable unit: the certified bound of one design point (None: the study's own)."""
+    from workbench.worstcase.problem import build_problem
+
+    study, values = task
+    cand = study if values is None else apply(study, values)
+    problem = build_problem(cand, controller=CONTROLLER, objective="peak", jit=False)
+    return certificate_dict(certified_bound(problem))

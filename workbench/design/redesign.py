@@ -95,7 +95,7 @@ def bound_step(*, study: Study) -> Result:
     from workbench.design.margin import design_margin
 
     redesign = load_redesign(study)
-    wc = worst_case(redesign, budget=1, full=False)
+    wc = worst_case(redesign, budget=1, certify=True)
     data = {
         "redesign": redesign.name,
         "controller": "mrac_smc",

@@ -70,7 +70,7 @@ def _plant(study: Study, scales: dict[str, float]) -> Any:
     )
 
 
-def plant_task(task: tuple[Study, dict[str, float], int, bool]) -> dict[str, Any]:
+def plant_task(task: tuple[Study, dict[str, float], int, bool, bool]) -> dict[str, Any]:
     """Picklable unit: the worst case and the error-model check of one plant of the box."""
     import numpy as np
 
@@ -78,13 +78,18 @@ def plant_task(task: tuple[Study, dict[str, float], int, bool]) -> dict[str, Any
     from workbench.verify.context import tf_error
     from workbench.verify.realisation import triple
 
-    study, scales, budget, full = task
+    study, scales, budget, search, certify = task
     plant = _plant(study, scales)
     em = error_model(plant, study.mrac)
     sys = triple(em.A_c, em.B_1, em.C_c)
     num = np.polymul(study.mrac.reference_num, [1.0, study.mrac.p0])
     err = tf_error(sys, num, np.asarray(study.mrac.reference_den, float))
-    wc = worst_case(study, budget=budget, plant=plant, full=full)
+    wc = worst_case(study, budget=budget, plant=plant, search=search, certify=certify)
+    cert = wc["certificate"] or {
+        "bound": None,
+        "certified": False,
+        "reason": "not certified at this plant (only the worst sampled plant is)",
+    }
     return {
         "scales": scales,
         "omega_rad_s": plant.natural_frequencies_rad_s[0],
@@ -93,8 +98,9 @@ def plant_task(task: tuple[Study, dict[str, float], int, bool]) -> dict[str, Any
         "tf_rel_error": err,
         "found": wc["found"],
         "found_method": wc["found_method"],
-        "bound": wc["certificate"]["bound"],
-        "bound_details": wc["certificate"],
+        "estimate": wc["estimate"],
+        "bound": cert["bound"],
+        "bound_details": cert,
     }
 
 
@@ -115,7 +121,7 @@ def robustness(
     """
     box = study.uncertainty.model_dump(mode="json")
     margin = design_margin(study.mrac)
-    tasks = [(study, p, budget, False) for p in box_points(study)]
+    tasks = [(study, p, budget, False, False) for p in box_points(study)]
     batch = run_tasks(
         plant_task,
         tasks,
@@ -128,12 +134,16 @@ def robustness(
     if batch.interrupted:
         raise KeyboardInterrupt
     plants = [r for r in batch.results if r is not None]
-    worst = max(plants, key=lambda r: r["found"]) if plants else None
+
+    def rank(r: dict[str, Any]) -> float:
+        return float(r["estimate"] if r["estimate"] is not None else r["found"])
+
+    worst = max(plants, key=rank) if plants else None
     nominal_scales = {"omega_scale": 1.0, "zeta_scale": 1.0, "kp_scale": 1.0}
     searched = run_tasks(
         plant_task,
-        [(study, nominal_scales, budget, True)]
-        + ([(study, worst["scales"], budget, True)] if worst is not None else []),
+        [(study, nominal_scales, budget, True, False)]
+        + ([(study, worst["scales"], budget, True, True)] if worst is not None else []),
         executor=executor,
         scheduler=scheduler,
         workers=workers,
@@ -143,22 +153,25 @@ def robustness(
     if searched.interrupted:
         raise KeyboardInterrupt
     nominal = searched.results[0]
-    if worst is not None and searched.results[1]["found"] >= worst["found"]:
-        worst.update(searched.results[1])
+    if worst is not None:
+        again = searched.results[1]
+        if again["found"] < worst["found"]:  # keep the larger of the two lower bounds
+            again.update(found=worst["found"], found_method=worst["found_method"])
+        worst.update(again)
     tf_ok = bool(plants) and all(r["tf_rel_error"] <= TF_TOL for r in plants)
     bound_certified = False  # no covering argument over the continuum of plants (docstring)
     kyp_ok = margin.margin is not None and tf_ok
-    bounds = [r["bound"] for r in plants]
-    all_bounds = bool(bounds) and all(b is not None for b in bounds)
+    at_worst = None if worst is None else worst["bound"]
     bound_reason = (
-        "certified bounds at the box's corners and centre do not cover the box: no Lipschitz "
-        "or monotonicity argument in the plant parameters is implemented"
-        if all_bounds
-        else "no certified bound of mrac_smc at some plant of the box: "
-        + next(
-            (r["bound_details"]["reason"] for r in plants if r["bound"] is None),
-            "none evaluated",
+        (
+            f"certified at the worst sampled plant only (bound {at_worst:.6g}); "
+            if at_worst is not None
+            else "no certified bound at the worst sampled plant ("
+            + str((worst or {}).get("bound_details", {}).get("reason", "none evaluated"))
+            + "); "
         )
+        + "bounds at sampled plants do not cover the box: no Lipschitz or monotonicity "
+        "argument in the plant parameters is implemented"
     )
     return {
         "box": box,

@@ -9,17 +9,20 @@ each generation as one batch, which maps directly onto :func:`workbench.executor
 CMA-ES (``cma``) batches as well but is not a dependency of the workbench and adapts a
 covariance that a few dozen evaluations cannot estimate; scipy already is one.
 
-Objective. ``certified_peak``: the certified bound of ``mrac_smc``'s worst-case peak; where no
-candidate at all has one (the certifier gives none for the adaptive loop), the peak found by
-simulation (a lower bound) ranks the candidates instead, and the result says so
-(``objective_used``). ``control_rms``: the pooled control RMS over Figs 2-6, with the worst-case
-peak not above the input design's as an extra constraint. Constraints (strict KYP margin,
-actuator limit) enter as a penalty above every feasible value, so infeasible candidates always
-rank below feasible ones.
+Objective. ``certified_peak``: the certified bound of ``mrac_smc``'s worst-case peak. Inside
+the search each candidate is ranked by the certifier's own float value of that bound
+(:func:`workbench.design.bound.estimated_bound`: the same fixed-point argument without its
+validated re-check, which costs about ten times more); the Pareto points and the input design
+are then certified with the re-check, and only certified values are reported as bounds. Where no
+certifier gives a value, the peak found by simulation (a lower bound) ranks the candidates and
+the result says so (``objective_used``). ``control_rms``: the pooled control RMS over
+Figs 2-6, with the worst-case peak not above the input design's as an extra constraint.
+Constraints (strict KYP margin, actuator limit) enter as a penalty above every feasible value,
+so infeasible candidates always rank below feasible ones.
 
-During the search each candidate's worst case is the cheap one (one simulation of the
-linearised worst signal, :func:`workbench.design.evaluate.sign_signal`); the Pareto points are
-then re-evaluated with the full gradient search.
+The found peak of each candidate is one simulation of the linearised worst signal
+(:func:`workbench.design.evaluate.sign_signal`); the chosen design is searched again with the
+gradient method.
 """
 
 from __future__ import annotations
@@ -43,22 +46,33 @@ SEARCH_BUDGET = 20  # simulations of each full gradient search
 
 @dataclass(frozen=True)
 class Mode:
-    """How candidates are ranked: by the certified bound, or (none anywhere) by the found peak."""
+    """How candidates are ranked inside the search.
+
+    ``ranking``: ``"estimate"`` (the certifier's float value of the bound, validated later for
+    the Pareto points) or ``"found"`` (no certifier gives a value for this loop: the peak found
+    by simulation, a lower bound). ``reference`` (objective ``control_rms``): the input design's
+    worst-case figure, an upper limit on the candidates'.
+    """
 
     objective: str
-    certified: bool
-    reference: float | None  # control_rms objective: the input design's peak, an upper limit
+    ranking: str
+    reference: float | None
 
     @property
     def used(self) -> str:
         if self.objective == "control_rms":
-            return "control_rms"
-        return "certified bound" if self.certified else "found peak (no certified bound)"
+            return "control RMS"
+        if self.ranking == "estimate":
+            return (
+                "certified bound (float estimate inside the search, validated on the Pareto points)"
+            )
+        return "found peak (no certified bound)"
 
 
 def peak_of(rec: dict[str, Any], mode: Mode) -> float | None:
-    """The worst-case figure a candidate is ranked by: its certified bound or its found peak."""
-    return rec.get("bound") if mode.certified else rec.get("found")
+    """The worst-case figure a candidate is ranked by: the bound's estimate or the found peak."""
+    value = rec.get("estimate") if mode.ranking == "estimate" else rec.get("found")
+    return None if value is None else float(value)
 
 
 def score(rec: dict[str, Any], mode: Mode) -> float:
@@ -116,16 +130,15 @@ def search(
     generations = max(0, study.design.budget // population - 1)
     records: list[dict[str, Any]] = []
     run_opts: dict[str, Any] = {"executor": executor, "scheduler": scheduler, "workers": workers}
-    hook_opts = {**run_opts, "_mode": mode}
 
     def evaluate_all(_func: Any, xs: Any) -> list[float]:
         xs = [np.asarray(x, float) for x in xs]
-        tasks = [(study, point(study, x), SEARCH_BUDGET, False) for x in xs]
+        tasks = [(study, point(study, x), SEARCH_BUDGET, False, False) for x in xs]
         batch = run_tasks(evaluate_task, tasks, label="design candidates", **run_opts)
         if batch.interrupted:
             raise KeyboardInterrupt
         records.extend(batch.results)
-        return [score(r, hook_opts["_mode"]) for r in batch.results]
+        return [score(r, mode) for r in batch.results]
 
     rng = np.random.default_rng(study.design.seed)
     lo = np.array([b[0] for b in bounds(study)])
