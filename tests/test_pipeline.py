@@ -63,7 +63,8 @@ def test_plan_runs_every_part_in_the_documented_order(study, tmp_path) -> None:
     sweeps = [f"sweep-{i + 1}" for i in range(len(study.sweeps))]
     searches = [f"worstcase-{c}" for c in pipeline.WORSTCASE_CONTROLLERS]
     expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase", *searches]
-    expected += [*exports, *sweeps]
+    redesign = ["redesign-result", "redesign-claims", "redesign-bound", "redesign-scenarios"]
+    expected += [*(redesign if study.design.redesign else []), *exports, *sweeps]
     assert names == expected
     export = plan_steps(study, ReportPaths.for_study("paper", tmp_path))[names.index("export-json")]
     assert export.out == tmp_path / "paper" / "export" / "json"

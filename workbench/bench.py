@@ -24,6 +24,7 @@ BENCHMARKS: dict[str, str] = {
     "falsification_peer": "workbench.worstcase.bench:falsification_peer",
     "prove": "workbench.verify.bench:prove_speed",
     "run_end_to_end": "workbench.pipeline:bench_run_end_to_end",
+    "design": "workbench.design.bench:design_default",
 }
 
 

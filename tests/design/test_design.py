@@ -1,7 +1,10 @@
 """``workbench design`` end to end on a tiny study and search budget (the machinery, not the paper).
 
 The tiny study keeps the paper's plant and controller but one 4 s scenario, a 2 s worst-case
-horizon, no JIT compilation, and two free parameters, so that the whole command runs in seconds.
+horizon, no JIT compilation, and two free parameters. The module's design runs without a
+certifier (as in a build that has none): the search ranks by the found peak and every bound is
+null with its reason. ``test_certified_design_recertifies_every_pareto_point`` (marked slow) runs
+it with the certifier and re-certifies each Pareto point independently.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from typing import Any
 import pytest
 
 from workbench.cli import main
+from workbench.design import bound as bound_module
 from workbench.design.bound import certified_bound
 from workbench.design.command import command
 from workbench.design.evaluate import control_effort
@@ -49,7 +53,9 @@ def tiny_raw(**ranges: list[float]) -> dict[str, Any]:
 def designed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Any, Path, Any]:
     study = study_from_dict(tiny_raw())
     out = tmp_path_factory.mktemp("design") / "tiny-redesign.toml"
-    result = command(study=study, out=out, workers=2)
+    with pytest.MonkeyPatch.context() as mp:  # a build without certifiers (forked workers too)
+        mp.setattr(bound_module, "_module", lambda name: None)
+        result = command(study=study, out=out, workers=2)
     return study, out, result
 
 
@@ -84,28 +90,42 @@ def test_written_study_reloads_and_reproduces_the_figures(designed: tuple[Any, P
     assert "# design: workbench design" in out.read_text()
 
 
-def test_every_pareto_bound_is_recertified_independently(
+def test_without_a_certifier_every_bound_is_null_with_the_reason(
     designed: tuple[Any, Path, Any],
 ) -> None:
-    study, _, result = designed
-    for p in result.data["pareto"]:
+    d = designed[2].data
+    assert d["objective_used"].startswith("certified bound among the Pareto points")
+    for p in [*d["pareto"], d["chosen"], d["paper"]]:
+        assert p["bound"] is None and p["certified"] is False
+        assert "no certifier" in p["bound_details"]["reason"]
+
+
+@pytest.mark.slow
+def test_certified_design_recertifies_every_pareto_point(tmp_path: Path) -> None:
+    study = study_from_dict(tiny_raw())
+    result = command(study=study, out=tmp_path / "c.toml", workers=2)
+    d = result.data
+    certified = [p for p in d["pareto"] if p["bound"] is not None]
+    assert certified, "no Pareto point was certified"
+    assert d["chosen"]["bound"] == min(p["bound"] for p in certified)
+    for p in d["pareto"]:
         s = apply(study, p["parameters"])
         cert = certified_bound(build_problem(s, controller="mrac_smc", jit=False))
         assert cert.certified == p["certified"]
-        if p["bound"] is None:
-            assert cert.bound is None or not cert.certified
-        else:
+        if p["bound"] is not None:
             assert cert.bound == pytest.approx(p["bound"], rel=1e-9)
             assert p["found"] <= p["bound"]
 
 
 def test_chosen_is_the_best_feasible_pareto_point(designed: tuple[Any, Path, Any]) -> None:
     d = designed[2].data
-    key = "bound" if d["objective_used"] == "certified bound" else "found"
-    values = [p[key] for p in d["pareto"] if p["feasible"]]
-    assert d["chosen"][key] == pytest.approx(min(values), rel=1e-12) or d["chosen"][key] <= min(
-        values
-    )
+    values = [p["found"] for p in d["pareto"] if p["feasible"]]
+    # the chosen point's found peak is re-searched with the gradient method (it can only grow),
+    # the ranking used the one-simulation value
+    assert d["chosen"]["parameters"] in [p["parameters"] for p in d["pareto"]]
+    ranked = min(d["pareto"], key=lambda p: p["objective"])
+    assert ranked["parameters"] == d["chosen"]["parameters"]
+    assert min(values) <= d["chosen"]["found"]
 
 
 def test_infeasible_margin_is_a_one_line_error_naming_the_constraint(tmp_path: Path) -> None:

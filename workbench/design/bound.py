@@ -7,11 +7,6 @@ build, to the adaptive loops' certifier ``workbench.worstcase.certify_adaptive.a
 that is ``certified`` only after a validated re-check; without a certifier, or when it gives no
 bound, the certificate says so (``bound = None`` with the reason) and the design reports the
 bound as missing. No number that is not proven is ever reported as a bound.
-
-:func:`estimated_bound` is the same argument without its validated re-check (the float
-fixed point of :func:`workbench.worstcase.certify_adaptive.search_c` at one loop-transformation
-coefficient): it ranks candidates inside the search, where validating every candidate would
-not fit the time budget, and is never reported as a bound.
 """
 
 from __future__ import annotations
@@ -20,8 +15,6 @@ import importlib
 from typing import Any
 
 from workbench.worstcase.certificate import BoundCertificate
-
-ESTIMATE_C = 1.0  # loop-transformation coefficient of the estimate (tightest on these loops)
 
 
 def _module(name: str) -> Any:
@@ -53,20 +46,6 @@ def certified_bound(problem: Any) -> BoundCertificate:
         "none",
         f"no certified bound for {problem.controller}: this workbench has no certifier for it",
     )
-
-
-def estimated_bound(problem: Any) -> tuple[float | None, str]:
-    """The certifier's float value (not validated) for ranking, or None with the reason."""
-    adaptive = _module("workbench.worstcase.certify_adaptive")
-    if adaptive is None or problem.controller not in ("mrac", "mrac_smc"):
-        return None, f"no estimate of the certified bound for {problem.controller}"
-    smc = bool(problem.loop.setup["controller"]["smc"]["enabled"])
-    got = adaptive.search_c(problem.loop, ESTIMATE_C if smc else 0.0, problem.dbar, problem.horizon)
-    if isinstance(got, str):
-        return None, got
-    if got.claimed is None:
-        return None, str(got.reason)
-    return float(got.values["Y"]), "float fixed point of the excursion argument (not validated)"
 
 
 def certificate_dict(cert: BoundCertificate) -> dict[str, Any]:

@@ -21,10 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from workbench.design.evaluate import certify_task, evaluate_task
+from workbench.design.evaluate import SEARCH_BUDGET, certify_task, evaluate_task
 from workbench.design.margin import kyp_margin
-from workbench.design.search import SEARCH_BUDGET, Mode, pareto_layers, peak_of, score, search
-from workbench.design.space import bounds, current, free, overrides, point
+from workbench.design.search import Mode, pareto_layers, peak_of, score, search
+from workbench.design.space import current, free, overrides
 from workbench.design.studyfile import redesign_text
 from workbench.errors import ParameterError
 from workbench.executors import run_tasks
@@ -90,7 +90,6 @@ def _point_record(rec: dict[str, Any], mode: Mode) -> dict[str, Any]:
         "parameters",
         "bound",
         "found",
-        "estimate",
         "kyp_margin",
         "control_peak_v",
         "control_rms",
@@ -107,12 +106,9 @@ def _point_record(rec: dict[str, Any], mode: Mode) -> dict[str, Any]:
     return out
 
 
-def _mode(study: Study, paper: dict[str, Any], probe: dict[str, Any]) -> Mode:
-    ranking = "estimate" if any(r.get("estimate") is not None for r in (paper, probe)) else "found"
-    reference = None
-    if study.design.objective == "control_rms":
-        reference = paper.get("estimate") if ranking == "estimate" else paper.get("found")
-    return Mode(study.design.objective, ranking, reference)
+def _mode(study: Study, paper: dict[str, Any]) -> Mode:
+    reference = paper.get("found") if study.design.objective == "control_rms" else None
+    return Mode(study.design.objective, reference)
 
 
 def design(
@@ -137,19 +133,10 @@ def design(
         "workers": workers,
         "quiet": quiet,
     }
-    centre = point(study, [0.5 * (lo + hi) for lo, hi in bounds(study)])
-    first = run_tasks(
-        evaluate_task,
-        [(study, None, SEARCH_BUDGET, True, False), (study, centre, SEARCH_BUDGET, False, False)],
-        label="design reference points",
-        **opts,
-    )
-    if first.interrupted:
-        raise KeyboardInterrupt
-    paper, probe = first.results
-    mode = _mode(study, paper, probe)
+    paper = evaluate_task((study, None, SEARCH_BUDGET, False, False))
+    mode = _mode(study, paper)
     found = search(study, mode=mode, executor=executor, scheduler=scheduler, workers=workers)
-    records = [probe, *found["records"]]
+    records = found["records"]
     feasible = [r for r in records if score(r, mode) < 1e3]
     if not feasible:
         raise _no_feasible(records, mode)
@@ -160,14 +147,16 @@ def design(
         final.insert(0, best)
     certs = run_tasks(
         certify_task,
-        [(study, None), *[(study, r["parameters"]) for r in final]],
+        [(study, None, True), *[(study, r["parameters"], False) for r in final]],
         label="design certificates",
         **opts,
     )
     if certs.interrupted:
         raise KeyboardInterrupt
-    for rec, cert in zip([paper, *final], certs.results, strict=True):
-        rec["bound"], rec["bound_details"] = cert["bound"], cert
+    for rec, got in zip([paper, *final], certs.results, strict=True):
+        rec["bound"], rec["bound_details"] = got["certificate"]["bound"], got["certificate"]
+        if got["found"] is not None and got["found"] >= rec["found"]:
+            rec["found"], rec["found_method"] = got["found"], got["found_method"]
     certified = [r for r in final if r["bound"] is not None]
     if certified and study.design.objective == "certified_peak":
         best = min(certified, key=lambda r: float(r["bound"]))

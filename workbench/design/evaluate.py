@@ -25,12 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from workbench.design.bound import certificate_dict, certified_bound, estimated_bound
+from workbench.design.bound import certificate_dict, certified_bound
 from workbench.design.margin import design_margin
 from workbench.design.space import apply
 from workbench.study import Study
 
 CONTROLLER = "mrac_smc"
+SEARCH_BUDGET = 20  # simulations of each gradient search
 
 
 def control_effort(study: Study) -> dict[str, Any]:
@@ -111,14 +112,13 @@ def worst_case(
     search: bool = False,
     certify: bool = False,
 ) -> dict[str, Any]:
-    """Worst-case peak of ``mrac_smc`` at ``worstcase.dbar``: found, estimated, certified.
+    """Worst-case peak of ``mrac_smc`` at ``worstcase.dbar``: found, and certified.
 
     ``search``: the found peak from the gradient search
     (:func:`workbench.worstcase.search.run_method`, ``ocp``, *budget* simulations, compiled);
     otherwise from one simulation of
     :func:`sign_signal` in CasADi's virtual machine (no compilation), a cheaper lower bound.
-    ``certify``: the certified bound (:func:`workbench.design.bound.certified_bound`, validated);
-    otherwise only the certifier's float estimate (:func:`workbench.design.bound.estimated_bound`).
+    ``certify``: also the certified bound (:func:`workbench.design.bound.certified_bound`).
     *plant* (a :class:`~workbench.plant.Plant`) replaces the study's worst-case plant.
     """
     from workbench.control.loop import build_closed_loop
@@ -137,13 +137,10 @@ def worst_case(
     else:
         found = problem.value(problem.simulate(sign_signal(problem)))
         sims, how = 1, "linearised sign signal"
-    estimate, why = estimated_bound(problem)
     out: dict[str, Any] = {
         "found": found if math.isfinite(found) else math.inf,
         "found_method": how,
         "simulations": sims,
-        "estimate": estimate,
-        "estimate_note": why,
         "certificate": None,
     }
     if certify:
@@ -166,8 +163,8 @@ def evaluate(
     dict
         ``parameters``, ``kyp_margin`` (proven, or None), ``kyp`` (details), and, when the
         margin constraint holds (always for the study's own design), ``control_peak_v``,
-        ``control_rms``, ``found``, ``estimate`` (the certifier's float value, for ranking),
-        ``bound`` (certified, or None) and ``bound_details`` (with *certify*);
+        ``control_rms``, ``found``, ``bound`` (certified, or None) and ``bound_details``
+        (with *certify*);
         ``violated``: names of the broken constraints.
     """
     from workbench.design.space import current
@@ -184,7 +181,6 @@ def evaluate(
         "control_peak_v": None,
         "control_rms": None,
         "found": None,
-        "estimate": None,
         "bound": None,
         "bound_details": None,
         "violated": [],
@@ -207,8 +203,6 @@ def evaluate(
     wc = worst_case(cand, budget=budget, search=search, certify=certify)
     rec["found"] = wc["found"]
     rec["found_method"] = wc["found_method"]
-    rec["estimate"] = wc["estimate"]
-    rec["estimate_note"] = wc["estimate_note"]
     if wc["certificate"] is not None:
         rec["bound"] = wc["certificate"]["bound"]
         rec["bound_details"] = wc["certificate"]
@@ -227,11 +221,17 @@ def evaluate_task(
     return evaluate(study, values, budget=budget, search=search, certify=certify)
 
 
-def certify_task(task: tuple[Study, dict[str, float] | None]) -> dict[str, Any]:
-    """Picklable unit: the certified bound of one design point (None: the study's own)."""
-    from workbench.worstcase.problem import build_problem
+def certify_task(task: tuple[Study, dict[str, float] | None, bool]) -> dict[str, Any]:
+    """Picklable unit: the certified bound of one design point (None: the study's own).
 
-    study, values = task
+    ``(study, values, search)``; with *search* also the gradient search's found peak
+    (``found``, ``found_method``), else ``found`` is None.
+    """
+    study, values, search = task
     cand = study if values is None else apply(study, values)
-    problem = build_problem(cand, controller=CONTROLLER, objective="peak", jit=False)
-    return certificate_dict(certified_bound(problem))
+    wc = worst_case(cand, budget=SEARCH_BUDGET, search=search, certify=True)
+    return {
+        "certificate": wc["certificate"],
+        "found": wc["found"] if search else None,
+        "found_method": wc["found_method"] if search else None,
+    }

@@ -98,7 +98,6 @@ def plant_task(task: tuple[Study, dict[str, float], int, bool, bool]) -> dict[st
         "tf_rel_error": err,
         "found": wc["found"],
         "found_method": wc["found_method"],
-        "estimate": wc["estimate"],
         "bound": cert["bound"],
         "bound_details": cert,
     }
@@ -135,10 +134,7 @@ def robustness(
         raise KeyboardInterrupt
     plants = [r for r in batch.results if r is not None]
 
-    def rank(r: dict[str, Any]) -> float:
-        return float(r["estimate"] if r["estimate"] is not None else r["found"])
-
-    worst = max(plants, key=rank) if plants else None
+    worst = max(plants, key=lambda r: r["found"]) if plants else None
     nominal_scales = {"omega_scale": 1.0, "zeta_scale": 1.0, "kp_scale": 1.0}
     searched = run_tasks(
         plant_task,

@@ -9,16 +9,17 @@ each generation as one batch, which maps directly onto :func:`workbench.executor
 CMA-ES (``cma``) batches as well but is not a dependency of the workbench and adapts a
 covariance that a few dozen evaluations cannot estimate; scipy already is one.
 
-Objective. ``certified_peak``: the certified bound of ``mrac_smc``'s worst-case peak. Inside
-the search each candidate is ranked by the certifier's own float value of that bound
-(:func:`workbench.design.bound.estimated_bound`: the same fixed-point argument without its
-validated re-check, which costs about ten times more); the Pareto points and the input design
-are then certified with the re-check, and only certified values are reported as bounds. Where no
-certifier gives a value, the peak found by simulation (a lower bound) ranks the candidates and
-the result says so (``objective_used``). ``control_rms``: the pooled control RMS over
-Figs 2-6, with the worst-case peak not above the input design's as an extra constraint.
-Constraints (strict KYP margin, actuator limit) enter as a penalty above every feasible value,
-so infeasible candidates always rank below feasible ones.
+Objective. ``certified_peak``: the certified bound of ``mrac_smc``'s worst-case peak. The
+certifier (the excursion fixed point with its validated re-check) costs tens of seconds per
+design on these machines, too much for every candidate of a 5-minute search on 2 cores, and its
+bounds sit within a few per cent of the peaks found (found/bound 0.93 on the paper's design,
+0.96 on the redesign). So the search ranks each candidate by its found peak; the Pareto points
+(found peak against control RMS) and the input design are then certified, and the chosen design
+is the Pareto point with the smallest certified bound. Only certified values are reported as
+bounds; a point the certifier cannot bound has ``bound: null`` with the reason.
+``control_rms``: the pooled control RMS over Figs 2-6, with the found peak not above the input
+design's as an extra constraint. Constraints (strict KYP margin, actuator limit) enter as a
+penalty above every feasible value, so infeasible candidates always rank below feasible ones.
 
 The found peak of each candidate is one simulation of the linearised worst signal
 (:func:`workbench.design.evaluate.sign_signal`); the chosen design is searched again with the
@@ -34,44 +35,36 @@ from typing import Any
 import numpy as np
 from scipy.optimize import differential_evolution
 
-from workbench.design.evaluate import evaluate_task
+from workbench.design.evaluate import SEARCH_BUDGET, evaluate_task
 from workbench.design.space import bounds, free, point
 from workbench.errors import ParameterError
 from workbench.executors import run_tasks
 from workbench.study import Study
 
 PENALTY = 1e3
-SEARCH_BUDGET = 20  # simulations of each full gradient search
 
 
 @dataclass(frozen=True)
 class Mode:
     """How candidates are ranked inside the search.
 
-    ``ranking``: ``"estimate"`` (the certifier's float value of the bound, validated later for
-    the Pareto points) or ``"found"`` (no certifier gives a value for this loop: the peak found
-    by simulation, a lower bound). ``reference`` (objective ``control_rms``): the input design's
-    worst-case figure, an upper limit on the candidates'.
+    ``objective``: ``certified_peak`` or ``control_rms``. ``reference`` (``control_rms``): the
+    input design's found worst-case peak, an upper limit on the candidates'.
     """
 
     objective: str
-    ranking: str
     reference: float | None
 
     @property
     def used(self) -> str:
         if self.objective == "control_rms":
-            return "control RMS"
-        if self.ranking == "estimate":
-            return (
-                "certified bound (float estimate inside the search, validated on the Pareto points)"
-            )
-        return "found peak (no certified bound)"
+            return "control RMS (found peak at most the input design's)"
+        return "certified bound among the Pareto points (found peak inside the search)"
 
 
 def peak_of(rec: dict[str, Any], mode: Mode) -> float | None:
-    """The worst-case figure a candidate is ranked by: the bound's estimate or the found peak."""
-    value = rec.get("estimate") if mode.ranking == "estimate" else rec.get("found")
+    """The worst-case figure the search ranks a candidate by: its found peak."""
+    value = rec.get("found")
     return None if value is None else float(value)
 
 
@@ -80,7 +73,7 @@ def score(rec: dict[str, Any], mode: Mode) -> float:
     violated = list(rec.get("violated", []))
     peak = peak_of(rec, mode)
     if not violated and peak is None:
-        violated.append("certified bound")
+        violated.append("worst-case peak")
     if mode.reference is not None and peak is not None and peak > mode.reference:
         violated.append("worst-case peak of the input design")
     if violated:
