@@ -61,10 +61,12 @@ from flint import arb, ctx, fmpq
 from workbench.worstcase.bounds import _powers, _psi
 from workbench.worstcase.certificate import BoundCertificate
 from workbench.worstcase.certify_adaptive_lmi import (
+    SEGMENTS,
+    RateSolver,
     check_lyapunov,
     check_rate,
     lyapunov_weight,
-    solve_rate,
+    node_values,
     state_coefficients,
 )
 from workbench.worstcase.certify_adaptive_model import AdaptiveModel, build_model, mismatch
@@ -73,7 +75,8 @@ from workbench.worstcase.problem import WorstCaseProblem
 METHOD = "excursion_fixed_point"
 C_GRID = (0.0, 0.5, 0.8, 0.9, 1.0)
 MAX_ITER = 400
-PSI_GUESSES = (1e-2, 3e-3, 3e-2, 1e-1, 1e-3)
+PSI_GUESSES = (1e-2, 1e-1, 1e-3)
+HOPELESS = "already with psi = 0 the dissipation bound puts theta past 10 |theta(0)|"
 INFLATE = 1e-4
 MISMATCH_TOL = 1e-9
 PRECISION = 128
@@ -96,7 +99,7 @@ class Rates:
 
     P: np.ndarray
     lam: np.ndarray
-    nu: float
+    nu: np.ndarray
 
 
 @dataclass(eq=False)
@@ -112,6 +115,7 @@ class Search:
     claimed: np.ndarray | None = None
     values: dict[str, Any] = field(default_factory=dict)
     reason: str | None = None
+    hopeless: bool = False
 
 
 # ------------------------------------------------------------------ the map, in floats and balls
@@ -148,14 +152,17 @@ def rho_ball(model: AdaptiveModel, S: arb) -> arb:
     return eta * best
 
 
-def _step(
-    s: Search, x: Any, dbar: Any, horizon: Any, *, ball: bool
-) -> tuple[Any, dict[str, Any]]:
+def _max(a: Any, b: Any) -> Any:
+    """Maximum of two floats or two arb balls (a ball containing both maxima)."""
+    return a.max(b) if isinstance(a, arb) else max(a, b)
+
+
+def _step(s: Search, x: Any, dbar: Any, horizon: Any, *, ball: bool) -> tuple[Any, dict[str, Any]]:
     """One application of the excursion map; ``x = (delta_active..., S, Psi)``."""
     m = s.model
     na = len(m.active)
     delta, S, Psi = x[:na], x[na], x[na + 1]
-    rho = rho_ball(m, S) if ball else rho_float(m, S)
+    rho = rho_ball(m, S) if ball else rho_float(m, float(S))
     U = [dbar, Psi, rho]
 
     def lin(row: Any) -> Any:
@@ -164,22 +171,22 @@ def _step(
     names = m.phi_names()
     Phi = [lin(s.table[nm]) for nm in names]
     Psi_new = sum((delta[j] * Phi[j] for j in range(na)), arb(0) if ball else 0.0)
-    S_new = lin(s.table["s"]) if m.smc else (arb(0) if ball else 0.0)
+    S_new: Any = lin(s.table["s"]) if m.smc else (arb(0) if ball else 0.0)
     X = lin(s.xcoef)
     d_new = []
     for j, nm in enumerate(names):
         worst = arb(0) if ball else 0.0
         for sign in (1, -1):
             r = s.rates[(nm, sign)]
-            lam = [arb(float(v)) for v in r.lam] if ball else r.lam
-            nu = arb(float(r.nu)) if ball else r.nu
-            val = horizon * (lam[0] * U[0] ** 2 + lam[1] * U[1] ** 2 + lam[2] * U[2] ** 2)
-            val = val + nu * X**2
-            worst = worst.max(val) if ball else max(worst, val)
+            lam: Any = [[arb(float(v)) for v in row] for row in r.lam] if ball else r.lam
+            nu: Any = [arb(float(v)) for v in r.nu] if ball else r.nu
+            U2 = [U[0] ** 2, U[1] ** 2, U[2] ** 2]
+            for val in node_values(lam, nu, U2, X**2, horizon):
+                worst = _max(worst, val)
         gam = arb(float(m.gamma[j])) if ball else m.gamma[j]
         d_new.append(gam * worst)
     new = [*d_new, S_new, Psi_new]
-    rho_new = rho_ball(m, S_new) if ball else rho_float(m, S_new)
+    rho_new = rho_ball(m, S_new) if ball else rho_float(m, float(S_new))
     Y = s.table["y"][0] * dbar + s.table["y"][1] * Psi_new + s.table["y"][2] * rho_new
     return new, {"Y": Y, "Phi": Phi, "rho": rho_new, "delta": d_new, "S": S_new, "Psi": Psi_new}
 
@@ -196,6 +203,7 @@ def _fixed_point(s: Search, dbar: float, horizon: float) -> tuple[np.ndarray, di
             return (
                 f"excursion fixed point diverges: delta = {np.array2string(new[:na], precision=3)}"
                 f" after {it + 1} iterations (theta(0) has size {scale - 1:.3g})"
+                + (f"; {HOPELESS}" if it == 0 else "")
             )
         if np.all(np.abs(new - x) <= 1e-13 * (np.abs(new) + 1e-300)):
             return new, info
@@ -230,18 +238,37 @@ def l1_float(model: AdaptiveModel, horizon: float) -> dict[str, np.ndarray]:
     return out
 
 
-def _solve_rates(s: Search, U: np.ndarray, horizon: float) -> str | None:
+def _solve_rates(s: Search, solver: RateSolver, U: np.ndarray) -> str | None:
+    """Multipliers for every regressor and sign at the weights *U* (into ``s.rates``)."""
+    X = float(s.xcoef @ U)
+    rates: dict[tuple[str, int], Rates] = {}
     for nm in s.model.phi_names():
         for sign in (1, -1):
-            got = solve_rate(s.model, nm, sign, U, horizon=horizon, PL=s.PL, xcoef=s.xcoef)
+            got = solver.solve(nm, sign, U, X)
             if got is None:
                 return f"dissipation LMI for {'+' if sign > 0 else '-'}int y {nm} not solved"
-            s.rates[(nm, sign)] = Rates(*got)
+            rates[(nm, sign)] = Rates(*got)
+    s.rates = rates
     return None
 
 
-def search_c(loop: Any, c: float, dbar: float, horizon: float) -> Search | str:
-    """Model, multipliers and a strict post-fixed point for one loop-transformation ``c``."""
+def search_c(
+    loop: Any,
+    c: float,
+    dbar: float,
+    horizon: float,
+    *,
+    segments: int = 1,
+    guesses: tuple[float, ...] = PSI_GUESSES,
+    rounds: int = 2,
+) -> Search | str:
+    """Model, multipliers and a strict post-fixed point for one loop-transformation ``c``.
+
+    *segments* is the number of pieces of the time-varying storage (1: affine in t); the
+    first multipliers are solved at the weights ``Psi = guess * dbar`` for the first of
+    *guesses* whose fixed point closes, then re-solved at most *rounds* times at the weights of
+    the fixed point found.
+    """
     model = build_model(loop, Fraction(c).limit_denominator(1000))
     if isinstance(model, str):
         return model
@@ -257,41 +284,38 @@ def search_c(loop: Any, c: float, dbar: float, horizon: float) -> Search | str:
         rates={},
     )
     rho0 = rho_float(model, float(s.table["s"][0]) * dbar) if model.smc else 0.0
+    solver = RateSolver(model, PL, horizon=horizon, segments=segments)
     best: tuple[np.ndarray, dict] | None = None
-    U = best_U = np.zeros(3)
-    for guess in PSI_GUESSES:  # first weights for the multipliers: a guess of Psi / dbar
-        U = np.array([dbar, guess * dbar, rho0])
-        why = _solve_rates(s, U, horizon)
+    best_rates: dict[tuple[str, int], Rates] = {}
+    for guess in (
+        *guesses,
+        *PSI_GUESSES,
+    ):  # first weights for the multipliers: a guess of Psi / dbar
+        why = _solve_rates(s, solver, np.array([dbar, guess * dbar, rho0]))
         if why:
             s.reason = why
             return s
         got = _fixed_point(s, dbar, horizon)
         if isinstance(got, str):
             s.reason = got
+            if HOPELESS in got:  # the disturbance alone already moves theta too far
+                s.hopeless = True
+                return s
             continue
-        best, best_U = got, U
+        best, best_rates = got, s.rates
         break
     if best is None:
         return s
-    for _round in range(3):  # re-solve the multipliers at the fixed point's weights
+    na = len(model.active)
+    for _round in range(rounds):  # re-solve the multipliers at the fixed point's weights
         x = best[0]
-        na = len(model.active)
-        U = np.array([dbar, x[na + 1], rho_float(model, x[na])])
-        why = _solve_rates(s, U, horizon)
-        got = None if why else _fixed_point(s, dbar, horizon)
-        if got is None or isinstance(got, str) or got[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
+        why = _solve_rates(s, solver, np.array([dbar, x[na + 1], rho_float(model, x[na])]))
+        again = None if why else _fixed_point(s, dbar, horizon)
+        if again is None or isinstance(again, str) or again[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
             break
-        best, best_U = got, U
-    # the multipliers of the best round
-    s.reason = None
-    if _solve_rates(s, best_U, horizon):
-        s.reason = "dissipation LMI failed on the final round"
-        return s
-    got = _fixed_point(s, dbar, horizon)
-    if isinstance(got, str):
-        s.reason = got
-        return s
-    x, info = got
+        best, best_rates = again, s.rates
+    s.rates, s.reason = best_rates, None
+    x, info = best
     # a strict post-fixed point: the least fixed point of (1 + INFLATE) F + tiny, from x
     claimed = x
     for _ in range(MAX_ITER):
@@ -310,8 +334,10 @@ def search_c(loop: Any, c: float, dbar: float, horizon: float) -> Search | str:
         )
         return s
     s.claimed = claimed
-    s.values = {k: (np.asarray(v, float).tolist() if k in ("Phi", "delta") else float(v))
-                for k, v in info.items()}
+    s.values = {
+        k: (np.asarray(v, float).tolist() if k in ("Phi", "delta") else float(v))
+        for k, v in info.items()
+    }
     return s
 
 
@@ -344,14 +370,20 @@ def _frob(M: np.ndarray) -> arb:
     return _q(total).sqrt()
 
 
-def _rounding(model: AdaptiveModel, PL: np.ndarray, alpha: Fraction, horizon: float,
-              mu: Fraction, lam_up: Fraction) -> tuple[dict[str, list[arb]], list[arb]]:
+def _rounding(
+    model: AdaptiveModel,
+    PL: np.ndarray,
+    alpha: Fraction,
+    horizon: float,
+    mu: Fraction,
+    lam_up: Fraction,
+) -> tuple[dict[str, list[arb]], list[arb]]:
     r"""Proven extra l1 per channel for the float model's rounding, and the state coefficients.
 
     With :math:`E = ` exact minus float data, the exact state obeys the float system driven by the
     extra input :math:`w = E_A\zeta + E_B u`; in the :math:`P_L` norm
-    :math:`\|\zeta\|_{P_L} \le \tau\sum_k\|B_k\|_{P_L}U_k`, :math:`\tau = (1 - e^{-\alpha T})/\alpha`,
-    and each output gains at most
+    :math:`\|\zeta\|_{P_L} \le \tau\sum_k\|B_k\|_{P_L}U_k`,
+    :math:`\tau = (1 - e^{-\alpha T})/\alpha`, and each output gains at most
     :math:`\frac{|C|}{\sqrt\mu}\tau\sqrt\Lambda(\frac{\|E_A\|_F}{\sqrt\mu} X_P + \|E_B\|U)
     + \frac{\|E_C\|}{\sqrt\mu}X_P + |E_D| U`.
     """
@@ -422,8 +454,8 @@ def recheck_adaptive(problem: WorstCaseProblem, cert: BoundCertificate) -> dict[
     for nm in model.phi_names():
         for sign in (1, -1):
             key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
-            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], float(arr[f"nu_{key}"][0])
-            if not check_rate(model, nm, sign, P, lam, nu, PL):
+            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
+            if not check_rate(model, nm, sign, P, lam, nu, PL, problem.horizon):
                 return {**fail, "reason": f"dissipation inequality for {key} fails the exact check"}
             rates[(nm, sign)] = Rates(P, lam, nu)
     old = ctx.prec
@@ -439,7 +471,10 @@ def recheck_adaptive(problem: WorstCaseProblem, cert: BoundCertificate) -> dict[
         new, info = _step(s, claimed, arb(problem.dbar), arb(problem.horizon), ball=True)
         below = all(n < c for n, c in zip(new, claimed, strict=True))
         if not below:
-            return {**fail, "reason": "the claimed excursion bounds are not a strict post-fixed point"}
+            return {
+                **fail,
+                "reason": "the claimed excursion bounds are not a strict post-fixed point",
+            }
         from workbench.worstcase.validated import float_up
 
         delta = [0.0] * len(model.theta0)
@@ -486,17 +521,23 @@ def _objective_bound(
 # ------------------------------------------------------------------ the public entry
 
 
-def _certificate(problem: WorstCaseProblem, s: Search, candidates: dict[str, float | None],
-                 scan: list[dict[str, Any]], wall: float) -> BoundCertificate:
+def _candidate(
+    problem: WorstCaseProblem, s: Search, scan: list[dict[str, Any]], wall: float
+) -> BoundCertificate:
+    """The float search's unproven candidate (``certified`` false), the re-check's input."""
     m = s.model
     assert s.claimed is not None
-    arrays: dict[str, np.ndarray] = {"claimed": np.asarray(s.claimed, float), "P_L": s.PL,
-                                     "A_float": m.Af, "B_float": m.Bf}
+    arrays: dict[str, np.ndarray] = {
+        "claimed": np.asarray(s.claimed, float),
+        "P_L": s.PL,
+        "A_float": m.Af,
+        "B_float": m.Bf,
+    }
     for (nm, sign), r in s.rates.items():
         key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
         arrays[f"P_{key}"] = r.P
         arrays[f"lam_{key}"] = np.asarray(r.lam, float)
-        arrays[f"nu_{key}"] = np.array([r.nu])
+        arrays[f"nu_{key}"] = np.asarray(r.nu, float)
     for nm, row in s.table.items():
         arrays[f"l1_float_{nm}"] = np.asarray(row, float)
     details = {
@@ -519,17 +560,18 @@ def _certificate(problem: WorstCaseProblem, s: Search, candidates: dict[str, flo
         "search_wall_s": wall,
     }
     return BoundCertificate(
-        bound=None if False else 0.0,  # replaced below
+        bound=float(s.values["Y"]),
         certified=False,
         method=METHOD,
         assumptions=ASSUMPTIONS,
-        candidates=candidates,
         arrays=arrays,
         details=details,
     )
 
 
-def adaptive_bound(problem: WorstCaseProblem, *, c_grid: tuple[float, ...] = C_GRID) -> BoundCertificate:
+def adaptive_bound(
+    problem: WorstCaseProblem, *, c_grid: tuple[float, ...] = C_GRID
+) -> BoundCertificate:
     """Certified upper bound on the objective of an ``mrac``/``mrac_smc`` worst-case problem.
 
     ``peak`` and ``final`` get :math:`\\sup_{t \\le T}|y|`; ``drift`` a bound on
@@ -548,33 +590,68 @@ def adaptive_bound(problem: WorstCaseProblem, *, c_grid: tuple[float, ...] = C_G
     best: Search | None = None
     reasons: list[str] = []
     scan: list[dict[str, Any]] = []
-    for c in grid:
+    for c in grid:  # a quick scan with the affine storage
         got = search_c(problem.loop, c, problem.dbar, problem.horizon)
         if isinstance(got, str):
             reasons.append(f"c = {c}: {got}")
-            scan.append({"c": c, "peak": None, "reason": got})
+            scan.append({"c": c, "segments": 1, "peak": None, "reason": got})
             continue
         if got.claimed is None:
             reasons.append(f"c = {c}: {got.reason}")
-            scan.append({"c": c, "peak": None, "reason": got.reason})
+            scan.append({"c": c, "segments": 1, "peak": None, "reason": got.reason})
             continue
-        scan.append({"c": c, "peak": got.values["Y"], "reason": None})
+        scan.append({"c": c, "segments": 1, "peak": got.values["Y"], "reason": None})
+        if best is None or got.values["Y"] < best.values["Y"]:
+            best = got
+    # refine the best c (or, if none closed, the last ones of the grid) with a storage
+    # piecewise affine on SEGMENTS pieces
+    if all(r["reason"] and HOPELESS in r["reason"] for r in scan):
+        refine: list[float] = []
+        guesses: tuple[float, ...] = ()
+    elif best is not None:
+        refine = [float(best.model.c)]
+        guesses = (best.values["Psi"] / problem.dbar,)
+    else:
+        refine, guesses = [grid[-1]], PSI_GUESSES[:1]
+    for c in refine:
+        got = search_c(
+            problem.loop,
+            c,
+            problem.dbar,
+            problem.horizon,
+            segments=SEGMENTS,
+            guesses=guesses,
+            rounds=1,
+        )
+        if isinstance(got, str) or got.claimed is None:
+            why = got if isinstance(got, str) else got.reason
+            reasons.append(f"c = {c}, {SEGMENTS} storage pieces: {why}")
+            scan.append({"c": c, "segments": SEGMENTS, "peak": None, "reason": why})
+            continue
+        scan.append({"c": c, "segments": SEGMENTS, "peak": got.values["Y"], "reason": None})
         if best is None or got.values["Y"] < best.values["Y"]:
             best = got
     wall = time.perf_counter() - t0
     if best is None:
         return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
-    cert = _certificate(problem, best, {}, scan, wall)
+    cert = _candidate(problem, best, scan, wall)
     check = recheck_adaptive(problem, cert)
-    cand = {f"{METHOD} (float)": float(best.values["Y"]) if problem.objective in ("peak", "final")
-            else None}
+    cand = {
+        f"{METHOD} (float)": float(best.values["Y"])
+        if problem.objective in ("peak", "final")
+        else None
+    }
     if not check["ok"] or check["bound"] is None:
         return BoundCertificate.none(
             METHOD, f"validated re-check failed: {check['reason']}", candidates=cand
         )
     cand[METHOD] = check["bound"]
-    details = {**cert.details, "recheck": {k: v for k, v in check.items() if k != "ok"},
-               "delta_bound": check["delta"], "peak_bound": check["peak"]}
+    details = {
+        **cert.details,
+        "recheck": {k: v for k, v in check.items() if k != "ok"},
+        "delta_bound": check["delta"],
+        "peak_bound": check["peak"],
+    }
     return BoundCertificate(
         bound=check["bound"],
         certified=True,
