@@ -250,8 +250,8 @@ def command(
     result = Result.create("design", data, study_name=study.name, study_hash=study.hash)
     doc = json.dumps(result.document(), indent=1, allow_nan=False) + "\n"
     try:
-        atomic_write_text(out.with_suffix(".json"), doc)
-        atomic_write_text(out, text)
+        atomic_write_text(out.with_suffix(".json"), doc).chmod(0o644)  # a study is meant to be read
+        atomic_write_text(out, text).chmod(0o644)
     except OSError as exc:
         raise ParameterError(f"--out must be a writable path, got {str(out)!r} ({exc})") from None
     return result
