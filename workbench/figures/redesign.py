@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from workbench.results import Result
 
-EVERY = 10  # plot one sample in ten of the 1 kHz traces
+EVERY = 20  # plot one sample in twenty of the 1 kHz traces
 
 
 def _peak(point: dict[str, Any]) -> tuple[float | None, bool]:
@@ -56,7 +56,7 @@ def overlay_figure(result: Result) -> Figure:
     """Tip (mm) and control (V) of ``mrac_smc`` per scenario: paper's design and the redesign."""
     arrays = result.arrays
     names = list((result.data.get("scenarios") or {}).keys())
-    fig, axes = plt.subplots(len(names), 2, figsize=(8.0, 1.9 * max(len(names), 1)), squeeze=False)
+    fig, axes = plt.subplots(len(names), 2, figsize=(7.0, 1.5 * max(len(names), 1)), squeeze=False)
     limit = result.data.get("limit_v")
     for row, name in enumerate(names):
         t = np.asarray(arrays[f"{name}_t"])[::EVERY]

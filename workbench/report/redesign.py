@@ -112,8 +112,8 @@ def redesign(run: SavedRun) -> dict[str, Any]:
             "scenarios": [
                 {
                     "name": name,
-                    "paper_peak": num(r["paper"]["peak_after_on"] * 1e3, 4),
-                    "redesign_peak": num(r["redesign"]["peak_after_on"] * 1e3, 4),
+                    "paper_rms": num(r["paper"]["rms_after_on"] * 1e3, 4),
+                    "redesign_rms": num(r["redesign"]["rms_after_on"] * 1e3, 4),
                     "paper_u": num(r["paper"]["control_peak"], 4),
                     "redesign_u": num(r["redesign"]["control_peak"], 4),
                 }
