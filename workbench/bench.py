@@ -26,6 +26,7 @@ BENCHMARKS: dict[str, str] = {
     "certified_bounds": "workbench.worstcase.certify_bench:certified_bounds",
     "prove": "workbench.verify.bench:prove_speed",
     "run_end_to_end": "workbench.pipeline:bench_run_end_to_end",
+    "design": "workbench.design.bench:design_default",
 }
 
 

@@ -102,6 +102,9 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 {"controller": controller, "objective": "peak"},
             )
         )
+    from workbench.design.redesign import steps as redesign_steps  # the committed redesign
+
+    steps += redesign_steps(study)
     for fmt in FORMATS:
         steps.append(
             Step(
