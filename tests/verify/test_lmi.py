@@ -129,3 +129,39 @@ def test_exact_rational_check() -> None:
     assert exact_check(sys.A, sys.B, sys.C, np.array([[1.0, 1.0], [1.0, 1.0]]))["P"] == "psd"
     strict = kyp_lmi(ss([1.0, 0.5], [1.0, 1.0, 101.0]), strict=True)
     assert strict.exact is not None and strict.exact["certified"]
+
+
+def test_a_forked_worker_solves_after_its_parent_did() -> None:
+    """CLARABEL's thread pool does not survive fork: lmi.solve keeps it on one thread."""
+    import os
+    import time
+
+    import cvxpy as cp
+
+    from workbench.verify.lmi import solve
+
+    n = 40
+    M = np.random.default_rng(0).normal(size=(n, n))
+    M = M @ M.T
+
+    def value() -> float:
+        X = cp.Variable((n, n), symmetric=True)
+        prob = cp.Problem(cp.Minimize(cp.trace(M @ X)), [X >> np.eye(n)])
+        solve(prob, "CLARABEL")
+        return float(prob.value)
+
+    expected = value()
+    assert expected == pytest.approx(float(np.trace(M)), rel=1e-6)  # X = I is optimal
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child
+        os._exit(0 if abs(value() - expected) <= 1e-6 * expected else 1)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            assert os.waitstatus_to_exitcode(status) == 0
+            return
+        time.sleep(0.05)
+    os.kill(pid, 9)
+    os.waitpid(pid, 0)
+    pytest.fail("the forked solve did not finish in 120 s")

@@ -40,8 +40,8 @@ def control_effort(study: Study) -> dict[str, Any]:
     The sample at ``t = 0`` counts, as in :func:`workbench.sim.scenario.metrics`. Loops are
     built and compiled once per ``(plant, eta)``.
     """
-    from workbench.plants import plant_for
     from workbench.control.loop import build_closed_loop
+    from workbench.plants import plant_for
     from workbench.sim.integrators import rk4_summary_simulator
     from workbench.sim.signals import scenario_signals
 

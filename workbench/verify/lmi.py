@@ -37,6 +37,18 @@ PSD_TOL = 1e-8  # relative PSD tolerance of re-checked dual multipliers
 EXACT_MAX_N = 8  # exact rational re-check of a returned P up to this size
 
 
+def solve(prob: cp.Problem, solver: str, **opts: Any) -> None:
+    """``prob.solve(solver=solver, **opts)``, with CLARABEL kept on one thread.
+
+    CLARABEL's thread pool does not survive ``fork``: once a process has solved a large enough
+    SDP with it, a forked worker (the report's steps, sweeps, design candidates) that solves
+    another one waits forever. One thread avoids the pool; these LMIs are small.
+    """
+    if solver == "CLARABEL":
+        opts = {"max_threads": 1, **opts}
+    prob.solve(solver=solver, **opts)
+
+
 @dataclass(frozen=True, eq=False)
 class SolverRun:
     """One solve: status, margin, statistics, the re-checked P and the dual bound."""
@@ -175,7 +187,7 @@ def _farkas(A: np.ndarray, B: np.ndarray, C: np.ndarray, solver: str) -> float |
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            cp.Problem(cp.Minimize(cp.trace(Z3)), cons).solve(solver=solver)
+            solve(cp.Problem(cp.Minimize(cp.trace(Z3)), cons), solver)
     except cp.error.SolverError:
         return None
     if Z3.value is None or y.value is None:
@@ -212,7 +224,7 @@ def _solve(sys: Triple, *, strict: bool, solver: str, kappa: float, tol: float) 
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # inaccuracy shows in the status and the re-check
-            prob.solve(solver=solver, **opts)
+            solve(prob, solver, **opts)
         status = str(prob.status)
     except cp.error.SolverError as exc:
         status = f"solver_error: {exc}"

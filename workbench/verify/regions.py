@@ -29,6 +29,7 @@ from workbench.control.matching import error_model
 from workbench.errors import ParameterError
 from workbench.plant import Plant, modal_plant
 from workbench.study import Mrac
+from workbench.verify.lmi import solve
 from workbench.verify.spr import spr_test
 
 
@@ -200,7 +201,7 @@ def quadratic_stability(plant: Plant, mrac: Mrac, delta: float) -> dict[str, Any
     cons += [-(P @ A + A.T @ P) >> eye for A in scaled]
     prob = cp.Problem(cp.Minimize(kappa), cons)
     try:
-        prob.solve(solver="CLARABEL")
+        solve(prob, "CLARABEL")
         status = str(prob.status)
     except cp.error.SolverError as exc:  # pragma: no cover - solver crash
         status = f"solver_error: {exc}"

@@ -47,6 +47,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from workbench.verify.exact import definiteness
+from workbench.verify.lmi import solve
 from workbench.worstcase.certify_adaptive_model import AdaptiveModel, qarray
 
 
@@ -189,7 +190,7 @@ class RateSolver:
             margin = rel * scale
             self.margin.value = margin
             try:
-                self.problem.solve(solver=solver)
+                solve(self.problem, solver)
             except cp.SolverError:
                 continue
             Ps = [P.value for P in self.P if P.value is not None]

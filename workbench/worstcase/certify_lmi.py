@@ -33,6 +33,7 @@ import numpy as np
 from flint import arb, fmpq
 
 from workbench.verify.exact import definiteness
+from workbench.verify.lmi import solve
 from workbench.worstcase.affine import AffineModel
 from workbench.worstcase.certificate import BoundCertificate
 from workbench.worstcase.certify_linear import loop_model, model_arrays, same_model
@@ -109,7 +110,7 @@ def _solve(data: tuple[np.ndarray, ...], alpha: float, k: float, dbar: float) ->
     try:
         with warnings.catch_warnings():  # an inaccurate point is re-checked exactly anyway
             warnings.simplefilter("ignore")
-            prob.solve(solver="CLARABEL")
+            solve(prob, "CLARABEL")
     except cp.error.SolverError:
         return None
     if prob.status not in ("optimal", "optimal_inaccurate") or P.value is None:
