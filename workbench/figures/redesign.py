@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -29,7 +28,8 @@ def _peak(point: dict[str, Any]) -> tuple[float | None, bool]:
 def pareto_figure(result: Result) -> Figure:
     """Worst-case peak (certified bound where there is one) against control RMS."""
     data = result.data
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    fig = Figure(figsize=(6.4, 4.0))
+    ax = fig.subplots()
     pts = [(p, *_peak(p)) for p in data.get("pareto", [])]
     for certified, marker, label in ((True, "o", "certified bound"), (False, "x", "found peak")):
         xs = [p["control_rms"] for p, v, c in pts if v is not None and c == certified]
@@ -56,7 +56,8 @@ def overlay_figure(result: Result) -> Figure:
     """Tip (mm) and control (V) of ``mrac_smc`` per scenario: paper's design and the redesign."""
     arrays = result.arrays
     names = list((result.data.get("scenarios") or {}).keys())
-    fig, axes = plt.subplots(len(names), 2, figsize=(7.0, 1.5 * max(len(names), 1)), squeeze=False)
+    fig = Figure(figsize=(7.0, 1.5 * max(len(names), 1)))
+    axes = fig.subplots(len(names), 2, squeeze=False)
     limit = result.data.get("limit_v")
     for row, name in enumerate(names):
         t = np.asarray(arrays[f"{name}_t"])[::EVERY]
