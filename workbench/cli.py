@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import errno
 import importlib
 import json
 import math
@@ -27,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from workbench.control.loop import CONTROLLERS
-from workbench.errors import WorkbenchError, describe
+from workbench.errors import ENVIRONMENT_ERRNO, WorkbenchError, describe
 from workbench.export import FORMATS
 from workbench.limits import MAX_BUDGET, MAX_ELEMENTS, MAX_SEEDS, MAX_SWEEP_VALUES, MAX_WORKERS
 from workbench.study import load_study
@@ -229,27 +228,6 @@ def _interrupt_flag() -> Iterator[list[bool]]:
         yield seen
     finally:
         signal.signal(signal.SIGINT, previous)
-
-
-#: errno values of OSErrors that are the machine's environment (exit 2), not a bug (exit 1).
-ENVIRONMENT_ERRNO = frozenset(
-    {
-        errno.ENOSPC,
-        errno.EDQUOT,
-        errno.EACCES,
-        errno.EPERM,
-        errno.EROFS,
-        errno.EISDIR,
-        errno.ENOTDIR,
-        errno.ENAMETOOLONG,
-        errno.EFBIG,
-        errno.EIO,
-        errno.EMFILE,
-        errno.ENFILE,
-        errno.ENOMEM,
-        errno.EPIPE,
-    }
-)
 
 
 def _environment_message(exc: OSError) -> str:

@@ -8,6 +8,30 @@ values and what was given, e.g. ``beam.elements must be an integer >= 1, got 0``
 
 from __future__ import annotations
 
+import errno
+
+#: errno values of OSErrors that are the machine's environment (a full disk, no permission, a
+#: closed pipe, ...), reported as one-line user errors (exit 2), not as bugs.
+ENVIRONMENT_ERRNO = frozenset(
+    {
+        errno.EACCES,
+        errno.EDQUOT,
+        errno.EEXIST,
+        errno.EFBIG,
+        errno.EIO,
+        errno.EISDIR,
+        errno.EMFILE,
+        errno.ENAMETOOLONG,
+        errno.ENFILE,
+        errno.ENOMEM,
+        errno.ENOSPC,
+        errno.ENOTDIR,
+        errno.EPERM,
+        errno.EPIPE,
+        errno.EROFS,
+    }
+)
+
 
 class WorkbenchError(Exception):
     """Base of every error the workbench raises on purpose."""

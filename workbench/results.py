@@ -15,7 +15,6 @@ one-line :class:`~workbench.errors.ParameterError`, and the temporary files are 
 from __future__ import annotations
 
 import datetime as _dt
-import errno
 import json
 import os
 import platform
@@ -31,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.errors import ParameterError, describe, describe_path
+from workbench.errors import ENVIRONMENT_ERRNO, ParameterError, describe, describe_path
 
 SCHEMA = 1
 #: Files of a saved result (and its figures folder, see :meth:`Result.save`).
@@ -397,7 +396,7 @@ def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
         os.replace(tmp, path)
         tmp = None
     except OSError as exc:
-        if exc.errno not in _ENVIRONMENT:
+        if exc.errno not in ENVIRONMENT_ERRNO:
             raise
         raise ParameterError(
             f"{describe_path(path)} must be writable, with free space ({_why(exc)})"
@@ -406,24 +405,6 @@ def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
         if tmp is not None:
             Path(tmp).unlink(missing_ok=True)
     return path
-
-
-#: errno values that mean the machine's environment, not a bug: full disk, no permission, ...
-_ENVIRONMENT = frozenset(
-    {
-        errno.ENOSPC,
-        errno.EDQUOT,
-        errno.EACCES,
-        errno.EPERM,
-        errno.EROFS,
-        errno.EISDIR,
-        errno.ENOTDIR,
-        errno.ENAMETOOLONG,
-        errno.EEXIST,
-        errno.EFBIG,
-        errno.EIO,
-    }
-)
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
