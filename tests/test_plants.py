@@ -254,7 +254,7 @@ def test_user_copies_of_the_design_plant_give_the_same_simulation_and_proofs() -
         b = simulate_scenario(own, "fig4", controller)
         np.testing.assert_allclose(b.y, a.y, rtol=0, atol=1e-12 * np.abs(a.y).max())
         np.testing.assert_allclose(b.x, a.x, rtol=1e-9, atol=1e-12)
-    only = tuple(f"proofs.{name}" for name in (*CONTRACT_CLAIMS, "common_p"))
+    only = tuple(f"workbench.proofs.{name}" for name in (*CONTRACT_CLAIMS, "common_p"))
     beam, user = prove(short, only=only), prove(own, only=only)
     assert [c.id for c in user] == [c.id for c in beam]
     for c_beam, c_user in zip(beam, user, strict=True):
