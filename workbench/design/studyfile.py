@@ -14,7 +14,7 @@ import json
 import re
 from typing import Any
 
-from workbench.report.studyfile import find_study_file
+from workbench.report.studyfile import find_study_file, value_and_comment
 from workbench.study import Study, study_from_dict
 
 _HEADER = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
@@ -36,19 +36,6 @@ def toml_value(value: Any) -> str:
         inner = ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items() if v is not None)
         return "{ " + inner + " }"
     raise TypeError(f"no TOML literal for {type(value).__name__}")
-
-
-def _split_comment(text: str) -> tuple[str, str]:
-    quote = ""
-    for i, ch in enumerate(text):
-        if quote:
-            if ch == quote:
-                quote = ""
-        elif ch in "\"'":
-            quote = ch
-        elif ch == "#":
-            return text[:i].rstrip(), text[i:]
-    return text.rstrip(), ""
 
 
 def rewrite(text: str, changes: dict[str, Any], notes: dict[str, str]) -> str:
@@ -75,11 +62,11 @@ def rewrite(text: str, changes: dict[str, Any], notes: dict[str, str]) -> str:
             if path in DROPPED:
                 continue
             if path in changes:
-                old, _ = _split_comment(key.group(4))
+                old, _ = value_and_comment(key.group(4))
                 note = notes.get(path, "workbench design")
                 line = (
                     f"{key.group(1)}{key.group(2)}{key.group(3)}{toml_value(changes[path])}"
-                    f"  # design: {note} (was {old.strip()})"
+                    f"  # design: {note} (was {old})"
                 )
                 done.add(path)
         out.append(line)

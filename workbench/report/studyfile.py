@@ -55,7 +55,7 @@ def find_study_file(study: Study) -> tuple[Path | None, bool]:
     return by_name, False
 
 
-def _value_and_comment(text: str) -> tuple[str, str]:
+def value_and_comment(text: str) -> tuple[str, str]:
     """Split ``value  # comment`` at the first ``#`` outside a string."""
     quote = ""
     for i, ch in enumerate(text):
@@ -135,7 +135,7 @@ def parse_annotations(text: str) -> dict[str, Any]:
         key = _KEY.match(line)
         if key:
             path = f"{table}.{key.group(1)}" if table else key.group(1)
-            _, comment = _value_and_comment(key.group(2))
+            _, comment = value_and_comment(key.group(2))
             if comment:
                 fields[path] = comment
             if block:

@@ -10,7 +10,6 @@ controller                argument
                           LMI (:mod:`~workbench.worstcase.certify_lmi`): the tighter
                           certified one is the bound, both are ``candidates``
 ``mrac``, ``mrac_smc``    :func:`workbench.worstcase.certify_adaptive.adaptive_bound`
-                          when that module exists
 ========================  ==========================================================
 
 The linear and ``fixed_smc`` arguments bound ``sup_{t<=T} |y(t)|``, so they serve the ``peak``
@@ -20,7 +19,6 @@ is ``certified`` only after its independent re-check in validated or exact arith
 
 from __future__ import annotations
 
-import importlib
 import time
 from dataclasses import replace
 from typing import Any
@@ -29,6 +27,7 @@ import numpy as np
 
 from workbench.control.loop import ADAPTIVE_CONTROLLERS
 from workbench.worstcase.certificate import BoundCertificate
+from workbench.worstcase.certify_adaptive import adaptive_bound
 
 PEAK_OBJECTIVES = ("peak", "final")
 
@@ -55,17 +54,6 @@ def _tightest(certs: list[BoundCertificate]) -> BoundCertificate:
     return replace(best, candidates=candidates, arrays={**best.arrays, **others}, details=details)
 
 
-def _adaptive(problem: Any) -> BoundCertificate:
-    try:
-        module = importlib.import_module("workbench.worstcase.certify_adaptive")
-    except ModuleNotFoundError:
-        return BoundCertificate.none(
-            "adaptive", "no certified bound for adaptive loops is available in this version"
-        )
-    cert: BoundCertificate = module.adaptive_bound(problem)
-    return cert
-
-
 def certify_bound(problem: Any) -> BoundCertificate:
     """The certified upper bound of *problem*'s objective over every ``|d| <= dbar``.
 
@@ -87,7 +75,7 @@ def certify_bound(problem: Any) -> BoundCertificate:
 def _dispatch(problem: Any) -> BoundCertificate:
     controller = problem.controller
     if controller in ADAPTIVE_CONTROLLERS:
-        return _adaptive(problem)
+        return adaptive_bound(problem)
     if problem.objective not in PEAK_OBJECTIVES:
         return BoundCertificate.none(
             "none",
