@@ -71,8 +71,9 @@ from workbench.worstcase.certify_adaptive_map import (
     excursion_step,
     fixed_point,
     rho_float,
+    weights,
 )
-from workbench.worstcase.certify_adaptive_model import AdaptiveModel, build_model
+from workbench.worstcase.certify_adaptive_model import AdaptiveModel, PlantPerturbation, build_model
 from workbench.worstcase.problem import WorstCaseProblem
 
 __all__ = ["adaptive_bound", "recheck_adaptive", "search_c"]
@@ -110,8 +111,8 @@ def l1_float(model: AdaptiveModel, horizon: float) -> dict[str, np.ndarray]:
     count = int(max(40000, math.ceil(horizon * fastest * 50)))
     step = horizon / count
     ad, _ = _psi(model.Af, step)
-    out: dict[str, np.ndarray] = {name: np.zeros(3) for name in model.outputs_f}
-    for k in range(3):
+    out: dict[str, np.ndarray] = {name: np.zeros(model.m) for name in model.outputs_f}
+    for k in range(model.m):
         b = model.Bf[:, k]
         states = _powers(ad, b, count + 1) if np.any(b != 0) else None
         for name, (C, D) in model.outputs_f.items():
@@ -146,15 +147,17 @@ def search_c(
     segments: int = 1,
     guesses: tuple[float, ...] = PSI_GUESSES,
     rounds: int = 2,
+    perturbation: PlantPerturbation | None = None,
 ) -> Search | str:
     """Model, multipliers and a strict post-fixed point for one loop-transformation ``c``.
 
     *segments* is the number of pieces of the time-varying storage (1: affine in t); the
     first multipliers are solved at the weights ``Psi = guess * dbar`` for the first of
     *guesses* whose fixed point closes, then re-solved at most *rounds* times at the weights of
-    the fixed point found.
+    the fixed point found. *perturbation* covers every plant of a box around the loop's plant
+    (:class:`~workbench.worstcase.certify_adaptive_model.PlantPerturbation`).
     """
-    model = build_model(loop, Fraction(c).limit_denominator(1000))
+    model = build_model(loop, Fraction(c).limit_denominator(1000), perturbation)
     if isinstance(model, str):
         return model
     if not np.all(np.linalg.eigvals(model.Af).real < 0):
@@ -176,7 +179,10 @@ def search_c(
         *guesses,
         *PSI_GUESSES,
     ):  # first weights for the multipliers: a guess of Psi / dbar
-        why = _solve_rates(s, solver, np.array([dbar, guess * dbar, rho0]))
+        U0 = [dbar, guess * dbar, rho0]
+        if perturbation is not None:  # a first guess of |w|: the disturbance's own share
+            U0.append(float(perturbation.input_gain) * dbar * (1 + guess))
+        why = _solve_rates(s, solver, np.array(U0))
         if why:
             s.reason = why
             return s
@@ -191,10 +197,9 @@ def search_c(
         break
     if best is None:
         return s
-    na = len(model.active)
     for _round in range(rounds):  # re-solve the multipliers at the fixed point's weights
         x = best[0]
-        why = _solve_rates(s, solver, np.array([dbar, x[na + 1], rho_float(model, x[na])]))
+        why = _solve_rates(s, solver, np.array(weights(model, x, dbar, ball=False), float))
         again = None if why else fixed_point(s, dbar, horizon)
         if again is None or isinstance(again, str) or again[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
             break
@@ -256,6 +261,7 @@ def _candidate(
         "states": list(m.states),
         "dbar": problem.dbar,
         "horizon_s": problem.horizon,
+        "inputs": list(m.inputs),
         "fixed_point": s.values,
         "scan": scan,
         "argument": (
@@ -278,7 +284,10 @@ def _candidate(
 
 
 def adaptive_bound(
-    problem: WorstCaseProblem, *, c_grid: tuple[float, ...] = C_GRID
+    problem: WorstCaseProblem,
+    *,
+    c_grid: tuple[float, ...] = C_GRID,
+    perturbation: PlantPerturbation | None = None,
 ) -> BoundCertificate:
     """Certified upper bound on the objective of an ``mrac``/``mrac_smc`` worst-case problem.
 
@@ -287,7 +296,8 @@ def adaptive_bound(
     problem says); ``energy`` the window length times the squared peak bound. The float search
     scans the loop-transformation coefficient ``c`` (``mrac_smc`` only), keeps the tightest
     value and returns it only after :func:`recheck_adaptive` has validated it
-    (``certified: true``); otherwise ``bound`` is None with the reason.
+    (``certified: true``); otherwise ``bound`` is None with the reason. With *perturbation*
+    the bound holds for every plant of the box it describes, not only the loop's own.
     """
     t0 = time.perf_counter()
     if problem.controller not in ("mrac", "mrac_smc"):
@@ -299,7 +309,7 @@ def adaptive_bound(
     reasons: list[str] = []
     scan: list[dict[str, Any]] = []
     for c in grid:  # a quick scan with the affine storage
-        got = search_c(problem.loop, c, problem.dbar, problem.horizon)
+        got = search_c(problem.loop, c, problem.dbar, problem.horizon, perturbation=perturbation)
         if isinstance(got, str):
             reasons.append(f"c = {c}: {got}")
             scan.append({"c": c, "segments": 1, "peak": None, "reason": got})
@@ -330,6 +340,7 @@ def adaptive_bound(
             segments=SEGMENTS,
             guesses=guesses,
             rounds=1,
+            perturbation=perturbation,
         )
         if isinstance(got, str) or got.claimed is None:
             why = got if isinstance(got, str) else got.reason
@@ -343,7 +354,7 @@ def adaptive_bound(
     if best is None:
         return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
     cert = _candidate(problem, best, scan, wall)
-    check = recheck_adaptive(problem, cert)
+    check = recheck_adaptive(problem, cert, perturbation=perturbation)
     cand = {
         f"{METHOD} (float)": float(best.values["Y"])
         if problem.objective in ("peak", "final")

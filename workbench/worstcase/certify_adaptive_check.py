@@ -22,6 +22,7 @@ from workbench.worstcase.certify_adaptive_lmi import check_lyapunov, check_rate
 from workbench.worstcase.certify_adaptive_map import Rates, Search, excursion_step, qball
 from workbench.worstcase.certify_adaptive_model import (
     AdaptiveModel,
+    PlantPerturbation,
     build_model,
     mismatch,
     qarray,
@@ -33,16 +34,52 @@ MISMATCH_TOL = 1e-9
 PRECISION = 128
 
 
+def _proportional(model: AdaptiveModel, k: int) -> tuple[int, Fraction] | None:
+    """An earlier input column ``j`` with ``Bf[:, k] = alpha Bf[:, j]`` exactly, if any."""
+    bk = model.Bf[:, k]
+    nz = np.flatnonzero(bk)
+    if nz.size == 0:
+        return None
+    for j in range(k):
+        bj = model.Bf[:, j]
+        if not np.array_equal(np.flatnonzero(bj), nz):
+            continue
+        alpha = Fraction(float(bk[nz[0]])) / Fraction(float(bj[nz[0]]))
+        if all(Fraction(float(bk[i])) == alpha * Fraction(float(bj[i])) for i in nz):
+            return j, alpha
+    return None
+
+
 def _l1_validated(model: AdaptiveModel, horizon: float) -> dict[str, list[arb]] | str:
+    """Validated l1 norm (plus feed-through) of every output-input channel of the float model.
+
+    Two exact shortcuts, each an identity of the norm: a repeated output row reuses its norm,
+    and an input column that is an exact multiple ``alpha`` of an earlier one (both without
+    feed-through) gets ``|alpha|`` times that column's norm (the plant perturbation enters
+    along the disturbance's direction).
+    """
     out: dict[str, list[arb]] = {}
+    seen: dict[tuple[bytes, int, float], arb] = {}
+    scaled = {k: _proportional(model, k) for k in range(model.m)}
     for name, (C, D) in model.outputs_f.items():
-        row = [arb(0), arb(0), arb(0)]
-        for k in range(3):
-            if np.any(model.Bf[:, k] != 0) or D[k] != 0:
+        row = [arb(0)] * model.m
+        for k in range(model.m):
+            if not (np.any(model.Bf[:, k] != 0) or D[k] != 0):
+                continue
+            key = (np.asarray(C, float).tobytes(), k, float(D[k]))
+            if key in seen:
+                row[k] = seen[key]
+                continue
+            prop = scaled[k]
+            if prop is not None and D[k] == 0 and D[prop[0]] == 0:
+                j, alpha = prop
+                row[k] = row[j] * abs(qball(alpha))
+            else:
                 got = l1_upper(model.Af, model.Bf[:, k], C, float(D[k]), horizon=horizon)
                 if not got.certified or got.upper is None:
-                    return f"validated l1 norm of {name} <- {('d', 'psi', 'r')[k]}: {got.reason}"
+                    return f"validated l1 norm of {name} <- {model.inputs[k]}: {got.reason}"
                 row[k] = arb(got.upper)
+            seen[key] = row[k]
         out[name] = row
     return out
 
@@ -77,19 +114,19 @@ def rounding_terms(
     Pq = qarray(PL)
     Pq = (Pq + Pq.T) * Fraction(1, 2)
     xco = []
-    for k in range(3):
+    for k in range(model.m):
         b = model.B[:, k]
         xco.append(tau * qball(max(Fraction(0), b @ Pq @ b)).sqrt())
     smu, slam = qball(mu).sqrt(), qball(lam_up).sqrt()
     EA = _frob(model.A - qarray(model.Af))
-    EB = [_frob(model.B[:, k] - qarray(model.Bf[:, k])) for k in range(3)]
+    EB = [_frob(model.B[:, k] - qarray(model.Bf[:, k])) for k in range(model.m)]
     corr: dict[str, list[arb]] = {}
     for name, (C, D) in model.outputs.items():
         Cf, Df = model.outputs_f[name]
         EC = _frob(C - qarray(Cf))
         cf = _frob(qarray(Cf))
         row = []
-        for k in range(3):
+        for k in range(model.m):
             w = slam * (EA * xco[k] / smu + EB[k])
             ED = abs(qball(D[k] - Fraction(float(Df[k]))))
             row.append(cf / smu * tau * w + EC / smu * xco[k] + ED)
@@ -97,8 +134,16 @@ def rounding_terms(
     return corr, xco
 
 
-def recheck_adaptive(problem: WorstCaseProblem, cert: BoundCertificate) -> dict[str, Any]:
+def recheck_adaptive(
+    problem: WorstCaseProblem,
+    cert: BoundCertificate,
+    *,
+    perturbation: PlantPerturbation | None = None,
+) -> dict[str, Any]:
     """Independent validated re-check of an adaptive certificate.
+
+    *perturbation*: the certificate claims to cover every plant of a box around the loop's
+    plant; the model is rebuilt with it (the caller derives it from the box, not from *cert*).
 
     Returns
     -------
@@ -120,7 +165,7 @@ def recheck_adaptive(problem: WorstCaseProblem, cert: BoundCertificate) -> dict[
     err = mismatch(loop)
     if not err <= MISMATCH_TOL:
         return {**fail, "reason": f"model differs from the loop's rhs by {err:.3g} (relative)"}
-    model = build_model(loop, Fraction(d["c"]))
+    model = build_model(loop, Fraction(d["c"]), perturbation)
     if isinstance(model, str):
         return {**fail, "reason": model}
     if list(model.active) != list(d["active"]):
@@ -144,7 +189,7 @@ def recheck_adaptive(problem: WorstCaseProblem, cert: BoundCertificate) -> dict[
         if isinstance(table, str):
             return {**fail, "reason": table}
         corr, xco = rounding_terms(model, PL, alpha, problem.horizon, lyap["mu"], lyap["Lam"])
-        table = {nm: [row[k] + corr[nm][k] for k in range(3)] for nm, row in table.items()}
+        table = {nm: [row[k] + corr[nm][k] for k in range(model.m)] for nm, row in table.items()}
         s = Search(model, table, PL, float(alpha), xco, rates)  # type: ignore[arg-type]
         claimed = [arb(float(v)) for v in arr["claimed"]]
         new, info = excursion_step(s, claimed, arb(problem.dbar), arb(problem.horizon), ball=True)

@@ -129,7 +129,7 @@ def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
     for j in range(N + 1):
         out.append(cum + nu[j] * X2)
         if j < N:
-            cum = cum + h * (lam[j][0] * U2[0] + lam[j][1] * U2[1] + lam[j][2] * U2[2])
+            cum = cum + h * sum((lam[j][k] * U2[k] for k in range(1, len(U2))), lam[j][0] * U2[0])
     return out
 
 

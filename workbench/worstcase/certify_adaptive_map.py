@@ -2,6 +2,16 @@ r"""The excursion map of the adaptive-loop bound, in floats (search) and in arb 
 
 State ``x = (delta_i for the active regressors, S, Psi)``; one application gives the derived
 bounds of :mod:`workbench.worstcase.certify_adaptive` (the argument is written there).
+
+With a plant perturbation (:class:`~workbench.worstcase.certify_adaptive_model.PlantPerturbation`,
+the loop's plant replaced by any plant of a box around it) the state gains ``Q``, a bound on the
+continuous signal :math:`q = \sum_j g_j|x_{p,j}| + g_b|u|` (zero at rest), and the fourth input
+:math:`w = \Delta a^T x_p + \Delta b(u + d)` is bounded by :math:`W = Q + g_b\bar d`. The plant
+input is :math:`u = u_0 + v + u_s` with :math:`u_0` linear in the state,
+:math:`v = \tilde\theta^T w_{reg} - \mathrm{sgn}(\rho^*)\varphi^T\Gamma\varphi\,y` and
+:math:`|u_s| \le \eta`, so :math:`|u| \le U_0 + \sum_j\delta_j W_j + \sum_j\Gamma_j\Phi_j^2 Y
++ \eta` and :math:`Q' = \sum_j g_j X_j + g_b|u|_{\max}`. The map stays monotone, and the same
+bootstrap closes it (``q`` is continuous and starts at 0).
 """
 
 from __future__ import annotations
@@ -86,18 +96,36 @@ def _max(a: Any, b: Any) -> Any:
     return a.max(b) if isinstance(a, arb) else max(a, b)
 
 
+def state_size(model: AdaptiveModel) -> int:
+    """Length of the map's state: the active deltas, S, Psi, and Q with a perturbation."""
+    return len(model.active) + 2 + (model.perturbation is not None)
+
+
+def weights(model: AdaptiveModel, x: Any, dbar: Any, *, ball: bool) -> list[Any]:
+    """The input bounds ``U = (dbar, Psi, rho(S)[, Q + g_b dbar])`` at the map's state *x*."""
+    na = len(model.active)
+    S, Psi = x[na], x[na + 1]
+    rho = rho_ball(model, S) if ball else rho_float(model, float(S))
+    U = [dbar, Psi, rho]
+    pert = model.perturbation
+    if pert is not None:
+        gb = qball(pert.input_gain) if ball else float(pert.input_gain)
+        U.append(x[na + 2] + gb * dbar)
+    return U
+
+
 def excursion_step(
     s: Search, x: Any, dbar: Any, horizon: Any, *, ball: bool
 ) -> tuple[Any, dict[str, Any]]:
-    """One application of the excursion map; ``x = (delta_active..., S, Psi)``."""
+    """One application of the excursion map; ``x = (delta_active..., S, Psi[, Q])``."""
     m = s.model
     na = len(m.active)
-    delta, S, Psi = x[:na], x[na], x[na + 1]
-    rho = rho_ball(m, S) if ball else rho_float(m, float(S))
-    U = [dbar, Psi, rho]
+    delta = x[:na]
+    U = weights(m, x, dbar, ball=ball)
+    zero: Any = arb(0) if ball else 0.0
 
     def lin(row: Any) -> Any:
-        return row[0] * U[0] + row[1] * U[1] + row[2] * U[2]
+        return sum((row[k] * U[k] for k in range(len(U))), zero)
 
     names = m.phi_names()
     Phi = [lin(s.table[nm]) for nm in names]
@@ -111,26 +139,63 @@ def excursion_step(
             r = s.rates[(nm, sign)]
             lam: Any = [[arb(float(v)) for v in row] for row in r.lam] if ball else r.lam
             nu: Any = [arb(float(v)) for v in r.nu] if ball else r.nu
-            U2 = [U[0] ** 2, U[1] ** 2, U[2] ** 2]
+            U2 = [u**2 for u in U]
             for val in node_values(lam, nu, U2, X**2, horizon):
                 worst = _max(worst, val)
         gam = arb(float(m.gamma[j])) if ball else m.gamma[j]
         d_new.append(gam * worst)
     new = [*d_new, S_new, Psi_new]
-    rho_new = rho_ball(m, S_new) if ball else rho_float(m, float(S_new))
-    Y = s.table["y"][0] * dbar + s.table["y"][1] * Psi_new + s.table["y"][2] * rho_new
-    return new, {"Y": Y, "Phi": Phi, "rho": rho_new, "delta": d_new, "S": S_new, "Psi": Psi_new}
+    info: dict[str, Any] = {}
+    if m.perturbation is not None:
+        new.append(perturbation_bound(s, U, delta, Phi, ball=ball))
+        info["Q"] = new[-1]
+    U_new = weights(m, new, dbar, ball=ball)
+    Y = lin_at(s.table["y"], U_new, zero)
+    info.update(Y=Y, Phi=Phi, rho=U_new[2], delta=d_new, S=S_new, Psi=Psi_new)
+    return new, info
+
+
+def lin_at(row: Any, U: list[Any], zero: Any) -> Any:
+    """``sum_k row[k] U[k]``."""
+    return sum((row[k] * U[k] for k in range(len(U))), zero)
+
+
+def perturbation_bound(s: Search, U: list[Any], delta: Any, Phi: list[Any], *, ball: bool) -> Any:
+    """``Q' = sum_j g_j X_j + g_b |u|max`` at the input bounds *U* (module docstring)."""
+    m = s.model
+    pert = m.perturbation
+    assert pert is not None
+    zero: Any = arb(0) if ball else 0.0
+
+    def num(v: Fraction | float) -> Any:
+        return qball(Fraction(v)) if ball else float(v)
+
+    Y = lin_at(s.table["y"], U, zero)
+    u_max = lin_at(s.table["u0"], U, zero)
+    for j, i in enumerate(m.active):
+        gam = arb(float(m.gamma[j])) if ball else m.gamma[j]
+        u_max = u_max + delta[j] * lin_at(s.table[f"w_{i + 1}"], U, zero) + gam * Phi[j] ** 2 * Y
+    if m.smc:  # u_s = -k s + r: the linear part is in u0, the remainder |r| <= rho = U[2]
+        u_max = u_max + U[2]
+    Q = num(pert.input_gain) * u_max
+    for j, g in enumerate(pert.state_gains):
+        Q = Q + num(g) * lin_at(s.table[f"xp_{j + 1}"], U, zero)
+    return Q
 
 
 def fixed_point(s: Search, dbar: float, horizon: float) -> tuple[np.ndarray, dict] | str:
     """Least fixed point from zero, or why it does not close."""
     na = len(s.model.active)
-    x = np.zeros(na + 2)
+    x = np.zeros(state_size(s.model))
     scale = 1.0 + float(np.max(np.abs(s.model.theta0)))
     for it in range(MAX_ITER):
         new, info = excursion_step(s, x, dbar, horizon, ball=False)
         new = np.asarray(new, float)
-        if not np.all(np.isfinite(new)) or np.any(new[:na] > 10 * scale) or new[na + 1] > 1e6:
+        if (
+            not np.all(np.isfinite(new))
+            or np.any(new[:na] > 10 * scale)
+            or np.any(new[na + 1 :] > 1e6)
+        ):
             return (
                 f"excursion fixed point diverges: delta = {np.array2string(new[:na], precision=3)}"
                 f" after {it + 1} iterations (theta(0) has size {scale - 1:.3g})"

@@ -45,6 +45,24 @@ import numpy as np
 import scipy.linalg as sla
 
 INPUTS = ("d", "psi", "r")
+PERTURBED_INPUTS = (*INPUTS, "w")
+
+
+@dataclass(frozen=True)
+class PlantPerturbation:
+    r"""Every plant of a box around the loop's own (centre) plant, as a bounded extra input.
+
+    For a plant :math:`\dot x_p = A x_p + b(u + d)` whose matrices differ from the centre's
+    :math:`(A_c, b_c)` only in row ``row`` (the modal acceleration),
+    :math:`\dot x_p = A_c x_p + b_c(u + d) + e_{row} w` exactly, with
+    :math:`w = \Delta a^T x_p + \Delta b\,(u + d)` and, for every plant of the box,
+    :math:`|\Delta a_j| \le` ``state_gains[j]``, :math:`|\Delta b| \le` ``input_gain``
+    (exact rationals, proven upper bounds).
+    """
+
+    row: int
+    state_gains: tuple[Fraction, ...]
+    input_gain: Fraction
 
 
 def _q(x: Any) -> Fraction:
@@ -78,9 +96,12 @@ class AdaptiveModel:
     Attributes
     ----------
     A, B : numpy.ndarray of Fraction
-        Exact ``A`` (``n x n``) and ``B = [B_d, B_psi, B_r]`` (``n x 3``; ``B_r = 0`` without SMC).
+        Exact ``A`` (``n x n``) and ``B = [B_d, B_psi, B_r]`` (``n x 3``; ``B_r = 0`` without SMC),
+        with a fourth column ``B_w`` (the plant perturbation) when ``perturbation`` is set.
     outputs : dict
-        Name (``"y"``, ``"s"``, ``"phi_i"``) -> ``(C, D)``, exact rows (``D`` per input).
+        Name (``"y"``, ``"s"``, ``"phi_i"``) -> ``(C, D)``, exact rows (``D`` per input). With a
+        perturbation also the plant states ``"xp_j"``, the frozen control ``"u0"`` and the
+        regressor entries ``"w_i"`` that bound :math:`|u|` and so :math:`|w|`.
     Af, Bf, outputs_f
         The same rounded to floats (what the solvers see).
     gamma, active : tuple
@@ -113,6 +134,13 @@ class AdaptiveModel:
     c: Fraction
     theta0: np.ndarray
     states: tuple[str, ...]
+    inputs: tuple[str, ...] = INPUTS
+    perturbation: PlantPerturbation | None = None
+
+    @property
+    def m(self) -> int:
+        """Number of inputs (3, or 4 with a plant perturbation)."""
+        return len(self.inputs)
 
     @property
     def n(self) -> int:
@@ -139,6 +167,8 @@ class _Parts:
     Cs: np.ndarray
     Cphi: np.ndarray
     Cw: np.ndarray
+    up0: np.ndarray
+    n_plant: int
     labels: tuple[str, ...]
     loop_index: tuple[int, ...]
 
@@ -217,7 +247,7 @@ def _parts(loop: Any) -> _Parts | str:
     for i in range(n_theta):
         Cphi[i, iph + i] = Fraction(1)
     index = tuple(labels.index(s) for s in z_labels)
-    return _Parts(A0, Bdz, Bv, Bs, Cy, Cs, Cphi, Cw, tuple(z_labels), index)
+    return _Parts(A0, Bdz, Bv, Bs, Cy, Cs, Cphi, Cw, up0, npl, tuple(z_labels), index)
 
 
 def _reachable(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -232,7 +262,9 @@ def _reachable(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         seen = new
 
 
-def build_model(loop: Any, c: float | Fraction = 0) -> AdaptiveModel | str:
+def build_model(
+    loop: Any, c: float | Fraction = 0, perturbation: PlantPerturbation | None = None
+) -> AdaptiveModel | str:
     """The exact :class:`AdaptiveModel` of an ``mrac``/``mrac_smc`` loop, or a reason string.
 
     Parameters
@@ -241,6 +273,8 @@ def build_model(loop: Any, c: float | Fraction = 0) -> AdaptiveModel | str:
         An adaptive loop of :func:`workbench.control.loop.build_closed_loop`.
     c : float or Fraction
         Loop-transformation coefficient (``k = c eta a``); ignored without SMC.
+    perturbation : PlantPerturbation, optional
+        Cover every plant of a box around the loop's plant (fourth input ``w``).
     """
     setup = loop.setup
     ctrl = setup.get("controller", {}) if isinstance(setup, dict) else {}
@@ -264,11 +298,22 @@ def build_model(loop: Any, c: float | Fraction = 0) -> AdaptiveModel | str:
     A = A0 - k * np.outer(Bs, Cs)
     Bpsi = (A0 + p0 * ident) @ Bv - k * CsBv * Bs
     Br = Bs if uses_smc else qzeros(n)
-    B = np.column_stack([parts.Bd, Bpsi, Br])
+    columns = [parts.Bd, Bpsi, Br]
+    inputs: tuple[str, ...] = INPUTS
+    if perturbation is not None:
+        if not 0 <= perturbation.row < parts.n_plant:
+            return "the plant perturbation's row is not a plant state"
+        if len(perturbation.state_gains) != parts.n_plant:
+            return "the plant perturbation needs one gain per plant state"
+        Bw = qzeros(n)
+        Bw[perturbation.row] = Fraction(1)
+        columns.append(Bw)
+        inputs = PERTURBED_INPUTS
+    B = np.column_stack(columns)
     raw: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     def out(C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        D = qzeros(3)
+        D = qzeros(len(inputs))
         D[1] = C @ Bv
         return C, D
 
@@ -280,6 +325,16 @@ def build_model(loop: Any, c: float | Fraction = 0) -> AdaptiveModel | str:
     active = tuple(i for i in range(n_theta) if keep[parts.labels.index(f"phi_{i + 1}")])
     for i in active:
         raw[f"phi_{i + 1}"] = out(parts.Cphi[i])
+    if perturbation is not None:
+        for j in range(parts.n_plant):
+            row = qzeros(n)
+            row[j] = Fraction(1)
+            raw[f"xp_{j + 1}"] = out(row)
+        # the plant input is u0 + v + r: the frozen control plus the linear part -k s of the
+        # compensator, then v, then the loop transformation's remainder r (|r| <= rho)
+        raw["u0"] = out(parts.up0 - k * Cs if uses_smc else parts.up0)
+        for i in active:
+            raw[f"w_{i + 1}"] = out(parts.Cw[i])
     A, B = A[np.ix_(keep, keep)], B[keep]
     raw = {name: (C[keep], D) for name, (C, D) in raw.items()}
     states = tuple(s for s, k_ in zip(parts.labels, keep, strict=True) if k_)
@@ -316,6 +371,8 @@ def build_model(loop: Any, c: float | Fraction = 0) -> AdaptiveModel | str:
         c=cq,
         theta0=np.asarray(ctrl["theta0"], float),
         states=states,
+        inputs=inputs,
+        perturbation=perturbation,
     )
 
 
