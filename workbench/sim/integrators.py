@@ -20,16 +20,33 @@ at every step because the held inputs may jump there; tolerances ``rtol``/``atol
 With the defaults both agree with scipy's DOP853 (rtol 1e-12) on the paper's loop over 3 s to
 about 1e-9 of each state's range (RK4 at ``h = 1e-3``: local error :math:`O(h^5)`); the tests
 in ``tests/test_simulate.py`` hold both to 1e-8.
+
+Each CVODES step is capped at :func:`cvodes_step_limit` internal steps (``max_num_steps``): the
+steps CVODES needs, restarted every ``dt``, on a harmonic oscillator at RK4's stability limit
+:math:`\\omega\\, dt =` :data:`RK4_LIMIT`, the fastest dynamics the study's step claims to
+resolve. A loop that needs more has become stiffer than ``dt`` resolves (a large adaptation
+gain, for instance) and fails with ``CV_TOO_MUCH_WORK`` within that step instead of grinding
+through the horizon; the total work of a run is thus at most ``n_steps`` times the cap.
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
+import numpy as np
 
 from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
 from workbench.sim.jit import compiled, compiled_scan
 from workbench.sim.jit_lanes import compiled_scan_lanes
+
+#: |lambda h| below RK4's stability boundary on the imaginary axis (2.83); the fastest dynamics a
+#: step h resolves.
+RK4_LIMIT = 2.5
+#: Restarts of the reference oscillator in :func:`cvodes_step_limit` (a period is 2.5 steps at
+#: the limit, so these cover every phase a few times).
+_LIMIT_RESTARTS = 8
 
 
 def _check(dt: float, n_steps: int) -> None:
@@ -101,6 +118,30 @@ def rk4_simulator(
     return compiled(sim, derivatives=jit_derivatives) if jit else sim
 
 
+@lru_cache(maxsize=32)
+def cvodes_step_limit(dt: float, rtol: float = 1e-12, atol: float = 1e-14) -> int:
+    """Internal CVODES steps allowed within one restarted step *dt* (its ``max_num_steps``).
+
+    The most steps CVODES (same tolerances, restarted every *dt*) takes over one step of
+    :math:`\\dot x_1 = \\omega x_2, \\dot x_2 = -\\omega x_1` with :math:`\\omega\\, dt =`
+    :data:`RK4_LIMIT`, over :data:`_LIMIT_RESTARTS` consecutive steps from ``(1, 0)``: the cost
+    of the fastest dynamics that *dt* resolves (RK4 at *dt* is unstable beyond them). The
+    paper's loops need about a tenth of it (20 to 36 steps at ``dt = 1 ms``; the limit is
+    about 360 there).
+    """
+    _check(dt, 1)
+    omega = RK4_LIMIT / dt
+    x = ca.MX.sym("x", 2)
+    ode = ca.vertcat(omega * x[1], -omega * x[0])
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 1_000_000}
+    integ = ca.integrator("cvodes_limit", "cvodes", {"x": x, "ode": ode}, 0.0, dt, opts)
+    state, most = np.array([1.0, 0.0]), 0
+    for _ in range(_LIMIT_RESTARTS):
+        state = np.array(integ(x0=state)["xf"]).ravel()
+        most = max(most, int(integ.stats()["nsteps"]))
+    return most
+
+
 def cvodes_simulator(
     loop: ClosedLoop,
     *,
@@ -114,7 +155,10 @@ def cvodes_simulator(
 
     Once a state exceeds *divergence_threshold* in magnitude (or is NaN), the remaining
     steps return NaN without integrating: a diverging input ends quickly, with no warning per
-    failed step on stderr, and is reported as diverged by the caller.
+    failed step on stderr, and is reported as diverged by the caller. A step that needs more
+    than :func:`cvodes_step_limit` internal steps (a loop stiffer than *dt* resolves) makes the
+    call raise a RuntimeError naming ``CV_TOO_MUCH_WORK``;
+    :func:`workbench.sim.simulate.simulate_scenario` turns it into a ParameterError.
     """
     _check(dt, n_steps)
     x = ca.MX.sym("x", loop.n_states)
@@ -123,7 +167,7 @@ def cvodes_simulator(
     opts = {
         "abstol": atol,
         "reltol": rtol,
-        "max_num_steps": 100000,
+        "max_num_steps": cvodes_step_limit(float(dt), rtol, atol),
         "disable_internal_warnings": True,
         "show_eval_warnings": False,
     }

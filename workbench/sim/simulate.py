@@ -31,10 +31,18 @@ A blow-up is an outcome of the closed loop, not an error of the input, so it is 
 state that became NaN/inf or exceeded ``study.simulation.divergence_threshold`` in magnitude, and
 the metrics of a diverged run are ``inf`` with ``diverged: true``. Callers that want an exception
 call :meth:`Trajectory.raise_if_diverged` (:class:`~workbench.errors.DivergenceError`).
+
+A loop that stays bounded but becomes stiffer than ``simulation.dt`` resolves is not an
+outcome but a mismatch of the study's gains and step: with ``method = "cvodes"`` a step that
+needs more than :func:`~workbench.sim.integrators.cvodes_step_limit` internal steps ends the
+run at once with a :class:`~workbench.errors.ParameterError` naming ``simulation.method`` (and
+``mrac.gamma`` for the adaptive loops).
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,7 +55,9 @@ from workbench.limits import require_memory, simulation_bytes
 from workbench.plant import Plant
 from workbench.plants import plant_for
 from workbench.sim.integrators import (
+    RK4_LIMIT,
     cvodes_simulator,
+    cvodes_step_limit,
     rk4_simulator,
 )
 from workbench.sim.signals import scenario_signals
@@ -132,9 +142,6 @@ def _plant(study: Study, which: str, plant: Plant | None) -> Plant:
     return plant if plant is not None else plant_for(study, which)
 
 
-RK4_LIMIT = 2.5  # |lambda h| below RK4's stability boundary on the imaginary axis (2.83)
-
-
 def check_rk4_step(loop: ClosedLoop, dt: float) -> None:
     """ParameterError unless ``dt`` keeps RK4 stable on the loop linearized at ``x0``.
 
@@ -159,6 +166,37 @@ def _simulator(
     if method == "cvodes":
         return cvodes_simulator(loop, dt=dt, n_steps=n, divergence_threshold=threshold)
     raise ParameterError(f"method must be one of rk4, cvodes, got {method!r}")
+
+
+def _cvodes_failure(
+    exc: RuntimeError, study: Study, scenario_name: str, loop: ClosedLoop
+) -> Exception:
+    """The ParameterError for a CVODES run that gave up (*exc* itself for any other error).
+
+    CVODES fails a step with ``CV_TOO_MUCH_WORK`` past :func:`cvodes_step_limit` internal
+    steps: the loop has become stiffer than ``simulation.dt`` resolves, which is a property of
+    the study's gains and step, not an outcome to flag like a divergence.
+    """
+    text = str(exc)
+    flag = next((w for w in text.replace('"', " ").split() if w.startswith("CV_")), None)
+    if flag is None:
+        return exc
+    dt = study.simulation.dt
+    cause = ""
+    if loop.controller in ("mrac", "mrac_smc"):
+        gains = ", ".join(f"{g:g}" for g in study.mrac.gamma)
+        cause = f" (a large adaptation gain can cause this: mrac.gamma = [{gains}])"
+    work = (
+        f"needs more than {cvodes_step_limit(dt)} internal steps"
+        if flag == "CV_TOO_MUCH_WORK"
+        else f"fails ({flag})"
+    )
+    return ParameterError(
+        f"simulation.method = 'cvodes' {work} in one simulation.dt = {dt:g} s step of the "
+        f"{loop.controller} loop of scenarios.{scenario_name} ({loop.plant.name} plant): the "
+        f"loop became stiffer than that step resolves, so rk4 at this step is likely unstable too"
+        f"{cause}; use a smaller simulation.dt or smaller gains"
+    )
 
 
 def simulate_scenario(
@@ -197,7 +235,8 @@ def simulate_scenario(
     Raises
     ------
     ParameterError
-        Unknown scenario, controller or method.
+        Unknown scenario, controller or method; a step RK4 cannot take stably; a CVODES step
+        past its work limit (a loop stiffer than ``simulation.dt`` resolves).
 
     Examples
     --------
@@ -235,7 +274,13 @@ def simulate_scenario(
         sim_opts.jit if jit is None else jit,
         sim_opts.divergence_threshold,
     )
-    xs, ys, us, tips = (np.asarray(v) for v in sim(loop.x0, d[None, :], r[None, :], on[None, :]))
+    try:
+        # a failing CVODES step makes CasADi print the inputs of every enclosing Function
+        with contextlib.redirect_stderr(io.StringIO()):
+            outs = sim(loop.x0, d[None, :], r[None, :], on[None, :])
+    except RuntimeError as exc:
+        raise _cvodes_failure(exc, study, scenario_name, loop) from None
+    xs, ys, us, tips = (np.asarray(v) for v in outs)
     y0, u0, tip0 = (float(v) for v in loop.rhs(loop.x0, d[0], r[0], on[0])[1:])
     every = int(round(sim_opts.output_dt / dt))
     keep = slice(every - 1, None, every)
