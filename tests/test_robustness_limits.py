@@ -123,3 +123,81 @@ def test_the_stiff_loop_is_bounded_where_cvodes_gives_up() -> None:
         peak = max(peak, float(np.max(np.abs(state))))
     assert most > cvodes_step_limit(1e-3)  # the cap is what stops it
     assert 1.0 < peak < 1e4  # bounded: far from simulation.divergence_threshold = 1e8
+
+
+def test_the_memory_estimate_of_a_monte_carlo_run_and_a_sweep() -> None:
+    """By hand from the documented estimate: 40 000 steps, four lanes with no state history at
+    4 + 0 values of 32 bytes a step, 48 bytes per collected value."""
+    from workbench.sim.monte_carlo import memory_bytes as mc_bytes
+    from workbench.sweep import grid, memory_bytes
+
+    lanes = 40_000 * 4 * 4 * 32  # 20 480 000
+    assert mc_bytes(40_000, 100, 1) == lanes + 100 * 5 * 48
+    assert mc_bytes(40_000, 100, 4) == 5 * lanes + 100 * 5 * 48  # four forks and the parent
+    study = load_study()
+    chunk = lanes + 50 * 5 * 48  # one Monte Carlo chunk of 50 seeds in a worker
+    collected = 100 * 6 * 4 * 48  # 100 seeds x 6 controllers x 4 metrics
+    assert memory_bytes(study, "fig3", grid(study, [], []), 100, 2) == (
+        2 * chunk + collected,
+        40_000,
+    )
+    # a scenario at every controller per worker: 15 states (the filtered differentiator's
+    # counted) + 4 rows, 32 bytes each, 6 controllers; the longest duration counts
+    points = grid(study, ["scenarios.fig3.duration"], [[10.0, 80.0]])
+    assert memory_bytes(study, "fig3", points, None, 3) == (
+        3 * 80_000 * 19 * 32 * 6 + 2 * 6 * 4 * 48,
+        80_000,
+    )
+
+
+class _Computed(Exception):
+    """Raised by the stand-in for the executor: the sweep got past its memory check."""
+
+
+def test_a_sweep_beyond_memory_is_refused_before_any_work(monkeypatch, capsys) -> None:
+    import workbench.limits as limits
+    import workbench.sweep as sweep
+
+    def computed(*args: object, **kwargs: object) -> None:
+        raise _Computed
+
+    monkeypatch.setattr(sweep, "run_tasks", computed)
+    need, _ = sweep.memory_bytes(load_study(), "fig3", [{}], 100, 2)
+    assert need == 2 * (40_000 * 4 * 4 * 32 + 50 * 5 * 48) + 100 * 6 * 4 * 48
+    monkeypatch.setattr(limits, "available_memory", lambda: need - 1)
+    assert main(["sweep", "--scenario", "fig3", "--seeds", "100", "--json"]) == 2
+    err = _one_error(capsys)
+    assert err.startswith(
+        "workbench: error: --seeds 100 at 1 point on 2 workers (--workers) with "
+        "scenarios.fig3.duration / simulation.dt = 40000 steps must fit in memory: it needs "
+        "about 0.0383 GiB, more than the 0.0383 GiB available"
+    )
+    # one worker needs half as much: the check passes and the tasks would run
+    with pytest.raises(_Computed):
+        sweep.command(
+            study=load_study(), param=[], values=[], scenario="fig3", seeds=100, workers=1
+        )
+    # a grid of scenario runs, two workers, each holding six controllers' trajectories
+    monkeypatch.setattr(limits, "available_memory", lambda: 10**8)
+    argv = ["sweep", "--scenario", "fig2", "--param", "scenarios.fig2.eta", "--values", "1,2"]
+    assert main(argv) == 2
+    assert "2 points on 2 workers (--workers)" in _one_error(capsys)
+
+
+def test_a_monte_carlo_run_beyond_memory_is_refused_before_building(monkeypatch) -> None:
+    import workbench.limits as limits
+    import workbench.sim.monte_carlo as mc
+
+    def built(*args: object, **kwargs: object) -> None:
+        raise _Computed
+
+    monkeypatch.setattr(mc, "build_closed_loop", built)
+    monkeypatch.setattr(limits, "available_memory", lambda: mc.memory_bytes(40_000, 200, 4) - 1)
+    with pytest.raises(ParameterError) as info:
+        mc.monte_carlo(load_study(), "fig3", "mrac_smc", list(range(200)), processes=4)
+    assert str(info.value).startswith(
+        "200 seeds of scenarios.fig3.duration / simulation.dt = 40000 steps on 4 processes must "
+        "fit in memory"
+    )
+    with pytest.raises(_Computed):  # on 3 processes it fits
+        mc.monte_carlo(load_study(), "fig3", "mrac_smc", list(range(200)), processes=3)

@@ -6,11 +6,17 @@ beyond every study of the paper (six elements, 40 000 steps, 200 simulations) ye
 to finish; :func:`require_memory` refuses, before any work, a job whose estimated memory exceeds
 what the machine has available. Both raise a one-line
 :class:`~workbench.errors.ParameterError` naming the field or option.
+
+One estimate serves every job: :func:`simulation_bytes` for the runs a process holds at once
+(a scenario's trajectory; a Monte Carlo process's lanes, which keep no state history), times
+the processes that hold them (Monte Carlo processes, sweep workers), plus
+:func:`samples_bytes` for the per-run metrics the parent collects.
 """
 
 from __future__ import annotations
 
 import os
+from typing import Any
 
 from workbench.errors import ParameterError
 
@@ -25,7 +31,9 @@ __all__ = [
     "MAX_SWEEP_VALUES",
     "MAX_WORKERS",
     "available_memory",
+    "loop_states",
     "require_memory",
+    "samples_bytes",
     "simulation_bytes",
 ]
 
@@ -42,6 +50,9 @@ MAX_WORKERS = 256  # --workers
 #: Bytes per stored sample and state (float64), times the copies a simulation keeps (the raw
 #: trajectory, its output samples, the metrics' work arrays).
 _BYTES_PER_VALUE = 8 * 4
+#: Bytes per collected metric value: a Python float in a list (pointer and object, 32 bytes)
+#: as a worker returns it, then two float64 copies (the point's samples, the result's array).
+_BYTES_PER_SAMPLE = 32 + 2 * 8
 
 
 def available_memory() -> int | None:
@@ -60,8 +71,30 @@ def available_memory() -> int | None:
 
 
 def simulation_bytes(steps: int, states: int, runs: int = 1) -> int:
-    """Estimated bytes of *runs* simulations of *steps* steps with *states* states each."""
+    """Estimated bytes of *runs* simulations of *steps* steps with *states* states each.
+
+    Each step keeps its *states* and four signal rows (inputs ``d, r, on`` and an output, or a
+    weight); ``states = 0`` for runs that keep no state history (Monte Carlo summaries).
+    """
     return int(steps) * (int(states) + 4) * int(runs) * _BYTES_PER_VALUE
+
+
+def samples_bytes(values: int) -> int:
+    """Estimated bytes of *values* per-run metric values collected from worker processes."""
+    return int(values) * _BYTES_PER_SAMPLE
+
+
+def loop_states(study: Any, plant: str) -> int:
+    """States of the study's closed loop on its *plant* (``"design"`` or ``"truth"``).
+
+    Counted from the study's sizes without building the plant: two per mode, the filters
+    ``w1, w2`` (``n - 1`` each, the degree of ``mrac.lambda_den``), ``phi`` and ``theta``
+    (``2n`` each), the reference model (degree of ``mrac.reference_den``) and the filtered
+    differentiator's state (counted always: an upper bound).
+    """
+    modes = study.plant.design_modes if plant == "design" else study.plant.truth_modes
+    m = study.mrac
+    return 2 * modes + 2 * (len(m.lambda_den) - 1) + 2 * len(m.gamma) + len(m.reference_den)
 
 
 def require_memory(need: int, what: str, available: int | None = None) -> None:

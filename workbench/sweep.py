@@ -33,8 +33,14 @@ from workbench.errors import (
     describe,
     did_you_mean,
 )
-from workbench.executors import run_tasks
-from workbench.limits import MAX_GRID_POINTS
+from workbench.executors import DEFAULT_WORKERS, run_tasks
+from workbench.limits import (
+    MAX_GRID_POINTS,
+    loop_states,
+    require_memory,
+    samples_bytes,
+    simulation_bytes,
+)
 from workbench.results import Result
 from workbench.study import Study, with_overrides
 from workbench.study_checks import numeric_paths
@@ -129,6 +135,52 @@ def grid(study: Study, param: list[str], values: list[list[float]]) -> list[dict
     for point in points:
         with_overrides(study, point)  # range and cross-field checks, before any work
     return points
+
+
+def _point_value(study: Study, point: dict[str, Any], path: str) -> Any:
+    """The value of *path* at a grid point: its override, else the study's own."""
+    if path in point:
+        return point[path]
+    node: Any = study
+    for key in path.split("."):
+        node = node[key] if isinstance(node, dict) else getattr(node, key)
+    return node
+
+
+def memory_bytes(
+    study: Study,
+    scenario: str,
+    points: list[dict[str, Any]],
+    seeds: int | None,
+    workers: int,
+) -> tuple[int, int]:
+    """Estimated bytes of a sweep on *workers* local worker processes, and its longest run.
+
+    Through the one estimate of :mod:`workbench.limits`: each worker holds one task at a time,
+    a scenario at every controller (:func:`~workbench.limits.simulation_bytes` of that many runs
+    of the loop) or a Monte Carlo chunk (:func:`workbench.sim.monte_carlo.memory_bytes` of
+    :data:`SEED_CHUNK` seeds in one process); the parent collects every metric of every point
+    (per seed with *seeds*). The largest point counts: a sweep may vary the duration, the step
+    or the number of modes.
+    """
+    from workbench.control.loop import CONTROLLERS
+    from workbench.sim.monte_carlo import memory_bytes as mc_bytes
+
+    plant = study.scenario(scenario).plant
+    modes_path = f"plant.{plant}_modes"
+    steps = modes = 0
+    for point in points:
+        duration = _point_value(study, point, f"scenarios.{scenario}.duration")
+        steps = max(steps, int(round(duration / _point_value(study, point, "simulation.dt"))))
+        modes = max(modes, int(_point_value(study, point, modes_path)))
+    states = loop_states(study, plant) + 2 * (modes - int(_point_value(study, {}, modes_path)))
+    if seeds is None:
+        task = simulation_bytes(steps, states, runs=len(CONTROLLERS))
+        collected = len(points) * len(CONTROLLERS) * len(MC_METRICS)
+    else:
+        task = mc_bytes(steps, min(seeds, SEED_CHUNK), 1)
+        collected = len(points) * seeds * len(CONTROLLERS) * len(MC_METRICS)
+    return task * workers + samples_bytes(collected), steps
 
 
 def _check_noise(study: Study, scenario: str) -> None:
@@ -308,6 +360,16 @@ def command(
             task = {"study": study, "overrides": point, "scenario": scenario}
             task["worstcase"] = worstcase and k == 0  # the worst case does not depend on the seed
             tasks.append(task if chunk is None else {**task, "seeds": chunk})
+    n_workers = min(workers or DEFAULT_WORKERS, len(tasks))
+    local = n_workers if scheduler is None else 0  # a running scheduler's workers are not here
+    need, steps = memory_bytes(study, scenario, points, seeds, local)
+    count = f"{len(points)} point{'s' if len(points) != 1 else ''}"
+    runs = f"--seeds {seeds} at {count}" if seeds else count
+    require_memory(
+        need,
+        f"{runs} on {n_workers} workers (--workers) with scenarios.{scenario}.duration / "
+        f"simulation.dt = {steps} steps",
+    )
     options: dict[str, Any] = {"executor": executor, "scheduler": scheduler, "workers": workers}
     batch = run_tasks(evaluate_point, tasks, label="sweep", quiet=quiet, **options)
     per = len(chunks)

@@ -22,6 +22,7 @@ import numpy as np
 
 from workbench.control.loop import ClosedLoop, build_closed_loop
 from workbench.errors import ParameterError
+from workbench.limits import require_memory, samples_bytes, simulation_bytes
 from workbench.plant import Plant
 from workbench.plants import plant_for
 from workbench.sim.integrators import rk4_summary_lanes, rk4_summary_simulator
@@ -107,6 +108,22 @@ def _mc_chunk(seeds: list[int]) -> dict[str, np.ndarray]:
     return result
 
 
+#: Per-seed values a Monte Carlo run returns (four metrics and ``finite``).
+SEED_VALUES = 5
+
+
+def memory_bytes(n_steps: int, n_seeds: int, processes: int) -> int:
+    """Estimated bytes of a Monte Carlo run (:func:`workbench.limits.simulation_bytes`).
+
+    Each of the *processes* (and the parent, which builds the simulator, when they are forked)
+    holds :data:`LANES` runs at once, with no state history; the parent collects
+    :data:`SEED_VALUES` values per seed.
+    """
+    copies = processes + 1 if processes > 1 else 1
+    held = simulation_bytes(n_steps, 0, runs=LANES) * copies
+    return held + samples_bytes(n_seeds * SEED_VALUES)
+
+
 def monte_carlo(
     study: Study,
     scenario_name: str,
@@ -126,6 +143,8 @@ def monte_carlo(
     forked workers, default ``os.cpu_count()``), in chunks of ``chunk`` seeds. Returns arrays
     ``rms``, ``rms_after_on``, ``peak``, ``control_rms`` (the metrics of
     :func:`workbench.sim.scenario.metrics`, same samples) and ``finite``, in seed order.
+    A run whose :func:`memory_bytes` exceed the available memory is refused before any work
+    (:func:`workbench.limits.require_memory`).
 
     Examples
     --------
@@ -142,17 +161,22 @@ def monte_carlo(
         raise ParameterError(f"scenarios.{scenario_name} has no noise to draw seeds for")
     if not seeds:
         raise ParameterError("seeds must be a non-empty list of integers >= 0")
+    n_steps = int(round(sc.duration / study.simulation.dt))
+    parts = [list(seeds[i : i + chunk]) for i in range(0, len(seeds), chunk)]
+    workers = max(1, min(processes or (os.cpu_count() or 1), len(parts)))
+    require_memory(
+        memory_bytes(n_steps, len(seeds), workers),
+        f"{len(seeds)} seeds of scenarios.{scenario_name}.duration / simulation.dt = {n_steps} "
+        f"steps on {workers} processes",
+    )
     p = plant if plant is not None else plant_for(study, sc.plant)
     loop = build_closed_loop(
         study, controller=controller, plant=p, eta=study.eta_for(scenario_name)
     )
-    n_steps = int(round(sc.duration / study.simulation.dt))
     dt = study.simulation.dt
     lanes = rk4_summary_lanes(loop, dt=dt, n_steps=n_steps, lanes=LANES) if jit else None
     sim = rk4_summary_simulator(loop, dt=dt, n_steps=n_steps, jit=jit) if lanes is None else None
     _MC.update(study=study, scenario=scenario_name, loop=loop, plant=p, sim=sim, lanes=lanes)
-    parts = [list(seeds[i : i + chunk]) for i in range(0, len(seeds), chunk)]
-    workers = max(1, min(processes or (os.cpu_count() or 1), len(parts)))
     if workers == 1:
         results = [_mc_chunk(part) for part in parts]
     else:
