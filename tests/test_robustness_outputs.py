@@ -21,7 +21,7 @@ from workbench.cli import main
 from workbench.errors import ParameterError
 from workbench.report.store import ReportPaths, ensure_writable, remove_leftovers
 from workbench.results import Result, check_output, write_folder
-from workbench.study import DEFAULT_STUDY
+from workbench.study import DEFAULT_STUDY, load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -224,3 +224,43 @@ def test_an_output_file_never_replaces_a_users_file(tmp_path) -> None:
         check_output_file(mine / "below.toml")  # its folder would be a file
     assert check_output_file(tmp_path / "new" / "x.toml") == tmp_path / "new" / "x.toml"
     assert not (tmp_path / "new").exists()  # checked, not created
+
+
+def test_report_without_saved_results_creates_nothing(tmp_path, capsys) -> None:
+    reports = tmp_path / "reports"
+    assert main(["report", "--out", str(reports), "--no-pdf"]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        "workbench: error: study results must exist under "
+        f"{str(reports / 'paper' / 'results')!r}, got none (run `workbench run` first)\n"
+    )
+    assert not reports.exists()
+    reports.mkdir()  # an existing, empty reports folder stays empty
+    assert main(["report", "--out", str(reports), "--no-pdf"]) == 2
+    assert "study results must exist" in capsys.readouterr().err
+    assert list(reports.iterdir()) == []
+
+
+def test_design_refuses_a_users_files_before_designing(tmp_path, monkeypatch, capsys) -> None:
+    import workbench.design.command as design_command
+
+    def designed(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the design ran before --out was checked")
+
+    monkeypatch.setattr(design_command, "design", designed)
+    mine = tmp_path / "mine.toml"
+    mine.write_text("# my own study\n")
+    assert main(["design", "--out", str(mine)]) == 2
+    assert "--out must be a new file or one the workbench wrote" in capsys.readouterr().err
+    assert mine.read_text() == "# my own study\n"
+    notes = tmp_path / "new.json"  # the result file beside a new study file is the user's
+    notes.write_text('{"mine": true}')
+    assert main(["design", "--out", str(tmp_path / "new.toml")]) == 2
+    assert f"got {str(notes)!r} (it exists" in capsys.readouterr().err
+    assert notes.read_text() == '{"mine": true}' and not (tmp_path / "new.toml").exists()
+    # an earlier redesign (its .json written by the workbench) may be replaced
+    earlier = tmp_path / "earlier.toml"
+    earlier.write_text("# a redesign\n")
+    earlier.with_suffix(".json").write_text('{"redesign_hash": "x", "provenance": {}}')
+    with pytest.raises(AssertionError, match="the design ran"):
+        design_command.command(study=load_study(), out=earlier)

@@ -28,7 +28,7 @@ from workbench.design.space import current, free, overrides
 from workbench.design.studyfile import redesign_text
 from workbench.errors import ParameterError
 from workbench.executors import run_tasks
-from workbench.results import Result, atomic_write_text
+from workbench.results import Result, atomic_write_text, check_output_file
 from workbench.study import Study
 
 PARETO_MIN = 5
@@ -216,6 +216,9 @@ def command(
         raise ParameterError(f"--out must be a .toml file, got {str(out)!r}")
     if out.exists() and out.is_dir():
         raise ParameterError(f"--out must be a file path, got the folder {str(out)!r}")
+    # before designing: both files are new or an earlier redesign's, and their folder writable
+    check_output_file(out, ours=lambda path: _written_here(path.with_suffix(".json")))
+    check_output_file(out.with_suffix(".json"), ours=_written_here)
     t0 = time.perf_counter()
     data, best = design(study, executor=executor, scheduler=scheduler, workers=workers)
     values = best["parameters"]
@@ -255,6 +258,15 @@ def command(
     except OSError as exc:
         raise ParameterError(f"--out must be a writable path, got {str(out)!r} ({exc})") from None
     return result
+
+
+def _written_here(result_file: Path) -> bool:
+    """Whether *result_file* is the ``.json`` an earlier ``workbench design`` wrote."""
+    try:
+        doc = json.loads(result_file.read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and "redesign_hash" in doc and "provenance" in doc
 
 
 def format_text(result: Result) -> str:

@@ -22,7 +22,7 @@ from jinja2 import (
 
 from workbench.report import pdf as pdf_module
 from workbench.report.context import SECTIONS, build_context
-from workbench.report.saved import load_run
+from workbench.report.saved import SavedRun, load_run
 from workbench.report.store import ReportPaths, ensure_writable
 from workbench.results import Result, atomic_write_bytes, atomic_write_text
 from workbench.study import Study
@@ -54,9 +54,11 @@ def environment() -> Environment:
     )
 
 
-def render_html(paths: ReportPaths, *, current_hash: str | None = None) -> str:
-    """The report page for the run saved under *paths*."""
-    context = build_context(load_run(paths), current_hash=current_hash)
+def render_html(
+    paths: ReportPaths, *, current_hash: str | None = None, run: SavedRun | None = None
+) -> str:
+    """The report page for the run saved under *paths* (*run*: that run, already loaded)."""
+    context = build_context(run if run is not None else load_run(paths), current_hash=current_hash)
     template = environment().get_template(TEMPLATE)
     try:
         return template.render(**context)
@@ -87,8 +89,10 @@ def render_report(
         Kind ``report``: the paths written, the PDF's page count and the seconds taken.
     """
     t0 = time.perf_counter()
+    ensure_writable(paths.root, create=False)
+    run = load_run(paths)  # no saved run: refused before anything is created
     ensure_writable(paths.root)
-    html = render_html(paths, current_hash=current_hash)
+    html = render_html(paths, current_hash=current_hash, run=run)
     document = None if no_pdf else pdf_module.html_to_pdf(html, base_url=paths.root)
     atomic_write_text(paths.html, html).chmod(0o644)  # a report is meant to be read
     if document is not None:

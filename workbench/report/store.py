@@ -135,7 +135,7 @@ def remove_leftovers(paths: ReportPaths) -> None:
 REPORT_ENTRIES = ("index.html", "report.pdf", "export", "figures")
 
 
-def ensure_writable(folder: Path, option: str = "--out") -> None:
+def ensure_writable(folder: Path, option: str = "--out", *, create: bool = True) -> None:
     """Check that *folder* can receive a report, create it, else a one-line ParameterError.
 
     *folder* must be new, empty or an earlier report (``results/`` and the files of
@@ -147,6 +147,9 @@ def ensure_writable(folder: Path, option: str = "--out") -> None:
         The folder that will receive the report (``<reports>/<study>``).
     option
         The command-line option to name in the error message.
+    create
+        Create *folder* (and its parents); False only checks, for a caller that may still
+        refuse before writing anything.
     """
     check_output(folder, option=option, foreign=only(REPORT_ENTRIES, "results"))
     for sub in ("results", "figures", "export"):
@@ -155,6 +158,8 @@ def ensure_writable(folder: Path, option: str = "--out") -> None:
                 f"{option} must hold a report's folders, got {str(folder)!r} "
                 f"({str(folder / sub)!r} is a file, not a folder)"
             )
+    if not create:
+        return
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
