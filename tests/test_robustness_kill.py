@@ -100,3 +100,58 @@ def test_no_worker_survives_a_killed_run(tmp_path: Path) -> None:
     assert [s["status"] for s in again.data["steps"]] == ["computed", "computed"]
     leftovers = [p.name for p in (tmp_path / "reports" / "paper" / "results").iterdir()]
     assert sorted(leftovers) == ["manifest.json", "nested", "run.lock", "slow"]
+
+
+# A dask LocalCluster in a child process, both of its workers inside a task that writes a file
+# once it starts and another one after a minute.
+DASK_SCRIPT = r"""
+import sys, time
+from pathlib import Path
+from workbench.executors import run_tasks
+
+marker = Path(sys.argv[1])
+
+def nap(i):
+    (marker / f"started-{i}").write_text("")
+    time.sleep(60)
+    (marker / f"late-task-{i}").write_text("written after the parent was killed")
+    return i
+
+if __name__ == "__main__":
+    run_tasks(nap, [1, 2], executor="dask", workers=2, quiet=True)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
+def test_no_dask_worker_survives_a_killed_parent(tmp_path: Path) -> None:
+    """distributed's worker processes hold a pipe from the parent and exit when it closes."""
+    pytest.importorskip("distributed")
+    script = tmp_path / "dask_parent.py"  # a file: dask's spawned workers import the task's module
+    script.write_text(DASK_SCRIPT)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    parent = subprocess.Popen(
+        [sys.executable, str(script), str(tmp_path)],
+        env=env,
+        stderr=subprocess.DEVNULL,
+        cwd=tmp_path,
+    )
+    workers: list = []
+    try:
+        deadline = time.monotonic() + 60
+        while not all((tmp_path / f"started-{i}").exists() for i in (1, 2)):
+            assert time.monotonic() < deadline, "the dask tasks never started"
+            assert parent.poll() is None, "the dask parent ended early"
+            time.sleep(0.1)
+        workers = psutil.Process(parent.pid).children(recursive=True)
+        assert len(workers) >= 2  # two workers (and multiprocessing's resource tracker)
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=10)
+        _, alive = psutil.wait_procs(workers, timeout=10)
+        assert alive == [], f"dask workers outlived their parent: {alive}"
+    finally:
+        parent.kill()
+        parent.wait()
+        for worker in workers:  # only if the test failed: leave nothing running
+            with contextlib.suppress(psutil.Error):
+                worker.kill()
+    assert not any(p.name.startswith("late") for p in tmp_path.iterdir())

@@ -16,7 +16,11 @@ An interruption (``KeyboardInterrupt`` while collecting) cancels what has not fi
 returns a :class:`Batch` that keeps every completed result and says it is incomplete.
 
 Every local worker process dies with its parent (:func:`die_with_parent`): after a ``kill -9``
-of the workbench no worker keeps computing, holds its lock or writes results later.
+of the workbench no worker keeps computing, holds its lock or writes results later. The worker
+processes of a LocalCluster do too, by distributed's own mechanism: each holds the read end of
+a pipe whose write end only the parent keeps, and exits (``os._exit``) the moment it closes,
+which the kernel does when the parent dies (``tests/test_robustness_kill.py`` checks both).
+The workers of a scheduler given by ``--scheduler`` are not started here, so not covered.
 """
 
 from __future__ import annotations
