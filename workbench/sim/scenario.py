@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.control.loop import CONTROLLERS
+from workbench.control.loop import ADAPTIVE_CONTROLLERS, CONTROLLERS
 from workbench.errors import ParameterError
 from workbench.plant import Plant
 from workbench.results import Result, check_output
@@ -164,8 +164,12 @@ def run_scenario(
         prefix = "" if k == 0 else f"{which}_"
         table: dict[str, Any] = {}
         setups: dict[str, Any] = {}
+        # the adaptive loops first: only their dynamics change during a run, so one that
+        # becomes too stiff for CVODES fails within seconds, not after the fixed loops' minutes
+        adaptive_first = sorted(chosen, key=lambda c: c not in ADAPTIVE_CONTROLLERS)
+        runs = {c: simulate_scenario(study, name, c, plant=plant) for c in adaptive_first}
         for c in chosen:
-            tr = simulate_scenario(study, name, c, plant=plant)
+            tr = runs[c]
             table[c] = metrics(tr)
             setups[c] = tr.setup
             if f"{prefix}t" not in arrays:
