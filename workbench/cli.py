@@ -28,7 +28,14 @@ from typing import Any
 from workbench.control.loop import CONTROLLERS
 from workbench.errors import ENVIRONMENT_ERRNO, WorkbenchError, describe
 from workbench.export import FORMATS
-from workbench.limits import MAX_BUDGET, MAX_ELEMENTS, MAX_SEEDS, MAX_SWEEP_VALUES, MAX_WORKERS
+from workbench.limits import (
+    MAX_BOX_CERTIFICATES,
+    MAX_BUDGET,
+    MAX_ELEMENTS,
+    MAX_SEEDS,
+    MAX_SWEEP_VALUES,
+    MAX_WORKERS,
+)
 from workbench.study import load_study
 from workbench.worstcase.problem import METHODS, OBJECTIVES
 
@@ -174,6 +181,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--executor", type=_choice("--executor", ("local", "dask")), default="local")
     p.add_argument("--scheduler", default=None, help="dask scheduler address")
     p.add_argument("--workers", type=_positive_int("--workers", MAX_WORKERS), default=None)
+    p.add_argument(
+        "--box-budget",
+        type=_positive_int("--box-budget", MAX_BOX_CERTIFICATES),
+        default=None,
+        help="sub-box certificates for the bound over the uncertainty box (default 24)",
+    )
     p = add("bench", "benchmarks against peers, reported as ratios", study=False)
     p.add_argument("--only", action="append", default=None, help="benchmark name (repeatable)")
     return parser

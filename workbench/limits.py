@@ -21,6 +21,7 @@ from typing import Any
 from workbench.errors import ParameterError
 
 __all__ = [
+    "MAX_BOX_CERTIFICATES",
     "MAX_BUDGET",
     "MAX_ELEMENTS",
     "MAX_GRID_POINTS",
@@ -46,6 +47,7 @@ MAX_SEEDS = 100_000  # --seeds (Monte Carlo runs per grid point)
 MAX_SWEEP_VALUES = 1_000  # values of one sweep axis
 MAX_GRID_POINTS = 10_000  # points of one sweep grid (product of the axes)
 MAX_WORKERS = 256  # --workers
+MAX_BOX_CERTIFICATES = 2_000  # design --box-budget (sub-box certificates, about 20-40 s each)
 
 #: Bytes per stored sample and state (float64), times the copies a simulation keeps (the raw
 #: trajectory, its output samples, the metrics' work arrays).

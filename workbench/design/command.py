@@ -207,8 +207,14 @@ def command(
     executor: str = "local",
     scheduler: str | None = None,
     workers: int | None = None,
+    box_budget: int | None = None,
 ) -> Result:
-    """Run :func:`design`, check robustness, and write ``out`` (study) and ``out.json``."""
+    """Run :func:`design`, check robustness, and write ``out`` (study) and ``out.json``.
+
+    *box_budget*: at most this many sub-box certificates for the bound over the uncertainty
+    box (:func:`workbench.worstcase.certify_adaptive_box.box_bound`, default
+    :data:`~workbench.worstcase.certify_adaptive_box.MAX_BOXES`).
+    """
     from workbench.design.robust import robustness
 
     out = Path(out)
@@ -239,7 +245,12 @@ def command(
 
     redesigned = study_from_dict(tomllib.loads(text))
     data["robust"] = robustness(
-        redesigned, budget=SEARCH_BUDGET, executor=executor, scheduler=scheduler, workers=workers
+        redesigned,
+        budget=SEARCH_BUDGET,
+        box_budget=box_budget,
+        executor=executor,
+        scheduler=scheduler,
+        workers=workers,
     )
     nominal = data["robust"].pop("nominal")
     if nominal["found"] >= (data["chosen"]["found"] or 0.0):

@@ -17,12 +17,15 @@ Two arguments, reported separately:
     for sampled plants. The identity of the transfer functions is checked at the box's corners
     (:func:`workbench.verify.context.tf_error`) as a guard on the implementation.
 ``bound``
-    The worst-case peak of ``mrac_smc`` at each corner and the centre of the box: the peak the
-    search finds, and the certified bound. A bound at sampled plants does not cover the box;
-    the bound part is certified only with a sound covering argument, and none is implemented
-    here (a Lipschitz or monotonicity argument in the plant parameters would be needed), so it
-    is reported as not certified, with the reason. ``worst_plant`` is the plant whose found
-    peak is largest.
+    A certified bound on the worst-case peak of ``mrac_smc`` for every plant of the box, by
+    branch and bound over sub-boxes (:func:`workbench.worstcase.certify_adaptive_box.box_bound`:
+    each sub-box's plants are its centre plant plus a bounded input perturbation, carried
+    through the excursion fixed point and re-checked in exact and ball arithmetic; the leaves are
+    checked exactly to tile the box). Within the certificate budget it either covers the whole
+    box (``certified`` true, the bound is the largest leaf's) or reports the fraction it covered
+    and why the rest is open (``bound`` None). Beside it, the peak the search *finds* at each
+    corner and the centre of the box (lower bounds); ``worst_plant`` is the sampled plant with
+    the largest found peak, ``worst_box`` the leaf with the largest certified bound.
 """
 
 from __future__ import annotations
@@ -107,6 +110,7 @@ def robustness(
     study: Study,
     *,
     budget: int,
+    box_budget: int | None = None,
     executor: str = "local",
     scheduler: str | None = None,
     workers: int | None = None,
@@ -116,8 +120,11 @@ def robustness(
 
     Every plant of :func:`box_points` gets the cheap worst case (one simulation of the
     linearised worst signal); the worst of them, and the nominal design plant, are searched
-    again with the gradient method (``nominal`` holds the latter).
+    again with the gradient method (``nominal`` holds the latter). The certified bound over
+    the box takes at most *box_budget* sub-box certificates.
     """
+    from workbench.worstcase.certify_adaptive_box import MAX_BOXES, box_bound
+
     box = study.uncertainty.model_dump(mode="json")
     margin = design_margin(study.mrac)
     tasks = [(study, p, budget, False, False) for p in box_points(study)]
@@ -155,20 +162,23 @@ def robustness(
             again.update(found=worst["found"], found_method=worst["found_method"])
         worst.update(again)
     tf_ok = bool(plants) and all(r["tf_rel_error"] <= TF_TOL for r in plants)
-    bound_certified = False  # no covering argument over the continuum of plants (docstring)
     kyp_ok = margin.margin is not None and tf_ok
-    at_worst = None if worst is None else worst["bound"]
-    bound_reason = (
-        (
-            f"certified at the worst sampled plant only (bound {at_worst:.6g}); "
-            if at_worst is not None
-            else "no certified bound at the worst sampled plant ("
-            + str((worst or {}).get("bound_details", {}).get("reason", "none evaluated"))
-            + "); "
-        )
-        + "bounds at sampled plants do not cover the box: no Lipschitz or monotonicity "
-        "argument in the plant parameters is implemented"
+    covering = box_bound(
+        study,
+        max_boxes=MAX_BOXES if box_budget is None else box_budget,
+        executor=executor,
+        scheduler=scheduler,
+        workers=workers,
+        quiet=quiet,
     )
+    bound_certified = bool(covering["certified"])
+    largest_found = None if worst is None else worst["found"]
+    if bound_certified and largest_found is not None and largest_found > covering["bound"]:
+        bound_certified = False  # a found peak above a proven bound: a defect, never hidden
+        covering["reason"] = (
+            f"inconsistent: a found peak {largest_found:.6g} exceeds the box bound "
+            f"{covering['bound']:.6g}"
+        )
     return {
         "box": box,
         "certified": bool(kyp_ok and bound_certified),
@@ -195,8 +205,19 @@ def robustness(
         },
         "bound": {
             "certified": bound_certified,
-            "reason": bound_reason,
-            "largest_found": None if worst is None else worst["found"],
+            "bound": covering["bound"] if bound_certified else None,
+            "reason": None if bound_certified else covering["reason"],
+            "method": covering["method"],
+            "argument": covering["argument"],
+            "covered_fraction": covering["covered_fraction"],
+            "certificates": covering["certificates"],
+            "budget": MAX_BOXES if box_budget is None else box_budget,
+            "worst_box": covering["worst_box"],
+            "leaves": [
+                {k: r[k] for k in ("box", "bound", "gains", "wall_s")} for r in covering["leaves"]
+            ],
+            "largest_found": largest_found,
+            "wall_s": covering["wall_s"],
         },
         "plants": plants,
         "nominal": nominal,

@@ -116,6 +116,12 @@ def state_coefficients(B: np.ndarray, PL: np.ndarray, alpha: float, horizon: flo
 
 
 SEGMENTS = 5
+# Iteration caps: an infeasible or ill-posed weighting otherwise costs SCS its default 1e5
+# iterations (minutes); a solve that stops at the cap is just a failed proposal.
+SOLVER_LIMITS: dict[str, dict[str, Any]] = {
+    "CLARABEL": {"max_iter": 200},
+    "SCS": {"max_iters": 5000},
+}
 
 
 def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
@@ -190,7 +196,7 @@ class RateSolver:
             margin = rel * scale
             self.margin.value = margin
             try:
-                solve(self.problem, solver)
+                solve(self.problem, solver, **SOLVER_LIMITS[solver])
             except cp.SolverError:
                 continue
             Ps = [P.value for P in self.P if P.value is not None]

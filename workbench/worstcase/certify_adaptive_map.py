@@ -9,8 +9,9 @@ continuous signal :math:`q = \sum_j g_j|x_{p,j}| + g_b|u|` (zero at rest), and t
 :math:`w = \Delta a^T x_p + \Delta b(u + d)` is bounded by :math:`W = Q + g_b\bar d`. The plant
 input is :math:`u = u_0 + v + u_s` with :math:`u_0` linear in the state,
 :math:`v = \tilde\theta^T w_{reg} - \mathrm{sgn}(\rho^*)\varphi^T\Gamma\varphi\,y` and
-:math:`|u_s| \le \eta`, so :math:`|u| \le U_0 + \sum_j\delta_j W_j + \sum_j\Gamma_j\Phi_j^2 Y
-+ \eta` and :math:`Q' = \sum_j g_j X_j + g_b|u|_{\max}`. The map stays monotone, and the same
+:math:`u_s = -k s + r` split as in the loop transformation (the linear part in :math:`u_0`,
+:math:`|r| \le \rho`), so :math:`|u| \le U_0 + \sum_j\delta_j W_j + \sum_j\Gamma_j\Phi_j^2 Y
++ \rho` and :math:`Q' = \sum_j g_j X_j + g_b|u|_{\max}`. The map stays monotone, and the same
 bootstrap closes it (``q`` is continuous and starts at 0).
 """
 

@@ -1,0 +1,171 @@
+"""The certified bound over a box of plants: exact perturbation gains, an exact tiling check,
+the branch-and-bound bookkeeping, and one real sub-box certificate that lies above the worst
+cases found at the box's corners."""
+
+from __future__ import annotations
+
+import itertools
+import random
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import pytest
+
+from workbench.control.loop import build_closed_loop
+from workbench.design.evaluate import worst_case
+from workbench.plants import plant_for
+from workbench.study import load_study, with_overrides
+from workbench.verify.regions import perturbed
+from workbench.worstcase.certify_adaptive_box import (
+    AXES,
+    SubBox,
+    box_bound,
+    family_base,
+    perturbation_of,
+    tiles,
+)
+from workbench.worstcase.certify_adaptive_model import _parts
+
+
+@pytest.fixture(scope="module")
+def study() -> Any:
+    from pathlib import Path
+
+    import workbench
+
+    path = Path(workbench.__file__).parent / "studies" / "paper-redesign.toml"
+    return with_overrides(load_study(path), {"worstcase.horizon": 5.0})
+
+
+def _box(h: float, hz: float | None = None) -> SubBox:
+    hz = h if hz is None else hz
+    return SubBox.of(
+        {"omega_scale": (1 - h, 1 + h), "zeta_scale": (1 - hz, 1 + hz), "kp_scale": (1 - h, 1 + h)}
+    )
+
+
+def test_perturbation_gains_bound_every_plant_and_are_attained(study: Any) -> None:
+    base = perturbed(plant_for(study, "design"), 1.0, 1.0, 1.0)
+    box = SubBox.of({"omega_scale": (0.9, 1.05), "zeta_scale": (0.8, 1.2), "kp_scale": (1.1, 1.2)})
+    sc = box.centre()
+    centre = perturbed(base, sc["omega_scale"], sc["zeta_scale"], sc["kp_scale"])
+    setup = build_closed_loop(study, controller="mrac_smc", plant=centre).setup["plant"]
+    pert = perturbation_of(base, setup, box)
+    wn, zn, bn, _ = family_base(base)
+    a1, a2 = -Fraction(setup["A"][1][0]), -Fraction(setup["A"][1][1])
+    bc = Fraction(setup["B_u"][1][0])
+
+    def gaps(sw: Fraction, sz: Fraction, sk: Fraction) -> tuple[Fraction, ...]:
+        w, z, b = wn * sw, zn * sz, bn * sk
+        return abs(w * w - a1), abs(2 * z * w - a2), abs(b - bc)
+
+    rng = random.Random(1)
+    bounds = (*pert.state_gains, pert.input_gain)
+    for _ in range(200):  # exact rational plants anywhere in the box
+        s = [
+            lo + (hi - lo) * Fraction(rng.randint(0, 10**6), 10**6)
+            for lo, hi in box.ranges().values()
+        ]
+        assert all(g <= b for g, b in zip(gaps(*s), bounds, strict=True))
+    corners = [gaps(*c) for c in itertools.product(*box.ranges().values())]
+    for k in range(3):  # tight: each bound is the value at a corner
+        assert max(c[k] for c in corners) == bounds[k]
+    # the centre plant is a member of the family to rounding of its floats
+    assert abs(float(a1) - float((wn * Fraction(sc["omega_scale"])) ** 2)) < 1e-12 * float(a1)
+
+
+def test_tiles_is_exact() -> None:
+    whole = _box(0.2)
+    left, right = whole.split("omega_scale")
+    a, b = right.split("kp_scale")
+    assert tiles([left, a, b], whole)
+    assert not tiles([left, a], whole)  # a hole
+    assert not tiles([left, a, b, b], whole)  # an overlap (volumes add to more)
+    shifted = SubBox(
+        omega_scale=(left.omega_scale[0], right.omega_scale[0] + Fraction(1, 100)),
+        zeta_scale=left.zeta_scale,
+        kp_scale=left.kp_scale,
+    )
+    assert not tiles([shifted, a, b], whole)  # overlapping interiors, a sliver left out
+
+
+def fake_certify(task: tuple[Any, dict[str, Any], str, tuple[float, ...]]) -> dict[str, Any]:
+    """Certifies a sub-box only when its frequency range is at most 0.1 wide."""
+    _study, ranges, _controller, _c = task
+    lo, hi = ranges["omega_scale"]
+    ok = hi - lo <= 0.1 + 1e-12
+    return {
+        "box": {a: list(map(float, ranges[a])) for a in AXES},
+        "bound": 1.0 + hi if ok else None,
+        "certified": ok,
+        "reason": None if ok else "too wide",
+        "gains": {},
+        "wall_s": 0.0,
+    }
+
+
+def test_branch_and_bound_bookkeeping(study: Any) -> None:
+    st = with_overrides(
+        study,
+        {
+            "uncertainty.omega_scale": [0.8, 1.2],
+            "uncertainty.zeta_scale": [0.99, 1.01],
+            "uncertainty.kp_scale": [0.99, 1.01],
+        },
+    )
+    got = box_bound(st, max_boxes=50, certify=fake_certify, quiet=True, workers=1)
+    # omega is split first (weight 3) until 0.1 wide: 4 leaves, 1 + 2 failed parents
+    assert got["certified"] and got["covered_fraction"] == 1.0
+    assert len(got["leaves"]) == 4 and got["certificates"] == 7
+    assert got["bound"] == pytest.approx(2.2, abs=1e-12)
+    assert got["worst_box"]["omega_scale"] == [1.1, 1.2]
+    short = box_bound(st, max_boxes=5, certify=fake_certify, quiet=True, workers=1)
+    assert not short["certified"] and short["bound"] is None
+    assert short["covered_fraction"] == pytest.approx(0.5, abs=1e-12)
+    assert "budget 5" in short["reason"] and "0.500" in short["reason"]
+
+
+def test_plant_input_decomposition_matches_the_loop(study: Any) -> None:
+    """u = (u0 - k s) + v + (u_s + k s): the rows the perturbation bound uses are the loop's."""
+    loop = build_closed_loop(study, controller="mrac_smc", plant=plant_for(study, "design"))
+    parts = _parts(loop)
+    assert not isinstance(parts, str)
+    f = {k: np.vectorize(float)(getattr(parts, k)) for k in ("up0", "Cw", "Cy", "Cphi", "Cs")}
+    ctrl = loop.setup["controller"]
+    gamma, theta0 = np.asarray(ctrl["gamma"], float), np.asarray(ctrl["theta0"], float)
+    eta, a = float(ctrl["smc"]["eta"]), float(ctrl["smc"]["a"])
+    rng = np.random.default_rng(3)
+    th = loop.theta_slice()
+    for _ in range(5):
+        z = rng.normal(size=len(parts.labels)) * 1e-2
+        theta = theta0 + rng.normal(size=theta0.size)
+        x = np.zeros(loop.n_states)
+        x[list(parts.loop_index)] = z
+        x[th] = theta
+        u = float(loop.rhs(x=x, d=0.3, r=0.0, on=1.0)["u"])
+        y, phi = float(f["Cy"] @ z), f["Cphi"] @ z
+        v = (theta - theta0) @ (f["Cw"] @ z) - int(ctrl["sign_rho"]) * float(
+            phi @ (gamma * phi)
+        ) * y
+        u_s = -eta * np.tanh(a * float(f["Cs"] @ z))
+        assert u == pytest.approx(float(f["up0"] @ z) + v + u_s, rel=1e-12, abs=1e-15)
+
+
+def test_sub_box_certificate_lies_above_the_corners(study: Any) -> None:
+    h = 0.01
+    st = with_overrides(
+        study,
+        {f"uncertainty.{a}": [1 - h, 1 + h] for a in AXES},
+    )
+    got = box_bound(st, max_boxes=1, quiet=True, workers=1)
+    assert got["certified"], got["reason"]
+    assert got["certificates"] == 1 and len(got["leaves"]) == 1
+    bound = got["bound"]
+    base = perturbed(plant_for(st, "design"), 1.0, 1.0, 1.0)
+    found = []
+    for s in itertools.product(*[(1 - h, 1 + h)] * 3):
+        plant = perturbed(base, *s)
+        found.append(worst_case(st, budget=1, plant=plant)["found"])
+    assert max(found) <= bound
+    assert max(found) / bound > 0.6  # and not vacuous: the sign signal reaches most of it

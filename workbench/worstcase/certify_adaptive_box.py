@@ -1,0 +1,299 @@
+r"""A certified worst-case bound of an adaptive loop over a whole box of plants.
+
+The box (the study's ``[uncertainty]``) is the continuum of one-mode plants
+
+.. math::
+
+    \ddot\eta + 2\zeta\omega\dot\eta + \omega^2\eta = b(u + d), \qquad y = c\,\eta, \qquad
+    \omega = s_\omega\omega_n,\ \zeta = s_\zeta\zeta_n,\ b = s_k b_n,
+
+for every real :math:`(s_\omega, s_\zeta, s_k)` in the box
+(:func:`workbench.verify.regions.perturbed` gives one of them). The argument is **branch and
+bound over sub-boxes**, each sub-box certified as a whole, never by sampling:
+
+* For a sub-box, take its centre plant :math:`(A_c, b_c)` (the loop is built with it). Every plant
+  of the sub-box is exactly the centre plant plus the input :math:`w = \Delta a^T x_p + \Delta b
+  (u + d)` on the acceleration row, and :math:`|\Delta a_j|`, :math:`|\Delta b|` are bounded over
+  the sub-box in exact rational arithmetic (:func:`perturbation_of`: :math:`\omega^2`,
+  :math:`\zeta\omega` and :math:`b` are monotone in the scales, so their extremes are at the
+  corners).
+* The excursion fixed point of :mod:`workbench.worstcase.certify_adaptive` is closed with that
+  fourth bounded input (:mod:`workbench.worstcase.certify_adaptive_map`), searched in floats and
+  re-checked in exact and ball arithmetic. Its bound holds for every plant of the sub-box.
+* A sub-box whose fixed point does not close is split in two along the axis whose perturbation
+  gain weighs most, until it closes or the budget of certificates is spent.
+
+The box's bound is the largest bound of the leaves; it is ``certified`` only when the leaves cover
+the whole box and every leaf is certified. Otherwise the bound is None, with the covered fraction
+and the reason.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+from workbench.errors import ParameterError
+from workbench.worstcase.certify_adaptive_model import PlantPerturbation
+
+METHOD = "branch_and_bound_excursion_fixed_point"
+AXES = ("omega_scale", "zeta_scale", "kp_scale")
+MAX_BOXES = 24
+
+
+@dataclass(frozen=True)
+class SubBox:
+    """A box of scale factors, as exact rationals (``lo <= hi`` on every axis)."""
+
+    omega_scale: tuple[Fraction, Fraction]
+    zeta_scale: tuple[Fraction, Fraction]
+    kp_scale: tuple[Fraction, Fraction]
+
+    @classmethod
+    def of(cls, ranges: dict[str, Any]) -> SubBox:
+        """From ``{axis: (lo, hi)}`` floats (taken exactly)."""
+        return cls(*(tuple(Fraction(float(v)) for v in ranges[a]) for a in AXES))  # type: ignore[arg-type]
+
+    def ranges(self) -> dict[str, tuple[Fraction, Fraction]]:
+        return {a: getattr(self, a) for a in AXES}
+
+    def centre(self) -> dict[str, float]:
+        """The centre as floats (the centre plant is built from these exact floats)."""
+        return {a: float((lo + hi) / 2) for a, (lo, hi) in self.ranges().items()}
+
+    def volume(self) -> Fraction:
+        out = Fraction(1)
+        for lo, hi in self.ranges().values():
+            out *= hi - lo
+        return out
+
+    def split(self, axis: str) -> tuple[SubBox, SubBox]:
+        """The two halves along *axis* (they share the mid plane; together they cover self)."""
+        lo, hi = getattr(self, axis)
+        mid = Fraction(float((lo + hi) / 2))  # a float-exact cut keeps the centres simple
+        left = {**self.ranges(), axis: (lo, mid)}
+        right = {**self.ranges(), axis: (mid, hi)}
+        return SubBox(**left), SubBox(**right)
+
+    def to_json(self) -> dict[str, list[float]]:
+        return {a: [float(lo), float(hi)] for a, (lo, hi) in self.ranges().items()}
+
+
+def _exact(x: float) -> Fraction:
+    return Fraction(float(x))
+
+
+def family_base(plant: Any) -> tuple[Fraction, Fraction, Fraction, Fraction]:
+    """``(omega_n, zeta_n, b_n, c_n)`` of the box's base plant, exact (the floats it carries)."""
+    from workbench.verify.regions import _modal_gains
+
+    b, c, _tip = _modal_gains(plant)
+    return (
+        _exact(plant.natural_frequencies_rad_s[0]),
+        _exact(plant.damping_ratios[0]),
+        _exact(b),
+        _exact(c),
+    )
+
+
+def perturbation_of(base: Any, centre_setup: dict[str, Any], box: SubBox) -> PlantPerturbation:
+    """Proven bounds on how far any plant of *box* is from the loop's centre plant.
+
+    *base* is the design plant the scales apply to; *centre_setup* the loop's ``setup["plant"]``
+    (the matrices the exact model is built from). Raises :class:`ParameterError` when the centre
+    plant is not a member of the family (other rows or the output differ).
+    """
+    wn, zn, bn, cn = family_base(base)
+    A = [[_exact(v) for v in row] for row in centre_setup["A"]]
+    Bu = [_exact(v[0]) for v in centre_setup["B_u"]]
+    Bd = [_exact(v[0]) for v in centre_setup["B_d"]]
+    C = [_exact(v) for v in centre_setup["C"][0]]
+    if (
+        len(A) != 2
+        or A[0] != [0, 1]
+        or Bu[0] != 0
+        or Bu != Bd
+        or C != [cn, 0]
+        or any(s <= 0 for r in box.ranges().values() for s in r)
+    ):
+        raise ParameterError(
+            "uncertainty box: the plant must be one mode in (eta, eta_dot) form with positive "
+            "scales for the box certificate"
+        )
+    (wl, wh), (zl, zh), (kl, kh) = box.omega_scale, box.zeta_scale, box.kp_scale
+    a1 = -A[1][0]  # centre omega^2
+    a2 = -A[1][1]  # centre 2 zeta omega
+    w2 = [(wn * s) ** 2 for s in (wl, wh)]  # omega^2 is increasing in s_omega > 0
+    zw = [2 * zn * wn * sz * sw for sz, sw in ((zl, wl), (zh, wh))]  # increasing in both
+    bs = [bn * s for s in (kl, kh)]  # linear in s_k
+    return PlantPerturbation(
+        row=1,
+        state_gains=(max(abs(v - a1) for v in w2), max(abs(v - a2) for v in zw)),
+        input_gain=max(abs(v - Bu[1]) for v in bs),
+    )
+
+
+def certify_sub_box(task: tuple[Any, dict[str, Any], str, tuple[float, ...]]) -> dict[str, Any]:
+    """Picklable unit: the certificate of one sub-box (``{box, bound, certified, reason, ...}``)."""
+    from workbench.control.loop import build_closed_loop
+    from workbench.plants import plant_for
+    from workbench.verify.regions import perturbed
+    from workbench.worstcase.certify_adaptive import adaptive_bound
+    from workbench.worstcase.problem import build_problem
+
+    study, ranges, controller, c_grid = task
+    t0 = time.perf_counter()
+    box = SubBox.of(ranges)
+    base = perturbed(plant_for(study, "design"), 1.0, 1.0, 1.0)
+    sc = box.centre()
+    centre = perturbed(base, sc["omega_scale"], sc["zeta_scale"], sc["kp_scale"])
+    loop = build_closed_loop(study, controller=controller, plant=centre)
+    problem = build_problem(study, controller=controller, objective="peak", loop=loop, jit=False)
+    pert = perturbation_of(base, loop.setup["plant"], box)
+    cert = adaptive_bound(problem, c_grid=c_grid, perturbation=pert)
+    fp = cert.details.get("fixed_point", {}) if cert.certified else {}
+    return {
+        "box": box.to_json(),
+        "bound": cert.bound if cert.certified else None,
+        "certified": bool(cert.certified),
+        "reason": None if cert.certified else cert.reason,
+        "gains": {
+            "omega_sq": float(pert.state_gains[0]),
+            "two_zeta_omega": float(pert.state_gains[1]),
+            "b": float(pert.input_gain),
+        },
+        "perturbation_bound": fp.get("Q"),
+        "c": cert.details.get("c"),
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+SPLIT_WEIGHT = {"omega_scale": 3.0, "zeta_scale": 0.25, "kp_scale": 2.0}
+
+
+def split_axis(box: SubBox) -> str:
+    """The axis to halve: largest relative width times :data:`SPLIT_WEIGHT`.
+
+    The weights only order the splits (soundness does not depend on them): the frequency moves
+    both ``omega^2`` and ``zeta omega`` and weighs most, then ``k_p``; the damping barely
+    matters (on the paper's redesign a sub-box closes with the damping's whole +-20 %).
+    """
+    rel = {a: float((hi - lo) / ((hi + lo) / 2)) for a, (lo, hi) in box.ranges().items()}
+    return max(AXES, key=lambda a: (rel[a] * SPLIT_WEIGHT[a], -AXES.index(a)))
+
+
+def tiles(leaves: list[SubBox], box: SubBox) -> bool:
+    """Exact check that *leaves* cover *box*.
+
+    Each leaf lies inside the box, interiors are pairwise disjoint and the volumes add up to the
+    box's: a closed union of full volume is the whole box.
+    """
+    for leaf in leaves:
+        for a in AXES:
+            (lo, hi), (blo, bhi) = getattr(leaf, a), getattr(box, a)
+            if not blo <= lo <= hi <= bhi:
+                return False
+    for i, p in enumerate(leaves):
+        for q in leaves[i + 1 :]:
+            if all(
+                max(getattr(p, a)[0], getattr(q, a)[0]) < min(getattr(p, a)[1], getattr(q, a)[1])
+                for a in AXES
+            ):
+                return False
+    return sum((leaf.volume() for leaf in leaves), Fraction(0)) == box.volume()
+
+
+def box_bound(
+    study: Any,
+    *,
+    controller: str = "mrac_smc",
+    max_boxes: int = MAX_BOXES,
+    c_grid: tuple[float, ...] = (1.0,),
+    executor: str = "local",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    quiet: bool = False,
+    certify: Any = None,
+) -> dict[str, Any]:
+    """Certified bound on the worst-case peak of *controller* over the study's uncertainty box.
+
+    Returns ``{certified, bound, method, argument, covered_fraction, certificates, leaves,
+    worst_box, reason, wall_s}``; ``bound`` is None unless every leaf is certified and the leaves
+    cover the box. At most *max_boxes* sub-box certificates are computed (breadth first, each
+    generation in parallel through :func:`workbench.executors.run_tasks`). *certify* replaces
+    the certificate of one sub-box (a picklable function of ``(study, ranges, controller,
+    c_grid)``; default :func:`certify_sub_box`).
+    """
+    from workbench.executors import run_tasks
+
+    t0 = time.perf_counter()
+    whole = SubBox.of(study.uncertainty.model_dump())
+    total = whole.volume()
+    pending = [whole]
+    leaves: list[dict[str, Any]] = []
+    failed: list[dict[str, Any]] = []
+    spent = 0
+    generation = 0
+    while pending and spent < max_boxes:
+        batch_boxes = pending[: max_boxes - spent]
+        rest = pending[len(batch_boxes) :]
+        tasks = [(study, b.to_json(), controller, c_grid) for b in batch_boxes]
+        batch = run_tasks(
+            certify or certify_sub_box,
+            tasks,
+            executor=executor,
+            scheduler=scheduler,
+            workers=workers,
+            label=f"box certificates (generation {generation + 1})",
+            quiet=quiet,
+        )
+        if batch.interrupted:
+            raise KeyboardInterrupt
+        spent += len(batch_boxes)
+        generation += 1
+        nxt: list[SubBox] = list(rest)
+        for b, r in zip(batch_boxes, batch.results, strict=True):
+            if r is not None and r["certified"]:
+                leaves.append(r)
+            else:
+                left, right = b.split(split_axis(b))
+                nxt += [left, right]
+                failed.append(r or {"box": b.to_json(), "reason": "worker failed"})
+        pending = nxt
+    covered = (
+        sum((SubBox.of(r["box"]).volume() for r in leaves), Fraction(0)) / total
+        if total
+        else Fraction(1)
+    )
+    complete = not pending and tiles([SubBox.of(r["box"]) for r in leaves], whole)
+    worst = max(leaves, key=lambda r: r["bound"]) if leaves else None
+    bound = worst["bound"] if complete and worst is not None else None
+    reason = None
+    if not complete:
+        last = failed[-1]["reason"] if failed else "no certificate computed"
+        reason = (
+            f"{len(pending)} sub-boxes left uncertified after {spent} certificates "
+            f"(budget {max_boxes}); certified fraction of the box {float(covered):.3f}; "
+            f"last failure: {last}"
+        )
+    return {
+        "certified": bound is not None,
+        "bound": bound,
+        "method": METHOD,
+        "argument": (
+            "every plant of a sub-box = its centre plant + a bounded input w = da'x_p + db(u+d) "
+            "on the acceleration row (|da|, |db| bounded exactly at the corners: omega^2, "
+            "zeta omega and b are monotone in the scales); the excursion fixed point closed "
+            "with that fourth input and re-checked in exact/ball arithmetic bounds sup|y| for "
+            "all of them; the leaves cover the box"
+        ),
+        "covered_fraction": float(covered),
+        "certificates": spent,
+        "leaves": leaves,
+        "failed": failed,
+        "worst_box": None if worst is None else worst["box"],
+        "reason": reason,
+        "wall_s": time.perf_counter() - t0,
+    }
