@@ -13,7 +13,7 @@ from workbench.beam.convergence import converge_mesh
 from workbench.beam.fem import BeamModel
 from workbench.cli import main
 from workbench.errors import ParameterError
-from workbench.plant import Plant, check_usable
+from workbench.plant import Plant
 from workbench.plants import (
     design_plant,
     plant_for,
@@ -23,6 +23,7 @@ from workbench.plants import (
 )
 from workbench.sim.simulate import simulate_scenario
 from workbench.study import load_study, with_overrides
+from workbench.user_plant import check_usable
 from workbench.verify.claims import prove
 
 STUDY = load_study()

@@ -122,7 +122,7 @@ def user_plant(study: Study, which: str) -> Plant | None:
 
     The design model must have order ``2 * plant.design_modes``, the reference model's relative
     degree and its zeros in the open left half-plane; both must be stable with ``k_p != 0``
-    (:func:`workbench.plant.check_usable`).
+    (:func:`workbench.user_plant.check_usable`).
     """
     _check_which(which)
     return plant_from_study_table(study.plant, study.mrac, which)
