@@ -18,6 +18,7 @@ import scipy.linalg
 from workbench import export
 from workbench.cli import main
 from workbench.errors import ParameterError
+from workbench.export_symbolic import closed_loop
 from workbench.study import load_study, with_overrides
 
 FUNCTIONS = ("plant_design", "plant_truth", "closed_loop", "rk4_step", "simulator")
@@ -125,7 +126,7 @@ def test_casadi_export_is_small_and_chained_blocks_equal_one_long_call(tmp_path)
     assert total <= 4e6, total
     assert export.block_steps(study) == export.BLOCK_STEPS < export.horizon_steps(study)
     n = 2 * export.BLOCK_STEPS + export.BLOCK_STEPS // 2
-    loop = export._loop(study, "mrac_smc", "design")
+    loop = closed_loop(study, "mrac_smc", "design")
     x0 = np.asarray(loop.x0, float).reshape(-1, 1)
     d = 0.5 * np.sin(2 * np.pi * 1.6 * 1e-3 * np.arange(n)).reshape(1, n)
     r = np.zeros((1, n))
