@@ -70,6 +70,9 @@ def test_contract_keys(designed: tuple[Any, Path, Any]) -> None:
     assert d["limits"]["control_peak_v"] == 10.0
     assert set(d["robust"]) >= {"box", "certified", "worst_plant"}
     assert d["robust"]["kyp"]["certified"] is True
+    box = d["robust"]["bound"]  # a build without certifiers certifies no box either
+    assert box["certified"] is False and box["bound"] is None and box["certificates"] == 0
+    assert "no adaptive certifier" in box["reason"]
     assert d["paper"]["kyp_margin"] is None  # the paper's design is on the SPR boundary
     assert json.loads(out.with_suffix(".json").read_text())["chosen"] == d["chosen"]
 
@@ -103,8 +106,14 @@ def test_without_a_certifier_every_bound_is_null_with_the_reason(
 @pytest.mark.slow
 def test_certified_design_recertifies_every_pareto_point(tmp_path: Path) -> None:
     study = study_from_dict(tiny_raw())
-    result = command(study=study, out=tmp_path / "c.toml", workers=2)
+    result = command(study=study, out=tmp_path / "c.toml", workers=2, box_budget=2)
     d = result.data
+    box = d["robust"]["bound"]
+    assert box["certificates"] <= 2 and box["budget"] == 2
+    if box["certified"]:
+        assert box["bound"] >= box["largest_found"] and box["covered_fraction"] == 1.0
+    else:
+        assert box["bound"] is None and "budget 2" in box["reason"]
     certified = [p for p in d["pareto"] if p["bound"] is not None]
     assert certified, "no Pareto point was certified"
     assert d["chosen"]["bound"] == min(p["bound"] for p in certified)

@@ -114,13 +114,13 @@ def test_branch_and_bound_bookkeeping(study: Any) -> None:
             "uncertainty.kp_scale": [0.99, 1.01],
         },
     )
-    got = box_bound(st, max_boxes=50, certify=fake_certify, quiet=True, workers=1)
+    got = box_bound(st, max_boxes=50, certify=fake_certify, quiet=True, workers=1, probe=False)
     # omega is split first (weight 3) until 0.1 wide: 4 leaves, 1 + 2 failed parents
     assert got["certified"] and got["covered_fraction"] == 1.0
     assert len(got["leaves"]) == 4 and got["certificates"] == 7
     assert got["bound"] == pytest.approx(2.2, abs=1e-12)
     assert got["worst_box"]["omega_scale"] == [1.1, 1.2]
-    short = box_bound(st, max_boxes=5, certify=fake_certify, quiet=True, workers=1)
+    short = box_bound(st, max_boxes=5, certify=fake_certify, quiet=True, workers=1, probe=False)
     assert not short["certified"] and short["bound"] is None
     assert short["covered_fraction"] == pytest.approx(0.5, abs=1e-12)
     assert "budget 5" in short["reason"] and "0.500" in short["reason"]
@@ -169,3 +169,23 @@ def test_sub_box_certificate_lies_above_the_corners(study: Any) -> None:
         found.append(worst_case(st, budget=1, plant=plant)["found"])
     assert max(found) <= bound
     assert max(found) / bound > 0.6  # and not vacuous: the sign signal reaches most of it
+
+
+def test_initial_depth_is_the_smallest_that_closes(monkeypatch: pytest.MonkeyPatch) -> None:
+    import workbench.worstcase.certify_adaptive_box as boxes
+
+    seen: list[float] = []
+
+    def closes(_study: Any, box: SubBox, _controller: str, _c: float) -> bool:
+        lo, hi = box.omega_scale
+        seen.append(float(hi - lo))
+        assert float(lo + hi) / 2 == pytest.approx(1.0)  # probes are centred on the box
+        return hi - lo <= Fraction(1, 10) + Fraction(1, 10**12)
+
+    monkeypatch.setattr(boxes, "closes_in_floats", closes)
+    whole = SubBox.of(
+        {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
+    )
+    depth, probes = boxes.initial_depth(None, whole, "mrac_smc", 1.0, max_depth=6)
+    assert depth == 2 and len(probes) == len(seen) == 3  # bisection over 0..6: 3, 1, 2
+    assert [p["depth"] for p in probes] == [3, 1, 2]

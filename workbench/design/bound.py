@@ -63,3 +63,28 @@ def certificate_dict(cert: BoundCertificate) -> dict[str, Any]:
         "assumptions": list(cert.assumptions),
         "candidates": dict(cert.candidates),
     }
+
+
+def box_certificate(study: Any, **options: Any) -> dict[str, Any]:
+    """The certified ``mrac_smc`` bound over the study's uncertainty box, from the same mechanism.
+
+    :func:`workbench.worstcase.certify_adaptive_box.box_bound` with *options*; without the
+    adaptive certifier in this build, the result says so (``certified`` false, ``bound`` None).
+    """
+    boxes = _module("workbench.worstcase.certify_adaptive_box")
+    if boxes is None or _module("workbench.worstcase.certify_adaptive") is None:
+        return {
+            "certified": False,
+            "bound": None,
+            "method": "none",
+            "argument": "",
+            "covered_fraction": 0.0,
+            "certificates": 0,
+            "leaves": [],
+            "failed": [],
+            "worst_box": None,
+            "reason": "no certified bound over the box: this workbench has no adaptive certifier",
+            "wall_s": 0.0,
+        }
+    result: dict[str, Any] = boxes.box_bound(study, **options)
+    return result

@@ -123,7 +123,8 @@ def robustness(
     again with the gradient method (``nominal`` holds the latter). The certified bound over
     the box takes at most *box_budget* sub-box certificates.
     """
-    from workbench.worstcase.certify_adaptive_box import MAX_BOXES, box_bound
+    from workbench.design.bound import box_certificate
+    from workbench.worstcase.certify_adaptive_box import MAX_BOXES
 
     box = study.uncertainty.model_dump(mode="json")
     margin = design_margin(study.mrac)
@@ -163,7 +164,7 @@ def robustness(
         worst.update(again)
     tf_ok = bool(plants) and all(r["tf_rel_error"] <= TF_TOL for r in plants)
     kyp_ok = margin.margin is not None and tf_ok
-    covering = box_bound(
+    covering = box_certificate(
         study,
         max_boxes=MAX_BOXES if box_budget is None else box_budget,
         executor=executor,

@@ -95,6 +95,7 @@ def redesign(run: SavedRun) -> dict[str, Any]:
             "bound": robust.get("bound") or {},
             "worst_plant": robust.get("worst_plant") or {},
             "box": robust.get("box") or {},
+            "box_bound": num((robust.get("bound") or {}).get("bound")),
         },
         "bound": {
             "value": num(bdata.get("bound")),

@@ -30,6 +30,7 @@ and the reason.
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
 from fractions import Fraction
@@ -135,23 +136,77 @@ def perturbation_of(base: Any, centre_setup: dict[str, Any], box: SubBox) -> Pla
     )
 
 
-def certify_sub_box(task: tuple[Any, dict[str, Any], str, tuple[float, ...]]) -> dict[str, Any]:
-    """Picklable unit: the certificate of one sub-box (``{box, bound, certified, reason, ...}``)."""
+def _centre_problem(study: Any, box: SubBox, controller: str) -> tuple[Any, PlantPerturbation]:
+    """The worst-case problem on *box*'s centre plant, and the perturbation that covers *box*."""
     from workbench.control.loop import build_closed_loop
     from workbench.plants import plant_for
     from workbench.verify.regions import perturbed
-    from workbench.worstcase.certify_adaptive import adaptive_bound
     from workbench.worstcase.problem import build_problem
 
-    study, ranges, controller, c_grid = task
-    t0 = time.perf_counter()
-    box = SubBox.of(ranges)
     base = perturbed(plant_for(study, "design"), 1.0, 1.0, 1.0)
     sc = box.centre()
     centre = perturbed(base, sc["omega_scale"], sc["zeta_scale"], sc["kp_scale"])
     loop = build_closed_loop(study, controller=controller, plant=centre)
     problem = build_problem(study, controller=controller, objective="peak", loop=loop, jit=False)
-    pert = perturbation_of(base, loop.setup["plant"], box)
+    return problem, perturbation_of(base, loop.setup["plant"], box)
+
+
+def closes_in_floats(study: Any, box: SubBox, controller: str, c: float) -> bool:
+    """Whether the float search alone finds a strict post-fixed point for *box* (no proof)."""
+    from workbench.worstcase.certify_adaptive import search_c
+    from workbench.worstcase.certify_adaptive_lmi import SEGMENTS
+
+    problem, pert = _centre_problem(study, box, controller)
+    got = search_c(
+        problem.loop, c, problem.dbar, problem.horizon, segments=SEGMENTS, perturbation=pert
+    )
+    return not isinstance(got, str) and got.claimed is not None
+
+
+def refine(boxes: list[SubBox]) -> list[SubBox]:
+    """Every box halved once along its :func:`split_axis`."""
+    return [half for b in boxes for half in b.split(split_axis(b))]
+
+
+def initial_depth(
+    study: Any, whole: SubBox, controller: str, c: float, *, max_depth: int
+) -> tuple[int, list[dict[str, Any]]]:
+    """How many rounds of :func:`refine` to apply before certifying, and the probes made.
+
+    A heuristic that only saves failed certificates (soundness does not depend on it): the
+    smallest depth at which the cell of that size *centred on the box's centre* closes in the
+    float search, found by bisection over ``0..max_depth``.
+    """
+    probes: list[dict[str, Any]] = []
+    mid = {a: (lo + hi) / 2 for a, (lo, hi) in whole.ranges().items()}
+
+    def cell(depth: int) -> SubBox:
+        b = whole
+        for _ in range(depth):
+            b = b.split(split_axis(b))[0]
+        half = {a: (hi - lo) / 2 for a, (lo, hi) in b.ranges().items()}
+        return SubBox(**{a: (mid[a] - half[a], mid[a] + half[a]) for a in AXES})
+
+    lo, hi = 0, max_depth
+    while lo < hi:
+        d = (lo + hi) // 2
+        ok = closes_in_floats(study, cell(d), controller, c)
+        probes.append({"depth": d, "box": cell(d).to_json(), "closes": ok})
+        if ok:
+            hi = d
+        else:
+            lo = d + 1
+    return lo, probes
+
+
+def certify_sub_box(task: tuple[Any, dict[str, Any], str, tuple[float, ...]]) -> dict[str, Any]:
+    """Picklable unit: the certificate of one sub-box (``{box, bound, certified, reason, ...}``)."""
+    from workbench.worstcase.certify_adaptive import adaptive_bound
+
+    study, ranges, controller, c_grid = task
+    t0 = time.perf_counter()
+    box = SubBox.of(ranges)
+    problem, pert = _centre_problem(study, box, controller)
     cert = adaptive_bound(problem, c_grid=c_grid, perturbation=pert)
     fp = cert.details.get("fixed_point", {}) if cert.certified else {}
     return {
@@ -216,6 +271,7 @@ def box_bound(
     workers: int | None = None,
     quiet: bool = False,
     certify: Any = None,
+    probe: bool = True,
 ) -> dict[str, Any]:
     """Certified bound on the worst-case peak of *controller* over the study's uncertainty box.
 
@@ -224,14 +280,26 @@ def box_bound(
     cover the box. At most *max_boxes* sub-box certificates are computed (breadth first, each
     generation in parallel through :func:`workbench.executors.run_tasks`). *certify* replaces
     the certificate of one sub-box (a picklable function of ``(study, ranges, controller,
-    c_grid)``; default :func:`certify_sub_box`).
+    c_grid)``; default :func:`certify_sub_box`). With *probe*, the box is first cut into
+    ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget allows), so
+    that the sizes that cannot close are not certified in vain.
     """
     from workbench.executors import run_tasks
 
     t0 = time.perf_counter()
     whole = SubBox.of(study.uncertainty.model_dump())
     total = whole.volume()
+    depth = 0
+    probes: list[dict[str, Any]] = []
+    if probe:
+        depth, probes = initial_depth(
+            study, whole, controller, c_grid[-1], max_depth=max(0, int(max_boxes).bit_length() - 1)
+        )
+        if not quiet:
+            print(f"[box certificates] starting from {2**depth} cells", file=sys.stderr, flush=True)
     pending = [whole]
+    for _ in range(depth):
+        pending = refine(pending)
     leaves: list[dict[str, Any]] = []
     failed: list[dict[str, Any]] = []
     spent = 0
@@ -258,8 +326,7 @@ def box_bound(
             if r is not None and r["certified"]:
                 leaves.append(r)
             else:
-                left, right = b.split(split_axis(b))
-                nxt += [left, right]
+                nxt += refine([b])
                 failed.append(r or {"box": b.to_json(), "reason": "worker failed"})
         pending = nxt
     covered = (
@@ -291,6 +358,8 @@ def box_bound(
         ),
         "covered_fraction": float(covered),
         "certificates": spent,
+        "initial_depth": depth,
+        "probes": probes,
         "leaves": leaves,
         "failed": failed,
         "worst_box": None if worst is None else worst["box"],
