@@ -100,3 +100,52 @@ def test_paper_fixed_loop_agrees_with_float_integral() -> None:
     assert res.certified and res.upper is not None and res.lower is not None
     assert res.upper - res.lower < 1e-12 * res.upper
     assert res.upper == pytest.approx(bounds.l1_continuous(lin, horizon=20.0), rel=1e-9)
+
+
+def test_flow_encloses_the_closed_form_rotation() -> None:
+    # e^{At} B for A = [[-a, w], [-w, -a]], B = (1, 0): e^{-at} (cos wt, -sin wt), in arb
+    from flint import arb, arb_mat
+
+    from workbench.worstcase.validated import _Flow, _inf_norm, _precision
+
+    a, w, T = 0.3, 7.0, 20.0
+    with _precision(96):
+        M = arb_mat([[-a, w], [-w, -a]])
+        flow = _Flow(M, arb_mat([[1.0], [0.0]]), _inf_norm(M), T)
+        rng = np.random.default_rng(3)
+        times = [0.0, T, T * (1 - 2**-40), 1e-12, *rng.uniform(0, T, 200), 1.5 * T]
+        for t in times:
+            z = flow.at(float(t))
+            decay = (-arb(a) * arb(t)).exp()
+            exact = (decay * (arb(w) * arb(t)).cos(), -decay * (arb(w) * arb(t)).sin())
+            for i in range(2):
+                assert z[i, 0].overlaps(exact[i])  # the exact point lies in the ball
+                assert float(z[i, 0].rad()) < 1e-24  # and the ball is tight
+        assert flow.at(3.25) is flow.at(3.25)  # cached per point
+
+
+def test_primitive_encloses_the_first_order_integral() -> None:
+    from flint import arb
+
+    from workbench.worstcase.validated import _precision, _Response
+
+    a, T = 1.7, 5.0
+    with _precision(96):
+        resp = _Response(np.array([[-a]]), np.array([[2.0]]), np.array([[0.5]]), T)
+        for t in (0.0, 0.1, 1.0, 2.2, T):
+            exact = (1 - (-arb(a) * arb(t)).exp()) / arb(a)  # int_0^t e^{-a s} ds, times 1
+            got = resp.primitive(t)
+            assert got.overlaps(exact) and float(got.rad()) < 1e-25
+            assert resp.value(t).overlaps((-arb(a) * arb(t)).exp())
+
+
+def test_repeated_norm_is_answered_from_the_memo_as_a_copy() -> None:
+    from workbench.worstcase import validated
+
+    A = np.array([[-0.4, 3.0], [-3.0, -0.4]])
+    first = l1_upper(A, [1.0, 0.0], [1.0, 0.0], horizon=7.0)
+    size = len(validated._MEMO)
+    again = l1_upper(A.copy(), np.array([1.0, 0.0]), [1.0, 0.0], horizon=7.0)
+    assert len(validated._MEMO) == size and again == first and again.details is not first.details
+    other = l1_upper(A, [1.0, 0.0], [1.0, 0.0], horizon=7.5)  # another horizon: computed anew
+    assert other.upper is not None and first.upper is not None and other.upper > first.upper

@@ -19,26 +19,30 @@ The argument, step by step:
 3. *Sign proofs.* On each piece ``[a, b]`` between crossings, ``h`` is enclosed by a Taylor
    model around the midpoint :math:`m`,
    :math:`h(m + \tau) \in \sum_{k < K} C A^k v_m \tau^k / k! + R_K`,
-   :math:`v_m = e^{A m} B` (one ball exponential per point, no stepping, so no wrapping),
+   :math:`v_m = e^{A m} B` enclosed by :class:`_Flow` (ball exponentials at the powers of two
+   of a fine dyadic grid, then a short Taylor series with a proven remainder to the point),
    :math:`|R_K| \le \|C A^K\|_1 e^{\|A\|_\infty r} \|v_m\|_\infty r^K / K!`, :math:`r = (b-a)/2`.
    A piece has a proven constant sign when that enclosure excludes 0, or when the enclosure of
    :math:`h'` excludes 0 and the point values :math:`h(a), h(b)` have the same proven sign.
    Pieces that fail are bisected; below a minimum width they are kept as *unsigned* pieces.
 4. *Integrals.* Over a run of signed pieces :math:`\int_a^b |h| = |F(b) - F(a)|` exactly, with
-   :math:`F(t) = C \Psi(t) B`, :math:`\Psi(t) = \int_0^t e^{As} ds` from one ball exponential of
-   the block matrix :math:`[[A, I], [0, 0]]\, t`. Unsigned pieces (tiny intervals around the
-   crossings) add at most width times :math:`\sup |h|` to the upper bound and nothing to the
-   lower one.
+   :math:`F(t) = C \Psi(t) B`, :math:`\Psi(t) = \int_0^t e^{As} ds`, the last entry of the
+   flow of the augmented system :math:`\dot x = A x, \dot F = C x` from :math:`(B, 0)`.
+   Unsigned pieces (tiny intervals around the crossings) add at most width times
+   :math:`\sup |h|` to the upper bound and nothing to the lower one.
 
-The upper bound is rounded upward to a float, the lower one downward.
+The upper bound is rounded upward to a float, the lower one downward. The result depends on the
+floats of ``A, B, C, D`` and the horizon alone, so :func:`l1_upper` keeps the last
+:data:`MEMO_SIZE` results and answers an exactly repeated call from them.
 """
 
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -47,6 +51,10 @@ from flint import arb, arb_mat, ctx
 
 PRECISION = 96  # bits of the ball arithmetic
 TAYLOR_ORDER = 4
+#: Norms kept by :func:`l1_upper` for exactly repeated data (the certificates of one loop at
+#: several ``dbar``, or channels that coincide): the result is a function of the floats alone.
+MEMO_SIZE = 256
+_MEMO: OrderedDict[tuple[Any, ...], L1Bound] = OrderedDict()
 
 
 @dataclass(frozen=True)
@@ -299,10 +307,104 @@ def l1_float(
     return float(np.abs(np.diff(F)).sum()) + abs(float(D))
 
 
-class _Response:
-    """Ball data of ``h(t) = C e^{At} B`` and its Taylor enclosures (cached per point)."""
+class _Flow:
+    r"""Ball enclosures of :math:`z(t) = e^{M t} z_0` at any float ``t`` in ``[0, T]``.
 
-    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray) -> None:
+    The exponential is taken once per power of two, :math:`E_j = e^{M h 2^j}` with
+    :math:`h = T 2^{-K}` (an exact float) so small that :math:`\|M\|_\infty h \le 2^{-20}`.
+    The *anchor* :math:`z(k h) = E_{j_1} \cdots E_{j_p} z_0` (the bits of ``k``; exponentials
+    of multiples of one matrix commute) is one ball product from the anchor with the lowest bit
+    of ``k`` cleared, and is cached. Between anchors,
+    :math:`z(k h + \tau) = \sum_{j < N} (\tau M)^j z(k h) / j! + R` with
+    :math:`\tau = t - k h` as a ball and, for :math:`x = \|M\|_\infty |\tau| < 1`,
+    :math:`\|R\|_\infty \le x^N / N! \cdot \|z(k h)\|_\infty / (1 - x / (N + 1))`
+    (as :math:`j! \ge N! (N + 1)^{j - N}`), added as a ball to every entry. A point costs a few
+    ball matrix-vector products instead of a ball exponential and stays a proven enclosure;
+    a point outside ``[0, T]`` gets its exponential directly.
+    """
+
+    TERMS = 5  # N: with x <= 2^-20, R <= 7e-33 ||z||, below the 96-bit ulp
+    SHIFT = 20  # ||M|| h <= 2^-SHIFT
+
+    def __init__(self, M: arb_mat, z0: arb_mat, norm: arb, horizon: float) -> None:
+        self.M = M
+        self.norm = norm  # proven upper bound of ||M||_inf
+        self.n = z0.nrows()
+        scaled = max(float(norm.upper()) * horizon * 2.0**self.SHIFT, 1.0)
+        self.K = min(60, max(0, math.ceil(math.log2(scaled))))  # beyond: x >= 1, exp per point
+        while self.K and math.ldexp(horizon, -self.K) < 2.0**-1000:  # keep h a normal float
+            self.K -= 1
+        self.h = math.ldexp(horizon, -self.K)
+        self.cells = 2**self.K
+        self._E: dict[int, arb_mat] = {}
+        self._anchor: dict[int, arb_mat] = {0: z0}
+        self._z: dict[float, arb_mat] = {}
+        self.z0 = z0
+
+    def _power(self, j: int) -> arb_mat:
+        E = self._E.get(j)
+        if E is None:
+            E = (self.M * arb(math.ldexp(self.h, j))).exp()
+            self._E[j] = E
+        return E
+
+    def anchor(self, k: int) -> arb_mat:
+        """Enclosure of ``z(k h)``, ``0 <= k <= 2^K``."""
+        z = self._anchor.get(k)
+        if z is None:
+            low = k & -k
+            z = self._power(low.bit_length() - 1) * self.anchor(k - low)
+            self._anchor[k] = z
+        return z
+
+    def at(self, t: float) -> arb_mat:
+        """Enclosure of ``z(t)`` (cached per point)."""
+        z = self._z.get(t)
+        if z is not None:
+            return z
+        k = min(self.cells, max(0, math.floor(t / self.h)))
+        tau = arb(t) - arb(k) * arb(self.h)  # exact where it fits, else a ball: still sound
+        x = self.norm * abs(tau)
+        if not (x.is_finite() and x < 1):  # t outside [0, T]: one exponential, directly
+            z = (self.M * arb(t)).exp() * self.z0
+            self._z[t] = z
+            return z
+        base = self.anchor(k)
+        total, term = base, base
+        for j in range(1, self.TERMS):
+            term = (self.M * term) * (tau / j)
+            total = total + term
+        N = self.TERMS
+        size = max((abs(base[i, 0]) for i in range(self.n)), key=lambda v: float(v.upper()))
+        power = arb(1)
+        for _ in range(N):
+            power *= x
+        rem = float_up(power / math.factorial(N) * size / (1 - x / (N + 1)))
+        z = total + arb_mat([[arb(0, rem)] for _ in range(self.n)])
+        self._z[t] = z
+        return z
+
+
+def _inf_norm(M: arb_mat) -> arb:
+    """Proven upper bound (a ball) of the row-sum norm of the ball matrix *M*."""
+    rows, cols = M.nrows(), M.ncols()
+    return max(
+        (sum((abs(M[i, j]) for j in range(cols)), arb(0)) for i in range(rows)),
+        key=lambda x: float(x.upper()),
+        default=arb(0),
+    )
+
+
+class _Response:
+    r"""Ball data of ``h(t) = C e^{At} B`` and its Taylor enclosures (cached per point).
+
+    The states :math:`e^{At} B` come from one :class:`_Flow` of ``A``; the primitive
+    :math:`F(t) = C \Psi(t) B` from a second flow, of the augmented system
+    :math:`\dot x = A x,\ \dot F = C x` (matrix ``[[A, 0], [C, 0]]`` from ``(B, 0)``), whose
+    last entry is exactly :math:`\int_0^t C e^{As} B ds`.
+    """
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float) -> None:
         n = A.shape[0]
         self.n = n
         self.A = arb_mat([[float(v) for v in row] for row in A])
@@ -312,23 +414,18 @@ class _Response:
         for _ in range(TAYLOR_ORDER + 1):
             self.rows.append(self.rows[-1] * self.A)
         self.row_norm = [sum((abs(r[0, j]) for j in range(n)), arb(0)) for r in self.rows]
-        self.a_norm = max(
-            (sum((abs(self.A[i, j]) for j in range(n)), arb(0)) for i in range(n)),
-            key=lambda x: float(x.upper()),
-        )
-        big = np.zeros((2 * n, 2 * n))
+        self.a_norm = _inf_norm(self.A)
+        self.flow = _Flow(self.A, self.B, self.a_norm, horizon)
+        big = np.zeros((n + 1, n + 1))
         big[:n, :n] = A
-        big[:n, n:] = np.eye(n)
-        self.big = arb_mat([[float(v) for v in row] for row in big])
-        self._v: dict[float, arb_mat] = {}
+        big[n, :n] = C.ravel()
+        M = arb_mat([[float(v) for v in row] for row in big])
+        z0 = arb_mat([[float(v)] for v in B.ravel()] + [[0.0]])
+        self.integral = _Flow(M, z0, _inf_norm(M), horizon)
 
     def state(self, t: float) -> arb_mat:
         """Ball enclosure of ``e^{A t} B``."""
-        v = self._v.get(t)
-        if v is None:
-            v = (self.A * arb(t)).exp() * self.B
-            self._v[t] = v
-        return v
+        return self.flow.at(t)
 
     def value(self, t: float, order: int = 0) -> arb:
         """Ball enclosure of the *order*-th derivative of ``h`` at the point *t*."""
@@ -357,10 +454,7 @@ class _Response:
 
     def primitive(self, t: float) -> arb:
         """Ball enclosure of ``F(t) = int_0^t h``."""
-        e = (self.big * arb(t)).exp()
-        n = self.n
-        psi = arb_mat([[e[i, n + j] for j in range(n)] for i in range(n)])
-        return (self.rows[0] * psi * self.B)[0, 0]
+        return self.integral.at(t)[self.n, 0]
 
 
 def _sign(x: arb) -> int:
@@ -429,13 +523,39 @@ def l1_upper(
         return L1Bound(None, None, False, "A, B or C has a non-finite entry")
     if not math.isfinite(D):
         return L1Bound(None, None, False, "D is not finite")
+    key = (
+        A.shape,
+        A.tobytes(),
+        B.tobytes(),
+        C.tobytes(),
+        D,
+        float(horizon),
+        max_pieces,
+        PRECISION,
+        TAYLOR_ORDER,
+    )
+    got = _MEMO.get(key)
+    if got is None:
+        got = _l1_upper(A, B, C, D, horizon=float(horizon), max_pieces=max_pieces)
+        _MEMO[key] = got
+        while len(_MEMO) > MEMO_SIZE:
+            _MEMO.popitem(last=False)
+    else:
+        _MEMO.move_to_end(key)
+    return replace(got, details=dict(got.details))
+
+
+def _l1_upper(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, *, horizon: float, max_pieces: int
+) -> L1Bound:
+    """:func:`l1_upper` of checked float data (not memoised)."""
     A, B, C = balance(*reduce_structurally(A, B, C))
     n = A.shape[0]
     if n == 0:
         return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0})
     cross = [t for t in float_crossings(A, B, C, horizon=horizon) if 0 < t < horizon]
     with _precision(PRECISION):
-        resp = _Response(A, B, C)
+        resp = _Response(A, B, C, horizon)
         spacing = horizon / max(1, len(cross) + 1)
         # a short unsigned interval around every crossing (and t = 0), wide enough for the
         # values at its ends to have proven signs
