@@ -9,7 +9,9 @@ that owns it and saves the returned :class:`~workbench.results.Result` under
 message; the report shows both.
 
 Steps to compute run side by side in forked processes, the longest first, as they are
-independent (see :mod:`workbench.report.runner`). A step is not recomputed when its cache key
+independent (see :mod:`workbench.report.runner`); a certificate that two steps compute is
+computed once per run and shared through ``results/.certificates`` (see
+:mod:`workbench.worstcase.shared`). A step is not recomputed when its cache key
 (the study's content hash, the code version, the step's arguments; see
 :mod:`workbench.report.store`) is unchanged and its saved files still have the digest written
 with them. A saved result that cannot be read or was altered is recomputed with a
@@ -36,6 +38,7 @@ from workbench.report.runner import Step
 from workbench.report.store import ReportPaths
 from workbench.results import Result
 from workbench.study import Study, with_overrides
+from workbench.worstcase import shared
 
 __all__ = ["Step", "bench_run_end_to_end", "command", "format_text", "plan_steps", "run"]
 
@@ -246,7 +249,11 @@ def _run_locked(
             note = f" ({entry['wall_s']:.1f} s)" if "wall_s" in entry else ""
             progress.step(f"{step.name}: {entry['status']}{note}", force=True)
 
-        runner.execute(plan, paths, old, force=force, workers=count, done=done, starting=starting)
+        # a certificate two steps need is computed once (see workbench.worstcase.shared)
+        with shared.run_folder(paths.results / ".certificates"):
+            runner.execute(
+                plan, paths, old, force=force, workers=count, done=done, starting=starting
+            )
         key = _report_key(paths, manifest, no_pdf)
         fresh = paths.html.is_file() and (no_pdf or paths.pdf.is_file())
         if key == previous_report and fresh and not force:

@@ -34,6 +34,7 @@ from workbench.worstcase.certificate import BoundCertificate
 from workbench.worstcase.certify import certify_bound
 from workbench.worstcase.problem import WorstCaseProblem, build_problem
 from workbench.worstcase.search import run_method
+from workbench.worstcase.shared import certify_shared
 
 REGION_DBARS = (0.25, 0.5, 1.0, 2.0, 4.0)
 REGION_C = (0.0, 0.7, 1.0)
@@ -127,8 +128,15 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
     return out
 
 
-def certified_region(problem: WorstCaseProblem, cert: BoundCertificate) -> list[float | None]:
-    """Certified bound at each of :data:`REGION_DBARS` (None where there is none)."""
+def certified_region(
+    problem: WorstCaseProblem, cert: BoundCertificate, study_hash: str | None = None
+) -> list[float | None]:
+    """Certified bound at each of :data:`REGION_DBARS` (None where there is none).
+
+    With *study_hash* (the study *problem* was built from), a costly certificate computed
+    afresh is shared with the other steps of a running ``workbench run``
+    (:func:`~workbench.worstcase.shared.certify_shared`).
+    """
     if not cert.certified:
         return [None] * len(REGION_DBARS)
     if cert.method == "validated-l1":
@@ -140,7 +148,12 @@ def certified_region(problem: WorstCaseProblem, cert: BoundCertificate) -> list[
         if dbar not in COSTLY_DBARS:
             out.append(SKIPPED)
             continue
-        c = cert if dbar == problem.dbar else certify_bound(problem.with_dbar(dbar))
+        if dbar == problem.dbar:
+            c = cert
+        elif study_hash is None:
+            c = certify_bound(problem.with_dbar(dbar))
+        else:
+            c = certify_shared(study_hash, problem.with_dbar(dbar))
         out.append(c.bound if c.certified else None)
     return out
 
@@ -168,7 +181,7 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
         t1 = time.perf_counter()
         problem = build_problem(study, controller=controller, objective="peak")
         outcome = run_method(problem, "ocp", budget=budget, starts=1, quiet=True)
-        cert = certify_bound(problem)
+        cert = certify_shared(study.hash, problem)  # worstcase-<controller> certifies it too
         bound = cert.bound if cert.certified else None
         rows[controller] = {
             "found": outcome.best_value,
@@ -180,7 +193,7 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
             "candidates": cert.candidates,
             "wall_s": time.perf_counter() - t1,
         }
-        region = certified_region(problem, cert)
+        region = certified_region(problem, cert, study.hash)
         rows[controller]["region_status"] = region_status(region)
         rows[controller]["region"] = [None if v == SKIPPED else v for v in region]
         rows[controller]["wall_s"] = time.perf_counter() - t1

@@ -27,7 +27,6 @@ from workbench.results import Result, check_output
 from workbench.study import Study
 from workbench.worstcase.bounds import linear_bounds, linearise
 from workbench.worstcase.certificate import BoundCertificate
-from workbench.worstcase.certify import certify_bound
 from workbench.worstcase.global_search import global_search, random_search
 from workbench.worstcase.ocp import solve_ocp
 from workbench.worstcase.problem import (
@@ -39,6 +38,7 @@ from workbench.worstcase.problem import (
     validate,
 )
 from workbench.worstcase.segments import cvodes_cells
+from workbench.worstcase.shared import certify_shared
 
 
 def run_method(
@@ -226,7 +226,7 @@ def command(
     outcome = run_method(problem, method, budget=budget, starts=w.starts)
     check = resimulate(problem, outcome.best_d) if outcome.best_d is not None else None
     bounds = problem_bounds(problem)
-    certificate = certify_bound(problem)
+    certificate = certify_shared(study.hash, problem)  # once per run (worstcase-bounds too)
     data = summarise(problem, outcome, check=check, bounds=bounds, certificate=certificate)
     rk = check["rk4"] if check is not None else problem.simulate(outcome.best_d)
     arrays = {

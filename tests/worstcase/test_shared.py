@@ -1,0 +1,95 @@
+"""Certificates shared by the steps of one run: computed once per key, never across runs."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+import pytest
+
+from workbench.worstcase import certify, shared
+from workbench.worstcase.certificate import BoundCertificate
+
+
+def _problem(dbar: float = 1.0, controller: str = "mrac_smc") -> Any:
+    return SimpleNamespace(
+        controller=controller,
+        objective="peak",
+        plant_name="design",
+        dbar=dbar,
+        horizon=20.0,
+        drift_from="theta_star",
+    )
+
+
+@pytest.fixture
+def counted(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:
+    """certify_bound replaced by a fake that leaves one file per computation in a folder."""
+    marks = tmp_path / "marks"
+    marks.mkdir()
+
+    def fake(problem: Any) -> BoundCertificate:
+        (marks / f"{os.getpid()}-{len(list(marks.iterdir()))}").touch()
+        return BoundCertificate(
+            bound=2.0 * problem.dbar,
+            certified=True,
+            method="fake",
+            arrays={"P": np.eye(2) * problem.dbar},
+        )
+
+    monkeypatch.setattr(certify, "certify_bound", fake)
+    return marks
+
+
+def test_outside_a_run_every_call_computes(counted: Path) -> None:
+    assert os.environ.get(shared.ENV) is None
+    for _ in range(2):
+        assert shared.certify_shared("abc", _problem()).bound == 2.0
+    assert len(list(counted.iterdir())) == 2
+
+
+def test_in_a_run_a_key_is_computed_once_and_the_folder_goes(counted: Path, tmp_path: Path) -> None:
+    folder = tmp_path / "results" / ".certificates"
+    with shared.run_folder(folder):
+        first = shared.certify_shared("abc", _problem())
+        again = shared.certify_shared("abc", _problem())
+        assert again.bound == first.bound == 2.0 and np.array_equal(again.arrays["P"], np.eye(2))
+        assert len(list(counted.iterdir())) == 1
+        # another dbar, controller or study is another computation
+        assert shared.certify_shared("abc", _problem(dbar=0.5)).bound == 1.0
+        shared.certify_shared("abc", _problem(controller="mrac"))
+        shared.certify_shared("other-study", _problem())
+        assert len(list(counted.iterdir())) == 4
+    assert not folder.exists() and os.environ.get(shared.ENV) is None
+    with shared.run_folder(folder):  # the next run starts empty: nothing shared across runs
+        shared.certify_shared("abc", _problem())
+    assert len(list(counted.iterdir())) == 5
+
+
+def _child(queue: Any) -> None:
+    queue.put(shared.certify_shared("abc", _problem()).bound)
+
+
+def test_concurrent_steps_share_one_computation(counted: Path, tmp_path: Path) -> None:
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    with shared.run_folder(tmp_path / "certs"):
+        workers = [context.Process(target=_child, args=(queue,)) for _ in range(3)]
+        for w in workers:
+            w.start()
+        got = [queue.get(timeout=60) for _ in workers]
+        for w in workers:
+            w.join(timeout=60)
+    assert got == [2.0, 2.0, 2.0] and len(list(counted.iterdir())) == 1
+
+
+def test_key_names_the_code_version(monkeypatch: pytest.MonkeyPatch) -> None:
+    from workbench.report import store
+
+    before = shared.certificate_key("abc", _problem())
+    monkeypatch.setattr(store, "code_version", lambda: "another-code")
+    assert shared.certificate_key("abc", _problem()) != before
