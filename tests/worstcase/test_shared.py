@@ -93,3 +93,18 @@ def test_key_names_the_code_version(monkeypatch: pytest.MonkeyPatch) -> None:
     before = shared.certificate_key("abc", _problem())
     monkeypatch.setattr(store, "code_version", lambda: "another-code")
     assert shared.certificate_key("abc", _problem()) != before
+
+
+def test_try_returns_none_while_another_step_computes(counted: Path, tmp_path: Path) -> None:
+    import fcntl
+
+    with shared.run_folder(tmp_path / "certs") as folder:
+        key = shared.certificate_key("abc", _problem())
+        with open(folder / f"{key}.lock", "a+") as held:  # as a step computing it holds it
+            fcntl.flock(held, fcntl.LOCK_EX)
+            assert shared.try_certify_shared("abc", _problem()) is None
+            assert shared.try_certify_shared("abc", _problem(dbar=2.0)) is not None  # other key
+            fcntl.flock(held, fcntl.LOCK_UN)
+        assert shared.try_certify_shared("abc", _problem()) is not None
+    assert len(list(counted.iterdir())) == 2
+    assert shared.try_certify_shared("abc", _problem()) is not None  # outside a run: computes

@@ -27,14 +27,14 @@ from typing import Any
 
 import numpy as np
 
-from workbench.control.loop import CONTROLLERS
+from workbench.control.loop import ADAPTIVE_CONTROLLERS, CONTROLLERS
 from workbench.results import Result
 from workbench.study import Study
 from workbench.worstcase.certificate import BoundCertificate
 from workbench.worstcase.certify import certify_bound
 from workbench.worstcase.problem import WorstCaseProblem, build_problem
 from workbench.worstcase.search import run_method
-from workbench.worstcase.shared import certify_shared
+from workbench.worstcase.shared import certify_shared, try_certify_shared
 
 REGION_DBARS = (0.25, 0.5, 1.0, 2.0, 4.0)
 REGION_C = (0.0, 0.7, 1.0)
@@ -181,7 +181,14 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
         t1 = time.perf_counter()
         problem = build_problem(study, controller=controller, objective="peak")
         outcome = run_method(problem, "ocp", budget=budget, starts=1, quiet=True)
-        cert = certify_shared(study.hash, problem)  # worstcase-<controller> certifies it too
+        # worstcase-<controller> certifies the same problem: computed once per run
+        cert = try_certify_shared(study.hash, problem)
+        if cert is None:  # that step is computing it now: certify the region's other dbar first
+            if controller in ADAPTIVE_CONTROLLERS:
+                for dbar in COSTLY_DBARS:
+                    if dbar != problem.dbar:
+                        certify_shared(study.hash, problem.with_dbar(dbar))
+            cert = certify_shared(study.hash, problem)
         bound = cert.bound if cert.certified else None
         rows[controller] = {
             "found": outcome.best_value,

@@ -81,6 +81,20 @@ def certify_shared(study_hash: str, problem: Any) -> BoundCertificate:
     problem
         The :class:`~workbench.worstcase.problem.WorstCaseProblem`.
     """
+    cert = _shared(study_hash, problem, wait=True)
+    assert cert is not None  # waiting always ends with a certificate
+    return cert
+
+
+def try_certify_shared(study_hash: str, problem: Any) -> BoundCertificate | None:
+    """:func:`certify_shared`, or None at once when another step is computing it right now.
+
+    The caller can do other work first and ask again with :func:`certify_shared`.
+    """
+    return _shared(study_hash, problem, wait=False)
+
+
+def _shared(study_hash: str, problem: Any, *, wait: bool) -> BoundCertificate | None:
     from workbench.results import atomic_write_bytes
     from workbench.worstcase.certify import certify_bound
 
@@ -90,7 +104,10 @@ def certify_shared(study_hash: str, problem: Any) -> BoundCertificate:
     key = certificate_key(study_hash, problem)
     path = Path(folder) / f"{key}.pickle"
     with open(Path(folder) / f"{key}.lock", "a+") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)  # released when this process ends, too
+        try:  # released when this process ends, too
+            fcntl.flock(lock, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return None
         try:
             if path.is_file():
                 with contextlib.suppress(Exception):  # unreadable: compute it again
