@@ -75,8 +75,11 @@ def test_contract_keys(designed: tuple[Any, Path, Any]) -> None:
 
 
 def test_written_study_reloads_and_reproduces_the_figures(designed: tuple[Any, Path, Any]) -> None:
-    _, out, result = designed
+    study, out, result = designed
     chosen = result.data["chosen"]
+    # the header says what the file is, with the design result's provenance
+    assert out.read_text().startswith(f"# The redesign of the study {study.name!r}")
+    assert result.meta["created"] in out.read_text().split("\n[")[0]
     again = load_study(out)
     assert again.name == "tiny-redesign"
     got = current(again)

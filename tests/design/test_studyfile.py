@@ -36,3 +36,37 @@ def test_dump_toml_round_trips_a_whole_study() -> None:
     again = study_from_dict(tomllib.loads(dump_toml(study, {"mrac.p0": "note"})))
     assert again.model_dump(exclude={"design"}) == study.model_dump(exclude={"design"})
     assert again.design.ranges == study.design.ranges
+
+
+def test_redesign_header_replaces_the_inputs_opening_comment() -> None:
+    from workbench.design.studyfile import redesign_header
+
+    study = load_study()
+    meta = {"created": "2026-01-02T03:04:05+00:00", "git_commit": "abc123"}
+    header = redesign_header(study, "certified_peak", "certified bound", meta)
+    text = redesign_text(study, {"mrac.p0": 0.25, "study.name": "p-r"}, {}, header=header)
+    assert text.startswith(header + "\n[study]")
+    assert "The default study" not in text  # the input's description of itself is gone
+    assert f"The redesign of the study 'paper' (study hash {study.hash})" in " ".join(
+        line.lstrip("# ") for line in header.splitlines()
+    )
+    assert "2026-01-02T03:04:05+00:00" in header and "abc123" in header
+    assert all(line.startswith("# ") and len(line) <= 99 for line in header.splitlines())
+    assert "# CHOICE: 1 % modal damping" in text  # the other comments stay
+    assert study_from_dict(tomllib.loads(text)).mrac.p0 == 0.25
+
+
+def test_committed_redesign_has_the_header_the_writer_produces() -> None:
+    import json
+
+    from workbench.design.studyfile import redesign_header, with_header
+
+    path = DEFAULT_STUDY.parent / "paper-redesign.toml"
+    doc = json.loads(path.with_suffix(".json").read_text())
+    study = load_study()
+    assert doc["provenance"]["study_hash"] == study.hash
+    header = redesign_header(study, doc["objective"], doc["objective_used"], doc["provenance"])
+    text = path.read_text()
+    assert text.startswith(header + "\n") and with_header(text, header) == text
+    # the header is comments only: the hash the design result records is the file's
+    assert load_study(path).hash == doc["redesign_hash"]

@@ -25,7 +25,7 @@ from workbench.design.evaluate import SEARCH_BUDGET, certify_task, evaluate_task
 from workbench.design.margin import kyp_margin
 from workbench.design.search import Mode, pareto_layers, peak_of, score, search
 from workbench.design.space import current, free, overrides
-from workbench.design.studyfile import redesign_text
+from workbench.design.studyfile import redesign_header, redesign_text, with_header
 from workbench.errors import ParameterError
 from workbench.executors import run_tasks
 from workbench.results import Result, atomic_write_text
@@ -248,6 +248,8 @@ def command(
     data["redesign_hash"] = redesigned.hash
     data["wall_s"] = time.perf_counter() - t0
     result = Result.create("design", data, study_name=study.name, study_hash=study.hash)
+    header = redesign_header(study, data["objective"], data["objective_used"], result.meta)
+    text = with_header(text, header)  # comments only: the redesign's hash is unchanged
     doc = json.dumps(result.document(), indent=1, allow_nan=False) + "\n"
     try:
         atomic_write_text(out.with_suffix(".json"), doc).chmod(0o644)  # a study is meant to be read

@@ -6,6 +6,8 @@ trailing ``# design: ...`` comment saying where the value came from and what it 
 point a study at its committed redesign (``design.redesign``, ``design.result``) are dropped, so
 the redesign does not refer to itself. When the file cannot be found, a complete TOML is written
 from the study's fields instead (:func:`dump_toml`), with the same comments on the changed keys.
+The input's opening comment block is replaced by :func:`redesign_header`: the file is a redesign
+of the input study by ``workbench design``, its objective, date and git commit.
 """
 
 from __future__ import annotations
@@ -122,8 +124,54 @@ def _inline(key: str, value: dict[str, Any]) -> bool:
     return key in ("excitation", "noise", "reference", "ranges")
 
 
-def redesign_text(study: Study, changes: dict[str, Any], notes: dict[str, str]) -> str:
-    """The redesigned study file's text; re-validated (a ParameterError if it does not load)."""
+def redesign_header(study: Study, objective: str, ranked_by: str, meta: dict[str, Any]) -> str:
+    """The opening comment of a redesign of *study*: what the file is and where it came from.
+
+    Parameters
+    ----------
+    study
+        The input study.
+    objective, ranked_by
+        The design's objective and what the Pareto points were ranked by.
+    meta
+        The design result's provenance (:func:`workbench.results.provenance`): ``created``
+        and ``git_commit`` are quoted.
+    """
+    import textwrap
+
+    commit = meta.get("git_commit") or "unknown"
+    text = (
+        f"The redesign of the study {study.name!r} (study hash {study.hash}), written by "
+        f"`workbench design` on {meta.get('created', 'an unknown date')} (git commit {commit}). "
+        f"Objective: {objective}, ranked by {ranked_by}. Every value the design changed carries "
+        "a '# design:' comment with its old value; the design result (Pareto points, limits, "
+        "robustness) is the .json file of the same name. The other comments are those of the "
+        f"input study {study.name!r}."
+    )
+    lines = textwrap.wrap(text, width=97, break_long_words=False, break_on_hyphens=False)
+    return "".join(f"# {line}\n" for line in lines)
+
+
+def with_header(text: str, header: str) -> str:
+    """*text* with its opening comment block (the lines before the first other line) replaced.
+
+    The input study's own opening comment describes the input, not its redesign, so it goes.
+    """
+    lines = text.splitlines()
+    start = 0
+    while start < len(lines) and lines[start].lstrip().startswith("#"):
+        start += 1
+    rest = "\n".join(lines[start:]).lstrip("\n")
+    return header + "\n" + rest + ("\n" if rest and not rest.endswith("\n") else "")
+
+
+def redesign_text(
+    study: Study, changes: dict[str, Any], notes: dict[str, str], header: str | None = None
+) -> str:
+    """The redesigned study file's text; re-validated (a ParameterError if it does not load).
+
+    *header* (see :func:`redesign_header`) replaces the input file's opening comment.
+    """
     import tomllib
 
     path, exact = find_study_file(study)
@@ -138,5 +186,7 @@ def redesign_text(study: Study, changes: dict[str, Any], notes: dict[str, str]) 
         raw["design"]["redesign"] = None
         raw["design"]["result"] = None
         text = dump_toml(study_from_dict(raw), notes)
+    if header is not None:
+        text = with_header(text, header)
     study_from_dict(tomllib.loads(text))
     return text
