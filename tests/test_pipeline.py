@@ -303,3 +303,28 @@ def test_a_step_that_was_interrupted_stops_the_run_and_is_not_saved(study, tmp_p
     with pytest.raises(KeyboardInterrupt):
         _run(study, tmp_path, _steps(study, partial), workers=1)
     assert not (tmp_path / "paper" / "results" / "step-0").exists()
+
+
+def test_a_first_run_starts_the_typically_longest_steps_first(study, tmp_path) -> None:
+    from workbench.report import runner
+
+    steps = [
+        Step("short", "Short", "export", (counted,), study),
+        Step("long", "Long", "export", (counted,), study, typical_s=100.0),
+        Step("sim", "Sim", "simulate", (counted,), study),
+    ]
+    started: list[str] = []
+    runner.execute(
+        steps,
+        ReportPaths(tmp_path / "r"),
+        {},
+        force=False,
+        workers=2,
+        done=lambda step, entry: None,
+        starting=lambda step: started.append(step.name),
+    )
+    assert started == ["long", "sim", "short"]
+    # in the real plan the certified bounds, then the worst-case studies, come first
+    plan = plan_steps(study, ReportPaths(tmp_path / "p"))
+    ranked = sorted(plan, key=lambda s: -runner._estimate(s, {}))
+    assert [s.name for s in ranked[:2]] == ["worstcase-bounds", "worstcase"]

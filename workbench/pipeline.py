@@ -49,6 +49,10 @@ WORSTCASE_TARGETS = (
 #: Worst-case peak searches shown with their figure: a linear loop with a known bound, and the
 #: paper's controller.
 WORSTCASE_CONTROLLERS = ("fixed", "mrac_smc")
+#: Typical cold seconds of the longest steps on 2 cores (the default study), so that the first
+#: run starts them first: the certified bounds (six adaptive certificates), the worst-case
+#: studies, the search that certifies ``mrac_smc``. They only order the steps.
+TYPICAL_S = {"worstcase-bounds": 120.0, "worstcase": 45.0, "worstcase-mrac_smc": 25.0}
 
 
 def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
@@ -84,7 +88,16 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
     steps.append(
         Step("prove", "Proof claims", "prove", ("workbench.verify.claims:command",), study)
     )
-    steps.append(Step("worstcase", "Worst-case studies", "worstcase", WORSTCASE_TARGETS, study))
+    steps.append(
+        Step(
+            "worstcase",
+            "Worst-case studies",
+            "worstcase",
+            WORSTCASE_TARGETS,
+            study,
+            typical_s=TYPICAL_S["worstcase"],
+        )
+    )
     steps.append(
         Step(
             "worstcase-bounds",
@@ -92,6 +105,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             "worstcase",
             ("workbench.worstcase.brackets:bound_brackets",),
             study,
+            typical_s=TYPICAL_S["worstcase-bounds"],
         )
     )
     for controller in WORSTCASE_CONTROLLERS:
@@ -103,6 +117,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 ("workbench.worstcase.search:command",),
                 study,
                 {"controller": controller, "objective": "peak"},
+                typical_s=TYPICAL_S.get(f"worstcase-{controller}"),
             )
         )
     from workbench.design.redesign import steps as redesign_steps  # the committed redesign

@@ -180,6 +180,7 @@ def steps(study: Study) -> list[Any]:
             (f"{here}:bound_step",),
             study,
             {"digest": digests["redesign"]},
+            typical_s=20.0,  # one adaptive certificate: start it early in a first run
         ),
         Step(
             "redesign-scenarios",

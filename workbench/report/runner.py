@@ -52,6 +52,9 @@ class Step:
         Further keyword arguments (JSON-able), e.g. ``{"scenario": "fig2"}``.
     out
         Folder passed as ``out=`` (the export's destination), or None.
+    typical_s
+        Typical seconds of a first (cold) computation, for ordering the first run; None for
+        the group's (:data:`TYPICAL_S`). Later runs order by the last measured time.
     """
 
     name: str
@@ -61,6 +64,7 @@ class Step:
     study: Study
     args: dict[str, Any] = field(default_factory=dict)
     out: Path | None = None
+    typical_s: float | None = None
 
 
 def resolve(
@@ -187,14 +191,16 @@ def triage(
     return None, key
 
 
-#: Typical seconds of a step by group, for ordering the first run.
-TYPICAL_S = {"worstcase": 8.0, "sweep": 4.0, "simulate": 4.0, "prove": 2.0, "export": 0.5}
+#: Typical seconds of a step by group, for ordering the first run (cold, 2 cores).
+TYPICAL_S = {"worstcase": 8.0, "sweep": 15.0, "simulate": 20.0, "prove": 4.0, "export": 0.5}
 
 
 def _estimate(step: Step, entry: dict[str, Any]) -> float:
     seconds = entry.get("compute_s")
     if isinstance(seconds, int | float):
         return float(seconds)
+    if step.typical_s is not None:
+        return step.typical_s
     return TYPICAL_S.get(step.group, 1.0)
 
 
