@@ -24,6 +24,7 @@ BENCHMARKS: dict[str, str] = {
     "worstcase_linear": "workbench.worstcase.bench:worstcase_linear",
     "falsification_peer": "workbench.worstcase.bench:falsification_peer",
     "certified_bounds": "workbench.worstcase.certify_bench:certified_bounds",
+    "validated_l1": "workbench.worstcase.bench:validated_l1",
     "prove": "workbench.verify.bench:prove_speed",
     "run_end_to_end": "workbench.pipeline:bench_run_end_to_end",
     "design": "workbench.design.bench:design_default",

@@ -192,3 +192,70 @@ def falsification_peer(study: Study | None = None, budget: int | None = None) ->
         "peer_simulations": sims,
         "peer_control_points": CONTROL_POINTS,
     }
+
+
+def validated_l1() -> dict[str, Any]:
+    """``validated_l1``: the validated l1 norms an adaptive certificate re-checks, against floats.
+
+    The channels are those of ``mrac_smc`` on the paper's study (the loop transformation's
+    float model at ``c = 0``, every output against every input), over the study's horizon.
+    The workbench computes each with :func:`~workbench.worstcase.validated.l1_upper` (proven
+    bounds, ball arithmetic; its memo emptied first, so channels that coincide are computed
+    once, as in the certificate's re-check); the peer is the same integral in floating point,
+    exact between float zero crossings (:func:`~workbench.worstcase.bounds.l1_continuous`, not
+    validated), for every channel. ``ratio`` = peer_s / workbench_s (below 1: the price of the
+    proof); ``max_rel_gap`` is the largest ``(upper - float) / float`` (slightly negative when
+    the float value's own rounding puts it above the proven bound), and ``bracketed`` says
+    whether every float value lies within the proven bounds up to 1e-9 relative.
+    """
+    from workbench.worstcase import validated
+    from workbench.worstcase.bounds import LinearLoop, l1_continuous
+    from workbench.worstcase.certify_adaptive_model import build_model
+
+    study = load_study()
+    problem = build_problem(study, controller="mrac_smc", objective="peak")
+    model = build_model(problem.loop, 0.0)
+    if isinstance(model, str):
+        return {
+            "workbench_s": None,
+            "peer": "float l1",
+            "peer_s": None,
+            "ratio": None,
+            "why": model,
+        }
+    channels = [
+        (model.Bf[:, k], C, float(D[k]))
+        for C, D in model.outputs_f.values()
+        for k in range(model.Bf.shape[1])
+        if np.any(model.Bf[:, k] != 0)
+    ]
+    validated._MEMO.clear()
+    t0 = time.perf_counter()
+    proven = [
+        validated.l1_upper(model.Af, B, C, D, horizon=problem.horizon) for B, C, D in channels
+    ]
+    workbench_s = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    floats = [
+        l1_continuous(
+            LinearLoop(model.Af, B.reshape(-1, 1), np.atleast_2d(C), D), horizon=problem.horizon
+        )
+        for B, C, D in channels
+    ]
+    peer_s = time.perf_counter() - t1
+    pairs = [
+        (p.lower, p.upper, f)
+        for p, f in zip(proven, floats, strict=True)
+        if p.upper is not None and p.lower is not None and f > 0
+    ]
+    return {
+        "workbench_s": workbench_s,
+        "peer": "float l1 between float crossings (bounds.l1_continuous), not validated",
+        "peer_s": peer_s,
+        "ratio": peer_s / workbench_s,
+        "norms": len(channels),
+        "certified": sum(p.certified for p in proven),
+        "max_rel_gap": max(((hi - f) / f for _, hi, f in pairs), default=None),
+        "bracketed": len(pairs) == len(channels)
+        and all(lo <= f * (1 + 1e-9) and f <= hi * (1 + 1e-9) for lo, hi, f in pairs),
+    }
