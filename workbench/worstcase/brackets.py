@@ -5,8 +5,11 @@
 the study's plant, ``dbar`` and horizon), certifies its bound
 (:func:`~workbench.worstcase.certify.certify_bound`), and traces the *certified region*: the
 certified bound against ``dbar`` (:data:`REGION_DBARS`), ``None`` where certification stops.
-Methods without a cheap sweep (the adaptive bounds, about a minute each) are certified afresh
-only at :data:`COSTLY_DBARS`; the other points are ``skipped``.
+Methods without a cheap sweep (the adaptive bounds, 10-20 s each) are certified afresh
+only at :data:`COSTLY_DBARS`; the other points are ``skipped``. Within ``workbench run`` these
+certificates go through :func:`~workbench.worstcase.shared.certify_shared`: the one at the
+study's ``dbar`` that ``worstcase-mrac_smc`` also computes is computed once, and while that step
+is computing it, this one certifies the other ``dbar`` first instead of waiting.
 
 The region reuses the validated work across ``dbar``: a linear bound is ``dbar`` times one
 validated l1 norm; the small gain of ``fixed_smc`` validates the transformed loop's norms for a
