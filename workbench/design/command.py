@@ -28,7 +28,7 @@ from workbench.design.space import current, free, overrides
 from workbench.design.studyfile import redesign_header, redesign_text, with_header
 from workbench.errors import ParameterError
 from workbench.executors import run_tasks
-from workbench.results import Result, atomic_write_text
+from workbench.results import Result, atomic_write_text, check_output_file
 from workbench.study import Study
 
 PARETO_MIN = 5
@@ -207,8 +207,14 @@ def command(
     executor: str = "local",
     scheduler: str | None = None,
     workers: int | None = None,
+    box_budget: int | None = None,
 ) -> Result:
-    """Run :func:`design`, check robustness, and write ``out`` (study) and ``out.json``."""
+    """Run :func:`design`, check robustness, and write ``out`` (study) and ``out.json``.
+
+    *box_budget*: at most this many sub-box certificates for the bound over the uncertainty
+    box (:func:`workbench.worstcase.certify_adaptive_box.box_bound`, default
+    :data:`~workbench.worstcase.certify_adaptive_box.MAX_BOXES`).
+    """
     from workbench.design.robust import robustness
 
     out = Path(out)
@@ -216,6 +222,9 @@ def command(
         raise ParameterError(f"--out must be a .toml file, got {str(out)!r}")
     if out.exists() and out.is_dir():
         raise ParameterError(f"--out must be a file path, got the folder {str(out)!r}")
+    # before designing: both files are new or an earlier redesign's, and their folder writable
+    check_output_file(out, ours=lambda path: _written_here(path.with_suffix(".json")))
+    check_output_file(out.with_suffix(".json"), ours=_written_here)
     t0 = time.perf_counter()
     data, best = design(study, executor=executor, scheduler=scheduler, workers=workers)
     values = best["parameters"]
@@ -236,7 +245,12 @@ def command(
 
     redesigned = study_from_dict(tomllib.loads(text))
     data["robust"] = robustness(
-        redesigned, budget=SEARCH_BUDGET, executor=executor, scheduler=scheduler, workers=workers
+        redesigned,
+        budget=SEARCH_BUDGET,
+        box_budget=box_budget,
+        executor=executor,
+        scheduler=scheduler,
+        workers=workers,
     )
     nominal = data["robust"].pop("nominal")
     if nominal["found"] >= (data["chosen"]["found"] or 0.0):
@@ -257,6 +271,15 @@ def command(
     except OSError as exc:
         raise ParameterError(f"--out must be a writable path, got {str(out)!r} ({exc})") from None
     return result
+
+
+def _written_here(result_file: Path) -> bool:
+    """Whether *result_file* is the ``.json`` an earlier ``workbench design`` wrote."""
+    try:
+        doc = json.loads(result_file.read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and "redesign_hash" in doc and "provenance" in doc
 
 
 def format_text(result: Result) -> str:
