@@ -9,7 +9,9 @@ that owns it and saves the returned :class:`~workbench.results.Result` under
 message; the report shows both.
 
 Steps to compute run side by side in forked processes, the longest first, as they are
-independent (see :mod:`workbench.report.runner`). A step is not recomputed when its cache key
+independent (see :mod:`workbench.report.runner`); a certificate that two steps compute is
+computed once per run and shared through ``results/.certificates`` (see
+:mod:`workbench.worstcase.shared`). A step is not recomputed when its cache key
 (the study's content hash, the code version, the step's arguments; see
 :mod:`workbench.report.store`) is unchanged and its saved files still have the digest written
 with them. A saved result that cannot be read or was altered is recomputed with a
@@ -36,6 +38,7 @@ from workbench.report.runner import Step
 from workbench.report.store import ReportPaths
 from workbench.results import Result
 from workbench.study import Study, with_overrides
+from workbench.worstcase import shared
 
 __all__ = ["Step", "bench_run_end_to_end", "command", "format_text", "plan_steps", "run"]
 
@@ -46,6 +49,10 @@ WORSTCASE_TARGETS = (
 #: Worst-case peak searches shown with their figure: a linear loop with a known bound, and the
 #: paper's controller.
 WORSTCASE_CONTROLLERS = ("fixed", "mrac_smc")
+#: Typical cold seconds of the longest steps on 2 cores (the default study), so that the first
+#: run starts them first: the certified bounds (six adaptive certificates), the worst-case
+#: studies, the search that certifies ``mrac_smc``. They only order the steps.
+TYPICAL_S = {"worstcase-bounds": 120.0, "worstcase": 45.0, "worstcase-mrac_smc": 25.0}
 
 
 def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
@@ -81,7 +88,16 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
     steps.append(
         Step("prove", "Proof claims", "prove", ("workbench.verify.claims:command",), study)
     )
-    steps.append(Step("worstcase", "Worst-case studies", "worstcase", WORSTCASE_TARGETS, study))
+    steps.append(
+        Step(
+            "worstcase",
+            "Worst-case studies",
+            "worstcase",
+            WORSTCASE_TARGETS,
+            study,
+            typical_s=TYPICAL_S["worstcase"],
+        )
+    )
     steps.append(
         Step(
             "worstcase-bounds",
@@ -89,6 +105,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             "worstcase",
             ("workbench.worstcase.brackets:bound_brackets",),
             study,
+            typical_s=TYPICAL_S["worstcase-bounds"],
         )
     )
     for controller in WORSTCASE_CONTROLLERS:
@@ -100,6 +117,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 ("workbench.worstcase.search:command",),
                 study,
                 {"controller": controller, "objective": "peak"},
+                typical_s=TYPICAL_S.get(f"worstcase-{controller}"),
             )
         )
     from workbench.design.redesign import steps as redesign_steps  # the committed redesign
@@ -246,7 +264,11 @@ def _run_locked(
             note = f" ({entry['wall_s']:.1f} s)" if "wall_s" in entry else ""
             progress.step(f"{step.name}: {entry['status']}{note}", force=True)
 
-        runner.execute(plan, paths, old, force=force, workers=count, done=done, starting=starting)
+        # a certificate two steps need is computed once (see workbench.worstcase.shared)
+        with shared.run_folder(paths.results / ".certificates"):
+            runner.execute(
+                plan, paths, old, force=force, workers=count, done=done, starting=starting
+            )
         key = _report_key(paths, manifest, no_pdf)
         fresh = paths.html.is_file() and (no_pdf or paths.pdf.is_file())
         if key == previous_report and fresh and not force:

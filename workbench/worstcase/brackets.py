@@ -5,8 +5,11 @@
 the study's plant, ``dbar`` and horizon), certifies its bound
 (:func:`~workbench.worstcase.certify.certify_bound`), and traces the *certified region*: the
 certified bound against ``dbar`` (:data:`REGION_DBARS`), ``None`` where certification stops.
-Methods without a cheap sweep (the adaptive bounds, about a minute each) are certified afresh
-only at :data:`COSTLY_DBARS`; the other points are ``skipped``.
+Methods without a cheap sweep (the adaptive bounds, 10-20 s each) are certified afresh
+only at :data:`COSTLY_DBARS`; the other points are ``skipped``. Within ``workbench run`` these
+certificates go through :func:`~workbench.worstcase.shared.certify_shared`: the one at the
+study's ``dbar`` that ``worstcase-mrac_smc`` also computes is computed once, and while that step
+is computing it, this one certifies the other ``dbar`` first instead of waiting.
 
 The region reuses the validated work across ``dbar``: a linear bound is ``dbar`` times one
 validated l1 norm; the small gain of ``fixed_smc`` validates the transformed loop's norms for a
@@ -27,13 +30,14 @@ from typing import Any
 
 import numpy as np
 
-from workbench.control.loop import CONTROLLERS
+from workbench.control.loop import ADAPTIVE_CONTROLLERS, CONTROLLERS
 from workbench.results import Result
 from workbench.study import Study
 from workbench.worstcase.certificate import BoundCertificate
 from workbench.worstcase.certify import certify_bound
 from workbench.worstcase.problem import WorstCaseProblem, build_problem
 from workbench.worstcase.search import run_method
+from workbench.worstcase.shared import certify_shared, try_certify_shared
 
 REGION_DBARS = (0.25, 0.5, 1.0, 2.0, 4.0)
 REGION_C = (0.0, 0.7, 1.0)
@@ -127,8 +131,15 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
     return out
 
 
-def certified_region(problem: WorstCaseProblem, cert: BoundCertificate) -> list[float | None]:
-    """Certified bound at each of :data:`REGION_DBARS` (None where there is none)."""
+def certified_region(
+    problem: WorstCaseProblem, cert: BoundCertificate, study_hash: str | None = None
+) -> list[float | None]:
+    """Certified bound at each of :data:`REGION_DBARS` (None where there is none).
+
+    With *study_hash* (the study *problem* was built from), a costly certificate computed
+    afresh is shared with the other steps of a running ``workbench run``
+    (:func:`~workbench.worstcase.shared.certify_shared`).
+    """
     if not cert.certified:
         return [None] * len(REGION_DBARS)
     if cert.method == "validated-l1":
@@ -140,7 +151,12 @@ def certified_region(problem: WorstCaseProblem, cert: BoundCertificate) -> list[
         if dbar not in COSTLY_DBARS:
             out.append(SKIPPED)
             continue
-        c = cert if dbar == problem.dbar else certify_bound(problem.with_dbar(dbar))
+        if dbar == problem.dbar:
+            c = cert
+        elif study_hash is None:
+            c = certify_bound(problem.with_dbar(dbar))
+        else:
+            c = certify_shared(study_hash, problem.with_dbar(dbar))
         out.append(c.bound if c.certified else None)
     return out
 
@@ -168,7 +184,14 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
         t1 = time.perf_counter()
         problem = build_problem(study, controller=controller, objective="peak")
         outcome = run_method(problem, "ocp", budget=budget, starts=1, quiet=True)
-        cert = certify_bound(problem)
+        # worstcase-<controller> certifies the same problem: computed once per run
+        cert = try_certify_shared(study.hash, problem)
+        if cert is None:  # that step is computing it now: certify the region's other dbar first
+            if controller in ADAPTIVE_CONTROLLERS:
+                for dbar in COSTLY_DBARS:
+                    if dbar != problem.dbar:
+                        certify_shared(study.hash, problem.with_dbar(dbar))
+            cert = certify_shared(study.hash, problem)
         bound = cert.bound if cert.certified else None
         rows[controller] = {
             "found": outcome.best_value,
@@ -180,7 +203,7 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
             "candidates": cert.candidates,
             "wall_s": time.perf_counter() - t1,
         }
-        region = certified_region(problem, cert)
+        region = certified_region(problem, cert, study.hash)
         rows[controller]["region_status"] = region_status(region)
         rows[controller]["region"] = [None if v == SKIPPED else v for v in region]
         rows[controller]["wall_s"] = time.perf_counter() - t1
