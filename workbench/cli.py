@@ -185,7 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--box-budget",
         type=_positive_int("--box-budget", MAX_BOX_CERTIFICATES),
         default=None,
-        help="sub-box certificates for the bound over the uncertainty box (default 24)",
+        help="sub-box certificates for the bound over the uncertainty box (default 64)",
     )
     p = add("bench", "benchmarks against peers, reported as ratios", study=False)
     p.add_argument("--only", action="append", default=None, help="benchmark name (repeatable)")

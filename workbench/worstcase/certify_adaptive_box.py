@@ -41,7 +41,7 @@ from workbench.worstcase.certify_adaptive_model import PlantPerturbation
 
 METHOD = "branch_and_bound_excursion_fixed_point"
 AXES = ("omega_scale", "zeta_scale", "kp_scale")
-MAX_BOXES = 24
+MAX_BOXES = 64
 
 
 @dataclass(frozen=True)
