@@ -52,3 +52,24 @@ def test_missing_redesign_file_names_the_field() -> None:
 def test_a_study_without_a_redesign_has_no_steps() -> None:
     study = with_overrides(load_study(), {"design.redesign": None})
     assert steps(study) == []
+
+
+def test_committed_box_bound_covers_the_box_and_its_worst_leaf_recertifies() -> None:
+    """The saved robustness claim, re-checked: the leaves tile the box exactly, the bound is the
+    largest leaf's and above every peak found in the box, and the worst leaf certifies again."""
+    from workbench.worstcase.certify_adaptive_box import SubBox, certify_sub_box, tiles
+
+    study = load_study()
+    data = result_step(study=study).data
+    redesign = load_redesign(study)
+    box = data["robust"]["bound"]
+    assert data["robust"]["certified"] is True and box["certified"] is True
+    whole = SubBox.of(data["robust"]["box"])
+    assert whole == SubBox.of(redesign.uncertainty.model_dump())
+    leaves = [SubBox.of(leaf["box"]) for leaf in box["leaves"]]
+    assert tiles(leaves, whole)
+    assert box["bound"] == max(leaf["bound"] for leaf in box["leaves"])
+    assert box["largest_found"] <= box["bound"]
+    worst = max(box["leaves"], key=lambda leaf: leaf["bound"])
+    again = certify_sub_box((redesign, worst["box"], "mrac_smc", (1.0,)))
+    assert again["certified"] and again["bound"] == pytest.approx(worst["bound"], rel=1e-9)

@@ -53,4 +53,7 @@ def design_default() -> dict[str, Any]:
         "kyp_margin": chosen["kyp_margin"],
         "control_peak_v": chosen["control_peak_v"],
         "robust": d["robust"]["certified"],
+        "robust_bound": d["robust"]["bound"].get("bound"),
+        "box_certificates": d["robust"]["bound"].get("certificates"),
+        "box_wall_s": d["robust"]["bound"].get("wall_s"),
     }
