@@ -105,7 +105,8 @@ def test_an_error_raised_by_an_interruption_is_the_interruption(monkeypatch, cap
         raise AssertionError("no SIGINT arrived")
 
     monkeypatch.setattr(modes, "command", wrecked)
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN when started in the background by a shell
     assert main(["modes"]) == 130
     err = capsys.readouterr().err
     assert err == "workbench: interrupted; results saved earlier are intact\n"
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert signal.getsignal(signal.SIGINT) is before  # restored

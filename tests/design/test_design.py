@@ -109,14 +109,14 @@ def test_without_a_certifier_every_bound_is_null_with_the_reason(
 @pytest.mark.slow
 def test_certified_design_recertifies_every_pareto_point(tmp_path: Path) -> None:
     study = study_from_dict(tiny_raw())
-    result = command(study=study, out=tmp_path / "c.toml", workers=2, box_budget=2)
+    result = command(study=study, out=tmp_path / "c.toml", workers=2, box_budget=1)
     d = result.data
     box = d["robust"]["bound"]
-    assert box["certificates"] <= 2 and box["budget"] == 2
+    assert box["certificates"] == 1 and box["budget"] == 1
     if box["certified"]:
         assert box["bound"] >= box["largest_found"] and box["covered_fraction"] == 1.0
     else:
-        assert box["bound"] is None and "budget 2" in box["reason"]
+        assert box["bound"] is None and "budget 1" in box["reason"]
     certified = [p for p in d["pareto"] if p["bound"] is not None]
     assert certified, "no Pareto point was certified"
     assert d["chosen"]["bound"] == min(p["bound"] for p in certified)
