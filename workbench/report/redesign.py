@@ -96,6 +96,19 @@ def redesign(run: SavedRun) -> dict[str, Any]:
             "worst_plant": robust.get("worst_plant") or {},
             "box": robust.get("box") or {},
             "box_bound": num((robust.get("bound") or {}).get("bound")),
+            "worst_box": ", ".join(
+                f"{label} x{num(lo)}-{num(hi)}"
+                for label, (lo, hi) in (
+                    (label, ((robust.get("bound") or {}).get("worst_box") or {})[key])
+                    for label, key in (
+                        ("frequency", "omega_scale"),
+                        ("damping", "zeta_scale"),
+                        ("k_p", "kp_scale"),
+                    )
+                    if key in ((robust.get("bound") or {}).get("worst_box") or {})
+                )
+            ),
+            "worst_found": num((robust.get("worst_plant") or {}).get("found")),
         },
         "bound": {
             "value": num(bdata.get("bound")),
