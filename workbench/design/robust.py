@@ -164,9 +164,10 @@ def robustness(
         worst.update(again)
     tf_ok = bool(plants) and all(r["tf_rel_error"] <= TF_TOL for r in plants)
     kyp_ok = margin.margin is not None and tf_ok
+    box_budget = MAX_BOXES if box_budget is None else box_budget
     covering = box_certificate(
         study,
-        max_boxes=MAX_BOXES if box_budget is None else box_budget,
+        max_boxes=box_budget,
         executor=executor,
         scheduler=scheduler,
         workers=workers,
@@ -212,7 +213,7 @@ def robustness(
             "argument": covering["argument"],
             "covered_fraction": covering["covered_fraction"],
             "certificates": covering["certificates"],
-            "budget": MAX_BOXES if box_budget is None else box_budget,
+            "budget": box_budget,
             "worst_box": covering["worst_box"],
             "leaves": [
                 {k: r[k] for k in ("box", "bound", "gains", "wall_s")} for r in covering["leaves"]

@@ -74,6 +74,8 @@ def redesign(run: SavedRun) -> dict[str, Any]:
         for key in PARAMETERS
     ]
     robust = data.get("robust") or {}
+    box = robust.get("bound") or {}
+    worst_box = box.get("worst_box") or {}
     bdata = bound.data if bound is not None and bound.ok else {}
     sdata = scen.data if scen is not None and scen.ok else {}
     details = bdata.get("bound_details") or {}
@@ -92,21 +94,18 @@ def redesign(run: SavedRun) -> dict[str, Any]:
         "robust": {
             "certified": bool(robust.get("certified")),
             "kyp": robust.get("kyp") or {},
-            "bound": robust.get("bound") or {},
+            "bound": box,
             "worst_plant": robust.get("worst_plant") or {},
             "box": robust.get("box") or {},
-            "box_bound": num((robust.get("bound") or {}).get("bound")),
+            "box_bound": num(box.get("bound")),
             "worst_box": ", ".join(
-                f"{label} x{num(lo)}-{num(hi)}"
-                for label, (lo, hi) in (
-                    (label, ((robust.get("bound") or {}).get("worst_box") or {})[key])
-                    for label, key in (
-                        ("frequency", "omega_scale"),
-                        ("damping", "zeta_scale"),
-                        ("k_p", "kp_scale"),
-                    )
-                    if key in ((robust.get("bound") or {}).get("worst_box") or {})
+                f"{label} x{num(worst_box[key][0])}-{num(worst_box[key][1])}"
+                for label, key in (
+                    ("frequency", "omega_scale"),
+                    ("damping", "zeta_scale"),
+                    ("k_p", "kp_scale"),
                 )
+                if key in worst_box
             ),
             "worst_found": num((robust.get("worst_plant") or {}).get("found")),
         },

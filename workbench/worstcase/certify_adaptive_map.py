@@ -126,7 +126,7 @@ def excursion_step(
     zero: Any = arb(0) if ball else 0.0
 
     def lin(row: Any) -> Any:
-        return sum((row[k] * U[k] for k in range(len(U))), zero)
+        return lin_at(row, U, zero)
 
     names = m.phi_names()
     Phi = [lin(s.table[nm]) for nm in names]
