@@ -149,3 +149,40 @@ def test_repeated_norm_is_answered_from_the_memo_as_a_copy() -> None:
     assert len(validated._MEMO) == size and again == first and again.details is not first.details
     other = l1_upper(A, [1.0, 0.0], [1.0, 0.0], horizon=7.5)  # another horizon: computed anew
     assert other.upper is not None and first.upper is not None and other.upper > first.upper
+
+
+def test_negligible_pieces_stay_unsigned_and_count_whole() -> None:
+    """A stretch where |h| is below the enclosures' radius: with a negligible size above its
+    whole contribution it is one unsigned piece; with none it is cut to the work limit."""
+    from flint import arb
+
+    from workbench.worstcase.validated import _pieces
+
+    class Tail:  # h is a ball around 0 of radius 1e-30 everywhere: no sign can be proven
+        def enclose(self, a: float, b: float, order: int = 0) -> Any:
+            return arb(0, 1e-30)
+
+        def value(self, t: float) -> Any:
+            return arb(0, 1e-30)
+
+    one = _pieces(Tail(), 19.0, 20.0, 1e-12, [10_000], negligible=1e-29)  # type: ignore[arg-type]
+    assert len(one) == 1 and one[0][:3] == (19.0, 20.0, 0)
+    cut = _pieces(Tail(), 19.0, 20.0, 1e-12, [10_000], negligible=0.0)  # type: ignore[arg-type]
+    assert len(cut) > 1000 and all(p[2] == 0 for p in cut)
+
+
+def test_negligible_size_scales_with_the_response_and_leaves_the_bound_tight() -> None:
+    """The size is NEGLIGIBLE * T * max|h| (max|h| of a first-order lag is h(0) = c b), and
+    on a lightly damped oscillator long past its decay the bound keeps its closed form."""
+    from workbench.worstcase.validated import NEGLIGIBLE, negligible_size
+
+    got = negligible_size(np.array([[-2.0]]), np.array([3.0]), np.array([0.5]), 4.0)
+    assert got == pytest.approx(NEGLIGIBLE * 4.0 * 1.5, rel=1e-12)
+    a, w, T = 2.0, 10.0, 20.0  # h = e^{-a t} sin(w t): e^{-40} of its size by T
+    A = np.array([[0.0, 1.0], [-(a * a + w * w), -2 * a]])
+    res = l1_upper(A, [0.0, w], [1.0, 0.0], horizon=T)
+    half = w * (1 + math.exp(-a * math.pi / w)) / (a * a + w * w)  # one half period's integral
+    q = math.exp(-a * math.pi / w)
+    exact = half / (1 - q)  # every half period to infinity; the rest past T is below 1e-17
+    assert res.certified and res.upper is not None
+    assert res.upper == pytest.approx(exact, rel=1e-9) and res.upper >= exact * (1 - 1e-15)

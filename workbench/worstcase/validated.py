@@ -54,6 +54,7 @@ TAYLOR_ORDER = 4
 #: Norms kept by :func:`l1_upper` for exactly repeated data (the certificates of one loop at
 #: several ``dbar``, or channels that coincide): the result is a function of the floats alone.
 MEMO_SIZE = 256
+NEGLIGIBLE = 1e-15  # share of T max|h| below which a piece is not worth a sign proof
 _MEMO: OrderedDict[tuple[Any, ...], L1Bound] = OrderedDict()
 
 
@@ -461,10 +462,39 @@ def _sign(x: arb) -> int:
     return 1 if x > 0 else (-1 if x < 0 else 0)
 
 
+def negligible_size(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float) -> float:
+    """A piece's contribution (width times the bound on ``|h|``) below which no sign is proven.
+
+    :data:`NEGLIGIBLE` times ``T`` times the largest ``|C e^{At} B|`` on a float grid. The
+    piece then counts as unsigned, its whole contribution added to the upper bound, so the
+    bound stays proven and grows by less than ``max_pieces`` times this size; only the work
+    depends on the float grid. It spares the sign proofs in a decayed tail, where ``|h|`` is
+    far below the enclosures' radius and the pieces would otherwise shrink to rounding widths.
+    """
+    steps = 512
+    ad = sla.expm(A * (horizon / steps))
+    v, c = B.ravel().astype(float), C.ravel()
+    top = abs(float(c @ v))
+    for _ in range(steps):
+        v = ad @ v
+        top = max(top, abs(float(c @ v)))
+    return NEGLIGIBLE * top * horizon if math.isfinite(top) else 0.0
+
+
 def _pieces(
-    resp: _Response, a: float, b: float, min_width: float, budget: list[int]
+    resp: _Response,
+    a: float,
+    b: float,
+    min_width: float,
+    budget: list[int],
+    negligible: float = 0.0,
 ) -> list[tuple[float, float, int, arb]]:
-    """Cut ``[a, b]`` into pieces ``(a, b, sign, enclosure)``; sign 0 marks an unsigned piece."""
+    """Cut ``[a, b]`` into pieces ``(a, b, sign, enclosure)``; sign 0 marks an unsigned piece.
+
+    A piece is cut until its sign is proven, it is narrower than *min_width*, the *budget* is
+    spent, or its contribution ``(b - a) sup|h|`` is at most *negligible*
+    (:func:`negligible_size`).
+    """
     out: list[tuple[float, float, int, arb]] = []
     stack = [(a, b)]
     while stack:
@@ -476,7 +506,8 @@ def _pieces(
             s_lo, s_hi = _sign(resp.value(lo)), _sign(resp.value(hi))
             if s_lo != 0 and s_lo == s_hi and _sign(resp.enclose(lo, hi, order=1)) != 0:
                 s = s_lo
-        if s != 0 or hi - lo <= min_width or budget[0] <= 0:
+        small = s == 0 and (hi - lo) * float(enc.abs_upper()) <= negligible
+        if s != 0 or small or hi - lo <= min_width or budget[0] <= 0:
             out.append((lo, hi, s, enc))
             continue
         mid = 0.5 * (lo + hi)
@@ -533,6 +564,7 @@ def l1_upper(
         max_pieces,
         PRECISION,
         TAYLOR_ORDER,
+        NEGLIGIBLE,
     )
     got = _MEMO.get(key)
     if got is None:
@@ -577,16 +609,17 @@ def _l1_upper(
             else:
                 merged.append((lo, hi))
         min_width = 1e-13 * horizon
+        negligible = negligible_size(A, B, C, horizon)
         budget = [max_pieces]
         pieces: list[tuple[float, float, int, arb | None]] = []
         if not merged or merged[0][0] > 0.0:
             first = merged[0][0] if merged else horizon
-            pieces.extend(_pieces(resp, 0.0, first, min_width, budget))
+            pieces.extend(_pieces(resp, 0.0, first, min_width, budget, negligible))
         for j, (lo, hi) in enumerate(merged):
             pieces.append((lo, hi, 0, None))
             nxt = merged[j + 1][0] if j + 1 < len(merged) else horizon
             if nxt > hi:
-                pieces.extend(_pieces(resp, hi, nxt, min_width, budget))
+                pieces.extend(_pieces(resp, hi, nxt, min_width, budget, negligible))
         if budget[0] <= 0:
             return L1Bound(
                 None, None, False, f"more than {max_pieces} pieces needed", len(pieces), {}
