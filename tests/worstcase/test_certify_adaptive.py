@@ -140,3 +140,55 @@ def test_model_is_the_loop(study: Any) -> None:
     model = build_model(loop)
     assert not isinstance(model, str)
     assert model.active == (0, 1, 2) and "phi_4" not in model.states
+
+
+def test_affine_multipliers_embed_exactly_in_the_piecewise_storage(study: Any) -> None:
+    """The affine storage's multipliers, written on 5 pieces, pass the exact check of the 5-piece
+    inequalities and give the same largest node value (second method: the 1-piece formula)."""
+    from workbench.worstcase.certify_adaptive import embedded, search_c
+    from workbench.worstcase.certify_adaptive_lmi import check_rate, node_values
+    from workbench.worstcase.certify_adaptive_map import weights
+
+    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
+    got = search_c(problem.loop, 0.0, problem.dbar, problem.horizon)
+    assert not isinstance(got, str) and got.claimed is not None
+    U = np.array(weights(got.model, got.claimed, problem.dbar, ball=False), float)
+    X = float(got.xcoef @ U)
+    for (nm, sign), r in got.rates.items():
+        five = embedded(r, 5)
+        assert five.P.shape[0] == 6 and five.lam.shape[0] == 5
+        assert check_rate(got.model, nm, sign, five.P, five.lam, five.nu, got.PL, problem.horizon)
+        one = max(node_values(r.lam, r.nu, U**2, X**2, problem.horizon))
+        assert max(node_values(five.lam, five.nu, U**2, X**2, problem.horizon)) == pytest.approx(
+            one, rel=1e-12
+        )
+
+
+def test_a_worse_solver_answer_keeps_the_prior_multipliers(study: Any) -> None:
+    """_solve_rates keeps, per regressor and sign, whichever of the solver's answer and the prior
+    bounds better at the weights: a solver that returns scaled-up multipliers is overruled."""
+    from workbench.worstcase.certify_adaptive import _solve_rates, search_c
+    from workbench.worstcase.certify_adaptive_map import Rates, weights
+
+    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
+    got = search_c(problem.loop, 0.0, problem.dbar, problem.horizon)
+    assert not isinstance(got, str) and got.claimed is not None
+    prior = dict(got.rates)
+    U = np.array(weights(got.model, got.claimed, problem.dbar, ball=False), float)
+
+    class Worse:
+        horizon = problem.horizon
+
+        def __init__(self, factor: float) -> None:
+            self.factor = factor
+
+        def solve(self, nm: str, sign: int, *_a: Any, **_k: Any) -> tuple[Any, ...]:
+            r = prior[(nm, sign)]
+            return r.P * self.factor, r.lam * self.factor, r.nu * self.factor
+
+    assert _solve_rates(got, Worse(2.0), U, prior) is None  # type: ignore[arg-type]
+    assert all(got.rates[k] is prior[k] for k in prior)
+    assert _solve_rates(got, Worse(0.5), U, prior) is None  # type: ignore[arg-type]
+    assert all(isinstance(got.rates[k], Rates) and got.rates[k] is not prior[k] for k in prior)
+    assert _solve_rates(got, Worse(2.0), U) is None  # type: ignore[arg-type]  # no prior: taken
+    assert all(got.rates[k] is not prior[k] for k in prior)

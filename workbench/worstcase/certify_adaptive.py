@@ -61,6 +61,7 @@ from workbench.worstcase.certify_adaptive_lmi import (
     SEGMENTS,
     RateSolver,
     lyapunov_weight,
+    node_values,
     state_coefficients,
 )
 from workbench.worstcase.certify_adaptive_map import (
@@ -124,16 +125,54 @@ def l1_float(model: AdaptiveModel, horizon: float) -> dict[str, np.ndarray]:
     return out
 
 
-def _solve_rates(s: Search, solver: RateSolver, U: np.ndarray) -> str | None:
-    """Multipliers for every regressor and sign at the weights *U* (into ``s.rates``)."""
+def embedded(r: Rates, segments: int) -> Rates:
+    """Multipliers of the affine storage (one segment) written on *segments* pieces.
+
+    The same storage: the nodes' :math:`P_j` and :math:`\\nu_j` interpolate the two ends, the
+    rate multipliers stay constant. Each piece's matrix inequality is then a convex combination
+    of the one-piece inequalities at its two ends, and the node values of the bound lie on the
+    one-piece bound, so its largest value is the same (up to rounding, which the exact re-check
+    decides like any other proposal).
+    """
+    t = np.arange(segments + 1) / segments
+    P0, P1 = r.P[0], r.P[-1]
+    return Rates(
+        P=np.array([P0 + tj * (P1 - P0) for tj in t]),
+        lam=np.repeat(np.asarray(r.lam)[:1], segments, axis=0),
+        nu=r.nu[0] + t * (r.nu[-1] - r.nu[0]),
+    )
+
+
+def _solve_rates(
+    s: Search,
+    solver: RateSolver,
+    U: np.ndarray,
+    prior: dict[tuple[str, int], Rates] | None = None,
+) -> str | None:
+    """Multipliers for every regressor and sign at the weights *U* (into ``s.rates``).
+
+    Where *prior* (multipliers of the same model and storage length) gives a smaller bound at
+    *U* than the solver's answer, *prior*'s is kept: the solver's optimum is not always found
+    (these LMIs are badly conditioned), and a proposal that is worse than a known feasible point
+    only costs closing.
+    """
     X = float(s.xcoef @ U)
     rates: dict[tuple[str, int], Rates] = {}
+
+    def value(r: Rates) -> float:
+        return max(node_values(r.lam, r.nu, np.asarray(U, float) ** 2, X**2, solver.horizon))
+
     for nm in s.model.phi_names():
         for sign in (1, -1):
-            got = solver.solve(nm, sign, U, X)
-            if got is None:
+            old = None if prior is None else prior.get((nm, sign))
+            got = solver.solve(nm, sign, U, X, quick=old is not None)
+            if got is None and old is None:
                 return f"dissipation LMI for {'+' if sign > 0 else '-'}int y {nm} not solved"
-            rates[(nm, sign)] = Rates(*got)
+            new = None if got is None else Rates(*got)
+            if new is None or (old is not None and value(old) < value(new)):
+                new = old
+            assert new is not None
+            rates[(nm, sign)] = new
     s.rates = rates
     return None
 
@@ -148,13 +187,19 @@ def search_c(
     guesses: tuple[float, ...] = PSI_GUESSES,
     rounds: int = 2,
     perturbation: PlantPerturbation | None = None,
+    start: tuple[float, ...] | None = None,
+    prior: dict[tuple[str, int], Rates] | None = None,
 ) -> Search | str:
     """Model, multipliers and a strict post-fixed point for one loop-transformation ``c``.
 
     *segments* is the number of pieces of the time-varying storage (1: affine in t); the
     first multipliers are solved at the weights ``Psi = guess * dbar`` for the first of
-    *guesses* whose fixed point closes, then re-solved at most *rounds* times at the weights of
-    the fixed point found. *perturbation* covers every plant of a box around the loop's plant
+    *guesses* (then of :data:`PSI_GUESSES`; each value is tried once) whose
+    fixed point closes, then re-solved at most *rounds* times at the weights of the fixed point
+    found. *start*, the weights ``(dbar, Psi, rho[, W])`` at another search's fixed point (the
+    affine storage's), is tried before every guess; *prior*, that search's multipliers (in their
+    :func:`embedded` form), is kept wherever it bounds better than the solver's answer.
+    *perturbation* covers every plant of a box around the loop's plant
     (:class:`~workbench.worstcase.certify_adaptive_model.PlantPerturbation`).
     """
     model = build_model(loop, Fraction(c).limit_denominator(1000), perturbation)
@@ -175,14 +220,19 @@ def search_c(
     solver = RateSolver(model, PL, horizon=horizon, segments=segments)
     best: tuple[np.ndarray, dict] | None = None
     best_rates: dict[tuple[str, int], Rates] = {}
-    for guess in (
-        *guesses,
-        *PSI_GUESSES,
-    ):  # first weights for the multipliers: a guess of Psi / dbar
-        U0 = [dbar, guess * dbar, rho0]
+    kept = None
+    if prior is not None:
+        kept = {k: r if len(r.lam) == segments else embedded(r, segments) for k, r in prior.items()}
+    firsts: list[np.ndarray] = []  # first weights for the multipliers
+    if start is not None and len(start) == model.m:
+        firsts.append(np.asarray(start, float))
+    for guess in dict.fromkeys((*guesses, *PSI_GUESSES)):
+        guessed = [dbar, guess * dbar, rho0]  # from a guess of Psi / dbar
         if perturbation is not None:  # a first guess of |w|: the disturbance's own share
-            U0.append(float(perturbation.input_gain) * dbar * (1 + guess))
-        why = _solve_rates(s, solver, np.array(U0))
+            guessed.append(float(perturbation.input_gain) * dbar * (1 + guess))
+        firsts.append(np.array(guessed))
+    for U0 in firsts:
+        why = _solve_rates(s, solver, U0, kept)
         if why:
             s.reason = why
             return s
@@ -197,9 +247,11 @@ def search_c(
         break
     if best is None:
         return s
+    if kept is not None and all(best_rates[k] is kept.get(k) for k in best_rates):
+        rounds = 0  # the solver improved on none of the prior multipliers: re-solving won't
     for _round in range(rounds):  # re-solve the multipliers at the fixed point's weights
         x = best[0]
-        why = _solve_rates(s, solver, np.array(weights(model, x, dbar, ball=False), float))
+        why = _solve_rates(s, solver, np.array(weights(model, x, dbar, ball=False), float), kept)
         again = None if why else fixed_point(s, dbar, horizon)
         if again is None or isinstance(again, str) or again[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
             break
@@ -283,29 +335,26 @@ def _candidate(
     )
 
 
-def adaptive_bound(
+def float_search(
     problem: WorstCaseProblem,
     *,
     c_grid: tuple[float, ...] = C_GRID,
     perturbation: PlantPerturbation | None = None,
-) -> BoundCertificate:
-    """Certified upper bound on the objective of an ``mrac``/``mrac_smc`` worst-case problem.
+) -> tuple[list[Search], list[dict[str, Any]], list[str]]:
+    """The float search of :func:`adaptive_bound`: ``(found, scan, reasons)``, no proof.
 
-    ``peak`` and ``final`` get :math:`\\sup_{t \\le T}|y|`; ``drift`` a bound on
-    :math:`\\|\\theta(T) - \\theta_{ref}\\|_2` (reference ``theta*`` or ``theta(0)``, as the
-    problem says); ``energy`` the window length times the squared peak bound. The float search
-    scans the loop-transformation coefficient ``c`` (``mrac_smc`` only), keeps the tightest
-    value and returns it only after :func:`recheck_adaptive` has validated it
-    (``certified: true``); otherwise ``bound`` is None with the reason. With *perturbation*
-    the bound holds for every plant of the box it describes, not only the loop's own.
+    A quick scan of ``c`` (``mrac_smc`` only) with the affine storage, then the best ``c`` (or,
+    if none closed, the last of the grid) with the storage piecewise affine on
+    :data:`SEGMENTS` pieces, its multipliers first solved at the weights of the affine storage's
+    fixed point: weights tuned to a guess overfit the piecewise storage to that guess, and its
+    fixed point then diverges where the affine one closes. ``found`` holds every search that
+    closed, smallest claimed peak first.
     """
-    t0 = time.perf_counter()
-    if problem.controller not in ("mrac", "mrac_smc"):
-        return BoundCertificate.none(METHOD, f"not an adaptive loop: {problem.controller}")
     smc = bool(problem.loop.setup["controller"]["smc"]["enabled"])
     smc = smc and float(problem.loop.setup["controller"]["smc"]["eta"]) > 0
     grid = c_grid if smc else (0.0,)
     best: Search | None = None
+    found: list[Search] = []
     reasons: list[str] = []
     scan: list[dict[str, Any]] = []
     for c in grid:  # a quick scan with the affine storage
@@ -319,16 +368,20 @@ def adaptive_bound(
             scan.append({"c": c, "segments": 1, "peak": None, "reason": got.reason})
             continue
         scan.append({"c": c, "segments": 1, "peak": got.values["Y"], "reason": None})
+        found.append(got)
         if best is None or got.values["Y"] < best.values["Y"]:
             best = got
-    # refine the best c (or, if none closed, the last ones of the grid) with a storage
-    # piecewise affine on SEGMENTS pieces
+    start: tuple[float, ...] | None = None
+    prior: dict[tuple[str, int], Rates] | None = None
     if all(r["reason"] and HOPELESS in r["reason"] for r in scan):
         refine: list[float] = []
         guesses: tuple[float, ...] = ()
     elif best is not None:
+        assert best.claimed is not None
         refine = [float(best.model.c)]
         guesses = (best.values["Psi"] / problem.dbar,)
+        start = tuple(float(v) for v in weights(best.model, best.claimed, problem.dbar, ball=False))
+        prior = best.rates
     else:
         refine, guesses = [grid[-1]], PSI_GUESSES[:1]
     for c in refine:
@@ -341,6 +394,8 @@ def adaptive_bound(
             guesses=guesses,
             rounds=1,
             perturbation=perturbation,
+            start=start,
+            prior=prior,
         )
         if isinstance(got, str) or got.claimed is None:
             why = got if isinstance(got, str) else got.reason
@@ -348,11 +403,19 @@ def adaptive_bound(
             scan.append({"c": c, "segments": SEGMENTS, "peak": None, "reason": why})
             continue
         scan.append({"c": c, "segments": SEGMENTS, "peak": got.values["Y"], "reason": None})
-        if best is None or got.values["Y"] < best.values["Y"]:
-            best = got
-    wall = time.perf_counter() - t0
-    if best is None:
-        return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
+        found.append(got)
+    return sorted(found, key=lambda g: float(g.values["Y"])), scan, reasons
+
+
+def _validated(
+    problem: WorstCaseProblem,
+    best: Search,
+    scan: list[dict[str, Any]],
+    wall: float,
+    perturbation: PlantPerturbation | None,
+) -> BoundCertificate:
+    """The re-checked certificate of the float search's *best* (``certified`` false, with the
+    reason, when the validated re-check fails)."""
     cert = _candidate(problem, best, scan, wall)
     check = recheck_adaptive(problem, cert, perturbation=perturbation)
     cand = {
@@ -380,3 +443,33 @@ def adaptive_bound(
         arrays=cert.arrays,
         details=details,
     )
+
+
+def adaptive_bound(
+    problem: WorstCaseProblem,
+    *,
+    c_grid: tuple[float, ...] = C_GRID,
+    perturbation: PlantPerturbation | None = None,
+) -> BoundCertificate:
+    """Certified upper bound on the objective of an ``mrac``/``mrac_smc`` worst-case problem.
+
+    ``peak`` and ``final`` get :math:`\\sup_{t \\le T}|y|`; ``drift`` a bound on
+    :math:`\\|\\theta(T) - \\theta_{ref}\\|_2` (reference ``theta*`` or ``theta(0)``, as the
+    problem says); ``energy`` the window length times the squared peak bound. The float search
+    (:func:`float_search`) proposes candidates, tightest first; the first (or, when its re-check
+    fails, the second) is returned only after :func:`recheck_adaptive` has validated it
+    (``certified: true``); otherwise ``bound`` is None with the reason. With *perturbation* the
+    bound holds for every plant of the box it describes, not only the loop's own.
+    """
+    t0 = time.perf_counter()
+    if problem.controller not in ("mrac", "mrac_smc"):
+        return BoundCertificate.none(METHOD, f"not an adaptive loop: {problem.controller}")
+    found, scan, reasons = float_search(problem, c_grid=c_grid, perturbation=perturbation)
+    wall = time.perf_counter() - t0
+    if not found:
+        return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
+    cert = _validated(problem, found[0], scan, wall, perturbation)
+    if not cert.certified and len(found) > 1:  # the runner-up may pass where the best did not
+        again = _validated(problem, found[1], scan, wall, perturbation)
+        cert = again if again.certified else cert
+    return cert

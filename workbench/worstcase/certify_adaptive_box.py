@@ -152,14 +152,16 @@ def _centre_problem(study: Any, box: SubBox, controller: str) -> tuple[Any, Plan
 
 
 def closes_in_floats(study: Any, box: SubBox, controller: str, c: float) -> bool:
-    """Whether the float search alone finds a strict post-fixed point for *box* (no proof)."""
+    """Whether the float search with the affine storage closes for *box* (a screen, no proof).
+
+    The first stage of the certificate's float search
+    (:func:`~workbench.worstcase.certify_adaptive.float_search`); the piecewise storage that
+    follows it starts from this one's multipliers, so it closes at least where this does.
+    """
     from workbench.worstcase.certify_adaptive import search_c
-    from workbench.worstcase.certify_adaptive_lmi import SEGMENTS
 
     problem, pert = _centre_problem(study, box, controller)
-    got = search_c(
-        problem.loop, c, problem.dbar, problem.horizon, segments=SEGMENTS, perturbation=pert
-    )
+    got = search_c(problem.loop, c, problem.dbar, problem.horizon, perturbation=pert)
     return not isinstance(got, str) and got.claimed is not None
 
 

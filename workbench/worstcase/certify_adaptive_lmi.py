@@ -124,6 +124,10 @@ SOLVER_LIMITS: dict[str, dict[str, Any]] = {
 }
 
 
+# (relative safety margin, solver) tried in turn until one solves
+ATTEMPTS: tuple[tuple[float, str], ...] = ((1e-9, "CLARABEL"), (1e-11, "CLARABEL"), (1e-9, "SCS"))
+
+
 def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
     r"""The bound :math:`\sum_k U_k^2\int_0^{t_j}\lambda_k + \nu_j X_P^2` at every node.
 
@@ -145,7 +149,8 @@ class RateSolver:
     :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
     the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
     ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
-    the exact check, or None when the solver fails.
+    the exact check, or None when the solver fails. *quick* makes one attempt instead of
+    :data:`ATTEMPTS` (for when a fallback is at hand).
     """
 
     def __init__(
@@ -155,6 +160,7 @@ class RateSolver:
         n, m = A.shape[0], B.shape[1]
         N = segments
         self.model, self.n, self.m, self.N = model, n, m, N
+        self.horizon = horizon
         self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
         self.lam = cp.Variable((N, m), nonneg=True)
         self.nu = cp.Variable(N + 1, nonneg=True)
@@ -180,7 +186,7 @@ class RateSolver:
         self.problem = cp.Problem(cp.Minimize(beta), cons)
 
     def solve(
-        self, phi: str, sign: int, U: np.ndarray, X: float
+        self, phi: str, sign: int, U: np.ndarray, X: float, *, quick: bool = False
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         n, m = self.n, self.m
         M = sign * quadratic_form(self.model, phi, exact=False)
@@ -192,7 +198,8 @@ class RateSolver:
         # an unused input still gets a tiny weight so that its multiplier stays bounded
         self.weights.value = np.where(used, np.maximum(U, floor) ** 2, floor**2)
         self.X2.value = X**2
-        for rel, solver in ((1e-9, "CLARABEL"), (1e-11, "CLARABEL"), (1e-9, "SCS")):
+        attempts = ATTEMPTS[:1] if quick else ATTEMPTS
+        for rel, solver in attempts:
             margin = rel * scale
             self.margin.value = margin
             try:
