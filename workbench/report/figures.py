@@ -7,6 +7,11 @@ colours, about a third of the size of matplotlib's RGBA and the same to the eye 
 so that the self-contained HTML stays light), caches the file under
 ``reports/<study>/figures/`` keyed by the result's digest and the figure code, and returns it
 ready to embed.
+
+Figures are drawn under :data:`SVG_RC`: SVG text stays ``<text>`` in a font stack that
+browsers and WeasyPrint resolve, instead of one glyph outline per character (about half of a
+small figure's bytes). :func:`compact_svg` then writes coordinates to :data:`SVG_DIGITS`
+decimals of a point and drops the indentation and metadata.
 """
 
 from __future__ import annotations
@@ -16,22 +21,46 @@ import hashlib
 import importlib
 import inspect
 import io
+import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from workbench.report.store import PACKAGE_DIR, ReportPaths
 from workbench.results import Result, atomic_write_bytes
 
+if TYPE_CHECKING:
+    from matplotlib.typing import RcKeyType
+
 #: Names a figure module may give its drawing function: ``f(result) -> matplotlib Figure``
 #: or ``f(result, folder) -> [paths of the SVG/PNG files written]``.
 DRAW_NAMES = ("figure", "make_figure", "plot", "draw")
-#: SVG files above this size are embedded as PNG instead (keeps the HTML and PDF light).
+#: SVG files above this size (after :func:`compact_svg`) are embedded as PNG instead (keeps the
+#: HTML and PDF light).
 SVG_LIMIT = 100_000
+#: ... and so are SVGs more than this many times heavier than the figure's palette PNG.
+SVG_OVER_PNG = 2.0
 #: Colours of the palette PNGs are re-encoded with (line art: white, text, a few line colours
 #: and their anti-aliased blends).
 PNG_COLORS = 32
+#: Matplotlib settings figures are drawn and saved under: text as SVG ``<text>`` (not glyph
+#: paths) in DejaVu Sans, matplotlib's own font that the layout is measured in, then fonts of
+#: close width; fixed ids so that the same figure gives the same bytes.
+SVG_RC: dict[RcKeyType, Any] = {
+    "svg.fonttype": "none",
+    "font.family": ["sans-serif"],
+    "font.sans-serif": ["DejaVu Sans", "Verdana", "Arial", "sans-serif"],
+    "svg.hashsalt": "beam-workbench",
+}
+#: Decimals of a point (1/72 in) SVG coordinates are written with: 0.005 pt at most off.
+SVG_DIGITS = 2
+#: Attributes holding coordinates (a ``style``, a text or an id is never rewritten) and, in a
+#: ``transform``, the functions whose numbers are coordinates or angles (not scale factors).
+_GEOMETRY = re.compile(r'(\s(?:d|x|y|x1|x2|y1|y2|cx|cy|width|height|points|viewBox)=")([^"]*)"')
+_TRANSFORM = re.compile(r'(\stransform="[^"]*)"')
+_MOVE = re.compile(r"(?:rotate|translate)\([^)]*\)")
+_DECIMAL = re.compile(r"-?\d*\.\d+")
 
 
 @dataclass(frozen=True)
@@ -102,25 +131,66 @@ def compress_png(payload: bytes, colors: int = PNG_COLORS) -> bytes:
     return buf.getvalue() if buf.tell() < len(payload) else payload
 
 
-def _render(fig: Any) -> tuple[bytes, str]:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
-    if buf.tell() <= SVG_LIMIT:
-        return buf.getvalue(), "svg"
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=150, bbox_inches="tight")
-    return buf.getvalue(), "png"
+def compact_svg(payload: bytes, digits: int = SVG_DIGITS) -> bytes:
+    """*payload* (a matplotlib SVG) with coordinates rounded to *digits* decimals, lighter.
+
+    Numbers inside geometry attributes (path data, positions, sizes, transforms) are rounded;
+    whitespace between tags, inside path data and the ``<metadata>`` block are dropped. Text,
+    styles and ids are left as they are, so the picture and its words are unchanged.
+    """
+
+    def number(match: re.Match[str]) -> str:
+        text = f"{float(match.group()):.{digits}f}"
+        text = text.rstrip("0").rstrip(".") if "." in text else text
+        return "0" if text == "-0" else text
+
+    def rounded(match: re.Match[str]) -> str:
+        return _DECIMAL.sub(number, match.group())
+
+    def attribute(match: re.Match[str]) -> str:
+        value = _DECIMAL.sub(number, match.group(2))
+        if match.group(1).lstrip() == 'd="':  # "M 1 2 \nL 3 4 \nz" -> "M1 2L3 4z"
+            value = re.sub(r"\s*([A-Za-z])\s*", r"\1", " ".join(value.split()))
+        return f'{match.group(1)}{value}"'
+
+    svg = payload.decode("utf-8")
+    svg = re.sub(r"<metadata>.*?</metadata>", "", svg, flags=re.S)
+    svg = re.sub(r">\s+<", "><", svg)
+    svg = _TRANSFORM.sub(lambda m: _MOVE.sub(rounded, m.group()), svg)
+    return _GEOMETRY.sub(attribute, svg).encode("utf-8")
+
+
+def _choose(svg: bytes | None, png: bytes | None) -> tuple[bytes, str] | None:
+    """The compacted *svg* when it is light enough, else *png* as a palette PNG.
+
+    The SVG is kept when it has at most :data:`SVG_LIMIT` bytes and outweighs the palette PNG
+    at most :data:`SVG_OVER_PNG` times (dense traces are thousands of coordinates against a
+    few hundred pixel columns: those are embedded as PNG). None when neither was drawn.
+    """
+    small = None if svg is None else compact_svg(svg)
+    raster = None if png is None else compress_png(png)
+    if small is not None and (
+        raster is None or len(small) <= min(SVG_LIMIT, SVG_OVER_PNG * len(raster))
+    ):
+        return small, "svg"
+    return None if raster is None else (raster, "png")
+
+
+def _render(fig: Any) -> tuple[bytes, str] | None:
+    """A matplotlib Figure drawn as SVG and as PNG, one of them chosen by :func:`_choose`."""
+    svg, png = io.BytesIO(), io.BytesIO()
+    fig.savefig(svg, format="svg", bbox_inches="tight", metadata={"Date": None})
+    fig.savefig(png, format="png", dpi=150, bbox_inches="tight")
+    return _choose(svg.getvalue(), png.getvalue())
 
 
 def _pick(files: list[Path]) -> tuple[bytes, str] | None:
-    """The SVG among written *files* when small enough, else the PNG (None if neither)."""
+    """The SVG or the PNG among written *files*, chosen by :func:`_choose`."""
     by_ext = {f.suffix.lstrip("."): f for f in files if f.is_file()}
     svg, png = by_ext.get("svg"), by_ext.get("png")
-    if svg is not None and (svg.stat().st_size <= SVG_LIMIT or png is None):
-        return svg.read_bytes(), "svg"
-    if png is not None:
-        return png.read_bytes(), "png"
-    return None
+    return _choose(
+        None if svg is None else svg.read_bytes(), None if png is None else png.read_bytes()
+    )
 
 
 def _scratch(paths: ReportPaths) -> Path:
@@ -177,8 +247,8 @@ def figure(
     if func is None:
         return Missing(reason, caption)
     recipe = (
-        f"{digest}|{_code_key(module)}|{SVG_LIMIT}|{PNG_COLORS}|"
-        f"{sorted((options or {}).items())}|{names}"
+        f"{digest}|{_code_key(module)}|{SVG_LIMIT}|{SVG_OVER_PNG}|{PNG_COLORS}|{SVG_DIGITS}|"
+        f"{sorted(SVG_RC.items())}|{sorted((options or {}).items())}|{names}"
     )
     key = hashlib.sha256(recipe.encode()).hexdigest()[:12]
     stem = f"{step}.{module}" + (f"-{tag}" if tag else "")
@@ -186,8 +256,13 @@ def figure(
         cached = paths.figures / f"{stem}.{key}.{ext}"
         if cached.is_file():
             return embed_file(cached, alt, caption)
+    import matplotlib
+
     try:
-        with tempfile.TemporaryDirectory(prefix=".draw-", dir=_scratch(paths)) as tmp:
+        with (
+            tempfile.TemporaryDirectory(prefix=".draw-", dir=_scratch(paths)) as tmp,
+            matplotlib.rc_context(SVG_RC),
+        ):
             drawn = _call(func, result, Path(tmp), options or {})
             if isinstance(drawn, str | Path):
                 drawn = [drawn]
@@ -200,8 +275,6 @@ def figure(
     if picked is None:
         return Missing("nothing to draw for this result", caption)
     payload, ext = picked
-    if ext == "png":
-        payload = compress_png(payload)
     target = paths.figures / f"{stem}.{key}.{ext}"
     for stale in paths.figures.glob(f"{stem}.*"):
         stale.unlink(missing_ok=True)
