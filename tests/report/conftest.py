@@ -7,7 +7,7 @@ step is missing from the build and one fails, as happens while parts are being d
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -489,6 +489,32 @@ def dense_worstcase_search(*, study: Study, controller: str, objective: str) -> 
     )
 
 
+def dense_modes(*, study: Study) -> Result:
+    """:func:`fake_modes` with the patched shapes too, on 49 points like the real modes."""
+    base = fake_modes(study=study)
+    x = np.linspace(0, 0.826, 49)
+    bare = np.stack([x**2, x**3 - 0.5 * x**2, x**4 - x**3 + 0.2 * x], axis=1)
+    arrays = {"x": x, "bare_shapes": bare, "with_patches_shapes": 1.1 * bare}
+    data = {**base.data, "patches": {"p1": {"start": 0.184, "length": 0.046}}}
+    return Result.create("modes", data, study_name=study.name, study_hash=study.hash, arrays=arrays)
+
+
+def dense_prove(*, study: Study) -> Result:
+    """:func:`fake_prove` with the SPR-region grid (20 x 20) the real proof step saves."""
+    base = fake_prove(study=study)
+    zeta, omega = np.linspace(0.005, 0.2, 20), np.linspace(2.0, 25.0, 20)
+    spr = 1.0 < 2.0 * zeta[:, None] * omega[None, :]  # p0 < 2 zeta_m omega_m at p0 = 1
+    arrays = {
+        "spr_region_zeta": zeta,
+        "spr_region_omega": omega,
+        "spr_region_spr": spr,
+        "spr_region_design": np.array([1.0, 0.04975, 10.05]),
+    }
+    return Result.create(
+        "prove", base.data, study_name=study.name, study_hash=study.hash, arrays=arrays
+    )
+
+
 #: Scenario and worst-case figures the dense run draws; ``workbench run`` on the paper's study
 #: draws five and two (the weight test adds the ones not drawn, at the size of those drawn).
 DENSE_SCENARIOS = ("fig2",)
@@ -497,12 +523,17 @@ DENSE_WORSTCASES = ("fixed",)
 
 @pytest.fixture(scope="session")
 def dense_rendered(tmp_path_factory: pytest.TempPathFactory) -> Rendered:
-    """The fake run with real-sized scenario and worst-case arrays, drawn by the real figure
-    modules, HTML only."""
+    """The fake run with real-sized modes, proof, scenario and worst-case arrays, drawn by the
+    real figure modules, HTML only."""
     study = load_study()
     out = tmp_path_factory.mktemp("dense")
     paths = ReportPaths.for_study(study.name, out)
-    steps = [s for s in fake_steps(study, paths) if not s.name.startswith(("simulate", "worst"))]
+    dense = {"modes": dense_modes, "prove": dense_prove}
+    steps = [
+        replace(s, targets=(dense[s.name],)) if s.name in dense else s
+        for s in fake_steps(study, paths)
+        if s.name == "worstcase-bounds" or not s.name.startswith(("simulate", "worst"))
+    ]
     steps += [
         Step(
             f"simulate-{n}", f"Scenario {n}", "simulate", (dense_simulate,), study, {"scenario": n}

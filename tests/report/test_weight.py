@@ -19,6 +19,13 @@ from workbench.report.store import ReportPaths
 from workbench.results import Result
 
 HTML_LIMIT = 1_500_000
+#: What a real ``workbench run`` of the paper's study weighs beyond the dense estimate below: its
+#: redesign section, more text, and scenario traces that compress worse than the fakes. Measured
+#: on 2026-12-16 (``workbench run`` then ``workbench report``): 1,157,083 bytes against an
+#: estimate of 658,239 (1,500,161 against 929,991 with glyph-path SVG text).
+UNCOUNTED = 500_000
+#: Room the estimate keeps under the limit for the report to grow.
+MARGIN = 200_000
 DENSE_SCENARIOS = ("fig2",)  # as tests/report/conftest.py draws them
 DENSE_WORSTCASES = ("fixed",)
 
@@ -68,8 +75,9 @@ def _uri_bytes(path: Path) -> int:
 
 
 def test_dense_report_html_stays_under_the_limit(dense_rendered) -> None:
-    """The rendered HTML plus the figures of a full run it does not draw (three more scenarios
-    and one more worst case, each as heavy as one drawn) stays under 1.5 MB."""
+    """The rendered HTML plus the figures of a full run it does not draw (four more scenarios
+    and one more worst case, each as heavy as one drawn) and what it leaves out
+    (:data:`UNCOUNTED`) stays :data:`MARGIN` under 1.5 MB."""
     html = dense_rendered.paths.html.read_text()
     figs = dense_rendered.paths.figures
     (scenario,) = list(figs.glob("simulate-fig2.scenario.*"))
@@ -78,9 +86,10 @@ def test_dense_report_html_stays_under_the_limit(dense_rendered) -> None:
     extra = (5 - len(DENSE_SCENARIOS)) * _uri_bytes(scenario)
     extra += (2 - len(DENSE_WORSTCASES)) * _uri_bytes(worst)
     size = len(html.encode()) + extra
-    assert size <= HTML_LIMIT, f"{size / 1e6:.2f} MB"
+    assert size + UNCOUNTED <= HTML_LIMIT - MARGIN, f"{size / 1e6:.3f} MB"
     uris = re.findall(r'src="data:image/(?:png|svg\+xml);base64,', html)
-    assert len(uris) >= len(DENSE_SCENARIOS) + len(DENSE_WORSTCASES)
+    # modes, SPR region, two bound figures, the sweep, and the dense scenarios and worst cases
+    assert len(uris) == 5 + len(DENSE_SCENARIOS) + len(DENSE_WORSTCASES)
     assert 'src="http' not in html and 'src="file' not in html
 
 
