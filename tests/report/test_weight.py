@@ -70,6 +70,37 @@ def test_palette_png_is_smaller_and_keeps_the_picture() -> None:
     assert np.mean(np.abs(a - b)) < 2.0  # of 255: the same to the eye
 
 
+def test_palette_png_keeps_every_colour_that_covers_a_marker(tmp_path: Path) -> None:
+    """The SPR-region figure's red design star, among 400 green and grey dots, keeps its red (a
+    median-cut palette of 32 colours spent its entries on the dots' blends and drew it brown)."""
+    from PIL import Image
+
+    from workbench.figures.spr_region import spr_region_figure
+
+    zeta, omega = np.linspace(0.005, 0.2, 20), np.linspace(2.0, 25.0, 20)
+    arrays = {
+        "spr_region_zeta": zeta,
+        "spr_region_omega": omega,
+        "spr_region_spr": 1.0 < 2.0 * zeta[:, None] * omega[None, :],
+        "spr_region_design": np.array([1.0, 0.04975, 10.05]),
+    }
+    result = Result.create("prove", {}, study_name="paper", study_hash="0" * 12, arrays=arrays)
+    with matplotlib.rc_context(figures.SVG_RC):
+        (png,) = [f for f in spr_region_figure(result, tmp_path) if f.suffix == ".png"]
+    original = png.read_bytes()
+    small = figures.compress_png(original)
+    assert len(small) < 0.35 * len(original)
+    a = np.asarray(Image.open(io.BytesIO(original)).convert("RGB"), int).reshape(-1, 3)
+    b = np.asarray(Image.open(io.BytesIO(small)).convert("RGB"), int).reshape(-1, 3)
+    red = np.all(a == (255, 0, 0), axis=1)
+    assert red.sum() > 200  # the star on the plot and in the legend
+    assert np.abs(b[red] - (255, 0, 0)).max() <= 30
+    colours, owner, count = np.unique(a, axis=0, return_inverse=True, return_counts=True)
+    for k in np.flatnonzero(count >= 200):  # white, black, the dots', the star's
+        assert np.abs(b[owner.ravel() == k] - colours[k]).max() <= 40, colours[k]
+    assert np.mean(np.abs(a - b)) < 2.0
+
+
 def _uri_bytes(path: Path) -> int:
     return 4 * math.ceil(path.stat().st_size / 3)  # base64 of the file
 

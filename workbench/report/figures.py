@@ -42,8 +42,12 @@ SVG_LIMIT = 100_000
 #: ... and so are SVGs more than this many times heavier than the figure's palette PNG.
 SVG_OVER_PNG = 2.0
 #: Colours of the palette PNGs are re-encoded with (line art: white, text, a few line colours
-#: and their anti-aliased blends).
+#: and their anti-aliased blends) ...
 PNG_COLORS = 32
+#: ... chosen by PIL's maximum coverage (the colours covering the most pixels), so that a small
+#: marker of its own colour keeps it: a median cut spent the entries on blends of the most
+#: frequent colours and drew a red star brown.
+PNG_PALETTE = "MAXCOVERAGE"
 #: Matplotlib settings figures are drawn and saved under: text as SVG ``<text>`` (not glyph
 #: paths) in DejaVu Sans, matplotlib's own font that the layout is measured in, then fonts of
 #: close width; fixed ids so that the same figure gives the same bytes.
@@ -118,13 +122,16 @@ def _call(func: Any, result: Result, folder: Path, options: dict[str, Any]) -> A
 
 
 def compress_png(payload: bytes, colors: int = PNG_COLORS) -> bytes:
-    """*payload* (a PNG) as an optimised palette PNG of *colors* colours, if that is smaller."""
+    """*payload* (a PNG) as an optimised palette PNG of *colors* colours, if that is smaller.
+
+    The palette is chosen by :data:`PNG_PALETTE`, without dithering (see :data:`PNG_COLORS`).
+    """
     from PIL import Image
 
     with Image.open(io.BytesIO(payload)) as image:
         rgb = image.convert("RGB")
     paletted = rgb.quantize(
-        colors=colors, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
+        colors=colors, method=Image.Quantize[PNG_PALETTE], dither=Image.Dither.NONE
     )
     buf = io.BytesIO()
     paletted.save(buf, format="PNG", optimize=True)
@@ -247,8 +254,8 @@ def figure(
     if func is None:
         return Missing(reason, caption)
     recipe = (
-        f"{digest}|{_code_key(module)}|{SVG_LIMIT}|{SVG_OVER_PNG}|{PNG_COLORS}|{SVG_DIGITS}|"
-        f"{sorted(SVG_RC.items())}|{sorted((options or {}).items())}|{names}"
+        f"{digest}|{_code_key(module)}|{SVG_LIMIT}|{SVG_OVER_PNG}|{PNG_COLORS}|{PNG_PALETTE}|"
+        f"{SVG_DIGITS}|{sorted(SVG_RC.items())}|{sorted((options or {}).items())}|{names}"
     )
     key = hashlib.sha256(recipe.encode()).hexdigest()[:12]
     stem = f"{step}.{module}" + (f"-{tag}" if tag else "")
