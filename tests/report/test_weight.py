@@ -21,8 +21,9 @@ from workbench.results import Result
 HTML_LIMIT = 1_500_000
 #: What a real ``workbench run`` of the paper's study weighs beyond the dense estimate below: its
 #: redesign section, more text, and scenario traces that compress worse than the fakes. Measured
-#: on 2026-12-16 (``workbench run`` then ``workbench report``): 1,157,083 bytes against an
-#: estimate of 658,239 (1,500,161 against 929,991 with glyph-path SVG text).
+#: on 2026-12-16 (``workbench run`` then ``workbench report``): 1,060,079 bytes against an
+#: estimate of 591,271 (1,500,161 against 929,991 with glyph-path SVG text and median-cut
+#: palettes).
 UNCOUNTED = 500_000
 #: Room the estimate keeps under the limit for the report to grow.
 MARGIN = 200_000
