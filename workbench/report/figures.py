@@ -2,9 +2,10 @@
 
 Each kind of figure has its own module in :mod:`workbench.figures` (owned with the results it
 draws). This module only finds the drawing function, renders its matplotlib figure to SVG (or
-PNG when the SVG would be large; every PNG is re-encoded with a palette of :data:`PNG_COLORS`
-colours, about a third of the size of matplotlib's RGBA and the same to the eye for line art,
-so that the self-contained HTML stays light), caches the file under
+PNG when the SVG would be large or much heavier than the PNG, as for dense traces; every PNG is
+re-encoded with a palette of :data:`PNG_COLORS` colours, about a third of the size of
+matplotlib's RGBA and the same to the eye for line art, so that the self-contained HTML stays
+light), caches the file under
 ``reports/<study>/figures/`` keyed by the result's digest and the figure code, and returns it
 ready to embed.
 
