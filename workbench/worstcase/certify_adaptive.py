@@ -148,13 +148,14 @@ def _solve_rates(
     solver: RateSolver,
     U: np.ndarray,
     prior: dict[tuple[str, int], Rates] | None = None,
+    quick: bool = False,
 ) -> str | None:
     """Multipliers for every regressor and sign at the weights *U* (into ``s.rates``).
 
     Where *prior* (multipliers of the same model and storage length) gives a smaller bound at
     *U* than the solver's answer, *prior*'s is kept: the solver's optimum is not always found
     (these LMIs are badly conditioned), and a proposal that is worse than a known feasible point
-    only costs closing.
+    only costs closing. *quick*: one solver attempt even without a prior.
     """
     X = float(s.xcoef @ U)
     rates: dict[tuple[str, int], Rates] = {}
@@ -165,7 +166,7 @@ def _solve_rates(
     for nm in s.model.phi_names():
         for sign in (1, -1):
             old = None if prior is None else prior.get((nm, sign))
-            got = solver.solve(nm, sign, U, X, quick=old is not None)
+            got = solver.solve(nm, sign, U, X, quick=quick or old is not None)
             if got is None and old is None:
                 return f"dissipation LMI for {'+' if sign > 0 else '-'}int y {nm} not solved"
             new = None if got is None else Rates(*got)
@@ -189,16 +190,19 @@ def search_c(
     perturbation: PlantPerturbation | None = None,
     start: tuple[float, ...] | None = None,
     prior: dict[tuple[str, int], Rates] | None = None,
+    fallback: bool = True,
+    quick: bool = False,
 ) -> Search | str:
     """Model, multipliers and a strict post-fixed point for one loop-transformation ``c``.
 
     *segments* is the number of pieces of the time-varying storage (1: affine in t); the
     first multipliers are solved at the weights ``Psi = guess * dbar`` for the first of
-    *guesses* (then of :data:`PSI_GUESSES`; each value is tried once) whose
+    *guesses* (then, with *fallback*, of :data:`PSI_GUESSES`; each value is tried once) whose
     fixed point closes, then re-solved at most *rounds* times at the weights of the fixed point
     found. *start*, the weights ``(dbar, Psi, rho[, W])`` at another search's fixed point (the
     affine storage's), is tried before every guess; *prior*, that search's multipliers (in their
-    :func:`embedded` form), is kept wherever it bounds better than the solver's answer.
+    :func:`embedded` form), is kept wherever it bounds better than the solver's answer;
+    *quick* makes one solver attempt per LMI (no fallback solver).
     *perturbation* covers every plant of a box around the loop's plant
     (:class:`~workbench.worstcase.certify_adaptive_model.PlantPerturbation`).
     """
@@ -226,13 +230,13 @@ def search_c(
     firsts: list[np.ndarray] = []  # first weights for the multipliers
     if start is not None and len(start) == model.m:
         firsts.append(np.asarray(start, float))
-    for guess in dict.fromkeys((*guesses, *PSI_GUESSES)):
+    for guess in dict.fromkeys((*guesses, *(PSI_GUESSES if fallback else ()))):
         guessed = [dbar, guess * dbar, rho0]  # from a guess of Psi / dbar
         if perturbation is not None:  # a first guess of |w|: the disturbance's own share
             guessed.append(float(perturbation.input_gain) * dbar * (1 + guess))
         firsts.append(np.array(guessed))
     for U0 in firsts:
-        why = _solve_rates(s, solver, U0, kept)
+        why = _solve_rates(s, solver, U0, kept, quick)
         if why:
             s.reason = why
             return s
@@ -251,7 +255,9 @@ def search_c(
         rounds = 0  # the solver improved on none of the prior multipliers: re-solving won't
     for _round in range(rounds):  # re-solve the multipliers at the fixed point's weights
         x = best[0]
-        why = _solve_rates(s, solver, np.array(weights(model, x, dbar, ball=False), float), kept)
+        why = _solve_rates(
+            s, solver, np.array(weights(model, x, dbar, ball=False), float), kept, quick
+        )
         again = None if why else fixed_point(s, dbar, horizon)
         if again is None or isinstance(again, str) or again[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
             break
@@ -344,7 +350,7 @@ def float_search(
     """The float search of :func:`adaptive_bound`: ``(found, scan, reasons)``, no proof.
 
     A quick scan of ``c`` (``mrac_smc`` only) with the affine storage, then the best ``c`` (or,
-    if none closed, the last of the grid) with the storage piecewise affine on
+    if none closed, the last of the grid, at one guess of Psi) with the storage piecewise affine on
     :data:`SEGMENTS` pieces, its multipliers first solved at the weights of the affine storage's
     fixed point: weights tuned to a guess overfit the piecewise storage to that guess, and its
     fixed point then diverges where the affine one closes. ``found`` holds every search that
@@ -382,7 +388,7 @@ def float_search(
         guesses = (best.values["Psi"] / problem.dbar,)
         start = tuple(float(v) for v in weights(best.model, best.claimed, problem.dbar, ball=False))
         prior = best.rates
-    else:
+    else:  # one try: the piecewise storage has not been seen to close where no affine one did
         refine, guesses = [grid[-1]], PSI_GUESSES[:1]
     for c in refine:
         got = search_c(
@@ -396,6 +402,8 @@ def float_search(
             perturbation=perturbation,
             start=start,
             prior=prior,
+            fallback=best is not None,
+            quick=best is None,
         )
         if isinstance(got, str) or got.claimed is None:
             why = got if isinstance(got, str) else got.reason
