@@ -165,6 +165,24 @@ def test_divergence_is_flagged_with_time_and_state() -> None:
     }
 
 
+def test_cvodes_returns_nan_after_a_divergence_instead_of_failing() -> None:
+    # x'' = 9 x' - 81 x + d: envelope exp(4.5 t), d = 1 held; past |x_i| = 1e3 the steps
+    # return NaN, including those after the first NaN state (whose norm_inf is 0, not NaN)
+    loop = build_closed_loop(STUDY, controller="open_loop", plant=one_mode(9.0, -0.5, 1.0, 1.0))
+    n = 4000
+    sim = cvodes_simulator(loop, dt=DT, n_steps=n, divergence_threshold=1e3)
+    x = np.array(sim(loop.x0, np.ones((1, n)), 0.0, 1.0)[0]).T
+    t = (np.arange(n) + 1) * DT
+    dv = find_divergence(x, t, loop.state_labels, 1e3)
+    assert dv is not None and dv["state"] in ("eta_1", "eta_1_dot")
+    k = int(np.flatnonzero(t == dv["time_s"])[0])
+    assert np.all(np.isfinite(x[:k])) and np.all(np.abs(x[:k]) <= 1e3)
+    assert np.all(np.isnan(x[k + 1 :]))
+    rk4 = np.array(rk4_simulator(loop, dt=DT, n_steps=k)(loop.x0, np.ones((1, k)), 0.0, 1.0)[0])
+    scale = np.max(np.abs(x[:k]), axis=0) + 1e-300
+    assert np.max(np.abs(x[:k] - rk4.T) / scale) < 2e-8  # RK4 at 1 ms over 2.1 s: 3.9e-9
+
+
 def test_jit_matches_the_virtual_machine_and_caches_outside_the_cwd(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -174,7 +174,8 @@ def cvodes_simulator(
     integ = ca.integrator("cvodes_step", "cvodes", {"x": x, "p": p, "ode": xdot}, 0.0, dt, opts)
     xs = ca.MX.sym("x", loop.n_states)
     d, r, on = ca.MX.sym("d"), ca.MX.sym("r"), ca.MX.sym("on")
-    bounded = ca.norm_inf(xs) < divergence_threshold  # False for NaN too
+    # every |x_i| below the threshold; False for NaN too (norm_inf skips NaN: 0 for all-NaN x)
+    bounded = ca.sum1(ca.fabs(xs) < divergence_threshold) == loop.n_states
     nan = ca.DM.nan(loop.n_states, 1)
     xn = ca.if_else(bounded, integ(x0=xs, p=ca.vertcat(d, r, on))["xf"], nan, True)
     _, y, u, tip = loop.rhs(xn, d, r, on)
