@@ -8,6 +8,8 @@ Modules
     Compiled C loops of a CasADi step, cached by the expression's hash.
 :mod:`workbench.sim.integrators`
     RK4 and CVODES simulators of a closed loop.
+:mod:`workbench.sim.reuse`
+    The per-process cache of built simulators, keyed by what they are built from.
 :mod:`workbench.sim.simulate`
     One scenario run (:class:`~workbench.sim.simulate.Trajectory`) and batches of runs.
 :mod:`workbench.sim.monte_carlo`

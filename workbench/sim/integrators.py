@@ -27,19 +27,30 @@ steps CVODES needs, restarted every ``dt``, on a harmonic oscillator at RK4's st
 resolve. A loop that needs more has become stiffer than ``dt`` resolves (a large adaptation
 gain, for instance) and fails with ``CV_TOO_MUCH_WORK`` within that step instead of grinding
 through the horizon; the total work of a run is thus at most ``n_steps`` times the cap.
+
+Every simulator is built once per process and key, then reused (:mod:`workbench.sim.reuse`):
+the key is the builder, the loop's serialised right-hand side, ``dt``, ``n_steps`` and every
+option the build reads (the CVODES tolerances, step limit and divergence threshold; with ``jit``
+the derivatives flag, the compiler and the library folder). :func:`rk4_step` and the parts it is
+built from are cheap and not kept.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import lru_cache
+from typing import Any, TypeVar
 
 import casadi as ca
 import numpy as np
 
 from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
-from workbench.sim.jit import compiled, compiled_scan
+from workbench.sim import reuse
+from workbench.sim.jit import compiled, compiled_scan, environment, last_status, reused
 from workbench.sim.jit_lanes import compiled_scan_lanes
+
+T = TypeVar("T")
 
 #: |lambda h| below RK4's stability boundary on the imaginary axis (2.83); the fastest dynamics a
 #: step h resolves.
@@ -83,6 +94,25 @@ def rk4_step(loop: ClosedLoop, dt: float) -> ca.Function:
     )
 
 
+def _compiled_reuse(kind: str, loop: ClosedLoop, build: Callable[[], T], **params: Any) -> T:
+    """:func:`workbench.sim.reuse.cached` for a build that compiles C (or falls back).
+
+    The key adds :func:`workbench.sim.jit.environment`; a reuse sets
+    :func:`workbench.sim.jit.last_status` as a hit of the library cache would.
+    """
+    fresh: list[bool] = []
+
+    def build_noting_status() -> tuple[T, str]:
+        value = build()
+        fresh.append(True)
+        return value, last_status()
+
+    value, status = reuse.cached(kind, loop, build_noting_status, **params, **environment())
+    if not fresh:
+        reused(status)
+    return value
+
+
 def _accumulate(step: ca.Function, n_steps: int, name: str) -> ca.Function:
     acc = step.mapaccum(n_steps)
     x0 = ca.MX.sym("x0", step.size1_in(0))
@@ -114,8 +144,23 @@ def rk4_simulator(
     """
     _check(dt, n_steps)
     name = f"rk4_{loop.rhs.name()}_{n_steps}"
-    sim = _accumulate(rk4_step(loop, dt), n_steps, name)
-    return compiled(sim, derivatives=jit_derivatives) if jit else sim
+
+    if not jit:
+        return reuse.cached(
+            "rk4",
+            loop,
+            lambda: _accumulate(rk4_step(loop, dt), n_steps, name),
+            dt=float(dt),
+            n_steps=n_steps,
+        )
+    return _compiled_reuse(
+        "rk4_jit",
+        loop,
+        lambda: compiled(rk4_simulator(loop, dt=dt, n_steps=n_steps), derivatives=jit_derivatives),
+        dt=float(dt),
+        n_steps=n_steps,
+        derivatives=jit_derivatives,
+    )
 
 
 @lru_cache(maxsize=32)
@@ -161,9 +206,6 @@ def cvodes_simulator(
     :func:`workbench.sim.simulate.simulate_scenario` turns it into a ParameterError.
     """
     _check(dt, n_steps)
-    x = ca.MX.sym("x", loop.n_states)
-    p = ca.MX.sym("p", 3)
-    xdot = loop.rhs(x, p[0], p[1], p[2])[0]
     opts = {
         "abstol": atol,
         "reltol": rtol,
@@ -171,6 +213,25 @@ def cvodes_simulator(
         "disable_internal_warnings": True,
         "show_eval_warnings": False,
     }
+    options = {k: opts[k] for k in ("abstol", "reltol", "max_num_steps")}
+    return reuse.cached(
+        "cvodes",
+        loop,
+        lambda: _cvodes_build(loop, dt, n_steps, opts, divergence_threshold),
+        dt=float(dt),
+        n_steps=n_steps,
+        divergence_threshold=float(divergence_threshold),
+        **options,
+    )
+
+
+def _cvodes_build(
+    loop: ClosedLoop, dt: float, n_steps: int, opts: dict[str, Any], divergence_threshold: float
+) -> ca.Function:
+    """The Function of :func:`cvodes_simulator` with the CVODES options *opts*."""
+    x = ca.MX.sym("x", loop.n_states)
+    p = ca.MX.sym("p", 3)
+    xdot = loop.rhs(x, p[0], p[1], p[2])[0]
     integ = ca.integrator("cvodes_step", "cvodes", {"x": x, "p": p, "ode": xdot}, 0.0, dt, opts)
     xs = ca.MX.sym("x", loop.n_states)
     d, r, on = ca.MX.sym("d"), ca.MX.sym("r"), ca.MX.sym("on")
@@ -244,6 +305,25 @@ def rk4_summary_simulator(
     machine, so memory stays small for thousands of runs either way.
     """
     _check(dt, n_steps)
+    if not jit:
+        return reuse.cached(
+            "rk4_summary",
+            loop,
+            lambda: _summary_build(loop, dt, n_steps, jit=False),
+            dt=float(dt),
+            n_steps=n_steps,
+        )
+    return _compiled_reuse(
+        "rk4_summary_jit",
+        loop,
+        lambda: _summary_build(loop, dt, n_steps, jit=True),
+        dt=float(dt),
+        n_steps=n_steps,
+    )
+
+
+def _summary_build(loop: ClosedLoop, dt: float, n_steps: int, *, jit: bool) -> ca.Function:
+    """The Function of :func:`rk4_summary_simulator`, built afresh."""
     nx = loop.n_states
     name = f"rk4sum_{loop.rhs.name()}_{n_steps}"
     init, step, final = _summary_parts(loop, dt, name)
@@ -281,14 +361,20 @@ def rk4_summary_lanes(
     """
     _check(dt, n_steps)
     name = f"rk4sum_{loop.rhs.name()}_{n_steps}"
-    init, step, final = _summary_parts(loop, dt, name)
-    return compiled_scan_lanes(
-        f"{name}_x{lanes}",
-        init,
-        step,
-        final,
-        n_steps,
-        lanes,
-        ["x0", "d", "r", "on", "after"],
-        ["x_final", "acc"],
+
+    def build() -> ca.Function | None:
+        init, step, final = _summary_parts(loop, dt, name)
+        return compiled_scan_lanes(
+            f"{name}_x{lanes}",
+            init,
+            step,
+            final,
+            n_steps,
+            lanes,
+            ["x0", "d", "r", "on", "after"],
+            ["x_final", "acc"],
+        )
+
+    return _compiled_reuse(
+        "rk4_summary_lanes", loop, build, dt=float(dt), n_steps=n_steps, lanes=lanes
     )

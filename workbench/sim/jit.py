@@ -16,6 +16,10 @@ written in the last :data:`IN_USE_S` seconds is never deleted, and lookups and p
 shared and an exclusive lock on ``jit/.lock`` so that a library is not deleted between being
 found and being loaded (a library already loaded stays mapped after its file goes).
 
+Building the Function to compile is itself slow for long simulators; the simulators of
+:mod:`workbench.sim.integrators` therefore keep what they built, compiled or not, in
+:mod:`workbench.sim.reuse`, keyed with :func:`environment`, and a reuse reports ``"cached"``.
+
 ``compiled_scan(name, init, step, final, n_steps, names_in, names_out)`` compiles a loop over
 ``n_steps`` columns of row inputs (``z = step(z, p_k, p_{k+1})``) as one C ``for`` around the
 generated step (:mod:`workbench.sim.jit_lanes` has the same loop for several runs in lockstep); it
@@ -132,6 +136,24 @@ def compiler() -> str | None:
 def last_status() -> str:
     """``"compiled"``, ``"cached"``, or why the fallback to the virtual machine was taken."""
     return _STATUS["status"]
+
+
+def environment() -> dict[str, str | None]:
+    """What a compiled build depends on besides its expression: the compiler, the library folder.
+
+    Part of the key of :func:`workbench.sim.reuse.cached` for compiled simulators, so that a
+    change of ``$CC`` or ``$WORKBENCH_CACHE`` builds (and, with a new folder, writes) anew.
+    """
+    return {"compiler": compiler(), "jit_folder": str(cache_dir())}
+
+
+def reused(status: str) -> None:
+    """Record that a compiled build made earlier (with :func:`last_status` *status*) is reused.
+
+    A build that was compiled or loaded from the library folder is now ``"cached"``; a fallback
+    keeps its reason.
+    """
+    _STATUS["status"] = "cached" if status in ("compiled", "cached") else status
 
 
 def compiled(f: ca.Function, *, derivatives: bool = True) -> ca.Function:
