@@ -21,6 +21,7 @@ BENCHMARKS: dict[str, str] = {
     "modes_command_1000": "workbench.beam.bench:modes_command_1000",
     "closed_loop_40s": "workbench.sim.bench:closed_loop_40s",
     "monte_carlo_1000": "workbench.sim.bench:monte_carlo_1000",
+    "simulator_reuse": "workbench.sim.bench:simulator_reuse",
     "worstcase_linear": "workbench.worstcase.bench:worstcase_linear",
     "falsification_peer": "workbench.worstcase.bench:falsification_peer",
     "certified_bounds": "workbench.worstcase.certify_bench:certified_bounds",

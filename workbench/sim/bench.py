@@ -16,6 +16,15 @@
     three seeds with single :func:`~workbench.sim.simulate.simulate_scenario` runs. Also reported:
     ``cpu_s`` (all processes) and the load average before the run, since the wall time on a
     shared machine depends on what else runs.
+
+``simulator_reuse(calls=5) -> dict``
+    Repeated :func:`~workbench.sim.simulate.simulate_scenario` calls of Fig. 2 (MRAC + SMC,
+    design plant, the study's step and JIT) with the simulator reused from
+    :mod:`workbench.sim.reuse` (after one warm-up call) against the same calls each building it
+    afresh (:func:`workbench.sim.reuse.uncached`; the compiled library is found in the JIT's
+    folder either way). ``workbench_s`` and ``peer_s`` are the totals over *calls*,
+    ``build_s_per_call`` the difference per call, ``identical`` whether both gave the same bits;
+    ``vm`` repeats the comparison in CasADi's virtual machine (``jit=False``).
 """
 
 from __future__ import annotations
@@ -198,4 +207,55 @@ def monte_carlo_1000(runs: int = 1000) -> dict[str, Any]:
         "max_deviation": dev,
         "rms_after_on_mean": float(np.mean(out["rms_after_on"])),
         "rms_after_on_std": float(np.std(out["rms_after_on"])),
+    }
+
+
+def _repeated(calls: int, jit: bool) -> tuple[float, float, bool]:
+    """Seconds for *calls* Fig. 2 runs reusing the simulator, building afresh; same bits?"""
+    from workbench.sim import reuse
+    from workbench.sim.simulate import simulate_scenario
+
+    study = load_study()
+    plant = _design_plant(study)
+
+    def run() -> np.ndarray:
+        tr = simulate_scenario(study, "fig2", "mrac_smc", plant=plant, jit=jit)
+        return np.concatenate([tr.x.ravel(), tr.y, tr.u, tr.tip])
+
+    first = run()  # warm-up: builds (and with jit compiles or loads) once
+    t0 = time.perf_counter()
+    reused = [run() for _ in range(calls)]
+    ours = time.perf_counter() - t0
+    with reuse.uncached():
+        t0 = time.perf_counter()
+        fresh = [run() for _ in range(calls)]
+        theirs = time.perf_counter() - t0
+    same = all(np.array_equal(first, v, equal_nan=True) for v in [*reused, *fresh])
+    return ours, theirs, same
+
+
+def simulator_reuse(calls: int = 5) -> dict[str, Any]:
+    """Repeated Fig. 2 runs, simulator reused against built afresh each call; see above."""
+    from workbench.sim.jit import last_status
+
+    jit = load_study().simulation.jit
+    ours, theirs, same = _repeated(calls, jit)
+    status = last_status() if jit else "not used"
+    vm_ours, vm_theirs, vm_same = _repeated(calls, False)
+    return {
+        "workbench_s": ours,
+        "peer": f"the same {calls} simulate_scenario calls, each building its simulator afresh",
+        "peer_s": theirs,
+        "ratio": theirs / ours,
+        "calls": calls,
+        "build_s_per_call": (theirs - ours) / calls,
+        "identical": same,
+        "jit": status,
+        "vm": {
+            "workbench_s": vm_ours,
+            "peer_s": vm_theirs,
+            "ratio": vm_theirs / vm_ours,
+            "build_s_per_call": (vm_theirs - vm_ours) / calls,
+            "identical": vm_same,
+        },
     }
