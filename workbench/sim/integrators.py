@@ -11,8 +11,9 @@ Both return a CasADi Function with the same interface:
   inputs of step ``k`` (left limits at :math:`t_{k+1}`).
 
 :func:`rk4_simulator` is differentiable (the worst-case search takes gradients through it); with
-``jit=True`` it is compiled to C through :func:`workbench.sim.jit.compiled` (first derivatives
-compiled too) and falls back to CasADi's virtual machine when no compiler is present.
+``jit=True`` it is compiled to C through :func:`workbench.sim.jit_index.compiled_known` (first
+derivatives compiled too; a library compiled before, by any process, is found without building
+the ``mapaccum`` again) and falls back to CasADi's virtual machine when no compiler is present.
 
 :func:`cvodes_simulator` integrates the same right-hand side with CVODES (BDF, Newton), restarted
 at every step because the held inputs may jump there; tolerances ``rtol``/``atol`` (defaults
@@ -37,8 +38,10 @@ built from are cheap and not kept.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable
 from functools import lru_cache
+from pathlib import Path
 from typing import Any, TypeVar
 
 import casadi as ca
@@ -46,8 +49,9 @@ import numpy as np
 
 from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
-from workbench.sim import reuse
-from workbench.sim.jit import compiled, compiled_scan, environment, last_status, reused
+from workbench.sim import jit, reuse
+from workbench.sim.jit import compiled_scan, environment, last_status, reused
+from workbench.sim.jit_index import compiled_known
 from workbench.sim.jit_lanes import compiled_scan_lanes
 
 T = TypeVar("T")
@@ -153,14 +157,31 @@ def rk4_simulator(
             dt=float(dt),
             n_steps=n_steps,
         )
+    params = {"dt": float(dt), "n_steps": n_steps, "derivatives": jit_derivatives}
     return _compiled_reuse(
         "rk4_jit",
         loop,
-        lambda: compiled(rk4_simulator(loop, dt=dt, n_steps=n_steps), derivatives=jit_derivatives),
-        dt=float(dt),
-        n_steps=n_steps,
-        derivatives=jit_derivatives,
+        lambda: compiled_known(
+            name,
+            f"{reuse.key('rk4_jit', loop, **params)}|{_builder_version()}",
+            lambda: rk4_simulator(loop, dt=dt, n_steps=n_steps),
+            derivatives=jit_derivatives,
+        ),
+        **params,
     )
+
+
+@lru_cache(maxsize=1)
+def _builder_version() -> str:
+    """SHA-256 of the code that builds and compiles the simulators (this module and the JIT's).
+
+    Part of the key of :func:`workbench.sim.jit_index.compiled_known`: an index entry written by
+    other code is never taken for this code's simulator.
+    """
+    digest = hashlib.sha256()
+    for module in (__file__, jit.__file__):
+        digest.update(Path(module).read_bytes())
+    return digest.hexdigest()
 
 
 @lru_cache(maxsize=32)

@@ -18,7 +18,9 @@ found and being loaded (a library already loaded stays mapped after its file goe
 
 Building the Function to compile is itself slow for long simulators; the simulators of
 :mod:`workbench.sim.integrators` therefore keep what they built, compiled or not, in
-:mod:`workbench.sim.reuse`, keyed with :func:`environment`, and a reuse reports ``"cached"``.
+:mod:`workbench.sim.reuse`, keyed with :func:`environment`, and a reuse reports ``"cached"``;
+:mod:`workbench.sim.jit_index` finds the library of a compiled simulator in the folder from
+what it is built from, so that another process need not build it to find it.
 
 ``compiled_scan(name, init, step, final, n_steps, names_in, names_out)`` compiles a loop over
 ``n_steps`` columns of row inputs (``z = step(z, p_k, p_{k+1})``) as one C ``for`` around the
@@ -31,6 +33,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -86,6 +89,8 @@ def _locked(folder: Path, *, exclusive: bool) -> Iterator[None]:
 def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[Path]:
     """Delete the least recently used libraries until *folder* fits *cap_bytes*.
 
+    Index entries (:mod:`workbench.sim.jit_index`) whose library is gone are deleted too.
+
     Parameters
     ----------
     folder
@@ -122,6 +127,10 @@ def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[P
                 lib.unlink()
                 removed.append(lib)
                 total -= size
+        for index in folder.glob("*.key"):  # entries of workbench.sim.jit_index
+            with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
+                if not (folder / str(json.loads(index.read_text())["library"])).is_file():
+                    index.unlink()
     return removed
 
 
@@ -171,17 +180,22 @@ def compiled(f: ca.Function, *, derivatives: bool = True) -> ca.Function:
     if cc is None:
         _STATUS["status"] = "fallback: no C compiler found"
         return f
+    library = library_of(f, derivatives=derivatives, cc=cc)
+    if library is None:
+        return f
+    loaded = _load(f.name(), library)
+    return f if loaded is None else loaded
+
+
+def library_of(f: ca.Function, *, derivatives: bool, cc: str) -> Path | None:
+    """The cached library of *f*'s C code (compiled with *cc* on a miss), or None on failure."""
     name = f.name()
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     gen.add(f)
     if derivatives:
         gen.add(f.forward(1))
         gen.add(f.reverse(1))
-    library = _library(name, gen.dump(), cc)
-    if library is None:
-        return f
-    loaded = _load(name, library)
-    return f if loaded is None else loaded
+    return _library(name, gen.dump(), cc)
 
 
 def _load(name: str, library: Path) -> ca.Function | None:
