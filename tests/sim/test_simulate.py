@@ -16,9 +16,9 @@ from workbench.control.loop import build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
 from workbench.plant import Plant, modal_plant
 from workbench.results import Result
+from workbench.sim import integrators, jit_lanes
 from workbench.sim import jit as jitmod
-from workbench.sim import jit_lanes
-from workbench.sim.integrators import rk4_summary_lanes, rk4_summary_simulator
+from workbench.sim.integrators import evaluate, rk4_summary_lanes, rk4_summary_simulator
 from workbench.sim.monte_carlo import monte_carlo
 from workbench.sim.scenario import command
 from workbench.sim.simulate import (
@@ -181,6 +181,33 @@ def test_cvodes_returns_nan_after_a_divergence_instead_of_failing() -> None:
     rk4 = np.array(rk4_simulator(loop, dt=DT, n_steps=k)(loop.x0, np.ones((1, k)), 0.0, 1.0)[0])
     scale = np.max(np.abs(x[:k]), axis=0) + 1e-300
     assert np.max(np.abs(x[:k] - rk4.T) / scale) < 2e-8  # RK4 at 1 ms over 2.1 s: 3.9e-9
+
+
+def test_evaluate_gives_the_bits_of_a_plain_call(monkeypatch: pytest.MonkeyPatch) -> None:
+    loop = build_closed_loop(STUDY, controller="mrac_smc", plant=PLANT, eta=2.0)
+    d, r, on = _inputs()
+    sim = rk4_simulator(loop, dt=DT, n_steps=N)
+    for args in ((loop.x0, d[None], r[None], on[None]), (loop.x0[None], d[None], 0.0, 1.0)):
+        plain = [np.array(v) for v in sim(*args)]
+        fast = evaluate(sim, *args)
+        assert [a.shape for a in fast] == [a.shape for a in plain]
+        assert all(np.array_equal(a, b) for a, b in zip(fast, plain, strict=True))
+    # matrices are read and written column by column, as CasADi stores them
+    a, b = ca.MX.sym("a", 3, 2), ca.MX.sym("b", 2, 4)
+    f = ca.Function("f", [a, b], [a @ b, ca.sin(a).T])
+    A, B = np.arange(6.0).reshape(3, 2), np.arange(8.0).reshape(2, 4) - 3
+    out = evaluate(f, A, B)
+    assert np.array_equal(out[0], A @ B) and np.array_equal(out[1], np.array(f(A, B)[1]))
+    # a sparse output and a mismatched argument take CasADi's own path
+    g = ca.Function("g", [a], [ca.diag(ca.vec(a)[:2])])
+    assert np.array_equal(evaluate(g, A)[0], np.diag([0.0, 2.0]))
+    with pytest.raises(RuntimeError, match="dimension mismatch|mismatching"):
+        evaluate(f, A, np.ones(3))
+    # a failing CVODES step still raises, naming its flag
+    monkeypatch.setattr(integrators, "cvodes_step_limit", lambda dt, rtol, atol: 3)
+    cv = cvodes_simulator(loop, dt=DT, n_steps=20)
+    with pytest.raises(RuntimeError, match="CV_TOO_MUCH_WORK"):
+        evaluate(cv, loop.x0, d[None, :20], r[None, :20], on[None, :20])
 
 
 def test_jit_matches_the_virtual_machine_and_caches_outside_the_cwd(

@@ -6,6 +6,8 @@ Modules
     Scenario disturbances and references (excitation, noise, chirps, step times).
 :mod:`workbench.sim.jit`, :mod:`workbench.sim.jit_lanes`
     Compiled C loops of a CasADi step, cached by the expression's hash.
+:mod:`workbench.sim.jit_index`
+    Compiled simulators found by what they are built from, without building them again.
 :mod:`workbench.sim.integrators`
     RK4 and CVODES simulators of a closed loop.
 :mod:`workbench.sim.reuse`

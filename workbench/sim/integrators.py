@@ -98,6 +98,40 @@ def rk4_step(loop: ClosedLoop, dt: float) -> ca.Function:
     )
 
 
+def evaluate(f: ca.Function, *args: Any) -> list[np.ndarray]:
+    """``[np.asarray(v) for v in f(*args)]`` without CasADi's conversion of its outputs.
+
+    Converting a ``DM`` to numpy builds a Python list of its elements first: for the
+    ``14 x 40000`` states of a 40 s run that takes longer than the compiled run itself. The
+    outputs are written straight into numpy arrays through :meth:`casadi.Function.buffer`
+    instead (same numbers, bit for bit). A scalar argument is repeated over its input's shape.
+    Functions with a sparse input or output, and arguments of another size, are called the
+    usual way (so CasADi reports a mismatch as it always does).
+    """
+    values = [np.asarray(a, float) for a in args]
+    shapes = [(f.size1_in(i), f.size2_in(i)) for i in range(f.n_in())]
+    if (
+        len(values) != f.n_in()
+        or not all(f.sparsity_in(i).is_dense() for i in range(f.n_in()))
+        or not all(f.sparsity_out(i).is_dense() for i in range(f.n_out()))
+        or not all(a.size in (1, m * n) for a, (m, n) in zip(values, shapes, strict=True))
+    ):
+        return [np.asarray(v) for v in f.call(list(args))]
+    ins = []
+    for a, shape in zip(values, shapes, strict=True):
+        full = np.full(shape, a.ravel()[0]) if a.size == 1 else np.reshape(a, shape)
+        ins.append(np.ascontiguousarray(full.T))  # column-major, as CasADi reads it
+    outs = [np.empty((f.size2_out(i), f.size1_out(i))) for i in range(f.n_out())]
+    buffer, run = f.buffer()
+    # CasADi's stubs list the byte size as an argument; its Python wrapper takes it from the view
+    for i, a in enumerate(ins):
+        buffer.set_arg(i, a.data)  # type: ignore[call-arg]
+    for i, o in enumerate(outs):
+        buffer.set_res(i, o.data)  # type: ignore[call-arg]
+    run()
+    return [o.T for o in outs]
+
+
 def _compiled_reuse(kind: str, loop: ClosedLoop, build: Callable[[], T], **params: Any) -> T:
     """:func:`workbench.sim.reuse.cached` for a build that compiles C (or falls back).
 

@@ -58,6 +58,7 @@ from workbench.sim.integrators import (
     RK4_LIMIT,
     cvodes_simulator,
     cvodes_step_limit,
+    evaluate,
     rk4_simulator,
 )
 from workbench.sim.signals import scenario_signals
@@ -277,10 +278,9 @@ def simulate_scenario(
     try:
         # a failing CVODES step makes CasADi print the inputs of every enclosing Function
         with contextlib.redirect_stderr(io.StringIO()):
-            outs = sim(loop.x0, d[None, :], r[None, :], on[None, :])
+            xs, ys, us, tips = evaluate(sim, loop.x0, d[None, :], r[None, :], on[None, :])
     except RuntimeError as exc:
         raise _cvodes_failure(exc, study, scenario_name, loop) from None
-    xs, ys, us, tips = (np.asarray(v) for v in outs)
     y0, u0, tip0 = (float(v) for v in loop.rhs(loop.x0, d[0], r[0], on[0])[1:])
     every = int(round(sim_opts.output_dt / dt))
     keep = slice(every - 1, None, every)
@@ -370,8 +370,9 @@ def simulate_batch(
         m = hi - lo
         if m not in maps:
             maps[m] = sim.map(m)
-        res = maps[m](x0s[lo:hi].T, _flat(d[lo:hi]), _flat(r_rows[lo:hi]), _flat(on_rows[lo:hi]))
-        xs, ys, us, tips = (np.asarray(v) for v in res)
+        xs, ys, us, tips = evaluate(
+            maps[m], x0s[lo:hi].T, _flat(d[lo:hi]), _flat(r_rows[lo:hi]), _flat(on_rows[lo:hi])
+        )
         outs["x"].append(xs.reshape(loop.n_states, m, n_steps)[:, :, -1].T)
         for key, val in (("y", ys), ("u", us), ("tip", tips)):
             outs[key].append(val.reshape(m, n_steps))
