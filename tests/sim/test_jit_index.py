@@ -71,6 +71,8 @@ def test_another_process_loads_the_library_without_building_the_simulator(
     again = _tip(_loop())
     assert jit.last_status() == "cached" and len(builds) == 1  # loaded, not built
     assert np.array_equal(again, first)
+    with reuse.uncached():  # built afresh: the index is not consulted
+        assert np.array_equal(_tip(loop), first) and len(builds) == 2
     with reuse.uncached():  # the VM gives the same bits as the compiled library
         vm = rk4_simulator(loop, dt=DT, n_steps=N)
     d = np.sin(np.arange(N) * 0.05)[None]
@@ -78,7 +80,7 @@ def test_another_process_loads_the_library_without_building_the_simulator(
     # another length is another simulator: built and indexed beside the first
     reuse.clear()
     assert _tip(loop, N + 1).shape == (1, N + 1)
-    assert len(builds) == 3 and len(_entries(tmp_path)) == 2  # (the VM's was the second)
+    assert len(builds) == 4 and len(_entries(tmp_path)) == 2  # (and one for the VM above)
 
 
 def test_an_entry_is_ignored_when_its_library_is_gone_or_it_is_unreadable(

@@ -23,7 +23,9 @@
     :mod:`workbench.sim.reuse` (after one warm-up call) against the same calls each building it
     afresh (:func:`workbench.sim.reuse.uncached`; the compiled library is found in the JIT's
     folder either way). ``workbench_s`` and ``peer_s`` are the totals over *calls*,
-    ``build_s_per_call`` the difference per call, ``identical`` whether both gave the same bits;
+    ``build_s_per_call`` the difference per call, ``new_process_s`` the total when each call
+    starts with an empty cache, as in a new process (the compiled simulator is then found
+    through :mod:`workbench.sim.jit_index`), ``identical`` whether all gave the same bits;
     ``vm`` repeats the comparison in CasADi's virtual machine (``jit=False``).
 """
 
@@ -210,8 +212,12 @@ def monte_carlo_1000(runs: int = 1000) -> dict[str, Any]:
     }
 
 
-def _repeated(calls: int, jit: bool) -> tuple[float, float, bool]:
-    """Seconds for *calls* Fig. 2 runs reusing the simulator, building afresh; same bits?"""
+def _repeated(calls: int, jit: bool) -> tuple[float, float, float, bool]:
+    """Seconds for *calls* Fig. 2 runs: reusing, as new processes, building afresh; same bits?
+
+    "As new processes": the process's cache is emptied before each call, so a compiled
+    simulator is found through :mod:`workbench.sim.jit_index` (in the VM it is built).
+    """
     from workbench.sim import reuse
     from workbench.sim.simulate import simulate_scenario
 
@@ -226,12 +232,19 @@ def _repeated(calls: int, jit: bool) -> tuple[float, float, bool]:
     t0 = time.perf_counter()
     reused = [run() for _ in range(calls)]
     ours = time.perf_counter() - t0
+    fresh_process = []
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        reuse.clear()
+        fresh_process.append(run())
+    new_process = time.perf_counter() - t0
     with reuse.uncached():
         t0 = time.perf_counter()
         fresh = [run() for _ in range(calls)]
         theirs = time.perf_counter() - t0
-    same = all(np.array_equal(first, v, equal_nan=True) for v in [*reused, *fresh])
-    return ours, theirs, same
+    runs = [*reused, *fresh_process, *fresh]
+    same = all(np.array_equal(first, v, equal_nan=True) for v in runs)
+    return ours, new_process, theirs, same
 
 
 def simulator_reuse(calls: int = 5) -> dict[str, Any]:
@@ -239,9 +252,9 @@ def simulator_reuse(calls: int = 5) -> dict[str, Any]:
     from workbench.sim.jit import last_status
 
     jit = load_study().simulation.jit
-    ours, theirs, same = _repeated(calls, jit)
+    ours, new_process, theirs, same = _repeated(calls, jit)
     status = last_status() if jit else "not used"
-    vm_ours, vm_theirs, vm_same = _repeated(calls, False)
+    vm_ours, _, vm_theirs, vm_same = _repeated(calls, False)
     return {
         "workbench_s": ours,
         "peer": f"the same {calls} simulate_scenario calls, each building its simulator afresh",
@@ -249,6 +262,7 @@ def simulator_reuse(calls: int = 5) -> dict[str, Any]:
         "ratio": theirs / ours,
         "calls": calls,
         "build_s_per_call": (theirs - ours) / calls,
+        "new_process_s": new_process,
         "identical": same,
         "jit": status,
         "vm": {

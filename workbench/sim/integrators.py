@@ -50,7 +50,7 @@ import numpy as np
 from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
 from workbench.sim import jit, reuse
-from workbench.sim.jit import compiled_scan, environment, last_status, reused
+from workbench.sim.jit import compiled, compiled_scan, environment, last_status, reused
 from workbench.sim.jit_index import compiled_known
 from workbench.sim.jit_lanes import compiled_scan_lanes
 
@@ -192,17 +192,17 @@ def rk4_simulator(
             n_steps=n_steps,
         )
     params = {"dt": float(dt), "n_steps": n_steps, "derivatives": jit_derivatives}
-    return _compiled_reuse(
-        "rk4_jit",
-        loop,
-        lambda: compiled_known(
-            name,
-            f"{reuse.key('rk4_jit', loop, **params)}|{_builder_version()}",
-            lambda: rk4_simulator(loop, dt=dt, n_steps=n_steps),
-            derivatives=jit_derivatives,
-        ),
-        **params,
-    )
+
+    def build() -> ca.Function:
+        def vm() -> ca.Function:
+            return rk4_simulator(loop, dt=dt, n_steps=n_steps)
+
+        if not reuse.enabled():  # built afresh: found by its C code, as without the index
+            return compiled(vm(), derivatives=jit_derivatives)
+        key = f"{reuse.key('rk4_jit', loop, **params)}|{_builder_version()}"
+        return compiled_known(name, key, vm, derivatives=jit_derivatives)
+
+    return _compiled_reuse("rk4_jit", loop, build, **params)
 
 
 @lru_cache(maxsize=1)

@@ -20,8 +20,10 @@ lives in the process: a process forked from one that holds entries (the pools of
 safe because a CasADi Function is not changed by evaluating it (a compiled one stays mapped in
 the child); the lock is made anew in every child (:func:`os.register_at_fork`), so a fork taken
 while another thread held it cannot leave the child waiting for it. Processes do not share
-entries. :func:`uncached` switches the cache off within a ``with`` block (every call builds
-afresh, nothing is stored) and :func:`stats` counts hits and misses.
+entries (compiled simulators are also found across processes, by
+:mod:`workbench.sim.jit_index`). :func:`uncached` switches both off within a ``with`` block
+(every call builds afresh, nothing is stored; a compiled library is still found by its C code)
+and :func:`stats` counts hits and misses.
 """
 
 from __future__ import annotations
@@ -109,6 +111,11 @@ def cached(kind: str, loop: ClosedLoop, build: Callable[[], T], **params: Any) -
     return value
 
 
+def enabled() -> bool:
+    """False within :func:`uncached` (then nothing built before is looked up anywhere)."""
+    return bool(_STATE["enabled"])
+
+
 def clear() -> None:
     """Forget every entry and reset the counts."""
     with _STATE["lock"]:
@@ -124,7 +131,11 @@ def stats() -> dict[str, int]:
 
 @contextlib.contextmanager
 def uncached() -> Iterator[None]:
-    """Within the block every :func:`cached` call builds afresh and stores nothing."""
+    """Within the block every :func:`cached` call builds afresh and stores nothing.
+
+    Builders that look up what other processes built (:mod:`workbench.sim.jit_index`) check
+    :func:`enabled` and do not either.
+    """
     before = _STATE["enabled"]
     _STATE["enabled"] = False
     try:
