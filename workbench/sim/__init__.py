@@ -6,8 +6,12 @@ Modules
     Scenario disturbances and references (excitation, noise, chirps, step times).
 :mod:`workbench.sim.jit`, :mod:`workbench.sim.jit_lanes`
     Compiled C loops of a CasADi step, cached by the expression's hash.
+:mod:`workbench.sim.jit_index`
+    Compiled simulators found by what they are built from, without building them again.
 :mod:`workbench.sim.integrators`
     RK4 and CVODES simulators of a closed loop.
+:mod:`workbench.sim.reuse`
+    The per-process cache of built simulators, keyed by what they are built from.
 :mod:`workbench.sim.simulate`
     One scenario run (:class:`~workbench.sim.simulate.Trajectory`) and batches of runs.
 :mod:`workbench.sim.monte_carlo`

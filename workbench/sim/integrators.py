@@ -11,8 +11,9 @@ Both return a CasADi Function with the same interface:
   inputs of step ``k`` (left limits at :math:`t_{k+1}`).
 
 :func:`rk4_simulator` is differentiable (the worst-case search takes gradients through it); with
-``jit=True`` it is compiled to C through :func:`workbench.sim.jit.compiled` (first derivatives
-compiled too) and falls back to CasADi's virtual machine when no compiler is present.
+``jit=True`` it is compiled to C through :func:`workbench.sim.jit_index.compiled_known` (first
+derivatives compiled too; a library compiled before, by any process, is found without building
+the ``mapaccum`` again) and falls back to CasADi's virtual machine when no compiler is present.
 
 :func:`cvodes_simulator` integrates the same right-hand side with CVODES (BDF, Newton), restarted
 at every step because the held inputs may jump there; tolerances ``rtol``/``atol`` (defaults
@@ -27,19 +28,33 @@ steps CVODES needs, restarted every ``dt``, on a harmonic oscillator at RK4's st
 resolve. A loop that needs more has become stiffer than ``dt`` resolves (a large adaptation
 gain, for instance) and fails with ``CV_TOO_MUCH_WORK`` within that step instead of grinding
 through the horizon; the total work of a run is thus at most ``n_steps`` times the cap.
+
+Every simulator is built once per process and key, then reused (:mod:`workbench.sim.reuse`):
+the key is the builder, the loop's serialised right-hand side, ``dt``, ``n_steps`` and every
+option the build reads (the CVODES tolerances, step limit and divergence threshold; with ``jit``
+the derivatives flag, the compiler and the library folder). :func:`rk4_step` and the parts it is
+built from are cheap and not kept.
 """
 
 from __future__ import annotations
 
+import hashlib
+from collections.abc import Callable
 from functools import lru_cache
+from pathlib import Path
+from typing import Any, TypeVar
 
 import casadi as ca
 import numpy as np
 
 from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
-from workbench.sim.jit import compiled, compiled_scan
+from workbench.sim import jit, reuse
+from workbench.sim.jit import compiled, compiled_scan, environment, last_status, reused
+from workbench.sim.jit_index import compiled_known
 from workbench.sim.jit_lanes import compiled_scan_lanes
+
+T = TypeVar("T")
 
 #: |lambda h| below RK4's stability boundary on the imaginary axis (2.83); the fastest dynamics a
 #: step h resolves.
@@ -83,6 +98,59 @@ def rk4_step(loop: ClosedLoop, dt: float) -> ca.Function:
     )
 
 
+def evaluate(f: ca.Function, *args: Any) -> list[np.ndarray]:
+    """``[np.asarray(v) for v in f(*args)]`` without CasADi's conversion of its outputs.
+
+    Converting a ``DM`` to numpy builds a Python list of its elements first: for the
+    ``14 x 40000`` states of a 40 s run that takes longer than the compiled run itself. The
+    outputs are written straight into numpy arrays through :meth:`casadi.Function.buffer`
+    instead (same numbers, bit for bit). A scalar argument is repeated over its input's shape.
+    Functions with a sparse input or output, and arguments of another size, are called the
+    usual way (so CasADi reports a mismatch as it always does).
+    """
+    values = [np.asarray(a, float) for a in args]
+    shapes = [(f.size1_in(i), f.size2_in(i)) for i in range(f.n_in())]
+    if (
+        len(values) != f.n_in()
+        or not all(f.sparsity_in(i).is_dense() for i in range(f.n_in()))
+        or not all(f.sparsity_out(i).is_dense() for i in range(f.n_out()))
+        or not all(a.size in (1, m * n) for a, (m, n) in zip(values, shapes, strict=True))
+    ):
+        return [np.asarray(v) for v in f.call(list(args))]
+    ins = []
+    for a, shape in zip(values, shapes, strict=True):
+        full = np.full(shape, a.ravel()[0]) if a.size == 1 else np.reshape(a, shape)
+        ins.append(np.ascontiguousarray(full.T))  # column-major, as CasADi reads it
+    outs = [np.empty((f.size2_out(i), f.size1_out(i))) for i in range(f.n_out())]
+    buffer, run = f.buffer()
+    # CasADi's stubs list the byte size as an argument; its Python wrapper takes it from the view
+    for i, a in enumerate(ins):
+        buffer.set_arg(i, a.data)  # type: ignore[call-arg]
+    for i, o in enumerate(outs):
+        buffer.set_res(i, o.data)  # type: ignore[call-arg]
+    run()
+    return [o.T for o in outs]
+
+
+def _compiled_reuse(kind: str, loop: ClosedLoop, build: Callable[[], T], **params: Any) -> T:
+    """:func:`workbench.sim.reuse.cached` for a build that compiles C (or falls back).
+
+    The key adds :func:`workbench.sim.jit.environment`; a reuse sets
+    :func:`workbench.sim.jit.last_status` as a hit of the library cache would.
+    """
+    fresh: list[bool] = []
+
+    def build_noting_status() -> tuple[T, str]:
+        value = build()
+        fresh.append(True)
+        return value, last_status()
+
+    value, status = reuse.cached(kind, loop, build_noting_status, **params, **environment())
+    if not fresh:
+        reused(status)
+    return value
+
+
 def _accumulate(step: ca.Function, n_steps: int, name: str) -> ca.Function:
     acc = step.mapaccum(n_steps)
     x0 = ca.MX.sym("x0", step.size1_in(0))
@@ -114,8 +182,40 @@ def rk4_simulator(
     """
     _check(dt, n_steps)
     name = f"rk4_{loop.rhs.name()}_{n_steps}"
-    sim = _accumulate(rk4_step(loop, dt), n_steps, name)
-    return compiled(sim, derivatives=jit_derivatives) if jit else sim
+
+    if not jit:
+        return reuse.cached(
+            "rk4",
+            loop,
+            lambda: _accumulate(rk4_step(loop, dt), n_steps, name),
+            dt=float(dt),
+            n_steps=n_steps,
+        )
+    params = {"dt": float(dt), "n_steps": n_steps, "derivatives": jit_derivatives}
+
+    def build() -> ca.Function:
+        def vm() -> ca.Function:
+            return rk4_simulator(loop, dt=dt, n_steps=n_steps)
+
+        if not reuse.enabled():  # built afresh: found by its C code, as without the index
+            return compiled(vm(), derivatives=jit_derivatives)
+        key = f"{reuse.key('rk4_jit', loop, **params)}|{_builder_version()}"
+        return compiled_known(name, key, vm, derivatives=jit_derivatives)
+
+    return _compiled_reuse("rk4_jit", loop, build, **params)
+
+
+@lru_cache(maxsize=1)
+def _builder_version() -> str:
+    """SHA-256 of the code that builds and compiles the simulators (this module and the JIT's).
+
+    Part of the key of :func:`workbench.sim.jit_index.compiled_known`: an index entry written by
+    other code is never taken for this code's simulator.
+    """
+    digest = hashlib.sha256()
+    for module in (__file__, jit.__file__):
+        digest.update(Path(module).read_bytes())
+    return digest.hexdigest()
 
 
 @lru_cache(maxsize=32)
@@ -161,9 +261,6 @@ def cvodes_simulator(
     :func:`workbench.sim.simulate.simulate_scenario` turns it into a ParameterError.
     """
     _check(dt, n_steps)
-    x = ca.MX.sym("x", loop.n_states)
-    p = ca.MX.sym("p", 3)
-    xdot = loop.rhs(x, p[0], p[1], p[2])[0]
     opts = {
         "abstol": atol,
         "reltol": rtol,
@@ -171,10 +268,30 @@ def cvodes_simulator(
         "disable_internal_warnings": True,
         "show_eval_warnings": False,
     }
+    options = {k: opts[k] for k in ("abstol", "reltol", "max_num_steps")}
+    return reuse.cached(
+        "cvodes",
+        loop,
+        lambda: _cvodes_build(loop, dt, n_steps, opts, divergence_threshold),
+        dt=float(dt),
+        n_steps=n_steps,
+        divergence_threshold=float(divergence_threshold),
+        **options,
+    )
+
+
+def _cvodes_build(
+    loop: ClosedLoop, dt: float, n_steps: int, opts: dict[str, Any], divergence_threshold: float
+) -> ca.Function:
+    """The Function of :func:`cvodes_simulator` with the CVODES options *opts*."""
+    x = ca.MX.sym("x", loop.n_states)
+    p = ca.MX.sym("p", 3)
+    xdot = loop.rhs(x, p[0], p[1], p[2])[0]
     integ = ca.integrator("cvodes_step", "cvodes", {"x": x, "p": p, "ode": xdot}, 0.0, dt, opts)
     xs = ca.MX.sym("x", loop.n_states)
     d, r, on = ca.MX.sym("d"), ca.MX.sym("r"), ca.MX.sym("on")
-    bounded = ca.norm_inf(xs) < divergence_threshold  # False for NaN too
+    # every |x_i| below the threshold; False for NaN too (norm_inf skips NaN: 0 for all-NaN x)
+    bounded = ca.sum1(ca.fabs(xs) < divergence_threshold) == loop.n_states
     nan = ca.DM.nan(loop.n_states, 1)
     xn = ca.if_else(bounded, integ(x0=xs, p=ca.vertcat(d, r, on))["xf"], nan, True)
     _, y, u, tip = loop.rhs(xn, d, r, on)
@@ -243,6 +360,25 @@ def rk4_summary_simulator(
     machine, so memory stays small for thousands of runs either way.
     """
     _check(dt, n_steps)
+    if not jit:
+        return reuse.cached(
+            "rk4_summary",
+            loop,
+            lambda: _summary_build(loop, dt, n_steps, jit=False),
+            dt=float(dt),
+            n_steps=n_steps,
+        )
+    return _compiled_reuse(
+        "rk4_summary_jit",
+        loop,
+        lambda: _summary_build(loop, dt, n_steps, jit=True),
+        dt=float(dt),
+        n_steps=n_steps,
+    )
+
+
+def _summary_build(loop: ClosedLoop, dt: float, n_steps: int, *, jit: bool) -> ca.Function:
+    """The Function of :func:`rk4_summary_simulator`, built afresh."""
     nx = loop.n_states
     name = f"rk4sum_{loop.rhs.name()}_{n_steps}"
     init, step, final = _summary_parts(loop, dt, name)
@@ -280,14 +416,20 @@ def rk4_summary_lanes(
     """
     _check(dt, n_steps)
     name = f"rk4sum_{loop.rhs.name()}_{n_steps}"
-    init, step, final = _summary_parts(loop, dt, name)
-    return compiled_scan_lanes(
-        f"{name}_x{lanes}",
-        init,
-        step,
-        final,
-        n_steps,
-        lanes,
-        ["x0", "d", "r", "on", "after"],
-        ["x_final", "acc"],
+
+    def build() -> ca.Function | None:
+        init, step, final = _summary_parts(loop, dt, name)
+        return compiled_scan_lanes(
+            f"{name}_x{lanes}",
+            init,
+            step,
+            final,
+            n_steps,
+            lanes,
+            ["x0", "d", "r", "on", "after"],
+            ["x_final", "acc"],
+        )
+
+    return _compiled_reuse(
+        "rk4_summary_lanes", loop, build, dt=float(dt), n_steps=n_steps, lanes=lanes
     )
