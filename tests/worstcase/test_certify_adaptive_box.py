@@ -92,7 +92,7 @@ def test_tiles_is_exact() -> None:
 
 def fake_certify(task: tuple[Any, dict[str, Any], str, tuple[float, ...]]) -> dict[str, Any]:
     """Certifies a sub-box only when its frequency range is at most 0.1 wide."""
-    _study, ranges, _controller, _c = task
+    _study, ranges, _controller, _c, *_pieces = task
     lo, hi = ranges["omega_scale"]
     ok = hi - lo <= 0.1 + 1e-12
     return {
@@ -189,3 +189,24 @@ def test_initial_depth_is_the_smallest_that_closes(monkeypatch: pytest.MonkeyPat
     depth, probes = boxes.initial_depth(None, whole, "mrac_smc", 1.0, max_depth=6)
     assert depth == 2 and len(probes) == len(seen) == 3  # bisection over 0..6: 3, 1, 2
     assert [p["depth"] for p in probes] == [3, 1, 2]
+
+
+def test_pieces_help_compares_the_two_storages(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The piecewise storage is kept for the cells only when it lowers the float peak by 1e-4
+    relative or more, or when the affine storage alone gives no peak to compare with."""
+    import workbench.worstcase.certify_adaptive as adaptive
+    import workbench.worstcase.certify_adaptive_box as boxes
+
+    peaks: dict[int, float | None] = {}
+
+    def fake_search(*_a: Any, **_k: Any) -> tuple[list[Any], list[dict[str, Any]], list[str]]:
+        return [], [{"segments": k, "peak": v} for k, v in peaks.items()], []
+
+    monkeypatch.setattr(adaptive, "float_search", fake_search)
+    monkeypatch.setattr(boxes, "_centre_problem", lambda *_a: (None, None))
+    box = _box(0.01)
+    for one, five, want in [(1.0, 0.99, True), (1.0, 0.99995, False), (1.0, 1.0, False)]:
+        peaks = {1: one, 5: five}
+        assert boxes.pieces_help(None, box, "mrac_smc", 1.0) is want
+    peaks = {1: None, 5: 0.5}  # only the piecewise storage closed
+    assert boxes.pieces_help(None, box, "mrac_smc", 1.0) is True

@@ -346,6 +346,7 @@ def float_search(
     *,
     c_grid: tuple[float, ...] = C_GRID,
     perturbation: PlantPerturbation | None = None,
+    pieces: bool = True,
 ) -> tuple[list[Search], list[dict[str, Any]], list[str]]:
     """The float search of :func:`adaptive_bound`: ``(found, scan, reasons)``, no proof.
 
@@ -353,8 +354,8 @@ def float_search(
     if none closed, the last of the grid, at one guess of Psi) with the storage piecewise affine on
     :data:`SEGMENTS` pieces, its multipliers first solved at the weights of the affine storage's
     fixed point: weights tuned to a guess overfit the piecewise storage to that guess, and its
-    fixed point then diverges where the affine one closes. ``found`` holds every search that
-    closed, smallest claimed peak first.
+    fixed point then diverges where the affine one closes. Without *pieces* the affine storage
+    alone. ``found`` holds every search that closed, smallest claimed peak first.
     """
     smc = bool(problem.loop.setup["controller"]["smc"]["enabled"])
     smc = smc and float(problem.loop.setup["controller"]["smc"]["eta"]) > 0
@@ -379,7 +380,7 @@ def float_search(
             best = got
     start: tuple[float, ...] | None = None
     prior: dict[tuple[str, int], Rates] | None = None
-    if all(r["reason"] and HOPELESS in r["reason"] for r in scan):
+    if not pieces or all(r["reason"] and HOPELESS in r["reason"] for r in scan):
         refine: list[float] = []
         guesses: tuple[float, ...] = ()
     elif best is not None:
@@ -458,6 +459,7 @@ def adaptive_bound(
     *,
     c_grid: tuple[float, ...] = C_GRID,
     perturbation: PlantPerturbation | None = None,
+    pieces: bool = True,
 ) -> BoundCertificate:
     """Certified upper bound on the objective of an ``mrac``/``mrac_smc`` worst-case problem.
 
@@ -467,12 +469,15 @@ def adaptive_bound(
     (:func:`float_search`) proposes candidates, tightest first; the first (or, when its re-check
     fails, the second) is returned only after :func:`recheck_adaptive` has validated it
     (``certified: true``); otherwise ``bound`` is None with the reason. With *perturbation* the
-    bound holds for every plant of the box it describes, not only the loop's own.
+    bound holds for every plant of the box it describes, not only the loop's own. *pieces*
+    (default) lets the search try the piecewise storage after the affine one.
     """
     t0 = time.perf_counter()
     if problem.controller not in ("mrac", "mrac_smc"):
         return BoundCertificate.none(METHOD, f"not an adaptive loop: {problem.controller}")
-    found, scan, reasons = float_search(problem, c_grid=c_grid, perturbation=perturbation)
+    found, scan, reasons = float_search(
+        problem, c_grid=c_grid, perturbation=perturbation, pieces=pieces
+    )
     wall = time.perf_counter() - t0
     if not found:
         return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")

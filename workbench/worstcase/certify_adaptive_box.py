@@ -165,6 +165,20 @@ def closes_in_floats(study: Any, box: SubBox, controller: str, c: float) -> bool
     return not isinstance(got, str) and got.claimed is not None
 
 
+def pieces_help(study: Any, box: SubBox, controller: str, c: float) -> bool:
+    """Whether the piecewise storage tightens the float search's peak on *box* (by 1e-4 or more).
+
+    Only decides how much work the sub-box certificates do (they skip the piecewise storage
+    when it does not help on this box); soundness does not depend on it.
+    """
+    from workbench.worstcase.certify_adaptive import float_search
+
+    problem, pert = _centre_problem(study, box, controller)
+    _found, scan, _reasons = float_search(problem, c_grid=(c,), perturbation=pert)
+    peaks = {r["segments"]: r["peak"] for r in scan if r["peak"] is not None}
+    return len(peaks) < 2 or min(v for k, v in peaks.items() if k > 1) < peaks[1] * (1 - 1e-4)
+
+
 def refine(boxes: list[SubBox]) -> list[SubBox]:
     """Every box halved once along its :func:`split_axis`."""
     return [half for b in boxes for half in b.split(split_axis(b))]
@@ -201,15 +215,21 @@ def initial_depth(
     return lo, probes
 
 
-def certify_sub_box(task: tuple[Any, dict[str, Any], str, tuple[float, ...]]) -> dict[str, Any]:
-    """Picklable unit: the certificate of one sub-box (``{box, bound, certified, reason, ...}``)."""
+def certify_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
+    """Picklable unit: the certificate of one sub-box (``{box, bound, certified, reason, ...}``).
+
+    *task* is ``(study, ranges, controller, c_grid)``, optionally followed by ``pieces``
+    (:func:`~workbench.worstcase.certify_adaptive.adaptive_bound`'s, default True).
+    """
     from workbench.worstcase.certify_adaptive import adaptive_bound
 
-    study, ranges, controller, c_grid = task
+    study, ranges, controller, c_grid, *rest = task
     t0 = time.perf_counter()
     box = SubBox.of(ranges)
     problem, pert = _centre_problem(study, box, controller)
-    cert = adaptive_bound(problem, c_grid=c_grid, perturbation=pert)
+    cert = adaptive_bound(
+        problem, c_grid=c_grid, perturbation=pert, pieces=bool(rest[0]) if rest else True
+    )
     fp = cert.details.get("fixed_point", {}) if cert.certified else {}
     return {
         "box": box.to_json(),
@@ -284,7 +304,9 @@ def box_bound(
     the certificate of one sub-box (a picklable function of ``(study, ranges, controller,
     c_grid)``; default :func:`certify_sub_box`). With *probe*, the box is first cut into
     ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget allows), so
-    that the sizes that cannot close are not certified in vain.
+    that the sizes that cannot close are not certified in vain; and the cells skip the piecewise
+    storage when it does not tighten the float search on the probe of their size
+    (:func:`pieces_help`, reported as ``storage_pieces``).
     """
     from workbench.executors import run_tasks
 
@@ -299,6 +321,10 @@ def box_bound(
         )
         if not quiet:
             print(f"[box certificates] starting from {2**depth} cells", file=sys.stderr, flush=True)
+    pieces = True
+    closing = [p for p in probes if p["closes"] and p["depth"] == depth]
+    if closing:  # the cells' size: do the piecewise storage's extra LMIs pay there?
+        pieces = pieces_help(study, SubBox.of(closing[-1]["box"]), controller, c_grid[-1])
     pending = [whole]
     for _ in range(depth):
         pending = refine(pending)
@@ -309,7 +335,7 @@ def box_bound(
     while pending and spent < max_boxes:
         batch_boxes = pending[: max_boxes - spent]
         rest = pending[len(batch_boxes) :]
-        tasks = [(study, b.to_json(), controller, c_grid) for b in batch_boxes]
+        tasks = [(study, b.to_json(), controller, c_grid, pieces) for b in batch_boxes]
         batch = run_tasks(
             certify or certify_sub_box,
             tasks,
@@ -361,6 +387,7 @@ def box_bound(
         "covered_fraction": float(covered),
         "certificates": spent,
         "initial_depth": depth,
+        "storage_pieces": pieces,
         "probes": probes,
         "leaves": leaves,
         "failed": failed,
