@@ -114,16 +114,53 @@ def test_branch_and_bound_bookkeeping(study: Any) -> None:
             "uncertainty.kp_scale": [0.99, 1.01],
         },
     )
-    got = box_bound(st, max_boxes=50, certify=fake_certify, quiet=True, workers=1, probe=False)
+    opts = {"certify": fake_certify, "quiet": True, "workers": 1, "probe": False, "tighten": 0}
+    got = box_bound(st, max_boxes=50, **opts)
     # omega is split first (weight 3) until 0.1 wide: 4 leaves, 1 + 2 failed parents
     assert got["certified"] and got["covered_fraction"] == 1.0
     assert len(got["leaves"]) == 4 and got["certificates"] == 7
     assert got["bound"] == pytest.approx(2.2, abs=1e-12)
     assert got["worst_box"]["omega_scale"] == [1.1, 1.2]
-    short = box_bound(st, max_boxes=5, certify=fake_certify, quiet=True, workers=1, probe=False)
+    short = box_bound(st, max_boxes=5, **opts)
     assert not short["certified"] and short["bound"] is None
     assert short["covered_fraction"] == pytest.approx(0.5, abs=1e-12)
     assert "budget 5" in short["reason"] and "0.500" in short["reason"]
+
+
+def fake_sized(task: tuple[Any, ...]) -> dict[str, Any]:
+    """Certifies a sub-box at most 0.1 wide in frequency, with bound 1 + centre + width."""
+    got = fake_certify(task)
+    lo, hi = task[1]["omega_scale"]
+    if got["certified"]:
+        got["bound"] = 1.0 + (lo + hi) / 2 + (hi - lo)
+    return got
+
+
+def test_tightening_splits_the_worst_leaves_and_keeps_a_cover(study: Any) -> None:
+    """Two rounds of two splits (8 certificates) after the 7 of the cover: by hand, the worst
+    leaf goes 2.25 -> 2.225 -> 2.2125, and the 8 leaves still tile the box exactly."""
+    st = with_overrides(
+        study,
+        {
+            "uncertainty.omega_scale": [0.8, 1.2],
+            "uncertainty.zeta_scale": [0.99, 1.01],
+            "uncertainty.kp_scale": [0.99, 1.01],
+        },
+    )
+    got = box_bound(
+        st, max_boxes=50, certify=fake_sized, quiet=True, workers=1, probe=False, tighten=8
+    )
+    assert got["certified"] and got["cover_bound"] == pytest.approx(2.25, abs=1e-12)
+    assert got["tightening_certificates"] == 8 and got["certificates"] == 15
+    assert got["bound"] == pytest.approx(2.2125, abs=1e-12)
+    assert got["worst_box"]["omega_scale"] == pytest.approx([1.175, 1.2], abs=1e-12)
+    whole = SubBox.of(st.uncertainty.model_dump())
+    assert len(got["leaves"]) == 8 and tiles([SubBox.of(r["box"]) for r in got["leaves"]], whole)
+    capped = box_bound(
+        st, max_boxes=9, certify=fake_sized, quiet=True, workers=1, probe=False, tighten=8
+    )
+    assert capped["tightening_certificates"] == 2  # the budget left after the cover
+    assert capped["bound"] == pytest.approx(2.225, abs=1e-12)
 
 
 def test_plant_input_decomposition_matches_the_loop(study: Any) -> None:

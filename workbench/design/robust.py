@@ -213,6 +213,11 @@ def robustness(
             "argument": covering["argument"],
             "covered_fraction": covering["covered_fraction"],
             "certificates": covering["certificates"],
+            "tightening_certificates": covering.get("tightening_certificates", 0),
+            "cover_bound": covering.get("cover_bound"),
+            "initial_depth": covering.get("initial_depth"),
+            "probes": covering.get("probes", []),
+            "storage_pieces": covering.get("storage_pieces"),
             "budget": box_budget,
             "worst_box": covering["worst_box"],
             "leaves": [

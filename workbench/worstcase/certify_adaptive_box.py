@@ -42,6 +42,7 @@ from workbench.worstcase.certify_adaptive_model import PlantPerturbation
 METHOD = "branch_and_bound_excursion_fixed_point"
 AXES = ("omega_scale", "zeta_scale", "kp_scale")
 MAX_BOXES = 64
+TIGHTEN = 8  # certificates spent splitting the worst leaves once the box is covered
 
 
 @dataclass(frozen=True)
@@ -282,6 +283,53 @@ def tiles(leaves: list[SubBox], box: SubBox) -> bool:
     return sum((leaf.volume() for leaf in leaves), Fraction(0)) == box.volume()
 
 
+def tighten_worst(
+    study: Any,
+    leaves: list[dict[str, Any]],
+    controller: str,
+    c_grid: tuple[float, ...],
+    pieces: bool,
+    budget: int,
+    certify: Any,
+    run: dict[str, Any],
+) -> tuple[int, list[dict[str, Any]]]:
+    """Lower the box bound (the largest leaf's) by splitting the worst leaves: ``(spent, leaves)``.
+
+    Each round halves the two worst leaves along :func:`split_axis` and certifies the halves in
+    parallel; a leaf is replaced only when both its halves are certified (they tile it, so the
+    cover stays a cover). Rounds stop when the budget of certificates is spent or a round does
+    not lower the bound.
+    """
+    from workbench.executors import run_tasks
+
+    spent = 0
+    leaves = list(leaves)
+    while budget - spent >= 2:
+        leaves.sort(key=lambda r: -r["bound"])
+        before = leaves[0]["bound"]
+        parents = leaves[: min(2, (budget - spent) // 2)]
+        halves = [
+            h for p in parents for h in SubBox.of(p["box"]).split(split_axis(SubBox.of(p["box"])))
+        ]
+        batch = run_tasks(
+            certify or certify_sub_box,
+            [(study, h.to_json(), controller, c_grid, pieces) for h in halves],
+            label="box bound tightening",
+            **run,
+        )
+        if batch.interrupted:
+            raise KeyboardInterrupt
+        spent += len(halves)
+        for j, parent in enumerate(parents):
+            pair = batch.results[2 * j : 2 * j + 2]
+            if all(r is not None and r["certified"] for r in pair):
+                leaves.remove(parent)
+                leaves.extend(pair)  # type: ignore[arg-type]
+        if max(r["bound"] for r in leaves) >= before:
+            break
+    return spent, leaves
+
+
 def box_bound(
     study: Any,
     *,
@@ -294,6 +342,7 @@ def box_bound(
     quiet: bool = False,
     certify: Any = None,
     probe: bool = True,
+    tighten: int = TIGHTEN,
 ) -> dict[str, Any]:
     """Certified bound on the worst-case peak of *controller* over the study's uncertainty box.
 
@@ -306,7 +355,9 @@ def box_bound(
     ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget allows), so
     that the sizes that cannot close are not certified in vain; and the cells skip the piecewise
     storage when it does not tighten the float search on the probe of their size
-    (:func:`pieces_help`, reported as ``storage_pieces``).
+    (:func:`pieces_help`, reported as ``storage_pieces``). Once the box is covered, at most
+    *tighten* more certificates (within *max_boxes*) split the worst leaves
+    (:func:`tighten_worst`); ``cover_bound`` is the bound before that.
     """
     from workbench.executors import run_tasks
 
@@ -357,6 +408,15 @@ def box_bound(
                 nxt += refine([b])
                 failed.append(r or {"box": b.to_json(), "reason": "worker failed"})
         pending = nxt
+    cover_bound = max((r["bound"] for r in leaves), default=None) if not pending else None
+    tightening = 0
+    if not pending and tighten > 0:
+        run = {"executor": executor, "scheduler": scheduler, "workers": workers, "quiet": quiet}
+        extra, leaves = tighten_worst(
+            study, leaves, controller, c_grid, pieces, min(tighten, max_boxes - spent), certify, run
+        )
+        spent += extra
+        tightening = extra
     covered = (
         sum((SubBox.of(r["box"]).volume() for r in leaves), Fraction(0)) / total
         if total
@@ -386,6 +446,8 @@ def box_bound(
         ),
         "covered_fraction": float(covered),
         "certificates": spent,
+        "tightening_certificates": tightening,
+        "cover_bound": cover_bound,
         "initial_depth": depth,
         "storage_pieces": pieces,
         "probes": probes,
