@@ -106,7 +106,7 @@ def test_flow_encloses_the_closed_form_rotation() -> None:
     # e^{At} B for A = [[-a, w], [-w, -a]], B = (1, 0): e^{-at} (cos wt, -sin wt), in arb
     from flint import arb, arb_mat
 
-    from workbench.worstcase.validated import _Flow, _inf_norm, _precision
+    from workbench.worstcase.enclosures import _Flow, _inf_norm, _precision
 
     a, w, T = 0.3, 7.0, 20.0
     with _precision(96):
@@ -127,7 +127,7 @@ def test_flow_encloses_the_closed_form_rotation() -> None:
 def test_primitive_encloses_the_first_order_integral() -> None:
     from flint import arb
 
-    from workbench.worstcase.validated import _precision, _Response
+    from workbench.worstcase.enclosures import _precision, _Response
 
     a, T = 1.7, 5.0
     with _precision(96):

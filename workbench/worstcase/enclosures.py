@@ -1,0 +1,208 @@
+r"""Ball (arb) enclosures of linear flows and impulse responses, and outward rounding.
+
+The machinery under :func:`workbench.worstcase.validated.l1_upper`: :class:`_Flow` encloses
+:math:`e^{Mt} z_0` at any point of ``[0, T]``, :class:`_Response` the response
+:math:`h = C e^{At} B`, its derivatives over an interval and its primitive; :func:`float_up` and
+:func:`float_down` round a ball outward to floats. Every float given is taken as the exact
+rational number it represents.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import numpy as np
+from flint import arb, arb_mat, ctx
+
+PRECISION = 96  # bits of the ball arithmetic
+TAYLOR_ORDER = 4
+
+
+@contextmanager
+def _precision(bits: int) -> Iterator[None]:
+    old = ctx.prec
+    ctx.prec = bits
+    try:
+        yield
+    finally:
+        ctx.prec = old
+
+
+def float_up(x: arb) -> float:
+    """The smallest float found that is proven ``>=`` every point of the ball *x* (inf if none)."""
+    if not x.is_finite():
+        return math.inf
+    f = float(x.upper().mid()) + float(x.rad())
+    if not math.isfinite(f):
+        return math.inf
+    while not arb(f) >= x:
+        f = math.nextafter(f, math.inf)
+    return f
+
+
+def float_down(x: arb) -> float:
+    """A float proven ``<=`` every point of the ball *x* (-inf if none)."""
+    if not x.is_finite():
+        return -math.inf
+    f = float(x.lower().mid()) - float(x.rad())
+    if not math.isfinite(f):
+        return -math.inf
+    while not arb(f) <= x:
+        f = math.nextafter(f, -math.inf)
+    return f
+
+
+class _Flow:
+    r"""Ball enclosures of :math:`z(t) = e^{M t} z_0` at any float ``t`` in ``[0, T]``.
+
+    The exponential is taken once per power of two, :math:`E_j = e^{M h 2^j}` with
+    :math:`h = T 2^{-K}` (an exact float) so small that :math:`\|M\|_\infty h \le 2^{-20}`.
+    The *anchor* :math:`z(k h) = E_{j_1} \cdots E_{j_p} z_0` (the bits of ``k``; exponentials
+    of multiples of one matrix commute) is one ball product from the anchor with the lowest bit
+    of ``k`` cleared, and is cached. Between anchors,
+    :math:`z(k h + \tau) = \sum_{j < N} (\tau M)^j z(k h) / j! + R` with
+    :math:`\tau = t - k h` as a ball and, for :math:`x = \|M\|_\infty |\tau| < 1`,
+    :math:`\|R\|_\infty \le x^N / N! \cdot \|z(k h)\|_\infty / (1 - x / (N + 1))`
+    (as :math:`j! \ge N! (N + 1)^{j - N}`), added as a ball to every entry. A point costs a few
+    ball matrix-vector products instead of a ball exponential and stays a proven enclosure;
+    a point outside ``[0, T]`` gets its exponential directly.
+    """
+
+    TERMS = 5  # N: with x <= 2^-20, R <= 7e-33 ||z||, below the 96-bit ulp
+    SHIFT = 20  # ||M|| h <= 2^-SHIFT
+
+    def __init__(self, M: arb_mat, z0: arb_mat, norm: arb, horizon: float) -> None:
+        self.M = M
+        self.norm = norm  # proven upper bound of ||M||_inf
+        self.n = z0.nrows()
+        scaled = max(float(norm.upper()) * horizon * 2.0**self.SHIFT, 1.0)
+        self.K = min(60, max(0, math.ceil(math.log2(scaled))))  # beyond: x >= 1, exp per point
+        while self.K and math.ldexp(horizon, -self.K) < 2.0**-1000:  # keep h a normal float
+            self.K -= 1
+        self.h = math.ldexp(horizon, -self.K)
+        self.cells = 2**self.K
+        self._E: dict[int, arb_mat] = {}
+        self._anchor: dict[int, arb_mat] = {0: z0}
+        self._z: dict[float, arb_mat] = {}
+        self.z0 = z0
+
+    def _power(self, j: int) -> arb_mat:
+        E = self._E.get(j)
+        if E is None:
+            E = (self.M * arb(math.ldexp(self.h, j))).exp()
+            self._E[j] = E
+        return E
+
+    def anchor(self, k: int) -> arb_mat:
+        """Enclosure of ``z(k h)``, ``0 <= k <= 2^K``."""
+        z = self._anchor.get(k)
+        if z is None:
+            low = k & -k
+            z = self._power(low.bit_length() - 1) * self.anchor(k - low)
+            self._anchor[k] = z
+        return z
+
+    def at(self, t: float) -> arb_mat:
+        """Enclosure of ``z(t)`` (cached per point)."""
+        z = self._z.get(t)
+        if z is not None:
+            return z
+        k = min(self.cells, max(0, math.floor(t / self.h)))
+        tau = arb(t) - arb(k) * arb(self.h)  # exact where it fits, else a ball: still sound
+        x = self.norm * abs(tau)
+        if not (x.is_finite() and x < 1):  # t outside [0, T]: one exponential, directly
+            z = (self.M * arb(t)).exp() * self.z0
+            self._z[t] = z
+            return z
+        base = self.anchor(k)
+        total, term = base, base
+        for j in range(1, self.TERMS):
+            term = (self.M * term) * (tau / j)
+            total = total + term
+        N = self.TERMS
+        size = max((abs(base[i, 0]) for i in range(self.n)), key=lambda v: float(v.upper()))
+        power = arb(1)
+        for _ in range(N):
+            power *= x
+        rem = float_up(power / math.factorial(N) * size / (1 - x / (N + 1)))
+        z = total + arb_mat([[arb(0, rem)] for _ in range(self.n)])
+        self._z[t] = z
+        return z
+
+
+def _inf_norm(M: arb_mat) -> arb:
+    """Proven upper bound (a ball) of the row-sum norm of the ball matrix *M*."""
+    rows, cols = M.nrows(), M.ncols()
+    return max(
+        (sum((abs(M[i, j]) for j in range(cols)), arb(0)) for i in range(rows)),
+        key=lambda x: float(x.upper()),
+        default=arb(0),
+    )
+
+
+class _Response:
+    r"""Ball data of ``h(t) = C e^{At} B`` and its Taylor enclosures (cached per point).
+
+    The states :math:`e^{At} B` come from one :class:`_Flow` of ``A``; the primitive
+    :math:`F(t) = C \Psi(t) B` from a second flow, of the augmented system
+    :math:`\dot x = A x,\ \dot F = C x` (matrix ``[[A, 0], [C, 0]]`` from ``(B, 0)``), whose
+    last entry is exactly :math:`\int_0^t C e^{As} B ds`.
+    """
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float) -> None:
+        n = A.shape[0]
+        self.n = n
+        self.A = arb_mat([[float(v) for v in row] for row in A])
+        self.B = arb_mat([[float(v)] for v in B.ravel()])
+        c = arb_mat([[float(v) for v in C.ravel()]])
+        self.rows = [c]
+        for _ in range(TAYLOR_ORDER + 1):
+            self.rows.append(self.rows[-1] * self.A)
+        self.row_norm = [sum((abs(r[0, j]) for j in range(n)), arb(0)) for r in self.rows]
+        self.a_norm = _inf_norm(self.A)
+        self.flow = _Flow(self.A, self.B, self.a_norm, horizon)
+        big = np.zeros((n + 1, n + 1))
+        big[:n, :n] = A
+        big[n, :n] = C.ravel()
+        M = arb_mat([[float(v) for v in row] for row in big])
+        z0 = arb_mat([[float(v)] for v in B.ravel()] + [[0.0]])
+        self.integral = _Flow(M, z0, _inf_norm(M), horizon)
+
+    def state(self, t: float) -> arb_mat:
+        """Ball enclosure of ``e^{A t} B``."""
+        return self.flow.at(t)
+
+    def value(self, t: float, order: int = 0) -> arb:
+        """Ball enclosure of the *order*-th derivative of ``h`` at the point *t*."""
+        return (self.rows[order] * self.state(t))[0, 0]
+
+    def enclose(self, a: float, b: float, order: int = 0) -> arb:
+        """Ball containing ``h^{(order)}(t)`` for every ``t`` in ``[a, b]``."""
+        m = 0.5 * (a + b)
+        r = math.nextafter(max(m - a, b - m), math.inf)
+        v = self.state(m)
+        tau = arb(0, r)
+        coeffs = [(self.rows[order + k] * v)[0, 0] for k in range(TAYLOR_ORDER)]
+        total, power = arb(0), arb(1)
+        for k in range(TAYLOR_ORDER):  # arb ** int gives nan on balls around 0: multiply
+            total += coeffs[k] * power / math.factorial(k)
+            power *= tau
+        vnorm = max((abs(v[i, 0]) for i in range(self.n)), key=lambda x: float(x.upper()))
+        rem = (
+            self.row_norm[order + TAYLOR_ORDER]
+            * (self.a_norm * arb(r)).exp()
+            * vnorm
+            * abs(power)
+            / math.factorial(TAYLOR_ORDER)
+        )
+        return total + arb(0, float_up(rem))
+
+    def primitive(self, t: float) -> arb:
+        """Ball enclosure of ``F(t) = int_0^t h``."""
+        return self.integral.at(t)[self.n, 0]
+
+
+def _sign(x: arb) -> int:
+    return 1 if x > 0 else (-1 if x < 0 else 0)
