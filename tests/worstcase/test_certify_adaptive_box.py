@@ -20,11 +20,11 @@ from workbench.verify.regions import perturbed
 from workbench.worstcase.certify_adaptive_box import (
     AXES,
     SubBox,
-    box_bound,
     family_base,
     perturbation_of,
     tiles,
 )
+from workbench.worstcase.certify_adaptive_cover import box_bound
 from workbench.worstcase.certify_adaptive_model import _parts
 
 

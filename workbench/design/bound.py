@@ -68,10 +68,10 @@ def certificate_dict(cert: BoundCertificate) -> dict[str, Any]:
 def box_certificate(study: Any, **options: Any) -> dict[str, Any]:
     """The certified ``mrac_smc`` bound over the study's uncertainty box, from the same mechanism.
 
-    :func:`workbench.worstcase.certify_adaptive_box.box_bound` with *options*; without the
+    :func:`workbench.worstcase.certify_adaptive_cover.box_bound` with *options*; without the
     adaptive certifier in this build, the result says so (``certified`` false, ``bound`` None).
     """
-    boxes = _module("workbench.worstcase.certify_adaptive_box")
+    boxes = _module("workbench.worstcase.certify_adaptive_cover")
     if boxes is None or _module("workbench.worstcase.certify_adaptive") is None:
         return {
             "certified": False,

@@ -212,8 +212,8 @@ def command(
     """Run :func:`design`, check robustness, and write ``out`` (study) and ``out.json``.
 
     *box_budget*: at most this many sub-box certificates for the bound over the uncertainty
-    box (:func:`workbench.worstcase.certify_adaptive_box.box_bound`, default
-    :data:`~workbench.worstcase.certify_adaptive_box.MAX_BOXES`).
+    box (:func:`workbench.worstcase.certify_adaptive_cover.box_bound`, default
+    :data:`~workbench.worstcase.certify_adaptive_cover.MAX_BOXES`).
     """
     from workbench.design.robust import robustness
 

@@ -18,7 +18,7 @@ Two arguments, reported separately:
     (:func:`workbench.verify.context.tf_error`) as a guard on the implementation.
 ``bound``
     A certified bound on the worst-case peak of ``mrac_smc`` for every plant of the box, by
-    branch and bound over sub-boxes (:func:`workbench.worstcase.certify_adaptive_box.box_bound`:
+    branch and bound over sub-boxes (:func:`workbench.worstcase.certify_adaptive_cover.box_bound`:
     each sub-box's plants are its centre plant plus a bounded input perturbation, carried
     through the excursion fixed point and re-checked in exact and ball arithmetic; the leaves are
     checked exactly to tile the box). Within the certificate budget it either covers the whole
@@ -124,7 +124,7 @@ def robustness(
     the box takes at most *box_budget* sub-box certificates.
     """
     from workbench.design.bound import box_certificate
-    from workbench.worstcase.certify_adaptive_box import MAX_BOXES
+    from workbench.worstcase.certify_adaptive_cover import MAX_BOXES
 
     box = study.uncertainty.model_dump(mode="json")
     margin = design_margin(study.mrac)

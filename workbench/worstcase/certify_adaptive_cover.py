@@ -1,0 +1,207 @@
+"""Branch and bound over an uncertainty box: the driver of the sub-box certificates.
+
+:func:`box_bound` covers the study's box with sub-boxes that
+:mod:`workbench.worstcase.certify_adaptive_box` certifies one at a time (the argument is written
+there), splitting those that do not close, then spends a few more certificates on the worst
+leaves (:func:`tighten_worst`). The box's bound is the largest leaf's, and only when the leaves
+are checked exactly to tile the box.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from fractions import Fraction
+from typing import Any
+
+from workbench.worstcase.certify_adaptive_box import (
+    METHOD,
+    SubBox,
+    certify_sub_box,
+    initial_depth,
+    pieces_help,
+    refine,
+    split_axis,
+    tiles,
+)
+
+__all__ = ["MAX_BOXES", "TIGHTEN", "box_bound", "tighten_worst"]
+
+MAX_BOXES = 64
+TIGHTEN = 8  # certificates spent splitting the worst leaves once the box is covered
+
+
+def tighten_worst(
+    study: Any,
+    leaves: list[dict[str, Any]],
+    controller: str,
+    c_grid: tuple[float, ...],
+    pieces: bool,
+    budget: int,
+    certify: Any,
+    run: dict[str, Any],
+) -> tuple[int, list[dict[str, Any]]]:
+    """Lower the box bound (the largest leaf's) by splitting the worst leaves: ``(spent, leaves)``.
+
+    Each round halves the two worst leaves along :func:`split_axis` and certifies the halves in
+    parallel; a leaf is replaced only when both its halves are certified (they tile it, so the
+    cover stays a cover). Rounds stop when the budget of certificates is spent or a round does
+    not lower the bound.
+    """
+    from workbench.executors import run_tasks
+
+    spent = 0
+    leaves = list(leaves)
+    while budget - spent >= 2:
+        leaves.sort(key=lambda r: -r["bound"])
+        before = leaves[0]["bound"]
+        parents = leaves[: min(2, (budget - spent) // 2)]
+        halves = [
+            h for p in parents for h in SubBox.of(p["box"]).split(split_axis(SubBox.of(p["box"])))
+        ]
+        batch = run_tasks(
+            certify or certify_sub_box,
+            [(study, h.to_json(), controller, c_grid, pieces) for h in halves],
+            label="box bound tightening",
+            **run,
+        )
+        if batch.interrupted:
+            raise KeyboardInterrupt
+        spent += len(halves)
+        for j, parent in enumerate(parents):
+            pair = batch.results[2 * j : 2 * j + 2]
+            if all(r is not None and r["certified"] for r in pair):
+                leaves.remove(parent)
+                leaves.extend(pair)  # type: ignore[arg-type]
+        if max(r["bound"] for r in leaves) >= before:
+            break
+    return spent, leaves
+
+
+def box_bound(
+    study: Any,
+    *,
+    controller: str = "mrac_smc",
+    max_boxes: int = MAX_BOXES,
+    c_grid: tuple[float, ...] = (1.0,),
+    executor: str = "local",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    quiet: bool = False,
+    certify: Any = None,
+    probe: bool = True,
+    tighten: int = TIGHTEN,
+) -> dict[str, Any]:
+    """Certified bound on the worst-case peak of *controller* over the study's uncertainty box.
+
+    Returns ``{certified, bound, method, argument, covered_fraction, certificates, leaves,
+    worst_box, reason, wall_s}``; ``bound`` is None unless every leaf is certified and the leaves
+    cover the box. At most *max_boxes* sub-box certificates are computed (breadth first, each
+    generation in parallel through :func:`workbench.executors.run_tasks`). *certify* replaces
+    the certificate of one sub-box (a picklable function of ``(study, ranges, controller,
+    c_grid)``; default :func:`certify_sub_box`). With *probe*, the box is first cut into
+    ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget allows), so
+    that the sizes that cannot close are not certified in vain; and the cells skip the piecewise
+    storage when it does not tighten the float search on the probe of their size
+    (:func:`pieces_help`, reported as ``storage_pieces``). Once the box is covered, at most
+    *tighten* more certificates (within *max_boxes*) split the worst leaves
+    (:func:`tighten_worst`); ``cover_bound`` is the bound before that.
+    """
+    from workbench.executors import run_tasks
+
+    t0 = time.perf_counter()
+    whole = SubBox.of(study.uncertainty.model_dump())
+    total = whole.volume()
+    depth = 0
+    probes: list[dict[str, Any]] = []
+    if probe:
+        depth, probes = initial_depth(
+            study, whole, controller, c_grid[-1], max_depth=max(0, int(max_boxes).bit_length() - 1)
+        )
+        if not quiet:
+            print(f"[box certificates] starting from {2**depth} cells", file=sys.stderr, flush=True)
+    pieces = True
+    closing = [p for p in probes if p["closes"] and p["depth"] == depth]
+    if closing:  # the cells' size: do the piecewise storage's extra LMIs pay there?
+        pieces = pieces_help(study, SubBox.of(closing[-1]["box"]), controller, c_grid[-1])
+    pending = [whole]
+    for _ in range(depth):
+        pending = refine(pending)
+    leaves: list[dict[str, Any]] = []
+    failed: list[dict[str, Any]] = []
+    spent = 0
+    generation = 0
+    while pending and spent < max_boxes:
+        batch_boxes = pending[: max_boxes - spent]
+        rest = pending[len(batch_boxes) :]
+        tasks = [(study, b.to_json(), controller, c_grid, pieces) for b in batch_boxes]
+        batch = run_tasks(
+            certify or certify_sub_box,
+            tasks,
+            executor=executor,
+            scheduler=scheduler,
+            workers=workers,
+            label=f"box certificates (generation {generation + 1})",
+            quiet=quiet,
+        )
+        if batch.interrupted:
+            raise KeyboardInterrupt
+        spent += len(batch_boxes)
+        generation += 1
+        nxt: list[SubBox] = list(rest)
+        for b, r in zip(batch_boxes, batch.results, strict=True):
+            if r is not None and r["certified"]:
+                leaves.append(r)
+            else:
+                nxt += refine([b])
+                failed.append(r or {"box": b.to_json(), "reason": "worker failed"})
+        pending = nxt
+    cover_bound = max((r["bound"] for r in leaves), default=None) if not pending else None
+    tightening = 0
+    if not pending and tighten > 0:
+        run = {"executor": executor, "scheduler": scheduler, "workers": workers, "quiet": quiet}
+        extra, leaves = tighten_worst(
+            study, leaves, controller, c_grid, pieces, min(tighten, max_boxes - spent), certify, run
+        )
+        spent += extra
+        tightening = extra
+    covered = (
+        sum((SubBox.of(r["box"]).volume() for r in leaves), Fraction(0)) / total
+        if total
+        else Fraction(1)
+    )
+    complete = not pending and tiles([SubBox.of(r["box"]) for r in leaves], whole)
+    worst = max(leaves, key=lambda r: r["bound"]) if leaves else None
+    bound = worst["bound"] if complete and worst is not None else None
+    reason = None
+    if not complete:
+        last = failed[-1]["reason"] if failed else "no certificate computed"
+        reason = (
+            f"{len(pending)} sub-boxes left uncertified after {spent} certificates "
+            f"(budget {max_boxes}); certified fraction of the box {float(covered):.3f}; "
+            f"last failure: {last}"
+        )
+    return {
+        "certified": bound is not None,
+        "bound": bound,
+        "method": METHOD,
+        "argument": (
+            "every plant of a sub-box = its centre plant + a bounded input w = da'x_p + db(u+d) "
+            "on the acceleration row (|da|, |db| bounded exactly at the corners: omega^2, "
+            "zeta omega and b are monotone in the scales); the excursion fixed point closed "
+            "with that fourth input and re-checked in exact/ball arithmetic bounds sup|y| for "
+            "all of them; the leaves cover the box"
+        ),
+        "covered_fraction": float(covered),
+        "certificates": spent,
+        "tightening_certificates": tightening,
+        "cover_bound": cover_bound,
+        "initial_depth": depth,
+        "storage_pieces": pieces,
+        "probes": probes,
+        "leaves": leaves,
+        "failed": failed,
+        "worst_box": None if worst is None else worst["box"],
+        "reason": reason,
+        "wall_s": time.perf_counter() - t0,
+    }
