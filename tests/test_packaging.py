@@ -7,7 +7,7 @@ import tomllib
 from pathlib import Path
 
 import workbench
-from workbench.study import DEFAULT_STUDY
+from workbench.study.model import DEFAULT_STUDY
 
 ROOT = Path(__file__).resolve().parents[1]
 

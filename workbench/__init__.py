@@ -31,11 +31,11 @@ __version__ = "0.1.0"
 
 #: Public name -> the module that defines it.
 _EXPORTS: dict[str, str] = {
-    "load_study": "workbench.study",
-    "with_overrides": "workbench.study",
-    "plant_for": "workbench.plants",
-    "with_plant": "workbench.plants",
-    "Plant": "workbench.plant",
+    "load_study": "workbench.study.model",
+    "with_overrides": "workbench.study.model",
+    "plant_for": "workbench.plant.from_study",
+    "with_plant": "workbench.plant.from_study",
+    "Plant": "workbench.plant.model",
     "build_closed_loop": "workbench.control.loop",
     "simulate_scenario": "workbench.sim.simulate",
     "Trajectory": "workbench.sim.simulate",
@@ -46,8 +46,8 @@ _EXPORTS: dict[str, str] = {
     "Verdict": "workbench.verify.claim",
     "worst_case": "workbench.worstcase.record",
     "WorstCase": "workbench.worstcase.record",
-    "export_models": "workbench.export",
-    "run": "workbench.pipeline",
+    "export_models": "workbench.export.write",
+    "run": "workbench.pipeline.run",
     "ParameterError": "workbench.errors",
 }
 
@@ -76,14 +76,14 @@ __all__ = [
 if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
     from workbench.control.loop import build_closed_loop
     from workbench.errors import ParameterError
-    from workbench.export import export_models
-    from workbench.pipeline import run
-    from workbench.plant import Plant
-    from workbench.plants import plant_for, with_plant
+    from workbench.export.write import export_models
+    from workbench.pipeline.run import run
+    from workbench.plant.from_study import plant_for, with_plant
+    from workbench.plant.model import Plant
     from workbench.sim.monte_carlo import monte_carlo
     from workbench.sim.scenario import run_scenario
     from workbench.sim.simulate import Trajectory, simulate_scenario
-    from workbench.study import load_study, with_overrides
+    from workbench.study.model import load_study, with_overrides
     from workbench.verify.claim import Claim, Verdict
     from workbench.verify.claims import prove
     from workbench.worstcase.record import WorstCase, worst_case

@@ -11,8 +11,8 @@ from workbench.beam.calibrate import calibrate, effective_study, single_paramete
 from workbench.beam.fem import BeamModel
 from workbench.beam.modal import modal_analysis
 from workbench.errors import ParameterError
-from workbench.plants import design_plant
-from workbench.study import load_study, with_overrides
+from workbench.plant.from_study import design_plant
+from workbench.study.model import load_study, with_overrides
 
 STUDY = load_study()
 

@@ -11,7 +11,7 @@ from workbench.beam.convergence import converge_mesh
 from workbench.beam.fem import BeamModel
 from workbench.beam.modal import modal_analysis
 from workbench.errors import ParameterError
-from workbench.study import load_study
+from workbench.study.model import load_study
 
 STUDY = load_study()
 TOL = 1e-3

@@ -11,7 +11,7 @@ from workbench.beam import piezo
 from workbench.beam.fem import BeamModel, dense_matrices, sparse_matrices
 from workbench.beam.modal import modal_analysis
 from workbench.errors import ParameterError
-from workbench.study import load_study
+from workbench.study.model import load_study
 
 STUDY = load_study()
 #: beta_n L of a clamped-free Euler-Bernoulli beam (roots of cos x cosh x = -1).

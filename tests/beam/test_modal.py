@@ -9,7 +9,7 @@ from workbench.beam.fem import BeamModel, sparse_matrices
 from workbench.beam.modal import eigen, modal_analysis
 from workbench.beam.sensitivity import frequency_sensitivity
 from workbench.errors import ParameterError
-from workbench.study import load_study
+from workbench.study.model import load_study
 
 STUDY = load_study()
 

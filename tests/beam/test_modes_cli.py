@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from workbench.beam.modes import command, format_text
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.figures.modes import mode_shapes_figure
-from workbench.results import Result
-from workbench.study import DEFAULT_STUDY, load_study, with_overrides
+from workbench.results.record import Result
+from workbench.study.model import DEFAULT_STUDY, load_study, with_overrides
 
 
 def run_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict:

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from workbench.cli import main
+from workbench.commands.cli import main
 
 
 @pytest.mark.parametrize(
@@ -32,7 +32,7 @@ def test_user_errors_exit_2_with_one_line(argv, expected, capsys) -> None:
 def test_bad_study_file_from_a_real_process(tmp_path) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text(
-        (__import__("workbench.study").study.DEFAULT_STUDY)
+        (__import__("workbench.study.model").study.model.DEFAULT_STUDY)
         .read_text()
         .replace("elements = 6", "elements = -3")
     )
@@ -51,8 +51,8 @@ def test_bad_study_file_from_a_real_process(tmp_path) -> None:
 
 def test_drift_from_reaches_the_worstcase_problem(monkeypatch, capsys) -> None:
     """--drift-from is passed through unchanged; a bad value is a one-line error."""
-    import workbench.worstcase.search as search
-    from workbench.results import Result
+    import workbench.worstcase.search.driver as search
+    from workbench.results.record import Result
 
     seen: dict = {}
 
@@ -72,7 +72,7 @@ def test_drift_from_reaches_the_worstcase_problem(monkeypatch, capsys) -> None:
 def test_library_errors_name_the_argument_and_the_cli_its_option(capsys) -> None:
     import pickle
 
-    from workbench.bench import run_benchmark
+    from workbench.bench.registry import run_benchmark
     from workbench.errors import ParameterError
 
     with pytest.raises(ParameterError, match="^only must be one of") as raised:

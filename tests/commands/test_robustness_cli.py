@@ -10,8 +10,8 @@ import warnings
 
 import pytest
 
-from workbench.cli import main
-from workbench.results import Result
+from workbench.commands.cli import main
+from workbench.results.record import Result
 
 
 def _one_error(capsys: pytest.CaptureFixture[str]) -> str:
@@ -68,7 +68,7 @@ def test_sizes_and_empty_values_are_refused_at_once(argv, expected, capsys) -> N
 
 
 def test_a_long_study_name_gives_a_short_message(tmp_path, capsys) -> None:
-    from workbench.study import DEFAULT_STUDY
+    from workbench.study.model import DEFAULT_STUDY
 
     study = tmp_path / "long.toml"
     study.write_text(DEFAULT_STUDY.read_text().replace('name = "paper"', f'name = "{"x" * 10**5}"'))

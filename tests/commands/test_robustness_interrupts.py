@@ -19,9 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from workbench.study import DEFAULT_STUDY
+from workbench.study.model import DEFAULT_STUDY
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 
 

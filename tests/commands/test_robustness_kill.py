@@ -19,20 +19,20 @@ from pathlib import Path
 import psutil
 import pytest
 
-from workbench.pipeline import run
-from workbench.report.runner import Step
-from workbench.results import Result
-from workbench.study import load_study
+from workbench.pipeline.run import run
+from workbench.pipeline.runner import Step
+from workbench.results.record import Result
+from workbench.study.model import load_study
 
 # Run in a child process: two steps in forked workers, one of which starts a process pool.
 SCRIPT = r"""
 import os, sys, time
 from pathlib import Path
-from workbench.executors import run_tasks
-from workbench.pipeline import run
-from workbench.report.runner import Step
-from workbench.results import Result
-from workbench.study import load_study
+from workbench.runtime.executors import run_tasks
+from workbench.pipeline.run import run
+from workbench.pipeline.runner import Step
+from workbench.results.record import Result
+from workbench.study.model import load_study
 
 marker = Path(sys.argv[1])
 
@@ -68,7 +68,7 @@ def _wait_for_descendants(proc: psutil.Process, count: int, timeout: float) -> l
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork and /proc")
 def test_no_worker_survives_a_killed_run(tmp_path: Path) -> None:
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     parent = subprocess.Popen(
         [sys.executable, "-c", SCRIPT, str(tmp_path)], env=env, stderr=subprocess.PIPE
     )
@@ -107,7 +107,7 @@ def test_no_worker_survives_a_killed_run(tmp_path: Path) -> None:
 DASK_SCRIPT = r"""
 import sys, time
 from pathlib import Path
-from workbench.executors import run_tasks
+from workbench.runtime.executors import run_tasks
 
 marker = Path(sys.argv[1])
 
@@ -128,7 +128,7 @@ def test_no_dask_worker_survives_a_killed_parent(tmp_path: Path) -> None:
     pytest.importorskip("distributed")
     script = tmp_path / "dask_parent.py"  # a file: dask's spawned workers import the task's module
     script.write_text(DASK_SCRIPT)
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     parent = subprocess.Popen(
         [sys.executable, str(script), str(tmp_path)],
         env=env,

@@ -14,14 +14,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.control.loop import build_closed_loop
 from workbench.errors import ParameterError
-from workbench.plants import plant_for
+from workbench.plant.from_study import plant_for
 from workbench.sim.integrators import cvodes_step_limit
 from workbench.sim.signals import scenario_signals
 from workbench.sim.simulate import simulate_scenario
-from workbench.study import DEFAULT_STUDY, load_study, with_overrides
+from workbench.study.model import DEFAULT_STUDY, load_study, with_overrides
 
 SHORT = {"scenarios.fig2.duration": 1.0, "scenarios.fig2.control_on": 0.5}
 
@@ -128,8 +128,8 @@ def test_the_stiff_loop_is_bounded_where_cvodes_gives_up() -> None:
 def test_the_memory_estimate_of_a_monte_carlo_run_and_a_sweep() -> None:
     """By hand from the documented estimate: 40 000 steps, four lanes with no state history at
     4 + 0 values of 32 bytes a step, 48 bytes per collected value."""
+    from workbench.pipeline.sweeps import grid, memory_bytes
     from workbench.sim.monte_carlo import memory_bytes as mc_bytes
-    from workbench.sweep import grid, memory_bytes
 
     lanes = 40_000 * 4 * 4 * 32  # 20 480 000
     assert mc_bytes(40_000, 100, 1) == lanes + 100 * 5 * 48
@@ -155,8 +155,8 @@ class _Computed(Exception):
 
 
 def test_a_sweep_beyond_memory_is_refused_before_any_work(monkeypatch, capsys) -> None:
-    import workbench.limits as limits
-    import workbench.sweep as sweep
+    import workbench.pipeline.sweeps as sweep
+    import workbench.runtime.limits as limits
 
     def computed(*args: object, **kwargs: object) -> None:
         raise _Computed
@@ -185,7 +185,7 @@ def test_a_sweep_beyond_memory_is_refused_before_any_work(monkeypatch, capsys) -
 
 
 def test_a_monte_carlo_run_beyond_memory_is_refused_before_building(monkeypatch) -> None:
-    import workbench.limits as limits
+    import workbench.runtime.limits as limits
     import workbench.sim.monte_carlo as mc
 
     def built(*args: object, **kwargs: object) -> None:

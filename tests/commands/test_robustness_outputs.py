@@ -17,13 +17,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.errors import ParameterError
-from workbench.report.store import ReportPaths, ensure_writable, remove_leftovers
-from workbench.results import Result, check_output, write_folder
-from workbench.study import DEFAULT_STUDY, load_study
+from workbench.results.record import Result, check_output, write_folder
+from workbench.results.store import ReportPaths, ensure_writable, remove_leftovers
+from workbench.study.model import DEFAULT_STUDY, load_study
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _user_folder(tmp_path: Path) -> Path:
@@ -180,9 +180,9 @@ def test_an_environment_oserror_anywhere_is_exit_2(monkeypatch, capsys) -> None:
 
 # A command with real output, without the computation: modes.command returns a fixed result.
 QUICK = (
-    "import sys, workbench.beam.modes as m; from workbench.results import Result; "
+    "import sys, workbench.beam.modes as m; from workbench.results.record import Result; "
     "m.command = lambda **kw: Result.create('modes', {'x': list(range(20000))}); "
-    "from workbench.cli import main; sys.exit(main(['modes', '--json']))"
+    "from workbench.commands.cli import main; sys.exit(main(['modes', '--json']))"
 )
 
 
@@ -208,7 +208,7 @@ def test_a_closed_or_full_stdout_from_a_real_process() -> None:
 
 
 def test_an_output_file_never_replaces_a_users_file(tmp_path) -> None:
-    from workbench.results import check_output_file
+    from workbench.results.record import check_output_file
 
     mine = tmp_path / "study.toml"
     mine.write_text("# my study")
@@ -242,7 +242,7 @@ def test_report_without_saved_results_creates_nothing(tmp_path, capsys) -> None:
 
 
 def test_design_refuses_a_users_files_before_designing(tmp_path, monkeypatch, capsys) -> None:
-    import workbench.design.command as design_command
+    import workbench.design.retune as design_command
 
     def designed(*args: object, **kwargs: object) -> None:
         raise AssertionError("the design ran before --out was checked")

@@ -9,9 +9,9 @@ import pytest
 
 from workbench.control.loop import CONTROLLERS, build_closed_loop
 from workbench.errors import ParameterError
-from workbench.plant import Plant, modal_plant
+from workbench.plant.model import Plant, modal_plant
 from workbench.sim.simulate import rk4_simulator
-from workbench.study import load_study, with_overrides
+from workbench.study.model import load_study, with_overrides
 
 STUDY = load_study()
 
@@ -159,7 +159,7 @@ def test_ideal_controller_makes_the_plant_track_the_reference_model() -> None:
 
 def test_ideal_on_the_truth_plant_uses_the_design_theta_star() -> None:
     from workbench.control.matching import theta_star
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
 
     loop = build_closed_loop(STUDY, controller="ideal", plant=plant_for(STUDY, "truth"))
     expected = theta_star(plant_for(STUDY, "design"), STUDY.mrac)

@@ -7,8 +7,8 @@ import pytest
 
 from workbench.control.matching import error_model, theta_star
 from workbench.errors import ParameterError
-from workbench.plant import Plant, modal_plant
-from workbench.study import Mrac, load_study
+from workbench.plant.model import Plant, modal_plant
+from workbench.study.model import Mrac, load_study
 
 TOL = 1e-8
 

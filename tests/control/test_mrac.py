@@ -8,8 +8,8 @@ import pytest
 
 from workbench.control.mrac import filter_realization, mrac_law, reference_realization, sign_rho
 from workbench.errors import ParameterError
-from workbench.plant import modal_plant
-from workbench.study import load_study
+from workbench.plant.model import modal_plant
+from workbench.study.model import load_study
 
 POINTS = [0.3j, 1.0 + 2.0j, 7.5j, -0.4 + 11j]
 

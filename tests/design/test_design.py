@@ -16,16 +16,16 @@ from typing import Any
 
 import pytest
 
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.design import bound as bound_module
 from workbench.design.bound import certified_bound
-from workbench.design.command import command
 from workbench.design.evaluate import control_effort
 from workbench.design.margin import design_margin
+from workbench.design.retune import command
 from workbench.design.space import apply, current
 from workbench.design.studyfile import dump_toml
 from workbench.errors import ParameterError
-from workbench.study import load_study, study_from_dict
+from workbench.study.model import load_study, study_from_dict
 from workbench.worstcase.problem import build_problem
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from workbench.design.margin import design_margin, g_triple, kyp_margin
-from workbench.study import load_study
+from workbench.study.model import load_study
 from workbench.verify.exact import exact_margin
 from workbench.verify.lmi import kyp_lmi
 

@@ -6,7 +6,7 @@ import pytest
 
 from workbench.design.redesign import files, load_redesign, result_step, steps
 from workbench.errors import ParameterError
-from workbench.study import DEFAULT_STUDY, load_study, with_overrides
+from workbench.study.model import DEFAULT_STUDY, load_study, with_overrides
 
 
 def test_default_study_names_its_redesign() -> None:
@@ -57,7 +57,7 @@ def test_a_study_without_a_redesign_has_no_steps() -> None:
 def test_committed_box_bound_covers_the_box_and_its_worst_leaf_recertifies() -> None:
     """The saved robustness claim, re-checked: the leaves tile the box exactly, the bound is the
     largest leaf's and above every peak found in the box, and the worst leaf certifies again."""
-    from workbench.worstcase.certify_adaptive_box import SubBox, certify_sub_box, tiles
+    from workbench.worstcase.certify.box.subbox import SubBox, certify_sub_box, tiles
 
     study = load_study()
     data = result_step(study=study).data

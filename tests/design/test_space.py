@@ -7,7 +7,7 @@ import math
 import pytest
 
 from workbench.design.space import apply, bounds, current, free, overrides, point, rounded
-from workbench.study import load_study
+from workbench.study.model import load_study
 
 
 def test_current_point_of_the_paper() -> None:

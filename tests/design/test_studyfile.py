@@ -5,7 +5,7 @@ from __future__ import annotations
 import tomllib
 
 from workbench.design.studyfile import dump_toml, redesign_text, rewrite
-from workbench.study import DEFAULT_STUDY, load_study, study_from_dict, with_overrides
+from workbench.study.model import DEFAULT_STUDY, load_study, study_from_dict, with_overrides
 
 
 def test_rewrite_keeps_comments_and_sets_values() -> None:

@@ -15,11 +15,11 @@ import pytest
 import scipy.io
 import scipy.linalg
 
-from workbench import export
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.errors import ParameterError
-from workbench.export_symbolic import closed_loop
-from workbench.study import load_study, with_overrides
+from workbench.export import write as export
+from workbench.export.symbolic import closed_loop
+from workbench.study.model import load_study, with_overrides
 
 FUNCTIONS = ("plant_design", "plant_truth", "closed_loop", "rk4_step", "simulator")
 C_TOL = 1e-12

@@ -13,15 +13,15 @@ from pathlib import Path
 
 import pytest
 
-from workbench import pipeline
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.errors import ParameterError, WorkbenchWarning
-from workbench.export import FORMATS
-from workbench.pipeline import Step, plan_steps, run
-from workbench.report import store
-from workbench.report.store import ReportPaths
-from workbench.results import Result
-from workbench.study import DEFAULT_STUDY, Study, load_study, study_from_dict
+from workbench.export.write import FORMATS
+from workbench.pipeline import run as pipeline
+from workbench.pipeline.run import Step, plan_steps, run
+from workbench.results import store
+from workbench.results.record import Result
+from workbench.results.store import ReportPaths
+from workbench.study.model import DEFAULT_STUDY, Study, load_study, study_from_dict
 
 CALLS: list[str] = []
 
@@ -101,7 +101,7 @@ def test_a_code_or_study_change_invalidates_the_cache(study, tmp_path, monkeypat
     monkeypatch.setattr(store, "code_version", lambda: "another-version")
     _run(study, tmp_path, steps)
     assert len(CALLS) == 2
-    from workbench.study import with_overrides
+    from workbench.study.model import with_overrides
 
     changed = with_overrides(study, {"smc.eta": 0.7})
     _run(changed, tmp_path, _steps(changed, counted))
@@ -111,11 +111,13 @@ def test_a_code_or_study_change_invalidates_the_cache(study, tmp_path, monkeypat
 def test_code_version_covers_the_computing_sources() -> None:
     root = store.PACKAGE_DIR.parent
     files = {p.relative_to(root).as_posix() for p in store._source_files()}
-    assert "workbench/study.py" in files and "workbench/results.py" in files
+    assert "workbench/study/model.py" in files and "workbench/results/record.py" in files
     assert any(f.startswith("workbench/proofs/") for f in files)
     assert not any(f.startswith("workbench/studies/") for f in files)
     computing = [f.removeprefix("workbench/") for f in files]
-    assert not any(f.startswith(("report/", "figures/")) or f == "pipeline.py" for f in computing)
+    assert not any(
+        f.startswith(("report/", "figures/")) or f == "pipeline/run.py" for f in computing
+    )
     assert len(store.code_version()) == 16
 
 
@@ -260,7 +262,7 @@ def test_bench_times_a_cold_and_a_warm_run(study, monkeypatch) -> None:
 
 
 def test_a_calibrated_study_also_runs_the_modes_as_given(study, tmp_path) -> None:
-    from workbench.study import with_overrides
+    from workbench.study.model import with_overrides
 
     calibrated = with_overrides(study, {"calibration.mode": "calibrated"})
     steps = plan_steps(calibrated, ReportPaths.for_study("paper", tmp_path))
@@ -306,7 +308,7 @@ def test_a_step_that_was_interrupted_stops_the_run_and_is_not_saved(study, tmp_p
 
 
 def test_a_first_run_starts_the_typically_longest_steps_first(study, tmp_path) -> None:
-    from workbench.report import runner
+    from workbench.pipeline import runner
 
     steps = [
         Step("short", "Short", "export", (counted,), study),

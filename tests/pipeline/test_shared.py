@@ -11,8 +11,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from workbench.worstcase import certify, shared
-from workbench.worstcase.certificate import BoundCertificate
+from workbench.pipeline import shared
+from workbench.worstcase.certify import dispatch as certify
+from workbench.worstcase.certify.certificate import BoundCertificate
 
 
 def _problem(dbar: float = 1.0, controller: str = "mrac_smc") -> Any:
@@ -88,7 +89,7 @@ def test_concurrent_steps_share_one_computation(counted: Path, tmp_path: Path) -
 
 
 def test_key_names_the_code_version(monkeypatch: pytest.MonkeyPatch) -> None:
-    from workbench.report import store
+    from workbench.results import store
 
     before = shared.certificate_key("abc", _problem())
     monkeypatch.setattr(store, "code_version", lambda: "another-code")

@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from workbench import sweep
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.control.loop import CONTROLLERS
 from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.figures.sweep import sweep_figure
-from workbench.results import Result
+from workbench.pipeline import sweeps as sweep
+from workbench.results.record import Result
 from workbench.sim.simulate import simulate_scenario
-from workbench.study import DEFAULT_STUDY, load_study, with_overrides
+from workbench.study.model import DEFAULT_STUDY, load_study, with_overrides
 
 try:
     import distributed  # noqa: F401
@@ -285,7 +285,7 @@ def test_ctrl_c_on_the_cli_prints_the_completed_points(short_study_file) -> None
 
 
 def test_worstcase_per_point_equals_a_direct_search(study) -> None:
-    from workbench.worstcase.search import command as worstcase
+    from workbench.worstcase.search.driver import command as worstcase
 
     small = with_overrides(
         study, {"worstcase.horizon": 0.5, "worstcase.budget": 3, "worstcase.starts": 1}

@@ -11,23 +11,23 @@ import pytest
 
 from workbench.beam.convergence import converge_mesh
 from workbench.beam.fem import BeamModel
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.errors import ParameterError
-from workbench.plant import Plant
-from workbench.plants import (
+from workbench.plant.from_study import (
     design_plant,
     plant_for,
     truth_convergence,
     truth_plant,
     with_plant,
 )
+from workbench.plant.model import Plant
+from workbench.plant.user import check_usable
 from workbench.sim.simulate import simulate_scenario
-from workbench.study import load_study, with_overrides
-from workbench.user_plant import check_usable
+from workbench.study.model import load_study, with_overrides
 from workbench.verify.claims import prove
 
 STUDY = load_study()
-PAPER = Path(__file__).resolve().parents[1] / "studies" / "paper.toml"
+PAPER = Path(__file__).resolve().parents[2] / "studies" / "paper.toml"
 #: The claims DESIGN.md names, and the sign of rho (the other claims cost time for no more cover).
 CONTRACT_CLAIMS = (
     "matching",

@@ -6,7 +6,7 @@ import control
 import numpy as np
 import pytest
 
-from workbench.plant import modal_plant, statespace_to_tf
+from workbench.plant.model import modal_plant, statespace_to_tf
 
 
 def two_mode_plant():

@@ -14,11 +14,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from workbench.pipeline import Step, run
+from workbench.pipeline.run import Step, run
 from workbench.report import figures
-from workbench.report.store import ReportPaths
-from workbench.results import Result
-from workbench.study import Study, load_study
+from workbench.results.record import Result
+from workbench.results.store import ReportPaths
+from workbench.study.model import Study, load_study
 
 CLAIM_IDS = (
     "matching",
@@ -248,7 +248,7 @@ def fake_worstcase_search(*, study: Study, controller: str, objective: str) -> R
 
 
 def fake_worstcase_bounds(*, study: Study) -> Result:
-    """The documented shape of ``workbench.worstcase.brackets.bound_brackets``."""
+    """The documented shape of ``workbench.pipeline.brackets.bound_brackets``."""
 
     def row(found: float, bound: float | None, method: str, reason: str | None) -> dict:
         return {
@@ -339,7 +339,7 @@ def fake_drawer(module: str, names: tuple[str, ...]) -> tuple[Any, str]:
 
 
 def fake_steps(study: Study, paths: ReportPaths) -> list[Step]:
-    from workbench.study import with_overrides
+    from workbench.study.model import with_overrides
 
     calibrated = with_overrides(study, {"calibration.mode": "calibrated"})
     return [

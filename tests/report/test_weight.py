@@ -15,8 +15,8 @@ import pytest
 
 from workbench.figures.envelope import BUCKETS, envelope
 from workbench.report import figures
-from workbench.report.store import ReportPaths
-from workbench.results import Result
+from workbench.results.record import Result
+from workbench.results.store import ReportPaths
 
 HTML_LIMIT = 1_500_000
 #: What a real ``workbench run`` of the paper's study weighs beyond the dense estimate below: its

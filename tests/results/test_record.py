@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from workbench.errors import ParameterError
-from workbench.results import Result, atomic_write_text, to_jsonable
+from workbench.results.record import Result, atomic_write_text, to_jsonable
 
 
 def _result() -> Result:

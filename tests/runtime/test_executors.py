@@ -8,7 +8,7 @@ import time
 import pytest
 
 from workbench.errors import ParameterError
-from workbench.executors import Batch, check_executor, run_tasks
+from workbench.runtime.executors import Batch, check_executor, run_tasks
 
 TASKS = [0.5 * k for k in range(7)]
 EXPECTED = tuple(math.sqrt(t) for t in TASKS)  # independent: computed in this process

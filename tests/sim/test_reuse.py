@@ -12,11 +12,12 @@ import numpy as np
 import pytest
 
 from workbench.control.loop import ClosedLoop, build_closed_loop
-from workbench.executors import run_tasks
-from workbench.plant import Plant, modal_plant
-from workbench.sim import integrators, jit, reuse
+from workbench.plant.model import Plant, modal_plant
+from workbench.runtime.executors import run_tasks
+from workbench.sim import integrators, reuse
 from workbench.sim.integrators import cvodes_simulator, rk4_simulator, rk4_summary_simulator
-from workbench.study import load_study
+from workbench.sim.jit import compile as jit
+from workbench.study.model import load_study
 
 STUDY = load_study()
 DT, N = 1e-3, 300

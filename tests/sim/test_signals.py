@@ -7,7 +7,7 @@ import pytest
 from scipy import signal as sps
 
 from workbench.errors import ParameterError
-from workbench.plant import modal_plant
+from workbench.plant.model import modal_plant
 from workbench.sim.signals import (
     band_limited_white_noise,
     chirp_frequency_hz,
@@ -16,7 +16,7 @@ from workbench.sim.signals import (
     scenario_signals,
     windowed_sine,
 )
-from workbench.study import Reference, load_study, with_overrides
+from workbench.study.model import Reference, load_study, with_overrides
 
 PLANT = modal_plant(
     name="design",

@@ -11,14 +11,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.control.loop import build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
-from workbench.plant import Plant, modal_plant
-from workbench.results import Result
-from workbench.sim import integrators, jit_lanes
-from workbench.sim import jit as jitmod
+from workbench.plant.model import Plant, modal_plant
+from workbench.results.record import Result
+from workbench.sim import integrators
 from workbench.sim.integrators import evaluate, rk4_summary_lanes, rk4_summary_simulator
+from workbench.sim.jit import compile as jitmod
+from workbench.sim.jit import lanes as jit_lanes
 from workbench.sim.monte_carlo import monte_carlo
 from workbench.sim.scenario import command
 from workbench.sim.simulate import (
@@ -28,7 +29,7 @@ from workbench.sim.simulate import (
     simulate_batch,
     simulate_scenario,
 )
-from workbench.study import load_study, with_overrides
+from workbench.study.model import load_study, with_overrides
 
 STUDY = load_study()
 

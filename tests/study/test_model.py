@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from workbench.errors import ParameterError
-from workbench.study import DEFAULT_STUDY, load_study, study_from_dict, with_overrides
+from workbench.study.model import DEFAULT_STUDY, load_study, study_from_dict, with_overrides
 
 RAW = tomllib.loads(DEFAULT_STUDY.read_text())
 

@@ -20,10 +20,10 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.errors import ParameterError
-from workbench.limits import MAX_ELEMENTS, MAX_STEPS
-from workbench.study import DEFAULT_STUDY, load_study, study_from_dict
+from workbench.runtime.limits import MAX_ELEMENTS, MAX_STEPS
+from workbench.study.model import DEFAULT_STUDY, load_study, study_from_dict
 
 RAW = tomllib.loads(DEFAULT_STUDY.read_text())
 
@@ -191,7 +191,7 @@ def test_scenario_names_are_folder_safe() -> None:
 
 
 def test_singular_matrices_are_a_parameter_error_naming_the_fields() -> None:
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
 
     study = study_from_dict(_mutate("beam.thickness", 1e-9))
     with pytest.raises(ParameterError, match="beam.thickness"):
@@ -215,7 +215,7 @@ def test_a_byte_order_mark_and_odd_files(tmp_path: Path) -> None:
 
 
 def test_a_simulation_larger_than_memory_is_refused_before_it_starts(monkeypatch) -> None:
-    import workbench.limits as limits
+    import workbench.runtime.limits as limits
     from workbench.sim.simulate import simulate_scenario
 
     study = load_study()
@@ -229,7 +229,7 @@ def test_a_simulation_larger_than_memory_is_refused_before_it_starts(monkeypatch
 
 
 def test_memory_estimate_and_refusal() -> None:
-    from workbench.limits import available_memory, require_memory, simulation_bytes
+    from workbench.runtime.limits import available_memory, require_memory, simulation_bytes
 
     assert simulation_bytes(1000, 10, runs=2) == 1000 * 14 * 2 * 32
     have = available_memory()
@@ -241,7 +241,7 @@ def test_memory_estimate_and_refusal() -> None:
 
 def test_a_plant_without_input_gain_names_the_patches() -> None:
     from workbench.control.matching import theta_star
-    from workbench.plant import modal_plant
+    from workbench.plant.model import modal_plant
 
     plant = modal_plant(
         name="design",

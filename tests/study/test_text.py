@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from workbench.report.parameters import parameters
-from workbench.report.studyfile import describe_study, find_study_file, parse_annotations
-from workbench.study import DEFAULT_STUDY, load_study, with_overrides
+from workbench.study.model import DEFAULT_STUDY, load_study, with_overrides
+from workbench.study.text import describe_study, find_study_file, parse_annotations
 
 TEXT = """# A study for the test.
 # Second line of the preamble.

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from workbench.cli import main
+from workbench.commands.cli import main
 from workbench.figures.spr_region import spr_region_figure
-from workbench.results import Result
-from workbench.study import DEFAULT_STUDY, load_study
+from workbench.results.record import Result
+from workbench.study.model import DEFAULT_STUDY, load_study
 from workbench.verify.claims import command, format_text
 
 REQUIRED = (
@@ -107,7 +107,7 @@ def test_cli_json(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_strictly_spr_design_passes_every_kyp_claim() -> None:
     """p0 = 0.5 < b1 = 1: the strict condition holds, in both domains, and V uses Q > 0."""
-    from workbench.study import with_overrides
+    from workbench.study.model import with_overrides
     from workbench.verify.claims import prove
 
     study = with_overrides(load_study(), {"mrac.p0": 0.5})

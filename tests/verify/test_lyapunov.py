@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from workbench.control.matching import error_model
-from workbench.plant import Plant, modal_plant
-from workbench.study import load_study
+from workbench.plant.model import Plant, modal_plant
+from workbench.study.model import load_study
 from workbench.verify.lmi import kyp_lmi
 from workbench.verify.lyapunov import initial_state, lyapunov_functions, trace
 from workbench.verify.realisation import triple

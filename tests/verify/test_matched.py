@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.control.matching import theta_star
-from workbench.plant import modal_plant
-from workbench.study import load_study
+from workbench.plant.model import modal_plant
+from workbench.study.model import load_study
 from workbench.verify.matched import matched_response
 
 

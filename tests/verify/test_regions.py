@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from workbench.control.matching import error_model
-from workbench.plant import modal_plant
-from workbench.study import load_study
+from workbench.plant.model import modal_plant
+from workbench.study.model import load_study
 from workbench.verify.regions import (
     common_p_obstruction,
     corner_plants,

@@ -11,8 +11,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from workbench.plant import modal_plant
-from workbench.study import load_study, with_overrides
+from workbench.plant.model import modal_plant
+from workbench.study.model import load_study, with_overrides
 
 
 @dataclass(frozen=True, eq=False)

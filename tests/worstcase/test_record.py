@@ -7,8 +7,8 @@ from typing import Any
 
 import pytest
 
-from workbench.worstcase import search
 from workbench.worstcase.record import WorstCase
+from workbench.worstcase.search import driver as search
 
 
 @pytest.fixture(scope="module")

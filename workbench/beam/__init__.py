@@ -6,7 +6,7 @@ assembly), :mod:`~workbench.beam.modal` (natural frequencies and mode shapes),
 :mod:`~workbench.beam.convergence` (the converged mesh of the truth plant),
 :mod:`~workbench.beam.sensitivity` (AD derivatives of the frequencies),
 :mod:`~workbench.beam.calibrate` (one-parameter fits), :mod:`~workbench.beam.modes` (the
-``workbench modes`` command) and :mod:`~workbench.beam.bench`.
+``workbench modes`` command) and :mod:`~workbench.bench.beam`.
 
 Table III, compared honestly (``workbench modes``):
 

@@ -38,7 +38,7 @@ from workbench.beam.fem import BeamModel
 from workbench.beam.modal import modal_analysis
 from workbench.beam.sensitivity import frequency_sensitivity
 from workbench.errors import ParameterError
-from workbench.study import CALIBRATION_PARAMETERS, Study, with_overrides
+from workbench.study.model import CALIBRATION_PARAMETERS, Study, with_overrides
 
 TARGETS = ("table3_bare", "table3_with_patches", "measured_fundamental")
 METHODS = ("auto", "least_squares")
@@ -108,7 +108,7 @@ def calibrate(
     study
         The study; its values are the starting point.
     parameter
-        Dotted path from :data:`~workbench.study.CALIBRATION_PARAMETERS`
+        Dotted path from :data:`~workbench.study.model.CALIBRATION_PARAMETERS`
         (default ``calibration.parameter``).
     target
         ``table3_bare``, ``table3_with_patches`` (Table III's rad/s) or ``measured_fundamental``

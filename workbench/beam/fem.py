@@ -87,7 +87,8 @@ class BeamModel:
     def from_study(
         cls, study: Any, *, elements: int | None = None, with_patches: bool = True
     ) -> BeamModel:
-        """The model of a :class:`~workbench.study.Study` (optionally another element count)."""
+        """The model of a :class:`~workbench.study.model.Study` (optionally another element
+        count)."""
         raw = study.model_dump(mode="python")
         values = []
         for name in PARAMETERS:

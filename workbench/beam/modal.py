@@ -2,7 +2,7 @@
 
 Undamped modes solve :math:`K \\phi = \\omega^2 M \\phi`, normalised to
 :math:`\\Phi^T M \\Phi = I` and signed so that the tip deflection is positive. The plants built
-from them are in :mod:`workbench.plants`, frequency sensitivities (AD) in
+from them are in :mod:`workbench.plant.from_study`, frequency sensitivities (AD) in
 :mod:`workbench.beam.sensitivity`, mesh convergence in :mod:`workbench.beam.convergence`.
 """
 

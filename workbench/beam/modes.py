@@ -24,9 +24,9 @@ from workbench.beam.calibrate import calibrate, effective_study, single_paramete
 from workbench.beam.fem import BeamModel
 from workbench.beam.modal import deflection, modal_analysis
 from workbench.errors import ParameterError
-from workbench.plants import converged_mesh, plant_for
-from workbench.results import Result
-from workbench.study import Study, load_study, with_overrides
+from workbench.plant.from_study import converged_mesh, plant_for
+from workbench.results.record import Result
+from workbench.study.model import Study, load_study, with_overrides
 
 MODES = 3
 #: Uniform element count of the converged reference mesh (conforming: nodes at patch edges).

@@ -10,7 +10,7 @@ import scipy.linalg as sla
 
 from workbench.beam.fem import BeamModel, sparse_matrices
 from workbench.beam.modal import eigen
-from workbench.study import load_study
+from workbench.study.model import load_study
 
 
 def modal_1000_elements(elements: int = 1000, modes: int = 3) -> dict[str, Any]:
@@ -58,7 +58,7 @@ MODES_TARGET_S = 3.0
 _PEER_SCRIPT = """
 import numpy as np, scipy.sparse.linalg as spla
 from workbench.beam.fem import BeamModel, sparse_matrices
-from workbench.study import load_study
+from workbench.study.model import load_study
 study = load_study()
 for patches in (False, True):
     fem = sparse_matrices(BeamModel.from_study(study, elements={elements}, with_patches=patches))

@@ -2,7 +2,7 @@
 
 Paper study, ``dbar = 1``, horizon 20 s, design plant, objective ``peak``. For each case the
 gradient search (study budget) is re-simulated by CVODES (``found``, as ``workbench worstcase``
-reports it) and bounded by :func:`~workbench.worstcase.certify.certify_bound`:
+reports it) and bounded by :func:`~workbench.worstcase.certify.dispatch.certify_bound`:
 
 ``fixed``                 target: bound equal to the exact l1 norm to 1e-6 relative (the width
                           of the validated enclosure), certified
@@ -10,7 +10,7 @@ reports it) and bounded by :func:`~workbench.worstcase.certify.certify_bound`:
 ``mrac``, ``mrac_smc``    eta 0.5, once an adaptive bound exists (target >= 0.5)
 
 and search plus bound <= 30 s per case. The peer is the floating-point l1 integral of the fixed
-loop (:func:`~workbench.worstcase.bounds.l1_continuous`): ``ratio`` is its time over the
+loop (:func:`~workbench.worstcase.linear.bounds.l1_continuous`): ``ratio`` is its time over the
 validated bound's, the price of validation.
 """
 
@@ -19,11 +19,11 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from workbench.study import Study, load_study, with_overrides
-from workbench.worstcase.bounds import l1_continuous, linearise
-from workbench.worstcase.certify import certify_bound
+from workbench.study.model import Study, load_study, with_overrides
+from workbench.worstcase.certify.dispatch import certify_bound
+from workbench.worstcase.linear.bounds import l1_continuous, linearise
 from workbench.worstcase.problem import build_problem
-from workbench.worstcase.search import resimulate, run_method
+from workbench.worstcase.search.driver import resimulate, run_method
 
 CASES = (
     ("fixed", None),

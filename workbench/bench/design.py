@@ -25,8 +25,8 @@ def _cpu() -> float:
 
 def design_default() -> dict[str, Any]:
     """Time ``workbench design`` on the default study; report the figures the issue targets."""
-    from workbench.design.command import command
-    from workbench.study import load_study
+    from workbench.design.retune import command
+    from workbench.study.model import load_study
 
     study = load_study()
     folder = Path(tempfile.mkdtemp(prefix="workbench-design-bench-"))

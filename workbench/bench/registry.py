@@ -13,22 +13,22 @@ import time
 from typing import Any
 
 from workbench.errors import ParameterError
-from workbench.progress import Progress
-from workbench.results import Result
+from workbench.results.record import Result
+from workbench.runtime.progress import Progress
 
 BENCHMARKS: dict[str, str] = {
-    "modal_1000_elements": "workbench.beam.bench:modal_1000_elements",
-    "modes_command_1000": "workbench.beam.bench:modes_command_1000",
-    "closed_loop_40s": "workbench.sim.bench:closed_loop_40s",
-    "monte_carlo_1000": "workbench.sim.bench:monte_carlo_1000",
-    "simulator_reuse": "workbench.sim.bench:simulator_reuse",
-    "worstcase_linear": "workbench.worstcase.bench:worstcase_linear",
-    "falsification_peer": "workbench.worstcase.bench:falsification_peer",
-    "certified_bounds": "workbench.worstcase.certify_bench:certified_bounds",
-    "validated_l1": "workbench.worstcase.bench:validated_l1",
-    "prove": "workbench.verify.bench:prove_speed",
-    "run_end_to_end": "workbench.pipeline:bench_run_end_to_end",
-    "design": "workbench.design.bench:design_default",
+    "modal_1000_elements": "workbench.bench.beam:modal_1000_elements",
+    "modes_command_1000": "workbench.bench.beam:modes_command_1000",
+    "closed_loop_40s": "workbench.bench.sim:closed_loop_40s",
+    "monte_carlo_1000": "workbench.bench.sim:monte_carlo_1000",
+    "simulator_reuse": "workbench.bench.sim:simulator_reuse",
+    "worstcase_linear": "workbench.bench.worstcase:worstcase_linear",
+    "falsification_peer": "workbench.bench.worstcase:falsification_peer",
+    "certified_bounds": "workbench.bench.certified:certified_bounds",
+    "validated_l1": "workbench.bench.worstcase:validated_l1",
+    "prove": "workbench.bench.verify:prove_speed",
+    "run_end_to_end": "workbench.pipeline.run:bench_run_end_to_end",
+    "design": "workbench.bench.design:design_default",
 }
 
 

@@ -25,7 +25,7 @@
     folder either way). ``workbench_s`` and ``peer_s`` are the totals over *calls*,
     ``build_s_per_call`` the difference per call, ``new_process_s`` the total when each call
     starts with an empty cache, as in a new process (the compiled simulator is then found
-    through :mod:`workbench.sim.jit_index`), ``identical`` whether all gave the same bits;
+    through :mod:`workbench.sim.jit.index`), ``identical`` whether all gave the same bits;
     ``vm`` repeats the comparison in CasADi's virtual machine (``jit=False``).
 """
 
@@ -39,11 +39,11 @@ import numpy as np
 
 from workbench.control.loop import ClosedLoop, build_closed_loop
 from workbench.sim.signals import scenario_signals
-from workbench.study import Study, load_study
+from workbench.study.model import Study, load_study
 
 
 def _design_plant(study: Study) -> Any:
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
 
     return plant_for(study, "design")
 
@@ -108,7 +108,7 @@ def closed_loop_40s() -> dict[str, Any]:
     """Fig. 6 closed loop, 40 s at 1 kHz: compiled RK4 against python-control; see above."""
     import control
 
-    from workbench.sim.jit import last_status
+    from workbench.sim.jit.compile import last_status
     from workbench.sim.simulate import rk4_simulator
 
     study = load_study()
@@ -216,7 +216,7 @@ def _repeated(calls: int, jit: bool) -> tuple[float, float, float, bool]:
     """Seconds for *calls* Fig. 2 runs: reusing, as new processes, building afresh; same bits?
 
     "As new processes": the process's cache is emptied before each call, so a compiled
-    simulator is found through :mod:`workbench.sim.jit_index` (in the VM it is built).
+    simulator is found through :mod:`workbench.sim.jit.index` (in the VM it is built).
     """
     from workbench.sim import reuse
     from workbench.sim.simulate import simulate_scenario
@@ -249,7 +249,7 @@ def _repeated(calls: int, jit: bool) -> tuple[float, float, float, bool]:
 
 def simulator_reuse(calls: int = 5) -> dict[str, Any]:
     """Repeated Fig. 2 runs, simulator reused against built afresh each call; see above."""
-    from workbench.sim.jit import last_status
+    from workbench.sim.jit.compile import last_status
 
     jit = load_study().simulation.jit
     ours, new_process, theirs, same = _repeated(calls, jit)

@@ -16,7 +16,7 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
-from workbench.study import load_study
+from workbench.study.model import load_study
 from workbench.verify.claims import prove
 from workbench.verify.context import ProofContext
 from workbench.verify.lmi import kyp_lmi, recheck

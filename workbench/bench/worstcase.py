@@ -19,11 +19,11 @@ from typing import Any
 
 import numpy as np
 
-from workbench.study import Study, load_study
-from workbench.worstcase.bounds import linearise
-from workbench.worstcase.global_search import global_search
+from workbench.study.model import Study, load_study
+from workbench.worstcase.linear.bounds import linearise
 from workbench.worstcase.problem import LINEAR_CONTROLLERS, WorstCaseProblem, build_problem
-from workbench.worstcase.search import problem_bounds, resimulate, run_method
+from workbench.worstcase.search.driver import problem_bounds, resimulate, run_method
+from workbench.worstcase.search.global_search import global_search
 
 CONTROL_POINTS = 50
 
@@ -199,18 +199,19 @@ def validated_l1() -> dict[str, Any]:
 
     The channels are those of ``mrac_smc`` on the paper's study (the loop transformation's
     float model at ``c = 0``, every output against every input), over the study's horizon.
-    The workbench computes each with :func:`~workbench.worstcase.validated.l1_upper` (proven
+    The workbench computes each with :func:`~workbench.worstcase.validated.l1.l1_upper` (proven
     bounds, ball arithmetic; its memo emptied first, so channels that coincide are computed
     once, as in the certificate's re-check); the peer is the same integral in floating point,
-    exact between float zero crossings (:func:`~workbench.worstcase.bounds.l1_continuous`, not
+    exact between float zero crossings (:func:`~workbench.worstcase.linear.bounds.l1_continuous`,
+    not
     validated), for every channel. ``ratio`` = peer_s / workbench_s (below 1: the price of the
     proof); ``max_rel_gap`` is the largest ``(upper - float) / float`` (slightly negative when
     the float value's own rounding puts it above the proven bound), and ``bracketed`` says
     whether every float value lies within the proven bounds up to 1e-9 relative.
     """
-    from workbench.worstcase import validated
-    from workbench.worstcase.bounds import LinearLoop, l1_continuous
-    from workbench.worstcase.certify_adaptive_model import build_model
+    from workbench.worstcase.certify.adaptive.model import build_model
+    from workbench.worstcase.linear.bounds import LinearLoop, l1_continuous
+    from workbench.worstcase.validated import l1 as validated
 
     study = load_study()
     problem = build_problem(study, controller="mrac_smc", objective="peak")

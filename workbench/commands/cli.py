@@ -1,7 +1,8 @@
 """Command line: parse, call one library function, print (text or exactly one JSON document).
 
 Each command is a row of :data:`COMMANDS`: the module holding ``command(...)`` (returns a
-:class:`~workbench.results.Result`) and ``format_text(result)``. User errors print one line and
+:class:`~workbench.results.record.Result`) and ``format_text(result)``. User errors print one line
+and
 exit with status 2; nothing else (no traceback) reaches the user. The same holds for the
 machine's environment: an unreadable file, a full disk, a closed or full stdout are one line and
 status 2. Ctrl-C exits with status 130 (with what was found so far where a command keeps it).
@@ -27,8 +28,8 @@ from typing import Any
 
 from workbench.control.loop import CONTROLLERS
 from workbench.errors import ENVIRONMENT_ERRNO, WorkbenchError, describe
-from workbench.export import FORMATS
-from workbench.limits import (
+from workbench.export.write import FORMATS
+from workbench.runtime.limits import (
     MAX_BOX_CERTIFICATES,
     MAX_BUDGET,
     MAX_ELEMENTS,
@@ -36,21 +37,21 @@ from workbench.limits import (
     MAX_SWEEP_VALUES,
     MAX_WORKERS,
 )
-from workbench.study import load_study
+from workbench.study.model import load_study
 from workbench.worstcase.problem import METHODS, OBJECTIVES
 
 # command name -> module implementing command() and format_text()
 COMMANDS: dict[str, str] = {
-    "run": "workbench.pipeline",
+    "run": "workbench.pipeline.run",
     "report": "workbench.report.render",
     "modes": "workbench.beam.modes",
     "simulate": "workbench.sim.scenario",
     "prove": "workbench.verify.claims",
-    "worstcase": "workbench.worstcase.search",
-    "sweep": "workbench.sweep",
-    "export": "workbench.export",
-    "bench": "workbench.bench",
-    "design": "workbench.design.command",
+    "worstcase": "workbench.worstcase.search.driver",
+    "sweep": "workbench.pipeline.sweeps",
+    "export": "workbench.export.write",
+    "bench": "workbench.bench.registry",
+    "design": "workbench.design.retune",
 }
 
 

@@ -54,8 +54,8 @@ import numpy as np
 from workbench.control.mrac import filter_realization, mrac_law, reference_realization, sign_rho
 from workbench.control.smc import filtered_derivative, sliding_surface, smc_control
 from workbench.errors import ParameterError
-from workbench.plant import Plant
-from workbench.study import Study
+from workbench.plant.model import Plant
+from workbench.study.model import Study
 
 CONTROLLERS = ("open_loop", "fixed", "fixed_smc", "mrac", "mrac_smc", "ideal")
 SMC_CONTROLLERS = ("fixed_smc", "mrac_smc")
@@ -107,7 +107,7 @@ def _theta_star(study: Study, plant: Plant) -> tuple[np.ndarray, str]:
 
     if plant.n_states == 2 * study.plant.design_modes:
         return np.asarray(theta_star(plant, study.mrac), float).ravel(), plant.name
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
 
     design = plant_for(study, "design")
     return np.asarray(theta_star(design, study.mrac), float).ravel(), "design"

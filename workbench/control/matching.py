@@ -51,8 +51,8 @@ import numpy as np
 
 from workbench.control.mrac import filter_realization
 from workbench.errors import ParameterError
-from workbench.plant import Plant, TransferFunction
-from workbench.study import Mrac
+from workbench.plant.model import Plant, TransferFunction
+from workbench.study.model import Mrac
 
 _TOL = 1e-9
 

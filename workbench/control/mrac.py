@@ -39,8 +39,8 @@ import casadi as ca
 import numpy as np
 
 from workbench.errors import ParameterError
-from workbench.plant import Plant
-from workbench.study import Mrac
+from workbench.plant.model import Plant
+from workbench.study.model import Mrac
 
 
 def filter_realization(lambda_den: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:

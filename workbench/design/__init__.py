@@ -6,7 +6,7 @@
 dispatcher), :mod:`~workbench.design.evaluate` (one candidate), :mod:`~workbench.design.search`
 (differential evolution), :mod:`~workbench.design.robust` (the uncertainty box),
 :mod:`~workbench.design.studyfile` (writing the redesigned study) and
-:mod:`~workbench.design.command` (``workbench design``).
+:mod:`~workbench.design.retune` (``workbench design``).
 """
 
 __all__: list[str] = []

@@ -1,9 +1,11 @@
 """The certified worst-case bound a design is judged by, from the one certification mechanism.
 
 :func:`certified_bound` hands the worst-case problem to the certification dispatcher
-``workbench.worstcase.certify.certify_bound`` and, where the dispatcher is not part of this
-build, to the adaptive loops' certifier ``workbench.worstcase.certify_adaptive.adaptive_bound``
-(``mrac``, ``mrac_smc``). Both return a :class:`~workbench.worstcase.certificate.BoundCertificate`
+``workbench.worstcase.certify.dispatch.certify_bound`` and, where the dispatcher is not part of this
+build, to the adaptive loops' certifier
+``workbench.worstcase.certify.adaptive.search.adaptive_bound``
+(``mrac``, ``mrac_smc``). Both return a
+:class:`~workbench.worstcase.certify.certificate.BoundCertificate`
 that is ``certified`` only after a validated re-check; without a certifier, or when it gives no
 bound, the certificate says so (``bound = None`` with the reason) and the design reports the
 bound as missing. No number that is not proven is ever reported as a bound.
@@ -14,7 +16,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from workbench.worstcase.certificate import BoundCertificate
+from workbench.worstcase.certify.certificate import BoundCertificate
 
 
 def _module(name: str) -> Any:
@@ -34,11 +36,11 @@ def certified_bound(problem: Any) -> BoundCertificate:
     BoundCertificate
         ``bound = None`` with a reason when there is no certifier or it gives no bound.
     """
-    dispatcher = _module("workbench.worstcase.certify")
+    dispatcher = _module("workbench.worstcase.certify.dispatch")
     if dispatcher is not None:
         cert: BoundCertificate = dispatcher.certify_bound(problem)
         return cert
-    adaptive = _module("workbench.worstcase.certify_adaptive")
+    adaptive = _module("workbench.worstcase.certify.adaptive.search")
     if adaptive is not None and problem.controller in ("mrac", "mrac_smc"):
         cert = adaptive.adaptive_bound(problem)
         return cert
@@ -68,11 +70,11 @@ def certificate_dict(cert: BoundCertificate) -> dict[str, Any]:
 def box_certificate(study: Any, **options: Any) -> dict[str, Any]:
     """The certified ``mrac_smc`` bound over the study's uncertainty box, from the same mechanism.
 
-    :func:`workbench.worstcase.certify_adaptive_cover.box_bound` with *options*; without the
+    :func:`workbench.worstcase.certify.box.branch_and_bound.box_bound` with *options*; without the
     adaptive certifier in this build, the result says so (``certified`` false, ``bound`` None).
     """
-    boxes = _module("workbench.worstcase.certify_adaptive_cover")
-    if boxes is None or _module("workbench.worstcase.certify_adaptive") is None:
+    boxes = _module("workbench.worstcase.certify.box.branch_and_bound")
+    if boxes is None or _module("workbench.worstcase.certify.adaptive.search") is None:
         return {
             "certified": False,
             "bound": None,

@@ -12,7 +12,7 @@ For a design point (:mod:`workbench.design.space`) on a study:
    steps and samples as ``workbench simulate``);
 3. the worst-case peak of ``mrac_smc`` at the study's ``dbar``: the certified bound from the
    certification dispatcher (:mod:`workbench.design.bound`), and the peak the gradient search
-   finds (:func:`workbench.worstcase.search.run_method`, method ``ocp``), a lower bound.
+   finds (:func:`workbench.worstcase.search.driver.run_method`, method ``ocp``), a lower bound.
 
 :func:`evaluate_task` is the picklable unit the executors run.
 """
@@ -28,7 +28,7 @@ import numpy as np
 from workbench.design.bound import certificate_dict, certified_bound
 from workbench.design.margin import design_margin
 from workbench.design.space import apply
-from workbench.study import Study
+from workbench.study.model import Study
 
 CONTROLLER = "mrac_smc"
 SEARCH_BUDGET = 20  # simulations of each gradient search
@@ -41,7 +41,7 @@ def control_effort(study: Study) -> dict[str, Any]:
     built and compiled once per ``(plant, eta)``.
     """
     from workbench.control.loop import build_closed_loop
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
     from workbench.sim.integrators import rk4_summary_simulator
     from workbench.sim.signals import scenario_signals
 
@@ -87,7 +87,7 @@ def sign_signal(problem: Any) -> np.ndarray:
     """
     import casadi as ca
 
-    from workbench.worstcase.bounds import LinearLoop, l1_grid
+    from workbench.worstcase.linear.bounds import LinearLoop, l1_grid
 
     loop = problem.loop
     x = ca.MX.sym("x", loop.n_states)
@@ -115,15 +115,15 @@ def worst_case(
     """Worst-case peak of ``mrac_smc`` at ``worstcase.dbar``: found, and certified.
 
     ``search``: the found peak from the gradient search
-    (:func:`workbench.worstcase.search.run_method`, ``ocp``, *budget* simulations, compiled);
+    (:func:`workbench.worstcase.search.driver.run_method`, ``ocp``, *budget* simulations, compiled);
     otherwise from one simulation of
     :func:`sign_signal` in CasADi's virtual machine (no compilation), a cheaper lower bound.
     ``certify``: also the certified bound (:func:`workbench.design.bound.certified_bound`).
-    *plant* (a :class:`~workbench.plant.Plant`) replaces the study's worst-case plant.
+    *plant* (a :class:`~workbench.plant.model.Plant`) replaces the study's worst-case plant.
     """
     from workbench.control.loop import build_closed_loop
     from workbench.worstcase.problem import build_problem
-    from workbench.worstcase.search import run_method
+    from workbench.worstcase.search.driver import run_method
 
     loop = None
     if plant is not None:
@@ -213,7 +213,7 @@ def evaluate(
 def evaluate_task(
     task: tuple[Study, dict[str, float] | None, int, bool, bool],
 ) -> dict[str, Any]:
-    """Picklable unit for :func:`workbench.executors.run_tasks`.
+    """Picklable unit for :func:`workbench.runtime.executors.run_tasks`.
 
     ``(study, values, budget, search, certify)``, as for :func:`evaluate`.
     """

@@ -21,13 +21,13 @@ from typing import Any
 import numpy as np
 
 from workbench.errors import ParameterError
-from workbench.results import Result
-from workbench.study import DEFAULT_STUDY, Study, load_study
+from workbench.results.record import Result
+from workbench.study.model import DEFAULT_STUDY, Study, load_study
 
 
 def folder_of(study: Study) -> Path:
     """The folder of *study*'s file (found by content), else the packaged ``studies/``."""
-    from workbench.report.studyfile import find_study_file
+    from workbench.study.text import find_study_file
 
     path, _ = find_study_file(study)
     return path.parent if path is not None else DEFAULT_STUDY.parent
@@ -148,7 +148,7 @@ def scenarios_step(*, study: Study) -> Result:
 
 def steps(study: Study) -> list[Any]:
     """The run's steps for the committed redesign (none when the study names none)."""
-    from workbench.report.runner import Step
+    from workbench.pipeline.runner import Step
 
     found = files(study)
     if found is None:

@@ -27,9 +27,9 @@ from workbench.design.search import Mode, pareto_layers, peak_of, score, search
 from workbench.design.space import current, free, overrides
 from workbench.design.studyfile import redesign_header, redesign_text, with_header
 from workbench.errors import ParameterError
-from workbench.executors import run_tasks
-from workbench.results import Result, atomic_write_text, check_output_file
-from workbench.study import Study
+from workbench.results.record import Result, atomic_write_text, check_output_file
+from workbench.runtime.executors import run_tasks
+from workbench.study.model import Study
 
 PARETO_MIN = 5
 PARETO_MAX = 6
@@ -212,8 +212,8 @@ def command(
     """Run :func:`design`, check robustness, and write ``out`` (study) and ``out.json``.
 
     *box_budget*: at most this many sub-box certificates for the bound over the uncertainty
-    box (:func:`workbench.worstcase.certify_adaptive_cover.box_bound`, default
-    :data:`~workbench.worstcase.certify_adaptive_cover.MAX_BOXES`).
+    box (:func:`workbench.worstcase.certify.box.branch_and_bound.box_bound`, default
+    :data:`~workbench.worstcase.certify.box.branch_and_bound.MAX_BOXES`).
     """
     from workbench.design.robust import robustness
 
@@ -241,7 +241,7 @@ def command(
     text = redesign_text(study, changes, notes)
     import tomllib
 
-    from workbench.study import study_from_dict
+    from workbench.study.model import study_from_dict
 
     redesigned = study_from_dict(tomllib.loads(text))
     data["robust"] = robustness(

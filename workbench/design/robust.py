@@ -18,7 +18,8 @@ Two arguments, reported separately:
     (:func:`workbench.verify.context.tf_error`) as a guard on the implementation.
 ``bound``
     A certified bound on the worst-case peak of ``mrac_smc`` for every plant of the box, by
-    branch and bound over sub-boxes (:func:`workbench.worstcase.certify_adaptive_cover.box_bound`:
+    branch and bound over sub-boxes
+    (:func:`workbench.worstcase.certify.box.branch_and_bound.box_bound`:
     each sub-box's plants are its centre plant plus a bounded input perturbation, carried
     through the excursion fixed point and re-checked in exact and ball arithmetic; the leaves are
     checked exactly to tile the box). Within the certificate budget it either covers the whole
@@ -36,8 +37,8 @@ from typing import Any
 
 from workbench.design.evaluate import worst_case
 from workbench.design.margin import design_margin
-from workbench.executors import run_tasks
-from workbench.study import Study
+from workbench.runtime.executors import run_tasks
+from workbench.study.model import Study
 
 TF_TOL = 1e-8
 
@@ -62,7 +63,7 @@ def box_points(study: Study) -> list[dict[str, float]]:
 
 
 def _plant(study: Study, scales: dict[str, float]) -> Any:
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
     from workbench.verify.regions import perturbed
 
     return perturbed(
@@ -124,7 +125,7 @@ def robustness(
     the box takes at most *box_budget* sub-box certificates.
     """
     from workbench.design.bound import box_certificate
-    from workbench.worstcase.certify_adaptive_cover import MAX_BOXES
+    from workbench.worstcase.certify.box.branch_and_bound import MAX_BOXES
 
     box = study.uncertainty.model_dump(mode="json")
     margin = design_margin(study.mrac)

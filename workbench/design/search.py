@@ -4,7 +4,7 @@ Optimiser: :func:`scipy.optimize.differential_evolution` (fixed ``seed``, Latin-
 initial population, ``updating="deferred"``). Why: the objective is an expensive black box of
 5-8 bounded parameters that is not smooth (an SMC ``tanh``, a worst case over signals, the
 constraint that switches the certificate off); DE needs no gradients, copes with that, evaluates
-each generation as one batch, which maps directly onto :func:`workbench.executors.run_tasks`
+each generation as one batch, which maps directly onto :func:`workbench.runtime.executors.run_tasks`
 (local processes or Dask) through its ``workers`` map hook, and is reproducible with a seed.
 CMA-ES (``cma``) batches as well but is not a dependency of the workbench and adapts a
 covariance that a few dozen evaluations cannot estimate; scipy already is one.
@@ -38,8 +38,8 @@ from scipy.optimize import differential_evolution
 from workbench.design.evaluate import SEARCH_BUDGET, evaluate_task
 from workbench.design.space import bounds, free, point
 from workbench.errors import ParameterError
-from workbench.executors import run_tasks
-from workbench.study import Study
+from workbench.runtime.executors import run_tasks
+from workbench.study.model import Study
 
 PENALTY = 1e3
 

@@ -1,6 +1,6 @@
 """The design space: named parameters, their ranges and how they map onto a study.
 
-A design point is a dict ``{name: value}`` over :data:`workbench.study.DESIGN_PARAMETERS`:
+A design point is a dict ``{name: value}`` over :data:`workbench.study.model.DESIGN_PARAMETERS`:
 
 ``p0``            ``mrac.p0``
 ``zeta_m``        reference model damping, ``mrac.reference_den = [1, 2 zeta_m omega_m, omega_m^2]``
@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from workbench.errors import ParameterError
-from workbench.study import DESIGN_PARAMETERS, Study, with_overrides
+from workbench.study.model import DESIGN_PARAMETERS, Study, with_overrides
 
 
 def current(study: Study) -> dict[str, float]:

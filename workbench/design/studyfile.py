@@ -1,6 +1,6 @@
 """Write the redesigned study: the input study's text with the new values, each commented.
 
-The input file is found as the report finds it (:func:`workbench.report.studyfile.find_study_file`,
+The input file is found as the report finds it (:func:`workbench.study.text.find_study_file`,
 by content hash); every changed key is rewritten in place, keeping the file's own comments, with a
 trailing ``# design: ...`` comment saying where the value came from and what it was. Keys that
 point a study at its committed redesign (``design.redesign``, ``design.result``) are dropped, so
@@ -16,8 +16,8 @@ import json
 import re
 from typing import Any
 
-from workbench.report.studyfile import find_study_file, value_and_comment
-from workbench.study import Study, study_from_dict
+from workbench.study.model import Study, study_from_dict
+from workbench.study.text import find_study_file, value_and_comment
 
 _HEADER = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
 _KEY = re.compile(r"^(\s*)([A-Za-z0-9_\-]+)(\s*=\s*)(.*)$")
@@ -134,7 +134,7 @@ def redesign_header(study: Study, objective: str, ranked_by: str, meta: dict[str
     objective, ranked_by
         The design's objective and what the Pareto points were ranked by.
     meta
-        The design result's provenance (:func:`workbench.results.provenance`): ``created``
+        The design result's provenance (:func:`workbench.results.record.provenance`): ``created``
         and ``git_commit`` are quoted.
     """
     import textwrap
@@ -178,7 +178,7 @@ def redesign_text(
     if path is not None and exact:
         text = rewrite(path.read_text(encoding="utf-8"), changes, notes)
     else:
-        from workbench.study import with_overrides
+        from workbench.study.model import with_overrides
 
         changed = with_overrides(study, {k: v for k, v in changes.items() if k != "study.name"})
         raw = changed.model_dump(mode="python")

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from workbench.export_symbolic import block_steps, horizon_steps
-from workbench.results import git_commit, versions
-from workbench.study import Study
+from workbench.export.symbolic import block_steps, horizon_steps
+from workbench.results.record import git_commit, versions
+from workbench.study.model import Study
 
 MANIFEST = "manifest.json"  # the machine-readable list of the files, named in the README
 
@@ -47,7 +47,7 @@ _HOW = {
 One call covers one block of steps (the row length of `d`); for a longer run, call it again
 from the last state, `x0 = out["x"][:, -1]`, with the next block of `d, r, on` (zero-padded at
 the end, keeping only the steps asked for). The chained outputs are bit for bit those of one
-long call; `workbench.export.simulate_chained` does this loop.
+long call; `workbench.export.write.simulate_chained` does this loop.
 
 MATLAB (CasADi for MATLAB): `f = casadi.Function.load('simulator.casadi');
 out = f('x0', x0, 'd', d, 'r', r, 'on', on);`

@@ -3,9 +3,9 @@
 :func:`export_functions` gives the plants, the closed loop, one RK4 step and a block simulator
 (:func:`block_steps` steps per call; :func:`simulate_chained` runs it over any length);
 :func:`export_matrices` gives the FEM, plant and error-model matrices under MATLAB-friendly
-names. Nothing is re-derived here: they come from :mod:`workbench.plants`,
+names. Nothing is re-derived here: they come from :mod:`workbench.plant.from_study`,
 :mod:`workbench.control.loop`, :mod:`workbench.sim.integrators` and
-:mod:`workbench.control.matching`. :mod:`workbench.export` writes them to files.
+:mod:`workbench.control.matching`. :mod:`workbench.export.write` writes them to files.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from workbench.study import Study
+from workbench.study.model import Study
 
 
 def _renamed(f: ca.Function, name: str) -> ca.Function:
@@ -53,7 +53,7 @@ def block_steps(study: Study) -> int:
 def closed_loop(study: Study, controller: str, plant: str) -> Any:
     """The study's closed loop with *controller* around its *plant* (``"design"``/``"truth"``)."""
     from workbench.control.loop import build_closed_loop
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
 
     return build_closed_loop(study, controller=controller, plant=plant_for(study, plant))
 
@@ -83,7 +83,7 @@ def export_functions(
         ``d, r, on`` rows of that length (held over each step); chain calls for longer runs
         (:func:`simulate_chained`).
     """
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
     from workbench.sim.integrators import rk4_simulator, rk4_step
 
     loop = closed_loop(study, controller, plant)
@@ -149,7 +149,7 @@ def export_matrices(study: Study) -> dict[str, np.ndarray]:
     from workbench.beam.fem import BeamModel
     from workbench.beam.modal import matrices
     from workbench.control.matching import error_model
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
 
     fem = matrices(BeamModel.from_study(effective_study(study)))
     out: dict[str, np.ndarray] = {

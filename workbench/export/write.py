@@ -12,14 +12,14 @@
             package versions, git commit) and the study's values;
 
 and in every case a ``README.md`` (what each file is and how to load it from MATLAB, Python and
-C, :mod:`workbench.export_readme`) and a ``manifest.json``. This module writes the files; the
-Functions and matrices are built by :mod:`workbench.export_symbolic` (its public names are
+C, :mod:`workbench.export.readme`) and a ``manifest.json``. This module writes the files; the
+Functions and matrices are built by :mod:`workbench.export.symbolic` (its public names are
 importable from here too).
 
 The folder is written atomically: everything goes into a temporary sibling folder that is renamed
 to ``DIR`` at the end, so an error leaves no partial output (and an earlier export survives).
 An existing ``DIR`` is only replaced if it is empty or holds nothing but an earlier export (the
-files its manifest lists): see :func:`workbench.results.check_output`.
+files its manifest lists): see :func:`workbench.results.record.check_output`.
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ import casadi as ca
 import numpy as np
 
 from workbench.errors import ParameterError
-from workbench.export_readme import MANIFEST, readme
-from workbench.export_symbolic import (
+from workbench.export.readme import MANIFEST, readme
+from workbench.export.symbolic import (
     BLOCK_STEPS,
     block_steps,
     closed_loop,
@@ -42,7 +42,7 @@ from workbench.export_symbolic import (
     horizon_steps,
     simulate_chained,
 )
-from workbench.results import (
+from workbench.results.record import (
     Result,
     check_output,
     git_commit,
@@ -51,7 +51,7 @@ from workbench.results import (
     versions,
     write_folder,
 )
-from workbench.study import Study
+from workbench.study.model import Study
 
 __all__ = [
     "BLOCK_STEPS",

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from workbench.results import Result
+from workbench.results.record import Result
 
 
 def _order(result: Result) -> list[str]:

@@ -1,7 +1,7 @@
 """The mode-shape figure: the first modes of the bare and the patched beam, patches shaded.
 
 ``mode_shapes_figure(result) -> Figure`` reads only a saved ``modes``
-:class:`~workbench.results.Result`: arrays ``x``, ``bare_shapes``, ``with_patches_shapes``
+:class:`~workbench.results.record.Result`: arrays ``x``, ``bare_shapes``, ``with_patches_shapes``
 (deflection at points along the beam, one column per mode, mass-normalised and signed with a
 positive tip) and the data's ``bare``/``with_patches`` frequencies and ``patches`` spans.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from workbench.results import Result
+from workbench.results.record import Result
 
 
 def mode_shapes_figure(result: Result) -> Figure:

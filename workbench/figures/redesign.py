@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from workbench.results import Result
+from workbench.results.record import Result
 
 EVERY = 20  # plot one sample in twenty of the 1 kHz traces
 

@@ -5,7 +5,7 @@ non-adaptive, adaptive, adaptive + SMC, ideal; shared axes, time in s, tip displ
 and one column per simulated plant (design, truth), with the instant the control switches on
 marked, and writes ``<scenario>.png`` and ``<scenario>.svg`` into *folder*. Traces are
 thinned to their min/max envelope (:mod:`workbench.figures.envelope`). It reads only the
-saved :class:`~workbench.results.Result` (arrays ``t``, ``tip_<controller>``, and the
+saved :class:`~workbench.results.record.Result` (arrays ``t``, ``tip_<controller>``, and the
 ``<plant>_``-prefixed ones of the second plant).
 """
 
@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 
 from workbench.control.loop import CONTROLLERS
 from workbench.figures.envelope import envelope
-from workbench.results import Result, atomic_write_bytes
+from workbench.results.record import Result, atomic_write_bytes
 
 TITLES = {
     "open_loop": "open loop",

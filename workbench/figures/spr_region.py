@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from workbench.errors import ParameterError
-from workbench.results import Result, atomic_write_bytes
+from workbench.results.record import Result, atomic_write_bytes
 
 
 def spr_region_figure(result: Result, folder: Path) -> list[Path]:

@@ -1,7 +1,8 @@
 """The sweep figure: a tip metric and the control effort of each controller over the grid.
 
 ``sweep_figure(result, *, metric="rms_after_on") -> matplotlib.figure.Figure`` reads only a saved
-``sweep`` :class:`~workbench.results.Result` (``data["points"]`` and, for Monte Carlo runs, the
+``sweep`` :class:`~workbench.results.record.Result` (``data["points"]`` and, for Monte Carlo runs,
+the
 per-seed arrays ``<controller>.<metric>``):
 
 - one swept parameter: the parameter on the x axis, one line per controller; the left panel is
@@ -21,8 +22,8 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from workbench.results import Result
-from workbench.sweep import controller_order
+from workbench.pipeline.sweeps import controller_order
+from workbench.results.record import Result
 
 LABELS = {
     "open_loop": "open loop",
@@ -97,7 +98,7 @@ def sweep_figure(result: Result, *, metric: str = "rms_after_on") -> Figure:
     Parameters
     ----------
     result : Result
-        A ``sweep`` result, as returned by :func:`workbench.sweep.command` or loaded back.
+        A ``sweep`` result, as returned by :func:`workbench.pipeline.sweeps.command` or loaded back.
     metric : str
         Tip metric of the left panel (``rms``, ``peak``, ``rms_after_on``, ``peak_after_on``).
 

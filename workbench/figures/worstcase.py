@@ -1,7 +1,7 @@
 """The worst-case figure: the worst disturbance found and the response it causes.
 
 ``worstcase_figure(result) -> Figure`` reads only a saved ``worstcase``
-:class:`~workbench.results.Result`: arrays ``t_cells``/``d_cells`` (the piecewise-constant
+:class:`~workbench.results.record.Result`: arrays ``t_cells``/``d_cells`` (the piecewise-constant
 disturbance), ``t``/``y`` (fixed-step response), optionally ``t_cvodes``/``y_cvodes`` (the
 re-simulation) and ``d_bound_signal`` (the analytic worst signal of a linear loop), and the data's
 ``found``, ``bound``, ``dbar`` and labels. Long traces are thinned to their min/max envelope
@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from workbench.figures.envelope import BUCKETS, envelope
-from workbench.results import Result
+from workbench.results.record import Result
 
 
 def worstcase_figure(result: Result) -> Figure:
@@ -23,7 +23,7 @@ def worstcase_figure(result: Result) -> Figure:
     Parameters
     ----------
     result
-        The result of :func:`workbench.worstcase.search.command` (fresh or loaded).
+        The result of :func:`workbench.worstcase.search.driver.command` (fresh or loaded).
 
     Returns
     -------

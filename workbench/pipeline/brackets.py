@@ -3,11 +3,12 @@
 :func:`bound_brackets` (a ``workbench run`` step) searches each controller of
 :data:`~workbench.control.loop.CONTROLLERS` with a short gradient search (objective ``peak``,
 the study's plant, ``dbar`` and horizon), certifies its bound
-(:func:`~workbench.worstcase.certify.certify_bound`), and traces the *certified region*: the
+(:func:`~workbench.worstcase.certify.dispatch.certify_bound`), and traces the *certified region*:
+the
 certified bound against ``dbar`` (:data:`REGION_DBARS`), ``None`` where certification stops.
 Methods without a cheap sweep (the adaptive bounds, 10-20 s each) are certified afresh
 only at :data:`COSTLY_DBARS`; the other points are ``skipped``. Within ``workbench run`` these
-certificates go through :func:`~workbench.worstcase.shared.certify_shared`: the one at the
+certificates go through :func:`~workbench.pipeline.shared.certify_shared`: the one at the
 study's ``dbar`` that ``worstcase-mrac_smc`` also computes is computed once, and while that step
 is computing it, this one certifies the other ``dbar`` first instead of waiting.
 
@@ -15,8 +16,8 @@ The region reuses the validated work across ``dbar``: a linear bound is ``dbar``
 validated l1 norm; the small gain of ``fixed_smc`` validates the transformed loop's norms for a
 few factors ``c`` once (:data:`REGION_C` and the certificate's own) and closes the fixed point
 per ``dbar``. Every point is
-re-checked (:func:`~workbench.worstcase.certify_linear.recheck_linear`,
-:func:`~workbench.worstcase.certify_smc.recheck_small_gain`) before it counts.
+re-checked (:func:`~workbench.worstcase.certify.linear.recheck_linear`,
+:func:`~workbench.worstcase.certify.fixed_smc.small_gain.recheck_small_gain`) before it counts.
 
 The claim "the compensator lowers the worst case" is *certified* when the certified bound of
 ``mrac_smc`` is below the worst case found for ``mrac`` (a value ``mrac`` does reach).
@@ -31,13 +32,13 @@ from typing import Any
 import numpy as np
 
 from workbench.control.loop import ADAPTIVE_CONTROLLERS, CONTROLLERS
-from workbench.results import Result
-from workbench.study import Study
-from workbench.worstcase.certificate import BoundCertificate
-from workbench.worstcase.certify import certify_bound
+from workbench.pipeline.shared import certify_shared, try_certify_shared
+from workbench.results.record import Result
+from workbench.study.model import Study
+from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.dispatch import certify_bound
 from workbench.worstcase.problem import WorstCaseProblem, build_problem
-from workbench.worstcase.search import run_method
-from workbench.worstcase.shared import certify_shared, try_certify_shared
+from workbench.worstcase.search.driver import run_method
 
 REGION_DBARS = (0.25, 0.5, 1.0, 2.0, 4.0)
 REGION_C = (0.0, 0.7, 1.0)
@@ -49,8 +50,8 @@ SKIPPED = -1.0  # marks a dbar not computed, turned into status "skipped"
 def _region_linear(problem: WorstCaseProblem, cert: BoundCertificate) -> list[float | None]:
     from flint import arb
 
-    from workbench.worstcase.certify_linear import recheck_linear
-    from workbench.worstcase.validated import float_up
+    from workbench.worstcase.certify.linear import recheck_linear
+    from workbench.worstcase.validated.l1 import float_up
 
     claim = float(cert.details["l1"]["yd"])
     out: list[float | None] = []
@@ -65,7 +66,7 @@ def _region_linear(problem: WorstCaseProblem, cert: BoundCertificate) -> list[fl
 
 
 def _validated(cert: BoundCertificate) -> dict[str, Any]:
-    from workbench.worstcase.validated import L1Bound
+    from workbench.worstcase.validated.l1 import L1Bound
 
     return {
         key: L1Bound(upper=value, lower=cert.details.get("l1_lower", {}).get(key), certified=True)
@@ -78,8 +79,7 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
 
     from flint import arb
 
-    from workbench.worstcase.certify_linear import loop_model
-    from workbench.worstcase.certify_smc import (
+    from workbench.worstcase.certify.fixed_smc.small_gain import (
         SMC_ASSUMPTIONS,
         _unique,
         fixed_point,
@@ -87,7 +87,8 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
         rho_ball,
         transformed,
     )
-    from workbench.worstcase.validated import float_up, l1_upper
+    from workbench.worstcase.certify.linear import loop_model
+    from workbench.worstcase.validated.l1 import float_up, l1_upper
 
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
     if isinstance(model, str):
@@ -138,7 +139,7 @@ def certified_region(
 
     With *study_hash* (the study *problem* was built from), a costly certificate computed
     afresh is shared with the other steps of a running ``workbench run``
-    (:func:`~workbench.worstcase.shared.certify_shared`).
+    (:func:`~workbench.pipeline.shared.certify_shared`).
     """
     if not cert.certified:
         return [None] * len(REGION_DBARS)

@@ -3,17 +3,17 @@
 The steps, in the order the report shows them: modal analysis (as given and calibrated),
 every scenario, every proof, the worst-case studies and searches, the symbolic export in each
 format, and the sweeps the study lists. Each step calls the command function of the module
-that owns it and saves the returned :class:`~workbench.results.Result` under
+that owns it and saves the returned :class:`~workbench.results.record.Result` under
 ``reports/<study>/results/<step>/``. A step whose module is not importable is recorded as
 *unavailable* and the run goes on; a step that raises is recorded as *failed* with its
 message; the report shows both.
 
 Steps to compute run side by side in forked processes, the longest first, as they are
-independent (see :mod:`workbench.report.runner`); a certificate that two steps compute is
+independent (see :mod:`workbench.pipeline.runner`); a certificate that two steps compute is
 computed once per run and shared through ``results/.certificates`` (see
-:mod:`workbench.worstcase.shared`). A step is not recomputed when its cache key
+:mod:`workbench.pipeline.shared`). A step is not recomputed when its cache key
 (the study's content hash, the code version, the step's arguments; see
-:mod:`workbench.report.store`) is unchanged and its saved files still have the digest written
+:mod:`workbench.results.store`) is unchanged and its saved files still have the digest written
 with them. A saved result that cannot be read or was altered is recomputed with a
 :class:`~workbench.errors.WorkbenchWarning`, never used. ``force=True`` recomputes all. The
 report is re-rendered only when a step's outcome, the study or the report's code changed.
@@ -31,20 +31,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-from workbench.export import FORMATS
-from workbench.progress import Progress
-from workbench.report import runner, store
-from workbench.report.runner import Step
-from workbench.report.store import ReportPaths
-from workbench.results import Result
-from workbench.study import Study, with_overrides
-from workbench.worstcase import shared
+from workbench.export.write import FORMATS
+from workbench.pipeline import runner, shared
+from workbench.pipeline.runner import Step
+from workbench.results import store
+from workbench.results.record import Result
+from workbench.results.store import ReportPaths
+from workbench.runtime.progress import Progress
+from workbench.study.model import Study, with_overrides
 
 __all__ = ["Step", "bench_run_end_to_end", "command", "format_text", "plan_steps", "run"]
 
 WORSTCASE_TARGETS = (
-    "workbench.worstcase.studies:worstcase_studies",
-    "workbench.worstcase.search:worstcase_studies",
+    "workbench.pipeline.studies:worstcase_studies",
+    "workbench.worstcase.search.driver:worstcase_studies",
 )
 #: Worst-case peak searches shown with their figure: a linear loop with a known bound, and the
 #: paper's controller.
@@ -103,7 +103,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             "worstcase-bounds",
             "Certified worst-case bounds",
             "worstcase",
-            ("workbench.worstcase.brackets:bound_brackets",),
+            ("workbench.pipeline.brackets:bound_brackets",),
             study,
             typical_s=TYPICAL_S["worstcase-bounds"],
         )
@@ -114,7 +114,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 f"worstcase-{controller}",
                 f"Worst-case search, {controller}",
                 "worstcase",
-                ("workbench.worstcase.search:command",),
+                ("workbench.worstcase.search.driver:command",),
                 study,
                 {"controller": controller, "objective": "peak"},
                 typical_s=TYPICAL_S.get(f"worstcase-{controller}"),
@@ -129,7 +129,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 f"export-{fmt}",
                 f"Export ({fmt})",
                 "export",
-                ("workbench.export:command",),
+                ("workbench.export.write:command",),
                 study,
                 {"fmt": fmt},
                 paths.export / fmt,
@@ -141,7 +141,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 f"sweep-{i + 1}",
                 f"Sweep of {sweep.param} on {sweep.scenario}",
                 "sweep",
-                ("workbench.sweep:command",),
+                ("workbench.pipeline.sweeps:command",),
                 study,
                 {
                     "param": [sweep.param],
@@ -234,7 +234,8 @@ def _run_locked(
     workers: int | None,
     t0: float,
 ) -> Result:
-    from workbench.report import render, studyfile
+    from workbench.report import render
+    from workbench.study import text as studyfile
 
     store.remove_leftovers(paths)
     plan = plan_steps(study, paths) if steps is None else steps
@@ -264,7 +265,7 @@ def _run_locked(
             note = f" ({entry['wall_s']:.1f} s)" if "wall_s" in entry else ""
             progress.step(f"{step.name}: {entry['status']}{note}", force=True)
 
-        # a certificate two steps need is computed once (see workbench.worstcase.shared)
+        # a certificate two steps need is computed once (see workbench.pipeline.shared)
         with shared.run_folder(paths.results / ".certificates"):
             runner.execute(
                 plan, paths, old, force=force, workers=count, done=done, starting=starting
@@ -325,7 +326,7 @@ def bench_run_end_to_end() -> dict[str, Any]:
     "Cold" means an empty results cache; compiled CasADi artefacts in the workbench's own
     cache folder may still be warm.
     """
-    from workbench.study import load_study
+    from workbench.study.model import load_study
 
     study = load_study()
     folder = Path(tempfile.mkdtemp(prefix="workbench-bench-"))

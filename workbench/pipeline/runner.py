@@ -23,11 +23,11 @@ from multiprocessing import connection
 from pathlib import Path
 from typing import Any
 
-from workbench.executors import die_with_parent
-from workbench.report import store
-from workbench.report.store import ReportPaths
-from workbench.results import Result
-from workbench.study import Study
+from workbench.results import store
+from workbench.results.record import Result
+from workbench.results.store import ReportPaths
+from workbench.runtime.executors import die_with_parent
+from workbench.study.model import Study
 
 
 @dataclass(frozen=True)

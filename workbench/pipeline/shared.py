@@ -9,7 +9,7 @@ computed, waits for the lock and reads it back.
 
 The key is the study's content hash, the problem's settings that the certificate depends on
 (controller, objective, plant, ``dbar``, horizon, drift reference) and the code version
-(:func:`workbench.report.store.code_version`), so only the very same computation is shared.
+(:func:`workbench.results.store.code_version`), so only the very same computation is shared.
 The folder is emptied when a run starts and removed when it ends: nothing is shared across
 runs, and a cold run stays cold. Outside a run (no folder named) every call computes.
 """
@@ -27,7 +27,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from workbench.worstcase.certificate import BoundCertificate
+from workbench.worstcase.certify.certificate import BoundCertificate
 
 #: Environment variable naming the folder of the running ``workbench run`` (inherited by the
 #: forked step processes).
@@ -53,7 +53,7 @@ def run_folder(folder: Path) -> Iterator[Path]:
 
 def certificate_key(study_hash: str, problem: Any) -> str:
     """The key of *problem*'s certificate, for a problem built from the study *study_hash*."""
-    from workbench.report.store import code_version
+    from workbench.results.store import code_version
 
     parts = {
         "study": study_hash,
@@ -70,7 +70,8 @@ def certificate_key(study_hash: str, problem: Any) -> str:
 
 
 def certify_shared(study_hash: str, problem: Any) -> BoundCertificate:
-    """:func:`~workbench.worstcase.certify.certify_bound` of *problem*, once per run and key.
+    """:func:`~workbench.worstcase.certify.dispatch.certify_bound` of *problem*, once per run and
+    key.
 
     Parameters
     ----------
@@ -95,8 +96,8 @@ def try_certify_shared(study_hash: str, problem: Any) -> BoundCertificate | None
 
 
 def _shared(study_hash: str, problem: Any, *, wait: bool) -> BoundCertificate | None:
-    from workbench.results import atomic_write_bytes
-    from workbench.worstcase.certify import certify_bound
+    from workbench.results.record import atomic_write_bytes
+    from workbench.worstcase.certify.dispatch import certify_bound
 
     folder = os.environ.get(ENV)
     if not folder or not Path(folder).is_dir():

@@ -28,11 +28,11 @@ from typing import Any
 import numpy as np
 
 from workbench.control.loop import build_closed_loop
-from workbench.plants import plant_for
-from workbench.results import Result
-from workbench.study import Study
-from workbench.worstcase.ocp import solve_ocp
+from workbench.plant.from_study import plant_for
+from workbench.results.record import Result
+from workbench.study.model import Study
 from workbench.worstcase.problem import WorstCaseProblem, build_problem
+from workbench.worstcase.search.ocp import solve_ocp
 
 
 def _peak(problem: WorstCaseProblem, d: np.ndarray) -> float:

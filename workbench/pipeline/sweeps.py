@@ -5,14 +5,16 @@ every point of the grid spanned by the ``--param``/``--values`` pairs (the first
 varies slowest, values in the order given) and reports, per point, the parameter values and
 the scenario's metrics per controller (``rms, peak, rms_after_on, control_rms``, ...) as
 computed by :func:`workbench.sim.scenario.run_scenario` on the scenario's own plant. With
-``--worstcase`` each point also runs the worst-case search (:mod:`workbench.worstcase.search`).
+``--worstcase`` each point also runs the worst-case search
+(:mod:`workbench.worstcase.search.driver`).
 ``--seeds N`` turns each point into a Monte Carlo run over the scenario's noise seeds
 ``0 .. N-1`` and reports the mean, standard deviation and the 5/50/95 % quantiles of every
 metric (per-seed samples in the result's arrays).
 
 Every point is validated (path, type, range) in the calling process before any work starts, so
 bad input fails at once with a one-line :class:`~workbench.errors.ParameterError`. The points
-then run through :func:`workbench.executors.run_tasks`; their order in the result is the grid
+then run through :func:`workbench.runtime.executors.run_tasks`; their order in the result is the
+grid
 order, whatever executor ran them. An interrupted sweep returns the points that completed and
 says ``complete: false``.
 """
@@ -33,17 +35,17 @@ from workbench.errors import (
     describe,
     did_you_mean,
 )
-from workbench.executors import DEFAULT_WORKERS, run_tasks
-from workbench.limits import (
+from workbench.results.record import Result
+from workbench.runtime.executors import DEFAULT_WORKERS, run_tasks
+from workbench.runtime.limits import (
     MAX_GRID_POINTS,
     loop_states,
     require_memory,
     samples_bytes,
     simulation_bytes,
 )
-from workbench.results import Result
-from workbench.study import Study, with_overrides
-from workbench.study_checks import numeric_paths
+from workbench.study.model import Study, with_overrides
+from workbench.study.rules import numeric_paths
 
 QUANTILES = (0.05, 0.5, 0.95)
 MC_METRICS = ("rms", "peak", "rms_after_on", "control_rms")
@@ -156,8 +158,10 @@ def memory_bytes(
 ) -> tuple[int, int]:
     """Estimated bytes of a sweep on *workers* local worker processes, and its longest run.
 
-    Through the one estimate of :mod:`workbench.limits`: each worker holds one task at a time,
-    a scenario at every controller (:func:`~workbench.limits.simulation_bytes` of that many runs
+    Through the one estimate of :mod:`workbench.runtime.limits`: each worker holds one task at a
+    time,
+    a scenario at every controller (:func:`~workbench.runtime.limits.simulation_bytes` of that many
+    runs
     of the loop) or a Monte Carlo chunk (:func:`workbench.sim.monte_carlo.memory_bytes` of
     :data:`SEED_CHUNK` seeds in one process); the parent collects every metric of every point
     (per seed with *seeds*). The largest point counts: a sweep may vary the duration, the step
@@ -263,7 +267,7 @@ def worstcase_metrics(study: Study) -> dict[str, Any]:
     Objective ``peak``; method, budget and horizon from the study (sweepable, e.g.
     ``worstcase.dbar``). Wall-clock times are left out: results must not depend on the executor.
     """
-    from workbench.worstcase.search import command as worstcase
+    from workbench.worstcase.search.driver import command as worstcase
 
     data = worstcase(study=study, controller="mrac_smc", objective="peak").data
     return {k: data.get(k) for k in WORSTCASE_KEYS}
@@ -318,7 +322,7 @@ def command(
     scenario : str
         Scenario name.
     executor : {"local", "dask"}
-        See :func:`workbench.executors.run_tasks`.
+        See :func:`workbench.runtime.executors.run_tasks`.
     scheduler : str, optional
         Dask scheduler address.
     seeds : int, optional

@@ -19,7 +19,8 @@ With modal coordinates :math:`q = \\Phi \\eta`, modal damping :math:`\\zeta` and
     e_s = \\frac{B_s^T \\Phi \\eta}{\\gamma_s}, \\qquad w(L) = \\Phi_{tip}\\,\\eta .
 
 Plants are cached per study hash; the convergence study is cached per beam.
-:func:`with_plant` puts a user's python-control system (or :class:`~workbench.plant.Plant`) into
+:func:`with_plant` puts a user's python-control system (or :class:`~workbench.plant.model.Plant`)
+into
 a study, so that every command (simulate, prove, worstcase, the report) verifies that plant.
 """
 
@@ -34,8 +35,8 @@ from workbench.beam.convergence import MAX_ELEMENTS, MeshConvergence, converge_m
 from workbench.beam.fem import BeamModel
 from workbench.beam.modal import check_modes, matrices, modal_analysis
 from workbench.errors import ParameterError
-from workbench.plant import Plant, modal_plant, plant_from_study_table
-from workbench.study import Study, study_from_dict
+from workbench.plant.model import Plant, modal_plant, plant_from_study_table
+from workbench.study.model import Study, study_from_dict
 
 PLANTS = ("design", "truth")
 #: The convergence study follows at least this many modes (the issue's "first three").
@@ -122,7 +123,7 @@ def user_plant(study: Study, which: str) -> Plant | None:
 
     The design model must have order ``2 * plant.design_modes``, the reference model's relative
     degree and its zeros in the open left half-plane; both must be stable with ``k_p != 0``
-    (:func:`workbench.user_plant.check_usable`).
+    (:func:`workbench.plant.user.check_usable`).
     """
     _check_which(which)
     return plant_from_study_table(study.plant, study.mrac, which)
@@ -140,7 +141,7 @@ def plant_for(study: Study, which: str) -> Plant:
     Parameters
     ----------
     study
-        The study; plants are cached per :attr:`~workbench.study.Study.hash`.
+        The study; plants are cached per :attr:`~workbench.study.model.Study.hash`.
     which
         ``"design"`` or ``"truth"``.
 
@@ -204,7 +205,7 @@ def with_plant(study: Study, which: str, system: Any) -> Study:
     which
         ``"design"`` or ``"truth"``.
     system
-        A :class:`~workbench.plant.Plant`, a python-control ``StateSpace`` (inputs ``u[, d]``,
+        A :class:`~workbench.plant.model.Plant`, a python-control ``StateSpace`` (inputs ``u[, d]``,
         outputs ``y[, tip]``) or a SISO ``TransferFunction``.
 
     Returns

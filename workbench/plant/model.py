@@ -6,9 +6,10 @@
 
 with ``d`` entering with ``u`` (eq 11, :math:`y_p = G_p(s)(u_p + d)`, so ``B_d = B_u``).
 A plant is immutable. :func:`modal_plant` builds one from modal data (the FEM-based builders of
-:mod:`workbench.plants` call it); :meth:`Plant.from_matrices`, :meth:`Plant.from_statespace` and
-:meth:`Plant.from_transfer_function` take a user's own model (:mod:`workbench.user_plant`, which
-also holds :func:`~workbench.user_plant.check_usable`: why a plant cannot serve as the design or
+:mod:`workbench.plant.from_study` call it); :meth:`Plant.from_matrices`,
+:meth:`Plant.from_statespace` and
+:meth:`Plant.from_transfer_function` take a user's own model (:mod:`workbench.plant.user`, which
+also holds :func:`~workbench.plant.user.check_usable`: why a plant cannot serve as the design or
 truth model of a study), and :func:`plant_from_study_table` builds and checks the plant of a
 study's ``[plant.design]``/``[plant.truth]`` table.
 """
@@ -22,7 +23,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from workbench.user_plant import UserPlantConstructors, check_usable
+from workbench.plant.user import UserPlantConstructors, check_usable
 
 
 @dataclass(frozen=True)
@@ -49,7 +50,7 @@ class TransferFunction:
 class Plant(UserPlantConstructors):
     """Linear plant with labelled states; ``name`` is ``"design"`` or ``"truth"``.
 
-    Build one from the study (:func:`workbench.plants.plant_for`), from matrices
+    Build one from the study (:func:`workbench.plant.from_study.plant_for`), from matrices
     (:meth:`from_matrices`) or from python-control (:meth:`from_statespace`,
     :meth:`from_transfer_function`); :meth:`to_statespace` goes back.
 
@@ -227,7 +228,7 @@ def modal_plant(
 def plant_from_study_table(options: Any, mrac: Any, which: str) -> Plant | None:
     """The plant of a study's ``[plant.design]``/``[plant.truth]`` table, checked for use.
 
-    *options* is the study's ``plant`` section (:class:`workbench.study.PlantOptions`), *mrac*
+    *options* is the study's ``plant`` section (:class:`workbench.study.model.PlantOptions`), *mrac*
     its ``mrac`` section; None when the table is absent. Every such plant must be stable with
     ``k_p != 0``; the design model must also have order ``2 * plant.design_modes``, the
     reference model's relative degree and its zeros in the open left half-plane

@@ -1,6 +1,6 @@
 """A user's own plant: the constructors from matrices or python-control, and the checks of use.
 
-:class:`UserPlantConstructors` gives :class:`workbench.plant.Plant` its
+:class:`UserPlantConstructors` gives :class:`workbench.plant.model.Plant` its
 :meth:`~UserPlantConstructors.from_matrices`, :meth:`~UserPlantConstructors.from_statespace` and
 :meth:`~UserPlantConstructors.from_transfer_function` (shape and finiteness checked, natural
 frequencies and damping ratios from the eigenvalues, :func:`eigen_frequencies`);
@@ -17,11 +17,11 @@ import numpy as np
 from workbench.errors import ParameterError, describe
 
 if TYPE_CHECKING:  # Plant is built on these constructors; its module imports this one
-    from workbench.plant import Plant
+    from workbench.plant.model import Plant
 
 
 class UserPlantConstructors:
-    """The classmethods that build a :class:`~workbench.plant.Plant` from a user's model."""
+    """The classmethods that build a :class:`~workbench.plant.model.Plant` from a user's model."""
 
     if TYPE_CHECKING:  # the dataclass Plant supplies the real __init__ (its fields)
 
@@ -128,7 +128,7 @@ class UserPlantConstructors:
         Examples
         --------
         >>> import control
-        >>> from workbench.plant import Plant
+        >>> from workbench.plant.model import Plant
         >>> g = control.ss([[0, 1], [-64, -0.16]], [[0], [-0.3]], [[-2, 0]], [[0]])
         >>> round(Plant.from_statespace(g).k_p, 12)
         0.6

@@ -23,7 +23,7 @@ def check(ctx: ProofContext) -> Claim:
     err = tf_error(printed, num, den)
     res = max(float(np.max(t.ebar_residual_printed)) for t in ctx.traces)
     res_derived = max(float(np.max(t.ebar_residual)) for t in ctx.traces)
-    from workbench.plant import statespace_to_tf
+    from workbench.plant.model import statespace_to_tf
 
     tf = statespace_to_tf(em.A_c, em.Bbar_c_printed, em.C_c.T, np.zeros(1))
     worst = max(err / TF_TOL, res / SIM_TOL)

@@ -11,7 +11,7 @@ from typing import Any
 from workbench.report import figures
 from workbench.report.fmt import num
 from workbench.report.saved import SavedRun
-from workbench.results import git_commit, versions
+from workbench.results.record import git_commit, versions
 
 
 def export(run: SavedRun) -> list[dict[str, Any]]:
@@ -35,8 +35,9 @@ def export(run: SavedRun) -> list[dict[str, Any]]:
 
 
 def _sweep_table(result: Any) -> tuple[list[str], list[list[str]]]:
-    """The sweep's own table (:func:`workbench.sweep.table`), cells formatted for the report."""
-    from workbench.sweep import table
+    """The sweep's own table (:func:`workbench.pipeline.sweeps.table`), cells formatted for the
+    report."""
+    from workbench.pipeline.sweeps import table
 
     header, rows = table(result)
     return [str(h) for h in header], [[num(c) for c in row] for row in rows]

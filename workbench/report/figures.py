@@ -28,8 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from workbench.report.store import PACKAGE_DIR, ReportPaths
-from workbench.results import Result, atomic_write_bytes
+from workbench.results.record import Result, atomic_write_bytes
+from workbench.results.store import PACKAGE_DIR, ReportPaths
 
 if TYPE_CHECKING:
     from matplotlib.typing import RcKeyType

@@ -23,9 +23,9 @@ from jinja2 import (
 from workbench.report import pdf as pdf_module
 from workbench.report.context import SECTIONS, build_context
 from workbench.report.saved import SavedRun, load_run
-from workbench.report.store import ReportPaths, ensure_writable
-from workbench.results import Result, atomic_write_bytes, atomic_write_text
-from workbench.study import Study
+from workbench.results.record import Result, atomic_write_bytes, atomic_write_text
+from workbench.results.store import ReportPaths, ensure_writable
+from workbench.study.model import Study
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 TEMPLATE = "report.html.j2"

@@ -6,9 +6,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from workbench.errors import ParameterError
-from workbench.report import store
-from workbench.report.store import ReportPaths
-from workbench.results import Result
+from workbench.results import store
+from workbench.results.record import Result
+from workbench.results.store import ReportPaths
 
 
 @dataclass(frozen=True)

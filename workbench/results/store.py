@@ -5,7 +5,7 @@ Layout under the reports folder (``reports/`` by default)::
     reports/<study>/index.html            the report (written last, atomically)
     reports/<study>/report.pdf            the same report as PDF
     reports/<study>/results/manifest.json one entry per step: status, cache key, digest
-    reports/<study>/results/<step>/       result.json + arrays.npz (see workbench.results)
+    reports/<study>/results/<step>/       result.json + arrays.npz (see workbench.results.record)
     reports/<study>/export/<format>/      the symbolic export
     reports/<study>/figures/              rendered figures, keyed by result digest
 
@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from workbench.errors import ParameterError, WorkbenchWarning
-from workbench.results import (
+from workbench.results.record import (
     Result,
     atomic_write_text,
     check_output,
@@ -45,13 +45,15 @@ PACKAGE_DIR = Path(__file__).resolve().parent.parent
 #: driving the steps, and the figures (re-rendered from saved results with their own key); the
 #: study files count through the study's own hash.
 _NOT_COMPUTATION = (
-    "report",
-    "pipeline.py",
-    "figures",
-    "bench.py",
-    "cli.py",
+    "report/",
+    "figures/",
+    "commands/",
+    "bench/",
+    "pipeline/run.py",
+    "pipeline/runner.py",
+    "results/store.py",
     "__main__.py",
-    "studies",
+    "studies/",
 )
 
 
@@ -173,7 +175,7 @@ def _source_files() -> list[Path]:
     files = []
     for path in sorted(PACKAGE_DIR.rglob("*")):
         rel = path.relative_to(PACKAGE_DIR)
-        if rel.parts and rel.parts[0] in _NOT_COMPUTATION:
+        if rel.as_posix().startswith(_NOT_COMPUTATION):
             continue
         if path.suffix in (".py", ".toml") and "__pycache__" not in rel.parts:
             files.append(path)
@@ -289,8 +291,10 @@ def load_verified(folder: Path, digest: str | None) -> Result:
 def report_code_version() -> str:
     """Hash of the report's own code, templates and figure modules (what a rendering uses)."""
     digest = hashlib.sha256()
-    for folder in (PACKAGE_DIR / "report", PACKAGE_DIR / "figures"):
+    for folder in (PACKAGE_DIR / "report", PACKAGE_DIR / "figures", PACKAGE_DIR / "study"):
         for path in sorted(folder.rglob("*")):
+            if folder.name == "study" and path.name != "text.py":  # the study-file comments
+                continue
             if path.is_file() and path.suffix in (".py", ".j2", ".css"):
                 digest.update(str(path.relative_to(PACKAGE_DIR)).encode())
                 digest.update(path.read_bytes())

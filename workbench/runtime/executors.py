@@ -42,7 +42,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from workbench.errors import ParameterError
-from workbench.progress import Progress
+from workbench.runtime.progress import Progress
 
 EXECUTORS = ("local", "dask")
 DEFAULT_WORKERS = 2

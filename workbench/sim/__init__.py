@@ -4,9 +4,9 @@ Modules
 -------
 :mod:`workbench.sim.signals`
     Scenario disturbances and references (excitation, noise, chirps, step times).
-:mod:`workbench.sim.jit`, :mod:`workbench.sim.jit_lanes`
+:mod:`workbench.sim.jit.compile`, :mod:`workbench.sim.jit.lanes`
     Compiled C loops of a CasADi step, cached by the expression's hash.
-:mod:`workbench.sim.jit_index`
+:mod:`workbench.sim.jit.index`
     Compiled simulators found by what they are built from, without building them again.
 :mod:`workbench.sim.integrators`
     RK4 and CVODES simulators of a closed loop.
@@ -18,6 +18,6 @@ Modules
     Per-seed metrics of many runs over forked processes.
 :mod:`workbench.sim.scenario`
     Every controller on one scenario: metrics, the paper's claim, ``workbench simulate``.
-:mod:`workbench.sim.bench`
+:mod:`workbench.bench.sim`
     The closed-loop and Monte Carlo benchmarks of ``workbench bench``.
 """

@@ -11,7 +11,7 @@ Both return a CasADi Function with the same interface:
   inputs of step ``k`` (left limits at :math:`t_{k+1}`).
 
 :func:`rk4_simulator` is differentiable (the worst-case search takes gradients through it); with
-``jit=True`` it is compiled to C through :func:`workbench.sim.jit_index.compiled_known` (first
+``jit=True`` it is compiled to C through :func:`workbench.sim.jit.index.compiled_known` (first
 derivatives compiled too; a library compiled before, by any process, is found without building
 the ``mapaccum`` again) and falls back to CasADi's virtual machine when no compiler is present.
 
@@ -49,10 +49,11 @@ import numpy as np
 
 from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
-from workbench.sim import jit, reuse
-from workbench.sim.jit import compiled, compiled_scan, environment, last_status, reused
-from workbench.sim.jit_index import compiled_known
-from workbench.sim.jit_lanes import compiled_scan_lanes
+from workbench.sim import reuse
+from workbench.sim.jit import compile as jit
+from workbench.sim.jit.compile import compiled, compiled_scan, environment, last_status, reused
+from workbench.sim.jit.index import compiled_known
+from workbench.sim.jit.lanes import compiled_scan_lanes
 
 T = TypeVar("T")
 
@@ -135,8 +136,8 @@ def evaluate(f: ca.Function, *args: Any) -> list[np.ndarray]:
 def _compiled_reuse(kind: str, loop: ClosedLoop, build: Callable[[], T], **params: Any) -> T:
     """:func:`workbench.sim.reuse.cached` for a build that compiles C (or falls back).
 
-    The key adds :func:`workbench.sim.jit.environment`; a reuse sets
-    :func:`workbench.sim.jit.last_status` as a hit of the library cache would.
+    The key adds :func:`workbench.sim.jit.compile.environment`; a reuse sets
+    :func:`workbench.sim.jit.compile.last_status` as a hit of the library cache would.
     """
     fresh: list[bool] = []
 
@@ -209,7 +210,7 @@ def rk4_simulator(
 def _builder_version() -> str:
     """SHA-256 of the code that builds and compiles the simulators (this module and the JIT's).
 
-    Part of the key of :func:`workbench.sim.jit_index.compiled_known`: an index entry written by
+    Part of the key of :func:`workbench.sim.jit.index.compiled_known`: an index entry written by
     other code is never taken for this code's simulator.
     """
     digest = hashlib.sha256()
@@ -355,7 +356,8 @@ def rk4_summary_simulator(
         \\sum_k u_k^2,\\; \\max_k |u_k|\\Big]
 
     over the samples after each step. No per-step state history is kept: with ``jit`` the steps
-    run in one compiled C loop (:func:`workbench.sim.jit.compiled_scan`); otherwise, and as the
+    run in one compiled C loop (:func:`workbench.sim.jit.compile.compiled_scan`); otherwise, and as
+    the
     fallback, as blocks inside blocks (``mapaccum`` of a ``mapaccum``) in CasADi's virtual
     machine, so memory stays small for thousands of runs either way.
     """
@@ -411,7 +413,7 @@ def rk4_summary_lanes(
     ``summary(x0, d, r, on, after) -> (x_final, acc)`` with ``x0``: ``nx x lanes``, the row
     inputs ``n_steps x lanes`` and the outputs ``nx x lanes``, ``5 x lanes``: column ``q`` is
     run ``q``, with exactly the numbers of :func:`rk4_summary_simulator`
-    (:func:`workbench.sim.jit_lanes.compiled_scan_lanes`). None when it cannot be compiled; use
+    (:func:`workbench.sim.jit.lanes.compiled_scan_lanes`). None when it cannot be compiled; use
     :func:`rk4_summary_simulator` then.
     """
     _check(dt, n_steps)

@@ -22,12 +22,12 @@ import numpy as np
 
 from workbench.control.loop import ClosedLoop, build_closed_loop
 from workbench.errors import ParameterError
-from workbench.limits import require_memory, samples_bytes, simulation_bytes
-from workbench.plant import Plant
-from workbench.plants import plant_for
+from workbench.plant.from_study import plant_for
+from workbench.plant.model import Plant
+from workbench.runtime.limits import require_memory, samples_bytes, simulation_bytes
 from workbench.sim.integrators import rk4_summary_lanes, rk4_summary_simulator
 from workbench.sim.signals import excitation_signal, noise_signal, scenario_signals, step_times
-from workbench.study import Study
+from workbench.study.model import Study
 
 _MC: dict[str, Any] = {}
 LANES = 4  # runs a compiled Monte Carlo call advances in lockstep (see the module docstring)
@@ -113,7 +113,7 @@ SEED_VALUES = 5
 
 
 def memory_bytes(n_steps: int, n_seeds: int, processes: int) -> int:
-    """Estimated bytes of a Monte Carlo run (:func:`workbench.limits.simulation_bytes`).
+    """Estimated bytes of a Monte Carlo run (:func:`workbench.runtime.limits.simulation_bytes`).
 
     Each of the *processes* (and the parent, which builds the simulator, when they are forked)
     holds :data:`LANES` runs at once, with no state history; the parent collects
@@ -144,7 +144,7 @@ def monte_carlo(
     ``rms``, ``rms_after_on``, ``peak``, ``control_rms`` (the metrics of
     :func:`workbench.sim.scenario.metrics`, same samples) and ``finite``, in seed order.
     A run whose :func:`memory_bytes` exceed the available memory is refused before any work
-    (:func:`workbench.limits.require_memory`).
+    (:func:`workbench.runtime.limits.require_memory`).
 
     Examples
     --------

@@ -11,17 +11,19 @@ comparisons), each time from a freshly built :class:`~workbench.control.loop.Clo
     serialised right-hand side, so two separately built but identical loops share an entry and a
     loop that differs in any bit of any constant does not) and every other input of the build,
     passed as *params* (``dt``, ``n_steps``, the integrator's options, and for compiled builds
-    the compiler and library folder of :func:`workbench.sim.jit.environment`). Floats are keyed
+    the compiler and library folder of :func:`workbench.sim.jit.compile.environment`). Floats are
+    keyed
     by their exact value.
 
 The cache holds at most :data:`MAX_ENTRIES` values and drops the least recently used first. It
 lives in the process: a process forked from one that holds entries (the pools of
-:mod:`workbench.executors`, the steps of ``workbench run``) starts with a copy of them, which is
+:mod:`workbench.runtime.executors`, the steps of ``workbench run``) starts with a copy of them,
+which is
 safe because a CasADi Function is not changed by evaluating it (a compiled one stays mapped in
 the child); the lock is made anew in every child (:func:`os.register_at_fork`), so a fork taken
 while another thread held it cannot leave the child waiting for it. Processes do not share
 entries (compiled simulators are also found across processes, by
-:mod:`workbench.sim.jit_index`). :func:`uncached` switches both off within a ``with`` block
+:mod:`workbench.sim.jit.index`). :func:`uncached` switches both off within a ``with`` block
 (every call builds afresh, nothing is stored; a compiled library is still found by its C code)
 and :func:`stats` counts hits and misses.
 """
@@ -133,7 +135,7 @@ def stats() -> dict[str, int]:
 def uncached() -> Iterator[None]:
     """Within the block every :func:`cached` call builds afresh and stores nothing.
 
-    Builders that look up what other processes built (:mod:`workbench.sim.jit_index`) check
+    Builders that look up what other processes built (:mod:`workbench.sim.jit.index`) check
     :func:`enabled` and do not either.
     """
     before = _STATE["enabled"]

@@ -25,10 +25,10 @@ import numpy as np
 
 from workbench.control.loop import ADAPTIVE_CONTROLLERS, CONTROLLERS
 from workbench.errors import ParameterError
-from workbench.plant import Plant
-from workbench.results import Result, check_output
+from workbench.plant.model import Plant
+from workbench.results.record import Result, check_output
 from workbench.sim.simulate import Trajectory, simulate_scenario
-from workbench.study import Study
+from workbench.study.model import Study
 
 CLAIM = (
     "adaptive control with sliding mode compensator has better results than adaptive control "
@@ -100,7 +100,7 @@ def _ratio(table: dict[str, dict[str, Any]], top: str, bottom: str) -> float | N
 
 
 def _plant(study: Study, which: str) -> Plant:
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
 
     return plant_for(study, which)
 

@@ -25,8 +25,8 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.errors import ParameterError
-from workbench.plant import Plant
-from workbench.study import Excitation, Noise, Reference, Study
+from workbench.plant.model import Plant
+from workbench.study.model import Excitation, Noise, Reference, Study
 
 
 def _window(t: np.ndarray, start: float, stop: float) -> np.ndarray:

@@ -9,7 +9,7 @@ shape ``1 x n_steps`` held over each step, ``x`` the ``nx x n_steps`` states aft
 
 ``simulate_scenario(study, scenario_name, controller, *, plant=None, method=None, jit=None,
 seed=None) -> Trajectory``: one scenario (signals from :mod:`workbench.sim.signals`), ``plant``
-defaulting to ``workbench.plants.plant_for(study, scenario.plant)``, ``method`` to
+defaulting to ``workbench.plant.from_study.plant_for(study, scenario.plant)``, ``method`` to
 ``study.simulation.method`` (``"rk4"`` or ``"cvodes"``), ``jit`` to ``study.simulation.jit``.
 A step that makes RK4 unstable on the loop (``check_rk4_step(loop, dt)``:
 :math:`h \\max|\\lambda| \\ge 2.5` at ``x0``) is a :class:`~workbench.errors.ParameterError`.
@@ -51,9 +51,9 @@ import numpy as np
 
 from workbench.control.loop import CONTROLLERS, ClosedLoop, build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
-from workbench.limits import require_memory, simulation_bytes
-from workbench.plant import Plant
-from workbench.plants import plant_for
+from workbench.plant.from_study import plant_for
+from workbench.plant.model import Plant
+from workbench.runtime.limits import require_memory, simulation_bytes
 from workbench.sim.integrators import (
     RK4_LIMIT,
     cvodes_simulator,
@@ -62,7 +62,7 @@ from workbench.sim.integrators import (
     rk4_simulator,
 )
 from workbench.sim.signals import scenario_signals
-from workbench.study import Study
+from workbench.study.model import Study
 
 __all__ = [
     "BatchRuns",

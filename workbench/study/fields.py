@@ -1,6 +1,7 @@
 """The building blocks of every study section: the strict, frozen base model and field types.
 
-:class:`StudyModel` is the base of every section of :class:`workbench.study.Study` (strict types,
+:class:`StudyModel` is the base of every section of :class:`workbench.study.model.Study` (strict
+types,
 unknown keys rejected, finite numbers only); :data:`Floats`, :data:`Pair` and :data:`Name` are
 the field types the sections share.
 """

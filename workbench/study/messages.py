@@ -76,7 +76,8 @@ def first_error(exc: ValidationError, root: type[BaseModel]) -> str:
     exc : ValidationError
         What ``root.model_validate`` raised.
     root : type of BaseModel
-        The validated model (:class:`workbench.study.Study`): field paths are followed from it.
+        The validated model (:class:`workbench.study.model.Study`): field paths are followed from
+        it.
 
     Returns
     -------

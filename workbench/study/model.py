@@ -5,14 +5,15 @@ choices for ``studies/paper.toml``). Loading validates every field, rejects unkn
 did-you-mean, and yields a frozen :class:`Study` whose :attr:`Study.hash` results carry.
 
 This module holds :class:`Study` and its loading; its sections live in
-:mod:`workbench.study_beam`, :mod:`workbench.study_control`, :mod:`workbench.study_runs` and
-:mod:`workbench.study_design` (and are importable from here too).
+:mod:`workbench.study.sections.beam`, :mod:`workbench.study.sections.control`,
+:mod:`workbench.study.sections.runs` and
+:mod:`workbench.study.sections.design` (and are importable from here too).
 
 Structure (types, ranges, unknown keys) is checked by pydantic; cross-field rules (patches on the
 beam, Hurwitz polynomials, step sizes that divide horizons) by
-:func:`workbench.study_checks.check_study`. Every failure is a
+:func:`workbench.study.rules.check_study`. Every failure is a
 :class:`~workbench.errors.ParameterError` with a one-line message naming the dotted field
-(:func:`workbench.study_errors.first_error`).
+(:func:`workbench.study.messages.first_error`).
 """
 
 from __future__ import annotations
@@ -26,7 +27,10 @@ from typing import Annotated, Any
 from pydantic import BeforeValidator, Field, ValidationError
 
 from workbench.errors import ParameterError, describe, describe_path, did_you_mean
-from workbench.study_beam import (
+from workbench.study.fields import Name, StudyModel, list_to_tuple
+from workbench.study.messages import first_error
+from workbench.study.rules import check_study
+from workbench.study.sections.beam import (
     CALIBRATION_PARAMETERS,
     Beam,
     Calibration,
@@ -35,12 +39,9 @@ from workbench.study_beam import (
     Patches,
     Table3,
 )
-from workbench.study_checks import check_study
-from workbench.study_control import Mrac, PlantOptions, Smc, StateSpaceData
-from workbench.study_design import DESIGN_PARAMETERS, Design, Uncertainty
-from workbench.study_errors import first_error
-from workbench.study_fields import Name, StudyModel, list_to_tuple
-from workbench.study_runs import (
+from workbench.study.sections.control import Mrac, PlantOptions, Smc, StateSpaceData
+from workbench.study.sections.design import DESIGN_PARAMETERS, Design, Uncertainty
+from workbench.study.sections.runs import (
     Excitation,
     Noise,
     Reference,
@@ -81,7 +82,7 @@ __all__ = [
     "with_overrides",
 ]
 
-DEFAULT_STUDY = Path(__file__).resolve().parent / "studies" / "paper.toml"
+DEFAULT_STUDY = Path(__file__).resolve().parent.parent / "studies" / "paper.toml"
 
 MAX_STUDY_BYTES = 1_000_000  # a study is a few kB; a huge file is a mistake
 

@@ -13,11 +13,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from workbench.errors import ParameterError, did_you_mean
-from workbench.limits import MAX_STEPS
-from workbench.plant import plant_from_study_table
+from workbench.plant.model import plant_from_study_table
+from workbench.runtime.limits import MAX_STEPS
 
-if TYPE_CHECKING:  # the models are checked here, never built: no import of workbench.study
-    from workbench.study import Patch, Study
+if TYPE_CHECKING:  # the models are checked here, never built: no import of workbench.study.model
+    from workbench.study.model import Patch, Study
 
 
 def _is_monic_hurwitz(coeffs: tuple[float, ...]) -> tuple[bool, str]:

@@ -12,7 +12,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from workbench.study import DEFAULT_STUDY, Study
+from workbench.study.model import DEFAULT_STUDY, Study
 
 _HEADER = re.compile(r"^\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
 _KEY = re.compile(r"^([A-Za-z0-9_\-]+)\s*=\s*(.*)$")
@@ -40,7 +40,7 @@ def find_study_file(study: Study) -> tuple[Path | None, bool]:
     (path or None, exact)
         *exact* is True when the file's content hash matches (same numbers).
     """
-    from workbench.study import load_study
+    from workbench.study.model import load_study
 
     by_name = None
     for path in _candidates():

@@ -10,8 +10,8 @@ from __future__ import annotations
 import importlib
 import time
 
-from workbench.results import Result
-from workbench.study import Study
+from workbench.results.record import Result
+from workbench.study.model import Study
 from workbench.verify.claim import VERDICTS, Claim
 from workbench.verify.context import ProofContext
 

@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 
 from workbench.control.matching import ErrorModel, error_model
-from workbench.plant import Plant
-from workbench.study import Study
+from workbench.plant.model import Plant
+from workbench.study.model import Study
 from workbench.verify.claim import Claim, as_verdict
 from workbench.verify.lmi import KypResult, kyp_lmi
 from workbench.verify.lyapunov import LyapunovTrace, lyapunov_functions, trace
@@ -75,7 +75,7 @@ class ProofContext:
 
     @cached_property
     def plant(self) -> Plant:
-        from workbench.plants import design_plant
+        from workbench.plant.from_study import design_plant
 
         return design_plant(self.study)
 

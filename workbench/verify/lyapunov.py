@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 
 from workbench.control.matching import ErrorModel
-from workbench.plant import Plant
+from workbench.plant.model import Plant
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,8 +14,8 @@ import numpy as np
 import scipy.signal as sig
 
 from workbench.control.mrac import filter_realization
-from workbench.plant import Plant
-from workbench.study import Mrac
+from workbench.plant.model import Plant
+from workbench.study.model import Mrac
 
 
 def matched_response(

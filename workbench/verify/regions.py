@@ -27,8 +27,8 @@ import scipy.linalg as sla
 
 from workbench.control.matching import error_model
 from workbench.errors import ParameterError
-from workbench.plant import Plant, modal_plant
-from workbench.study import Mrac
+from workbench.plant.model import Plant, modal_plant
+from workbench.study.model import Mrac
 from workbench.verify.lmi import solve
 from workbench.verify.spr import spr_test
 

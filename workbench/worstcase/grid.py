@@ -3,9 +3,10 @@ r"""The disturbance grid of a worst-case search: the user's, or one derived from
 ``worstcase.grid = "auto"`` (the default) derives the step :math:`\Delta` of the
 piecewise-constant disturbance from the loop's fastest dynamics; a number is used as given.
 
-On a linear loop (verified by :func:`~workbench.worstcase.bounds.linearise`) the worst
+On a linear loop (verified by :func:`~workbench.worstcase.linear.bounds.linearise`) the worst
 peak is a bang-bang signal switching at the zero crossings of the impulse response :math:`h`
-(:mod:`workbench.worstcase.bounds`). On a grid, each switch lands up to :math:`\Delta/2` away from
+(:mod:`workbench.worstcase.linear.bounds`). On a grid, each switch lands up to :math:`\Delta/2`
+away from
 its crossing; the loss there is about :math:`|h'|\,\delta^2`, which for an oscillation of
 frequency :math:`\omega` is a fraction :math:`(\omega\Delta)^2/24` of the l1 norm on average and
 at most :math:`(\omega\Delta)^2/8`. Bounding :math:`\omega` by the spectral radius
@@ -29,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from workbench.errors import ParameterError
-from workbench.limits import MAX_STEPS
+from workbench.runtime.limits import MAX_STEPS
 
 AUTO = "auto"
 PHASE_PER_CELL = 0.08  # rad of the fastest mode per grid cell
@@ -84,7 +85,7 @@ def resolve_grid(setting: float | str, loop: Any, *, dt: float, horizon: float) 
             f"worstcase.horizon must be a multiple of simulation.dt = {dt} with "
             f"worstcase.grid = 'auto', got {horizon}"
         )
-    from workbench.worstcase.bounds import linearise
+    from workbench.worstcase.linear.bounds import linearise
 
     lin = linearise(loop)
     if lin is None:

@@ -36,7 +36,7 @@ import numpy as np
 
 from workbench.control.loop import ADAPTIVE_CONTROLLERS, CONTROLLERS
 from workbench.errors import ParameterError, describe
-from workbench.study import Study
+from workbench.study.model import Study
 from workbench.worstcase.grid import AUTO, resolve_grid
 from workbench.worstcase.tracking import BudgetExhausted, SearchOutcome, Tracker  # noqa: F401
 
@@ -349,7 +349,7 @@ def build_problem(
         )
     if loop is None:
         from workbench.control.loop import build_closed_loop
-        from workbench.plants import plant_for
+        from workbench.plant.from_study import plant_for
 
         loop = build_closed_loop(study, controller=controller, plant=plant_for(study, which))
     cells = resolve_grid(w.grid, loop, dt=dt, horizon=T)
@@ -404,6 +404,6 @@ def _theta_star_design(study: Study, loop: Any) -> np.ndarray:
     if given is not None:
         return np.asarray(given, float).ravel()
     from workbench.control.matching import theta_star
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
 
     return np.asarray(theta_star(plant_for(study, "design"), study.mrac), float).ravel()

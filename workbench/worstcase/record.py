@@ -4,7 +4,7 @@
 prints (without its ``provenance``) and ``to_dict()`` gives that document back, key for key and
 in the same order. The keys of DESIGN.md's contract are typed attributes; every other key (grid,
 resimulation, details, ...) is kept in :attr:`WorstCase.extra`. :func:`worst_case` runs one
-search (:func:`workbench.worstcase.search.command`) and returns its record.
+search (:func:`workbench.worstcase.search.driver.command`) and returns its record.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ import numpy as np
 from workbench.notebook import html_table
 
 if TYPE_CHECKING:
-    from workbench.results import Result
-    from workbench.study import Study
+    from workbench.results.record import Result
+    from workbench.study.model import Study
 
 __all__ = ["WorstCase", "worst_case"]
 
@@ -102,7 +102,7 @@ class WorstCase:
     extra : dict
         Every other key of the document, in its order.
     arrays : dict
-        The signals behind the numbers when read from a :class:`~workbench.results.Result`
+        The signals behind the numbers when read from a :class:`~workbench.results.record.Result`
         (``d_cells`` the worst disturbance on its grid ``t_cells``, ``t``/``y`` its response,
         ``d_bound_signal`` the analytic worst signal of a linear loop); not part of the JSON.
 
@@ -153,7 +153,8 @@ class WorstCase:
 
     @classmethod
     def from_result(cls, result: Result) -> WorstCase:
-        """The record of a ``worstcase`` :class:`~workbench.results.Result`, with its arrays."""
+        """The record of a ``worstcase`` :class:`~workbench.results.record.Result`, with its
+        arrays."""
         return replace(cls.from_dict(result.data), arrays=dict(result.arrays))
 
     @classmethod
@@ -243,7 +244,7 @@ def worst_case(
     >>> bool(found <= bound), round(wc.fraction_of_bound, 3)
     (True, 1.0)
     """
-    from workbench.worstcase.search import command
+    from workbench.worstcase.search.driver import command
 
     result = command(
         study=study,

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from workbench.interrupts import deferred_interrupt
+from workbench.runtime.interrupts import deferred_interrupt
 
 if TYPE_CHECKING:
     from workbench.worstcase.problem import WorstCaseProblem

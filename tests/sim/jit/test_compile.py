@@ -10,7 +10,7 @@ import casadi as ca
 import pytest
 
 from workbench.errors import ParameterError
-from workbench.sim import jit
+from workbench.sim.jit import compile as jit
 
 HOUR = 3600.0
 

@@ -10,10 +10,12 @@ import numpy as np
 import pytest
 
 from workbench.control.loop import ClosedLoop, build_closed_loop
-from workbench.plant import modal_plant
-from workbench.sim import integrators, jit, jit_index, reuse
+from workbench.plant.model import modal_plant
+from workbench.sim import integrators, reuse
 from workbench.sim.integrators import rk4_simulator
-from workbench.study import load_study
+from workbench.sim.jit import compile as jit
+from workbench.sim.jit import index as jit_index
+from workbench.study.model import load_study
 
 pytestmark = pytest.mark.skipif(jit.compiler() is None, reason="no C compiler")
 

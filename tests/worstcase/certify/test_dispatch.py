@@ -10,16 +10,20 @@ import numpy as np
 import pytest
 
 from workbench.control.loop import build_closed_loop
-from workbench.plants import plant_for
-from workbench.study import with_overrides
-from workbench.worstcase import bounds
-from workbench.worstcase.certify import certify_bound
-from workbench.worstcase.certify_linear import certify_linear, recheck_linear
-from workbench.worstcase.certify_lmi import certify_lmi, recheck_lmi
-from workbench.worstcase.certify_smc import certify_small_gain, recheck_small_gain, rho_float
+from workbench.plant.from_study import plant_for
+from workbench.study.model import with_overrides
+from workbench.worstcase.certify.dispatch import certify_bound
+from workbench.worstcase.certify.fixed_smc.small_gain import (
+    certify_small_gain,
+    recheck_small_gain,
+    rho_float,
+)
+from workbench.worstcase.certify.fixed_smc.star_norm import certify_lmi, recheck_lmi
+from workbench.worstcase.certify.linear import certify_linear, recheck_linear
+from workbench.worstcase.linear import bounds
 from workbench.worstcase.problem import build_problem
-from workbench.worstcase.search import run_method
-from workbench.worstcase.validated import l1_upper
+from workbench.worstcase.search.driver import run_method
+from workbench.worstcase.validated.l1 import l1_upper
 
 
 def smc_problem(study: Any, eta: float, **over: Any) -> Any:
@@ -83,7 +87,7 @@ def test_linear_bound_is_the_exact_l1_norm(fake: Any) -> None:
 
 
 def _study() -> Any:
-    from workbench.study import load_study
+    from workbench.study.model import load_study
 
     return load_study()
 
@@ -190,7 +194,7 @@ def test_channel_norms_match_the_transformed_loop(smc: tuple[Any, Any]) -> None:
 def test_certified_region_scales_and_keeps_the_bound(
     fixed: tuple[Any, Any], smc: tuple[Any, Any]
 ) -> None:
-    from workbench.worstcase.brackets import REGION_DBARS, certified_region
+    from workbench.pipeline.brackets import REGION_DBARS, certified_region
 
     problem, cert = fixed
     region = certified_region(problem, cert)

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from workbench.worstcase import bounds
+from workbench.worstcase.linear import bounds
 
 CASES = [(6.0, 0.05, 2.0, 0.5, 1.0), (10.0, 0.02, 1.0, 1.0, 3.0), (3.0, 0.3, 1.0, 2.0, 0.5)]
 

@@ -9,12 +9,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from workbench.cli import main
+from workbench.bench import worstcase as bench
+from workbench.commands.cli import main
 from workbench.errors import ParameterError
-from workbench.results import Result
-from workbench.study import DEFAULT_STUDY, with_overrides
-from workbench.worstcase import bench, search
+from workbench.results.record import Result
+from workbench.study.model import DEFAULT_STUDY, with_overrides
 from workbench.worstcase.problem import build_problem
+from workbench.worstcase.search import driver as search
 
 STUDY_FILE = DEFAULT_STUDY
 
@@ -165,7 +166,7 @@ def test_falsification_peer_runs_staliro(small_study: Any) -> None:
 
 
 def test_worstcase_studies_on_a_short_horizon(small_study: Any) -> None:
-    from workbench.worstcase.studies import worstcase_studies
+    from workbench.pipeline.studies import worstcase_studies
 
     short = with_overrides(small_study, {"worstcase.horizon": 1.0})
     res = worstcase_studies(short, budget=3)

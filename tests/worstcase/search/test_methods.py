@@ -10,12 +10,17 @@ import pytest
 import scipy.linalg
 
 from workbench.errors import ParameterError
-from workbench.study import with_overrides
-from workbench.worstcase import bounds
-from workbench.worstcase.global_search import FAMILIES, family_signal, global_search, random_search
+from workbench.study.model import with_overrides
 from workbench.worstcase.grid import NONLINEAR_GRID
-from workbench.worstcase.ocp import solve_ocp
+from workbench.worstcase.linear import bounds
 from workbench.worstcase.problem import WorstCaseProblem, build_problem, validate
+from workbench.worstcase.search.global_search import (
+    FAMILIES,
+    family_signal,
+    global_search,
+    random_search,
+)
+from workbench.worstcase.search.ocp import solve_ocp
 
 CASE = (6.0, 0.05, 2.0, 0.5, 1.0)
 HORIZON = 3.0
@@ -179,7 +184,7 @@ def test_window_restricts_the_peak(linear: Any, fake: Any) -> None:
 
 def test_square_wave_family_at_resonance(linear: Any, fake: Any) -> None:
     """A square wave at the damped frequency is close to the bang-bang optimum of this loop."""
-    from workbench.worstcase.global_search import frequency_range
+    from workbench.worstcase.search.global_search import frequency_range
 
     problem = _problem(linear, fake)
     sigma, wd = fake.closed_form(*CASE)
@@ -222,7 +227,7 @@ def test_default_grid_reaches_the_continuous_l1_bound_on_a_fast_loop(
 ) -> None:
     """A 60 rad/s mode: the old 0.01 s grid caps the search near 98.6 % of the continuous bound;
     the default ("auto") grid, derived from the loop, reaches 99.9 % of bounds.l1_continuous."""
-    from workbench.worstcase.search import resimulate, run_method
+    from workbench.worstcase.search.driver import resimulate, run_method
 
     case = (60.0, 0.02, 2.0, 0.5, 1.0)
     loop = fake.loop(*case)
@@ -257,7 +262,7 @@ def test_cvodes_stops_on_a_diverging_loop(fake: Any) -> None:
     """u = +1000 y on the 6 rad/s mode: a real pole at about +31 rad/s. The re-simulation stops
     once the state passes DIVERGED (instead of CVODES crawling towards overflow) and reads inf
     from there; before that it matches the closed-form growth."""
-    from workbench.worstcase import segments
+    from workbench.worstcase.search import resimulation as segments
 
     loop = fake.loop(6.0, 0.05, 2.0, 0.5, -1000.0)
     grid, n = 0.01, 600  # 6 s

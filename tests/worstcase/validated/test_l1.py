@@ -8,8 +8,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from workbench.worstcase import bounds
-from workbench.worstcase.validated import balance, l1_upper, l1_upper_channels, reduce_structurally
+from workbench.worstcase.linear import bounds
+from workbench.worstcase.validated.l1 import (
+    balance,
+    l1_upper,
+    l1_upper_channels,
+    reduce_structurally,
+)
 
 
 @pytest.mark.parametrize(("a", "T"), [(0.7, 5.0), (3.0, 0.2), (0.05, 20.0)])
@@ -89,8 +94,8 @@ def test_channels_are_the_single_norms() -> None:
 
 def test_paper_fixed_loop_agrees_with_float_integral() -> None:
     from workbench.control.loop import build_closed_loop
-    from workbench.plants import plant_for
-    from workbench.study import load_study
+    from workbench.plant.from_study import plant_for
+    from workbench.study.model import load_study
 
     study = load_study()
     loop = build_closed_loop(study, controller="fixed", plant=plant_for(study, "design"))
@@ -106,7 +111,7 @@ def test_flow_encloses_the_closed_form_rotation() -> None:
     # e^{At} B for A = [[-a, w], [-w, -a]], B = (1, 0): e^{-at} (cos wt, -sin wt), in arb
     from flint import arb, arb_mat
 
-    from workbench.worstcase.enclosures import _Flow, _inf_norm, _precision
+    from workbench.worstcase.validated.enclosures import _Flow, _inf_norm, _precision
 
     a, w, T = 0.3, 7.0, 20.0
     with _precision(96):
@@ -127,7 +132,7 @@ def test_flow_encloses_the_closed_form_rotation() -> None:
 def test_primitive_encloses_the_first_order_integral() -> None:
     from flint import arb
 
-    from workbench.worstcase.enclosures import _precision, _Response
+    from workbench.worstcase.validated.enclosures import _precision, _Response
 
     a, T = 1.7, 5.0
     with _precision(96):
@@ -140,7 +145,7 @@ def test_primitive_encloses_the_first_order_integral() -> None:
 
 
 def test_repeated_norm_is_answered_from_the_memo_as_a_copy() -> None:
-    from workbench.worstcase import validated
+    from workbench.worstcase.validated import l1 as validated
 
     A = np.array([[-0.4, 3.0], [-3.0, -0.4]])
     first = l1_upper(A, [1.0, 0.0], [1.0, 0.0], horizon=7.0)
@@ -156,7 +161,7 @@ def test_negligible_pieces_stay_unsigned_and_count_whole() -> None:
     whole contribution it is one unsigned piece; with none it is cut to the work limit."""
     from flint import arb
 
-    from workbench.worstcase.validated import _pieces
+    from workbench.worstcase.validated.l1 import _pieces
 
     class Tail:  # h is a ball around 0 of radius 1e-30 everywhere: no sign can be proven
         def enclose(self, a: float, b: float, order: int = 0) -> Any:
@@ -174,7 +179,7 @@ def test_negligible_pieces_stay_unsigned_and_count_whole() -> None:
 def test_negligible_size_scales_with_the_response_and_leaves_the_bound_tight() -> None:
     """The size is NEGLIGIBLE * T * max|h| (max|h| of a first-order lag is h(0) = c b), and
     on a lightly damped oscillator long past its decay the bound keeps its closed form."""
-    from workbench.worstcase.validated import NEGLIGIBLE, negligible_size
+    from workbench.worstcase.validated.l1 import NEGLIGIBLE, negligible_size
 
     got = negligible_size(np.array([[-2.0]]), np.array([3.0]), np.array([0.5]), 4.0)
     assert got == pytest.approx(NEGLIGIBLE * 4.0 * 1.5, rel=1e-12)

@@ -19,12 +19,12 @@ found and being loaded (a library already loaded stays mapped after its file goe
 Building the Function to compile is itself slow for long simulators; the simulators of
 :mod:`workbench.sim.integrators` therefore keep what they built, compiled or not, in
 :mod:`workbench.sim.reuse`, keyed with :func:`environment`, and a reuse reports ``"cached"``;
-:mod:`workbench.sim.jit_index` finds the library of a compiled simulator in the folder from
+:mod:`workbench.sim.jit.index` finds the library of a compiled simulator in the folder from
 what it is built from, so that another process need not build it to find it.
 
 ``compiled_scan(name, init, step, final, n_steps, names_in, names_out)`` compiles a loop over
 ``n_steps`` columns of row inputs (``z = step(z, p_k, p_{k+1})``) as one C ``for`` around the
-generated step (:mod:`workbench.sim.jit_lanes` has the same loop for several runs in lockstep); it
+generated step (:mod:`workbench.sim.jit.lanes` has the same loop for several runs in lockstep); it
 returns None (use the virtual machine) where :func:`compiled` would fall back.
 """
 
@@ -89,7 +89,7 @@ def _locked(folder: Path, *, exclusive: bool) -> Iterator[None]:
 def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[Path]:
     """Delete the least recently used libraries until *folder* fits *cap_bytes*.
 
-    Index entries (:mod:`workbench.sim.jit_index`) whose library is gone are deleted too.
+    Index entries (:mod:`workbench.sim.jit.index`) whose library is gone are deleted too.
 
     Parameters
     ----------
@@ -127,7 +127,7 @@ def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[P
                 lib.unlink()
                 removed.append(lib)
                 total -= size
-        for index in folder.glob("*.key"):  # entries of workbench.sim.jit_index
+        for index in folder.glob("*.key"):  # entries of workbench.sim.jit.index
             with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
                 if not (folder / str(json.loads(index.read_text())["library"])).is_file():
                     index.unlink()

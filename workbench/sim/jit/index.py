@@ -1,6 +1,7 @@
 """Compiled libraries found by what their Function is built from, without building it again.
 
-:func:`workbench.sim.jit.compiled` finds a library by the hash of the C code of a Function, so the
+:func:`workbench.sim.jit.compile.compiled` finds a library by the hash of the C code of a Function,
+so the
 Function must be built before the library can be found, and building the RK4 ``mapaccum`` of a
 long simulation (about 0.3 s at 40000 steps) costs more than loading the library or running it.
 Within one process :mod:`workbench.sim.reuse` keeps what was built; across the processes of a
@@ -17,8 +18,8 @@ index does:
     atomically after a library has been compiled (or found) and loaded, read under the
     folder's shared lock (which also marks the library as used, so pruning keeps it), and
     ignored when unreadable, when its digest differs, or when its library is gone
-    (:func:`workbench.sim.jit.prune` deletes such entries). Without a compiler *build()* is
-    returned, as :func:`~workbench.sim.jit.compiled` would.
+    (:func:`workbench.sim.jit.compile.prune` deletes such entries). Without a compiler *build()* is
+    returned, as :func:`~workbench.sim.jit.compile.compiled` would.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from workbench.sim import jit
+from workbench.sim.jit import compile as jit
 
 
 def digest(key: str, derivatives: bool, cc: str) -> str:
@@ -89,7 +90,7 @@ def compiled_known(
     build
         Builds the Function to compile.
     derivatives
-        As for :func:`workbench.sim.jit.compiled`.
+        As for :func:`workbench.sim.jit.compile.compiled`.
     """
     cc = jit.compiler()
     if cc is None:

@@ -1,6 +1,7 @@
 """Several runs of a compiled scan in lockstep, every variable a SIMD vector of the runs.
 
-``compiled_scan_lanes(...)`` is :func:`workbench.sim.jit.compiled_scan` for ``lanes`` independent
+``compiled_scan_lanes(...)`` is :func:`workbench.sim.jit.compile.compiled_scan` for ``lanes``
+independent
 runs at once: the step is emitted from its SX instructions as C on GCC vectors, so independent
 runs fill the pipeline while one waits on ``tanh``, and each run gets exactly the numbers of the
 scalar code (library functions are called lane by lane). Returns None where the scalar path
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from workbench.sim import jit
+from workbench.sim.jit import compile as jit
 
 # SX operations the lane-wise emitter of compiled_scan_lanes knows, as C on vectors ``a``, ``b``
 _VEC_BINARY = {ca.OP_ADD: "{a} + {b}", ca.OP_SUB: "{a} - {b}", ca.OP_MUL: "{a} * {b}"}

@@ -9,8 +9,8 @@ from typing import Literal
 
 from pydantic import Field
 
-from workbench.limits import MAX_ELEMENTS
-from workbench.study_fields import Floats, StudyModel
+from workbench.runtime.limits import MAX_ELEMENTS
+from workbench.study.fields import Floats, StudyModel
 
 
 class Patch(StudyModel):

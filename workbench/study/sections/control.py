@@ -8,8 +8,8 @@ from typing import Annotated, Literal
 
 from pydantic import BeforeValidator, Field
 
-from workbench.limits import MAX_MODES
-from workbench.study_fields import Floats, StudyModel, list_to_tuple
+from workbench.runtime.limits import MAX_MODES
+from workbench.study.fields import Floats, StudyModel, list_to_tuple
 
 
 class StateSpaceData(StudyModel):

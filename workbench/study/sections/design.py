@@ -8,7 +8,7 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator
 
-from workbench.study_fields import Pair, StudyModel
+from workbench.study.fields import Pair, StudyModel
 
 DESIGN_PARAMETERS = ("p0", "zeta_m", "omega_m", "lam", "eta", "a", "gamma_scale", "theta0_scale")
 DesignParameter = Literal[

@@ -10,8 +10,8 @@ from typing import Any, Literal
 from pydantic import Field, field_validator
 from pydantic_core import PydanticCustomError
 
-from workbench.limits import MAX_BUDGET, MAX_STARTS, MAX_SWEEP_VALUES
-from workbench.study_fields import Floats, StudyModel
+from workbench.runtime.limits import MAX_BUDGET, MAX_STARTS, MAX_SWEEP_VALUES
+from workbench.study.fields import Floats, StudyModel
 
 
 class Simulation(StudyModel):

@@ -3,13 +3,14 @@
 ========================  ==========================================================
 controller                argument
 ========================  ==========================================================
-``open_loop``, ``fixed``, validated l1 norm (:mod:`~workbench.worstcase.certify_linear`)
+``open_loop``, ``fixed``, validated l1 norm (:mod:`~workbench.worstcase.certify.linear`)
 ``ideal``
 ``fixed_smc``             loop transformation + small gain
-                          (:mod:`~workbench.worstcase.certify_smc`) and the star-norm
-                          LMI (:mod:`~workbench.worstcase.certify_lmi`): the tighter
+                          (:mod:`~workbench.worstcase.certify.fixed_smc.small_gain`) and the
+                          star-norm
+                          LMI (:mod:`~workbench.worstcase.certify.fixed_smc.star_norm`): the tighter
                           certified one is the bound, both are ``candidates``
-``mrac``, ``mrac_smc``    :func:`workbench.worstcase.certify_adaptive.adaptive_bound`
+``mrac``, ``mrac_smc``    :func:`workbench.worstcase.certify.adaptive.search.adaptive_bound`
 ========================  ==========================================================
 
 The linear and ``fixed_smc`` arguments bound ``sup_{t<=T} |y(t)|``, so they serve the ``peak``
@@ -26,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from workbench.control.loop import ADAPTIVE_CONTROLLERS
-from workbench.worstcase.certificate import BoundCertificate
-from workbench.worstcase.certify_adaptive import adaptive_bound
+from workbench.worstcase.certify.adaptive.search import adaptive_bound
+from workbench.worstcase.certify.certificate import BoundCertificate
 
 PEAK_OBJECTIVES = ("peak", "final")
 
@@ -83,10 +84,10 @@ def _dispatch(problem: Any) -> BoundCertificate:
             f"not {problem.objective}",
         )
     if getattr(problem.loop, "compensator", None) is not None:
-        from workbench.worstcase.certify_lmi import certify_lmi
-        from workbench.worstcase.certify_smc import certify_small_gain
+        from workbench.worstcase.certify.fixed_smc.small_gain import certify_small_gain
+        from workbench.worstcase.certify.fixed_smc.star_norm import certify_lmi
 
         return _tightest([certify_small_gain(problem), certify_lmi(problem)])
-    from workbench.worstcase.certify_linear import certify_linear
+    from workbench.worstcase.certify.linear import certify_linear
 
     return certify_linear(problem)

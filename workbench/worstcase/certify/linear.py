@@ -2,10 +2,11 @@ r"""Certified peak bound of a linear loop: the validated l1 norm of its impulse 
 
 For :math:`\dot x = A x + B d,\ y = C x + D d` from rest, every measurable :math:`|d| \le \bar d`
 gives :math:`|y(t)| \le \bar d (\|h\|_{1,[0,t]} + |D|) \le \bar d (\|h\|_{1,[0,T]} + |D|)` for
-:math:`t \le T` (:mod:`workbench.worstcase.bounds`), so one number bounds both ``peak`` and
+:math:`t \le T` (:mod:`workbench.worstcase.linear.bounds`), so one number bounds both ``peak`` and
 ``final``. The state-space data are proven affine on the loop's expression graph
-(:func:`~workbench.worstcase.affine.affine_model`) and the norm is enclosed in ball arithmetic
-(:func:`~workbench.worstcase.validated.l1_upper`).
+(:func:`~workbench.worstcase.linear.affine.affine_model`) and the norm is enclosed in ball
+arithmetic
+(:func:`~workbench.worstcase.validated.l1.l1_upper`).
 
 :func:`recheck_linear` re-derives everything from the loop and the certificate's stored claims:
 the stored matrices must be the loop's, the stored l1 claim must be at least the validated
@@ -20,9 +21,9 @@ from typing import Any
 import numpy as np
 from flint import arb
 
-from workbench.worstcase.affine import AffineModel, affine_model
-from workbench.worstcase.certificate import BoundCertificate
-from workbench.worstcase.validated import L1Bound, float_up, l1_upper
+from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.linear.affine import AffineModel, affine_model
+from workbench.worstcase.validated.l1 import L1Bound, float_up, l1_upper
 
 METHOD = "validated-l1"
 ASSUMPTIONS = (

@@ -7,7 +7,7 @@ derivative is identically zero (theta of the non-adaptive controllers) are froze
 and the inputs must not depend on them at all (a structural test: a dependence that cancels
 makes the test fail, never pass). The numbers are the Jacobian evaluated in double precision.
 
-Unlike :func:`workbench.worstcase.bounds.linearise`, which checks linearity at random points,
+Unlike :func:`workbench.worstcase.linear.bounds.linearise`, which checks linearity at random points,
 this is a proof, which the certified bounds need.
 """
 

@@ -4,11 +4,13 @@ One function per step: :func:`run_method` (``ocp`` | ``global`` | ``random`` on 
 :class:`~workbench.worstcase.problem.WorstCaseProblem`), :func:`resimulate` (the best signal
 through the adaptive CVODES integrator), :func:`problem_bounds` (the floating-point analytic
 bounds of linear loops, kept in ``bound_details``),
-:func:`~workbench.worstcase.certify.certify_bound` (the certified ``bound``) and :func:`command`,
-which puts them together into a :class:`~workbench.results.Result`.
+:func:`~workbench.worstcase.certify.dispatch.certify_bound` (the certified ``bound``) and
+:func:`command`,
+which puts them together into a :class:`~workbench.results.record.Result`.
 
 The reported ``found`` is the CVODES re-simulation's objective value. CVODES is restarted at
-every jump of the piecewise-constant disturbance (:mod:`workbench.worstcase.segments`; one output
+every jump of the piecewise-constant disturbance (:mod:`workbench.worstcase.search.resimulation`;
+one output
 per grid cell), so its objective is
 evaluated on the cell-end times; ``resimulation`` gives the fixed-step value on those same times
 and on the full output grid (``found_rk4``) beside it.
@@ -22,13 +24,12 @@ from typing import Any
 import numpy as np
 
 from workbench.errors import ParameterError
-from workbench.progress import Progress
-from workbench.results import Result, check_output
-from workbench.study import Study
-from workbench.worstcase.bounds import linear_bounds, linearise
-from workbench.worstcase.certificate import BoundCertificate
-from workbench.worstcase.global_search import global_search, random_search
-from workbench.worstcase.ocp import solve_ocp
+from workbench.pipeline.shared import certify_shared
+from workbench.results.record import Result, check_output
+from workbench.runtime.progress import Progress
+from workbench.study.model import Study
+from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.linear.bounds import linear_bounds, linearise
 from workbench.worstcase.problem import (
     METHODS,
     Response,
@@ -37,8 +38,9 @@ from workbench.worstcase.problem import (
     build_problem,
     validate,
 )
-from workbench.worstcase.segments import cvodes_cells
-from workbench.worstcase.shared import certify_shared
+from workbench.worstcase.search.global_search import global_search, random_search
+from workbench.worstcase.search.ocp import solve_ocp
+from workbench.worstcase.search.resimulation import cvodes_cells
 
 
 def run_method(
@@ -104,7 +106,8 @@ def resimulate(problem: WorstCaseProblem, d: np.ndarray) -> dict[str, Any]:
 
 
 def problem_bounds(problem: WorstCaseProblem) -> dict[str, Any] | None:
-    """Analytic bounds (see :mod:`workbench.worstcase.bounds`) if the loop is linear, else None."""
+    """Analytic bounds (see :mod:`workbench.worstcase.linear.bounds`) if the loop is linear, else
+    None."""
     lin = linearise(problem.loop)
     if lin is None:
         return None

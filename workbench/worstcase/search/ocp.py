@@ -13,7 +13,8 @@ sign of the target does not matter.
 
 Solvers (``solver="auto"`` picks):
 
-* peak or final value of a loop that :func:`~workbench.worstcase.bounds.linearise` verifies to be
+* peak or final value of a loop that :func:`~workbench.worstcase.linear.bounds.linearise` verifies
+to be
   linear, with no rate or energy bound: :math:`y(t_k)` is affine in :math:`d` and the feasible set
   a box, so the optimum is the vertex :math:`\bar d\,\mathrm{sign}(\nabla_d y(t_k))`: the
   sign-of-gradient ascent below reaches it in one step and confirms it with a second gradient
@@ -22,7 +23,7 @@ Solvers (``solver="auto"`` picks):
   with rate or energy bounds: IPOPT with the exact Hessian (for a linear loop's ``y(t_k)`` it is
   zero and IPOPT converges in about ten iterations) or otherwise L-BFGS (``limited-memory``), the
   objective scaled to O(1) by the gradient's l1 norm at the start so that L-BFGS does not crawl.
-  When :func:`~workbench.worstcase.bounds.linearise` verifies that the loop is linear, the
+  When :func:`~workbench.worstcase.linear.bounds.linearise` verifies that the loop is linear, the
   single-shooting objective is written in its exact affine form
   :math:`y_k(d) = y_k(d_0) + \nabla y_k(d_0)^T (d - d_0)`, the gradient from one adjoint sweep of
   the (compiled) integrator, so that IPOPT need not differentiate the integrator twice;
@@ -41,7 +42,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from workbench.worstcase.bounds import linearise
+from workbench.worstcase.linear.bounds import linearise
 from workbench.worstcase.problem import (
     BudgetExhausted,
     Response,
@@ -223,7 +224,7 @@ def solve_ocp(
     solver : {"auto", "ipopt", "sign"}
     seed : int
         Seed of the random initial signals.
-    progress : workbench.progress.Progress, optional
+    progress : workbench.runtime.progress.Progress, optional
 
     Returns
     -------

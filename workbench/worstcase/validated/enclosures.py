@@ -1,6 +1,6 @@
 r"""Ball (arb) enclosures of linear flows and impulse responses, and outward rounding.
 
-The machinery under :func:`workbench.worstcase.validated.l1_upper`: :class:`_Flow` encloses
+The machinery under :func:`workbench.worstcase.validated.l1.l1_upper`: :class:`_Flow` encloses
 :math:`e^{Mt} z_0` at any point of ``[0, T]``, :class:`_Response` the response
 :math:`h = C e^{At} B`, its derivatives over an interval and its primitive; :func:`float_up` and
 :func:`float_down` round a ball outward to floats. Every float given is taken as the exact

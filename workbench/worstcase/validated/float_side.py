@@ -3,7 +3,7 @@ the zero crossings that place the cuts, and a float estimate of the norm.
 
 Nothing here is proven except :func:`reduce_structurally` (an exact graph argument) and
 :func:`balance` (a similarity by powers of two); the crossings only decide where
-:func:`workbench.worstcase.validated.l1_upper` cuts the horizon.
+:func:`workbench.worstcase.validated.l1.l1_upper` cuts the horizon.
 """
 
 from __future__ import annotations

@@ -19,7 +19,8 @@ The argument, step by step:
 3. *Sign proofs.* On each piece ``[a, b]`` between crossings, ``h`` is enclosed by a Taylor
    model around the midpoint :math:`m`,
    :math:`h(m + \tau) \in \sum_{k < K} C A^k v_m \tau^k / k! + R_K`,
-   :math:`v_m = e^{A m} B` enclosed by :class:`~workbench.worstcase.enclosures._Flow` (ball
+   :math:`v_m = e^{A m} B` enclosed by :class:`~workbench.worstcase.validated.enclosures._Flow`
+   (ball
    exponentials at the powers of two of a fine dyadic grid, then a short Taylor series with a
    proven remainder to the point),
    :math:`|R_K| \le \|C A^K\|_1 e^{\|A\|_\infty r} \|v_m\|_\infty r^K / K!`, :math:`r = (b-a)/2`.
@@ -49,7 +50,7 @@ import numpy as np
 import scipy.linalg as sla
 from flint import arb
 
-from workbench.worstcase.enclosures import (
+from workbench.worstcase.validated.enclosures import (
     PRECISION,
     TAYLOR_ORDER,
     _precision,
@@ -58,7 +59,7 @@ from workbench.worstcase.enclosures import (
     float_down,
     float_up,
 )
-from workbench.worstcase.response_float import (
+from workbench.worstcase.validated.float_side import (
     balance,
     float_crossings,
     l1_float,

@@ -9,13 +9,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from workbench.study import load_study, with_overrides
-from workbench.worstcase import bounds
-from workbench.worstcase.certificate import BoundCertificate
-from workbench.worstcase.certify_adaptive import adaptive_bound, recheck_adaptive
-from workbench.worstcase.certify_adaptive_model import build_model, mismatch
-from workbench.worstcase.ocp import solve_ocp
+from workbench.study.model import load_study, with_overrides
+from workbench.worstcase.certify.adaptive.model import build_model, mismatch
+from workbench.worstcase.certify.adaptive.search import adaptive_bound, recheck_adaptive
+from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.linear import bounds
 from workbench.worstcase.problem import build_problem
+from workbench.worstcase.search.ocp import solve_ocp
 
 HORIZON = 2.5  # short: the validated l1 norms cost per zero crossing of the impulse response
 
@@ -145,9 +145,9 @@ def test_model_is_the_loop(study: Any) -> None:
 def test_affine_multipliers_embed_exactly_in_the_piecewise_storage(study: Any) -> None:
     """The affine storage's multipliers, written on 5 pieces, pass the exact check of the 5-piece
     inequalities and give the same largest node value (second method: the 1-piece formula)."""
-    from workbench.worstcase.certify_adaptive import embedded, search_c
-    from workbench.worstcase.certify_adaptive_lmi import check_rate, node_values
-    from workbench.worstcase.certify_adaptive_map import weights
+    from workbench.worstcase.certify.adaptive.dissipation import check_rate, node_values
+    from workbench.worstcase.certify.adaptive.excursion import weights
+    from workbench.worstcase.certify.adaptive.search import embedded, search_c
 
     problem = build_problem(study, controller="mrac", objective="peak", jit=False)
     got = search_c(problem.loop, 0.0, problem.dbar, problem.horizon)
@@ -167,8 +167,8 @@ def test_affine_multipliers_embed_exactly_in_the_piecewise_storage(study: Any) -
 def test_a_worse_solver_answer_keeps_the_prior_multipliers(study: Any) -> None:
     """_solve_rates keeps, per regressor and sign, whichever of the solver's answer and the prior
     bounds better at the weights: a solver that returns scaled-up multipliers is overruled."""
-    from workbench.worstcase.certify_adaptive import _solve_rates, search_c
-    from workbench.worstcase.certify_adaptive_map import Rates, weights
+    from workbench.worstcase.certify.adaptive.excursion import Rates, weights
+    from workbench.worstcase.certify.adaptive.search import _solve_rates, search_c
 
     problem = build_problem(study, controller="mrac", objective="peak", jit=False)
     got = search_c(problem.loop, 0.0, problem.dbar, problem.horizon)

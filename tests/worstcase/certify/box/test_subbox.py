@@ -14,18 +14,18 @@ import pytest
 
 from workbench.control.loop import build_closed_loop
 from workbench.design.evaluate import worst_case
-from workbench.plants import plant_for
-from workbench.study import load_study, with_overrides
+from workbench.plant.from_study import plant_for
+from workbench.study.model import load_study, with_overrides
 from workbench.verify.regions import perturbed
-from workbench.worstcase.certify_adaptive_box import (
+from workbench.worstcase.certify.adaptive.model import _parts
+from workbench.worstcase.certify.box.branch_and_bound import box_bound
+from workbench.worstcase.certify.box.subbox import (
     AXES,
     SubBox,
     family_base,
     perturbation_of,
     tiles,
 )
-from workbench.worstcase.certify_adaptive_cover import box_bound
-from workbench.worstcase.certify_adaptive_model import _parts
 
 
 @pytest.fixture(scope="module")
@@ -209,7 +209,7 @@ def test_sub_box_certificate_lies_above_the_corners(study: Any) -> None:
 
 
 def test_initial_depth_is_the_smallest_that_closes(monkeypatch: pytest.MonkeyPatch) -> None:
-    import workbench.worstcase.certify_adaptive_box as boxes
+    import workbench.worstcase.certify.box.subbox as boxes
 
     seen: list[float] = []
 
@@ -231,8 +231,8 @@ def test_initial_depth_is_the_smallest_that_closes(monkeypatch: pytest.MonkeyPat
 def test_pieces_help_compares_the_two_storages(monkeypatch: pytest.MonkeyPatch) -> None:
     """The piecewise storage is kept for the cells only when it lowers the float peak by 1e-4
     relative or more, or when the affine storage alone gives no peak to compare with."""
-    import workbench.worstcase.certify_adaptive as adaptive
-    import workbench.worstcase.certify_adaptive_box as boxes
+    import workbench.worstcase.certify.adaptive.search as adaptive
+    import workbench.worstcase.certify.box.subbox as boxes
 
     peaks: dict[int, float | None] = {}
 

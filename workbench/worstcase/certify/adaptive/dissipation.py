@@ -3,7 +3,7 @@ r"""Dissipation certificates for the adaptation integrals, solved in floats, che
 The excursion :math:`\tilde\theta_i(t) = -\mathrm{sgn}(\rho^*)\Gamma_i\int_0^t y\varphi_i`
 keeps the sign cancellations of :math:`y\varphi_i` when the integral is bounded as a quadratic
 form. For the linear :math:`\zeta`-system of
-:mod:`workbench.worstcase.certify_adaptive_model` with inputs :math:`u = (d, \psi, r)`,
+:mod:`workbench.worstcase.certify.adaptive.model` with inputs :math:`u = (d, \psi, r)`,
 :math:`y\varphi_i = [\zeta; u]^T M_i [\zeta; u]`. On the nodes :math:`t_j = jT/N` take symmetric
 :math:`P_j`, multipliers :math:`\Lambda_j = \mathrm{diag}(\lambda_{j,d}, \lambda_{j,\psi},
 \lambda_{j,r}) \ge 0` on each segment and :math:`\nu_j \ge 0`, with :math:`P(t)` the continuous
@@ -48,7 +48,7 @@ import scipy.linalg as sla
 
 from workbench.verify.exact import definiteness
 from workbench.verify.lmi import solve
-from workbench.worstcase.certify_adaptive_model import AdaptiveModel, qarray
+from workbench.worstcase.certify.adaptive.model import AdaptiveModel, qarray
 
 
 def _rows(M: np.ndarray) -> list[list[Fraction]]:

@@ -1,9 +1,9 @@
 r"""The excursion map of the adaptive-loop bound, in floats (search) and in arb balls (re-check).
 
 State ``x = (delta_i for the active regressors, S, Psi)``; one application gives the derived
-bounds of :mod:`workbench.worstcase.certify_adaptive` (the argument is written there).
+bounds of :mod:`workbench.worstcase.certify.adaptive.search` (the argument is written there).
 
-With a plant perturbation (:class:`~workbench.worstcase.certify_adaptive_model.PlantPerturbation`,
+With a plant perturbation (:class:`~workbench.worstcase.certify.adaptive.model.PlantPerturbation`,
 the loop's plant replaced by any plant of a box around it) the state gains ``Q``, a bound on the
 continuous signal :math:`q = \sum_j g_j|x_{p,j}| + g_b|u|` (zero at rest), and the fourth input
 :math:`w = \Delta a^T x_p + \Delta b(u + d)` is bounded by :math:`W = Q + g_b\bar d`. The plant
@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 from flint import arb, fmpq
 
-from workbench.worstcase.certify_adaptive_lmi import node_values
-from workbench.worstcase.certify_adaptive_model import AdaptiveModel
+from workbench.worstcase.certify.adaptive.dissipation import node_values
+from workbench.worstcase.certify.adaptive.model import AdaptiveModel
 
 MAX_ITER = 400
 HOPELESS = "already with psi = 0 the dissipation bound puts theta past 10 |theta(0)|"

@@ -3,7 +3,7 @@ r"""Independent validated re-check of an adaptive-loop certificate (:func:`reche
 The model is rebuilt exactly from the loop's setup and compared with its CasADi right-hand side;
 every matrix inequality (each dissipation certificate and the Lyapunov weight) is decided in
 exact rational arithmetic on the exact model; every l1 norm is a validated ball-arithmetic bound
-(:func:`workbench.worstcase.validated.l1_upper`) of the float model plus a proven bound on the
+(:func:`workbench.worstcase.validated.l1.l1_upper`) of the float model plus a proven bound on the
 difference to the exact model (:func:`rounding_terms`); the excursion map is evaluated in arb
 balls at the claimed point, which must be a strict post-fixed point.
 """
@@ -17,18 +17,18 @@ from typing import Any
 import numpy as np
 from flint import arb, ctx
 
-from workbench.worstcase.certificate import BoundCertificate
-from workbench.worstcase.certify_adaptive_lmi import check_lyapunov, check_rate
-from workbench.worstcase.certify_adaptive_map import Rates, Search, excursion_step, qball
-from workbench.worstcase.certify_adaptive_model import (
+from workbench.worstcase.certify.adaptive.dissipation import check_lyapunov, check_rate
+from workbench.worstcase.certify.adaptive.excursion import Rates, Search, excursion_step, qball
+from workbench.worstcase.certify.adaptive.model import (
     AdaptiveModel,
     PlantPerturbation,
     build_model,
     mismatch,
     qarray,
 )
+from workbench.worstcase.certify.certificate import BoundCertificate
 from workbench.worstcase.problem import WorstCaseProblem
-from workbench.worstcase.validated import float_up, l1_upper
+from workbench.worstcase.validated.l1 import float_up, l1_upper
 
 MISMATCH_TOL = 1e-9
 PRECISION = 128

@@ -4,7 +4,7 @@ The argument (``method = "excursion_fixed_point"``)
 ----------------------------------------------------
 With :math:`\tilde\theta = \theta - \theta(0)` and :math:`\psi = \tilde\theta^T\varphi`, the loop is
 *exactly* the linear system :math:`\dot\zeta = A\zeta + B_d d + B_\psi\psi + B_r r`
-(:mod:`workbench.worstcase.certify_adaptive_model`: the frozen loop at :math:`\theta(0)`, eq 24's
+(:mod:`workbench.worstcase.certify.adaptive.model`: the frozen loop at :math:`\theta(0)`, eq 24's
 transformation :math:`\zeta = z - B_v\psi`, and for ``mrac_smc`` the loop transformation
 :math:`-\eta\tanh(a s) = -c\eta a\, s + r`). Outputs ``y``, ``s``, :math:`\varphi_i` are linear in
 :math:`(\zeta, \psi)`. Suppose that on :math:`[0, t]` (:math:`t \le T`)
@@ -25,7 +25,7 @@ channel from input *k* to output *o* (plus its feed-through),
     |y| \le Y = \sum_k L_{y,k} U_k,
 
 and, since :math:`\tilde\theta_i(t) = -\mathrm{sgn}(\rho^*)\Gamma_i\int_0^t y\varphi_i`, the
-dissipation certificates of :mod:`workbench.worstcase.certify_adaptive_lmi` give
+dissipation certificates of :mod:`workbench.worstcase.certify.adaptive.dissipation` give
 :math:`|\tilde\theta_i(t)| \le \delta_i' = \Gamma_i\max_{\pm, j}
 [\sum_k U_k^2\int_0^{t_j}\lambda^\pm_{i,k} + \nu^\pm_{i,j} X_P^2]` over the nodes
 :math:`t_j` of a storage piecewise affine in t (this keeps the sign cancellations of
@@ -39,10 +39,11 @@ continuous and start at 0, and each derived bound on :math:`[0, t]` only uses th
 (monotone) map from zero to its least fixed point and inflating it slightly; ``c`` is scanned.
 
 The search (floats) scans ``c`` with an affine-in-t storage, refines the best ``c`` with
-:data:`~workbench.worstcase.certify_adaptive_lmi.SEGMENTS` pieces, and hands its candidate to
-the independent validated re-check (:mod:`workbench.worstcase.certify_adaptive_check`,
+:data:`~workbench.worstcase.certify.adaptive.dissipation.SEGMENTS` pieces, and hands its candidate
+to
+the independent validated re-check (:mod:`workbench.worstcase.certify.adaptive.recheck`,
 exact-rational matrix inequalities, ball-arithmetic l1 norms and map). Only then is
-``certified`` true. The map itself is in :mod:`workbench.worstcase.certify_adaptive_map`.
+``certified`` true. The map itself is in :mod:`workbench.worstcase.certify.adaptive.excursion`.
 """
 
 from __future__ import annotations
@@ -54,17 +55,14 @@ from typing import Any
 
 import numpy as np
 
-from workbench.worstcase.bounds import _powers, _psi
-from workbench.worstcase.certificate import BoundCertificate
-from workbench.worstcase.certify_adaptive_check import recheck_adaptive
-from workbench.worstcase.certify_adaptive_lmi import (
+from workbench.worstcase.certify.adaptive.dissipation import (
     SEGMENTS,
     RateSolver,
     lyapunov_weight,
     node_values,
     state_coefficients,
 )
-from workbench.worstcase.certify_adaptive_map import (
+from workbench.worstcase.certify.adaptive.excursion import (
     HOPELESS,
     MAX_ITER,
     Rates,
@@ -74,7 +72,10 @@ from workbench.worstcase.certify_adaptive_map import (
     rho_float,
     weights,
 )
-from workbench.worstcase.certify_adaptive_model import AdaptiveModel, PlantPerturbation, build_model
+from workbench.worstcase.certify.adaptive.model import AdaptiveModel, PlantPerturbation, build_model
+from workbench.worstcase.certify.adaptive.recheck import recheck_adaptive
+from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.linear.bounds import _powers, _psi
 from workbench.worstcase.problem import WorstCaseProblem
 
 __all__ = ["adaptive_bound", "recheck_adaptive", "search_c"]
@@ -204,7 +205,7 @@ def search_c(
     :func:`embedded` form), is kept wherever it bounds better than the solver's answer;
     *quick* makes one solver attempt per LMI (no fallback solver).
     *perturbation* covers every plant of a box around the loop's plant
-    (:class:`~workbench.worstcase.certify_adaptive_model.PlantPerturbation`).
+    (:class:`~workbench.worstcase.certify.adaptive.model.PlantPerturbation`).
     """
     model = build_model(loop, Fraction(c).limit_denominator(1000), perturbation)
     if isinstance(model, str):

@@ -1,7 +1,7 @@
 """Branch and bound over an uncertainty box: the driver of the sub-box certificates.
 
 :func:`box_bound` covers the study's box with sub-boxes that
-:mod:`workbench.worstcase.certify_adaptive_box` certifies one at a time (the argument is written
+:mod:`workbench.worstcase.certify.box.subbox` certifies one at a time (the argument is written
 there), splitting those that do not close, then spends a few more certificates on the worst
 leaves (:func:`tighten_worst`). The box's bound is the largest leaf's, and only when the leaves
 are checked exactly to tile the box.
@@ -14,7 +14,7 @@ import time
 from fractions import Fraction
 from typing import Any
 
-from workbench.worstcase.certify_adaptive_box import (
+from workbench.worstcase.certify.box.subbox import (
     METHOD,
     SubBox,
     certify_sub_box,
@@ -48,7 +48,7 @@ def tighten_worst(
     cover stays a cover). Rounds stop when the budget of certificates is spent or a round does
     not lower the bound.
     """
-    from workbench.executors import run_tasks
+    from workbench.runtime.executors import run_tasks
 
     spent = 0
     leaves = list(leaves)
@@ -97,7 +97,8 @@ def box_bound(
     Returns ``{certified, bound, method, argument, covered_fraction, certificates, leaves,
     worst_box, reason, wall_s}``; ``bound`` is None unless every leaf is certified and the leaves
     cover the box. At most *max_boxes* sub-box certificates are computed (breadth first, each
-    generation in parallel through :func:`workbench.executors.run_tasks`). *certify* replaces
+    generation in parallel through :func:`workbench.runtime.executors.run_tasks`). *certify*
+    replaces
     the certificate of one sub-box (a picklable function of ``(study, ranges, controller,
     c_grid)``; default :func:`certify_sub_box`). With *probe*, the box is first cut into
     ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget allows), so
@@ -107,7 +108,7 @@ def box_bound(
     *tighten* more certificates (within *max_boxes*) split the worst leaves
     (:func:`tighten_worst`); ``cover_bound`` is the bound before that.
     """
-    from workbench.executors import run_tasks
+    from workbench.runtime.executors import run_tasks
 
     t0 = time.perf_counter()
     whole = SubBox.of(study.uncertainty.model_dump())

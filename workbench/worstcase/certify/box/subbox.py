@@ -17,8 +17,10 @@ bound over sub-boxes**, each sub-box certified as a whole, never by sampling:
   the sub-box in exact rational arithmetic (:func:`perturbation_of`: :math:`\omega^2`,
   :math:`\zeta\omega` and :math:`b` are monotone in the scales, so their extremes are at the
   corners).
-* The excursion fixed point of :mod:`workbench.worstcase.certify_adaptive` is closed with that
-  fourth bounded input (:mod:`workbench.worstcase.certify_adaptive_map`), searched in floats and
+* The excursion fixed point of :mod:`workbench.worstcase.certify.adaptive.search` is closed with
+that
+  fourth bounded input (:mod:`workbench.worstcase.certify.adaptive.excursion`), searched in floats
+  and
   re-checked in exact and ball arithmetic. Its bound holds for every plant of the sub-box.
 * A sub-box whose fixed point does not close is split in two along the axis whose perturbation
   gain weighs most, until it closes or the budget of certificates is spent.
@@ -26,7 +28,7 @@ bound over sub-boxes**, each sub-box certified as a whole, never by sampling:
 The box's bound is the largest bound of the leaves; it is ``certified`` only when the leaves cover
 the whole box and every leaf is certified. Otherwise the bound is None, with the covered fraction
 and the reason. The driver that splits, tightens and checks the cover is
-:func:`workbench.worstcase.certify_adaptive_cover.box_bound`.
+:func:`workbench.worstcase.certify.box.branch_and_bound.box_bound`.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from fractions import Fraction
 from typing import Any
 
 from workbench.errors import ParameterError
-from workbench.worstcase.certify_adaptive_model import PlantPerturbation
+from workbench.worstcase.certify.adaptive.model import PlantPerturbation
 
 METHOD = "branch_and_bound_excursion_fixed_point"
 AXES = ("omega_scale", "zeta_scale", "kp_scale")
@@ -138,7 +140,7 @@ def perturbation_of(base: Any, centre_setup: dict[str, Any], box: SubBox) -> Pla
 def _centre_problem(study: Any, box: SubBox, controller: str) -> tuple[Any, PlantPerturbation]:
     """The worst-case problem on *box*'s centre plant, and the perturbation that covers *box*."""
     from workbench.control.loop import build_closed_loop
-    from workbench.plants import plant_for
+    from workbench.plant.from_study import plant_for
     from workbench.verify.regions import perturbed
     from workbench.worstcase.problem import build_problem
 
@@ -154,10 +156,10 @@ def closes_in_floats(study: Any, box: SubBox, controller: str, c: float) -> bool
     """Whether the float search with the affine storage closes for *box* (a screen, no proof).
 
     The first stage of the certificate's float search
-    (:func:`~workbench.worstcase.certify_adaptive.float_search`); the piecewise storage that
+    (:func:`~workbench.worstcase.certify.adaptive.search.float_search`); the piecewise storage that
     follows it starts from this one's multipliers, so it closes at least where this does.
     """
-    from workbench.worstcase.certify_adaptive import search_c
+    from workbench.worstcase.certify.adaptive.search import search_c
 
     problem, pert = _centre_problem(study, box, controller)
     got = search_c(problem.loop, c, problem.dbar, problem.horizon, perturbation=pert)
@@ -170,7 +172,7 @@ def pieces_help(study: Any, box: SubBox, controller: str, c: float) -> bool:
     Only decides how much work the sub-box certificates do (they skip the piecewise storage
     when it does not help on this box); soundness does not depend on it.
     """
-    from workbench.worstcase.certify_adaptive import float_search
+    from workbench.worstcase.certify.adaptive.search import float_search
 
     problem, pert = _centre_problem(study, box, controller)
     _found, scan, _reasons = float_search(problem, c_grid=(c,), perturbation=pert)
@@ -218,9 +220,9 @@ def certify_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
     """Picklable unit: the certificate of one sub-box (``{box, bound, certified, reason, ...}``).
 
     *task* is ``(study, ranges, controller, c_grid)``, optionally followed by ``pieces``
-    (:func:`~workbench.worstcase.certify_adaptive.adaptive_bound`'s, default True).
+    (:func:`~workbench.worstcase.certify.adaptive.search.adaptive_bound`'s, default True).
     """
-    from workbench.worstcase.certify_adaptive import adaptive_bound
+    from workbench.worstcase.certify.adaptive.search import adaptive_bound
 
     study, ranges, controller, c_grid, *rest = task
     t0 = time.perf_counter()

@@ -24,7 +24,7 @@ bound would give :math:`\bar S \le \Phi(\bar S)`. Hence
 
 :math:`\bar S` is just above the least fixed point of :math:`\Phi` (iterated from 0); the
 factor :math:`c` is chosen by a floating-point scan, and only the chosen one is validated: the
-four norms by :func:`~workbench.worstcase.validated.l1_upper`, :math:`\rho` and the inequalities
+four norms by :func:`~workbench.worstcase.validated.l1.l1_upper`, :math:`\rho` and the inequalities
 in arb balls (:func:`recheck_small_gain`).
 """
 
@@ -36,16 +36,16 @@ from typing import Any
 import numpy as np
 from flint import arb
 
-from workbench.worstcase.affine import AffineModel
-from workbench.worstcase.certificate import BoundCertificate
-from workbench.worstcase.certify_linear import (
+from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.linear import (
     ASSUMPTIONS,
     claims_hold,
     loop_model,
     model_arrays,
     same_model,
 )
-from workbench.worstcase.validated import L1Bound, float_up, l1_float, l1_upper
+from workbench.worstcase.linear.affine import AffineModel
+from workbench.worstcase.validated.l1 import L1Bound, float_up, l1_float, l1_upper
 
 METHOD = "small-gain"
 SMC_ASSUMPTIONS = (

@@ -34,11 +34,11 @@ from flint import arb, fmpq
 
 from workbench.verify.exact import definiteness
 from workbench.verify.lmi import solve
-from workbench.worstcase.affine import AffineModel
-from workbench.worstcase.certificate import BoundCertificate
-from workbench.worstcase.certify_linear import loop_model, model_arrays, same_model
-from workbench.worstcase.certify_smc import SMC_ASSUMPTIONS, compensator_matches
-from workbench.worstcase.validated import balance, float_up, reduce_structurally
+from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.fixed_smc.small_gain import SMC_ASSUMPTIONS, compensator_matches
+from workbench.worstcase.certify.linear import loop_model, model_arrays, same_model
+from workbench.worstcase.linear.affine import AffineModel
+from workbench.worstcase.validated.l1 import balance, float_up, reduce_structurally
 
 METHOD = "star-norm-lmi"
 
