@@ -35,7 +35,8 @@ from workbench.beam.convergence import MAX_ELEMENTS, MeshConvergence, converge_m
 from workbench.beam.fem import BeamModel
 from workbench.beam.modal import check_modes, matrices, modal_analysis
 from workbench.errors import ParameterError
-from workbench.plant.model import Plant, modal_plant, plant_from_study_table
+from workbench.plant.model import Plant, modal_plant
+from workbench.plant.user import plant_from_study_table
 from workbench.study.model import Study, study_from_dict
 
 PLANTS = ("design", "truth")

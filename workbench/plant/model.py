@@ -6,12 +6,11 @@
 
 with ``d`` entering with ``u`` (eq 11, :math:`y_p = G_p(s)(u_p + d)`, so ``B_d = B_u``).
 A plant is immutable. :func:`modal_plant` builds one from modal data (the FEM-based builders of
-:mod:`workbench.plant.from_study` call it); :meth:`Plant.from_matrices`,
-:meth:`Plant.from_statespace` and
-:meth:`Plant.from_transfer_function` take a user's own model (:mod:`workbench.plant.user`, which
-also holds :func:`~workbench.plant.user.check_usable`: why a plant cannot serve as the design or
-truth model of a study), and :func:`plant_from_study_table` builds and checks the plant of a
-study's ``[plant.design]``/``[plant.truth]`` table.
+:mod:`workbench.plant.from_study` call it); the constructors on the class,
+:meth:`Plant.from_matrices`, :meth:`Plant.from_statespace` and :meth:`Plant.from_transfer_function`,
+take a user's own model (shape and finiteness checked, natural frequencies and damping ratios
+from the eigenvalues, :func:`eigen_frequencies`). Whether such a plant can serve as the design or
+truth model of a study is :mod:`workbench.plant.user`'s concern, which imports this module.
 """
 
 from __future__ import annotations
@@ -23,7 +22,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from workbench.plant.user import UserPlantConstructors, check_usable
+from workbench.errors import ParameterError, describe
 
 
 @dataclass(frozen=True)
@@ -47,7 +46,7 @@ class TransferFunction:
 
 
 @dataclass(frozen=True, eq=False)
-class Plant(UserPlantConstructors):
+class Plant:
     """Linear plant with labelled states; ``name`` is ``"design"`` or ``"truth"``.
 
     Build one from the study (:func:`workbench.plant.from_study.plant_for`), from matrices
@@ -76,6 +75,175 @@ class Plant(UserPlantConstructors):
     output_label: str
     natural_frequencies_rad_s: tuple[float, ...]
     damping_ratios: tuple[float, ...]
+
+    @classmethod
+    def from_matrices(
+        cls,
+        *,
+        name: str,
+        A: Any,
+        B: Any,
+        C: Any,
+        B_d: Any = None,
+        C_tip: Any = None,
+        output_label: str = "y",
+        state_labels: Any = None,
+        field: str = "plant",
+    ) -> Plant:
+        """A plant from its matrices (strictly proper, ``D = 0``), checked for shape.
+
+        Parameters
+        ----------
+        name
+            ``"design"`` or ``"truth"`` (names the CasADi Functions and results).
+        A, B, C
+            ``n x n``, ``n`` entries (a column), ``n`` entries (a row); nested lists or arrays.
+        B_d, C_tip
+            Disturbance input (default ``B``: ``d`` enters with ``u``, eq 11) and the row of
+            the ``tip`` output (default ``C``: without one, ``tip`` repeats ``y``).
+        output_label
+            Name of the output ``y``.
+        state_labels
+            One label per state (default ``x_1 .. x_n``).
+        field
+            Prefix of the error messages, e.g. ``plant.design`` for a study's table.
+
+        Returns
+        -------
+        Plant
+            Natural frequencies and damping ratios from the eigenvalues of ``A``
+            (:func:`eigen_frequencies`).
+
+        Raises
+        ------
+        ParameterError
+            A non-square or non-finite ``A``, or vectors whose length is not ``n``.
+        """
+        a = _finite_array(A, f"{field}.A")
+        if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
+            raise ParameterError(
+                f"{field}.A must be a square n x n matrix, got shape {describe(a.shape)}"
+            )
+        n = a.shape[0]
+        vectors: dict[str, np.ndarray] = {}
+        for key, value, default in (
+            ("B", B, None),
+            ("C", C, None),
+            ("B_d", B_d, "B"),
+            ("C_tip", C_tip, "C"),
+        ):
+            if value is None and default is not None:
+                vectors[key] = vectors[default]
+                continue
+            v = _finite_array(value, f"{field}.{key}")
+            if v.size != n or (v.ndim == 2 and 1 not in v.shape) or v.ndim > 2:
+                raise ParameterError(
+                    f"{field}.{key} must have n = {n} entries (A is {n}x{n}), "
+                    f"got shape {describe(v.shape)}"
+                )
+            vectors[key] = v.reshape(-1)
+        labels = (
+            tuple(f"x_{i + 1}" for i in range(n))
+            if state_labels is None
+            else tuple(str(x) for x in state_labels)
+        )
+        if len(labels) != n:
+            raise ParameterError(
+                f"{field}.state_labels must have n = {n} entries, got {len(labels)}"
+            )
+        omegas, zetas = eigen_frequencies(a)
+        return cls(
+            name=name,
+            A=a.copy(),
+            B_u=vectors["B"].reshape(n, 1).copy(),
+            B_d=vectors["B_d"].reshape(n, 1).copy(),
+            C=vectors["C"].reshape(1, n).copy(),
+            D=np.zeros((1, 1)),
+            C_tip=vectors["C_tip"].reshape(1, n).copy(),
+            state_labels=labels,
+            output_label=output_label,
+            natural_frequencies_rad_s=tuple(float(w) for w in omegas),
+            damping_ratios=tuple(float(z) for z in zetas),
+        )
+
+    @classmethod
+    def from_statespace(cls, sys: Any, *, name: str = "design", field: str = "sys") -> Plant:
+        """A plant from a python-control ``StateSpace`` (the inverse of :meth:`to_statespace`).
+
+        Inputs ``(u)`` or ``(u, d)``, outputs ``(y)`` or ``(y, tip)``, by position; ``D`` must be
+        zero (a strictly proper plant). With one input ``d`` enters with ``u``; with one output
+        ``tip`` repeats ``y``. State and output labels are kept.
+
+        Examples
+        --------
+        >>> import control
+        >>> from workbench.plant.model import Plant
+        >>> g = control.ss([[0, 1], [-64, -0.16]], [[0], [-0.3]], [[-2, 0]], [[0]])
+        >>> round(Plant.from_statespace(g).k_p, 12)
+        0.6
+
+        Raises
+        ------
+        ParameterError
+            Not a state-space system, more than two inputs or outputs, ``D != 0``, or the
+            shape errors of :meth:`from_matrices`.
+        """
+        if not all(hasattr(sys, key) for key in ("A", "B", "C", "D")):
+            raise ParameterError(
+                f"{field} must be a python-control StateSpace (with A, B, C, D), "
+                f"got {type(sys).__name__}"
+            )
+        B, C, D = (np.atleast_2d(np.asarray(getattr(sys, k), float)) for k in ("B", "C", "D"))
+        if B.shape[1] not in (1, 2) or C.shape[0] not in (1, 2):
+            raise ParameterError(
+                f"{field} must have inputs (u) or (u, d) and outputs (y) or (y, tip), got "
+                f"{B.shape[1]} inputs and {C.shape[0]} outputs"
+            )
+        if D.size and np.any(D != 0):
+            raise ParameterError(
+                f"{field}.D must be 0 (a strictly proper plant), got {describe(D.tolist())}"
+            )
+        states = list(getattr(sys, "state_labels", []) or [])
+        outputs = list(getattr(sys, "output_labels", []) or [])
+        label = outputs[0] if outputs and not str(outputs[0]).startswith("y[") else "y"
+        return cls.from_matrices(
+            name=name,
+            A=sys.A,
+            B=B[:, 0],
+            C=C[0, :],
+            B_d=B[:, 1] if B.shape[1] == 2 else None,
+            C_tip=C[1, :] if C.shape[0] == 2 else None,
+            output_label=label,
+            state_labels=states if len(states) == B.shape[0] else None,
+            field=field,
+        )
+
+    @classmethod
+    def from_transfer_function(cls, tf: Any, *, name: str = "design", field: str = "tf") -> Plant:
+        """A plant from a SISO python-control ``TransferFunction`` (strictly proper).
+
+        The realisation is python-control's ``tf2ss`` (controllable canonical form); ``d``
+        enters with ``u`` and ``tip`` repeats ``y``.
+
+        Raises
+        ------
+        ParameterError
+            Not a SISO transfer function, or not strictly proper.
+        """
+        import control
+
+        if not isinstance(tf, control.TransferFunction) or (tf.ninputs, tf.noutputs) != (1, 1):
+            raise ParameterError(
+                f"{field} must be a SISO python-control TransferFunction, got {type(tf).__name__}"
+            )
+        num = np.trim_zeros(np.atleast_1d(np.asarray(tf.num[0][0], float)), "f")
+        den = np.trim_zeros(np.atleast_1d(np.asarray(tf.den[0][0], float)), "f")
+        if len(num) >= len(den):
+            raise ParameterError(
+                f"{field} must be strictly proper (degree of num < degree of den), got "
+                f"degrees {len(num) - 1} and {len(den) - 1}"
+            )
+        return cls.from_statespace(control.tf2ss(tf), name=name, field=field)
 
     @property
     def n_states(self) -> int:
@@ -225,28 +393,28 @@ def modal_plant(
     )
 
 
-def plant_from_study_table(options: Any, mrac: Any, which: str) -> Plant | None:
-    """The plant of a study's ``[plant.design]``/``[plant.truth]`` table, checked for use.
+def eigen_frequencies(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Natural frequencies :math:`|\\lambda|` and damping ratios :math:`-\\Re\\lambda/|\\lambda|`.
 
-    *options* is the study's ``plant`` section (:class:`workbench.study.model.PlantOptions`), *mrac*
-    its ``mrac`` section; None when the table is absent. Every such plant must be stable with
-    ``k_p != 0``; the design model must also have order ``2 * plant.design_modes``, the
-    reference model's relative degree and its zeros in the open left half-plane
-    (:func:`check_usable`). Study loading calls this, so bad matrices fail at load.
+    One entry per complex pair (the eigenvalue with positive imaginary part) and per real
+    eigenvalue, ascending in frequency.
     """
-    spec = getattr(options, which)
-    if spec is None:
-        return None
-    field = f"plant.{which}"
-    plant = Plant.from_matrices(
-        name=which, A=spec.A, B=spec.B, C=spec.C, B_d=spec.B_d, C_tip=spec.C_tip, field=field
-    )
-    design = which == "design"
-    check_usable(
-        plant,
-        field=field,
-        order=2 * options.design_modes if design else None,
-        relative_degree=len(mrac.reference_den) - len(mrac.reference_num) if design else None,
-        minimum_phase=design,
-    )
-    return plant
+    lam = np.linalg.eigvals(np.atleast_2d(np.asarray(A, float)))
+    scale = max(float(np.max(np.abs(lam))), 1e-300) if lam.size else 1.0
+    keep = lam[(lam.imag > 1e-12 * scale) | (np.abs(lam.imag) <= 1e-12 * scale)]
+    omegas = np.abs(keep)
+    zetas = np.where(omegas > 0, -keep.real / np.where(omegas > 0, omegas, 1.0), 1.0)
+    order = np.argsort(omegas, kind="stable")
+    return omegas[order], zetas[order]
+
+
+def _finite_array(value: Any, field: str) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"{field} must be an array of numbers, got {describe(value)}"
+        ) from None
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(f"{field} must hold finite numbers, got {describe(a.tolist())}")
+    return a

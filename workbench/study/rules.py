@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from workbench.errors import ParameterError, did_you_mean
-from workbench.plant.model import plant_from_study_table
+from workbench.plant.user import plant_from_study_table
 from workbench.runtime.limits import MAX_STEPS
 
 if TYPE_CHECKING:  # the models are checked here, never built: no import of workbench.study.model
