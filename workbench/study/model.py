@@ -4,10 +4,11 @@ A study holds every number of an analysis in one place (the paper's Tables I-III
 choices for ``studies/paper.toml``). Loading validates every field, rejects unknown keys with a
 did-you-mean, and yields a frozen :class:`Study` whose :attr:`Study.hash` results carry.
 
-This module holds :class:`Study` and its loading; its sections live in
-:mod:`workbench.study.sections.beam`, :mod:`workbench.study.sections.control`,
-:mod:`workbench.study.sections.runs` and
-:mod:`workbench.study.sections.design` (and are importable from here too).
+This module holds the loading of a study (:func:`load_study`, :func:`study_from_dict`,
+:func:`with_overrides`); :class:`Study` itself is in :mod:`workbench.study.schema` and its sections
+in :mod:`workbench.study.sections.beam`, :mod:`workbench.study.sections.control`,
+:mod:`workbench.study.sections.runs` and :mod:`workbench.study.sections.design` (all importable
+from here too).
 
 Structure (types, ranges, unknown keys) is checked by pydantic; cross-field rules (patches on the
 beam, Hurwitz polynomials, step sizes that divide horizons) by
@@ -18,18 +19,17 @@ beam, Hurwitz polynomials, step sizes that divide horizons) by
 
 from __future__ import annotations
 
-import hashlib
-import json
 import tomllib
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
-from pydantic import BeforeValidator, Field, ValidationError
+from pydantic import ValidationError
 
 from workbench.errors import ParameterError, describe, describe_path, did_you_mean
-from workbench.study.fields import Name, StudyModel, list_to_tuple
+from workbench.study.fields import Name
 from workbench.study.messages import first_error
 from workbench.study.rules import check_study
+from workbench.study.schema import Study, StudyInfo
 from workbench.study.sections.beam import (
     CALIBRATION_PARAMETERS,
     Beam,
@@ -85,54 +85,6 @@ __all__ = [
 DEFAULT_STUDY = Path(__file__).resolve().parent.parent / "studies" / "paper.toml"
 
 MAX_STUDY_BYTES = 1_000_000  # a study is a few kB; a huge file is a mistake
-
-
-class StudyInfo(StudyModel):
-    name: Name
-    title: str = Field(default="", max_length=200)
-    description: str = Field(default="", max_length=4000)
-
-
-class Study(StudyModel):
-    """A whole study, as loaded from TOML. Frozen; :attr:`hash` identifies its content."""
-
-    study: StudyInfo
-    beam: Beam
-    paper: PaperReference
-    calibration: Calibration = Calibration()
-    plant: PlantOptions = PlantOptions()
-    mrac: Mrac
-    smc: Smc
-    simulation: Simulation
-    scenarios: dict[Name, Scenario] = Field(min_length=1)
-    worstcase: WorstCase
-    sweeps: Annotated[tuple[Sweep, ...], BeforeValidator(list_to_tuple)] = ()
-    design: Design = Design()
-    uncertainty: Uncertainty = Uncertainty()
-
-    @property
-    def name(self) -> str:
-        return self.study.name
-
-    @property
-    def hash(self) -> str:
-        """SHA-256 (first 16 hex digits) of the canonical JSON of every field."""
-        text = json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-    def scenario(self, name: str) -> Scenario:
-        """The scenario called *name*, or a ParameterError listing the known ones."""
-        if name not in self.scenarios:
-            raise ParameterError(
-                f"scenario must be one of {sorted(self.scenarios)}, got {describe(name)}"
-                + did_you_mean(name, list(self.scenarios))
-            )
-        return self.scenarios[name]
-
-    def eta_for(self, scenario: str) -> float:
-        """The SMC gain a scenario uses (its own ``eta`` if given, else ``smc.eta``)."""
-        own = self.scenario(scenario).eta
-        return self.smc.eta if own is None else own
 
 
 # ---------------------------------------------------------------- loading

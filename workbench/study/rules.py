@@ -8,16 +8,15 @@ fields. Each broken rule is a one-line :class:`~workbench.errors.ParameterError`
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from workbench.errors import ParameterError, did_you_mean
 from workbench.plant.user import plant_from_study_table
 from workbench.runtime.limits import MAX_STEPS
-
-if TYPE_CHECKING:  # the models are checked here, never built: no import of workbench.study.model
-    from workbench.study.model import Patch, Study
+from workbench.study.schema import Study
+from workbench.study.sections.beam import Patch
 
 
 def _is_monic_hurwitz(coeffs: tuple[float, ...]) -> tuple[bool, str]:
