@@ -5,14 +5,24 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from workbench.runtime.interrupts import deferred_interrupt
 
-if TYPE_CHECKING:
-    from workbench.worstcase.problem import WorstCaseProblem
+
+class Simulated(Protocol):
+    """What a tracker needs of a problem (:class:`~workbench.worstcase.problem.WorstCaseProblem`
+    is one): its number of cells, a simulation of a signal and that simulation's objective value.
+    The problem module imports this one, never the other way round."""
+
+    @property
+    def n_cells(self) -> int: ...
+
+    def simulate(self, d: np.ndarray) -> Any: ...
+
+    def value(self, traj: Any) -> float: ...
 
 
 class BudgetExhausted(Exception):
@@ -27,7 +37,7 @@ class Tracker:
     evaluation; ``gradients`` counts adjoint (reverse) sweeps.
     """
 
-    problem: WorstCaseProblem
+    problem: Simulated
     budget: int
     simulations: int = 0
     gradients: int = 0
