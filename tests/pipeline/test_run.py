@@ -110,7 +110,7 @@ def test_a_code_or_study_change_invalidates_the_cache(study, tmp_path, monkeypat
 
 def test_code_version_covers_the_computing_sources() -> None:
     root = store.PACKAGE_DIR.parent
-    files = {p.relative_to(root).as_posix() for p in store._source_files()}
+    files = {p.relative_to(root).as_posix() for p in store.source_files()}
     assert "workbench/study/model.py" in files and "workbench/results/record.py" in files
     assert any(f.startswith("workbench/proofs/") for f in files)
     assert not any(f.startswith("workbench/studies/") for f in files)
@@ -328,5 +328,5 @@ def test_a_first_run_starts_the_typically_longest_steps_first(study, tmp_path) -
     assert started == ["long", "sim", "short"]
     # in the real plan the certified bounds, then the worst-case studies, come first
     plan = plan_steps(study, ReportPaths(tmp_path / "p"))
-    ranked = sorted(plan, key=lambda s: -runner._estimate(s, {}))
+    ranked = sorted(plan, key=lambda s: -runner.estimate_seconds(s, {}))
     assert [s.name for s in ranked[:2]] == ["worstcase-bounds", "worstcase"]

@@ -81,7 +81,7 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
 
     from workbench.worstcase.certify.fixed_smc.small_gain import (
         SMC_ASSUMPTIONS,
-        _unique,
+        channel_norms,
         fixed_point,
         recheck_small_gain,
         rho_ball,
@@ -97,7 +97,7 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
     eta, a = float(smc["eta"]), float(smc["a"])
     arrays = {"A": model.A, "B": model.B, "C": model.C, "D": model.D}
     norms = {
-        c: _unique(
+        c: channel_norms(
             transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=problem.horizon)
         )
         for c in REGION_C

@@ -195,7 +195,8 @@ def triage(
 TYPICAL_S = {"worstcase": 8.0, "sweep": 15.0, "simulate": 20.0, "prove": 4.0, "export": 0.5}
 
 
-def _estimate(step: Step, entry: dict[str, Any]) -> float:
+def estimate_seconds(step: Step, entry: dict[str, Any]) -> float:
+    """Expected seconds of *step*: its last measured time in *entry*, else its typical time."""
     seconds = entry.get("compute_s")
     if isinstance(seconds, int | float):
         return float(seconds)
@@ -245,7 +246,7 @@ def execute(
             done(step, compute(step, paths, key))
         return
     # Longest first (by the last run's time, else a typical one), so no long step starts last.
-    pending.sort(key=lambda sk: -_estimate(sk[0], previous.get(sk[0].name, {})))
+    pending.sort(key=lambda sk: -estimate_seconds(sk[0], previous.get(sk[0].name, {})))
     context = multiprocessing.get_context("fork")
     running: dict[Any, tuple[Step, Any]] = {}  # receiving end -> (step, its process)
     try:

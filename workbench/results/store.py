@@ -171,7 +171,8 @@ def ensure_writable(folder: Path, option: str = "--out", *, create: bool = True)
         ) from None
 
 
-def _source_files() -> list[Path]:
+def source_files() -> list[Path]:
+    """The package's computing sources (``.py`` and ``.toml``) that :func:`code_version` hashes."""
     files = []
     for path in sorted(PACKAGE_DIR.rglob("*")):
         rel = path.relative_to(PACKAGE_DIR)
@@ -195,7 +196,7 @@ def code_version() -> str:
     """
     digest = hashlib.sha256()
     digest.update(json.dumps(versions(), sort_keys=True).encode())
-    for path in _source_files():
+    for path in source_files():
         digest.update(str(path.relative_to(PACKAGE_DIR.parent)).encode())
         digest.update(b"\0")
         digest.update(path.read_bytes())
