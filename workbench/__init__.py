@@ -24,8 +24,9 @@ matplotlib). Errors in what you pass raise :class:`ParameterError`, naming the a
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from workbench._lazy import lazy_exports
 
 __version__ = "0.1.0"
 
@@ -89,14 +90,4 @@ if TYPE_CHECKING:  # for type checkers and editors; at run time names load on fi
     from workbench.worstcase.record import WorstCase, worst_case
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'workbench' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
