@@ -22,3 +22,48 @@ Table III, compared honestly (``workbench modes``):
   the element holding the patches is much too stiff (f1 1.405 Hz against 1.264 Hz converged on a
   mesh with nodes at the patch edges).
 """
+
+from workbench._lazy import lazy_exports
+
+__all__ = [
+    "BeamModel",
+    "FemMatrices",
+    "symbolic_fem",
+    "dense_matrices",
+    "sparse_matrices",
+    "Mesh",
+    "Modes",
+    "modal_analysis",
+    "deflection",
+    "MeshConvergence",
+    "MeshLevel",
+    "converge_mesh",
+    "frequency_sensitivity",
+    "Fit",
+    "effective_study",
+    "single_parameter_fits",
+    "table3_inconsistencies",
+]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "BeamModel": "workbench.beam.fem",
+        "FemMatrices": "workbench.beam.fem",
+        "symbolic_fem": "workbench.beam.fem",
+        "dense_matrices": "workbench.beam.fem",
+        "sparse_matrices": "workbench.beam.fem",
+        "Mesh": "workbench.beam.mesh",
+        "Modes": "workbench.beam.modal",
+        "modal_analysis": "workbench.beam.modal",
+        "deflection": "workbench.beam.modal",
+        "MeshConvergence": "workbench.beam.convergence",
+        "MeshLevel": "workbench.beam.convergence",
+        "converge_mesh": "workbench.beam.convergence",
+        "frequency_sensitivity": "workbench.beam.sensitivity",
+        "Fit": "workbench.beam.calibrate",
+        "effective_study": "workbench.beam.calibrate",
+        "single_parameter_fits": "workbench.beam.calibrate",
+        "table3_inconsistencies": "workbench.beam.modes",
+    },
+)

@@ -1,0 +1,47 @@
+"""The benchmarks of ``workbench bench``, one module per area, each against its peer.
+
+:mod:`~workbench.bench.registry` (the table of benchmarks, running one, the command),
+:mod:`~workbench.bench.beam` (a 1000-element modal analysis and ``workbench modes``),
+:mod:`~workbench.bench.sim` (the 40 s closed loop against python-control, the 1000-run Monte Carlo,
+simulator reuse), :mod:`~workbench.bench.verify` (``workbench prove``),
+:mod:`~workbench.bench.worstcase` (the search on linear loops against their l1 bound, the
+falsification peer, the validated l1 norm), :mod:`~workbench.bench.certified` (certified bounds and
+their coverage) and :mod:`~workbench.bench.design` (``workbench design``).
+"""
+
+from workbench._lazy import lazy_exports
+
+__all__ = [
+    "BENCHMARKS",
+    "run_benchmark",
+    "modal_1000_elements",
+    "modes_command_1000",
+    "closed_loop_40s",
+    "monte_carlo_1000",
+    "simulator_reuse",
+    "prove_speed",
+    "worstcase_linear",
+    "falsification_peer",
+    "validated_l1",
+    "certified_bounds",
+    "design_default",
+]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "BENCHMARKS": "workbench.bench.registry",
+        "run_benchmark": "workbench.bench.registry",
+        "modal_1000_elements": "workbench.bench.beam",
+        "modes_command_1000": "workbench.bench.beam",
+        "closed_loop_40s": "workbench.bench.sim",
+        "monte_carlo_1000": "workbench.bench.sim",
+        "simulator_reuse": "workbench.bench.sim",
+        "prove_speed": "workbench.bench.verify",
+        "worstcase_linear": "workbench.bench.worstcase",
+        "falsification_peer": "workbench.bench.worstcase",
+        "validated_l1": "workbench.bench.worstcase",
+        "certified_bounds": "workbench.bench.certified",
+        "design_default": "workbench.bench.design",
+    },
+)

@@ -2,11 +2,48 @@
 
 :mod:`~workbench.design.space` (the parameters and how they map onto a study),
 :mod:`~workbench.design.margin` (the strict KYP margin LMI, proven over the rationals),
-:mod:`~workbench.design.bound` (the certified worst-case bound, from the certification
-dispatcher), :mod:`~workbench.design.evaluate` (one candidate), :mod:`~workbench.design.search`
-(differential evolution), :mod:`~workbench.design.robust` (the uncertainty box),
+:mod:`~workbench.design.bound` (the certified worst-case bound, from the certification dispatcher),
+:mod:`~workbench.design.evaluate` (one candidate), :mod:`~workbench.design.search` (differential
+evolution), :mod:`~workbench.design.robust` (the uncertainty box),
 :mod:`~workbench.design.studyfile` (writing the redesigned study) and
 :mod:`~workbench.design.retune` (``workbench design``).
 """
 
-__all__: list[str] = []
+from workbench._lazy import lazy_exports
+
+__all__ = [
+    "design",
+    "check_margin_reachable",
+    "apply",
+    "overrides",
+    "KypMargin",
+    "kyp_margin",
+    "design_margin",
+    "certified_bound",
+    "box_certificate",
+    "robustness",
+    "pareto_layers",
+    "load_redesign",
+    "redesign_text",
+    "dump_toml",
+]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "design": "workbench.design.retune",
+        "check_margin_reachable": "workbench.design.retune",
+        "apply": "workbench.design.space",
+        "overrides": "workbench.design.space",
+        "KypMargin": "workbench.design.margin",
+        "kyp_margin": "workbench.design.margin",
+        "design_margin": "workbench.design.margin",
+        "certified_bound": "workbench.design.bound",
+        "box_certificate": "workbench.design.bound",
+        "robustness": "workbench.design.robust",
+        "pareto_layers": "workbench.design.search",
+        "load_redesign": "workbench.design.redesign",
+        "redesign_text": "workbench.design.studyfile",
+        "dump_toml": "workbench.design.studyfile",
+    },
+)

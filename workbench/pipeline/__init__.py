@@ -1,0 +1,51 @@
+"""The run of a whole study and its steps, and the studies built from many runs.
+
+:mod:`~workbench.pipeline.run` (``workbench run``: the plan of steps, their cache and the report),
+:mod:`~workbench.pipeline.runner` (one :class:`~workbench.pipeline.runner.Step`, computed or reused,
+executed over worker processes), :mod:`~workbench.pipeline.brackets` (found against certified bounds
+over disturbance levels, the certified region), :mod:`~workbench.pipeline.studies` (the worst-case
+studies of the report: high-frequency share, cross-plant, drift), :mod:`~workbench.pipeline.sweeps`
+(``workbench sweep``) and :mod:`~workbench.pipeline.shared` (certificates shared between steps of
+one run).
+"""
+
+from workbench._lazy import lazy_exports
+
+__all__ = [
+    "Step",
+    "execute",
+    "estimate_seconds",
+    "plan_steps",
+    "bound_brackets",
+    "certified_region",
+    "worstcase_studies",
+    "cross_study",
+    "drift_study",
+    "plant_study",
+    "evaluate_point",
+    "scenario_metrics",
+    "worstcase_metrics",
+    "certify_shared",
+    "run_folder",
+]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "Step": "workbench.pipeline.runner",
+        "execute": "workbench.pipeline.runner",
+        "estimate_seconds": "workbench.pipeline.runner",
+        "plan_steps": "workbench.pipeline.run",
+        "bound_brackets": "workbench.pipeline.brackets",
+        "certified_region": "workbench.pipeline.brackets",
+        "worstcase_studies": "workbench.pipeline.studies",
+        "cross_study": "workbench.pipeline.studies",
+        "drift_study": "workbench.pipeline.studies",
+        "plant_study": "workbench.pipeline.studies",
+        "evaluate_point": "workbench.pipeline.sweeps",
+        "scenario_metrics": "workbench.pipeline.sweeps",
+        "worstcase_metrics": "workbench.pipeline.sweeps",
+        "certify_shared": "workbench.pipeline.shared",
+        "run_folder": "workbench.pipeline.shared",
+    },
+)

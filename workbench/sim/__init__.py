@@ -21,3 +21,38 @@ Modules
 :mod:`workbench.bench.sim`
     The closed-loop and Monte Carlo benchmarks of ``workbench bench``.
 """
+
+from workbench._lazy import lazy_exports
+
+__all__ = [
+    "scenario_signals",
+    "excitation_signal",
+    "reference_signal",
+    "noise_signal",
+    "rk4_simulator",
+    "cvodes_simulator",
+    "Trajectory",
+    "BatchRuns",
+    "simulate_scenario",
+    "simulate_batch",
+    "find_divergence",
+    "run_scenario",
+]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "scenario_signals": "workbench.sim.signals",
+        "excitation_signal": "workbench.sim.signals",
+        "reference_signal": "workbench.sim.signals",
+        "noise_signal": "workbench.sim.signals",
+        "rk4_simulator": "workbench.sim.integrators",
+        "cvodes_simulator": "workbench.sim.integrators",
+        "Trajectory": "workbench.sim.simulate",
+        "BatchRuns": "workbench.sim.simulate",
+        "simulate_scenario": "workbench.sim.simulate",
+        "simulate_batch": "workbench.sim.simulate",
+        "find_divergence": "workbench.sim.simulate",
+        "run_scenario": "workbench.sim.scenario",
+    },
+)

@@ -1,0 +1,30 @@
+"""Compiled C loops of a CasADi step, cached by the expression's hash.
+
+:mod:`~workbench.sim.jit.compile` (the compiler, the cache folder and its size cap, one compiled
+scan), :mod:`~workbench.sim.jit.lanes` (several runs side by side in one compiled loop) and
+:mod:`~workbench.sim.jit.index` (compiled simulators found by what they are built from, without
+building them again).
+"""
+
+from workbench._lazy import lazy_exports
+
+__all__ = [
+    "cache_dir",
+    "compiled",
+    "compiled_scan",
+    "prune",
+    "compiled_scan_lanes",
+    "compiled_known",
+]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "cache_dir": "workbench.sim.jit.compile",
+        "compiled": "workbench.sim.jit.compile",
+        "compiled_scan": "workbench.sim.jit.compile",
+        "prune": "workbench.sim.jit.compile",
+        "compiled_scan_lanes": "workbench.sim.jit.lanes",
+        "compiled_known": "workbench.sim.jit.index",
+    },
+)

@@ -1,0 +1,33 @@
+"""Certified worst-case bounds: the certificate record, the dispatcher and linear loops.
+
+:mod:`~workbench.worstcase.certify.certificate`
+(:class:`~workbench.worstcase.certify.certificate.BoundCertificate`),
+:mod:`~workbench.worstcase.certify.dispatch` (which method certifies which loop and objective),
+:mod:`~workbench.worstcase.certify.linear` (linear loops), and the sub-packages
+:mod:`~workbench.worstcase.certify.fixed_smc` (the fixed controller with SMC),
+:mod:`~workbench.worstcase.certify.adaptive` (the adaptive loops) and
+:mod:`~workbench.worstcase.certify.box` (an uncertainty box, by branch and bound).
+"""
+
+from workbench._lazy import lazy_exports
+
+__all__ = [
+    "BoundCertificate",
+    "PEAK_OBJECTIVES",
+    "certify_bound",
+    "certify_linear",
+    "loop_model",
+    "recheck_linear",
+]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "BoundCertificate": "workbench.worstcase.certify.certificate",
+        "PEAK_OBJECTIVES": "workbench.worstcase.certify.dispatch",
+        "certify_bound": "workbench.worstcase.certify.dispatch",
+        "certify_linear": "workbench.worstcase.certify.linear",
+        "loop_model": "workbench.worstcase.certify.linear",
+        "recheck_linear": "workbench.worstcase.certify.linear",
+    },
+)

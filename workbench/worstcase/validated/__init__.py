@@ -1,0 +1,39 @@
+"""Validated arithmetic: ball-arithmetic l1 norms, enclosures and the float side.
+
+:mod:`~workbench.worstcase.validated.l1` (the validated l1 upper bound of a channel,
+:class:`~workbench.worstcase.validated.l1.L1Bound`),
+:mod:`~workbench.worstcase.validated.enclosures` (ball enclosures of flows and responses, directed
+rounding) and :mod:`~workbench.worstcase.validated.float_side` (the float side: structural
+reduction, balancing, crossings, the float l1 integral).
+"""
+
+from workbench._lazy import lazy_exports
+
+__all__ = [
+    "L1Bound",
+    "l1_upper",
+    "l1_upper_channels",
+    "PRECISION",
+    "float_down",
+    "float_up",
+    "balance",
+    "float_crossings",
+    "l1_float",
+    "reduce_structurally",
+]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "L1Bound": "workbench.worstcase.validated.l1",
+        "l1_upper": "workbench.worstcase.validated.l1",
+        "l1_upper_channels": "workbench.worstcase.validated.l1",
+        "PRECISION": "workbench.worstcase.validated.enclosures",
+        "float_down": "workbench.worstcase.validated.enclosures",
+        "float_up": "workbench.worstcase.validated.enclosures",
+        "balance": "workbench.worstcase.validated.float_side",
+        "float_crossings": "workbench.worstcase.validated.float_side",
+        "l1_float": "workbench.worstcase.validated.float_side",
+        "reduce_structurally": "workbench.worstcase.validated.float_side",
+    },
+)

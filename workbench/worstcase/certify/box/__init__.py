@@ -1,0 +1,28 @@
+"""Certified bounds over an uncertainty box of plants.
+
+:mod:`~workbench.worstcase.certify.box.subbox` (one sub-box certified,
+:class:`~workbench.worstcase.certify.box.subbox.SubBox`) and
+:mod:`~workbench.worstcase.certify.box.branch_and_bound` (the box split until every piece is
+certified, :func:`~workbench.worstcase.certify.box.branch_and_bound.box_bound`).
+"""
+
+from workbench._lazy import lazy_exports
+
+__all__ = [
+    "SubBox",
+    "certify_sub_box",
+    "MAX_BOXES",
+    "box_bound",
+    "tighten_worst",
+]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "SubBox": "workbench.worstcase.certify.box.subbox",
+        "certify_sub_box": "workbench.worstcase.certify.box.subbox",
+        "MAX_BOXES": "workbench.worstcase.certify.box.branch_and_bound",
+        "box_bound": "workbench.worstcase.certify.box.branch_and_bound",
+        "tighten_worst": "workbench.worstcase.certify.box.branch_and_bound",
+    },
+)
