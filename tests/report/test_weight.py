@@ -1,5 +1,5 @@
-"""The report's weight: dense traces thinned without losing a peak, SVG text kept as text and
-coordinates to 0.01 pt, the HTML well under 1.5 MB."""
+"""The report's weight: SVG text kept as text and coordinates to 0.01 pt, the HTML well under
+1.5 MB (dense traces thinned without losing a peak: tests/figures/test_envelope.py)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,6 @@ import matplotlib
 import numpy as np
 import pytest
 
-from workbench.figures.envelope import BUCKETS, envelope
 from workbench.report import figures
 from workbench.results.record import Result
 from workbench.results.store import ReportPaths
@@ -29,25 +28,6 @@ UNCOUNTED = 500_000
 MARGIN = 200_000
 DENSE_SCENARIOS = ("fig2",)  # as tests/report/conftest.py draws them
 DENSE_WORSTCASES = ("fixed",)
-
-
-def test_envelope_keeps_every_bucket_extreme_and_the_exact_peak() -> None:
-    rng = np.random.default_rng(3)
-    t = np.linspace(0.0, 40.0, 40_001)
-    y = np.sin(2 * np.pi * 9.6 * t) + 0.1 * rng.standard_normal(t.size)
-    y[12_345] = -7.25  # a one-sample spike, far narrower than a pixel
-    ts, ys = envelope(t, y, buckets=500)
-    assert ys.size <= 1000 and np.all(np.diff(ts) > 0)
-    assert set(ts.tolist()) <= set(t.tolist())  # samples of the original, not averages
-    assert np.max(np.abs(ys)) == np.max(np.abs(y)) == 7.25
-    assert ys.min() == y.min() and ys.max() == y.max()
-    edges = np.linspace(0, y.size, 501).astype(int)
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        inside = (ts >= t[a]) & (ts <= t[b - 1])
-        assert ys[inside].max() == y[a:b].max() and ys[inside].min() == y[a:b].min()
-    short_t, short_y = envelope(t[:100], y[:100])
-    assert short_y.size == 100  # short traces are drawn as they are
-    assert BUCKETS * 2 < t.size
 
 
 def test_palette_png_is_smaller_and_keeps_the_picture() -> None:

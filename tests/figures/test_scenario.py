@@ -1,0 +1,51 @@
+"""The scenario figure (Figs 2-6), drawn from a saved ``simulate`` result alone."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import workbench.figures.scenario as scenario
+from workbench.figures.scenario import TITLES, scenario_figure
+
+
+def test_one_row_per_controller_one_column_per_plant(
+    saved: Any, plain: Any, lines: Any, caught: Any, tmp_path: Path
+) -> None:
+    figures = caught(scenario)
+    t = np.linspace(0.0, 2.0, 201)
+    controllers = ["mrac", "fixed"]  # saved JSON sorts keys; the paper's order is restored
+    tips = {c: np.sin((k + 1) * t) * 1e-3 for k, c in enumerate(controllers)}
+    metrics = {c: {"diverged": False, "rms_after_on": 2e-4} for c in controllers}
+    plants = {
+        which: {"controllers": metrics, "setup": {"controller": {"control_on_s": 0.5}}}
+        for which in ("design", "truth")
+    }
+    arrays = {"t": t, "truth_t": t[:101]}
+    for c in controllers:
+        arrays[f"tip_{c}"] = tips[c]
+        arrays[f"truth_tip_{c}"] = -tips[c][:101]
+    result = saved(
+        "simulate",
+        {"scenario": "fig2", "description": "steady", "plant": "design", "plants": plants},
+        arrays,
+    )
+    paths = scenario_figure(result, tmp_path)
+    assert [p.name for p in paths] == ["fig2.png", "fig2.svg"]
+    assert all(p.stat().st_size > 1000 for p in paths)
+    (fig,) = figures
+    plain(fig)
+    assert len(fig.axes) == 4
+    grid = np.array(fig.axes).reshape(2, 2)  # rows: fixed, mrac; columns: design, truth
+    for i, c in enumerate(["fixed", "mrac"]):
+        for j, (time, tip) in enumerate(((t, tips[c] * 1e3), (t[:101], -tips[c][:101] * 1e3))):
+            ax = grid[i, j]
+            (x, y), (on_x, _) = lines(ax)
+            assert np.array_equal(x, time) and np.array_equal(y, tip)  # short: not thinned
+            assert np.array_equal(on_x, [0.5, 0.5])  # the instant the control switches on
+            assert ax.get_title(loc="left") == f"{TITLES[c]}: rms after on 0.2 mm"
+        assert grid[i, 0].get_ylabel() == "tip (mm)"
+    assert grid[-1, 0].get_xlabel() == grid[-1, 1].get_xlabel() == "time (s)"
+    assert fig.get_suptitle() == "fig2: steady"
