@@ -197,17 +197,16 @@ def falsification_peer(study: Study | None = None, budget: int | None = None) ->
 def validated_l1() -> dict[str, Any]:
     """``validated_l1``: the validated l1 norms an adaptive certificate re-checks, against floats.
 
-    The channels are those of ``mrac_smc`` on the paper's study (the loop transformation's
-    float model at ``c = 0``, every output against every input), over the study's horizon.
-    The workbench computes each with :func:`~workbench.worstcase.validated.l1.l1_upper` (proven
-    bounds, ball arithmetic; its memo emptied first, so channels that coincide are computed
-    once, as in the certificate's re-check); the peer is the same integral in floating point,
-    exact between float zero crossings (:func:`~workbench.worstcase.linear.bounds.l1_continuous`,
-    not
-    validated), for every channel. ``ratio`` = peer_s / workbench_s (below 1: the price of the
-    proof); ``max_rel_gap`` is the largest ``(upper - float) / float`` (slightly negative when
-    the float value's own rounding puts it above the proven bound), and ``bracketed`` says
-    whether every float value lies within the proven bounds up to 1e-9 relative.
+    The channels are those of ``mrac_smc`` on the paper's study (the loop transformation's float
+    model at ``c = 0``, every output against every input), over the study's horizon. The workbench
+    computes each with :func:`~workbench.worstcase.validated.l1.l1_upper` (proven bounds, ball
+    arithmetic; its memo emptied first, so channels that coincide are computed once, as in the
+    certificate's re-check); the peer is the same integral in floating point, exact between float
+    zero crossings (:func:`~workbench.worstcase.linear.bounds.l1_continuous`, not validated), for
+    every channel. ``ratio`` = peer_s / workbench_s (below 1: the price of the proof);
+    ``max_rel_gap`` is the largest ``(upper - float) / float`` (slightly negative when the float
+    value's own rounding puts it above the proven bound), and ``bracketed`` says whether every float
+    value lies within the proven bounds up to 1e-9 relative.
     """
     from workbench.worstcase.certify.adaptive.model import build_model
     from workbench.worstcase.linear.bounds import LinearLoop, l1_continuous

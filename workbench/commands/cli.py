@@ -2,13 +2,11 @@
 
 Each command is a row of :data:`COMMANDS`: the module holding ``command(...)`` (returns a
 :class:`~workbench.results.record.Result`) and ``format_text(result)``. User errors print one line
-and
-exit with status 2; nothing else (no traceback) reaches the user. The same holds for the
+and exit with status 2; nothing else (no traceback) reaches the user. The same holds for the
 machine's environment: an unreadable file, a full disk, a closed or full stdout are one line and
 status 2. Ctrl-C exits with status 130 (with what was found so far where a command keeps it).
-Warnings are one line each (``workbench: warning: ...``), without a source line. Bare
-``workbench`` prints the usage on stderr and exits with status 2 (``workbench -h``: the help on
-stdout, status 0).
+Warnings are one line each (``workbench: warning: ...``), without a source line. Bare ``workbench``
+prints the usage on stderr and exits with status 2 (``workbench -h``: the help on stdout, status 0).
 """
 
 from __future__ import annotations

@@ -3,12 +3,11 @@
 :func:`certified_bound` hands the worst-case problem to the certification dispatcher
 ``workbench.worstcase.certify.dispatch.certify_bound`` and, where the dispatcher is not part of this
 build, to the adaptive loops' certifier
-``workbench.worstcase.certify.adaptive.search.adaptive_bound``
-(``mrac``, ``mrac_smc``). Both return a
-:class:`~workbench.worstcase.certify.certificate.BoundCertificate`
-that is ``certified`` only after a validated re-check; without a certifier, or when it gives no
-bound, the certificate says so (``bound = None`` with the reason) and the design reports the
-bound as missing. No number that is not proven is ever reported as a bound.
+``workbench.worstcase.certify.adaptive.search.adaptive_bound`` (``mrac``, ``mrac_smc``). Both return
+a :class:`~workbench.worstcase.certify.certificate.BoundCertificate` that is ``certified`` only
+after a validated re-check; without a certifier, or when it gives no bound, the certificate says so
+(``bound = None`` with the reason) and the design reports the bound as missing. No number that is
+not proven is ever reported as a bound.
 """
 
 from __future__ import annotations

@@ -2,8 +2,7 @@
 
 ``sweep_figure(result, *, metric="rms_after_on") -> matplotlib.figure.Figure`` reads only a saved
 ``sweep`` :class:`~workbench.results.record.Result` (``data["points"]`` and, for Monte Carlo runs,
-the
-per-seed arrays ``<controller>.<metric>``):
+the per-seed arrays ``<controller>.<metric>``):
 
 - one swept parameter: the parameter on the x axis, one line per controller; the left panel is
   *metric* of the tip displacement (mm), the right one ``control_rms`` (V); with noise seeds the

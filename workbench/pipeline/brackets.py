@@ -1,22 +1,20 @@
 """The report's worst-case brackets: found <= worst <= certified bound, for every controller.
 
 :func:`bound_brackets` (a ``workbench run`` step) searches each controller of
-:data:`~workbench.control.loop.CONTROLLERS` with a short gradient search (objective ``peak``,
-the study's plant, ``dbar`` and horizon), certifies its bound
+:data:`~workbench.control.loop.CONTROLLERS` with a short gradient search (objective ``peak``, the
+study's plant, ``dbar`` and horizon), certifies its bound
 (:func:`~workbench.worstcase.certify.dispatch.certify_bound`), and traces the *certified region*:
-the
-certified bound against ``dbar`` (:data:`REGION_DBARS`), ``None`` where certification stops.
-Methods without a cheap sweep (the adaptive bounds, 10-20 s each) are certified afresh
-only at :data:`COSTLY_DBARS`; the other points are ``skipped``. Within ``workbench run`` these
-certificates go through :func:`~workbench.pipeline.shared.certify_shared`: the one at the
-study's ``dbar`` that ``worstcase-mrac_smc`` also computes is computed once, and while that step
-is computing it, this one certifies the other ``dbar`` first instead of waiting.
+the certified bound against ``dbar`` (:data:`REGION_DBARS`), ``None`` where certification stops.
+Methods without a cheap sweep (the adaptive bounds, 10-20 s each) are certified afresh only at
+:data:`COSTLY_DBARS`; the other points are ``skipped``. Within ``workbench run`` these certificates
+go through :func:`~workbench.pipeline.shared.certify_shared`: the one at the study's ``dbar`` that
+``worstcase-mrac_smc`` also computes is computed once, and while that step is computing it, this one
+certifies the other ``dbar`` first instead of waiting.
 
-The region reuses the validated work across ``dbar``: a linear bound is ``dbar`` times one
-validated l1 norm; the small gain of ``fixed_smc`` validates the transformed loop's norms for a
-few factors ``c`` once (:data:`REGION_C` and the certificate's own) and closes the fixed point
-per ``dbar``. Every point is
-re-checked (:func:`~workbench.worstcase.certify.linear.recheck_linear`,
+The region reuses the validated work across ``dbar``: a linear bound is ``dbar`` times one validated
+l1 norm; the small gain of ``fixed_smc`` validates the transformed loop's norms for a few factors
+``c`` once (:data:`REGION_C` and the certificate's own) and closes the fixed point per ``dbar``.
+Every point is re-checked (:func:`~workbench.worstcase.certify.linear.recheck_linear`,
 :func:`~workbench.worstcase.certify.fixed_smc.small_gain.recheck_small_gain`) before it counts.
 
 The claim "the compensator lowers the worst case" is *certified* when the certified bound of

@@ -1,22 +1,20 @@
 """Parameter sweeps and Monte Carlo runs over a study, on local processes or a Dask cluster.
 
 ``workbench sweep [STUDY] --param PATH --values V1,V2,... --scenario S`` runs scenario ``S`` at
-every point of the grid spanned by the ``--param``/``--values`` pairs (the first parameter
-varies slowest, values in the order given) and reports, per point, the parameter values and
-the scenario's metrics per controller (``rms, peak, rms_after_on, control_rms``, ...) as
-computed by :func:`workbench.sim.scenario.run_scenario` on the scenario's own plant. With
-``--worstcase`` each point also runs the worst-case search
-(:mod:`workbench.worstcase.search.driver`).
-``--seeds N`` turns each point into a Monte Carlo run over the scenario's noise seeds
-``0 .. N-1`` and reports the mean, standard deviation and the 5/50/95 % quantiles of every
-metric (per-seed samples in the result's arrays).
+every point of the grid spanned by the ``--param``/``--values`` pairs (the first parameter varies
+slowest, values in the order given) and reports, per point, the parameter values and the scenario's
+metrics per controller (``rms, peak, rms_after_on, control_rms``, ...) as computed by
+:func:`workbench.sim.scenario.run_scenario` on the scenario's own plant. With ``--worstcase`` each
+point also runs the worst-case search (:mod:`workbench.worstcase.search.driver`). ``--seeds N``
+turns each point into a Monte Carlo run over the scenario's noise seeds ``0 .. N-1`` and reports the
+mean, standard deviation and the 5/50/95 % quantiles of every metric (per-seed samples in the
+result's arrays).
 
-Every point is validated (path, type, range) in the calling process before any work starts, so
-bad input fails at once with a one-line :class:`~workbench.errors.ParameterError`. The points
-then run through :func:`workbench.runtime.executors.run_tasks`; their order in the result is the
-grid
-order, whatever executor ran them. An interrupted sweep returns the points that completed and
-says ``complete: false``.
+Every point is validated (path, type, range) in the calling process before any work starts, so bad
+input fails at once with a one-line :class:`~workbench.errors.ParameterError`. The points then run
+through :func:`workbench.runtime.executors.run_tasks`; their order in the result is the grid order,
+whatever executor ran them. An interrupted sweep returns the points that completed and says
+``complete: false``.
 """
 
 from __future__ import annotations
@@ -159,13 +157,11 @@ def memory_bytes(
     """Estimated bytes of a sweep on *workers* local worker processes, and its longest run.
 
     Through the one estimate of :mod:`workbench.runtime.limits`: each worker holds one task at a
-    time,
-    a scenario at every controller (:func:`~workbench.runtime.limits.simulation_bytes` of that many
-    runs
-    of the loop) or a Monte Carlo chunk (:func:`workbench.sim.monte_carlo.memory_bytes` of
-    :data:`SEED_CHUNK` seeds in one process); the parent collects every metric of every point
-    (per seed with *seeds*). The largest point counts: a sweep may vary the duration, the step
-    or the number of modes.
+    time, a scenario at every controller (:func:`~workbench.runtime.limits.simulation_bytes` of that
+    many runs of the loop) or a Monte Carlo chunk (:func:`workbench.sim.monte_carlo.memory_bytes` of
+    :data:`SEED_CHUNK` seeds in one process); the parent collects every metric of every point (per
+    seed with *seeds*). The largest point counts: a sweep may vary the duration, the step or the
+    number of modes.
     """
     from workbench.control.loop import CONTROLLERS
     from workbench.sim.monte_carlo import memory_bytes as mc_bytes

@@ -18,10 +18,9 @@ With modal coordinates :math:`q = \\Phi \\eta`, modal damping :math:`\\zeta` and
         = -\\phi_i^T B_a\\,(u + d), \\qquad
     e_s = \\frac{B_s^T \\Phi \\eta}{\\gamma_s}, \\qquad w(L) = \\Phi_{tip}\\,\\eta .
 
-Plants are cached per study hash; the convergence study is cached per beam.
-:func:`with_plant` puts a user's python-control system (or :class:`~workbench.plant.model.Plant`)
-into
-a study, so that every command (simulate, prove, worstcase, the report) verifies that plant.
+Plants are cached per study hash; the convergence study is cached per beam. :func:`with_plant` puts
+a user's python-control system (or :class:`~workbench.plant.model.Plant`) into a study, so that
+every command (simulate, prove, worstcase, the report) verifies that plant.
 """
 
 from __future__ import annotations

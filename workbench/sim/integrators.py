@@ -355,11 +355,10 @@ def rk4_summary_simulator(
         acc = \\Big[\\sum_k tip_k^2,\\; \\sum_k after_k\\, tip_k^2,\\; \\max_k |tip_k|,\\;
         \\sum_k u_k^2,\\; \\max_k |u_k|\\Big]
 
-    over the samples after each step. No per-step state history is kept: with ``jit`` the steps
-    run in one compiled C loop (:func:`workbench.sim.jit.compile.compiled_scan`); otherwise, and as
-    the
-    fallback, as blocks inside blocks (``mapaccum`` of a ``mapaccum``) in CasADi's virtual
-    machine, so memory stays small for thousands of runs either way.
+    over the samples after each step. No per-step state history is kept: with ``jit`` the steps run
+    in one compiled C loop (:func:`workbench.sim.jit.compile.compiled_scan`); otherwise, and as the
+    fallback, as blocks inside blocks (``mapaccum`` of a ``mapaccum``) in CasADi's virtual machine,
+    so memory stays small for thousands of runs either way.
     """
     _check(dt, n_steps)
     if not jit:

@@ -6,26 +6,23 @@ loop's simulator again and again (every scenario of a study, the sweep's points,
 comparisons), each time from a freshly built :class:`~workbench.control.loop.ClosedLoop`.
 
 ``cached(kind, loop, build, **params) -> value``
-    ``build()`` on a miss, else the value built before under the same key. The key is *kind*
-    (which builder: ``"rk4"``, ``"cvodes"``, ...), :func:`loop_key` of *loop* (a SHA-256 of its
-    serialised right-hand side, so two separately built but identical loops share an entry and a
-    loop that differs in any bit of any constant does not) and every other input of the build,
-    passed as *params* (``dt``, ``n_steps``, the integrator's options, and for compiled builds
-    the compiler and library folder of :func:`workbench.sim.jit.compile.environment`). Floats are
-    keyed
-    by their exact value.
+    ``build()`` on a miss, else the value built before under the same key. The key is *kind* (which
+    builder: ``"rk4"``, ``"cvodes"``, ...), :func:`loop_key` of *loop* (a SHA-256 of its serialised
+    right-hand side, so two separately built but identical loops share an entry and a loop that
+    differs in any bit of any constant does not) and every other input of the build, passed as
+    *params* (``dt``, ``n_steps``, the integrator's options, and for compiled builds the compiler
+    and library folder of :func:`workbench.sim.jit.compile.environment`). Floats are keyed by their
+    exact value.
 
-The cache holds at most :data:`MAX_ENTRIES` values and drops the least recently used first. It
-lives in the process: a process forked from one that holds entries (the pools of
+The cache holds at most :data:`MAX_ENTRIES` values and drops the least recently used first. It lives
+in the process: a process forked from one that holds entries (the pools of
 :mod:`workbench.runtime.executors`, the steps of ``workbench run``) starts with a copy of them,
-which is
-safe because a CasADi Function is not changed by evaluating it (a compiled one stays mapped in
-the child); the lock is made anew in every child (:func:`os.register_at_fork`), so a fork taken
-while another thread held it cannot leave the child waiting for it. Processes do not share
-entries (compiled simulators are also found across processes, by
-:mod:`workbench.sim.jit.index`). :func:`uncached` switches both off within a ``with`` block
-(every call builds afresh, nothing is stored; a compiled library is still found by its C code)
-and :func:`stats` counts hits and misses.
+which is safe because a CasADi Function is not changed by evaluating it (a compiled one stays mapped
+in the child); the lock is made anew in every child (:func:`os.register_at_fork`), so a fork taken
+while another thread held it cannot leave the child waiting for it. Processes do not share entries
+(compiled simulators are also found across processes, by :mod:`workbench.sim.jit.index`).
+:func:`uncached` switches both off within a ``with`` block (every call builds afresh, nothing is
+stored; a compiled library is still found by its C code) and :func:`stats` counts hits and misses.
 """
 
 from __future__ import annotations

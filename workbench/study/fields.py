@@ -1,9 +1,8 @@
 """The building blocks of every study section: the strict, frozen base model and field types.
 
 :class:`StudyModel` is the base of every section of :class:`workbench.study.model.Study` (strict
-types,
-unknown keys rejected, finite numbers only); :data:`Floats`, :data:`Pair` and :data:`Name` are
-the field types the sections share.
+types, unknown keys rejected, finite numbers only); :data:`Floats`, :data:`Pair` and :data:`Name`
+are the field types the sections share.
 """
 
 from __future__ import annotations

@@ -3,18 +3,17 @@ r"""The disturbance grid of a worst-case search: the user's, or one derived from
 ``worstcase.grid = "auto"`` (the default) derives the step :math:`\Delta` of the
 piecewise-constant disturbance from the loop's fastest dynamics; a number is used as given.
 
-On a linear loop (verified by :func:`~workbench.worstcase.linear.bounds.linearise`) the worst
-peak is a bang-bang signal switching at the zero crossings of the impulse response :math:`h`
-(:mod:`workbench.worstcase.linear.bounds`). On a grid, each switch lands up to :math:`\Delta/2`
-away from
-its crossing; the loss there is about :math:`|h'|\,\delta^2`, which for an oscillation of
-frequency :math:`\omega` is a fraction :math:`(\omega\Delta)^2/24` of the l1 norm on average and
-at most :math:`(\omega\Delta)^2/8`. Bounding :math:`\omega` by the spectral radius
-:math:`\omega_{\max} = \max|\lambda(A)|` of the loop and asking
-:math:`\omega_{\max}\Delta \le` :data:`PHASE_PER_CELL` (0.08 rad) keeps the worst-case loss below
-0.08 %, so the grid search reaches at least 99.9 % of the continuous-time bound. The grid is
-``simulation.dt / k`` with the smallest integer :math:`k \ge 1` that satisfies the rule, and the
-search integrates with that step (never coarser than ``simulation.dt``).
+On a linear loop (verified by :func:`~workbench.worstcase.linear.bounds.linearise`) the worst peak
+is a bang-bang signal switching at the zero crossings of the impulse response :math:`h`
+(:mod:`workbench.worstcase.linear.bounds`). On a grid, each switch lands up to :math:`\Delta/2` away
+from its crossing; the loss there is about :math:`|h'|\,\delta^2`, which for an oscillation of
+frequency :math:`\omega` is a fraction :math:`(\omega\Delta)^2/24` of the l1 norm on average and at
+most :math:`(\omega\Delta)^2/8`. Bounding :math:`\omega` by the spectral radius
+:math:`\omega_{\max} = \max|\lambda(A)|` of the loop and asking :math:`\omega_{\max}\Delta \le`
+:data:`PHASE_PER_CELL` (0.08 rad) keeps the worst-case loss below 0.08 %, so the grid search reaches
+at least 99.9 % of the continuous-time bound. The grid is ``simulation.dt / k`` with the smallest
+integer :math:`k \ge 1` that satisfies the rule, and the search integrates with that step (never
+coarser than ``simulation.dt``).
 
 Nonlinear (adaptive, sliding-mode) loops have no such rule: their cost grows with the number of
 disturbance values (every sign-of-gradient step and every L-BFGS vector has one entry per cell),

@@ -1,12 +1,10 @@
 """Compiled libraries found by what their Function is built from, without building it again.
 
 :func:`workbench.sim.jit.compile.compiled` finds a library by the hash of the C code of a Function,
-so the
-Function must be built before the library can be found, and building the RK4 ``mapaccum`` of a
-long simulation (about 0.3 s at 40000 steps) costs more than loading the library or running it.
-Within one process :mod:`workbench.sim.reuse` keeps what was built; across the processes of a
-run (the steps of ``workbench run`` are forked processes, one per step) and across runs this
-index does:
+so the Function must be built before the library can be found, and building the RK4 ``mapaccum`` of
+a long simulation (about 0.3 s at 40000 steps) costs more than loading the library or running it.
+Within one process :mod:`workbench.sim.reuse` keeps what was built; across the processes of a run
+(the steps of ``workbench run`` are forked processes, one per step) and across runs this index does:
 
 ``compiled_known(name, key, build, *, derivatives=True) -> casadi.Function``
     ``compiled(build(), derivatives=derivatives)``, except that when the library folder holds

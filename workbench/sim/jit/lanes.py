@@ -1,11 +1,10 @@
 """Several runs of a compiled scan in lockstep, every variable a SIMD vector of the runs.
 
 ``compiled_scan_lanes(...)`` is :func:`workbench.sim.jit.compile.compiled_scan` for ``lanes``
-independent
-runs at once: the step is emitted from its SX instructions as C on GCC vectors, so independent
-runs fill the pipeline while one waits on ``tanh``, and each run gets exactly the numbers of the
-scalar code (library functions are called lane by lane). Returns None where the scalar path
-should be used instead.
+independent runs at once: the step is emitted from its SX instructions as C on GCC vectors, so
+independent runs fill the pipeline while one waits on ``tanh``, and each run gets exactly the
+numbers of the scalar code (library functions are called lane by lane). Returns None where the
+scalar path should be used instead.
 """
 
 from __future__ import annotations

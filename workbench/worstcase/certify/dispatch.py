@@ -7,9 +7,8 @@ controller                argument
 ``ideal``
 ``fixed_smc``             loop transformation + small gain
                           (:mod:`~workbench.worstcase.certify.fixed_smc.small_gain`) and the
-                          star-norm
-                          LMI (:mod:`~workbench.worstcase.certify.fixed_smc.star_norm`): the tighter
-                          certified one is the bound, both are ``candidates``
+                          star-norm LMI (:mod:`~workbench.worstcase.certify.fixed_smc.star_norm`):
+                          the tighter certified one is the bound, both are ``candidates``
 ``mrac``, ``mrac_smc``    :func:`workbench.worstcase.certify.adaptive.search.adaptive_bound`
 ========================  ==========================================================
 

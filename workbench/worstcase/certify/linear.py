@@ -5,8 +5,7 @@ gives :math:`|y(t)| \le \bar d (\|h\|_{1,[0,t]} + |D|) \le \bar d (\|h\|_{1,[0,T
 :math:`t \le T` (:mod:`workbench.worstcase.linear.bounds`), so one number bounds both ``peak`` and
 ``final``. The state-space data are proven affine on the loop's expression graph
 (:func:`~workbench.worstcase.linear.affine.affine_model`) and the norm is enclosed in ball
-arithmetic
-(:func:`~workbench.worstcase.validated.l1.l1_upper`).
+arithmetic (:func:`~workbench.worstcase.validated.l1.l1_upper`).
 
 :func:`recheck_linear` re-derives everything from the loop and the certificate's stored claims:
 the stored matrices must be the loop's, the stored l1 claim must be at least the validated

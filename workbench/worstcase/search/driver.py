@@ -1,19 +1,16 @@
 """``workbench worstcase``: search the worst bounded disturbance, check it, report it.
 
 One function per step: :func:`run_method` (``ocp`` | ``global`` | ``random`` on the same
-:class:`~workbench.worstcase.problem.WorstCaseProblem`), :func:`resimulate` (the best signal
-through the adaptive CVODES integrator), :func:`problem_bounds` (the floating-point analytic
-bounds of linear loops, kept in ``bound_details``),
+:class:`~workbench.worstcase.problem.WorstCaseProblem`), :func:`resimulate` (the best signal through
+the adaptive CVODES integrator), :func:`problem_bounds` (the floating-point analytic bounds of
+linear loops, kept in ``bound_details``),
 :func:`~workbench.worstcase.certify.dispatch.certify_bound` (the certified ``bound``) and
-:func:`command`,
-which puts them together into a :class:`~workbench.results.record.Result`.
+:func:`command`, which puts them together into a :class:`~workbench.results.record.Result`.
 
-The reported ``found`` is the CVODES re-simulation's objective value. CVODES is restarted at
-every jump of the piecewise-constant disturbance (:mod:`workbench.worstcase.search.resimulation`;
-one output
-per grid cell), so its objective is
-evaluated on the cell-end times; ``resimulation`` gives the fixed-step value on those same times
-and on the full output grid (``found_rk4``) beside it.
+The reported ``found`` is the CVODES re-simulation's objective value. CVODES is restarted at every
+jump of the piecewise-constant disturbance (:mod:`workbench.worstcase.search.resimulation`; one
+output per grid cell), so its objective is evaluated on the cell-end times; ``resimulation`` gives
+the fixed-step value on those same times and on the full output grid (``found_rk4``) beside it.
 """
 
 from __future__ import annotations

@@ -20,9 +20,8 @@ The argument, step by step:
    model around the midpoint :math:`m`,
    :math:`h(m + \tau) \in \sum_{k < K} C A^k v_m \tau^k / k! + R_K`,
    :math:`v_m = e^{A m} B` enclosed by :class:`~workbench.worstcase.validated.enclosures._Flow`
-   (ball
-   exponentials at the powers of two of a fine dyadic grid, then a short Taylor series with a
-   proven remainder to the point),
+   (ball exponentials at the powers of two of a fine dyadic grid, then a short Taylor series with
+   a proven remainder to the point),
    :math:`|R_K| \le \|C A^K\|_1 e^{\|A\|_\infty r} \|v_m\|_\infty r^K / K!`, :math:`r = (b-a)/2`.
    A piece has a proven constant sign when that enclosure excludes 0, or when the enclosure of
    :math:`h'` excludes 0 and the point values :math:`h(a), h(b)` have the same proven sign.

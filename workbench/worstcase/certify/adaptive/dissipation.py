@@ -1,15 +1,14 @@
 r"""Dissipation certificates for the adaptation integrals, solved in floats, checked exactly.
 
-The excursion :math:`\tilde\theta_i(t) = -\mathrm{sgn}(\rho^*)\Gamma_i\int_0^t y\varphi_i`
-keeps the sign cancellations of :math:`y\varphi_i` when the integral is bounded as a quadratic
-form. For the linear :math:`\zeta`-system of
-:mod:`workbench.worstcase.certify.adaptive.model` with inputs :math:`u = (d, \psi, r)`,
-:math:`y\varphi_i = [\zeta; u]^T M_i [\zeta; u]`. On the nodes :math:`t_j = jT/N` take symmetric
-:math:`P_j`, multipliers :math:`\Lambda_j = \mathrm{diag}(\lambda_{j,d}, \lambda_{j,\psi},
-\lambda_{j,r}) \ge 0` on each segment and :math:`\nu_j \ge 0`, with :math:`P(t)` the continuous
-piecewise-affine interpolation of the :math:`P_j` (a finite-horizon storage
-:math:`V = \zeta^T P(t)\zeta`). Require, on every segment at both of its ends
-(:math:`\dot P_j = (P_{j+1} - P_j)N/T`),
+The excursion :math:`\tilde\theta_i(t) = -\mathrm{sgn}(\rho^*)\Gamma_i\int_0^t y\varphi_i` keeps the
+sign cancellations of :math:`y\varphi_i` when the integral is bounded as a quadratic form. For the
+linear :math:`\zeta`-system of :mod:`workbench.worstcase.certify.adaptive.model` with inputs
+:math:`u = (d, \psi, r)`, :math:`y\varphi_i = [\zeta; u]^T M_i [\zeta; u]`. On the nodes
+:math:`t_j = jT/N` take symmetric :math:`P_j`, multipliers
+:math:`\Lambda_j = \mathrm{diag}(\lambda_{j,d}, \lambda_{j,\psi}, \lambda_{j,r}) \ge 0` on each
+segment and :math:`\nu_j \ge 0`, with :math:`P(t)` the continuous piecewise-affine interpolation of
+the :math:`P_j` (a finite-horizon storage :math:`V = \zeta^T P(t)\zeta`). Require, on every segment
+at both of its ends (:math:`\dot P_j = (P_{j+1} - P_j)N/T`),
 
 .. math::
 

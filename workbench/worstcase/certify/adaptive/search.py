@@ -40,10 +40,9 @@ continuous and start at 0, and each derived bound on :math:`[0, t]` only uses th
 
 The search (floats) scans ``c`` with an affine-in-t storage, refines the best ``c`` with
 :data:`~workbench.worstcase.certify.adaptive.dissipation.SEGMENTS` pieces, and hands its candidate
-to
-the independent validated re-check (:mod:`workbench.worstcase.certify.adaptive.recheck`,
-exact-rational matrix inequalities, ball-arithmetic l1 norms and map). Only then is
-``certified`` true. The map itself is in :mod:`workbench.worstcase.certify.adaptive.excursion`.
+to the independent validated re-check (:mod:`workbench.worstcase.certify.adaptive.recheck`,
+exact-rational matrix inequalities, ball-arithmetic l1 norms and map). Only then is ``certified``
+true. The map itself is in :mod:`workbench.worstcase.certify.adaptive.excursion`.
 """
 
 from __future__ import annotations

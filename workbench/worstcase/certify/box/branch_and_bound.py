@@ -98,15 +98,14 @@ def box_bound(
     worst_box, reason, wall_s}``; ``bound`` is None unless every leaf is certified and the leaves
     cover the box. At most *max_boxes* sub-box certificates are computed (breadth first, each
     generation in parallel through :func:`workbench.runtime.executors.run_tasks`). *certify*
-    replaces
-    the certificate of one sub-box (a picklable function of ``(study, ranges, controller,
-    c_grid)``; default :func:`certify_sub_box`). With *probe*, the box is first cut into
-    ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget allows), so
-    that the sizes that cannot close are not certified in vain; and the cells skip the piecewise
-    storage when it does not tighten the float search on the probe of their size
+    replaces the certificate of one sub-box (a picklable function of
+    ``(study, ranges, controller, c_grid)``; default :func:`certify_sub_box`). With *probe*, the box
+    is first cut into ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the
+    budget allows), so that the sizes that cannot close are not certified in vain; and the cells
+    skip the piecewise storage when it does not tighten the float search on the probe of their size
     (:func:`pieces_help`, reported as ``storage_pieces``). Once the box is covered, at most
-    *tighten* more certificates (within *max_boxes*) split the worst leaves
-    (:func:`tighten_worst`); ``cover_bound`` is the bound before that.
+    *tighten* more certificates (within *max_boxes*) split the worst leaves (:func:`tighten_worst`);
+    ``cover_bound`` is the bound before that.
     """
     from workbench.runtime.executors import run_tasks
 

@@ -20,8 +20,7 @@ bound over sub-boxes**, each sub-box certified as a whole, never by sampling:
 * The excursion fixed point of :mod:`workbench.worstcase.certify.adaptive.search` is closed with
 that
   fourth bounded input (:mod:`workbench.worstcase.certify.adaptive.excursion`), searched in floats
-  and
-  re-checked in exact and ball arithmetic. Its bound holds for every plant of the sub-box.
+  and re-checked in exact and ball arithmetic. Its bound holds for every plant of the sub-box.
 * A sub-box whose fixed point does not close is split in two along the axis whose perturbation
   gain weighs most, until it closes or the budget of certificates is spent.
 
