@@ -72,6 +72,30 @@ def test_every_name_in_all_resolves(package: str) -> None:
         _ = module.not_a_name
 
 
+def _typing_imports(package: str) -> dict[str, str]:
+    """Name -> module of the ``if TYPE_CHECKING:`` imports of a package's ``__init__``."""
+    tree = ast.parse(_init_of(package).read_text(encoding="utf-8"))
+    out: dict[str, str] = {}
+    for node in tree.body:
+        if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING":
+            for imp in node.body:
+                assert isinstance(imp, ast.ImportFrom) and imp.module, package
+                out |= {alias.name: imp.module for alias in imp.names}
+    return out
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_type_checkers_see_the_names_that_load_at_run_time(package: str) -> None:
+    """The ``TYPE_CHECKING`` imports (what mypy and editors read) match ``__all__`` and the
+    objects the lazy ``__getattr__`` returns."""
+    module = importlib.import_module(package)
+    typed = _typing_imports(package)
+    names = [n for n in module.__all__ if not isinstance(getattr(module, n), types.ModuleType)]
+    assert set(typed) == set(names) - {"__version__"}, package
+    for name, source in typed.items():
+        assert getattr(module, name) is getattr(importlib.import_module(source), name)
+
+
 def test_importing_every_package_loads_no_numerical_library() -> None:
     out = _python(
         "import importlib, json, sys\n"

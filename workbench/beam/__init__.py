@@ -23,6 +23,8 @@ Table III, compared honestly (``workbench modes``):
   mesh with nodes at the patch edges).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -44,6 +46,21 @@ __all__ = [
     "single_parameter_fits",
     "table3_inconsistencies",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.beam.calibrate import Fit, effective_study, single_parameter_fits
+    from workbench.beam.convergence import MeshConvergence, MeshLevel, converge_mesh
+    from workbench.beam.fem import (
+        BeamModel,
+        FemMatrices,
+        dense_matrices,
+        sparse_matrices,
+        symbolic_fem,
+    )
+    from workbench.beam.mesh import Mesh
+    from workbench.beam.modal import Modes, deflection, modal_analysis
+    from workbench.beam.modes import table3_inconsistencies
+    from workbench.beam.sensitivity import frequency_sensitivity
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -9,6 +9,8 @@ falsification peer, the validated l1 norm), :mod:`~workbench.bench.certified` (c
 their coverage) and :mod:`~workbench.bench.design` (``workbench design``).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -26,6 +28,15 @@ __all__ = [
     "certified_bounds",
     "design_default",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.bench.beam import modal_1000_elements, modes_command_1000
+    from workbench.bench.certified import certified_bounds
+    from workbench.bench.design import design_default
+    from workbench.bench.registry import BENCHMARKS, run_benchmark
+    from workbench.bench.sim import closed_loop_40s, monte_carlo_1000, simulator_reuse
+    from workbench.bench.verify import prove_speed
+    from workbench.bench.worstcase import falsification_peer, validated_l1, worstcase_linear
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -5,6 +5,8 @@
 function and prints its text or its one ``--json`` document.
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -12,6 +14,9 @@ __all__ = [
     "build_parser",
     "main",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.commands.cli import COMMANDS, build_parser, main
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -7,6 +7,8 @@ model of eqs 22-24), :mod:`~workbench.control.smc` (the sliding surface and the 
 and reference model in one CasADi ODE, :class:`~workbench.control.loop.ClosedLoop`).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -26,6 +28,18 @@ __all__ = [
     "smc_control",
     "filtered_derivative",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.control.loop import (
+        ADAPTIVE_CONTROLLERS,
+        CONTROLLERS,
+        SMC_CONTROLLERS,
+        ClosedLoop,
+        build_closed_loop,
+    )
+    from workbench.control.matching import ErrorModel, error_model, theta_star
+    from workbench.control.mrac import filter_realization, mrac_law, reference_realization, sign_rho
+    from workbench.control.smc import filtered_derivative, sliding_surface, smc_control
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -9,6 +9,8 @@ evolution), :mod:`~workbench.design.robust` (the uncertainty box),
 :mod:`~workbench.design.retune` (``workbench design``).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -27,6 +29,16 @@ __all__ = [
     "redesign_text",
     "dump_toml",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.design.bound import box_certificate, certified_bound
+    from workbench.design.margin import KypMargin, design_margin, kyp_margin
+    from workbench.design.redesign import load_redesign
+    from workbench.design.retune import check_margin_reachable, design
+    from workbench.design.robust import robustness
+    from workbench.design.search import pareto_layers
+    from workbench.design.space import apply, overrides
+    from workbench.design.studyfile import dump_toml, redesign_text
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

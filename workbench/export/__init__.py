@@ -6,6 +6,8 @@ the files written and what was not exported) and :mod:`~workbench.export.readme`
 manifest of the export folder).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -18,6 +20,16 @@ __all__ = [
     "simulate_chained",
     "MANIFEST",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.export.readme import MANIFEST
+    from workbench.export.symbolic import (
+        closed_loop,
+        export_functions,
+        export_matrices,
+        simulate_chained,
+    )
+    from workbench.export.write import FORMATS, export_models, not_exported
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

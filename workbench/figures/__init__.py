@@ -11,6 +11,8 @@ response), :mod:`~workbench.figures.bounds` (found against certified bounds, the
 Pareto front and the redesign overlay).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -24,6 +26,15 @@ __all__ = [
     "pareto_figure",
     "overlay_figure",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.figures.bounds import bracket_figure, region_figure
+    from workbench.figures.modes import mode_shapes_figure
+    from workbench.figures.redesign import overlay_figure, pareto_figure
+    from workbench.figures.scenario import scenario_figure
+    from workbench.figures.spr_region import spr_region_figure
+    from workbench.figures.sweep import sweep_figure
+    from workbench.figures.worstcase import worstcase_figure
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -9,6 +9,8 @@ studies of the report: high-frequency share, cross-plant, drift), :mod:`~workben
 one run).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -28,6 +30,14 @@ __all__ = [
     "certify_shared",
     "run_folder",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.pipeline.brackets import bound_brackets, certified_region
+    from workbench.pipeline.run import plan_steps
+    from workbench.pipeline.runner import Step, estimate_seconds, execute
+    from workbench.pipeline.shared import certify_shared, run_folder
+    from workbench.pipeline.studies import cross_study, drift_study, plant_study, worstcase_studies
+    from workbench.pipeline.sweeps import evaluate_point, scenario_metrics, worstcase_metrics
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

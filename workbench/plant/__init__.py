@@ -9,6 +9,8 @@ study's table; a study with a user's plant). The dependency runs one way: ``from
 model``.
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -27,6 +29,24 @@ __all__ = [
     "truth_plant",
     "as_plant",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.plant.from_study import (
+        PLANTS,
+        as_plant,
+        design_plant,
+        plant_for,
+        truth_plant,
+        with_plant,
+    )
+    from workbench.plant.model import (
+        Plant,
+        TransferFunction,
+        eigen_frequencies,
+        modal_plant,
+        statespace_to_tf,
+    )
+    from workbench.plant.user import check_usable, markov_relative_degree, plant_from_study_table
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -26,8 +26,4 @@ __all__ = [
     "common_p",
 ]
 
-__getattr__, __dir__ = lazy_exports(
-    __name__,
-    {},
-    submodules=__all__,
-)
+__getattr__, __dir__ = lazy_exports(__name__, {}, submodules=__all__)

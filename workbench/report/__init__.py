@@ -10,6 +10,8 @@
 HTML) and :mod:`~workbench.report.browser` (checking the page in a headless browser).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -25,6 +27,13 @@ __all__ = [
     "find_chromium",
     "inspect_page",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.report.browser import PageCheck, find_chromium, inspect_page
+    from workbench.report.context import build_context
+    from workbench.report.pdf import Pdf, html_to_pdf
+    from workbench.report.render import render_html, render_report
+    from workbench.report.saved import SavedRun, SavedStep, load_run
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -6,6 +6,8 @@ package versions and git commit; atomic writes of a result folder) and
 cache keys that decide whether a saved result can be reused).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -21,6 +23,17 @@ __all__ = [
     "load_verified",
     "source_files",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.results.record import Result, provenance, to_jsonable, versions, write_folder
+    from workbench.results.store import (
+        CorruptResult,
+        ReportPaths,
+        cache_key,
+        code_version,
+        load_verified,
+        source_files,
+    )
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

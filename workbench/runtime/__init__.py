@@ -6,6 +6,8 @@
 exhausting the machine) and :mod:`~workbench.runtime.progress` (progress lines on a terminal).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -27,6 +29,24 @@ __all__ = [
     "require_memory",
     "Progress",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.runtime.executors import EXECUTORS, Batch, check_executor, run_tasks
+    from workbench.runtime.interrupts import deferred_interrupt
+    from workbench.runtime.limits import (
+        MAX_BOX_CERTIFICATES,
+        MAX_BUDGET,
+        MAX_ELEMENTS,
+        MAX_GRID_POINTS,
+        MAX_MODES,
+        MAX_SEEDS,
+        MAX_STARTS,
+        MAX_STEPS,
+        MAX_SWEEP_VALUES,
+        MAX_WORKERS,
+        require_memory,
+    )
+    from workbench.runtime.progress import Progress
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

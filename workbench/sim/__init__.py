@@ -22,6 +22,8 @@ Modules
     The closed-loop and Monte Carlo benchmarks of ``workbench bench``.
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -38,6 +40,23 @@ __all__ = [
     "find_divergence",
     "run_scenario",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.sim.integrators import cvodes_simulator, rk4_simulator
+    from workbench.sim.scenario import run_scenario
+    from workbench.sim.signals import (
+        excitation_signal,
+        noise_signal,
+        reference_signal,
+        scenario_signals,
+    )
+    from workbench.sim.simulate import (
+        BatchRuns,
+        Trajectory,
+        find_divergence,
+        simulate_batch,
+        simulate_scenario,
+    )
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -10,6 +10,8 @@ errors naming the dotted field) and :mod:`~workbench.study.text` (the one TOML v
 reader-writer).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -27,6 +29,14 @@ __all__ = [
     "find_study_file",
     "value_and_comment",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.study.fields import StudyModel
+    from workbench.study.messages import first_error
+    from workbench.study.model import DEFAULT_STUDY, load_study, study_from_dict, with_overrides
+    from workbench.study.rules import check_study, numeric_paths
+    from workbench.study.schema import Study, StudyInfo
+    from workbench.study.text import describe_study, find_study_file, value_and_comment
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -11,6 +11,8 @@ rationals), :mod:`~workbench.verify.spr` (frequency-domain SPR test),
 :mod:`~workbench.verify.regions` (SPR and quadratic-stability regions).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -37,6 +39,22 @@ __all__ = [
     "quadratic_stability",
     "largest_quadratic_stability",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.verify.claim import VERDICTS, Claim, Verdict
+    from workbench.verify.claims import CLAIMS, prove
+    from workbench.verify.context import ProofContext
+    from workbench.verify.exact import exact_check, exact_margin
+    from workbench.verify.lmi import KypResult, SolverRun, kyp_lmi
+    from workbench.verify.lyapunov import LyapunovTrace, lyapunov_functions
+    from workbench.verify.matched import matched_response
+    from workbench.verify.realisation import Triple, balanced, minimal
+    from workbench.verify.regions import (
+        largest_quadratic_stability,
+        quadratic_stability,
+        spr_region,
+    )
+    from workbench.verify.spr import SprResult, spr_test
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

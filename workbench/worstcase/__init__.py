@@ -14,6 +14,8 @@ the adaptive loops, uncertainty boxes). The report's worst-case studies are
 :mod:`workbench.bench.worstcase`.
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -32,6 +34,19 @@ __all__ = [
     "SearchOutcome",
     "Tracker",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.worstcase.grid import AUTO, Grid, resolve_grid
+    from workbench.worstcase.problem import (
+        LINEAR_CONTROLLERS,
+        METHODS,
+        OBJECTIVES,
+        Response,
+        WorstCaseProblem,
+        build_problem,
+    )
+    from workbench.worstcase.record import WorstCase, worst_case
+    from workbench.worstcase.tracking import BudgetExhausted, SearchOutcome, Tracker
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

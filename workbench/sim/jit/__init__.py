@@ -6,6 +6,8 @@ scan), :mod:`~workbench.sim.jit.lanes` (several runs side by side in one compile
 building them again).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -16,6 +18,11 @@ __all__ = [
     "compiled_scan_lanes",
     "compiled_known",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.sim.jit.compile import cache_dir, compiled, compiled_scan, prune
+    from workbench.sim.jit.index import compiled_known
+    from workbench.sim.jit.lanes import compiled_scan_lanes
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

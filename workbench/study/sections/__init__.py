@@ -6,6 +6,8 @@
 and :mod:`~workbench.study.sections.design` (design ranges and the uncertainty box).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -31,6 +33,28 @@ __all__ = [
     "Design",
     "Uncertainty",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.study.sections.beam import (
+        CALIBRATION_PARAMETERS,
+        Beam,
+        Calibration,
+        PaperReference,
+        Patch,
+        Patches,
+        Table3,
+    )
+    from workbench.study.sections.control import Mrac, PlantOptions, Smc, StateSpaceData
+    from workbench.study.sections.design import DESIGN_PARAMETERS, Design, Uncertainty
+    from workbench.study.sections.runs import (
+        Excitation,
+        Noise,
+        Reference,
+        Scenario,
+        Simulation,
+        Sweep,
+        WorstCase,
+    )
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

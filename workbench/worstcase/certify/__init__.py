@@ -9,6 +9,8 @@
 :mod:`~workbench.worstcase.certify.box` (an uncertainty box, by branch and bound).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -19,6 +21,11 @@ __all__ = [
     "loop_model",
     "recheck_linear",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.worstcase.certify.certificate import BoundCertificate
+    from workbench.worstcase.certify.dispatch import PEAK_OBJECTIVES, certify_bound
+    from workbench.worstcase.certify.linear import certify_linear, loop_model, recheck_linear
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -4,6 +4,8 @@
 :mod:`~workbench.worstcase.linear.bounds` (linearisation, l1 and H-infinity bounds of linear loops).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -16,6 +18,17 @@ __all__ = [
     "linear_bounds",
     "linearise",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.worstcase.linear.affine import AffineModel, affine_model
+    from workbench.worstcase.linear.bounds import (
+        LinearLoop,
+        hinf_norm,
+        l1_continuous,
+        l1_grid,
+        linear_bounds,
+        linearise,
+    )
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

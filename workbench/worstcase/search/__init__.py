@@ -7,6 +7,8 @@ restarted at the signal's jumps) and :mod:`~workbench.worstcase.search.driver` (
 problem, its bounds and summary, ``workbench worstcase``).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -17,6 +19,12 @@ __all__ = [
     "family_signal",
     "cvodes_cells",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.worstcase.search.driver import run_method, summarise
+    from workbench.worstcase.search.global_search import family_signal, random_search
+    from workbench.worstcase.search.ocp import solve_ocp
+    from workbench.worstcase.search.resimulation import cvodes_cells
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -7,6 +7,8 @@ rounding) and :mod:`~workbench.worstcase.validated.float_side` (the float side: 
 reduction, balancing, crossings, the float l1 integral).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -21,6 +23,16 @@ __all__ = [
     "l1_float",
     "reduce_structurally",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.worstcase.validated.enclosures import PRECISION, float_down, float_up
+    from workbench.worstcase.validated.float_side import (
+        balance,
+        float_crossings,
+        l1_float,
+        reduce_structurally,
+    )
+    from workbench.worstcase.validated.l1 import L1Bound, l1_upper, l1_upper_channels
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -8,6 +8,8 @@ free parameters, :func:`~workbench.worstcase.certify.adaptive.search.adaptive_bo
 :mod:`~workbench.worstcase.certify.adaptive.recheck` (the independent re-check).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -21,6 +23,13 @@ __all__ = [
     "search_c",
     "recheck_adaptive",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.worstcase.certify.adaptive.dissipation import check_lyapunov, check_rate
+    from workbench.worstcase.certify.adaptive.excursion import fixed_point, perturbation_bound
+    from workbench.worstcase.certify.adaptive.model import AdaptiveModel, build_model
+    from workbench.worstcase.certify.adaptive.recheck import recheck_adaptive
+    from workbench.worstcase.certify.adaptive.search import adaptive_bound, search_c
 
 __getattr__, __dir__ = lazy_exports(
     __name__,

@@ -6,6 +6,8 @@
 certified, :func:`~workbench.worstcase.certify.box.branch_and_bound.box_bound`).
 """
 
+from typing import TYPE_CHECKING
+
 from workbench._lazy import lazy_exports
 
 __all__ = [
@@ -15,6 +17,10 @@ __all__ = [
     "box_bound",
     "tighten_worst",
 ]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.worstcase.certify.box.branch_and_bound import MAX_BOXES, box_bound, tighten_worst
+    from workbench.worstcase.certify.box.subbox import SubBox, certify_sub_box
 
 __getattr__, __dir__ = lazy_exports(
     __name__,
