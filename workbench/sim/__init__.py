@@ -21,3 +21,57 @@ Modules
 :mod:`workbench.bench.sim`
     The closed-loop and Monte Carlo benchmarks of ``workbench bench``.
 """
+
+from typing import TYPE_CHECKING
+
+from workbench._lazy import lazy_exports
+
+__all__ = [
+    "scenario_signals",
+    "excitation_signal",
+    "reference_signal",
+    "noise_signal",
+    "rk4_simulator",
+    "cvodes_simulator",
+    "Trajectory",
+    "BatchRuns",
+    "simulate_scenario",
+    "simulate_batch",
+    "find_divergence",
+    "run_scenario",
+]
+
+if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.sim.integrators import cvodes_simulator, rk4_simulator
+    from workbench.sim.scenario import run_scenario
+    from workbench.sim.signals import (
+        excitation_signal,
+        noise_signal,
+        reference_signal,
+        scenario_signals,
+    )
+    from workbench.sim.simulate import (
+        BatchRuns,
+        Trajectory,
+        find_divergence,
+        simulate_batch,
+        simulate_scenario,
+    )
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "scenario_signals": "workbench.sim.signals",
+        "excitation_signal": "workbench.sim.signals",
+        "reference_signal": "workbench.sim.signals",
+        "noise_signal": "workbench.sim.signals",
+        "rk4_simulator": "workbench.sim.integrators",
+        "cvodes_simulator": "workbench.sim.integrators",
+        "Trajectory": "workbench.sim.simulate",
+        "BatchRuns": "workbench.sim.simulate",
+        "simulate_scenario": "workbench.sim.simulate",
+        "simulate_batch": "workbench.sim.simulate",
+        "find_divergence": "workbench.sim.simulate",
+        "run_scenario": "workbench.sim.scenario",
+    },
+)
