@@ -210,19 +210,20 @@ def validated_l1() -> dict[str, Any]:
     whether every float value lies within the proven bounds up to 1e-9 relative.
     """
     from workbench.worstcase.certify.adaptive.model import build_model
+    from workbench.worstcase.certify.certificate import Failed
     from workbench.worstcase.linear.bounds import LinearLoop, l1_continuous
     from workbench.worstcase.validated import l1 as validated
 
     study = load_study()
     problem = build_problem(study, controller="mrac_smc", objective="peak")
     model = build_model(problem.loop, 0.0)
-    if isinstance(model, str):
+    if isinstance(model, Failed):
         return {
             "workbench_s": None,
             "peer": "float l1",
             "peer_s": None,
             "ratio": None,
-            "why": model,
+            "why": model.reason,
         }
     channels = [
         (model.Bf[:, k], C, float(D[k]))

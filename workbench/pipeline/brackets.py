@@ -79,6 +79,7 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
 
     from flint import arb
 
+    from workbench.worstcase.certify.certificate import Failed
     from workbench.worstcase.certify.fixed_smc.small_gain import (
         SMC_ASSUMPTIONS,
         _unique,
@@ -91,7 +92,7 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
     from workbench.worstcase.validated.l1 import float_up, l1_upper
 
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
-    if isinstance(model, str):
+    if isinstance(model, Failed):
         return [None] * len(REGION_DBARS)
     smc = problem.loop.setup["controller"]["smc"]
     eta, a = float(smc["eta"]), float(smc["a"])

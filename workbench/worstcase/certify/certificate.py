@@ -11,6 +11,11 @@ is never enough. When no sound argument applies, ``bound`` is ``None`` and ``rea
 can show how the methods compare; ``bound`` is the tightest certified one. ``arrays`` holds the
 certificate's data (Lyapunov matrices, multipliers, fixed-point iterates, Gram matrices) for
 ``arrays.npz``.
+
+A step of a certificate that cannot go on returns a :class:`Failed` outcome instead of its
+result: a named ``status`` (one of the constants below, for control flow) and a one-line
+``reason`` (for people and for the JSON), the way cvxpy keeps a solution's status apart from its
+message.
 """
 
 from __future__ import annotations
@@ -19,6 +24,46 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+# statuses of a Failed outcome
+NOT_APPLICABLE = "not_applicable"  # the argument is not written for this loop
+NOT_AFFINE = "not_affine"  # the loop's expression graph is not affine in state and inputs
+NOT_AT_REST = "not_at_rest"  # the loop does not start at rest
+UNSTABLE = "unstable"  # a loop the argument needs stable is not
+CHECK_FAILED = "check_failed"  # an exact or validated check decided against the claim
+NOT_VALIDATED = "not_validated"  # a validated enclosure could not be computed
+SOLVER_FAILED = "solver_failed"  # a floating-point solver found no point
+DIVERGES = "diverges"  # a fixed-point iteration left every bounded region
+HOPELESS = "hopeless"  # diverges at the first step: no weighting can close it
+NOT_CONVERGED = "not_converged"  # a fixed-point iteration hit its cap
+FAILED_STATUSES = (
+    NOT_APPLICABLE,
+    NOT_AFFINE,
+    NOT_AT_REST,
+    UNSTABLE,
+    CHECK_FAILED,
+    NOT_VALIDATED,
+    SOLVER_FAILED,
+    DIVERGES,
+    HOPELESS,
+    NOT_CONVERGED,
+)
+
+
+@dataclass(frozen=True)
+class Failed:
+    """Why a step of a certificate gives no result: a named *status* and the *reason* in words.
+
+    Returned in place of the step's result (``Model | Failed``); test it with
+    ``isinstance(got, Failed)`` and branch on ``got.status``, never on the text of ``reason``.
+    """
+
+    status: str
+    reason: str
+
+    def __post_init__(self) -> None:
+        if self.status not in FAILED_STATUSES:
+            raise ValueError(f"unknown status {self.status!r}")
 
 
 @dataclass(frozen=True, eq=False)

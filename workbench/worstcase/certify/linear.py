@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from flint import arb
 
-from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.certificate import NOT_APPLICABLE, BoundCertificate, Failed
 from workbench.worstcase.linear.affine import AffineModel, affine_model
 from workbench.worstcase.validated.l1 import L1Bound, float_up, l1_upper
 
@@ -37,11 +37,11 @@ ASSUMPTIONS = (
 
 def loop_model(
     loop: Any, *, inputs: tuple[str, ...] = ("d",), outputs: tuple[str, ...] = ("y",)
-) -> AffineModel | str:
+) -> AffineModel | Failed:
     """:func:`affine_model` of ``loop.rhs`` (or of ``loop.compensator`` when *inputs* has v)."""
     function = loop.compensator if "v" in inputs else loop.rhs
     if function is None:
-        return "the loop has no compensator channel"
+        return Failed(NOT_APPLICABLE, "the loop has no compensator channel")
     labels = tuple(getattr(loop, "state_labels", ())) or None
     return affine_model(function, loop.x0, inputs=inputs, outputs=outputs, labels=labels)
 
@@ -62,8 +62,8 @@ def same_model(cert: BoundCertificate, model: AffineModel) -> bool:
 def certify_linear(problem: Any) -> BoundCertificate:
     """Validated l1 bound of a linear loop (objectives ``peak`` and ``final``)."""
     model = loop_model(problem.loop)
-    if isinstance(model, str):
-        return BoundCertificate.none(METHOD, model)
+    if isinstance(model, Failed):
+        return BoundCertificate.none(METHOD, model.reason)
     A, b, c, d = model.channel("y", "d")
     norm = l1_upper(A, b, c, d, horizon=problem.horizon)
     if not norm.certified or norm.upper is None:
@@ -124,8 +124,8 @@ def recheck_linear(
     *norms* (validated l1 bounds of the loop's channels) are recomputed unless given.
     """
     model = loop_model(problem.loop)
-    if isinstance(model, str):
-        return False, model
+    if isinstance(model, Failed):
+        return False, model.reason
     if not same_model(cert, model):
         return False, "the stored state-space data are not the loop's"
     claims = dict(cert.details.get("l1", {}))

@@ -19,6 +19,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from workbench.worstcase.certify.certificate import NOT_AFFINE, NOT_AT_REST, Failed
+
 
 @dataclass(frozen=True, eq=False)
 class AffineModel:
@@ -54,8 +56,8 @@ def affine_model(
     outputs: tuple[str, ...] = ("y",),
     fixed: dict[str, float] | None = None,
     labels: tuple[str, ...] | None = None,
-) -> AffineModel | str:
-    """The affine model of *function* about ``x0``, or a one-line reason why there is none.
+) -> AffineModel | Failed:
+    """The affine model of *function* about ``x0``, or :class:`Failed` saying why there is none.
 
     Parameters
     ----------
@@ -90,11 +92,16 @@ def affine_model(
     z = ca.vertcat(xa, *u)
     jac = ca.jacobian(ca.vertcat(rows, outs), z)
     if ca.depends_on(jac, z):
-        return "the loop is not affine in its state and inputs (its Jacobian depends on them)"
+        return Failed(
+            NOT_AFFINE,
+            "the loop is not affine in its state and inputs (its Jacobian depends on them)",
+        )
     value = ca.Function("affine_at_rest", [xa, *u], [ca.vertcat(rows, outs)])
     rest = np.array(value(x0[active], *[0.0] * len(u)), float).ravel()
     if np.any(rest != 0):
-        return "the loop is not at rest at its initial state (x0 is not an equilibrium)"
+        return Failed(
+            NOT_AT_REST, "the loop is not at rest at its initial state (x0 is not an equilibrium)"
+        )
     J = np.array(ca.Function("affine_jac", [xa, *u], [jac])(x0[active], *[0.0] * len(u)), float)
     na = len(active)
     return AffineModel(

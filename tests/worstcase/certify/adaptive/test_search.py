@@ -12,7 +12,7 @@ import pytest
 from workbench.study.model import load_study, with_overrides
 from workbench.worstcase.certify.adaptive.model import build_model, mismatch
 from workbench.worstcase.certify.adaptive.search import adaptive_bound, recheck_adaptive
-from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.certificate import BoundCertificate, Failed
 from workbench.worstcase.linear import bounds
 from workbench.worstcase.problem import build_problem
 from workbench.worstcase.search.ocp import solve_ocp
@@ -138,7 +138,7 @@ def test_model_is_the_loop(study: Any) -> None:
     setup = {**loop.setup, "controller": {**loop.setup["controller"], "gamma": [9.0, 9, 9, 9]}}
     assert mismatch(replace(loop, setup=setup)) > 1e-3  # a setup that is not the ODE is caught
     model = build_model(loop)
-    assert not isinstance(model, str)
+    assert not isinstance(model, Failed)
     assert model.active == (0, 1, 2) and "phi_4" not in model.states
 
 
@@ -151,7 +151,7 @@ def test_affine_multipliers_embed_exactly_in_the_piecewise_storage(study: Any) -
 
     problem = build_problem(study, controller="mrac", objective="peak", jit=False)
     got = search_c(problem.loop, 0.0, problem.dbar, problem.horizon)
-    assert not isinstance(got, str) and got.claimed is not None
+    assert not isinstance(got, Failed) and got.claimed is not None
     U = np.array(weights(got.model, got.claimed, problem.dbar, ball=False), float)
     X = float(got.xcoef @ U)
     for (nm, sign), r in got.rates.items():
@@ -172,7 +172,7 @@ def test_a_worse_solver_answer_keeps_the_prior_multipliers(study: Any) -> None:
 
     problem = build_problem(study, controller="mrac", objective="peak", jit=False)
     got = search_c(problem.loop, 0.0, problem.dbar, problem.horizon)
-    assert not isinstance(got, str) and got.claimed is not None
+    assert not isinstance(got, Failed) and got.claimed is not None
     prior = dict(got.rates)
     U = np.array(weights(got.model, got.claimed, problem.dbar, ball=False), float)
 

@@ -26,6 +26,7 @@ from workbench.worstcase.certify.box.subbox import (
     perturbation_of,
     tiles,
 )
+from workbench.worstcase.certify.certificate import Failed
 
 
 @pytest.fixture(scope="module")
@@ -167,7 +168,7 @@ def test_plant_input_decomposition_matches_the_loop(study: Any) -> None:
     """u = (u0 - k s) + v + (u_s + k s): the rows the perturbation bound uses are the loop's."""
     loop = build_closed_loop(study, controller="mrac_smc", plant=plant_for(study, "design"))
     parts = _parts(loop)
-    assert not isinstance(parts, str)
+    assert not isinstance(parts, Failed)
     f = {k: np.vectorize(float)(getattr(parts, k)) for k in ("up0", "Cw", "Cy", "Cphi", "Cs")}
     ctrl = loop.setup["controller"]
     gamma, theta0 = np.asarray(ctrl["gamma"], float), np.asarray(ctrl["theta0"], float)

@@ -49,6 +49,7 @@ import scipy.linalg as sla
 from workbench.verify.exact import definiteness
 from workbench.verify.lmi import solve
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel, qarray
+from workbench.worstcase.certify.certificate import CHECK_FAILED, UNSTABLE, Failed
 
 
 def _rows(M: np.ndarray) -> list[list[Fraction]]:
@@ -81,20 +82,27 @@ def lyapunov_weight(Af: np.ndarray) -> tuple[np.ndarray, float]:
     return P / np.max(np.abs(np.linalg.eigvalsh(P))), alpha
 
 
-def check_lyapunov(A_list: list[np.ndarray], PL: np.ndarray, alpha: float) -> dict[str, Any] | str:
+def check_lyapunov(
+    A_list: list[np.ndarray], PL: np.ndarray, alpha: float
+) -> dict[str, Any] | Failed:
     """Exact: :math:`P_L \\succ 0`, :math:`A^T P_L + P_L A + 2\\alpha P_L \\preceq 0` for each A.
 
     Returns ``{"mu": Fraction, "Lam": Fraction}`` with :math:`\\mu I \\preceq P_L \\preceq
-    \\Lambda I` (both proven), or the reason the check failed.
+    \\Lambda I` (both proven), or :class:`Failed` saying why the check failed.
     """
     if not alpha > 0:
-        return "the frozen loop is not exponentially stable (no decay rate alpha > 0)"
+        return Failed(
+            UNSTABLE, "the frozen loop is not exponentially stable (no decay rate alpha > 0)"
+        )
     P = _sym_q(qarray(PL))
     a = Fraction(float(alpha))
     for A in A_list:
         lyap = -(A.T @ P + P @ A + 2 * a * P)
         if definiteness(_rows(lyap)) == "indefinite":
-            return "Lyapunov weight check failed: A'P_L + P_L A + 2 alpha P_L is not <= 0"
+            return Failed(
+                CHECK_FAILED,
+                "Lyapunov weight check failed: A'P_L + P_L A + 2 alpha P_L is not <= 0",
+            )
     ev = np.linalg.eigvalsh(np.asarray(PL, float))
     mu, lam = Fraction(float(ev[0]) * 0.5), Fraction(float(ev[-1]) * 2.0)
     n = P.shape[0]
@@ -103,9 +111,9 @@ def check_lyapunov(A_list: list[np.ndarray], PL: np.ndarray, alpha: float) -> di
     for i in range(n):
         ident[i, i] = Fraction(1)
     if not mu > 0 or definiteness(_rows(P - mu * ident)) == "indefinite":
-        return "Lyapunov weight P_L is not positive definite"
+        return Failed(CHECK_FAILED, "Lyapunov weight P_L is not positive definite")
     if definiteness(_rows(lam * ident - P)) == "indefinite":
-        return "Lyapunov weight P_L has no proven upper eigenvalue bound"
+        return Failed(CHECK_FAILED, "Lyapunov weight P_L has no proven upper eigenvalue bound")
     return {"mu": mu, "Lam": lam}
 
 

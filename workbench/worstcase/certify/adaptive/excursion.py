@@ -27,9 +27,10 @@ from flint import arb, fmpq
 
 from workbench.worstcase.certify.adaptive.dissipation import node_values
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
+from workbench.worstcase.certify.certificate import DIVERGES, HOPELESS, NOT_CONVERGED, Failed
 
 MAX_ITER = 400
-HOPELESS = "already with psi = 0 the dissipation bound puts theta past 10 |theta(0)|"
+HOPELESS_REASON = "already with psi = 0 the dissipation bound puts theta past 10 |theta(0)|"
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,8 +185,13 @@ def perturbation_bound(s: Search, U: list[Any], delta: Any, Phi: list[Any], *, b
     return Q
 
 
-def fixed_point(s: Search, dbar: float, horizon: float) -> tuple[np.ndarray, dict] | str:
-    """Least fixed point from zero, or why it does not close."""
+def fixed_point(s: Search, dbar: float, horizon: float) -> tuple[np.ndarray, dict] | Failed:
+    """Least fixed point from zero, or why it does not close.
+
+    Status :data:`~workbench.worstcase.certify.certificate.HOPELESS` when the map leaves the
+    bounded region at its first step (already with ``psi = 0``), else ``DIVERGES`` or
+    ``NOT_CONVERGED``.
+    """
     na = len(s.model.active)
     x = np.zeros(state_size(s.model))
     scale = 1.0 + float(np.max(np.abs(s.model.theta0)))
@@ -197,12 +203,16 @@ def fixed_point(s: Search, dbar: float, horizon: float) -> tuple[np.ndarray, dic
             or np.any(new[:na] > 10 * scale)
             or np.any(new[na + 1 :] > 1e6)
         ):
-            return (
+            return Failed(
+                HOPELESS if it == 0 else DIVERGES,
                 f"excursion fixed point diverges: delta = {np.array2string(new[:na], precision=3)}"
                 f" after {it + 1} iterations (theta(0) has size {scale - 1:.3g})"
-                + (f"; {HOPELESS}" if it == 0 else "")
+                + (f"; {HOPELESS_REASON}" if it == 0 else ""),
             )
         if np.all(np.abs(new - x) <= 1e-13 * (np.abs(new) + 1e-300)):
             return new, info
         x = new
-    return f"excursion fixed point not reached in {MAX_ITER} iterations: delta = {x[:na]}"
+    return Failed(
+        NOT_CONVERGED,
+        f"excursion fixed point not reached in {MAX_ITER} iterations: delta = {x[:na]}",
+    )

@@ -44,6 +44,8 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from workbench.worstcase.certify.certificate import NOT_APPLICABLE, NOT_AT_REST, Failed
+
 INPUTS = ("d", "psi", "r")
 PERTURBED_INPUTS = (*INPUTS, "w")
 
@@ -173,7 +175,7 @@ class _Parts:
     loop_index: tuple[int, ...]
 
 
-def _parts(loop: Any) -> _Parts | str:
+def _parts(loop: Any) -> _Parts | Failed:
     """Exact z-system of the loop's setup, or the reason it does not fit the argument."""
     from workbench.control.mrac import filter_realization
 
@@ -196,12 +198,14 @@ def _parts(loop: Any) -> _Parts | str:
     phis = [f"phi_{i + 1}" for i in range(n_theta)]
     z_labels = plant_labels + w1 + w2 + phis + (["z_e1"] if filtered else [])
     if len(w1) != nf or len(w2) != nf or any(s not in labels for s in z_labels):
-        return "the loop's states are not the MRAC states this argument is written for"
+        return Failed(
+            NOT_APPLICABLE, "the loop's states are not the MRAC states this argument is written for"
+        )
     x0 = np.asarray(loop.x0, float)
     th = loop.theta_slice()
     rest = np.delete(x0, np.arange(th.start, th.stop))
     if np.any(rest != 0) or not np.array_equal(x0[th], np.asarray(ctrl["theta0"], float)):
-        return "the loop does not start at rest with theta(0) = mrac.theta0"
+        return Failed(NOT_AT_REST, "the loop does not start at rest with theta(0) = mrac.theta0")
     n = len(z_labels)
     iw1, iw2, iph = npl, npl + nf, npl + 2 * nf
     Cy = qzeros(n)
@@ -264,8 +268,8 @@ def _reachable(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 def build_model(
     loop: Any, c: float | Fraction = 0, perturbation: PlantPerturbation | None = None
-) -> AdaptiveModel | str:
-    """The exact :class:`AdaptiveModel` of an ``mrac``/``mrac_smc`` loop, or a reason string.
+) -> AdaptiveModel | Failed:
+    """The exact :class:`AdaptiveModel` of an ``mrac``/``mrac_smc`` loop, or why there is none.
 
     Parameters
     ----------
@@ -279,9 +283,9 @@ def build_model(
     setup = loop.setup
     ctrl = setup.get("controller", {}) if isinstance(setup, dict) else {}
     if not ctrl.get("adaptive"):
-        return "the loop is not adaptive (mrac or mrac_smc)"
+        return Failed(NOT_APPLICABLE, "the loop is not adaptive (mrac or mrac_smc)")
     parts = _parts(loop)
-    if isinstance(parts, str):
+    if isinstance(parts, Failed):
         return parts
     smc = ctrl["smc"]
     eta, a = _q(smc["eta"]), _q(smc["a"])
@@ -302,9 +306,9 @@ def build_model(
     inputs: tuple[str, ...] = INPUTS
     if perturbation is not None:
         if not 0 <= perturbation.row < parts.n_plant:
-            return "the plant perturbation's row is not a plant state"
+            return Failed(NOT_APPLICABLE, "the plant perturbation's row is not a plant state")
         if len(perturbation.state_gains) != parts.n_plant:
-            return "the plant perturbation needs one gain per plant state"
+            return Failed(NOT_APPLICABLE, "the plant perturbation needs one gain per plant state")
         Bw = qzeros(n)
         Bw[perturbation.row] = Fraction(1)
         columns.append(Bw)
@@ -384,7 +388,7 @@ def mismatch(loop: Any, *, probes: int = 4, seed: int = 0) -> float:
     disturbances and compared with ``loop.rhs`` (reference-model states at zero, ``r = 0``).
     """
     parts = _parts(loop)
-    if isinstance(parts, str):
+    if isinstance(parts, Failed):
         return float("inf")
     ctrl = loop.setup["controller"]
     f = {k: to_float(getattr(parts, k)) for k in ("A0", "Bd", "Bv", "Bs", "Cy", "Cs", "Cphi", "Cw")}

@@ -26,7 +26,7 @@ from workbench.worstcase.certify.adaptive.model import (
     mismatch,
     qarray,
 )
-from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.certificate import NOT_VALIDATED, BoundCertificate, Failed
 from workbench.worstcase.problem import WorstCaseProblem
 from workbench.worstcase.validated.l1 import float_up, l1_upper
 
@@ -50,7 +50,7 @@ def _proportional(model: AdaptiveModel, k: int) -> tuple[int, Fraction] | None:
     return None
 
 
-def _l1_validated(model: AdaptiveModel, horizon: float) -> dict[str, list[arb]] | str:
+def _l1_validated(model: AdaptiveModel, horizon: float) -> dict[str, list[arb]] | Failed:
     """Validated l1 norm (plus feed-through) of every output-input channel of the float model.
 
     Two exact shortcuts, each an identity of the norm: a repeated output row reuses its norm,
@@ -77,7 +77,10 @@ def _l1_validated(model: AdaptiveModel, horizon: float) -> dict[str, list[arb]] 
             else:
                 got = l1_upper(model.Af, model.Bf[:, k], C, float(D[k]), horizon=horizon)
                 if not got.certified or got.upper is None:
-                    return f"validated l1 norm of {name} <- {model.inputs[k]}: {got.reason}"
+                    return Failed(
+                        NOT_VALIDATED,
+                        f"validated l1 norm of {name} <- {model.inputs[k]}: {got.reason}",
+                    )
                 row[k] = arb(got.upper)
             seen[key] = row[k]
         out[name] = row
@@ -166,14 +169,14 @@ def recheck_adaptive(
     if not err <= MISMATCH_TOL:
         return {**fail, "reason": f"model differs from the loop's rhs by {err:.3g} (relative)"}
     model = build_model(loop, Fraction(d["c"]), perturbation)
-    if isinstance(model, str):
-        return {**fail, "reason": model}
+    if isinstance(model, Failed):
+        return {**fail, "reason": model.reason}
     if list(model.active) != list(d["active"]):
         return {**fail, "reason": "the certificate's active regressors differ from the loop's"}
     PL, alpha = arr["P_L"], Fraction(d["alpha"])
     lyap = check_lyapunov([model.A, qarray(model.Af)], PL, float(alpha))
-    if isinstance(lyap, str):
-        return {**fail, "reason": lyap}
+    if isinstance(lyap, Failed):
+        return {**fail, "reason": lyap.reason}
     rates: dict[tuple[str, int], Rates] = {}
     for nm in model.phi_names():
         for sign in (1, -1):
@@ -186,8 +189,8 @@ def recheck_adaptive(
     ctx.prec = PRECISION
     try:
         table = _l1_validated(model, problem.horizon)
-        if isinstance(table, str):
-            return {**fail, "reason": table}
+        if isinstance(table, Failed):
+            return {**fail, "reason": table.reason}
         corr, xco = rounding_terms(model, PL, alpha, problem.horizon, lyap["mu"], lyap["Lam"])
         table = {nm: [row[k] + corr[nm][k] for k in range(model.m)] for nm, row in table.items()}
         s = Search(model, table, PL, float(alpha), xco, rates)  # type: ignore[arg-type]

@@ -63,7 +63,6 @@ from workbench.worstcase.certify.adaptive.dissipation import (
     state_coefficients,
 )
 from workbench.worstcase.certify.adaptive.excursion import (
-    HOPELESS,
     MAX_ITER,
     Rates,
     Search,
@@ -74,7 +73,13 @@ from workbench.worstcase.certify.adaptive.excursion import (
 )
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel, PlantPerturbation, build_model
 from workbench.worstcase.certify.adaptive.recheck import recheck_adaptive
-from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.certificate import (
+    HOPELESS,
+    SOLVER_FAILED,
+    UNSTABLE,
+    BoundCertificate,
+    Failed,
+)
 from workbench.worstcase.linear.bounds import _powers, _psi
 from workbench.worstcase.problem import WorstCaseProblem
 
@@ -150,7 +155,7 @@ def _solve_rates(
     U: np.ndarray,
     prior: dict[tuple[str, int], Rates] | None = None,
     quick: bool = False,
-) -> str | None:
+) -> Failed | None:
     """Multipliers for every regressor and sign at the weights *U* (into ``s.rates``).
 
     Where *prior* (multipliers of the same model and storage length) gives a smaller bound at
@@ -169,7 +174,10 @@ def _solve_rates(
             old = None if prior is None else prior.get((nm, sign))
             got = solver.solve(nm, sign, U, X, quick=quick or old is not None)
             if got is None and old is None:
-                return f"dissipation LMI for {'+' if sign > 0 else '-'}int y {nm} not solved"
+                return Failed(
+                    SOLVER_FAILED,
+                    f"dissipation LMI for {'+' if sign > 0 else '-'}int y {nm} not solved",
+                )
             new = None if got is None else Rates(*got)
             if new is None or (old is not None and value(old) < value(new)):
                 new = old
@@ -193,7 +201,7 @@ def search_c(
     prior: dict[tuple[str, int], Rates] | None = None,
     fallback: bool = True,
     quick: bool = False,
-) -> Search | str:
+) -> Search | Failed:
     """Model, multipliers and a strict post-fixed point for one loop-transformation ``c``.
 
     *segments* is the number of pieces of the time-varying storage (1: affine in t); the
@@ -208,10 +216,10 @@ def search_c(
     (:class:`~workbench.worstcase.certify.adaptive.model.PlantPerturbation`).
     """
     model = build_model(loop, Fraction(c).limit_denominator(1000), perturbation)
-    if isinstance(model, str):
+    if isinstance(model, Failed):
         return model
     if not np.all(np.linalg.eigvals(model.Af).real < 0):
-        return f"the transformed frozen loop is unstable at c = {c}"
+        return Failed(UNSTABLE, f"the transformed frozen loop is unstable at c = {c}")
     PL, alpha = lyapunov_weight(model.Af)
     s = Search(
         model=model,
@@ -238,13 +246,13 @@ def search_c(
         firsts.append(np.array(guessed))
     for U0 in firsts:
         why = _solve_rates(s, solver, U0, kept, quick)
-        if why:
-            s.reason = why
+        if why is not None:
+            s.reason = why.reason
             return s
         got = fixed_point(s, dbar, horizon)
-        if isinstance(got, str):
-            s.reason = got
-            if HOPELESS in got:  # the disturbance alone already moves theta too far
+        if isinstance(got, Failed):
+            s.reason = got.reason
+            if got.status == HOPELESS:  # the disturbance alone already moves theta too far
                 s.hopeless = True
                 return s
             continue
@@ -259,8 +267,8 @@ def search_c(
         why = _solve_rates(
             s, solver, np.array(weights(model, x, dbar, ball=False), float), kept, quick
         )
-        again = None if why else fixed_point(s, dbar, horizon)
-        if again is None or isinstance(again, str) or again[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
+        again = None if why is not None else fixed_point(s, dbar, horizon)
+        if again is None or isinstance(again, Failed) or again[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
             break
         best, best_rates = again, s.rates
     s.rates, s.reason = best_rates, None
@@ -365,11 +373,13 @@ def float_search(
     found: list[Search] = []
     reasons: list[str] = []
     scan: list[dict[str, Any]] = []
+    hopeless: list[bool] = []  # per scan entry: the disturbance alone moves theta too far
     for c in grid:  # a quick scan with the affine storage
         got = search_c(problem.loop, c, problem.dbar, problem.horizon, perturbation=perturbation)
-        if isinstance(got, str):
-            reasons.append(f"c = {c}: {got}")
-            scan.append({"c": c, "segments": 1, "peak": None, "reason": got})
+        hopeless.append(not isinstance(got, Failed) and got.claimed is None and got.hopeless)
+        if isinstance(got, Failed):
+            reasons.append(f"c = {c}: {got.reason}")
+            scan.append({"c": c, "segments": 1, "peak": None, "reason": got.reason})
             continue
         if got.claimed is None:
             reasons.append(f"c = {c}: {got.reason}")
@@ -381,7 +391,7 @@ def float_search(
             best = got
     start: tuple[float, ...] | None = None
     prior: dict[tuple[str, int], Rates] | None = None
-    if not pieces or all(r["reason"] and HOPELESS in r["reason"] for r in scan):
+    if not pieces or all(hopeless):
         refine: list[float] = []
         guesses: tuple[float, ...] = ()
     elif best is not None:
@@ -407,8 +417,8 @@ def float_search(
             fallback=best is not None,
             quick=best is None,
         )
-        if isinstance(got, str) or got.claimed is None:
-            why = got if isinstance(got, str) else got.reason
+        if isinstance(got, Failed) or got.claimed is None:
+            why = got.reason
             reasons.append(f"c = {c}, {SEGMENTS} storage pieces: {why}")
             scan.append({"c": c, "segments": SEGMENTS, "peak": None, "reason": why})
             continue

@@ -40,6 +40,7 @@ from typing import Any
 
 from workbench.errors import ParameterError
 from workbench.worstcase.certify.adaptive.model import PlantPerturbation
+from workbench.worstcase.certify.certificate import Failed
 
 METHOD = "branch_and_bound_excursion_fixed_point"
 AXES = ("omega_scale", "zeta_scale", "kp_scale")
@@ -163,7 +164,7 @@ def closes_in_floats(study: Any, box: SubBox, controller: str, c: float) -> bool
 
     problem, pert = _centre_problem(study, box, controller)
     got = search_c(problem.loop, c, problem.dbar, problem.horizon, perturbation=pert)
-    return not isinstance(got, str) and got.claimed is not None
+    return not isinstance(got, Failed) and got.claimed is not None
 
 
 def pieces_help(study: Any, box: SubBox, controller: str, c: float) -> bool:

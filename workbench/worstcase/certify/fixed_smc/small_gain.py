@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from flint import arb
 
-from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.certificate import BoundCertificate, Failed
 from workbench.worstcase.certify.linear import (
     ASSUMPTIONS,
     claims_hold,
@@ -199,8 +199,8 @@ def scan_c(model: AffineModel, dbar: float, eta: float, a: float, T: float) -> t
 def certify_small_gain(problem: Any) -> BoundCertificate:
     """The small-gain bound of a ``fixed_smc`` loop (see the module docstring)."""
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
-    if isinstance(model, str):
-        return BoundCertificate.none(METHOD, model)
+    if isinstance(model, Failed):
+        return BoundCertificate.none(METHOD, model.reason)
     is_, jv = model.outputs.index("s"), model.inputs.index("v")
     if model.D[is_, jv] != 0:
         return BoundCertificate.none(METHOD, "the sliding variable s depends directly on v")
@@ -269,8 +269,8 @@ def recheck_small_gain(
     :math:`\\bar d N_{yd} + \\rho(\\bar S) N_{yr}`, in arb.
     """
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
-    if isinstance(model, str):
-        return False, model
+    if isinstance(model, Failed):
+        return False, model.reason
     if not same_model(cert, model):
         return False, "the stored state-space data are not the loop's"
     mismatch = compensator_matches(problem)

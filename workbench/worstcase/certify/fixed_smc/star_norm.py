@@ -34,7 +34,7 @@ from flint import arb, fmpq
 
 from workbench.verify.exact import definiteness
 from workbench.verify.lmi import solve
-from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.certificate import NOT_APPLICABLE, BoundCertificate, Failed
 from workbench.worstcase.certify.fixed_smc.small_gain import SMC_ASSUMPTIONS, compensator_matches
 from workbench.worstcase.certify.linear import loop_model, model_arrays, same_model
 from workbench.worstcase.linear.affine import AffineModel
@@ -43,12 +43,12 @@ from workbench.worstcase.validated.l1 import balance, float_up, reduce_structura
 METHOD = "star-norm-lmi"
 
 
-def lmi_data(model: AffineModel) -> tuple[np.ndarray, ...] | str:
-    """``(A, b_d, b_v, c_y, c_s)`` reduced and exactly balanced, or a reason."""
+def lmi_data(model: AffineModel) -> tuple[np.ndarray, ...] | Failed:
+    """``(A, b_d, b_v, c_y, c_s)`` reduced and exactly balanced, or why not."""
     iy, is_ = model.outputs.index("y"), model.outputs.index("s")
     jd, jv = model.inputs.index("d"), model.inputs.index("v")
     if np.any(model.D != 0):
-        return "the star-norm LMI here needs no direct feed-through (D = 0)"
+        return Failed(NOT_APPLICABLE, "the star-norm LMI here needs no direct feed-through (D = 0)")
     B = model.B[:, [jd, jv]]
     C = model.C[[iy, is_], :]
     A, B, C = balance(*reduce_structurally(model.A, B, C))
@@ -125,11 +125,11 @@ def _solve(data: tuple[np.ndarray, ...], alpha: float, k: float, dbar: float) ->
 def certify_lmi(problem: Any) -> BoundCertificate:
     """The star-norm bound (see the module docstring), scanning ``alpha``."""
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
-    if isinstance(model, str):
-        return BoundCertificate.none(METHOD, model)
+    if isinstance(model, Failed):
+        return BoundCertificate.none(METHOD, model.reason)
     data = lmi_data(model)
-    if isinstance(data, str):
-        return BoundCertificate.none(METHOD, data)
+    if isinstance(data, Failed):
+        return BoundCertificate.none(METHOD, data.reason)
     smc = problem.loop.setup["controller"]["smc"]
     k = float(smc["eta"]) * float(smc["a"])
     eig = np.linalg.eigvals(data[0])
@@ -176,16 +176,16 @@ def _q(x: float) -> Fraction:
 def recheck_lmi(cert: BoundCertificate, problem: Any) -> tuple[bool, str | None]:
     """Exact rational re-check of a star-norm certificate (``P > 0``, ``M <= 0``, Schur)."""
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
-    if isinstance(model, str):
-        return False, model
+    if isinstance(model, Failed):
+        return False, model.reason
     if not same_model(cert, model):
         return False, "the stored state-space data are not the loop's"
     mismatch = compensator_matches(problem)
     if mismatch:
         return False, mismatch
     data = lmi_data(model)
-    if isinstance(data, str):
-        return False, data
+    if isinstance(data, Failed):
+        return False, data.reason
     det = cert.details
     smc = problem.loop.setup["controller"]["smc"]
     if det.get("k") != float(smc["eta"]) * float(smc["a"]) or det.get("dbar") != problem.dbar:
