@@ -52,7 +52,7 @@ def test_the_study_is_cached_per_beam_and_bad_tolerances_are_parameter_errors() 
     assert converge_mesh(model) is converge_mesh(BeamModel.from_study(STUDY, elements=40))
     unreached = converge_mesh(model, tolerance=1e-6, max_elements=12)
     assert not unreached.converged and len(unreached.levels) == 2
-    assert unreached.as_dict()["elements"] == unreached.levels[1].elements == 16
+    assert unreached.to_dict()["elements"] == unreached.levels[1].elements == 16
     for bad in (0.0, 1e-9, 0.5, "tight"):
         with pytest.raises(ParameterError, match=r"tolerance must be a number in \[1e-06, 0.1\)"):
             converge_mesh(model, tolerance=bad)  # type: ignore[arg-type]

@@ -73,7 +73,7 @@ class Fit:
     at_bound: bool
     method: str = "least_squares"
 
-    def as_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 

@@ -74,7 +74,7 @@ class MeshConvergence:
         """*base* on the converged mesh."""
         return replace(base, elements=self.uniform_elements, mesh_kind="conforming")
 
-    def as_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """Plain data for a result's JSON (``levels`` a list of dicts)."""
         out = asdict(self)
         out["levels"] = [asdict(level) for level in self.levels]

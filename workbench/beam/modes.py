@@ -110,13 +110,13 @@ def command(*, study: Study | None = None, elements: int | None = None) -> Resul
             "uniform_elements": convergence.uniform_elements,
             "elements": convergence.final.elements,
         },
-        "single_parameter_fits_table3_bare": {k: f.as_dict() for k, f in fits.items()},
+        "single_parameter_fits_table3_bare": {k: f.to_dict() for k, f in fits.items()},
         "measured_fundamental": calibrate(
             converged, target="measured_fundamental", modes=1
-        ).as_dict(),
+        ).to_dict(),
     }
     if study.calibration.mode == "calibrated":
-        cal["fit"] = calibrate(study).as_dict()
+        cal["fit"] = calibrate(study).to_dict()
     reference = {}
     for key, with_p in (("bare", False), ("with_patches", True)):
         ref_model = replace(
@@ -160,7 +160,7 @@ def command(*, study: Study | None = None, elements: int | None = None) -> Resul
         "plants": {w: plant_for(study, w).summary() for w in ("design", "truth")},
         "truth_mesh": {
             "truth_plant": "matrices" if study.plant.truth is not None else study.plant.truth_mesh,
-            **convergence.as_dict(),
+            **convergence.to_dict(),
         },
         "calibration": cal,
         "table3_inconsistencies": table3_inconsistencies(study),

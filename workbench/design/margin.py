@@ -54,7 +54,7 @@ class KypMargin:
     analytic: float
     reason: str
 
-    def as_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "margin": self.margin,
             "numeric": self.numeric,

@@ -105,8 +105,8 @@ def bound_step(*, study: Study) -> Result:
         "found_method": wc["found_method"],
         "bound": wc["certificate"]["bound"],
         "bound_details": wc["certificate"],
-        "kyp": design_margin(redesign.mrac).as_dict(),
-        "paper_kyp": design_margin(study.mrac).as_dict(),
+        "kyp": design_margin(redesign.mrac).to_dict(),
+        "paper_kyp": design_margin(study.mrac).to_dict(),
     }
     return Result.create("redesign-bound", data, study_name=study.name, study_hash=study.hash)
 

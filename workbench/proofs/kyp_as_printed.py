@@ -47,8 +47,8 @@ def check(ctx: ProofContext) -> Claim:
         evidence={
             "reason": reason,
             "C_c^T Bbar_c": cb,
-            "lmi_strict": strict.as_dict(),
-            "lmi_nonstrict": nonstrict.as_dict(),
+            "lmi_strict": strict.to_dict(),
+            "lmi_nonstrict": nonstrict.to_dict(),
             "needed_instead": "P_c B_1 = C_c (see kyp-rel-deg-2): e_bar' is driven by B_1 (eq 24)",
         },
     )

@@ -32,9 +32,9 @@ def check(ctx: ProofContext) -> Claim:
             "setting. margin: re-checked eigenvalue margin (holds) or the smallest optimal t"
         ),
         evidence={
-            "full": full.as_dict(),
-            "minimal": mini.as_dict(),
-            "exact_frequency_domain": ctx.spr.as_dict(),
+            "full": full.to_dict(),
+            "minimal": mini.to_dict(),
+            "exact_frequency_domain": ctx.spr.to_dict(),
             "solver_disagreement_t": full.disagreement,
         },
     )

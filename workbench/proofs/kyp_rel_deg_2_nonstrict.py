@@ -41,7 +41,7 @@ STATEMENT = (
 def check(ctx: ProofContext) -> Claim:
     res = ctx.kyp_nonstrict
     evidence: dict[str, Any] = {
-        "full": res.as_dict(),
+        "full": res.to_dict(),
         "exact_frequency_domain_pr": ctx.spr.pr,
         "exact_certificate_minimal_realisation": analytic_minimal(ctx),
     }

@@ -36,7 +36,7 @@ def check(ctx: ProofContext) -> Claim:
             "checked to have this transfer function"
         ),
         evidence={
-            **r.as_dict(),
+            **r.to_dict(),
             "num": list(num),
             "den": list(den),
             "state_space_rel_error": err,

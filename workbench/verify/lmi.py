@@ -62,7 +62,7 @@ class SolverRun:
     recheck: dict[str, Any]
     dual_bound: float | None
 
-    def as_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "solver": self.solver,
             "status": self.status,
@@ -88,7 +88,7 @@ class KypResult:
     P: np.ndarray | None = field(default=None)
     exact: dict[str, Any] | None = field(default=None)
 
-    def as_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "variant": self.variant,
             "verdict": self.verdict,
@@ -97,7 +97,7 @@ class KypResult:
             "dims": self.dims,
             "solver_disagreement": self.disagreement,
             "exact_rational_check": self.exact,
-            "runs": [r.as_dict() for r in self.runs],
+            "runs": [r.to_dict() for r in self.runs],
             "P": None if self.P is None else self.P.tolist(),
         }
 

@@ -51,7 +51,7 @@ class Grid:
     method: str
     omega_max_rad_s: float | None = None
 
-    def as_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "grid_s": self.grid,
             "dt_s": self.dt,

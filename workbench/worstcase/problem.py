@@ -395,7 +395,7 @@ def build_problem(
         drift_from=drift_from,
         grid_method=cells.method,
         fast_factory=fast,
-        extra={"build_s": time.perf_counter() - t0, "grid": cells.as_dict()},
+        extra={"build_s": time.perf_counter() - t0, "grid": cells.to_dict()},
     )
 
 

@@ -80,7 +80,7 @@ class SubBox:
         right = {**self.ranges(), axis: (mid, hi)}
         return SubBox(**left), SubBox(**right)
 
-    def to_json(self) -> dict[str, list[float]]:
+    def to_dict(self) -> dict[str, list[float]]:
         return {a: [float(lo), float(hi)] for a, (lo, hi) in self.ranges().items()}
 
 
@@ -209,7 +209,7 @@ def initial_depth(
     while lo < hi:
         d = (lo + hi) // 2
         ok = closes_in_floats(study, cell(d), controller, c)
-        probes.append({"depth": d, "box": cell(d).to_json(), "closes": ok})
+        probes.append({"depth": d, "box": cell(d).to_dict(), "closes": ok})
         if ok:
             hi = d
         else:
@@ -234,7 +234,7 @@ def certify_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
     )
     fp = cert.details.get("fixed_point", {}) if cert.certified else {}
     return {
-        "box": box.to_json(),
+        "box": box.to_dict(),
         "bound": cert.bound if cert.certified else None,
         "certified": bool(cert.certified),
         "reason": None if cert.certified else cert.reason,
