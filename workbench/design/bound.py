@@ -16,7 +16,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.certificate import BoundCertificate, BoxCertificate
 
 
 def _module(name: str) -> Any:
@@ -50,7 +50,7 @@ def certified_bound(problem: Any) -> BoundCertificate:
     )
 
 
-def certificate_dict(cert: BoundCertificate) -> dict[str, Any]:
+def to_dict(cert: BoundCertificate) -> dict[str, Any]:
     """``{bound, certified, method, reason, assumptions, candidates}``, JSON-able.
 
     ``bound`` is the certificate's bound only when it is certified.
@@ -67,7 +67,7 @@ def certificate_dict(cert: BoundCertificate) -> dict[str, Any]:
     }
 
 
-def box_certificate(study: Any, **options: Any) -> dict[str, Any]:
+def box_certificate(study: Any, **options: Any) -> BoxCertificate:
     """The certified ``mrac_smc`` bound over the study's uncertainty box, from the same mechanism.
 
     :func:`workbench.worstcase.certify.box.branch_and_bound.box_bound` with *options*; without the
@@ -75,18 +75,8 @@ def box_certificate(study: Any, **options: Any) -> dict[str, Any]:
     """
     boxes = _module("workbench.worstcase.certify.box.branch_and_bound")
     if boxes is None or _module("workbench.worstcase.certify.adaptive.search") is None:
-        return {
-            "certified": False,
-            "bound": None,
-            "method": "none",
-            "argument": "",
-            "covered_fraction": 0.0,
-            "certificates": 0,
-            "leaves": [],
-            "failed": [],
-            "worst_box": None,
-            "reason": "no certified bound over the box: this workbench has no adaptive certifier",
-            "wall_s": 0.0,
-        }
-    result: dict[str, Any] = boxes.box_bound(study, **options)
+        return BoxCertificate.none(
+            "no certified bound over the box: this workbench has no adaptive certifier"
+        )
+    result: BoxCertificate = boxes.box_bound(study, **options)
     return result

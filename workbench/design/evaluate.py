@@ -25,7 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from workbench.design.bound import certificate_dict, certified_bound
+from workbench.design import bound as design_bound
+from workbench.design.bound import certified_bound
 from workbench.design.margin import design_margin
 from workbench.design.space import apply
 from workbench.study.model import Study
@@ -144,7 +145,7 @@ def worst_case(
         "certificate": None,
     }
     if certify:
-        out["certificate"] = certificate_dict(certified_bound(problem))
+        out["certificate"] = design_bound.to_dict(certified_bound(problem))
     return out
 
 
@@ -177,7 +178,7 @@ def evaluate(
     rec: dict[str, Any] = {
         "parameters": params,
         "kyp_margin": margin.margin,
-        "kyp": margin.as_dict(),
+        "kyp": margin.to_dict(),
         "control_peak_v": None,
         "control_rms": None,
         "found": None,

@@ -174,13 +174,19 @@ def robustness(
         workers=workers,
         quiet=quiet,
     )
-    bound_certified = bool(covering["certified"])
+    bound_certified = bool(covering.certified)
     largest_found = None if worst is None else worst["found"]
-    if bound_certified and largest_found is not None and largest_found > covering["bound"]:
+    reason = covering.reason
+    if (
+        bound_certified
+        and largest_found is not None
+        and covering.bound is not None
+        and largest_found > covering.bound
+    ):
         bound_certified = False  # a found peak above a proven bound: a defect, never hidden
-        covering["reason"] = (
+        reason = (
             f"inconsistent: a found peak {largest_found:.6g} exceeds the box bound "
-            f"{covering['bound']:.6g}"
+            f"{covering.bound:.6g}"
         )
     return {
         "box": box,
@@ -208,24 +214,24 @@ def robustness(
         },
         "bound": {
             "certified": bound_certified,
-            "bound": covering["bound"] if bound_certified else None,
-            "reason": None if bound_certified else covering["reason"],
-            "method": covering["method"],
-            "argument": covering["argument"],
-            "covered_fraction": covering["covered_fraction"],
-            "certificates": covering["certificates"],
-            "tightening_certificates": covering.get("tightening_certificates", 0),
-            "cover_bound": covering.get("cover_bound"),
-            "initial_depth": covering.get("initial_depth"),
-            "probes": covering.get("probes", []),
-            "storage_pieces": covering.get("storage_pieces"),
+            "bound": covering.bound if bound_certified else None,
+            "reason": None if bound_certified else reason,
+            "method": covering.method,
+            "argument": covering.argument,
+            "covered_fraction": covering.covered_fraction,
+            "certificates": covering.certificates,
+            "tightening_certificates": covering.tightening_certificates,
+            "cover_bound": covering.cover_bound,
+            "initial_depth": covering.initial_depth,
+            "probes": covering.probes,
+            "storage_pieces": covering.storage_pieces,
             "budget": box_budget,
-            "worst_box": covering["worst_box"],
+            "worst_box": covering.worst_box,
             "leaves": [
-                {k: r[k] for k in ("box", "bound", "gains", "wall_s")} for r in covering["leaves"]
+                {k: r[k] for k in ("box", "bound", "gains", "wall_s")} for r in covering.leaves
             ],
             "largest_found": largest_found,
-            "wall_s": covering["wall_s"],
+            "wall_s": covering.wall_s,
         },
         "plants": plants,
         "nominal": nominal,

@@ -124,3 +124,86 @@ class BoundCertificate:
             "candidates": dict(self.candidates),
             **self.details,
         }
+
+
+@dataclass(frozen=True, eq=False)
+class BoxCertificate:
+    """A certified bound on the worst-case peak over a whole uncertainty box (branch and bound).
+
+    ``bound`` is the largest leaf's bound, and is not None only when every leaf is certified
+    and the leaves are checked exactly to tile the box (``certified`` is then true); otherwise
+    ``reason`` says what is left. :meth:`to_dict` is the JSON document, key for key.
+
+    Attributes
+    ----------
+    covered_fraction : float
+        Volume of the certified leaves over the box's.
+    certificates, tightening_certificates : int
+        Sub-box certificates computed in all, and those spent tightening a finished cover.
+    cover_bound : float or None
+        The bound before the tightening.
+    initial_depth : int or None
+        The box was first cut into ``2**initial_depth`` cells.
+    storage_pieces : bool or None
+        Whether the cells used the piecewise storage.
+    probes, leaves, failed : list of dict
+        The depth probes, the certified leaves and the failed sub-box certificates.
+    worst_box : dict or None
+        The leaf with the largest bound.
+    """
+
+    certified: bool
+    bound: float | None
+    method: str
+    argument: str
+    covered_fraction: float
+    certificates: int
+    reason: str | None
+    wall_s: float
+    tightening_certificates: int = 0
+    cover_bound: float | None = None
+    initial_depth: int | None = None
+    storage_pieces: bool | None = None
+    probes: list[dict[str, Any]] = field(default_factory=list)
+    leaves: list[dict[str, Any]] = field(default_factory=list)
+    failed: list[dict[str, Any]] = field(default_factory=list)
+    worst_box: dict[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        if self.certified != (self.bound is not None):
+            raise ValueError("a box bound is certified exactly when it is given")
+
+    @classmethod
+    def none(cls, reason: str) -> BoxCertificate:
+        """No box bound at all (no certifier in this build): *reason* says why."""
+        return cls(
+            certified=False,
+            bound=None,
+            method="none",
+            argument="",
+            covered_fraction=0.0,
+            certificates=0,
+            reason=reason,
+            wall_s=0.0,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON document of the box bound."""
+        return {
+            "certified": self.certified,
+            "bound": self.bound,
+            "method": self.method,
+            "argument": self.argument,
+            "covered_fraction": self.covered_fraction,
+            "certificates": self.certificates,
+            "tightening_certificates": self.tightening_certificates,
+            "cover_bound": self.cover_bound,
+            "initial_depth": self.initial_depth,
+            "storage_pieces": self.storage_pieces,
+            "probes": self.probes,
+            "leaves": self.leaves,
+            "failed": self.failed,
+            "worst_box": self.worst_box,
+            "reason": self.reason,
+            "wall_s": self.wall_s,
+        }

@@ -118,14 +118,14 @@ def test_branch_and_bound_bookkeeping(study: Any) -> None:
     opts = {"certify": fake_certify, "quiet": True, "workers": 1, "probe": False, "tighten": 0}
     got = box_bound(st, max_boxes=50, **opts)
     # omega is split first (weight 3) until 0.1 wide: 4 leaves, 1 + 2 failed parents
-    assert got["certified"] and got["covered_fraction"] == 1.0
-    assert len(got["leaves"]) == 4 and got["certificates"] == 7
-    assert got["bound"] == pytest.approx(2.2, abs=1e-12)
-    assert got["worst_box"]["omega_scale"] == [1.1, 1.2]
+    assert got.certified and got.covered_fraction == 1.0
+    assert len(got.leaves) == 4 and got.certificates == 7
+    assert got.bound == pytest.approx(2.2, abs=1e-12)
+    assert got.worst_box["omega_scale"] == [1.1, 1.2]
     short = box_bound(st, max_boxes=5, **opts)
-    assert not short["certified"] and short["bound"] is None
-    assert short["covered_fraction"] == pytest.approx(0.5, abs=1e-12)
-    assert "budget 5" in short["reason"] and "0.500" in short["reason"]
+    assert not short.certified and short.bound is None
+    assert short.covered_fraction == pytest.approx(0.5, abs=1e-12)
+    assert "budget 5" in short.reason and "0.500" in short.reason
 
 
 def fake_sized(task: tuple[Any, ...]) -> dict[str, Any]:
@@ -151,17 +151,17 @@ def test_tightening_splits_the_worst_leaves_and_keeps_a_cover(study: Any) -> Non
     got = box_bound(
         st, max_boxes=50, certify=fake_sized, quiet=True, workers=1, probe=False, tighten=8
     )
-    assert got["certified"] and got["cover_bound"] == pytest.approx(2.25, abs=1e-12)
-    assert got["tightening_certificates"] == 8 and got["certificates"] == 15
-    assert got["bound"] == pytest.approx(2.2125, abs=1e-12)
-    assert got["worst_box"]["omega_scale"] == pytest.approx([1.175, 1.2], abs=1e-12)
+    assert got.certified and got.cover_bound == pytest.approx(2.25, abs=1e-12)
+    assert got.tightening_certificates == 8 and got.certificates == 15
+    assert got.bound == pytest.approx(2.2125, abs=1e-12)
+    assert got.worst_box["omega_scale"] == pytest.approx([1.175, 1.2], abs=1e-12)
     whole = SubBox.of(st.uncertainty.model_dump())
-    assert len(got["leaves"]) == 8 and tiles([SubBox.of(r["box"]) for r in got["leaves"]], whole)
+    assert len(got.leaves) == 8 and tiles([SubBox.of(r["box"]) for r in got.leaves], whole)
     capped = box_bound(
         st, max_boxes=9, certify=fake_sized, quiet=True, workers=1, probe=False, tighten=8
     )
-    assert capped["tightening_certificates"] == 2  # the budget left after the cover
-    assert capped["bound"] == pytest.approx(2.225, abs=1e-12)
+    assert capped.tightening_certificates == 2  # the budget left after the cover
+    assert capped.bound == pytest.approx(2.225, abs=1e-12)
 
 
 def test_plant_input_decomposition_matches_the_loop(study: Any) -> None:
@@ -197,9 +197,9 @@ def test_sub_box_certificate_lies_above_the_corners(study: Any) -> None:
         {f"uncertainty.{a}": [1 - h, 1 + h] for a in AXES},
     )
     got = box_bound(st, max_boxes=1, quiet=True, workers=1)
-    assert got["certified"], got["reason"]
-    assert got["certificates"] == 1 and len(got["leaves"]) == 1
-    bound = got["bound"]
+    assert got.certified, got.reason
+    assert got.certificates == 1 and len(got.leaves) == 1
+    bound = got.bound
     base = perturbed(plant_for(st, "design"), 1.0, 1.0, 1.0)
     found = []
     for s in itertools.product(*[(1 - h, 1 + h)] * 3):

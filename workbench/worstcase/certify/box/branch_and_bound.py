@@ -24,6 +24,7 @@ from workbench.worstcase.certify.box.subbox import (
     split_axis,
     tiles,
 )
+from workbench.worstcase.certify.certificate import BoxCertificate
 
 __all__ = ["MAX_BOXES", "TIGHTEN", "box_bound", "tighten_worst"]
 
@@ -61,7 +62,7 @@ def tighten_worst(
         ]
         batch = run_tasks(
             certify or certify_sub_box,
-            [(study, h.to_json(), controller, c_grid, pieces) for h in halves],
+            [(study, h.to_dict(), controller, c_grid, pieces) for h in halves],
             label="box bound tightening",
             **run,
         )
@@ -91,15 +92,14 @@ def box_bound(
     certify: Any = None,
     probe: bool = True,
     tighten: int = TIGHTEN,
-) -> dict[str, Any]:
+) -> BoxCertificate:
     """Certified bound on the worst-case peak of *controller* over the study's uncertainty box.
 
-    Returns ``{certified, bound, method, argument, covered_fraction, certificates, leaves,
-    worst_box, reason, wall_s}``; ``bound`` is None unless every leaf is certified and the leaves
-    cover the box. At most *max_boxes* sub-box certificates are computed (breadth first, each
-    generation in parallel through :func:`workbench.runtime.executors.run_tasks`). *certify*
-    replaces
-    the certificate of one sub-box (a picklable function of ``(study, ranges, controller,
+    Returns a :class:`~workbench.worstcase.certify.certificate.BoxCertificate`; ``bound`` is
+    None unless every leaf is certified and the leaves cover the box. At most *max_boxes*
+    sub-box certificates are computed (breadth first, each generation in parallel through
+    :func:`workbench.runtime.executors.run_tasks`). *certify* replaces the certificate of one
+    sub-box (a picklable function of ``(study, ranges, controller,
     c_grid)``; default :func:`certify_sub_box`). With *probe*, the box is first cut into
     ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget allows), so
     that the sizes that cannot close are not certified in vain; and the cells skip the piecewise
@@ -135,7 +135,7 @@ def box_bound(
     while pending and spent < max_boxes:
         batch_boxes = pending[: max_boxes - spent]
         rest = pending[len(batch_boxes) :]
-        tasks = [(study, b.to_json(), controller, c_grid, pieces) for b in batch_boxes]
+        tasks = [(study, b.to_dict(), controller, c_grid, pieces) for b in batch_boxes]
         batch = run_tasks(
             certify or certify_sub_box,
             tasks,
@@ -155,7 +155,7 @@ def box_bound(
                 leaves.append(r)
             else:
                 nxt += refine([b])
-                failed.append(r or {"box": b.to_json(), "reason": "worker failed"})
+                failed.append(r or {"box": b.to_dict(), "reason": "worker failed"})
         pending = nxt
     cover_bound = max((r["bound"] for r in leaves), default=None) if not pending else None
     tightening = 0
@@ -182,27 +182,27 @@ def box_bound(
             f"(budget {max_boxes}); certified fraction of the box {float(covered):.3f}; "
             f"last failure: {last}"
         )
-    return {
-        "certified": bound is not None,
-        "bound": bound,
-        "method": METHOD,
-        "argument": (
+    return BoxCertificate(
+        certified=bound is not None,
+        bound=bound,
+        method=METHOD,
+        argument=(
             "every plant of a sub-box = its centre plant + a bounded input w = da'x_p + db(u+d) "
             "on the acceleration row (|da|, |db| bounded exactly at the corners: omega^2, "
             "zeta omega and b are monotone in the scales); the excursion fixed point closed "
             "with that fourth input and re-checked in exact/ball arithmetic bounds sup|y| for "
             "all of them; the leaves cover the box"
         ),
-        "covered_fraction": float(covered),
-        "certificates": spent,
-        "tightening_certificates": tightening,
-        "cover_bound": cover_bound,
-        "initial_depth": depth,
-        "storage_pieces": pieces,
-        "probes": probes,
-        "leaves": leaves,
-        "failed": failed,
-        "worst_box": None if worst is None else worst["box"],
-        "reason": reason,
-        "wall_s": time.perf_counter() - t0,
-    }
+        covered_fraction=float(covered),
+        certificates=spent,
+        tightening_certificates=tightening,
+        cover_bound=cover_bound,
+        initial_depth=depth,
+        storage_pieces=pieces,
+        probes=probes,
+        leaves=leaves,
+        failed=failed,
+        worst_box=None if worst is None else worst["box"],
+        reason=reason,
+        wall_s=time.perf_counter() - t0,
+    )
