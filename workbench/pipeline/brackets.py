@@ -85,10 +85,10 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
         _unique,
         fixed_point,
         recheck_small_gain,
-        rho_ball,
         transformed,
     )
     from workbench.worstcase.certify.linear import loop_model
+    from workbench.worstcase.certify.sector import rho_ball
     from workbench.worstcase.validated.l1 import float_up, l1_upper
 
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))

@@ -16,10 +16,10 @@ from workbench.worstcase.certify.dispatch import certify_bound
 from workbench.worstcase.certify.fixed_smc.small_gain import (
     certify_small_gain,
     recheck_small_gain,
-    rho_float,
 )
 from workbench.worstcase.certify.fixed_smc.star_norm import certify_lmi, recheck_lmi
 from workbench.worstcase.certify.linear import certify_linear, recheck_linear
+from workbench.worstcase.certify.sector import rho_float
 from workbench.worstcase.linear import bounds
 from workbench.worstcase.problem import build_problem
 from workbench.worstcase.search.driver import run_method

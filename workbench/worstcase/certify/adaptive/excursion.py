@@ -17,7 +17,6 @@ bootstrap closes it (``q`` is continuous and starts at 0).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
@@ -28,6 +27,7 @@ from flint import arb, fmpq
 from workbench.worstcase.certify.adaptive.dissipation import node_values
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
 from workbench.worstcase.certify.certificate import DIVERGES, HOPELESS, NOT_CONVERGED, Failed
+from workbench.worstcase.certify.sector import rho_ball, rho_float
 
 MAX_ITER = 400
 HOPELESS_REASON = "already with psi = 0 the dissipation bound puts theta past 10 |theta(0)|"
@@ -61,36 +61,19 @@ class Search:
 # ------------------------------------------------------------------ the map, in floats and balls
 
 
-def rho_float(model: AdaptiveModel, S: float) -> float:
-    """:math:`\\max_{|s|\\le S}|c\\eta a s - \\eta\\tanh(a s)|` (floats)."""
+def rho_of(model: AdaptiveModel, S: Any, *, ball: bool) -> Any:
+    """:math:`\\rho(S)` of the model's compensator (:mod:`workbench.worstcase.certify.sector`):
+    an arb ball from the exact ``c, eta, a`` with *ball*, else a float; 0 without SMC."""
     if not model.smc:
-        return 0.0
-    eta, c, X = float(model.eta), float(model.c), float(model.a) * S
-    vals = [abs(c * X - math.tanh(X))]
-    if 0 < c < 1:
-        xs = math.atanh(math.sqrt(1 - c))
-        if xs < X:
-            vals.append(abs(c * xs - math.tanh(xs)))
-    return eta * max(vals)
+        return arb(0) if ball else 0.0
+    if ball:
+        return rho_ball(S, model.c, model.eta, model.a)
+    return rho_float(S, float(model.c), float(model.eta), float(model.a))
 
 
 def qball(x: Fraction) -> arb:
     """An exact rational as an arb ball (at the working precision)."""
     return arb(fmpq(x.numerator, x.denominator))
-
-
-def rho_ball(model: AdaptiveModel, S: arb) -> arb:
-    """The same maximum as an arb ball: endpoint and the one interior critical point."""
-    if not model.smc:
-        return arb(0)
-    eta, c, a = qball(model.eta), qball(model.c), qball(model.a)
-    X = a * S
-    best = abs(c * X - X.tanh())
-    if 0 < model.c < 1:
-        xs = (1 - c).sqrt().atanh()
-        if not xs >= X:  # the critical point may lie inside [0, X]: include it
-            best = best.max(abs(c * xs - xs.tanh()))
-    return eta * best
 
 
 def _max(a: Any, b: Any) -> Any:
@@ -107,7 +90,7 @@ def weights(model: AdaptiveModel, x: Any, dbar: Any, *, ball: bool) -> list[Any]
     """The input bounds ``U = (dbar, Psi, rho(S)[, Q + g_b dbar])`` at the map's state *x*."""
     na = len(model.active)
     S, Psi = x[na], x[na + 1]
-    rho = rho_ball(model, S) if ball else rho_float(model, float(S))
+    rho = rho_of(model, S if ball else float(S), ball=ball)
     U = [dbar, Psi, rho]
     pert = model.perturbation
     if pert is not None:

@@ -68,7 +68,7 @@ from workbench.worstcase.certify.adaptive.excursion import (
     Search,
     excursion_step,
     fixed_point,
-    rho_float,
+    rho_of,
     weights,
 )
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel, PlantPerturbation, build_model
@@ -229,7 +229,7 @@ def search_c(
         xcoef=state_coefficients(model.Bf, PL, alpha, horizon),
         rates={},
     )
-    rho0 = rho_float(model, float(s.table["s"][0]) * dbar) if model.smc else 0.0
+    rho0 = rho_of(model, float(s.table["s"][0]) * dbar, ball=False) if model.smc else 0.0
     solver = RateSolver(model, PL, horizon=horizon, segments=segments)
     best: tuple[np.ndarray, dict] | None = None
     best_rates: dict[tuple[str, int], Rates] = {}

@@ -10,8 +10,8 @@ With theta frozen the loop is linear apart from the compensator :math:`v = -\eta
 For :math:`c \in [0, 1]` write :math:`v = -c k s + r(s)`, :math:`k = \eta a`,
 :math:`r(s) = c k s - \eta \tanh(a s)`; on :math:`|s| \le S`,
 :math:`|r| \le \rho(S) = \max_{|s| \le S} |r(s)|`, reached at :math:`S` or at the critical point
-:math:`s_c = \operatorname{acosh}(c^{-1/2}) / a` (:math:`r` is odd, decreasing on
-:math:`[0, s_c]`, increasing beyond). The transformed loop
+:math:`s_c = \operatorname{atanh}\sqrt{1 - c} / a` (:mod:`workbench.worstcase.certify.sector`).
+The transformed loop
 :math:`A_c = A - c k b_v c_s` driven by ``d`` and ``r`` has l1 norms :math:`N_{sd}, N_{sr},
 N_{yd}, N_{yr}` over :math:`[0, T]`. If :math:`\Phi(\bar S) = \bar d N_{sd} + \rho(\bar S) N_{sr}
 < \bar S`, then :math:`|s(t)| < \bar S` on :math:`[0, T]`: :math:`s(0) = 0`, :math:`s` is
@@ -44,6 +44,7 @@ from workbench.worstcase.certify.linear import (
     model_arrays,
     same_model,
 )
+from workbench.worstcase.certify.sector import rho_ball, rho_float
 from workbench.worstcase.linear.affine import AffineModel
 from workbench.worstcase.validated.l1 import L1Bound, float_up, l1_float, l1_upper
 
@@ -83,34 +84,6 @@ def compensator_matches(problem: Any) -> str | None:
         ):
             return "the loop is not its linear part closed by v = -eta tanh(a s)"
     return None
-
-
-def rho_float(S: float, c: float, eta: float, a: float) -> float:
-    """``max_{|s| <= S} |c eta a s - eta tanh(a s)|`` in floating point."""
-    k = eta * a
-    points = [S]
-    if 0 < c < 1:
-        points.append(min(S, math.acosh(1 / math.sqrt(c)) / a))
-    return max(abs(c * k * s - eta * math.tanh(a * s)) for s in points)
-
-
-def rho_ball(S: arb, c: float, eta: float, a: float) -> arb:
-    """Ball containing ``rho(S)`` (both candidate points evaluated in arb)."""
-    k = arb(eta) * arb(a)
-
-    def r(s: arb) -> arb:
-        return abs(arb(c) * k * s - arb(eta) * (arb(a) * s).tanh())
-
-    best = r(S)
-    if 0 < c < 1:
-        crit = (1 / arb(c).sqrt()).acosh() / arb(a)
-        other = r(crit) if crit < S else (r(S) if crit > S else r(crit).union(r(S)))
-        best = (
-            best.union(other)
-            if not (best > other or best < other)
-            else max(best, other, key=lambda x: float(x.upper()))
-        )
-    return best
 
 
 def transformed(model: AffineModel, c: float, k: float) -> dict[str, tuple[Any, ...]]:
