@@ -27,6 +27,7 @@ from flint import arb, fmpq
 from workbench.worstcase.certify.adaptive.dissipation import node_values
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
 from workbench.worstcase.certify.certificate import DIVERGES, HOPELESS, NOT_CONVERGED, Failed
+from workbench.worstcase.certify.iteration import least_fixed_point
 from workbench.worstcase.certify.sector import rho_ball, rho_float
 
 MAX_ITER = 400
@@ -176,26 +177,34 @@ def fixed_point(s: Search, dbar: float, horizon: float) -> tuple[np.ndarray, dic
     ``NOT_CONVERGED``.
     """
     na = len(s.model.active)
-    x = np.zeros(state_size(s.model))
     scale = 1.0 + float(np.max(np.abs(s.model.theta0)))
-    for it in range(MAX_ITER):
+
+    def step(x: np.ndarray) -> tuple[np.ndarray, dict]:
         new, info = excursion_step(s, x, dbar, horizon, ball=False)
-        new = np.asarray(new, float)
-        if (
+        return np.asarray(new, float), info
+
+    got = least_fixed_point(
+        step,
+        np.zeros(state_size(s.model)),
+        limit=MAX_ITER,
+        escaped=lambda new: bool(
             not np.all(np.isfinite(new))
             or np.any(new[:na] > 10 * scale)
             or np.any(new[na + 1 :] > 1e6)
-        ):
-            return Failed(
-                HOPELESS if it == 0 else DIVERGES,
-                f"excursion fixed point diverges: delta = {np.array2string(new[:na], precision=3)}"
-                f" after {it + 1} iterations (theta(0) has size {scale - 1:.3g})"
-                + (f"; {HOPELESS_REASON}" if it == 0 else ""),
-            )
-        if np.all(np.abs(new - x) <= 1e-13 * (np.abs(new) + 1e-300)):
-            return new, info
-        x = new
+        ),
+        converged=lambda new, x: bool(np.all(np.abs(new - x) <= 1e-13 * (np.abs(new) + 1e-300))),
+    )
+    if got.point is not None:
+        return got.point, got.info
+    if got.escaped:
+        first = got.steps == 1
+        return Failed(
+            HOPELESS if first else DIVERGES,
+            f"excursion fixed point diverges: delta = {np.array2string(got.last[:na], precision=3)}"
+            f" after {got.steps} iterations (theta(0) has size {scale - 1:.3g})"
+            + (f"; {HOPELESS_REASON}" if first else ""),
+        )
     return Failed(
         NOT_CONVERGED,
-        f"excursion fixed point not reached in {MAX_ITER} iterations: delta = {x[:na]}",
+        f"excursion fixed point not reached in {MAX_ITER} iterations: delta = {got.last[:na]}",
     )

@@ -37,6 +37,7 @@ import numpy as np
 from flint import arb
 
 from workbench.worstcase.certify.certificate import BoundCertificate, Failed
+from workbench.worstcase.certify.iteration import least_fixed_point
 from workbench.worstcase.certify.linear import (
     ASSUMPTIONS,
     claims_hold,
@@ -128,17 +129,26 @@ def _unique(channels: dict[str, tuple[Any, ...]], norm: Any) -> dict[str, Any]:
 def fixed_point(
     norms: dict[str, float], dbar: float, c: float, eta: float, a: float, *, limit: int = 500
 ) -> tuple[float | None, list[float]]:
-    """Least fixed point of ``S = dbar N_sd + rho(S) N_sr`` (iterated from 0), or None."""
-    S, iterates = 0.0, [0.0]
-    for _ in range(limit):
+    """Least fixed point of ``S = dbar N_sd + rho(S) N_sr`` (iterated from 0), or None.
+
+    Also returns every iterate, from 0
+    (:func:`~workbench.worstcase.certify.iteration.least_fixed_point`).
+    """
+    iterates = [0.0]
+
+    def step(S: float) -> tuple[float, None]:
         nxt = dbar * norms["sd"] + rho_float(S, c, eta, a) * norms["sr"]
         iterates.append(nxt)
-        if not math.isfinite(nxt) or nxt > 1e12:
-            return None, iterates
-        if abs(nxt - S) <= 1e-13 * max(1.0, nxt):
-            return nxt, iterates
-        S = nxt
-    return None, iterates
+        return nxt, None
+
+    got = least_fixed_point(
+        step,
+        0.0,
+        limit=limit,
+        escaped=lambda nxt: not math.isfinite(nxt) or nxt > 1e12,
+        converged=lambda nxt, S: abs(nxt - S) <= 1e-13 * max(1.0, nxt),
+    )
+    return got.point, iterates
 
 
 def _float_bound(
