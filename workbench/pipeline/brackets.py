@@ -82,10 +82,10 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
     from workbench.worstcase.certify.certificate import Failed
     from workbench.worstcase.certify.fixed_smc.small_gain import (
         SMC_ASSUMPTIONS,
-        _unique,
         fixed_point,
         recheck_small_gain,
         transformed,
+        unique_norms,
     )
     from workbench.worstcase.certify.linear import loop_model
     from workbench.worstcase.certify.sector import rho_ball
@@ -98,7 +98,7 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
     eta, a = float(smc["eta"]), float(smc["a"])
     arrays = {"A": model.A, "B": model.B, "C": model.C, "D": model.D}
     norms = {
-        c: _unique(
+        c: unique_norms(
             transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=problem.horizon)
         )
         for c in REGION_C

@@ -111,12 +111,12 @@ def test_flow_encloses_the_closed_form_rotation() -> None:
     # e^{At} B for A = [[-a, w], [-w, -a]], B = (1, 0): e^{-at} (cos wt, -sin wt), in arb
     from flint import arb, arb_mat
 
-    from workbench.worstcase.validated.enclosures import _Flow, _inf_norm, _precision
+    from workbench.worstcase.validated.enclosures import Flow, inf_norm, working_precision
 
     a, w, T = 0.3, 7.0, 20.0
-    with _precision(96):
+    with working_precision(96):
         M = arb_mat([[-a, w], [-w, -a]])
-        flow = _Flow(M, arb_mat([[1.0], [0.0]]), _inf_norm(M), T)
+        flow = Flow(M, arb_mat([[1.0], [0.0]]), inf_norm(M), T)
         rng = np.random.default_rng(3)
         times = [0.0, T, T * (1 - 2**-40), 1e-12, *rng.uniform(0, T, 200), 1.5 * T]
         for t in times:
@@ -132,11 +132,11 @@ def test_flow_encloses_the_closed_form_rotation() -> None:
 def test_primitive_encloses_the_first_order_integral() -> None:
     from flint import arb
 
-    from workbench.worstcase.validated.enclosures import _precision, _Response
+    from workbench.worstcase.validated.enclosures import Response, working_precision
 
     a, T = 1.7, 5.0
-    with _precision(96):
-        resp = _Response(np.array([[-a]]), np.array([[2.0]]), np.array([[0.5]]), T)
+    with working_precision(96):
+        resp = Response(np.array([[-a]]), np.array([[2.0]]), np.array([[0.5]]), T)
         for t in (0.0, 0.1, 1.0, 2.2, T):
             exact = (1 - (-arb(a) * arb(t)).exp()) / arb(a)  # int_0^t e^{-a s} ds, times 1
             got = resp.primitive(t)

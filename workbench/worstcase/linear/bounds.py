@@ -106,7 +106,7 @@ def linearise(loop: Any, *, rtol: float = 1e-8) -> LinearLoop | None:
     return LinearLoop(A=A, B=B.reshape(-1, 1), C=C.reshape(1, -1), D=float(D.ravel()[0]))
 
 
-def _psi(A: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
+def exp_integral(A: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
     """``(e^{A tau}, int_0^tau e^{A s} ds)`` from one exponential of a block matrix."""
     n = A.shape[0]
     big = np.zeros((2 * n, 2 * n))
@@ -116,7 +116,7 @@ def _psi(A: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
     return e[:n, :n], e[:n, n:]
 
 
-def _powers(ad: np.ndarray, b: np.ndarray, count: int, block: int = 256) -> np.ndarray:
+def power_rows(ad: np.ndarray, b: np.ndarray, count: int, block: int = 256) -> np.ndarray:
     """Rows ``ad^k b`` for ``k = 0 .. count - 1``, a block of powers at a time."""
     first = np.empty((block, b.size))
     v = b.copy()
@@ -151,8 +151,8 @@ def l1_grid(lin: LinearLoop, *, horizon: float, grid: float) -> tuple[float, np.
         ``sign(g_j)`` per cell, i.e. the worst signal with ``dbar = 1``.
     """
     n_cells = int(round(horizon / grid))
-    ad, psi = _psi(lin.A, grid)
-    back = _powers(ad, (psi @ lin.B).ravel(), n_cells) @ lin.C.ravel()  # cells counted from T
+    ad, psi = exp_integral(lin.A, grid)
+    back = power_rows(ad, (psi @ lin.B).ravel(), n_cells) @ lin.C.ravel()  # cells counted from T
     g = back[::-1].copy()
     g[-1] += lin.D
     return float(np.abs(g).sum()), np.sign(g)
@@ -170,8 +170,8 @@ def l1_continuous(lin: LinearLoop, *, horizon: float, samples: int = 20000) -> f
     fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
     n = max(samples, int(np.ceil(horizon * fastest * 20 / np.pi)))
     step = horizon / n
-    ad, _ = _psi(lin.A, step)
-    states = _powers(ad, lin.B.ravel(), n + 1)
+    ad, _ = exp_integral(lin.A, step)
+    states = power_rows(ad, lin.B.ravel(), n + 1)
     h = states @ lin.C.ravel()
 
     def h_at(k: int, s: float) -> float:
@@ -192,8 +192,8 @@ def l1_continuous(lin: LinearLoop, *, horizon: float, samples: int = 20000) -> f
     for a, b in zip(roots[:-1], roots[1:], strict=True):
         if b <= a:
             continue
-        ea, _ = _psi(lin.A, a)
-        _, pab = _psi(lin.A, b - a)
+        ea, _ = exp_integral(lin.A, a)
+        _, pab = exp_integral(lin.A, b - a)
         total += abs(float((lin.C @ ea @ pab @ lin.B).ravel()[0]))
     return total + abs(lin.D)
 

@@ -1,7 +1,7 @@
 r"""Ball (arb) enclosures of linear flows and impulse responses, and outward rounding.
 
-The machinery under :func:`workbench.worstcase.validated.l1.l1_upper`: :class:`_Flow` encloses
-:math:`e^{Mt} z_0` at any point of ``[0, T]``, :class:`_Response` the response
+The machinery under :func:`workbench.worstcase.validated.l1.l1_upper`: :class:`Flow` encloses
+:math:`e^{Mt} z_0` at any point of ``[0, T]``, :class:`Response` the response
 :math:`h = C e^{At} B`, its derivatives over an interval and its primitive; :func:`float_up` and
 :func:`float_down` round a ball outward to floats. Every float given is taken as the exact
 rational number it represents.
@@ -21,7 +21,7 @@ TAYLOR_ORDER = 4
 
 
 @contextmanager
-def _precision(bits: int) -> Iterator[None]:
+def working_precision(bits: int) -> Iterator[None]:
     old = ctx.prec
     ctx.prec = bits
     try:
@@ -54,7 +54,7 @@ def float_down(x: arb) -> float:
     return f
 
 
-class _Flow:
+class Flow:
     r"""Ball enclosures of :math:`z(t) = e^{M t} z_0` at any float ``t`` in ``[0, T]``.
 
     The exponential is taken once per power of two, :math:`E_j = e^{M h 2^j}` with
@@ -132,7 +132,7 @@ class _Flow:
         return z
 
 
-def _inf_norm(M: arb_mat) -> arb:
+def inf_norm(M: arb_mat) -> arb:
     """Proven upper bound (a ball) of the row-sum norm of the ball matrix *M*."""
     rows, cols = M.nrows(), M.ncols()
     return max(
@@ -142,10 +142,10 @@ def _inf_norm(M: arb_mat) -> arb:
     )
 
 
-class _Response:
+class Response:
     r"""Ball data of ``h(t) = C e^{At} B`` and its Taylor enclosures (cached per point).
 
-    The states :math:`e^{At} B` come from one :class:`_Flow` of ``A``; the primitive
+    The states :math:`e^{At} B` come from one :class:`Flow` of ``A``; the primitive
     :math:`F(t) = C \Psi(t) B` from a second flow, of the augmented system
     :math:`\dot x = A x,\ \dot F = C x` (matrix ``[[A, 0], [C, 0]]`` from ``(B, 0)``), whose
     last entry is exactly :math:`\int_0^t C e^{As} B ds`.
@@ -161,14 +161,14 @@ class _Response:
         for _ in range(TAYLOR_ORDER + 1):
             self.rows.append(self.rows[-1] * self.A)
         self.row_norm = [sum((abs(r[0, j]) for j in range(n)), arb(0)) for r in self.rows]
-        self.a_norm = _inf_norm(self.A)
-        self.flow = _Flow(self.A, self.B, self.a_norm, horizon)
+        self.a_norm = inf_norm(self.A)
+        self.flow = Flow(self.A, self.B, self.a_norm, horizon)
         big = np.zeros((n + 1, n + 1))
         big[:n, :n] = A
         big[n, :n] = C.ravel()
         M = arb_mat([[float(v) for v in row] for row in big])
         z0 = arb_mat([[float(v)] for v in B.ravel()] + [[0.0]])
-        self.integral = _Flow(M, z0, _inf_norm(M), horizon)
+        self.integral = Flow(M, z0, inf_norm(M), horizon)
 
     def state(self, t: float) -> arb_mat:
         """Ball enclosure of ``e^{A t} B``."""
@@ -204,5 +204,5 @@ class _Response:
         return self.integral.at(t)[self.n, 0]
 
 
-def _sign(x: arb) -> int:
+def ball_sign(x: arb) -> int:
     return 1 if x > 0 else (-1 if x < 0 else 0)

@@ -19,7 +19,7 @@ The argument, step by step:
 3. *Sign proofs.* On each piece ``[a, b]`` between crossings, ``h`` is enclosed by a Taylor
    model around the midpoint :math:`m`,
    :math:`h(m + \tau) \in \sum_{k < K} C A^k v_m \tau^k / k! + R_K`,
-   :math:`v_m = e^{A m} B` enclosed by :class:`~workbench.worstcase.validated.enclosures._Flow`
+   :math:`v_m = e^{A m} B` enclosed by :class:`~workbench.worstcase.validated.enclosures.Flow`
    (ball
    exponentials at the powers of two of a fine dyadic grid, then a short Taylor series with a
    proven remainder to the point),
@@ -53,11 +53,11 @@ from flint import arb
 from workbench.worstcase.validated.enclosures import (
     PRECISION,
     TAYLOR_ORDER,
-    _precision,
-    _Response,
-    _sign,
+    Response,
+    ball_sign,
     float_down,
     float_up,
+    working_precision,
 )
 from workbench.worstcase.validated.float_side import (
     balance,
@@ -135,7 +135,7 @@ def negligible_size(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float)
 
 
 def _pieces(
-    resp: _Response,
+    resp: Response,
     a: float,
     b: float,
     min_width: float,
@@ -154,10 +154,10 @@ def _pieces(
         lo, hi = stack.pop()
         budget[0] -= 1
         enc = resp.enclose(lo, hi)
-        s = _sign(enc)
+        s = ball_sign(enc)
         if s == 0:
-            s_lo, s_hi = _sign(resp.value(lo)), _sign(resp.value(hi))
-            if s_lo != 0 and s_lo == s_hi and _sign(resp.enclose(lo, hi, order=1)) != 0:
+            s_lo, s_hi = ball_sign(resp.value(lo)), ball_sign(resp.value(hi))
+            if s_lo != 0 and s_lo == s_hi and ball_sign(resp.enclose(lo, hi, order=1)) != 0:
                 s = s_lo
         small = s == 0 and (hi - lo) * float(enc.abs_upper()) <= negligible
         if s != 0 or small or hi - lo <= min_width or budget[0] <= 0:
@@ -239,19 +239,19 @@ def _l1_upper(
     if n == 0:
         return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0})
     cross = [t for t in float_crossings(A, B, C, horizon=horizon) if 0 < t < horizon]
-    with _precision(PRECISION):
-        resp = _Response(A, B, C, horizon)
+    with working_precision(PRECISION):
+        resp = Response(A, B, C, horizon)
         spacing = horizon / max(1, len(cross) + 1)
         # a short unsigned interval around every crossing (and t = 0), wide enough for the
         # values at its ends to have proven signs
         cuts: list[tuple[float, float]] = []
         for t in [0.0, *cross]:
-            if t == 0.0 and _sign(resp.value(0.0)) != 0:
+            if t == 0.0 and ball_sign(resp.value(0.0)) != 0:
                 continue  # h(0) != 0: no crossing at the start
             delta = 1e-10 * max(1.0, horizon)
             while delta < 1e-3 * spacing:
                 lo, hi = max(0.0, t - delta), min(horizon, t + delta)
-                if (lo == 0.0 or _sign(resp.value(lo)) != 0) and _sign(resp.value(hi)) != 0:
+                if (lo == 0.0 or ball_sign(resp.value(lo)) != 0) and ball_sign(resp.value(hi)) != 0:
                     break
                 delta *= 10
             cuts.append((max(0.0, t - delta), min(horizon, t + delta)))

@@ -80,7 +80,7 @@ from workbench.worstcase.certify.certificate import (
     BoundCertificate,
     Failed,
 )
-from workbench.worstcase.linear.bounds import _powers, _psi
+from workbench.worstcase.linear.bounds import exp_integral, power_rows
 from workbench.worstcase.problem import WorstCaseProblem
 
 __all__ = ["adaptive_bound", "recheck_adaptive", "search_c"]
@@ -117,11 +117,11 @@ def l1_float(model: AdaptiveModel, horizon: float) -> dict[str, np.ndarray]:
     fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
     count = int(max(40000, math.ceil(horizon * fastest * 50)))
     step = horizon / count
-    ad, _ = _psi(model.Af, step)
+    ad, _ = exp_integral(model.Af, step)
     out: dict[str, np.ndarray] = {name: np.zeros(model.m) for name in model.outputs_f}
     for k in range(model.m):
         b = model.Bf[:, k]
-        states = _powers(ad, b, count + 1) if np.any(b != 0) else None
+        states = power_rows(ad, b, count + 1) if np.any(b != 0) else None
         for name, (C, D) in model.outputs_f.items():
             if states is None:
                 out[name][k] = abs(float(D[k]))

@@ -107,7 +107,7 @@ def transformed(model: AffineModel, c: float, k: float) -> dict[str, tuple[Any, 
     }
 
 
-def _unique(channels: dict[str, tuple[Any, ...]], norm: Any) -> dict[str, Any]:
+def unique_norms(channels: dict[str, tuple[Any, ...]], norm: Any) -> dict[str, Any]:
     """*norm* of every channel, computed once per distinct channel (d and v often coincide)."""
     out: dict[str, Any] = {}
     for key, ch in channels.items():
@@ -154,7 +154,7 @@ def fixed_point(
 def _float_bound(
     model: AffineModel, c: float, dbar: float, eta: float, a: float, T: float
 ) -> float:
-    norms = _unique(transformed(model, c, eta * a), lambda ch: l1_float(*ch, horizon=T))
+    norms = unique_norms(transformed(model, c, eta * a), lambda ch: l1_float(*ch, horizon=T))
     S, _ = fixed_point(norms, dbar, c, eta, a)
     if S is None:
         return math.inf
@@ -197,7 +197,7 @@ def certify_small_gain(problem: Any) -> BoundCertificate:
         return BoundCertificate.none(
             METHOD, "the small-gain fixed point does not close for any c in [0, 1]"
         )
-    norms = _unique(transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=T))
+    norms = unique_norms(transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=T))
     for key, n in norms.items():
         if n.upper is None:
             return BoundCertificate.none(METHOD, f"l1 norm {key} not validated: {n.reason}")
@@ -270,7 +270,7 @@ def recheck_small_gain(
     if set(claims) != {"yd", "yr", "sd", "sr"}:
         return False, "the certificate lacks an l1 claim"
     if norms is None:
-        norms = _unique(
+        norms = unique_norms(
             transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=problem.horizon)
         )
     ok, why, _ = claims_hold(claims, norms, model, problem.horizon)
