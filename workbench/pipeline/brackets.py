@@ -60,7 +60,7 @@ def _region_linear(problem: WorstCaseProblem, cert: BoundCertificate) -> list[fl
         scaled = replace(cert, bound=bound, details={**cert.details, "dbar": dbar})
         # the norm claim was validated for this loop; re-check the arithmetic at this dbar
         norm = _validated(cert)
-        ok, _ = recheck_linear(scaled, problem.with_dbar(dbar), norms=norm)
+        ok = recheck_linear(scaled, problem.with_dbar(dbar), norms=norm).ok
         out.append(bound if ok else None)
     return out
 
@@ -126,7 +126,7 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
                 arrays=arrays,
                 details={"l1": claims, "c": c, "S_bar": S_bar, "eta": eta, "a": a, "dbar": dbar},
             )
-            ok, _ = recheck_small_gain(cert, problem.with_dbar(dbar), norms=n)
+            ok = recheck_small_gain(cert, problem.with_dbar(dbar), norms=n).ok
             if ok and (best is None or bound < best):
                 best = bound
         out.append(best)

@@ -12,6 +12,7 @@ import pytest
 from workbench.control.loop import build_closed_loop
 from workbench.plant.from_study import plant_for
 from workbench.study.model import with_overrides
+from workbench.worstcase.certify.certificate import CHECK_FAILED, PASSED, Recheck
 from workbench.worstcase.certify.dispatch import certify_bound
 from workbench.worstcase.certify.fixed_smc.small_gain import (
     certify_small_gain,
@@ -24,6 +25,8 @@ from workbench.worstcase.linear import bounds
 from workbench.worstcase.problem import build_problem
 from workbench.worstcase.search.driver import run_method
 from workbench.worstcase.validated.l1 import l1_upper
+
+PASSED_CHECK = Recheck(ok=True, status=PASSED)  # and no reason
 
 
 def smc_problem(study: Any, eta: float, **over: Any) -> Any:
@@ -153,32 +156,33 @@ def test_assumptions_violated_give_null_with_reason(small_study: Any, fake: Any)
 
 def test_recheck_rejects_tampered_linear_certificate(fixed: tuple[Any, Any]) -> None:
     problem, cert = fixed
-    assert recheck_linear(cert, problem) == (True, None)
+    assert recheck_linear(cert, problem) == PASSED_CHECK
     low = replace(cert, details={**cert.details, "l1": {"yd": cert.details["l1"]["yd"] * 0.999}})
-    assert recheck_linear(low, problem)[0] is False
+    assert not recheck_linear(low, problem).ok
     A = cert.arrays["A"].copy()
     A[0, 1] *= 1.001
-    assert recheck_linear(replace(cert, arrays={**cert.arrays, "A": A}), problem)[0] is False
-    assert recheck_linear(replace(cert, bound=cert.bound * 0.999), problem)[0] is False
+    assert not recheck_linear(replace(cert, arrays={**cert.arrays, "A": A}), problem).ok
+    assert not recheck_linear(replace(cert, bound=cert.bound * 0.999), problem).ok
 
 
 def test_recheck_rejects_tampered_smc_certificates(smc: tuple[Any, Any]) -> None:
     problem, cert = smc
     sg = replace(cert, arrays={k: v for k, v in cert.arrays.items() if "." not in k})
-    assert recheck_small_gain(sg, problem) == (True, None)
+    assert recheck_small_gain(sg, problem) == PASSED_CHECK
     claims = dict(cert.details["l1"])
     claims["sr"] *= 0.99
-    ok, why = recheck_small_gain(replace(sg, details={**sg.details, "l1": claims}), problem)
-    assert ok is False and "below its validated bound" in (why or "")
+    got = recheck_small_gain(replace(sg, details={**sg.details, "l1": claims}), problem)
+    assert not got.ok and got.status == CHECK_FAILED
+    assert "below its validated bound" in (got.reason or "")
     S_low = {**sg.details, "S_bar": 0.5 * sg.details["S_bar"]}
-    assert recheck_small_gain(replace(sg, details=S_low), problem)[0] is False
+    assert not recheck_small_gain(replace(sg, details=S_low), problem).ok
     lmi = certify_lmi(problem)
-    assert lmi.certified and recheck_lmi(lmi, problem) == (True, None)
+    assert lmi.certified and recheck_lmi(lmi, problem) == PASSED_CHECK
     P = lmi.arrays["P"].copy()
     P[0, 0] *= 0.5
-    assert recheck_lmi(replace(lmi, arrays={**lmi.arrays, "P": P}), problem)[0] is False
+    assert not recheck_lmi(replace(lmi, arrays={**lmi.arrays, "P": P}), problem).ok
     low = {**lmi.details, "gamma2": 0.5 * lmi.details["gamma2"]}
-    assert recheck_lmi(replace(lmi, details=low), problem)[0] is False
+    assert not recheck_lmi(replace(lmi, details=low), problem).ok
 
 
 def test_channel_norms_match_the_transformed_loop(smc: tuple[Any, Any]) -> None:

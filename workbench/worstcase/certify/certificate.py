@@ -49,6 +49,8 @@ FAILED_STATUSES = (
     NOT_CONVERGED,
 )
 
+PASSED = "passed"  # the status of a Recheck that passed
+
 
 @dataclass(frozen=True)
 class Failed:
@@ -64,6 +66,47 @@ class Failed:
     def __post_init__(self) -> None:
         if self.status not in FAILED_STATUSES:
             raise ValueError(f"unknown status {self.status!r}")
+
+
+@dataclass(frozen=True)
+class Recheck:
+    """The verdict of an independent validated re-check of a certificate.
+
+    ``ok`` is true only when every claim was decided in exact or ball arithmetic; ``status`` is
+    :data:`PASSED` then, and otherwise one of the :class:`Failed` statuses, with the ``reason``
+    in words. A passed re-check of an adaptive certificate carries the proven ``peak`` (bound on
+    ``sup |y|``), ``delta`` (bounds on ``|theta_i - theta_i(0)|``), ``bound`` (the problem's
+    objective) and its ``wall_s``.
+    """
+
+    ok: bool
+    status: str
+    reason: str | None = None
+    bound: float | None = None
+    peak: float | None = None
+    delta: list[float] | None = None
+    wall_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.ok != (self.status == PASSED):
+            raise ValueError("a re-check passes exactly when its status is PASSED")
+        if not self.ok and (self.status not in FAILED_STATUSES or not self.reason):
+            raise ValueError("a failed re-check needs a failure status and a reason")
+
+    @classmethod
+    def failed(cls, status: str, reason: str) -> Recheck:
+        """A re-check that decided against the certificate (*status* a Failed status)."""
+        return cls(ok=False, status=status, reason=reason)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``recheck`` document of the certificate's details (``ok`` left out)."""
+        return {
+            "reason": self.reason,
+            "peak": self.peak,
+            "delta": self.delta,
+            "bound": self.bound,
+            "wall_s": self.wall_s,
+        }
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,7 +21,15 @@ from typing import Any
 import numpy as np
 from flint import arb
 
-from workbench.worstcase.certify.certificate import NOT_APPLICABLE, BoundCertificate, Failed
+from workbench.worstcase.certify.certificate import (
+    CHECK_FAILED,
+    NOT_APPLICABLE,
+    NOT_VALIDATED,
+    PASSED,
+    BoundCertificate,
+    Failed,
+    Recheck,
+)
 from workbench.worstcase.linear.affine import AffineModel, affine_model
 from workbench.worstcase.validated.l1 import L1Bound, float_up, l1_upper
 
@@ -87,21 +95,22 @@ def certify_linear(problem: Any) -> BoundCertificate:
             "pieces": norm.intervals,
         },
     )
-    ok, why = recheck_linear(cert, problem, norms={"yd": norm})
-    return _with_verdict(cert, ok, why)
+    return _with_verdict(cert, recheck_linear(cert, problem, norms={"yd": norm}))
 
 
-def _with_verdict(cert: BoundCertificate, ok: bool, why: str | None) -> BoundCertificate:
+def _with_verdict(cert: BoundCertificate, check: Recheck) -> BoundCertificate:
     from dataclasses import replace
 
-    if ok:
+    if check.ok:
         return replace(cert, certified=True)
-    return BoundCertificate.none(cert.method, f"re-check failed: {why}", candidates=cert.candidates)
+    return BoundCertificate.none(
+        cert.method, f"re-check failed: {check.reason}", candidates=cert.candidates
+    )
 
 
 def claims_hold(
     claims: dict[str, float], norms: dict[str, L1Bound] | None, model: AffineModel, horizon: float
-) -> tuple[bool, str | None, dict[str, L1Bound]]:
+) -> tuple[Recheck, dict[str, L1Bound]]:
     """Every claimed l1 norm at least its validated upper bound (computed unless given)."""
     names = {"yd": ("y", "d"), "yv": ("y", "v"), "sd": ("s", "d"), "sv": ("s", "v")}
     done: dict[str, L1Bound] = dict(norms or {})
@@ -110,33 +119,37 @@ def claims_hold(
             done[key] = l1_upper(*model.channel(*names[key]), horizon=horizon)
         upper = done[key].upper
         if upper is None:
-            return False, f"l1 norm {key} not validated: {done[key].reason}", done
+            return Recheck.failed(
+                NOT_VALIDATED, f"l1 norm {key} not validated: {done[key].reason}"
+            ), done
         if not arb(float(claim)) >= arb(upper):
-            return False, f"claimed l1 norm {key} = {claim!r} is below its validated bound", done
-    return True, None, done
+            return Recheck.failed(
+                CHECK_FAILED, f"claimed l1 norm {key} = {claim!r} is below its validated bound"
+            ), done
+    return Recheck(ok=True, status=PASSED), done
 
 
 def recheck_linear(
     cert: BoundCertificate, problem: Any, *, norms: dict[str, L1Bound] | None = None
-) -> tuple[bool, str | None]:
+) -> Recheck:
     """Independent re-check of a :func:`certify_linear` certificate (see the module docstring).
 
     *norms* (validated l1 bounds of the loop's channels) are recomputed unless given.
     """
     model = loop_model(problem.loop)
     if isinstance(model, Failed):
-        return False, model.reason
+        return Recheck.failed(model.status, model.reason)
     if not same_model(cert, model):
-        return False, "the stored state-space data are not the loop's"
+        return Recheck.failed(CHECK_FAILED, "the stored state-space data are not the loop's")
     claims = dict(cert.details.get("l1", {}))
     if set(claims) != {"yd"} or cert.bound is None:
-        return False, "the certificate has no l1 claim"
-    ok, why, _ = claims_hold(claims, norms, model, problem.horizon)
-    if not ok:
-        return False, why
+        return Recheck.failed(NOT_APPLICABLE, "the certificate has no l1 claim")
+    held, _ = claims_hold(claims, norms, model, problem.horizon)
+    if not held.ok:
+        return held
     dbar = float(cert.details.get("dbar", np.nan))
     if dbar != problem.dbar:
-        return False, "the certificate is for another dbar"
+        return Recheck.failed(NOT_APPLICABLE, "the certificate is for another dbar")
     if not arb(cert.bound) >= arb(dbar) * arb(float(claims["yd"])):
-        return False, "the bound is below dbar times the l1 claim"
-    return True, None
+        return Recheck.failed(CHECK_FAILED, "the bound is below dbar times the l1 claim")
+    return Recheck(ok=True, status=PASSED)

@@ -12,7 +12,7 @@ import pytest
 from workbench.study.model import load_study, with_overrides
 from workbench.worstcase.certify.adaptive.model import build_model, mismatch
 from workbench.worstcase.certify.adaptive.search import adaptive_bound, recheck_adaptive
-from workbench.worstcase.certify.certificate import BoundCertificate, Failed
+from workbench.worstcase.certify.certificate import CHECK_FAILED, BoundCertificate, Failed
 from workbench.worstcase.linear import bounds
 from workbench.worstcase.problem import build_problem
 from workbench.worstcase.search.ocp import solve_ocp
@@ -80,11 +80,11 @@ def test_drift_bound_is_above_the_drift_found(study: Any, mrac: Any) -> None:
     )
     # the same certificate re-checked for the drift objective
     got = recheck_adaptive(problem, mrac[1])
-    assert got["ok"], got["reason"]
+    assert got.ok, got.reason
     delta = np.asarray(mrac[1].details["delta_bound"])
-    assert got["bound"] == pytest.approx(float(np.linalg.norm(delta)), rel=1e-9)
+    assert got.bound == pytest.approx(float(np.linalg.norm(delta)), rel=1e-9)
     found = solve_ocp(problem, budget=8, starts=1, seed=1)
-    assert 0 < found.best_value <= got["bound"]
+    assert 0 < found.best_value <= got.bound
 
 
 def test_no_adaptation_gives_the_frozen_loop_l1_norm(study: Any) -> None:
@@ -120,13 +120,13 @@ def test_recheck_rejects_tampered_certificates(mrac: tuple[Any, BoundCertificate
     arrays = dict(cert.arrays)
     arrays["lam_phi_1_plus"] = arrays["lam_phi_1_plus"] * 0.5  # a multiplier made too small
     got = recheck_adaptive(problem, replace(cert, arrays=arrays))
-    assert not got["ok"] and "exact check" in got["reason"]
+    assert not got.ok and got.status == CHECK_FAILED and "exact check" in got.reason
     arrays = dict(cert.arrays)
     arrays["claimed"] = arrays["claimed"] * np.r_[0.9, 1, 1, 1, 1]  # delta_1 claimed too small
     got = recheck_adaptive(problem, replace(cert, arrays=arrays))
-    assert not got["ok"] and "post-fixed point" in got["reason"]
+    assert not got.ok and got.status == CHECK_FAILED and "post-fixed point" in got.reason
     other = problem.with_dbar(2 * problem.dbar)
-    assert not recheck_adaptive(other, cert)["ok"]
+    assert not recheck_adaptive(other, cert).ok
 
 
 def test_model_is_the_loop(study: Any) -> None:

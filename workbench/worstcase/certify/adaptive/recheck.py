@@ -26,7 +26,15 @@ from workbench.worstcase.certify.adaptive.model import (
     mismatch,
     qarray,
 )
-from workbench.worstcase.certify.certificate import NOT_VALIDATED, BoundCertificate, Failed
+from workbench.worstcase.certify.certificate import (
+    CHECK_FAILED,
+    NOT_APPLICABLE,
+    NOT_VALIDATED,
+    PASSED,
+    BoundCertificate,
+    Failed,
+    Recheck,
+)
 from workbench.worstcase.problem import WorstCaseProblem
 from workbench.worstcase.validated.l1 import float_up, l1_upper
 
@@ -142,7 +150,7 @@ def recheck_adaptive(
     cert: BoundCertificate,
     *,
     perturbation: PlantPerturbation | None = None,
-) -> dict[str, Any]:
+) -> Recheck:
     """Independent validated re-check of an adaptive certificate.
 
     *perturbation*: the certificate claims to cover every plant of a box around the loop's
@@ -150,47 +158,52 @@ def recheck_adaptive(
 
     Returns
     -------
-    dict
-        ``ok`` (bool), ``reason`` (when not ok), ``peak`` (proven upper bound on
-        :math:`\\sup_{t\\le T}|y|`), ``delta`` (proven bounds on
+    Recheck
+        ``ok`` and ``status``, ``reason`` (when not ok); when ok, ``peak`` (proven upper bound
+        on :math:`\\sup_{t\\le T}|y|`), ``delta`` (proven bounds on
         :math:`|\\theta_i - \\theta_i(0)|`, one per entry of theta), ``bound`` (the problem's
         objective) and ``wall_s``.
     """
     t0 = time.perf_counter()
-    fail = {"ok": False, "bound": None}
     d = cert.details
     arr = cert.arrays
     if cert.bound is None or "c" not in d or "claimed" not in arr:
-        return {**fail, "reason": "the certificate carries no excursion fixed point"}
+        return Recheck.failed(NOT_APPLICABLE, "the certificate carries no excursion fixed point")
     if abs(problem.dbar - d.get("dbar", -1)) > 0 or problem.horizon != d.get("horizon_s"):
-        return {**fail, "reason": "the certificate is for another dbar or horizon"}
+        return Recheck.failed(NOT_APPLICABLE, "the certificate is for another dbar or horizon")
     loop = problem.loop
     err = mismatch(loop)
     if not err <= MISMATCH_TOL:
-        return {**fail, "reason": f"model differs from the loop's rhs by {err:.3g} (relative)"}
+        return Recheck.failed(
+            CHECK_FAILED, f"model differs from the loop's rhs by {err:.3g} (relative)"
+        )
     model = build_model(loop, Fraction(d["c"]), perturbation)
     if isinstance(model, Failed):
-        return {**fail, "reason": model.reason}
+        return Recheck.failed(model.status, model.reason)
     if list(model.active) != list(d["active"]):
-        return {**fail, "reason": "the certificate's active regressors differ from the loop's"}
+        return Recheck.failed(
+            NOT_APPLICABLE, "the certificate's active regressors differ from the loop's"
+        )
     PL, alpha = arr["P_L"], Fraction(d["alpha"])
     lyap = check_lyapunov([model.A, qarray(model.Af)], PL, float(alpha))
     if isinstance(lyap, Failed):
-        return {**fail, "reason": lyap.reason}
+        return Recheck.failed(lyap.status, lyap.reason)
     rates: dict[tuple[str, int], Rates] = {}
     for nm in model.phi_names():
         for sign in (1, -1):
             key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
             P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
             if not check_rate(model, nm, sign, P, lam, nu, PL, problem.horizon):
-                return {**fail, "reason": f"dissipation inequality for {key} fails the exact check"}
+                return Recheck.failed(
+                    CHECK_FAILED, f"dissipation inequality for {key} fails the exact check"
+                )
             rates[(nm, sign)] = Rates(P, lam, nu)
     old = ctx.prec
     ctx.prec = PRECISION
     try:
         table = _l1_validated(model, problem.horizon)
         if isinstance(table, Failed):
-            return {**fail, "reason": table.reason}
+            return Recheck.failed(table.status, table.reason)
         corr, xco = rounding_terms(model, PL, alpha, problem.horizon, lyap["mu"], lyap["Lam"])
         table = {nm: [row[k] + corr[nm][k] for k in range(model.m)] for nm, row in table.items()}
         s = Search(model, table, PL, float(alpha), xco, rates)  # type: ignore[arg-type]
@@ -198,10 +211,9 @@ def recheck_adaptive(
         new, info = excursion_step(s, claimed, arb(problem.dbar), arb(problem.horizon), ball=True)
         below = all(n < c for n, c in zip(new, claimed, strict=True))
         if not below:
-            return {
-                **fail,
-                "reason": "the claimed excursion bounds are not a strict post-fixed point",
-            }
+            return Recheck.failed(
+                CHECK_FAILED, "the claimed excursion bounds are not a strict post-fixed point"
+            )
         delta = [0.0] * len(model.theta0)
         for j, i in enumerate(model.active):
             delta[i] = float_up(info["delta"][j])
@@ -209,14 +221,15 @@ def recheck_adaptive(
         bound = objective_bound(problem, peak, info["delta"], model)
     finally:
         ctx.prec = old
-    return {
-        "ok": True,
-        "reason": None,
-        "peak": peak,
-        "delta": delta,
-        "bound": bound,
-        "wall_s": time.perf_counter() - t0,
-    }
+    return Recheck(
+        ok=True,
+        status=PASSED,
+        reason=None,
+        peak=peak,
+        delta=delta,
+        bound=bound,
+        wall_s=time.perf_counter() - t0,
+    )
 
 
 def objective_bound(

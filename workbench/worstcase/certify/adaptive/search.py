@@ -443,19 +443,19 @@ def _validated(
         if problem.objective in ("peak", "final")
         else None
     }
-    if not check["ok"] or check["bound"] is None:
+    if not check.ok or check.bound is None:
         return BoundCertificate.none(
-            METHOD, f"validated re-check failed: {check['reason']}", candidates=cand
+            METHOD, f"validated re-check failed: {check.reason}", candidates=cand
         )
-    cand[METHOD] = check["bound"]
+    cand[METHOD] = check.bound
     details = {
         **cert.details,
-        "recheck": {k: v for k, v in check.items() if k != "ok"},
-        "delta_bound": check["delta"],
-        "peak_bound": check["peak"],
+        "recheck": check.to_dict(),
+        "delta_bound": check.delta,
+        "peak_bound": check.peak,
     }
     return BoundCertificate(
-        bound=check["bound"],
+        bound=check.bound,
         certified=True,
         method=METHOD,
         assumptions=ASSUMPTIONS,

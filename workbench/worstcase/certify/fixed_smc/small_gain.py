@@ -36,7 +36,14 @@ from typing import Any
 import numpy as np
 from flint import arb
 
-from workbench.worstcase.certify.certificate import BoundCertificate, Failed
+from workbench.worstcase.certify.certificate import (
+    CHECK_FAILED,
+    NOT_APPLICABLE,
+    PASSED,
+    BoundCertificate,
+    Failed,
+    Recheck,
+)
 from workbench.worstcase.certify.iteration import least_fixed_point
 from workbench.worstcase.certify.linear import (
     ASSUMPTIONS,
@@ -63,9 +70,9 @@ def _smc(problem: Any) -> tuple[float, float]:
     return float(smc["eta"]), float(smc["a"])
 
 
-def compensator_matches(problem: Any) -> str | None:
+def compensator_matches(problem: Any) -> Failed | None:
     """None when ``loop.rhs`` is, expression for expression, the compensator ODE at
-    :math:`v = -\\eta \\tanh(a s)` (a structural proof on the CasADi graphs); else a reason."""
+    :math:`v = -\\eta \\tanh(a s)` (a structural proof on the CasADi graphs); else why not."""
     import casadi as ca
 
     from workbench.control.smc import smc_control
@@ -83,7 +90,9 @@ def compensator_matches(problem: Any) -> str | None:
         if a_.shape != b_.shape or not all(
             ca.is_equal(a_[i], b_[i], 10_000) for i in range(a_.numel())
         ):
-            return "the loop is not its linear part closed by v = -eta tanh(a s)"
+            return Failed(
+                NOT_APPLICABLE, "the loop is not its linear part closed by v = -eta tanh(a s)"
+            )
     return None
 
 
@@ -188,8 +197,8 @@ def certify_small_gain(problem: Any) -> BoundCertificate:
     if model.D[is_, jv] != 0:
         return BoundCertificate.none(METHOD, "the sliding variable s depends directly on v")
     mismatch = compensator_matches(problem)
-    if mismatch:
-        return BoundCertificate.none(METHOD, mismatch)
+    if mismatch is not None:
+        return BoundCertificate.none(METHOD, mismatch.reason)
     eta, a = _smc(problem)
     dbar, T = problem.dbar, problem.horizon
     c, scan = scan_c(model, dbar, eta, a, T)
@@ -233,17 +242,19 @@ def certify_small_gain(problem: Any) -> BoundCertificate:
             "states": list(model.states),
         },
     )
-    ok, why = recheck_small_gain(cert, problem, norms=norms)
-    if ok:
+    check = recheck_small_gain(cert, problem, norms=norms)
+    if check.ok:
         from dataclasses import replace
 
         return replace(cert, certified=True)
-    return BoundCertificate.none(METHOD, f"re-check failed: {why}", candidates={METHOD: None})
+    return BoundCertificate.none(
+        METHOD, f"re-check failed: {check.reason}", candidates={METHOD: None}
+    )
 
 
 def recheck_small_gain(
     cert: BoundCertificate, problem: Any, *, norms: dict[str, L1Bound] | None = None
-) -> tuple[bool, str | None]:
+) -> Recheck:
     """Independent re-check of a small-gain certificate in ball arithmetic.
 
     The stored model must be the loop's; each claimed l1 norm of the transformed loop at the
@@ -253,35 +264,37 @@ def recheck_small_gain(
     """
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
     if isinstance(model, Failed):
-        return False, model.reason
+        return Recheck.failed(model.status, model.reason)
     if not same_model(cert, model):
-        return False, "the stored state-space data are not the loop's"
+        return Recheck.failed(CHECK_FAILED, "the stored state-space data are not the loop's")
     mismatch = compensator_matches(problem)
-    if mismatch:
-        return False, mismatch
+    if mismatch is not None:
+        return Recheck.failed(mismatch.status, mismatch.reason)
     det = cert.details
     eta, a = _smc(problem)
     if det.get("eta") != eta or det.get("a") != a or det.get("dbar") != problem.dbar:
-        return False, "the certificate is for another eta, a or dbar"
+        return Recheck.failed(NOT_APPLICABLE, "the certificate is for another eta, a or dbar")
     c = float(det.get("c", -1.0))
     if not 0.0 <= c <= 1.0 or cert.bound is None:
-        return False, "the certificate has no c in [0, 1] or no bound"
+        return Recheck.failed(NOT_APPLICABLE, "the certificate has no c in [0, 1] or no bound")
     claims = dict(det.get("l1", {}))
     if set(claims) != {"yd", "yr", "sd", "sr"}:
-        return False, "the certificate lacks an l1 claim"
+        return Recheck.failed(NOT_APPLICABLE, "the certificate lacks an l1 claim")
     if norms is None:
         norms = unique_norms(
             transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=problem.horizon)
         )
-    ok, why, _ = claims_hold(claims, norms, model, problem.horizon)
-    if not ok:
-        return False, why
+    held, _ = claims_hold(claims, norms, model, problem.horizon)
+    if not held.ok:
+        return held
     S_bar = arb(float(det["S_bar"]))
     rho = rho_ball(S_bar, c, eta, a)
     phi = arb(problem.dbar) * arb(float(claims["sd"])) + rho * arb(float(claims["sr"]))
     if not phi < S_bar:
-        return False, "the small-gain inequality Phi(S) < S does not hold at the stored S"
+        return Recheck.failed(
+            CHECK_FAILED, "the small-gain inequality Phi(S) < S does not hold at the stored S"
+        )
     y = arb(problem.dbar) * arb(float(claims["yd"])) + rho * arb(float(claims["yr"]))
     if not arb(cert.bound) >= y:
-        return False, "the bound is below dbar N_yd + rho(S) N_yr"
-    return True, None
+        return Recheck.failed(CHECK_FAILED, "the bound is below dbar N_yd + rho(S) N_yr")
+    return Recheck(ok=True, status=PASSED)

@@ -34,7 +34,14 @@ from flint import arb, fmpq
 
 from workbench.verify.exact import definiteness
 from workbench.verify.lmi import solve
-from workbench.worstcase.certify.certificate import NOT_APPLICABLE, BoundCertificate, Failed
+from workbench.worstcase.certify.certificate import (
+    CHECK_FAILED,
+    NOT_APPLICABLE,
+    PASSED,
+    BoundCertificate,
+    Failed,
+    Recheck,
+)
 from workbench.worstcase.certify.fixed_smc.small_gain import SMC_ASSUMPTIONS, compensator_matches
 from workbench.worstcase.certify.linear import loop_model, model_arrays, same_model
 from workbench.worstcase.linear.affine import AffineModel
@@ -161,8 +168,9 @@ def certify_lmi(problem: Any) -> BoundCertificate:
                 "dbar": problem.dbar,
             },
         )
-        ok, why = recheck_lmi(cert, problem)
-        if ok:
+        check = recheck_lmi(cert, problem)
+        why = check.reason
+        if check.ok:
             from dataclasses import replace
 
             return replace(cert, certified=True)
@@ -173,42 +181,42 @@ def _q(x: float) -> Fraction:
     return Fraction(float(x))
 
 
-def recheck_lmi(cert: BoundCertificate, problem: Any) -> tuple[bool, str | None]:
+def recheck_lmi(cert: BoundCertificate, problem: Any) -> Recheck:
     """Exact rational re-check of a star-norm certificate (``P > 0``, ``M <= 0``, Schur)."""
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
     if isinstance(model, Failed):
-        return False, model.reason
+        return Recheck.failed(model.status, model.reason)
     if not same_model(cert, model):
-        return False, "the stored state-space data are not the loop's"
+        return Recheck.failed(CHECK_FAILED, "the stored state-space data are not the loop's")
     mismatch = compensator_matches(problem)
-    if mismatch:
-        return False, mismatch
+    if mismatch is not None:
+        return Recheck.failed(mismatch.status, mismatch.reason)
     data = lmi_data(model)
     if isinstance(data, Failed):
-        return False, data.reason
+        return Recheck.failed(data.status, data.reason)
     det = cert.details
     smc = problem.loop.setup["controller"]["smc"]
     if det.get("k") != float(smc["eta"]) * float(smc["a"]) or det.get("dbar") != problem.dbar:
-        return False, "the certificate is for another eta a or dbar"
+        return Recheck.failed(NOT_APPLICABLE, "the certificate is for another eta a or dbar")
     P_float = np.asarray(cert.arrays.get("P"), float)
     n = data[0].shape[0]
     if P_float.shape != (n, n) or cert.bound is None:
-        return False, "the certificate has no P of the loop's size"
+        return Recheck.failed(NOT_APPLICABLE, "the certificate has no P of the loop's size")
     P = [[(_q(P_float[i, j]) + _q(P_float[j, i])) / 2 for j in range(n)] for i in range(n)]
     alpha, tau = _q(det["alpha"]), _q(det["tau"])
     if alpha <= 0 or tau < 0:
-        return False, "alpha must be > 0 and tau >= 0"
+        return Recheck.failed(NOT_APPLICABLE, "alpha must be > 0 and tau >= 0")
     exact = tuple(np.vectorize(_q, otypes=[object])(m) for m in data)
     M = _matrix(exact, P, alpha, tau, _q(det["k"]), _q(problem.dbar))
     if definiteness(P) != "pd":
-        return False, "P is not positive definite"
+        return Recheck.failed(CHECK_FAILED, "P is not positive definite")
     if definiteness([[-v for v in row] for row in M]) == "indefinite":
-        return False, "the dissipation matrix M is not negative semidefinite"
+        return Recheck.failed(CHECK_FAILED, "the dissipation matrix M is not negative semidefinite")
     cy = exact[3]
     g2 = _q(det["gamma2"])
     schur = [[*P[i], cy[0, i]] for i in range(n)] + [[*[cy[0, j] for j in range(n)], g2]]
     if definiteness(schur) == "indefinite":
-        return False, "gamma^2 is below c P^-1 c^T"
+        return Recheck.failed(CHECK_FAILED, "gamma^2 is below c P^-1 c^T")
     if not arb(cert.bound) * arb(cert.bound) >= arb(fmpq(g2.numerator, g2.denominator)):
-        return False, "the bound is below sqrt(gamma^2)"
-    return True, None
+        return Recheck.failed(CHECK_FAILED, "the bound is below sqrt(gamma^2)")
+    return Recheck(ok=True, status=PASSED)
