@@ -32,6 +32,8 @@ import casadi as ca
 import numpy as np
 import scipy.linalg as sla
 
+from workbench.worstcase.validated.float_side import l1_float
+
 
 @dataclass(frozen=True, eq=False)
 class LinearLoop:
@@ -158,44 +160,15 @@ def l1_grid(lin: LinearLoop, *, horizon: float, grid: float) -> tuple[float, np.
     return float(np.abs(g).sum()), np.sign(g)
 
 
-def l1_continuous(lin: LinearLoop, *, horizon: float, samples: int = 20000) -> float:
+def l1_continuous(lin: LinearLoop, *, horizon: float) -> float:
     r"""``int_0^T |C e^{A t} B| dt + |D|``, integrated exactly between the zero crossings of h.
 
-    Crossings are bracketed on a uniform grid (fine enough to resolve the fastest pole, at least
-    *samples* points) and refined by two secant steps (the error in the integral is
-    second order in the root error, as h vanishes there); between crossings the integral is exact
-    (:math:`C e^{A t_i} \Psi(t_{i+1} - t_i) B`).
+    The floating-point l1 integral of the validated argument's float side
+    (:func:`workbench.worstcase.validated.float_side.l1_float`): crossings found on a grid that
+    resolves the fastest mode and refined, then the primitive
+    :math:`F(t) = C \Psi(t) B` differenced between them. Not validated.
     """
-    eig = np.linalg.eigvals(lin.A)
-    fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
-    n = max(samples, int(np.ceil(horizon * fastest * 20 / np.pi)))
-    step = horizon / n
-    ad, _ = exp_integral(lin.A, step)
-    states = power_rows(ad, lin.B.ravel(), n + 1)
-    h = states @ lin.C.ravel()
-
-    def h_at(k: int, s: float) -> float:
-        return float(lin.C.ravel() @ (sla.expm(lin.A * s) @ states[k]))
-
-    roots = [0.0]
-    for k in np.nonzero(np.sign(h[:-1]) * np.sign(h[1:]) < 0)[0]:
-        # secant guess, then one bracketed refinement: h is smooth on the fine grid
-        guess = step * h[k] / (h[k] - h[k + 1])
-        mid = h_at(int(k), guess)
-        if mid * h[k] > 0:
-            guess += (step - guess) * mid / (mid - h[k + 1])
-        else:
-            guess *= h[k] / (h[k] - mid)
-        roots.append(k * step + guess)
-    roots.append(horizon)
-    total = 0.0
-    for a, b in zip(roots[:-1], roots[1:], strict=True):
-        if b <= a:
-            continue
-        ea, _ = exp_integral(lin.A, a)
-        _, pab = exp_integral(lin.A, b - a)
-        total += abs(float((lin.C @ ea @ pab @ lin.B).ravel()[0]))
-    return total + abs(lin.D)
+    return l1_float(lin.A, lin.B, lin.C, lin.D, horizon=horizon)
 
 
 def _gain(lin: LinearLoop, omega: float) -> float:
