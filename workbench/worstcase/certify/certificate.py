@@ -1,4 +1,4 @@
-"""The record every certified worst-case bound is returned as.
+"""The typed records of the certificate boundary: bounds, box bounds, re-checks and failures.
 
 A :class:`BoundCertificate` brackets a worst case from above: ``bound`` is an upper bound on the
 objective (``sup_{t<=T} |y(t)|`` for ``peak``, ``|y(T)|`` for ``final``, a norm of the parameter
@@ -15,7 +15,9 @@ certificate's data (Lyapunov matrices, multipliers, fixed-point iterates, Gram m
 A step of a certificate that cannot go on returns a :class:`Failed` outcome instead of its
 result: a named ``status`` (one of the constants below, for control flow) and a one-line
 ``reason`` (for people and for the JSON), the way cvxpy keeps a solution's status apart from its
-message.
+message. An independent re-check returns a :class:`Recheck` (``ok`` with status :data:`PASSED`,
+or a failure status), and the branch and bound over an uncertainty box a
+:class:`BoxCertificate`. Every record serialises with ``to_dict()``.
 """
 
 from __future__ import annotations
