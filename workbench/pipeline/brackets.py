@@ -58,7 +58,7 @@ def _region_linear(problem: WorstCaseProblem, cert: BoundCertificate) -> list[fl
         scaled = replace(cert, bound=bound, details={**cert.details, "dbar": dbar})
         # the norm claim was validated for this loop; re-check the arithmetic at this dbar
         norm = _validated(cert)
-        ok, _ = recheck_linear(scaled, problem.with_dbar(dbar), norms=norm)
+        ok = recheck_linear(scaled, problem.with_dbar(dbar), norms=norm).ok
         out.append(bound if ok else None)
     return out
 
@@ -77,25 +77,26 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
 
     from flint import arb
 
+    from workbench.worstcase.certify.certificate import Failed
     from workbench.worstcase.certify.fixed_smc.small_gain import (
         SMC_ASSUMPTIONS,
-        channel_norms,
         fixed_point,
         recheck_small_gain,
-        rho_ball,
         transformed,
+        unique_norms,
     )
     from workbench.worstcase.certify.linear import loop_model
+    from workbench.worstcase.certify.sector import rho_ball
     from workbench.worstcase.validated.l1 import float_up, l1_upper
 
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
-    if isinstance(model, str):
+    if isinstance(model, Failed):
         return [None] * len(REGION_DBARS)
     smc = problem.loop.setup["controller"]["smc"]
     eta, a = float(smc["eta"]), float(smc["a"])
     arrays = {"A": model.A, "B": model.B, "C": model.C, "D": model.D}
     norms = {
-        c: channel_norms(
+        c: unique_norms(
             transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=problem.horizon)
         )
         for c in REGION_C
@@ -123,7 +124,7 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
                 arrays=arrays,
                 details={"l1": claims, "c": c, "S_bar": S_bar, "eta": eta, "a": a, "dbar": dbar},
             )
-            ok, _ = recheck_small_gain(cert, problem.with_dbar(dbar), norms=n)
+            ok = recheck_small_gain(cert, problem.with_dbar(dbar), norms=n).ok
             if ok and (best is None or bound < best):
                 best = bound
         out.append(best)

@@ -32,6 +32,8 @@ import casadi as ca
 import numpy as np
 import scipy.linalg as sla
 
+from workbench.worstcase.validated.float_side import l1_float
+
 
 @dataclass(frozen=True, eq=False)
 class LinearLoop:
@@ -106,7 +108,7 @@ def linearise(loop: Any, *, rtol: float = 1e-8) -> LinearLoop | None:
     return LinearLoop(A=A, B=B.reshape(-1, 1), C=C.reshape(1, -1), D=float(D.ravel()[0]))
 
 
-def _psi(A: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
+def exp_integral(A: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
     """``(e^{A tau}, int_0^tau e^{A s} ds)`` from one exponential of a block matrix."""
     n = A.shape[0]
     big = np.zeros((2 * n, 2 * n))
@@ -116,7 +118,7 @@ def _psi(A: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
     return e[:n, :n], e[:n, n:]
 
 
-def _powers(ad: np.ndarray, b: np.ndarray, count: int, block: int = 256) -> np.ndarray:
+def power_rows(ad: np.ndarray, b: np.ndarray, count: int, block: int = 256) -> np.ndarray:
     """Rows ``ad^k b`` for ``k = 0 .. count - 1``, a block of powers at a time."""
     first = np.empty((block, b.size))
     v = b.copy()
@@ -151,51 +153,22 @@ def l1_grid(lin: LinearLoop, *, horizon: float, grid: float) -> tuple[float, np.
         ``sign(g_j)`` per cell, i.e. the worst signal with ``dbar = 1``.
     """
     n_cells = int(round(horizon / grid))
-    ad, psi = _psi(lin.A, grid)
-    back = _powers(ad, (psi @ lin.B).ravel(), n_cells) @ lin.C.ravel()  # cells counted from T
+    ad, psi = exp_integral(lin.A, grid)
+    back = power_rows(ad, (psi @ lin.B).ravel(), n_cells) @ lin.C.ravel()  # cells counted from T
     g = back[::-1].copy()
     g[-1] += lin.D
     return float(np.abs(g).sum()), np.sign(g)
 
 
-def l1_continuous(lin: LinearLoop, *, horizon: float, samples: int = 20000) -> float:
+def l1_continuous(lin: LinearLoop, *, horizon: float) -> float:
     r"""``int_0^T |C e^{A t} B| dt + |D|``, integrated exactly between the zero crossings of h.
 
-    Crossings are bracketed on a uniform grid (fine enough to resolve the fastest pole, at least
-    *samples* points) and refined by two secant steps (the error in the integral is
-    second order in the root error, as h vanishes there); between crossings the integral is exact
-    (:math:`C e^{A t_i} \Psi(t_{i+1} - t_i) B`).
+    The floating-point l1 integral of the validated argument's float side
+    (:func:`workbench.worstcase.validated.float_side.l1_float`): crossings found on a grid that
+    resolves the fastest mode and refined, then the primitive
+    :math:`F(t) = C \Psi(t) B` differenced between them. Not validated.
     """
-    eig = np.linalg.eigvals(lin.A)
-    fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
-    n = max(samples, int(np.ceil(horizon * fastest * 20 / np.pi)))
-    step = horizon / n
-    ad, _ = _psi(lin.A, step)
-    states = _powers(ad, lin.B.ravel(), n + 1)
-    h = states @ lin.C.ravel()
-
-    def h_at(k: int, s: float) -> float:
-        return float(lin.C.ravel() @ (sla.expm(lin.A * s) @ states[k]))
-
-    roots = [0.0]
-    for k in np.nonzero(np.sign(h[:-1]) * np.sign(h[1:]) < 0)[0]:
-        # secant guess, then one bracketed refinement: h is smooth on the fine grid
-        guess = step * h[k] / (h[k] - h[k + 1])
-        mid = h_at(int(k), guess)
-        if mid * h[k] > 0:
-            guess += (step - guess) * mid / (mid - h[k + 1])
-        else:
-            guess *= h[k] / (h[k] - mid)
-        roots.append(k * step + guess)
-    roots.append(horizon)
-    total = 0.0
-    for a, b in zip(roots[:-1], roots[1:], strict=True):
-        if b <= a:
-            continue
-        ea, _ = _psi(lin.A, a)
-        _, pab = _psi(lin.A, b - a)
-        total += abs(float((lin.C @ ea @ pab @ lin.B).ravel()[0]))
-    return total + abs(lin.D)
+    return l1_float(lin.A, lin.B, lin.C, lin.D, horizon=horizon)
 
 
 def _gain(lin: LinearLoop, omega: float) -> float:

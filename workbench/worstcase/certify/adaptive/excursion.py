@@ -17,7 +17,6 @@ bootstrap closes it (``q`` is continuous and starts at 0).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
@@ -27,9 +26,12 @@ from flint import arb, fmpq
 
 from workbench.worstcase.certify.adaptive.dissipation import node_values
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
+from workbench.worstcase.certify.certificate import DIVERGES, HOPELESS, NOT_CONVERGED, Failed
+from workbench.worstcase.certify.iteration import least_fixed_point
+from workbench.worstcase.certify.sector import rho_ball, rho_float
 
 MAX_ITER = 400
-HOPELESS = "already with psi = 0 the dissipation bound puts theta past 10 |theta(0)|"
+HOPELESS_REASON = "already with psi = 0 the dissipation bound puts theta past 10 |theta(0)|"
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,36 +62,19 @@ class Search:
 # ------------------------------------------------------------------ the map, in floats and balls
 
 
-def rho_float(model: AdaptiveModel, S: float) -> float:
-    """:math:`\\max_{|s|\\le S}|c\\eta a s - \\eta\\tanh(a s)|` (floats)."""
+def rho_of(model: AdaptiveModel, S: Any, *, ball: bool) -> Any:
+    """:math:`\\rho(S)` of the model's compensator (:mod:`workbench.worstcase.certify.sector`):
+    an arb ball from the exact ``c, eta, a`` with *ball*, else a float; 0 without SMC."""
     if not model.smc:
-        return 0.0
-    eta, c, X = float(model.eta), float(model.c), float(model.a) * S
-    vals = [abs(c * X - math.tanh(X))]
-    if 0 < c < 1:
-        xs = math.atanh(math.sqrt(1 - c))
-        if xs < X:
-            vals.append(abs(c * xs - math.tanh(xs)))
-    return eta * max(vals)
+        return arb(0) if ball else 0.0
+    if ball:
+        return rho_ball(S, model.c, model.eta, model.a)
+    return rho_float(S, float(model.c), float(model.eta), float(model.a))
 
 
 def qball(x: Fraction) -> arb:
     """An exact rational as an arb ball (at the working precision)."""
     return arb(fmpq(x.numerator, x.denominator))
-
-
-def rho_ball(model: AdaptiveModel, S: arb) -> arb:
-    """The same maximum as an arb ball: endpoint and the one interior critical point."""
-    if not model.smc:
-        return arb(0)
-    eta, c, a = qball(model.eta), qball(model.c), qball(model.a)
-    X = a * S
-    best = abs(c * X - X.tanh())
-    if 0 < model.c < 1:
-        xs = (1 - c).sqrt().atanh()
-        if not xs >= X:  # the critical point may lie inside [0, X]: include it
-            best = best.max(abs(c * xs - xs.tanh()))
-    return eta * best
 
 
 def _max(a: Any, b: Any) -> Any:
@@ -106,7 +91,7 @@ def weights(model: AdaptiveModel, x: Any, dbar: Any, *, ball: bool) -> list[Any]
     """The input bounds ``U = (dbar, Psi, rho(S)[, Q + g_b dbar])`` at the map's state *x*."""
     na = len(model.active)
     S, Psi = x[na], x[na + 1]
-    rho = rho_ball(model, S) if ball else rho_float(model, float(S))
+    rho = rho_of(model, S if ball else float(S), ball=ball)
     U = [dbar, Psi, rho]
     pert = model.perturbation
     if pert is not None:
@@ -184,25 +169,42 @@ def perturbation_bound(s: Search, U: list[Any], delta: Any, Phi: list[Any], *, b
     return Q
 
 
-def fixed_point(s: Search, dbar: float, horizon: float) -> tuple[np.ndarray, dict] | str:
-    """Least fixed point from zero, or why it does not close."""
+def fixed_point(s: Search, dbar: float, horizon: float) -> tuple[np.ndarray, dict] | Failed:
+    """Least fixed point from zero, or why it does not close.
+
+    Status :data:`~workbench.worstcase.certify.certificate.HOPELESS` when the map leaves the
+    bounded region at its first step (already with ``psi = 0``), else ``DIVERGES`` or
+    ``NOT_CONVERGED``.
+    """
     na = len(s.model.active)
-    x = np.zeros(state_size(s.model))
     scale = 1.0 + float(np.max(np.abs(s.model.theta0)))
-    for it in range(MAX_ITER):
+
+    def step(x: np.ndarray) -> tuple[np.ndarray, dict]:
         new, info = excursion_step(s, x, dbar, horizon, ball=False)
-        new = np.asarray(new, float)
-        if (
+        return np.asarray(new, float), info
+
+    got = least_fixed_point(
+        step,
+        np.zeros(state_size(s.model)),
+        limit=MAX_ITER,
+        escaped=lambda new: bool(
             not np.all(np.isfinite(new))
             or np.any(new[:na] > 10 * scale)
             or np.any(new[na + 1 :] > 1e6)
-        ):
-            return (
-                f"excursion fixed point diverges: delta = {np.array2string(new[:na], precision=3)}"
-                f" after {it + 1} iterations (theta(0) has size {scale - 1:.3g})"
-                + (f"; {HOPELESS}" if it == 0 else "")
-            )
-        if np.all(np.abs(new - x) <= 1e-13 * (np.abs(new) + 1e-300)):
-            return new, info
-        x = new
-    return f"excursion fixed point not reached in {MAX_ITER} iterations: delta = {x[:na]}"
+        ),
+        converged=lambda new, x: bool(np.all(np.abs(new - x) <= 1e-13 * (np.abs(new) + 1e-300))),
+    )
+    if got.point is not None:
+        return got.point, got.info
+    if got.escaped:
+        first = got.steps == 1
+        return Failed(
+            HOPELESS if first else DIVERGES,
+            f"excursion fixed point diverges: delta = {np.array2string(got.last[:na], precision=3)}"
+            f" after {got.steps} iterations (theta(0) has size {scale - 1:.3g})"
+            + (f"; {HOPELESS_REASON}" if first else ""),
+        )
+    return Failed(
+        NOT_CONVERGED,
+        f"excursion fixed point not reached in {MAX_ITER} iterations: delta = {got.last[:na]}",
+    )

@@ -39,6 +39,7 @@ from typing import Any
 
 from workbench.errors import ParameterError
 from workbench.worstcase.certify.adaptive.model import PlantPerturbation
+from workbench.worstcase.certify.certificate import Failed
 
 METHOD = "branch_and_bound_excursion_fixed_point"
 AXES = ("omega_scale", "zeta_scale", "kp_scale")
@@ -78,7 +79,7 @@ class SubBox:
         right = {**self.ranges(), axis: (mid, hi)}
         return SubBox(**left), SubBox(**right)
 
-    def to_json(self) -> dict[str, list[float]]:
+    def to_dict(self) -> dict[str, list[float]]:
         return {a: [float(lo), float(hi)] for a, (lo, hi) in self.ranges().items()}
 
 
@@ -162,7 +163,7 @@ def closes_in_floats(study: Any, box: SubBox, controller: str, c: float) -> bool
 
     problem, pert = _centre_problem(study, box, controller)
     got = search_c(problem.loop, c, problem.dbar, problem.horizon, perturbation=pert)
-    return not isinstance(got, str) and got.claimed is not None
+    return not isinstance(got, Failed) and got.claimed is not None
 
 
 def pieces_help(study: Any, box: SubBox, controller: str, c: float) -> bool:
@@ -207,7 +208,7 @@ def initial_depth(
     while lo < hi:
         d = (lo + hi) // 2
         ok = closes_in_floats(study, cell(d), controller, c)
-        probes.append({"depth": d, "box": cell(d).to_json(), "closes": ok})
+        probes.append({"depth": d, "box": cell(d).to_dict(), "closes": ok})
         if ok:
             hi = d
         else:
@@ -232,7 +233,7 @@ def certify_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
     )
     fp = cert.details.get("fixed_point", {}) if cert.certified else {}
     return {
-        "box": box.to_json(),
+        "box": box.to_dict(),
         "bound": cert.bound if cert.certified else None,
         "certified": bool(cert.certified),
         "reason": None if cert.certified else cert.reason,

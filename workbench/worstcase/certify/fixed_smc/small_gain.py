@@ -10,8 +10,8 @@ With theta frozen the loop is linear apart from the compensator :math:`v = -\eta
 For :math:`c \in [0, 1]` write :math:`v = -c k s + r(s)`, :math:`k = \eta a`,
 :math:`r(s) = c k s - \eta \tanh(a s)`; on :math:`|s| \le S`,
 :math:`|r| \le \rho(S) = \max_{|s| \le S} |r(s)|`, reached at :math:`S` or at the critical point
-:math:`s_c = \operatorname{acosh}(c^{-1/2}) / a` (:math:`r` is odd, decreasing on
-:math:`[0, s_c]`, increasing beyond). The transformed loop
+:math:`s_c = \operatorname{atanh}\sqrt{1 - c} / a` (:mod:`workbench.worstcase.certify.sector`).
+The transformed loop
 :math:`A_c = A - c k b_v c_s` driven by ``d`` and ``r`` has l1 norms :math:`N_{sd}, N_{sr},
 N_{yd}, N_{yr}` over :math:`[0, T]`. If :math:`\Phi(\bar S) = \bar d N_{sd} + \rho(\bar S) N_{sr}
 < \bar S`, then :math:`|s(t)| < \bar S` on :math:`[0, T]`: :math:`s(0) = 0`, :math:`s` is
@@ -36,7 +36,15 @@ from typing import Any
 import numpy as np
 from flint import arb
 
-from workbench.worstcase.certify.certificate import BoundCertificate
+from workbench.worstcase.certify.certificate import (
+    CHECK_FAILED,
+    NOT_APPLICABLE,
+    PASSED,
+    BoundCertificate,
+    Failed,
+    Recheck,
+)
+from workbench.worstcase.certify.iteration import least_fixed_point
 from workbench.worstcase.certify.linear import (
     ASSUMPTIONS,
     claims_hold,
@@ -44,6 +52,7 @@ from workbench.worstcase.certify.linear import (
     model_arrays,
     same_model,
 )
+from workbench.worstcase.certify.sector import rho_ball, rho_float
 from workbench.worstcase.linear.affine import AffineModel
 from workbench.worstcase.validated.l1 import L1Bound, float_up, l1_float, l1_upper
 
@@ -61,9 +70,9 @@ def _smc(problem: Any) -> tuple[float, float]:
     return float(smc["eta"]), float(smc["a"])
 
 
-def compensator_matches(problem: Any) -> str | None:
+def compensator_matches(problem: Any) -> Failed | None:
     """None when ``loop.rhs`` is, expression for expression, the compensator ODE at
-    :math:`v = -\\eta \\tanh(a s)` (a structural proof on the CasADi graphs); else a reason."""
+    :math:`v = -\\eta \\tanh(a s)` (a structural proof on the CasADi graphs); else why not."""
     import casadi as ca
 
     from workbench.control.smc import smc_control
@@ -81,36 +90,10 @@ def compensator_matches(problem: Any) -> str | None:
         if a_.shape != b_.shape or not all(
             ca.is_equal(a_[i], b_[i], 10_000) for i in range(a_.numel())
         ):
-            return "the loop is not its linear part closed by v = -eta tanh(a s)"
+            return Failed(
+                NOT_APPLICABLE, "the loop is not its linear part closed by v = -eta tanh(a s)"
+            )
     return None
-
-
-def rho_float(S: float, c: float, eta: float, a: float) -> float:
-    """``max_{|s| <= S} |c eta a s - eta tanh(a s)|`` in floating point."""
-    k = eta * a
-    points = [S]
-    if 0 < c < 1:
-        points.append(min(S, math.acosh(1 / math.sqrt(c)) / a))
-    return max(abs(c * k * s - eta * math.tanh(a * s)) for s in points)
-
-
-def rho_ball(S: arb, c: float, eta: float, a: float) -> arb:
-    """Ball containing ``rho(S)`` (both candidate points evaluated in arb)."""
-    k = arb(eta) * arb(a)
-
-    def r(s: arb) -> arb:
-        return abs(arb(c) * k * s - arb(eta) * (arb(a) * s).tanh())
-
-    best = r(S)
-    if 0 < c < 1:
-        crit = (1 / arb(c).sqrt()).acosh() / arb(a)
-        other = r(crit) if crit < S else (r(S) if crit > S else r(crit).union(r(S)))
-        best = (
-            best.union(other)
-            if not (best > other or best < other)
-            else max(best, other, key=lambda x: float(x.upper()))
-        )
-    return best
 
 
 def transformed(model: AffineModel, c: float, k: float) -> dict[str, tuple[Any, ...]]:
@@ -133,7 +116,7 @@ def transformed(model: AffineModel, c: float, k: float) -> dict[str, tuple[Any, 
     }
 
 
-def channel_norms(channels: dict[str, tuple[Any, ...]], norm: Any) -> dict[str, Any]:
+def unique_norms(channels: dict[str, tuple[Any, ...]], norm: Any) -> dict[str, Any]:
     """*norm* of every channel, computed once per distinct channel (d and v often coincide)."""
     out: dict[str, Any] = {}
     for key, ch in channels.items():
@@ -155,23 +138,32 @@ def channel_norms(channels: dict[str, tuple[Any, ...]], norm: Any) -> dict[str, 
 def fixed_point(
     norms: dict[str, float], dbar: float, c: float, eta: float, a: float, *, limit: int = 500
 ) -> tuple[float | None, list[float]]:
-    """Least fixed point of ``S = dbar N_sd + rho(S) N_sr`` (iterated from 0), or None."""
-    S, iterates = 0.0, [0.0]
-    for _ in range(limit):
+    """Least fixed point of ``S = dbar N_sd + rho(S) N_sr`` (iterated from 0), or None.
+
+    Also returns every iterate, from 0
+    (:func:`~workbench.worstcase.certify.iteration.least_fixed_point`).
+    """
+    iterates = [0.0]
+
+    def step(S: float) -> tuple[float, None]:
         nxt = dbar * norms["sd"] + rho_float(S, c, eta, a) * norms["sr"]
         iterates.append(nxt)
-        if not math.isfinite(nxt) or nxt > 1e12:
-            return None, iterates
-        if abs(nxt - S) <= 1e-13 * max(1.0, nxt):
-            return nxt, iterates
-        S = nxt
-    return None, iterates
+        return nxt, None
+
+    got = least_fixed_point(
+        step,
+        0.0,
+        limit=limit,
+        escaped=lambda nxt: not math.isfinite(nxt) or nxt > 1e12,
+        converged=lambda nxt, S: abs(nxt - S) <= 1e-13 * max(1.0, nxt),
+    )
+    return got.point, iterates
 
 
 def _float_bound(
     model: AffineModel, c: float, dbar: float, eta: float, a: float, T: float
 ) -> float:
-    norms = channel_norms(transformed(model, c, eta * a), lambda ch: l1_float(*ch, horizon=T))
+    norms = unique_norms(transformed(model, c, eta * a), lambda ch: l1_float(*ch, horizon=T))
     S, _ = fixed_point(norms, dbar, c, eta, a)
     if S is None:
         return math.inf
@@ -199,14 +191,14 @@ def scan_c(model: AffineModel, dbar: float, eta: float, a: float, T: float) -> t
 def certify_small_gain(problem: Any) -> BoundCertificate:
     """The small-gain bound of a ``fixed_smc`` loop (see the module docstring)."""
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
-    if isinstance(model, str):
-        return BoundCertificate.none(METHOD, model)
+    if isinstance(model, Failed):
+        return BoundCertificate.none(METHOD, model.reason)
     is_, jv = model.outputs.index("s"), model.inputs.index("v")
     if model.D[is_, jv] != 0:
         return BoundCertificate.none(METHOD, "the sliding variable s depends directly on v")
     mismatch = compensator_matches(problem)
-    if mismatch:
-        return BoundCertificate.none(METHOD, mismatch)
+    if mismatch is not None:
+        return BoundCertificate.none(METHOD, mismatch.reason)
     eta, a = _smc(problem)
     dbar, T = problem.dbar, problem.horizon
     c, scan = scan_c(model, dbar, eta, a, T)
@@ -214,7 +206,7 @@ def certify_small_gain(problem: Any) -> BoundCertificate:
         return BoundCertificate.none(
             METHOD, "the small-gain fixed point does not close for any c in [0, 1]"
         )
-    norms = channel_norms(transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=T))
+    norms = unique_norms(transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=T))
     for key, n in norms.items():
         if n.upper is None:
             return BoundCertificate.none(METHOD, f"l1 norm {key} not validated: {n.reason}")
@@ -250,17 +242,19 @@ def certify_small_gain(problem: Any) -> BoundCertificate:
             "states": list(model.states),
         },
     )
-    ok, why = recheck_small_gain(cert, problem, norms=norms)
-    if ok:
+    check = recheck_small_gain(cert, problem, norms=norms)
+    if check.ok:
         from dataclasses import replace
 
         return replace(cert, certified=True)
-    return BoundCertificate.none(METHOD, f"re-check failed: {why}", candidates={METHOD: None})
+    return BoundCertificate.none(
+        METHOD, f"re-check failed: {check.reason}", candidates={METHOD: None}
+    )
 
 
 def recheck_small_gain(
     cert: BoundCertificate, problem: Any, *, norms: dict[str, L1Bound] | None = None
-) -> tuple[bool, str | None]:
+) -> Recheck:
     """Independent re-check of a small-gain certificate in ball arithmetic.
 
     The stored model must be the loop's; each claimed l1 norm of the transformed loop at the
@@ -269,36 +263,38 @@ def recheck_small_gain(
     :math:`\\bar d N_{yd} + \\rho(\\bar S) N_{yr}`, in arb.
     """
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
-    if isinstance(model, str):
-        return False, model
+    if isinstance(model, Failed):
+        return Recheck.failed(model.status, model.reason)
     if not same_model(cert, model):
-        return False, "the stored state-space data are not the loop's"
+        return Recheck.failed(CHECK_FAILED, "the stored state-space data are not the loop's")
     mismatch = compensator_matches(problem)
-    if mismatch:
-        return False, mismatch
+    if mismatch is not None:
+        return Recheck.failed(mismatch.status, mismatch.reason)
     det = cert.details
     eta, a = _smc(problem)
     if det.get("eta") != eta or det.get("a") != a or det.get("dbar") != problem.dbar:
-        return False, "the certificate is for another eta, a or dbar"
+        return Recheck.failed(NOT_APPLICABLE, "the certificate is for another eta, a or dbar")
     c = float(det.get("c", -1.0))
     if not 0.0 <= c <= 1.0 or cert.bound is None:
-        return False, "the certificate has no c in [0, 1] or no bound"
+        return Recheck.failed(NOT_APPLICABLE, "the certificate has no c in [0, 1] or no bound")
     claims = dict(det.get("l1", {}))
     if set(claims) != {"yd", "yr", "sd", "sr"}:
-        return False, "the certificate lacks an l1 claim"
+        return Recheck.failed(NOT_APPLICABLE, "the certificate lacks an l1 claim")
     if norms is None:
-        norms = channel_norms(
+        norms = unique_norms(
             transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=problem.horizon)
         )
-    ok, why, _ = claims_hold(claims, norms, model, problem.horizon)
-    if not ok:
-        return False, why
+    held, _ = claims_hold(claims, norms, model, problem.horizon)
+    if not held.ok:
+        return held
     S_bar = arb(float(det["S_bar"]))
     rho = rho_ball(S_bar, c, eta, a)
     phi = arb(problem.dbar) * arb(float(claims["sd"])) + rho * arb(float(claims["sr"]))
     if not phi < S_bar:
-        return False, "the small-gain inequality Phi(S) < S does not hold at the stored S"
+        return Recheck.failed(
+            CHECK_FAILED, "the small-gain inequality Phi(S) < S does not hold at the stored S"
+        )
     y = arb(problem.dbar) * arb(float(claims["yd"])) + rho * arb(float(claims["yr"]))
     if not arb(cert.bound) >= y:
-        return False, "the bound is below dbar N_yd + rho(S) N_yr"
-    return True, None
+        return Recheck.failed(CHECK_FAILED, "the bound is below dbar N_yd + rho(S) N_yr")
+    return Recheck(ok=True, status=PASSED)
