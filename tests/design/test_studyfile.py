@@ -59,7 +59,8 @@ def test_redesign_header_replaces_the_inputs_opening_comment() -> None:
 def test_committed_redesign_has_the_header_the_writer_produces() -> None:
     import json
 
-    from workbench.design.studyfile import redesign_header, with_header
+    from workbench.design.studyfile import redesign_header
+    from workbench.study.text import with_header
 
     path = DEFAULT_STUDY.parent / "paper-redesign.toml"
     doc = json.loads(path.with_suffix(".json").read_text())

@@ -2,9 +2,21 @@
 
 from __future__ import annotations
 
+import tomllib
+
 from workbench.report.parameters import parameters
-from workbench.study.model import DEFAULT_STUDY, load_study, with_overrides
-from workbench.study.text import describe_study, find_study_file, parse_annotations
+from workbench.study.model import DEFAULT_STUDY, load_study, study_from_dict, with_overrides
+from workbench.study.text import (
+    describe_study,
+    dump_study,
+    find_study_file,
+    key_line,
+    parse_annotations,
+    set_values,
+    table_header,
+    toml_value,
+    with_header,
+)
 
 TEXT = """# A study for the test.
 # Second line of the preamble.
@@ -68,3 +80,50 @@ def test_parameter_tables_hold_tables_i_ii_controller_and_scenarios() -> None:
     assert [s["name"] for s in ctx["scenarios"]] == list(study.scenarios)
     assert ctx["scenarios"][0]["eta"] == "2"
     assert len(ctx["choices"]) >= 5 and all(c["where"] for c in ctx["choices"])
+
+
+def test_lines_are_read_once_for_tables_keys_and_comments() -> None:
+    assert table_header("  [beam.patches]  # the wafers") == "beam.patches"
+    assert table_header("[[sweeps]]") is None and table_header("# [beam]") is None
+    assert key_line('  label = "a # b"  # text') == ("  ", "label", " = ", '"a # b"  # text')
+    assert key_line("# length = 1.0") is None and key_line("[beam]") is None
+
+
+def test_set_values_rewrites_in_place_and_keeps_every_comment() -> None:
+    def comment(path: str, old: str | None) -> str:
+        return f"set {path}" + ("" if old is None else f" (was {old})")
+
+    values = {"beam.length": 0.9, "beam.label": "b", "beam.width": 0.02, "smc.eta": 2}
+    out = set_values(TEXT, values, comment, drop=("beam.thickness",))
+    lines = out.splitlines()
+    assert "length = 0.9  # set beam.length (was 0.8)" in lines
+    assert 'label = "b"  # set beam.label (was "a # not a comment")' in lines
+    assert lines[-3:] == ["", "[smc]", "eta = 2  # set smc.eta"]  # a new table at the end
+    # a key new to its table goes after the table's last key (the dropped one is gone)
+    assert lines[lines.index("width = 0.02  # set beam.width") - 1].startswith("label = ")
+    assert "thickness" not in out
+    assert [x for x in TEXT.splitlines() if x.startswith("#")] == [
+        x for x in lines if x.startswith("#")
+    ]  # every comment line stays, in its order
+    assert tomllib.loads(out) == {
+        "study": {"name": "t"},
+        "beam": {"length": 0.9, "label": "b", "width": 0.02},
+        "smc": {"eta": 2},
+    }
+    assert set_values(TEXT, {}, comment) == TEXT  # nothing to set: the same text
+
+
+def test_toml_values_and_a_dumped_study_load_back() -> None:
+    assert toml_value([1, 2.0, "x", True]) == '[1, 2.0, "x", true]'
+    assert toml_value({"kind": "sine", "noise": None}) == '{ kind = "sine" }'
+    study = load_study()
+    text = dump_study(study, {"mrac.p0": "a note"}, drop=("design.redesign",))
+    assert "p0 = 1.0  # a note" in text.splitlines() and "redesign =" not in text
+    again = study_from_dict(tomllib.loads(text))
+    assert again.model_dump(exclude={"design"}) == study.model_dump(exclude={"design"})
+
+
+def test_with_header_replaces_only_the_opening_comment() -> None:
+    out = with_header(TEXT, "# New header.\n")
+    assert out.startswith("# New header.\n\n[study]\n") and "Second line" not in out
+    assert out.endswith(TEXT.split("\n\n", 1)[1])

@@ -8,120 +8,43 @@ the redesign does not refer to itself. When the file cannot be found, a complete
 from the study's fields instead (:func:`dump_toml`), with the same comments on the changed keys.
 The input's opening comment block is replaced by :func:`redesign_header`: the file is a redesign
 of the input study by ``workbench design``, its objective, date and git commit.
+
+The lines are read and written by :mod:`workbench.study.text` (:func:`~workbench.study.text.
+set_values`, :func:`~workbench.study.text.dump_study`, :func:`~workbench.study.text.with_header`);
+this module adds what is particular to a redesign: the ``design:`` comments, the dropped keys and
+the header.
 """
 
 from __future__ import annotations
 
-import json
-import re
 from typing import Any
 
 from workbench.study.model import Study, study_from_dict
-from workbench.study.text import find_study_file, value_and_comment
+from workbench.study.text import dump_study, find_study_file, set_values, with_header
 
-_HEADER = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
-_KEY = re.compile(r"^(\s*)([A-Za-z0-9_\-]+)(\s*=\s*)(.*)$")
+#: Keys that point a study at its committed redesign: not written into the redesign.
 DROPPED = ("design.redesign", "design.result")
-
-
-def toml_value(value: Any) -> str:
-    """A TOML literal of a number, string, bool, list or inline table."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        return repr(float(value)) if isinstance(value, float) else str(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        inner = ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items() if v is not None)
-        return "{ " + inner + " }"
-    raise TypeError(f"no TOML literal for {type(value).__name__}")
 
 
 def rewrite(text: str, changes: dict[str, Any], notes: dict[str, str]) -> str:
     """*text* with each dotted key of *changes* set (in its table), commented with *notes*.
 
     Keys of :data:`DROPPED` are removed. A changed key missing from its table is added at the
-    table's end; a missing table is appended.
+    table's end; a missing table is appended (:func:`workbench.study.text.set_values`).
     """
-    lines = text.splitlines()
-    table = ""
-    done: set[str] = set()
-    out: list[str] = []
-    ends: dict[str, int] = {}
-    for line in lines:
-        header = _HEADER.match(line)
-        if header:
-            table = header.group(1)
-            out.append(line)
-            ends[table] = len(out)
-            continue
-        key = _KEY.match(line)
-        if key and not line.lstrip().startswith("#"):
-            path = f"{table}.{key.group(2)}" if table else key.group(2)
-            if path in DROPPED:
-                continue
-            if path in changes:
-                old, _ = value_and_comment(key.group(4))
-                note = notes.get(path, "workbench design")
-                line = (
-                    f"{key.group(1)}{key.group(2)}{key.group(3)}{toml_value(changes[path])}"
-                    f"  # design: {note} (was {old})"
-                )
-                done.add(path)
-        out.append(line)
-        if line.strip() and not line.lstrip().startswith("#"):
-            ends[table] = len(out)
-    missing = [p for p in changes if p not in done]
-    inserts: dict[int, list[str]] = {}
-    appended: dict[str, list[str]] = {}
-    for path in missing:
-        table_name, _, key_name = path.rpartition(".")
-        entry = f"{key_name} = {toml_value(changes[path])}  # design: {notes.get(path, '')}"
-        if table_name in ends and table_name:
-            inserts.setdefault(ends[table_name], []).append(entry)
-        else:
-            appended.setdefault(table_name, []).append(entry)
-    for at in sorted(inserts, reverse=True):
-        out[at:at] = inserts[at]
-    for table_name, entries in appended.items():
-        out += ["", f"[{table_name}]", *entries]
-    return "\n".join(out) + "\n"
+
+    def comment(path: str, old: str | None) -> str:
+        if old is None:
+            return f"design: {notes.get(path, '')}"
+        return f"design: {notes.get(path, 'workbench design')} (was {old})"
+
+    return set_values(text, changes, comment, drop=DROPPED)
 
 
 def dump_toml(study: Study, notes: dict[str, str]) -> str:
     """A complete TOML file of *study* (tables in field order), commented where *notes* say."""
-    raw = study.model_dump(mode="json", exclude_none=True)
-    lines: list[str] = []
-
-    def table(prefix: str, node: dict[str, Any]) -> None:
-        scalars = {k: v for k, v in node.items() if not isinstance(v, dict) or _inline(k, v)}
-        if scalars and prefix:
-            lines.extend(["", f"[{prefix}]"])
-        for k, v in scalars.items():
-            path = f"{prefix}.{k}" if prefix else k
-            if path in DROPPED:
-                continue
-            note = f"  # design: {notes[path]}" if path in notes else ""
-            if isinstance(v, list) and v and isinstance(v[0], dict):
-                continue
-            lines.append(f"{k} = {toml_value(v)}{note}")
-        for k, v in node.items():
-            if isinstance(v, dict) and not _inline(k, v):
-                table(f"{prefix}.{k}" if prefix else k, v)
-            if isinstance(v, list) and v and isinstance(v[0], dict):
-                for item in v:
-                    lines.extend(["", f"[[{k}]]"])
-                    lines.extend(f"{ik} = {toml_value(iv)}" for ik, iv in item.items())
-
-    table("", raw)
-    return "\n".join(lines).lstrip("\n") + "\n"
-
-
-def _inline(key: str, value: dict[str, Any]) -> bool:
-    return key in ("excitation", "noise", "reference", "ranges")
+    comments = {path: f"design: {note}" for path, note in notes.items()}
+    return dump_study(study, comments, drop=DROPPED)
 
 
 def redesign_header(study: Study, objective: str, ranked_by: str, meta: dict[str, Any]) -> str:
@@ -150,19 +73,6 @@ def redesign_header(study: Study, objective: str, ranked_by: str, meta: dict[str
     )
     lines = textwrap.wrap(text, width=97, break_long_words=False, break_on_hyphens=False)
     return "".join(f"# {line}\n" for line in lines)
-
-
-def with_header(text: str, header: str) -> str:
-    """*text* with its opening comment block (the lines before the first other line) replaced.
-
-    The input study's own opening comment describes the input, not its redesign, so it goes.
-    """
-    lines = text.splitlines()
-    start = 0
-    while start < len(lines) and lines[start].lstrip().startswith("#"):
-        start += 1
-    rest = "\n".join(lines[start:]).lstrip("\n")
-    return header + "\n" + rest + ("\n" if rest and not rest.endswith("\n") else "")
 
 
 def redesign_text(

@@ -1,22 +1,46 @@
-"""Read what a study file says beside its numbers: units, notes and the CHOICE comments.
+"""The one reader and writer of a study file's lines: values, units, notes, CHOICE comments.
 
 Study files document each number in a trailing comment (``length = 0.826  # m, L``) and mark
 decisions the paper leaves open with ``# CHOICE: ...`` paragraphs above a table or a key. The
-report shows both beside the values, so a reader sees where the workbench had to choose.
+report shows both beside the values (:func:`parse_annotations`), so a reader sees where the
+workbench had to choose.
+
+The same line-level reading writes study files: :func:`set_values` rewrites values in place and
+keeps every comment, :func:`dump_study` writes a complete file from a study's fields, and
+:func:`with_header` replaces a file's opening comment (``workbench design`` uses all three, see
+:mod:`workbench.design.studyfile`).
 """
 
 from __future__ import annotations
 
+import json
 import re
 import tomllib
+from collections.abc import Callable, Collection
 from pathlib import Path
 from typing import Any
 
 from workbench.study.model import DEFAULT_STUDY, Study
 
-_HEADER = re.compile(r"^\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
-_KEY = re.compile(r"^([A-Za-z0-9_\-]+)\s*=\s*(.*)$")
+_HEADER = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
+_KEY = re.compile(r"^(\s*)([A-Za-z0-9_\-]+)(\s*=\s*)(.*)$")
 _RULE = re.compile(r"^-{3,}\s*(.*?)\s*$")
+
+
+def table_header(line: str) -> str | None:
+    """The table a ``[table]`` header line opens (``[[array]]`` headers are not tables), else
+    None."""
+    match = _HEADER.match(line)
+    return match.group(1) if match else None
+
+
+def key_line(line: str) -> tuple[str, str, str, str] | None:
+    """``(indent, key, separator, rest)`` of a ``key = value  # comment`` line, else None.
+
+    *rest* is the value and its comment, as written (see :func:`value_and_comment`).
+    """
+    match = _KEY.match(line)
+    return None if match is None else (match.group(1), match.group(2), match.group(3), match[4])
 
 
 def _candidates() -> list[Path]:
@@ -124,22 +148,23 @@ def parse_annotations(text: str) -> dict[str, Any]:
                 block.clear()
             continue
         started = True
-        header = _HEADER.match(line)
-        if header:
-            table = header.group(1)
+        header = table_header(line)
+        if header is not None:
+            table = header
             if caption:
                 captions[table] = caption
                 caption = ""
             flush(table, None)
             continue
-        key = _KEY.match(line)
-        if key:
-            path = f"{table}.{key.group(1)}" if table else key.group(1)
-            _, comment = value_and_comment(key.group(2))
+        key = key_line(line)
+        if key is not None:
+            name = key[1]
+            path = f"{table}.{name}" if table else name
+            _, comment = value_and_comment(key[3])
             if comment:
                 fields[path] = comment
             if block:
-                flush(table, key.group(1))
+                flush(table, name)
     return {
         "fields": fields,
         "sections": captions,
@@ -163,3 +188,121 @@ def describe_study(study: Study) -> dict[str, Any]:
     except (OSError, tomllib.TOMLDecodeError):
         return none
     return {"path": str(path), "exact": exact, **annotations}
+
+
+def toml_value(value: Any) -> str:
+    """A TOML literal of a number, string, bool, list or inline table."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(float(value)) if isinstance(value, float) else str(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        inner = ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items() if v is not None)
+        return "{ " + inner + " }"
+    raise TypeError(f"no TOML literal for {type(value).__name__}")
+
+
+def set_values(
+    text: str,
+    values: dict[str, Any],
+    comment: Callable[[str, str | None], str],
+    *,
+    drop: Collection[str] = (),
+) -> str:
+    """*text* with each dotted key of *values* set in its table; every other line kept.
+
+    A set key's line ends with ``  # comment(path, old)``, *old* being the value it replaces as
+    written (None for a key added: at its table's end, or in a table appended to the file).
+    Keys in *drop* are removed.
+    """
+    table = ""
+    done: set[str] = set()
+    out: list[str] = []
+    ends: dict[str, int] = {}
+    for line in text.splitlines():
+        header = table_header(line)
+        if header is not None:
+            table = header
+            out.append(line)
+            ends[table] = len(out)
+            continue
+        key = key_line(line)
+        if key is not None:
+            indent, name, separator, rest = key
+            path = f"{table}.{name}" if table else name
+            if path in drop:
+                continue
+            if path in values:
+                old, _ = value_and_comment(rest)
+                line = (
+                    f"{indent}{name}{separator}{toml_value(values[path])}  # {comment(path, old)}"
+                )
+                done.add(path)
+        out.append(line)
+        if line.strip() and not line.lstrip().startswith("#"):
+            ends[table] = len(out)
+    inserts: dict[int, list[str]] = {}
+    appended: dict[str, list[str]] = {}
+    for path in (p for p in values if p not in done):
+        table_name, _, key_name = path.rpartition(".")
+        entry = f"{key_name} = {toml_value(values[path])}  # {comment(path, None)}"
+        if table_name in ends and table_name:
+            inserts.setdefault(ends[table_name], []).append(entry)
+        else:
+            appended.setdefault(table_name, []).append(entry)
+    for at in sorted(inserts, reverse=True):
+        out[at:at] = inserts[at]
+    for table_name, entries in appended.items():
+        out += ["", f"[{table_name}]", *entries]
+    return "\n".join(out) + "\n"
+
+
+#: Tables written inline (``excitation = { ... }``) by :func:`dump_study`.
+INLINE_TABLES = ("excitation", "noise", "reference", "ranges")
+
+
+def dump_study(study: Study, comments: dict[str, str], *, drop: Collection[str] = ()) -> str:
+    """A complete TOML file of *study* (tables in field order), without the keys in *drop*.
+
+    A key of *comments* (a dotted path) gets the trailing comment ``  # comments[path]``.
+    """
+    raw = study.model_dump(mode="json", exclude_none=True)
+    lines: list[str] = []
+
+    def table(prefix: str, node: dict[str, Any]) -> None:
+        scalars = {k: v for k, v in node.items() if not isinstance(v, dict) or k in INLINE_TABLES}
+        if scalars and prefix:
+            lines.extend(["", f"[{prefix}]"])
+        for k, v in scalars.items():
+            path = f"{prefix}.{k}" if prefix else k
+            if path in drop:
+                continue
+            note = f"  # {comments[path]}" if path in comments else ""
+            if isinstance(v, list) and v and isinstance(v[0], dict):
+                continue
+            lines.append(f"{k} = {toml_value(v)}{note}")
+        for k, v in node.items():
+            if isinstance(v, dict) and k not in INLINE_TABLES:
+                table(f"{prefix}.{k}" if prefix else k, v)
+            if isinstance(v, list) and v and isinstance(v[0], dict):
+                for item in v:
+                    lines.extend(["", f"[[{k}]]"])
+                    lines.extend(f"{ik} = {toml_value(iv)}" for ik, iv in item.items())
+
+    table("", raw)
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def with_header(text: str, header: str) -> str:
+    """*text* with its opening comment block (the lines before the first other line) replaced
+    by *header* (comment lines, each ending in a newline), then one blank line."""
+    lines = text.splitlines()
+    start = 0
+    while start < len(lines) and lines[start].lstrip().startswith("#"):
+        start += 1
+    rest = "\n".join(lines[start:]).lstrip("\n")
+    return header + "\n" + rest + ("\n" if rest and not rest.endswith("\n") else "")
