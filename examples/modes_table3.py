@@ -9,7 +9,7 @@ modes; the table shows both, mode by mode.
 from __future__ import annotations
 
 import workbench as wb
-from workbench.beam.modes import command as modes
+from workbench.beam.modes import natural_frequencies as modes
 
 
 def main() -> None:

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workbench.beam.modes import command, format_text
 from workbench.commands.cli import main
+from workbench.commands.modes import command, format_text
 from workbench.figures.modes import mode_shapes_figure
 from workbench.results.record import Result
 from workbench.study.model import DEFAULT_STUDY, load_study, with_overrides

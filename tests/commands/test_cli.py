@@ -51,7 +51,7 @@ def test_bad_study_file_from_a_real_process(tmp_path) -> None:
 
 def test_drift_from_reaches_the_worstcase_problem(monkeypatch, capsys) -> None:
     """--drift-from is passed through unchanged; a bad value is a one-line error."""
-    import workbench.worstcase.search.driver as search
+    import workbench.commands.worstcase as search
     from workbench.results.record import Result
 
     seen: dict = {}

@@ -78,7 +78,7 @@ def test_a_long_study_name_gives_a_short_message(tmp_path, capsys) -> None:
 
 
 def test_warnings_are_one_line_without_a_source_line(monkeypatch, capsys) -> None:
-    import workbench.beam.modes as modes
+    import workbench.commands.modes as modes
 
     def noisy(**kwargs):
         warnings.warn("the mesh is coarse\n  (really)", UserWarning, stacklevel=1)
@@ -94,7 +94,7 @@ def test_warnings_are_one_line_without_a_source_line(monkeypatch, capsys) -> Non
 
 def test_an_error_raised_by_an_interruption_is_the_interruption(monkeypatch, capsys) -> None:
     """A Ctrl-C caught inside compiled code resurfaces as an unrelated error: exit 130."""
-    import workbench.beam.modes as modes
+    import workbench.commands.modes as modes
 
     def wrecked(**kwargs):
         try:

@@ -174,7 +174,7 @@ def test_a_sweep_beyond_memory_is_refused_before_any_work(monkeypatch, capsys) -
     )
     # one worker needs half as much: the check passes and the tasks would run
     with pytest.raises(_Computed):
-        sweep.command(
+        sweep.run_sweep(
             study=load_study(), param=[], values=[], scenario="fig3", seeds=100, workers=1
         )
     # a grid of scenario runs, two workers, each holding six controllers' trajectories

@@ -165,7 +165,7 @@ def test_an_unreadable_study_is_one_line(tmp_path, monkeypatch, capsys) -> None:
 
 
 def test_an_environment_oserror_anywhere_is_exit_2(monkeypatch, capsys) -> None:
-    import workbench.beam.modes as modes
+    import workbench.commands.modes as modes
 
     def read_only(**kwargs):
         raise OSError(errno.EROFS, "Read-only file system", "/somewhere/cache")
@@ -180,7 +180,7 @@ def test_an_environment_oserror_anywhere_is_exit_2(monkeypatch, capsys) -> None:
 
 # A command with real output, without the computation: modes.command returns a fixed result.
 QUICK = (
-    "import sys, workbench.beam.modes as m; from workbench.results.record import Result; "
+    "import sys, workbench.commands.modes as m; from workbench.results.record import Result; "
     "m.command = lambda **kw: Result.create('modes', {'x': list(range(20000))}); "
     "from workbench.commands.cli import main; sys.exit(main(['modes', '--json']))"
 )
@@ -263,4 +263,4 @@ def test_design_refuses_a_users_files_before_designing(tmp_path, monkeypatch, ca
     earlier.write_text("# a redesign\n")
     earlier.with_suffix(".json").write_text('{"redesign_hash": "x", "provenance": {}}')
     with pytest.raises(AssertionError, match="the design ran"):
-        design_command.command(study=load_study(), out=earlier)
+        design_command.retune(study=load_study(), out=earlier)

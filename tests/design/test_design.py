@@ -21,7 +21,7 @@ from workbench.design import bound as bound_module
 from workbench.design.bound import certified_bound
 from workbench.design.evaluate import control_effort
 from workbench.design.margin import design_margin
-from workbench.design.retune import command
+from workbench.design.retune import retune
 from workbench.design.space import apply, current
 from workbench.design.studyfile import dump_toml
 from workbench.errors import ParameterError
@@ -55,7 +55,7 @@ def designed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Any, Path, Any]:
     out = tmp_path_factory.mktemp("design") / "tiny-redesign.toml"
     with pytest.MonkeyPatch.context() as mp:  # a build without certifiers (forked workers too)
         mp.setattr(bound_module, "_module", lambda name: None)
-        result = command(study=study, out=out, workers=2)
+        result = retune(study=study, out=out, workers=2)
     return study, out, result
 
 
@@ -109,7 +109,7 @@ def test_without_a_certifier_every_bound_is_null_with_the_reason(
 @pytest.mark.slow
 def test_certified_design_recertifies_every_pareto_point(tmp_path: Path) -> None:
     study = study_from_dict(tiny_raw())
-    result = command(study=study, out=tmp_path / "c.toml", workers=2, box_budget=1)
+    result = retune(study=study, out=tmp_path / "c.toml", workers=2, box_budget=1)
     d = result.data
     box = d["robust"]["bound"]
     assert box["certificates"] == 1 and box["budget"] == 1
@@ -144,7 +144,7 @@ def test_infeasible_margin_is_a_one_line_error_naming_the_constraint(tmp_path: P
     study = study_from_dict(tiny_raw(p0=[1.5, 3.0]))  # p0 > 2 zeta_m omega_m = 1: never SPR
     out = tmp_path / "never.toml"
     with pytest.raises(ParameterError, match=r"^design\.kyp_margin_min must be reachable"):
-        command(study=study, out=out)
+        retune(study=study, out=out)
     assert not out.exists()
 
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from workbench.design.redesign import files, load_redesign, result_step, steps
+from workbench.design.redesign import files, load_redesign, result_step
 from workbench.errors import ParameterError
+from workbench.pipeline.run import redesign_steps as steps
 from workbench.study.model import DEFAULT_STUDY, load_study, with_overrides
 
 

@@ -77,7 +77,7 @@ def cases(study, functions):
 
 def test_casadi_files_load_in_a_fresh_process_with_identical_outputs(study, cases, tmp_path):
     out = tmp_path / "casadi"
-    result = export.command(study=study, fmt="casadi", out=out)
+    result = export.write_export(study=study, fmt="casadi", out=out)
     assert sorted(Path(p).name for p in result.data["files"]) == sorted(
         [f"{n}.casadi" for n in FUNCTIONS] + ["README.md", "manifest.json"]
     )
@@ -121,7 +121,7 @@ def test_casadi_export_is_small_and_chained_blocks_equal_one_long_call(tmp_path)
 
     study = load_study()
     out = tmp_path / "casadi"
-    export.command(study=study, fmt="casadi", out=out)
+    export.write_export(study=study, fmt="casadi", out=out)
     total = sum(f.stat().st_size for f in out.iterdir())
     assert total <= 4e6, total
     assert export.block_steps(study) == export.BLOCK_STEPS < export.horizon_steps(study)
@@ -175,7 +175,7 @@ def test_casadi_export_is_small_and_chained_blocks_equal_one_long_call(tmp_path)
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
 def test_generated_c_compiles_and_matches_in_process_functions(study, functions, cases, tmp_path):
     out = tmp_path / "c"
-    export.command(study=study, fmt="c", out=out)
+    export.write_export(study=study, fmt="c", out=out)
     build = tmp_path / "build"
     build.mkdir()
     worst = 0.0
@@ -204,7 +204,7 @@ def test_generated_c_compiles_and_matches_in_process_functions(study, functions,
 
 
 def test_mat_round_trip_and_independent_relations(study, tmp_path):
-    export.command(study=study, fmt="mat", out=tmp_path / "mat")
+    export.write_export(study=study, fmt="mat", out=tmp_path / "mat")
     mats = export.export_matrices(study)
     loaded = scipy.io.loadmat(str(tmp_path / "mat" / "matrices.mat"))
     for name, value in mats.items():
@@ -233,7 +233,7 @@ def test_mat_round_trip_and_independent_relations(study, tmp_path):
 
 
 def test_json_round_trip_and_metadata(study, tmp_path):
-    result = export.command(study=study, fmt="json", out=tmp_path / "j")
+    result = export.write_export(study=study, fmt="json", out=tmp_path / "j")
     doc = json.loads((tmp_path / "j" / "matrices.json").read_text())
     mats = export.export_matrices(study)
     assert set(doc["matrices"]) == set(mats)
@@ -262,7 +262,7 @@ def test_cli_json_prints_the_files(tmp_path, capsys):
 
 def test_a_failing_export_leaves_nothing_and_keeps_the_earlier_one(study, tmp_path, monkeypatch):
     out = tmp_path / "exp"
-    export.command(study=study, fmt="json", out=out)
+    export.write_export(study=study, fmt="json", out=out)
     before = sorted(p.name for p in out.iterdir())
 
     def broken(folder, mats, study):
@@ -271,22 +271,22 @@ def test_a_failing_export_leaves_nothing_and_keeps_the_earlier_one(study, tmp_pa
 
     monkeypatch.setattr(export, "_write_mat", broken)
     with pytest.raises(RuntimeError, match="disk full"):
-        export.command(study=study, fmt="mat", out=out)
+        export.write_export(study=study, fmt="mat", out=out)
     assert sorted(p.name for p in out.iterdir()) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["exp"]  # no temporary folder left
     with pytest.raises(RuntimeError):
-        export.command(study=study, fmt="mat", out=tmp_path / "fresh")
+        export.write_export(study=study, fmt="mat", out=tmp_path / "fresh")
     assert not (tmp_path / "fresh").exists()
 
 
 def test_bad_format_and_foreign_folder_are_parameter_errors(study, tmp_path, capsys):
     with pytest.raises(ParameterError, match="--format must be one of casadi, c, mat, json"):
-        export.command(study=study, fmt="xls", out=tmp_path / "x")
+        export.write_export(study=study, fmt="xls", out=tmp_path / "x")
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "thesis.tex").write_text("precious")
     with pytest.raises(ParameterError, match="new or empty folder"):
-        export.command(study=study, fmt="json", out=mine)
+        export.write_export(study=study, fmt="json", out=mine)
     assert (mine / "thesis.tex").read_text() == "precious"
     assert main(["export", "--format", "xls", "--out", str(tmp_path / "y")]) == 2
     err = capsys.readouterr().err

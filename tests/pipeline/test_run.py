@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+from workbench.bench.run import bench_run_end_to_end
+from workbench.commands import run as run_command
 from workbench.commands.cli import main
 from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.export.write import FORMATS
@@ -149,7 +151,7 @@ def test_missing_and_failing_steps_are_reported_and_the_run_goes_on(study, tmp_p
     assert result.data["steps"][1]["message"] == "ValueError: no convergence"
     html = (tmp_path / "paper" / "index.html").read_text()
     assert "not available in this build" in html and "no convergence" in html
-    assert "step-1" in pipeline.format_text(result)
+    assert "step-1" in run_command.format_text(result)
 
 
 def test_an_interrupted_run_leaves_the_previous_report_intact(study, tmp_path) -> None:
@@ -255,7 +257,7 @@ def test_steps_run_side_by_side_give_the_same_manifest(study, tmp_path) -> None:
 
 def test_bench_times_a_cold_and_a_warm_run(study, monkeypatch) -> None:
     monkeypatch.setattr(pipeline, "plan_steps", lambda s, paths: _steps(s, counted))
-    out = pipeline.bench_run_end_to_end()
+    out = bench_run_end_to_end()
     assert set(out) >= {"workbench_s", "peer", "peer_s", "ratio", "warm_s", "steps"}
     assert out["peer_s"] == 60.0 and out["ratio"] == pytest.approx(60.0 / out["workbench_s"])
     assert out["steps"] == {"step-0": "computed"} and CALLS == ["counted"]

@@ -12,6 +12,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from workbench.commands.cli import main
+from workbench.commands.sweep import format_text
 from workbench.control.loop import CONTROLLERS
 from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.figures.sweep import sweep_figure
@@ -43,7 +44,7 @@ def study():
 
 @pytest.fixture(scope="module")
 def eta_sweep(study):
-    return sweep.command(
+    return sweep.run_sweep(
         study=study, param=["scenarios.fig4.eta"], values=[[0.0, 4.0]], scenario="fig4", quiet=True
     )
 
@@ -110,12 +111,12 @@ def test_result_round_trips_and_draws(eta_sweep, tmp_path) -> None:
     assert header[0] == "scenarios.fig4.eta" and header[-1] == "status" and len(rows) == 2
     # saved JSON sorts keys; the table keeps the controllers' own order
     assert header[1:-1] == [f"{c}.rms_after_on" for c in CONTROLLERS]
-    assert "scenarios.fig4.eta" in sweep.format_text(loaded)
+    assert "scenarios.fig4.eta" in format_text(loaded)
 
 
 @pytest.mark.skipif(not HAVE_DASK, reason="dask.distributed is not installed")
 def test_dask_and_local_executors_give_identical_points(study, eta_sweep) -> None:
-    on_dask = sweep.command(
+    on_dask = sweep.run_sweep(
         study=study,
         param=["scenarios.fig4.eta"],
         values=[[0.0, 4.0]],
@@ -129,7 +130,7 @@ def test_dask_and_local_executors_give_identical_points(study, eta_sweep) -> Non
 
 
 def test_monte_carlo_over_seeds_matches_per_seed_runs(study) -> None:
-    result = sweep.command(study=study, param=[], values=[], scenario="fig5", seeds=3, quiet=True)
+    result = sweep.run_sweep(study=study, param=[], values=[], scenario="fig5", seeds=3, quiet=True)
     (point,) = result.data["points"]
     assert point["status"] == "done" and point["seeds_done"] == 3
     samples = result.arrays["mrac_smc.rms_after_on"]
@@ -157,7 +158,7 @@ def test_interruption_returns_completed_points_marked_incomplete(study, monkeypa
         return real(fn, tasks, **{**kw, "on_result": stop})
 
     monkeypatch.setattr(sweep, "run_tasks", interrupted)
-    result = sweep.command(
+    result = sweep.run_sweep(
         study=study,
         param=["scenarios.fig4.eta"],
         values=[[0.0, 1.0, 2.0]],
@@ -169,7 +170,7 @@ def test_interruption_returns_completed_points_marked_incomplete(study, monkeypa
     statuses = [p["status"] for p in data["points"]]
     assert statuses.count("done") == 1 and statuses.count("missing") == 2
     assert all((p["metrics"] is None) == (p["status"] == "missing") for p in data["points"])
-    assert "INCOMPLETE" in sweep.format_text(result)
+    assert "INCOMPLETE" in format_text(result)
 
 
 @pytest.mark.parametrize(
@@ -190,14 +191,14 @@ def test_interruption_returns_completed_points_marked_incomplete(study, monkeypa
 )
 def test_bad_input_is_a_parameter_error(study, param, values, message) -> None:
     with pytest.raises(ParameterError, match=message.replace("(", r"\(")):
-        sweep.command(study=study, param=param, values=values, scenario="fig4", quiet=True)
+        sweep.run_sweep(study=study, param=param, values=values, scenario="fig4", quiet=True)
 
 
 def test_seeds_need_a_noisy_scenario(study) -> None:
     with pytest.raises(ParameterError, match="--seeds needs a scenario with noise.*fig3, fig5"):
-        sweep.command(study=study, param=[], values=[], scenario="fig4", seeds=2, quiet=True)
+        sweep.run_sweep(study=study, param=[], values=[], scenario="fig4", seeds=2, quiet=True)
     with pytest.raises(ParameterError, match="scenario must be one of"):
-        sweep.command(study=study, param=["smc.eta"], values=[[1.0]], scenario="fig9", quiet=True)
+        sweep.run_sweep(study=study, param=["smc.eta"], values=[[1.0]], scenario="fig9", quiet=True)
 
 
 @pytest.mark.parametrize(
@@ -285,12 +286,12 @@ def test_ctrl_c_on_the_cli_prints_the_completed_points(short_study_file) -> None
 
 
 def test_worstcase_per_point_equals_a_direct_search(study) -> None:
-    from workbench.worstcase.search.driver import command as worstcase
+    from workbench.worstcase.search.driver import search_worst_case as worstcase
 
     small = with_overrides(
         study, {"worstcase.horizon": 0.5, "worstcase.budget": 3, "worstcase.starts": 1}
     )
-    result = sweep.command(
+    result = sweep.run_sweep(
         study=small,
         param=["worstcase.dbar"],
         values=[[0.5, 1.0]],
@@ -309,9 +310,9 @@ def test_worstcase_per_point_equals_a_direct_search(study) -> None:
 
 
 def test_seed_chunks_merge_in_seed_order(study, monkeypatch) -> None:
-    whole = sweep.command(study=study, param=[], values=[], scenario="fig5", seeds=3, quiet=True)
+    whole = sweep.run_sweep(study=study, param=[], values=[], scenario="fig5", seeds=3, quiet=True)
     monkeypatch.setattr(sweep, "SEED_CHUNK", 2)  # seeds [0, 1] and [2] in two tasks
-    split = sweep.command(study=study, param=[], values=[], scenario="fig5", seeds=3, quiet=True)
+    split = sweep.run_sweep(study=study, param=[], values=[], scenario="fig5", seeds=3, quiet=True)
     assert split.data["tasks_total"] == 2 and whole.data["tasks_total"] == 1
     assert split.data["points"] == whole.data["points"]
     for key, value in whole.arrays.items():
@@ -320,9 +321,9 @@ def test_seed_chunks_merge_in_seed_order(study, monkeypatch) -> None:
 
 def test_sweeping_smc_eta_on_a_scenario_with_its_own_eta_says_it_is_inert(study) -> None:
     with pytest.warns(WorkbenchWarning, match="sweep scenarios.fig4.eta instead"):
-        result = sweep.command(
+        result = sweep.run_sweep(
             study=study, param=["smc.eta"], values=[[0.5, 3.0]], scenario="fig4", quiet=True
         )
     a, b = (p["metrics"]["mrac_smc"] for p in result.data["points"])
     assert a == b  # indeed inert: fig4's own eta = 4 is used at both points
-    assert result.data["notes"] and "sweep scenarios.fig4.eta instead" in sweep.format_text(result)
+    assert result.data["notes"] and "sweep scenarios.fig4.eta instead" in format_text(result)

@@ -12,6 +12,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from workbench.commands.cli import main
+from workbench.commands.simulate import command
 from workbench.control.loop import build_closed_loop
 from workbench.errors import DivergenceError, ParameterError
 from workbench.plant.model import Plant, modal_plant
@@ -21,7 +22,6 @@ from workbench.sim.integrators import evaluate, rk4_summary_lanes, rk4_summary_s
 from workbench.sim.jit import compile as jitmod
 from workbench.sim.jit import lanes as jit_lanes
 from workbench.sim.monte_carlo import monte_carlo
-from workbench.sim.scenario import command
 from workbench.sim.simulate import (
     cvodes_simulator,
     find_divergence,

@@ -8,10 +8,11 @@ from pathlib import Path
 import pytest
 
 from workbench.commands.cli import main
+from workbench.commands.prove import format_text
 from workbench.figures.spr_region import spr_region_figure
 from workbench.results.record import Result
 from workbench.study.model import DEFAULT_STUDY, load_study
-from workbench.verify.claims import command, format_text
+from workbench.verify.claims import check_claims
 
 REQUIRED = (
     "matching",
@@ -26,7 +27,7 @@ KEYS = ("id", "equation", "statement", "verdict", "margin", "method", "evidence"
 
 @pytest.fixture(scope="module")
 def result() -> Result:
-    return command(study=load_study())
+    return check_claims(study=load_study())
 
 
 def by_id(result: Result) -> dict[str, dict]:

@@ -13,7 +13,7 @@ from workbench.worstcase.search import driver as search
 
 @pytest.fixture(scope="module")
 def fixed_result(small_study: Any) -> Any:
-    return search.command(study=small_study, controller="fixed", budget=4)
+    return search.search_worst_case(study=small_study, controller="fixed", budget=4)
 
 
 def test_round_trip_is_the_json_document_key_for_key(fixed_result: Any) -> None:

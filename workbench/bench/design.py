@@ -25,14 +25,14 @@ def _cpu() -> float:
 
 def design_default() -> dict[str, Any]:
     """Time ``workbench design`` on the default study; report the figures the issue targets."""
-    from workbench.design.retune import command
+    from workbench.design.retune import retune
     from workbench.study.model import load_study
 
     study = load_study()
     folder = Path(tempfile.mkdtemp(prefix="workbench-design-bench-"))
     try:
         cpu0, t0 = _cpu(), time.perf_counter()
-        result = command(study=study, out=folder / "redesign.toml")
+        result = retune(study=study, out=folder / "redesign.toml")
         wall, cpu = time.perf_counter() - t0, _cpu() - cpu0
     finally:
         shutil.rmtree(folder, ignore_errors=True)

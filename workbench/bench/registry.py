@@ -27,7 +27,7 @@ BENCHMARKS: dict[str, str] = {
     "certified_bounds": "workbench.bench.certified:certified_bounds",
     "validated_l1": "workbench.bench.worstcase:validated_l1",
     "prove": "workbench.bench.verify:prove_speed",
-    "run_end_to_end": "workbench.pipeline.run:bench_run_end_to_end",
+    "run_end_to_end": "workbench.bench.run:bench_run_end_to_end",
     "design": "workbench.bench.design:design_default",
 }
 
@@ -44,7 +44,8 @@ def run_benchmark(name: str) -> dict[str, Any]:
     return out
 
 
-def command(*, only: list[str] | None = None) -> Result:
+def run_benchmarks(*, only: list[str] | None = None) -> Result:
+    """Run the benchmarks named in *only* (default: all), in that order; kind ``bench``."""
     names = only or list(BENCHMARKS)
     for name in names:
         if name not in BENCHMARKS:
@@ -58,12 +59,3 @@ def command(*, only: list[str] | None = None) -> Result:
             results[name] = run_benchmark(name)
             progress.step(name, force=True)
     return Result.create("bench", {"benchmarks": results})
-
-
-def format_text(result: Result) -> str:
-    lines = [f"{'benchmark':24s} {'workbench_s':>12s} {'peer_s':>10s} {'ratio':>9s}  peer"]
-    for name, b in result.data["benchmarks"].items():
-        ws, ps, ratio = b.get("workbench_s"), b.get("peer_s"), b.get("ratio")
-        fmt = lambda v: f"{v:.4g}" if isinstance(v, int | float) else str(v)  # noqa: E731
-        lines.append(f"{name:24s} {fmt(ws):>12s} {fmt(ps):>10s} {fmt(ratio):>9s}  {b.get('peer')}")
-    return "\n".join(lines)

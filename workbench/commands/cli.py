@@ -1,12 +1,15 @@
 """Command line: parse, call one library function, print (text or exactly one JSON document).
 
-Each command is a row of :data:`COMMANDS`: the module holding ``command(...)`` (returns a
-:class:`~workbench.results.record.Result`) and ``format_text(result)``. User errors print one line
-and exit with status 2; nothing else (no traceback) reaches the user. The same holds for the
-machine's environment: an unreadable file, a full disk, a closed or full stdout are one line and
-status 2. Ctrl-C exits with status 130 (with what was found so far where a command keeps it).
-Warnings are one line each (``workbench: warning: ...``), without a source line. Bare ``workbench``
-prints the usage on stderr and exits with status 2 (``workbench -h``: the help on stdout, status 0).
+Each command is a row of :data:`COMMANDS`: a module of :mod:`workbench.commands` holding its
+``HELP``, ``add_arguments(parser)`` (its options), ``command(...)`` (calls one library
+function, returns a :class:`~workbench.results.record.Result`) and ``format_text(result)``.
+User errors print one line and exit with status 2; nothing else (no traceback) reaches the
+user. The same holds for the machine's environment: an unreadable file, a full disk, a closed
+or full stdout are one line and status 2. Ctrl-C exits with status 130 (with what was found so
+far where a command keeps it).
+Warnings are one line each (``workbench: warning: ...``), without a source line. Bare
+``workbench`` prints the usage on stderr and exits with status 2 (``workbench -h``: the help on
+stdout, status 0).
 """
 
 from __future__ import annotations
@@ -15,179 +18,43 @@ import argparse
 import contextlib
 import importlib
 import json
-import math
 import os
 import signal
 import sys
 import warnings
 from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
-from workbench.control.loop import CONTROLLERS
+from workbench.commands.options import OptionError as _OptionError
+from workbench.commands.options import Parser as _Parser
 from workbench.errors import ENVIRONMENT_ERRNO, WorkbenchError, describe
-from workbench.export.write import FORMATS
-from workbench.runtime.limits import (
-    MAX_BOX_CERTIFICATES,
-    MAX_BUDGET,
-    MAX_ELEMENTS,
-    MAX_SEEDS,
-    MAX_SWEEP_VALUES,
-    MAX_WORKERS,
-)
 from workbench.study.model import load_study
-from workbench.worstcase.problem import METHODS, OBJECTIVES
 
-# command name -> module implementing command() and format_text()
+# command name -> module: HELP, STUDY (default True), add_arguments(), command(), format_text()
 COMMANDS: dict[str, str] = {
-    "run": "workbench.pipeline.run",
-    "report": "workbench.report.render",
-    "modes": "workbench.beam.modes",
-    "simulate": "workbench.sim.scenario",
-    "prove": "workbench.verify.claims",
-    "worstcase": "workbench.worstcase.search.driver",
-    "sweep": "workbench.pipeline.sweeps",
-    "export": "workbench.export.write",
-    "bench": "workbench.bench.registry",
-    "design": "workbench.design.retune",
+    "run": "workbench.commands.run",
+    "report": "workbench.commands.report",
+    "modes": "workbench.commands.modes",
+    "simulate": "workbench.commands.simulate",
+    "prove": "workbench.commands.prove",
+    "worstcase": "workbench.commands.worstcase",
+    "sweep": "workbench.commands.sweep",
+    "export": "workbench.commands.export",
+    "design": "workbench.commands.design",
+    "bench": "workbench.commands.bench",
 }
-
-
-class _OptionError(WorkbenchError):
-    """A bad command-line value (not a ValueError, so argparse does not rewrite the message)."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> Any:  # one line, exit status 2
-        raise _OptionError(f"{self.prog}: {message}")
-
-
-def _choice(name: str, allowed: tuple[str, ...]) -> Any:
-    def check(value: str) -> str:
-        if value not in allowed:
-            raise _OptionError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
-        return value
-
-    return check
-
-
-def _positive_int(name: str, maximum: int) -> Any:
-    allowed = f"an integer from 1 to {maximum}"
-
-    def check(value: str) -> int:
-        try:
-            number = int(value)
-        except ValueError:
-            raise _OptionError(f"{name} must be {allowed}, got {describe(value)}") from None
-        if not 1 <= number <= maximum:
-            raise _OptionError(f"{name} must be {allowed}, got {number}")
-        return number
-
-    return check
-
-
-def _positive_float(name: str) -> Any:
-    def check(value: str) -> float:
-        try:
-            number = float(value)
-        except ValueError:
-            number = math.nan
-        if not (math.isfinite(number) and number > 0):
-            raise _OptionError(f"{name} must be a finite number > 0, got {describe(value)}")
-        return number
-
-    return check
-
-
-def _folder(name: str) -> Any:
-    def check(value: str) -> Path:
-        if value.strip() == "":
-            raise _OptionError(f"{name} must be a folder path, got {value!r}")
-        return Path(value)
-
-    return check
-
-
-def _values(text: str) -> list[float]:
-    items = text.split(",")
-    try:
-        numbers = [float(v) for v in items]
-    except ValueError:
-        numbers = []
-    if not numbers or not all(math.isfinite(v) for v in numbers):
-        raise _OptionError(
-            f"--values must be comma-separated finite numbers (V1,V2,...), got {describe(text)}"
-        )
-    if len(numbers) > MAX_SWEEP_VALUES:
-        raise _OptionError(
-            f"--values must list at most {MAX_SWEEP_VALUES} numbers, got {len(numbers)}"
-        )
-    return numbers
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="workbench", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-
-    def add(name: str, help_text: str, study: bool = True) -> argparse.ArgumentParser:
-        p = sub.add_parser(name, help=help_text, description=help_text)
-        if study:
+    for name, module_name in COMMANDS.items():
+        module = importlib.import_module(module_name)
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        if getattr(module, "STUDY", True):
             p.add_argument("study", nargs="?", default=None, help="study TOML (default: paper)")
         p.add_argument("--json", action="store_true", help="print one JSON document")
-        return p
-
-    p = add("run", "run every step and write reports/<study>/index.html and report.pdf")
-    p.add_argument("--force", action="store_true", help="recompute even cached steps")
-    p.add_argument("--out", type=_folder("--out"), default=None, help="reports folder")
-    p.add_argument("--no-pdf", action="store_true", help="skip the PDF")
-    p = add("report", "re-render the report from saved results alone")
-    p.add_argument("--out", type=_folder("--out"), default=None, help="reports folder")
-    p.add_argument("--no-pdf", action="store_true", help="skip the PDF")
-    p = add("modes", "natural frequencies with and without patches, beside Table III")
-    p.add_argument("--elements", type=_positive_int("--elements", MAX_ELEMENTS), default=None)
-    p = add("simulate", "simulate one scenario for every controller")
-    p.add_argument("--scenario", required=True)
-    p.add_argument("--out", type=_folder("--out"), default=None)
-    add("prove", "check the stability proof's claims (LMIs, SPR, Lyapunov)")
-    p = add("worstcase", "search the worst bounded disturbance")
-    p.add_argument("--controller", type=_choice("--controller", CONTROLLERS), required=True)
-    p.add_argument("--objective", type=_choice("--objective", OBJECTIVES), default="peak")
-    p.add_argument("--method", type=_choice("--method", METHODS), default="ocp")
-    p.add_argument("--budget", type=_positive_int("--budget", MAX_BUDGET), default=None)
-    p.add_argument("--plant", type=_choice("--plant", ("design", "truth")), default=None)
-    p.add_argument("--dbar", type=_positive_float("--dbar"), default=None)
-    p.add_argument(
-        "--drift-from",
-        type=_choice("--drift-from", ("theta_star", "theta0")),
-        default="theta_star",
-        help="reference of the drift objective",
-    )
-    p.add_argument("--out", type=_folder("--out"), default=None)
-    p = add("sweep", "run a scenario over a grid of study parameters")
-    p.add_argument("--param", action="append", default=[], help="dotted study path (repeatable)")
-    p.add_argument("--values", action="append", type=_values, default=[], help="V1,V2,...")
-    p.add_argument("--scenario", required=True)
-    p.add_argument("--executor", type=_choice("--executor", ("local", "dask")), default="local")
-    p.add_argument("--scheduler", default=None, help="dask scheduler address")
-    p.add_argument("--seeds", type=_positive_int("--seeds", MAX_SEEDS), default=None)
-    p.add_argument("--worstcase", action="store_true")
-    p.add_argument("--workers", type=_positive_int("--workers", MAX_WORKERS), default=None)
-    p = add("export", "export the symbolic models")
-    p.add_argument("--format", type=_choice("--format", FORMATS), required=True, dest="fmt")
-    p.add_argument("--out", type=_folder("--out"), required=True)
-    p = add("design", "re-tune the controller to a certified margin and worst case")
-    p.add_argument("--out", type=Path, required=True, help="study file to write (.toml)")
-    p.add_argument("--executor", type=_choice("--executor", ("local", "dask")), default="local")
-    p.add_argument("--scheduler", default=None, help="dask scheduler address")
-    p.add_argument("--workers", type=_positive_int("--workers", MAX_WORKERS), default=None)
-    p.add_argument(
-        "--box-budget",
-        type=_positive_int("--box-budget", MAX_BOX_CERTIFICATES),
-        default=None,
-        help="sub-box certificates for the bound over the uncertainty box (default 64)",
-    )
-    p = add("bench", "benchmarks against peers, reported as ratios", study=False)
-    p.add_argument("--only", action="append", default=None, help="benchmark name (repeatable)")
+        module.add_arguments(p)
     return parser
 
 

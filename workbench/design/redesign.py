@@ -1,7 +1,8 @@
 """The committed redesign of a study, as ``workbench run`` uses it (no search is rerun).
 
 A study whose ``design.redesign`` names a study file (and ``design.result`` the design result
-``workbench design`` wrote beside it; both relative to the study's folder) gets these steps:
+``workbench design`` wrote beside it; both relative to the study's folder) gets these steps
+(:func:`workbench.pipeline.run.redesign_steps`), each computed by a function here:
 
 ``redesign-result``     the saved design result (Pareto points, limits, robustness), read back;
 ``redesign-claims``     every claim of ``workbench prove`` on the redesigned study;
@@ -56,7 +57,8 @@ def load_redesign(study: Study) -> Study:
     return load_study(path)
 
 
-def _digest(path: Path | None) -> str:
+def file_digest(path: Path | None) -> str:
+    """The first 16 hex digits of the SHA-256 of *path* ("" when there is no such file)."""
     if path is None or not path.is_file():
         return ""
     return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
@@ -75,16 +77,16 @@ def result_step(*, study: Study, digest: str = "") -> Result:
             f"design.result must be a readable JSON file, got {str(path)!r} ({exc})"
         ) from None
     doc.pop("provenance", None)
-    doc["file_digest"] = digest or _digest(path)
+    doc["file_digest"] = digest or file_digest(path)
     return Result.create("design", doc, study_name=study.name, study_hash=study.hash)
 
 
 def claims_step(*, study: Study) -> Result:
     """``redesign-claims``: ``workbench prove`` on the redesign."""
-    from workbench.verify.claims import command
+    from workbench.verify.claims import check_claims
 
     redesign = load_redesign(study)
-    result = command(study=redesign)
+    result = check_claims(study=redesign)
     data = {**result.data, "redesign": redesign.name, "redesign_hash": redesign.hash}
     return Result.create("redesign-prove", data, study_name=study.name, study_hash=study.hash)
 
@@ -144,50 +146,3 @@ def scenarios_step(*, study: Study) -> Result:
     return Result.create(
         "redesign-scenarios", data, study_name=study.name, study_hash=study.hash, arrays=arrays
     )
-
-
-def steps(study: Study) -> list[Any]:
-    """The run's steps for the committed redesign (none when the study names none)."""
-    from workbench.pipeline.runner import Step
-
-    found = files(study)
-    if found is None:
-        return []
-    redesign, result = found
-    digests = {"redesign": _digest(redesign), "result": _digest(result)}
-    here = "workbench.design.redesign"
-    return [
-        Step(
-            "redesign-result",
-            "Redesign: design result",
-            "redesign",
-            (f"{here}:result_step",),
-            study,
-            {"digest": digests["result"]},
-        ),
-        Step(
-            "redesign-claims",
-            "Redesign: proof claims",
-            "redesign",
-            (f"{here}:claims_step",),
-            study,
-            {"digest": digests["redesign"]},
-        ),
-        Step(
-            "redesign-bound",
-            "Redesign: certified bound",
-            "redesign",
-            (f"{here}:bound_step",),
-            study,
-            {"digest": digests["redesign"]},
-            typical_s=20.0,  # one adaptive certificate: start it early in a first run
-        ),
-        Step(
-            "redesign-scenarios",
-            "Redesign: Figs 2-6",
-            "redesign",
-            (f"{here}:scenarios_step",),
-            study,
-            {"digest": digests["redesign"]},
-        ),
-    ]

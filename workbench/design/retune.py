@@ -25,11 +25,12 @@ from workbench.design.evaluate import SEARCH_BUDGET, certify_task, evaluate_task
 from workbench.design.margin import kyp_margin
 from workbench.design.search import Mode, pareto_layers, peak_of, score, search
 from workbench.design.space import current, free, overrides
-from workbench.design.studyfile import redesign_header, redesign_text, with_header
+from workbench.design.studyfile import redesign_header, redesign_text
 from workbench.errors import ParameterError
 from workbench.results.record import Result, atomic_write_text, check_output_file
 from workbench.runtime.executors import run_tasks
 from workbench.study.model import Study
+from workbench.study.text import with_header
 
 PARETO_MIN = 5
 PARETO_MAX = 6
@@ -200,7 +201,7 @@ def _same(a: Any, b: Any) -> bool:
     return bool(np.allclose(np.asarray(a, float), np.asarray(b, float), rtol=1e-12, atol=0))
 
 
-def command(
+def retune(
     *,
     study: Study,
     out: Path,
@@ -280,31 +281,3 @@ def _written_here(result_file: Path) -> bool:
     except (OSError, ValueError):
         return False
     return isinstance(doc, dict) and "redesign_hash" in doc and "provenance" in doc
-
-
-def format_text(result: Result) -> str:
-    """A few lines: the chosen design beside the paper's, and where the study was written."""
-    d = result.data
-    c, p = d["chosen"], d["paper"]
-
-    def fig(v: Any) -> str:
-        return "-" if v is None else f"{v:.4g}"
-
-    lines = [
-        f"objective: {d['objective']} (ranked by {d['objective_used']})",
-        f"{'':14s} {'paper':>10s} {'chosen':>10s}",
-    ]
-    for key in ("bound", "found", "kyp_margin", "control_peak_v", "control_rms"):
-        lines.append(f"{key:14s} {fig(p[key]):>10s} {fig(c[key]):>10s}")
-    for key in FIGURES:
-        lines.append(f"{key:14s} {fig(p['parameters'][key]):>10s} {fig(c['parameters'][key]):>10s}")
-    r = d["robust"]
-    lines.append(
-        f"robust over the box: KYP {'certified' if r['kyp']['certified'] else 'not certified'}, "
-        f"bound {'certified' if r['bound']['certified'] else 'not certified'}; worst plant found "
-        f"peak {fig((r['worst_plant'] or {}).get('found'))}"
-    )
-    lines.append(
-        f"{len(d['pareto'])} Pareto points; wrote {d['study_file']} and {d['result_file']}"
-    )
-    return "\n".join(lines)

@@ -59,15 +59,14 @@ __all__ = [
     "MANIFEST",
     "MANIFEST_KIND",
     "block_steps",
-    "command",
     "export_functions",
     "export_matrices",
     "export_models",
-    "format_text",
     "horizon_steps",
     "not_exported",
     "readme",
     "simulate_chained",
+    "write_export",
 ]
 
 FORMATS = ("casadi", "c", "mat", "json")
@@ -136,7 +135,7 @@ def not_exported(folder: Path) -> list[str]:
     return only(names, MANIFEST, MANIFEST_KIND)(folder)
 
 
-def command(*, study: Study, fmt: str, out: str | Path) -> Result:
+def write_export(*, study: Study, fmt: str, out: str | Path) -> Result:
     """Export the study's models in format *fmt* into folder *out* (atomically).
 
     Parameters
@@ -193,19 +192,10 @@ def command(*, study: Study, fmt: str, out: str | Path) -> Result:
     return Result.create("export", data, study_name=study.name, study_hash=study.hash)
 
 
-def format_text(result: Result) -> str:
-    """One line per file written."""
-    data = result.data
-    lines = [f"exported {data['format']} to {data['out']}:"]
-    lines += [f"  {f}" for f in data["files"]]
-    return "\n".join(lines)
-
-
 def export_models(study: Study, *, fmt: str, out: str | Path) -> list[Path]:
     """Export the study's symbolic models into folder *out*; the files written.
 
-    The library side of ``workbench export`` (:func:`command`, which also returns the
-    signatures and shapes).
+    The files of :func:`write_export` (whose Result also holds the signatures and shapes).
 
     Parameters
     ----------
@@ -229,4 +219,4 @@ def export_models(study: Study, *, fmt: str, out: str | Path) -> list[Path]:
     ...     print(sorted(p.name for p in files))
     ['README.md', 'manifest.json', 'matrices.json']
     """
-    return [Path(f) for f in command(study=study, fmt=fmt, out=out).data["files"]]
+    return [Path(f) for f in write_export(study=study, fmt=fmt, out=out).data["files"]]

@@ -20,7 +20,7 @@ def mode_shapes_figure(result: Result) -> Figure:
     Parameters
     ----------
     result
-        The result of :func:`workbench.beam.modes.command` (fresh or loaded).
+        The result of :func:`workbench.beam.modes.natural_frequencies` (fresh or loaded).
 
     Returns
     -------

@@ -97,7 +97,8 @@ def sweep_figure(result: Result, *, metric: str = "rms_after_on") -> Figure:
     Parameters
     ----------
     result : Result
-        A ``sweep`` result, as returned by :func:`workbench.pipeline.sweeps.command` or loaded back.
+        A ``sweep`` result, as returned by :func:`workbench.pipeline.sweeps.run_sweep` or
+        loaded back.
     metric : str
         Tip metric of the left panel (``rms``, ``peak``, ``rms_after_on``, ``peak_after_on``).
 

@@ -23,7 +23,7 @@ def worstcase_figure(result: Result) -> Figure:
     Parameters
     ----------
     result
-        The result of :func:`workbench.worstcase.search.driver.command` (fresh or loaded).
+        The result of :func:`workbench.worstcase.search.driver.search_worst_case` (fresh or loaded).
 
     Returns
     -------

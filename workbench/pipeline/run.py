@@ -25,8 +25,6 @@ import datetime as _dt
 import hashlib
 import json
 import os
-import shutil
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -40,7 +38,7 @@ from workbench.results.store import ReportPaths
 from workbench.runtime.progress import Progress
 from workbench.study.model import Study, with_overrides
 
-__all__ = ["Step", "bench_run_end_to_end", "command", "format_text", "plan_steps", "run"]
+__all__ = ["Step", "plan_steps", "redesign_steps", "run"]
 
 WORSTCASE_TARGETS = (
     "workbench.pipeline.studies:worstcase_studies",
@@ -58,7 +56,8 @@ TYPICAL_S = {"worstcase-bounds": 120.0, "worstcase": 45.0, "worstcase-mrac_smc":
 def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
     """The steps of ``workbench run`` for *study*, in the order the report shows them."""
     cal = study.calibration
-    steps = [Step("modes", "Modal analysis", "modes", ("workbench.beam.modes:command",), study)]
+    modes = ("workbench.beam.modes:natural_frequencies",)
+    steps = [Step("modes", "Modal analysis", "modes", modes, study)]
     # Table III is shown as given and calibrated: the study's own mode, then the other one.
     if cal.mode == "as_given":
         other, name, title = "calibrated", "modes-calibrated", "calibrated"
@@ -70,7 +69,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             f"Modal analysis, {title}"
             + (f" ({cal.parameter} fitted to {cal.target})" if other == "calibrated" else ""),
             "modes",
-            ("workbench.beam.modes:command",),
+            modes,
             with_overrides(study, {"calibration.mode": other}),
         )
     )
@@ -80,13 +79,13 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 f"simulate-{name}",
                 f"Scenario {name}",
                 "simulate",
-                ("workbench.sim.scenario:command",),
+                ("workbench.sim.scenario:run_scenario",),
                 study,
-                {"scenario": name},
+                {"name": name},
             )
         )
     steps.append(
-        Step("prove", "Proof claims", "prove", ("workbench.verify.claims:command",), study)
+        Step("prove", "Proof claims", "prove", ("workbench.verify.claims:check_claims",), study)
     )
     steps.append(
         Step(
@@ -114,22 +113,20 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 f"worstcase-{controller}",
                 f"Worst-case search, {controller}",
                 "worstcase",
-                ("workbench.worstcase.search.driver:command",),
+                ("workbench.worstcase.search.driver:search_worst_case",),
                 study,
                 {"controller": controller, "objective": "peak"},
                 typical_s=TYPICAL_S.get(f"worstcase-{controller}"),
             )
         )
-    from workbench.design.redesign import steps as redesign_steps  # the committed redesign
-
-    steps += redesign_steps(study)
+    steps += redesign_steps(study)  # the committed redesign
     for fmt in FORMATS:
         steps.append(
             Step(
                 f"export-{fmt}",
                 f"Export ({fmt})",
                 "export",
-                ("workbench.export.write:command",),
+                ("workbench.export.write:write_export",),
                 study,
                 {"fmt": fmt},
                 paths.export / fmt,
@@ -141,7 +138,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 f"sweep-{i + 1}",
                 f"Sweep of {sweep.param} on {sweep.scenario}",
                 "sweep",
-                ("workbench.pipeline.sweeps:command",),
+                ("workbench.pipeline.sweeps:run_sweep",),
                 study,
                 {
                     "param": [sweep.param],
@@ -151,6 +148,57 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             )
         )
     return steps
+
+
+def redesign_steps(study: Study) -> list[Step]:
+    """The steps of the committed redesign (none when the study names none).
+
+    See :mod:`workbench.design.redesign`: its step functions read the saved redesign and
+    compute on it; the digests of the two files make a changed file a new step.
+    """
+    from workbench.design.redesign import file_digest, files
+
+    found = files(study)
+    if found is None:
+        return []
+    redesign, result = found
+    digests = {"redesign": file_digest(redesign), "result": file_digest(result)}
+    here = "workbench.design.redesign"
+    return [
+        Step(
+            "redesign-result",
+            "Redesign: design result",
+            "redesign",
+            (f"{here}:result_step",),
+            study,
+            {"digest": digests["result"]},
+        ),
+        Step(
+            "redesign-claims",
+            "Redesign: proof claims",
+            "redesign",
+            (f"{here}:claims_step",),
+            study,
+            {"digest": digests["redesign"]},
+        ),
+        Step(
+            "redesign-bound",
+            "Redesign: certified bound",
+            "redesign",
+            (f"{here}:bound_step",),
+            study,
+            {"digest": digests["redesign"]},
+            typical_s=20.0,  # one adaptive certificate: start it early in a first run
+        ),
+        Step(
+            "redesign-scenarios",
+            "Redesign: Figs 2-6",
+            "redesign",
+            (f"{here}:scenarios_step",),
+            study,
+            {"digest": digests["redesign"]},
+        ),
+    ]
 
 
 def _report_key(paths: ReportPaths, manifest: dict[str, Any], no_pdf: bool) -> str:
@@ -293,58 +341,3 @@ def _run_locked(
         "wall_s": time.perf_counter() - t0,
     }
     return Result.create("run", data, study_name=study.name, study_hash=study.hash)
-
-
-def command(
-    *, study: Study, force: bool = False, out: Path | None = None, no_pdf: bool = False
-) -> Result:
-    """CLI entry point of ``workbench run`` (see :func:`run`)."""
-    return run(study, out=out, force=force, no_pdf=no_pdf)
-
-
-def format_text(result: Result) -> str:
-    """A table of the steps (status, seconds) and where the report was written."""
-    lines = [f"{'step':22s} {'status':12s} {'seconds':>8s}  note"]
-    for s in result.data["steps"]:
-        secs = s.get("wall_s")
-        shown = f"{secs:8.2f}" if isinstance(secs, int | float) else f"{'':8s}"
-        lines.append(f"{s['name']:22s} {s['status']:12s} {shown}  {s.get('message', '')}"[:160])
-    lines.append(
-        f"report: {result.data['html']}" + (f", {result.data['pdf']}" * bool(result.data["pdf"]))
-    )
-    if result.data.get("report_s") == 0.0:
-        lines.append("report unchanged (no step, study or report code changed)")
-    lines.append(f"total: {result.data['wall_s']:.1f} s")
-    return "\n".join(lines)
-
-
-def bench_run_end_to_end() -> dict[str, Any]:
-    """``run_end_to_end``: the default study cold (empty cache) and warm, against the 60 s target.
-
-    There is no peer program that produces this report, so the reference is the issue's
-    target of 60 s on a 2-core machine: ``ratio`` = 60 / cold seconds (above 1 meets it).
-    "Cold" means an empty results cache; compiled CasADi artefacts in the workbench's own
-    cache folder may still be warm.
-    """
-    from workbench.study.model import load_study
-
-    study = load_study()
-    folder = Path(tempfile.mkdtemp(prefix="workbench-bench-"))
-    try:
-        t0 = time.perf_counter()
-        cold = run(study, out=folder, quiet=True)
-        cold_s = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        run(study, out=folder, quiet=True)
-        warm_s = time.perf_counter() - t1
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
-    statuses = {s["name"]: s["status"] for s in cold.data["steps"]}
-    return {
-        "workbench_s": cold_s,
-        "peer": "target: 60 s on 2 cores (no peer tool renders this report)",
-        "peer_s": 60.0,
-        "ratio": 60.0 / cold_s,
-        "warm_s": warm_s,
-        "steps": statuses,
-    }

@@ -263,9 +263,9 @@ def worstcase_metrics(study: Study) -> dict[str, Any]:
     Objective ``peak``; method, budget and horizon from the study (sweepable, e.g.
     ``worstcase.dbar``). Wall-clock times are left out: results must not depend on the executor.
     """
-    from workbench.worstcase.search.driver import command as worstcase
+    from workbench.worstcase.search.driver import search_worst_case
 
-    data = worstcase(study=study, controller="mrac_smc", objective="peak").data
+    data = search_worst_case(study=study, controller="mrac_smc", objective="peak").data
     return {k: data.get(k) for k in WORSTCASE_KEYS}
 
 
@@ -293,7 +293,7 @@ def _stats(samples: list[float]) -> dict[str, float | int]:
     }
 
 
-def command(
+def run_sweep(
     *,
     study: Study,
     param: list[str],
@@ -456,18 +456,3 @@ def table(result: Result, *, metric: str = "rms_after_on") -> tuple[list[str], l
             cells.append(value["mean"] if isinstance(value, dict) else value)
         rows.append(cells + [p["status"]])
     return header, rows
-
-
-def format_text(result: Result) -> str:
-    """Plain-text table of the sweep (``rms_after_on`` per controller), then any notes."""
-    header, rows = table(result)
-    data = result.data
-    width = max(12, *(len(h) for h in header))
-    cells = [[f"{c:.6g}" if isinstance(c, float) else str(c) for c in row] for row in rows]
-    lines = [
-        f"sweep of {data['scenario']} over {', '.join(data['params']) or 'noise seeds'}"
-        + (f" ({data['seeds']} seeds, means)" if data["seeds"] else "")
-        + ("" if data["complete"] else f"  INCOMPLETE: {data['tasks_done']}/{data['tasks_total']}")
-    ]
-    lines += ["  ".join(c.rjust(width) for c in row) for row in [header, *cells]]
-    return "\n".join(lines + data.get("notes", []))

@@ -1,4 +1,4 @@
-"""``workbench report``: render ``index.html`` and ``report.pdf`` from saved results alone.
+"""Render ``index.html`` and ``report.pdf`` from saved results alone (``workbench report``).
 
 The page is built from the Jinja2 templates in ``workbench/report/templates/`` and holds
 everything inline (styles, figures as data URIs), so the single file can be mailed or archived.
@@ -108,18 +108,11 @@ def render_report(
     return Result.create("report", data)
 
 
-def command(*, study: Study, out: Path | None = None, no_pdf: bool = False) -> Result:
-    """CLI entry point of ``workbench report``: re-render from the results of ``workbench run``."""
+def render_study(study: Study, *, out: Path | None = None, no_pdf: bool = False) -> Result:
+    """Re-render *study*'s report from the results of ``workbench run`` (``workbench report``).
+
+    *out* is the reports folder (default ``reports``); the Result names the study.
+    """
     paths = ReportPaths.for_study(study.name, out)
     result = render_report(paths, no_pdf=no_pdf, current_hash=study.hash)
     return Result.create("report", result.data, study_name=study.name, study_hash=study.hash)
-
-
-def format_text(result: Result) -> str:
-    """Where the report was written."""
-    d = result.data
-    lines = [f"report: {d['html']}"]
-    if d.get("pdf"):
-        lines.append(f"pdf:    {d['pdf']} ({d['pages']} pages)")
-    lines.append(f"rendered in {d['render_s']:.1f} s")
-    return "\n".join(lines)

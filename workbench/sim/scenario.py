@@ -18,7 +18,6 @@ when above by more than 1 %, ``inconclusive`` in between (or when both diverged)
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -26,7 +25,7 @@ import numpy as np
 from workbench.control.loop import ADAPTIVE_CONTROLLERS, CONTROLLERS
 from workbench.errors import ParameterError
 from workbench.plant.model import Plant
-from workbench.results.record import Result, check_output
+from workbench.results.record import Result
 from workbench.sim.simulate import Trajectory, simulate_scenario
 from workbench.study.model import Study
 
@@ -208,60 +207,3 @@ def run_scenario(
     return Result.create(
         "simulate", data, study_name=study.name, study_hash=study.hash, arrays=arrays
     )
-
-
-def format_table(result: Result) -> str:
-    """A readable metrics table per plant, with the verdict on the paper's claim."""
-    data = result.data
-    lines = [f"scenario {data['scenario']}: {data.get('description', '')}"]
-    for which, block in data["plants"].items():
-        lines.append("")
-        lines.append(f"{which} plant (tip in m, control in V)")
-        lines.append(
-            f"  {'controller':10s} {'rms':>10s} {'peak':>10s} {'rms_after_on':>13s} "
-            f"{'control_rms':>12s}"
-        )
-        table = block["controllers"]
-        for c in [c for c in CONTROLLERS if c in table] + [
-            c for c in table if c not in CONTROLLERS
-        ]:
-            m = table[c]
-            cells = [_fmt(m[k]) for k in ("rms", "peak", "rms_after_on", "control_rms")]
-            lines.append(
-                f"  {c:10s} {cells[0]:>10s} {cells[1]:>10s} {cells[2]:>13s} {cells[3]:>12s}"
-                + ("  DIVERGED" if m["diverged"] else "")
-            )
-        v = block["verdict"]
-        ratio = v.get("ratio_mrac_smc_to_mrac")
-        extra = f" (mrac_smc/mrac rms_after_on = {ratio:.3f})" if isinstance(ratio, float) else ""
-        fixed = v.get("ratio_mrac_to_fixed")
-        if isinstance(fixed, float):
-            extra += f"; mrac/fixed = {fixed:.3f}"
-        lines.append(f"  paper's claim: {v['verdict']}{extra}")
-    return "\n".join(lines)
-
-
-def _fmt(v: Any) -> str:
-    return f"{v:.4g}" if isinstance(v, int | float) else str(v)
-
-
-def command(*, study: Study, scenario: str, out: Path | None = None) -> Result:
-    """``workbench simulate``: every controller on the design and truth plants.
-
-    With *out*, saves the result (``result.json`` + ``arrays.npz``) and writes the figure
-    ``figures/<scenario>.png`` and ``.svg`` into that folder.
-    """
-    from workbench.figures.scenario import scenario_figure
-
-    if out is not None:
-        out = check_output(out)  # before computing: never replace a user's folder
-    result = run_scenario(study, scenario)
-    if out is not None:
-        result.save(out)
-        scenario_figure(result, Path(out) / "figures")
-    return result
-
-
-def format_text(result: Result) -> str:
-    """The metrics table and the verdicts (see :func:`format_table`)."""
-    return format_table(result)

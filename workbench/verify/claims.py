@@ -1,4 +1,4 @@
-"""``workbench prove``: every claim of :mod:`workbench.proofs` on one study, as a Result.
+"""Every claim of :mod:`workbench.proofs` on one study, as a Result (``workbench prove``).
 
 Each claim is a module of the :mod:`workbench.proofs` package (listed in :data:`CLAIMS`) with
 ``ID``, ``EQUATION``, ``STATEMENT`` and ``check(ctx)``; they share one
@@ -69,7 +69,7 @@ def prove(
     return out
 
 
-def command(*, study: Study) -> Result:
+def check_claims(*, study: Study) -> Result:
     """Run every claim; the Result's data is ``{"claims": [...], "summary": {...}, ...}``."""
     t0 = time.perf_counter()
     ctx = ProofContext(study)
@@ -87,20 +87,3 @@ def command(*, study: Study) -> Result:
         study_hash=study.hash,
         arrays=ctx.arrays,
     )
-
-
-def format_text(result: Result) -> str:
-    """A readable table: id, equation, verdict, margin, then the statement."""
-    rows = [Claim.from_dict(c) for c in result.data["claims"]]
-    lines = [f"{'claim':32s} {'eq.':26s} {'verdict':13s} {'margin':>11s}"]
-    lines.append("-" * len(lines[0]))
-    for c in rows:
-        margin = "-" if c.margin is None else f"{c.margin:.4g}"
-        lines.append(f"{c.id:32s} {c.equation:26s} {c.verdict:13s} {margin:>11s}")
-    s = result.data["summary"]
-    lines.append("-" * len(lines[0]))
-    lines.append(
-        f"{s['holds']} hold, {s['fails']} fail, {s['inconclusive']} inconclusive "
-        f"in {result.data['wall_s']:.2f} s (details: --json)"
-    )
-    return "\n".join(lines)

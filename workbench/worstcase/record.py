@@ -4,7 +4,7 @@
 prints (without its ``provenance``) and ``to_dict()`` gives that document back, key for key and
 in the same order. The keys of DESIGN.md's contract are typed attributes; every other key (grid,
 resimulation, details, ...) is kept in :attr:`WorstCase.extra`. :func:`worst_case` runs one
-search (:func:`workbench.worstcase.search.driver.command`) and returns its record.
+search (:func:`workbench.worstcase.search.driver.search_worst_case`) and returns its record.
 """
 
 from __future__ import annotations
@@ -244,9 +244,9 @@ def worst_case(
     >>> bool(found <= bound), round(wc.fraction_of_bound, 3)
     (True, 1.0)
     """
-    from workbench.worstcase.search.driver import command
+    from workbench.worstcase.search.driver import search_worst_case
 
-    result = command(
+    result = search_worst_case(
         study=study,
         controller=controller,
         objective=objective,

@@ -1,11 +1,12 @@
-"""``workbench worstcase``: search the worst bounded disturbance, check it, report it.
+"""Search the worst bounded disturbance, check it, bound it (``workbench worstcase``).
 
 One function per step: :func:`run_method` (``ocp`` | ``global`` | ``random`` on the same
 :class:`~workbench.worstcase.problem.WorstCaseProblem`), :func:`resimulate` (the best signal through
 the adaptive CVODES integrator), :func:`problem_bounds` (the floating-point analytic bounds of
 linear loops, kept in ``bound_details``),
 :func:`~workbench.worstcase.certify.dispatch.certify_bound` (the certified ``bound``) and
-:func:`command`, which puts them together into a :class:`~workbench.results.record.Result`.
+:func:`search_worst_case`, which puts them together into a
+:class:`~workbench.results.record.Result`.
 
 The reported ``found`` is the CVODES re-simulation's objective value. CVODES is restarted at every
 jump of the piecewise-constant disturbance (:mod:`workbench.worstcase.search.resimulation`; one
@@ -15,14 +16,13 @@ the fixed-step value on those same times and on the full output grid (``found_rk
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from workbench.errors import ParameterError
 from workbench.pipeline.shared import certify_shared
-from workbench.results.record import Result, check_output
+from workbench.results.record import Result
 from workbench.runtime.progress import Progress
 from workbench.study.model import Study
 from workbench.worstcase.certify.certificate import BoundCertificate
@@ -78,7 +78,7 @@ def resimulate(problem: WorstCaseProblem, d: np.ndarray) -> dict[str, Any]:
     dict
         ``integrator``, ``value`` (CVODES, on the cell-end times), ``rk4_same_times``,
         ``rk4_full`` (every output step), ``rel_diff`` (CVODES vs RK4 on the same times) and the
-        CVODES response ``y`` (not JSON; removed by :func:`command`).
+        CVODES response ``y`` (not JSON; removed by :func:`search_worst_case`).
     """
     cells = _cell_problem(problem)
     x, y = cvodes_cells(problem.loop, d, grid=problem.grid)
@@ -182,7 +182,7 @@ def summarise(
     return data
 
 
-def command(
+def search_worst_case(
     *,
     study: Study,
     controller: str,
@@ -192,9 +192,8 @@ def command(
     plant: str | None = None,
     dbar: float | None = None,
     drift_from: str = "theta_star",
-    out: Path | None = None,
 ) -> Result:
-    """Search, re-simulate with CVODES, bound, and (with *out*) save arrays and a figure.
+    """Search, re-simulate with CVODES and bound: the ``worstcase`` Result (with its arrays).
 
     ``drift_from`` (objective ``drift`` only) measures the drift from ``theta_star`` or from
     ``theta0``.
@@ -203,8 +202,6 @@ def command(
     """
     w = study.worstcase
     budget = w.budget if budget is None else budget
-    if out is not None:
-        out = check_output(out)  # before searching: never replace a user's folder
     validate(
         controller=controller,
         objective=objective,
@@ -243,42 +240,6 @@ def command(
     for key, value in certificate.arrays.items():
         name = "".join(ch if ch.isalnum() else "_" for ch in key)
         arrays[f"certificate_{name}"] = np.asarray(value)
-    result = Result.create(
+    return Result.create(
         "worstcase", data, study_name=study.name, study_hash=study.hash, arrays=arrays
     )
-    if out is not None:
-        result.save(out)
-        from workbench.figures.worstcase import worstcase_figure
-
-        fig = worstcase_figure(result)
-        figure = Path(out) / "figures" / "worstcase.png"
-        figure.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(figure, dpi=120)
-    return result
-
-
-def format_text(result: Result) -> str:
-    """A few lines for a terminal."""
-    d = result.data
-    bound = d.get("bound")
-    info = d.get("bound_details") or {}
-    frac = (
-        f" ({100 * d['fraction_of_bound']:.3f} % of the certified bound {bound:.6g}, "
-        f"{info.get('method')})"
-        if bound
-        else f" (no certified bound: {info.get('reason')})"
-    )
-    lines = [
-        f"worst case of {d['controller']} on the {d['plant']} plant, objective {d['objective']}, "
-        f"|d| <= {d['dbar']:g} over {d['horizon_s']:g} s",
-        f"  {d['method']}: found {d['found']:.6g}{frac}",
-        f"  {d['simulations']} simulations, {d['wall_s']:.2f} s"
-        + (" (interrupted: best so far)" if d.get("interrupted") else ""),
-    ]
-    re = d.get("resimulation")
-    if re:
-        lines.append(
-            f"  CVODES re-simulation {re['value']:.6g} vs RK4 {re['rk4_same_times']:.6g} "
-            f"(relative difference {re['rel_diff']:.2e})"
-        )
-    return "\n".join(lines)
