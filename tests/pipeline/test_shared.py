@@ -109,3 +109,24 @@ def test_try_returns_none_while_another_step_computes(counted: Path, tmp_path: P
         assert shared.try_certify_shared("abc", _problem()) is not None
     assert len(list(counted.iterdir())) == 2
     assert shared.try_certify_shared("abc", _problem()) is not None  # outside a run: computes
+
+
+def test_the_runs_worstcase_search_step_shares_its_certificate(
+    counted: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The search computes through the certify it is given; the run's step gives the shared one."""
+    from workbench.pipeline.run import worstcase_search
+    from workbench.results.record import Result
+    from workbench.study.model import load_study
+    from workbench.worstcase.search import driver
+
+    def search(*, study: Any, controller: str, objective: str, certify: Any) -> Result:
+        bounds = [certify(_problem(controller=controller)).bound for _ in range(2)]
+        return Result.create("worstcase", {"bounds": bounds, "objective": objective})
+
+    monkeypatch.setattr(driver, "search_worst_case", search)
+    study = load_study()
+    with shared.run_folder(tmp_path / ".certificates"):
+        result = worstcase_search(study=study, controller="mrac_smc", objective="peak")
+        worstcase_search(study=study, controller="mrac_smc", objective="peak")
+    assert result.data["bounds"] == [2.0, 2.0] and len(list(counted.iterdir())) == 1

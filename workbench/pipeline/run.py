@@ -22,6 +22,7 @@ report is re-rendered only when a step's outcome, the study or the report's code
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import hashlib
 import json
 import os
@@ -113,7 +114,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
                 f"worstcase-{controller}",
                 f"Worst-case search, {controller}",
                 "worstcase",
-                ("workbench.worstcase.search.driver:search_worst_case",),
+                ("workbench.pipeline.run:worstcase_search",),
                 study,
                 {"controller": controller, "objective": "peak"},
                 typical_s=TYPICAL_S.get(f"worstcase-{controller}"),
@@ -148,6 +149,20 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             )
         )
     return steps
+
+
+def worstcase_search(*, study: Study, controller: str, objective: str) -> Result:
+    """The ``worstcase-<controller>`` step: the search of ``workbench worstcase``, its
+    certificate computed once per run (``worstcase-bounds`` needs it too, see
+    :mod:`workbench.pipeline.shared`)."""
+    from workbench.worstcase.search.driver import search_worst_case
+
+    return search_worst_case(
+        study=study,
+        controller=controller,
+        objective=objective,
+        certify=functools.partial(shared.certify_shared, study.hash),
+    )
 
 
 def redesign_steps(study: Study) -> list[Step]:

@@ -19,6 +19,7 @@ whatever executor ran them. An interrupted sweep returns the points that complet
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import warnings
@@ -263,9 +264,13 @@ def worstcase_metrics(study: Study) -> dict[str, Any]:
     Objective ``peak``; method, budget and horizon from the study (sweepable, e.g.
     ``worstcase.dbar``). Wall-clock times are left out: results must not depend on the executor.
     """
+    from workbench.pipeline.shared import certify_shared
     from workbench.worstcase.search.driver import search_worst_case
 
-    data = search_worst_case(study=study, controller="mrac_smc", objective="peak").data
+    certify = functools.partial(certify_shared, study.hash)  # once per run
+    data = search_worst_case(
+        study=study, controller="mrac_smc", objective="peak", certify=certify
+    ).data
     return {k: data.get(k) for k in WORSTCASE_KEYS}
 
 

@@ -16,12 +16,12 @@ the fixed-step value on those same times and on the full output grid (``found_rk
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from workbench.errors import ParameterError
-from workbench.pipeline.shared import certify_shared
 from workbench.results.record import Result
 from workbench.runtime.progress import Progress
 from workbench.study.model import Study
@@ -192,11 +192,14 @@ def search_worst_case(
     plant: str | None = None,
     dbar: float | None = None,
     drift_from: str = "theta_star",
+    certify: Callable[[WorstCaseProblem], BoundCertificate] | None = None,
 ) -> Result:
     """Search, re-simulate with CVODES and bound: the ``worstcase`` Result (with its arrays).
 
     ``drift_from`` (objective ``drift`` only) measures the drift from ``theta_star`` or from
-    ``theta0``.
+    ``theta0``. *certify* computes the problem's certificate (default
+    :func:`~workbench.worstcase.certify.dispatch.certify_bound`); ``workbench run`` passes one
+    that computes each certificate once per run (:mod:`workbench.pipeline.shared`).
 
     A KeyboardInterrupt during the search keeps the best signal so far (``interrupted: true``).
     """
@@ -223,7 +226,11 @@ def search_worst_case(
     outcome = run_method(problem, method, budget=budget, starts=w.starts)
     check = resimulate(problem, outcome.best_d) if outcome.best_d is not None else None
     bounds = problem_bounds(problem)
-    certificate = certify_shared(study.hash, problem)  # once per run (worstcase-bounds too)
+    if certify is None:
+        from workbench.worstcase.certify.dispatch import certify_bound
+
+        certify = certify_bound
+    certificate = certify(problem)
     data = summarise(problem, outcome, check=check, bounds=bounds, certificate=certificate)
     rk = check["rk4"] if check is not None else problem.simulate(outcome.best_d)
     arrays = {
