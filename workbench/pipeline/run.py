@@ -2,8 +2,9 @@
 
 The steps, in the order the report shows them: modal analysis (as given and calibrated),
 every scenario, every proof, the worst-case studies and searches, the symbolic export in each
-format, and the sweeps the study lists. Each step calls the command function of the module
-that owns it and saves the returned :class:`~workbench.results.record.Result` under
+format, and the sweeps the study lists. Each step calls the library function that computes it
+(the one its ``workbench`` subcommand calls) and saves the returned
+:class:`~workbench.results.record.Result` under
 ``reports/<study>/results/<step>/``. A step whose module is not importable is recorded as
 *unavailable* and the run goes on; a step that raises is recorded as *failed* with its
 message; the report shows both.
