@@ -302,6 +302,11 @@ def validate(
         raise ParameterError(
             f"worstcase.grid must be a multiple of simulation.dt = {dt}, got {describe(grid)}"
         )
+    cells = horizon / grid  # else the search would score [0, round(T / grid) grid], not [0, T]
+    if abs(cells - round(cells)) > 1e-9 * max(1.0, cells):
+        raise ParameterError(
+            f"worstcase.grid must divide the horizon {horizon} s, got {describe(grid)}"
+        )
 
 
 def build_problem(

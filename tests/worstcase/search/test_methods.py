@@ -144,6 +144,7 @@ def test_interrupt_keeps_best_so_far(linear: Any, fake: Any, monkeypatch: Any) -
         ({"dbar": 0.0}, "dbar must be a finite number > 0, got 0.0"),
         ({"dbar": -1.0}, "dbar must be"),
         ({"horizon": 0.005}, "horizon must be >= one grid step"),
+        ({"horizon": 1.005}, "worstcase.grid must divide the horizon 1.005 s, got 0.01"),
         ({"objective": "worst"}, "objective must be one of peak, energy, final, drift"),
         ({"method": "newton"}, "method must be one of ocp, global, random"),
         ({"budget": 0}, "budget must be an integer >= 1, got 0"),
@@ -256,6 +257,18 @@ def test_user_grid_is_kept_and_auto_grid_of_an_adaptive_loop(small_study: Any, f
     adaptive = fake.loop(*CASE, adaptive=True)
     wc = build_problem(study, controller="mrac", loop=adaptive, jit=False, simulator=fake.rk4)
     assert (wc.grid, wc.grid_method) == (pytest.approx(NONLINEAR_GRID), "nonlinear_default")
+
+
+def test_the_searched_horizon_is_the_certified_horizon(small_study: Any, fake: Any) -> None:
+    """The search scores n_steps * dt seconds, the certificates cover problem.horizon: equal."""
+    for grid in (0.01, 0.02, "auto"):
+        study = with_overrides(small_study, {"worstcase.grid": grid})
+        p = build_problem(study, controller="fixed", loop=fake.loop(*CASE), jit=False)
+        assert p.n_cells * p.grid == pytest.approx(p.horizon, rel=1e-12)
+        assert p.n_steps * p.dt == pytest.approx(p.horizon, rel=1e-12)
+    # a user grid that does not divide an overriding horizon is refused, not rounded
+    with pytest.raises(ParameterError, match="worstcase.grid must divide the horizon"):
+        build_problem(small_study, controller="fixed", loop=fake.loop(*CASE), horizon=1.005)
 
 
 def test_cvodes_stops_on_a_diverging_loop(fake: Any) -> None:
