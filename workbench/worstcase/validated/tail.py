@@ -1,0 +1,187 @@
+r"""The l1 norm over :math:`[0, \infty)`: the validated finite part plus a proven exponential tail.
+
+For a Hurwitz :math:`A` and :math:`h(t) = C e^{At} B`,
+
+.. math::
+
+    \int_0^\infty |h| = \int_0^T |h| + \int_T^\infty |h|,
+
+the first part enclosed by :func:`~workbench.worstcase.validated.l1.l1_upper`. For the tail take
+a decay rate :math:`\alpha > 0` and :math:`P \succ 0` with
+:math:`(A + \alpha I)^T P + P (A + \alpha I) \preceq 0`. Along :math:`\dot x = A x` the storage
+:math:`V = x^T P x` obeys :math:`\dot V \le -2 \alpha V`, and
+:math:`|C x| \le \sqrt{C P^{-1} C^T}\, \sqrt{V}` (Cauchy-Schwarz in the :math:`P` inner
+product). The impulse response starts at :math:`x(0) = B`, so
+
+.. math::
+
+    \int_T^\infty |h| \le \sqrt{C P^{-1} C^T}\, \sqrt{B^T P B}\; \frac{e^{-\alpha T}}{\alpha}.
+
+:math:`P` and :math:`\alpha` come from a floating-point Lyapunov solve; they are then taken as
+the exact rationals they represent, and :math:`P \succ 0` and the decay inequality are decided
+exactly (symmetric Gaussian elimination over the rationals, :func:`workbench.verify.exact.
+definiteness`). :math:`C P^{-1} C^T` and :math:`B^T P B` are exact rationals too; only the square
+roots and the exponential are taken in ball arithmetic, rounded outward. Nothing the float solve
+returned is trusted beyond being a candidate.
+
+The horizon :math:`T` of the finite part is chosen long enough that the tail is a small share of
+the whole (:data:`TAIL_SHARE`), up to :data:`MAX_HORIZON_FACTOR` times the given horizon.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+import scipy.linalg as sla
+from flint import arb, fmpq, fmpq_mat
+
+from workbench.verify.exact import definiteness
+from workbench.worstcase.validated.enclosures import float_up
+from workbench.worstcase.validated.l1 import L1Bound, l1_float, l1_upper
+
+__all__ = ["TAIL_SHARE", "TailBound", "l1_infinite", "tail_bound"]
+
+#: The finite horizon is lengthened until the tail is at most this share of the float l1 norm.
+TAIL_SHARE = 1e-4
+#: ... but never beyond this many times the horizon first given.
+MAX_HORIZON_FACTOR = 64
+#: Share of the slowest decay rate used as alpha (A + alpha I stays Hurwitz with a margin).
+ALPHA_SHARE = 0.9
+
+
+@dataclass(frozen=True)
+class TailBound:
+    """A proven upper bound of :math:`\\int_T^\\infty |C e^{At} B| dt`.
+
+    Attributes
+    ----------
+    upper : float or None
+        The bound (rounded up), or ``None`` when it could not be proven.
+    alpha : float
+        The decay rate used (exact as the float it is).
+    reason : str or None
+        Why there is no bound.
+    """
+
+    upper: float | None
+    alpha: float = 0.0
+    reason: str | None = None
+
+
+def _fractions(M: np.ndarray) -> list[list[Fraction]]:
+    return [[Fraction(float(v)) for v in row] for row in np.atleast_2d(M)]
+
+
+def _fmpq_mat(M: list[list[Fraction]]) -> fmpq_mat:
+    rows, cols = len(M), len(M[0])
+    return fmpq_mat(rows, cols, [fmpq(v.numerator, v.denominator) for row in M for v in row])
+
+
+def _arb(q: fmpq) -> arb:
+    return arb(q.p) / arb(q.q)
+
+
+def decay_rate(A: np.ndarray) -> float:
+    """:data:`ALPHA_SHARE` times the slowest decay rate of *A* (0 when *A* is not Hurwitz)."""
+    slowest = -float(np.max(np.linalg.eigvals(A).real)) if A.size else math.inf
+    return ALPHA_SHARE * slowest if slowest > 0 else 0.0
+
+
+def tail_bound(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float) -> TailBound:
+    """Proven :math:`\\int_T^\\infty |C e^{At} B|` for a Hurwitz *A* (module docstring)."""
+    A = np.atleast_2d(np.asarray(A, float))
+    b = np.asarray(B, float).reshape(-1, 1)
+    c = np.asarray(C, float).reshape(1, -1)
+    n = A.shape[0]
+    if n == 0 or not np.any(b) or not np.any(c):
+        return TailBound(0.0)
+    alpha = decay_rate(A)
+    if alpha <= 0:
+        return TailBound(None, reason="A is not Hurwitz: the response need not decay")
+    shifted = A + alpha * np.eye(n)
+    try:
+        P = sla.solve_continuous_lyapunov(shifted.T, -np.eye(n))
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        return TailBound(None, alpha, f"the Lyapunov solve failed ({exc})")
+    P = 0.5 * (P + P.T)
+    if not np.all(np.isfinite(P)):
+        return TailBound(None, alpha, "the Lyapunov solve gave a non-finite P")
+    Pq = _fractions(P)
+    Pq = [[(Pq[i][j] + Pq[j][i]) / 2 for j in range(n)] for i in range(n)]
+    Aq = _fractions(A)
+    a = Fraction(alpha)
+    decay = [
+        [
+            -(
+                sum(Aq[k][i] * Pq[k][j] for k in range(n))
+                + sum(Pq[i][k] * Aq[k][j] for k in range(n))
+                + 2 * a * Pq[i][j]
+            )
+            for j in range(n)
+        ]
+        for i in range(n)
+    ]
+    if definiteness(Pq) != "pd":
+        return TailBound(None, alpha, "P is not positive definite in exact arithmetic")
+    if definiteness(decay) == "indefinite":
+        return TailBound(None, alpha, "the decay inequality fails in exact arithmetic")
+    Pm = _fmpq_mat(Pq)
+    cq = _fmpq_mat([[Fraction(float(v)) for v in c.ravel()]])
+    bq = _fmpq_mat([[Fraction(float(v))] for v in b.ravel()])
+    out_gain = (cq * Pm.solve(cq.transpose()))[0, 0]  # C P^{-1} C^T, exact
+    in_gain = (bq.transpose() * Pm * bq)[0, 0]  # B^T P B, exact
+    value = (
+        _arb(out_gain).sqrt()
+        * _arb(in_gain).sqrt()
+        * (-arb(alpha) * arb(horizon)).exp()
+        / arb(alpha)
+    )
+    upper = float_up(value)
+    if not math.isfinite(upper):
+        return TailBound(None, alpha, "the tail bound is not finite")
+    return TailBound(upper, alpha)
+
+
+def l1_infinite(
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+    D: float = 0.0,
+    *,
+    horizon: float,
+) -> L1Bound:
+    """Proven bounds of :math:`\\int_0^\\infty |C e^{At} B| dt + |D|` for a Hurwitz *A*.
+
+    The finite part is taken over ``T >= horizon``, doubled while the proven tail exceeds
+    :data:`TAIL_SHARE` of the float norm (at most :data:`MAX_HORIZON_FACTOR` x *horizon*).
+    ``details`` gives ``finite_horizon_s``, ``finite`` (its upper bound), ``tail`` and ``alpha``.
+    """
+    A = np.atleast_2d(np.asarray(A, float))
+    if not (math.isfinite(horizon) and horizon > 0):
+        return L1Bound(None, None, False, f"horizon must be a finite number > 0, got {horizon}")
+    if A.size and decay_rate(A) <= 0:
+        return L1Bound(None, None, False, "A is not Hurwitz: no bound for all t")
+    scale = max(float(l1_float(A, B, C, horizon=horizon)), 1e-300)
+    T = float(horizon)
+    while True:
+        tail = tail_bound(A, B, C, T)
+        if tail.upper is None:
+            return L1Bound(None, None, False, f"tail not proven: {tail.reason}")
+        if tail.upper <= TAIL_SHARE * scale or T >= MAX_HORIZON_FACTOR * horizon:
+            break
+        T *= 2.0
+    finite = l1_upper(A, B, C, D, horizon=T)
+    if not finite.certified or finite.upper is None:
+        return L1Bound(None, None, False, f"finite part not validated: {finite.reason}")
+    upper = float_up(arb(finite.upper) + arb(tail.upper))
+    details = {
+        **finite.details,
+        "finite_horizon_s": T,
+        "finite": finite.upper,
+        "tail": tail.upper,
+        "alpha": tail.alpha,
+    }
+    return L1Bound(upper, finite.lower, True, None, finite.intervals, details)
