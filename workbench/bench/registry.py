@@ -25,6 +25,7 @@ BENCHMARKS: dict[str, str] = {
     "worstcase_linear": "workbench.bench.worstcase:worstcase_linear",
     "falsification_peer": "workbench.bench.worstcase:falsification_peer",
     "certified_bounds": "workbench.bench.certified:certified_bounds",
+    "certified_coverage": "workbench.bench.coverage:certified_coverage",
     "validated_l1": "workbench.bench.worstcase:validated_l1",
     "prove": "workbench.bench.verify:prove_speed",
     "run_end_to_end": "workbench.bench.run:bench_run_end_to_end",
@@ -58,4 +59,16 @@ def run_benchmarks(*, only: list[str] | None = None) -> Result:
             progress.step(f"{name} ...", advance=0, force=True)
             results[name] = run_benchmark(name)
             progress.step(name, force=True)
-    return Result.create("bench", {"benchmarks": results})
+    data: dict[str, Any] = {"benchmarks": results}
+    if "certified_coverage" in results:  # the design-space coverage, also at the top (DESIGN.md)
+        cov = results["certified_coverage"]
+        data["certified_coverage"] = {
+            key: cov[key]
+            for key in (
+                "designs",
+                "certified_fraction",
+                "found_over_bound",
+                "seconds_per_certificate",
+            )
+        }
+    return Result.create("bench", data)
