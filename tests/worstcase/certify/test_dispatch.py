@@ -212,3 +212,32 @@ def test_certified_region_scales_and_keeps_the_bound(
     big = problem.with_dbar(4.0)
     found = run_method(big, "ocp", budget=6, starts=1, quiet=True).best_value
     assert found <= region[-1]
+
+
+@pytest.mark.parametrize("which", ["fixed", "smc"])
+def test_a_bound_for_all_t_covers_the_horizon_bound_and_a_long_search(
+    which: str, request: Any, small_study: Any
+) -> None:
+    """sup over t >= 0 is at least sup over [0, T], and above peaks found on a 4 T horizon."""
+    problem, cert = request.getfixturevalue(which)
+    forever = certify_bound(problem, for_all_t=True)
+    assert forever.certified and forever.bound is not None and cert.bound is not None
+    assert forever.bound >= cert.bound * (1 - 1e-12)
+    if forever.method != "star-norm":
+        assert forever.details["for_all_t"] is True and forever.details["horizon_s"] is None
+    longer = build_problem(
+        small_study,
+        controller=problem.controller,
+        loop=problem.loop,
+        horizon=4 * problem.horizon,
+        jit=False,
+    )
+    found = run_method(longer, "ocp", budget=6, starts=1, quiet=True).best_value
+    assert found <= forever.bound
+
+
+def test_the_adaptive_loops_are_finite_horizon_only(small_study: Any) -> None:
+    problem = build_problem(small_study, controller="mrac", objective="peak")
+    forever = certify_bound(problem, for_all_t=True)
+    assert forever.bound is None and not forever.certified
+    assert forever.reason is not None and forever.reason.startswith("finite horizon only")

@@ -13,8 +13,9 @@ controller                argument
 ========================  ==========================================================
 
 The linear and ``fixed_smc`` arguments bound ``sup_{t<=T} |y(t)|``, so they serve the ``peak``
-and ``final`` objectives alike; other objectives get no bound (``None`` with the reason). A bound
-is ``certified`` only after its independent re-check in validated or exact arithmetic.
+and ``final`` objectives alike (and, with ``for_all_t``, ``sup_{t>=0} |y(t)|``); other
+objectives get no bound (``None`` with the reason). A bound is ``certified`` only after its
+independent re-check in validated or exact arithmetic.
 """
 
 from __future__ import annotations
@@ -54,13 +55,26 @@ def _tightest(certs: list[BoundCertificate]) -> BoundCertificate:
     return replace(best, candidates=candidates, arrays={**best.arrays, **others}, details=details)
 
 
-def certify_bound(problem: Any) -> BoundCertificate:
+#: Why the adaptive loops get no bound for all t (``for_all_t``): the honest answer.
+FINITE_HORIZON_ONLY = (
+    "finite horizon only: the excursion argument bounds theta's drift on [0, T] through "
+    "adaptation integrals whose dissipation bounds grow with T, and no invariant set of the "
+    "adaptive loop is proven, so no bound for all t is claimed"
+)
+
+
+def certify_bound(problem: Any, *, for_all_t: bool = False) -> BoundCertificate:
     """The certified upper bound of *problem*'s objective over every ``|d| <= dbar``.
 
     Parameters
     ----------
     problem : WorstCaseProblem
         Its ``loop``, ``controller``, ``objective``, ``dbar`` and ``horizon`` are used.
+    for_all_t : bool
+        Bound ``sup_{t >= 0}`` instead of ``sup_{t <= T}``: the linear loops by their l1 norm
+        over ``[0, inf)``, ``fixed_smc`` by the small gain on those norms and by the star-norm
+        ellipsoid (invariant, so it holds on any horizon); the adaptive loops get none
+        (:data:`FINITE_HORIZON_ONLY`).
 
     Returns
     -------
@@ -68,13 +82,15 @@ def certify_bound(problem: Any) -> BoundCertificate:
         ``details.wall_s`` holds the time spent.
     """
     t0 = time.perf_counter()
-    cert = _dispatch(problem)
+    cert = _dispatch(problem, for_all_t=for_all_t)
     return replace(cert, details={**cert.details, "wall_s": time.perf_counter() - t0})
 
 
-def _dispatch(problem: Any) -> BoundCertificate:
+def _dispatch(problem: Any, *, for_all_t: bool) -> BoundCertificate:
     controller = problem.controller
     if controller in ADAPTIVE_CONTROLLERS:
+        if for_all_t:
+            return BoundCertificate.none("none", FINITE_HORIZON_ONLY)
         return adaptive_bound(problem)
     if problem.objective not in PEAK_OBJECTIVES:
         return BoundCertificate.none(
@@ -86,7 +102,7 @@ def _dispatch(problem: Any) -> BoundCertificate:
         from workbench.worstcase.certify.fixed_smc.small_gain import certify_small_gain
         from workbench.worstcase.certify.fixed_smc.star_norm import certify_lmi
 
-        return _tightest([certify_small_gain(problem), certify_lmi(problem)])
+        return _tightest([certify_small_gain(problem, for_all_t=for_all_t), certify_lmi(problem)])
     from workbench.worstcase.certify.linear import certify_linear
 
-    return certify_linear(problem)
+    return certify_linear(problem, for_all_t=for_all_t)

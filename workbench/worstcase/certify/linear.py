@@ -7,6 +7,10 @@ gives :math:`|y(t)| \le \bar d (\|h\|_{1,[0,t]} + |D|) \le \bar d (\|h\|_{1,[0,T
 (:func:`~workbench.worstcase.linear.affine.affine_model`) and the norm is enclosed in ball
 arithmetic (:func:`~workbench.worstcase.validated.l1.l1_upper`).
 
+The same argument with the l1 norm over :math:`[0, \infty)` (``for_all_t``, a Hurwitz loop:
+:func:`~workbench.worstcase.validated.tail.l1_infinite`, the finite part plus a tail proven by an
+exact Lyapunov decay) bounds :math:`|y(t)|` for every :math:`t \ge 0`.
+
 :func:`recheck_linear` re-derives everything from the loop and the certificate's stored claims:
 the stored matrices must be the loop's, the stored l1 claim must be at least the validated
 upper bound, and the bound at least :math:`\bar d` times the claim (in ball arithmetic).
@@ -30,7 +34,8 @@ from workbench.worstcase.certify.certificate import (
     Recheck,
 )
 from workbench.worstcase.linear.affine import AffineModel, affine_model
-from workbench.worstcase.validated.l1 import L1Bound, float_up, l1_upper
+from workbench.worstcase.validated.l1 import L1Bound, float_up
+from workbench.worstcase.validated.tail import validated_l1
 
 METHOD = "validated-l1"
 ASSUMPTIONS = (
@@ -66,13 +71,18 @@ def same_model(cert: BoundCertificate, model: AffineModel) -> bool:
     )
 
 
-def certify_linear(problem: Any) -> BoundCertificate:
-    """Validated l1 bound of a linear loop (objectives ``peak`` and ``final``)."""
+def certify_linear(problem: Any, *, for_all_t: bool = False) -> BoundCertificate:
+    """Validated l1 bound of a linear loop (objectives ``peak`` and ``final``).
+
+    With *for_all_t* the l1 norm is taken over ``[0, inf)``
+    (:func:`~workbench.worstcase.validated.tail.l1_infinite`), so the bound holds for every
+    ``t >= 0``, not only up to the problem's horizon (``details.for_all_t``).
+    """
     model = loop_model(problem.loop)
     if isinstance(model, Failed):
         return BoundCertificate.none(METHOD, model.reason)
     A, b, c, d = model.channel("y", "d")
-    norm = l1_upper(A, b, c, d, horizon=problem.horizon)
+    norm = validated_l1(A, b, c, d, horizon=problem.horizon, for_all_t=for_all_t)
     if not norm.certified or norm.upper is None:
         return BoundCertificate.none(METHOD, f"l1 norm not validated: {norm.reason}")
     bound = float_up(arb(problem.dbar) * arb(norm.upper))
@@ -89,7 +99,9 @@ def certify_linear(problem: Any) -> BoundCertificate:
             "l1": {"yd": norm.upper},
             "l1_lower": {"yd": norm.lower},
             "dbar": problem.dbar,
-            "horizon_s": problem.horizon,
+            "horizon_s": None if for_all_t else problem.horizon,
+            "for_all_t": for_all_t,
+            **({"l1_tail": {"yd": norm.details.get("tail")}} if for_all_t else {}),
             "states": list(model.states),
             "pieces": norm.intervals,
         },
@@ -108,14 +120,22 @@ def _with_verdict(cert: BoundCertificate, check: Recheck) -> BoundCertificate:
 
 
 def claims_hold(
-    claims: dict[str, float], norms: dict[str, L1Bound] | None, model: AffineModel, horizon: float
+    claims: dict[str, float],
+    norms: dict[str, L1Bound] | None,
+    model: AffineModel,
+    horizon: float,
+    *,
+    for_all_t: bool = False,
 ) -> tuple[Recheck, dict[str, L1Bound]]:
-    """Every claimed l1 norm at least its validated upper bound (computed unless given)."""
+    """Every claimed l1 norm at least its validated upper bound (computed unless given; over
+    ``[0, horizon]``, or over ``[0, inf)`` with *for_all_t*)."""
     names = {"yd": ("y", "d"), "yv": ("y", "v"), "sd": ("s", "d"), "sv": ("s", "v")}
     done: dict[str, L1Bound] = dict(norms or {})
     for key, claim in claims.items():
         if key not in done:
-            done[key] = l1_upper(*model.channel(*names[key]), horizon=horizon)
+            done[key] = validated_l1(
+                *model.channel(*names[key]), horizon=horizon, for_all_t=for_all_t
+            )
         upper = done[key].upper
         if upper is None:
             return Recheck.failed(
@@ -143,7 +163,9 @@ def recheck_linear(
     claims = dict(cert.details.get("l1", {}))
     if set(claims) != {"yd"} or cert.bound is None:
         return Recheck.failed(NOT_APPLICABLE, "the certificate has no l1 claim")
-    held, _ = claims_hold(claims, norms, model, problem.horizon)
+    held, _ = claims_hold(
+        claims, norms, model, problem.horizon, for_all_t=bool(cert.details.get("for_all_t"))
+    )
     if not held.ok:
         return held
     dbar = float(cert.details.get("dbar", np.nan))

@@ -25,7 +25,8 @@ roots and the exponential are taken in ball arithmetic, rounded outward. Nothing
 returned is trusted beyond being a candidate.
 
 The horizon :math:`T` of the finite part is chosen long enough that the tail is a small share of
-the whole (:data:`TAIL_SHARE`), up to :data:`MAX_HORIZON_FACTOR` times the given horizon.
+the whole (:data:`TAIL_SHARE`), up to :data:`MAX_HORIZON_FACTOR` times the given horizon; the
+tail bound is proven at that :math:`T`, whatever it is.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from workbench.verify.exact import definiteness
 from workbench.worstcase.validated.enclosures import float_up
 from workbench.worstcase.validated.l1 import L1Bound, l1_float, l1_upper
 
-__all__ = ["TAIL_SHARE", "TailBound", "l1_infinite", "tail_bound"]
+__all__ = ["TAIL_SHARE", "TailBound", "l1_infinite", "tail_bound", "validated_l1"]
 
 #: The finite horizon is lengthened until the tail is at most this share of the float l1 norm.
 TAIL_SHARE = 1e-4
@@ -155,8 +156,9 @@ def l1_infinite(
 ) -> L1Bound:
     """Proven bounds of :math:`\\int_0^\\infty |C e^{At} B| dt + |D|` for a Hurwitz *A*.
 
-    The finite part is taken over ``T >= horizon``, doubled while the proven tail exceeds
-    :data:`TAIL_SHARE` of the float norm (at most :data:`MAX_HORIZON_FACTOR` x *horizon*).
+    The finite part is taken over ``T >= horizon``, long enough that the tail bound (which decays
+    as :math:`e^{-\alpha T}`) is :data:`TAIL_SHARE` of the float norm, at most
+    :data:`MAX_HORIZON_FACTOR` x *horizon*.
     ``details`` gives ``finite_horizon_s``, ``finite`` (its upper bound), ``tail`` and ``alpha``.
     """
     A = np.atleast_2d(np.asarray(A, float))
@@ -165,14 +167,16 @@ def l1_infinite(
     if A.size and decay_rate(A) <= 0:
         return L1Bound(None, None, False, "A is not Hurwitz: no bound for all t")
     scale = max(float(l1_float(A, B, C, horizon=horizon)), 1e-300)
+    at_zero = tail_bound(A, B, C, 0.0)  # K / alpha: the tail bound decays as exp(-alpha T)
+    if at_zero.upper is None:
+        return L1Bound(None, None, False, f"tail not proven: {at_zero.reason}")
     T = float(horizon)
-    while True:
-        tail = tail_bound(A, B, C, T)
-        if tail.upper is None:
-            return L1Bound(None, None, False, f"tail not proven: {tail.reason}")
-        if tail.upper <= TAIL_SHARE * scale or T >= MAX_HORIZON_FACTOR * horizon:
-            break
-        T *= 2.0
+    if at_zero.upper > 0 and at_zero.upper * math.exp(-at_zero.alpha * T) > TAIL_SHARE * scale:
+        T = math.log(at_zero.upper / (TAIL_SHARE * scale)) / at_zero.alpha
+        T = min(T, MAX_HORIZON_FACTOR * float(horizon))
+    tail = tail_bound(A, B, C, T)
+    if tail.upper is None:
+        return L1Bound(None, None, False, f"tail not proven: {tail.reason}")
     finite = l1_upper(A, B, C, D, horizon=T)
     if not finite.certified or finite.upper is None:
         return L1Bound(None, None, False, f"finite part not validated: {finite.reason}")
@@ -185,3 +189,20 @@ def l1_infinite(
         "alpha": tail.alpha,
     }
     return L1Bound(upper, finite.lower, True, None, finite.intervals, details)
+
+
+def validated_l1(
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+    D: float = 0.0,
+    *,
+    horizon: float,
+    for_all_t: bool = False,
+) -> L1Bound:
+    """:func:`~workbench.worstcase.validated.l1.l1_upper` over ``[0, horizon]``, or with
+    *for_all_t* :func:`l1_infinite` over ``[0, inf)`` (*horizon* is then where its finite part
+    starts)."""
+    if for_all_t:
+        return l1_infinite(A, B, C, D, horizon=horizon)
+    return l1_upper(A, B, C, D, horizon=horizon)

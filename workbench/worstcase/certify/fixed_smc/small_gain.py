@@ -24,7 +24,9 @@ bound would give :math:`\bar S \le \Phi(\bar S)`. Hence
 
 :math:`\bar S` is just above the least fixed point of :math:`\Phi` (iterated from 0); the
 factor :math:`c` is chosen by a floating-point scan, and only the chosen one is validated: the
-four norms by :func:`~workbench.worstcase.validated.l1.l1_upper`, :math:`\rho` and the inequalities
+four norms by :func:`~workbench.worstcase.validated.l1.l1_upper` (over :math:`[0, \infty)` by
+:func:`~workbench.worstcase.validated.tail.l1_infinite` for a bound on every :math:`t \ge 0`:
+the first-exit argument holds on every :math:`[0, t]`), :math:`\rho` and the inequalities
 in arb balls (:func:`recheck_small_gain`).
 """
 
@@ -54,7 +56,8 @@ from workbench.worstcase.certify.linear import (
 )
 from workbench.worstcase.certify.sector import rho_ball, rho_float
 from workbench.worstcase.linear.affine import AffineModel
-from workbench.worstcase.validated.l1 import L1Bound, float_up, l1_float, l1_upper
+from workbench.worstcase.validated.l1 import L1Bound, float_up, l1_float
+from workbench.worstcase.validated.tail import validated_l1
 
 METHOD = "small-gain"
 SMC_ASSUMPTIONS = (
@@ -188,8 +191,14 @@ def scan_c(model: AffineModel, dbar: float, eta: float, a: float, T: float) -> t
     return best, values
 
 
-def certify_small_gain(problem: Any) -> BoundCertificate:
-    """The small-gain bound of a ``fixed_smc`` loop (see the module docstring)."""
+def certify_small_gain(problem: Any, *, for_all_t: bool = False) -> BoundCertificate:
+    """The small-gain bound of a ``fixed_smc`` loop (see the module docstring).
+
+    With *for_all_t* the four l1 norms are taken over ``[0, inf)``
+    (:func:`~workbench.worstcase.validated.tail.l1_infinite`): the first-exit argument then holds
+    on every ``[0, t]``, so the bound holds for all ``t >= 0`` (``details.for_all_t``). The
+    factor ``c`` is still chosen on the problem's horizon (a float heuristic, never trusted).
+    """
     model = loop_model(problem.loop, inputs=("d", "v"), outputs=("y", "s"))
     if isinstance(model, Failed):
         return BoundCertificate.none(METHOD, model.reason)
@@ -206,7 +215,10 @@ def certify_small_gain(problem: Any) -> BoundCertificate:
         return BoundCertificate.none(
             METHOD, "the small-gain fixed point does not close for any c in [0, 1]"
         )
-    norms = unique_norms(transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=T))
+    norms = unique_norms(
+        transformed(model, c, eta * a),
+        lambda ch: validated_l1(*ch, horizon=T, for_all_t=for_all_t),
+    )
     for key, n in norms.items():
         if n.upper is None:
             return BoundCertificate.none(METHOD, f"l1 norm {key} not validated: {n.reason}")
@@ -235,7 +247,8 @@ def certify_small_gain(problem: Any) -> BoundCertificate:
             "eta": eta,
             "a": a,
             "dbar": dbar,
-            "horizon_s": T,
+            "horizon_s": None if for_all_t else T,
+            "for_all_t": for_all_t,
             "c_scan": {
                 f"{k:.6f}": (v if math.isfinite(v) else None) for k, v in sorted(scan.items())
             },
@@ -280,11 +293,13 @@ def recheck_small_gain(
     claims = dict(det.get("l1", {}))
     if set(claims) != {"yd", "yr", "sd", "sr"}:
         return Recheck.failed(NOT_APPLICABLE, "the certificate lacks an l1 claim")
+    for_all_t = bool(det.get("for_all_t"))
     if norms is None:
         norms = unique_norms(
-            transformed(model, c, eta * a), lambda ch: l1_upper(*ch, horizon=problem.horizon)
+            transformed(model, c, eta * a),
+            lambda ch: validated_l1(*ch, horizon=problem.horizon, for_all_t=for_all_t),
         )
-    held, _ = claims_hold(claims, norms, model, problem.horizon)
+    held, _ = claims_hold(claims, norms, model, problem.horizon, for_all_t=for_all_t)
     if not held.ok:
         return held
     S_bar = arb(float(det["S_bar"]))
