@@ -29,6 +29,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="theta_star",
         help="reference of the drift objective",
     )
+    p.add_argument(
+        "--for-all-t",
+        action="store_true",
+        help="also certify sup over all t >= 0 (bound_details.for_all_t; not the adaptive loops)",
+    )
     p.add_argument("--out", type=folder("--out"), default=None)
 
 
@@ -42,6 +47,7 @@ def command(
     plant: str | None = None,
     dbar: float | None = None,
     drift_from: str = "theta_star",
+    for_all_t: bool = False,
     out: Path | None = None,
 ) -> Result:
     """:func:`workbench.worstcase.search.driver.search_worst_case`; with *out*, saves the
@@ -64,6 +70,7 @@ def command(
         plant=plant,
         dbar=dbar,
         drift_from=drift_from,
+        for_all_t=for_all_t,
     )
     if out is not None:
         result.save(out)

@@ -184,3 +184,15 @@ def test_worstcase_studies_on_a_short_horizon(small_study: Any) -> None:
     assert res.arrays["d_mrac"].shape == (100,)
     etas = [row["eta"] for row in data["cross"]["scenario_etas"]]
     assert etas == [2.0, 4.0]  # the scenarios' SMC gains other than smc.eta
+
+
+def test_cli_bound_for_all_t(short_file: Path, capsys: Any) -> None:
+    """--for-all-t: the fixed loop's bound over t >= 0 is above its [0, T] bound and the found."""
+    argv = ["worstcase", str(short_file), "--controller", "fixed", "--budget", "4"]
+    assert main([*argv, "--for-all-t", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    forever = doc["bound_details"]["for_all_t"]
+    assert forever["certified"] and forever["bound"] >= doc["bound"] >= doc["found"]
+    assert forever["finite_horizon_s"] >= doc["horizon_s"]
+    assert main([*argv, "--json"]) == 0  # not asked: not computed
+    assert "for_all_t" not in json.loads(capsys.readouterr().out)["bound_details"]

@@ -100,8 +100,15 @@ def certify_linear(problem: Any, *, for_all_t: bool = False) -> BoundCertificate
             "l1_lower": {"yd": norm.lower},
             "dbar": problem.dbar,
             "horizon_s": None if for_all_t else problem.horizon,
-            "for_all_t": for_all_t,
-            **({"l1_tail": {"yd": norm.details.get("tail")}} if for_all_t else {}),
+            **(
+                {
+                    "for_all_t": True,
+                    "l1_tail": {"yd": norm.details.get("tail")},
+                    "finite_horizon_s": norm.details.get("finite_horizon_s"),
+                }
+                if for_all_t
+                else {}
+            ),
             "states": list(model.states),
             "pieces": norm.intervals,
         },

@@ -193,13 +193,17 @@ def search_worst_case(
     dbar: float | None = None,
     drift_from: str = "theta_star",
     certify: Callable[[WorstCaseProblem], BoundCertificate] | None = None,
+    for_all_t: bool = False,
 ) -> Result:
     """Search, re-simulate with CVODES and bound: the ``worstcase`` Result (with its arrays).
 
     ``drift_from`` (objective ``drift`` only) measures the drift from ``theta_star`` or from
     ``theta0``. *certify* computes the problem's certificate (default
     :func:`~workbench.worstcase.certify.dispatch.certify_bound`); ``workbench run`` passes one
-    that computes each certificate once per run (:mod:`workbench.pipeline.shared`).
+    that computes each certificate once per run (:mod:`workbench.pipeline.shared`). With
+    *for_all_t*, ``bound_details.for_all_t`` also holds the certified bound of
+    ``sup_{t >= 0}`` (``bound``, ``certified``, ``method``, ``reason``): the linear and
+    ``fixed_smc`` loops get one, the adaptive loops the reason why not.
 
     A KeyboardInterrupt during the search keeps the best signal so far (``interrupted: true``).
     """
@@ -232,6 +236,17 @@ def search_worst_case(
         certify = certify_bound
     certificate = certify(problem)
     data = summarise(problem, outcome, check=check, bounds=bounds, certificate=certificate)
+    if for_all_t:
+        from workbench.worstcase.certify.dispatch import certify_bound
+
+        forever = certify_bound(problem, for_all_t=True)
+        data["bound_details"]["for_all_t"] = {
+            "bound": forever.bound if forever.certified else None,
+            "certified": forever.certified,
+            "method": forever.method,
+            "reason": forever.reason,
+            "finite_horizon_s": forever.details.get("finite_horizon_s"),
+        }
     rk = check["rk4"] if check is not None else problem.simulate(outcome.best_d)
     arrays = {
         "d_cells": outcome.best_d,

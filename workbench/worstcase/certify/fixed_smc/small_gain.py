@@ -248,7 +248,16 @@ def certify_small_gain(problem: Any, *, for_all_t: bool = False) -> BoundCertifi
             "a": a,
             "dbar": dbar,
             "horizon_s": None if for_all_t else T,
-            "for_all_t": for_all_t,
+            **(
+                {
+                    "for_all_t": True,
+                    "finite_horizon_s": max(
+                        float(n.details.get("finite_horizon_s", T)) for n in norms.values()
+                    ),
+                }
+                if for_all_t
+                else {}
+            ),
             "c_scan": {
                 f"{k:.6f}": (v if math.isfinite(v) else None) for k, v in sorted(scan.items())
             },
