@@ -82,6 +82,7 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
         SMC_ASSUMPTIONS,
         fixed_point,
         recheck_small_gain,
+        sector_c,
         transformed,
         unique_norms,
     )
@@ -114,7 +115,7 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
             if S is None:
                 continue
             S_bar = math.nextafter(S * (1 + 1e-9), math.inf)
-            rho = rho_ball(arb(S_bar), c, eta, a)
+            rho = rho_ball(arb(S_bar), sector_c(c, eta, a), eta, a)
             bound = float_up(arb(dbar) * arb(claims["yd"]) + rho * arb(claims["yr"]))
             cert = BoundCertificate(
                 bound=bound,

@@ -241,3 +241,16 @@ def test_the_adaptive_loops_are_finite_horizon_only(small_study: Any) -> None:
     forever = certify_bound(problem, for_all_t=True)
     assert forever.bound is None and not forever.certified
     assert forever.reason is not None and forever.reason.startswith("finite horizon only")
+
+
+def test_the_sector_factor_makes_the_split_exact() -> None:
+    """rho is taken for g s - eta tanh(a s) with g the very float the transformed loop uses."""
+    from fractions import Fraction
+
+    from workbench.worstcase.certify.fixed_smc.small_gain import sector_c
+
+    for c, eta, a in ((0.7, 0.5, 0.5), (0.9, 4.0, 3.7), (1 / 3, 3.873, 3.588), (1.0, 0.1, 7.0)):
+        g = c * (eta * a)  # as transformed() computes it
+        exact = sector_c(c, eta, a)
+        assert exact * Fraction(eta) * Fraction(a) == Fraction(g)
+        assert abs(float(exact) - c) <= 4e-16 * c

@@ -33,6 +33,7 @@ in arb balls (:func:`recheck_small_gain`).
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -99,8 +100,20 @@ def compensator_matches(problem: Any) -> Failed | None:
     return None
 
 
+def sector_c(c: float, eta: float, a: float) -> Fraction:
+    """The exact factor whose product with ``eta a`` is the float gain ``g = c fl(eta a)`` that
+    :func:`transformed` moves into the loop, so that ``rho(S)`` bounds the remainder
+    ``g s - eta tanh(a s)`` of that very split (not of ``c eta a s``, a rounding away)."""
+    k = Fraction(eta) * Fraction(a)
+    return Fraction(c * (eta * a)) / k if k else Fraction(c)  # no compensator: any c is exact
+
+
 def transformed(model: AffineModel, c: float, k: float) -> dict[str, tuple[Any, ...]]:
-    """The four channels ``(A_c, b, c, d)`` of the loop with ``-c k s`` moved into it."""
+    """The four channels ``(A_c, b, c, d)`` of the loop with ``-c k s`` moved into it.
+
+    The gain is the float ``g = c k``; its sector remainder is bounded with
+    :func:`sector_c` (the exact ``g / (eta a)``).
+    """
     A, B, C, D = model.A, model.B, model.C, model.D
     iy, is_ = model.outputs.index("y"), model.outputs.index("s")
     jd, jv = model.inputs.index("d"), model.inputs.index("v")
@@ -227,9 +240,8 @@ def certify_small_gain(problem: Any, *, for_all_t: bool = False) -> BoundCertifi
     if S is None:
         return BoundCertificate.none(METHOD, "the small-gain fixed point does not close")
     S_bar = math.nextafter(S * (1 + 1e-9), math.inf)
-    bound = float_up(
-        arb(dbar) * arb(claims["yd"]) + rho_ball(arb(S_bar), c, eta, a) * arb(claims["yr"])
-    )
+    rho = rho_ball(arb(S_bar), sector_c(c, eta, a), eta, a)
+    bound = float_up(arb(dbar) * arb(claims["yd"]) + rho * arb(claims["yr"]))
     if not math.isfinite(bound):
         return BoundCertificate.none(METHOD, "the small-gain bound is not finite")
     cert = BoundCertificate(
@@ -312,7 +324,7 @@ def recheck_small_gain(
     if not held.ok:
         return held
     S_bar = arb(float(det["S_bar"]))
-    rho = rho_ball(S_bar, c, eta, a)
+    rho = rho_ball(S_bar, sector_c(c, eta, a), eta, a)
     phi = arb(problem.dbar) * arb(float(claims["sd"])) + rho * arb(float(claims["sr"]))
     if not phi < S_bar:
         return Recheck.failed(
