@@ -91,6 +91,23 @@ def test_tiles_is_exact() -> None:
     assert not tiles([shifted, a, b], whole)  # overlapping interiors, a sliver left out
 
 
+def test_tiles_checks_the_axes_with_width_when_one_has_none() -> None:
+    """A box with lo == hi on one axis: zero volumes must not make every cover pass."""
+    flat = SubBox(
+        omega_scale=(Fraction(4, 5), Fraction(6, 5)),
+        zeta_scale=(Fraction(1), Fraction(1)),
+        kp_scale=(Fraction(4, 5), Fraction(6, 5)),
+    )
+    left, right = flat.split("omega_scale")
+    a, b = right.split("kp_scale")
+    assert tiles([left, a, b], flat)
+    assert not tiles([left, a], flat)  # a hole, of zero 3-d volume
+    assert not tiles([left, a, b, b], flat)  # an overlap
+    assert not tiles([], flat)
+    point = SubBox(*(((Fraction(1), Fraction(1)),) * 3))
+    assert tiles([point], point) and not tiles([], point)
+
+
 def fake_certify(task: tuple[Any, dict[str, Any], str, tuple[float, ...]]) -> dict[str, Any]:
     """Certifies a sub-box only when its frequency range is at most 0.1 wide."""
     _study, ranges, _controller, _c, *_pieces = task

@@ -266,8 +266,14 @@ def tiles(leaves: list[SubBox], box: SubBox) -> bool:
     """Exact check that *leaves* cover *box*.
 
     Each leaf lies inside the box, interiors are pairwise disjoint and the volumes add up to the
-    box's: a closed union of full volume is the whole box.
+    box's: a closed union of full volume is the whole box. Volumes and interiors are taken on the
+    axes where the box has width (an axis with ``lo == hi`` has every leaf at that one value, and
+    a zero volume would make the check vacuous); a box of zero width on every axis is covered by
+    any leaf (each leaf is then that point).
     """
+    axes = [a for a in AXES if getattr(box, a)[0] < getattr(box, a)[1]]
+    if not leaves:
+        return False
     for leaf in leaves:
         for a in AXES:
             (lo, hi), (blo, bhi) = getattr(leaf, a), getattr(box, a)
@@ -277,7 +283,15 @@ def tiles(leaves: list[SubBox], box: SubBox) -> bool:
         for q in leaves[i + 1 :]:
             if all(
                 max(getattr(p, a)[0], getattr(q, a)[0]) < min(getattr(p, a)[1], getattr(q, a)[1])
-                for a in AXES
+                for a in axes
             ):
                 return False
-    return sum((leaf.volume() for leaf in leaves), Fraction(0)) == box.volume()
+
+    def volume(b: SubBox) -> Fraction:
+        out = Fraction(1)
+        for a in axes:
+            lo, hi = getattr(b, a)
+            out *= hi - lo
+        return out
+
+    return sum((volume(leaf) for leaf in leaves), Fraction(0)) == volume(box)
