@@ -285,6 +285,7 @@ def test_ctrl_c_on_the_cli_prints_the_completed_points(short_study_file) -> None
     assert all(p["metrics"] is None for p in doc["points"] if p["status"] == "missing")
 
 
+@pytest.mark.slow
 def test_worstcase_per_point_equals_a_direct_search(study) -> None:
     from workbench.worstcase.search.driver import search_worst_case as worstcase
 
