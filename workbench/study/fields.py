@@ -35,3 +35,16 @@ class StudyModel(BaseModel):
     # strict: no "0.826" for a number, no true for 1.0, no "yes" for true (ints are numbers);
     # allow_inf_nan=False: every number finite, named in the message
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+def unit(symbol: str) -> dict[str, Any]:
+    """The ``json_schema_extra`` of a field measured in *symbol*.
+
+    Every leaf field of a study (a number, a text, a choice) carries a ``description`` and a
+    unit: ``Field(..., description="...", json_schema_extra=unit("m"))``. The unit is written
+    as in the study files' comments (``m``, ``kg/m^3``, ``N/m^2``, ``s``, ``V``, ``1/s``);
+    ``"-"`` marks a dimensionless number and a field that is not a quantity (a name, a choice,
+    a flag). Fields that hold a whole section carry a description only. The study-file
+    reference (``docs/``) and ``workbench new`` are generated from these.
+    """
+    return {"unit": symbol}

@@ -27,7 +27,7 @@ from typing import Annotated, Any
 from pydantic import BeforeValidator, Field, ValidationError
 
 from workbench.errors import ParameterError, describe, describe_path, did_you_mean
-from workbench.study.fields import Name, StudyModel, list_to_tuple
+from workbench.study.fields import Name, StudyModel, list_to_tuple, unit
 from workbench.study.messages import first_error
 from workbench.study.rules import check_study
 from workbench.study.sections.beam import (
@@ -88,27 +88,49 @@ MAX_STUDY_BYTES = 1_000_000  # a study is a few kB; a huge file is a mistake
 
 
 class StudyInfo(StudyModel):
-    name: Name
-    title: str = Field(default="", max_length=200)
-    description: str = Field(default="", max_length=4000)
+    """What the study is: its name (also the reports folder's name) and a title."""
+
+    name: Name = Field(
+        description="The study's name: letters, digits, '_', '.', '-' (a folder name).",
+        json_schema_extra=unit("-"),
+    )
+    title: str = Field(
+        default="", max_length=200, description="A one-line title.", json_schema_extra=unit("-")
+    )
+    description: str = Field(
+        default="",
+        max_length=4000,
+        description="What the study is about.",
+        json_schema_extra=unit("-"),
+    )
 
 
 class Study(StudyModel):
     """A whole study, as loaded from TOML. Frozen; :attr:`hash` identifies its content."""
 
-    study: StudyInfo
-    beam: Beam
-    paper: PaperReference
-    calibration: Calibration = Calibration()
-    plant: PlantOptions = PlantOptions()
-    mrac: Mrac
-    smc: Smc
-    simulation: Simulation
-    scenarios: dict[Name, Scenario] = Field(min_length=1)
-    worstcase: WorstCase
-    sweeps: Annotated[tuple[Sweep, ...], BeforeValidator(list_to_tuple)] = ()
-    design: Design = Design()
-    uncertainty: Uncertainty = Uncertainty()
+    study: StudyInfo = Field(description="Name, title and description.")
+    beam: Beam = Field(description="The beam and its PZT patches (Tables I and II).")
+    paper: PaperReference = Field(description="The paper's printed results, for comparison.")
+    calibration: Calibration = Field(
+        default=Calibration(), description="Optional fit of one parameter to printed modes."
+    )
+    plant: PlantOptions = Field(
+        default=PlantOptions(), description="The design and truth plants built from the beam."
+    )
+    mrac: Mrac = Field(description="The model-reference adaptive controller.")
+    smc: Smc = Field(description="The smooth sliding-mode compensator.")
+    simulation: Simulation = Field(description="Integration settings.")
+    scenarios: dict[Name, Scenario] = Field(
+        min_length=1, description="Named scenarios: [scenarios.NAME] tables."
+    )
+    worstcase: WorstCase = Field(description="The worst-case disturbance search.")
+    sweeps: Annotated[tuple[Sweep, ...], BeforeValidator(list_to_tuple)] = Field(
+        default=(), description="Parameter sweeps shown in the report: [[sweeps]] entries."
+    )
+    design: Design = Field(default=Design(), description="`workbench design`: the re-tuning.")
+    uncertainty: Uncertainty = Field(
+        default=Uncertainty(), description="The plant uncertainty box designs must cover."
+    )
 
     @property
     def name(self) -> str:

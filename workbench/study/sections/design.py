@@ -8,7 +8,7 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator
 
-from workbench.study.fields import Pair, StudyModel
+from workbench.study.fields import Pair, StudyModel, unit
 
 DESIGN_PARAMETERS = ("p0", "zeta_m", "omega_m", "lam", "eta", "a", "gamma_scale", "theta0_scale")
 DesignParameter = Literal[
@@ -32,14 +32,51 @@ class Design(StudyModel):
     the study's ``mrac.gamma`` and ``mrac.theta0``.
     """
 
-    objective: Literal["certified_peak", "control_rms"] = "certified_peak"
-    ranges: dict[DesignParameter, Pair] = Field(default_factory=dict)
-    kyp_margin_min: float = Field(default=1e-3, gt=0)  # strict KYP margin t (normalised LMI)
-    control_peak_v: float = Field(default=10.0, gt=0)  # V, largest |u| in Figs 2-6
-    budget: int = Field(default=48, ge=8, strict=True)  # candidate evaluations of the search
-    seed: int = Field(default=0, ge=0, strict=True)
-    redesign: str | None = None  # a committed redesign's study file, relative to studies/
-    result: str | None = None  # its design result (JSON), relative to studies/
+    objective: Literal["certified_peak", "control_rms"] = Field(
+        default="certified_peak",
+        description="What the search minimises: the certified worst-case peak or the control RMS.",
+        json_schema_extra=unit("-"),
+    )
+    ranges: dict[DesignParameter, Pair] = Field(
+        default_factory=dict,
+        description=(
+            "Design parameter -> [low, high] it may take (absent: kept at the study's value); "
+            "the parameters are " + ", ".join(DESIGN_PARAMETERS) + "."
+        ),
+        json_schema_extra=unit("per parameter"),
+    )
+    kyp_margin_min: float = Field(
+        default=1e-3,
+        gt=0,
+        description="Smallest strict KYP margin t (normalised LMI) a design must have.",
+        json_schema_extra=unit("-"),
+    )
+    control_peak_v: float = Field(
+        default=10.0,
+        gt=0,
+        description="Largest |u| allowed in the paper's scenarios (Figs 2-6).",
+        json_schema_extra=unit("V"),
+    )
+    budget: int = Field(
+        default=48,
+        ge=8,
+        strict=True,
+        description="Candidate designs the search evaluates.",
+        json_schema_extra=unit("-"),
+    )
+    seed: int = Field(
+        default=0, ge=0, strict=True, description="Seed of the search.", json_schema_extra=unit("-")
+    )
+    redesign: str | None = Field(
+        default=None,
+        description="A committed redesign's study file, relative to studies/.",
+        json_schema_extra=unit("-"),
+    )
+    result: str | None = Field(
+        default=None,
+        description="That redesign's design result (JSON), relative to studies/.",
+        json_schema_extra=unit("-"),
+    )
 
     @field_validator("ranges")
     @classmethod
@@ -52,9 +89,21 @@ class Design(StudyModel):
 class Uncertainty(StudyModel):
     """Plant uncertainty: factors on the design plant's first mode (frequency, damping, k_p)."""
 
-    omega_scale: Pair = (0.8, 1.2)
-    zeta_scale: Pair = (0.8, 1.2)
-    kp_scale: Pair = (0.8, 1.2)
+    omega_scale: Pair = Field(
+        default=(0.8, 1.2),
+        description="[low, high] factor on the first natural frequency.",
+        json_schema_extra=unit("-"),
+    )
+    zeta_scale: Pair = Field(
+        default=(0.8, 1.2),
+        description="[low, high] factor on the first mode's damping ratio.",
+        json_schema_extra=unit("-"),
+    )
+    kp_scale: Pair = Field(
+        default=(0.8, 1.2),
+        description="[low, high] factor on the high-frequency gain k_p (the actuator gain).",
+        json_schema_extra=unit("-"),
+    )
 
     @field_validator("omega_scale", "zeta_scale", "kp_scale")
     @classmethod

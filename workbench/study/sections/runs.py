@@ -11,65 +11,99 @@ from pydantic import Field, field_validator
 from pydantic_core import PydanticCustomError
 
 from workbench.runtime.limits import MAX_BUDGET, MAX_STARTS, MAX_SWEEP_VALUES
-from workbench.study.fields import Floats, StudyModel
+from workbench.study.fields import Floats, StudyModel, unit
+
+
+def _f(description: str, symbol: str, **limits: Any) -> Any:
+    """A documented field: *description*, unit *symbol* and pydantic's other arguments."""
+    return Field(description=description, json_schema_extra=unit(symbol), **limits)
 
 
 class Simulation(StudyModel):
-    dt: float = Field(gt=0)  # s, integration step
-    output_dt: float = Field(gt=0)  # s, output sample time
-    method: Literal["rk4", "cvodes"] = "rk4"
-    jit: bool = True
-    divergence_threshold: float = Field(default=1e8, gt=0)
+    """How scenarios are integrated."""
+
+    dt: float = _f("Integration step.", "s", gt=0)
+    output_dt: float = _f("Output sample time (a multiple of dt).", "s", gt=0)
+    method: Literal["rk4", "cvodes"] = _f(
+        "Integrator: fixed-step RK4 or CasADi's CVODES.", "-", default="rk4"
+    )
+    jit: bool = _f("Compile the closed loop to C (cached) before integrating.", "-", default=True)
+    divergence_threshold: float = _f(
+        "A state beyond this magnitude stops the run as diverged.", "-", default=1e8, gt=0
+    )
 
 
 class Excitation(StudyModel):
-    kind: Literal["none", "natural", "sine", "chirp"]
-    amplitude: float = 0.0  # V at the actuator input (enters with u, eq 11)
-    start: float = Field(default=0.0, ge=0)  # s
-    stop: float = Field(default=0.0, ge=0)  # s
-    mode: int = Field(default=1, ge=1)  # "natural": which natural frequency
-    frequency_hz: float = Field(default=1.0, gt=0)  # "sine"
-    f0_hz: float = Field(default=0.1, gt=0)  # "chirp" start frequency
-    f1_hz: float = Field(default=4.0, gt=0)  # "chirp" end frequency
+    """The known input added at the actuator (it enters with u, eq 11)."""
+
+    kind: Literal["none", "natural", "sine", "chirp"] = _f(
+        "'none'; 'natural': a sine at a natural frequency; 'sine'; 'chirp': linear sweep.", "-"
+    )
+    amplitude: float = _f("Amplitude at the actuator input.", "V", default=0.0)
+    start: float = _f("When the excitation starts.", "s", default=0.0, ge=0)
+    stop: float = _f("When the excitation stops.", "s", default=0.0, ge=0)
+    mode: int = _f("'natural': which natural frequency (1 = first).", "-", default=1, ge=1)
+    frequency_hz: float = _f("'sine': its frequency.", "Hz", default=1.0, gt=0)
+    f0_hz: float = _f("'chirp': start frequency.", "Hz", default=0.1, gt=0)
+    f1_hz: float = _f("'chirp': end frequency.", "Hz", default=4.0, gt=0)
 
 
 class Noise(StudyModel):
     """Simulink band-limited white noise: variance = power / sample_time, held, seeded."""
 
-    power: float = Field(gt=0)
-    sample_time: float = Field(gt=0)
-    seed: int = Field(default=0, ge=0)
+    power: float = _f("Noise power (Simulink's 'noise power').", "V^2 s", gt=0)
+    sample_time: float = _f("Hold time of each noise sample.", "s", gt=0)
+    seed: int = _f("Seed of the noise sequence.", "-", default=0, ge=0)
 
 
 class Reference(StudyModel):
-    kind: Literal["zero", "step", "sine"] = "zero"
-    amplitude: float = 0.0
-    frequency_hz: float = Field(default=1.0, gt=0)
+    """The reference signal r the output should track (zero for vibration suppression)."""
+
+    kind: Literal["zero", "step", "sine"] = _f("Shape of the reference.", "-", default="zero")
+    amplitude: float = _f("Amplitude of the reference.", "V", default=0.0)
+    frequency_hz: float = _f("'sine': its frequency.", "Hz", default=1.0, gt=0)
 
 
 class Scenario(StudyModel):
-    description: str = ""
-    duration: float = Field(gt=0)  # s
-    control_on: float = Field(ge=0)  # s
-    plant: Literal["design", "truth"] = "design"
-    eta: float | None = Field(default=None, ge=0)  # overrides smc.eta for this scenario
-    excitation: Excitation
-    noise: Noise | None = None
-    reference: Reference = Reference()
+    """One simulated experiment (the paper's Figs 2-6 are scenarios)."""
+
+    description: str = _f("What the scenario shows.", "-", default="")
+    duration: float = _f("Simulated time.", "s", gt=0)
+    control_on: float = _f("When the controllers switch on (before: open loop).", "s", ge=0)
+    plant: Literal["design", "truth"] = _f(
+        "The plant simulated: the design model or the truth model.", "-", default="design"
+    )
+    eta: float | None = _f("SMC gain of this scenario; absent: smc.eta.", "V", default=None, ge=0)
+    excitation: Excitation = Field(description="The known excitation at the actuator.")
+    noise: Noise | None = Field(default=None, description="Band-limited white noise; absent: none.")
+    reference: Reference = Field(default=Reference(), description="The reference signal.")
 
 
 class WorstCase(StudyModel):
-    dbar: float = Field(gt=0)
-    horizon: float = Field(gt=0)  # s
-    # s, piecewise-constant disturbance step; "auto": from the loop (workbench.worstcase.grid)
-    grid: float | Literal["auto"] = "auto"
-    plant: Literal["design", "truth"] = "design"
-    window_start: float = Field(default=0.0, ge=0)  # s, objectives look at [window_start, T]
-    rate_bound: float | None = Field(default=None, gt=0)
-    energy_bound: float | None = Field(default=None, gt=0)
-    starts: int = Field(default=3, ge=1, le=MAX_STARTS)
-    budget: int = Field(default=200, ge=1, le=MAX_BUDGET)
-    drift_bound: float = Field(default=1.0, gt=0)
+    """The worst-case disturbance search and its certified bound."""
+
+    dbar: float = _f("Disturbance bound: |d(t)| <= dbar (eq 12).", "V", gt=0)
+    horizon: float = _f("Time horizon T of the search.", "s", gt=0)
+    grid: float | Literal["auto"] = _f(
+        "Step of the piecewise-constant disturbance; 'auto': from the loop's fastest dynamics.",
+        "s",
+        default="auto",
+    )
+    plant: Literal["design", "truth"] = _f(
+        "The plant the disturbance acts on.", "-", default="design"
+    )
+    window_start: float = _f("Objectives look at [window_start, T].", "s", default=0.0, ge=0)
+    rate_bound: float | None = _f(
+        "Optional bound on |dd/dt|; absent: none.", "V/s", default=None, gt=0
+    )
+    energy_bound: float | None = _f(
+        "Optional bound on the integral of d^2; absent: none.", "V^2 s", default=None, gt=0
+    )
+    starts: int = _f("Starts of the local search.", "-", default=3, ge=1, le=MAX_STARTS)
+    budget: int = _f("Simulations the search may spend.", "-", default=200, ge=1, le=MAX_BUDGET)
+    drift_bound: float = _f(
+        "||theta(T) - theta*|| beyond this counts as parameter drift.", "-", default=1.0, gt=0
+    )
 
     @field_validator("grid", mode="before")
     @classmethod
@@ -83,6 +117,13 @@ class WorstCase(StudyModel):
 
 
 class Sweep(StudyModel):
-    param: str
-    values: Floats = Field(min_length=1, max_length=MAX_SWEEP_VALUES)
-    scenario: str
+    """A parameter sweep shown in the report: one scenario over a list of values."""
+
+    param: str = _f("Dotted study path of the swept field, e.g. scenarios.fig4.eta.", "-")
+    values: Floats = _f(
+        "The values it takes (in the field's own unit).",
+        "-",
+        min_length=1,
+        max_length=MAX_SWEEP_VALUES,
+    )
+    scenario: str = _f("The scenario run at every value.", "-")
