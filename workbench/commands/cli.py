@@ -52,6 +52,7 @@ COMMANDS: dict[str, str] = {
     "export": "workbench.export.write",
     "bench": "workbench.bench.registry",
     "design": "workbench.design.retune",
+    "new": "workbench.commands.new",
 }
 
 
@@ -188,6 +189,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="sub-box certificates for the bound over the uncertainty box (default 64)",
     )
+    p = add("new", "write a complete, commented study to start from", study=False)
+    p.add_argument("file", type=Path, metavar="FILE", help="the study file to write (.toml)")
+    p.add_argument("--from", dest="source", default=None, help="study whose values to copy")
     p = add("bench", "benchmarks against peers, reported as ratios", study=False)
     p.add_argument("--only", action="append", default=None, help="benchmark name (repeatable)")
     return parser

@@ -22,7 +22,7 @@ from pydantic_core import PydanticUndefined
 from workbench.study.fields import StudyModel
 from workbench.study.model import Study
 
-__all__ = ["NAME", "REQUIRED", "FieldDoc", "field_docs", "sections", "undocumented"]
+__all__ = ["NAME", "REQUIRED", "FieldDoc", "field_docs", "section_of", "sections", "undocumented"]
 
 #: The placeholder of a table's own name in a dotted path (``scenarios.<name>.duration``).
 NAME = "<name>"
@@ -186,7 +186,7 @@ def _default(info: FieldInfo) -> Any:
     return _plain(info.default)
 
 
-def _sections(annotation: Any) -> tuple[type[StudyModel] | None, str]:
+def section_of(annotation: Any) -> tuple[type[StudyModel] | None, str]:
     """The section model a field holds, and how its path continues ("", ".<name>", "[]")."""
     bare, _ = _strip(annotation)
     origin = typing.get_origin(bare)
@@ -216,7 +216,7 @@ def field_docs(model: type[StudyModel] = Study, prefix: str = "") -> list[FieldD
     docs: list[FieldDoc] = []
     for name, info in model.model_fields.items():
         path = f"{prefix}{name}"
-        inner, tail = _sections(info.annotation)
+        inner, tail = section_of(info.annotation)
         extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
         unit = extra.get("unit")
         docs.append(
@@ -239,7 +239,7 @@ def sections(model: type[StudyModel] = Study) -> dict[str, str]:
     """Dotted table path -> the docstring's first paragraph of the section model there."""
     out: dict[str, str] = {}
     for name, info in model.model_fields.items():
-        inner, tail = _sections(info.annotation)
+        inner, tail = section_of(info.annotation)
         if inner is None:
             continue
         text = (inner.__doc__ or "").strip().split("\n\n")[0]

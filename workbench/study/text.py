@@ -7,6 +7,7 @@ report shows both beside the values, so a reader sees where the workbench had to
 
 from __future__ import annotations
 
+import json
 import re
 import tomllib
 from pathlib import Path
@@ -163,3 +164,44 @@ def describe_study(study: Study) -> dict[str, Any]:
     except (OSError, tomllib.TOMLDecodeError):
         return none
     return {"path": str(path), "exact": exact, **annotations}
+
+
+def _float(value: float) -> str:
+    """The shortest literal that reads back as *value*; large and small ones as 7.03e10."""
+    if value == 0 or 1e-3 <= abs(value) < 1e5:
+        return repr(value)
+    for digits in range(17):
+        text = f"{value:.{digits}e}"
+        if float(text) == value:
+            mantissa, exponent = text.split("e")
+            if "." not in mantissa:
+                mantissa += ".0"
+            return f"{mantissa}e{int(exponent)}"
+    return repr(value)  # pragma: no cover - 17 digits always round-trip
+
+
+def toml_value(value: Any) -> str:
+    """A TOML literal of a number, string, bool, list or inline table.
+
+    Examples
+    --------
+    >>> from workbench.study.text import toml_value
+    >>> toml_value([1.0, 2]), toml_value({"kind": "sine", "amplitude": 1.0}), toml_value(True)
+    ('[1.0, 2]', '{ kind = "sine", amplitude = 1.0 }', 'true')
+    >>> toml_value(7.03e10), toml_value(1.8e-10), toml_value(0.00253)
+    ('7.03e10', '1.8e-10', '0.00253')
+    """
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return _float(value)
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        inner = ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items() if v is not None)
+        return "{ " + inner + " }"
+    raise TypeError(f"no TOML literal for {type(value).__name__}")
