@@ -311,10 +311,19 @@ def generate(app: Sphinx | None = None) -> None:
     for name, text in api_reference().items():
         _write(f"{name}.rst", text)
     notebook = ROOT / "examples" / "tutorial.ipynb"
-    if notebook.is_file():
-        target = OUT / "tutorial.ipynb"
-        if not target.exists() or target.read_bytes() != notebook.read_bytes():
-            shutil.copyfile(notebook, target)
+    target = OUT / "tutorial.ipynb"
+    if not _same_cells(notebook, target):  # an executed copy (.ci/run writes one) is kept
+        shutil.copyfile(notebook, target)
+
+
+def _same_cells(source: Path, copy: Path) -> bool:
+    """Whether *copy* is *source* (perhaps executed): the same cells, outputs aside."""
+    if not copy.is_file():
+        return False
+    cells = [json.loads(p.read_text(encoding="utf-8"))["cells"] for p in (source, copy)]
+    return [(c["cell_type"], c["source"]) for c in cells[0]] == [
+        (c["cell_type"], c["source"]) for c in cells[1]
+    ]
 
 
 def setup(app: Sphinx) -> dict[str, Any]:

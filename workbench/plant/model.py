@@ -134,6 +134,24 @@ class Plant(UserPlantConstructors):
         tf = self.transfer_function
         return float(tf.num[-1] / tf.den[-1])
 
+    def _repr_html_(self) -> str:
+        from workbench.notebook import html_table
+
+        hz = ", ".join(f"{w / (2 * np.pi):.6g}" for w in self.natural_frequencies_rad_s)
+        zeta = ", ".join(f"{z:.4g}" for z in self.damping_ratios)
+        return html_table(
+            [
+                ("plant", self.name),
+                ("states", self.n_states),
+                ("output", self.output_label),
+                ("natural frequencies (Hz)", hz),
+                ("damping ratios", zeta),
+                ("k_p (high-frequency gain)", self.k_p),
+                ("DC gain", self.dc_gain),
+                ("relative degree", self.transfer_function.relative_degree),
+            ]
+        )
+
     def summary(self) -> dict[str, Any]:
         tf = self.transfer_function
         poles = self.poles

@@ -138,6 +138,11 @@ class Result:
         """The JSON document: the data plus a ``provenance`` entry."""
         return {**self.data, "provenance": self.meta}
 
+    def _repr_html_(self) -> str:
+        from workbench.notebook import html_table, result_rows
+
+        return html_table(result_rows(self.kind, self.data))
+
     def save(self, folder: str | Path, *, option: str = "--out") -> Path:
         """Write ``result.json`` and ``arrays.npz`` into *folder*, atomically.
 

@@ -116,6 +116,32 @@ class Trajectory:
             raise ParameterError(f"state must be one of {list(self.state_labels)}, got {label!r}")
         return self.x[:, self.state_labels.index(label)]
 
+    def _repr_html_(self) -> str:
+        from workbench.notebook import html_table
+
+        after = self.t >= self.control_on
+        rows: list[tuple[str, Any]] = [
+            ("controller", self.controller),
+            ("plant", self.plant),
+            ("duration (s)", float(self.t[-1])),
+            ("samples", int(self.t.size)),
+            ("control on (s)", self.control_on),
+            ("y rms", float(np.sqrt(np.mean(self.y**2)))),
+            ("y peak", float(np.max(np.abs(self.y)))),
+            (
+                "y rms after control on",
+                float(np.sqrt(np.mean(self.y[after] ** 2))) if after.any() else None,
+            ),
+            ("tip peak (m)", float(np.max(np.abs(self.tip)))),
+            ("u peak (V)", float(np.max(np.abs(self.u)))),
+            ("states", ", ".join(self.state_labels)),
+            (
+                "diverged",
+                "no" if self.divergence is None else f"at t = {self.divergence['time_s']:.6g} s",
+            ),
+        ]
+        return html_table(rows)
+
     def raise_if_diverged(self) -> None:
         if self.divergence is not None:
             dv = self.divergence
