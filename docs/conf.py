@@ -29,6 +29,7 @@ extensions = [
 source_suffix = {".rst": "restructuredtext", ".ipynb": "myst-nb", ".md": "myst-nb"}
 exclude_patterns = ["_build", "_ext", "**.ipynb_checkpoints", "generated/assumptions.rst"]
 root_doc = "index"
+smartquotes = False  # a study value "top" is written as TOML writes it
 
 # autodoc + numpydoc: signatures with their type hints, class members listed by autodoc
 autodoc_member_order = "bysource"
