@@ -37,6 +37,7 @@ from workbench.runtime.limits import (
     MAX_SWEEP_VALUES,
     MAX_WORKERS,
 )
+from workbench.runtime.progress import plain_lines
 from workbench.study.model import load_study
 from workbench.worstcase.problem import METHODS, OBJECTIVES
 
@@ -362,7 +363,7 @@ def _main(argv: list[str] | None, command: list[str | None]) -> int:
     if "study" in options:
         options["study"] = load_study(options["study"])
     module = importlib.import_module(COMMANDS[args.command])
-    with _stdout_to_stderr(args.json):
+    with _stdout_to_stderr(args.json), plain_lines(args.json):  # --json: plain progress lines
         result = module.command(**options)
     if args.json:
         _emit(json.dumps(result.document(), indent=2, allow_nan=False))
