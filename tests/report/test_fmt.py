@@ -40,3 +40,16 @@ def test_brief_puts_explanations_first_and_summarises_matrices() -> None:
 def test_get_follows_dotted_paths() -> None:
     data = {"a": {"b": [1, 2, {"c": 3}]}}
     assert get(data, "a.b.2.c") == 3 and get(data, "a.x", "none") == "none"
+
+
+def test_study_paths_are_shown_without_the_machines_folders(tmp_path, monkeypatch) -> None:
+    from workbench.report.fmt import study_path
+    from workbench.study.model import DEFAULT_STUDY
+
+    assert study_path(DEFAULT_STUDY) == "workbench/studies/paper.toml"
+    (tmp_path / "sub").mkdir()
+    inside = tmp_path / "sub" / "mine.toml"
+    monkeypatch.chdir(tmp_path)
+    assert study_path(inside) == "sub/mine.toml"
+    assert study_path("/elsewhere/tmp/xyz/beam.toml") == "beam.toml"
+    assert study_path(None) == study_path("") == "not found"

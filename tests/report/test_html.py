@@ -146,3 +146,11 @@ def test_certified_bounds_section_shows_brackets_claim_and_region(rendered) -> N
     assert section.count("<img") == 2  # the bracket chart and the certified region
     summary = html.split('id="summary"', 1)[1].split('id="parameters"', 1)[0]
     assert "lowers the worst case (certified" in summary
+
+
+def test_the_study_file_is_named_without_an_absolute_path(rendered) -> None:
+    from workbench.study.model import DEFAULT_STUDY
+
+    page = rendered.paths.html.read_text()
+    assert str(DEFAULT_STUDY.parent) not in page
+    assert "workbench/studies/paper.toml" in page

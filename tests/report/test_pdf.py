@@ -81,3 +81,28 @@ def test_nothing_is_wider_than_the_page(layout) -> None:
             if getattr(child, "element_tag", None) in ("table", "figure", "img", "p", "dl"):
                 overflow = child.position_x + child.margin_width() - right
                 assert overflow <= 1, f"a {child.element_tag} on page {number} overflows"
+
+
+def _pieces(text: str) -> list[str]:
+    return [p for p in re.split(r"\s+|(?<=-)", text) if p]
+
+
+def test_no_table_header_breaks_inside_a_word(layout) -> None:
+    """Headers wrap at spaces only: no "controlle / r" or "verdic / t" in a narrow column."""
+    from weasyprint.formatting_structure.boxes import LineBox, TextBox
+
+    broken: list[str] = []
+    for page in layout.pages:
+        for box in page._page_box.descendants():
+            if getattr(box, "element_tag", None) != "th" or isinstance(box, LineBox | TextBox):
+                continue
+            lines = [
+                "".join(t.text for t in line.descendants() if isinstance(t, TextBox))
+                for line in box.descendants()
+                if isinstance(line, LineBox)
+            ]
+            whole = "".join(box.element.itertext())
+            words = set(_pieces(whole))  # a line may end at a space or after a hyphen
+            if any(token not in words for line in lines for token in _pieces(line)):
+                broken.append(f"{whole!r} -> {lines!r}")
+    assert not broken, broken[:5]

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from workbench.report import figures
-from workbench.report.fmt import num
+from workbench.report.fmt import num, study_path
 from workbench.report.saved import SavedRun
 from workbench.results.record import git_commit, versions
 
@@ -108,7 +108,7 @@ def provenance(run: SavedRun, current_hash: str | None) -> dict[str, Any]:
     return {
         "study": run.manifest.get("study", ""),
         "study_hash": stored,
-        "study_file": (run.manifest.get("study_file") or {}).get("path") or "not found",
+        "study_file": study_path((run.manifest.get("study_file") or {}).get("path")),
         "code_version": run.manifest.get("code_version", ""),
         "run_started": run.manifest.get("started", ""),
         "rendered": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),

@@ -143,3 +143,37 @@ def equation(value: Any) -> str:
     head = label.split(" ", 1)[0]
     plural = any(ch in head for ch in "-,")
     return ("eqs " if plural else "eq ") + label
+
+
+def study_path(path: Any) -> str:
+    """A study file's path as a shared report shows it: never the machine's absolute path.
+
+    Relative to the working folder when the file is inside it; ``workbench/studies/NAME`` for a
+    study shipped with the package; else the file name alone (the study's content hash, shown
+    beside it, identifies it).
+
+    Examples
+    --------
+    >>> from workbench.report.fmt import study_path
+    >>> import workbench.study.model as m
+    >>> study_path(m.DEFAULT_STUDY), study_path("/home/someone/tmp/x/mybeam.toml")
+    ('workbench/studies/paper.toml', 'mybeam.toml')
+    >>> study_path(None)
+    'not found'
+    """
+    from pathlib import Path
+
+    from workbench.study.model import DEFAULT_STUDY
+
+    if not path:
+        return "not found"
+    file = Path(str(path))
+    try:
+        return file.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except (OSError, ValueError):
+        pass
+    shipped = DEFAULT_STUDY.parent.resolve()
+    try:
+        return "workbench/studies/" + file.resolve().relative_to(shipped).as_posix()
+    except (OSError, ValueError):
+        return file.name

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from workbench.report.fmt import get, num
+from workbench.report.fmt import get, num, study_path
 
 #: Meaning and unit of fields whose study-file line carries no comment.
 FIELD_NOTES: dict[str, str] = {
@@ -165,7 +165,7 @@ def parameters(manifest: dict[str, Any]) -> dict[str, Any]:
         {"where": _section_label(n.get("section", ""), captions), "text": n.get("text", "")}
         for n in info.get("notes") or []
     ]
-    source = info.get("path")
+    source = study_path(info["path"]) if info.get("path") else None
     if source and not info.get("exact"):
         source_note = (
             f"Units and choices are read from {source}; the values shown are those of the "
