@@ -49,4 +49,7 @@ myst_enable_extensions = ["dollarmath"]
 
 html_theme = "alabaster"
 html_static_path: list[str] = []
-html_theme_options = {"description": "PZT beam, adaptive control, certified worst cases"}
+html_theme_options = {
+    "description": "PZT beam, adaptive control, certified worst cases",
+    "page_width": "1180px",
+}

@@ -320,10 +320,12 @@ def _same_cells(source: Path, copy: Path) -> bool:
     """Whether *copy* is *source* (perhaps executed): the same cells, outputs aside."""
     if not copy.is_file():
         return False
-    cells = [json.loads(p.read_text(encoding="utf-8"))["cells"] for p in (source, copy)]
-    return [(c["cell_type"], c["source"]) for c in cells[0]] == [
-        (c["cell_type"], c["source"]) for c in cells[1]
-    ]
+
+    def cells(path: Path) -> list[tuple[str, str]]:
+        found = json.loads(path.read_text(encoding="utf-8"))["cells"]
+        return [(c["cell_type"], "".join(c["source"])) for c in found]
+
+    return cells(source) == cells(copy)
 
 
 def setup(app: Sphinx) -> dict[str, Any]:
