@@ -119,3 +119,14 @@ def test_the_docstring_examples_of_the_schema_and_template_run() -> None:
         outcome = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
         assert outcome.failed == 0, module.__name__
     assert doctest.testmod(template).attempted > 0
+
+
+def test_a_scenario_name_with_a_dot_stays_one_table() -> None:
+    paper = load_study()
+    raw = paper.model_dump(mode="json")
+    raw["scenarios"] = {"fig.2": raw["scenarios"]["fig2"]}
+    raw["sweeps"] = []
+    source = study_from_dict(raw)
+    text = study_template(source, name="dotted")
+    assert '[scenarios."fig.2"]' in text
+    assert study_from_dict(tomllib.loads(text)).scenarios == source.scenarios

@@ -138,7 +138,7 @@ class _Writer:
                 self.leaf_table(f"{path}.{key}", sub_schema, value or {}, commented)
             elif kind == "dict":
                 for name, entry in (value or {}).items():
-                    self.table(inner, entry, f"{path}.{key}.{name}", f"{sub_schema}.{NAME}")
+                    self.table(inner, entry, f"{path}.{key}.{_key(name)}", f"{sub_schema}.{NAME}")
             elif kind == "list":
                 for entry in value or []:
                     self.table(
@@ -160,6 +160,11 @@ class _Writer:
             self.lines += self.choice_lines(path, key)
             note = self.comments.get(f"{path}.{key}")
             self.lines.append(f"{c}{key} = {toml_value(entry)}" + (f"  # {note}" if note else ""))
+
+
+def _key(name: str) -> str:
+    """*name* as a TOML key: bare when it can be, else quoted (a scenario called ``a.b``)."""
+    return name if re.fullmatch(r"[A-Za-z0-9_-]+", name) else toml_value(name)
 
 
 def _name_for(file: Path) -> str:
@@ -221,7 +226,7 @@ def study_template(
         assert inner is not None  # every top-level field of a study is a section
         if kind == "dict":
             for entry_name, entry in values[key].items():
-                writer.table(inner, entry, f"{key}.{entry_name}", f"{key}.{NAME}")
+                writer.table(inner, entry, f"{key}.{_key(entry_name)}", f"{key}.{NAME}")
         elif kind == "list":
             for entry in values[key]:
                 writer.table(inner, entry, key, f"{key}[]", header=f"[[{key}]]")
