@@ -168,12 +168,12 @@ def study_path(path: Any) -> str:
     if not path:
         return "not found"
     file = Path(str(path))
-    try:
-        return file.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    shipped = DEFAULT_STUDY.parent.resolve()
+    try:  # first: an installed package may itself lie inside the working folder
+        return "workbench/studies/" + file.resolve().relative_to(shipped).as_posix()
     except (OSError, ValueError):
         pass
-    shipped = DEFAULT_STUDY.parent.resolve()
     try:
-        return "workbench/studies/" + file.resolve().relative_to(shipped).as_posix()
+        return file.resolve().relative_to(Path.cwd().resolve()).as_posix()
     except (OSError, ValueError):
         return file.name
