@@ -28,6 +28,7 @@ from typing import Any
 from workbench.commands.options import OptionError as _OptionError
 from workbench.commands.options import Parser as _Parser
 from workbench.errors import ENVIRONMENT_ERRNO, WorkbenchError, describe
+from workbench.runtime.progress import plain_lines
 from workbench.study.model import load_study
 
 # command name -> module: HELP, STUDY (default True), add_arguments(), command(), format_text()
@@ -41,6 +42,7 @@ COMMANDS: dict[str, str] = {
     "sweep": "workbench.commands.sweep",
     "export": "workbench.commands.export",
     "design": "workbench.commands.design",
+    "new": "workbench.commands.new",
     "bench": "workbench.commands.bench",
 }
 
@@ -223,7 +225,7 @@ def _main(argv: list[str] | None, command: list[str | None]) -> int:
     if "study" in options:
         options["study"] = load_study(options["study"])
     module = importlib.import_module(COMMANDS[args.command])
-    with _stdout_to_stderr(args.json):
+    with _stdout_to_stderr(args.json), plain_lines(args.json):  # --json: plain progress lines
         result = module.command(**options)
     if args.json:
         _emit(json.dumps(result.document(), indent=2, allow_nan=False))

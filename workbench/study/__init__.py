@@ -7,7 +7,9 @@
 :mod:`~workbench.study.fields` (the strict base model and field types),
 :mod:`~workbench.study.rules` (cross-field checks), :mod:`~workbench.study.messages` (one-line
 errors naming the dotted field) and :mod:`~workbench.study.text` (the one TOML value/comment
-reader-writer).
+reader-writer), :mod:`~workbench.study.reference` (the schema as documentation: every field with
+its type, unit, range, default and meaning) and :mod:`~workbench.study.template` (the complete,
+commented study that ``workbench new`` writes from it).
 """
 
 from typing import TYPE_CHECKING
