@@ -54,22 +54,79 @@ def test_a_study_without_a_redesign_has_no_steps() -> None:
     assert steps(study) == []
 
 
+# The committed box bound was certified on another machine. The float search behind each
+# sub-box certificate (CLARABEL/SCS for the dissipation multipliers, LAPACK for the l1 norms)
+# returns answers that differ across CPUs and BLAS builds in their last digits, and it stops
+# re-solving the multipliers once a round improves the peak by less than 1e-4 relative
+# (``workbench.worstcase.certify.adaptive.search``), so two machines may stop in different
+# rounds and propose different floats to the exact re-check; both certificates are valid.
+# Across machines the re-certified bound is therefore compared with the committed one to 1e-3
+# relative, ten times that stopping rule (measured: 2.3e-5 between two machines). On one
+# machine the computation is deterministic, and that is asserted bit for bit.
+CROSS_MACHINE_REL = 1e-3
+
+RECERTIFY = """
+import json, sys
+from workbench.design.redesign import load_redesign
+from workbench.study.model import load_study
+from workbench.worstcase.certify.box.subbox import certify_sub_box
+box = json.loads(sys.argv[1])
+redesign = load_redesign(load_study())
+got = [certify_sub_box((redesign, box, "mrac_smc", (1.0,))) for _ in range(2)]
+print(json.dumps([[r["certified"], r["bound"].hex()] for r in got]))
+"""
+
+
+def _inside(scales: dict[str, float], box: dict[str, list[float]]) -> bool:
+    return all(lo <= scales[a] <= hi for a, (lo, hi) in box.items())
+
+
 def test_committed_box_bound_covers_the_box_and_its_worst_leaf_recertifies() -> None:
     """The saved robustness claim, re-checked: the leaves tile the box exactly, the bound is the
-    largest leaf's and above every peak found in the box, and the worst leaf certifies again."""
+    largest leaf's and above every peak found in the box, and the worst leaf certifies again
+    (its exact/ball re-check passes), above every peak found in it, close to the committed
+    number and bit for bit the same in this process and in a fresh one."""
+    import itertools
+    import json
+    import subprocess
+    import sys
+
+    from workbench.design.evaluate import worst_case
+    from workbench.design.robust import _plant
     from workbench.worstcase.certify.box.subbox import SubBox, certify_sub_box, tiles
 
     study = load_study()
     data = result_step(study=study).data
     redesign = load_redesign(study)
     box = data["robust"]["bound"]
-    assert data["robust"]["certified"] is True and box["certified"] is True
-    whole = SubBox.of(data["robust"]["box"])
-    assert whole == SubBox.of(redesign.uncertainty.model_dump())
-    leaves = [SubBox.of(leaf["box"]) for leaf in box["leaves"]]
-    assert tiles(leaves, whole)
-    assert box["bound"] == max(leaf["bound"] for leaf in box["leaves"])
-    assert box["largest_found"] <= box["bound"]
     worst = max(box["leaves"], key=lambda leaf: leaf["bound"])
-    again = certify_sub_box((redesign, worst["box"], "mrac_smc", (1.0,)))
-    assert again["certified"] and again["bound"] == pytest.approx(worst["bound"], rel=1e-9)
+    fresh = subprocess.Popen(  # a fresh process re-certifies the worst leaf twice, meanwhile
+        [sys.executable, "-c", RECERTIFY, json.dumps(worst["box"])],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert data["robust"]["certified"] is True and box["certified"] is True
+        whole = SubBox.of(data["robust"]["box"])
+        assert whole == SubBox.of(redesign.uncertainty.model_dump())
+        leaves = [SubBox.of(leaf["box"]) for leaf in box["leaves"]]
+        assert tiles(leaves, whole)
+        assert box["bound"] == max(leaf["bound"] for leaf in box["leaves"])
+        assert box["largest_found"] <= box["bound"]
+        for plant in data["robust"]["plants"]:  # each saved peak lies under its leaves' bounds
+            holding = [leaf for leaf in box["leaves"] if _inside(plant["scales"], leaf["box"])]
+            assert holding and all(leaf["bound"] >= plant["found"] for leaf in holding)
+        again = certify_sub_box((redesign, worst["box"], "mrac_smc", (1.0,)))
+        assert again["certified"]  # certified means the exact/ball re-check passed
+        assert again["box"] == worst["box"]
+        assert again["bound"] == pytest.approx(worst["bound"], rel=CROSS_MACHINE_REL)
+        for corner in itertools.product(*worst["box"].values()):  # peaks found in the leaf
+            scales = dict(zip(worst["box"], corner, strict=True))
+            found = worst_case(redesign, budget=1, plant=_plant(redesign, scales))["found"]
+            assert 0 < found <= again["bound"]
+        out, err = fresh.communicate(timeout=600)
+    finally:
+        fresh.kill()
+    assert fresh.returncode == 0, err
+    assert json.loads(out) == [[True, again["bound"].hex()]] * 2
