@@ -16,6 +16,7 @@ import importlib
 import inspect
 import multiprocessing
 import os
+import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -27,6 +28,7 @@ from workbench.results import store
 from workbench.results.record import Result
 from workbench.results.store import ReportPaths
 from workbench.runtime.executors import die_with_parent
+from workbench.runtime.interrupts import deferred_interrupt
 from workbench.study.model import Study
 
 
@@ -252,12 +254,16 @@ def execute(
         while pending or running:
             while pending and len(running) < workers:
                 step, key = pending.pop(0)
-                receive, send = context.Pipe(duplex=False)
-                process = context.Process(target=_child, args=(step, paths, key, send, os.getpid()))
-                process.start()
-                send.close()
+                # a Ctrl-C while forking would be lost in the fork handlers, or leave a worker
+                # that is not in `running` (and that the interpreter waits for at exit)
+                with deferred_interrupt():
+                    receive, send = context.Pipe(duplex=False)
+                    args = (step, paths, key, send, os.getpid())
+                    process = context.Process(target=_child, args=args)
+                    process.start()
+                    running[receive] = (step, process)
+                    send.close()
                 starting(step)
-                running[receive] = (step, process)
             for ready in connection.wait(list(running)):
                 step, process = running.pop(ready)
                 channel: Any = ready
@@ -284,6 +290,7 @@ def _child(step: Step, paths: ReportPaths, key: str, send: Any, parent: int) -> 
 
     It dies with the run (*parent*): a killed run leaves no worker computing or writing.
     """
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # not the parent's fork-time one
     die_with_parent(parent)
     try:
         send.send(compute(step, paths, key))
