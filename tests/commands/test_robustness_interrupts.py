@@ -2,7 +2,7 @@
 
 A search keeps what it found so far and prints it (one JSON document with ``interrupted``);
 other commands leave no partial output. The signal is sent from outside, as a terminal does,
-while the command computes (after its first progress line on stderr, or after a delay). The
+while the command computes: as soon as it prints a given progress line on stderr. The
 sweep's interruption is tested with the sweep (tests/test_sweep.py).
 """
 
@@ -14,7 +14,7 @@ import re
 import signal
 import subprocess
 import sys
-import time
+import threading
 from pathlib import Path
 
 import pytest
@@ -37,8 +37,13 @@ def short_study(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
-def _interrupt(argv: list[str], *, after: str | None, delay: float = 0.0) -> tuple[int, str, str]:
-    """Run ``workbench *argv``, send SIGINT after a stderr line matching *after* (+ *delay* s)."""
+def _interrupt(argv: list[str], *, after: str) -> tuple[int, str, str]:
+    """Run ``workbench *argv`` and send SIGINT as soon as it prints a stderr line matching
+    *after* (an event, never a delay: a warm cache makes every delay too long somewhere).
+
+    Fails when the command ends without printing such a line; a command that neither prints
+    nor ends is killed after 300 s.
+    """
     env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
         [sys.executable, "-m", "workbench", *argv],
@@ -47,19 +52,21 @@ def _interrupt(argv: list[str], *, after: str | None, delay: float = 0.0) -> tup
         text=True,
         env=env,
     )
+    watchdog = threading.Timer(300, proc.kill)
+    watchdog.start()
     seen = []
     try:
         assert proc.stderr is not None
-        if after is not None:
-            deadline = time.monotonic() + 60
-            for line in proc.stderr:
-                seen.append(line)
-                if re.search(after, line) or time.monotonic() > deadline:
-                    break
-        time.sleep(delay)
+        for line in proc.stderr:
+            seen.append(line)
+            if re.search(after, line):
+                break
+        else:
+            raise AssertionError(f"no line matching {after!r} on stderr: {''.join(seen)[-2000:]}")
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=60)
     finally:
+        watchdog.cancel()
         proc.kill()
         proc.wait()
     return proc.returncode, out, "".join(seen) + err
@@ -82,10 +89,13 @@ def test_every_search_method_keeps_what_it_found(short_study: Path, method: str)
     assert doc["simulations"] >= 1 and doc["found"] is not None
 
 
-def test_an_interrupted_simulation_leaves_no_output(tmp_path: Path) -> None:
+@pytest.mark.parametrize("line", [r"\[simulate fig3 1/12\]", r"\[simulate fig3 12/12\]"])
+def test_an_interrupted_simulation_leaves_no_output(tmp_path: Path, line: str) -> None:
+    """Interrupted as its first simulation starts, and as its last one starts (the result and
+    the figure are written after it)."""
     out_dir = tmp_path / "sim"
     code, out, err = _interrupt(
-        ["simulate", "--scenario", "fig3", "--out", str(out_dir)], after=None, delay=3.0
+        ["simulate", "--scenario", "fig3", "--out", str(out_dir)], after=line
     )
     _clean(err)
     assert code == 130 and out == ""
@@ -94,7 +104,8 @@ def test_an_interrupted_simulation_leaves_no_output(tmp_path: Path) -> None:
 
 def test_an_interrupted_run_exits_130_and_frees_its_folder(short_study: Path, tmp_path) -> None:
     code, _, err = _interrupt(
-        ["run", str(short_study), "--out", str(tmp_path), "--no-pdf"], after=None, delay=4.0
+        ["run", str(short_study), "--out", str(tmp_path), "--no-pdf"],
+        after=r"^\[run \d+/\d+\] .* \.\.\.$",  # a step has started computing
     )
     _clean(err)
     assert code == 130

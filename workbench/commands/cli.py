@@ -150,6 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("simulate", "simulate one scenario for every controller")
     p.add_argument("--scenario", required=True)
     p.add_argument("--out", type=_folder("--out"), default=None)
+    p.set_defaults(quiet=False)  # progress lines on stderr (the run's steps stay quiet)
     add("prove", "check the stability proof's claims (LMIs, SPR, Lyapunov)")
     p = add("worstcase", "search the worst bounded disturbance")
     p.add_argument("--controller", type=_choice("--controller", CONTROLLERS), required=True)

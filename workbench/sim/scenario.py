@@ -27,6 +27,7 @@ from workbench.control.loop import ADAPTIVE_CONTROLLERS, CONTROLLERS
 from workbench.errors import ParameterError
 from workbench.plant.model import Plant
 from workbench.results.record import Result, check_output
+from workbench.runtime.progress import Progress
 from workbench.sim.simulate import Trajectory, simulate_scenario
 from workbench.study.model import Study
 
@@ -111,6 +112,7 @@ def run_scenario(
     *,
     controllers: tuple[str, ...] | None = None,
     plants: tuple[str, ...] = ("design", "truth"),
+    quiet: bool = True,
 ) -> Result:
     """Simulate scenario *name* for each controller on each plant; see the module docstring.
 
@@ -129,6 +131,9 @@ def run_scenario(
         :data:`workbench.control.loop.CONTROLLERS`.
     plants : tuple of str
         ``"design"`` and/or ``"truth"``.
+    quiet : bool
+        Without it, a progress line on stderr as each simulation starts
+        (``[simulate NAME k/N] CONTROLLER on the PLANT plant ...``).
 
     Returns
     -------
@@ -159,6 +164,7 @@ def run_scenario(
     arrays: dict[str, np.ndarray] = {}
     by_plant: dict[str, Any] = {}
     setup: dict[str, Any] = {}
+    progress = Progress(f"simulate {name}", total=len(order) * len(chosen), quiet=quiet)
     for k, which in enumerate(order):
         plant = _plant(study, which)
         prefix = "" if k == 0 else f"{which}_"
@@ -167,7 +173,10 @@ def run_scenario(
         # the adaptive loops first: only their dynamics change during a run, so one that
         # becomes too stiff for CVODES fails within seconds, not after the fixed loops' minutes
         adaptive_first = sorted(chosen, key=lambda c: c not in ADAPTIVE_CONTROLLERS)
-        runs = {c: simulate_scenario(study, name, c, plant=plant) for c in adaptive_first}
+        runs: dict[str, Trajectory] = {}
+        for c in adaptive_first:
+            progress.step(f"{c} on the {which} plant ...", force=True)  # k-th of N starts
+            runs[c] = simulate_scenario(study, name, c, plant=plant)
         for c in chosen:
             tr = runs[c]
             table[c] = metrics(tr)
@@ -245,17 +254,18 @@ def _fmt(v: Any) -> str:
     return f"{v:.4g}" if isinstance(v, int | float) else str(v)
 
 
-def command(*, study: Study, scenario: str, out: Path | None = None) -> Result:
+def command(*, study: Study, scenario: str, out: Path | None = None, quiet: bool = True) -> Result:
     """``workbench simulate``: every controller on the design and truth plants.
 
     With *out*, saves the result (``result.json`` + ``arrays.npz``) and writes the figure
-    ``figures/<scenario>.png`` and ``.svg`` into that folder.
+    ``figures/<scenario>.png`` and ``.svg`` into that folder. Without *quiet* (the command
+    line), a progress line on stderr as each simulation starts.
     """
     from workbench.figures.scenario import scenario_figure
 
     if out is not None:
         out = check_output(out)  # before computing: never replace a user's folder
-    result = run_scenario(study, scenario)
+    result = run_scenario(study, scenario, quiet=quiet)
     if out is not None:
         result.save(out)
         scenario_figure(result, Path(out) / "figures")
