@@ -16,6 +16,15 @@ written in the last :data:`IN_USE_S` seconds is never deleted, and lookups and p
 shared and an exclusive lock on ``jit/.lock`` so that a library is not deleted between being
 found and being loaded (a library already loaded stays mapped after its file goes).
 
+Every library is verified before it is loaded: when it is written, its SHA-256, its size, its
+key and what it was built with (:func:`build_id`: machine, compiler, CasADi version; also part
+of the key) are recorded beside it (``<library>.sha256``, written atomically, published together
+with the library under the folder's exclusive lock). A library whose record is missing or
+differs, or that fails to load, is deleted and rebuilt, with one :class:`WorkbenchWarning`; a
+truncated library is never handed to ``dlopen`` (that ends the process with a bus error). A
+cache folder that cannot be written (read-only, full) gets the library compiled into a
+temporary folder instead, with a warning; if that fails too, CasADi's virtual machine.
+
 Building the Function to compile is itself slow for long simulators; the simulators of
 :mod:`workbench.sim.integrators` therefore keep what they built, compiled or not, in
 :mod:`workbench.sim.reuse`, keyed with :func:`environment`, and a reuse reports ``"cached"``;
@@ -30,21 +39,45 @@ returns None (use the virtual machine) where :func:`compiled` would fall back.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import fcntl
+import functools
 import hashlib
 import json
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
 import time
-from collections.abc import Iterator
+import warnings
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import casadi as ca
 
-from workbench.errors import ParameterError
+from workbench.errors import ParameterError, WorkbenchWarning
+
+__all__ = [
+    "C_INTERFACE",
+    "build_id",
+    "cache_dir",
+    "compiled",
+    "compiled_scan",
+    "cpu_flags",
+    "interface_cases",
+    "last_status",
+    "library_from_source",
+    "library_of",
+    "load",
+    "load_built",
+    "lock",
+    "prune",
+    "scan_shapes_ok",
+    "set_status",
+    "verify",
+]
 
 FLAGS = ("-O3", "-shared", "-fPIC", "-fno-math-errno")
 _STATUS: dict[str, str] = {"status": "not used"}
@@ -75,15 +108,106 @@ def cache_cap_bytes() -> int:
 
 
 @contextlib.contextmanager
-def _locked(folder: Path, *, exclusive: bool) -> Iterator[None]:
-    """Hold ``folder/.lock`` shared (lookups) or exclusive (pruning)."""
+def lock(folder: Path, *, exclusive: bool) -> Iterator[None]:
+    """Hold ``folder/.lock`` shared (lookups, loads) or exclusive (publishing, pruning).
+
+    A folder where the lock file cannot be made (read-only) is used without it: nothing with
+    this process's permissions writes there. Raises OSError when *folder* cannot be created.
+    """
     folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / ".lock", "a+") as handle:
+    try:
+        handle = open(folder / ".lock", "a+")  # noqa: SIM115 (closed below)
+    except OSError:
+        yield
+        return
+    with handle:
         fcntl.flock(handle, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
         try:
             yield
         finally:
             fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def set_status(status: str) -> None:
+    """Set what :func:`last_status` reports (``"compiled"``, ``"cached"``, ``"fallback: ..."``)."""
+    _STATUS["status"] = status
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message, WorkbenchWarning, stacklevel=3)
+
+
+def record_path(library: Path) -> Path:
+    """Where the digest record of *library* lives (beside it)."""
+    return library.with_name(library.name + ".sha256")
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=8)
+def build_id(cc: str) -> dict[str, str]:
+    """What a library is built for besides its source: machine, compiler, CasADi version.
+
+    Part of every library's key and of its digest record, so a cache shared with another
+    machine, compiler or CasADi version never loads a library built there.
+    """
+
+    def ask(*args: str) -> str:
+        try:
+            out = subprocess.run([cc, *args], capture_output=True, text=True, timeout=60)
+            return (out.stdout.strip().splitlines() or [""])[0]
+        except (OSError, subprocess.SubprocessError):
+            return ""
+
+    return {
+        "machine": platform.machine(),
+        "system": platform.system(),
+        "target": ask("-dumpmachine"),
+        "compiler": f"{cc}: {ask('--version')}",
+        "casadi": ca.CasadiMeta.version(),
+    }
+
+
+def verify(library: Path, cc: str | None = None) -> str | None:
+    """Why *library* must not be loaded (its record is missing or differs), or None if it may.
+
+    The key is the part of the file name after the last ``_``; *cc* (default
+    :func:`compiler`) gives the :func:`build_id` it must have been built with.
+    """
+    cc = compiler() if cc is None else cc
+    key = library.stem.rsplit("_", 1)[-1]
+    try:
+        record = json.loads(record_path(library).read_text())
+    except FileNotFoundError:
+        return "has no digest record"
+    except (OSError, ValueError):
+        return "has an unreadable digest record"
+    if not isinstance(record, dict) or record.get("key") != key:
+        return "has a digest record of another key"
+    if cc is None or record.get("build") != build_id(cc):
+        return "was built for another machine, compiler or CasADi version"
+    try:
+        size = library.stat().st_size
+        if size != record.get("size"):
+            return f"is {size} bytes where its record says {record.get('size')}"
+        if _sha256(library) != record.get("sha256"):
+            return "does not match its recorded SHA-256"
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or type(exc).__name__})"
+    return None
+
+
+def _discard(library: Path) -> None:
+    """Delete a library that failed its check, and its record (where the folder allows)."""
+    with contextlib.suppress(OSError), lock(library.parent, exclusive=True):
+        library.unlink(missing_ok=True)
+        record_path(library).unlink(missing_ok=True)
 
 
 def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[Path]:
@@ -109,7 +233,7 @@ def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[P
     if not folder.is_dir():
         return []
     removed: list[Path] = []
-    with _locked(folder, exclusive=True):
+    with lock(folder, exclusive=True):
         entries = []
         for lib in folder.glob("*.so"):
             with contextlib.suppress(OSError):
@@ -127,6 +251,7 @@ def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[P
                 lib.unlink()
                 removed.append(lib)
                 total -= size
+                record_path(lib).unlink(missing_ok=True)
         for index in folder.glob("*.key"):  # entries of workbench.sim.jit.index
             with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
                 if not (folder / str(json.loads(index.read_text())["library"])).is_file():
@@ -162,7 +287,7 @@ def reused(status: str) -> None:
     A build that was compiled or loaded from the library folder is now ``"cached"``; a fallback
     keeps its reason.
     """
-    _STATUS["status"] = "cached" if status in ("compiled", "cached") else status
+    set_status("cached" if status in ("compiled", "cached") else status)
 
 
 def compiled(f: ca.Function, *, derivatives: bool = True) -> ca.Function:
@@ -178,13 +303,10 @@ def compiled(f: ca.Function, *, derivatives: bool = True) -> ca.Function:
     """
     cc = compiler()
     if cc is None:
-        _STATUS["status"] = "fallback: no C compiler found"
+        set_status("fallback: no C compiler found")
         return f
-    library = library_of(f, derivatives=derivatives, cc=cc)
-    if library is None:
-        return f
-    loaded = _load(f.name(), library)
-    return f if loaded is None else loaded
+    loaded = load_built(f.name(), lambda: library_of(f, derivatives=derivatives, cc=cc))
+    return f if loaded is None else loaded[0]
 
 
 def library_of(f: ca.Function, *, derivatives: bool, cc: str) -> Path | None:
@@ -195,20 +317,44 @@ def library_of(f: ca.Function, *, derivatives: bool, cc: str) -> Path | None:
     if derivatives:
         gen.add(f.forward(1))
         gen.add(f.reverse(1))
-    return _library(name, gen.dump(), cc)
+    return library_from_source(name, gen.dump(), cc)
 
 
-def _load(name: str, library: Path) -> ca.Function | None:
-    """The Function *name* of a compiled library, or None (and the library removed) if corrupt."""
-    try:
-        return ca.external(name, str(library))
-    except RuntimeError as exc:  # a corrupt cache entry
-        library.unlink(missing_ok=True)
-        _STATUS["status"] = f"fallback: could not load the library ({exc})"[:200]
-        return None
+def load(name: str, library: Path) -> ca.Function | None:
+    """The Function *name* of a compiled library, verified first (:func:`verify`).
+
+    A library that fails its check or does not load is deleted with one warning, and None is
+    returned (the caller rebuilds it: :func:`load_built`).
+    """
+    problem = verify(library)
+    if problem is None:
+        try:
+            return ca.external(name, str(library))
+        except RuntimeError as exc:
+            problem = f"could not be loaded ({' '.join(str(exc).split())[:120]})"
+    _warn(f"JIT cache: the compiled library {library.name} {problem}; rebuilding it")
+    _discard(library)
+    set_status(f"fallback: the library {problem}"[:200])
+    return None
 
 
-def _cpu_flags() -> set[str]:
+def load_built(name: str, make: Callable[[], Path | None]) -> tuple[ca.Function, Path] | None:
+    """``(load(name, make()), that library)``, made again once if the library fails to load.
+
+    None: use the virtual machine (*make* gave no library, or its rebuild failed too).
+    """
+    for _attempt in range(2):
+        library = make()
+        if library is None:
+            return None
+        loaded = load(name, library)
+        if loaded is not None:
+            return loaded, library
+    _warn(f"JIT cache: {name} could not be rebuilt and loaded; using CasADi's virtual machine")
+    return None
+
+
+def cpu_flags() -> set[str]:
     """The CPU's feature flags from ``/proc/cpuinfo`` (empty where there is none)."""
     try:
         with open("/proc/cpuinfo") as info:
@@ -220,41 +366,110 @@ def _cpu_flags() -> set[str]:
     return set()
 
 
-def _library(name: str, source: str, cc: str, extra: tuple[str, ...] = ()) -> Path | None:
-    """The cached shared library of C *source* (compiled on a miss), or None on failure.
+def library_from_source(
+    name: str, source: str, cc: str, extra: tuple[str, ...] = ()
+) -> Path | None:
+    """The cached, verified shared library of C *source* (compiled on a miss), or None.
 
-    *extra* flags join :data:`FLAGS` (and the cache key, so a library built with them is
-    never loaded where they were not chosen).
+    *extra* flags join :data:`FLAGS` (and the key, so a library built with them is never loaded
+    where they were not chosen); the key also holds :func:`build_id`. A cached library that
+    fails :func:`verify` is deleted and rebuilt, with one warning. A cache folder that cannot
+    be written gets the library compiled into a temporary folder (warned); None (use the VM)
+    when the compiler fails.
     """
     flags = (*FLAGS, *extra)
-    key = hashlib.sha256((source + " ".join(flags) + cc).encode()).hexdigest()[:16]
+    build = build_id(cc)
+    parts = (source, " ".join(flags), cc, json.dumps(build, sort_keys=True))
+    key = hashlib.sha256("\0".join(parts).encode()).hexdigest()[:16]
     folder = cache_dir()
     library = folder / f"{name}_{key}.so"
-    with _locked(folder, exclusive=False):
+    problem = None
+    with contextlib.suppress(OSError), lock(folder, exclusive=False):
         if library.exists():
-            with contextlib.suppress(OSError):
-                os.utime(library)  # most recently used: the last to be pruned
-            _STATUS["status"] = "cached"
-            return library
+            problem = verify(library, cc)
+            if problem is None:
+                with contextlib.suppress(OSError):
+                    os.utime(library)  # most recently used: the last to be pruned
+                set_status("cached")
+                return library
+    if problem is not None:
+        _warn(f"JIT cache: the compiled library {library.name} {problem}; rebuilding it")
+        _discard(library)
+    private = _PRIVATE.get(library.name)
+    if private is not None and verify(private, cc) is None:  # built here before, elsewhere
+        set_status("cached")
+        return private
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
-            src = Path(tmp) / f"{name}.c"
-            src.write_text(source)
-            out = Path(tmp) / f"{name}.so"
-            subprocess.run(
-                [cc, *flags, "-o", str(out), str(src), "-lm"],
-                check=True,
-                capture_output=True,
-                timeout=300,
-            )
-            os.replace(out, library)
+        built = _build(folder, library.name, name, source, cc, flags, key, build)
     except (OSError, subprocess.SubprocessError) as exc:
-        _STATUS["status"] = f"fallback: compilation failed ({type(exc).__name__})"
-        return None
-    _STATUS["status"] = "compiled"
-    with contextlib.suppress(OSError):
-        prune(folder)
+        # a read-only or full folder (the compiler fails there too): a private folder
+        why = getattr(exc, "strerror", None) or type(exc).__name__
+        try:
+            built = _build(_private_dir(), library.name, name, source, cc, flags, key, build)
+        except (OSError, subprocess.SubprocessError) as again:
+            set_status(f"fallback: compilation failed ({type(again).__name__})")
+            if isinstance(exc, OSError):
+                _warn(
+                    f"JIT cache: the folder {folder} cannot be written ({why}) and compiling "
+                    "elsewhere failed too; using CasADi's virtual machine"
+                )
+            return None
+        _PRIVATE[library.name] = built
+        _warn(
+            f"JIT cache: could not compile into the folder {folder} ({why}); "
+            "compiled into a temporary folder instead"
+        )
+    set_status("compiled")
+    if built.parent == folder:
+        with contextlib.suppress(OSError):
+            prune(folder)
+    return built
+
+
+_PRIVATE: dict[str, Path] = {}  # libraries of this process that the cache folder could not take
+
+
+@functools.lru_cache(maxsize=1)
+def _private_dir() -> Path:
+    """A temporary folder of this process for libraries the cache folder cannot take."""
+    folder = Path(tempfile.mkdtemp(prefix="workbench-jit-"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    return folder
+
+
+def _build(
+    folder: Path,
+    filename: str,
+    name: str,
+    source: str,
+    cc: str,
+    flags: tuple[str, ...],
+    key: str,
+    build: dict[str, str],
+) -> Path:
+    """Compile *source* into ``folder/filename`` with its digest record; raises on failure.
+
+    The library and the record are published together under the folder's exclusive lock (the
+    record first: a crash in between leaves a record without a library, a plain miss).
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    library = folder / filename
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
+        src = Path(tmp) / f"{name}.c"
+        src.write_text(source)
+        out = Path(tmp) / f"{name}.so"
+        subprocess.run(
+            [cc, *flags, "-o", str(out), str(src), "-lm"],
+            check=True,
+            capture_output=True,
+            timeout=300,
+        )
+        record = {"key": key, "size": out.stat().st_size, "sha256": _sha256(out), "build": build}
+        rec = Path(tmp) / "record"
+        rec.write_text(json.dumps(record, sort_keys=True))
+        with lock(folder, exclusive=True):
+            os.replace(rec, record_path(library))
+            os.replace(out, library)
     return library
 
 
@@ -294,7 +509,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
 
 
 # the metadata functions casadi.external looks up, shared by the scan drivers
-_C_INTERFACE = """CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return {n_in}; }}
+C_INTERFACE = """CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return {n_in}; }}
 CASADI_SYMBOL_EXPORT casadi_int {name}_n_out(void) {{ return {n_out}; }}
 CASADI_SYMBOL_EXPORT const char* {name}_name_in(casadi_int i) {{
   switch (i) {{ {names_in} default: return 0; }}
@@ -319,10 +534,10 @@ CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, cas
 """
 
 
-def _interface_cases(
+def interface_cases(
     name: str, names_in: list[str], names_out: list[str], n_out: int
 ) -> dict[str, str]:
-    """The ``switch`` cases of :data:`_C_INTERFACE`: input/output names and output patterns."""
+    """The ``switch`` cases of :data:`C_INTERFACE`: input/output names and output patterns."""
     return {
         "names_in": " ".join(f'case {i}: return "{s}";' for i, s in enumerate(names_in)),
         "names_out": " ".join(f'case {i}: return "{s}";' for i, s in enumerate(names_out)),
@@ -349,11 +564,11 @@ def compiled_scan(
     """
     cc = compiler()
     if cc is None:
-        _STATUS["status"] = "fallback: no C compiler found"
+        set_status("fallback: no C compiler found")
         return None
     dense_out = all(final.sparsity_out(i).is_dense() for i in range(final.n_out()))
-    if not (dense_out and _scan_shapes_ok(init, step, final)):
-        _STATUS["status"] = "fallback: the scan's state or outputs are not dense"
+    if not (dense_out and scan_shapes_ok(init, step, final)):
+        set_status("fallback: the scan's state or outputs are not dense")
         return None
     nz, m = step.nnz_in(0), step.nnz_in(1)
     n_in, n_out = 1 + m, final.n_out()
@@ -366,7 +581,7 @@ def compiled_scan(
         f"{final.size2_out(i)}, 1}};\n"
         for i in range(n_out)
     )
-    driver = (_SCAN_C + _C_INTERFACE).format(
+    driver = (_SCAN_C + C_INTERFACE).format(
         name=name,
         n=n_steps,
         m=m,
@@ -378,19 +593,18 @@ def compiled_scan(
         step=step.name(),
         final=final.name(),
         out_sparsities=out_sp,
-        **_interface_cases(name, names_in, names_out, n_out),
+        **interface_cases(name, names_in, names_out, n_out),
         sz_arg=n_in + max(f.sz_arg() for f in subs),
         sz_res=n_out + max(f.sz_res() for f in subs),
         sz_iw=max(f.sz_iw() for f in subs),
         sz_w=2 * nz + 2 * m + max(f.sz_w() for f in subs),
     )
-    library = _library(name, gen.dump() + driver, cc)
-    if library is None:
-        return None
-    return _load(name, library)
+    source = gen.dump() + driver
+    loaded = load_built(name, lambda: library_from_source(name, source, cc))
+    return None if loaded is None else loaded[0]
 
 
-def _scan_shapes_ok(init: ca.Function, step: ca.Function, final: ca.Function) -> bool:
+def scan_shapes_ok(init: ca.Function, step: ca.Function, final: ca.Function) -> bool:
     """Dense ``z`` of the same size in and out of every part (the loops index it by nonzero)."""
     sp = step.sparsity_in(0)
     return (

@@ -13,7 +13,9 @@ index does:
     an index entry for *key* whose library is still there, that library is loaded and *build*
     is not called. *key* must determine ``build()`` completely (the caller's inputs and the
     version of the code that builds it); the entry's own digest adds the compiler, its flags,
-    CasADi's version and *derivatives*. The entry, ``<name>_<digest>.key`` beside the
+    :func:`~workbench.sim.jit.compile.build_id` and *derivatives*. The library an entry names
+    is verified before it is loaded (:func:`~workbench.sim.jit.compile.load`) and rebuilt when
+    damaged. The entry, ``<name>_<digest>.key`` beside the
     libraries, is a small JSON file naming the library and its Function; it is written
     atomically after a library has been compiled (or found) and loaded, read under the
     folder's shared lock (which also marks the library as used, so pruning keeps it), and
@@ -39,7 +41,8 @@ from workbench.sim.jit import compile as jit
 
 def digest(key: str, derivatives: bool, cc: str) -> str:
     """SHA-256 of *key* and what else the library depends on (compiler, flags, CasADi)."""
-    parts = (key, f"derivatives={derivatives}", cc, " ".join(jit.FLAGS), ca.CasadiMeta.version())
+    build = json.dumps(jit.build_id(cc), sort_keys=True)  # machine, compiler, CasADi
+    parts = (key, f"derivatives={derivatives}", cc, " ".join(jit.FLAGS), build)
     return hashlib.sha256("\0".join(parts).encode()).hexdigest()
 
 
@@ -53,7 +56,7 @@ def _known(index: Path, full_digest: str) -> tuple[Path, str] | None:
     folder = index.parent
     if not index.is_file():
         return None
-    with jit._locked(folder, exclusive=False):
+    with jit.lock(folder, exclusive=False):
         try:
             entry = json.loads(index.read_text())
             library = folder / str(entry["library"])
@@ -94,22 +97,20 @@ def compiled_known(
     """
     cc = jit.compiler()
     if cc is None:
-        jit._STATUS["status"] = "fallback: no C compiler found"
+        jit.set_status("fallback: no C compiler found")
         return build()
     full = digest(key, derivatives, cc)
     index = index_path(name, full)
     known = _known(index, full)
     if known is not None:
-        loaded = jit._load(known[1], known[0])
+        loaded = jit.load(known[1], known[0])  # verified first; a damaged one is rebuilt
         if loaded is not None:
-            jit._STATUS["status"] = "cached"
+            jit.set_status("cached")
             return loaded
     f = build()
-    library = jit.library_of(f, derivatives=derivatives, cc=cc)
-    if library is None:
+    got = jit.load_built(f.name(), lambda: jit.library_of(f, derivatives=derivatives, cc=cc))
+    if got is None:
         return f
-    loaded = jit._load(f.name(), library)
-    if loaded is None:
-        return f
+    loaded, library = got
     _write(index, full, library, f.name())
     return loaded

@@ -145,14 +145,14 @@ def compiled_scan_lanes(
         raise ValueError(f"lanes must be a power of two (a GCC vector size), got {lanes!r}")
     cc = jit.compiler()
     if cc is None:
-        jit._STATUS["status"] = "fallback: no C compiler found"
+        jit.set_status("fallback: no C compiler found")
         return None
     vec_name = f"{name}_lanes_step"
     vec = _lane_step(step, vec_name, lanes)
     dense_out = all(final.sparsity_out(i).is_dense() for i in range(final.n_out()))
     columns = all(final.size2_out(i) == 1 for i in range(final.n_out()))
-    if vec is None or not (dense_out and columns and jit._scan_shapes_ok(init, step, final)):
-        jit._STATUS["status"] = "fallback: operation not supported in lanes"
+    if vec is None or not (dense_out and columns and jit.scan_shapes_ok(init, step, final)):
+        jit.set_status("fallback: operation not supported in lanes")
         return None
     nz, m, n_out = step.nnz_in(0), step.nnz_in(1), final.n_out()
     n_in = 1 + m
@@ -163,7 +163,7 @@ def compiled_scan_lanes(
         f"static const casadi_int {name}_sp_o{i}[3] = {{{final.size1_out(i)}, {lanes}, 1}};\n"
         for i in range(n_out)
     )
-    driver = (_LANES_C + jit._C_INTERFACE).format(
+    driver = (_LANES_C + jit.C_INTERFACE).format(
         name=name,
         lanes=lanes,
         n=n_steps,
@@ -177,7 +177,7 @@ def compiled_scan_lanes(
         final=final.name(),
         out_sizes=", ".join(str(final.size1_out(i)) for i in range(n_out)),
         out_sparsities=out_sp,
-        **jit._interface_cases(name, names_in, names_out, n_out),
+        **jit.interface_cases(name, names_in, names_out, n_out),
         sz_arg=n_in + max(init.sz_arg(), final.sz_arg()),
         sz_res=n_out + max(init.sz_res(), final.sz_res()),
         sz_iw=max(init.sz_iw(), final.sz_iw()),
@@ -186,8 +186,6 @@ def compiled_scan_lanes(
     source = gen.dump() + "#include <string.h>\n" + vec + driver
     # 256-bit vectors where the CPU has them (AVX2 without FMA: the same roundings as SSE2;
     # measured 2.3 -> 2.0 ms a 40 s run of fig3 at 4 lanes, bit-identical results)
-    extra = ("-mavx2",) if "avx2" in jit._cpu_flags() else ()
-    library = jit._library(name, source, cc, extra)
-    if library is None:
-        return None
-    return jit._load(name, library)
+    extra = ("-mavx2",) if "avx2" in jit.cpu_flags() else ()
+    loaded = jit.load_built(name, lambda: jit.library_from_source(name, source, cc, extra))
+    return None if loaded is None else loaded[0]
