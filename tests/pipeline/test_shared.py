@@ -109,3 +109,37 @@ def test_try_returns_none_while_another_step_computes(counted: Path, tmp_path: P
         assert shared.try_certify_shared("abc", _problem()) is not None
     assert len(list(counted.iterdir())) == 2
     assert shared.try_certify_shared("abc", _problem()) is not None  # outside a run: computes
+
+
+@pytest.mark.parametrize("damage", ["truncated", "flipped byte", "garbage", "empty"])
+def test_a_damaged_entry_is_recomputed_with_one_warning(
+    counted: Path, tmp_path: Path, damage: str
+) -> None:
+    import warnings
+
+    from workbench.errors import WorkbenchWarning
+
+    with shared.run_folder(tmp_path / "certs") as folder:
+        first = shared.certify_shared("abc", _problem())
+        (entry,) = folder.glob("*.pickle")
+        data = entry.read_bytes()
+        if damage == "truncated":
+            entry.write_bytes(data[: len(data) // 2])
+        elif damage == "flipped byte":  # still a loadable pickle, but not what was written
+            at = data.index(b"\n") + len(data) // 2
+            entry.write_bytes(data[:at] + bytes([data[at] ^ 1]) + data[at + 1 :])
+        elif damage == "garbage":
+            entry.write_bytes(os.urandom(len(data)))
+        else:
+            entry.write_bytes(b"")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            again = shared.certify_shared("abc", _problem())
+        ours = [w for w in caught if issubclass(w.category, WorkbenchWarning)]
+        assert len(ours) == 1 and "damaged; recomputing" in str(ours[0].message)
+        assert len(list(counted.iterdir())) == 2  # computed again
+        assert again.bound == first.bound and np.array_equal(again.arrays["P"], first.arrays["P"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # the rewritten entry is read back silently
+            assert shared.certify_shared("abc", _problem()).bound == first.bound
+        assert len(list(counted.iterdir())) == 2

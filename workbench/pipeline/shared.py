@@ -12,6 +12,10 @@ The key is the study's content hash, the problem's settings that the certificate
 (:func:`workbench.results.store.code_version`), so only the very same computation is shared.
 The folder is emptied when a run starts and removed when it ends: nothing is shared across
 runs, and a cold run stays cold. Outside a run (no folder named) every call computes.
+
+An entry is the SHA-256 of its payload on the first line, then the payload; the digest is
+checked before the payload is read back, and an entry that fails the check (truncated,
+overwritten, edited) is computed again, with one :class:`~workbench.errors.WorkbenchWarning`.
 """
 
 from __future__ import annotations
@@ -23,10 +27,12 @@ import json
 import os
 import pickle
 import shutil
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from workbench.errors import WorkbenchWarning
 from workbench.worstcase.certify.certificate import BoundCertificate
 
 #: Environment variable naming the folder of the running ``workbench run`` (inherited by the
@@ -111,13 +117,30 @@ def _shared(study_hash: str, problem: Any, *, wait: bool) -> BoundCertificate | 
             return None
         try:
             if path.is_file():
-                with contextlib.suppress(Exception):  # unreadable: compute it again
-                    cert = pickle.loads(path.read_bytes())
-                    if isinstance(cert, BoundCertificate):
-                        return cert
+                saved = _read(path)
+                if saved is not None:
+                    return saved
+                warnings.warn(
+                    f"the shared certificate {path.name} is damaged; recomputing it",
+                    WorkbenchWarning,
+                    stacklevel=3,
+                )
             cert = certify_bound(problem)
             with contextlib.suppress(Exception):  # not saved: a later request computes it again
-                atomic_write_bytes(path, pickle.dumps(cert))
+                payload = pickle.dumps(cert)
+                digest = hashlib.sha256(payload).hexdigest().encode()
+                atomic_write_bytes(path, b"sha256:" + digest + b"\n" + payload)
             return cert
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _read(path: Path) -> BoundCertificate | None:
+    """The certificate saved at *path*, or None when its digest or its payload is wrong."""
+    with contextlib.suppress(Exception):  # unreadable, cut short, not a certificate
+        head, payload = path.read_bytes().split(b"\n", 1)
+        if head == b"sha256:" + hashlib.sha256(payload).hexdigest().encode():
+            cert = pickle.loads(payload)
+            if isinstance(cert, BoundCertificate):
+                return cert
+    return None
