@@ -45,6 +45,7 @@ def _interrupt(argv: list[str], *, after: str) -> tuple[int, str, str]:
     nor ends is killed after 300 s.
     """
     env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"}
+    env["WORKBENCH_PROGRESS"] = "1"  # simulate's progress lines, on a pipe too
     proc = subprocess.Popen(
         [sys.executable, "-m", "workbench", *argv],
         stdout=subprocess.PIPE,

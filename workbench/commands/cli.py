@@ -150,7 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("simulate", "simulate one scenario for every controller")
     p.add_argument("--scenario", required=True)
     p.add_argument("--out", type=_folder("--out"), default=None)
-    p.set_defaults(quiet=False)  # progress lines on stderr (the run's steps stay quiet)
+    p.set_defaults(quiet=not _progress_lines())  # the run's steps stay quiet
     add("prove", "check the stability proof's claims (LMIs, SPR, Lyapunov)")
     p = add("worstcase", "search the worst bounded disturbance")
     p.add_argument("--controller", type=_choice("--controller", CONTROLLERS), required=True)
@@ -192,6 +192,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("bench", "benchmarks against peers, reported as ratios", study=False)
     p.add_argument("--only", action="append", default=None, help="benchmark name (repeatable)")
     return parser
+
+
+def _progress_lines() -> bool:
+    """Whether ``simulate`` prints progress lines: on a terminal, or with WORKBENCH_PROGRESS=1.
+
+    Piped, stderr holds nothing but warnings and the one-line error, as scripts expect.
+    """
+    return os.environ.get("WORKBENCH_PROGRESS") == "1" or sys.stderr.isatty()
 
 
 @contextlib.contextmanager

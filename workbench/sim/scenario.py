@@ -259,7 +259,8 @@ def command(*, study: Study, scenario: str, out: Path | None = None, quiet: bool
 
     With *out*, saves the result (``result.json`` + ``arrays.npz``) and writes the figure
     ``figures/<scenario>.png`` and ``.svg`` into that folder. Without *quiet* (the command
-    line), a progress line on stderr as each simulation starts.
+    line on a terminal, or with ``WORKBENCH_PROGRESS=1``), a progress line on stderr as each
+    simulation starts.
     """
     from workbench.figures.scenario import scenario_figure
 
