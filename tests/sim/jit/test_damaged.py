@@ -116,12 +116,19 @@ def _other_machine(lib: Path) -> None:
     path.write_text(json.dumps(record))
 
 
+def _index_entry(lib: Path) -> None:
+    """The index entry naming the library, cut short (not the library itself)."""
+    (entry,) = lib.parent.glob("rk4_loop_*.key")
+    entry.write_text(entry.read_text()[:20])
+
+
 DAMAGE: dict[str, Callable[[Path], None]] = {
     "truncated": _truncate,
     "random bytes of the right size": _random_bytes,
     "a library from another key": _other_key,
     "no digest record": _no_record,
     "built for another machine": _other_machine,
+    "a damaged index entry": _index_entry,
 }
 
 
@@ -137,8 +144,11 @@ def test_a_damaged_library_is_rebuilt_with_one_warning(
     got = _simulate(cache)
     assert got["digest"] == expected["digest"]
     assert len(got["warnings"]) == 1, got["warnings"]
-    assert lib.name in got["warnings"][0] and "rebuilding" in got["warnings"][0]
-    assert got["status"] == "compiled"
+    assert "rebuilding" in got["warnings"][0]
+    if damage == "a damaged index entry":  # the library itself is intact: found, not compiled
+        assert ".key" in got["warnings"][0] and got["status"] == "cached"
+    else:
+        assert lib.name in got["warnings"][0] and got["status"] == "compiled"
     assert jit.verify(lib) is None  # rebuilt, with a record that holds
     again = _simulate(cache)  # and used from then on, silently
     assert again["warnings"] == [] and again["status"] == "cached"

@@ -31,11 +31,13 @@ import hashlib
 import json
 import os
 import tempfile
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
 
+from workbench.errors import WorkbenchWarning
 from workbench.sim.jit import compile as jit
 
 
@@ -63,9 +65,17 @@ def _known(index: Path, full_digest: str) -> tuple[Path, str] | None:
             function = str(entry["function"])
             if entry["digest"] != full_digest or not library.is_file():
                 return None
-            os.utime(library)  # most recently used: pruning keeps it
-        except (OSError, ValueError, KeyError, TypeError):
+        except OSError:
             return None
+        except (ValueError, KeyError, TypeError):
+            warnings.warn(
+                f"JIT cache: the index entry {index.name} is damaged; rebuilding it",
+                WorkbenchWarning,
+                stacklevel=3,
+            )
+            return None
+        with contextlib.suppress(OSError):  # (a read-only folder: nothing prunes it)
+            os.utime(library)  # most recently used: pruning keeps it
     return library, function
 
 
