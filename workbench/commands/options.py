@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -86,3 +88,11 @@ def value_list(text: str) -> list[float]:
             f"--values must list at most {MAX_SWEEP_VALUES} numbers, got {len(numbers)}"
         )
     return numbers
+
+
+def progress_lines() -> bool:
+    """Whether ``simulate`` prints progress lines: on a terminal, or with WORKBENCH_PROGRESS=1.
+
+    Piped, stderr holds nothing but warnings and the one-line error, as scripts expect.
+    """
+    return os.environ.get("WORKBENCH_PROGRESS") == "1" or sys.stderr.isatty()

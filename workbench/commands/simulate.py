@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from workbench.commands.options import folder
+from workbench.commands.options import folder, progress_lines
 from workbench.control.loop import CONTROLLERS
 from workbench.results.record import Result, check_output
 from workbench.study.model import Study
@@ -17,20 +17,23 @@ HELP = "simulate one scenario for every controller"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", required=True)
     parser.add_argument("--out", type=folder("--out"), default=None)
+    parser.set_defaults(quiet=not progress_lines())  # the run's steps stay quiet
 
 
-def command(*, study: Study, scenario: str, out: Path | None = None) -> Result:
+def command(*, study: Study, scenario: str, out: Path | None = None, quiet: bool = True) -> Result:
     """:func:`workbench.sim.scenario.run_scenario`: every controller on the design and truth plants.
 
     With *out*, saves the result (``result.json`` + ``arrays.npz``) and writes the figure
-    ``figures/<scenario>.png`` and ``.svg`` into that folder.
+    ``figures/<scenario>.png`` and ``.svg`` into that folder. Without *quiet* (the command line
+    on a terminal, or with ``WORKBENCH_PROGRESS=1``), a progress line on stderr as each
+    simulation starts.
     """
     from workbench.figures.scenario import scenario_figure
     from workbench.sim.scenario import run_scenario
 
     if out is not None:
         out = check_output(out)  # before computing: never replace a user's folder
-    result = run_scenario(study, scenario)
+    result = run_scenario(study, scenario, quiet=quiet)
     if out is not None:
         result.save(out)
         scenario_figure(result, Path(out) / "figures")
