@@ -22,7 +22,10 @@ import pytest
 from workbench.study.model import DEFAULT_STUDY
 
 ROOT = Path(__file__).resolve().parents[2]
-pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+pytestmark = [  # real processes interrupted mid-work: end-to-end, run with -m slow (CI does)
+    pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals"),
+    pytest.mark.slow,
+]
 
 
 @pytest.fixture(scope="module")

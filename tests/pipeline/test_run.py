@@ -218,6 +218,7 @@ def test_export_is_recomputed_when_its_files_are_gone(study, tmp_path) -> None:
     assert CALLS == ["json", "json"]
 
 
+@pytest.mark.slow
 def test_real_steps_end_to_end_on_a_short_study(tmp_path) -> None:
     raw = tomllib.loads(DEFAULT_STUDY.read_text())
     raw["study"]["name"] = "short"

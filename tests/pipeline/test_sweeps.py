@@ -261,6 +261,7 @@ def test_the_paper_study_lists_a_valid_cheap_sweep() -> None:
     assert sweep.grid(load_study(), [first.param], [list(first.values)])
 
 
+@pytest.mark.slow
 def test_ctrl_c_on_the_cli_prints_the_completed_points(short_study_file) -> None:
     """A real SIGINT after the first point: the JSON still comes, marked incomplete."""
     argv = [sys.executable, "-m", "workbench", "sweep", str(short_study_file), "--scenario"]

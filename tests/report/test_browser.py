@@ -10,10 +10,13 @@ import pytest
 from workbench.report.browser import find_chromium, inspect_page
 from workbench.report.context import SECTIONS
 
-pytestmark = pytest.mark.skipif(
-    find_chromium() is None,
-    reason="no chromium on PATH (install Debian's `chromium`): browser checks skipped",
-)
+pytestmark = [  # a real headless browser on a real report: end-to-end, run with -m slow
+    pytest.mark.skipif(
+        find_chromium() is None,
+        reason="no chromium on PATH (install Debian's `chromium`): browser checks skipped",
+    ),
+    pytest.mark.slow,
+]
 
 
 @pytest.mark.parametrize(("width", "height"), [(390, 844), (1440, 900)], ids=["phone", "wide"])

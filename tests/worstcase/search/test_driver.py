@@ -165,6 +165,7 @@ def test_falsification_peer_runs_staliro(small_study: Any) -> None:
     assert out["peer_found_trace"] == pytest.approx(out["peer_found"], rel=0.05)
 
 
+@pytest.mark.slow
 def test_worstcase_studies_on_a_short_horizon(small_study: Any) -> None:
     from workbench.pipeline.studies import worstcase_studies
 
