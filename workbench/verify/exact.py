@@ -19,7 +19,8 @@ import numpy as np
 Matrix = list[list[Fraction]]
 
 
-def _frac(M: np.ndarray) -> Matrix:
+def rationals(M: np.ndarray) -> Matrix:
+    """*M* as rows of exact Fractions (every float taken as the rational it is)."""
     return [[Fraction(float(v)) for v in row] for row in np.atleast_2d(M)]
 
 
@@ -50,7 +51,7 @@ def _corrected(
 ) -> tuple[Matrix, Matrix, Matrix, bool]:
     """``(A, P, Q)`` as rationals, P corrected exactly onto P B = C, and whether it holds."""
     n = A.shape[0]
-    Af, Pf = _frac(A), _frac(0.5 * (P + P.T))
+    Af, Pf = rationals(A), rationals(0.5 * (P + P.T))
     b = [Fraction(float(v)) for v in np.ravel(B)]
     c = [Fraction(float(v)) for v in np.ravel(C)]
     Pf = [[(Pf[i][j] + Pf[j][i]) / 2 for j in range(n)] for i in range(n)]

@@ -39,7 +39,7 @@ import numpy as np
 import scipy.linalg as sla
 from flint import arb, fmpq, fmpq_mat
 
-from workbench.verify.exact import definiteness
+from workbench.verify.exact import definiteness, rationals
 from workbench.worstcase.validated.enclosures import float_up
 from workbench.worstcase.validated.l1 import L1Bound, l1_float, l1_upper
 
@@ -72,17 +72,9 @@ class TailBound:
     reason: str | None = None
 
 
-def _fractions(M: np.ndarray) -> list[list[Fraction]]:
-    return [[Fraction(float(v)) for v in row] for row in np.atleast_2d(M)]
-
-
 def _fmpq_mat(M: list[list[Fraction]]) -> fmpq_mat:
     rows, cols = len(M), len(M[0])
     return fmpq_mat(rows, cols, [fmpq(v.numerator, v.denominator) for row in M for v in row])
-
-
-def _arb(q: fmpq) -> arb:
-    return arb(q.p) / arb(q.q)
 
 
 def decay_rate(A: np.ndarray) -> float:
@@ -91,28 +83,28 @@ def decay_rate(A: np.ndarray) -> float:
     return ALPHA_SHARE * slowest if slowest > 0 else 0.0
 
 
-def tail_bound(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float) -> TailBound:
-    """Proven :math:`\\int_T^\\infty |C e^{At} B|` for a Hurwitz *A* (module docstring)."""
+def _decay_constant(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[arb, float] | TailBound:
+    """``(K, alpha)`` with :math:`\\int_T^\\infty |h| \\le K e^{-\alpha T}` for every T, proven
+    once (module docstring), or the :class:`TailBound` that says why not."""
     A = np.atleast_2d(np.asarray(A, float))
     b = np.asarray(B, float).reshape(-1, 1)
     c = np.asarray(C, float).reshape(1, -1)
     n = A.shape[0]
     if n == 0 or not np.any(b) or not np.any(c):
-        return TailBound(0.0)
+        return arb(0), math.inf
     alpha = decay_rate(A)
     if alpha <= 0:
         return TailBound(None, reason="A is not Hurwitz: the response need not decay")
-    shifted = A + alpha * np.eye(n)
     try:
-        P = sla.solve_continuous_lyapunov(shifted.T, -np.eye(n))
+        P = sla.solve_continuous_lyapunov((A + alpha * np.eye(n)).T, -np.eye(n))
     except (np.linalg.LinAlgError, ValueError) as exc:
         return TailBound(None, alpha, f"the Lyapunov solve failed ({exc})")
     P = 0.5 * (P + P.T)
     if not np.all(np.isfinite(P)):
         return TailBound(None, alpha, "the Lyapunov solve gave a non-finite P")
-    Pq = _fractions(P)
+    Pq = rationals(P)
     Pq = [[(Pq[i][j] + Pq[j][i]) / 2 for j in range(n)] for i in range(n)]
-    Aq = _fractions(A)
+    Aq = rationals(A)
     a = Fraction(alpha)
     decay = [
         [
@@ -130,20 +122,27 @@ def tail_bound(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float) -> T
     if definiteness(decay) == "indefinite":
         return TailBound(None, alpha, "the decay inequality fails in exact arithmetic")
     Pm = _fmpq_mat(Pq)
-    cq = _fmpq_mat([[Fraction(float(v)) for v in c.ravel()]])
-    bq = _fmpq_mat([[Fraction(float(v))] for v in b.ravel()])
+    cq = _fmpq_mat(rationals(c))
+    bq = _fmpq_mat(rationals(b))
     out_gain = (cq * Pm.solve(cq.transpose()))[0, 0]  # C P^{-1} C^T, exact
     in_gain = (bq.transpose() * Pm * bq)[0, 0]  # B^T P B, exact
-    value = (
-        _arb(out_gain).sqrt()
-        * _arb(in_gain).sqrt()
-        * (-arb(alpha) * arb(horizon)).exp()
-        / arb(alpha)
-    )
-    upper = float_up(value)
+    return arb(out_gain).sqrt() * arb(in_gain).sqrt() / arb(alpha), alpha
+
+
+def _tail_at(constant: tuple[arb, float], horizon: float) -> TailBound:
+    K, alpha = constant
+    if K == 0:
+        return TailBound(0.0)
+    upper = float_up(K * (-arb(alpha) * arb(horizon)).exp())
     if not math.isfinite(upper):
         return TailBound(None, alpha, "the tail bound is not finite")
     return TailBound(upper, alpha)
+
+
+def tail_bound(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float) -> TailBound:
+    r"""Proven :math:`\int_T^\infty |C e^{At} B|` for a Hurwitz *A* (module docstring)."""
+    constant = _decay_constant(A, B, C)
+    return constant if isinstance(constant, TailBound) else _tail_at(constant, horizon)
 
 
 def l1_infinite(
@@ -166,15 +165,15 @@ def l1_infinite(
         return L1Bound(None, None, False, f"horizon must be a finite number > 0, got {horizon}")
     if A.size and decay_rate(A) <= 0:
         return L1Bound(None, None, False, "A is not Hurwitz: no bound for all t")
+    constant = _decay_constant(A, B, C)  # proven once: the tail bound is K exp(-alpha T)
+    if isinstance(constant, TailBound):
+        return L1Bound(None, None, False, f"tail not proven: {constant.reason}")
+    K, alpha = float(constant[0].upper()), constant[1]
     scale = max(float(l1_float(A, B, C, horizon=horizon)), 1e-300)
-    at_zero = tail_bound(A, B, C, 0.0)  # K / alpha: the tail bound decays as exp(-alpha T)
-    if at_zero.upper is None:
-        return L1Bound(None, None, False, f"tail not proven: {at_zero.reason}")
     T = float(horizon)
-    if at_zero.upper > 0 and at_zero.upper * math.exp(-at_zero.alpha * T) > TAIL_SHARE * scale:
-        T = math.log(at_zero.upper / (TAIL_SHARE * scale)) / at_zero.alpha
-        T = min(T, MAX_HORIZON_FACTOR * float(horizon))
-    tail = tail_bound(A, B, C, T)
+    if K > 0 and K * math.exp(-alpha * T) > TAIL_SHARE * scale:
+        T = min(math.log(K / (TAIL_SHARE * scale)) / alpha, MAX_HORIZON_FACTOR * float(horizon))
+    tail = _tail_at(constant, T)
     if tail.upper is None:
         return L1Bound(None, None, False, f"tail not proven: {tail.reason}")
     finite = l1_upper(A, B, C, D, horizon=T)
