@@ -292,13 +292,12 @@ def load_verified(folder: Path, digest: str | None) -> Result:
 def report_code_version() -> str:
     """Hash of the report's own code, templates and figure modules (what a rendering uses)."""
     digest = hashlib.sha256()
-    for folder in (PACKAGE_DIR / "report", PACKAGE_DIR / "figures", PACKAGE_DIR / "study"):
-        for path in sorted(folder.rglob("*")):
-            if folder.name == "study" and path.name != "text.py":  # the study-file comments
-                continue
-            if path.is_file() and path.suffix in (".py", ".j2", ".css"):
-                digest.update(str(path.relative_to(PACKAGE_DIR)).encode())
-                digest.update(path.read_bytes())
+    files = [p for d in ("report", "figures") for p in sorted((PACKAGE_DIR / d).rglob("*"))]
+    files.append(PACKAGE_DIR / "study" / "text.py")  # the study file's comments, as rendered
+    for path in files:
+        if path.is_file() and path.suffix in (".py", ".j2", ".css"):
+            digest.update(str(path.relative_to(PACKAGE_DIR)).encode())
+            digest.update(path.read_bytes())
     from importlib import metadata
 
     for name in ("weasyprint", "matplotlib", "jinja2"):
