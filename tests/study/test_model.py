@@ -64,6 +64,9 @@ def _mutate(path: str, value: object) -> dict:
         ("worstcase.horizon", 0.0015, "worstcase.horizon must be a multiple of simulation.dt"),
         ("worstcase.grid", 0.0, "worstcase.grid is invalid: must be 'auto' or a number > 0"),
         ("worstcase.grid", "fine", "worstcase.grid is invalid: must be 'auto' or a number > 0"),
+        # horizon / grid overflows to inf: refused, not an OverflowError from round(inf)
+        ("worstcase.grid", 2.2e-308, "worstcase.grid must divide worstcase.horizon = 20.0"),
+        ("simulation.dt", 5e-324, "simulation.output_dt must be a multiple of simulation.dt"),
     ],
 )
 def test_bad_fields_name_themselves(path: str, value: object, expected: str) -> None:

@@ -33,7 +33,10 @@ def _is_monic_hurwitz(coeffs: tuple[float, ...]) -> tuple[bool, str]:
 
 
 def _divides(whole: float, step: float) -> bool:
+    """Whether *step* divides *whole* to 1e-9 relative; a ratio that overflows does not."""
     ratio = whole / step
+    if not math.isfinite(ratio):
+        return False
     return abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio)
 
 
