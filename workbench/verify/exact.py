@@ -7,6 +7,14 @@ correction of :func:`~workbench.verify.realisation.project_equality`, in fractio
 symmetric Gaussian elimination: a symmetric matrix is positive definite iff every pivot is
 positive, and positive semidefinite iff every pivot is non-negative and a zero pivot has a zero
 remaining row.
+
+The arithmetic is python-flint's exact rationals in C (:class:`flint.fmpq_mat`): :func:`qmat`
+takes every float as the rational it is, and :func:`definiteness` first clears the denominators
+(a positive scaling keeps the inertia) and runs flint's fraction-free LU on the integer matrix.
+When it needs no row exchange and no pivot is zero, its diagonal holds the leading principal
+minors :math:`d_k`, the elimination's pivots are :math:`d_k / d_{k-1}`, and the verdict is read
+off their signs; otherwise (a zero leading minor) the elimination above runs on flint rationals.
+Both give exactly the verdict of the elimination over :mod:`fractions`, only faster.
 """
 
 from __future__ import annotations
@@ -15,6 +23,7 @@ from fractions import Fraction
 from typing import Any
 
 import numpy as np
+from flint import fmpq, fmpq_mat, fmpz
 
 Matrix = list[list[Fraction]]
 
@@ -24,9 +33,42 @@ def rationals(M: np.ndarray) -> Matrix:
     return [[Fraction(float(v)) for v in row] for row in np.atleast_2d(M)]
 
 
-def definiteness(M: Matrix) -> str:
-    """``"pd"``, ``"psd"`` or ``"indefinite"`` for a symmetric rational matrix (list of rows)."""
-    a = [row[:] for row in M]
+def qnum(v: Any) -> fmpq:
+    """One exact number (float, int, Fraction, fmpz or fmpq) as a flint rational, exactly."""
+    if isinstance(v, fmpq):
+        return v
+    if isinstance(v, fmpz):
+        return fmpq(v)
+    if isinstance(v, Fraction):
+        return fmpq(v.numerator, v.denominator)
+    if isinstance(v, int | np.integer):
+        return fmpq(int(v))
+    num, den = float(v).as_integer_ratio()
+    return fmpq(num, den)
+
+
+def qmat(M: Any) -> fmpq_mat:
+    """*M* (a float or object array, or a list of rows) as an exact :class:`flint.fmpq_mat`.
+
+    Floats are taken as the rationals they are, Fractions exactly; a 1-d input is a column.
+    """
+    if isinstance(M, fmpq_mat):
+        return M
+    if isinstance(M, np.ndarray) and M.ndim == 1:
+        M = M.reshape(-1, 1)
+    rows = [list(row) for row in M]
+    n = len(rows)
+    m = len(rows[0]) if n else 0
+    return fmpq_mat(n, m, [qnum(v) for row in rows for v in row])
+
+
+def sym(M: fmpq_mat) -> fmpq_mat:
+    """The symmetric part :math:`(M + M^T)/2`, exactly."""
+    return (M + M.transpose()) / 2
+
+
+def _eliminate(a: list[list[Any]]) -> str:
+    """The symmetric Gaussian elimination of the module docstring on exact rows (in place)."""
     n = len(a)
     zero_pivot = False
     for k in range(n):
@@ -44,6 +86,30 @@ def definiteness(M: Matrix) -> str:
                 for j in range(k, n):
                     a[i][j] -= f * a[k][j]
     return "psd" if zero_pivot else "pd"
+
+
+def definiteness(M: Matrix | fmpq_mat | np.ndarray) -> str:
+    """``"pd"``, ``"psd"`` or ``"indefinite"`` for a symmetric rational matrix.
+
+    *M* is a list of rows (Fractions, ints or floats, each taken exactly), an object or float
+    array, or a :class:`flint.fmpq_mat`.
+    """
+    q = qmat(M)
+    n = q.nrows()
+    if n == 0:
+        return "pd"
+    num, _den = q.numer_denom()  # num / den with den > 0: the same inertia
+    perm, _L, _D, U = num.fflu()
+    identity = all(perm[i, j] == (1 if i == j else 0) for i in range(n) for j in range(n))
+    if identity and all(U[k, k] != 0 for k in range(n)):
+        # U[k, k] are the leading principal minors; the pivots are their ratios
+        prev = fmpz(1)
+        for k in range(n):
+            if (U[k, k] > 0) != (prev > 0):
+                return "indefinite"
+            prev = U[k, k]
+        return "pd"
+    return _eliminate([[q[i, j] for j in range(n)] for i in range(n)])
 
 
 def _corrected(

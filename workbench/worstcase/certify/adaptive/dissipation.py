@@ -44,15 +44,12 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
+from flint import fmpq, fmpq_mat
 
-from workbench.verify.exact import definiteness
+from workbench.verify.exact import definiteness, qmat, qnum, sym
 from workbench.verify.lmi import solve
-from workbench.worstcase.certify.adaptive.model import AdaptiveModel, qarray
+from workbench.worstcase.certify.adaptive.model import AdaptiveModel
 from workbench.worstcase.certify.certificate import CHECK_FAILED, UNSTABLE, Failed
-
-
-def _rows(M: np.ndarray) -> list[list[Fraction]]:
-    return [list(row) for row in M]
 
 
 def _sym_q(M: np.ndarray) -> np.ndarray:
@@ -93,25 +90,23 @@ def check_lyapunov(
         return Failed(
             UNSTABLE, "the frozen loop is not exponentially stable (no decay rate alpha > 0)"
         )
-    P = _sym_q(qarray(PL))
-    a = Fraction(float(alpha))
+    P = sym(qmat(PL))
+    a = qnum(float(alpha))
     for A in A_list:
-        lyap = -(A.T @ P + P @ A + 2 * a * P)
-        if definiteness(_rows(lyap)) == "indefinite":
+        Aq = qmat(A)
+        lyap = -(Aq.transpose() * P + P * Aq + P * (2 * a))
+        if definiteness(lyap) == "indefinite":
             return Failed(
                 CHECK_FAILED,
                 "Lyapunov weight check failed: A'P_L + P_L A + 2 alpha P_L is not <= 0",
             )
     ev = np.linalg.eigvalsh(np.asarray(PL, float))
     mu, lam = Fraction(float(ev[0]) * 0.5), Fraction(float(ev[-1]) * 2.0)
-    n = P.shape[0]
-    ident = np.empty((n, n), dtype=object)
-    ident.fill(Fraction(0))
-    for i in range(n):
-        ident[i, i] = Fraction(1)
-    if not mu > 0 or definiteness(_rows(P - mu * ident)) == "indefinite":
+    n = P.nrows()
+    ident = fmpq_mat(n, n, [fmpq(int(i == j)) for i in range(n) for j in range(n)])
+    if not mu > 0 or definiteness(P - ident * qnum(mu)) == "indefinite":
         return Failed(CHECK_FAILED, "Lyapunov weight P_L is not positive definite")
-    if definiteness(_rows(lam * ident - P)) == "indefinite":
+    if definiteness(ident * qnum(lam) - P) == "indefinite":
         return Failed(CHECK_FAILED, "Lyapunov weight P_L has no proven upper eigenvalue bound")
     return {"mu": mu, "Lam": lam}
 
@@ -234,7 +229,11 @@ def check_rate(
     PL: np.ndarray,
     horizon: float,
 ) -> bool:
-    """Exact check of every matrix inequality of the module docstring on the exact model."""
+    """Exact check of every matrix inequality of the module docstring on the exact model.
+
+    The matrices are exact rationals in C (:func:`workbench.verify.exact.qmat`); every float
+    of *P*, *lam*, *nu*, *PL* is the rational it represents.
+    """
     A, B = model.A, model.B
     n, m = A.shape[0], B.shape[1]
     P, lam, nu = np.asarray(P, float), np.asarray(lam, float), np.asarray(nu, float)
@@ -243,23 +242,31 @@ def check_rate(
         return False
     if np.any(lam < 0) or np.any(nu < 0) or not np.all(np.isfinite(P)):
         return False
-    h = Fraction(float(horizon)) / N
-    Pq = [_sym_q(qarray(Pj)) for Pj in P]
-    M = quadratic_form(model, phi, exact=True) * sign
-    PLq = _sym_q(qarray(PL))
+    Aq, Bq = qmat(A), qmat(B)
+    AqT = Aq.transpose()
+    inv_h = qnum(N) / qnum(float(horizon))
+    Pq = [sym(qmat(Pj)) for Pj in P]
+    Mq = qmat(quadratic_form(model, phi, exact=True)) * sign
+    PLq = sym(qmat(PL))
     for j in range(N):
-        dP = (Pq[j + 1] - Pq[j]) / h
+        dP = (Pq[j + 1] - Pq[j]) * inv_h
         for Pe in (Pq[j], Pq[j + 1]):
-            big = np.empty((n + m, n + m), dtype=object)
-            big.fill(Fraction(0))
-            big[:n, :n] = dP + A.T @ Pe + Pe @ A
-            big[:n, n:] = Pe @ B
-            big[n:, :n] = (Pe @ B).T
-            for i in range(m):
-                big[n + i, n + i] = -Fraction(float(lam[j, i]))
-            if definiteness(_rows(-(big + M))) == "indefinite":
+            top = dP + AqT * Pe + Pe * Aq
+            cross = Pe * Bq
+            entries = []
+            for r in range(n + m):
+                for c in range(n + m):
+                    if r < n and c < n:
+                        v = top[r, c]
+                    elif r < n:
+                        v = cross[r, c - n]
+                    elif c < n:
+                        v = cross[c, r - n]
+                    else:
+                        v = -qnum(float(lam[j, r - n])) if r == c else fmpq(0)
+                    entries.append(-(v + Mq[r, c]))
+            if definiteness(fmpq_mat(n + m, n + m, entries)) == "indefinite":
                 return False
     return all(
-        definiteness(_rows(Pq[j] + Fraction(float(nu[j])) * PLq)) != "indefinite"
-        for j in range(N + 1)
+        definiteness(Pq[j] + PLq * qnum(float(nu[j]))) != "indefinite" for j in range(N + 1)
     )
