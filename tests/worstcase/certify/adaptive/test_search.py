@@ -192,3 +192,31 @@ def test_a_worse_solver_answer_keeps_the_prior_multipliers(study: Any) -> None:
     assert all(isinstance(got.rates[k], Rates) and got.rates[k] is not prior[k] for k in prior)
     assert _solve_rates(got, Worse(2.0), U) is None  # type: ignore[arg-type]  # no prior: taken
     assert all(got.rates[k] is not prior[k] for k in prior)
+
+
+def test_a_model_met_again_reuses_its_compiled_program(study: Any) -> None:
+    """Two RateSolvers of the same model share one cvxpy problem (canonicalised once); another
+    model or storage length gets its own; a solve through the shared one passes the exact check."""
+    from workbench.worstcase.certify.adaptive.dissipation import (
+        RateSolver,
+        check_rate,
+        lyapunov_weight,
+    )
+
+    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
+    model = build_model(problem.loop)
+    assert not isinstance(model, Failed)
+    PL, _alpha = lyapunov_weight(model.Af)
+    first = RateSolver(model, PL, horizon=problem.horizon, segments=1)
+    again = RateSolver(model, PL, horizon=problem.horizon, segments=1)
+    assert again.problem is first.problem
+    assert RateSolver(model, PL, horizon=problem.horizon, segments=2).problem is not first.problem
+    assert RateSolver(model, 2 * PL, horizon=problem.horizon, segments=1).problem is not (
+        first.problem
+    )
+    nm = model.phi_names()[0]
+    U = np.array([problem.dbar, 0.01 * problem.dbar, 0.0])
+    got = again.solve(nm, 1, U, 0.1)
+    assert got is not None
+    assert check_rate(model, nm, 1, *got, PL, problem.horizon)
+    assert not check_rate(model, nm, 1, got[0], got[1] * 0.0, got[2], PL, problem.horizon)

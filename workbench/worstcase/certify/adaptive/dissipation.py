@@ -145,24 +145,11 @@ def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
     return out
 
 
-class RateSolver:
-    r"""The LMIs of the module docstring, compiled once per model (cvxpy parameters).
+class _Program:
+    """The cvxpy problem of :class:`RateSolver` for one model's numbers (see there)."""
 
-    :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
-    the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
-    ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
-    the exact check, or None when the solver fails. *quick* makes one attempt instead of
-    :data:`ATTEMPTS` (for when a fallback is at hand).
-    """
-
-    def __init__(
-        self, model: AdaptiveModel, PL: np.ndarray, *, horizon: float, segments: int = SEGMENTS
-    ) -> None:
-        A, B = model.Af, model.Bf
+    def __init__(self, A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int):
         n, m = A.shape[0], B.shape[1]
-        N = segments
-        self.model, self.n, self.m, self.N = model, n, m, N
-        self.horizon = horizon
         self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
         self.lam = cp.Variable((N, m), nonneg=True)
         self.nu = cp.Variable(N + 1, nonneg=True)
@@ -186,6 +173,52 @@ class RateSolver:
         for j in range(N + 1):
             cons.append(self.P[j] + self.nu[j] * PL >> self.margin * np.eye(n))
         self.problem = cp.Problem(cp.Minimize(beta), cons)
+
+
+#: Compiled programs by the model's numbers, most recently used last: the same ``c`` is scanned
+#: at every ``dbar`` of a loop, and its program is canonicalised once per process.
+_PROGRAMS: dict[tuple[Any, ...], _Program] = {}
+PROGRAMS_KEPT = 16
+
+
+def _program(A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int) -> _Program:
+    key = (A.shape, B.shape, A.tobytes(), B.tobytes(), PL.tobytes(), float(horizon), N)
+    prog = _PROGRAMS.pop(key, None)
+    if prog is None:
+        prog = _Program(A, B, PL, float(horizon), N)
+    _PROGRAMS[key] = prog
+    while len(_PROGRAMS) > PROGRAMS_KEPT:
+        _PROGRAMS.pop(next(iter(_PROGRAMS)))
+    return prog
+
+
+class RateSolver:
+    r"""The LMIs of the module docstring, compiled once per model (cvxpy parameters).
+
+    :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
+    the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
+    ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
+    the exact check, or None when the solver fails. *quick* makes one attempt instead of
+    :data:`ATTEMPTS` (for when a fallback is at hand). Only the quadratic form, the weights and
+    the margin change between solves; they are cvxpy parameters of a DPP problem, which cvxpy
+    canonicalises at its first solve only. The problem is kept per model (:func:`_program`), so
+    a model met again (the same ``c`` at another ``dbar``) is not canonicalised again.
+    """
+
+    def __init__(
+        self, model: AdaptiveModel, PL: np.ndarray, *, horizon: float, segments: int = SEGMENTS
+    ) -> None:
+        A, B = model.Af, model.Bf
+        n, m = A.shape[0], B.shape[1]
+        N = segments
+        self.model, self.n, self.m, self.N = model, n, m, N
+        self.horizon = horizon
+        prog = _program(
+            np.asarray(A, float), np.asarray(B, float), np.asarray(PL, float), horizon, N
+        )
+        self.P, self.lam, self.nu = prog.P, prog.lam, prog.nu
+        self.M, self.weights, self.X2, self.margin = prog.M, prog.weights, prog.X2, prog.margin
+        self.problem = prog.problem
 
     def solve(
         self, phi: str, sign: int, U: np.ndarray, X: float, *, quick: bool = False
