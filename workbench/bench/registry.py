@@ -30,6 +30,7 @@ BENCHMARKS: dict[str, str] = {
     "prove": "workbench.bench.verify:prove_speed",
     "run_end_to_end": "workbench.bench.run:bench_run_end_to_end",
     "design": "workbench.bench.design:design_default",
+    "adaptive_certificates": "workbench.bench.adaptive:adaptive_certificates",
 }
 
 

@@ -220,3 +220,39 @@ def test_a_model_met_again_reuses_its_compiled_program(study: Any) -> None:
     assert got is not None
     assert check_rate(model, nm, 1, *got, PL, problem.horizon)
     assert not check_rate(model, nm, 1, got[0], got[1] * 0.0, got[2], PL, problem.horizon)
+
+
+def test_flint_and_fractions_rechecks_agree_on_real_and_tampered_multipliers(
+    mrac: tuple[Any, BoundCertificate],
+) -> None:
+    """The dissipation check on flint rationals against the same inequalities over Fractions
+    (second computation): the same verdict on the certificate's multipliers and on scaled,
+    shifted and zeroed ones (some pass, some fail)."""
+    from fractions import Fraction
+
+    from workbench.bench.adaptive import check_rate_fractions
+    from workbench.worstcase.certify.adaptive.dissipation import check_rate
+
+    problem, cert = mrac
+    assert cert.certified
+    model = build_model(problem.loop, Fraction(cert.details["c"]))
+    assert not isinstance(model, Failed)
+    arr = cert.arrays
+    verdicts = []
+    for nm in model.phi_names():
+        for sign in (1, -1):
+            key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
+            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
+            for Pt, lt, nt in (
+                (P, lam, nu),
+                (P, lam * 0.999, nu),
+                (P, lam * 2.0, nu * 2.0),
+                (P * 1.001, lam, nu),
+                (P, lam, nu * 0.0),
+                (P + 1e-3 * np.eye(P.shape[1]), lam, nu),
+            ):
+                a = check_rate(model, nm, sign, Pt, lt, nt, arr["P_L"], problem.horizon)
+                b = check_rate_fractions(model, nm, sign, Pt, lt, nt, arr["P_L"], problem.horizon)
+                assert a == b
+                verdicts.append(a)
+    assert True in verdicts and False in verdicts
