@@ -256,3 +256,23 @@ def test_flint_and_fractions_rechecks_agree_on_real_and_tampered_multipliers(
                 assert a == b
                 verdicts.append(a)
     assert True in verdicts and False in verdicts
+
+
+def test_a_search_repeated_after_others_gives_the_same_numbers_bit_for_bit(study: Any) -> None:
+    """The compiled problems are shared across searches, the solver state is not: a search run
+    again after searches at other dbar gives the very same multipliers and claimed point."""
+    from workbench.worstcase.certify.adaptive.search import search_c
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    loop, T = problem.loop, problem.horizon
+    first = search_c(loop, 0.9, problem.dbar, T)  # a loop where CLARABEL's reused state shows
+    search_c(loop, 0.9, 0.5 * problem.dbar, T)
+    again = search_c(loop, 0.9, problem.dbar, T)
+    assert not isinstance(first, Failed) and not isinstance(again, Failed)
+    assert first.claimed is not None and again.claimed is not None
+    assert np.array_equal(first.claimed, again.claimed)
+    assert first.rates.keys() == again.rates.keys()
+    for k, r in first.rates.items():
+        s = again.rates[k]
+        assert np.array_equal(r.P, s.P) and np.array_equal(r.lam, s.lam)
+        assert np.array_equal(r.nu, s.nu)

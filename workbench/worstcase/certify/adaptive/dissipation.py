@@ -202,7 +202,9 @@ class RateSolver:
     :data:`ATTEMPTS` (for when a fallback is at hand). Only the quadratic form, the weights and
     the margin change between solves; they are cvxpy parameters of a DPP problem, which cvxpy
     canonicalises at its first solve only. The problem is kept per model (:func:`_program`), so
-    a model met again (the same ``c`` at another ``dbar``) is not canonicalised again.
+    a model met again (the same ``c`` at another ``dbar``) is not canonicalised again; the
+    solver itself starts afresh with each RateSolver, so the answers are those of a problem
+    built anew.
     """
 
     def __init__(
@@ -219,6 +221,11 @@ class RateSolver:
         self.P, self.lam, self.nu = prog.P, prog.lam, prog.nu
         self.M, self.weights, self.X2, self.margin = prog.M, prog.weights, prog.X2, prog.margin
         self.problem = prog.problem
+        # CLARABEL's solver object is kept by cvxpy between solves and updated in place; a new
+        # RateSolver starts from a new one, so that its answers depend on its own solves only
+        # (the same as with a problem built afresh, bit for bit), not on earlier searches.
+        if isinstance(getattr(self.problem, "_solver_cache", None), dict):
+            self.problem._solver_cache.clear()
 
     def solve(
         self, phi: str, sign: int, U: np.ndarray, X: float, *, quick: bool = False
