@@ -206,7 +206,13 @@ def _numbers(obj: Any) -> Any:
 
 
 def persistent_key(problem: Any) -> str | None:
-    """The persistent cache's key of *problem* (see the module docstring), None without one."""
+    """The persistent cache's key of *problem* (see the module docstring), None without one.
+
+    The CasADi functions of the problem and its loop are not numbers and are left out: they are
+    built by the code from the numbers that are in the key, which holds for a problem built from
+    a study by :func:`~workbench.worstcase.problem.build_problem` (what :func:`certify_shared`
+    asks for), not for a loop assembled by hand with a right-hand side of its own.
+    """
     from workbench.results.store import code_version
 
     try:
