@@ -192,3 +192,87 @@ def test_a_worse_solver_answer_keeps_the_prior_multipliers(study: Any) -> None:
     assert all(isinstance(got.rates[k], Rates) and got.rates[k] is not prior[k] for k in prior)
     assert _solve_rates(got, Worse(2.0), U) is None  # type: ignore[arg-type]  # no prior: taken
     assert all(got.rates[k] is not prior[k] for k in prior)
+
+
+def test_a_model_met_again_reuses_its_compiled_program(study: Any) -> None:
+    """Two RateSolvers of the same model share one cvxpy problem (canonicalised once); another
+    model or storage length gets its own; a solve through the shared one passes the exact check."""
+    from workbench.worstcase.certify.adaptive.dissipation import (
+        RateSolver,
+        check_rate,
+        lyapunov_weight,
+    )
+
+    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
+    model = build_model(problem.loop)
+    assert not isinstance(model, Failed)
+    PL, _alpha = lyapunov_weight(model.Af)
+    first = RateSolver(model, PL, horizon=problem.horizon, segments=1)
+    again = RateSolver(model, PL, horizon=problem.horizon, segments=1)
+    assert again.problem is first.problem
+    assert RateSolver(model, PL, horizon=problem.horizon, segments=2).problem is not first.problem
+    assert RateSolver(model, 2 * PL, horizon=problem.horizon, segments=1).problem is not (
+        first.problem
+    )
+    nm = model.phi_names()[0]
+    U = np.array([problem.dbar, 0.01 * problem.dbar, 0.0])
+    got = again.solve(nm, 1, U, 0.1)
+    assert got is not None
+    assert check_rate(model, nm, 1, *got, PL, problem.horizon)
+    assert not check_rate(model, nm, 1, got[0], got[1] * 0.0, got[2], PL, problem.horizon)
+
+
+def test_flint_and_fractions_rechecks_agree_on_real_and_tampered_multipliers(
+    mrac: tuple[Any, BoundCertificate],
+) -> None:
+    """The dissipation check on flint rationals against the same inequalities over Fractions
+    (second computation): the same verdict on the certificate's multipliers and on scaled,
+    shifted and zeroed ones (some pass, some fail)."""
+    from fractions import Fraction
+
+    from workbench.bench.adaptive import check_rate_fractions
+    from workbench.worstcase.certify.adaptive.dissipation import check_rate
+
+    problem, cert = mrac
+    assert cert.certified
+    model = build_model(problem.loop, Fraction(cert.details["c"]))
+    assert not isinstance(model, Failed)
+    arr = cert.arrays
+    verdicts = []
+    for nm in model.phi_names():
+        for sign in (1, -1):
+            key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
+            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
+            for Pt, lt, nt in (
+                (P, lam, nu),
+                (P, lam * 0.999, nu),
+                (P, lam * 2.0, nu * 2.0),
+                (P * 1.001, lam, nu),
+                (P, lam, nu * 0.0),
+                (P + 1e-3 * np.eye(P.shape[1]), lam, nu),
+            ):
+                a = check_rate(model, nm, sign, Pt, lt, nt, arr["P_L"], problem.horizon)
+                b = check_rate_fractions(model, nm, sign, Pt, lt, nt, arr["P_L"], problem.horizon)
+                assert a == b
+                verdicts.append(a)
+    assert True in verdicts and False in verdicts
+
+
+def test_a_search_repeated_after_others_gives_the_same_numbers_bit_for_bit(study: Any) -> None:
+    """The compiled problems are shared across searches, the solver state is not: a search run
+    again after searches at other dbar gives the very same multipliers and claimed point."""
+    from workbench.worstcase.certify.adaptive.search import search_c
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    loop, T = problem.loop, problem.horizon
+    first = search_c(loop, 0.9, problem.dbar, T)  # a loop where CLARABEL's reused state shows
+    search_c(loop, 0.9, 0.5 * problem.dbar, T)
+    again = search_c(loop, 0.9, problem.dbar, T)
+    assert not isinstance(first, Failed) and not isinstance(again, Failed)
+    assert first.claimed is not None and again.claimed is not None
+    assert np.array_equal(first.claimed, again.claimed)
+    assert first.rates.keys() == again.rates.keys()
+    for k, r in first.rates.items():
+        s = again.rates[k]
+        assert np.array_equal(r.P, s.P) and np.array_equal(r.lam, s.lam)
+        assert np.array_equal(r.nu, s.nu)

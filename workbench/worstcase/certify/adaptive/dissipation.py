@@ -44,15 +44,12 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
+from flint import fmpq, fmpq_mat
 
-from workbench.verify.exact import definiteness
+from workbench.verify.exact import definiteness, qmat, qnum, sym
 from workbench.verify.lmi import solve
-from workbench.worstcase.certify.adaptive.model import AdaptiveModel, qarray
+from workbench.worstcase.certify.adaptive.model import AdaptiveModel
 from workbench.worstcase.certify.certificate import CHECK_FAILED, UNSTABLE, Failed
-
-
-def _rows(M: np.ndarray) -> list[list[Fraction]]:
-    return [list(row) for row in M]
 
 
 def _sym_q(M: np.ndarray) -> np.ndarray:
@@ -93,25 +90,23 @@ def check_lyapunov(
         return Failed(
             UNSTABLE, "the frozen loop is not exponentially stable (no decay rate alpha > 0)"
         )
-    P = _sym_q(qarray(PL))
-    a = Fraction(float(alpha))
+    P = sym(qmat(PL))
+    a = qnum(float(alpha))
     for A in A_list:
-        lyap = -(A.T @ P + P @ A + 2 * a * P)
-        if definiteness(_rows(lyap)) == "indefinite":
+        Aq = qmat(A)
+        lyap = -(Aq.transpose() * P + P * Aq + P * (2 * a))
+        if definiteness(lyap) == "indefinite":
             return Failed(
                 CHECK_FAILED,
                 "Lyapunov weight check failed: A'P_L + P_L A + 2 alpha P_L is not <= 0",
             )
     ev = np.linalg.eigvalsh(np.asarray(PL, float))
     mu, lam = Fraction(float(ev[0]) * 0.5), Fraction(float(ev[-1]) * 2.0)
-    n = P.shape[0]
-    ident = np.empty((n, n), dtype=object)
-    ident.fill(Fraction(0))
-    for i in range(n):
-        ident[i, i] = Fraction(1)
-    if not mu > 0 or definiteness(_rows(P - mu * ident)) == "indefinite":
+    n = P.nrows()
+    ident = fmpq_mat(n, n, [fmpq(int(i == j)) for i in range(n) for j in range(n)])
+    if not mu > 0 or definiteness(P - ident * qnum(mu)) == "indefinite":
         return Failed(CHECK_FAILED, "Lyapunov weight P_L is not positive definite")
-    if definiteness(_rows(lam * ident - P)) == "indefinite":
+    if definiteness(ident * qnum(lam) - P) == "indefinite":
         return Failed(CHECK_FAILED, "Lyapunov weight P_L has no proven upper eigenvalue bound")
     return {"mu": mu, "Lam": lam}
 
@@ -150,24 +145,11 @@ def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
     return out
 
 
-class RateSolver:
-    r"""The LMIs of the module docstring, compiled once per model (cvxpy parameters).
+class _Program:
+    """The cvxpy problem of :class:`RateSolver` for one model's numbers (see there)."""
 
-    :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
-    the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
-    ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
-    the exact check, or None when the solver fails. *quick* makes one attempt instead of
-    :data:`ATTEMPTS` (for when a fallback is at hand).
-    """
-
-    def __init__(
-        self, model: AdaptiveModel, PL: np.ndarray, *, horizon: float, segments: int = SEGMENTS
-    ) -> None:
-        A, B = model.Af, model.Bf
+    def __init__(self, A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int):
         n, m = A.shape[0], B.shape[1]
-        N = segments
-        self.model, self.n, self.m, self.N = model, n, m, N
-        self.horizon = horizon
         self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
         self.lam = cp.Variable((N, m), nonneg=True)
         self.nu = cp.Variable(N + 1, nonneg=True)
@@ -191,6 +173,59 @@ class RateSolver:
         for j in range(N + 1):
             cons.append(self.P[j] + self.nu[j] * PL >> self.margin * np.eye(n))
         self.problem = cp.Problem(cp.Minimize(beta), cons)
+
+
+#: Compiled programs by the model's numbers, most recently used last: the same ``c`` is scanned
+#: at every ``dbar`` of a loop, and its program is canonicalised once per process.
+_PROGRAMS: dict[tuple[Any, ...], _Program] = {}
+PROGRAMS_KEPT = 16
+
+
+def _program(A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int) -> _Program:
+    key = (A.shape, B.shape, A.tobytes(), B.tobytes(), PL.tobytes(), float(horizon), N)
+    prog = _PROGRAMS.pop(key, None)
+    if prog is None:
+        prog = _Program(A, B, PL, float(horizon), N)
+    _PROGRAMS[key] = prog
+    while len(_PROGRAMS) > PROGRAMS_KEPT:
+        _PROGRAMS.pop(next(iter(_PROGRAMS)))
+    return prog
+
+
+class RateSolver:
+    r"""The LMIs of the module docstring, compiled once per model (cvxpy parameters).
+
+    :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
+    the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
+    ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
+    the exact check, or None when the solver fails. *quick* makes one attempt instead of
+    :data:`ATTEMPTS` (for when a fallback is at hand). Only the quadratic form, the weights and
+    the margin change between solves; they are cvxpy parameters of a DPP problem, which cvxpy
+    canonicalises at its first solve only. The problem is kept per model (:func:`_program`), so
+    a model met again (the same ``c`` at another ``dbar``) is not canonicalised again; the
+    solver itself starts afresh with each RateSolver, so the answers are those of a problem
+    built anew.
+    """
+
+    def __init__(
+        self, model: AdaptiveModel, PL: np.ndarray, *, horizon: float, segments: int = SEGMENTS
+    ) -> None:
+        A, B = model.Af, model.Bf
+        n, m = A.shape[0], B.shape[1]
+        N = segments
+        self.model, self.n, self.m, self.N = model, n, m, N
+        self.horizon = horizon
+        prog = _program(
+            np.asarray(A, float), np.asarray(B, float), np.asarray(PL, float), horizon, N
+        )
+        self.P, self.lam, self.nu = prog.P, prog.lam, prog.nu
+        self.M, self.weights, self.X2, self.margin = prog.M, prog.weights, prog.X2, prog.margin
+        self.problem = prog.problem
+        # CLARABEL's solver object is kept by cvxpy between solves and updated in place; a new
+        # RateSolver starts from a new one, so that its answers depend on its own solves only
+        # (the same as with a problem built afresh, bit for bit), not on earlier searches.
+        if isinstance(getattr(self.problem, "_solver_cache", None), dict):
+            self.problem._solver_cache.clear()
 
     def solve(
         self, phi: str, sign: int, U: np.ndarray, X: float, *, quick: bool = False
@@ -234,7 +269,11 @@ def check_rate(
     PL: np.ndarray,
     horizon: float,
 ) -> bool:
-    """Exact check of every matrix inequality of the module docstring on the exact model."""
+    """Exact check of every matrix inequality of the module docstring on the exact model.
+
+    The matrices are exact rationals in C (:func:`workbench.verify.exact.qmat`); every float
+    of *P*, *lam*, *nu*, *PL* is the rational it represents.
+    """
     A, B = model.A, model.B
     n, m = A.shape[0], B.shape[1]
     P, lam, nu = np.asarray(P, float), np.asarray(lam, float), np.asarray(nu, float)
@@ -243,23 +282,31 @@ def check_rate(
         return False
     if np.any(lam < 0) or np.any(nu < 0) or not np.all(np.isfinite(P)):
         return False
-    h = Fraction(float(horizon)) / N
-    Pq = [_sym_q(qarray(Pj)) for Pj in P]
-    M = quadratic_form(model, phi, exact=True) * sign
-    PLq = _sym_q(qarray(PL))
+    Aq, Bq = qmat(A), qmat(B)
+    AqT = Aq.transpose()
+    inv_h = qnum(N) / qnum(float(horizon))
+    Pq = [sym(qmat(Pj)) for Pj in P]
+    Mq = qmat(quadratic_form(model, phi, exact=True)) * sign
+    PLq = sym(qmat(PL))
     for j in range(N):
-        dP = (Pq[j + 1] - Pq[j]) / h
+        dP = (Pq[j + 1] - Pq[j]) * inv_h
         for Pe in (Pq[j], Pq[j + 1]):
-            big = np.empty((n + m, n + m), dtype=object)
-            big.fill(Fraction(0))
-            big[:n, :n] = dP + A.T @ Pe + Pe @ A
-            big[:n, n:] = Pe @ B
-            big[n:, :n] = (Pe @ B).T
-            for i in range(m):
-                big[n + i, n + i] = -Fraction(float(lam[j, i]))
-            if definiteness(_rows(-(big + M))) == "indefinite":
+            top = dP + AqT * Pe + Pe * Aq
+            cross = Pe * Bq
+            entries = []
+            for r in range(n + m):
+                for c in range(n + m):
+                    if r < n and c < n:
+                        v = top[r, c]
+                    elif r < n:
+                        v = cross[r, c - n]
+                    elif c < n:
+                        v = cross[c, r - n]
+                    else:
+                        v = -qnum(float(lam[j, r - n])) if r == c else fmpq(0)
+                    entries.append(-(v + Mq[r, c]))
+            if definiteness(fmpq_mat(n + m, n + m, entries)) == "indefinite":
                 return False
     return all(
-        definiteness(_rows(Pq[j] + Fraction(float(nu[j])) * PLq)) != "indefinite"
-        for j in range(N + 1)
+        definiteness(Pq[j] + PLq * qnum(float(nu[j]))) != "indefinite" for j in range(N + 1)
     )
