@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from workbench.study.model import load_study, with_overrides
-from workbench.worstcase.certify.adaptive.model import build_model, mismatch
+from workbench.worstcase.certify.adaptive.model import build_model, model_matches
 from workbench.worstcase.certify.adaptive.search import adaptive_bound, recheck_adaptive
 from workbench.worstcase.certify.certificate import CHECK_FAILED, BoundCertificate, Failed
 from workbench.worstcase.linear import bounds
@@ -130,13 +130,11 @@ def test_recheck_rejects_tampered_certificates(mrac: tuple[Any, BoundCertificate
 
 
 def test_model_is_the_loop(study: Any) -> None:
-    for controller in ("mrac", "mrac_smc"):
-        for plant in ("design", "truth"):
-            problem = build_problem(study, controller=controller, plant=plant, jit=False)
-            assert mismatch(problem.loop) < 1e-12
+    # the proof itself, and its failures, are tested in test_model.py
     loop = build_problem(study, controller="mrac", jit=False).loop
+    assert model_matches(loop) is None
     setup = {**loop.setup, "controller": {**loop.setup["controller"], "gamma": [9.0, 9, 9, 9]}}
-    assert mismatch(replace(loop, setup=setup)) > 1e-3  # a setup that is not the ODE is caught
+    assert isinstance(model_matches(replace(loop, setup=setup)), Failed)  # not the ODE: caught
     model = build_model(loop)
     assert not isinstance(model, Failed)
     assert model.active == (0, 1, 2) and "phi_4" not in model.states

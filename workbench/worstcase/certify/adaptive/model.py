@@ -32,7 +32,7 @@ setup (every float there is the rational number it represents), removes the stat
 input reaches (they stay exactly zero, e.g. :math:`\varphi_{2n}`, the filtered ``r``), scales
 the states by powers of two (exact) and rounds to floats for the floating-point solvers;
 ``error`` keeps the exact difference so that validated checks can account for it.
-:func:`mismatch` compares the model with the loop's CasADi right-hand side at random states.
+:func:`model_matches` proves that the model is the loop's CasADi right-hand side (see there).
 """
 
 from __future__ import annotations
@@ -44,7 +44,12 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from workbench.worstcase.certify.certificate import NOT_APPLICABLE, NOT_AT_REST, Failed
+from workbench.worstcase.certify.certificate import (
+    CHECK_FAILED,
+    NOT_APPLICABLE,
+    NOT_AT_REST,
+    Failed,
+)
 
 INPUTS = ("d", "psi", "r")
 PERTURBED_INPUTS = (*INPUTS, "w")
@@ -246,7 +251,10 @@ def _parts(loop: Any) -> _Parts | Failed:
             Cs = Cy * (1 / tau + lam)
             Cs[iz] -= 1 / tau
         else:
-            Cs[:npl] = Cp @ Ap + lam * Cp
+            # the product the simulated loop uses (build_closed_loop: fl(C_p A_p)), taken
+            # exactly; model_matches proves it is the loop's coefficient
+            CpAp = np.asarray(plant["C"], float).reshape(1, -1) @ np.asarray(plant["A"], float)
+            Cs[:npl] = qarray(CpAp).ravel() + lam * Cp
     Cphi = qzeros(n_theta, n)
     for i in range(n_theta):
         Cphi[i, iph + i] = Fraction(1)
@@ -380,43 +388,109 @@ def build_model(
     )
 
 
-def mismatch(loop: Any, *, probes: int = 4, seed: int = 0) -> float:
-    """Largest relative difference between the model's z-system and the loop's rhs.
+MODEL_ASSUMPTIONS = (
+    "the loop's right-hand side is proven, coefficient for coefficient, to be the model's "
+    "z-system with the adaptive law (every CasADi constant read as the rational value of its "
+    "double, the graph's arithmetic as real arithmetic), on the invariant set x_m = 0 with "
+    "r = 0 and the control on from t = 0",
+)
 
-    The nonlinear adaptive loop written with the exact parts of :func:`build_model` (theta
-    free, tanh compensator, ``v`` and the adaptive law) is evaluated at random states and
-    disturbances and compared with ``loop.rhs`` (reference-model states at zero, ``r = 0``).
+
+def model_matches(loop: Any, parts: _Parts | None = None) -> Failed | None:
+    r"""None when the loop's right-hand side is proven to be the model; else why not.
+
+    The proof has two steps, neither of which evaluates anything at sample points.
+
+    1. *Polynomial part.* With the compensator's output ``v`` left free
+       (``loop.compensator``; ``loop.rhs`` itself for ``mrac``), the loop's ``xdot``, ``y``
+       and ``s`` are polynomials in the state, ``d`` and ``v`` (degree 3: the term
+       :math:`\varphi^T\Gamma\varphi\,e_1` of eq 30). Its CasADi graph is replayed over
+       :math:`\mathbb{Q}[x, d, v]`
+       (:func:`~workbench.worstcase.certify.graph_polynomial.graph_polynomials`)
+       with ``r = 0``, ``on = 1`` and the reference-model states at 0, and every coefficient is
+       compared with the polynomial the exact parts of :func:`build_model` give:
+       :math:`\dot z = A_0 z + B_d d + B_v(\tilde\theta^T w - \mathrm{sgn}(\rho^*)
+       \varphi^T\Gamma\varphi\,y) + B_s v`,
+       :math:`\dot\theta = -\mathrm{sgn}(\rho^*)\Gamma y\varphi`,
+       :math:`\dot x_m = 0`, :math:`y = C_y z`, :math:`s = C_s z`. Equal coefficients are equal
+       functions, so this is an identity, not a test. :math:`\dot x_m = 0` on
+       :math:`x_m = 0` makes that set invariant, so the loop started at rest stays on it.
+    2. *The compensator* (SMC loops): ``loop.rhs`` is shown, expression for expression, to be
+       the free graph closed by :math:`v = -\eta\tanh(a s)` with the setup's ``eta`` and ``a``
+       (:func:`~workbench.worstcase.certify.fixed_smc.small_gain.loop_compensator_matches`).
+       ``tanh`` is not polynomial, so this step is structural: both graphs are built from the
+       same nodes. The model uses the same law, with ``eta`` and ``a`` the exact values of the
+       same doubles; the certificate's sector bound on ``tanh`` is proven separately.
+
+    *parts* (for tests): the exact parts to compare with, default :func:`_parts` of the loop.
     """
-    parts = _parts(loop)
-    if isinstance(parts, Failed):
-        return float("inf")
+    from workbench.worstcase.certify import graph_polynomial as gp
+
+    if parts is None:
+        got = _parts(loop)
+        if isinstance(got, Failed):
+            return got
+        parts = got
     ctrl = loop.setup["controller"]
-    f = {k: to_float(getattr(parts, k)) for k in ("A0", "Bd", "Bv", "Bs", "Cy", "Cs", "Cphi", "Cw")}
-    gamma = np.asarray(ctrl["gamma"], float)
-    theta0 = np.asarray(ctrl["theta0"], float)
-    sign = int(ctrl["sign_rho"])
-    smc = ctrl["smc"]
-    eta, a = float(smc["eta"]), float(smc["a"])
-    rng = np.random.default_rng(seed)
+    smc = bool(ctrl["smc"]["enabled"])
+    fn = loop.compensator if smc else loop.rhs
+    if fn is None:
+        return Failed(NOT_APPLICABLE, "the SMC loop has no free compensator graph to compare")
+    if smc:
+        from workbench.worstcase.certify.fixed_smc.small_gain import loop_compensator_matches
+
+        closed = loop_compensator_matches(loop)
+        if closed is not None:
+            return closed
+    n = loop.n_states
+    labels = list(loop.state_labels)
     th = loop.theta_slice()
-    worst = 0.0
-    for _ in range(probes):
-        x = np.zeros(loop.n_states)
-        z = rng.normal(size=len(parts.labels)) * 1e-2
-        theta = theta0 + rng.normal(size=theta0.size)
-        x[list(parts.loop_index)] = z
-        x[th] = theta
-        d = float(rng.normal())
-        got = np.array(loop.rhs(x=x, d=d, r=0.0, on=1.0)["xdot"], float).ravel()
-        y = float(f["Cy"] @ z)
-        phi = f["Cphi"] @ z
-        w = f["Cw"] @ z
-        v = (theta - theta0) @ w - sign * float(phi @ (gamma * phi)) * y
-        u_s = -eta * np.tanh(a * float(f["Cs"] @ z)) if smc["enabled"] else 0.0
-        zdot = f["A0"] @ z + f["Bd"] * d + f["Bv"] * v + f["Bs"] * u_s
-        want = np.zeros(loop.n_states)
-        want[list(parts.loop_index)] = zdot
-        want[th] = -sign * gamma * y * phi
-        scale = 1.0 + np.abs(want)
-        worst = max(worst, float(np.max(np.abs(got - want) / scale)))
-    return worst
+    in_model = set(parts.loop_index) | set(range(th.start, th.stop))
+    xs = [gp.var(j) if j in in_model else {} for j in range(n)]
+    d, v = gp.var(n), gp.var(n + 1)
+    inputs = {0: xs, 1: [d], 2: [gp.const(0)], 3: [gp.const(1)]}
+    if smc:
+        inputs[4] = [v]
+    try:
+        outs = gp.graph_polynomials(fn, inputs)
+    except gp.NotPolynomial as exc:
+        return Failed(NOT_APPLICABLE, f"the loop's free graph is not polynomial ({exc})")
+    names = fn.name_out()
+    z = [xs[j] for j in parts.loop_index]
+    y = gp.linear(parts.Cy, z)
+    phi = [gp.linear(row, z) for row in parts.Cphi]
+    w = [gp.linear(row, z) for row in parts.Cw]
+    sign = Fraction(int(ctrl["sign_rho"]))
+    gamma = [_q(g) for g in ctrl["gamma"]]
+    theta0 = [_q(t) for t in ctrl["theta0"]]
+    excursion: gp.Poly = {}
+    for i, wi in enumerate(w):
+        excursion = gp.add(excursion, gp.mul(gp.add(xs[th.start + i], gp.const(theta0[i]), -1), wi))
+    weighted: gp.Poly = {}
+    for i, p in enumerate(phi):
+        weighted = gp.add(weighted, gp.scale(gp.mul(p, p), gamma[i]))
+    vv = gp.add(excursion, gp.scale(gp.mul(weighted, y), sign), -1)
+    want: list[gp.Poly] = [{} for _ in range(n)]
+    for k, j in enumerate(parts.loop_index):
+        row = gp.linear(parts.A0[k], z)
+        row = gp.add(row, gp.scale(d, parts.Bd[k]))
+        row = gp.add(row, gp.scale(vv, parts.Bv[k]))
+        if smc:
+            row = gp.add(row, gp.scale(v, parts.Bs[k]))
+        want[j] = row
+    for i in range(th.stop - th.start):
+        want[th.start + i] = gp.scale(gp.mul(y, phi[i]), -sign * gamma[i])
+    checks = [("xdot", want), ("y", [y])]
+    if smc:
+        checks.append(("s", [gp.linear(parts.Cs, z)]))
+    for key, expected in checks:
+        real = outs[names.index(key)]
+        for j, (a_, b_) in enumerate(zip(real, expected, strict=True)):
+            if not gp.same(a_, b_):
+                what = f"d{labels[j]}/dt" if key == "xdot" else key
+                return Failed(
+                    CHECK_FAILED,
+                    f"the model is not the loop's right-hand side: {what} differs "
+                    "(exact polynomial comparison)",
+                )
+    return None

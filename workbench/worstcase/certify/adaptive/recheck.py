@@ -1,6 +1,7 @@
 r"""Independent validated re-check of an adaptive-loop certificate (:func:`recheck_adaptive`).
 
-The model is rebuilt exactly from the loop's setup and compared with its CasADi right-hand side;
+The model is rebuilt exactly from the loop's setup and proven equal to its CasADi right-hand side
+(:func:`~workbench.worstcase.certify.adaptive.model.model_matches`);
 every matrix inequality (each dissipation certificate and the Lyapunov weight) is decided in
 exact rational arithmetic on the exact model; every l1 norm is a validated ball-arithmetic bound
 (:func:`workbench.worstcase.validated.l1.l1_upper`) of the float model plus a proven bound on the
@@ -23,7 +24,7 @@ from workbench.worstcase.certify.adaptive.model import (
     AdaptiveModel,
     PlantPerturbation,
     build_model,
-    mismatch,
+    model_matches,
     qarray,
 )
 from workbench.worstcase.certify.certificate import (
@@ -38,7 +39,6 @@ from workbench.worstcase.certify.certificate import (
 from workbench.worstcase.problem import WorstCaseProblem
 from workbench.worstcase.validated.l1 import float_up, l1_upper
 
-MISMATCH_TOL = 1e-9
 PRECISION = 128
 
 
@@ -172,11 +172,9 @@ def recheck_adaptive(
     if abs(problem.dbar - d.get("dbar", -1)) > 0 or problem.horizon != d.get("horizon_s"):
         return Recheck.failed(NOT_APPLICABLE, "the certificate is for another dbar or horizon")
     loop = problem.loop
-    err = mismatch(loop)
-    if not err <= MISMATCH_TOL:
-        return Recheck.failed(
-            CHECK_FAILED, f"model differs from the loop's rhs by {err:.3g} (relative)"
-        )
+    differs = model_matches(loop)
+    if differs is not None:
+        return Recheck.failed(differs.status, differs.reason)
     model = build_model(loop, Fraction(d["c"]), perturbation)
     if isinstance(model, Failed):
         return Recheck.failed(model.status, model.reason)

@@ -92,8 +92,8 @@ INFLATE = 1e-4
 ASSUMPTIONS = (
     "d measurable with |d(t)| <= dbar on [0, T]; r = 0; the loop starts at rest with "
     "theta(0) = mrac.theta0",
-    "the loop equals the exact rational model rebuilt from its setup (checked against the "
-    "CasADi right-hand side at random states)",
+    "the loop equals the exact rational model rebuilt from its setup (proven: its CasADi "
+    "graph replayed as an exact polynomial, the tanh compensator matched node for node)",
     "theta - theta(0) is bounded by a strict post-fixed point of the excursion map (bootstrap "
     "over [0, T]); y, s, phi bounded by l1 norms of the transformed linear loop",
     "the adaptation integrals int y phi_i bounded by dissipation inequalities with a "

@@ -77,12 +77,20 @@ def _smc(problem: Any) -> tuple[float, float]:
 def compensator_matches(problem: Any) -> Failed | None:
     """None when ``loop.rhs`` is, expression for expression, the compensator ODE at
     :math:`v = -\\eta \\tanh(a s)` (a structural proof on the CasADi graphs); else why not."""
+    return loop_compensator_matches(problem.loop)
+
+
+def loop_compensator_matches(loop: Any) -> Failed | None:
+    """:func:`compensator_matches` for a loop: ``loop.rhs`` is ``loop.compensator`` closed by
+    :math:`v = -\\eta \\tanh(a s)` with the setup's ``eta`` and ``a``, or why not."""
     import casadi as ca
 
     from workbench.control.smc import smc_control
 
-    loop = problem.loop
-    eta, a = _smc(problem)
+    smc = loop.setup["controller"]["smc"]
+    eta, a = float(smc["eta"]), float(smc["a"])
+    if loop.compensator is None:
+        return Failed(NOT_APPLICABLE, "the loop has no free compensator graph")
     n = int(loop.rhs.size1_in(0))
     x, d = ca.SX.sym("x", n), ca.SX.sym("d")
     free = loop.compensator(x=x, d=d, r=0.0, on=1.0, v=0.0)
