@@ -100,7 +100,8 @@ def test_without_a_certifier_every_bound_is_null_with_the_reason(
     designed: tuple[Any, Path, Any],
 ) -> None:
     d = designed[2].data
-    assert d["objective_used"].startswith("certified bound among the Pareto points")
+    assert d["objective_used"].startswith("certified bound of every candidate")
+    assert d["ranking"]["extra_certified"] == 0  # nothing certified: nothing to rank against
     for p in [*d["pareto"], d["chosen"], d["paper"]]:
         assert p["bound"] is None and p["certified"] is False
         assert "no certifier" in p["bound_details"]["reason"]

@@ -74,6 +74,13 @@ def format_text(result: Result) -> str:
         f"bound {'certified' if r['bound']['certified'] else 'not certified'}; worst plant found "
         f"peak {fig((r['worst_plant'] or {}).get('found'))}"
     )
+    k = d.get("ranking")
+    if k:
+        lines.append(
+            f"ranked by {k['by']}: {k['certified'] + k['extra_certified']} certified "
+            f"({k['extra_certified']} beyond the Pareto points), {k['discarded']} discarded, "
+            f"{k['unranked']} left unranked"
+        )
     lines.append(
         f"{len(d['pareto'])} Pareto points; wrote {d['study_file']} and {d['result_file']}"
     )

@@ -34,6 +34,8 @@ from workbench.study.text import with_header
 
 PARETO_MIN = 5
 PARETO_MAX = 6
+RANK_BATCH = 2  # certificates per batch of the ranking (one per default worker)
+RANK_EXTRA = 8  # at most this many certificates beyond the Pareto points and the input design
 FIGURES = ("p0", "zeta_m", "omega_m", "lam", "eta", "a", "gamma_scale", "theta0_scale")
 
 
@@ -146,21 +148,12 @@ def design(
     best = min(feasible, key=lambda r: score(r, mode))
     if best not in final:
         final.insert(0, best)
-    certs = run_tasks(
-        certify_task,
-        [(study, None, True), *[(study, r["parameters"], False) for r in final]],
-        label="design certificates",
-        **opts,
-    )
-    if certs.interrupted:
-        raise KeyboardInterrupt
-    for rec, got in zip([paper, *final], certs.results, strict=True):
-        rec["bound"], rec["bound_details"] = got["certificate"]["bound"], got["certificate"]
-        if got["found"] is not None and got["found"] >= rec["found"]:
-            rec["found"], rec["found_method"] = got["found"], got["found_method"]
-    certified = [r for r in final if r["bound"] is not None]
+    ranking = rank_by_bound(study, paper, final, feasible, mode, opts)
+    certified = [r for r in [*final, *ranking["extra"]] if r["bound"] is not None]
     if certified and study.design.objective == "certified_peak":
         best = min(certified, key=lambda r: float(r["bound"]))
+        if best not in final:
+            final.insert(0, best)
     pareto = [_point_record(r, mode) for r in final]
     pareto.sort(key=lambda p: (p["objective"] is None, p["objective"] or 0.0))
     chosen = _point_record(best, mode)
@@ -190,8 +183,105 @@ def design(
             "search_ranking": mode.used,
             "chosen_worst_case": f"gradient search (ocp), budget {SEARCH_BUDGET}",
         },
+        "ranking": ranking["summary"],
         "wall_s_search": time.perf_counter() - t0,
     }, best
+
+
+def _certify_into(
+    study: Study,
+    items: list[tuple[dict[str, Any], dict[str, float] | None, bool]],
+    opts: dict[str, Any],
+    label: str,
+) -> None:
+    """Certify each ``(record, values, search)`` in one batch (``values`` None: the input
+    design); store ``bound``/``bound_details``, and a larger found peak when searched."""
+    tasks = [(study, values, s_) for _, values, s_ in items]
+    certs = run_tasks(certify_task, tasks, label=label, **opts)
+    if certs.interrupted:
+        raise KeyboardInterrupt
+    for (rec, _, _), got in zip(items, certs.results, strict=True):
+        rec["bound"], rec["bound_details"] = got["certificate"]["bound"], got["certificate"]
+        if got["found"] is not None and got["found"] >= rec["found"]:
+            rec["found"], rec["found_method"] = got["found"], got["found_method"]
+
+
+def rank_by_bound(
+    study: Study,
+    paper: dict[str, Any],
+    final: list[dict[str, Any]],
+    feasible: list[dict[str, Any]],
+    mode: Mode,
+    opts: dict[str, Any],
+) -> dict[str, Any]:
+    """Certify the Pareto points and the input design, then every other feasible candidate
+    that can still have the smallest certified bound, so that the design is ranked by the
+    certified bound wherever one can matter.
+
+    Soundness of the discard: a candidate's found peak is the peak of one admissible signal, a
+    lower bound on its true worst peak, which every certified bound of it is at least. A
+    candidate whose found peak exceeds the best certified bound so far is therefore certainly
+    worse than that design, and is not certified. The others are certified in increasing order
+    of their found peak (the cheap estimate), :data:`RANK_BATCH` at a time, until none is left
+    or :data:`RANK_EXTRA` extra certificates are spent (a fixed count, so that the result does
+    not depend on the machine's speed); those left then are reported as ``unranked``.
+
+    Returns ``extra`` (the certified non-Pareto records) and ``summary`` (counts and the
+    reason of every candidate that was not certified).
+    """
+    _certify_into(
+        study,
+        [(paper, None, True), *[(r, r["parameters"], False) for r in final]],
+        opts,
+        "design certificates",
+    )
+    summary: dict[str, Any] = {
+        "by": "certified bound, wherever a candidate's found peak does not exceed the best "
+        "certified bound (a found peak is a lower bound on the candidate's true worst peak)",
+        "certified": len(final),
+        "extra_certified": 0,
+        "discarded": 0,
+        "unranked": 0,
+        "extra_budget": RANK_EXTRA,
+    }
+    extra: list[dict[str, Any]] = []
+    if mode.objective != "certified_peak":
+        summary["by"] = "not used: the objective is control RMS"
+        return {"extra": extra, "summary": summary}
+    if all(r["bound"] is None for r in final):
+        summary["by"] = "found peak: no Pareto point has a certified bound to rank against"
+        return {"extra": extra, "summary": summary}
+    seen = [r["parameters"] for r in final]
+    left = []
+    for r in sorted(feasible, key=lambda r: float(r["found"])):
+        if r["parameters"] not in seen:
+            seen.append(r["parameters"])
+            left.append(r)
+
+    def best_bound() -> float:
+        bounds = [float(r["bound"]) for r in [*final, *extra] if r["bound"] is not None]
+        return min(bounds, default=math.inf)
+
+    while left and len(extra) < RANK_EXTRA:
+        limit = best_bound()
+        kept = [r for r in left if float(r["found"]) <= limit]
+        summary["discarded"] += len(left) - len(kept)
+        left = kept
+        batch = left[: min(RANK_BATCH, RANK_EXTRA - len(extra))]
+        if not batch:
+            break
+        left = left[len(batch) :]
+        _certify_into(
+            study, [(r, r["parameters"], False) for r in batch], opts, "design ranking certificates"
+        )
+        extra += batch
+    limit = best_bound()
+    kept = [r for r in left if float(r["found"]) <= limit]
+    summary["discarded"] += len(left) - len(kept)
+    summary["unranked"] = len(kept)
+    summary["extra_certified"] = len(extra)
+    summary["best_bound"] = None if limit == math.inf else limit
+    return {"extra": extra, "summary": summary}
 
 
 NOTE = "workbench design, seed {seed}, ranked by {used}"

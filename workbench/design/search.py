@@ -14,8 +14,10 @@ certifier (the excursion fixed point with its validated re-check) costs tens of 
 design on these machines, too much for every candidate of a 5-minute search on 2 cores, and its
 bounds sit within a few per cent of the peaks found (found/bound 0.93 on the paper's design,
 0.96 on the redesign). So the search ranks each candidate by its found peak; the Pareto points
-(found peak against control RMS) and the input design are then certified, and the chosen design
-is the Pareto point with the smallest certified bound. Only certified values are reported as
+(found peak against control RMS) and the input design are then certified, then every other
+feasible candidate whose found peak (a lower bound on its worst peak) does not exceed the best
+certified bound so far (:func:`workbench.design.retune.rank_by_bound`), and the chosen design
+is the candidate with the smallest certified bound. Only certified values are reported as
 bounds; a point the certifier cannot bound has ``bound: null`` with the reason.
 ``control_rms``: the pooled control RMS over Figs 2-6, with the found peak not above the input
 design's as an extra constraint. Constraints (strict KYP margin, actuator limit) enter as a
@@ -59,7 +61,9 @@ class Mode:
     def used(self) -> str:
         if self.objective == "control_rms":
             return "control RMS (found peak at most the input design's)"
-        return "certified bound among the Pareto points (found peak inside the search)"
+        return (
+            "certified bound of every candidate that can still win (found peak inside the search)"
+        )
 
 
 def peak_of(rec: dict[str, Any], mode: Mode) -> float | None:
