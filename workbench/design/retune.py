@@ -21,14 +21,15 @@ from typing import Any
 
 import numpy as np
 
+from workbench.design import journal
 from workbench.design.evaluate import SEARCH_BUDGET, certify_task, evaluate_task
+from workbench.design.journal import run_tasks
 from workbench.design.margin import kyp_margin
 from workbench.design.search import Mode, pareto_layers, peak_of, score, search
 from workbench.design.space import current, free, overrides
 from workbench.design.studyfile import redesign_header, redesign_text
 from workbench.errors import ParameterError
-from workbench.results.record import Result, atomic_write_text, check_output_file
-from workbench.runtime.executors import run_tasks
+from workbench.results.record import Result, atomic_write_files, check_output_file
 from workbench.study.model import Study
 from workbench.study.text import with_header
 
@@ -306,7 +307,6 @@ def retune(
     box (:func:`workbench.worstcase.certify.box.branch_and_bound.box_bound`, default
     :data:`~workbench.worstcase.certify.box.branch_and_bound.MAX_BOXES`).
     """
-    from workbench.design.robust import robustness
 
     out = Path(out)
     if out.suffix != ".toml":
@@ -317,6 +317,40 @@ def retune(
     check_output_file(out, ours=lambda path: _written_here(path.with_suffix(".json")))
     check_output_file(out.with_suffix(".json"), ours=_written_here)
     t0 = time.perf_counter()
+    with journal.active(journal.journal_path(out)) as finished:
+        result, text = _designed(
+            study,
+            out,
+            executor=executor,
+            scheduler=scheduler,
+            workers=workers,
+            box_budget=box_budget,
+            t0=t0,
+        )
+    doc = json.dumps(result.document(), indent=1, allow_nan=False) + "\n"
+    try:  # both files or neither: a full disk leaves the previous pair as it was
+        payloads = {out.with_suffix(".json"): doc.encode("utf-8"), out: text.encode("utf-8")}
+        for path in atomic_write_files(payloads):
+            path.chmod(0o644)  # a study is meant to be read
+    except OSError as exc:
+        raise ParameterError(f"--out must be a writable path, got {str(out)!r} ({exc})") from None
+    finished.remove()
+    return result
+
+
+def _designed(
+    study: Study,
+    out: Path,
+    *,
+    executor: str,
+    scheduler: str | None,
+    workers: int | None,
+    box_budget: int | None,
+    t0: float,
+) -> tuple[Result, str]:
+    """The design, its robustness over the box, and the study text: ``(result, text)``."""
+    from workbench.design.robust import robustness
+
     data, best = design(study, executor=executor, scheduler=scheduler, workers=workers)
     values = best["parameters"]
     base = overrides(study, current(study))
@@ -355,13 +389,7 @@ def retune(
     result = Result.create("design", data, study_name=study.name, study_hash=study.hash)
     header = redesign_header(study, data["objective"], data["objective_used"], result.meta)
     text = with_header(text, header)  # comments only: the redesign's hash is unchanged
-    doc = json.dumps(result.document(), indent=1, allow_nan=False) + "\n"
-    try:
-        atomic_write_text(out.with_suffix(".json"), doc).chmod(0o644)  # a study is meant to be read
-        atomic_write_text(out, text).chmod(0o644)
-    except OSError as exc:
-        raise ParameterError(f"--out must be a writable path, got {str(out)!r} ({exc})") from None
-    return result
+    return result, text
 
 
 def _written_here(result_file: Path) -> bool:

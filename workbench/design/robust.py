@@ -36,8 +36,8 @@ import math
 from typing import Any
 
 from workbench.design.evaluate import worst_case
+from workbench.design.journal import run_tasks
 from workbench.design.margin import design_margin
-from workbench.runtime.executors import run_tasks
 from workbench.study.model import Study
 
 TF_TOL = 1e-8
@@ -168,6 +168,7 @@ def robustness(
     box_budget = MAX_BOXES if box_budget is None else box_budget
     covering = box_certificate(
         study,
+        runner=run_tasks,
         max_boxes=box_budget,
         executor=executor,
         scheduler=scheduler,

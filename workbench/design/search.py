@@ -38,9 +38,9 @@ import numpy as np
 from scipy.optimize import differential_evolution
 
 from workbench.design.evaluate import SEARCH_BUDGET, evaluate_task
+from workbench.design.journal import run_tasks
 from workbench.design.space import bounds, free, point
 from workbench.errors import ParameterError
-from workbench.runtime.executors import run_tasks
 from workbench.study.model import Study
 
 PENALTY = 1e3

@@ -391,25 +391,39 @@ def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
     A failed write (e.g. a full disk) removes the temporary file and raises a one-line
     ParameterError naming the file.
     """
-    path = Path(path)
-    tmp: str | None = None
+    return atomic_write_files({Path(path): payload})[0]
+
+
+def atomic_write_files(payloads: dict[Path, bytes]) -> list[Path]:
+    """Write several files that belong together: every one to a temporary sibling first, then
+    all renamed into place. A failed write (e.g. a full disk) leaves every previous file as it
+    was, removes the temporaries and raises a one-line ParameterError naming the file; the
+    renames themselves need no space.
+    """
+    tmps: dict[Path, str] = {}
+    current: Path | None = None
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(payload)
-        os.replace(tmp, path)
-        tmp = None
+        for path, payload in payloads.items():
+            current = path = Path(path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+            tmps[path] = tmp
+            with os.fdopen(fd, "wb") as handle:
+                handle.write(payload)
+        for path, tmp in list(tmps.items()):
+            current = path
+            os.replace(tmp, path)
+            del tmps[path]
     except OSError as exc:
         if exc.errno not in ENVIRONMENT_ERRNO:
             raise
         raise ParameterError(
-            f"{describe_path(path)} must be writable, with free space ({_why(exc)})"
+            f"{describe_path(current or Path('.'))} must be writable, with free space ({_why(exc)})"
         ) from None
     finally:
-        if tmp is not None:
+        for tmp in tmps.values():
             Path(tmp).unlink(missing_ok=True)
-    return path
+    return [Path(p) for p in payloads]
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:

@@ -41,16 +41,18 @@ def tighten_worst(
     budget: int,
     certify: Any,
     run: dict[str, Any],
+    runner: Any = None,
 ) -> tuple[int, list[dict[str, Any]]]:
     """Lower the box bound (the largest leaf's) by splitting the worst leaves: ``(spent, leaves)``.
 
     Each round halves the two worst leaves along :func:`split_axis` and certifies the halves in
     parallel; a leaf is replaced only when both its halves are certified (they tile it, so the
     cover stays a cover). Rounds stop when the budget of certificates is spent or a round does
-    not lower the bound.
+    not lower the bound. *runner*: as for :func:`box_bound`.
     """
-    from workbench.runtime.executors import run_tasks
+    from workbench.runtime.executors import run_tasks as default_runner
 
+    run_tasks = runner or default_runner
     spent = 0
     leaves = list(leaves)
     while budget - spent >= 2:
@@ -92,6 +94,7 @@ def box_bound(
     certify: Any = None,
     probe: bool = True,
     tighten: int = TIGHTEN,
+    runner: Any = None,
 ) -> BoxCertificate:
     """Certified bound on the worst-case peak of *controller* over the study's uncertainty box.
 
@@ -106,9 +109,13 @@ def box_bound(
     storage when it does not tighten the float search on the probe of their size
     (:func:`pieces_help`, reported as ``storage_pieces``). Once the box is covered, at most
     *tighten* more certificates (within *max_boxes*) split the worst leaves (:func:`tighten_worst`);
-    ``cover_bound`` is the bound before that.
+    ``cover_bound`` is the bound before that. *runner* replaces
+    :func:`workbench.runtime.executors.run_tasks` (same signature and result), e.g. with
+    :func:`workbench.design.journal.run_tasks`, which resumes a killed design.
     """
-    from workbench.runtime.executors import run_tasks
+    from workbench.runtime.executors import run_tasks as default_runner
+
+    run_tasks = runner or default_runner
 
     t0 = time.perf_counter()
     whole = SubBox.of(study.uncertainty.model_dump())
@@ -162,7 +169,15 @@ def box_bound(
     if not pending and tighten > 0:
         run = {"executor": executor, "scheduler": scheduler, "workers": workers, "quiet": quiet}
         extra, leaves = tighten_worst(
-            study, leaves, controller, c_grid, pieces, min(tighten, max_boxes - spent), certify, run
+            study,
+            leaves,
+            controller,
+            c_grid,
+            pieces,
+            min(tighten, max_boxes - spent),
+            certify,
+            run,
+            runner,
         )
         spent += extra
         tightening = extra
