@@ -101,7 +101,8 @@ def test_without_a_certifier_every_bound_is_null_with_the_reason(
 ) -> None:
     d = designed[2].data
     assert d["objective_used"].startswith("certified bound of every candidate")
-    assert d["ranking"]["extra_certified"] == 0  # nothing certified: nothing to rank against
+    k = d["ranking"]
+    assert k["certified"] == 0 and k["discarded"] == 0 and k["tried"] >= len(d["pareto"])
     for p in [*d["pareto"], d["chosen"], d["paper"]]:
         assert p["bound"] is None and p["certified"] is False
         assert "no certifier" in p["bound_details"]["reason"]
@@ -121,7 +122,12 @@ def test_certified_design_recertifies_every_pareto_point(tmp_path: Path) -> None
     certified = [p for p in d["pareto"] if p["bound"] is not None]
     assert certified, "no Pareto point was certified"
     assert d["chosen"]["bound"] == min(p["bound"] for p in certified)
+    assert d["chosen"]["bound"] == d["ranking"]["best_bound"]
     for p in d["pareto"]:
+        if p["bound"] is None and "cannot be the best" in p["bound_details"]["reason"]:
+            # not certified, soundly: a found peak is a lower bound on the worst peak
+            assert p["found"] > d["chosen"]["bound"]
+            continue
         s = apply(study, p["parameters"])
         cert = certified_bound(build_problem(s, controller="mrac_smc", jit=False))
         assert cert.certified == p["certified"]

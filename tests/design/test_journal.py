@@ -153,16 +153,15 @@ def test_a_killed_design_resumes_and_ends_as_an_uninterrupted_one(tmp_path: Path
         _design_cmd(study_file, out), env=env, stderr=subprocess.PIPE, text=True,
         start_new_session=True,
     )  # fmt: skip
-    generations = 0
+    killed = False
     assert proc.stderr is not None
-    for line in proc.stderr:  # kill on an event: the second generation of candidates done
-        if line.startswith("[design candidates") and " done in " in line:
-            generations += 1
-            if generations == 2:
-                os.killpg(proc.pid, signal.SIGKILL)
-                break
+    for line in proc.stderr:  # kill on an event: the first certificate finished
+        if line.startswith("[design certificates") and " done" in line:
+            os.killpg(proc.pid, signal.SIGKILL)
+            killed = True
+            break
     proc.wait(timeout=30)
-    assert generations == 2 and proc.returncode == -signal.SIGKILL
+    assert killed and proc.returncode == -signal.SIGKILL
     assert not out.exists() and not out.with_suffix(".json").exists()  # no half study
     assert journal.journal_path(out).exists()
     resumed = subprocess.run(
@@ -170,7 +169,7 @@ def test_a_killed_design_resumes_and_ends_as_an_uninterrupted_one(tmp_path: Path
     )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     line = next(x for x in resumed.stderr.splitlines() if x.startswith("[design] resuming:"))
-    assert int(line.split()[2]) >= 8  # at least the two generations of four candidates
+    assert int(line.split()[2]) >= 6  # the five candidates of the search and a certificate
     assert not journal.journal_path(out).exists()
     fresh = tmp_path / "fresh" / "tiny-redesign.toml"
     fresh.parent.mkdir()

@@ -77,7 +77,7 @@ def format_text(result: Result) -> str:
     k = d.get("ranking")
     if k:
         lines.append(
-            f"ranked by {k['by']}: {k['certified'] + k['extra_certified']} certified "
+            f"ranked by {k['by']}: {k['certified']} of {k['tried']} candidates certified "
             f"({k['extra_certified']} beyond the Pareto points), {k['discarded']} discarded, "
             f"{k['unranked']} left unranked"
         )

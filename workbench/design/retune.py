@@ -35,8 +35,8 @@ from workbench.study.text import with_header
 
 PARETO_MIN = 5
 PARETO_MAX = 6
-RANK_BATCH = 2  # certificates per batch of the ranking (one per default worker)
-RANK_EXTRA = 8  # at most this many certificates beyond the Pareto points and the input design
+RANK_BATCH = 2  # candidate certificates per batch of the ranking (one per default worker)
+RANK_MAX = 12  # at most this many candidate certificates (the input design's comes on top)
 FIGURES = ("p0", "zeta_m", "omega_m", "lam", "eta", "a", "gamma_scale", "theta0_scale")
 
 
@@ -215,74 +215,103 @@ def rank_by_bound(
     mode: Mode,
     opts: dict[str, Any],
 ) -> dict[str, Any]:
-    """Certify the Pareto points and the input design, then every other feasible candidate
-    that can still have the smallest certified bound, so that the design is ranked by the
-    certified bound wherever one can matter.
+    """Certify the input design and every feasible candidate that can still have the smallest
+    certified bound, so that the design is ranked by the certified bound wherever it matters.
 
     Soundness of the discard: a candidate's found peak is the peak of one admissible signal, a
     lower bound on its true worst peak, which every certified bound of it is at least. A
     candidate whose found peak exceeds the best certified bound so far is therefore certainly
-    worse than that design, and is not certified. The others are certified in increasing order
-    of their found peak (the cheap estimate), :data:`RANK_BATCH` at a time, until none is left
-    or :data:`RANK_EXTRA` extra certificates are spent (a fixed count, so that the result does
-    not depend on the machine's speed); those left then are reported as ``unranked``.
+    worse than that design, and is not certified (a Pareto point among them keeps its found
+    peak, with ``bound`` None and that reason). The others, the Pareto points and every other
+    feasible candidate alike, are certified in increasing order of their found peak (the cheap
+    estimate), :data:`RANK_BATCH` at a time, until none is left or :data:`RANK_MAX` candidate
+    certificates are spent (a fixed count, so that the result does not depend on the
+    machine's speed); those left then are reported as ``unranked``. With the ``control_rms``
+    objective the Pareto points are certified as they are, without a discard.
 
-    Returns ``extra`` (the certified non-Pareto records) and ``summary`` (counts and the
-    reason of every candidate that was not certified).
+    Returns ``extra`` (the candidates tried that are not Pareto points) and ``summary`` (the
+    counts: ``tried``, ``certified``, ``extra_certified`` beyond the Pareto points,
+    ``discarded``, ``unranked``, ``best_bound``).
     """
-    _certify_into(
-        study,
-        [(paper, None, True), *[(r, r["parameters"], False) for r in final]],
-        opts,
-        "design certificates",
-    )
     summary: dict[str, Any] = {
         "by": "certified bound, wherever a candidate's found peak does not exceed the best "
         "certified bound (a found peak is a lower bound on the candidate's true worst peak)",
-        "certified": len(final),
+        "tried": 0,
+        "certified": 0,
         "extra_certified": 0,
         "discarded": 0,
         "unranked": 0,
-        "extra_budget": RANK_EXTRA,
+        "budget": RANK_MAX,
     }
-    extra: list[dict[str, Any]] = []
     if mode.objective != "certified_peak":
-        summary["by"] = "not used: the objective is control RMS"
-        return {"extra": extra, "summary": summary}
-    if all(r["bound"] is None for r in final):
-        summary["by"] = "found peak: no Pareto point has a certified bound to rank against"
-        return {"extra": extra, "summary": summary}
-    seen = [r["parameters"] for r in final]
-    left = []
-    for r in sorted(feasible, key=lambda r: float(r["found"])):
+        _certify_into(
+            study,
+            [(paper, None, True), *[(r, r["parameters"], False) for r in final]],
+            opts,
+            "design certificates",
+        )
+        summary.update(
+            by="not used: the objective is control RMS",
+            tried=len(final),
+            certified=sum(1 for r in final if r["bound"] is not None),
+        )
+        return {"extra": [], "summary": summary}
+    seen: list[dict[str, float]] = []
+    left: list[dict[str, Any]] = []
+    for r in sorted([*final, *feasible], key=lambda r: float(r["found"])):
         if r["parameters"] not in seen:
             seen.append(r["parameters"])
             left.append(r)
+    done: list[dict[str, Any]] = []
 
     def best_bound() -> float:
-        bounds = [float(r["bound"]) for r in [*final, *extra] if r["bound"] is not None]
-        return min(bounds, default=math.inf)
+        return min((float(r["bound"]) for r in done if r["bound"] is not None), default=math.inf)
 
-    while left and len(extra) < RANK_EXTRA:
-        limit = best_bound()
-        kept = [r for r in left if float(r["found"]) <= limit]
-        summary["discarded"] += len(left) - len(kept)
-        left = kept
-        batch = left[: min(RANK_BATCH, RANK_EXTRA - len(extra))]
-        if not batch:
+    def drop(limit: float) -> None:
+        nonlocal left
+        for r in left:
+            if float(r["found"]) > limit:
+                r["bound"] = None
+                r["bound_details"] = {
+                    "bound": None,
+                    "certified": False,
+                    "reason": f"not certified: its found peak {float(r['found']):.6g} exceeds "
+                    f"the certified bound {limit:.6g} of another candidate, so it cannot be "
+                    "the best",
+                }
+                summary["discarded"] += 1
+        left = [r for r in left if float(r["found"]) <= limit]
+
+    items: list[tuple[dict[str, Any], dict[str, float] | None, bool]] = [(paper, None, True)]
+    while True:
+        drop(best_bound())
+        room = max(0, RANK_MAX - len(done))
+        batch = left[: min(RANK_BATCH, room)]
+        if not batch and not items:
             break
         left = left[len(batch) :]
-        _certify_into(
-            study, [(r, r["parameters"], False) for r in batch], opts, "design ranking certificates"
-        )
-        extra += batch
+        items += [(r, r["parameters"], False) for r in batch]
+        _certify_into(study, items, opts, "design certificates")
+        done += batch
+        items = []
+        if not batch:
+            break
+    drop(best_bound())
+    for r in left:
+        r["bound"] = None
+        r["bound_details"] = {
+            "bound": None,
+            "certified": False,
+            "reason": f"not certified: the design's budget of {RANK_MAX} candidate "
+            "certificates was spent on candidates with smaller found peaks",
+        }
+    summary["unranked"] = len(left)
+    summary["tried"] = len(done)
+    summary["certified"] = sum(1 for r in done if r["bound"] is not None)
+    summary["extra_certified"] = sum(1 for r in done if r not in final and r["bound"] is not None)
     limit = best_bound()
-    kept = [r for r in left if float(r["found"]) <= limit]
-    summary["discarded"] += len(left) - len(kept)
-    summary["unranked"] = len(kept)
-    summary["extra_certified"] = len(extra)
     summary["best_bound"] = None if limit == math.inf else limit
-    return {"extra": extra, "summary": summary}
+    return {"extra": [r for r in done if r not in final], "summary": summary}
 
 
 NOTE = "workbench design, seed {seed}, ranked by {used}"
