@@ -21,19 +21,22 @@ from typing import Any
 
 import numpy as np
 
+from workbench.design import journal
 from workbench.design.evaluate import SEARCH_BUDGET, certify_task, evaluate_task
+from workbench.design.journal import run_tasks
 from workbench.design.margin import kyp_margin
 from workbench.design.search import Mode, pareto_layers, peak_of, score, search
 from workbench.design.space import current, free, overrides
 from workbench.design.studyfile import redesign_header, redesign_text
 from workbench.errors import ParameterError
-from workbench.results.record import Result, atomic_write_text, check_output_file
-from workbench.runtime.executors import run_tasks
+from workbench.results.record import Result, atomic_write_files, check_output_file
 from workbench.study.model import Study
 from workbench.study.text import with_header
 
 PARETO_MIN = 5
 PARETO_MAX = 6
+RANK_BATCH = 2  # candidate certificates per batch of the ranking (one per default worker)
+RANK_MAX = 12  # at most this many candidate certificates (the input design's comes on top)
 FIGURES = ("p0", "zeta_m", "omega_m", "lam", "eta", "a", "gamma_scale", "theta0_scale")
 
 
@@ -146,21 +149,12 @@ def design(
     best = min(feasible, key=lambda r: score(r, mode))
     if best not in final:
         final.insert(0, best)
-    certs = run_tasks(
-        certify_task,
-        [(study, None, True), *[(study, r["parameters"], False) for r in final]],
-        label="design certificates",
-        **opts,
-    )
-    if certs.interrupted:
-        raise KeyboardInterrupt
-    for rec, got in zip([paper, *final], certs.results, strict=True):
-        rec["bound"], rec["bound_details"] = got["certificate"]["bound"], got["certificate"]
-        if got["found"] is not None and got["found"] >= rec["found"]:
-            rec["found"], rec["found_method"] = got["found"], got["found_method"]
-    certified = [r for r in final if r["bound"] is not None]
+    ranking = rank_by_bound(study, paper, final, feasible, mode, opts)
+    certified = [r for r in [*final, *ranking["extra"]] if r["bound"] is not None]
     if certified and study.design.objective == "certified_peak":
         best = min(certified, key=lambda r: float(r["bound"]))
+        if best not in final:
+            final.insert(0, best)
     pareto = [_point_record(r, mode) for r in final]
     pareto.sort(key=lambda p: (p["objective"] is None, p["objective"] or 0.0))
     chosen = _point_record(best, mode)
@@ -190,8 +184,134 @@ def design(
             "search_ranking": mode.used,
             "chosen_worst_case": f"gradient search (ocp), budget {SEARCH_BUDGET}",
         },
+        "ranking": ranking["summary"],
         "wall_s_search": time.perf_counter() - t0,
     }, best
+
+
+def _certify_into(
+    study: Study,
+    items: list[tuple[dict[str, Any], dict[str, float] | None, bool]],
+    opts: dict[str, Any],
+    label: str,
+) -> None:
+    """Certify each ``(record, values, search)`` in one batch (``values`` None: the input
+    design); store ``bound``/``bound_details``, and a larger found peak when searched."""
+    tasks = [(study, values, s_) for _, values, s_ in items]
+    certs = run_tasks(certify_task, tasks, label=label, **opts)
+    if certs.interrupted:
+        raise KeyboardInterrupt
+    for (rec, _, _), got in zip(items, certs.results, strict=True):
+        rec["bound"], rec["bound_details"] = got["certificate"]["bound"], got["certificate"]
+        if got["found"] is not None and got["found"] >= rec["found"]:
+            rec["found"], rec["found_method"] = got["found"], got["found_method"]
+
+
+def rank_by_bound(
+    study: Study,
+    paper: dict[str, Any],
+    final: list[dict[str, Any]],
+    feasible: list[dict[str, Any]],
+    mode: Mode,
+    opts: dict[str, Any],
+) -> dict[str, Any]:
+    """Certify the input design and every feasible candidate that can still have the smallest
+    certified bound, so that the design is ranked by the certified bound wherever it matters.
+
+    Soundness of the discard: a candidate's found peak is the peak of one admissible signal, a
+    lower bound on its true worst peak, which every certified bound of it is at least. A
+    candidate whose found peak exceeds the best certified bound so far is therefore certainly
+    worse than that design, and is not certified (a Pareto point among them keeps its found
+    peak, with ``bound`` None and that reason). The others, the Pareto points and every other
+    feasible candidate alike, are certified in increasing order of their found peak (the cheap
+    estimate), :data:`RANK_BATCH` at a time, until none is left or :data:`RANK_MAX` candidate
+    certificates are spent (a fixed count, so that the result does not depend on the
+    machine's speed); those left then are reported as ``unranked``. With the ``control_rms``
+    objective the Pareto points are certified as they are, without a discard.
+
+    Returns ``extra`` (the candidates tried that are not Pareto points) and ``summary`` (the
+    counts: ``tried``, ``certified``, ``extra_certified`` beyond the Pareto points,
+    ``discarded``, ``unranked``, ``best_bound``).
+    """
+    summary: dict[str, Any] = {
+        "by": "certified bound, wherever a candidate's found peak does not exceed the best "
+        "certified bound (a found peak is a lower bound on the candidate's true worst peak)",
+        "tried": 0,
+        "certified": 0,
+        "extra_certified": 0,
+        "discarded": 0,
+        "unranked": 0,
+        "budget": RANK_MAX,
+    }
+    if mode.objective != "certified_peak":
+        _certify_into(
+            study,
+            [(paper, None, True), *[(r, r["parameters"], False) for r in final]],
+            opts,
+            "design certificates",
+        )
+        summary.update(
+            by="not used: the objective is control RMS",
+            tried=len(final),
+            certified=sum(1 for r in final if r["bound"] is not None),
+        )
+        return {"extra": [], "summary": summary}
+    seen: list[dict[str, float]] = []
+    left: list[dict[str, Any]] = []
+    for r in sorted([*final, *feasible], key=lambda r: float(r["found"])):
+        if r["parameters"] not in seen:
+            seen.append(r["parameters"])
+            left.append(r)
+    done: list[dict[str, Any]] = []
+
+    def best_bound() -> float:
+        return min((float(r["bound"]) for r in done if r["bound"] is not None), default=math.inf)
+
+    def drop(limit: float) -> None:
+        nonlocal left
+        for r in left:
+            if float(r["found"]) > limit:
+                r["bound"] = None
+                r["bound_details"] = {
+                    "bound": None,
+                    "certified": False,
+                    "reason": f"not certified: its found peak {float(r['found']):.6g} exceeds "
+                    f"the certified bound {limit:.6g} of another candidate, so it cannot be "
+                    "the best",
+                }
+                summary["discarded"] += 1
+        left = [r for r in left if float(r["found"]) <= limit]
+
+    items: list[tuple[dict[str, Any], dict[str, float] | None, bool]] = [(paper, None, True)]
+    while True:
+        drop(best_bound())
+        room = max(0, RANK_MAX - len(done))
+        batch = left[: min(RANK_BATCH, room)]
+        if not batch and not items:
+            break
+        left = left[len(batch) :]
+        items += [(r, r["parameters"], False) for r in batch]
+        _certify_into(study, items, opts, "design certificates")
+        done += batch
+        items = []
+        if not batch:
+            break
+    drop(best_bound())
+    for r in left:
+        r["bound"] = None
+        r["bound_details"] = {
+            "bound": None,
+            "certified": False,
+            "reason": f"not certified: the design's budget of {RANK_MAX} candidate "
+            "certificates was spent on candidates with smaller found peaks",
+        }
+    summary["unranked"] = len(left)
+    summary["tried"] = len(done)
+    summary["certified"] = sum(1 for r in done if r["bound"] is not None)
+    summary["extra_certified"] = sum(1 for r in done if r not in final and r["bound"] is not None)
+    limit = best_bound()
+    summary["best_bound"] = None if limit == math.inf else limit
+    return {"extra": [r for r in done if r not in final], "summary": summary}
 
 
 NOTE = "workbench design, seed {seed}, ranked by {used}"
@@ -216,7 +336,6 @@ def retune(
     box (:func:`workbench.worstcase.certify.box.branch_and_bound.box_bound`, default
     :data:`~workbench.worstcase.certify.box.branch_and_bound.MAX_BOXES`).
     """
-    from workbench.design.robust import robustness
 
     out = Path(out)
     if out.suffix != ".toml":
@@ -227,6 +346,40 @@ def retune(
     check_output_file(out, ours=lambda path: _written_here(path.with_suffix(".json")))
     check_output_file(out.with_suffix(".json"), ours=_written_here)
     t0 = time.perf_counter()
+    with journal.active(journal.journal_path(out)) as finished:
+        result, text = _designed(
+            study,
+            out,
+            executor=executor,
+            scheduler=scheduler,
+            workers=workers,
+            box_budget=box_budget,
+            t0=t0,
+        )
+    doc = json.dumps(result.document(), indent=1, allow_nan=False) + "\n"
+    try:  # both files or neither: a full disk leaves the previous pair as it was
+        payloads = {out.with_suffix(".json"): doc.encode("utf-8"), out: text.encode("utf-8")}
+        for path in atomic_write_files(payloads):
+            path.chmod(0o644)  # a study is meant to be read
+    except OSError as exc:
+        raise ParameterError(f"--out must be a writable path, got {str(out)!r} ({exc})") from None
+    finished.remove()
+    return result
+
+
+def _designed(
+    study: Study,
+    out: Path,
+    *,
+    executor: str,
+    scheduler: str | None,
+    workers: int | None,
+    box_budget: int | None,
+    t0: float,
+) -> tuple[Result, str]:
+    """The design, its robustness over the box, and the study text: ``(result, text)``."""
+    from workbench.design.robust import robustness
+
     data, best = design(study, executor=executor, scheduler=scheduler, workers=workers)
     values = best["parameters"]
     base = overrides(study, current(study))
@@ -265,13 +418,7 @@ def retune(
     result = Result.create("design", data, study_name=study.name, study_hash=study.hash)
     header = redesign_header(study, data["objective"], data["objective_used"], result.meta)
     text = with_header(text, header)  # comments only: the redesign's hash is unchanged
-    doc = json.dumps(result.document(), indent=1, allow_nan=False) + "\n"
-    try:
-        atomic_write_text(out.with_suffix(".json"), doc).chmod(0o644)  # a study is meant to be read
-        atomic_write_text(out, text).chmod(0o644)
-    except OSError as exc:
-        raise ParameterError(f"--out must be a writable path, got {str(out)!r} ({exc})") from None
-    return result
+    return result, text
 
 
 def _written_here(result_file: Path) -> bool:
