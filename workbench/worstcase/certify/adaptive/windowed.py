@@ -1,0 +1,625 @@
+r"""A windowed (time-resolved) certificate of the adaptive loops: ``method = "windowed_excursion"``.
+
+The argument
+------------
+Cut :math:`[0, T]` into :math:`W` equal windows :math:`I_k = [t_k, t_{k+1}]`, :math:`h = T/W`.
+The loop is the exact linear :math:`\zeta`-system of
+:mod:`workbench.worstcase.certify.adaptive.model` (frozen at :math:`\theta(0)`, from rest), driven
+by :math:`d`, :math:`\psi = \tilde\theta^T\varphi` and the compensator's remainder :math:`r`.
+Instead of one bound per signal for the whole horizon (the excursion fixed point of
+:mod:`workbench.worstcase.certify.adaptive.search`), claim one per window and signal:
+
+.. math::
+
+    |\tilde\theta_i| \le \delta_{k,i}, \quad |s| \le S_k, \quad |\psi| \le \Psi_k
+    \quad\text{on } [0, t_{k+1}],
+
+non-decreasing in :math:`k`. While they hold, the inputs on :math:`[0, t]`, :math:`t \in I_k`,
+are bounded by the *piecewise-constant* envelope :math:`U_j = (\bar d, \Psi_j, \rho(S_j))` on
+:math:`I_j`, :math:`j \le k`, and each output obeys
+
+.. math::
+
+    |o(t)| \le \sum_{m=0}^{k} c^{o,q}_m U_{q,k-m} \quad\text{summed over the inputs } q, \qquad
+    c^{o,q}_m = \int_{mh}^{(m+1)h} |h_{o,q}| \;(+|D_{o,q}| \text{ for } m = 0),
+
+because :math:`o(t) = \int_0^t h(\sigma) q(t-\sigma)d\sigma` and :math:`t - \sigma` lies in a
+window of index :math:`\le k - m` when :math:`\sigma \in [mh, (m+1)h]`, where the envelope is at
+most :math:`U_{k-m}` (it is non-decreasing). Likewise the Lyapunov weight gives
+:math:`\|\zeta(t)\|_{P_L} \le X_k = \sum_q \|B_q\|_{P_L}\sum_m e_m U_{q,k-m}`,
+:math:`e_m = \int_{mh}^{(m+1)h} e^{-\alpha\sigma}d\sigma`, and the dissipation certificates of
+:mod:`workbench.worstcase.certify.adaptive.dissipation` (storage pieces = windows) give, for
+:math:`t \in I_k`,
+
+.. math::
+
+    \pm\int_0^t y\varphi_i \le \sum_{j<k} h\,\lambda_j^T U_j^2 + (t - t_k)\lambda_k^T U_k^2
+    + \nu(t) X_k^2,
+
+affine in :math:`t` on the window, so at most its larger end value. This yields the derived
+bounds :math:`\delta'_k, S'_k, \Psi'_k` (and :math:`|y| \le Y_k`). Each derived bound for window
+:math:`k` uses the claimed bounds of windows :math:`\le k` only. *First-exit bootstrap*: if every
+derived bound is strictly below its claim, no claim can be reached first. Suppose one were, first
+at :math:`t^*` in window :math:`k`; up to :math:`t^*` all claims held (continuity: every signal is
+continuous and starts at 0), so the derived bounds hold on :math:`[0, t^*]`, and they are strictly
+smaller, so by continuity the signal is strictly below its claim at :math:`t^*`, a contradiction.
+Hence the claims hold on all of :math:`[0, T]` (the solution exists there since it stays
+bounded), and :math:`\sup_{t \le T}|y| \le \max_k Y_k`.
+
+The gain over the single fixed point: early windows see the small excursion they actually
+allow, not the whole horizon's, and the finite-horizon norms :math:`\sum_{m \le k} c_m` of early
+windows are smaller. The loop is *not* re-frozen at a moving centre of theta: every window keeps
+the coordinates frozen at :math:`\theta(0)` (and so the dissipation storages of one
+:math:`\zeta`-system), which is what lets the state bound pass from window to window without an
+initial-state set.
+
+Soundness: the float search proposes the multipliers and the claim; :func:`recheck_windowed`
+rebuilds the exact model, decides every matrix inequality in exact rational arithmetic
+(:func:`~workbench.worstcase.certify.adaptive.dissipation.check_rate`,
+:func:`~workbench.worstcase.certify.adaptive.dissipation.check_lyapunov`), encloses each chunk
+:math:`c_m` between the validated l1 norms on :math:`[0, (m+1)h]` (upper) and :math:`[0, mh]`
+(lower) of :func:`~workbench.worstcase.validated.l1.l1_upper`, adds the proven rounding terms of
+:func:`~workbench.worstcase.certify.adaptive.recheck.rounding_terms`, and evaluates the map in arb
+balls at the claim, which must be a strict post-fixed point.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+from flint import arb, ctx
+
+from workbench.worstcase.certify.adaptive.dissipation import (
+    RateSolver,
+    check_lyapunov,
+    check_rate,
+    lyapunov_weight,
+)
+from workbench.worstcase.certify.adaptive.excursion import Rates, qball, rho_of
+from workbench.worstcase.certify.adaptive.model import AdaptiveModel, build_model, mismatch, qarray
+from workbench.worstcase.certify.adaptive.recheck import (
+    MISMATCH_TOL,
+    PRECISION,
+    objective_bound,
+    rounding_terms,
+)
+from workbench.worstcase.certify.certificate import (
+    CHECK_FAILED,
+    DIVERGES,
+    NOT_APPLICABLE,
+    NOT_CONVERGED,
+    NOT_VALIDATED,
+    PASSED,
+    SOLVER_FAILED,
+    UNSTABLE,
+    BoundCertificate,
+    Failed,
+    Recheck,
+)
+from workbench.worstcase.linear.bounds import exp_integral, power_rows
+from workbench.worstcase.problem import WorstCaseProblem
+from workbench.worstcase.validated.l1 import float_up, l1_upper
+
+__all__ = ["METHOD", "WINDOWS", "recheck_windowed", "windowed_bound", "windowed_map"]
+
+METHOD = "windowed_excursion"
+WINDOWS = 8
+C_GRID = (0.9, 0.5)
+INFLATE = 1e-4
+MAX_ITER = 400
+
+ASSUMPTIONS = (
+    "d measurable with |d(t)| <= dbar on [0, T]; r = 0; the loop starts at rest with "
+    "theta(0) = mrac.theta0",
+    "the loop equals the exact rational model rebuilt from its setup (checked against the "
+    "CasADi right-hand side at random states)",
+    "[0, T] cut into equal windows; per window a claimed bound on theta - theta(0), s and psi, "
+    "non-decreasing; derived bounds from l1 chunks of the transformed linear loop over the "
+    "piecewise-constant input envelope; a strict post-fixed point closes the first-exit "
+    "bootstrap window by window",
+    "the adaptation integrals bounded by dissipation inequalities with a storage piecewise "
+    "affine in t (one piece per window), checked in exact rational arithmetic",
+    "l1 chunks enclosed between validated ball-arithmetic norms (python-flint arb), plus a "
+    "proven bound for the rounding of the model to floats",
+)
+
+
+@dataclass(eq=False)
+class Windowed:
+    """The data the map needs: model, chunk norms, Lyapunov weight, multipliers."""
+
+    model: AdaptiveModel
+    windows: int
+    horizon: Any
+    chunks: dict[str, list[list[Any]]]  # output -> input -> chunk m
+    bnorm: list[Any]  # ||B_q||_{P_L} per input
+    decay: list[Any]  # e_m
+    rates: dict[tuple[str, int], Rates]
+    corr: dict[str, list[Any]] | None = None  # rounding terms per output and input
+
+
+def _max(a: Any, b: Any) -> Any:
+    return a.max(b) if isinstance(a, arb) else max(a, b)
+
+
+def windowed_map(
+    w: Windowed, x: list[list[Any]], dbar: Any, *, ball: bool
+) -> tuple[list[list[Any]], dict[str, Any]]:
+    """One application of the windowed map; ``x[k] = (delta_active..., S, Psi)`` per window.
+
+    The claimed rows are first made non-decreasing (a running maximum, which keeps the map
+    monotone); the image is returned non-decreasing too, with ``info["Y"]`` the peak bound per
+    window (from the image's inputs) and ``info["delta"]`` the last window's excursion bounds.
+    """
+    m = w.model
+    na = len(m.active)
+    W = w.windows
+    zero: Any = arb(0) if ball else 0.0
+    h = w.horizon / W
+    rows: list[list[Any]] = []
+    run: list[Any] | None = None
+    for k in range(W):
+        row = list(x[k])
+        run = row if run is None else [_max(a, b) for a, b in zip(run, row, strict=True)]
+        rows.append(run)
+
+    def inputs(rs: list[list[Any]]) -> list[list[Any]]:
+        out = []
+        for r in rs:
+            S, Psi = r[na], r[na + 1]
+            out.append([dbar, Psi, rho_of(m, S, ball=ball)])
+        return out
+
+    def output(name: str, U: list[list[Any]], k: int) -> Any:
+        tot = zero
+        for q in range(m.m):
+            ch = w.chunks[name][q]
+            for j in range(k + 1):
+                tot = tot + ch[j] * U[k - j][q]
+            if w.corr is not None:
+                tot = tot + w.corr[name][q] * U[k][q]
+        return tot
+
+    U = inputs(rows)
+    names = m.phi_names()
+    new: list[list[Any]] = []
+    cum: dict[tuple[str, int], Any] = {key: zero for key in w.rates}
+    prev: list[Any] | None = None
+    for k in range(W):
+        Phi = [output(nm, U, k) for nm in names]
+        Psi_new = sum((rows[k][j] * Phi[j] for j in range(na)), zero)
+        S_new = output("s", U, k) if m.smc else zero
+        X = zero
+        for q in range(m.m):
+            for j in range(k + 1):
+                X = X + w.bnorm[q] * w.decay[j] * U[k - j][q]
+        X2 = X * X
+        d_new = []
+        for j, nm in enumerate(names):
+            worst = zero
+            for sign in (1, -1):
+                r = w.rates[(nm, sign)]
+                lam = r.lam[k]
+                rate = sum(
+                    (
+                        (arb(float(lam[q])) if ball else float(lam[q])) * U[k][q] ** 2
+                        for q in range(m.m)
+                    ),
+                    zero,
+                )
+                nu0 = arb(float(r.nu[k])) if ball else float(r.nu[k])
+                nu1 = arb(float(r.nu[k + 1])) if ball else float(r.nu[k + 1])
+                start = cum[(nm, sign)]
+                end = start + h * rate
+                cum[(nm, sign)] = end
+                worst = _max(worst, _max(start + nu0 * X2, end + nu1 * X2))
+            gam = arb(float(m.gamma[j])) if ball else float(m.gamma[j])
+            d_new.append(gam * worst)
+        row = [*d_new, S_new, Psi_new]
+        if prev is not None:
+            row = [_max(a, b) for a, b in zip(prev, row, strict=True)]
+        new.append(row)
+        prev = row
+    U_new = inputs(new)
+    Y = [output("y", U_new, k) for k in range(W)]
+    return new, {"Y": Y, "delta": new[-1][:na]}
+
+
+# ------------------------------------------------------------------ float search
+
+
+def chunks_float(
+    model: AdaptiveModel, horizon: float, windows: int
+) -> dict[str, list[list[float]]]:
+    """Floating-point chunk norms :math:`c_m` of every output-input channel (trapezoid rule)."""
+    eig = np.linalg.eigvals(model.Af)
+    fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
+    per = int(max(4000, math.ceil(horizon * fastest * 50 / windows)))
+    count = per * windows
+    step = horizon / count
+    ad, _ = exp_integral(model.Af, step)
+    out: dict[str, list[list[float]]] = {nm: [] for nm in model.outputs_f}
+    for q in range(model.m):
+        b = model.Bf[:, q]
+        states = power_rows(ad, b, count + 1) if np.any(b != 0) else None
+        for name, (C, D) in model.outputs_f.items():
+            if states is None:
+                out[name].append([abs(float(D[q]))] + [0.0] * (windows - 1))
+                continue
+            hv = np.abs(states @ C)
+            ch = []
+            for j in range(windows):
+                seg = hv[j * per : (j + 1) * per + 1]
+                ch.append(step * (seg.sum() - 0.5 * (seg[0] + seg[-1])))
+            ch[0] += abs(float(D[q]))
+            out[name].append(ch)
+    return out
+
+
+def _decay(alpha: Any, h: Any, windows: int, *, ball: bool) -> list[Any]:
+    out = []
+    for j in range(windows):
+        if ball:
+            a = arb(alpha)
+            out.append(((-a * j * h).exp() - (-a * (j + 1) * h).exp()) / a)
+        else:
+            out.append((math.exp(-alpha * j * h) - math.exp(-alpha * (j + 1) * h)) / alpha)
+    return out
+
+
+def _iterate(w: Windowed, dbar: float, scale: float) -> list[list[float]] | Failed:
+    """Least fixed point of the float map from zero, or why it does not close."""
+    na = len(w.model.active)
+    x = [[0.0] * (na + 2) for _ in range(w.windows)]
+    for it in range(MAX_ITER):
+        new, _ = windowed_map(w, x, dbar, ball=False)
+        arr = np.asarray(new, float)
+        if (
+            not np.all(np.isfinite(arr))
+            or np.any(arr[:, :na] > 10 * scale)
+            or np.any(arr[:, na:] > 1e6)
+        ):
+            last = np.asarray(new, float)
+            k = int(
+                np.argmax(
+                    np.any(last[:, :na] > 10 * scale, axis=1) | ~np.all(np.isfinite(last), axis=1)
+                )
+            )
+            return Failed(
+                DIVERGES,
+                f"windowed fixed point diverges after {it + 1} iterations, first in window "
+                f"{k + 1} of {w.windows} (t in [{k * w.horizon / w.windows:.3g}, "
+                f"{(k + 1) * w.horizon / w.windows:.3g}] s): delta = "
+                f"{np.array2string(last[k, :na], precision=3)}",
+            )
+        if np.all(np.abs(arr - np.asarray(x)) <= 1e-13 * (np.abs(arr) + 1e-300)):
+            return new
+        x = new
+    return Failed(NOT_CONVERGED, f"windowed fixed point not reached in {MAX_ITER} iterations")
+
+
+def _solve_rates(
+    w: Windowed, solver: RateSolver, U: np.ndarray, X: float
+) -> dict[tuple[str, int], Rates] | Failed:
+    rates = {}
+    for nm in w.model.phi_names():
+        for sign in (1, -1):
+            got = solver.solve(nm, sign, U, X)
+            if got is None:
+                return Failed(
+                    SOLVER_FAILED,
+                    f"dissipation LMI for {'+' if sign > 0 else '-'}int "
+                    f"y {nm} on {w.windows} pieces not solved",
+                )
+            rates[(nm, sign)] = Rates(*got)
+    return rates
+
+
+def _search_c(
+    problem: WorstCaseProblem, c: float, windows: int
+) -> tuple[Windowed, list[list[float]], dict[str, Any], np.ndarray, float] | Failed:
+    """Model, multipliers and a strict post-fixed point of the windowed map for one ``c``."""
+    dbar, T = float(problem.dbar), float(problem.horizon)
+    model = build_model(problem.loop, Fraction(c).limit_denominator(1000))
+    if isinstance(model, Failed):
+        return model
+    if not np.all(np.linalg.eigvals(model.Af).real < 0):
+        return Failed(UNSTABLE, f"the transformed frozen loop is unstable at c = {c}")
+    PL, alpha = lyapunov_weight(model.Af)
+    if not alpha > 0:
+        return Failed(UNSTABLE, "the frozen loop has no decay rate alpha > 0")
+    bnorm = [math.sqrt(max(0.0, float(b @ PL @ b))) for b in model.Bf.T]
+    w = Windowed(
+        model=model,
+        windows=windows,
+        horizon=T,
+        chunks=chunks_float(model, T, windows),
+        bnorm=bnorm,
+        decay=_decay(alpha, T / windows, windows, ball=False),
+        rates={},
+    )
+    solver = RateSolver(model, PL, horizon=T, segments=windows)
+    scale = 1.0 + float(np.max(np.abs(model.theta0)))
+    tau = (1 - math.exp(-alpha * T)) / alpha
+    best: tuple[dict, list[list[float]], float] | None = None
+    why: Failed | None = None
+    U = np.array([dbar, 1e-2 * dbar, 0.0])
+    for _round in range(3):
+        if model.smc:
+            U[2] = float(rho_of(model, float(sum(w.chunks["s"][0])) * dbar, ball=False))
+        X = tau * float(np.dot(bnorm, U))
+        rates = _solve_rates(w, solver, U, X)
+        if isinstance(rates, Failed):
+            why = rates
+            break
+        w.rates = rates
+        got = _iterate(w, dbar, scale)
+        if isinstance(got, Failed):
+            why = got
+            if best is None:
+                U[1] *= 10  # a larger psi weight: the multipliers then favour the psi channel
+                continue
+            break
+        _, info = windowed_map(w, got, dbar, ball=False)
+        Y = max(info["Y"])
+        if best is not None and Y >= best[2] * (1 - 1e-4):
+            break
+        best = (rates, got, Y)
+        na = len(model.active)
+        last = got[-1]
+        U = np.array([dbar, last[na + 1], float(rho_of(model, last[na], ball=False))])
+    if best is None:
+        return why or Failed(DIVERGES, "windowed fixed point does not close")
+    w.rates = best[0]
+    claimed = best[1]
+    for _ in range(MAX_ITER):
+        image, _ = windowed_map(w, claimed, dbar, ball=False)
+        nxt = [[(1 + INFLATE) * v + 1e-30 * (1.0 + dbar) for v in row] for row in image]
+        done = np.all(np.abs(np.asarray(nxt) - np.asarray(claimed)) <= 1e-12 * np.abs(nxt))
+        claimed = nxt
+        if done:
+            break
+    image, info = windowed_map(w, claimed, dbar, ball=False)
+    if not np.all(np.asarray(image) < np.asarray(claimed)):
+        return Failed(DIVERGES, "no strict post-fixed point of the windowed map")
+    return w, claimed, info, PL, alpha
+
+
+def _candidate(
+    problem: WorstCaseProblem,
+    w: Windowed,
+    claimed: list[list[float]],
+    info: dict[str, Any],
+    PL: np.ndarray,
+    alpha: float,
+    scan: list[dict[str, Any]],
+    wall: float,
+) -> BoundCertificate:
+    m = w.model
+    arrays: dict[str, np.ndarray] = {"claimed": np.asarray(claimed, float), "P_L": PL}
+    for (nm, sign), r in w.rates.items():
+        key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
+        arrays[f"P_{key}"] = r.P
+        arrays[f"lam_{key}"] = np.asarray(r.lam, float)
+        arrays[f"nu_{key}"] = np.asarray(r.nu, float)
+    details = {
+        "c": str(m.c),
+        "alpha": str(Fraction(alpha)),
+        "windows": w.windows,
+        "active": list(m.active),
+        "dbar": problem.dbar,
+        "horizon_s": problem.horizon,
+        "peak_per_window": [float(v) for v in info["Y"]],
+        "scan": scan,
+        "argument": (
+            "[0, T] in equal windows; per window claimed bounds on theta - theta(0), s, psi; "
+            "outputs bounded by l1 chunks over the piecewise-constant input envelope, the "
+            "adaptation integrals by exact-checked dissipation LMIs with one storage piece per "
+            "window; a strict post-fixed point closes the first-exit bootstrap"
+        ),
+        "search_wall_s": wall,
+    }
+    return BoundCertificate(
+        bound=float(max(info["Y"])),
+        certified=False,
+        method=METHOD,
+        assumptions=ASSUMPTIONS,
+        arrays=arrays,
+        details=details,
+    )
+
+
+# ------------------------------------------------------------------ validated re-check
+
+
+def _chunks_validated(
+    model: AdaptiveModel, T: float, W: int
+) -> dict[str, list[list[arb]]] | Failed:
+    """Chunk norms enclosed by validated l1 norms: ``c_m <= up[0,(m+1)h] - low[0,mh]``."""
+    h = Fraction(T) / W
+    out: dict[str, list[list[arb]]] = {}
+    seen: dict[tuple[bytes, int, float], list[arb]] = {}
+    for name, (C, D) in model.outputs_f.items():
+        rows = []
+        for q in range(model.m):
+            b = model.Bf[:, q]
+            key = (np.asarray(C, float).tobytes(), q, float(D[q]))
+            if key in seen:
+                rows.append(seen[key])
+                continue
+            if not np.any(b != 0):
+                ch = [abs(arb(float(D[q])))] + [arb(0)] * (W - 1)
+            else:
+                ups, lows = [], []
+                for j in range(1, W + 1):
+                    got = l1_upper(model.Af, b, C, float(D[q]), horizon=float(h * j))
+                    if not got.certified or got.upper is None or got.lower is None:
+                        return Failed(
+                            NOT_VALIDATED,
+                            f"validated l1 norm of {name} <- "
+                            f"{model.inputs[q]} on [0, {float(h * j):.4g}]: {got.reason}",
+                        )
+                    ups.append(arb(got.upper))
+                    lows.append(arb(got.lower))
+                ch = [ups[0]] + [ups[j] - lows[j - 1] for j in range(1, W)]
+            seen[key] = ch
+            rows.append(ch)
+        out[name] = rows
+    return out
+
+
+def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Recheck:
+    """Independent validated re-check of a windowed certificate (module docstring)."""
+    t0 = time.perf_counter()
+    d, arr = cert.details, cert.arrays
+    if cert.bound is None or "windows" not in d or "claimed" not in arr:
+        return Recheck.failed(NOT_APPLICABLE, "the certificate carries no windowed claim")
+    if abs(problem.dbar - d.get("dbar", -1)) > 0 or problem.horizon != d.get("horizon_s"):
+        return Recheck.failed(NOT_APPLICABLE, "the certificate is for another dbar or horizon")
+    err = mismatch(problem.loop)
+    if not err <= MISMATCH_TOL:
+        return Recheck.failed(CHECK_FAILED, f"model differs from the loop's rhs by {err:.3g}")
+    model = build_model(problem.loop, Fraction(d["c"]))
+    if isinstance(model, Failed):
+        return Recheck.failed(model.status, model.reason)
+    if list(model.active) != list(d["active"]):
+        return Recheck.failed(NOT_APPLICABLE, "the certificate's active regressors differ")
+    W = int(d["windows"])
+    na = len(model.active)
+    claimed_f = np.asarray(arr["claimed"], float)
+    if claimed_f.shape != (W, na + 2) or not np.all(np.isfinite(claimed_f)):
+        return Recheck.failed(CHECK_FAILED, "the claimed window bounds have the wrong shape")
+    PL, alpha = arr["P_L"], Fraction(d["alpha"])
+    lyap = check_lyapunov([model.A, qarray(model.Af)], PL, float(alpha))
+    if isinstance(lyap, Failed):
+        return Recheck.failed(lyap.status, lyap.reason)
+    T = float(problem.horizon)
+    rates: dict[tuple[str, int], Rates] = {}
+    for nm in model.phi_names():
+        for sign in (1, -1):
+            key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
+            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
+            if np.asarray(lam).shape[0] != W or not check_rate(model, nm, sign, P, lam, nu, PL, T):
+                return Recheck.failed(
+                    CHECK_FAILED, f"dissipation inequality for {key} fails the exact check"
+                )
+            rates[(nm, sign)] = Rates(P, lam, nu)
+    old = ctx.prec
+    ctx.prec = PRECISION
+    try:
+        chunks = _chunks_validated(model, T, W)
+        if isinstance(chunks, Failed):
+            return Recheck.failed(chunks.status, chunks.reason)
+        corr, _ = rounding_terms(model, PL, alpha, T, lyap["mu"], lyap["Lam"])
+        Pq = qarray(PL)
+        Pq = (Pq + Pq.T) * Fraction(1, 2)
+        bnorm = [
+            qball(max(Fraction(0), model.B[:, q] @ Pq @ model.B[:, q])).sqrt()
+            for q in range(model.m)
+        ]
+        hq = qball(Fraction(T) / W)
+        decay = []
+        a = qball(alpha)
+        for j in range(W):
+            decay.append(((-a * j * hq).exp() - (-a * (j + 1) * hq).exp()) / a)
+        w = Windowed(model, W, qball(Fraction(T)), chunks, bnorm, decay, rates, corr)  # type: ignore[arg-type]
+        claimed = [[arb(float(v)) for v in row] for row in claimed_f]
+        new, info = windowed_map(w, claimed, arb(problem.dbar), ball=True)
+        # the map's running maximum makes a decreasing claim count as its envelope: demand the
+        # claim itself be non-decreasing, so that it is what was proven
+        mono = all(
+            claimed_f[k + 1][i] >= claimed_f[k][i] for k in range(W - 1) for i in range(na + 2)
+        )
+        below = all(
+            n < c for nr, cr in zip(new, claimed, strict=True) for n, c in zip(nr, cr, strict=True)
+        )
+        if not (mono and below):
+            return Recheck.failed(
+                CHECK_FAILED, "the claimed window bounds are not a strict post-fixed point"
+            )
+        peak_ball = info["Y"][0]
+        for v in info["Y"][1:]:
+            peak_ball = peak_ball.max(v)
+        peak = float_up(peak_ball)
+        delta = [0.0] * len(model.theta0)
+        for j, i in enumerate(model.active):
+            delta[i] = float_up(info["delta"][j])
+        bound = objective_bound(problem, peak, info["delta"], model)
+    finally:
+        ctx.prec = old
+    return Recheck(
+        ok=True,
+        status=PASSED,
+        reason=None,
+        peak=peak,
+        delta=delta,
+        bound=bound,
+        wall_s=time.perf_counter() - t0,
+    )
+
+
+# ------------------------------------------------------------------ the public entry
+
+
+def windowed_bound(
+    problem: WorstCaseProblem, *, windows: int = WINDOWS, c_grid: tuple[float, ...] = C_GRID
+) -> BoundCertificate:
+    """Certified bound of an ``mrac``/``mrac_smc`` problem by the windowed argument.
+
+    The float search tries each ``c`` (``mrac_smc``; ``mrac`` has none) and hands the tightest
+    closing claim to :func:`recheck_windowed`; ``certified`` only when that passes, else
+    ``bound`` is None with the reason.
+    """
+    t0 = time.perf_counter()
+    if problem.controller not in ("mrac", "mrac_smc"):
+        return BoundCertificate.none(METHOD, f"not an adaptive loop: {problem.controller}")
+    smc = bool(problem.loop.setup["controller"]["smc"]["enabled"])
+    smc = smc and float(problem.loop.setup["controller"]["smc"]["eta"]) > 0
+    grid = c_grid if smc else (0.0,)
+    found = []
+    scan: list[dict[str, Any]] = []
+    reasons = []
+    for c in grid:
+        got = _search_c(problem, c, windows)
+        if isinstance(got, Failed):
+            reasons.append(f"c = {c}: {got.reason}")
+            scan.append({"c": c, "peak": None, "reason": got.reason})
+            continue
+        peak = float(max(got[2]["Y"]))
+        scan.append({"c": c, "peak": peak, "reason": None})
+        found.append((peak, got))
+    wall = time.perf_counter() - t0
+    if not found:
+        return BoundCertificate.none(METHOD, "; ".join(reasons))
+    found.sort(key=lambda f: f[0])
+    reason = ""
+    for peak, (w, claimed, info, PL, alpha) in found:
+        cert = _candidate(problem, w, claimed, info, PL, alpha, scan, wall)
+        check = recheck_windowed(problem, cert)
+        cand: dict[str, float | None] = {
+            f"{METHOD} (float)": peak if problem.objective in ("peak", "final") else None
+        }
+        if check.ok and check.bound is not None:
+            cand[METHOD] = check.bound
+            details = {
+                **cert.details,
+                "recheck": check.to_dict(),
+                "delta_bound": check.delta,
+                "peak_bound": check.peak,
+            }
+            return BoundCertificate(
+                bound=check.bound,
+                certified=True,
+                method=METHOD,
+                assumptions=ASSUMPTIONS,
+                candidates=cand,
+                arrays=cert.arrays,
+                details=details,
+            )
+        reason = f"validated re-check failed: {check.reason}"
+    return BoundCertificate.none(METHOD, reason)
