@@ -9,8 +9,15 @@ controller                argument
                           (:mod:`~workbench.worstcase.certify.fixed_smc.small_gain`) and the
                           star-norm LMI (:mod:`~workbench.worstcase.certify.fixed_smc.star_norm`):
                           the tighter certified one is the bound, both are ``candidates``
-``mrac``, ``mrac_smc``    :func:`workbench.worstcase.certify.adaptive.search.adaptive_bound`
+``mrac``, ``mrac_smc``    the excursion fixed point
+                          (:func:`workbench.worstcase.certify.adaptive.search.adaptive_bound`)
+                          and the windowed certificate
+                          (:func:`workbench.worstcase.certify.adaptive.windowed.windowed_bound`):
+                          both are tried, the tighter certified one is the bound
 ========================  ==========================================================
+
+Every method tried is listed in ``details["methods_tried"]``: its name, its bound (``None``
+where it gave none), whether it was certified, its reason and its seconds.
 
 The linear and ``fixed_smc`` arguments bound ``sup_{t<=T} |y(t)|``, so they serve the ``peak``
 and ``final`` objectives alike (and, with ``for_all_t``, ``sup_{t>=0} |y(t)|``); other
@@ -28,20 +35,52 @@ import numpy as np
 
 from workbench.control.loop import ADAPTIVE_CONTROLLERS
 from workbench.worstcase.certify.adaptive.search import adaptive_bound
+from workbench.worstcase.certify.adaptive.windowed import windowed_bound
 from workbench.worstcase.certify.certificate import BoundCertificate
 
 PEAK_OBJECTIVES = ("peak", "final")
 
 
-def _tightest(certs: list[BoundCertificate]) -> BoundCertificate:
-    """The certified certificate with the smallest bound; every method's value as candidates."""
+def _tried(certs: list[BoundCertificate], seconds: list[float]) -> list[dict[str, Any]]:
+    """One entry per method tried: method, bound (None unless certified), reason, seconds."""
+    return [
+        {
+            "method": c.method,
+            "bound": c.bound if c.certified else None,
+            "certified": c.certified,
+            "reason": c.reason,
+            "seconds": s,
+        }
+        for c, s in zip(certs, seconds, strict=True)
+    ]
+
+
+def _timed(problem: Any, methods: list[Any]) -> BoundCertificate:
+    """Run every method on *problem*, time each, and keep the tightest certified bound."""
+    certs, seconds = [], []
+    for method in methods:
+        t0 = time.perf_counter()
+        certs.append(method(problem))
+        seconds.append(time.perf_counter() - t0)
+    return _tightest(certs, seconds)
+
+
+def _tightest(
+    certs: list[BoundCertificate], seconds: list[float] | None = None
+) -> BoundCertificate:
+    """The certified certificate with the smallest bound; every method's value as candidates.
+
+    With *seconds* (one per certificate) ``details["methods_tried"]`` lists every method.
+    """
     candidates: dict[str, float | None] = {}
     for c in certs:
         candidates.update({c.method: c.bound if c.certified else None})
+    tried = {} if seconds is None else {"methods_tried": _tried(certs, seconds)}
     sound = [c for c in certs if c.certified and c.bound is not None]
     if not sound:
         reasons = "; ".join(f"{c.method}: {c.reason}" for c in certs)
-        return BoundCertificate.none(certs[0].method, reasons, candidates=candidates)
+        none = BoundCertificate.none(certs[0].method, reasons, candidates=candidates)
+        return replace(none, details={**none.details, **tried})
     best = min(sound, key=lambda c: float(c.bound))  # type: ignore[arg-type]
     others = {
         f"{c.method}.{key}": value
@@ -51,7 +90,7 @@ def _tightest(certs: list[BoundCertificate]) -> BoundCertificate:
         if not (key in best.arrays and np.array_equal(best.arrays[key], value))
     }
     notes = {c.method: c.reason for c in certs if c.reason}
-    details = {**best.details, **({"other_methods": notes} if notes else {})}
+    details = {**best.details, **({"other_methods": notes} if notes else {}), **tried}
     return replace(best, candidates=candidates, arrays={**best.arrays, **others}, details=details)
 
 
@@ -91,7 +130,7 @@ def _dispatch(problem: Any, *, for_all_t: bool) -> BoundCertificate:
     if controller in ADAPTIVE_CONTROLLERS:
         if for_all_t:
             return BoundCertificate.none("none", FINITE_HORIZON_ONLY)
-        return adaptive_bound(problem)
+        return _timed(problem, [adaptive_bound, windowed_bound])
     if problem.objective not in PEAK_OBJECTIVES:
         return BoundCertificate.none(
             "none",

@@ -1,0 +1,149 @@
+"""The windowed certificate of the adaptive loops: above every signal found (also where the
+single excursion fixed point diverges), the frozen loop's l1 norm without adaptation, and a
+re-check that rejects tampered claims and multipliers."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import pytest
+
+from workbench.study.model import load_study, with_overrides
+from workbench.worstcase.certify.adaptive.search import adaptive_bound
+from workbench.worstcase.certify.adaptive.windowed import (
+    METHOD,
+    recheck_windowed,
+    windowed_bound,
+)
+from workbench.worstcase.certify.certificate import CHECK_FAILED, BoundCertificate
+from workbench.worstcase.certify.dispatch import certify_bound
+from workbench.worstcase.linear import bounds
+from workbench.worstcase.problem import build_problem
+from workbench.worstcase.search.ocp import solve_ocp
+
+HORIZON = 2.5  # short: the validated l1 norms cost per zero crossing of the impulse response
+WINDOWS = 4
+
+
+@pytest.fixture(scope="module")
+def study() -> Any:
+    return with_overrides(load_study(), {"worstcase.horizon": HORIZON, "worstcase.grid": 0.01})
+
+
+@pytest.fixture(scope="module")
+def mrac(study: Any) -> tuple[Any, BoundCertificate]:
+    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
+    return problem, windowed_bound(problem, windows=WINDOWS)
+
+
+def _signals(problem: Any, best: np.ndarray, seed: int = 0) -> list[np.ndarray]:
+    """Random bang-bang and uniform signals, perturbations of *best*, resonant sines/squares."""
+    rng = np.random.default_rng(seed)
+    n, dbar = problem.n_cells, problem.dbar
+    out = [best, -best]
+    out += [dbar * np.sign(rng.normal(size=n)) for _ in range(3)]
+    out += [rng.uniform(-dbar, dbar, size=n) for _ in range(2)]
+    for _ in range(3):
+        flip = rng.random(n) < 0.05
+        out.append(problem.project(np.where(flip, -best, best) + 0.1 * dbar * rng.normal(size=n)))
+    t = problem.cell_times
+    for omega in (8.6, 8.9, 9.2):  # the frozen loop's resonance is near 8.92 rad/s
+        out.append(dbar * np.sin(omega * t))
+        out.append(dbar * np.sign(np.sin(omega * t)))
+    return out
+
+
+def _attack(problem: Any, cert: BoundCertificate, seed: int) -> float:
+    """The largest peak of the search and of the random and perturbed signals."""
+    found = solve_ocp(problem, budget=12, starts=1, seed=seed)
+    values = [problem.value(problem.simulate(d)) for d in _signals(problem, found.best_d, seed)]
+    return max(max(values), found.best_value)
+
+
+@pytest.mark.parametrize("dbar", [1.0, 3.0])
+def test_bound_is_certified_and_above_every_signal(study: Any, dbar: float) -> None:
+    problem = build_problem(study, controller="mrac", objective="peak", dbar=dbar, jit=False)
+    cert = windowed_bound(problem, windows=WINDOWS)
+    assert cert.certified and cert.bound is not None, cert.reason
+    assert cert.method == METHOD
+    worst = _attack(problem, cert, seed=int(dbar))
+    assert worst <= cert.bound
+    # and not loose: on this short horizon the search gets within 15 %
+    assert worst >= 0.85 * cert.bound
+    # the window peaks grow with the window and the last one is the bound (up to rounding up)
+    peaks = cert.details["peak_per_window"]
+    assert len(peaks) == WINDOWS and all(b >= a for a, b in zip(peaks, peaks[1:], strict=False))
+    assert cert.bound == pytest.approx(peaks[-1], rel=1e-6)
+
+
+def test_smc_bound_is_above_every_signal(study: Any) -> None:
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    cert = windowed_bound(problem, windows=WINDOWS)
+    assert cert.certified and cert.bound is not None, cert.reason
+    worst = _attack(problem, cert, seed=5)
+    assert 0.85 * cert.bound <= worst <= cert.bound
+
+
+def test_no_adaptation_gives_the_frozen_loop_l1_norm(study: Any) -> None:
+    """With Gamma ~ 0 the bound is dbar times the frozen loop's l1 norm over [0, T] (a second
+    method: the continuous l1 norm of the linearised fixed loop), to the chunks' rounding."""
+    still = with_overrides(study, {"mrac.gamma": [1e-300, 1e-300, 1e-300, 1e-300]})
+    problem = build_problem(still, controller="mrac", objective="peak", jit=False)
+    cert = windowed_bound(problem, windows=WINDOWS)
+    assert cert.certified and cert.bound is not None, cert.reason
+    fixed = build_problem(study, controller="fixed", objective="peak", jit=False)
+    lin = bounds.linearise(fixed.loop)
+    assert lin is not None
+    exact = bounds.l1_continuous(lin, horizon=HORIZON) * problem.dbar
+    assert exact <= cert.bound <= exact * (1 + 1e-6)
+    assert max(cert.details["delta_bound"]) < 1e-290
+
+
+def test_recheck_rejects_tampered_certificates(mrac: tuple[Any, BoundCertificate]) -> None:
+    problem, cert = mrac
+    assert cert.certified, cert.reason
+    assert recheck_windowed(problem, cert).ok
+    arrays = dict(cert.arrays)
+    arrays["lam_phi_1_plus"] = arrays["lam_phi_1_plus"] * 0.5  # a multiplier made too small
+    got = recheck_windowed(problem, replace(cert, arrays=arrays))
+    assert not got.ok and got.status == CHECK_FAILED and "exact check" in (got.reason or "")
+    arrays = dict(cert.arrays)
+    arrays["P_phi_2_minus"] = arrays["P_phi_2_minus"] * 1.5  # a storage matrix perturbed
+    got = recheck_windowed(problem, replace(cert, arrays=arrays))
+    assert not got.ok and got.status == CHECK_FAILED
+    claimed = np.asarray(cert.arrays["claimed"], float)
+    for k in range(WINDOWS):  # one window's delta_1 claimed too small, each window in turn
+        bad = claimed.copy()
+        bad[k:, 0] *= 0.9
+        got = recheck_windowed(problem, replace(cert, arrays={**cert.arrays, "claimed": bad}))
+        assert not got.ok and "post-fixed point" in (got.reason or ""), k
+    bad = claimed.copy()
+    bad[0, :] = bad[-1, :] * 1.01  # a claim that decreases from window 1 to 2
+    got = recheck_windowed(problem, replace(cert, arrays={**cert.arrays, "claimed": bad}))
+    assert not got.ok and got.status == CHECK_FAILED
+    assert not recheck_windowed(problem.with_dbar(2 * problem.dbar), cert).ok
+
+
+def test_dispatch_lists_every_method_tried(study: Any) -> None:
+    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
+    cert = certify_bound(problem)
+    assert cert.certified and cert.bound is not None
+    tried = cert.details["methods_tried"]
+    assert [t["method"] for t in tried] == ["excursion_fixed_point", METHOD]
+    assert all(t["seconds"] > 0 and t["certified"] for t in tried)
+    assert cert.bound == min(t["bound"] for t in tried)
+    assert set(cert.candidates) == {"excursion_fixed_point", METHOD}
+
+
+@pytest.mark.slow
+def test_reaches_beyond_the_excursion_fixed_point() -> None:
+    """Paper study, 20 s, dbar 1.5: the single excursion fixed point diverges, the windowed
+    certificate closes, and no search or random/perturbed attack exceeds it."""
+    problem = build_problem(load_study(), controller="mrac", objective="peak", dbar=1.5)
+    assert adaptive_bound(problem).bound is None
+    cert = windowed_bound(problem)
+    assert cert.certified and cert.bound is not None, cert.reason
+    worst = _attack(problem, cert, seed=15)
+    assert 0.8 * cert.bound <= worst <= cert.bound
