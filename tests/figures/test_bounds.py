@@ -66,4 +66,37 @@ def test_region_plots_certified_points_and_crosses_where_none(
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert labels == ["fixed", "mrac", "mrac: not certified"]
     assert ax.get_xscale() == ax.get_yscale() == "log"
-    assert ax.get_ylabel() == "certified bound on peak |y| (V)"
+    assert ax.get_ylabel() == "peak |y| (V): certified bound, found"
+
+
+def test_region_draws_the_found_worst_and_the_falsified_edge(
+    saved: Any, plain: Any, lines: Any
+) -> None:
+    rows = {
+        "mrac": {
+            **ROWS["mrac"],
+            "region_found": [0.009, 0.09, None],
+            "diverged_dbar": 10.0,
+        },
+        "fixed": {**ROWS["fixed"], "region_found": [0.016, 0.16, 1.6], "diverged_dbar": None},
+    }
+    data = {"controllers": rows, "dbar": 1.0, "horizon_s": 4.0, "region_dbar": [0.1, 1.0, 10.0]}
+    fig = region_figure(saved("worstcase_bounds", data))
+    plain(fig)
+    (ax,) = fig.axes
+    drawn = lines(ax)
+    (fx, fy), (ffx, ffy), (mx, my), (mfx, mfy), (edge_x, edge_y), (cross_x, _) = drawn
+    assert np.array_equal(fy, [0.02, 0.2, 2.0]) and np.array_equal(ffy, [0.016, 0.16, 1.6])
+    assert np.all(ffy <= fy)  # the found worst lies below the certified bound
+    assert np.array_equal(mfx, [0.1, 1.0]) and np.array_equal(mfy, [0.009, 0.09])
+    assert np.array_equal(cross_x, [1.0]) and np.array_equal(edge_x, [10.0])
+    assert edge_y[0] < min(my)  # on the axis, below every plotted value
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == [
+        "fixed",
+        "fixed: found",
+        "mrac",
+        "mrac: found",
+        "mrac: diverges",
+        "mrac: not certified",
+    ]

@@ -2,9 +2,11 @@
 
 ``bracket_figure(result)``: per controller, the bracket found <= worst <= certified bound, with
 the method that certified it (or the word "no certified bound"). ``region_figure(result)``: the
-certified bound against dbar for each controller; a controller without a certified bound at some
-dbar shows a cross on the axis there (where certification stops); points not computed (status
-``skipped``) are left out.
+certified bound (solid line, filled dots) and the found worst case (dashed line, open dots: a lower
+bound) against dbar for each controller; a controller without a certified bound at some dbar shows
+a cross on the axis there (where certification stops), and a triangle on the axis at the first
+dbar where the search finds the loop diverging (the falsified edge); points not computed (status
+``skipped``) are left out. Results saved before the found worst was recorded draw the bounds only.
 """
 
 from __future__ import annotations
@@ -70,6 +72,17 @@ def region_figure(result: Result) -> Figure:
         missing = np.array([st == "none" for st in status])
         if ok.any():
             ax.plot(dbar[ok], values[ok], "o-", color=color, ms=3, lw=1, label=c)
+        found = rows[c].get("region_found")
+        if found is not None:
+            low = np.array([np.nan if v is None else v for v in found], float)
+            seen = np.isfinite(low) & (low > 0)
+            if seen.any():
+                ax.plot(dbar[seen], low[seen], "o--", color=color, ms=3, lw=0.8, mfc="none",
+                        label=f"{c}: found")  # fmt: skip
+        edge = rows[c].get("diverged_dbar")
+        if edge is not None:
+            ax.plot([edge], [(0.5 - 0.04 * k) * floor], "v", ms=7, color=color,
+                    label=f"{c}: diverges")  # fmt: skip
         if missing.any():
             level = np.full(missing.sum(), (0.7 - 0.06 * k) * floor)  # crosses side by side
             ax.plot(dbar[missing], level, "x", ms=6, color=color, label=f"{c}: not certified")
@@ -78,8 +91,13 @@ def region_figure(result: Result) -> Figure:
     ax.set_xticks(dbar, [f"{v:g}" for v in dbar])
     ax.minorticks_off()
     ax.set_xlabel("dbar (V)")
-    ax.set_ylabel("certified bound on peak |y| (V)")
+    ax.set_ylabel("peak |y| (V): certified bound, found")
     ax.legend(fontsize=7, ncol=2)
-    ax.set_title("Certified region: where a proven bound exists", fontsize=9, loc="left")
+    ax.set_title(
+        "Certified region: proven bound (solid) above the found worst (dashed) up to the falsified"
+        " edge",
+        fontsize=9,
+        loc="left",
+    )
     fig.tight_layout()
     return fig

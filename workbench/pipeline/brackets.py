@@ -17,6 +17,16 @@ l1 norm; the small gain of ``fixed_smc`` validates the transformed loop's norms 
 Every point is re-checked (:func:`~workbench.worstcase.certify.linear.recheck_linear`,
 :func:`~workbench.worstcase.certify.fixed_smc.small_gain.recheck_small_gain`) before it counts.
 
+Beside the certified bound the region carries the *found* worst case at every ``dbar`` of the grid
+(:func:`found_region`, a lower bound: a disturbance that reaches it) and the first ``dbar`` where
+the search finds the loop diverging (a non-finite peak, or one :data:`GROWTH` times above the
+linear scaling of the study's own found peak); the grid is not searched past it. The gap between
+the certified bound and the found worst, and the ``dbar`` span between the last certified point
+and the divergence, are what a better certificate shrinks. On the linear loops the found worst at
+another ``dbar`` is the study's found worst scaled by ``dbar`` (the loop starts at rest, so the
+scaled signal reaches exactly the scaled peak); the others are searched afresh with a short
+budget (:data:`REGION_BUDGET`).
+
 The claim "the compensator lowers the worst case" is *certified* when the certified bound of
 ``mrac_smc`` is below the worst case found for ``mrac`` (a value ``mrac`` does reach).
 """
@@ -38,11 +48,51 @@ from workbench.worstcase.certify.dispatch import certify_bound
 from workbench.worstcase.problem import WorstCaseProblem, build_problem
 from workbench.worstcase.search.driver import run_method
 
-REGION_DBARS = (0.25, 0.5, 1.0, 2.0, 4.0)
+REGION_DBARS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
 REGION_C = (0.0, 0.7, 1.0)
 #: The dbar at which methods without a cheap sweep (the adaptive bounds) are certified afresh.
-COSTLY_DBARS = (0.5, 1.0, 2.0)
+COSTLY_DBARS = (1.0, 1.5, 2.0)
 SKIPPED = -1.0  # marks a dbar not computed, turned into status "skipped"
+#: Simulations of the short search for the found worst at each dbar of the region.
+REGION_BUDGET = 3
+#: A found peak this many times above the linear scaling of the study's found peak counts as
+#: divergence (unbounded growth), like a non-finite one.
+GROWTH = 1e3
+
+
+def found_region(
+    problem: WorstCaseProblem, found: float, *, budget: int = REGION_BUDGET
+) -> tuple[list[float | None], float | None]:
+    """The found worst at each of :data:`REGION_DBARS` and the first dbar where it diverges.
+
+    *found* is the worst found at the problem's own ``dbar`` (reused there). Linear loops scale
+    it (module docstring); other loops are searched at each ``dbar`` with *budget*
+    simulations. Returns ``(values, diverged_dbar)``: ``None`` at and past the divergence.
+    """
+    linear = problem.controller not in ADAPTIVE_CONTROLLERS and (
+        getattr(problem.loop, "compensator", None) is None
+    )
+    values: list[float | None] = []
+    diverged: float | None = None
+    for dbar in REGION_DBARS:
+        if diverged is not None:
+            values.append(None)
+            continue
+        if dbar == problem.dbar:
+            value = found
+        elif linear:
+            value = found * dbar / problem.dbar
+        else:
+            value = run_method(
+                problem.with_dbar(dbar), "ocp", budget=budget, starts=1, quiet=True
+            ).best_value
+        scaled = abs(found) * dbar / problem.dbar
+        if not np.isfinite(value) or value > GROWTH * max(scaled, 1e-300):
+            diverged = dbar
+            values.append(None)
+            continue
+        values.append(float(value))
+    return values, diverged
 
 
 def _region_linear(problem: WorstCaseProblem, cert: BoundCertificate) -> list[float | None]:
@@ -176,7 +226,9 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
         ``kind = "worstcase_bounds"``; data ``controllers`` (per controller ``found``,
         ``bound``, ``fraction_of_bound``, ``certified``, ``method``, ``reason``, ``candidates``,
         ``region`` (bound or None per dbar), ``region_status`` (``certified``, ``none``,
-        ``skipped``)), ``region_dbar``, ``claim`` (the compensator claim), ``dbar``,
+        ``skipped``), ``region_found`` (the found worst per dbar, None at and past a
+        divergence), ``diverged_dbar`` (the first dbar where the search diverges, or None)),
+        ``region_dbar``, ``claim`` (the compensator claim), ``dbar``,
         ``horizon_s``, ``wall_s``.
     """
     t0 = time.perf_counter()
@@ -207,6 +259,9 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
         region = certified_region(problem, cert, study.hash)
         rows[controller]["region_status"] = region_status(region)
         rows[controller]["region"] = [None if v == SKIPPED else v for v in region]
+        found_at, diverged = found_region(problem, outcome.best_value)
+        rows[controller]["region_found"] = found_at
+        rows[controller]["diverged_dbar"] = diverged
         rows[controller]["wall_s"] = time.perf_counter() - t1
     smc_bound, mrac_found = rows["mrac_smc"]["bound"], rows["mrac"]["found"]
     claim = {
@@ -232,6 +287,12 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
         "region_dbar": np.asarray(REGION_DBARS, float),
         **{
             f"region_{c}": np.array([np.nan if v is None else v for v in r["region"]], float)
+            for c, r in rows.items()
+        },
+        **{
+            f"region_found_{c}": np.array(
+                [np.nan if v is None else v for v in r["region_found"]], float
+            )
             for c, r in rows.items()
         },
     }
