@@ -35,7 +35,7 @@ def study() -> Any:
 @pytest.fixture(scope="module")
 def mrac(study: Any) -> tuple[Any, BoundCertificate]:
     problem = build_problem(study, controller="mrac", objective="peak", jit=False)
-    return problem, windowed_bound(problem, windows=WINDOWS)
+    return problem, windowed_bound(problem, windows=(WINDOWS,))
 
 
 def _signals(problem: Any, best: np.ndarray, seed: int = 0) -> list[np.ndarray]:
@@ -65,7 +65,7 @@ def _attack(problem: Any, cert: BoundCertificate, seed: int) -> float:
 @pytest.mark.parametrize("dbar", [1.0, 3.0])
 def test_bound_is_certified_and_above_every_signal(study: Any, dbar: float) -> None:
     problem = build_problem(study, controller="mrac", objective="peak", dbar=dbar, jit=False)
-    cert = windowed_bound(problem, windows=WINDOWS)
+    cert = windowed_bound(problem, windows=(WINDOWS,))
     assert cert.certified and cert.bound is not None, cert.reason
     assert cert.method == METHOD
     worst = _attack(problem, cert, seed=int(dbar))
@@ -80,7 +80,7 @@ def test_bound_is_certified_and_above_every_signal(study: Any, dbar: float) -> N
 
 def test_smc_bound_is_above_every_signal(study: Any) -> None:
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
-    cert = windowed_bound(problem, windows=WINDOWS)
+    cert = windowed_bound(problem, windows=(WINDOWS,))
     assert cert.certified and cert.bound is not None, cert.reason
     worst = _attack(problem, cert, seed=5)
     assert 0.85 * cert.bound <= worst <= cert.bound
@@ -91,7 +91,7 @@ def test_no_adaptation_gives_the_frozen_loop_l1_norm(study: Any) -> None:
     method: the continuous l1 norm of the linearised fixed loop), to the chunks' rounding."""
     still = with_overrides(study, {"mrac.gamma": [1e-300, 1e-300, 1e-300, 1e-300]})
     problem = build_problem(still, controller="mrac", objective="peak", jit=False)
-    cert = windowed_bound(problem, windows=WINDOWS)
+    cert = windowed_bound(problem, windows=(WINDOWS,))
     assert cert.certified and cert.bound is not None, cert.reason
     fixed = build_problem(study, controller="fixed", objective="peak", jit=False)
     lin = bounds.linearise(fixed.loop)
@@ -147,3 +147,16 @@ def test_reaches_beyond_the_excursion_fixed_point() -> None:
     assert cert.certified and cert.bound is not None, cert.reason
     worst = _attack(problem, cert, seed=15)
     assert 0.8 * cert.bound <= worst <= cert.bound
+
+
+@pytest.mark.slow
+def test_finer_windows_reach_dbar_2() -> None:
+    """Paper study, 20 s, dbar 2: 8 windows do not close, 16 do; the bound is above every
+    attack (measured found/bound 0.76 there: the loosest point of the certified region)."""
+    problem = build_problem(load_study(), controller="mrac", objective="peak", dbar=2.0)
+    assert windowed_bound(problem, windows=(8,)).bound is None
+    cert = windowed_bound(problem)
+    assert cert.certified and cert.bound is not None, cert.reason
+    assert cert.details["windows"] == 16
+    worst = _attack(problem, cert, seed=20)
+    assert 0.7 * cert.bound <= worst <= cert.bound

@@ -108,7 +108,9 @@ from workbench.worstcase.validated.l1 import float_up, l1_upper
 __all__ = ["METHOD", "WINDOWS", "recheck_windowed", "windowed_bound", "windowed_map"]
 
 METHOD = "windowed_excursion"
-WINDOWS = 8
+#: Window counts tried in turn: the finer cut only where the coarser one does not close (it
+#: costs twice the validated norms and storage pieces).
+WINDOWS = (8, 16)
 C_GRID = (0.9, 0.5)
 INFLATE = 1e-4
 MAX_ITER = 400
@@ -567,13 +569,17 @@ def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Reche
 
 
 def windowed_bound(
-    problem: WorstCaseProblem, *, windows: int = WINDOWS, c_grid: tuple[float, ...] = C_GRID
+    problem: WorstCaseProblem,
+    *,
+    windows: tuple[int, ...] = WINDOWS,
+    c_grid: tuple[float, ...] = C_GRID,
 ) -> BoundCertificate:
     """Certified bound of an ``mrac``/``mrac_smc`` problem by the windowed argument.
 
-    The float search tries each ``c`` (``mrac_smc``; ``mrac`` has none) and hands the tightest
-    closing claim to :func:`recheck_windowed`; ``certified`` only when that passes, else
-    ``bound`` is None with the reason.
+    For each window count of *windows* in turn (until one certifies) the float search tries
+    each ``c`` (``mrac_smc``; ``mrac`` has none) and hands the tightest closing claim to
+    :func:`recheck_windowed`; ``certified`` only when that passes, else ``bound`` is None with
+    the reason of every count and ``c`` tried.
     """
     t0 = time.perf_counter()
     if problem.controller not in ("mrac", "mrac_smc"):
@@ -581,31 +587,31 @@ def windowed_bound(
     smc = bool(problem.loop.setup["controller"]["smc"]["enabled"])
     smc = smc and float(problem.loop.setup["controller"]["smc"]["eta"]) > 0
     grid = c_grid if smc else (0.0,)
-    found = []
     scan: list[dict[str, Any]] = []
-    reasons = []
-    for c in grid:
-        got = _search_c(problem, c, windows)
-        if isinstance(got, Failed):
-            reasons.append(f"c = {c}: {got.reason}")
-            scan.append({"c": c, "peak": None, "reason": got.reason})
-            continue
-        peak = float(max(got[2]["Y"]))
-        scan.append({"c": c, "peak": peak, "reason": None})
-        found.append((peak, got))
-    wall = time.perf_counter() - t0
-    if not found:
-        return BoundCertificate.none(METHOD, "; ".join(reasons))
-    found.sort(key=lambda f: f[0])
-    reason = ""
-    for peak, (w, claimed, info, PL, alpha) in found:
-        cert = _candidate(problem, w, claimed, info, PL, alpha, scan, wall)
-        check = recheck_windowed(problem, cert)
-        cand: dict[str, float | None] = {
-            f"{METHOD} (float)": peak if problem.objective in ("peak", "final") else None
-        }
-        if check.ok and check.bound is not None:
-            cand[METHOD] = check.bound
+    reasons: list[str] = []
+    for count in windows:
+        found = []
+        for c in grid:
+            got = _search_c(problem, c, count)
+            if isinstance(got, Failed):
+                reasons.append(f"{count} windows, c = {c}: {got.reason}")
+                scan.append({"windows": count, "c": c, "peak": None, "reason": got.reason})
+                continue
+            peak = float(max(got[2]["Y"]))
+            scan.append({"windows": count, "c": c, "peak": peak, "reason": None})
+            found.append((peak, got))
+        found.sort(key=lambda f: f[0])
+        for peak, (w, claimed, info, PL, alpha) in found:
+            wall = time.perf_counter() - t0
+            cert = _candidate(problem, w, claimed, info, PL, alpha, scan, wall)
+            check = recheck_windowed(problem, cert)
+            if not (check.ok and check.bound is not None):
+                reasons.append(f"{count} windows: validated re-check failed: {check.reason}")
+                continue
+            cand: dict[str, float | None] = {
+                f"{METHOD} (float)": peak if problem.objective in ("peak", "final") else None,
+                METHOD: check.bound,
+            }
             details = {
                 **cert.details,
                 "recheck": check.to_dict(),
@@ -621,5 +627,4 @@ def windowed_bound(
                 arrays=cert.arrays,
                 details=details,
             )
-        reason = f"validated re-check failed: {check.reason}"
-    return BoundCertificate.none(METHOD, reason)
+    return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
