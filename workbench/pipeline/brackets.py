@@ -51,10 +51,10 @@ from workbench.worstcase.search.driver import run_method
 REGION_DBARS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
 REGION_C = (0.0, 0.7, 1.0)
 #: The dbar at which methods without a cheap sweep (the adaptive bounds) are certified afresh.
-COSTLY_DBARS = (1.0, 1.5, 2.0)
+COSTLY_DBARS = (1.0, 2.0)
 SKIPPED = -1.0  # marks a dbar not computed, turned into status "skipped"
 #: Simulations of the short search for the found worst at each dbar of the region.
-REGION_BUDGET = 3
+REGION_BUDGET = 2
 #: A found peak this many times above the linear scaling of the study's found peak counts as
 #: divergence (unbounded growth), like a non-finite one.
 GROWTH = 1e3
