@@ -439,6 +439,14 @@ def _candidate(
 # ------------------------------------------------------------------ validated re-check
 
 
+def _rounded(x: Fraction, direction: float) -> float:
+    """The float nearest *x* on the side of *direction* (``inf``: >= x, ``-inf``: <= x)."""
+    f = float(x)
+    if (direction > 0 and Fraction(f) < x) or (direction < 0 and Fraction(f) > x):
+        f = math.nextafter(f, direction)
+    return f
+
+
 def _chunks_validated(
     model: AdaptiveModel, T: float, W: int
 ) -> dict[str, list[list[arb]]] | Failed:
@@ -459,15 +467,25 @@ def _chunks_validated(
             else:
                 ups, lows = [], []
                 for j in range(1, W + 1):
-                    got = l1_upper(model.Af, b, C, float(D[q]), horizon=float(h * j))
-                    if not got.certified or got.upper is None or got.lower is None:
+                    # the upper norm on a horizon rounded up, the lower one (for the next
+                    # chunk) on one rounded down: both still enclose the exact t_j = j T / W
+                    t_up, t_down = _rounded(h * j, math.inf), _rounded(h * j, -math.inf)
+                    got = l1_upper(model.Af, b, C, float(D[q]), horizon=t_up)
+                    low = got
+                    if t_down != t_up:
+                        low = l1_upper(model.Af, b, C, float(D[q]), horizon=t_down)
+                    if (
+                        not (got.certified and low.certified)
+                        or got.upper is None
+                        or (low.lower is None)
+                    ):
                         return Failed(
                             NOT_VALIDATED,
                             f"validated l1 norm of {name} <- "
-                            f"{model.inputs[q]} on [0, {float(h * j):.4g}]: {got.reason}",
+                            f"{model.inputs[q]} on [0, {t_up:.4g}]: {got.reason or low.reason}",
                         )
                     ups.append(arb(got.upper))
-                    lows.append(arb(got.lower))
+                    lows.append(arb(low.lower))
                 ch = [ups[0]] + [ups[j] - lows[j - 1] for j in range(1, W)]
             seen[key] = ch
             rows.append(ch)
