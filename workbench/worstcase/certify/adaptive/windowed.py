@@ -595,7 +595,8 @@ def windowed_bound(
     """Certified bound of an ``mrac``/``mrac_smc`` problem by the windowed argument.
 
     For each window count of *windows* in turn (until one certifies) the float search tries
-    each ``c`` (``mrac_smc``; ``mrac`` has none) and hands the tightest closing claim to
+    the loop-transformation factors ``c`` of *c_grid* in turn until one closes (``mrac_smc``;
+    ``mrac`` has none; the finer counts only the first ``c``) and hands the closing claim to
     :func:`recheck_windowed`; ``certified`` only when that passes, else ``bound`` is None with
     the reason of every count and ``c`` tried.
     """
@@ -607,9 +608,13 @@ def windowed_bound(
     grid = c_grid if smc else (0.0,)
     scan: list[dict[str, Any]] = []
     reasons: list[str] = []
-    for count in windows:
-        found = []
-        for c in grid:
+    for n_count, count in enumerate(windows):
+        found: list[tuple[float, Any]] = []
+        # a finer cut only at the first c; a further c only where the ones before found none
+        # (on the paper study c = 0.9 closed tighter than 0.5 at every dbar)
+        for c in grid[:1] if n_count else grid:
+            if found:
+                break
             got = _search_c(problem, c, count)
             if isinstance(got, Failed):
                 reasons.append(f"{count} windows, c = {c}: {got.reason}")
