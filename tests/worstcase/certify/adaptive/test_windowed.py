@@ -176,3 +176,24 @@ def test_window_ends_are_rounded_outward() -> None:
             assert up == down == float(x)
         else:
             assert np.nextafter(down, np.inf) == up
+
+
+@pytest.mark.parametrize(("window", "finer"), [(0, False), (2, False), (3, True)])
+def test_a_finer_cut_only_after_a_late_divergence(
+    mrac: tuple[Any, BoundCertificate], monkeypatch: pytest.MonkeyPatch, window: int, finer: bool
+) -> None:
+    from workbench.worstcase.certify.adaptive import windowed
+    from workbench.worstcase.certify.certificate import DIVERGES
+
+    problem, _ = mrac
+    calls: list[int] = []
+
+    def diverges(_problem: Any, _c: float, count: int) -> Any:
+        calls.append(count)
+        return windowed.WindowFailed(DIVERGES, "diverges", window=window)
+
+    monkeypatch.setattr(windowed, "_search_c", diverges)
+    cert = windowed.windowed_bound(problem, windows=(4, 8))
+    assert cert.bound is None and not cert.certified
+    assert calls == ([4, 8] if finer else [4])  # 3 of 4 windows is the LATE share
+    assert ("8 windows not tried" in (cert.reason or "")) is not finer

@@ -131,6 +131,19 @@ ASSUMPTIONS = (
 )
 
 
+@dataclass(frozen=True)
+class WindowFailed(Failed):
+    """A :class:`Failed` of the windowed fixed point, with the first window that diverged."""
+
+    window: int = -1
+
+
+#: A finer cut is tried only when the coarser one diverged no earlier than this share of its
+#: windows: a fixed point that leaves early is not saved by finer windows (measured on the
+#: paper study), and each attempt costs seconds.
+LATE = 0.75
+
+
 @dataclass(eq=False)
 class Windowed:
     """The data the map needs: model, chunk norms, Lyapunov weight, multipliers."""
@@ -274,27 +287,25 @@ def _decay(alpha: Any, h: Any, windows: int, *, ball: bool) -> list[Any]:
     return out
 
 
-def _iterate(w: Windowed, dbar: float, scale: float) -> list[list[float]] | Failed:
+def _iterate(w: Windowed, dbar: float, scale: float) -> list[list[float]] | WindowFailed:
     """Least fixed point of the float map from zero, or why it does not close."""
     na = len(w.model.active)
     x = [[0.0] * (na + 2) for _ in range(w.windows)]
     for it in range(MAX_ITER):
         new, _ = windowed_map(w, x, dbar, ball=False)
         arr = np.asarray(new, float)
-        if (
-            not np.all(np.isfinite(arr))
-            or np.any(arr[:, :na] > 10 * scale)
-            or np.any(arr[:, na:] > 1e6)
-        ):
-            last = np.asarray(new, float)
-            k = int(
-                np.argmax(
-                    np.any(last[:, :na] > 10 * scale, axis=1) | ~np.all(np.isfinite(last), axis=1)
-                )
-            )
-            return Failed(
+        out = (
+            ~np.all(np.isfinite(arr), axis=1)
+            | np.any(arr[:, :na] > 10 * scale, axis=1)
+            | np.any(arr[:, na:] > 1e6, axis=1)
+        )
+        if np.any(out):
+            last = arr
+            k = int(np.argmax(out))  # the first window that left the bounded region
+            return WindowFailed(
                 DIVERGES,
-                f"windowed fixed point diverges after {it + 1} iterations, first in window "
+                window=k,
+                reason=f"windowed fixed point diverges after {it + 1} iterations, first in window "
                 f"{k + 1} of {w.windows} (t in [{k * w.horizon / w.windows:.3g}, "
                 f"{(k + 1) * w.horizon / w.windows:.3g}] s): delta = "
                 f"{np.array2string(last[k, :na], precision=3)}",
@@ -302,7 +313,7 @@ def _iterate(w: Windowed, dbar: float, scale: float) -> list[list[float]] | Fail
         if np.all(np.abs(arr - np.asarray(x)) <= 1e-13 * (np.abs(arr) + 1e-300)):
             return new
         x = new
-    return Failed(NOT_CONVERGED, f"windowed fixed point not reached in {MAX_ITER} iterations")
+    return WindowFailed(NOT_CONVERGED, f"windowed fixed point not reached in {MAX_ITER} iterations")
 
 
 def _solve_rates(
@@ -608,7 +619,15 @@ def windowed_bound(
     grid = c_grid if smc else (0.0,)
     scan: list[dict[str, Any]] = []
     reasons: list[str] = []
+    late = True  # whether the last cut diverged late enough for a finer one to be tried
     for n_count, count in enumerate(windows):
+        if not late:
+            reasons.append(
+                f"{count} windows not tried: the fixed point on {windows[n_count - 1]} windows "
+                f"diverges before {LATE:.0%} of the horizon"
+            )
+            break
+        late = False
         found: list[tuple[float, Any]] = []
         # a finer cut only at the first c; a further c only where the ones before found none
         # (on the paper study c = 0.9 closed tighter than 0.5 at every dbar)
@@ -617,6 +636,7 @@ def windowed_bound(
                 break
             got = _search_c(problem, c, count)
             if isinstance(got, Failed):
+                late = late or (isinstance(got, WindowFailed) and got.window >= LATE * count)
                 reasons.append(f"{count} windows, c = {c}: {got.reason}")
                 scan.append({"windows": count, "c": c, "peak": None, "reason": got.reason})
                 continue
