@@ -81,9 +81,13 @@ from workbench.worstcase.certify.adaptive.dissipation import (
     lyapunov_weight,
 )
 from workbench.worstcase.certify.adaptive.excursion import Rates, qball, rho_of
-from workbench.worstcase.certify.adaptive.model import AdaptiveModel, build_model, mismatch, qarray
+from workbench.worstcase.certify.adaptive.model import (
+    AdaptiveModel,
+    build_model,
+    model_matches,
+    qarray,
+)
 from workbench.worstcase.certify.adaptive.recheck import (
-    MISMATCH_TOL,
     PRECISION,
     objective_bound,
     rounding_terms,
@@ -512,9 +516,9 @@ def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Reche
         return Recheck.failed(NOT_APPLICABLE, "the certificate carries no windowed claim")
     if abs(problem.dbar - d.get("dbar", -1)) > 0 or problem.horizon != d.get("horizon_s"):
         return Recheck.failed(NOT_APPLICABLE, "the certificate is for another dbar or horizon")
-    err = mismatch(problem.loop)
-    if not err <= MISMATCH_TOL:
-        return Recheck.failed(CHECK_FAILED, f"model differs from the loop's rhs by {err:.3g}")
+    differs = model_matches(problem.loop)
+    if differs is not None:
+        return Recheck.failed(differs.status, differs.reason)
     model = build_model(problem.loop, Fraction(d["c"]))
     if isinstance(model, Failed):
         return Recheck.failed(model.status, model.reason)
