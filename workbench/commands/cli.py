@@ -5,7 +5,8 @@ Each command is a row of :data:`COMMANDS`: a module of :mod:`workbench.commands`
 function, returns a :class:`~workbench.results.record.Result`) and ``format_text(result)``.
 User errors print one line and exit with status 2; nothing else (no traceback) reaches the
 user. The same holds for the machine's environment: an unreadable file, a full disk, a closed
-or full stdout are one line and status 2. Ctrl-C exits with status 130 (with what was found so
+or full stdout are one line and status 2, and so is a dask scheduler lost mid-sweep (after the
+output of the points that finished). Ctrl-C exits with status 130 (with what was found so
 far where a command keeps it).
 Warnings are one line each (``workbench: warning: ...``), without a source line. Bare
 ``workbench`` prints the usage on stderr and exits with status 2 (``workbench -h``: the help on
@@ -234,6 +235,9 @@ def _main(argv: list[str] | None, command: list[str | None]) -> int:
     if result.data.get("interrupted"):
         print("workbench: interrupted; the output holds what finished", file=sys.stderr)
         return 130
+    if result.data.get("lost"):  # the executor went away: the output holds what finished
+        print(f"workbench: error: {' '.join(str(result.data['lost']).split())}", file=sys.stderr)
+        return 2
     return 0
 
 

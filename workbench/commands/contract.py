@@ -15,7 +15,8 @@ EXIT_STATUSES: dict[int, str] = {
     1: "internal error: a bug, printed as one line (``WORKBENCH_DEBUG=1`` shows the traceback)",
     2: (
         "user or environment error: a bad option or study value, a missing or unreadable file, "
-        "an output that would overwrite foreign files, a full disk, a closed stdout; one line "
+        "an output that would overwrite foreign files, a full disk, a closed stdout, a dask "
+        "scheduler lost mid-sweep (the output then holds the finished points); one line "
         "on stderr naming the parameter, its allowed range and what was given"
     ),
     130: "interrupted (Ctrl-C); results saved earlier are intact",
@@ -55,8 +56,9 @@ JSON_KEYS: dict[str, str] = {
         "``paper``, ``robust``; writes a complete study file"
     ),
     "sweep": (
-        "``points``: one entry per grid point, parameter values and metrics, in a "
-        "deterministic order"
+        "``points``: one entry per grid point, parameter values, ``status`` (``done``, "
+        "``error`` or ``missing``) and metrics, in a deterministic order; ``complete``; "
+        "``lost`` (null, or why the dask scheduler stopped the sweep early)"
     ),
     "export": "``files``: the paths written",
     "new": "``file``: the study written (complete, commented, generated from the schema)",

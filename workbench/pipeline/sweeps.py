@@ -14,7 +14,8 @@ Every point is validated (path, type, range) in the calling process before any w
 input fails at once with a one-line :class:`~workbench.errors.ParameterError`. The points then run
 through :func:`workbench.runtime.executors.run_tasks`; their order in the result is the grid order,
 whatever executor ran them. An interrupted sweep returns the points that completed and says
-``complete: false``.
+``complete: false``; so does a sweep whose dask scheduler went away, with ``lost`` saying so in
+one line (``workbench sweep`` then prints the result and exits with status 2).
 """
 
 from __future__ import annotations
@@ -339,7 +340,8 @@ def run_sweep(
     -------
     Result
         ``kind="sweep"``; ``data["points"]`` in grid order, each with ``index``, ``params``,
-        ``status`` (``done``, ``error`` or ``missing``) and ``metrics``; ``complete``.
+        ``status`` (``done``, ``error`` or ``missing``) and ``metrics``; ``complete``;
+        ``lost`` (why the executor stopped early, or None).
     """
     study.scenario(scenario)
     if seeds is not None and (isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1):
@@ -394,6 +396,7 @@ def run_sweep(
         "workers": batch.workers,
         "complete": batch.complete,
         "interrupted": batch.interrupted,
+        "lost": batch.lost,
         "tasks_done": int(sum(batch.done)),
         "tasks_total": len(tasks),
         "notes": notes,

@@ -13,7 +13,10 @@ on the executor or on scheduling:
   few seconds), else on a :class:`distributed.LocalCluster` started and stopped here.
 
 An interruption (``KeyboardInterrupt`` while collecting) cancels what has not finished and
-returns a :class:`Batch` that keeps every completed result and says it is incomplete.
+returns a :class:`Batch` that keeps every completed result and says it is incomplete. So does a
+dask scheduler that goes away mid-run (the client loses its connection and dask cancels every
+unfinished task): the Batch keeps the finished results and ``lost`` says, in one line, what was
+lost and after how many tasks.
 
 Every local worker process dies with its parent (:func:`die_with_parent`): after a ``kill -9``
 of the workbench no worker keeps computing, holds its lock or writes results later. The worker
@@ -67,6 +70,9 @@ class Batch:
         ``"local"`` or ``"dask"``.
     workers : int
         Number of worker processes used.
+    lost : str or None
+        Why collection stopped early when the executor itself went away (a dask scheduler
+        lost mid-run), as one line; None otherwise.
     """
 
     results: tuple[Any, ...]
@@ -74,11 +80,16 @@ class Batch:
     interrupted: bool
     executor: str
     workers: int
+    lost: str | None = None
 
     @property
     def complete(self) -> bool:
         """True when every task finished."""
         return all(self.done)
+
+
+class SchedulerLost(Exception):
+    """The dask scheduler went away: the client cancelled the unfinished tasks (internal)."""
 
 
 def check_executor(executor: str, scheduler: str | None, workers: int | None) -> None:
@@ -141,7 +152,8 @@ def run_tasks(
     Returns
     -------
     Batch
-        Results in task order; ``interrupted`` if a ``KeyboardInterrupt`` stopped collection.
+        Results in task order; ``interrupted`` if a ``KeyboardInterrupt`` stopped collection,
+        ``lost`` if the dask scheduler went away before every task finished.
 
     Raises
     ------
@@ -155,6 +167,7 @@ def run_tasks(
     results: list[Any] = [None] * len(tasks)
     done = [False] * len(tasks)
     interrupted = False
+    lost: str | None = None
     if not tasks:
         return Batch((), (), False, executor, n_workers)
     runner = _local if executor == "local" else _dask
@@ -169,9 +182,16 @@ def run_tasks(
                     on_result(index, value)
         except KeyboardInterrupt:
             interrupted = True
+        except SchedulerLost as exc:
+            where = f"--scheduler {scheduler}" if scheduler else "the dask LocalCluster"
+            lost = (
+                f"{where} must stay reachable until the {label} ends, but the connection was "
+                f"lost after {sum(done)} of {len(tasks)} tasks ({exc}); the output holds the "
+                "finished ones"
+            )
         finally:
             stream.close()  # runs the generator's cleanup: cancel, shut down
-    return Batch(tuple(results), tuple(done), interrupted, executor, n_workers)
+    return Batch(tuple(results), tuple(done), interrupted, executor, n_workers, lost)
 
 
 # ---------------------------------------------------------------- local processes
@@ -277,15 +297,38 @@ def _dask(
         client.submit(fn, task, key=f"{run}-{i}", pure=False) for i, task in enumerate(tasks)
     ]
     index = {future.key: i for i, future in enumerate(futures)}
+    # a lost scheduler is reported once, by us, not by distributed's logs
+    quiet = [logging.getLogger(name) for name in ("distributed", "distributed.client")]
+    levels = [logger.level for logger in quiet]
+    for logger in quiet:
+        logger.setLevel(logging.CRITICAL)
     try:
         for future in as_completed(futures, loop=client.loop):
+            if future.status == "cancelled":  # only dask cancels while we collect: it lost
+                raise SchedulerLost(_cancel_reason(future))  # the scheduler
             yield index[future.key], future.result()
     finally:
         with contextlib.suppress(Exception):
             client.cancel(futures)
-        client.close()
+        with contextlib.suppress(Exception):
+            client.close(timeout=CONNECT_TIMEOUT_S)
         if cluster is not None:
             cluster.close()
+        for logger, level in zip(quiet, levels, strict=True):
+            logger.setLevel(level)
+
+
+def _cancel_reason(future: Any) -> str:
+    """Dask's reason for cancelling *future*, e.g. ``scheduler-connection-lost``."""
+    try:
+        future.result()
+    except Exception as exc:
+        text = str(exc)
+        marker = "for reason: "
+        if marker in text:
+            return text.split(marker, 1)[1].split()[0].rstrip(".")
+        return text.splitlines()[0] if text else type(exc).__name__
+    return "cancelled"
 
 
 def _connect(client_type: Any, scheduler: str) -> Any:
