@@ -264,3 +264,79 @@ def test_design_refuses_a_users_files_before_designing(tmp_path, monkeypatch, ca
     earlier.with_suffix(".json").write_text('{"redesign_hash": "x", "provenance": {}}')
     with pytest.raises(AssertionError, match="the design ran"):
         design_command.retune(study=load_study(), out=earlier)
+
+
+def _tiny_modes(*, study) -> Result:
+    """A modal step's result of the documented shape, instantly (the report is what is tested)."""
+    hz = [1.21, 7.59, 21.3]
+    freqs = {"hz": hz, "rad_s": [2 * np.pi * f for f in hz]}
+    return Result.create("modes", {"elements": 6, "bare": freqs, "with_patches": freqs})
+
+
+class _FullDisk:
+    """``os`` for :mod:`workbench.results.record`, whose *fail_at*-th opened file hits ENOSPC
+    half-way through its payload; everything else is the real ``os``."""
+
+    def __init__(self, fail_at: int) -> None:
+        self.fail_at, self.opened, self.payloads = fail_at, 0, []
+
+    def __getattr__(self, name: str):
+        return getattr(os, name)
+
+    def fdopen(self, fd: int, mode: str):
+        self.opened += 1
+        handle = os.fdopen(fd, mode)
+        if self.opened != self.fail_at:
+            return handle
+        disk = self
+
+        class Half:
+            def __enter__(self):
+                return self
+
+            def __exit__(self, *exc) -> None:
+                handle.close()
+
+            def write(self, payload: bytes) -> int:
+                disk.payloads.append(payload)
+                handle.write(payload[: len(payload) // 2])
+                handle.flush()
+                raise OSError(errno.ENOSPC, "No space left on device")
+
+        return Half()
+
+
+@pytest.mark.parametrize("fail_at", [1, 2], ids=["page", "pdf"])
+def test_a_full_disk_during_report_leaves_the_previous_report_intact(
+    fail_at, tmp_path, monkeypatch, capsys
+) -> None:
+    """The page and the PDF are replaced together or not at all: a disk that fills up while
+    either is written leaves both previous files byte for byte, and no temporary beside them."""
+    import workbench.results.record as record
+    from workbench.pipeline.run import Step, run
+
+    study = load_study()
+    reports = tmp_path / "reports"
+    steps = [Step("modes", "Modal analysis", "modes", (_tiny_modes,), study)]
+    run(study, out=reports, steps=steps, quiet=True)
+    paths = ReportPaths.for_study(study.name, reports)
+    before = {p.name: p.read_bytes() for p in (paths.html, paths.pdf)}
+    assert before["index.html"].startswith(b"<!doctype html>") and before["report.pdf"][:5] == (
+        b"%PDF-"
+    )
+    listing = sorted(p.name for p in paths.root.iterdir())
+    # a marker only the previous page holds: the new rendering cannot give these bytes back
+    paths.html.write_bytes(before["index.html"] + b"<!-- previous -->")
+    before["index.html"] = paths.html.read_bytes()
+    disk = _FullDisk(fail_at)
+    monkeypatch.setattr(record, "os", disk)
+    assert main(["report", "--out", str(reports)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "with free space (No space left on device)" in err, err
+    assert disk.opened == fail_at and len(disk.payloads) == 1  # the failure did happen there
+    assert {p.name: p.read_bytes() for p in (paths.html, paths.pdf)} == before
+    assert sorted(p.name for p in paths.root.iterdir()) == listing  # no .index.html.XXXX left
+    monkeypatch.setattr(record, "os", os)  # the disk has room again: the report is replaced
+    assert main(["report", "--out", str(reports)]) == 0
+    assert paths.html.read_bytes() != before["index.html"]
+    assert paths.pdf.read_bytes()[:5] == b"%PDF-"

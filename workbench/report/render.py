@@ -2,8 +2,8 @@
 
 The page is built from the Jinja2 templates in ``workbench/report/templates/`` and holds
 everything inline (styles, figures as data URIs), so the single file can be mailed or archived.
-Both files are written atomically, after both were rendered: an interrupted rendering leaves
-the previous report as it was.
+Both files are written atomically and together, after both were rendered: an interrupted
+rendering or a full disk leaves the previous report (page and PDF) as it was.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from jinja2 import (
 from workbench.report import pdf as pdf_module
 from workbench.report.context import SECTIONS, build_context
 from workbench.report.saved import SavedRun, load_run
-from workbench.results.record import Result, atomic_write_bytes, atomic_write_text
+from workbench.results.record import Result, atomic_write_files
 from workbench.results.store import ReportPaths, ensure_writable
 from workbench.study.model import Study
 
@@ -94,9 +94,10 @@ def render_report(
     ensure_writable(paths.root)
     html = render_html(paths, current_hash=current_hash, run=run)
     document = None if no_pdf else pdf_module.html_to_pdf(html, base_url=paths.root)
-    atomic_write_text(paths.html, html).chmod(0o644)  # a report is meant to be read
+    files = {paths.html: html.encode("utf-8")}
     if document is not None:
-        atomic_write_bytes(paths.pdf, document.payload).chmod(0o644)
+        files[paths.pdf] = document.payload
+    atomic_write_files(files, mode=0o644)  # both or neither; a report is meant to be read
     data = {
         "html": str(paths.html),
         "pdf": None if document is None else str(paths.pdf),

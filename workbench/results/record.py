@@ -391,25 +391,43 @@ def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
     A failed write (e.g. a full disk) removes the temporary file and raises a one-line
     ParameterError naming the file.
     """
-    path = Path(path)
-    tmp: str | None = None
+    return atomic_write_files({Path(path): payload})[0]
+
+
+def atomic_write_files(files: dict[Path, bytes], *, mode: int | None = None) -> list[Path]:
+    """Write several files that belong together, each via a temporary sibling and a rename.
+
+    Every payload is written to its temporary first; only when all of them are on disk are
+    they renamed into place (a rename needs no free space), so a failed write (e.g. a full
+    disk) leaves every previous file as it was, removes the temporaries and raises a one-line
+    ParameterError naming the file. *mode* (e.g. ``0o644``) is set before the rename.
+    """
+    written: dict[Path, str] = {}
+    current: Path | None = None
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(payload)
-        os.replace(tmp, path)
-        tmp = None
+        for path, payload in files.items():
+            current = Path(path)
+            current.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{current.name}.", dir=current.parent)
+            written[current] = tmp
+            with os.fdopen(fd, "wb") as handle:
+                handle.write(payload)
+            if mode is not None:
+                os.chmod(tmp, mode)
+        for path, tmp in list(written.items()):
+            current = path
+            os.replace(tmp, path)
+            del written[path]
     except OSError as exc:
-        if exc.errno not in ENVIRONMENT_ERRNO:
+        if exc.errno not in ENVIRONMENT_ERRNO or current is None:
             raise
         raise ParameterError(
-            f"{describe_path(path)} must be writable, with free space ({_why(exc)})"
+            f"{describe_path(current)} must be writable, with free space ({_why(exc)})"
         ) from None
     finally:
-        if tmp is not None:
+        for tmp in written.values():
             Path(tmp).unlink(missing_ok=True)
-    return path
+    return [Path(path) for path in files]
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
