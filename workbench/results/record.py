@@ -394,36 +394,40 @@ def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
     return atomic_write_files({Path(path): payload})[0]
 
 
-def atomic_write_files(payloads: dict[Path, bytes]) -> list[Path]:
-    """Write several files that belong together: every one to a temporary sibling first, then
-    all renamed into place. A failed write (e.g. a full disk) leaves every previous file as it
-    was, removes the temporaries and raises a one-line ParameterError naming the file; the
-    renames themselves need no space.
+def atomic_write_files(files: dict[Path, bytes], *, mode: int | None = None) -> list[Path]:
+    """Write several files that belong together, each via a temporary sibling and a rename.
+
+    Every payload is written to its temporary first; only when all of them are on disk are
+    they renamed into place (a rename needs no free space), so a failed write (e.g. a full
+    disk) leaves every previous file as it was, removes the temporaries and raises a one-line
+    ParameterError naming the file. *mode* (e.g. ``0o644``) is set before the rename.
     """
-    tmps: dict[Path, str] = {}
+    written: dict[Path, str] = {}
     current: Path | None = None
     try:
-        for path, payload in payloads.items():
-            current = path = Path(path)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-            tmps[path] = tmp
+        for path, payload in files.items():
+            current = Path(path)
+            current.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{current.name}.", dir=current.parent)
+            written[current] = tmp
             with os.fdopen(fd, "wb") as handle:
                 handle.write(payload)
-        for path, tmp in list(tmps.items()):
+            if mode is not None:
+                os.chmod(tmp, mode)
+        for path, tmp in list(written.items()):
             current = path
             os.replace(tmp, path)
-            del tmps[path]
+            del written[path]
     except OSError as exc:
-        if exc.errno not in ENVIRONMENT_ERRNO:
+        if exc.errno not in ENVIRONMENT_ERRNO or current is None:
             raise
         raise ParameterError(
-            f"{describe_path(current or Path('.'))} must be writable, with free space ({_why(exc)})"
+            f"{describe_path(current)} must be writable, with free space ({_why(exc)})"
         ) from None
     finally:
-        for tmp in tmps.values():
+        for tmp in written.values():
             Path(tmp).unlink(missing_ok=True)
-    return [Path(p) for p in payloads]
+    return [Path(path) for path in files]
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
