@@ -123,6 +123,37 @@ def test_code_version_covers_the_computing_sources() -> None:
     assert len(store.code_version()) == 16
 
 
+def test_a_cached_step_is_reused_without_importing_its_module(study, tmp_path, monkeypatch) -> None:
+    import sys
+
+    from workbench.pipeline.runner import known_target
+
+    (tmp_path / "wb_fake_step.py").write_text(
+        "from workbench.results.record import Result\n"
+        "def compute(*, study):\n"
+        "    return Result.create('fake', {'value': 2.5}, study_name=study.name)\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    steps = _steps(study, "workbench.not_landed_yet:command", "wb_fake_step:compute")
+    steps = [Step("step-0", "Step 0", "modes", steps[0].targets + steps[1].targets, study)]
+    first = _run(study, tmp_path / "out", steps)
+    assert first.data["steps"][0]["status"] == "computed"
+    assert first.data["steps"][0]["target"] == "wb_fake_step:compute"
+    monkeypatch.delitem(sys.modules, "wb_fake_step")
+    second = _run(study, tmp_path / "out", steps)
+    assert second.data["steps"][0]["status"] == "cached"
+    assert "wb_fake_step" not in sys.modules  # told from the cache alone
+    # a candidate before the saved target that is installed now must be resolved (imported)
+    targets = ("workbench.pipeline.sweeps:run_sweep", "wb_fake_step:compute")
+    assert known_target(targets, "wb_fake_step:compute") is None
+    assert known_target(targets[1:], "wb_fake_step:compute") == "wb_fake_step:compute"
+    assert known_target(targets[1:], "wb_gone:compute") is None
+    assert known_target(("wb_gone:compute",), "wb_gone:compute") is None
+    (tmp_path / "wb_fake_step.py").unlink()  # gone from the build: resolved, unavailable
+    third = _run(study, tmp_path / "out", steps)
+    assert third.data["steps"][0]["status"] == "unavailable"
+
+
 @pytest.mark.parametrize("damage", ["garbage-json", "truncated-npz", "edited-json"])
 def test_a_corrupt_cached_result_is_recomputed_with_a_warning(study, tmp_path, damage) -> None:
     steps = _steps(study, counted)

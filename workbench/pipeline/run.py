@@ -298,7 +298,6 @@ def _run_locked(
     workers: int | None,
     t0: float,
 ) -> Result:
-    from workbench.report import render
     from workbench.study import text as studyfile
 
     store.remove_leftovers(paths)
@@ -325,7 +324,8 @@ def _run_locked(
 
         def done(step: Step, entry: dict[str, Any]) -> None:
             manifest["steps"][step.name] = entry
-            store.write_manifest(paths, manifest)
+            if entry["status"] not in ("cached", "unavailable"):  # those are written later,
+                store.write_manifest(paths, manifest)  # with the next step or the report's key
             note = f" ({entry['wall_s']:.1f} s)" if "wall_s" in entry else ""
             progress.step(f"{step.name}: {entry['status']}{note}", force=True)
 
@@ -340,6 +340,8 @@ def _run_locked(
             progress.step("report: unchanged", advance=0, force=True)
             report_data: dict[str, Any] = {"render_s": 0.0, "pages": manifest.get("pages")}
         else:
+            from workbench.report import render  # jinja2, matplotlib, weasyprint: when drawn
+
             progress.step("report ...", advance=0, force=True)
             report_data = render.render_report(paths, no_pdf=no_pdf).data
             manifest["pages"] = report_data.get("pages")

@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import datetime as _dt
 import importlib
+import importlib.util
 import inspect
+import json
 import multiprocessing
 import os
 import signal
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -114,10 +117,9 @@ def call_step(func: Callable[..., Result], step: Step) -> Result:
     return result
 
 
-def _outputs_present(step: Step, result: Result) -> bool:
+def _outputs_present(step: Step, files: list[Any]) -> bool:
     if step.out is None:
         return True
-    files = result.data.get("files", [])
     return step.out.is_dir() and all(Path(f).exists() for f in files if isinstance(f, str))
 
 
@@ -128,13 +130,29 @@ def _cached(step: Step, paths: ReportPaths, entry: dict[str, Any], key: str) -> 
     folder = paths.step(step.name)
     if not all((folder / name).is_file() for name in ("result.json", "arrays.npz")):
         return False  # never finished (a killed run mid-save) or removed: recompute, no warning
+    digest = entry.get("digest")
     try:
-        result = store.load_verified(paths.step(step.name), entry.get("digest"))
-    except store.CorruptResult as exc:
+        if digest is None:  # no digest recorded: the files must at least load
+            files = store.load_verified(folder, None).data.get("files", [])
+        else:  # the same bytes as the run wrote: they load, without decompressing the arrays
+            actual = store.digest_folder(folder)
+            if actual != digest:
+                raise store.CorruptResult(
+                    f"{folder}: files changed since they were saved (digest mismatch)"
+                )
+            files = _saved_files(folder) if step.out is not None else []
+    except (store.CorruptResult, OSError) as exc:
         message = f"cached result of step {step.name} is corrupt, recomputing: {exc}"
         store.warn(message)
         return False
-    return _outputs_present(step, result)
+    return _outputs_present(step, files)
+
+
+def _saved_files(folder: Path) -> list[Any]:
+    """The ``files`` a saved result lists (its ``result.json`` alone is read)."""
+    doc = json.loads((folder / "result.json").read_text())
+    files = doc.get("data", {}).get("files", []) if isinstance(doc, dict) else []
+    return files if isinstance(files, list) else []
 
 
 def compute(step: Step, paths: ReportPaths, key: str) -> dict[str, Any]:
@@ -175,22 +193,68 @@ def compute(step: Step, paths: ReportPaths, key: str) -> dict[str, Any]:
 def triage(
     step: Step, paths: ReportPaths, entry: dict[str, Any], *, force: bool
 ) -> tuple[dict[str, Any] | None, str]:
-    """Decide in the parent: an entry for an unavailable or cached step, or None and the key."""
+    """Decide in the parent: an entry for an unavailable or cached step, or None and the key.
+
+    A step whose last entry names a target that is still its first candidate found (by
+    :func:`known_target`, without importing anything) is checked against the cache first, so
+    that a run with every step cached imports none of the computing modules.
+    """
+    known = None if force else known_target(step.targets, entry.get("target"))
+    if known is not None:
+        key = _key(step, known)
+        if _cached(step, paths, entry, key):
+            base = {"title": step.title, "group": step.group, "target": known, "args": step.args}
+            return {**entry, **base, "status": "cached", "wall_s": 0.0}, key
     func, target, reason = resolve(step.targets)
     base = {"title": step.title, "group": step.group, "target": target, "args": step.args}
     if func is None:
         message = f"not available in this build: {reason}"
         return {**base, "status": "unavailable", "message": message}, ""
-    key = store.cache_key(
+    key = _key(step, target)
+    if not force and target != known and _cached(step, paths, entry, key):
+        return {**entry, **base, "status": "cached", "wall_s": 0.0}, key
+    return None, key
+
+
+def _key(step: Step, target: str) -> str:
+    return store.cache_key(
         step=step.name,
         target=target,
         args=step.args,
         study_hash=step.study.hash,
         code=store.code_version(),
     )
-    if not force and _cached(step, paths, entry, key):
-        return {**entry, **base, "status": "cached", "wall_s": 0.0}, key
-    return None, key
+
+
+def _module_exists(name: str) -> bool:
+    """Whether module *name* is installed (its spec is found; the module itself is not run)."""
+    if name in sys.modules:
+        return True
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):  # a parent package missing, or a broken one
+        return False
+
+
+def known_target(targets: tuple[str | Callable[..., Result], ...], target: Any) -> str | None:
+    """*target* when it is the first of the string *targets* whose module is installed.
+
+    What :func:`resolve` would pick, told without importing: every candidate before *target*
+    has no module (one that has may have landed since, so None: resolve it), and *target*'s
+    module exists. The cache key holds the code version, so a function that was found in that
+    module is still there when the key matches. None for callables and unknown targets.
+    """
+    if not isinstance(target, str):
+        return None
+    for candidate in targets:
+        if not isinstance(candidate, str):
+            return None
+        module_name = candidate.split(":")[0]
+        if candidate == target:
+            return target if _module_exists(module_name) else None
+        if _module_exists(module_name):
+            return None
+    return None
 
 
 #: Typical seconds of a step by group, for ordering the first run (cold, 2 cores).
