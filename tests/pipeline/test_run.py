@@ -13,7 +13,6 @@ from pathlib import Path
 
 import pytest
 
-from workbench.bench.run import bench_run_end_to_end
 from workbench.commands import run as run_command
 from workbench.commands.cli import main
 from workbench.errors import ParameterError, WorkbenchWarning
@@ -287,12 +286,49 @@ def test_steps_run_side_by_side_give_the_same_manifest(study, tmp_path) -> None:
     assert strip == [{k: s[k] for k in ("name", "status", "title")} for s in two.data["steps"]]
 
 
-def test_bench_times_a_cold_and_a_warm_run(study, monkeypatch) -> None:
-    monkeypatch.setattr(pipeline, "plan_steps", lambda s, paths: _steps(s, counted))
-    out = bench_run_end_to_end()
-    assert set(out) >= {"workbench_s", "peer", "peer_s", "ratio", "warm_s", "steps"}
-    assert out["peer_s"] == 60.0 and out["ratio"] == pytest.approx(60.0 / out["workbench_s"])
-    assert out["steps"] == {"step-0": "computed"} and CALLS == ["counted"]
+FAKE_RUN = """
+import json, os, sys, time
+from pathlib import Path
+out, cache = Path(sys.argv[-1]), Path(os.environ["WORKBENCH_CACHE"])
+first = not cache.exists()  # the cold run starts from no cache at all
+cache.mkdir(parents=True, exist_ok=True)
+out.mkdir(parents=True, exist_ok=True)
+time.sleep(0.3 if first else 0.05)
+status = "computed" if first else "cached"
+steps = [{"name": "modes", "status": status}, {"name": "prove", "status": status}]
+print(json.dumps({"data": {"steps": steps, "report_s": 0.1 if first else 0.0}}))
+"""
+
+
+def test_bench_times_a_cold_and_a_cached_run_in_new_processes(tmp_path, monkeypatch) -> None:
+    import sys
+
+    from workbench.bench import run as bench
+
+    script = tmp_path / "fake_run.py"
+    script.write_text(FAKE_RUN)
+    monkeypatch.setattr(bench, "COMMAND", (sys.executable, str(script), "--out"))
+    out = bench.bench_run_end_to_end()
+    assert set(out) >= {"workbench_s", "peer", "peer_s", "ratio", "cached_s", "cached_ratio"}
+    assert out["steps"] == {"modes": "computed", "prove": "computed"}
+    assert out["cached"]["steps"] == {"modes": "cached", "prove": "cached"} and out["all_cached"]
+    # new processes: the cold one slept 0.3 s, the cached one 0.05 s, plus interpreter start
+    assert out["cold_s"] >= 0.3 and out["cached_s"] >= 0.05 and out["cold_s"] > out["cached_s"]
+    assert out["peer_s"] == 30.0 and out["ratio"] == pytest.approx(30.0 / out["cold_s"])
+    assert out["cached_ratio"] == pytest.approx(1.0 / out["cached_s"])
+    assert out["cold"]["cpu_s"] > 0 and out["cold"]["report_s"] == 0.1
+
+
+def test_bench_names_a_run_that_fails(tmp_path, monkeypatch) -> None:
+    import sys
+
+    from workbench.bench import run as bench
+
+    script = tmp_path / "fail.py"
+    script.write_text("import sys\nsys.exit('study.toml: no such file')\n")
+    monkeypatch.setattr(bench, "COMMAND", (sys.executable, str(script), "--out"))
+    with pytest.raises(RuntimeError, match="status 1: study.toml: no such file"):
+        bench.bench_run_end_to_end()
 
 
 def test_a_calibrated_study_also_runs_the_modes_as_given(study, tmp_path) -> None:
