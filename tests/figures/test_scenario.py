@@ -49,3 +49,51 @@ def test_one_row_per_controller_one_column_per_plant(
         assert grid[i, 0].get_ylabel() == "tip (mm)"
     assert grid[-1, 0].get_xlabel() == grid[-1, 1].get_xlabel() == "time (s)"
     assert fig.get_suptitle() == "fig2: steady"
+
+
+def _dense(saved: Any, seconds: float = 40.0) -> Any:
+    """A 40 s, 1 kHz scenario of the six controllers on two plants (decaying chirps)."""
+    from workbench.control.loop import CONTROLLERS
+
+    t = np.arange(int(seconds * 1000) + 1) * 1e-3
+    metrics = {c: {"diverged": False, "rms_after_on": 1e-4} for c in CONTROLLERS}
+    plants = {
+        which: {"controllers": metrics, "setup": {"controller": {"control_on_s": 1.0}}}
+        for which in ("design", "truth")
+    }
+    arrays: dict[str, Any] = {"t": t, "truth_t": t}
+    for k, c in enumerate(CONTROLLERS):
+        tip = np.exp(-0.05 * (k + 1) * t) * np.sin(2 * np.pi * (5 + 0.5 * t) * t) * 1e-3
+        arrays[f"tip_{c}"], arrays[f"truth_tip_{c}"] = tip, 0.9 * tip
+    data = {"scenario": "fig6", "description": "chirp", "plant": "design", "plants": plants}
+    return saved("simulate", data, arrays)
+
+
+def test_the_report_draws_a_dense_scenario_as_png_alone_as_its_svg_is_never_kept(
+    saved: Any, tmp_path: Path
+) -> None:
+    import matplotlib
+
+    from workbench.report import figures
+
+    result = _dense(saved)
+    with matplotlib.rc_context(figures.SVG_RC):
+        both = scenario_figure(result, tmp_path / "both")
+        png = scenario_figure(result, tmp_path / "png", formats=("png",))
+    assert [p.name for p in both] == ["fig6.png", "fig6.svg"] and [p.name for p in png] == [
+        "fig6.png"
+    ]
+    # the SVG the PNG-only drawing skips is far above the limit: _choose takes the PNG either way
+    svg = figures.compact_svg(both[1].read_bytes())
+    assert len(svg) > 2 * figures.SVG_LIMIT
+    assert figures._pick(both) == figures._pick(png)  # same bytes embedded, same format
+    assert dict(figures.SPECS["simulate"].options) == {"formats": ("png",)}
+
+
+def test_unknown_figure_formats_are_refused(saved: Any, tmp_path: Path) -> None:
+    import pytest
+
+    from workbench.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="formats must be a non-empty subset"):
+        scenario_figure(_dense(saved, 1.0), tmp_path, formats=("pdf",))

@@ -3,10 +3,10 @@
 ``scenario_figure(result, folder) -> list[Path]`` draws one row per controller (open loop,
 non-adaptive, adaptive, adaptive + SMC, ideal; shared axes, time in s, tip displacement in mm)
 and one column per simulated plant (design, truth), with the instant the control switches on
-marked, and writes ``<scenario>.png`` and ``<scenario>.svg`` into *folder*. Traces are
-thinned to their min/max envelope (:mod:`workbench.figures.envelope`). It reads only the
-saved :class:`~workbench.results.record.Result` (arrays ``t``, ``tip_<controller>``, and the
-``<plant>_``-prefixed ones of the second plant).
+marked, and writes ``<scenario>.png`` and ``<scenario>.svg`` (or the one of them asked for)
+into *folder*. Traces are thinned to their min/max envelope (:mod:`workbench.figures.envelope`).
+It reads only the saved :class:`~workbench.results.record.Result` (arrays ``t``,
+``tip_<controller>``, and the ``<plant>_``-prefixed ones of the second plant).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from workbench.control.loop import CONTROLLERS
+from workbench.errors import ParameterError
 from workbench.figures.envelope import envelope
 from workbench.results.record import Result, atomic_write_bytes
 
@@ -32,8 +33,14 @@ TITLES = {
 }
 
 
-def scenario_figure(result: Result, folder: Path) -> list[Path]:
-    """Write ``<scenario>.png`` and ``.svg`` of *result* into *folder*; return their paths."""
+def scenario_figure(
+    result: Result, folder: Path, formats: tuple[str, ...] = ("png", "svg")
+) -> list[Path]:
+    """Write ``<scenario>.<format>`` of *result* for each of *formats* (``png``, ``svg``) into
+    *folder*; return their paths."""
+    unknown = sorted(set(formats) - {"png", "svg"})
+    if unknown or not formats:
+        raise ParameterError(f"formats must be a non-empty subset of png, svg, got {formats!r}")
     data, arrays = result.data, result.arrays
     first = data.get("plant", next(iter(data["plants"])))  # its arrays carry no prefix
     plants = [first, *[p for p in data["plants"] if p != first]]
@@ -80,7 +87,7 @@ def scenario_figure(result: Result, folder: Path) -> list[Path]:
     fig.tight_layout()
     folder = Path(folder)
     paths = []
-    for ext in ("png", "svg"):
+    for ext in formats:
         buf = io.BytesIO()
         meta = {"Date": None} if ext == "svg" else {}
         with matplotlib.rc_context({"svg.hashsalt": "beam-workbench"}):  # reproducible SVG ids

@@ -315,6 +315,7 @@ def execute(
     pending.sort(key=lambda sk: -estimate_seconds(sk[0], previous.get(sk[0].name, {})))
     context = multiprocessing.get_context("fork")
     running: dict[Any, tuple[Step, Any]] = {}  # receiving end -> (step, its process)
+    preloaded = False
     try:
         while pending or running:
             while pending and len(running) < workers:
@@ -329,6 +330,9 @@ def execute(
                     running[receive] = (step, process)
                     send.close()
                 starting(step)
+                if not preloaded:  # while the first step computes: the later ones inherit it
+                    _preload_figures()
+                    preloaded = True
             for ready in connection.wait(list(running)):
                 step, process = running.pop(ready)
                 channel: Any = ready
@@ -348,6 +352,16 @@ def execute(
         for _, process in running.values():
             process.join()
         raise
+
+
+def _preload_figures() -> None:
+    """Import what the steps' figures are drawn with (matplotlib), once for every worker."""
+    from workbench.report import figures
+
+    try:
+        figures.preload()
+    except ImportError:  # a figure module missing: the step that needs it reports why
+        pass
 
 
 def _child(step: Step, paths: ReportPaths, key: str, send: Any, parent: int) -> None:

@@ -296,12 +296,15 @@ class Spec:
 
     module: str
     names: tuple[str, ...]
+    options: tuple[tuple[str, Any], ...] = ()
 
 
-#: Result kind -> the figure drawn from it.
+#: Result kind -> the figure drawn from it. The scenario figures are drawn as PNG alone: their
+#: twelve dense traces make an SVG several times :data:`SVG_LIMIT` (about 300 kB compacted for
+#: a 40 s scenario), which :func:`_choose` never keeps.
 SPECS: dict[str, Spec] = {
     "modes": Spec("modes", ("mode_shapes_figure",)),
-    "simulate": Spec("scenario", ("scenario_figure",)),
+    "simulate": Spec("scenario", ("scenario_figure",), (("formats", ("png",)),)),
     "prove": Spec("spr_region", ("spr_region_figure",)),
     "worstcase": Spec("worstcase", ("worstcase_figure",)),
     "sweep": Spec("sweep", ("sweep_figure",)),
@@ -332,7 +335,28 @@ def for_result(
         alt=alt,
         caption=caption,
         names=(*spec.names, *DRAW_NAMES),
+        options=dict(spec.options),
     )
+
+
+#: What drawing a figure imports besides its module: matplotlib's raster and SVG back ends and
+#: PIL (the palette PNGs).
+DRAWING_MODULES = (
+    "matplotlib.backends.backend_agg",
+    "matplotlib.backends.backend_svg",
+    "PIL.Image",
+)
+
+
+def preload() -> None:
+    """Import every figure module of :data:`SPECS` and what drawing needs.
+
+    ``workbench run`` calls it once before forking the processes that compute its steps (each
+    draws its step's figure, :func:`prerender`), so that matplotlib is imported once per run
+    instead of once per step.
+    """
+    for name in (*DRAWING_MODULES, *(f"workbench.figures.{s.module}" for s in SPECS.values())):
+        importlib.import_module(name)
 
 
 def prerender(paths: ReportPaths, step: str, result: Result, digest: str) -> None:
