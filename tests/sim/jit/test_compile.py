@@ -70,3 +70,45 @@ def test_writing_a_library_prunes_with_a_tiny_cap_and_a_hit_refreshes_it(
     assert jit.last_status() == "cached"
     assert built.stat().st_mtime > time.time() - 60  # the hit made it the most recent
     assert jit.prune(folder) == []  # recently used: kept despite the cap
+
+
+def test_the_library_flags_give_the_bits_of_o3_values_and_derivatives(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``FLAGS`` (-O1) against ``-O3`` on an RK4 simulator of the paper's loop, with its
+    derivatives: IEEE arithmetic at both levels, so every output is the same double."""
+    import numpy as np
+
+    from workbench.control.loop import build_closed_loop
+    from workbench.plant.from_study import plant_for
+    from workbench.sim.integrators import rk4_simulator
+    from workbench.study.model import load_study
+
+    monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path))
+    assert "-O1" in jit.FLAGS and jit.LOOP_FLAGS == ("-O3",)
+    study = load_study()
+    loop = build_closed_loop(study, controller="mrac_smc", plant=plant_for(study, "design"))
+    f = rk4_simulator(loop, dt=1e-3, n_steps=300)
+    cc = jit.compiler()
+    if cc is None:
+        pytest.skip("no C compiler")
+    gen = ca.CodeGenerator(f"{f.name()}.c", {"with_header": False})
+    for g in (f, f.forward(1), f.reverse(1)):
+        gen.add(g)
+    source = gen.dump()
+    low = jit.library_from_source(f.name(), source, cc)
+    high = jit.library_from_source(f.name(), source, cc, ("-O3",))
+    assert low is not None and high is not None and low != high
+    rng = np.random.default_rng(3)
+    x0 = np.asarray(loop.x0, float)
+    d, r, on = rng.uniform(-1, 1, (1, 300)), np.zeros((1, 300)), np.ones((1, 300))
+    seeds = [ca.DM(rng.standard_normal(f.size_out(i))) for i in range(f.n_out())]
+    answers = []
+    for library in (low, high):
+        g = ca.external(f.name(), str(library))
+        outs = g(x0, d, r, on)
+        rev = g.reverse(1)(x0, d, r, on, *outs, *seeds)
+        fwd = g.forward(1)(x0, d, r, on, *outs, x0, d, r, on)
+        answers.append([np.array(v) for v in (*outs, *rev, *fwd)])
+    assert all(np.array_equal(a, b) for a, b in zip(*answers, strict=True))
+    assert np.allclose(answers[0][0], np.array(f(x0, d, r, on)[0]), rtol=1e-12, atol=1e-15)

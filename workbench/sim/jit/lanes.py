@@ -185,6 +185,6 @@ def compiled_scan_lanes(
     source = gen.dump() + "#include <string.h>\n" + vec + driver
     # 256-bit vectors where the CPU has them (AVX2 without FMA: the same roundings as SSE2;
     # measured 2.3 -> 2.0 ms a 40 s run of fig3 at 4 lanes, bit-identical results)
-    extra = ("-mavx2",) if "avx2" in jit.cpu_flags() else ()
+    extra = (*jit.LOOP_FLAGS, *(("-mavx2",) if "avx2" in jit.cpu_flags() else ()))
     loaded = jit.load_built(name, lambda: jit.library_from_source(name, source, cc, extra))
     return None if loaded is None else loaded[0]
