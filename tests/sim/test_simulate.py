@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -486,3 +487,37 @@ def test_midpoint_hold_of_a_sine_is_second_order_accurate() -> None:
     # (w h)^2 / 24 = 3.4e-6 at h = 1 ms; halving h quarters the error
     assert errors[1] < 1e-5
     assert errors[0] / errors[1] == pytest.approx(4.0, rel=0.1)
+
+
+def test_find_divergence_agrees_with_an_elementwise_scan() -> None:
+    """The one-pass check for the common case against a plain loop over every element."""
+    rng = np.random.default_rng(7)
+    labels = tuple(f"s{i}" for i in range(4))
+    t = np.arange(30) * 0.1
+    for trial in range(200):
+        x = rng.standard_normal((30, 4)) * 3
+        for _ in range(trial % 4):  # none, or a few bad entries: NaN, +-inf, beyond 8
+            x[rng.integers(30), rng.integers(4)] = rng.choice([np.nan, np.inf, -np.inf, -9.0])
+        expected = None
+        for k in range(30):
+            for i in range(4):
+                v = x[k, i]
+                if not math.isfinite(v) or abs(v) > 8.0:
+                    expected = {"time_s": float(t[k]), "state": labels[i], "value": float(v)}
+                    break
+            if expected is not None:
+                break
+        got = find_divergence(x, t, labels, 8.0)
+        if expected is None or got is None:
+            assert got == expected
+        else:
+            assert (got["time_s"], got["state"]) == (expected["time_s"], expected["state"])
+            assert got["value"] == expected["value"] or (
+                math.isnan(got["value"]) and math.isnan(expected["value"])
+            )
+    inf_x = np.array([[1.0, np.inf]])  # an infinite threshold still flags infinite states
+    assert find_divergence(inf_x, np.array([0.0]), ("a", "b"), np.inf) == {
+        "time_s": 0.0,
+        "state": "b",
+        "value": np.inf,
+    }

@@ -155,6 +155,8 @@ def find_divergence(
     x: np.ndarray, t: np.ndarray, labels: tuple[str, ...], threshold: float
 ) -> dict[str, Any] | None:
     """First (time, state) where ``x`` (rows = times) is non-finite or beyond *threshold*."""
+    if threshold < np.inf and bool(np.all(np.abs(x) <= threshold)):  # NaN compares False
+        return None  # the common case in one pass: everything finite and within the threshold
     bad = ~np.isfinite(x) | (np.abs(np.nan_to_num(x, nan=np.inf)) > threshold)
     rows = np.flatnonzero(bad.any(axis=1))
     if rows.size == 0:
