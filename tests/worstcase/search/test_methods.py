@@ -301,3 +301,26 @@ def test_auto_grid_beyond_the_step_limit_is_a_parameter_error(
     study = with_overrides(small_study, {"worstcase.grid": "auto"})  # 2 s: 2000 cells needed
     with pytest.raises(ParameterError, match="worstcase.grid = 'auto' needs 2000 cells"):
         build_problem(study, controller="fixed", loop=fake.loop(*CASE), jit=False)
+
+
+def test_the_objective_read_into_numpy_is_casadis_own_answer(linear: Any, fake: Any) -> None:
+    """The search reads the objective, gradient and response through buffers: the same bits
+    as CasADi's own conversion of its outputs."""
+    from workbench.worstcase.problem import Tracker
+    from workbench.worstcase.search.ocp import _Functions
+
+    study, _, _ = linear
+    loop = fake.loop(*CASE, adaptive=True)
+    problem = build_problem(study, controller="mrac", loop=loop, simulator=fake.rk4)
+    fun = _Functions(problem, fast=False)
+    rng = np.random.default_rng(5)
+    d = problem.dbar * rng.choice([-1.0, 1.0], problem.n_cells)
+    pick = np.zeros(problem.n_steps)
+    pick[problem.n_steps // 2] = 1.0
+    tracker = Tracker(problem, 2)
+    J, g = fun.evaluate(problem, tracker, d, pick)
+    J_dm, g_dm, y_dm, xf_dm = fun.fg(d, pick)
+    assert J == float(J_dm) and np.array_equal(g, np.array(g_dm).ravel())
+    assert np.array_equal(fun.last.y, np.array(y_dm).ravel())
+    assert np.array_equal(fun.last.x_final, np.array(xf_dm).ravel())
+    assert np.any(g != 0) and tracker.simulations == 1

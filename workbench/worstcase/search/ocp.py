@@ -42,6 +42,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from workbench.sim.integrators import evaluate
 from workbench.worstcase.linear.bounds import linearise
 from workbench.worstcase.problem import (
     BudgetExhausted,
@@ -96,11 +97,12 @@ class _Functions:
         tracker.gradients += 1
         if tracker.progress is not None:
             tracker.progress.count = tracker.simulations
-        J, g, y, xf = self.fg(d, pick)
-        traj = Response(problem.times, np.array(y).ravel(), np.array(xf).ravel())
+        # straight into numpy (CasADi's DM conversion of a 20 000-sample response is slower)
+        J, g, y, xf = evaluate(self.fg, d, pick)
+        traj = Response(problem.times, y.ravel(), xf.ravel())
         tracker.offer(d, problem.value(traj))
         self.last = traj
-        return float(J), np.array(g).ravel()
+        return float(J.item()), np.asarray(g).ravel()
 
 
 def _sign_ascent(
