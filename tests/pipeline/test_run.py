@@ -296,7 +296,7 @@ out.mkdir(parents=True, exist_ok=True)
 time.sleep(0.3 if first else 0.05)
 status = "computed" if first else "cached"
 steps = [{"name": "modes", "status": status}, {"name": "prove", "status": status}]
-print(json.dumps({"data": {"steps": steps, "report_s": 0.1 if first else 0.0}}))
+print(json.dumps({"steps": steps, "report_s": 0.1 if first else 0.0, "provenance": {}}))
 """
 
 
@@ -317,6 +317,9 @@ def test_bench_times_a_cold_and_a_cached_run_in_new_processes(tmp_path, monkeypa
     assert out["peer_s"] == 30.0 and out["ratio"] == pytest.approx(30.0 / out["cold_s"])
     assert out["cached_ratio"] == pytest.approx(1.0 / out["cached_s"])
     assert out["cold"]["cpu_s"] > 0 and out["cold"]["report_s"] == 0.1
+    # the fake prints the document `workbench run --json` prints: data and provenance at the top
+    real = _run(load_study(), tmp_path / "real", _steps(load_study(), counted)).document()
+    assert {"steps", "report_s", "provenance"} <= set(real) and real["steps"][0]["status"]
 
 
 def test_bench_names_a_run_that_fails(tmp_path, monkeypatch) -> None:

@@ -66,7 +66,7 @@ def timed_run(out: Path, cache: Path) -> dict[str, Any]:
     if done.returncode != 0:
         last = (done.stderr.strip().splitlines() or ["no message"])[-1]
         raise RuntimeError(f"workbench run exited with status {done.returncode}: {last}")
-    data = json.loads(done.stdout)["data"]
+    data = json.loads(done.stdout)  # the run's data, with its provenance
     return {
         "wall_s": wall,
         "cpu_s": cpu,
