@@ -177,9 +177,9 @@ def run_tasks(
             for index, value in stream:
                 results[index] = value
                 done[index] = True
-                progress.step(f"task {index} done")
-                if on_result is not None:
+                if on_result is not None:  # first, so a task reported done has been handed over
                     on_result(index, value)
+                progress.step(f"task {index} done")
         except KeyboardInterrupt:
             interrupted = True
         except SchedulerLost as exc:
