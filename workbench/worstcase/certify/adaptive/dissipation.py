@@ -307,6 +307,4 @@ def check_rate(
                     entries.append(-(v + Mq[r, c]))
             if definiteness(fmpq_mat(n + m, n + m, entries)) == "indefinite":
                 return False
-    return all(
-        definiteness(Pq[j] + PLq * qnum(float(nu[j]))) != "indefinite" for j in range(N + 1)
-    )
+    return all(definiteness(Pq[j] + PLq * qnum(float(nu[j]))) != "indefinite" for j in range(N + 1))
