@@ -42,6 +42,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from workbench.runtime.interrupts import deferred_interrupt
 from workbench.sim.integrators import evaluate
 from workbench.worstcase.linear.bounds import linearise
 from workbench.worstcase.problem import (
@@ -98,7 +99,8 @@ class _Functions:
         if tracker.progress is not None:
             tracker.progress.count = tracker.simulations
         # straight into numpy (CasADi's DM conversion of a 20 000-sample response is slower)
-        J, g, y, xf = evaluate(self.fg, d, pick)
+        with deferred_interrupt():  # a Ctrl-C inside CasADi would wreck the call
+            J, g, y, xf = evaluate(self.fg, d, pick)
         traj = Response(problem.times, y.ravel(), xf.ravel())
         tracker.offer(d, problem.value(traj))
         self.last = traj
@@ -259,7 +261,8 @@ def solve_ocp(
                 break
             index = problem.n_steps - 1
             if problem.objective == "peak" and i > 0 and tracker.best_d is not None:
-                best = problem.simulate(tracker.best_d)
+                with deferred_interrupt():
+                    best = problem.simulate(tracker.best_d)
                 tracker.simulations += 1
                 index = problem.peak_index(best)
             if index in used_targets and problem.linear and problem.objective != "energy":
