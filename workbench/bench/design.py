@@ -1,7 +1,7 @@
-"""``workbench bench --only design``: the default study's redesign against the 5-minute target.
+"""``workbench bench --only design``: the default study's redesign against the 2-minute target.
 
 No peer tool re-tunes this controller to certified figures, so the reference is the issue's
-target of 300 s on a 2-core machine: ``ratio`` = 300 / wall seconds (above 1 meets it). CPU
+target of 120 s on a 2-core machine: ``ratio`` = 120 / wall seconds (above 1 meets it). CPU
 seconds of this process and its finished children are reported beside the wall time, because on
 a shared machine the wall time mostly measures the other users.
 """
@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-TARGET_S = 300.0
+TARGET_S = 120.0
 
 
 def _cpu() -> float:
@@ -42,7 +42,7 @@ def design_default() -> dict[str, Any]:
     return {
         "workbench_s": wall,
         "cpu_s": cpu,
-        "peer": "target: 300 s on 2 cores (no peer tool does this)",
+        "peer": f"target: {TARGET_S:.0f} s on 2 cores (no peer tool does this)",
         "peer_s": TARGET_S,
         "ratio": TARGET_S / wall,
         "chosen_bound": chosen["bound"],
