@@ -33,14 +33,19 @@ def var(i: int) -> Poly:
     return {(i,): Fraction(1)}
 
 
+def _accumulate(out: Poly, m: tuple[int, ...], c: Fraction) -> None:
+    """Add the term ``c x^m`` to *out* in place, keeping no zero coefficient."""
+    v = out.get(m, Fraction(0)) + c
+    if v:
+        out[m] = v
+    else:
+        out.pop(m, None)
+
+
 def add(p: Poly, q: Poly, sign: int = 1) -> Poly:
     out = dict(p)
     for m, c in q.items():
-        v = out.get(m, Fraction(0)) + sign * c
-        if v:
-            out[m] = v
-        else:
-            out.pop(m, None)
+        _accumulate(out, m, sign * c)
     return out
 
 
@@ -52,12 +57,7 @@ def mul(p: Poly, q: Poly) -> Poly:
     out: Poly = {}
     for m1, c1 in p.items():
         for m2, c2 in q.items():
-            m = tuple(sorted(m1 + m2))
-            v = out.get(m, Fraction(0)) + c1 * c2
-            if v:
-                out[m] = v
-            else:
-                out.pop(m, None)
+            _accumulate(out, tuple(sorted(m1 + m2)), c1 * c2)
     return out
 
 

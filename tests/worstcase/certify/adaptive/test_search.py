@@ -42,27 +42,13 @@ def _drift_values(problem: Any, signals: list[np.ndarray]) -> np.ndarray:
     return worst
 
 
-def _signals(problem: Any, best: np.ndarray, seed: int = 0) -> list[np.ndarray]:
-    """Random bang-bang and uniform signals, perturbations of *best*, resonant sines/squares."""
-    rng = np.random.default_rng(seed)
-    n, dbar = problem.n_cells, problem.dbar
-    out = [dbar * np.sign(rng.normal(size=n)) for _ in range(3)]
-    out += [rng.uniform(-dbar, dbar, size=n) for _ in range(2)]
-    for _ in range(3):
-        flip = rng.random(n) < 0.05
-        out.append(problem.project(np.where(flip, -best, best) + 0.1 * dbar * rng.normal(size=n)))
-    t = problem.cell_times
-    for omega in (8.6, 8.9, 9.2):  # the frozen loop's resonance is near 8.92 rad/s
-        out.append(dbar * np.sin(omega * t))
-        out.append(dbar * np.sign(np.sin(omega * t)))
-    return out
-
-
-def test_bound_is_certified_and_above_every_signal(mrac: tuple[Any, BoundCertificate]) -> None:
+def test_bound_is_certified_and_above_every_signal(
+    mrac: tuple[Any, BoundCertificate], attack_signals: Any
+) -> None:
     problem, cert = mrac
     assert cert.certified and cert.bound is not None, cert.reason
     found = solve_ocp(problem, budget=12, starts=1, seed=0)
-    signals = [found.best_d, *_signals(problem, found.best_d)]
+    signals = [found.best_d, *attack_signals(problem, found.best_d)]
     values = [problem.value(problem.simulate(d)) for d in signals]
     assert max(values) <= cert.bound
     # and not loose: the search gets within 15 % on this short horizon

@@ -38,37 +38,25 @@ def mrac(study: Any) -> tuple[Any, BoundCertificate]:
     return problem, windowed_bound(problem, windows=(WINDOWS,))
 
 
-def _signals(problem: Any, best: np.ndarray, seed: int = 0) -> list[np.ndarray]:
-    """Random bang-bang and uniform signals, perturbations of *best*, resonant sines/squares."""
-    rng = np.random.default_rng(seed)
-    n, dbar = problem.n_cells, problem.dbar
-    out = [best, -best]
-    out += [dbar * np.sign(rng.normal(size=n)) for _ in range(3)]
-    out += [rng.uniform(-dbar, dbar, size=n) for _ in range(2)]
-    for _ in range(3):
-        flip = rng.random(n) < 0.05
-        out.append(problem.project(np.where(flip, -best, best) + 0.1 * dbar * rng.normal(size=n)))
-    t = problem.cell_times
-    for omega in (8.6, 8.9, 9.2):  # the frozen loop's resonance is near 8.92 rad/s
-        out.append(dbar * np.sin(omega * t))
-        out.append(dbar * np.sign(np.sin(omega * t)))
-    return out
-
-
-def _attack(problem: Any, cert: BoundCertificate, seed: int) -> float:
-    """The largest peak of the search and of the random and perturbed signals."""
+def _attack(problem: Any, signals: Any, seed: int) -> float:
+    """The largest peak of the search, of its best signal and its negative, and of the random
+    and perturbed *signals* (the ``attack_signals`` fixture) around it."""
     found = solve_ocp(problem, budget=12, starts=1, seed=seed)
-    values = [problem.value(problem.simulate(d)) for d in _signals(problem, found.best_d, seed)]
+    best = found.best_d
+    attack = [best, -best, *signals(problem, best, seed)]
+    values = [problem.value(problem.simulate(d)) for d in attack]
     return max(max(values), found.best_value)
 
 
 @pytest.mark.parametrize("dbar", [1.0, 3.0])
-def test_bound_is_certified_and_above_every_signal(study: Any, dbar: float) -> None:
+def test_bound_is_certified_and_above_every_signal(
+    study: Any, dbar: float, attack_signals: Any
+) -> None:
     problem = build_problem(study, controller="mrac", objective="peak", dbar=dbar, jit=False)
     cert = windowed_bound(problem, windows=(WINDOWS,))
     assert cert.certified and cert.bound is not None, cert.reason
     assert cert.method == METHOD
-    worst = _attack(problem, cert, seed=int(dbar))
+    worst = _attack(problem, attack_signals, seed=int(dbar))
     assert worst <= cert.bound
     # and not loose: on this short horizon the search gets within 15 %
     assert worst >= 0.85 * cert.bound
@@ -78,11 +66,11 @@ def test_bound_is_certified_and_above_every_signal(study: Any, dbar: float) -> N
     assert cert.bound == pytest.approx(peaks[-1], rel=1e-6)
 
 
-def test_smc_bound_is_above_every_signal(study: Any) -> None:
+def test_smc_bound_is_above_every_signal(study: Any, attack_signals: Any) -> None:
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
     cert = windowed_bound(problem, windows=(WINDOWS,))
     assert cert.certified and cert.bound is not None, cert.reason
-    worst = _attack(problem, cert, seed=5)
+    worst = _attack(problem, attack_signals, seed=5)
     assert 0.85 * cert.bound <= worst <= cert.bound
 
 
@@ -138,19 +126,19 @@ def test_dispatch_lists_every_method_tried(study: Any) -> None:
 
 
 @pytest.mark.slow
-def test_reaches_beyond_the_excursion_fixed_point() -> None:
+def test_reaches_beyond_the_excursion_fixed_point(attack_signals: Any) -> None:
     """Paper study, 20 s, dbar 1.5: the single excursion fixed point diverges, the windowed
     certificate closes, and no search or random/perturbed attack exceeds it."""
     problem = build_problem(load_study(), controller="mrac", objective="peak", dbar=1.5)
     assert adaptive_bound(problem).bound is None
     cert = windowed_bound(problem)
     assert cert.certified and cert.bound is not None, cert.reason
-    worst = _attack(problem, cert, seed=15)
+    worst = _attack(problem, attack_signals, seed=15)
     assert 0.8 * cert.bound <= worst <= cert.bound
 
 
 @pytest.mark.slow
-def test_finer_windows_reach_dbar_2() -> None:
+def test_finer_windows_reach_dbar_2(attack_signals: Any) -> None:
     """Paper study, 20 s, dbar 2: 8 windows do not close, 16 do; the bound is above every
     attack (measured found/bound 0.76 there: the loosest point of the certified region)."""
     problem = build_problem(load_study(), controller="mrac", objective="peak", dbar=2.0)
@@ -158,7 +146,7 @@ def test_finer_windows_reach_dbar_2() -> None:
     cert = windowed_bound(problem)
     assert cert.certified and cert.bound is not None, cert.reason
     assert cert.details["windows"] == 16
-    worst = _attack(problem, cert, seed=20)
+    worst = _attack(problem, attack_signals, seed=20)
     assert 0.7 * cert.bound <= worst <= cert.bound
 
 

@@ -212,21 +212,54 @@ def recheck_adaptive(
             return Recheck.failed(
                 CHECK_FAILED, "the claimed excursion bounds are not a strict post-fixed point"
             )
-        delta = [0.0] * len(model.theta0)
-        for j, i in enumerate(model.active):
-            delta[i] = float_up(info["delta"][j])
-        peak = float_up(info["Y"])
-        bound = objective_bound(problem, peak, info["delta"], model)
+        return passed(problem, model, float_up(info["Y"]), info["delta"], t0)
     finally:
         ctx.prec = old
+
+
+def passed(
+    problem: WorstCaseProblem, model: AdaptiveModel, peak: float, delta: list[Any], t0: float
+) -> Recheck:
+    """The passed re-check of a proven *peak* and excursion balls *delta* (one per active
+    regressor), evaluated at the caller's working precision; *t0* is when the re-check began."""
+    widths = [0.0] * len(model.theta0)
+    for j, i in enumerate(model.active):
+        widths[i] = float_up(delta[j])
     return Recheck(
         ok=True,
         status=PASSED,
         reason=None,
         peak=peak,
-        delta=delta,
-        bound=bound,
+        delta=widths,
+        bound=objective_bound(problem, peak, delta, model),
         wall_s=time.perf_counter() - t0,
+    )
+
+
+def certified(
+    cert: BoundCertificate,
+    check: Recheck,
+    *,
+    method: str,
+    assumptions: tuple[str, ...],
+    candidates: dict[str, float | None],
+) -> BoundCertificate:
+    """The certificate *cert* as certified by its passed re-check *check*: the re-checked bound,
+    with the re-check's verdict, excursion and peak bounds in its details."""
+    details = {
+        **cert.details,
+        "recheck": check.to_dict(),
+        "delta_bound": check.delta,
+        "peak_bound": check.peak,
+    }
+    return BoundCertificate(
+        bound=check.bound,
+        certified=True,
+        method=method,
+        assumptions=assumptions,
+        candidates=candidates,
+        arrays=cert.arrays,
+        details=details,
     )
 
 

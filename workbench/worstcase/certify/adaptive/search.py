@@ -71,7 +71,7 @@ from workbench.worstcase.certify.adaptive.excursion import (
     weights,
 )
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel, PlantPerturbation, build_model
-from workbench.worstcase.certify.adaptive.recheck import recheck_adaptive
+from workbench.worstcase.certify.adaptive.recheck import certified, recheck_adaptive
 from workbench.worstcase.certify.certificate import (
     HOPELESS,
     SOLVER_FAILED,
@@ -447,21 +447,7 @@ def _validated(
             METHOD, f"validated re-check failed: {check.reason}", candidates=cand
         )
     cand[METHOD] = check.bound
-    details = {
-        **cert.details,
-        "recheck": check.to_dict(),
-        "delta_bound": check.delta,
-        "peak_bound": check.peak,
-    }
-    return BoundCertificate(
-        bound=check.bound,
-        certified=True,
-        method=METHOD,
-        assumptions=ASSUMPTIONS,
-        candidates=cand,
-        arrays=cert.arrays,
-        details=details,
-    )
+    return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
 
 
 def adaptive_bound(

@@ -89,7 +89,8 @@ from workbench.worstcase.certify.adaptive.model import (
 )
 from workbench.worstcase.certify.adaptive.recheck import (
     PRECISION,
-    objective_bound,
+    certified,
+    passed,
     rounding_terms,
 )
 from workbench.worstcase.certify.certificate import (
@@ -98,7 +99,6 @@ from workbench.worstcase.certify.certificate import (
     NOT_APPLICABLE,
     NOT_CONVERGED,
     NOT_VALIDATED,
-    PASSED,
     SOLVER_FAILED,
     UNSTABLE,
     BoundCertificate,
@@ -580,22 +580,9 @@ def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Reche
         peak_ball = info["Y"][0]
         for v in info["Y"][1:]:
             peak_ball = peak_ball.max(v)
-        peak = float_up(peak_ball)
-        delta = [0.0] * len(model.theta0)
-        for j, i in enumerate(model.active):
-            delta[i] = float_up(info["delta"][j])
-        bound = objective_bound(problem, peak, info["delta"], model)
+        return passed(problem, model, float_up(peak_ball), info["delta"], t0)
     finally:
         ctx.prec = old
-    return Recheck(
-        ok=True,
-        status=PASSED,
-        reason=None,
-        peak=peak,
-        delta=delta,
-        bound=bound,
-        wall_s=time.perf_counter() - t0,
-    )
 
 
 # ------------------------------------------------------------------ the public entry
@@ -659,19 +646,5 @@ def windowed_bound(
                 f"{METHOD} (float)": peak if problem.objective in ("peak", "final") else None,
                 METHOD: check.bound,
             }
-            details = {
-                **cert.details,
-                "recheck": check.to_dict(),
-                "delta_bound": check.delta,
-                "peak_bound": check.peak,
-            }
-            return BoundCertificate(
-                bound=check.bound,
-                certified=True,
-                method=METHOD,
-                assumptions=ASSUMPTIONS,
-                candidates=cand,
-                arrays=cert.arrays,
-                details=details,
-            )
+            return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
     return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
