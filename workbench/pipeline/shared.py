@@ -267,21 +267,9 @@ def _persistent(problem: Any) -> BoundCertificate:
 
 def prune(folder: Path, cap_bytes: int) -> list[Path]:
     """Delete the least recently used entries of *folder* until it holds at most *cap_bytes*."""
-    entries = []
-    for entry in folder.glob(f"*{SUFFIX}"):
-        with contextlib.suppress(OSError):  # gone meanwhile (another process pruned)
-            st = entry.stat()
-            entries.append((st.st_mtime, st.st_size, entry))
-    total = sum(size for _, size, _ in entries)
-    gone = []
-    for _, size, entry in sorted(entries, key=lambda e: (e[0], str(e[2]))):
-        if total <= cap_bytes:
-            break
-        with contextlib.suppress(OSError):
-            entry.unlink()
-            gone.append(entry)
-        total -= size
-    return gone
+    from workbench.runtime.lru import evict_least_recent
+
+    return evict_least_recent(folder.glob(f"*{SUFFIX}"), cap_bytes)
 
 
 def _write(path: Path, key: str, cert: BoundCertificate) -> None:

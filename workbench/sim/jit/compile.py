@@ -58,6 +58,7 @@ from pathlib import Path
 import casadi as ca
 
 from workbench.errors import ParameterError, WorkbenchWarning
+from workbench.runtime.lru import evict_least_recent
 
 __all__ = [
     "C_INTERFACE",
@@ -240,26 +241,13 @@ def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[P
     cap = cache_cap_bytes() if cap_bytes is None else cap_bytes
     if not folder.is_dir():
         return []
-    removed: list[Path] = []
     with lock(folder, exclusive=True):
-        entries = []
-        for lib in folder.glob("*.so"):
-            with contextlib.suppress(OSError):
-                st = lib.stat()
-                entries.append((st.st_mtime, st.st_size, lib))
-        entries.sort()
-        total = sum(size for _, size, _ in entries)
-        recent = time.time() - IN_USE_S
-        for mtime, size, lib in entries:
-            if total <= cap:
-                break
-            if mtime >= recent:
-                continue
-            with contextlib.suppress(OSError):
-                lib.unlink()
-                removed.append(lib)
-                total -= size
-                record_path(lib).unlink(missing_ok=True)
+        removed = evict_least_recent(
+            folder.glob("*.so"),
+            cap,
+            keep_since=time.time() - IN_USE_S,
+            also=lambda lib: record_path(lib).unlink(missing_ok=True),
+        )
         for index in folder.glob("*.key"):  # entries of workbench.sim.jit.index
             with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
                 if not (folder / str(json.loads(index.read_text())["library"])).is_file():
