@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import base64
 import contextlib
+import dataclasses
 import hashlib
 import json
 import os
@@ -160,8 +161,8 @@ def run_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], **options: Any) ->
             given(todo[index], value)
 
     batch = executors.run_tasks(fn, [tasks[i] for i in todo], on_result=finished, **options)
-    results = [journal.done.get(k) for k in keys]
-    done = [k in journal.done for k in keys]
-    return executors.Batch(
-        tuple(results), tuple(done), batch.interrupted, batch.executor, batch.workers
+    return dataclasses.replace(  # the batch's own flags (interrupted, lost) kept
+        batch,
+        results=tuple(journal.done.get(k) for k in keys),
+        done=tuple(k in journal.done for k in keys),
     )

@@ -359,8 +359,7 @@ def retune(
     doc = json.dumps(result.document(), indent=1, allow_nan=False) + "\n"
     try:  # both files or neither: a full disk leaves the previous pair as it was
         payloads = {out.with_suffix(".json"): doc.encode("utf-8"), out: text.encode("utf-8")}
-        for path in atomic_write_files(payloads):
-            path.chmod(0o644)  # a study is meant to be read
+        atomic_write_files(payloads, mode=0o644)  # a study is meant to be read
     except OSError as exc:
         raise ParameterError(f"--out must be a writable path, got {str(out)!r} ({exc})") from None
     finished.remove()
