@@ -22,6 +22,7 @@ import pytest
 from workbench.study.model import DEFAULT_STUDY
 
 ROOT = Path(__file__).resolve().parents[2]
+HELD = Path(__file__).with_name("held_stderr.py")
 pytestmark = [  # real processes interrupted mid-work: end-to-end, run with -m slow (CI does)
     pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals"),
     pytest.mark.slow,
@@ -42,15 +43,16 @@ def short_study(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def _interrupt(argv: list[str], *, after: str) -> tuple[int, str, str]:
     """Run ``workbench *argv`` and send SIGINT as soon as it prints a stderr line matching
-    *after* (an event, never a delay: a warm cache makes every delay too long somewhere).
+    *after* (an event, never a delay: a warm cache makes every delay too long somewhere). The
+    command holds on that line until the signal comes, so a warm cache cannot finish first.
 
     Fails when the command ends without printing such a line; a command that neither prints
     nor ends is killed after 300 s.
     """
     env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"}
     env["WORKBENCH_PROGRESS"] = "1"  # simulate's progress lines, on a pipe too
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "workbench", *argv],
+    proc = subprocess.Popen(  # held on that line (HELD), so the signal never races the work
+        [sys.executable, str(HELD), after, *argv],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -93,11 +95,12 @@ def test_every_search_method_keeps_what_it_found(short_study: Path, method: str)
     assert doc["simulations"] >= 1 and doc["found"] is not None
 
 
-@pytest.mark.parametrize("line", [r"\[simulate fig3 1/12\]", r"\[simulate fig3 6/12\]"])
+@pytest.mark.parametrize(
+    "line", [r"\[simulate fig3 1/12\]", r"\[simulate fig3 6/12\]", r"\[simulate fig3 12/12\]"]
+)
 def test_an_interrupted_simulation_leaves_no_output(tmp_path: Path, line: str) -> None:
-    """Interrupted as its first simulation starts, and half-way (the result and the figure are
-    written after the last). Not at the last one: with a warm cache it can end, and the result
-    be written, before the signal arrives."""
+    """Interrupted as its first simulation starts, half-way, and at the last one (the result
+    and the figure are written after it)."""
     out_dir = tmp_path / "sim"
     code, out, err = _interrupt(
         ["simulate", "--scenario", "fig3", "--out", str(out_dir)], after=line
