@@ -148,15 +148,27 @@ def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
 class _Program:
     """The cvxpy problem of :class:`RateSolver` for one model's numbers (see there)."""
 
-    def __init__(self, A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int):
+    def __init__(
+        self,
+        A: np.ndarray,
+        B: np.ndarray,
+        PL: np.ndarray,
+        horizon: float,
+        N: int,
+        per_piece: bool = False,
+    ):
         n, m = A.shape[0], B.shape[1]
         self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
         self.lam = cp.Variable((N, m), nonneg=True)
         self.nu = cp.Variable(N + 1, nonneg=True)
         beta = cp.Variable()
         self.M = cp.Parameter((n + m, n + m), symmetric=True)
-        self.weights = cp.Parameter(m, nonneg=True)
-        self.X2 = cp.Parameter(nonneg=True)
+        # per_piece: one weight row per piece and one state bound per node (the windowed
+        # certificate's envelope); else one weight vector and one state bound for all
+        self.weights = cp.Parameter((N, m) if per_piece else m, nonneg=True)
+        self.X2 = cp.Parameter(N + 1 if per_piece else (), nonneg=True)
+        wts = (lambda j: self.weights[j]) if per_piece else (lambda j: self.weights)
+        x2 = (lambda j: self.X2[j]) if per_piece else (lambda j: self.X2)
         self.margin = cp.Parameter(nonneg=True)
         h = horizon / N
         cons = []
@@ -167,9 +179,9 @@ class _Program:
                 L = cp.bmat([[dP + A.T @ P + P @ A, P @ B], [B.T @ P, -cp.diag(self.lam[j])]])
                 L = L + self.M
                 cons.append(0.5 * (L + L.T) << -self.margin * np.eye(n + m))
-            cum = cum + h * (self.lam[j] @ self.weights)
-            cons.append(beta >= cum + self.X2 * self.nu[j + 1])
-        cons.append(beta >= self.X2 * self.nu[0])
+            cum = cum + h * (self.lam[j] @ wts(j))
+            cons.append(beta >= cum + x2(j + 1) * self.nu[j + 1])
+        cons.append(beta >= x2(0) * self.nu[0])
         for j in range(N + 1):
             cons.append(self.P[j] + self.nu[j] * PL >> self.margin * np.eye(n))
         self.problem = cp.Problem(cp.Minimize(beta), cons)
@@ -181,11 +193,13 @@ _PROGRAMS: dict[tuple[Any, ...], _Program] = {}
 PROGRAMS_KEPT = 16
 
 
-def _program(A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int) -> _Program:
-    key = (A.shape, B.shape, A.tobytes(), B.tobytes(), PL.tobytes(), float(horizon), N)
+def _program(
+    A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int, per_piece: bool = False
+) -> _Program:
+    key = (A.shape, B.shape, A.tobytes(), B.tobytes(), PL.tobytes(), float(horizon), N, per_piece)
     prog = _PROGRAMS.pop(key, None)
     if prog is None:
-        prog = _Program(A, B, PL, float(horizon), N)
+        prog = _Program(A, B, PL, float(horizon), N, per_piece)
     _PROGRAMS[key] = prog
     while len(_PROGRAMS) > PROGRAMS_KEPT:
         _PROGRAMS.pop(next(iter(_PROGRAMS)))
@@ -208,15 +222,22 @@ class RateSolver:
     """
 
     def __init__(
-        self, model: AdaptiveModel, PL: np.ndarray, *, horizon: float, segments: int = SEGMENTS
+        self,
+        model: AdaptiveModel,
+        PL: np.ndarray,
+        *,
+        horizon: float,
+        segments: int = SEGMENTS,
+        per_piece: bool = False,
     ) -> None:
         A, B = model.Af, model.Bf
         n, m = A.shape[0], B.shape[1]
         N = segments
         self.model, self.n, self.m, self.N = model, n, m, N
         self.horizon = horizon
+        self.per_piece = per_piece
         prog = _program(
-            np.asarray(A, float), np.asarray(B, float), np.asarray(PL, float), horizon, N
+            np.asarray(A, float), np.asarray(B, float), np.asarray(PL, float), horizon, N, per_piece
         )
         self.P, self.lam, self.nu = prog.P, prog.lam, prog.nu
         self.M, self.weights, self.X2, self.margin = prog.M, prog.weights, prog.X2, prog.margin
@@ -239,7 +260,7 @@ class RateSolver:
         self.M.value = M
         # an unused input still gets a tiny weight so that its multiplier stays bounded
         self.weights.value = np.where(used, np.maximum(U, floor) ** 2, floor**2)
-        self.X2.value = X**2
+        self.X2.value = np.asarray(X, float) ** 2 if self.per_piece else X**2
         attempts = ATTEMPTS[:1] if quick else ATTEMPTS
         for rel, solver in attempts:
             margin = rel * scale

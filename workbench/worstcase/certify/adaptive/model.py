@@ -122,6 +122,8 @@ class AdaptiveModel:
         Compensator gain and slope, loop-transformation coefficient (``k = c eta a``).
     theta0 : numpy.ndarray
         :math:`\theta(0)`.
+    centre : numpy.ndarray or None
+        The theta the loop is frozen at, when it is not :math:`\theta(0)`.
     states : tuple of str
         Labels of the kept states.
     """
@@ -143,6 +145,14 @@ class AdaptiveModel:
     states: tuple[str, ...]
     inputs: tuple[str, ...] = INPUTS
     perturbation: PlantPerturbation | None = None
+    centre: np.ndarray | None = None
+
+    @property
+    def centre_offset(self) -> np.ndarray:
+        r""":math:`\theta(0) - \theta_c` on the active entries (zeros without a centre)."""
+        if self.centre is None:
+            return np.zeros(len(self.active))
+        return np.array([self.theta0[i] - self.centre[i] for i in self.active])
 
     @property
     def m(self) -> int:
@@ -180,8 +190,12 @@ class _Parts:
     loop_index: tuple[int, ...]
 
 
-def _parts(loop: Any) -> _Parts | Failed:
-    """Exact z-system of the loop's setup, or the reason it does not fit the argument."""
+def _parts(loop: Any, centre: np.ndarray | None = None) -> _Parts | Failed:
+    """Exact z-system of the loop's setup, or the reason it does not fit the argument.
+
+    *centre* (floats, taken exactly): freeze the loop there instead of at ``theta(0)``
+    (:func:`build_model`).
+    """
     from workbench.control.mrac import filter_realization
 
     setup = loop.setup
@@ -192,7 +206,9 @@ def _parts(loop: Any) -> _Parts | Failed:
     Fq, gq = qarray(F), qarray(g)
     nf, npl = F.shape[0], Ap.shape[0]
     n_theta = 2 * nf + 2
-    theta0 = qarray(ctrl["theta0"])
+    theta0 = qarray(ctrl["theta0"] if centre is None else centre)
+    if theta0.shape != (n_theta,):
+        return Failed(NOT_APPLICABLE, f"the freezing centre needs {n_theta} entries")
     p0 = _q(ctrl["p0"])
     smc = ctrl["smc"]
     filtered = bool(smc["enabled"]) and smc["derivative"] == "filtered"
@@ -275,9 +291,12 @@ def _reachable(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 
 def build_model(
-    loop: Any, c: float | Fraction = 0, perturbation: PlantPerturbation | None = None
+    loop: Any,
+    c: float | Fraction = 0,
+    perturbation: PlantPerturbation | None = None,
+    centre: np.ndarray | None = None,
 ) -> AdaptiveModel | Failed:
-    """The exact :class:`AdaptiveModel` of an ``mrac``/``mrac_smc`` loop, or why there is none.
+    r"""The exact :class:`AdaptiveModel` of an ``mrac``/``mrac_smc`` loop, or why there is none.
 
     Parameters
     ----------
@@ -287,12 +306,22 @@ def build_model(
         Loop-transformation coefficient (``k = c eta a``); ignored without SMC.
     perturbation : PlantPerturbation, optional
         Cover every plant of a box around the loop's plant (fourth input ``w``).
+    centre : numpy.ndarray, optional
+        Freeze the loop at this theta (floats, taken exactly) instead of at ``theta(0)``: then
+        :math:`\tilde\theta = \theta - \theta_c` starts at :math:`\theta(0) - \theta_c`
+        (``centre_offset``), while :math:`\psi = \tilde\theta^T\varphi` and
+        :math:`\zeta` still start at 0 (:math:`\varphi(0) = 0`). The frozen matrix is
+        :math:`A_0(\theta_c) = A_0(\theta(0)) + B_v(\theta_c - \theta(0))^T C_w` exactly
+        (:func:`centre_matches` proves it), so the identity of the module docstring holds as
+        before. Not with *perturbation*.
     """
     setup = loop.setup
     ctrl = setup.get("controller", {}) if isinstance(setup, dict) else {}
     if not ctrl.get("adaptive"):
         return Failed(NOT_APPLICABLE, "the loop is not adaptive (mrac or mrac_smc)")
-    parts = _parts(loop)
+    if centre is not None and perturbation is not None:
+        return Failed(NOT_APPLICABLE, "a freezing centre is not combined with a plant box")
+    parts = _parts(loop, centre)
     if isinstance(parts, Failed):
         return parts
     smc = ctrl["smc"]
@@ -385,7 +414,30 @@ def build_model(
         states=states,
         inputs=inputs,
         perturbation=perturbation,
+        centre=None if centre is None else np.asarray(centre, float),
     )
+
+
+def centre_matches(loop: Any, centre: np.ndarray) -> Failed | None:
+    r"""None when the parts frozen at *centre* are exactly those at :math:`\theta(0)` moved by
+    :math:`B_v(\theta_c - \theta(0))^T C_w` (so that :func:`model_matches`, which proves the
+    loop equal to the parts at :math:`\theta(0)`, covers the model at *centre* too); else why
+    not. Exact rational comparison of every entry."""
+    base, moved = _parts(loop), _parts(loop, centre)
+    if isinstance(base, Failed):
+        return base
+    if isinstance(moved, Failed):
+        return moved
+    shift = qarray(centre) - qarray(loop.setup["controller"]["theta0"])
+    want = base.A0 + np.outer(base.Bv, shift @ base.Cw)
+    same = all(a == b for a, b in zip(np.ravel(moved.A0), np.ravel(want), strict=True))
+    others = all(
+        np.array_equal(getattr(moved, f), getattr(base, f))
+        for f in ("Bd", "Bv", "Bs", "Cy", "Cs", "Cphi", "Cw")
+    )
+    if not (same and others):
+        return Failed(CHECK_FAILED, "the loop frozen at the centre is not the shifted frozen loop")
+    return None
 
 
 MODEL_ASSUMPTIONS = (

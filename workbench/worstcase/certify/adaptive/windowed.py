@@ -67,7 +67,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Any
 
@@ -84,6 +84,7 @@ from workbench.worstcase.certify.adaptive.excursion import Rates, qball, rho_of
 from workbench.worstcase.certify.adaptive.model import (
     AdaptiveModel,
     build_model,
+    centre_matches,
     model_matches,
     qarray,
 )
@@ -160,6 +161,8 @@ class Windowed:
     decay: list[Any]  # e_m
     rates: dict[tuple[str, int], Rates]
     corr: dict[str, list[Any]] | None = None  # rounding terms per output and input
+    #: theta(0) - centre per active regressor, when the loop is frozen at a centre
+    offset: list[Any] | None = None
 
 
 def _max(a: Any, b: Any) -> Any:
@@ -209,6 +212,7 @@ def windowed_map(
     new: list[list[Any]] = []
     cum: dict[tuple[str, int], Any] = {key: zero for key in w.rates}
     prev: list[Any] | None = None
+    excursion: list[Any] = []
     for k in range(W):
         Phi = [output(nm, U, k) for nm in names]
         Psi_new = sum((rows[k][j] * Phi[j] for j in range(na)), zero)
@@ -218,9 +222,10 @@ def windowed_map(
             for j in range(k + 1):
                 X = X + w.bnorm[q] * w.decay[j] * U[k - j][q]
         X2 = X * X
-        d_new = []
+        d_new, e_new, lo_hi = [], [], []
         for j, nm in enumerate(names):
             worst = zero
+            ends: dict[int, Any] = {}
             for sign in (1, -1):
                 r = w.rates[(nm, sign)]
                 lam = r.lam[k]
@@ -236,17 +241,28 @@ def windowed_map(
                 start = cum[(nm, sign)]
                 end = start + h * rate
                 cum[(nm, sign)] = end
-                worst = _max(worst, _max(start + nu0 * X2, end + nu1 * X2))
+                ends[sign] = _max(start + nu0 * X2, end + nu1 * X2)
+                worst = _max(worst, ends[sign])
             gam = arb(float(m.gamma[j])) if ball else float(m.gamma[j])
-            d_new.append(gam * worst)
+            e_new.append(gam * worst)
+            lo_hi.append((-gam * ends[m.sign], gam * ends[-m.sign]))
+            if w.offset is None:
+                d_new.append(gam * worst)
+            else:  # theta_i - theta_i(0) in [-gam B^{sgn}, gam B^{-sgn}], shifted by the offset
+                off = w.offset[j]
+                d_new.append(_max(off + gam * ends[-m.sign], gam * ends[m.sign] - off))
         row = [*d_new, S_new, Psi_new]
         if prev is not None:
             row = [_max(a, b) for a, b in zip(prev, row, strict=True)]
+            e_new = [_max(a, b) for a, b in zip(excursion, e_new, strict=True)]
+        excursion = e_new
         new.append(row)
         prev = row
     U_new = inputs(new)
     Y = [output("y", U_new, k) for k in range(W)]
-    return new, {"Y": Y, "delta": new[-1][:na]}
+    # delta: the proven |theta - theta(0)| (with a centre, not the claim's |theta - centre|)
+    # range: the last window's one-sided bounds on theta - theta(0) (for choosing a centre)
+    return new, {"Y": Y, "delta": excursion, "range": lo_hi}
 
 
 # ------------------------------------------------------------------ float search
@@ -338,11 +354,12 @@ def _solve_rates(
 
 
 def _search_c(
-    problem: WorstCaseProblem, c: float, windows: int
+    problem: WorstCaseProblem, c: float, windows: int, centre: np.ndarray | None = None
 ) -> tuple[Windowed, list[list[float]], dict[str, Any], np.ndarray, float] | Failed:
-    """Model, multipliers and a strict post-fixed point of the windowed map for one ``c``."""
+    """Model, multipliers and a strict post-fixed point of the windowed map for one ``c``
+    (with the loop frozen at *centre* instead of ``theta(0)`` when given)."""
     dbar, T = float(problem.dbar), float(problem.horizon)
-    model = build_model(problem.loop, Fraction(c).limit_denominator(1000))
+    model = build_model(problem.loop, Fraction(c).limit_denominator(1000), centre=centre)
     if isinstance(model, Failed):
         return model
     if not np.all(np.linalg.eigvals(model.Af).real < 0):
@@ -359,6 +376,7 @@ def _search_c(
         bnorm=bnorm,
         decay=_decay(alpha, T / windows, windows, ball=False),
         rates={},
+        offset=None if centre is None else [float(v) for v in model.centre_offset],
     )
     solver = RateSolver(model, PL, horizon=T, segments=windows)
     scale = 1.0 + float(np.max(np.abs(model.theta0)))
@@ -441,6 +459,8 @@ def _candidate(
         ),
         "search_wall_s": wall,
     }
+    if m.centre is not None:
+        details["centre"] = [float(v) for v in m.centre]
     return BoundCertificate(
         bound=float(max(info["Y"])),
         certified=False,
@@ -519,7 +539,17 @@ def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Reche
     differs = model_matches(problem.loop)
     if differs is not None:
         return Recheck.failed(differs.status, differs.reason)
-    model = build_model(problem.loop, Fraction(d["c"]))
+    centre = None
+    if d.get("centre") is not None:
+        centre = np.asarray(d["centre"], float)
+        if centre.shape != np.shape(problem.loop.setup["controller"]["theta0"]) or not np.all(
+            np.isfinite(centre)
+        ):
+            return Recheck.failed(CHECK_FAILED, "the certificate's centre has the wrong shape")
+        moved = centre_matches(problem.loop, centre)
+        if moved is not None:
+            return Recheck.failed(moved.status, moved.reason)
+    model = build_model(problem.loop, Fraction(d["c"]), centre=centre)
     if isinstance(model, Failed):
         return Recheck.failed(model.status, model.reason)
     if list(model.active) != list(d["active"]):
@@ -562,7 +592,11 @@ def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Reche
         a = qball(alpha)
         for j in range(W):
             decay.append(((-a * j * hq).exp() - (-a * (j + 1) * hq).exp()) / a)
-        w = Windowed(model, W, qball(Fraction(T)), chunks, bnorm, decay, rates, corr)  # type: ignore[arg-type]
+        offset = None
+        if centre is not None:  # theta(0) - centre, exact
+            theta0 = problem.loop.setup["controller"]["theta0"]
+            offset = [qball(Fraction(float(theta0[i])) - Fraction(centre[i])) for i in model.active]
+        w = Windowed(model, W, qball(Fraction(T)), chunks, bnorm, decay, rates, corr, offset)  # type: ignore[arg-type]
         claimed = [[arb(float(v)) for v in row] for row in claimed_f]
         new, info = windowed_map(w, claimed, arb(problem.dbar), ball=True)
         # the map's running maximum makes a decreasing claim count as its envelope: demand the
@@ -593,6 +627,7 @@ def windowed_bound(
     *,
     windows: tuple[int, ...] = WINDOWS,
     c_grid: tuple[float, ...] = C_GRID,
+    centred: bool = True,
 ) -> BoundCertificate:
     """Certified bound of an ``mrac``/``mrac_smc`` problem by the windowed argument.
 
@@ -600,7 +635,10 @@ def windowed_bound(
     the loop-transformation factors ``c`` of *c_grid* in turn until one closes (``mrac_smc``;
     ``mrac`` has none; the finer counts only the first ``c``) and hands the closing claim to
     :func:`recheck_windowed`; ``certified`` only when that passes, else ``bound`` is None with
-    the reason of every count and ``c`` tried.
+    the reason of every count and ``c`` tried. With *centred* (default) the certified claim is
+    then tried again with the loop frozen at the centre of the range it proves for theta
+    (:func:`_recentred`), and the tighter re-checked one is kept; every attempt is in
+    ``details["scan"]``.
     """
     t0 = time.perf_counter()
     if problem.controller not in ("mrac", "mrac_smc"):
@@ -646,5 +684,60 @@ def windowed_bound(
                 f"{METHOD} (float)": peak if problem.objective in ("peak", "final") else None,
                 METHOD: check.bound,
             }
-            return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
+            kept = certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
+            if centred:
+                kept = _recentred(problem, kept, w, info, count, scan, t0)
+            return kept
     return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
+
+
+def _recentred(
+    problem: WorstCaseProblem,
+    kept: BoundCertificate,
+    w: Windowed,
+    info: dict[str, Any],
+    count: int,
+    scan: list[dict[str, Any]],
+    t0: float,
+) -> BoundCertificate:
+    """*kept*, or the certificate with the loop frozen at the centre of the range that
+    *kept*'s float fixed point proves for theta(T), when that one re-checks and is tighter.
+
+    The adaptation moves theta mostly one way (theta_1 only down on the paper study), so the
+    centre of the proven range halves the largest excursion the frozen loop must carry.
+    """
+    m = w.model
+    centre = np.asarray(m.theta0, float).copy()
+    for j, i in enumerate(m.active):
+        lo, hi = info["range"][j]
+        centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
+    got = _search_c(problem, float(m.c), count, centre)
+    entry: dict[str, Any] = {"windows": count, "c": float(m.c), "centre": centre.tolist()}
+    if isinstance(got, Failed):
+        scan.append({**entry, "peak": None, "reason": got.reason})
+        return _with_scan(kept, scan, f"centred: {got.reason}")
+    w2, claimed, info2, PL, alpha = got
+    peak = float(max(info2["Y"]))
+    scan.append({**entry, "peak": peak, "reason": None})
+    if kept.bound is not None and peak >= kept.bound:
+        return _with_scan(kept, scan, None)
+    cert = _candidate(problem, w2, claimed, info2, PL, alpha, scan, time.perf_counter() - t0)
+    check = recheck_windowed(problem, cert)
+    if not (check.ok and check.bound is not None) or check.bound >= float(kept.bound or math.inf):
+        why = None if check.ok else f"centred: validated re-check failed: {check.reason}"
+        return _with_scan(kept, scan, why)
+    cand = {
+        **kept.candidates,
+        f"{METHOD} centred (float)": peak if problem.objective in ("peak", "final") else None,
+        f"{METHOD} centred": check.bound,
+    }
+    return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
+
+
+def _with_scan(
+    cert: BoundCertificate, scan: list[dict[str, Any]], why: str | None
+) -> BoundCertificate:
+    details = {**cert.details, "scan": scan}
+    if why is not None:
+        details["centred_reason"] = why
+    return replace(cert, details=details)
