@@ -185,3 +185,69 @@ def test_a_finer_cut_only_after_a_late_divergence(
     assert cert.bound is None and not cert.certified
     assert calls == ([4, 8] if finer else [4])  # 3 of 4 windows is the LATE share
     assert ("8 windows not tried" in (cert.reason or "")) is not finer
+
+
+@pytest.fixture(scope="module")
+def centred(study: Any) -> tuple[Any, BoundCertificate, BoundCertificate]:
+    """mrac at dbar 2 on the short horizon: the plain and the re-centred certificate."""
+    problem = build_problem(study, controller="mrac", objective="peak", dbar=2.0, jit=False)
+    plain = windowed_bound(problem, windows=(WINDOWS,), centred=False)
+    return problem, plain, windowed_bound(problem, windows=(WINDOWS,))
+
+
+def test_centred_certificate_is_tighter_and_above_every_signal(
+    centred: tuple[Any, BoundCertificate, BoundCertificate], attack_signals: Any
+) -> None:
+    """Frozen at the centre of its proven theta range the bound tightens; it re-checks
+    exactly and no search, random or perturbed attack exceeds it."""
+    problem, plain, cert = centred
+    assert plain.certified and cert.certified and cert.bound is not None, cert.reason
+    assert "centre" in cert.details and "centre" not in plain.details
+    assert plain.bound is not None and cert.bound < plain.bound
+    assert recheck_windowed(problem, cert).ok
+    # theta moves one way: the centre is off theta(0), and theta(0) - centre is covered
+    theta0 = np.asarray(problem.loop.setup["controller"]["theta0"], float)
+    shift = np.asarray(cert.details["centre"]) - theta0
+    assert np.max(np.abs(shift)) > 0
+    assert np.all(np.abs(shift) <= np.asarray(cert.details["delta_bound"]) + 1e-12)
+    worst = _attack(problem, attack_signals, seed=7)
+    assert worst <= cert.bound
+    # the centred entry is in the scan beside the plain ones
+    assert any("centre" in entry for entry in cert.details["scan"])
+
+
+def test_recheck_rejects_a_tampered_centre(
+    centred: tuple[Any, BoundCertificate, BoundCertificate],
+) -> None:
+    problem, _, cert = centred
+    centre = np.asarray(cert.details["centre"], float)
+    moved = centre.copy()
+    moved[0] += 1.0  # frozen far from where the claim was proven
+    got = recheck_windowed(problem, replace(cert, details={**cert.details, "centre": list(moved)}))
+    assert not got.ok and got.status == CHECK_FAILED
+    short = {**cert.details, "centre": list(centre[:-1])}
+    got = recheck_windowed(problem, replace(cert, details=short))
+    assert not got.ok and "shape" in (got.reason or "")
+    plain = {k: v for k, v in cert.details.items() if k != "centre"}
+    assert not recheck_windowed(problem, replace(cert, details=plain)).ok
+
+
+def test_centre_shift_is_exact(study: Any) -> None:
+    """The loop frozen at a centre is the frozen loop shifted by B_v (centre - theta0)' C_w,
+    entry for entry in exact rationals; and the model's frozen matrix at a centre equals the
+    frozen-at-theta(0) one plus that rank-one term (a second, independent build)."""
+    from fractions import Fraction
+
+    from workbench.worstcase.certify.adaptive import model as am
+
+    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
+    theta0 = np.asarray(problem.loop.setup["controller"]["theta0"], float)
+    centre = theta0 + np.array([-0.1, 0.02, -0.03, 0.0])
+    assert am.centre_matches(problem.loop, centre) is None
+    base, moved = am._parts(problem.loop), am._parts(problem.loop, centre)
+    assert not isinstance(base, am.Failed) and not isinstance(moved, am.Failed)
+    # u_p of the frozen loop is theta' w: at the centre it differs by (centre - theta0)' w
+    shift = [Fraction(float(c)) - Fraction(float(t)) for c, t in zip(centre, theta0, strict=True)]
+    want = base.up0 + sum((s * row for s, row in zip(shift, base.Cw, strict=True)), 0 * base.up0)
+    assert all(a == b for a, b in zip(moved.up0, want, strict=True))
+    assert any(a != b for a, b in zip(np.ravel(moved.A0), np.ravel(base.A0), strict=True))

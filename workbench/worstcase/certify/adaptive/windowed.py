@@ -53,6 +53,20 @@ the coordinates frozen at :math:`\theta(0)` (and so the dissipation storages of 
 :math:`\zeta`-system), which is what lets the state bound pass from window to window without an
 initial-state set.
 
+*Frozen at a centre.* Any fixed :math:`\theta_c` may replace :math:`\theta(0)` as the point
+the loop is frozen at (:func:`~workbench.worstcase.certify.adaptive.model.build_model`'s
+``centre``): :math:`A_0(\theta_c) = A_0(\theta(0)) + B_v(\theta_c - \theta(0))^T C_w` exactly
+(:func:`~workbench.worstcase.certify.adaptive.model.centre_matches`), and with
+:math:`\tilde\theta = \theta - \theta_c` the loop is the same linear system. Only
+:math:`\tilde\theta(0) = o = \theta(0) - \theta_c` is no longer 0; :math:`\psi` and
+:math:`\zeta` still start at 0 since :math:`\varphi(0) = 0`. The storages bound each sign,
+:math:`\sigma\int_0^t y\varphi_i \le B^\sigma`, so
+:math:`|\theta_i - \theta_{c,i}| \le \max(o_i + \Gamma_i B^{-\mathrm{sgn}\rho^*},
+\Gamma_i B^{\mathrm{sgn}\rho^*} - o_i)`, which is :math:`\ge |o_i|`: the claims start strictly
+inside and the bootstrap is unchanged. theta drifts one way (the adaptation integral of
+:math:`y\varphi_1` has a sign on the paper study), so freezing at the centre of the proven
+range of :math:`\theta(T)` halves the excursion the frozen loop carries (:func:`_recentred`).
+
 Soundness: the float search proposes the multipliers and the claim; :func:`recheck_windowed`
 rebuilds the exact model, decides every matrix inequality in exact rational arithmetic
 (:func:`~workbench.worstcase.certify.adaptive.dissipation.check_rate`,
@@ -123,9 +137,10 @@ MAX_ITER = 400
 ASSUMPTIONS = (
     "d measurable with |d(t)| <= dbar on [0, T]; r = 0; the loop starts at rest with "
     "theta(0) = mrac.theta0",
-    "the loop equals the exact rational model rebuilt from its setup (checked against the "
-    "CasADi right-hand side at random states)",
-    "[0, T] cut into equal windows; per window a claimed bound on theta - theta(0), s and psi, "
+    "the loop equals the exact rational model rebuilt from its setup (proven: its CasADi "
+    "graph replayed as an exact polynomial, the tanh compensator matched node for node)",
+    "[0, T] cut into equal windows; per window a claimed bound on theta - theta_c (theta_c = "
+    "theta(0), or the certificate's centre: the frozen loop shifted exactly), s and psi, "
     "non-decreasing; derived bounds from l1 chunks of the transformed linear loop over the "
     "piecewise-constant input envelope; a strict post-fixed point closes the first-exit "
     "bootstrap window by window",
@@ -147,6 +162,10 @@ class WindowFailed(Failed):
 #: windows: a fixed point that leaves early is not saved by finer windows (measured on the
 #: paper study), and each attempt costs seconds.
 LATE = 0.75
+#: Float re-centrings tried after a certified claim (:func:`_recentred`), each kept only when
+#: it tightens the bound by more than RECENTRE_GAIN.
+RECENTRE = 2
+RECENTRE_GAIN = 2e-3
 
 
 @dataclass(eq=False)
@@ -704,23 +723,34 @@ def _recentred(
     *kept*'s float fixed point proves for theta(T), when that one re-checks and is tighter.
 
     The adaptation moves theta mostly one way (theta_1 only down on the paper study), so the
-    centre of the proven range halves the largest excursion the frozen loop must carry.
+    centre of the proven range halves the largest excursion the frozen loop must carry. The
+    float search re-centres up to :data:`RECENTRE` times (each time at the centre of the
+    range the last one proves) while its bound tightens; only the tightest is re-checked.
     """
     m = w.model
-    centre = np.asarray(m.theta0, float).copy()
-    for j, i in enumerate(m.active):
-        lo, hi = info["range"][j]
-        centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
-    got = _search_c(problem, float(m.c), count, centre)
-    entry: dict[str, Any] = {"windows": count, "c": float(m.c), "centre": centre.tolist()}
-    if isinstance(got, Failed):
-        scan.append({**entry, "peak": None, "reason": got.reason})
-        return _with_scan(kept, scan, f"centred: {got.reason}")
-    w2, claimed, info2, PL, alpha = got
-    peak = float(max(info2["Y"]))
-    scan.append({**entry, "peak": peak, "reason": None})
-    if kept.bound is not None and peak >= kept.bound:
-        return _with_scan(kept, scan, None)
+    best: tuple[float, Any] | None = None
+    why: str | None = None
+    source = info
+    for _ in range(RECENTRE):
+        centre = np.asarray(m.theta0, float).copy()
+        for j, i in enumerate(m.active):
+            lo, hi = source["range"][j]
+            centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
+        got = _search_c(problem, float(m.c), count, centre)
+        entry: dict[str, Any] = {"windows": count, "c": float(m.c), "centre": centre.tolist()}
+        if isinstance(got, Failed):
+            scan.append({**entry, "peak": None, "reason": got.reason})
+            why = f"centred: {got.reason}"
+            break
+        peak = float(max(got[2]["Y"]))
+        scan.append({**entry, "peak": peak, "reason": None})
+        floor = best[0] if best is not None else float(kept.bound or math.inf)
+        if peak >= floor * (1 - RECENTRE_GAIN):
+            break
+        best, source = (peak, got), got[2]
+    if best is None:
+        return _with_scan(kept, scan, why)
+    peak, (w2, claimed, info2, PL, alpha) = best
     cert = _candidate(problem, w2, claimed, info2, PL, alpha, scan, time.perf_counter() - t0)
     check = recheck_windowed(problem, cert)
     if not (check.ok and check.bound is not None) or check.bound >= float(kept.bound or math.inf):
