@@ -38,6 +38,7 @@ solver only proposes the numbers.
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 from typing import Any
 
@@ -128,6 +129,10 @@ SOLVER_LIMITS: dict[str, dict[str, Any]] = {
 
 # (relative safety margin, solver) tried in turn until one solves
 ATTEMPTS: tuple[tuple[float, str], ...] = ((1e-9, "CLARABEL"), (1e-11, "CLARABEL"), (1e-9, "SCS"))
+#: Largest relative float violation of the inequalities an answer may have: well above
+#: rounding, far below the 1e-6 to 3e-5 of the "inaccurate" answers CLARABEL gives on the truth
+#: plant's windowed storages, which the exact check refuses.
+VIOLATION = 1e-8
 
 
 def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
@@ -148,27 +153,15 @@ def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
 class _Program:
     """The cvxpy problem of :class:`RateSolver` for one model's numbers (see there)."""
 
-    def __init__(
-        self,
-        A: np.ndarray,
-        B: np.ndarray,
-        PL: np.ndarray,
-        horizon: float,
-        N: int,
-        per_piece: bool = False,
-    ):
+    def __init__(self, A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int):
         n, m = A.shape[0], B.shape[1]
         self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
         self.lam = cp.Variable((N, m), nonneg=True)
         self.nu = cp.Variable(N + 1, nonneg=True)
         beta = cp.Variable()
         self.M = cp.Parameter((n + m, n + m), symmetric=True)
-        # per_piece: one weight row per piece and one state bound per node (the windowed
-        # certificate's envelope); else one weight vector and one state bound for all
-        self.weights = cp.Parameter((N, m) if per_piece else m, nonneg=True)
-        self.X2 = cp.Parameter(N + 1 if per_piece else (), nonneg=True)
-        wts = (lambda j: self.weights[j]) if per_piece else (lambda j: self.weights)
-        x2 = (lambda j: self.X2[j]) if per_piece else (lambda j: self.X2)
+        self.weights = cp.Parameter(m, nonneg=True)
+        self.X2 = cp.Parameter(nonneg=True)
         self.margin = cp.Parameter(nonneg=True)
         h = horizon / N
         cons = []
@@ -179,9 +172,9 @@ class _Program:
                 L = cp.bmat([[dP + A.T @ P + P @ A, P @ B], [B.T @ P, -cp.diag(self.lam[j])]])
                 L = L + self.M
                 cons.append(0.5 * (L + L.T) << -self.margin * np.eye(n + m))
-            cum = cum + h * (self.lam[j] @ wts(j))
-            cons.append(beta >= cum + x2(j + 1) * self.nu[j + 1])
-        cons.append(beta >= x2(0) * self.nu[0])
+            cum = cum + h * (self.lam[j] @ self.weights)
+            cons.append(beta >= cum + self.X2 * self.nu[j + 1])
+        cons.append(beta >= self.X2 * self.nu[0])
         for j in range(N + 1):
             cons.append(self.P[j] + self.nu[j] * PL >> self.margin * np.eye(n))
         self.problem = cp.Problem(cp.Minimize(beta), cons)
@@ -193,13 +186,11 @@ _PROGRAMS: dict[tuple[Any, ...], _Program] = {}
 PROGRAMS_KEPT = 16
 
 
-def _program(
-    A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int, per_piece: bool = False
-) -> _Program:
-    key = (A.shape, B.shape, A.tobytes(), B.tobytes(), PL.tobytes(), float(horizon), N, per_piece)
+def _program(A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int) -> _Program:
+    key = (A.shape, B.shape, A.tobytes(), B.tobytes(), PL.tobytes(), float(horizon), N)
     prog = _PROGRAMS.pop(key, None)
     if prog is None:
-        prog = _Program(A, B, PL, float(horizon), N, per_piece)
+        prog = _Program(A, B, PL, float(horizon), N)
     _PROGRAMS[key] = prog
     while len(_PROGRAMS) > PROGRAMS_KEPT:
         _PROGRAMS.pop(next(iter(_PROGRAMS)))
@@ -228,16 +219,17 @@ class RateSolver:
         *,
         horizon: float,
         segments: int = SEGMENTS,
-        per_piece: bool = False,
     ) -> None:
         A, B = model.Af, model.Bf
         n, m = A.shape[0], B.shape[1]
         N = segments
         self.model, self.n, self.m, self.N = model, n, m, N
+        self.PL = np.asarray(PL, float)
+        #: relative float violation of the last answer refused (None when none was)
+        self.violated: float | None = None
         self.horizon = horizon
-        self.per_piece = per_piece
         prog = _program(
-            np.asarray(A, float), np.asarray(B, float), np.asarray(PL, float), horizon, N, per_piece
+            np.asarray(A, float), np.asarray(B, float), np.asarray(PL, float), horizon, N
         )
         self.P, self.lam, self.nu = prog.P, prog.lam, prog.nu
         self.M, self.weights, self.X2, self.margin = prog.M, prog.weights, prog.X2, prog.margin
@@ -257,27 +249,61 @@ class RateSolver:
         used = np.array([np.any(B[:, k] != 0) or np.any(M[n + k] != 0) for k in range(m)])
         scale = max(1e-30, float(np.max(np.abs(M))))
         floor = 1e-12 * max(1.0, float(np.max(U)))
-        self.M.value = M
         # an unused input still gets a tiny weight so that its multiplier stays bounded
         self.weights.value = np.where(used, np.maximum(U, floor) ** 2, floor**2)
-        self.X2.value = np.asarray(X, float) ** 2 if self.per_piece else X**2
+        self.X2.value = X**2
         attempts = ATTEMPTS[:1] if quick else ATTEMPTS
+        self.violated = None
         for rel, solver in attempts:
-            margin = rel * scale
-            self.margin.value = margin
-            try:
-                solve(self.problem, solver, **SOLVER_LIMITS[solver])
-            except cp.SolverError:
+            got = self._attempt(M, used, rel * scale, solver)
+            if got is None:
                 continue
-            Ps = [P.value for P in self.P if P.value is not None]
-            lam, nu = self.lam.value, self.nu.value
-            ok = self.problem.status in ("optimal", "optimal_inaccurate")
-            if ok and len(Ps) == len(self.P) and lam is not None and nu is not None:
-                lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
-                nu_v = np.maximum(nu, 0.0) * (1 + 1e-7) + 1e-12
-                P_v = np.array([0.5 * (P + P.T) for P in Ps])
-                return P_v, lam_v, nu_v
+            violated = self.violation(M, *got)
+            if violated > VIOLATION:
+                # an inaccurate answer that the exact check would refuse: refuse it here, at
+                # the cost of a few eigenvalues instead of the validated re-check's seconds
+                self.violated = violated
+                return None
+            return got
         return None
+
+    def _attempt(
+        self, M: np.ndarray, used: np.ndarray, margin: float, solver: str
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """One solve at the safety *margin*, rounded outward a little; None when it fails."""
+        self.M.value = M
+        self.margin.value = margin
+        try:
+            solve(self.problem, solver, **SOLVER_LIMITS[solver])
+        except cp.SolverError:
+            return None
+        Ps = [P.value for P in self.P if P.value is not None]
+        lam, nu = self.lam.value, self.nu.value
+        ok = self.problem.status in ("optimal", "optimal_inaccurate")
+        if not (ok and len(Ps) == len(self.P) and lam is not None and nu is not None):
+            return None
+        lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
+        nu_v = np.maximum(nu, 0.0) * (1 + 1e-7) + 1e-12
+        P_v = np.array([0.5 * (P + P.T) for P in Ps])
+        return P_v, lam_v, nu_v
+
+    def violation(self, M: np.ndarray, P: np.ndarray, lam: np.ndarray, nu: np.ndarray) -> float:
+        """Largest violation of the matrix inequalities in floats, relative to the data's size
+        (a cheap screen before the exact check: a clearly positive value is refused there)."""
+        A, B = self.model.Af, self.model.Bf
+        h = self.horizon / self.N
+        scale = max(1e-30, float(np.max(np.abs(M))))
+        worst = -math.inf
+        for j in range(self.N):
+            dP = (P[j + 1] - P[j]) / h
+            for Pe in (P[j], P[j + 1]):
+                L = np.block([[dP + A.T @ Pe + Pe @ A, Pe @ B], [B.T @ Pe, -np.diag(lam[j])]]) + M
+                worst = max(worst, float(np.max(np.linalg.eigvalsh(0.5 * (L + L.T)))) / scale)
+        size = max(1e-30, float(np.max(np.abs(P))))
+        for j in range(self.N + 1):
+            G = P[j] + nu[j] * self.PL
+            worst = max(worst, -float(np.min(np.linalg.eigvalsh(0.5 * (G + G.T)))) / size)
+        return worst
 
 
 def check_rate(

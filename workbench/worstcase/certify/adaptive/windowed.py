@@ -363,10 +363,16 @@ def _solve_rates(
         for sign in (1, -1):
             got = solver.solve(nm, sign, U, X)
             if got is None:
+                why = ""
+                if solver.violated is not None:
+                    why = (
+                        f" (the solver's answer violates it by {solver.violated:.1e} relative "
+                        "in floats: the exact check would refuse it)"
+                    )
                 return Failed(
                     SOLVER_FAILED,
                     f"dissipation LMI for {'+' if sign > 0 else '-'}int "
-                    f"y {nm} on {w.windows} pieces not solved",
+                    f"y {nm} on {w.windows} pieces not solved{why}",
                 )
             rates[(nm, sign)] = Rates(*got)
     return rates
