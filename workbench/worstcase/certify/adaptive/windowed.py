@@ -81,7 +81,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
@@ -660,9 +660,10 @@ def windowed_bound(
     the loop-transformation factors ``c`` of *c_grid* in turn until one closes (``mrac_smc``;
     ``mrac`` has none; the finer counts only the first ``c``) and hands the closing claim to
     :func:`recheck_windowed`; ``certified`` only when that passes, else ``bound`` is None with
-    the reason of every count and ``c`` tried. With *centred* (default) the certified claim is
-    then tried again with the loop frozen at the centre of the range it proves for theta
-    (:func:`_recentred`), and the tighter re-checked one is kept; every attempt is in
+    the reason of every count and ``c`` tried. With *centred* (default) the best claim is
+    also searched with the loop frozen at the centre of the range it proves for theta
+    (:func:`_recentred`); the candidates are re-checked tightest first (the centred one when
+    it is tighter in floats) and the first that passes is kept; every attempt is in
     ``details["scan"]``.
     """
     t0 = time.perf_counter()
@@ -698,6 +699,8 @@ def windowed_bound(
             scan.append({"windows": count, "c": c, "peak": peak, "reason": None})
             found.append((peak, got))
         found.sort(key=lambda f: f[0])
+        if centred and found:  # the centred claim first when it is tighter in floats
+            found = sorted(_recentred(problem, found[0], count, scan) + found, key=lambda f: f[0])
         for peak, (w, claimed, info, PL, alpha) in found:
             wall = time.perf_counter() - t0
             cert = _candidate(problem, w, claimed, info, PL, alpha, scan, wall)
@@ -709,34 +712,25 @@ def windowed_bound(
                 f"{METHOD} (float)": peak if problem.objective in ("peak", "final") else None,
                 METHOD: check.bound,
             }
-            kept = certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
-            if centred:
-                kept = _recentred(problem, kept, w, info, count, scan, t0)
-            return kept
+            return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
     return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
 
 
 def _recentred(
-    problem: WorstCaseProblem,
-    kept: BoundCertificate,
-    w: Windowed,
-    info: dict[str, Any],
-    count: int,
-    scan: list[dict[str, Any]],
-    t0: float,
-) -> BoundCertificate:
-    """*kept*, or the certificate with the loop frozen at the centre of the range that
-    *kept*'s float fixed point proves for theta(T), when that one re-checks and is tighter.
+    problem: WorstCaseProblem, plain: tuple[float, Any], count: int, scan: list[dict[str, Any]]
+) -> list[tuple[float, Any]]:
+    """The float search with the loop frozen at the centre of the range of theta(T) that the
+    *plain* claim ``(peak, search)`` proves: ``[(peak, search)]`` when it is tighter, else ``[]``.
 
     The adaptation moves theta mostly one way (theta_1 only down on the paper study), so the
     centre of the proven range halves the largest excursion the frozen loop must carry. The
-    float search re-centres up to :data:`RECENTRE` times (each time at the centre of the
-    range the last one proves) while its bound tightens; only the tightest is re-checked.
+    search re-centres up to :data:`RECENTRE` times (each time at the centre of the range the
+    last one proves) while its bound tightens by more than :data:`RECENTRE_GAIN`; every try is
+    in *scan*. Nothing here is proven: the caller re-checks what it keeps.
     """
+    floor, (w, _claimed, source, _PL, _alpha) = plain
     m = w.model
     best: tuple[float, Any] | None = None
-    why: str | None = None
-    source = info
     for _ in range(RECENTRE):
         centre = np.asarray(m.theta0, float).copy()
         for j, i in enumerate(m.active):
@@ -746,34 +740,10 @@ def _recentred(
         entry: dict[str, Any] = {"windows": count, "c": float(m.c), "centre": centre.tolist()}
         if isinstance(got, Failed):
             scan.append({**entry, "peak": None, "reason": got.reason})
-            why = f"centred: {got.reason}"
             break
         peak = float(max(got[2]["Y"]))
         scan.append({**entry, "peak": peak, "reason": None})
-        floor = best[0] if best is not None else float(kept.bound or math.inf)
         if peak >= floor * (1 - RECENTRE_GAIN):
             break
-        best, source = (peak, got), got[2]
-    if best is None:
-        return _with_scan(kept, scan, why)
-    peak, (w2, claimed, info2, PL, alpha) = best
-    cert = _candidate(problem, w2, claimed, info2, PL, alpha, scan, time.perf_counter() - t0)
-    check = recheck_windowed(problem, cert)
-    if not (check.ok and check.bound is not None) or check.bound >= float(kept.bound or math.inf):
-        why = None if check.ok else f"centred: validated re-check failed: {check.reason}"
-        return _with_scan(kept, scan, why)
-    cand = {
-        **kept.candidates,
-        f"{METHOD} centred (float)": peak if problem.objective in ("peak", "final") else None,
-        f"{METHOD} centred": check.bound,
-    }
-    return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
-
-
-def _with_scan(
-    cert: BoundCertificate, scan: list[dict[str, Any]], why: str | None
-) -> BoundCertificate:
-    details = {**cert.details, "scan": scan}
-    if why is not None:
-        details["centred_reason"] = why
-    return replace(cert, details=details)
+        best, source, floor = (peak, got), got[2], peak
+    return [] if best is None else [best]
