@@ -188,9 +188,11 @@ def test_a_finer_cut_only_after_a_late_divergence(
 
 
 @pytest.fixture(scope="module")
-def centred(study: Any) -> tuple[Any, BoundCertificate, BoundCertificate]:
-    """mrac at dbar 2 on the short horizon: the plain and the re-centred certificate."""
-    problem = build_problem(study, controller="mrac", objective="peak", dbar=2.0, jit=False)
+def centred() -> tuple[Any, BoundCertificate, BoundCertificate]:
+    """mrac at dbar 3 on a 5 s horizon (where theta has drifted enough for the centre to
+    matter, 0.5 % tighter): the plain and the re-centred certificate."""
+    longer = with_overrides(load_study(), {"worstcase.horizon": 5.0, "worstcase.grid": 0.01})
+    problem = build_problem(longer, controller="mrac", objective="peak", dbar=3.0, jit=False)
     plain = windowed_bound(problem, windows=(WINDOWS,), centred=False)
     return problem, plain, windowed_bound(problem, windows=(WINDOWS,))
 

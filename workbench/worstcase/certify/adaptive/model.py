@@ -321,7 +321,7 @@ def build_model(
         return Failed(NOT_APPLICABLE, "the loop is not adaptive (mrac or mrac_smc)")
     if centre is not None and perturbation is not None:
         return Failed(NOT_APPLICABLE, "a freezing centre is not combined with a plant box")
-    parts = _parts(loop, centre)
+    parts = _parts(loop) if centre is None else _parts(loop, centre)
     if isinstance(parts, Failed):
         return parts
     smc = ctrl["smc"]

@@ -162,8 +162,9 @@ class WindowFailed(Failed):
 #: windows: a fixed point that leaves early is not saved by finer windows (measured on the
 #: paper study), and each attempt costs seconds.
 LATE = 0.75
-#: Float re-centrings tried after a certified claim (:func:`_recentred`), each kept only when
-#: it tightens the bound by more than RECENTRE_GAIN.
+#: Float re-centrings tried from the best claim (:func:`_recentred`): the tightest is kept,
+#: and a further one is tried only after one that tightened the bound by more than
+#: RECENTRE_GAIN.
 RECENTRE = 2
 RECENTRE_GAIN = 2e-3
 
@@ -743,7 +744,10 @@ def _recentred(
             break
         peak = float(max(got[2]["Y"]))
         scan.append({**entry, "peak": peak, "reason": None})
-        if peak >= floor * (1 - RECENTRE_GAIN):
+        if peak >= floor:
             break
+        gain = peak < floor * (1 - RECENTRE_GAIN)
         best, source, floor = (peak, got), got[2], peak
+        if not gain:
+            break
     return [] if best is None else [best]
