@@ -11,6 +11,7 @@ import pytest
 from workbench.worstcase.linear import bounds
 from workbench.worstcase.validated.l1 import (
     balance,
+    l1_chunks,
     l1_upper,
     l1_upper_channels,
     reduce_structurally,
@@ -191,3 +192,42 @@ def test_negligible_size_scales_with_the_response_and_leaves_the_bound_tight() -
     exact = half / (1 - q)  # every half period to infinity; the rest past T is below 1e-17
     assert res.certified and res.upper is not None
     assert res.upper == pytest.approx(exact, rel=1e-9) and res.upper >= exact * (1 - 1e-15)
+
+
+@pytest.mark.parametrize(("a", "T", "W"), [(0.7, 5.0, 4), (0.3, 2.0, 3)])
+def test_chunks_of_a_first_order_lag_bracket_the_closed_form(a: float, T: float, W: int) -> None:
+    """Each chunk is above its exact integral (e^{-a t_m} - e^{-a t_{m+1}}) / a, also at
+    window ends no float represents (T / 3), and not far above it; the first carries |D|."""
+    from fractions import Fraction
+
+    got = l1_chunks(np.array([[-a]]), [1.0], [1.0], 0.5, horizon=T, windows=W)
+    assert not isinstance(got, str) and len(got) == W
+    for m, chunk in enumerate(got):
+        lo, hi = float(Fraction(T) * m / W), float(Fraction(T) * (m + 1) / W)
+        exact = (math.exp(-a * lo) - math.exp(-a * hi)) / a + (0.5 if m == 0 else 0.0)
+        assert exact * (1 - 1e-13) <= chunk <= exact * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("case", [(6.0, 0.05, 2.0, 0.5, 1.0), (10.0, 0.02, 1.0, 1.0, 3.0)])
+def test_chunks_of_an_oscillator_agree_with_the_norms_on_each_prefix(
+    case: tuple[float, ...], fake: Any
+) -> None:
+    """Chunks cut through signed runs: each lies between the differences of the validated
+    norms on the prefixes [0, t_m] (a second method: one partition per prefix)."""
+    lin = bounds.linearise(fake.loop(*case))
+    assert lin is not None
+    T, W = 4.0, 5
+    got = l1_chunks(lin.A, lin.B, lin.C, lin.D, horizon=T, windows=W)
+    assert not isinstance(got, str)
+    pre = [l1_upper(lin.A, lin.B, lin.C, lin.D, horizon=T * j / W) for j in range(1, W + 1)]
+    assert all(p.upper is not None and p.lower is not None for p in pre)
+    for m, chunk in enumerate(got):
+        upper = pre[m].upper - (pre[m - 1].lower if m else 0.0)  # type: ignore[operator]
+        lower = pre[m].lower - (pre[m - 1].upper if m else 0.0)  # type: ignore[operator]
+        assert lower * (1 - 1e-12) - 1e-15 <= chunk <= upper * (1 + 1e-12) + 1e-15
+    assert sum(got) >= pre[-1].lower  # type: ignore[operator]
+
+
+def test_chunks_refuse_bad_data() -> None:
+    assert isinstance(l1_chunks(np.array([[-1.0]]), [1.0], [1.0], horizon=0.0, windows=2), str)
+    assert isinstance(l1_chunks(np.array([[np.nan]]), [1.0], [1.0], horizon=1.0, windows=2), str)

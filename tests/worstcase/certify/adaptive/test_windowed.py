@@ -150,22 +150,6 @@ def test_finer_windows_reach_dbar_2(attack_signals: Any) -> None:
     assert 0.7 * cert.bound <= worst <= cert.bound
 
 
-def test_window_ends_are_rounded_outward() -> None:
-    """A window end that no float represents (T / 3) is enclosed: the upper norm's horizon is
-    at or above it, the lower norm's at or below, decided in exact rationals."""
-    from fractions import Fraction
-
-    from workbench.worstcase.certify.adaptive.windowed import _rounded
-
-    for x in (Fraction(5, 6), Fraction(20, 3), Fraction(1, 10), Fraction(5, 2)):
-        up, down = _rounded(x, float("inf")), _rounded(x, float("-inf"))
-        assert Fraction(down) <= x <= Fraction(up)
-        if Fraction(float(x)) == x:
-            assert up == down == float(x)
-        else:
-            assert np.nextafter(down, np.inf) == up
-
-
 @pytest.mark.parametrize(("window", "finer"), [(0, False), (2, False), (3, True)])
 def test_a_finer_cut_only_after_a_late_divergence(
     mrac: tuple[Any, BoundCertificate], monkeypatch: pytest.MonkeyPatch, window: int, finer: bool

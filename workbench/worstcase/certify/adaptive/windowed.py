@@ -70,9 +70,11 @@ range of :math:`\theta(T)` halves the excursion the frozen loop carries (:func:`
 Soundness: the float search proposes the multipliers and the claim; :func:`recheck_windowed`
 rebuilds the exact model, decides every matrix inequality in exact rational arithmetic
 (:func:`~workbench.worstcase.certify.adaptive.dissipation.check_rate`,
-:func:`~workbench.worstcase.certify.adaptive.dissipation.check_lyapunov`), encloses each chunk
-:math:`c_m` between the validated l1 norms on :math:`[0, (m+1)h]` (upper) and :math:`[0, mh]`
-(lower) of :func:`~workbench.worstcase.validated.l1.l1_upper`, adds the proven rounding terms of
+:func:`~workbench.worstcase.certify.adaptive.dissipation.check_lyapunov`), bounds each chunk
+:math:`c_m` from above by :func:`~workbench.worstcase.validated.l1.l1_chunks` (one validated
+partition of :math:`[0, T]` per channel, cut again at the window ends rounded outward; every
+part's contribution proven as in :func:`~workbench.worstcase.validated.l1.l1_upper`), adds the
+proven rounding terms of
 :func:`~workbench.worstcase.certify.adaptive.recheck.rounding_terms`, and evaluates the map in arb
 balls at the claim, which must be a strict post-fixed point.
 """
@@ -122,7 +124,7 @@ from workbench.worstcase.certify.certificate import (
 )
 from workbench.worstcase.linear.bounds import exp_integral, power_rows
 from workbench.worstcase.problem import WorstCaseProblem
-from workbench.worstcase.validated.l1 import float_up, l1_upper
+from workbench.worstcase.validated.l1 import float_up, l1_chunks
 
 __all__ = ["METHOD", "WINDOWS", "recheck_windowed", "windowed_bound", "windowed_map"]
 
@@ -146,7 +148,7 @@ ASSUMPTIONS = (
     "bootstrap window by window",
     "the adaptation integrals bounded by dissipation inequalities with a storage piecewise "
     "affine in t (one piece per window), checked in exact rational arithmetic",
-    "l1 chunks enclosed between validated ball-arithmetic norms (python-flint arb), plus a "
+    "l1 chunks bounded from one validated ball-arithmetic partition (python-flint arb), plus a "
     "proven bound for the rounding of the model to floats",
 )
 
@@ -500,19 +502,11 @@ def _candidate(
 # ------------------------------------------------------------------ validated re-check
 
 
-def _rounded(x: Fraction, direction: float) -> float:
-    """The float nearest *x* on the side of *direction* (``inf``: >= x, ``-inf``: <= x)."""
-    f = float(x)
-    if (direction > 0 and Fraction(f) < x) or (direction < 0 and Fraction(f) > x):
-        f = math.nextafter(f, direction)
-    return f
-
-
 def _chunks_validated(
     model: AdaptiveModel, T: float, W: int
 ) -> dict[str, list[list[arb]]] | Failed:
-    """Chunk norms enclosed by validated l1 norms: ``c_m <= up[0,(m+1)h] - low[0,mh]``."""
-    h = Fraction(T) / W
+    """Chunk norms enclosed from above, each channel from one validated partition of
+    :math:`[0, T]` (:func:`~workbench.worstcase.validated.l1.l1_chunks`)."""
     out: dict[str, list[list[arb]]] = {}
     seen: dict[tuple[bytes, int, float], list[arb]] = {}
     for name, (C, D) in model.outputs_f.items():
@@ -526,28 +520,14 @@ def _chunks_validated(
             if not np.any(b != 0):
                 ch = [abs(arb(float(D[q])))] + [arb(0)] * (W - 1)
             else:
-                ups, lows = [], []
-                for j in range(1, W + 1):
-                    # the upper norm on a horizon rounded up, the lower one (for the next
-                    # chunk) on one rounded down: both still enclose the exact t_j = j T / W
-                    t_up, t_down = _rounded(h * j, math.inf), _rounded(h * j, -math.inf)
-                    got = l1_upper(model.Af, b, C, float(D[q]), horizon=t_up)
-                    low = got
-                    if t_down != t_up:
-                        low = l1_upper(model.Af, b, C, float(D[q]), horizon=t_down)
-                    if (
-                        not (got.certified and low.certified)
-                        or got.upper is None
-                        or (low.lower is None)
-                    ):
-                        return Failed(
-                            NOT_VALIDATED,
-                            f"validated l1 norm of {name} <- "
-                            f"{model.inputs[q]} on [0, {t_up:.4g}]: {got.reason or low.reason}",
-                        )
-                    ups.append(arb(got.upper))
-                    lows.append(arb(low.lower))
-                ch = [ups[0]] + [ups[j] - lows[j - 1] for j in range(1, W)]
+                got = l1_chunks(model.Af, b, C, float(D[q]), horizon=T, windows=W)
+                if isinstance(got, str):
+                    return Failed(
+                        NOT_VALIDATED,
+                        f"validated l1 chunks of {name} <- {model.inputs[q]} on [0, {T:.4g}]: "
+                        f"{got}",
+                    )
+                ch = [arb(v) for v in got]
             seen[key] = ch
             rows.append(ch)
         out[name] = rows
