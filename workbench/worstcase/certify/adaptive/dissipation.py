@@ -38,6 +38,7 @@ solver only proposes the numbers.
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 from typing import Any
 
@@ -128,6 +129,10 @@ SOLVER_LIMITS: dict[str, dict[str, Any]] = {
 
 # (relative safety margin, solver) tried in turn until one solves
 ATTEMPTS: tuple[tuple[float, str], ...] = ((1e-9, "CLARABEL"), (1e-11, "CLARABEL"), (1e-9, "SCS"))
+#: Largest relative float violation of the inequalities an answer may have: well above
+#: rounding, far below the 1e-6 to 3e-5 of the "inaccurate" answers CLARABEL gives on the truth
+#: plant's windowed storages, which the exact check refuses.
+VIOLATION = 1e-8
 
 
 def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
@@ -208,12 +213,20 @@ class RateSolver:
     """
 
     def __init__(
-        self, model: AdaptiveModel, PL: np.ndarray, *, horizon: float, segments: int = SEGMENTS
+        self,
+        model: AdaptiveModel,
+        PL: np.ndarray,
+        *,
+        horizon: float,
+        segments: int = SEGMENTS,
     ) -> None:
         A, B = model.Af, model.Bf
         n, m = A.shape[0], B.shape[1]
         N = segments
         self.model, self.n, self.m, self.N = model, n, m, N
+        self.PL = np.asarray(PL, float)
+        #: relative float violation of the last answer refused (None when none was)
+        self.violated: float | None = None
         self.horizon = horizon
         prog = _program(
             np.asarray(A, float), np.asarray(B, float), np.asarray(PL, float), horizon, N
@@ -236,27 +249,61 @@ class RateSolver:
         used = np.array([np.any(B[:, k] != 0) or np.any(M[n + k] != 0) for k in range(m)])
         scale = max(1e-30, float(np.max(np.abs(M))))
         floor = 1e-12 * max(1.0, float(np.max(U)))
-        self.M.value = M
         # an unused input still gets a tiny weight so that its multiplier stays bounded
         self.weights.value = np.where(used, np.maximum(U, floor) ** 2, floor**2)
         self.X2.value = X**2
         attempts = ATTEMPTS[:1] if quick else ATTEMPTS
+        self.violated = None
         for rel, solver in attempts:
-            margin = rel * scale
-            self.margin.value = margin
-            try:
-                solve(self.problem, solver, **SOLVER_LIMITS[solver])
-            except cp.SolverError:
+            got = self._attempt(M, used, rel * scale, solver)
+            if got is None:
                 continue
-            Ps = [P.value for P in self.P if P.value is not None]
-            lam, nu = self.lam.value, self.nu.value
-            ok = self.problem.status in ("optimal", "optimal_inaccurate")
-            if ok and len(Ps) == len(self.P) and lam is not None and nu is not None:
-                lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
-                nu_v = np.maximum(nu, 0.0) * (1 + 1e-7) + 1e-12
-                P_v = np.array([0.5 * (P + P.T) for P in Ps])
-                return P_v, lam_v, nu_v
+            violated = self.violation(M, *got)
+            if violated > VIOLATION:
+                # an inaccurate answer that the exact check would refuse: refuse it here, at
+                # the cost of a few eigenvalues instead of the validated re-check's seconds
+                self.violated = violated
+                return None
+            return got
         return None
+
+    def _attempt(
+        self, M: np.ndarray, used: np.ndarray, margin: float, solver: str
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """One solve at the safety *margin*, rounded outward a little; None when it fails."""
+        self.M.value = M
+        self.margin.value = margin
+        try:
+            solve(self.problem, solver, **SOLVER_LIMITS[solver])
+        except cp.SolverError:
+            return None
+        Ps = [P.value for P in self.P if P.value is not None]
+        lam, nu = self.lam.value, self.nu.value
+        ok = self.problem.status in ("optimal", "optimal_inaccurate")
+        if not (ok and len(Ps) == len(self.P) and lam is not None and nu is not None):
+            return None
+        lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
+        nu_v = np.maximum(nu, 0.0) * (1 + 1e-7) + 1e-12
+        P_v = np.array([0.5 * (P + P.T) for P in Ps])
+        return P_v, lam_v, nu_v
+
+    def violation(self, M: np.ndarray, P: np.ndarray, lam: np.ndarray, nu: np.ndarray) -> float:
+        """Largest violation of the matrix inequalities in floats, relative to the data's size
+        (a cheap screen before the exact check: a clearly positive value is refused there)."""
+        A, B = self.model.Af, self.model.Bf
+        h = self.horizon / self.N
+        scale = max(1e-30, float(np.max(np.abs(M))))
+        worst = -math.inf
+        for j in range(self.N):
+            dP = (P[j + 1] - P[j]) / h
+            for Pe in (P[j], P[j + 1]):
+                L = np.block([[dP + A.T @ Pe + Pe @ A, Pe @ B], [B.T @ Pe, -np.diag(lam[j])]]) + M
+                worst = max(worst, float(np.max(np.linalg.eigvalsh(0.5 * (L + L.T)))) / scale)
+        size = max(1e-30, float(np.max(np.abs(P))))
+        for j in range(self.N + 1):
+            G = P[j] + nu[j] * self.PL
+            worst = max(worst, -float(np.min(np.linalg.eigvalsh(0.5 * (G + G.T)))) / size)
+        return worst
 
 
 def check_rate(

@@ -53,12 +53,28 @@ the coordinates frozen at :math:`\theta(0)` (and so the dissipation storages of 
 :math:`\zeta`-system), which is what lets the state bound pass from window to window without an
 initial-state set.
 
+*Frozen at a centre.* Any fixed :math:`\theta_c` may replace :math:`\theta(0)` as the point
+the loop is frozen at (:func:`~workbench.worstcase.certify.adaptive.model.build_model`'s
+``centre``): :math:`A_0(\theta_c) = A_0(\theta(0)) + B_v(\theta_c - \theta(0))^T C_w` exactly
+(:func:`~workbench.worstcase.certify.adaptive.model.centre_matches`), and with
+:math:`\tilde\theta = \theta - \theta_c` the loop is the same linear system. Only
+:math:`\tilde\theta(0) = o = \theta(0) - \theta_c` is no longer 0; :math:`\psi` and
+:math:`\zeta` still start at 0 since :math:`\varphi(0) = 0`. The storages bound each sign,
+:math:`\sigma\int_0^t y\varphi_i \le B^\sigma`, so
+:math:`|\theta_i - \theta_{c,i}| \le \max(o_i + \Gamma_i B^{-\mathrm{sgn}\rho^*},
+\Gamma_i B^{\mathrm{sgn}\rho^*} - o_i)`, which is :math:`\ge |o_i|`: the claims start strictly
+inside and the bootstrap is unchanged. theta drifts one way (the adaptation integral of
+:math:`y\varphi_1` has a sign on the paper study), so freezing at the centre of the proven
+range of :math:`\theta(T)` halves the excursion the frozen loop carries (:func:`_recentred`).
+
 Soundness: the float search proposes the multipliers and the claim; :func:`recheck_windowed`
 rebuilds the exact model, decides every matrix inequality in exact rational arithmetic
 (:func:`~workbench.worstcase.certify.adaptive.dissipation.check_rate`,
-:func:`~workbench.worstcase.certify.adaptive.dissipation.check_lyapunov`), encloses each chunk
-:math:`c_m` between the validated l1 norms on :math:`[0, (m+1)h]` (upper) and :math:`[0, mh]`
-(lower) of :func:`~workbench.worstcase.validated.l1.l1_upper`, adds the proven rounding terms of
+:func:`~workbench.worstcase.certify.adaptive.dissipation.check_lyapunov`), bounds each chunk
+:math:`c_m` from above by :func:`~workbench.worstcase.validated.l1.l1_chunks` (one validated
+partition of :math:`[0, T]` per channel, cut again at the window ends rounded outward; every
+part's contribution proven as in :func:`~workbench.worstcase.validated.l1.l1_upper`), adds the
+proven rounding terms of
 :func:`~workbench.worstcase.certify.adaptive.recheck.rounding_terms`, and evaluates the map in arb
 balls at the claim, which must be a strict post-fixed point.
 """
@@ -84,6 +100,7 @@ from workbench.worstcase.certify.adaptive.excursion import Rates, qball, rho_of
 from workbench.worstcase.certify.adaptive.model import (
     AdaptiveModel,
     build_model,
+    centre_matches,
     model_matches,
     qarray,
 )
@@ -107,7 +124,7 @@ from workbench.worstcase.certify.certificate import (
 )
 from workbench.worstcase.linear.bounds import exp_integral, power_rows
 from workbench.worstcase.problem import WorstCaseProblem
-from workbench.worstcase.validated.l1 import float_up, l1_upper
+from workbench.worstcase.validated.l1 import float_up, l1_chunks
 
 __all__ = ["METHOD", "WINDOWS", "recheck_windowed", "windowed_bound", "windowed_map"]
 
@@ -122,15 +139,16 @@ MAX_ITER = 400
 ASSUMPTIONS = (
     "d measurable with |d(t)| <= dbar on [0, T]; r = 0; the loop starts at rest with "
     "theta(0) = mrac.theta0",
-    "the loop equals the exact rational model rebuilt from its setup (checked against the "
-    "CasADi right-hand side at random states)",
-    "[0, T] cut into equal windows; per window a claimed bound on theta - theta(0), s and psi, "
+    "the loop equals the exact rational model rebuilt from its setup (proven: its CasADi "
+    "graph replayed as an exact polynomial, the tanh compensator matched node for node)",
+    "[0, T] cut into equal windows; per window a claimed bound on theta - theta_c (theta_c = "
+    "theta(0), or the certificate's centre: the frozen loop shifted exactly), s and psi, "
     "non-decreasing; derived bounds from l1 chunks of the transformed linear loop over the "
     "piecewise-constant input envelope; a strict post-fixed point closes the first-exit "
     "bootstrap window by window",
     "the adaptation integrals bounded by dissipation inequalities with a storage piecewise "
     "affine in t (one piece per window), checked in exact rational arithmetic",
-    "l1 chunks enclosed between validated ball-arithmetic norms (python-flint arb), plus a "
+    "l1 chunks bounded from one validated ball-arithmetic partition (python-flint arb), plus a "
     "proven bound for the rounding of the model to floats",
 )
 
@@ -146,6 +164,11 @@ class WindowFailed(Failed):
 #: windows: a fixed point that leaves early is not saved by finer windows (measured on the
 #: paper study), and each attempt costs seconds.
 LATE = 0.75
+#: Float re-centrings tried from the best claim (:func:`_recentred`): the tightest is kept,
+#: and a further one is tried only after one that tightened the bound by more than
+#: RECENTRE_GAIN.
+RECENTRE = 2
+RECENTRE_GAIN = 2e-3
 
 
 @dataclass(eq=False)
@@ -160,6 +183,8 @@ class Windowed:
     decay: list[Any]  # e_m
     rates: dict[tuple[str, int], Rates]
     corr: dict[str, list[Any]] | None = None  # rounding terms per output and input
+    #: theta(0) - centre per active regressor, when the loop is frozen at a centre
+    offset: list[Any] | None = None
 
 
 def _max(a: Any, b: Any) -> Any:
@@ -209,6 +234,7 @@ def windowed_map(
     new: list[list[Any]] = []
     cum: dict[tuple[str, int], Any] = {key: zero for key in w.rates}
     prev: list[Any] | None = None
+    excursion: list[Any] = []
     for k in range(W):
         Phi = [output(nm, U, k) for nm in names]
         Psi_new = sum((rows[k][j] * Phi[j] for j in range(na)), zero)
@@ -218,9 +244,10 @@ def windowed_map(
             for j in range(k + 1):
                 X = X + w.bnorm[q] * w.decay[j] * U[k - j][q]
         X2 = X * X
-        d_new = []
+        d_new, e_new, lo_hi = [], [], []
         for j, nm in enumerate(names):
             worst = zero
+            ends: dict[int, Any] = {}
             for sign in (1, -1):
                 r = w.rates[(nm, sign)]
                 lam = r.lam[k]
@@ -236,17 +263,28 @@ def windowed_map(
                 start = cum[(nm, sign)]
                 end = start + h * rate
                 cum[(nm, sign)] = end
-                worst = _max(worst, _max(start + nu0 * X2, end + nu1 * X2))
+                ends[sign] = _max(start + nu0 * X2, end + nu1 * X2)
+                worst = _max(worst, ends[sign])
             gam = arb(float(m.gamma[j])) if ball else float(m.gamma[j])
-            d_new.append(gam * worst)
+            e_new.append(gam * worst)
+            lo_hi.append((-gam * ends[m.sign], gam * ends[-m.sign]))
+            if w.offset is None:
+                d_new.append(gam * worst)
+            else:  # theta_i - theta_i(0) in [-gam B^{sgn}, gam B^{-sgn}], shifted by the offset
+                off = w.offset[j]
+                d_new.append(_max(off + gam * ends[-m.sign], gam * ends[m.sign] - off))
         row = [*d_new, S_new, Psi_new]
         if prev is not None:
             row = [_max(a, b) for a, b in zip(prev, row, strict=True)]
+            e_new = [_max(a, b) for a, b in zip(excursion, e_new, strict=True)]
+        excursion = e_new
         new.append(row)
         prev = row
     U_new = inputs(new)
     Y = [output("y", U_new, k) for k in range(W)]
-    return new, {"Y": Y, "delta": new[-1][:na]}
+    # delta: the proven |theta - theta(0)| (with a centre, not the claim's |theta - centre|)
+    # range: the last window's one-sided bounds on theta - theta(0) (for choosing a centre)
+    return new, {"Y": Y, "delta": excursion, "range": lo_hi}
 
 
 # ------------------------------------------------------------------ float search
@@ -328,21 +366,28 @@ def _solve_rates(
         for sign in (1, -1):
             got = solver.solve(nm, sign, U, X)
             if got is None:
+                why = ""
+                if solver.violated is not None:
+                    why = (
+                        f" (the solver's answer violates it by {solver.violated:.1e} relative "
+                        "in floats: the exact check would refuse it)"
+                    )
                 return Failed(
                     SOLVER_FAILED,
                     f"dissipation LMI for {'+' if sign > 0 else '-'}int "
-                    f"y {nm} on {w.windows} pieces not solved",
+                    f"y {nm} on {w.windows} pieces not solved{why}",
                 )
             rates[(nm, sign)] = Rates(*got)
     return rates
 
 
 def _search_c(
-    problem: WorstCaseProblem, c: float, windows: int
+    problem: WorstCaseProblem, c: float, windows: int, centre: np.ndarray | None = None
 ) -> tuple[Windowed, list[list[float]], dict[str, Any], np.ndarray, float] | Failed:
-    """Model, multipliers and a strict post-fixed point of the windowed map for one ``c``."""
+    """Model, multipliers and a strict post-fixed point of the windowed map for one ``c``
+    (with the loop frozen at *centre* instead of ``theta(0)`` when given)."""
     dbar, T = float(problem.dbar), float(problem.horizon)
-    model = build_model(problem.loop, Fraction(c).limit_denominator(1000))
+    model = build_model(problem.loop, Fraction(c).limit_denominator(1000), centre=centre)
     if isinstance(model, Failed):
         return model
     if not np.all(np.linalg.eigvals(model.Af).real < 0):
@@ -359,6 +404,7 @@ def _search_c(
         bnorm=bnorm,
         decay=_decay(alpha, T / windows, windows, ball=False),
         rates={},
+        offset=None if centre is None else [float(v) for v in model.centre_offset],
     )
     solver = RateSolver(model, PL, horizon=T, segments=windows)
     scale = 1.0 + float(np.max(np.abs(model.theta0)))
@@ -441,6 +487,8 @@ def _candidate(
         ),
         "search_wall_s": wall,
     }
+    if m.centre is not None:
+        details["centre"] = [float(v) for v in m.centre]
     return BoundCertificate(
         bound=float(max(info["Y"])),
         certified=False,
@@ -454,19 +502,11 @@ def _candidate(
 # ------------------------------------------------------------------ validated re-check
 
 
-def _rounded(x: Fraction, direction: float) -> float:
-    """The float nearest *x* on the side of *direction* (``inf``: >= x, ``-inf``: <= x)."""
-    f = float(x)
-    if (direction > 0 and Fraction(f) < x) or (direction < 0 and Fraction(f) > x):
-        f = math.nextafter(f, direction)
-    return f
-
-
 def _chunks_validated(
     model: AdaptiveModel, T: float, W: int
 ) -> dict[str, list[list[arb]]] | Failed:
-    """Chunk norms enclosed by validated l1 norms: ``c_m <= up[0,(m+1)h] - low[0,mh]``."""
-    h = Fraction(T) / W
+    """Chunk norms enclosed from above, each channel from one validated partition of
+    :math:`[0, T]` (:func:`~workbench.worstcase.validated.l1.l1_chunks`)."""
     out: dict[str, list[list[arb]]] = {}
     seen: dict[tuple[bytes, int, float], list[arb]] = {}
     for name, (C, D) in model.outputs_f.items():
@@ -480,28 +520,14 @@ def _chunks_validated(
             if not np.any(b != 0):
                 ch = [abs(arb(float(D[q])))] + [arb(0)] * (W - 1)
             else:
-                ups, lows = [], []
-                for j in range(1, W + 1):
-                    # the upper norm on a horizon rounded up, the lower one (for the next
-                    # chunk) on one rounded down: both still enclose the exact t_j = j T / W
-                    t_up, t_down = _rounded(h * j, math.inf), _rounded(h * j, -math.inf)
-                    got = l1_upper(model.Af, b, C, float(D[q]), horizon=t_up)
-                    low = got
-                    if t_down != t_up:
-                        low = l1_upper(model.Af, b, C, float(D[q]), horizon=t_down)
-                    if (
-                        not (got.certified and low.certified)
-                        or got.upper is None
-                        or (low.lower is None)
-                    ):
-                        return Failed(
-                            NOT_VALIDATED,
-                            f"validated l1 norm of {name} <- "
-                            f"{model.inputs[q]} on [0, {t_up:.4g}]: {got.reason or low.reason}",
-                        )
-                    ups.append(arb(got.upper))
-                    lows.append(arb(low.lower))
-                ch = [ups[0]] + [ups[j] - lows[j - 1] for j in range(1, W)]
+                got = l1_chunks(model.Af, b, C, float(D[q]), horizon=T, windows=W)
+                if isinstance(got, str):
+                    return Failed(
+                        NOT_VALIDATED,
+                        f"validated l1 chunks of {name} <- {model.inputs[q]} on [0, {T:.4g}]: "
+                        f"{got}",
+                    )
+                ch = [arb(v) for v in got]
             seen[key] = ch
             rows.append(ch)
         out[name] = rows
@@ -519,7 +545,17 @@ def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Reche
     differs = model_matches(problem.loop)
     if differs is not None:
         return Recheck.failed(differs.status, differs.reason)
-    model = build_model(problem.loop, Fraction(d["c"]))
+    centre = None
+    if d.get("centre") is not None:
+        centre = np.asarray(d["centre"], float)
+        if centre.shape != np.shape(problem.loop.setup["controller"]["theta0"]) or not np.all(
+            np.isfinite(centre)
+        ):
+            return Recheck.failed(CHECK_FAILED, "the certificate's centre has the wrong shape")
+        moved = centre_matches(problem.loop, centre)
+        if moved is not None:
+            return Recheck.failed(moved.status, moved.reason)
+    model = build_model(problem.loop, Fraction(d["c"]), centre=centre)
     if isinstance(model, Failed):
         return Recheck.failed(model.status, model.reason)
     if list(model.active) != list(d["active"]):
@@ -562,7 +598,11 @@ def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Reche
         a = qball(alpha)
         for j in range(W):
             decay.append(((-a * j * hq).exp() - (-a * (j + 1) * hq).exp()) / a)
-        w = Windowed(model, W, qball(Fraction(T)), chunks, bnorm, decay, rates, corr)  # type: ignore[arg-type]
+        offset = None
+        if centre is not None:  # theta(0) - centre, exact
+            theta0 = problem.loop.setup["controller"]["theta0"]
+            offset = [qball(Fraction(float(theta0[i])) - Fraction(centre[i])) for i in model.active]
+        w = Windowed(model, W, qball(Fraction(T)), chunks, bnorm, decay, rates, corr, offset)  # type: ignore[arg-type]
         claimed = [[arb(float(v)) for v in row] for row in claimed_f]
         new, info = windowed_map(w, claimed, arb(problem.dbar), ball=True)
         # the map's running maximum makes a decreasing claim count as its envelope: demand the
@@ -593,6 +633,7 @@ def windowed_bound(
     *,
     windows: tuple[int, ...] = WINDOWS,
     c_grid: tuple[float, ...] = C_GRID,
+    centred: bool = True,
 ) -> BoundCertificate:
     """Certified bound of an ``mrac``/``mrac_smc`` problem by the windowed argument.
 
@@ -600,7 +641,11 @@ def windowed_bound(
     the loop-transformation factors ``c`` of *c_grid* in turn until one closes (``mrac_smc``;
     ``mrac`` has none; the finer counts only the first ``c``) and hands the closing claim to
     :func:`recheck_windowed`; ``certified`` only when that passes, else ``bound`` is None with
-    the reason of every count and ``c`` tried.
+    the reason of every count and ``c`` tried. With *centred* (default) the best claim is
+    also searched with the loop frozen at the centre of the range it proves for theta
+    (:func:`_recentred`); the candidates are re-checked tightest first (the centred one when
+    it is tighter in floats) and the first that passes is kept; every attempt is in
+    ``details["scan"]``.
     """
     t0 = time.perf_counter()
     if problem.controller not in ("mrac", "mrac_smc"):
@@ -635,6 +680,8 @@ def windowed_bound(
             scan.append({"windows": count, "c": c, "peak": peak, "reason": None})
             found.append((peak, got))
         found.sort(key=lambda f: f[0])
+        if centred and found:  # the centred claim first when it is tighter in floats
+            found = sorted(_recentred(problem, found[0], count, scan) + found, key=lambda f: f[0])
         for peak, (w, claimed, info, PL, alpha) in found:
             wall = time.perf_counter() - t0
             cert = _candidate(problem, w, claimed, info, PL, alpha, scan, wall)
@@ -648,3 +695,39 @@ def windowed_bound(
             }
             return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
     return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
+
+
+def _recentred(
+    problem: WorstCaseProblem, plain: tuple[float, Any], count: int, scan: list[dict[str, Any]]
+) -> list[tuple[float, Any]]:
+    """The float search with the loop frozen at the centre of the range of theta(T) that the
+    *plain* claim ``(peak, search)`` proves: ``[(peak, search)]`` when it is tighter, else ``[]``.
+
+    The adaptation moves theta mostly one way (theta_1 only down on the paper study), so the
+    centre of the proven range halves the largest excursion the frozen loop must carry. The
+    search re-centres up to :data:`RECENTRE` times (each time at the centre of the range the
+    last one proves) while its bound tightens by more than :data:`RECENTRE_GAIN`; every try is
+    in *scan*. Nothing here is proven: the caller re-checks what it keeps.
+    """
+    floor, (w, _claimed, source, _PL, _alpha) = plain
+    m = w.model
+    best: tuple[float, Any] | None = None
+    for _ in range(RECENTRE):
+        centre = np.asarray(m.theta0, float).copy()
+        for j, i in enumerate(m.active):
+            lo, hi = source["range"][j]
+            centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
+        got = _search_c(problem, float(m.c), count, centre)
+        entry: dict[str, Any] = {"windows": count, "c": float(m.c), "centre": centre.tolist()}
+        if isinstance(got, Failed):
+            scan.append({**entry, "peak": None, "reason": got.reason})
+            break
+        peak = float(max(got[2]["Y"]))
+        scan.append({**entry, "peak": peak, "reason": None})
+        if peak >= floor:
+            break
+        gain = peak < floor * (1 - RECENTRE_GAIN)
+        best, source, floor = (peak, got), got[2], peak
+        if not gain:
+            break
+    return [] if best is None else [best]
