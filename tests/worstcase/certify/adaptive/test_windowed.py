@@ -12,11 +12,9 @@ import pytest
 
 from workbench.study.model import load_study, with_overrides
 from workbench.worstcase.certify.adaptive.search import adaptive_bound
-from workbench.worstcase.certify.adaptive.windowed import (
-    METHOD,
-    recheck_windowed,
-    windowed_bound,
-)
+from workbench.worstcase.certify.adaptive.windowed import METHOD
+from workbench.worstcase.certify.adaptive.windowed_recheck import recheck_windowed
+from workbench.worstcase.certify.adaptive.windowed_search import windowed_bound
 from workbench.worstcase.certify.certificate import CHECK_FAILED, BoundCertificate
 from workbench.worstcase.certify.dispatch import certify_bound
 from workbench.worstcase.linear import bounds
@@ -154,7 +152,7 @@ def test_finer_windows_reach_dbar_2(attack_signals: Any) -> None:
 def test_a_finer_cut_only_after_a_late_divergence(
     mrac: tuple[Any, BoundCertificate], monkeypatch: pytest.MonkeyPatch, window: int, finer: bool
 ) -> None:
-    from workbench.worstcase.certify.adaptive import windowed
+    from workbench.worstcase.certify.adaptive import windowed_search
     from workbench.worstcase.certify.certificate import DIVERGES
 
     problem, _ = mrac
@@ -162,10 +160,10 @@ def test_a_finer_cut_only_after_a_late_divergence(
 
     def diverges(_problem: Any, _c: float, count: int) -> Any:
         calls.append(count)
-        return windowed.WindowFailed(DIVERGES, "diverges", window=window)
+        return windowed_search.WindowFailed(DIVERGES, "diverges", window=window)
 
-    monkeypatch.setattr(windowed, "_search_c", diverges)
-    cert = windowed.windowed_bound(problem, windows=(4, 8))
+    monkeypatch.setattr(windowed_search, "_search_c", diverges)
+    cert = windowed_search.windowed_bound(problem, windows=(4, 8))
     assert cert.bound is None and not cert.certified
     assert calls == ([4, 8] if finer else [4])  # 3 of 4 windows is the LATE share
     assert ("8 windows not tried" in (cert.reason or "")) is not finer

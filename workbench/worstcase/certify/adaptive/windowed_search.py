@@ -1,0 +1,380 @@
+"""The float search of the windowed certificate (the argument:
+:mod:`workbench.worstcase.certify.adaptive.windowed`): multipliers, dissipation storages and a
+strict post-fixed point of the windowed map, re-centred where that tightens, each candidate
+handed to :func:`~workbench.worstcase.certify.adaptive.windowed_recheck.recheck_windowed`.
+Nothing here is proven; :func:`windowed_bound` keeps only what the re-check passes.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+from flint import arb
+
+from workbench.worstcase.certify.adaptive.dissipation import (
+    RateSolver,
+    lyapunov_weight,
+)
+from workbench.worstcase.certify.adaptive.excursion import Rates, rho_of
+from workbench.worstcase.certify.adaptive.model import (
+    AdaptiveModel,
+    build_model,
+)
+from workbench.worstcase.certify.adaptive.recheck import (
+    certified,
+)
+from workbench.worstcase.certify.adaptive.windowed import (
+    ASSUMPTIONS,
+    METHOD,
+    Windowed,
+    WindowFailed,
+    windowed_map,
+)
+from workbench.worstcase.certify.adaptive.windowed_recheck import recheck_windowed
+from workbench.worstcase.certify.certificate import (
+    DIVERGES,
+    NOT_CONVERGED,
+    SOLVER_FAILED,
+    UNSTABLE,
+    BoundCertificate,
+    Failed,
+)
+from workbench.worstcase.linear.bounds import exp_integral, power_rows
+from workbench.worstcase.problem import WorstCaseProblem
+
+__all__ = ["C_GRID", "WINDOWS", "chunks_float", "windowed_bound"]
+
+#: Window counts tried in turn: the finer cut only where the coarser one does not close (it
+#: costs twice the validated norms and storage pieces).
+WINDOWS = (8, 16)
+C_GRID = (0.9, 0.5)
+INFLATE = 1e-4
+MAX_ITER = 400
+
+#: A finer cut is tried only when the coarser one diverged no earlier than this share of its
+#: windows: a fixed point that leaves early is not saved by finer windows (measured on the
+#: paper study), and each attempt costs seconds.
+LATE = 0.75
+#: Float re-centrings tried from the best claim (:func:`_recentred`): the tightest is kept,
+#: and a further one is tried only after one that tightened the bound by more than
+#: RECENTRE_GAIN.
+RECENTRE = 2
+RECENTRE_GAIN = 2e-3
+
+
+def chunks_float(
+    model: AdaptiveModel, horizon: float, windows: int
+) -> dict[str, list[list[float]]]:
+    """Floating-point chunk norms :math:`c_m` of every output-input channel (trapezoid rule)."""
+    eig = np.linalg.eigvals(model.Af)
+    fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
+    per = int(max(4000, math.ceil(horizon * fastest * 50 / windows)))
+    count = per * windows
+    step = horizon / count
+    ad, _ = exp_integral(model.Af, step)
+    out: dict[str, list[list[float]]] = {nm: [] for nm in model.outputs_f}
+    for q in range(model.m):
+        b = model.Bf[:, q]
+        states = power_rows(ad, b, count + 1) if np.any(b != 0) else None
+        for name, (C, D) in model.outputs_f.items():
+            if states is None:
+                out[name].append([abs(float(D[q]))] + [0.0] * (windows - 1))
+                continue
+            hv = np.abs(states @ C)
+            ch = []
+            for j in range(windows):
+                seg = hv[j * per : (j + 1) * per + 1]
+                ch.append(step * (seg.sum() - 0.5 * (seg[0] + seg[-1])))
+            ch[0] += abs(float(D[q]))
+            out[name].append(ch)
+    return out
+
+
+def _decay(alpha: Any, h: Any, windows: int, *, ball: bool) -> list[Any]:
+    out = []
+    for j in range(windows):
+        if ball:
+            a = arb(alpha)
+            out.append(((-a * j * h).exp() - (-a * (j + 1) * h).exp()) / a)
+        else:
+            out.append((math.exp(-alpha * j * h) - math.exp(-alpha * (j + 1) * h)) / alpha)
+    return out
+
+
+def _iterate(w: Windowed, dbar: float, scale: float) -> list[list[float]] | WindowFailed:
+    """Least fixed point of the float map from zero, or why it does not close."""
+    na = len(w.model.active)
+    x = [[0.0] * (na + 2) for _ in range(w.windows)]
+    for it in range(MAX_ITER):
+        new, _ = windowed_map(w, x, dbar, ball=False)
+        arr = np.asarray(new, float)
+        out = (
+            ~np.all(np.isfinite(arr), axis=1)
+            | np.any(arr[:, :na] > 10 * scale, axis=1)
+            | np.any(arr[:, na:] > 1e6, axis=1)
+        )
+        if np.any(out):
+            last = arr
+            k = int(np.argmax(out))  # the first window that left the bounded region
+            return WindowFailed(
+                DIVERGES,
+                window=k,
+                reason=f"windowed fixed point diverges after {it + 1} iterations, first in window "
+                f"{k + 1} of {w.windows} (t in [{k * w.horizon / w.windows:.3g}, "
+                f"{(k + 1) * w.horizon / w.windows:.3g}] s): delta = "
+                f"{np.array2string(last[k, :na], precision=3)}",
+            )
+        if np.all(np.abs(arr - np.asarray(x)) <= 1e-13 * (np.abs(arr) + 1e-300)):
+            return new
+        x = new
+    return WindowFailed(NOT_CONVERGED, f"windowed fixed point not reached in {MAX_ITER} iterations")
+
+
+def _solve_rates(
+    w: Windowed, solver: RateSolver, U: np.ndarray, X: float
+) -> dict[tuple[str, int], Rates] | Failed:
+    rates = {}
+    for nm in w.model.phi_names():
+        for sign in (1, -1):
+            got = solver.solve(nm, sign, U, X)
+            if got is None:
+                why = ""
+                if solver.violated is not None:
+                    why = (
+                        f" (the solver's answer violates it by {solver.violated:.1e} relative "
+                        "in floats: the exact check would refuse it)"
+                    )
+                return Failed(
+                    SOLVER_FAILED,
+                    f"dissipation LMI for {'+' if sign > 0 else '-'}int "
+                    f"y {nm} on {w.windows} pieces not solved{why}",
+                )
+            rates[(nm, sign)] = Rates(*got)
+    return rates
+
+
+def _search_c(
+    problem: WorstCaseProblem, c: float, windows: int, centre: np.ndarray | None = None
+) -> tuple[Windowed, list[list[float]], dict[str, Any], np.ndarray, float] | Failed:
+    """Model, multipliers and a strict post-fixed point of the windowed map for one ``c``
+    (with the loop frozen at *centre* instead of ``theta(0)`` when given)."""
+    dbar, T = float(problem.dbar), float(problem.horizon)
+    model = build_model(problem.loop, Fraction(c).limit_denominator(1000), centre=centre)
+    if isinstance(model, Failed):
+        return model
+    if not np.all(np.linalg.eigvals(model.Af).real < 0):
+        return Failed(UNSTABLE, f"the transformed frozen loop is unstable at c = {c}")
+    PL, alpha = lyapunov_weight(model.Af)
+    if not alpha > 0:
+        return Failed(UNSTABLE, "the frozen loop has no decay rate alpha > 0")
+    bnorm = [math.sqrt(max(0.0, float(b @ PL @ b))) for b in model.Bf.T]
+    w = Windowed(
+        model=model,
+        windows=windows,
+        horizon=T,
+        chunks=chunks_float(model, T, windows),
+        bnorm=bnorm,
+        decay=_decay(alpha, T / windows, windows, ball=False),
+        rates={},
+        offset=None if centre is None else [float(v) for v in model.centre_offset],
+    )
+    solver = RateSolver(model, PL, horizon=T, segments=windows)
+    scale = 1.0 + float(np.max(np.abs(model.theta0)))
+    tau = (1 - math.exp(-alpha * T)) / alpha
+    best: tuple[dict, list[list[float]], float] | None = None
+    why: Failed | None = None
+    U = np.array([dbar, 1e-2 * dbar, 0.0])
+    for _round in range(3):
+        if model.smc:
+            U[2] = float(rho_of(model, float(sum(w.chunks["s"][0])) * dbar, ball=False))
+        X = tau * float(np.dot(bnorm, U))
+        rates = _solve_rates(w, solver, U, X)
+        if isinstance(rates, Failed):
+            why = rates
+            break
+        w.rates = rates
+        got = _iterate(w, dbar, scale)
+        if isinstance(got, Failed):
+            why = got
+            if best is None:
+                U[1] *= 10  # a larger psi weight: the multipliers then favour the psi channel
+                continue
+            break
+        _, info = windowed_map(w, got, dbar, ball=False)
+        Y = max(info["Y"])
+        if best is not None and Y >= best[2] * (1 - 1e-4):
+            break
+        best = (rates, got, Y)
+        na = len(model.active)
+        last = got[-1]
+        U = np.array([dbar, last[na + 1], float(rho_of(model, last[na], ball=False))])
+    if best is None:
+        return why or Failed(DIVERGES, "windowed fixed point does not close")
+    w.rates = best[0]
+    claimed = best[1]
+    for _ in range(MAX_ITER):
+        image, _ = windowed_map(w, claimed, dbar, ball=False)
+        nxt = [[(1 + INFLATE) * v + 1e-30 * (1.0 + dbar) for v in row] for row in image]
+        done = np.all(np.abs(np.asarray(nxt) - np.asarray(claimed)) <= 1e-12 * np.abs(nxt))
+        claimed = nxt
+        if done:
+            break
+    image, info = windowed_map(w, claimed, dbar, ball=False)
+    if not np.all(np.asarray(image) < np.asarray(claimed)):
+        return Failed(DIVERGES, "no strict post-fixed point of the windowed map")
+    return w, claimed, info, PL, alpha
+
+
+def _candidate(
+    problem: WorstCaseProblem,
+    w: Windowed,
+    claimed: list[list[float]],
+    info: dict[str, Any],
+    PL: np.ndarray,
+    alpha: float,
+    scan: list[dict[str, Any]],
+    wall: float,
+) -> BoundCertificate:
+    m = w.model
+    arrays: dict[str, np.ndarray] = {"claimed": np.asarray(claimed, float), "P_L": PL}
+    for (nm, sign), r in w.rates.items():
+        key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
+        arrays[f"P_{key}"] = r.P
+        arrays[f"lam_{key}"] = np.asarray(r.lam, float)
+        arrays[f"nu_{key}"] = np.asarray(r.nu, float)
+    details = {
+        "c": str(m.c),
+        "alpha": str(Fraction(alpha)),
+        "windows": w.windows,
+        "active": list(m.active),
+        "dbar": problem.dbar,
+        "horizon_s": problem.horizon,
+        "peak_per_window": [float(v) for v in info["Y"]],
+        "scan": scan,
+        "argument": (
+            "[0, T] in equal windows; per window claimed bounds on theta - theta(0), s, psi; "
+            "outputs bounded by l1 chunks over the piecewise-constant input envelope, the "
+            "adaptation integrals by exact-checked dissipation LMIs with one storage piece per "
+            "window; a strict post-fixed point closes the first-exit bootstrap"
+        ),
+        "search_wall_s": wall,
+    }
+    if m.centre is not None:
+        details["centre"] = [float(v) for v in m.centre]
+    return BoundCertificate(
+        bound=float(max(info["Y"])),
+        certified=False,
+        method=METHOD,
+        assumptions=ASSUMPTIONS,
+        arrays=arrays,
+        details=details,
+    )
+
+
+def windowed_bound(
+    problem: WorstCaseProblem,
+    *,
+    windows: tuple[int, ...] = WINDOWS,
+    c_grid: tuple[float, ...] = C_GRID,
+    centred: bool = True,
+) -> BoundCertificate:
+    """Certified bound of an ``mrac``/``mrac_smc`` problem by the windowed argument.
+
+    For each window count of *windows* in turn (until one certifies) the float search tries
+    the loop-transformation factors ``c`` of *c_grid* in turn until one closes (``mrac_smc``;
+    ``mrac`` has none; the finer counts only the first ``c``) and hands the closing claim to
+    :func:`recheck_windowed`; ``certified`` only when that passes, else ``bound`` is None with
+    the reason of every count and ``c`` tried. With *centred* (default) the best claim is
+    also searched with the loop frozen at the centre of the range it proves for theta
+    (:func:`_recentred`); the candidates are re-checked tightest first (the centred one when
+    it is tighter in floats) and the first that passes is kept; every attempt is in
+    ``details["scan"]``.
+    """
+    t0 = time.perf_counter()
+    if problem.controller not in ("mrac", "mrac_smc"):
+        return BoundCertificate.none(METHOD, f"not an adaptive loop: {problem.controller}")
+    smc = bool(problem.loop.setup["controller"]["smc"]["enabled"])
+    smc = smc and float(problem.loop.setup["controller"]["smc"]["eta"]) > 0
+    grid = c_grid if smc else (0.0,)
+    scan: list[dict[str, Any]] = []
+    reasons: list[str] = []
+    late = True  # whether the last cut diverged late enough for a finer one to be tried
+    for n_count, count in enumerate(windows):
+        if not late:
+            reasons.append(
+                f"{count} windows not tried: the fixed point on {windows[n_count - 1]} windows "
+                f"diverges before {LATE:.0%} of the horizon"
+            )
+            break
+        late = False
+        found: list[tuple[float, Any]] = []
+        # a finer cut only at the first c; a further c only where the ones before found none
+        # (on the paper study c = 0.9 closed tighter than 0.5 at every dbar)
+        for c in grid[:1] if n_count else grid:
+            if found:
+                break
+            got = _search_c(problem, c, count)
+            if isinstance(got, Failed):
+                late = late or (isinstance(got, WindowFailed) and got.window >= LATE * count)
+                reasons.append(f"{count} windows, c = {c}: {got.reason}")
+                scan.append({"windows": count, "c": c, "peak": None, "reason": got.reason})
+                continue
+            peak = float(max(got[2]["Y"]))
+            scan.append({"windows": count, "c": c, "peak": peak, "reason": None})
+            found.append((peak, got))
+        found.sort(key=lambda f: f[0])
+        if centred and found:  # the centred claim first when it is tighter in floats
+            found = sorted(_recentred(problem, found[0], count, scan) + found, key=lambda f: f[0])
+        for peak, (w, claimed, info, PL, alpha) in found:
+            wall = time.perf_counter() - t0
+            cert = _candidate(problem, w, claimed, info, PL, alpha, scan, wall)
+            check = recheck_windowed(problem, cert)
+            if not (check.ok and check.bound is not None):
+                reasons.append(f"{count} windows: validated re-check failed: {check.reason}")
+                continue
+            cand: dict[str, float | None] = {
+                f"{METHOD} (float)": peak if problem.objective in ("peak", "final") else None,
+                METHOD: check.bound,
+            }
+            return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
+    return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
+
+
+def _recentred(
+    problem: WorstCaseProblem, plain: tuple[float, Any], count: int, scan: list[dict[str, Any]]
+) -> list[tuple[float, Any]]:
+    """The float search with the loop frozen at the centre of the range of theta(T) that the
+    *plain* claim ``(peak, search)`` proves: ``[(peak, search)]`` when it is tighter, else ``[]``.
+
+    The adaptation moves theta mostly one way (theta_1 only down on the paper study), so the
+    centre of the proven range halves the largest excursion the frozen loop must carry. The
+    search re-centres up to :data:`RECENTRE` times (each time at the centre of the range the
+    last one proves) while its bound tightens by more than :data:`RECENTRE_GAIN`; every try is
+    in *scan*. Nothing here is proven: the caller re-checks what it keeps.
+    """
+    floor, (w, _claimed, source, _PL, _alpha) = plain
+    m = w.model
+    best: tuple[float, Any] | None = None
+    for _ in range(RECENTRE):
+        centre = np.asarray(m.theta0, float).copy()
+        for j, i in enumerate(m.active):
+            lo, hi = source["range"][j]
+            centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
+        got = _search_c(problem, float(m.c), count, centre)
+        entry: dict[str, Any] = {"windows": count, "c": float(m.c), "centre": centre.tolist()}
+        if isinstance(got, Failed):
+            scan.append({**entry, "peak": None, "reason": got.reason})
+            break
+        peak = float(max(got[2]["Y"]))
+        scan.append({**entry, "peak": peak, "reason": None})
+        if peak >= floor:
+            break
+        gain = peak < floor * (1 - RECENTRE_GAIN)
+        best, source, floor = (peak, got), got[2], peak
+        if not gain:
+            break
+    return [] if best is None else [best]
