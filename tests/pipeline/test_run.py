@@ -17,6 +17,7 @@ from workbench.commands import run as run_command
 from workbench.commands.cli import main
 from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.export.write import FORMATS
+from workbench.pipeline import certificates
 from workbench.pipeline import run as pipeline
 from workbench.pipeline.run import Step, plan_steps, run
 from workbench.results import store
@@ -65,7 +66,9 @@ def test_plan_runs_every_part_in_the_documented_order(study, tmp_path) -> None:
     sweeps = [f"sweep-{i + 1}" for i in range(len(study.sweeps))]
     searches = [f"worstcase-{c}" for c in pipeline.WORSTCASE_CONTROLLERS]
     expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase"]
-    expected += ["worstcase-bounds", *searches]
+    certifying = [certificates.step_name(c, d) for c, d in certificates.costly_points(study)]
+    certifying.remove(certificates.step_name("mrac_smc", study.worstcase.dbar))  # its search's
+    expected += [*certifying, "worstcase-bounds", *searches]
     redesign = ["redesign-result", "redesign-claims", "redesign-bound", "redesign-scenarios"]
     expected += [*(redesign if study.design.redesign else []), *exports, *sweeps]
     assert names == expected
@@ -399,7 +402,66 @@ def test_a_first_run_starts_the_typically_longest_steps_first(study, tmp_path) -
         starting=lambda step: started.append(step.name),
     )
     assert started == ["long", "sim", "short"]
-    # in the real plan the certified bounds, then the worst-case studies, come first
+    # in the real plan the adaptive certificates come first, the bounds reading them after
     plan = plan_steps(study, ReportPaths(tmp_path / "p"))
-    ranked = sorted(plan, key=lambda s: -runner.estimate_seconds(s, {}))
-    assert [s.name for s in ranked[:2]] == ["worstcase-bounds", "worstcase"]
+    rank = runner.priorities(plan, {})
+    ranked = sorted(plan, key=lambda s: -rank[s.name])
+    first = [s.name for s in ranked[:4]]
+    assert first[:3] == [certificates.step_name(*p) for p in [("mrac", 1.0), ("mrac", 2.0)]] + [
+        certificates.step_name("mrac_smc", 2.0)
+    ]
+    assert first[3] == "worstcase-mrac_smc"
+    bounds = next(s for s in plan if s.name == "worstcase-bounds")
+    assert set(first) <= set(bounds.after)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_step_starts_after_the_steps_it_reads(study, tmp_path, workers) -> None:
+    from workbench.pipeline import runner
+
+    steps = [
+        Step("reader", "Reader", "export", (counted,), study, typical_s=50.0, after=("writer",)),
+        Step("other", "Other", "export", (counted,), study, typical_s=20.0),
+        Step("writer", "Writer", "export", (counted,), study, typical_s=10.0),
+    ]
+    events: list[str] = []
+    runner.execute(
+        steps,
+        ReportPaths(tmp_path / "r"),
+        {},
+        force=False,
+        workers=workers,
+        done=lambda step, entry: events.append(f"done {step.name}"),
+        starting=lambda step: events.append(f"start {step.name}"),
+    )
+    assert events.index("done writer") < events.index("start reader")
+    assert sorted(e for e in events if e.startswith("done")) == [
+        "done other",
+        "done reader",
+        "done writer",
+    ]
+    # the writer carries the reader's seconds: it starts first when steps run side by side
+    assert runner.priorities(steps, {}) == {"reader": 50.0, "other": 20.0, "writer": 60.0}
+    if workers > 1:
+        assert events[0] == "start writer"
+
+
+def test_steps_waiting_for_each_other_still_run(study, tmp_path) -> None:
+    from workbench.pipeline import runner
+
+    steps = [
+        Step("a", "A", "export", (counted,), study, after=("b",)),
+        Step("b", "B", "export", (counted,), study, after=("a",)),
+    ]
+    done: list[str] = []
+    for workers in (1, 2):
+        runner.execute(
+            steps,
+            ReportPaths(tmp_path / f"r{workers}"),
+            {},
+            force=False,
+            workers=workers,
+            done=lambda step, entry: done.append(entry["status"]),
+            starting=lambda step: None,
+        )
+    assert done == ["computed"] * 4

@@ -27,6 +27,12 @@ another ``dbar`` is the study's found worst scaled by ``dbar`` (the loop starts 
 scaled signal reaches exactly the scaled peak); the others are searched afresh with a short
 budget (:data:`REGION_BUDGET`).
 
+In ``workbench run`` the adaptive certificates this step needs
+(:func:`~workbench.pipeline.certificates.costly_points`) are each computed by a step of their own
+(:func:`~workbench.pipeline.certificates.certificate_step`) that runs before it, side by side with
+the others, and this step reads them back from the run's shared folder; it computes the same
+result alone.
+
 The claim "the compensator lowers the worst case" is *certified* when the certified bound of
 ``mrac_smc`` is below the worst case found for ``mrac`` (a value ``mrac`` does reach).
 """
@@ -40,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from workbench.control.loop import ADAPTIVE_CONTROLLERS, CONTROLLERS
+from workbench.pipeline.certificates import COSTLY_DBARS
 from workbench.pipeline.shared import certify_shared, try_certify_shared
 from workbench.results.record import Result
 from workbench.study.model import Study
@@ -50,8 +57,6 @@ from workbench.worstcase.search.driver import run_method
 
 REGION_DBARS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
 REGION_C = (0.0, 0.7, 1.0)
-#: The dbar at which methods without a cheap sweep (the adaptive bounds) are certified afresh.
-COSTLY_DBARS = (1.0, 2.0)
 SKIPPED = -1.0  # marks a dbar not computed, turned into status "skipped"
 #: Simulations of the short search for the found worst at each dbar of the region.
 REGION_BUDGET = 2

@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from workbench.export.write import FORMATS
-from workbench.pipeline import runner, shared
+from workbench.pipeline import certificates, runner, shared
 from workbench.pipeline.runner import Step
 from workbench.results import store
 from workbench.results.record import Result
@@ -50,9 +50,16 @@ WORSTCASE_TARGETS = (
 #: paper's controller.
 WORSTCASE_CONTROLLERS = ("fixed", "mrac_smc")
 #: Typical cold seconds of the longest steps on 2 cores (the default study), so that the first
-#: run starts them first: the certified bounds (six adaptive certificates), the worst-case
-#: studies, the search that certifies ``mrac_smc``. They only order the steps.
-TYPICAL_S = {"worstcase-bounds": 120.0, "worstcase": 45.0, "worstcase-mrac_smc": 25.0}
+#: run starts them first: each adaptive certificate of the certified bounds, the search that
+#: certifies ``mrac_smc``, the worst-case studies; the certified bounds themselves (which read
+#: those certificates, so start after them) take their searches and linear certificates. They
+#: only order the steps.
+TYPICAL_S = {
+    "certificate": 30.0,
+    "worstcase-mrac_smc": 25.0,
+    "worstcase": 20.0,
+    "worstcase-bounds": 15.0,
+}
 
 
 def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
@@ -99,6 +106,21 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             typical_s=TYPICAL_S["worstcase"],
         )
     )
+    # its adaptive certificates, each a step of its own, run side by side before it
+    points = certificates.costly_points(study, exclude=WORSTCASE_CONTROLLERS)
+    for controller, dbar in points:
+        steps.append(
+            Step(
+                certificates.step_name(controller, dbar),
+                f"Certified bound, {controller} at dbar {dbar:g}",
+                "certificate",
+                ("workbench.pipeline.certificates:certificate_step",),
+                study,
+                {"controller": controller, "dbar": dbar},
+                typical_s=TYPICAL_S["certificate"],
+            )
+        )
+    searched = [f"worstcase-{c}" for c in WORSTCASE_CONTROLLERS]
     steps.append(
         Step(
             "worstcase-bounds",
@@ -107,6 +129,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             ("workbench.pipeline.brackets:bound_brackets",),
             study,
             typical_s=TYPICAL_S["worstcase-bounds"],
+            after=(*(certificates.step_name(c, d) for c, d in points), *searched),
         )
     )
     for controller in WORSTCASE_CONTROLLERS:

@@ -60,6 +60,12 @@ class Step:
     typical_s
         Typical seconds of a first (cold) computation, for ordering the first run; None for
         the group's (:data:`TYPICAL_S`). Later runs order by the last measured time.
+    after
+        Names of steps of the same run that this one starts after (those still to compute):
+        they compute what it reads, e.g. the certificates that ``worstcase-bounds`` reads from
+        the run's shared folder (:mod:`workbench.pipeline.shared`), so that it reads them
+        instead of waiting for them in a worker while a core idles. Only the order depends on
+        it: a step computes the same result whether they ran first or not.
     """
 
     name: str
@@ -70,6 +76,7 @@ class Step:
     args: dict[str, Any] = field(default_factory=dict)
     out: Path | None = None
     typical_s: float | None = None
+    after: tuple[str, ...] = ()
 
 
 def resolve(
@@ -258,7 +265,7 @@ def known_target(targets: tuple[str | Callable[..., Result], ...], target: Any) 
 
 
 #: Typical seconds of a step by group, for ordering the first run (cold, 2 cores).
-TYPICAL_S = {"worstcase": 8.0, "sweep": 15.0, "simulate": 20.0, "prove": 4.0, "export": 0.5}
+TYPICAL_S = {"worstcase": 8.0, "sweep": 2.0, "simulate": 4.0, "prove": 3.0, "export": 0.5}
 
 
 def estimate_seconds(step: Step, entry: dict[str, Any]) -> float:
@@ -269,6 +276,34 @@ def estimate_seconds(step: Step, entry: dict[str, Any]) -> float:
     if step.typical_s is not None:
         return step.typical_s
     return TYPICAL_S.get(step.group, 1.0)
+
+
+def priorities(steps: list[Step], previous: dict[str, dict[str, Any]]) -> dict[str, float]:
+    """Seconds from the start of each of *steps* to the end of the longest chain it begins.
+
+    A step's :func:`estimate_seconds` plus the largest priority among the steps that come
+    after it (:attr:`Step.after`), so that a step others wait for starts before an equally long
+    one nobody waits for (a step in a cycle counts its own seconds alone).
+    """
+    by_name = {step.name: step for step in steps}
+    waiting: dict[str, list[str]] = {name: [] for name in by_name}
+    for step in steps:
+        for name in step.after:
+            if name in waiting:
+                waiting[name].append(step.name)
+    out: dict[str, float] = {}
+
+    def chain(name: str, seen: frozenset[str]) -> float:
+        if name in out:
+            return out[name]
+        own = estimate_seconds(by_name[name], previous.get(name, {}))
+        later = [chain(n, seen | {name}) for n in waiting[name] if n not in seen | {name}]
+        out[name] = own + max(later, default=0.0)
+        return out[name]
+
+    for name in by_name:
+        chain(name, frozenset())
+    return out
 
 
 def execute(
@@ -307,19 +342,26 @@ def execute(
             pending.append((step, key))
     if workers <= 1 or len(pending) <= 1:
         pending.sort(key=lambda sk: plan.index(sk[0]))
-        for step, key in pending:
+        while pending:
+            step, key = pending.pop(_next_ready(pending, set()) or 0)
             starting(step)
             done(step, compute(step, paths, key))
         return
-    # Longest first (by the last run's time, else a typical one), so no long step starts last.
-    pending.sort(key=lambda sk: -estimate_seconds(sk[0], previous.get(sk[0].name, {})))
+    # Longest first (by the last run's time, else a typical one, with the steps that wait for
+    # it), so no long step starts last; a step waits for the steps it comes after (Step.after)
+    # that are still to compute.
+    rank = priorities([step for step, _ in pending], previous)
+    pending.sort(key=lambda sk: -rank[sk[0].name])
     context = multiprocessing.get_context("fork")
     running: dict[Any, tuple[Step, Any]] = {}  # receiving end -> (step, its process)
     preloaded = False
     try:
         while pending or running:
             while pending and len(running) < workers:
-                step, key = pending.pop(0)
+                index = _next_ready(pending, {s.name for s, _ in running.values()})
+                if index is None:  # every pending step waits for a running one
+                    break
+                step, key = pending.pop(index)
                 # a Ctrl-C while forking would be lost in the fork handlers, or leave a worker
                 # that is not in `running` (and that the interpreter waits for at exit)
                 with deferred_interrupt():
@@ -352,6 +394,19 @@ def execute(
         for _, process in running.values():
             process.join()
         raise
+
+
+def _next_ready(pending: list[tuple[Step, str]], running: set[str]) -> int | None:
+    """Index of the first pending step none of whose :attr:`Step.after` is pending or running.
+
+    None when each waits for a running step; the first one when none can start and none runs
+    (the steps wait for each other: the order is only a preference).
+    """
+    waiting = running | {step.name for step, _ in pending}
+    for index, (step, _) in enumerate(pending):
+        if not waiting.intersection(step.after):
+            return index
+    return None if running else 0
 
 
 def _preload_figures() -> None:
