@@ -323,6 +323,20 @@ def test_bench_times_a_cold_and_a_cached_run_in_new_processes(tmp_path, monkeypa
     # the fake prints the document `workbench run --json` prints: data and provenance at the top
     real = _run(load_study(), tmp_path / "real", _steps(load_study(), counted)).document()
     assert {"steps", "report_s", "provenance"} <= set(real) and real["steps"][0]["status"]
+    assert real["steps"][0]["cpu_s"] >= 0 and real["report_cpu_s"] >= 0
+
+
+def test_the_idle_estimate_schedules_cpu_seconds_as_the_run_does() -> None:
+    from workbench.bench import run as bench
+
+    cpu = {
+        "certify-mrac-dbar1": 10.0,
+        "certify-mrac-dbar2": 10.0,
+        "worstcase-bounds": 5.0,  # starts after both certificates: at 10 s, on either core
+        "simulate-fig2": 3.0,  # waits for no one, but the certificates have the longer chains
+    }
+    assert bench.idle_estimate_s(cpu, 2.0) == pytest.approx(10.0 + 5.0 + 2.0)
+    assert bench.idle_estimate_s(cpu, 2.0, workers=1) == pytest.approx(28.0 + 2.0)
 
 
 def test_bench_names_a_run_that_fails(tmp_path, monkeypatch) -> None:

@@ -72,8 +72,55 @@ def timed_run(out: Path, cache: Path) -> dict[str, Any]:
         "cpu_s": cpu,
         "load_before": load,
         "steps": {s["name"]: s["status"] for s in data["steps"]},
+        "step_cpu_s": {s["name"]: s["cpu_s"] for s in data["steps"] if "cpu_s" in s},
         "report_s": data.get("report_s"),
+        "report_cpu_s": data.get("report_cpu_s"),
     }
+
+
+def idle_estimate_s(step_cpu_s: dict[str, float], report_cpu_s: float, workers: int = 2) -> float:
+    """Seconds the run would take on *workers* idle cores: its steps' CPU seconds scheduled as
+    the run schedules them (:func:`workbench.pipeline.runner.priorities`, ``Step.after``),
+    then the report's.
+
+    Less dependent on what else runs than the wall time (a loaded machine stretches the wall,
+    not the CPU seconds); it leaves out the parent's own work while the steps run.
+    """
+    import heapq
+
+    from workbench.pipeline import runner
+    from workbench.pipeline.run import plan_steps
+    from workbench.results.store import ReportPaths
+    from workbench.study.model import load_study
+
+    plan = plan_steps(load_study(), ReportPaths(Path(tempfile.gettempdir()) / "unused"))
+    steps = [s for s in plan if s.name in step_cpu_s]
+    previous = {name: {"compute_s": seconds} for name, seconds in step_cpu_s.items()}
+    rank = runner.priorities(steps, previous)
+    pending = [(s, "") for s in sorted(steps, key=lambda s: -rank[s.name])]
+    clock, running, end = 0.0, [], 0.0  # running: (finish time, step name)
+    while pending or running:
+        while pending and len(running) < workers:
+            index = runner._next_ready(pending, {name for _, name in running})
+            if index is None:
+                break
+            step, _ = pending.pop(index)
+            heapq.heappush(running, (clock + step_cpu_s[step.name], step.name))
+        clock, _ = heapq.heappop(running)
+        end = max(end, clock)
+    return end + report_cpu_s
+
+
+def bracket_numbers(reports: Path) -> dict[str, Any]:
+    """The certified bound and the found peak of every controller (``worstcase-bounds``) and
+    the certified region, from the saved run in *reports*: what a faster run must keep."""
+    saved = reports / "paper" / "results" / "worstcase-bounds" / "result.json"
+    try:
+        rows = json.loads(saved.read_text())["data"]["controllers"]
+    except (OSError, ValueError, KeyError):
+        return {}
+    keys = ("bound", "found", "certified", "region", "region_found")
+    return {name: {k: row.get(k) for k in keys} for name, row in rows.items()}
 
 
 def bench_run_end_to_end() -> dict[str, Any]:
@@ -81,12 +128,16 @@ def bench_run_end_to_end() -> dict[str, Any]:
 
     ``workbench_s`` is the cold run's wall time, ``peer_s`` the cold budget and ``ratio`` =
     budget / cold seconds; ``cached_s`` and ``cached_ratio`` are the second run's. ``cold`` and
-    ``cached`` hold each run's details (:func:`timed_run`).
+    ``cached`` hold each run's details (:func:`timed_run`); ``cold_cpu_s`` is the cold run's CPU
+    seconds and ``cold_idle_estimate_s`` what its steps' CPU seconds give on two idle cores
+    (:func:`idle_estimate_s`); ``brackets`` the certified bounds and found peaks it computed
+    (:func:`bracket_numbers`).
     """
     folder = Path(tempfile.mkdtemp(prefix="workbench-bench-"))
     try:
         cold = timed_run(folder / "reports", folder / "cache")
         cached = timed_run(folder / "reports", folder / "cache")
+        brackets = bracket_numbers(folder / "reports")
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     return {
@@ -101,6 +152,11 @@ def bench_run_end_to_end() -> dict[str, Any]:
         "cached_budget_s": CACHED_BUDGET_S,
         "cached_ratio": CACHED_BUDGET_S / cached["wall_s"],
         "all_cached": all(s == "cached" for s in cached["steps"].values()),
+        "cold_cpu_s": cold["cpu_s"],
+        "cold_idle_estimate_s": idle_estimate_s(cold["step_cpu_s"], cold["report_cpu_s"] or 0.0)
+        if cold["step_cpu_s"]
+        else None,
+        "brackets": brackets,
         "cold": cold,
         "cached": cached,
         "steps": cold["steps"],

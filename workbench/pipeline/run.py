@@ -366,7 +366,9 @@ def _run_locked(
             from workbench.report import render  # jinja2, matplotlib, weasyprint: when drawn
 
             progress.step("report ...", advance=0, force=True)
+            cpu0 = runner.cpu_seconds()
             report_data = render.render_report(paths, no_pdf=no_pdf).data
+            report_data["cpu_s"] = runner.cpu_seconds() - cpu0
             manifest["pages"] = report_data.get("pages")
         manifest["report_key"] = key
         store.write_manifest(paths, manifest)
@@ -379,6 +381,7 @@ def _run_locked(
         "pdf": None if no_pdf else str(paths.pdf),
         "pages": report_data.get("pages"),
         "report_s": report_data.get("render_s"),
+        "report_cpu_s": report_data.get("cpu_s"),
         "wall_s": time.perf_counter() - t0,
     }
     return Result.create("run", data, study_name=study.name, study_hash=study.hash)

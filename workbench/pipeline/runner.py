@@ -18,6 +18,7 @@ import inspect
 import json
 import multiprocessing
 import os
+import resource
 import signal
 import sys
 import time
@@ -168,7 +169,7 @@ def compute(step: Step, paths: ReportPaths, key: str) -> dict[str, Any]:
 
     func, target, reason = resolve(step.targets)
     base = {"title": step.title, "group": step.group, "target": target, "args": step.args}
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), cpu_seconds()
     try:
         if func is None:
             raise ImportError(reason)
@@ -192,9 +193,17 @@ def compute(step: Step, paths: ReportPaths, key: str) -> dict[str, Any]:
         "digest": digest,
         "compute_s": wall,
         "wall_s": wall,
+        "cpu_s": cpu_seconds() - cpu0,  # with its figures and the compilers it ran
         "study_hash": step.study.hash,
         "finished": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     }
+
+
+def cpu_seconds() -> float:
+    """CPU seconds (user and system) of this process and of the processes it waited for."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    waited = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + waited.ru_utime + waited.ru_stime
 
 
 def triage(
