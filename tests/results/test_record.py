@@ -60,3 +60,29 @@ def test_atomic_write_text(tmp_path) -> None:
     path = atomic_write_text(tmp_path / "a" / "f.txt", "hello")
     assert path.read_text() == "hello"
     assert [p.name for p in path.parent.iterdir()] == ["f.txt"]
+
+
+def test_arrays_are_the_archive_numpy_writes_at_a_lower_level(tmp_path) -> None:
+    import zipfile
+
+    from workbench.results.record import write_npz
+
+    rng = np.random.default_rng(0)
+    arrays = {
+        "t": np.linspace(0.0, 20.0, 4001),
+        "theta": rng.standard_normal((4001, 4)),
+        "flags": np.array([True, False]),
+        "empty": np.zeros((0, 3)),
+        "n": np.array(7),
+    }
+    write_npz(tmp_path / "a.npz", arrays)
+    np.savez_compressed(tmp_path / "b.npz", **arrays)
+    with np.load(tmp_path / "a.npz", allow_pickle=False) as ours:
+        assert sorted(ours.files) == sorted(arrays)
+        for name, value in arrays.items():
+            assert ours[name].dtype == value.dtype and np.array_equal(ours[name], value)
+    with zipfile.ZipFile(tmp_path / "a.npz") as a, zipfile.ZipFile(tmp_path / "b.npz") as b:
+        assert [i.filename for i in a.infolist()] == [i.filename for i in b.infolist()]
+        assert {i.compress_type for i in a.infolist()} == {zipfile.ZIP_DEFLATED}
+        for name in a.namelist():  # the same .npy members, byte for byte, inflated
+            assert a.read(name) == b.read(name)

@@ -33,6 +33,27 @@ import numpy as np
 from workbench.errors import ENVIRONMENT_ERRNO, ParameterError, describe, describe_path
 
 SCHEMA = 1
+#: zlib level of ``arrays.npz``: the simulations' float traces shrink about as much at 1 as at
+#: numpy's 6 (12.04 against 11.92 MB for the 28.8 MB of a scenario), in 65 % of the time.
+NPZ_LEVEL = 1
+
+
+def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """Write *arrays* to *path* as :func:`numpy.savez_compressed` does, at :data:`NPZ_LEVEL`.
+
+    The same archive (one ``<name>.npy`` per array, deflated, ZIP64), read back by
+    :func:`numpy.load`; only the compression level differs.
+    """
+    import zipfile
+
+    from numpy.lib import format as npy
+
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, compresslevel=NPZ_LEVEL) as archive:
+        for name, value in arrays.items():
+            with archive.open(f"{name}.npy", "w", force_zip64=True) as member:
+                npy.write_array(member, np.asanyarray(value), allow_pickle=True)
+
+
 #: Files of a saved result (and its figures folder, see :meth:`Result.save`).
 RESULT_FILES = ("result.json", "arrays.npz", "figures")
 #: Names of the temporary files and folders the workbench writes before a rename:
@@ -154,7 +175,7 @@ class Result:
         def write(tmp: Path) -> None:
             doc = {"schema": SCHEMA, "kind": self.kind, "meta": self.meta, "data": self.data}
             (tmp / "result.json").write_text(json.dumps(doc, indent=2, sort_keys=True))
-            np.savez_compressed(tmp / "arrays.npz", **self.arrays)  # type: ignore[arg-type]
+            write_npz(tmp / "arrays.npz", self.arrays)
 
         return write_folder(target, write, option=option, keep=("figures",))
 
