@@ -9,13 +9,14 @@ format, and the sweeps the study lists. Each step calls the library function tha
 *unavailable* and the run goes on; a step that raises is recorded as *failed* with its
 message; the report shows both.
 
-Steps to compute run side by side in forked processes, the longest first, as they are
+Steps to compute run side by side in forked processes, the longest chain first, as they are
 independent (see :mod:`workbench.pipeline.runner`); a certificate that two steps compute is
 computed once per run and shared through ``results/.certificates`` (see
-:mod:`workbench.pipeline.shared`). A step is not recomputed when its cache key
-(the study's content hash, the code version, the step's arguments; see
-:mod:`workbench.results.store`) is unchanged and its saved files still have the digest written
-with them. A saved result that cannot be read or was altered is recomputed with a
+:mod:`workbench.pipeline.shared`), and the adaptive certificates of ``worstcase-bounds`` are
+steps of their own that it starts after (see :mod:`workbench.pipeline.certificates`). A step
+is not recomputed when its cache key (the study's content hash, the code version, the step's
+arguments; see :mod:`workbench.results.store`) is unchanged and its saved files still have the
+digest written with them. A saved result that cannot be read or was altered is recomputed with a
 :class:`~workbench.errors.WorkbenchWarning`, never used. ``force=True`` recomputes all. The
 report is re-rendered only when a step's outcome, the study or the report's code changed.
 """

@@ -4,9 +4,11 @@ The parent process decides for every step whether it is unavailable (its module 
 build), cached (key and digest match; a corrupt saved result is reported with a
 :class:`~workbench.errors.WorkbenchWarning` and recomputed) or to be computed. Steps to compute
 run in forked worker processes, one per step (they are independent: each reads the study and
-writes its own folder); a worker saves the result, draws its figures into the figure cache
-and sends back the step's manifest entry. The parent writes the manifest after every step, so
-an interrupted run keeps what finished, and stops its workers.
+writes its own folder; a step may name steps it starts after, :attr:`Step.after`, for what it
+reads from them, and the steps that begin the longest chains start first, :func:`priorities`);
+a worker saves the result, draws its figures into the figure cache and sends back the step's
+manifest entry. The parent writes the manifest after every step, so an interrupted run keeps
+what finished, and stops its workers.
 """
 
 from __future__ import annotations
