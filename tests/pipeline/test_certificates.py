@@ -1,0 +1,67 @@
+"""The certificate steps of ``workbench run``: which certificates, and that they are the very
+ones ``worstcase-bounds`` reads (the same shared and persistent keys)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+from workbench.pipeline import certificates, shared
+from workbench.study.model import load_study, with_overrides
+from workbench.worstcase.certify.certificate import BoundCertificate
+
+
+def test_each_adaptive_loop_at_the_study_dbar_and_at_the_costly_ones() -> None:
+    study = load_study()
+    assert study.worstcase.dbar == 1.0 and certificates.COSTLY_DBARS == (1.0, 2.0)
+    assert certificates.costly_points(study) == [
+        ("mrac", 1.0),
+        ("mrac", 2.0),
+        ("mrac_smc", 1.0),
+        ("mrac_smc", 2.0),
+    ]
+    assert certificates.costly_points(study, exclude=("mrac_smc",)) == [
+        ("mrac", 1.0),
+        ("mrac", 2.0),
+        ("mrac_smc", 2.0),
+    ]
+    other = with_overrides(study, {"worstcase.dbar": 0.5})
+    assert certificates.costly_points(other, exclude=("mrac_smc",)) == [
+        ("mrac", 0.5),
+        ("mrac", 1.0),
+        ("mrac", 2.0),
+        ("mrac_smc", 1.0),
+        ("mrac_smc", 2.0),
+    ]
+    assert certificates.step_name("mrac_smc", 2.0) == "certify-mrac_smc-dbar2"
+    assert certificates.step_name("mrac", 0.5) == "certify-mrac-dbar0.5"
+
+
+@pytest.mark.parametrize(("controller", "dbar"), [("mrac", 1.0), ("mrac_smc", 2.0)])
+def test_a_step_certifies_the_problem_the_bounds_step_reads(
+    monkeypatch: pytest.MonkeyPatch, controller: str, dbar: float
+) -> None:
+    from workbench.worstcase.problem import build_problem
+
+    asked: list[tuple[str, Any]] = []
+
+    def certify(study_hash: str, problem: Any) -> BoundCertificate:
+        asked.append((study_hash, problem))
+        return BoundCertificate(bound=0.25, certified=True, method="windowed_excursion")
+
+    monkeypatch.setattr(shared, "certify_shared", certify)
+    study = load_study()
+    result = certificates.certificate_step(study, controller=controller, dbar=dbar)
+    ((study_hash, problem),) = asked
+    # what bound_brackets asks for: the study's problem, its dbar replaced when it differs
+    theirs = build_problem(study, controller=controller, objective="peak")
+    if dbar != theirs.dbar:
+        theirs = theirs.with_dbar(dbar)
+    assert study_hash == study.hash
+    assert shared.certificate_key(study.hash, problem) == shared.certificate_key(study.hash, theirs)
+    assert shared.persistent_key(problem) == shared.persistent_key(theirs) is not None
+    assert result.kind == "bound_certificate"
+    assert result.data["controller"] == controller and result.data["dbar"] == dbar
+    assert result.data["bound"] == 0.25 and result.data["certified"] is True
+    assert result.data["method"] == "windowed_excursion"
