@@ -34,13 +34,20 @@ def test_each_adaptive_loop_at_the_study_dbar_and_at_the_costly_ones() -> None:
         ("mrac_smc", 1.0),
         ("mrac_smc", 2.0),
     ]
-    assert certificates.step_name("mrac_smc", 2.0) == "certify-mrac_smc-dbar2"
-    assert certificates.step_name("mrac", 0.5) == "certify-mrac-dbar0.5"
+    assert certificates.costly_groups(other, exclude=("mrac_smc",)) == [
+        ("mrac", (0.5, 1.0, 2.0)),
+        ("mrac_smc", (1.0, 2.0)),
+    ]
+    assert certificates.costly_groups(study, exclude=("mrac",)) == [
+        ("mrac", (2.0,)),
+        ("mrac_smc", (1.0, 2.0)),
+    ]
+    assert certificates.step_name("mrac_smc") == "certify-mrac_smc"
 
 
-@pytest.mark.parametrize(("controller", "dbar"), [("mrac", 1.0), ("mrac_smc", 2.0)])
-def test_a_step_certifies_the_problem_the_bounds_step_reads(
-    monkeypatch: pytest.MonkeyPatch, controller: str, dbar: float
+@pytest.mark.parametrize(("controller", "dbars"), [("mrac", [1.0, 2.0]), ("mrac_smc", [2.0])])
+def test_a_step_certifies_the_problems_the_bounds_step_reads(
+    monkeypatch: pytest.MonkeyPatch, controller: str, dbars: list[float]
 ) -> None:
     from workbench.worstcase.problem import build_problem
 
@@ -48,20 +55,29 @@ def test_a_step_certifies_the_problem_the_bounds_step_reads(
 
     def certify(study_hash: str, problem: Any) -> BoundCertificate:
         asked.append((study_hash, problem))
-        return BoundCertificate(bound=0.25, certified=True, method="windowed_excursion")
+        bound = 0.25 * problem.dbar if problem.dbar < 2 else None
+        if bound is None:
+            return BoundCertificate.none("windowed_excursion", "no window closes")
+        return BoundCertificate(bound=bound, certified=True, method="windowed_excursion")
 
     monkeypatch.setattr(shared, "certify_shared", certify)
     study = load_study()
-    result = certificates.certificate_step(study, controller=controller, dbar=dbar)
-    ((study_hash, problem),) = asked
-    # what bound_brackets asks for: the study's problem, its dbar replaced when it differs
-    theirs = build_problem(study, controller=controller, objective="peak")
-    if dbar != theirs.dbar:
-        theirs = theirs.with_dbar(dbar)
-    assert study_hash == study.hash
-    assert shared.certificate_key(study.hash, problem) == shared.certificate_key(study.hash, theirs)
-    assert shared.persistent_key(problem) == shared.persistent_key(theirs) is not None
-    assert result.kind == "bound_certificate"
-    assert result.data["controller"] == controller and result.data["dbar"] == dbar
-    assert result.data["bound"] == 0.25 and result.data["certified"] is True
-    assert result.data["method"] == "windowed_excursion"
+    result = certificates.certificate_step(study, controller=controller, dbars=dbars)
+    assert [p.dbar for _, p in asked] == dbars
+    for (study_hash, problem), dbar in zip(asked, dbars, strict=True):
+        # what bound_brackets asks for: the study's problem, its dbar replaced when it differs
+        theirs = build_problem(study, controller=controller, objective="peak")
+        if dbar != theirs.dbar:
+            theirs = theirs.with_dbar(dbar)
+        assert study_hash == study.hash
+        assert shared.certificate_key(study.hash, problem) == shared.certificate_key(
+            study.hash, theirs
+        )
+        assert shared.persistent_key(problem) == shared.persistent_key(theirs) is not None
+    assert result.kind == "bound_certificates" and result.data["controller"] == controller
+    rows = result.data["certificates"]
+    assert [r["dbar"] for r in rows] == dbars
+    assert [r["bound"] for r in rows] == [0.25 * d if d < 2 else None for d in dbars]
+    assert [r["certified"] for r in rows] == [d < 2 for d in dbars]
+    assert {r["method"] for r in rows} == {"windowed_excursion"}
+    assert [r["reason"] for r in rows] == [None if d < 2 else "no window closes" for d in dbars]

@@ -17,7 +17,6 @@ from workbench.commands import run as run_command
 from workbench.commands.cli import main
 from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.export.write import FORMATS
-from workbench.pipeline import certificates
 from workbench.pipeline import run as pipeline
 from workbench.pipeline.run import Step, plan_steps, run
 from workbench.results import store
@@ -66,9 +65,8 @@ def test_plan_runs_every_part_in_the_documented_order(study, tmp_path) -> None:
     sweeps = [f"sweep-{i + 1}" for i in range(len(study.sweeps))]
     searches = [f"worstcase-{c}" for c in pipeline.WORSTCASE_CONTROLLERS]
     expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase"]
-    certifying = [certificates.step_name(c, d) for c, d in certificates.costly_points(study)]
-    certifying.remove(certificates.step_name("mrac_smc", study.worstcase.dbar))  # its search's
-    expected += [*certifying, "worstcase-bounds", *searches]
+    # mrac_smc at the study's dbar is its search's (worstcase-mrac_smc)
+    expected += ["certify-mrac", "certify-mrac_smc", "worstcase-bounds", *searches]
     redesign = ["redesign-result", "redesign-claims", "redesign-bound", "redesign-scenarios"]
     expected += [*(redesign if study.design.redesign else []), *exports, *sweeps]
     assert names == expected
@@ -330,8 +328,8 @@ def test_the_idle_estimate_schedules_cpu_seconds_as_the_run_does() -> None:
     from workbench.bench import run as bench
 
     cpu = {
-        "certify-mrac-dbar1": 10.0,
-        "certify-mrac-dbar2": 10.0,
+        "certify-mrac": 10.0,
+        "certify-mrac_smc": 10.0,
         "worstcase-bounds": 5.0,  # starts after both certificates: at 10 s, on either core
         "simulate-fig2": 3.0,  # waits for no one, but the certificates have the longer chains
     }
@@ -420,13 +418,12 @@ def test_a_first_run_starts_the_typically_longest_steps_first(study, tmp_path) -
     plan = plan_steps(study, ReportPaths(tmp_path / "p"))
     rank = runner.priorities(plan, {})
     ranked = sorted(plan, key=lambda s: -rank[s.name])
-    first = [s.name for s in ranked[:4]]
-    assert first[:3] == [certificates.step_name(*p) for p in [("mrac", 1.0), ("mrac", 2.0)]] + [
-        certificates.step_name("mrac_smc", 2.0)
-    ]
-    assert first[3] == "worstcase-mrac_smc"
+    first = [s.name for s in ranked[:3]]
+    assert first == ["certify-mrac", "certify-mrac_smc", "worstcase-mrac_smc"]
     bounds = next(s for s in plan if s.name == "worstcase-bounds")
     assert set(first) <= set(bounds.after)
+    mrac = next(s for s in plan if s.name == "certify-mrac")
+    assert mrac.args == {"controller": "mrac", "dbars": [1.0, 2.0]}
 
 
 @pytest.mark.parametrize("workers", [1, 2])

@@ -1,13 +1,14 @@
-"""The adaptive certificates of ``worstcase-bounds``, each computed by a step of its own.
+"""The adaptive certificates of ``worstcase-bounds``, computed by steps of their own.
 
 :func:`~workbench.pipeline.brackets.bound_brackets` certifies every controller at the study's
 ``dbar`` and the adaptive ones afresh at :data:`COSTLY_DBARS` (10-40 s each). Computed inside that
 one step they run one after the other, and that step is the longest of a first ``workbench run``.
-So the run plans one step per certificate (:func:`costly_points`, named by
-:func:`step_name`, computed by :func:`certificate_step`), which run side by side with the other
-steps, and ``worstcase-bounds`` starts after them (:attr:`~workbench.pipeline.runner.Step.after`)
-and reads them back from the run's shared folder (:mod:`workbench.pipeline.shared`), exactly the
-certificates it would have computed (the same problem, the same key). Alone, it computes them.
+So the run plans one step per adaptive controller for its certificates (:func:`costly_groups`,
+named by :func:`step_name`, computed by :func:`certificate_step`), which run side by side with
+the other steps, and ``worstcase-bounds`` starts after them
+(:attr:`~workbench.pipeline.runner.Step.after`) and reads them back from the run's shared folder
+(:mod:`workbench.pipeline.shared`): exactly the certificates it would have computed (the same
+problem, the same key). Alone, it computes them.
 
 This module imports nothing that computes until a certificate is asked for: a run with every step
 cached plans these steps too.
@@ -42,41 +43,66 @@ def costly_points(study: Study, *, exclude: tuple[str, ...] = ()) -> list[tuple[
     return points
 
 
-def step_name(controller: str, dbar: float) -> str:
-    """The step computing *controller*'s certificate at *dbar*, e.g. ``certify-mrac-dbar2``."""
-    return f"certify-{controller}-dbar{dbar:g}"
+def costly_groups(
+    study: Study, *, exclude: tuple[str, ...] = ()
+) -> list[tuple[str, tuple[float, ...]]]:
+    """:func:`costly_points` by controller: ``(controller, its dbar values in order)``.
+
+    One step computes a controller's certificates one after the other, in one process: the
+    second reuses what the first built (the loop, its simulators and compiled functions),
+    which a process of its own would build again.
+    """
+    groups: dict[str, list[float]] = {}
+    for controller, dbar in costly_points(study, exclude=exclude):
+        groups.setdefault(controller, []).append(dbar)
+    return [(controller, tuple(dbars)) for controller, dbars in groups.items()]
 
 
-def certificate_step(study: Study, *, controller: str, dbar: float) -> Result:
-    """The certificate of *controller* on the study's worst-case problem at *dbar*.
+def step_name(controller: str) -> str:
+    """The step computing *controller*'s certificates, e.g. ``certify-mrac``."""
+    return f"certify-{controller}"
+
+
+def certificate_step(study: Study, *, controller: str, dbars: list[float]) -> Result:
+    """The certificates of *controller* on the study's worst-case problem at each of *dbars*.
 
     The problem is the one ``worstcase-bounds`` builds (objective ``peak``, the study's plant
     and horizon, ``dbar`` replaced), certified through
     :func:`~workbench.pipeline.shared.certify_shared`, so that the other steps of the run read
-    it instead of computing it.
+    them instead of computing them.
 
     Returns
     -------
     Result
-        ``kind = "bound_certificate"``; data ``controller``, ``dbar``, ``bound`` (None when not
-        certified), ``certified``, ``method``, ``reason``, ``horizon_s``, ``wall_s``.
+        ``kind = "bound_certificates"``; data ``controller``, ``certificates`` (per dbar, in
+        order: ``dbar``, ``bound`` (None when not certified), ``certified``, ``method``,
+        ``reason``, ``wall_s``), ``horizon_s``, ``wall_s``.
     """
     from workbench.pipeline.shared import certify_shared
     from workbench.worstcase.problem import build_problem
 
     t0 = time.perf_counter()
     problem = build_problem(study, controller=controller, objective="peak")
-    if dbar != problem.dbar:
-        problem = problem.with_dbar(dbar)
-    cert = certify_shared(study.hash, problem)
+    rows = []
+    for dbar in dbars:
+        t1 = time.perf_counter()
+        cert = certify_shared(
+            study.hash, problem if dbar == problem.dbar else problem.with_dbar(dbar)
+        )
+        rows.append(
+            {
+                "dbar": float(dbar),
+                "bound": cert.bound if cert.certified else None,
+                "certified": cert.certified,
+                "method": cert.method,
+                "reason": cert.reason,
+                "wall_s": time.perf_counter() - t1,
+            }
+        )
     data = {
         "controller": controller,
-        "dbar": float(dbar),
-        "bound": cert.bound if cert.certified else None,
-        "certified": cert.certified,
-        "method": cert.method,
-        "reason": cert.reason,
+        "certificates": rows,
         "horizon_s": problem.horizon,
         "wall_s": time.perf_counter() - t0,
     }
-    return Result.create("bound_certificate", data, study_name=study.name, study_hash=study.hash)
+    return Result.create("bound_certificates", data, study_name=study.name, study_hash=study.hash)

@@ -107,18 +107,18 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             typical_s=TYPICAL_S["worstcase"],
         )
     )
-    # its adaptive certificates, each a step of its own, run side by side before it
-    points = certificates.costly_points(study, exclude=WORSTCASE_CONTROLLERS)
-    for controller, dbar in points:
+    # its adaptive certificates, a step for each adaptive loop, run side by side before it
+    groups = certificates.costly_groups(study, exclude=WORSTCASE_CONTROLLERS)
+    for controller, dbars in groups:
         steps.append(
             Step(
-                certificates.step_name(controller, dbar),
-                f"Certified bound, {controller} at dbar {dbar:g}",
+                certificates.step_name(controller),
+                f"Certified bounds, {controller} at dbar {', '.join(f'{d:g}' for d in dbars)}",
                 "certificate",
                 ("workbench.pipeline.certificates:certificate_step",),
                 study,
-                {"controller": controller, "dbar": dbar},
-                typical_s=TYPICAL_S["certificate"],
+                {"controller": controller, "dbars": list(dbars)},
+                typical_s=TYPICAL_S["certificate"] * len(dbars),
             )
         )
     searched = [f"worstcase-{c}" for c in WORSTCASE_CONTROLLERS]
@@ -130,7 +130,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             ("workbench.pipeline.brackets:bound_brackets",),
             study,
             typical_s=TYPICAL_S["worstcase-bounds"],
-            after=(*(certificates.step_name(c, d) for c, d in points), *searched),
+            after=(*(certificates.step_name(c) for c, _ in groups), *searched),
         )
     )
     for controller in WORSTCASE_CONTROLLERS:
