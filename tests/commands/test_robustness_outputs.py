@@ -104,7 +104,9 @@ def test_a_full_disk_is_one_line_and_leaves_no_temporary(tmp_path, monkeypatch) 
     def no_space(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(np, "savez_compressed", no_space)
+    from workbench.results import record
+
+    monkeypatch.setattr(record, "write_npz", no_space)  # what Result.save writes arrays with
     with pytest.raises(ParameterError, match="No space left on device"):
         Result.create("x", {}).save(tmp_path / "res")
     assert list(tmp_path.iterdir()) == []
