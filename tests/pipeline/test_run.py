@@ -65,7 +65,8 @@ def test_plan_runs_every_part_in_the_documented_order(study, tmp_path) -> None:
     sweeps = [f"sweep-{i + 1}" for i in range(len(study.sweeps))]
     searches = [f"worstcase-{c}" for c in pipeline.WORSTCASE_CONTROLLERS]
     expected = ["modes", "modes-calibrated", *scenarios, "prove", "worstcase"]
-    expected += ["worstcase-bounds", *searches]
+    # mrac_smc at the study's dbar is its search's (worstcase-mrac_smc)
+    expected += ["certify-mrac", "certify-mrac_smc", "worstcase-bounds", *searches]
     redesign = ["redesign-result", "redesign-claims", "redesign-bound", "redesign-scenarios"]
     expected += [*(redesign if study.design.redesign else []), *exports, *sweeps]
     assert names == expected
@@ -320,6 +321,20 @@ def test_bench_times_a_cold_and_a_cached_run_in_new_processes(tmp_path, monkeypa
     # the fake prints the document `workbench run --json` prints: data and provenance at the top
     real = _run(load_study(), tmp_path / "real", _steps(load_study(), counted)).document()
     assert {"steps", "report_s", "provenance"} <= set(real) and real["steps"][0]["status"]
+    assert real["steps"][0]["cpu_s"] >= 0 and real["report_cpu_s"] >= 0
+
+
+def test_the_idle_estimate_schedules_cpu_seconds_as_the_run_does() -> None:
+    from workbench.bench import run as bench
+
+    cpu = {
+        "certify-mrac": 10.0,
+        "certify-mrac_smc": 10.0,
+        "worstcase-bounds": 5.0,  # starts after both certificates: at 10 s, on either core
+        "simulate-fig2": 3.0,  # waits for no one, but the certificates have the longer chains
+    }
+    assert bench.idle_estimate_s(cpu, 2.0) == pytest.approx(10.0 + 5.0 + 2.0)
+    assert bench.idle_estimate_s(cpu, 2.0, workers=1) == pytest.approx(28.0 + 2.0)
 
 
 def test_bench_names_a_run_that_fails(tmp_path, monkeypatch) -> None:
@@ -399,7 +414,65 @@ def test_a_first_run_starts_the_typically_longest_steps_first(study, tmp_path) -
         starting=lambda step: started.append(step.name),
     )
     assert started == ["long", "sim", "short"]
-    # in the real plan the certified bounds, then the worst-case studies, come first
+    # in the real plan the adaptive certificates come first, the bounds reading them after
     plan = plan_steps(study, ReportPaths(tmp_path / "p"))
-    ranked = sorted(plan, key=lambda s: -runner.estimate_seconds(s, {}))
-    assert [s.name for s in ranked[:2]] == ["worstcase-bounds", "worstcase"]
+    rank = runner.priorities(plan, {})
+    ranked = sorted(plan, key=lambda s: -rank[s.name])
+    first = [s.name for s in ranked[:3]]
+    assert first == ["certify-mrac", "certify-mrac_smc", "worstcase-mrac_smc"]
+    bounds = next(s for s in plan if s.name == "worstcase-bounds")
+    assert set(first) <= set(bounds.after)
+    mrac = next(s for s in plan if s.name == "certify-mrac")
+    assert mrac.args == {"controller": "mrac", "dbars": [1.0, 2.0]}
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_step_starts_after_the_steps_it_reads(study, tmp_path, workers) -> None:
+    from workbench.pipeline import runner
+
+    steps = [
+        Step("reader", "Reader", "export", (counted,), study, typical_s=50.0, after=("writer",)),
+        Step("other", "Other", "export", (counted,), study, typical_s=20.0),
+        Step("writer", "Writer", "export", (counted,), study, typical_s=10.0),
+    ]
+    events: list[str] = []
+    runner.execute(
+        steps,
+        ReportPaths(tmp_path / "r"),
+        {},
+        force=False,
+        workers=workers,
+        done=lambda step, entry: events.append(f"done {step.name}"),
+        starting=lambda step: events.append(f"start {step.name}"),
+    )
+    assert events.index("done writer") < events.index("start reader")
+    assert sorted(e for e in events if e.startswith("done")) == [
+        "done other",
+        "done reader",
+        "done writer",
+    ]
+    # the writer carries the reader's seconds: it starts first when steps run side by side
+    assert runner.priorities(steps, {}) == {"reader": 50.0, "other": 20.0, "writer": 60.0}
+    if workers > 1:
+        assert events[0] == "start writer"
+
+
+def test_steps_waiting_for_each_other_still_run(study, tmp_path) -> None:
+    from workbench.pipeline import runner
+
+    steps = [
+        Step("a", "A", "export", (counted,), study, after=("b",)),
+        Step("b", "B", "export", (counted,), study, after=("a",)),
+    ]
+    done: list[str] = []
+    for workers in (1, 2):
+        runner.execute(
+            steps,
+            ReportPaths(tmp_path / f"r{workers}"),
+            {},
+            force=False,
+            workers=workers,
+            done=lambda step, entry: done.append(entry["status"]),
+            starting=lambda step: None,
+        )
+    assert done == ["computed"] * 4

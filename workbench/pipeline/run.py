@@ -9,13 +9,14 @@ format, and the sweeps the study lists. Each step calls the library function tha
 *unavailable* and the run goes on; a step that raises is recorded as *failed* with its
 message; the report shows both.
 
-Steps to compute run side by side in forked processes, the longest first, as they are
+Steps to compute run side by side in forked processes, the longest chain first, as they are
 independent (see :mod:`workbench.pipeline.runner`); a certificate that two steps compute is
 computed once per run and shared through ``results/.certificates`` (see
-:mod:`workbench.pipeline.shared`). A step is not recomputed when its cache key
-(the study's content hash, the code version, the step's arguments; see
-:mod:`workbench.results.store`) is unchanged and its saved files still have the digest written
-with them. A saved result that cannot be read or was altered is recomputed with a
+:mod:`workbench.pipeline.shared`), and the adaptive certificates of ``worstcase-bounds`` are
+steps of their own that it starts after (see :mod:`workbench.pipeline.certificates`). A step
+is not recomputed when its cache key (the study's content hash, the code version, the step's
+arguments; see :mod:`workbench.results.store`) is unchanged and its saved files still have the
+digest written with them. A saved result that cannot be read or was altered is recomputed with a
 :class:`~workbench.errors.WorkbenchWarning`, never used. ``force=True`` recomputes all. The
 report is re-rendered only when a step's outcome, the study or the report's code changed.
 """
@@ -32,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from workbench.export.write import FORMATS
-from workbench.pipeline import runner, shared
+from workbench.pipeline import certificates, runner, shared
 from workbench.pipeline.runner import Step
 from workbench.results import store
 from workbench.results.record import Result
@@ -50,9 +51,16 @@ WORSTCASE_TARGETS = (
 #: paper's controller.
 WORSTCASE_CONTROLLERS = ("fixed", "mrac_smc")
 #: Typical cold seconds of the longest steps on 2 cores (the default study), so that the first
-#: run starts them first: the certified bounds (six adaptive certificates), the worst-case
-#: studies, the search that certifies ``mrac_smc``. They only order the steps.
-TYPICAL_S = {"worstcase-bounds": 120.0, "worstcase": 45.0, "worstcase-mrac_smc": 25.0}
+#: run starts them first: each adaptive certificate of the certified bounds, the search that
+#: certifies ``mrac_smc``, the worst-case studies; the certified bounds themselves (which read
+#: those certificates, so start after them) take their searches and linear certificates. They
+#: only order the steps.
+TYPICAL_S = {
+    "certificate": 30.0,
+    "worstcase-mrac_smc": 25.0,
+    "worstcase": 20.0,
+    "worstcase-bounds": 15.0,
+}
 
 
 def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
@@ -99,6 +107,21 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             typical_s=TYPICAL_S["worstcase"],
         )
     )
+    # its adaptive certificates, a step for each adaptive loop, run side by side before it
+    groups = certificates.costly_groups(study, exclude=WORSTCASE_CONTROLLERS)
+    for controller, dbars in groups:
+        steps.append(
+            Step(
+                certificates.step_name(controller),
+                f"Certified bounds, {controller} at dbar {', '.join(f'{d:g}' for d in dbars)}",
+                "certificate",
+                ("workbench.pipeline.certificates:certificate_step",),
+                study,
+                {"controller": controller, "dbars": list(dbars)},
+                typical_s=TYPICAL_S["certificate"] * len(dbars),
+            )
+        )
+    searched = [f"worstcase-{c}" for c in WORSTCASE_CONTROLLERS]
     steps.append(
         Step(
             "worstcase-bounds",
@@ -107,6 +130,7 @@ def plan_steps(study: Study, paths: ReportPaths) -> list[Step]:
             ("workbench.pipeline.brackets:bound_brackets",),
             study,
             typical_s=TYPICAL_S["worstcase-bounds"],
+            after=(*(certificates.step_name(c) for c, _ in groups), *searched),
         )
     )
     for controller in WORSTCASE_CONTROLLERS:
@@ -343,7 +367,9 @@ def _run_locked(
             from workbench.report import render  # jinja2, matplotlib, weasyprint: when drawn
 
             progress.step("report ...", advance=0, force=True)
+            cpu0 = runner.cpu_seconds()
             report_data = render.render_report(paths, no_pdf=no_pdf).data
+            report_data["cpu_s"] = runner.cpu_seconds() - cpu0
             manifest["pages"] = report_data.get("pages")
         manifest["report_key"] = key
         store.write_manifest(paths, manifest)
@@ -356,6 +382,7 @@ def _run_locked(
         "pdf": None if no_pdf else str(paths.pdf),
         "pages": report_data.get("pages"),
         "report_s": report_data.get("render_s"),
+        "report_cpu_s": report_data.get("cpu_s"),
         "wall_s": time.perf_counter() - t0,
     }
     return Result.create("run", data, study_name=study.name, study_hash=study.hash)
