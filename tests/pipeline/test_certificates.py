@@ -45,6 +45,17 @@ def test_each_adaptive_loop_at_the_study_dbar_and_at_the_costly_ones() -> None:
     assert certificates.step_name("mrac_smc") == "certify-mrac_smc"
 
 
+def test_the_study_chooses_where_the_region_is_certified_afresh() -> None:
+    study = with_overrides(load_study(), {"worstcase.region_certified": [4.0, 0.5, 1.5]})
+    assert study.worstcase.region_certified == (0.5, 1.5, 4.0)  # kept in order
+    assert certificates.costly_groups(study) == [
+        ("mrac", (1.0, 0.5, 1.5, 4.0)),
+        ("mrac_smc", (1.0, 0.5, 1.5, 4.0)),
+    ]
+    none = with_overrides(load_study(), {"worstcase.region_certified": []})
+    assert certificates.costly_points(none) == [("mrac", 1.0), ("mrac_smc", 1.0)]
+
+
 @pytest.mark.parametrize(("controller", "dbars"), [("mrac", [1.0, 2.0]), ("mrac_smc", [2.0])])
 def test_a_step_certifies_the_problems_the_bounds_step_reads(
     monkeypatch: pytest.MonkeyPatch, controller: str, dbars: list[float]

@@ -64,6 +64,13 @@ def _mutate(path: str, value: object) -> dict:
         ("worstcase.horizon", 0.0015, "worstcase.horizon must be a multiple of simulation.dt"),
         ("worstcase.grid", 0.0, "worstcase.grid is invalid: must be 'auto' or a number > 0"),
         ("worstcase.grid", "fine", "worstcase.grid is invalid: must be 'auto' or a number > 0"),
+        (
+            "worstcase.region_certified",
+            [1.0, 0.7],
+            "worstcase.region_certified is invalid: must be distinct values among 0.25, 0.5, 1, "
+            "1.5, 2, 3, 4",
+        ),
+        ("worstcase.region_certified", [2.0, 2.0], "must be distinct values among 0.25"),
         # horizon / grid overflows to inf: refused, not an OverflowError from round(inf)
         ("worstcase.grid", 2.2e-308, "worstcase.grid must divide worstcase.horizon = 20.0"),
         ("simulation.dt", 5e-324, "simulation.output_dt must be a multiple of simulation.dt"),

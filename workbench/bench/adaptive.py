@@ -2,7 +2,7 @@
 cached, against the 30 s per-certificate target.
 
 The default study's adaptive loops (``mrac``, ``mrac_smc``) at the ``dbar`` values a run
-certifies afresh (:data:`~workbench.pipeline.brackets.COSTLY_DBARS`), each through
+certifies afresh (the study's ``worstcase.region_certified``), each through
 :func:`~workbench.pipeline.shared.certify_shared` in a new, empty certificate cache: ``cold_s``
 computes and stores the certificate, ``cached_s`` reads it back (verified), and the two must be
 the identical certificate (the same bytes as a pickle round trip of the computed one).
@@ -117,7 +117,6 @@ def exact_checks(problem: Any, cert: Any) -> dict[str, Any]:
 
 def adaptive_certificates(dbars: tuple[float, ...] | None = None) -> dict[str, Any]:
     """Every adaptive loop at every *dbar* (default the run's), cold and cached (module doc)."""
-    from workbench.pipeline.brackets import COSTLY_DBARS
     from workbench.pipeline.shared import certify_shared
     from workbench.study.model import load_study
     from workbench.worstcase.problem import build_problem
@@ -131,7 +130,7 @@ def adaptive_certificates(dbars: tuple[float, ...] | None = None) -> dict[str, A
         try:
             for controller in ("mrac", "mrac_smc"):
                 problem = build_problem(study, controller=controller, objective="peak", jit=False)
-                for dbar in dbars or COSTLY_DBARS:
+                for dbar in dbars or study.worstcase.region_certified:
                     p = problem.with_dbar(dbar)
                     t0 = time.perf_counter()
                     cold = certify_shared(study.hash, p)

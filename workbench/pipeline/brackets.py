@@ -5,8 +5,9 @@
 study's plant, ``dbar`` and horizon), certifies its bound
 (:func:`~workbench.worstcase.certify.dispatch.certify_bound`), and traces the *certified region*:
 the certified bound against ``dbar`` (:data:`REGION_DBARS`), ``None`` where certification stops.
-Methods without a cheap sweep (the adaptive bounds, 10-20 s each) are certified afresh only at
-:data:`COSTLY_DBARS`; the other points are ``skipped``. Within ``workbench run`` these certificates
+Methods without a cheap sweep (the adaptive bounds, 10-40 s each) are certified afresh only at
+the study's ``worstcase.region_certified`` (by default :data:`COSTLY_DBARS`); the other points
+are ``skipped``. Within ``workbench run`` these certificates
 go through :func:`~workbench.pipeline.shared.certify_shared`: the one at the study's ``dbar`` that
 ``worstcase-mrac_smc`` also computes is computed once, and while that step is computing it, this one
 certifies the other ``dbar`` first instead of waiting.
@@ -50,12 +51,12 @@ from workbench.pipeline.certificates import COSTLY_DBARS
 from workbench.pipeline.shared import certify_shared, try_certify_shared
 from workbench.results.record import Result
 from workbench.study.model import Study
+from workbench.study.sections.runs import REGION_DBARS
 from workbench.worstcase.certify.certificate import BoundCertificate
 from workbench.worstcase.certify.dispatch import certify_bound
 from workbench.worstcase.problem import WorstCaseProblem, build_problem
 from workbench.worstcase.search.driver import run_method
 
-REGION_DBARS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
 REGION_C = (0.0, 0.7, 1.0)
 SKIPPED = -1.0  # marks a dbar not computed, turned into status "skipped"
 #: Simulations of the short search for the found worst at each dbar of the region.
@@ -188,9 +189,14 @@ def _region_small_gain(problem: WorstCaseProblem, cert: BoundCertificate) -> lis
 
 
 def certified_region(
-    problem: WorstCaseProblem, cert: BoundCertificate, study_hash: str | None = None
+    problem: WorstCaseProblem,
+    cert: BoundCertificate,
+    study_hash: str | None = None,
+    *,
+    costly: tuple[float, ...] = COSTLY_DBARS,
 ) -> list[float | None]:
-    """Certified bound at each of :data:`REGION_DBARS` (None where there is none).
+    """Certified bound at each of :data:`REGION_DBARS` (None where there is none); a method
+    without a cheap sweep is certified afresh only at the dbar values of *costly*.
 
     With *study_hash* (the study *problem* was built from), a costly certificate computed
     afresh is shared with the other steps of a running ``workbench run``
@@ -204,7 +210,7 @@ def certified_region(
         return _region_small_gain(problem, cert)
     out: list[float | None] = []
     for dbar in REGION_DBARS:  # any other method: certified afresh at a few dbar (costly)
-        if dbar not in COSTLY_DBARS:
+        if dbar not in costly:
             out.append(SKIPPED)
             continue
         if dbar == problem.dbar:
@@ -246,7 +252,7 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
         cert = try_certify_shared(study.hash, problem)
         if cert is None:  # that step is computing it now: certify the region's other dbar first
             if controller in ADAPTIVE_CONTROLLERS:
-                for dbar in COSTLY_DBARS:
+                for dbar in study.worstcase.region_certified:
                     if dbar != problem.dbar:
                         certify_shared(study.hash, problem.with_dbar(dbar))
             cert = certify_shared(study.hash, problem)
@@ -261,7 +267,9 @@ def bound_brackets(study: Study, *, budget: int = 8) -> Result:
             "candidates": cert.candidates,
             "wall_s": time.perf_counter() - t1,
         }
-        region = certified_region(problem, cert, study.hash)
+        region = certified_region(
+            problem, cert, study.hash, costly=study.worstcase.region_certified
+        )
         rows[controller]["region_status"] = region_status(region)
         rows[controller]["region"] = [None if v == SKIPPED else v for v in region]
         found_at, diverged = found_region(problem, outcome.best_value)

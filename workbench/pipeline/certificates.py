@@ -1,7 +1,8 @@
 """The adaptive certificates of ``worstcase-bounds``, computed by steps of their own.
 
 :func:`~workbench.pipeline.brackets.bound_brackets` certifies every controller at the study's
-``dbar`` and the adaptive ones afresh at :data:`COSTLY_DBARS` (10-40 s each). Computed inside that
+``dbar`` and the adaptive ones afresh at the study's ``worstcase.region_certified`` (by default
+:data:`COSTLY_DBARS`; 10-40 s each). Computed inside that
 one step they run one after the other, and that step is the longest of a first ``workbench run``.
 So the run plans one step per adaptive controller for its certificates (:func:`costly_groups`,
 named by :func:`step_name`, computed by :func:`certificate_step`), which run side by side with
@@ -22,21 +23,23 @@ from workbench.control.loop import ADAPTIVE_CONTROLLERS
 from workbench.results.record import Result
 from workbench.study.model import Study
 
-#: The dbar at which methods without a cheap sweep (the adaptive bounds) are certified afresh.
+#: The default dbar at which methods without a cheap sweep (the adaptive bounds) are certified
+#: afresh (the default of the study's ``worstcase.region_certified``).
 COSTLY_DBARS = (1.0, 2.0)
 
 
 def costly_points(study: Study, *, exclude: tuple[str, ...] = ()) -> list[tuple[str, float]]:
     """The ``(controller, dbar)`` of the adaptive certificates ``worstcase-bounds`` asks for.
 
-    Each adaptive controller at the study's ``dbar``, then at each of :data:`COSTLY_DBARS`;
+    Each adaptive controller at the study's ``dbar``, then at each of its
+    ``worstcase.region_certified``;
     *exclude* names controllers whose certificate at the study's ``dbar`` another step of the
     run computes (``worstcase-<controller>``).
     """
     own = float(study.worstcase.dbar)
     points: list[tuple[str, float]] = []
     for controller in ADAPTIVE_CONTROLLERS:
-        for dbar in (own, *COSTLY_DBARS):
+        for dbar in (own, *study.worstcase.region_certified):
             if (controller, dbar) in points or (dbar == own and controller in exclude):
                 continue
             points.append((controller, float(dbar)))

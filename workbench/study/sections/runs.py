@@ -79,6 +79,11 @@ class Scenario(StudyModel):
     reference: Reference = Field(default=Reference(), description="The reference signal.")
 
 
+#: The dbar values of the report's certified-region figure (the found worst and the certified
+#: bound of every controller against dbar).
+REGION_DBARS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
+
+
 class WorstCase(StudyModel):
     """The worst-case disturbance search and its certified bound."""
 
@@ -104,6 +109,14 @@ class WorstCase(StudyModel):
     drift_bound: float = _f(
         "||theta(T) - theta*|| beyond this counts as parameter drift.", "-", default=1.0, gt=0
     )
+    region_certified: Floats = _f(
+        "The dbar values of the certified-region figure at which the adaptive loops are "
+        "certified afresh (each costs 10-40 s on a first run; the others are marked "
+        "skipped), among " + ", ".join(f"{v:g}" for v in REGION_DBARS) + ".",
+        "V",
+        default=(1.0, 2.0),
+        max_length=len(REGION_DBARS),
+    )
 
     @field_validator("grid", mode="before")
     @classmethod
@@ -114,6 +127,16 @@ class WorstCase(StudyModel):
         if not ok:
             raise PydanticCustomError("grid", "must be 'auto' or a number > 0")
         return value
+
+    @field_validator("region_certified")
+    @classmethod
+    def _region_certified(cls, value: tuple[float, ...]) -> tuple[float, ...]:
+        if any(v not in REGION_DBARS for v in value) or len(set(value)) != len(value):
+            raise PydanticCustomError(
+                "region_certified",
+                "must be distinct values among " + ", ".join(f"{v:g}" for v in REGION_DBARS),
+            )
+        return tuple(sorted(value))
 
 
 class Sweep(StudyModel):
