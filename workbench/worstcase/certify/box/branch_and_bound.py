@@ -18,6 +18,7 @@ from workbench.worstcase.certify.box.subbox import (
     METHOD,
     SubBox,
     certify_sub_box,
+    float_weights,
     initial_depth,
     pieces_help,
     refine,
@@ -32,6 +33,17 @@ MAX_BOXES = 64
 TIGHTEN = 8  # certificates spent splitting the worst leaves once the box is covered
 
 
+def _halves(leaf: dict[str, Any]) -> tuple[SubBox, SubBox]:
+    """*leaf*'s box halved along :func:`split_axis` of its own contributions."""
+    box = SubBox.of(leaf["box"])
+    return box.split(split_axis(box, leaf.get("contributions")))
+
+
+def _start(parent: dict[str, Any], start: Any, warm: bool) -> Any:
+    """The warm start of *parent*'s halves: its fixed-point weights, else *start* (None: cold)."""
+    return (parent.get("weights") or start) if warm else None
+
+
 def tighten_worst(
     study: Any,
     leaves: list[dict[str, Any]],
@@ -42,29 +54,38 @@ def tighten_worst(
     certify: Any,
     run: dict[str, Any],
     runner: Any = None,
+    start: Any = None,
+    warm: bool = True,
 ) -> tuple[int, list[dict[str, Any]]]:
     """Lower the box bound (the largest leaf's) by splitting the worst leaves: ``(spent, leaves)``.
 
-    Each round halves the two worst leaves along :func:`split_axis` and certifies the halves in
-    parallel; a leaf is replaced only when both its halves are certified (they tile it, so the
-    cover stays a cover). Rounds stop when the budget of certificates is spent or a round does
-    not lower the bound. *runner*: as for :func:`box_bound`.
+    Each round halves the two worst leaves along :func:`split_axis` (by the axis that carries
+    most of the leaf's perturbation bound) and certifies the halves in parallel, each warm
+    started from its parent's fixed-point weights (else *start*); a leaf is replaced only when
+    both its halves are certified (they tile it, so the cover stays a cover) and the larger of
+    their bounds is below its own. A leaf whose halves do not lower it is kept and not split
+    again. Rounds stop when the budget of certificates is spent or the worst leaf is such a
+    leaf. *runner*: as for :func:`box_bound`; without *warm* every half gets the full search.
     """
     from workbench.runtime.executors import run_tasks as default_runner
 
     run_tasks = runner or default_runner
     spent = 0
     leaves = list(leaves)
+    kept: set[int] = set()  # id() of the leaves whose split did not lower them
     while budget - spent >= 2:
         leaves.sort(key=lambda r: -r["bound"])
-        before = leaves[0]["bound"]
-        parents = leaves[: min(2, (budget - spent) // 2)]
-        halves = [
-            h for p in parents for h in SubBox.of(p["box"]).split(split_axis(SubBox.of(p["box"])))
-        ]
+        if id(leaves[0]) in kept:
+            break
+        open_ = [r for r in leaves if id(r) not in kept]
+        parents = open_[: min(2, (budget - spent) // 2)]
+        halves = [(p, h) for p in parents for h in _halves(p)]
         batch = run_tasks(
             certify or certify_sub_box,
-            [(study, h.to_dict(), controller, c_grid, pieces) for h in halves],
+            [
+                (study, h.to_dict(), controller, c_grid, pieces, _start(p, start, warm))
+                for p, h in halves
+            ],
             label="box bound tightening",
             **run,
         )
@@ -73,11 +94,18 @@ def tighten_worst(
         spent += len(halves)
         for j, parent in enumerate(parents):
             pair = batch.results[2 * j : 2 * j + 2]
-            if all(r is not None and r["certified"] for r in pair):
+            if (
+                all(r is not None and r["certified"] for r in pair)
+                and max(
+                    r["bound"]
+                    for r in pair  # type: ignore[index]
+                )
+                < parent["bound"]
+            ):
                 leaves.remove(parent)
                 leaves.extend(pair)  # type: ignore[arg-type]
-        if max(r["bound"] for r in leaves) >= before:
-            break
+            else:
+                kept.add(id(parent))
     return spent, leaves
 
 
@@ -95,6 +123,7 @@ def box_bound(
     probe: bool = True,
     tighten: int = TIGHTEN,
     runner: Any = None,
+    warm: bool = True,
 ) -> BoxCertificate:
     """Certified bound on the worst-case peak of *controller* over the study's uncertainty box.
 
@@ -111,7 +140,11 @@ def box_bound(
     *tighten* more certificates (within *max_boxes*) split the worst leaves (:func:`tighten_worst`);
     ``cover_bound`` is the bound before that. *runner* replaces
     :func:`workbench.runtime.executors.run_tasks` (same signature and result), e.g. with
-    :func:`workbench.design.journal.run_tasks`, which resumes a killed design.
+    :func:`workbench.design.journal.run_tasks`, which resumes a killed design. With *warm* (and
+    the affine storage) each cell's float search starts from the probe's fixed-point weights
+    and each half's from its parent's (:func:`~workbench.worstcase.certify.box.subbox.
+    warm_certificate`, the full search where that gives no certificate): only the proposals
+    change, every leaf passes the same validated re-check.
     """
     from workbench.runtime.executors import run_tasks as default_runner
 
@@ -129,9 +162,12 @@ def box_bound(
         if not quiet:
             print(f"[box certificates] starting from {2**depth} cells", file=sys.stderr, flush=True)
     pieces = True
+    start = None
     closing = [p for p in probes if p["closes"] and p["depth"] == depth]
     if closing:  # the cells' size: do the piecewise storage's extra LMIs pay there?
         pieces = pieces_help(study, SubBox.of(closing[-1]["box"]), controller, c_grid[-1])
+        if not pieces and warm:  # the cells' warm start: the probe's fixed-point weights
+            start = float_weights(study, SubBox.of(closing[-1]["box"]), controller, c_grid[-1])
     pending = [whole]
     for _ in range(depth):
         pending = refine(pending)
@@ -142,7 +178,7 @@ def box_bound(
     while pending and spent < max_boxes:
         batch_boxes = pending[: max_boxes - spent]
         rest = pending[len(batch_boxes) :]
-        tasks = [(study, b.to_dict(), controller, c_grid, pieces) for b in batch_boxes]
+        tasks = [(study, b.to_dict(), controller, c_grid, pieces, start) for b in batch_boxes]
         batch = run_tasks(
             certify or certify_sub_box,
             tasks,
@@ -178,6 +214,8 @@ def box_bound(
             certify,
             run,
             runner,
+            start,
+            warm,
         )
         spent += extra
         tightening = extra

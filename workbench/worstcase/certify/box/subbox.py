@@ -32,10 +32,13 @@ and the reason. The driver that splits, tightens and checks the cover is
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
+
+import numpy as np
 
 from workbench.errors import ParameterError
 from workbench.worstcase.certify.adaptive.model import PlantPerturbation
@@ -152,18 +155,30 @@ def _centre_problem(study: Any, box: SubBox, controller: str) -> tuple[Any, Plan
     return problem, perturbation_of(base, loop.setup["plant"], box)
 
 
-def closes_in_floats(study: Any, box: SubBox, controller: str, c: float) -> bool:
-    """Whether the float search with the affine storage closes for *box* (a screen, no proof).
+def float_weights(study: Any, box: SubBox, controller: str, c: float) -> tuple[float, ...] | None:
+    """The input weights ``(dbar, Psi, rho, W)`` at the affine float search's fixed point on
+    *box*, or None when it does not close (a screen and a warm start, no proof).
 
     The first stage of the certificate's float search
-    (:func:`~workbench.worstcase.certify.adaptive.search.float_search`); the piecewise storage that
-    follows it starts from this one's multipliers, so it closes at least where this does.
+    (:func:`~workbench.worstcase.certify.adaptive.search.float_search`).
     """
+    from workbench.worstcase.certify.adaptive.excursion import weights
     from workbench.worstcase.certify.adaptive.search import search_c
 
     problem, pert = _centre_problem(study, box, controller)
     got = search_c(problem.loop, c, problem.dbar, problem.horizon, perturbation=pert)
-    return not isinstance(got, Failed) and got.claimed is not None
+    if isinstance(got, Failed) or got.claimed is None:
+        return None
+    return tuple(float(v) for v in weights(got.model, got.claimed, problem.dbar, ball=False))
+
+
+def closes_in_floats(study: Any, box: SubBox, controller: str, c: float) -> bool:
+    """Whether the float search with the affine storage closes for *box* (a screen, no proof).
+
+    The piecewise storage that follows it starts from this one's multipliers, so it closes at
+    least where this does.
+    """
+    return float_weights(study, box, controller, c) is not None
 
 
 def pieces_help(study: Any, box: SubBox, controller: str, c: float) -> bool:
@@ -216,22 +231,105 @@ def initial_depth(
     return lo, probes
 
 
+def warm_certificate(
+    problem: Any, pert: PlantPerturbation, c: float, start: tuple[float, ...]
+) -> Any:
+    """The sub-box certificate searched from the input weights *start* (a neighbour's), or None.
+
+    The float search of :func:`~workbench.worstcase.certify.adaptive.search.search_c` with the
+    affine storage, its multipliers solved once at *start* (no guesses, no re-solving rounds):
+    the weights at a neighbouring cell's fixed point are close to this cell's, and one solve
+    there gives the bound that three solves from a guess give, in a third of the time. Only the
+    proposal changes: the candidate goes through the same validated re-check
+    (:func:`~workbench.worstcase.certify.adaptive.search._validated`); None when the warm
+    search does not close or its re-check fails (the caller then runs the full search).
+    """
+    from workbench.worstcase.certify.adaptive.search import _validated, search_c
+
+    t0 = time.perf_counter()
+    got = search_c(
+        problem.loop,
+        c,
+        problem.dbar,
+        problem.horizon,
+        perturbation=pert,
+        start=tuple(float(v) for v in start),
+        guesses=(),
+        fallback=False,
+        rounds=0,
+    )
+    if isinstance(got, Failed) or got.claimed is None:
+        return None
+    scan = [{"c": c, "segments": 1, "peak": got.values["Y"], "reason": None, "warm": True}]
+    cert = _validated(problem, got, scan, time.perf_counter() - t0, pert)
+    return cert if cert.certified else None
+
+
+def contributions(cert: Any, pert: PlantPerturbation, box: SubBox) -> dict[str, float]:
+    """How much of the perturbation bound ``Q`` each axis of *box* carries (floats, a heuristic).
+
+    ``Q = g_1 X_1 + g_2 X_2 + g_b |u|`` at the certificate's fixed point: ``g_1 X_1`` (the
+    frequency's ``omega^2``) goes to the frequency, ``g_b |u|`` to ``k_p``, and ``g_2 X_2``
+    (``2 zeta omega``) is shared by frequency and damping in proportion to their relative
+    widths. Halving an axis roughly halves its share, so :func:`split_axis` halves the largest.
+    Only orders the splits: soundness does not depend on it.
+    """
+    fp = cert.details.get("fixed_point", {})
+    arrays = cert.arrays
+    try:
+        dbar = float(cert.details["dbar"])
+        gb = float(pert.input_gain)
+        U = [dbar, float(fp["Psi"]), float(fp["rho"]), float(fp["Q"]) + gb * dbar]
+        X = [float(np.asarray(arrays[f"l1_float_xp_{j}"], float) @ U) for j in (1, 2)]
+    except (KeyError, TypeError, ValueError):
+        return {}
+    c1, c2 = float(pert.state_gains[0]) * X[0], float(pert.state_gains[1]) * X[1]
+    cb = max(0.0, float(fp["Q"]) - c1 - c2)
+    rel = {a: float((hi - lo) / ((hi + lo) / 2)) for a, (lo, hi) in box.ranges().items()}
+    both = rel["omega_scale"] + rel["zeta_scale"]
+    share = rel["zeta_scale"] / both if both > 0 else 0.0
+    return {
+        "omega_scale": c1 + (1 - share) * c2,
+        "zeta_scale": share * c2,
+        "kp_scale": cb,
+    }
+
+
 def certify_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
     """Picklable unit: the certificate of one sub-box (``{box, bound, certified, reason, ...}``).
 
     *task* is ``(study, ranges, controller, c_grid)``, optionally followed by ``pieces``
-    (:func:`~workbench.worstcase.certify.adaptive.search.adaptive_bound`'s, default True).
+    (:func:`~workbench.worstcase.certify.adaptive.search.adaptive_bound`'s, default True) and
+    ``start``, input weights to warm-start the affine search from (:func:`warm_certificate`,
+    tried first when ``pieces`` is false; the full search runs when it gives no certificate).
+    The record keeps ``start`` (so the same certificate can be recomputed), ``warm`` (whether
+    the warm search gave it), the ``weights`` at its fixed point (a warm start for its halves)
+    and the axes' :func:`contributions`.
     """
     from workbench.worstcase.certify.adaptive.search import adaptive_bound
 
     study, ranges, controller, c_grid, *rest = task
+    pieces = bool(rest[0]) if rest else True
+    start = rest[1] if len(rest) > 1 else None
     t0 = time.perf_counter()
     box = SubBox.of(ranges)
     problem, pert = _centre_problem(study, box, controller)
-    cert = adaptive_bound(
-        problem, c_grid=c_grid, perturbation=pert, pieces=bool(rest[0]) if rest else True
-    )
+    cert = None
+    if start is not None and not pieces:
+        cert = warm_certificate(problem, pert, float(c_grid[-1]), tuple(start))
+    warm = cert is not None
+    if cert is None:
+        cert = adaptive_bound(problem, c_grid=c_grid, perturbation=pert, pieces=pieces)
     fp = cert.details.get("fixed_point", {}) if cert.certified else {}
+    weights = None
+    if fp:
+        dbar = float(cert.details["dbar"])
+        weights = [
+            dbar,
+            float(fp["Psi"]),
+            float(fp["rho"]),
+            float(fp["Q"]) + float(pert.input_gain) * dbar,
+        ]
     return {
         "box": box.to_dict(),
         "bound": cert.bound if cert.certified else None,
@@ -244,6 +342,10 @@ def certify_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
         },
         "perturbation_bound": fp.get("Q"),
         "c": cert.details.get("c"),
+        "start": None if start is None else [float(v) for v in start],
+        "warm": warm,
+        "weights": weights,
+        "contributions": contributions(cert, pert, box) if cert.certified else {},
         "wall_s": time.perf_counter() - t0,
     }
 
@@ -251,14 +353,20 @@ def certify_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
 SPLIT_WEIGHT = {"omega_scale": 3.0, "zeta_scale": 0.25, "kp_scale": 2.0}
 
 
-def split_axis(box: SubBox) -> str:
-    """The axis to halve: largest relative width times :data:`SPLIT_WEIGHT`.
+def split_axis(box: SubBox, shares: dict[str, float] | None = None) -> str:
+    """The axis to halve.
 
-    The weights only order the splits (soundness does not depend on them): the frequency moves
-    both ``omega^2`` and ``zeta omega`` and weighs most, then ``k_p``; the damping barely
-    matters (on the paper's redesign a sub-box closes with the damping's whole +-20 %).
+    With *shares* (a certified leaf's :func:`contributions`, all finite and not all zero) the
+    axis that carries most of its perturbation bound; otherwise the largest relative width times
+    :data:`SPLIT_WEIGHT`. Either only orders the splits (soundness does not depend on it): the
+    frequency moves both ``omega^2`` and ``zeta omega`` and weighs most, then ``k_p``; the
+    damping barely matters (on the paper's redesign a sub-box closes with the damping's whole
+    +-20 %). An axis of zero width is never chosen while another has width.
     """
     rel = {a: float((hi - lo) / ((hi + lo) / 2)) for a, (lo, hi) in box.ranges().items()}
+    if shares and all(math.isfinite(shares.get(a, math.nan)) for a in AXES):
+        if any(shares[a] > 0 and rel[a] > 0 for a in AXES):
+            return max(AXES, key=lambda a: (shares[a] if rel[a] > 0 else -1.0, -AXES.index(a)))
     return max(AXES, key=lambda a: (rel[a] * SPLIT_WEIGHT[a], -AXES.index(a)))
 
 
