@@ -56,23 +56,38 @@ def tighten_worst(
     runner: Any = None,
     start: Any = None,
     warm: bool = True,
+    screen: Any = None,
 ) -> tuple[int, list[dict[str, Any]]]:
     """Lower the box bound (the largest leaf's) by splitting the worst leaves: ``(spent, leaves)``.
 
     Each round halves the two worst leaves along :func:`split_axis` (by the axis that carries
-    most of the leaf's perturbation bound) and certifies the halves in parallel, each warm
-    started from its parent's fixed-point weights (else *start*); a leaf is replaced only when
-    both its halves are certified (they tile it, so the cover stays a cover) and the larger of
-    their bounds is below its own. A leaf whose halves do not lower it is kept and not split
-    again. Rounds stop when the budget of certificates is spent or the worst leaf is such a
-    leaf. *runner*: as for :func:`box_bound`; without *warm* every half gets the full search.
+    most of the leaf's perturbation bound) and runs *screen* on the halves in parallel, each
+    warm started from its parent's fixed-point weights (else *start*). A leaf is replaced only
+    when both its halves close and the larger of their bounds is below its own (they tile it, so
+    the cover stays a cover); a leaf whose halves do not lower it is kept and not split again.
+    Rounds stop when *budget* halves have been tried or the worst leaf is such a leaf.
+
+    With the affine storage and *warm*, *screen* is the float search alone
+    (:func:`~workbench.worstcase.certify.box.subbox.screen_sub_box`, no proof, a fraction of a
+    certificate's cost), and the halves kept at the end are then certified (*certify*, from the
+    same warm start, so its float search is the screen's; re-checked like every leaf). A leaf of
+    the cover all of whose kept descendants certify is replaced by them; if one of them does not
+    certify, the cover's own certified leaf stays. Otherwise every half is certified as it is
+    tried. Each half tried counts as one certificate of *budget*. *runner*: as for
+    :func:`box_bound`.
     """
     from workbench.runtime.executors import run_tasks as default_runner
+    from workbench.worstcase.certify.box.subbox import screen_sub_box
 
     run_tasks = runner or default_runner
+    certify = certify or certify_sub_box
+    if screen is None:
+        screen = screen_sub_box if (warm and not pieces and certify is certify_sub_box) else certify
     spent = 0
     leaves = list(leaves)
+    root: dict[int, dict[str, Any]] = {}  # id() of an unproven leaf -> the cover leaf it refines
     kept: set[int] = set()  # id() of the leaves whose split did not lower them
+    tried: list[Any] = []  # every record stays alive, so no id() above is reused
     while budget - spent >= 2:
         leaves.sort(key=lambda r: -r["bound"])
         if id(leaves[0]) in kept:
@@ -81,7 +96,7 @@ def tighten_worst(
         parents = open_[: min(2, (budget - spent) // 2)]
         halves = [(p, h) for p in parents for h in _halves(p)]
         batch = run_tasks(
-            certify or certify_sub_box,
+            screen,
             [
                 (study, h.to_dict(), controller, c_grid, pieces, _start(p, start, warm))
                 for p, h in halves
@@ -92,10 +107,11 @@ def tighten_worst(
         if batch.interrupted:
             raise KeyboardInterrupt
         spent += len(halves)
+        tried.extend(batch.results)
         for j, parent in enumerate(parents):
             pair = batch.results[2 * j : 2 * j + 2]
             if (
-                all(r is not None and r["certified"] for r in pair)
+                all(r is not None and r["bound"] is not None for r in pair)
                 and max(
                     r["bound"]
                     for r in pair  # type: ignore[index]
@@ -104,9 +120,36 @@ def tighten_worst(
             ):
                 leaves.remove(parent)
                 leaves.extend(pair)  # type: ignore[arg-type]
+                for r in pair:
+                    if not r["certified"]:  # type: ignore[index]
+                        root[id(r)] = root.get(id(parent), parent)
             else:
                 kept.add(id(parent))
-    return spent, leaves
+    unproven = [r for r in leaves if not r["certified"]]
+    if not unproven:
+        return spent, leaves
+    batch = run_tasks(
+        certify,
+        [(study, r["box"], controller, c_grid, pieces, r.get("start")) for r in unproven],
+        label="box bound tightening (certificates)",
+        **run,
+    )
+    if batch.interrupted:
+        raise KeyboardInterrupt
+    proven = {id(r): got for r, got in zip(unproven, batch.results, strict=True)}
+    failed_roots = {id(root[id(r)]) for r in unproven if not (proven[id(r)] or {}).get("certified")}
+    out: list[dict[str, Any]] = []
+    restored: set[int] = set()
+    for r in leaves:
+        if r["certified"]:
+            out.append(r)
+        elif id(root[id(r)]) in failed_roots:
+            if id(root[id(r)]) not in restored:  # the cover's own certificate of that region
+                restored.add(id(root[id(r)]))
+                out.append(root[id(r)])
+        else:
+            out.append(proven[id(r)])  # type: ignore[arg-type]
+    return spent, out
 
 
 def box_bound(

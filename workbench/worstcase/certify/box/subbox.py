@@ -265,26 +265,30 @@ def warm_certificate(
     return cert if cert.certified else None
 
 
-def contributions(cert: Any, pert: PlantPerturbation, box: SubBox) -> dict[str, float]:
+def contributions(
+    values: dict[str, Any],
+    tables: dict[str, Any],
+    dbar: float,
+    pert: PlantPerturbation,
+    box: SubBox,
+) -> dict[str, float]:
     """How much of the perturbation bound ``Q`` each axis of *box* carries (floats, a heuristic).
 
-    ``Q = g_1 X_1 + g_2 X_2 + g_b |u|`` at the certificate's fixed point: ``g_1 X_1`` (the
-    frequency's ``omega^2``) goes to the frequency, ``g_b |u|`` to ``k_p``, and ``g_2 X_2``
+    ``Q = g_1 X_1 + g_2 X_2 + g_b |u|`` at the fixed point (*values*: its ``Psi``, ``rho`` and
+    ``Q``; *tables*: the float l1 rows ``xp_1``, ``xp_2``): ``g_1 X_1`` (the frequency's
+    ``omega^2``) goes to the frequency, ``g_b |u|`` to ``k_p``, and ``g_2 X_2``
     (``2 zeta omega``) is shared by frequency and damping in proportion to their relative
     widths. Halving an axis roughly halves its share, so :func:`split_axis` halves the largest.
     Only orders the splits: soundness does not depend on it.
     """
-    fp = cert.details.get("fixed_point", {})
-    arrays = cert.arrays
     try:
-        dbar = float(cert.details["dbar"])
         gb = float(pert.input_gain)
-        U = [dbar, float(fp["Psi"]), float(fp["rho"]), float(fp["Q"]) + gb * dbar]
-        X = [float(np.asarray(arrays[f"l1_float_xp_{j}"], float) @ U) for j in (1, 2)]
+        U = [dbar, float(values["Psi"]), float(values["rho"]), float(values["Q"]) + gb * dbar]
+        X = [float(np.asarray(tables[f"xp_{j}"], float) @ U) for j in (1, 2)]
     except (KeyError, TypeError, ValueError):
         return {}
     c1, c2 = float(pert.state_gains[0]) * X[0], float(pert.state_gains[1]) * X[1]
-    cb = max(0.0, float(fp["Q"]) - c1 - c2)
+    cb = max(0.0, float(values["Q"]) - c1 - c2)
     rel = {a: float((hi - lo) / ((hi + lo) / 2)) for a, (lo, hi) in box.ranges().items()}
     both = rel["omega_scale"] + rel["zeta_scale"]
     share = rel["zeta_scale"] / both if both > 0 else 0.0
@@ -292,6 +296,61 @@ def contributions(cert: Any, pert: PlantPerturbation, box: SubBox) -> dict[str, 
         "omega_scale": c1 + (1 - share) * c2,
         "zeta_scale": share * c2,
         "kp_scale": cb,
+    }
+
+
+def _weights_of(values: dict[str, Any], dbar: float, pert: PlantPerturbation) -> list[float]:
+    """The input weights ``(dbar, Psi, rho, W)`` at a fixed point's *values* (a warm start)."""
+    W = float(values["Q"]) + float(pert.input_gain) * dbar
+    return [dbar, float(values["Psi"]), float(values["rho"]), W]
+
+
+def screen_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
+    """Picklable unit: the float search of one sub-box, no proof (``certified`` is false).
+
+    *task* is ``(study, ranges, controller, c_grid, pieces, start)`` as for
+    :func:`certify_sub_box`. The affine float search, warm started from *start* (else from the
+    guesses), gives ``bound``, the peak it claims (None when it does not close), with its
+    ``weights`` and :func:`contributions`. The branch and bound uses it to decide which halves
+    to keep; a kept half is then certified by :func:`certify_sub_box` from the same *start*,
+    whose float search is this one, and only that certificate's bound counts.
+    """
+    from workbench.worstcase.certify.adaptive.search import search_c
+
+    study, ranges, controller, c_grid, *rest = task
+    start = rest[1] if len(rest) > 1 else None
+    t0 = time.perf_counter()
+    box = SubBox.of(ranges)
+    problem, pert = _centre_problem(study, box, controller)
+    c = float(c_grid[-1])
+    got = None
+    if start is not None:
+        got = search_c(
+            problem.loop,
+            c,
+            problem.dbar,
+            problem.horizon,
+            perturbation=pert,
+            start=tuple(float(v) for v in start),
+            guesses=(),
+            fallback=False,
+            rounds=0,
+        )
+    closed = got is not None and not isinstance(got, Failed) and got.claimed is not None
+    return {
+        "box": box.to_dict(),
+        "bound": float(got.values["Y"]) if closed else None,  # type: ignore[union-attr]
+        "certified": False,
+        "screened": True,
+        "reason": "float search only (no re-check)"
+        if closed
+        else "the warm float search does not close",
+        "start": None if start is None else [float(v) for v in start],
+        "weights": _weights_of(got.values, problem.dbar, pert) if closed else None,  # type: ignore[union-attr]
+        "contributions": contributions(got.values, got.table, problem.dbar, pert, box)  # type: ignore[union-attr]
+        if closed
+        else {},
+        "wall_s": time.perf_counter() - t0,
     }
 
 
@@ -321,15 +380,7 @@ def certify_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
     if cert is None:
         cert = adaptive_bound(problem, c_grid=c_grid, perturbation=pert, pieces=pieces)
     fp = cert.details.get("fixed_point", {}) if cert.certified else {}
-    weights = None
-    if fp:
-        dbar = float(cert.details["dbar"])
-        weights = [
-            dbar,
-            float(fp["Psi"]),
-            float(fp["rho"]),
-            float(fp["Q"]) + float(pert.input_gain) * dbar,
-        ]
+    tables = {k[len("l1_float_") :]: v for k, v in cert.arrays.items() if k.startswith("l1_float_")}
     return {
         "box": box.to_dict(),
         "bound": cert.bound if cert.certified else None,
@@ -344,8 +395,8 @@ def certify_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
         "c": cert.details.get("c"),
         "start": None if start is None else [float(v) for v in start],
         "warm": warm,
-        "weights": weights,
-        "contributions": contributions(cert, pert, box) if cert.certified else {},
+        "weights": _weights_of(fp, problem.dbar, pert) if fp else None,
+        "contributions": contributions(fp, tables, problem.dbar, pert, box) if fp else {},
         "wall_s": time.perf_counter() - t0,
     }
 
