@@ -4,7 +4,9 @@ cases found at the box's corners."""
 
 from __future__ import annotations
 
+import functools
 import itertools
+import math
 import random
 from fractions import Fraction
 from typing import Any
@@ -22,8 +24,11 @@ from workbench.worstcase.certify.box.branch_and_bound import box_bound
 from workbench.worstcase.certify.box.subbox import (
     AXES,
     SubBox,
+    certify_sub_box,
     family_base,
     perturbation_of,
+    screen_sub_box,
+    split_axis,
     tiles,
 )
 from workbench.worstcase.certify.certificate import Failed
@@ -154,9 +159,14 @@ def fake_sized(task: tuple[Any, ...]) -> dict[str, Any]:
     return got
 
 
-def test_tightening_splits_the_worst_leaves_and_keeps_a_cover(study: Any) -> None:
+def test_tightening_splits_the_worst_leaves_and_keeps_a_cover(
+    study: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """Two rounds of two splits (8 certificates) after the 7 of the cover: by hand, the worst
     leaf goes 2.25 -> 2.225 -> 2.2125, and the 8 leaves still tile the box exactly."""
+    import workbench.worstcase.certify.box.branch_and_bound as bb
+
+    monkeypatch.setattr(bb, "PARENTS", 2)
     st = with_overrides(
         study,
         {
@@ -179,6 +189,93 @@ def test_tightening_splits_the_worst_leaves_and_keeps_a_cover(study: Any) -> Non
     )
     assert capped.tightening_certificates == 2  # the budget left after the cover
     assert capped.bound == pytest.approx(2.225, abs=1e-12)
+
+
+def fake_screen(task: tuple[Any, ...]) -> dict[str, Any]:
+    """The float screen of :func:`fake_sized`: the same bound, not certified."""
+    got = fake_sized(task)
+    return {**got, "certified": False, "screened": True, "start": [0.5]}
+
+
+def failing_above(limit: float, task: tuple[Any, ...]) -> dict[str, Any]:
+    """A fake certificate that fails on every sub-box whose frequency reaches above *limit*."""
+    got = fake_sized(task)
+    assert len(task) == 5  # the kept halves get the full search (no warm start)
+    if task[1]["omega_scale"][1] > limit + 1e-12:
+        return {**got, "bound": None, "certified": False, "reason": "does not close"}
+    return got
+
+
+def test_screened_tightening_certifies_what_it_keeps_or_keeps_the_cover() -> None:
+    """The halves are screened and only the kept ones certified; where a kept half does not
+    certify, the cover's own certified leaf of that region comes back, so the leaves still tile
+    the box and every one of them is certified."""
+    from workbench.worstcase.certify.box.branch_and_bound import tighten_worst
+
+    whole = SubBox.of(
+        {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
+    )
+    cover = [fake_sized((None, b.to_dict(), "mrac_smc", (1.0,))) for b in _quarters(whole)]
+    run = {"executor": "local", "workers": 1, "quiet": True}
+    for limit, want in [(1.2, 2.225), (1.175, 2.25)]:  # one round of 4 splits
+        spent, leaves = tighten_worst(
+            None,
+            cover,
+            "mrac_smc",
+            (1.0,),
+            False,
+            8,
+            functools.partial(failing_above, limit),
+            run,
+            screen=fake_screen,
+        )
+        assert spent == 8
+        assert all(r["certified"] for r in leaves)
+        assert tiles([SubBox.of(r["box"]) for r in leaves], whole)
+        assert max(r["bound"] for r in leaves) == pytest.approx(want, abs=1e-12)
+    # limit 1.175: the kept halves of [1.1, 1.2] reach 1.2 and fail: that cover leaf is back
+    assert any(r["box"]["omega_scale"] == [1.1, 1.2] for r in leaves)
+
+
+def _quarters(box: SubBox) -> list[SubBox]:
+    a, b = box.split("omega_scale")
+    return [*a.split("omega_scale"), *b.split("omega_scale")]
+
+
+def test_split_axis_follows_the_shares_and_never_a_flat_axis() -> None:
+    box = SubBox.of({"omega_scale": (0.9, 1.0), "zeta_scale": (0.8, 1.2), "kp_scale": (0.8, 1)})
+    assert split_axis(box) == "kp_scale"  # by the weights: relative width times SPLIT_WEIGHT
+    shares = {"omega_scale": 3.0, "zeta_scale": 0.1, "kp_scale": 2.0}
+    assert split_axis(box, shares) == "omega_scale"
+    assert split_axis(box, {**shares, "zeta_scale": 5.0}) == "zeta_scale"
+    flat = SubBox.of({"omega_scale": (1, 1), "zeta_scale": (0.8, 1.2), "kp_scale": (1, 1.1)})
+    assert split_axis(flat, shares) == "kp_scale"  # the largest share has no width
+    assert split_axis(box, {}) == split_axis(box, None) == "kp_scale"
+    assert split_axis(box, {**shares, "kp_scale": math.nan}) == "kp_scale"  # no usable shares
+
+
+def test_warm_certificate_is_rechecked_and_lies_above_the_corners(study: Any) -> None:
+    """A half certified from its neighbour's fixed-point weights: the warm search gave it (its
+    validated re-check passed), it lies above every peak found at its corners and within 2 %
+    of the full search's certificate of the same half (measured: 1 % looser, the multipliers
+    solved once at the neighbour's weights instead of re-solved at its own fixed point)."""
+    left = {"omega_scale": [0.98, 1.0], "zeta_scale": [0.99, 1.01], "kp_scale": [0.99, 1.01]}
+    right = {**left, "omega_scale": [1.0, 1.02]}
+    first = certify_sub_box((study, left, "mrac_smc", (1.0,), False))
+    assert first["certified"] and not first["warm"] and first["weights"] is not None
+    assert set(first["contributions"]) == set(AXES)
+    warm = certify_sub_box((study, right, "mrac_smc", (1.0,), False, first["weights"]))
+    cold = certify_sub_box((study, right, "mrac_smc", (1.0,), False))
+    assert warm["certified"] and warm["warm"] and warm["start"] == first["weights"]
+    assert cold["certified"] and not cold["warm"]
+    assert warm["bound"] == pytest.approx(cold["bound"], rel=2e-2)
+    base = perturbed(plant_for(study, "design"), 1.0, 1.0, 1.0)
+    for s in itertools.product(*right.values()):
+        found = worst_case(study, budget=1, plant=perturbed(base, *s))["found"]
+        assert 0 < found <= warm["bound"]
+    screened = screen_sub_box((study, right, "mrac_smc", (1.0,), False, first["weights"]))
+    assert not screened["certified"] and screened["bound"] is not None
+    assert screened["bound"] == pytest.approx(warm["bound"], rel=1e-6)  # proposed, then proven
 
 
 def test_plant_input_decomposition_matches_the_loop(study: Any) -> None:

@@ -30,7 +30,8 @@ from workbench.worstcase.certify.certificate import BoxCertificate
 __all__ = ["MAX_BOXES", "TIGHTEN", "box_bound", "tighten_worst"]
 
 MAX_BOXES = 64
-TIGHTEN = 8  # certificates spent splitting the worst leaves once the box is covered
+TIGHTEN = 32  # halves tried splitting the worst leaves once the box is covered
+PARENTS = 4  # leaves split per round of the tightening (their halves run in parallel)
 
 
 def _halves(leaf: dict[str, Any]) -> tuple[SubBox, SubBox]:
@@ -60,8 +61,8 @@ def tighten_worst(
 ) -> tuple[int, list[dict[str, Any]]]:
     """Lower the box bound (the largest leaf's) by splitting the worst leaves: ``(spent, leaves)``.
 
-    Each round halves the two worst leaves along :func:`split_axis` (by the axis that carries
-    most of the leaf's perturbation bound) and runs *screen* on the halves in parallel, each
+    Each round halves the :data:`PARENTS` worst leaves along :func:`split_axis` (by the axis
+    that carries most of the leaf's perturbation bound) and runs *screen* on the halves, each
     warm started from its parent's fixed-point weights (else *start*). A leaf is replaced only
     when both its halves close and the larger of their bounds is below its own (they tile it, so
     the cover stays a cover); a leaf whose halves do not lower it is kept and not split again.
@@ -70,7 +71,8 @@ def tighten_worst(
     With the affine storage and *warm*, *screen* is the float search alone
     (:func:`~workbench.worstcase.certify.box.subbox.screen_sub_box`, no proof, a fraction of a
     certificate's cost), and the halves kept at the end are then certified (*certify*, from the
-    same warm start, so its float search is the screen's; re-checked like every leaf). A leaf of
+    full search: from a neighbour's weights the float search stops short of the full search's
+    multipliers by up to 1 % on small cells; re-checked like every leaf). A leaf of
     the cover all of whose kept descendants certify is replaced by them; if one of them does not
     certify, the cover's own certified leaf stays. Otherwise every half is certified as it is
     tried. Each half tried counts as one certificate of *budget*. *runner*: as for
@@ -93,7 +95,7 @@ def tighten_worst(
         if id(leaves[0]) in kept:
             break
         open_ = [r for r in leaves if id(r) not in kept]
-        parents = open_[: min(2, (budget - spent) // 2)]
+        parents = open_[: min(PARENTS, (budget - spent) // 2)]
         halves = [(p, h) for p in parents for h in _halves(p)]
         batch = run_tasks(
             screen,
@@ -130,7 +132,7 @@ def tighten_worst(
         return spent, leaves
     batch = run_tasks(
         certify,
-        [(study, r["box"], controller, c_grid, pieces, r.get("start")) for r in unproven],
+        [(study, r["box"], controller, c_grid, pieces) for r in unproven],
         label="box bound tightening (certificates)",
         **run,
     )
