@@ -229,7 +229,8 @@ def robustness(
             "budget": box_budget,
             "worst_box": covering.worst_box,
             "leaves": [
-                {k: r[k] for k in ("box", "bound", "gains", "wall_s")} for r in covering.leaves
+                {k: r.get(k) for k in ("box", "bound", "gains", "start", "warm", "wall_s")}
+                for r in covering.leaves
             ],
             "largest_found": largest_found,
             "wall_s": covering.wall_s,
