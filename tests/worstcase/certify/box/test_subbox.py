@@ -200,7 +200,7 @@ def fake_screen(task: tuple[Any, ...]) -> dict[str, Any]:
 def failing_above(limit: float, task: tuple[Any, ...]) -> dict[str, Any]:
     """A fake certificate that fails on every sub-box whose frequency reaches above *limit*."""
     got = fake_sized(task)
-    assert len(task) == 5  # the kept halves get the full search (no warm start)
+    assert task[5] == [0.5]  # the screen's warm start is handed to the certificate
     if task[1]["omega_scale"][1] > limit + 1e-12:
         return {**got, "bound": None, "certified": False, "reason": "does not close"}
     return got

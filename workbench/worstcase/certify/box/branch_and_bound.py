@@ -2,9 +2,22 @@
 
 :func:`box_bound` covers the study's box with sub-boxes that
 :mod:`workbench.worstcase.certify.box.subbox` certifies one at a time (the argument is written
-there), splitting those that do not close, then spends a few more certificates on the worst
-leaves (:func:`tighten_worst`). The box's bound is the largest leaf's, and only when the leaves
-are checked exactly to tile the box.
+there), splitting those that do not close, then splits the worst leaves further
+(:func:`tighten_worst`). The box's bound is the largest leaf's, and only when every leaf is
+certified and the leaves are checked exactly to tile the box.
+
+What makes the leaves cheap enough to be many (none of it is part of the proof):
+
+* warm starts: a cell's float search solves its dissipation multipliers once, at the input
+  weights of a neighbouring fixed point (the probe's for the cells of the cover, the parent's for
+  a half), instead of from a guess and two re-solving rounds
+  (:func:`~workbench.worstcase.certify.box.subbox.warm_certificate`);
+* screening: the tightening decides which halves to keep from the float search alone
+  (:func:`~workbench.worstcase.certify.box.subbox.screen_sub_box`) and certifies only the halves
+  it keeps, with the full search, so no certificate is spent on a leaf that is split again;
+* the split axis: the one that carries most of the leaf's perturbation bound
+  (:func:`~workbench.worstcase.certify.box.subbox.contributions`), which on the paper's
+  redesign is ``k_p`` as often as the frequency.
 """
 
 from __future__ import annotations
@@ -71,8 +84,7 @@ def tighten_worst(
     With the affine storage and *warm*, *screen* is the float search alone
     (:func:`~workbench.worstcase.certify.box.subbox.screen_sub_box`, no proof, a fraction of a
     certificate's cost), and the halves kept at the end are then certified (*certify*, from the
-    full search: from a neighbour's weights the float search stops short of the full search's
-    multipliers by up to 1 % on small cells; re-checked like every leaf). A leaf of
+    same warm start, so its float search is the screen's; re-checked like every leaf). A leaf of
     the cover all of whose kept descendants certify is replaced by them; if one of them does not
     certify, the cover's own certified leaf stays. Otherwise every half is certified as it is
     tried. Each half tried counts as one certificate of *budget*. *runner*: as for
@@ -132,7 +144,7 @@ def tighten_worst(
         return spent, leaves
     batch = run_tasks(
         certify,
-        [(study, r["box"], controller, c_grid, pieces) for r in unproven],
+        [(study, r["box"], controller, c_grid, pieces, r.get("start")) for r in unproven],
         label="box bound tightening (certificates)",
         **run,
     )
