@@ -98,7 +98,8 @@ def idle_estimate_s(step_cpu_s: dict[str, float], report_cpu_s: float, workers: 
     previous = {name: {"compute_s": seconds} for name, seconds in step_cpu_s.items()}
     rank = runner.priorities(steps, previous)
     pending = [(s, "") for s in sorted(steps, key=lambda s: -rank[s.name])]
-    clock, running, end = 0.0, [], 0.0  # running: (finish time, step name)
+    running: list[tuple[float, str]] = []  # (finish time, step name), a heap
+    clock, end = 0.0, 0.0
     while pending or running:
         while pending and len(running) < workers:
             index = runner._next_ready(pending, {name for _, name in running})
