@@ -91,7 +91,10 @@ def exact_checks(problem: Any, cert: Any) -> dict[str, Any]:
     from workbench.worstcase.certify.certificate import Failed
 
     d, arr = cert.details, cert.arrays
-    model = build_model(problem.loop, Fraction(d["c"]))
+    centre = d.get("centre")  # a windowed certificate frozen at a centre: its own model
+    model = build_model(
+        problem.loop, Fraction(d["c"]), centre=None if centre is None else np.asarray(centre, float)
+    )
     if isinstance(model, Failed):
         return {"exact_verdicts_agree_and_pass": False, "exact_reason": model.reason}
     flint_s = fractions_s = 0.0

@@ -200,6 +200,19 @@ def test_centred_certificate_is_tighter_and_above_every_signal(
     assert any("centre" in entry for entry in cert.details["scan"])
 
 
+def test_the_benchmark_checks_a_centred_certificate_on_its_own_model(
+    centred: tuple[Any, BoundCertificate, BoundCertificate],
+) -> None:
+    """``bench --only adaptive_certificates`` decides the dissipation inequalities of a
+    centred certificate on flint and on Fractions: both pass, on the model frozen at its
+    centre (the one its storages were proven for)."""
+    from workbench.bench.adaptive import exact_checks
+
+    problem, _, cert = centred
+    got = exact_checks(problem, cert)
+    assert got["exact_verdicts_agree_and_pass"] is True, got
+
+
 def test_recheck_rejects_a_tampered_centre(
     centred: tuple[Any, BoundCertificate, BoundCertificate],
 ) -> None:
