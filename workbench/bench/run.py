@@ -102,7 +102,7 @@ def idle_estimate_s(step_cpu_s: dict[str, float], report_cpu_s: float, workers: 
     clock, end = 0.0, 0.0
     while pending or running:
         while pending and len(running) < workers:
-            index = runner._next_ready(pending, {name for _, name in running})
+            index = runner.next_ready(pending, {name for _, name in running})
             if index is None:
                 break
             step, _ = pending.pop(index)

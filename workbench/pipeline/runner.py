@@ -354,7 +354,7 @@ def execute(
     if workers <= 1 or len(pending) <= 1:
         pending.sort(key=lambda sk: plan.index(sk[0]))
         while pending:
-            step, key = pending.pop(_next_ready(pending, set()) or 0)
+            step, key = pending.pop(next_ready(pending, set()) or 0)
             starting(step)
             done(step, compute(step, paths, key))
         return
@@ -369,7 +369,7 @@ def execute(
     try:
         while pending or running:
             while pending and len(running) < workers:
-                index = _next_ready(pending, {s.name for s, _ in running.values()})
+                index = next_ready(pending, {s.name for s, _ in running.values()})
                 if index is None:  # every pending step waits for a running one
                     break
                 step, key = pending.pop(index)
@@ -407,7 +407,7 @@ def execute(
         raise
 
 
-def _next_ready(pending: list[tuple[Step, str]], running: set[str]) -> int | None:
+def next_ready(pending: list[tuple[Step, str]], running: set[str]) -> int | None:
     """Index of the first pending step none of whose :attr:`Step.after` is pending or running.
 
     None when each waits for a running step; the first one when none can start and none runs

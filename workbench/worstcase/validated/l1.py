@@ -169,6 +169,21 @@ def _pieces(
     return out
 
 
+def _shaped(A: Any, B: Any, C: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Single-input, single-output data as float arrays ``n x n``, ``n x 1`` and ``1 x n``."""
+    A = np.atleast_2d(np.asarray(A, float))
+    return A, np.asarray(B, float).reshape(-1, 1), np.asarray(C, float).reshape(1, -1)
+
+
+def _non_finite(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float) -> str | None:
+    """Why the data cannot be bounded (a non-finite entry), or None."""
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B)) and np.all(np.isfinite(C))):
+        return "A, B or C has a non-finite entry"
+    if not math.isfinite(D):
+        return "D is not finite"
+    return None
+
+
 def l1_upper(
     A: np.ndarray,
     B: np.ndarray,
@@ -197,16 +212,13 @@ def l1_upper(
         ``upper`` (rounded up) and ``lower`` (rounded down), both proven, or ``None`` with a
         reason.
     """
-    A = np.atleast_2d(np.asarray(A, float))
-    B = np.asarray(B, float).reshape(-1, 1)
-    C = np.asarray(C, float).reshape(1, -1)
+    A, B, C = _shaped(A, B, C)
     D = float(D)
     if not (math.isfinite(horizon) and horizon > 0):
         return L1Bound(None, None, False, f"horizon must be a finite number > 0, got {horizon}")
-    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B)) and np.all(np.isfinite(C))):
-        return L1Bound(None, None, False, "A, B or C has a non-finite entry")
-    if not math.isfinite(D):
-        return L1Bound(None, None, False, "D is not finite")
+    bad = _non_finite(A, B, C, D)
+    if bad is not None:
+        return L1Bound(None, None, False, bad)
     key = (
         A.shape,
         A.tobytes(),
@@ -268,15 +280,12 @@ def l1_chunks(
     """
     from fractions import Fraction
 
-    A = np.atleast_2d(np.asarray(A, float))
-    B = np.asarray(B, float).reshape(-1, 1)
-    C = np.asarray(C, float).reshape(1, -1)
+    A, B, C = _shaped(A, B, C)
     if not (math.isfinite(horizon) and horizon > 0) or windows < 1:
         return f"horizon must be > 0 and windows >= 1, got {horizon}, {windows}"
-    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B)) and np.all(np.isfinite(C))):
-        return "A, B or C has a non-finite entry"
-    if not math.isfinite(D):
-        return "D is not finite"
+    bad = _non_finite(A, B, C, float(D))
+    if bad is not None:
+        return bad
     h = Fraction(horizon) / windows
     downs, ups = [0.0], [0.0]
     for m in range(1, windows + 1):

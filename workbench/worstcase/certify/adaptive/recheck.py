@@ -145,6 +145,31 @@ def rounding_terms(
     return corr, xco
 
 
+def checked_rates(
+    model: AdaptiveModel,
+    arr: dict[str, np.ndarray],
+    PL: np.ndarray,
+    horizon: float,
+    pieces: int | None = None,
+) -> dict[tuple[str, int], Rates] | Recheck:
+    """The storages and multipliers of every adaptation integral (``P_/lam_/nu_<phi>_<sign>``
+    in *arr*), each dissipation inequality decided exactly (:func:`check_rate`); with
+    *pieces*, each must have that many storage pieces. A failed :class:`Recheck` naming the
+    first that does not hold."""
+    rates: dict[tuple[str, int], Rates] = {}
+    for nm in model.phi_names():
+        for sign in (1, -1):
+            key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
+            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
+            shaped = pieces is None or np.asarray(lam).shape[0] == pieces
+            if not (shaped and check_rate(model, nm, sign, P, lam, nu, PL, horizon)):
+                return Recheck.failed(
+                    CHECK_FAILED, f"dissipation inequality for {key} fails the exact check"
+                )
+            rates[(nm, sign)] = Rates(P, lam, nu)
+    return rates
+
+
 def recheck_adaptive(
     problem: WorstCaseProblem,
     cert: BoundCertificate,
@@ -186,16 +211,9 @@ def recheck_adaptive(
     lyap = check_lyapunov([model.A, qarray(model.Af)], PL, float(alpha))
     if isinstance(lyap, Failed):
         return Recheck.failed(lyap.status, lyap.reason)
-    rates: dict[tuple[str, int], Rates] = {}
-    for nm in model.phi_names():
-        for sign in (1, -1):
-            key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
-            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
-            if not check_rate(model, nm, sign, P, lam, nu, PL, problem.horizon):
-                return Recheck.failed(
-                    CHECK_FAILED, f"dissipation inequality for {key} fails the exact check"
-                )
-            rates[(nm, sign)] = Rates(P, lam, nu)
+    rates = checked_rates(model, arr, PL, problem.horizon)
+    if isinstance(rates, Recheck):
+        return rates
     old = ctx.prec
     ctx.prec = PRECISION
     try:

@@ -14,9 +14,8 @@ from flint import arb, ctx
 
 from workbench.worstcase.certify.adaptive.dissipation import (
     check_lyapunov,
-    check_rate,
 )
-from workbench.worstcase.certify.adaptive.excursion import Rates, qball
+from workbench.worstcase.certify.adaptive.excursion import qball
 from workbench.worstcase.certify.adaptive.model import (
     AdaptiveModel,
     build_model,
@@ -26,6 +25,7 @@ from workbench.worstcase.certify.adaptive.model import (
 )
 from workbench.worstcase.certify.adaptive.recheck import (
     PRECISION,
+    checked_rates,
     passed,
     rounding_terms,
 )
@@ -115,16 +115,9 @@ def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Reche
     if isinstance(lyap, Failed):
         return Recheck.failed(lyap.status, lyap.reason)
     T = float(problem.horizon)
-    rates: dict[tuple[str, int], Rates] = {}
-    for nm in model.phi_names():
-        for sign in (1, -1):
-            key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
-            P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
-            if np.asarray(lam).shape[0] != W or not check_rate(model, nm, sign, P, lam, nu, PL, T):
-                return Recheck.failed(
-                    CHECK_FAILED, f"dissipation inequality for {key} fails the exact check"
-                )
-            rates[(nm, sign)] = Rates(P, lam, nu)
+    rates = checked_rates(model, arr, PL, T, pieces=W)
+    if isinstance(rates, Recheck):
+        return rates
     old = ctx.prec
     ctx.prec = PRECISION
     try:

@@ -231,6 +231,24 @@ def initial_depth(
     return lo, probes
 
 
+def _warm_search(problem: Any, pert: PlantPerturbation, c: float, start: Any) -> Any:
+    """The affine float search of a sub-box with its multipliers solved once at the input
+    weights *start* (no guesses, no re-solving rounds, no fallback)."""
+    from workbench.worstcase.certify.adaptive.search import search_c
+
+    return search_c(
+        problem.loop,
+        c,
+        problem.dbar,
+        problem.horizon,
+        perturbation=pert,
+        start=tuple(float(v) for v in start),
+        guesses=(),
+        fallback=False,
+        rounds=0,
+    )
+
+
 def warm_certificate(
     problem: Any, pert: PlantPerturbation, c: float, start: tuple[float, ...]
 ) -> Any:
@@ -244,20 +262,10 @@ def warm_certificate(
     (:func:`~workbench.worstcase.certify.adaptive.search._validated`); None when the warm
     search does not close or its re-check fails (the caller then runs the full search).
     """
-    from workbench.worstcase.certify.adaptive.search import _validated, search_c
+    from workbench.worstcase.certify.adaptive.search import _validated
 
     t0 = time.perf_counter()
-    got = search_c(
-        problem.loop,
-        c,
-        problem.dbar,
-        problem.horizon,
-        perturbation=pert,
-        start=tuple(float(v) for v in start),
-        guesses=(),
-        fallback=False,
-        rounds=0,
-    )
+    got = _warm_search(problem, pert, c, start)
     if isinstance(got, Failed) or got.claimed is None:
         return None
     scan = [{"c": c, "segments": 1, "peak": got.values["Y"], "reason": None, "warm": True}]
@@ -315,8 +323,6 @@ def screen_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
     to keep; a kept half is then certified by :func:`certify_sub_box` from the same *start*,
     whose float search is this one, and only that certificate's bound counts.
     """
-    from workbench.worstcase.certify.adaptive.search import search_c
-
     study, ranges, controller, c_grid, *rest = task
     start = rest[1] if len(rest) > 1 else None
     t0 = time.perf_counter()
@@ -325,17 +331,7 @@ def screen_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
     c = float(c_grid[-1])
     got = None
     if start is not None:
-        got = search_c(
-            problem.loop,
-            c,
-            problem.dbar,
-            problem.horizon,
-            perturbation=pert,
-            start=tuple(float(v) for v in start),
-            guesses=(),
-            fallback=False,
-            rounds=0,
-        )
+        got = _warm_search(problem, pert, c, start)
     closed = got is not None and not isinstance(got, Failed) and got.claimed is not None
     return {
         "box": box.to_dict(),
