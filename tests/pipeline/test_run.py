@@ -7,6 +7,7 @@ modules); one test runs the real modal analysis and a 2-second scenario end to e
 from __future__ import annotations
 
 import json
+import subprocess
 import tomllib
 import warnings
 from pathlib import Path
@@ -476,3 +477,20 @@ def test_steps_waiting_for_each_other_still_run(study, tmp_path) -> None:
             starting=lambda step: None,
         )
     assert done == ["computed"] * 4
+
+
+def test_bench_runs_with_the_bytecode_cache_a_user_has(tmp_path, monkeypatch) -> None:
+    from workbench.bench import run as bench
+
+    seen: dict[str, str] = {}
+
+    def fake_run(command, *, env, **kwargs):  # noqa: ANN001, ANN003
+        seen.update(env)
+        return subprocess.CompletedProcess(command, 1, stdout="", stderr="stopped here")
+
+    monkeypatch.setenv("PYTHONDONTWRITEBYTECODE", "1")
+    monkeypatch.setattr(bench.subprocess, "run", fake_run)
+    with pytest.raises(RuntimeError, match="status 1: stopped here"):
+        bench.timed_run(tmp_path / "out", tmp_path / "cache")
+    assert "PYTHONDONTWRITEBYTECODE" not in seen
+    assert seen["WORKBENCH_CACHE"] == str(tmp_path / "cache")

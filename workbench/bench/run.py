@@ -6,6 +6,9 @@ Both runs are new processes (``python -m workbench run --json``), as a user star
   reports folder, PDF included;
 * *cached*: the same command again, every step and the report reused.
 
+Both run with Python's bytecode cache on, as a user's install has it
+(``PYTHONDONTWRITEBYTECODE`` is removed from their environment).
+
 There is no peer program that renders this report, so the references are the budgets of a
 2-core machine: :data:`COLD_BUDGET_S` for the first run and :data:`CACHED_BUDGET_S` for the
 second. ``ratio`` (= ``cold_ratio``) and ``cached_ratio`` are budget / seconds, above 1 when
@@ -57,6 +60,9 @@ def timed_run(out: Path, cache: Path) -> dict[str, Any]:
     """
     env = {**os.environ, "WORKBENCH_CACHE": str(cache)}
     env.pop("WORKBENCH_PROGRESS", None)
+    # a user's Python keeps the bytecode it compiles (pip compiles it at install); a shell that
+    # turns that off would charge the cached run for compiling every module again
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     load = os.getloadavg()[0]
     cpu0 = _children_cpu_s()
     t0 = time.perf_counter()
