@@ -248,3 +248,62 @@ def test_centre_shift_is_exact(study: Any) -> None:
     want = base.up0 + sum((s * row for s, row in zip(shift, base.Cw, strict=True)), 0 * base.up0)
     assert all(a == b for a, b in zip(moved.up0, want, strict=True))
     assert any(a != b for a, b in zip(np.ravel(moved.A0), np.ravel(base.A0), strict=True))
+
+
+def _solves_and_bound(problem: Any, monkeypatch: pytest.MonkeyPatch, stop: float) -> Any:
+    """The windowed certificate with ``STOP_GAIN = stop`` and how many LMIs its search solved."""
+    from workbench.worstcase.certify.adaptive import dissipation, windowed_search
+
+    calls: list[int] = []
+    solve = dissipation.RateSolver.solve
+
+    def counted(self: Any, *args: Any, **kwargs: Any) -> Any:
+        calls.append(1)
+        return solve(self, *args, **kwargs)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(dissipation.RateSolver, "solve", counted)
+        patch.setattr(windowed_search, "STOP_GAIN", stop)
+        cert = windowed_bound(problem, windows=(WINDOWS,))
+    return cert, len(calls)
+
+
+def _early_stop_is_free(problem: Any, monkeypatch: pytest.MonkeyPatch) -> tuple[int, int]:
+    """STOP_GAIN against solving every round (``STOP_GAIN = 0``, the search before it): both
+    certified and re-checked, the early-stopped bound no looser than KEEP (a round after a small
+    gain gains less than KEEP and is discarded); the two solve counts."""
+    from workbench.worstcase.certify.adaptive import windowed_search
+
+    stopped, n_stopped = _solves_and_bound(problem, monkeypatch, windowed_search.STOP_GAIN)
+    full, n_full = _solves_and_bound(problem, monkeypatch, 0.0)
+    assert stopped.certified and full.certified, (stopped.reason, full.reason)
+    assert stopped.bound is not None and full.bound is not None
+    assert stopped.bound <= full.bound * (1 + windowed_search.KEEP)
+    assert recheck_windowed(problem, stopped).ok
+    return n_stopped, n_full
+
+
+def test_the_early_stop_is_as_tight_as_every_round(
+    mrac: tuple[Any, BoundCertificate], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The fixture's certificate (early stop) against the search solving every round: no looser
+    than KEEP, and the early-stopped search solves no more LMIs."""
+    from workbench.worstcase.certify.adaptive import windowed_search
+
+    problem, cert = mrac
+    full, n_full = _solves_and_bound(problem, monkeypatch, 0.0)
+    assert cert.certified and full.certified and cert.bound is not None
+    assert full.bound is not None
+    assert cert.bound <= full.bound * (1 + windowed_search.KEEP)
+    assert n_full >= 6 * len(cert.details["scan"])  # at least one round of 2 x 3 LMIs each
+
+
+@pytest.mark.slow
+def test_the_early_stop_saves_the_rounds_that_would_be_discarded(
+    centred: tuple[Any, BoundCertificate, BoundCertificate], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """mrac at dbar 3 on 5 s: the plain and both centred searches stop after two rounds (measured
+    36 LMI solves instead of 54) and the bound is that of the search solving every round."""
+    problem, _, cert = centred
+    n_stopped, n_full = _early_stop_is_free(problem, monkeypatch)
+    assert n_stopped < n_full

@@ -88,6 +88,14 @@ METHOD = "excursion_fixed_point"
 C_GRID = (0.5, 0.8, 0.9, 1.0)
 PSI_GUESSES = (1e-2, 1e-1, 1e-3)
 INFLATE = 1e-4
+#: A re-solve of the multipliers is kept only when it tightens the float peak by more than KEEP
+#: (relative).
+KEEP = 1e-4
+#: After a re-solve that tightened by less than STOP_GAIN no further one is tried. Measured on
+#: the paper study (the affine scan of c and the piecewise refinement, mrac and mrac_smc at
+#: dbar 1): a re-solve after one that gained g gained at most 0.003 g, so after g < 2e-3 it
+#: gains less than KEEP and would be discarded.
+STOP_GAIN = 2e-3
 
 ASSUMPTIONS = (
     "d measurable with |d(t)| <= dbar on [0, T]; r = 0; the loop starts at rest with "
@@ -267,9 +275,12 @@ def search_c(
             s, solver, np.array(weights(model, x, dbar, ball=False), float), kept, quick
         )
         again = None if why is not None else fixed_point(s, dbar, horizon)
-        if again is None or isinstance(again, Failed) or again[1]["Y"] >= best[1]["Y"] * (1 - 1e-4):
+        if again is None or isinstance(again, Failed) or again[1]["Y"] >= best[1]["Y"] * (1 - KEEP):
             break
+        gained = 1 - again[1]["Y"] / best[1]["Y"]
         best, best_rates = again, s.rates
+        if gained < STOP_GAIN:
+            break  # the next round would gain less than KEEP (measured: see STOP_GAIN)
     s.rates, s.reason = best_rates, None
     x, info = best
     # a strict post-fixed point: the least fixed point of (1 + INFLATE) F + tiny, from x

@@ -64,6 +64,15 @@ LATE = 0.75
 #: RECENTRE_GAIN.
 RECENTRE = 2
 RECENTRE_GAIN = 2e-3
+#: Rounds of multipliers re-solved at the last fixed point's weights (:func:`_search_c`).
+ROUNDS = 3
+#: A round is kept only when it tightens the float peak by more than KEEP (relative).
+KEEP = 1e-4
+#: After a round that tightened by less than STOP_GAIN no further round is solved. Measured on
+#: the paper study (mrac and mrac_smc at dbar 1 and 2, plain and centred, 8 and 16 windows):
+#: a round after one that gained g gained at most 0.05 g (and at most 5.3e-5), so after
+#: g < 2e-3 it gains less than KEEP and would be discarded; its six LMI solves are saved.
+STOP_GAIN = 2e-3
 
 
 def chunks_float(
@@ -188,7 +197,7 @@ def _search_c(
     best: tuple[dict, list[list[float]], float] | None = None
     why: Failed | None = None
     U = np.array([dbar, 1e-2 * dbar, 0.0])
-    for _round in range(3):
+    for _round in range(ROUNDS):
         if model.smc:
             U[2] = float(rho_of(model, float(sum(w.chunks["s"][0])) * dbar, ball=False))
         X = tau * float(np.dot(bnorm, U))
@@ -206,9 +215,12 @@ def _search_c(
             break
         _, info = windowed_map(w, got, dbar, ball=False)
         Y = max(info["Y"])
-        if best is not None and Y >= best[2] * (1 - 1e-4):
+        if best is not None and Y >= best[2] * (1 - KEEP):
             break
+        gained = None if best is None else 1 - Y / best[2]
         best = (rates, got, Y)
+        if gained is not None and gained < STOP_GAIN:
+            break  # the next round would gain less than KEEP (measured: see STOP_GAIN)
         na = len(model.active)
         last = got[-1]
         U = np.array([dbar, last[na + 1], float(rho_of(model, last[na], ball=False))])
