@@ -260,3 +260,56 @@ def test_a_search_repeated_after_others_gives_the_same_numbers_bit_for_bit(study
         s = again.rates[k]
         assert np.array_equal(r.P, s.P) and np.array_equal(r.lam, s.lam)
         assert np.array_equal(r.nu, s.nu)
+
+
+def test_validated_l1_tables_are_enclosed_once_per_model(
+    study: Any, mrac: tuple[Any, BoundCertificate], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The frozen loop at theta(0) is the same at every dbar: its validated l1 table is
+    enclosed once per process and read back equal (every ball the same), and a different
+    model or horizon is enclosed afresh."""
+    from workbench.worstcase.certify.adaptive import recheck
+
+    loop = build_problem(study, controller="mrac", objective="peak", jit=False).loop
+    model = build_model(loop)
+    assert not isinstance(model, Failed)
+    from flint import ctx
+
+    monkeypatch.setattr(recheck, "_L1_TABLES", {})
+    monkeypatch.setattr(ctx, "prec", recheck.PRECISION)  # the re-check's working precision
+    computed: list[float] = []
+    table = recheck._l1_table
+
+    def counted(m: Any, horizon: float) -> Any:
+        computed.append(horizon)
+        return table(m, horizon)
+
+    monkeypatch.setattr(recheck, "_l1_table", counted)
+    first = recheck._l1_validated(model, HORIZON)
+    again = recheck._l1_validated(model, HORIZON)
+    assert computed == [HORIZON]
+    assert not isinstance(first, Failed) and not isinstance(again, Failed)
+    fresh = table(model, HORIZON)  # a second computation, not through the table
+    assert not isinstance(fresh, Failed)
+    for name, row in fresh.items():
+        assert (
+            [str(v) for v in again[name]] == [str(v) for v in row] == [str(v) for v in first[name]]
+        )
+    key = next(iter(again))
+    again[key][0] = None  # the caller's copy: the kept table is untouched
+    kept = recheck._l1_validated(model, HORIZON)
+    assert not isinstance(kept, Failed)
+    assert [str(v) for v in kept[key]] == [str(v) for v in first[key]]
+    recheck._l1_validated(model, HORIZON / 2)
+    other = build_model(
+        build_problem(study, controller="mrac_smc", objective="peak", jit=False).loop, 0.9
+    )
+    assert not isinstance(other, Failed)
+    recheck._l1_validated(other, HORIZON)
+    assert computed == [HORIZON, HORIZON / 2, HORIZON]
+    # a certificate re-checked at another dbar reads the kept table and still passes
+    problem, cert = mrac
+    assert cert.certified
+    n = len(computed)
+    assert recheck_adaptive(problem, cert).ok
+    assert len(computed) == n

@@ -58,14 +58,49 @@ def _proportional(model: AdaptiveModel, k: int) -> tuple[int, Fraction] | None:
     return None
 
 
+#: Validated l1 tables by the float model's numbers, most recently used last: the model frozen
+#: at theta(0) does not depend on dbar, so a loop certified at several dbar values (a run's
+#: region) encloses its norms once per process.
+_L1_TABLES: dict[tuple[Any, ...], dict[str, list[arb]]] = {}
+L1_TABLES_KEPT = 8
+
+
+def _l1_key(model: AdaptiveModel, horizon: float) -> tuple[Any, ...]:
+    """Everything :func:`_l1_validated` reads: the float model's matrices, every output's row
+    and feed-through, the horizon and the working precision."""
+    outs = tuple(
+        (name, np.asarray(C, float).tobytes(), np.asarray(D, float).tobytes())
+        for name, (C, D) in model.outputs_f.items()
+    )
+    Af, Bf = np.asarray(model.Af, float), np.asarray(model.Bf, float)
+    return (Af.shape, Af.tobytes(), Bf.shape, Bf.tobytes(), outs, float(horizon), ctx.prec)
+
+
 def _l1_validated(model: AdaptiveModel, horizon: float) -> dict[str, list[arb]] | Failed:
     """Validated l1 norm (plus feed-through) of every output-input channel of the float model.
 
     Two exact shortcuts, each an identity of the norm: a repeated output row reuses its norm,
     and an input column that is an exact multiple ``alpha`` of an earlier one (both without
     feed-through) gets ``|alpha|`` times that column's norm (the plant perturbation enters
-    along the disturbance's direction).
+    along the disturbance's direction). The table is a function of the float model, the
+    horizon and the precision alone (:func:`_l1_key`), and is kept per process
+    (:data:`_L1_TABLES`).
     """
+    key = _l1_key(model, horizon)
+    kept = _L1_TABLES.pop(key, None)
+    if kept is None:
+        got = _l1_table(model, horizon)
+        if isinstance(got, Failed):
+            return got
+        kept = got
+    _L1_TABLES[key] = kept
+    while len(_L1_TABLES) > L1_TABLES_KEPT:
+        _L1_TABLES.pop(next(iter(_L1_TABLES)))
+    return {name: list(row) for name, row in kept.items()}
+
+
+def _l1_table(model: AdaptiveModel, horizon: float) -> dict[str, list[arb]] | Failed:
+    """:func:`_l1_validated`, computed."""
     out: dict[str, list[arb]] = {}
     seen: dict[tuple[bytes, int, float], arb] = {}
     scaled = {k: _proportional(model, k) for k in range(model.m)}
