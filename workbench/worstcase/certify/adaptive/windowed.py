@@ -51,7 +51,10 @@ allow, not the whole horizon's, and the finite-horizon norms :math:`\sum_{m \le 
 windows are smaller. The loop is *not* re-frozen at a moving centre of theta: every window keeps
 the coordinates frozen at :math:`\theta(0)` (and so the dissipation storages of one
 :math:`\zeta`-system), which is what lets the state bound pass from window to window without an
-initial-state set.
+initial-state set. (Re-freezing per segment was measured: the change of centre is exact, but
+the next segment's initial state, carried as a ball of the Lyapunov weight, adds an
+initial-state term of 0.20 to ``y`` after 5 s at dbar 1 against a segment peak bound of 0.11,
+and the next segment's fixed point diverges; see docs/certificates.rst.)
 
 *Frozen at a centre.* Any fixed :math:`\theta_c` may replace :math:`\theta(0)` as the point
 the loop is frozen at (:func:`~workbench.worstcase.certify.adaptive.model.build_model`'s
