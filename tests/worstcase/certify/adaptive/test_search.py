@@ -313,3 +313,33 @@ def test_validated_l1_tables_are_enclosed_once_per_model(
     n = len(computed)
     assert recheck_adaptive(problem, cert).ok
     assert len(computed) == n
+
+
+@pytest.mark.slow
+def test_the_early_stop_of_the_re_solves_is_as_tight_as_every_re_solve(
+    study: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """mrac_smc (the scan of c re-solves its multipliers): with STOP_GAIN the certificate is no
+    looser than KEEP against the search that re-solves every round (STOP_GAIN = 0), with no more
+    LMI solves, and both re-check."""
+    from workbench.worstcase.certify.adaptive import dissipation, search
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    calls: list[int] = []
+    solve = dissipation.RateSolver.solve
+
+    def counted(self: Any, *args: Any, **kwargs: Any) -> Any:
+        calls.append(1)
+        return solve(self, *args, **kwargs)
+
+    monkeypatch.setattr(dissipation.RateSolver, "solve", counted)
+    stopped = adaptive_bound(problem)
+    n_stopped = len(calls)
+    calls.clear()
+    monkeypatch.setattr(search, "STOP_GAIN", 0.0)
+    full = adaptive_bound(problem)
+    assert stopped.certified and full.certified, (stopped.reason, full.reason)
+    assert stopped.bound is not None and full.bound is not None
+    assert stopped.bound <= full.bound * (1 + search.KEEP)
+    assert n_stopped <= len(calls)
+    assert recheck_adaptive(problem, stopped).ok
