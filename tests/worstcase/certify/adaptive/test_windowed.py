@@ -302,8 +302,8 @@ def test_the_early_stop_is_as_tight_as_every_round(
 def test_the_early_stop_saves_the_rounds_that_would_be_discarded(
     centred: tuple[Any, BoundCertificate, BoundCertificate], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """mrac at dbar 3 on 5 s: the plain and both centred searches stop after two rounds (measured
-    36 LMI solves instead of 54) and the bound is that of the search solving every round."""
+    """mrac at dbar 3 on 5 s: a search stops after two rounds (measured 48 LMI solves instead of
+    54) and the bound is that of the search solving every round."""
     problem, _, cert = centred
     n_stopped, n_full = _early_stop_is_free(problem, monkeypatch)
     assert n_stopped < n_full

@@ -91,11 +91,10 @@ INFLATE = 1e-4
 #: A re-solve of the multipliers is kept only when it tightens the float peak by more than KEEP
 #: (relative).
 KEEP = 1e-4
-#: After a re-solve that tightened by less than STOP_GAIN no further one is tried. Measured on
-#: the paper study (the affine scan of c and the piecewise refinement, mrac and mrac_smc at
-#: dbar 1): a re-solve after one that gained g gained at most 0.003 g, so after g < 2e-3 it
-#: gains less than KEEP and would be discarded.
-STOP_GAIN = 2e-3
+#: After a re-solve that tightened by less than STOP_GAIN no further one is tried: the rule and
+#: the value of :data:`~workbench.worstcase.certify.adaptive.windowed_search.STOP_GAIN` (here a
+#: re-solve after one that gained g gained at most 0.003 g on the paper study).
+STOP_GAIN = 7e-4
 
 ASSUMPTIONS = (
     "d measurable with |d(t)| <= dbar on [0, T]; r = 0; the loop starts at rest with "

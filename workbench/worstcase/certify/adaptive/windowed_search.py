@@ -68,11 +68,12 @@ RECENTRE_GAIN = 2e-3
 ROUNDS = 3
 #: A round is kept only when it tightens the float peak by more than KEEP (relative).
 KEEP = 1e-4
-#: After a round that tightened by less than STOP_GAIN no further round is solved. Measured on
-#: the paper study (mrac and mrac_smc at dbar 1 and 2, plain and centred, 8 and 16 windows):
-#: a round after one that gained g gained at most 0.05 g (and at most 5.3e-5), so after
-#: g < 2e-3 it gains less than KEEP and would be discarded; its six LMI solves are saved.
-STOP_GAIN = 2e-3
+#: After a round that tightened by less than STOP_GAIN no further round is solved. Measured (the
+#: paper study's adaptive loops at dbar 1 and 2, and 16 designs of ``certified_coverage``): a
+#: round after one that gained g gained at most 0.07 g, so after g < 7e-4 (twice that margin)
+#: it gains less than KEEP and would be discarded; its six LMI solves are saved. (2e-3 was
+#: measured too large: one design's third round gained 1.3e-4 after 1.8e-3.)
+STOP_GAIN = 7e-4
 
 
 def chunks_float(
