@@ -64,6 +64,16 @@ LATE = 0.75
 #: RECENTRE_GAIN.
 RECENTRE = 2
 RECENTRE_GAIN = 2e-3
+#: Rounds of multipliers re-solved at the last fixed point's weights (:func:`_search_c`).
+ROUNDS = 3
+#: A round is kept only when it tightens the float peak by more than KEEP (relative).
+KEEP = 1e-4
+#: After a round that tightened by less than STOP_GAIN no further round is solved. Measured (the
+#: paper study's adaptive loops at dbar 1 and 2, and 16 designs of ``certified_coverage``): a
+#: round after one that gained g gained at most 0.07 g, so after g < 7e-4 (twice that margin)
+#: it gains less than KEEP and would be discarded; its six LMI solves are saved. (2e-3 was
+#: measured too large: one design's third round gained 1.3e-4 after 1.8e-3.)
+STOP_GAIN = 7e-4
 
 
 def chunks_float(
@@ -188,7 +198,7 @@ def _search_c(
     best: tuple[dict, list[list[float]], float] | None = None
     why: Failed | None = None
     U = np.array([dbar, 1e-2 * dbar, 0.0])
-    for _round in range(3):
+    for _round in range(ROUNDS):
         if model.smc:
             U[2] = float(rho_of(model, float(sum(w.chunks["s"][0])) * dbar, ball=False))
         X = tau * float(np.dot(bnorm, U))
@@ -206,9 +216,12 @@ def _search_c(
             break
         _, info = windowed_map(w, got, dbar, ball=False)
         Y = max(info["Y"])
-        if best is not None and Y >= best[2] * (1 - 1e-4):
+        if best is not None and Y >= best[2] * (1 - KEEP):
             break
+        gained = None if best is None else 1 - Y / best[2]
         best = (rates, got, Y)
+        if gained is not None and gained < STOP_GAIN:
+            break  # the next round would gain less than KEEP (measured: see STOP_GAIN)
         na = len(model.active)
         last = got[-1]
         U = np.array([dbar, last[na + 1], float(rho_of(model, last[na], ball=False))])
