@@ -24,9 +24,11 @@ from workbench.worstcase.certify.box.branch_and_bound import box_bound
 from workbench.worstcase.certify.box.subbox import (
     AXES,
     SubBox,
+    _centre_problem,
     certify_sub_box,
     family_base,
     perturbation_of,
+    rechecked_proposal,
     screen_sub_box,
     split_axis,
     tiles,
@@ -237,6 +239,38 @@ def test_screened_tightening_certifies_what_it_keeps_or_keeps_the_cover() -> Non
     assert any(r["box"]["omega_scale"] == [1.1, 1.2] for r in leaves)
 
 
+def test_screened_leaves_are_certified_or_halved_and_still_tile() -> None:
+    """The final batch of a screened cover: every leaf certified from its proposal; a leaf that
+    does not certify is halved and its halves certified, so the leaves tile the box, all of
+    them certified, and the certificates of the halves are counted."""
+    from workbench.runtime.executors import run_tasks
+    from workbench.worstcase.certify.box.branch_and_bound import certify_leaves
+
+    whole = SubBox.of(
+        {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
+    )
+    screens = [fake_screen((None, b.to_dict(), "mrac_smc", (1.0,))) for b in _quarters(whole)]
+    run = {"executor": "local", "workers": 1, "quiet": True}
+    fails_wide = functools.partial(failing_wider, 0.06)  # the 0.1-wide quarters fail
+    leaves, failed, pending, rechecked, spent = certify_leaves(
+        None, screens, "mrac_smc", (1.0,), False, 8, run_tasks, run, fails_wide
+    )
+    assert rechecked == 4 and spent == 8 and len(failed) == 4 and not pending
+    assert len(leaves) == 8 and all(r["certified"] for r in leaves)
+    assert tiles([SubBox.of(r["box"]) for r in leaves], whole)
+    short = certify_leaves(None, screens, "mrac_smc", (1.0,), False, 5, run_tasks, run, fails_wide)
+    assert len(short[2]) == 3 and short[4] == 5  # three halves left: the box is not covered
+
+
+def failing_wider(width: float, task: tuple[Any, ...]) -> dict[str, Any]:
+    """:func:`fake_sized`, failing on every sub-box wider than *width* in frequency."""
+    got = fake_sized(task)
+    lo, hi = task[1]["omega_scale"]
+    if hi - lo > width:
+        return {**got, "bound": None, "certified": False, "reason": "does not close"}
+    return got
+
+
 def _quarters(box: SubBox) -> list[SubBox]:
     a, b = box.split("omega_scale")
     return [*a.split("omega_scale"), *b.split("omega_scale")]
@@ -276,6 +310,23 @@ def test_warm_certificate_is_rechecked_and_lies_above_the_corners(study: Any) ->
     screened = screen_sub_box((study, right, "mrac_smc", (1.0,), False, first["weights"]))
     assert not screened["certified"] and screened["bound"] is not None
     assert screened["bound"] == pytest.approx(warm["bound"], rel=1e-6)  # proposed, then proven
+    # the screen's proposal, re-checked without searching again: the warm certificate itself
+    task = (study, right, "mrac_smc", (1.0,), False, first["weights"], screened["candidate"])
+    proven = certify_sub_box(task)
+    assert proven["certified"] and proven["warm"]
+    assert screened["bound"] <= proven["bound"] == pytest.approx(warm["bound"], rel=1e-12)
+    problem, pert = _centre_problem(study, SubBox.of(right), "mrac_smc")
+    assert rechecked_proposal(problem, pert, screened["candidate"]).certified
+    for scale in (0.5, 0.99):  # a claimed point below the least fixed point is refused
+        arrays = screened["candidate"]["arrays"]
+        lower = [v * scale for v in arrays["claimed"]]
+        forged = {**screened["candidate"], "arrays": {**arrays, "claimed": lower}}
+        assert rechecked_proposal(problem, pert, forged) is None
+        again = certify_sub_box((*task[:6], forged))  # ... and the searches certify it instead
+        assert again["certified"] and again["bound"] == pytest.approx(warm["bound"], rel=1e-12)
+    wider = {**right, "kp_scale": [0.9, 1.1]}  # the proposal of one box proves nothing of another
+    problem, pert = _centre_problem(study, SubBox.of(wider), "mrac_smc")
+    assert rechecked_proposal(problem, pert, screened["candidate"]) is None
 
 
 def test_plant_input_decomposition_matches_the_loop(study: Any) -> None:

@@ -35,12 +35,13 @@ from workbench.worstcase.certify.box.subbox import (
     initial_depth,
     pieces_help,
     refine,
+    screen_sub_box,
     split_axis,
     tiles,
 )
 from workbench.worstcase.certify.certificate import BoxCertificate
 
-__all__ = ["MAX_BOXES", "TIGHTEN", "box_bound", "tighten_worst"]
+__all__ = ["MAX_BOXES", "TIGHTEN", "box_bound", "certify_leaves", "tighten_worst"]
 
 MAX_BOXES = 64
 TIGHTEN = 32  # halves tried splitting the worst leaves once the box is covered
@@ -71,6 +72,7 @@ def tighten_worst(
     start: Any = None,
     warm: bool = True,
     screen: Any = None,
+    prove: bool = True,
 ) -> tuple[int, list[dict[str, Any]]]:
     """Lower the box bound (the largest leaf's) by splitting the worst leaves: ``(spent, leaves)``.
 
@@ -88,10 +90,10 @@ def tighten_worst(
     the cover all of whose kept descendants certify is replaced by them; if one of them does not
     certify, the cover's own certified leaf stays. Otherwise every half is certified as it is
     tried. Each half tried counts as one certificate of *budget*. *runner*: as for
-    :func:`box_bound`.
+    :func:`box_bound`. Without *prove* the leaves are returned as the rounds leave them, the
+    screened ones unproven (the caller certifies them, :func:`certify_leaves`).
     """
     from workbench.runtime.executors import run_tasks as default_runner
-    from workbench.worstcase.certify.box.subbox import screen_sub_box
 
     run_tasks = runner or default_runner
     certify = certify or certify_sub_box
@@ -140,7 +142,7 @@ def tighten_worst(
             else:
                 kept.add(id(parent))
     unproven = [r for r in leaves if not r["certified"]]
-    if not unproven:
+    if not unproven or not prove:
         return spent, leaves
     batch = run_tasks(
         certify,
@@ -166,6 +168,113 @@ def tighten_worst(
     return spent, out
 
 
+def _generations(
+    study: Any,
+    pending: list[tuple[SubBox, Any]],
+    unit: Any,
+    accept: Any,
+    controller: str,
+    c_grid: tuple[float, ...],
+    pieces: bool,
+    budget: int,
+    run_tasks: Any,
+    run: dict[str, Any],
+    label: str,
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[tuple[SubBox, Any]], int]:
+    """Breadth-first cover of the ``(box, start)`` cells *pending* by *unit* (a certificate or
+    a screen), each generation in one batch: ``(leaves, failed, pending, spent)``.
+
+    A cell whose record *accept* takes is a leaf; any other is halved along :func:`split_axis`
+    (its halves keep its warm start) for the next generation, until *budget* cells are spent.
+    """
+    leaves: list[dict[str, Any]] = []
+    failed: list[dict[str, Any]] = []
+    spent = 0
+    generation = 0
+    while pending and spent < budget:
+        batch_cells = pending[: budget - spent]
+        rest = pending[len(batch_cells) :]
+        tasks = [(study, b.to_dict(), controller, c_grid, pieces, w) for b, w in batch_cells]
+        batch = run_tasks(unit, tasks, label=f"{label} (generation {generation + 1})", **run)
+        if batch.interrupted:
+            raise KeyboardInterrupt
+        spent += len(batch_cells)
+        generation += 1
+        nxt: list[tuple[SubBox, Any]] = list(rest)
+        for (b, w), r in zip(batch_cells, batch.results, strict=True):
+            if r is not None and accept(r):
+                leaves.append(r)
+            else:
+                nxt += [(h, w) for h in refine([b])]
+                failed.append(r or {"box": b.to_dict(), "reason": "worker failed"})
+        pending = nxt
+    return leaves, failed, pending, spent
+
+
+def _certified(r: dict[str, Any]) -> bool:
+    return bool(r["certified"])
+
+
+def _closed(r: dict[str, Any]) -> bool:
+    return r["bound"] is not None
+
+
+def certify_leaves(
+    study: Any,
+    leaves: list[dict[str, Any]],
+    controller: str,
+    c_grid: tuple[float, ...],
+    pieces: bool,
+    budget: int,
+    run_tasks: Any,
+    run: dict[str, Any],
+    certify: Any = None,
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[tuple[SubBox, Any]], int, int]:
+    """Certify every screened leaf of a cover, all in one batch (both cores busy to the end):
+    ``(leaves, failed, pending, rechecked, spent)``.
+
+    Each leaf's task carries its screen's proposal, so its certificate is the validated
+    re-check of that proposal (:func:`~workbench.worstcase.certify.box.subbox.certify_sub_box`,
+    which searches again, warm then in full, only where the re-check fails). A leaf that still
+    does not certify is halved and its halves certified (:func:`_generations`, at most *budget*
+    certificates, counted in *spent*), so the leaves keep tiling the box; what is left of it
+    then is *pending*. *rechecked*: the leaves handed to the batch. *certify* replaces
+    :func:`~workbench.worstcase.certify.box.subbox.certify_sub_box` (same task and record).
+    """
+    certify = certify or certify_sub_box
+    done = [r for r in leaves if r["certified"]]
+    todo = [r for r in leaves if not r["certified"]]
+    tasks = [
+        (study, r["box"], controller, c_grid, pieces, r.get("start"), r.get("candidate"))
+        for r in todo
+    ]
+    batch = run_tasks(certify, tasks, label="box certificates (leaves)", **run)
+    if batch.interrupted:
+        raise KeyboardInterrupt
+    failed: list[dict[str, Any]] = []
+    again: list[tuple[SubBox, Any]] = []
+    for r, got in zip(todo, batch.results, strict=True):
+        if got is not None and got["certified"]:
+            done.append(got)
+        else:
+            failed.append(got or {"box": r["box"], "reason": "worker failed"})
+            again += [(h, r.get("start")) for h in refine([SubBox.of(r["box"])])]
+    more, lost, pending, spent = _generations(
+        study,
+        again,
+        certify,
+        _certified,
+        controller,
+        c_grid,
+        pieces,
+        budget,
+        run_tasks,
+        run,
+        "box certificates (halves of failed leaves)",
+    )
+    return done + more, failed + lost, pending, len(todo), spent
+
+
 def box_bound(
     study: Any,
     *,
@@ -186,7 +295,7 @@ def box_bound(
 
     Returns a :class:`~workbench.worstcase.certify.certificate.BoxCertificate`; ``bound`` is
     None unless every leaf is certified and the leaves cover the box. At most *max_boxes*
-    sub-box certificates are computed (breadth first, each generation in parallel through
+    sub-boxes are tried (breadth first, each generation in parallel through
     :func:`workbench.runtime.executors.run_tasks`). *certify* replaces the certificate of one
     sub-box (a picklable function of ``(study, ranges, controller,
     c_grid)``; default :func:`certify_sub_box`). With *probe*, the box is first cut into
@@ -194,7 +303,7 @@ def box_bound(
     that the sizes that cannot close are not certified in vain; and the cells skip the piecewise
     storage when it does not tighten the float search on the probe of their size
     (:func:`pieces_help`, reported as ``storage_pieces``). Once the box is covered, at most
-    *tighten* more certificates (within *max_boxes*) split the worst leaves (:func:`tighten_worst`);
+    *tighten* more sub-boxes (within *max_boxes*) split the worst leaves (:func:`tighten_worst`);
     ``cover_bound`` is the bound before that. *runner* replaces
     :func:`workbench.runtime.executors.run_tasks` (same signature and result), e.g. with
     :func:`workbench.design.journal.run_tasks`, which resumes a killed design. With *warm* (and
@@ -202,10 +311,20 @@ def box_bound(
     and each half's from its parent's (:func:`~workbench.worstcase.certify.box.subbox.
     warm_certificate`, the full search where that gives no certificate): only the proposals
     change, every leaf passes the same validated re-check.
+
+    **Screened cover** (*warm*, the affine storage, a warm start from the probe and the default
+    *certify*): the cover and the tightening are both decided by the float search alone
+    (:func:`~workbench.worstcase.certify.box.subbox.screen_sub_box`), so no re-check is spent on
+    a cell that is split later, and then the final leaves are certified in one batch from their
+    screens' proposals (:func:`certify_leaves`: the validated re-check of each, the float search
+    not repeated). Every leaf of the result is certified, as before; ``certificates`` counts the
+    cells screened (the budget) plus any certificate of the halves of a leaf that failed its
+    re-check, and ``cover_bound`` is None (the cover itself was never certified as a whole).
     """
     from workbench.runtime.executors import run_tasks as default_runner
 
     run_tasks = runner or default_runner
+    run = {"executor": executor, "scheduler": scheduler, "workers": workers, "quiet": quiet}
 
     t0 = time.perf_counter()
     whole = SubBox.of(study.uncertainty.model_dump())
@@ -225,42 +344,28 @@ def box_bound(
         pieces = pieces_help(study, SubBox.of(closing[-1]["box"]), controller, c_grid[-1])
         if not pieces and warm:  # the cells' warm start: the probe's fixed-point weights
             start = float_weights(study, SubBox.of(closing[-1]["box"]), controller, c_grid[-1])
-    pending = [whole]
+    screened = warm and not pieces and certify is None and start is not None
+    cells = [whole]
     for _ in range(depth):
-        pending = refine(pending)
-    leaves: list[dict[str, Any]] = []
-    failed: list[dict[str, Any]] = []
-    spent = 0
-    generation = 0
-    while pending and spent < max_boxes:
-        batch_boxes = pending[: max_boxes - spent]
-        rest = pending[len(batch_boxes) :]
-        tasks = [(study, b.to_dict(), controller, c_grid, pieces, start) for b in batch_boxes]
-        batch = run_tasks(
-            certify or certify_sub_box,
-            tasks,
-            executor=executor,
-            scheduler=scheduler,
-            workers=workers,
-            label=f"box certificates (generation {generation + 1})",
-            quiet=quiet,
-        )
-        if batch.interrupted:
-            raise KeyboardInterrupt
-        spent += len(batch_boxes)
-        generation += 1
-        nxt: list[SubBox] = list(rest)
-        for b, r in zip(batch_boxes, batch.results, strict=True):
-            if r is not None and r["certified"]:
-                leaves.append(r)
-            else:
-                nxt += refine([b])
-                failed.append(r or {"box": b.to_dict(), "reason": "worker failed"})
-        pending = nxt
-    cover_bound = max((r["bound"] for r in leaves), default=None) if not pending else None
+        cells = refine(cells)
+    leaves, failed, pending, spent = _generations(
+        study,
+        [(b, start) for b in cells],
+        screen_sub_box if screened else (certify or certify_sub_box),
+        _closed if screened else _certified,
+        controller,
+        c_grid,
+        pieces,
+        max_boxes,
+        run_tasks,
+        run,
+        "box screens" if screened else "box certificates",
+    )
+    cover_bound = None
+    if not pending and not screened:
+        cover_bound = max((r["bound"] for r in leaves), default=None)
     tightening = 0
     if not pending and tighten > 0:
-        run = {"executor": executor, "scheduler": scheduler, "workers": workers, "quiet": quiet}
         extra, leaves = tighten_worst(
             study,
             leaves,
@@ -273,9 +378,19 @@ def box_bound(
             runner,
             start,
             warm,
+            prove=not screened,
         )
         spent += extra
         tightening = extra
+    if screened and not pending:
+        leaves, lost, pending, _rechecked, extra = certify_leaves(
+            study, leaves, controller, c_grid, pieces, max_boxes, run_tasks, run
+        )
+        failed += lost
+        spent += extra
+    elif screened:  # the screens did not cover the box: no leaf is certified, none is kept
+        pending += [(SubBox.of(r["box"]), start) for r in leaves]
+        leaves = []
     covered = (
         sum((SubBox.of(r["box"]).volume() for r in leaves), Fraction(0)) / total
         if total

@@ -313,15 +313,61 @@ def _weights_of(values: dict[str, Any], dbar: float, pert: PlantPerturbation) ->
     return [dbar, float(values["Psi"]), float(values["rho"]), W]
 
 
+def _proposal(problem: Any, got: Any, c: float, t0: float) -> dict[str, Any]:
+    """The warm search *got*'s unproven candidate as plain lists (picklable, journal-keyable):
+    exactly what :func:`warm_certificate` would hand to the validated re-check."""
+    from workbench.worstcase.certify.adaptive.search import _candidate
+
+    scan = [{"c": c, "segments": 1, "peak": got.values["Y"], "reason": None, "warm": True}]
+    cert = _candidate(problem, got, scan, time.perf_counter() - t0)
+    return {
+        "arrays": {k: np.asarray(v, float).tolist() for k, v in cert.arrays.items()},
+        "details": cert.details,
+    }
+
+
+def rechecked_proposal(problem: Any, pert: PlantPerturbation, proposal: dict[str, Any]) -> Any:
+    """The certificate of a screen's *proposal* (:func:`_proposal`) after the validated re-check,
+    or None when the re-check fails.
+
+    The re-check is the one every sub-box certificate passes
+    (:func:`~workbench.worstcase.certify.adaptive.recheck.recheck_adaptive` on the model rebuilt
+    exactly from *problem*'s loop and the perturbation *pert* derived from the box, never from the
+    proposal): the proposal only saves repeating the float search that found it.
+    """
+    from workbench.worstcase.certify.adaptive.recheck import certified, recheck_adaptive
+    from workbench.worstcase.certify.adaptive.search import ASSUMPTIONS
+    from workbench.worstcase.certify.adaptive.search import METHOD as ADAPTIVE
+    from workbench.worstcase.certify.certificate import BoundCertificate
+
+    arrays = {k: np.asarray(v, float) for k, v in proposal["arrays"].items()}
+    details = dict(proposal["details"])
+    peak = float(details["fixed_point"]["Y"])
+    cert = BoundCertificate(
+        bound=peak,
+        certified=False,
+        method=ADAPTIVE,
+        assumptions=ASSUMPTIONS,
+        arrays=arrays,
+        details=details,
+    )
+    check = recheck_adaptive(problem, cert, perturbation=pert)
+    if not check.ok or check.bound is None:
+        return None
+    cand = {f"{ADAPTIVE} (float)": peak, ADAPTIVE: check.bound}
+    return certified(cert, check, method=ADAPTIVE, assumptions=ASSUMPTIONS, candidates=cand)
+
+
 def screen_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
     """Picklable unit: the float search of one sub-box, no proof (``certified`` is false).
 
     *task* is ``(study, ranges, controller, c_grid, pieces, start)`` as for
     :func:`certify_sub_box`. The affine float search, warm started from *start* (else from the
     guesses), gives ``bound``, the peak it claims (None when it does not close), with its
-    ``weights`` and :func:`contributions`. The branch and bound uses it to decide which halves
-    to keep; a kept half is then certified by :func:`certify_sub_box` from the same *start*,
-    whose float search is this one, and only that certificate's bound counts.
+    ``weights``, :func:`contributions` and ``candidate``, the proposal that search makes to the
+    validated re-check (plain lists). The branch and bound uses it to decide which cells to
+    keep; a kept cell is then certified by :func:`certify_sub_box` from that proposal (its
+    re-check only: the float search is this one), and only that certificate's bound counts.
     """
     study, ranges, controller, c_grid, *rest = task
     start = rest[1] if len(rest) > 1 else None
@@ -338,6 +384,7 @@ def screen_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
         "bound": float(got.values["Y"]) if closed else None,  # type: ignore[union-attr]
         "certified": False,
         "screened": True,
+        "candidate": _proposal(problem, got, c, t0) if closed else None,
         "reason": "float search only (no re-check)"
         if closed
         else "the warm float search does not close",
@@ -356,21 +403,27 @@ def certify_sub_box(task: tuple[Any, ...]) -> dict[str, Any]:
     *task* is ``(study, ranges, controller, c_grid)``, optionally followed by ``pieces``
     (:func:`~workbench.worstcase.certify.adaptive.search.adaptive_bound`'s, default True) and
     ``start``, input weights to warm-start the affine search from (:func:`warm_certificate`,
-    tried first when ``pieces`` is false; the full search runs when it gives no certificate).
-    The record keeps ``start`` (so the same certificate can be recomputed), ``warm`` (whether
-    the warm search gave it), the ``weights`` at its fixed point (a warm start for its halves)
-    and the axes' :func:`contributions`.
+    tried first when ``pieces`` is false; the full search runs when it gives no certificate),
+    then optionally ``proposal``, a screen's candidate (:func:`screen_sub_box`), which is
+    re-checked before anything is searched (:func:`rechecked_proposal`; the warm and the full
+    search follow when its re-check fails). The record keeps ``start`` (so the same certificate
+    can be recomputed), ``warm`` (whether the warm search or a proposal gave it), the
+    ``weights`` at its fixed point (a warm start for its halves) and the axes'
+    :func:`contributions`.
     """
     from workbench.worstcase.certify.adaptive.search import adaptive_bound
 
     study, ranges, controller, c_grid, *rest = task
     pieces = bool(rest[0]) if rest else True
     start = rest[1] if len(rest) > 1 else None
+    proposal = rest[2] if len(rest) > 2 else None
     t0 = time.perf_counter()
     box = SubBox.of(ranges)
     problem, pert = _centre_problem(study, box, controller)
     cert = None
-    if start is not None and not pieces:
+    if proposal is not None and not pieces:
+        cert = rechecked_proposal(problem, pert, proposal)
+    if cert is None and start is not None and not pieces:
         cert = warm_certificate(problem, pert, float(c_grid[-1]), tuple(start))
     warm = cert is not None
     if cert is None:
