@@ -124,6 +124,27 @@ def design(
     quiet: bool = False,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The whole design run: the JSON data and the chosen candidate's record."""
+    data, best, _paper, _mode = _design(
+        study, executor=executor, scheduler=scheduler, workers=workers, quiet=quiet
+    )
+    return data, best
+
+
+def _design(
+    study: Study,
+    *,
+    executor: str = "local",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    quiet: bool = False,
+    certify_paper: bool = True,
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], Mode]:
+    """:func:`design`, also returning the input design's record and the ranking mode.
+
+    Without *certify_paper* the input design is not certified here (its bound ranks nothing,
+    it is only reported): the caller certifies it later, in a batch that has a core to spare
+    (:func:`_designed`), and rebuilds ``data["paper"]`` with :func:`_point_record`.
+    """
     t0 = time.perf_counter()
     names = free(study)
     if not names:
@@ -149,7 +170,7 @@ def design(
     best = min(feasible, key=lambda r: score(r, mode))
     if best not in final:
         final.insert(0, best)
-    ranking = rank_by_bound(study, paper, final, feasible, mode, opts)
+    ranking = rank_by_bound(study, paper, final, feasible, mode, opts, certify_paper)
     certified = [r for r in [*final, *ranking["extra"]] if r["bound"] is not None]
     if certified and study.design.objective == "certified_peak":
         best = min(certified, key=lambda r: float(r["bound"]))
@@ -158,35 +179,40 @@ def design(
     pareto = [_point_record(r, mode) for r in final]
     pareto.sort(key=lambda p: (p["objective"] is None, p["objective"] or 0.0))
     chosen = _point_record(best, mode)
-    return {
-        "objective": study.design.objective,
-        "objective_used": mode.used,
-        "controller": "mrac_smc",
-        "dbar": study.worstcase.dbar,
-        "horizon_s": study.worstcase.horizon,
-        "pareto": pareto,
-        "chosen": chosen,
-        "paper": _point_record(paper, mode),
-        "limits": {
-            "control_peak_v": study.design.control_peak_v,
-            "kyp_margin_min": study.design.kyp_margin_min,
+    return (
+        {
+            "objective": study.design.objective,
+            "objective_used": mode.used,
+            "controller": "mrac_smc",
+            "dbar": study.worstcase.dbar,
+            "horizon_s": study.worstcase.horizon,
+            "pareto": pareto,
+            "chosen": chosen,
+            "paper": _point_record(paper, mode),
+            "limits": {
+                "control_peak_v": study.design.control_peak_v,
+                "kyp_margin_min": study.design.kyp_margin_min,
+            },
+            "ranges": {k: list(v) for k, v in study.design.ranges.items()},
+            "free_parameters": names,
+            "margin_screen": reach,
+            "optimiser": {
+                "name": "scipy.optimize.differential_evolution",
+                "seed": study.design.seed,
+                "population": found["population"],
+                "generations": found["generations"],
+                "evaluations": len(records),
+                "search_worst_case": "one simulation of the linearised worst signal per candidate",
+                "search_ranking": mode.used,
+                "chosen_worst_case": f"gradient search (ocp), budget {SEARCH_BUDGET}",
+            },
+            "ranking": ranking["summary"],
+            "wall_s_search": time.perf_counter() - t0,
         },
-        "ranges": {k: list(v) for k, v in study.design.ranges.items()},
-        "free_parameters": names,
-        "margin_screen": reach,
-        "optimiser": {
-            "name": "scipy.optimize.differential_evolution",
-            "seed": study.design.seed,
-            "population": found["population"],
-            "generations": found["generations"],
-            "evaluations": len(records),
-            "search_worst_case": "one simulation of the linearised worst signal per candidate",
-            "search_ranking": mode.used,
-            "chosen_worst_case": f"gradient search (ocp), budget {SEARCH_BUDGET}",
-        },
-        "ranking": ranking["summary"],
-        "wall_s_search": time.perf_counter() - t0,
-    }, best
+        best,
+        paper,
+        mode,
+    )
 
 
 def _certify_into(
@@ -202,9 +228,15 @@ def _certify_into(
     if certs.interrupted:
         raise KeyboardInterrupt
     for (rec, _, _), got in zip(items, certs.results, strict=True):
-        rec["bound"], rec["bound_details"] = got["certificate"]["bound"], got["certificate"]
-        if got["found"] is not None and got["found"] >= rec["found"]:
-            rec["found"], rec["found_method"] = got["found"], got["found_method"]
+        _store_certificate(rec, got)
+
+
+def _store_certificate(rec: dict[str, Any], got: dict[str, Any]) -> None:
+    """Store :func:`certify_task`'s result *got* in the candidate record *rec*: its bound and
+    certificate, and its found peak where the search found a larger one."""
+    rec["bound"], rec["bound_details"] = got["certificate"]["bound"], got["certificate"]
+    if got["found"] is not None and got["found"] >= rec["found"]:
+        rec["found"], rec["found_method"] = got["found"], got["found_method"]
 
 
 def rank_by_bound(
@@ -214,9 +246,11 @@ def rank_by_bound(
     feasible: list[dict[str, Any]],
     mode: Mode,
     opts: dict[str, Any],
+    certify_paper: bool = True,
 ) -> dict[str, Any]:
     """Certify the input design and every feasible candidate that can still have the smallest
     certified bound, so that the design is ranked by the certified bound wherever it matters.
+    (The input design's bound ranks nothing; without *certify_paper* it is left to the caller.)
 
     Soundness of the discard: a candidate's found peak is the peak of one admissible signal, a
     lower bound on its true worst peak, which every certified bound of it is at least. A
@@ -244,9 +278,10 @@ def rank_by_bound(
         "budget": RANK_MAX,
     }
     if mode.objective != "certified_peak":
+        first = [(paper, None, True)] if certify_paper else []
         _certify_into(
             study,
-            [(paper, None, True), *[(r, r["parameters"], False) for r in final]],
+            [*first, *[(r, r["parameters"], False) for r in final]],
             opts,
             "design certificates",
         )
@@ -282,7 +317,9 @@ def rank_by_bound(
                 summary["discarded"] += 1
         left = [r for r in left if float(r["found"]) <= limit]
 
-    items: list[tuple[dict[str, Any], dict[str, float] | None, bool]] = [(paper, None, True)]
+    items: list[tuple[dict[str, Any], dict[str, float] | None, bool]] = (
+        [(paper, None, True)] if certify_paper else []
+    )
     while True:
         drop(best_bound())
         room = max(0, RANK_MAX - len(done))
@@ -379,7 +416,9 @@ def _designed(
     """The design, its robustness over the box, and the study text: ``(result, text)``."""
     from workbench.design.robust import robustness
 
-    data, best = design(study, executor=executor, scheduler=scheduler, workers=workers)
+    data, best, paper, mode = _design(
+        study, executor=executor, scheduler=scheduler, workers=workers, certify_paper=False
+    )
     values = best["parameters"]
     base = overrides(study, current(study))
     base.update({k: study.eta_for(k.split(".")[1]) for k in base if k.startswith("scenarios.")})
@@ -404,7 +443,10 @@ def _designed(
         executor=executor,
         scheduler=scheduler,
         workers=workers,
+        also=[(study, None, True)],  # the input design's certificate, beside the searches
     )
+    _store_certificate(paper, data["robust"].pop("also")[0])
+    data["paper"] = _point_record(paper, mode)
     nominal = data["robust"].pop("nominal")
     if nominal["found"] >= (data["chosen"]["found"] or 0.0):
         for point_ in [data["chosen"], *[q for q in data["pareto"] if q["parameters"] == values]]:

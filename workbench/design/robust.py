@@ -33,9 +33,10 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from typing import Any
 
-from workbench.design.evaluate import worst_case
+from workbench.design.evaluate import certify_task, worst_case
 from workbench.design.journal import run_tasks
 from workbench.design.margin import design_margin
 from workbench.study.model import Study
@@ -107,6 +108,16 @@ def plant_task(task: tuple[Study, dict[str, float], int, bool, bool]) -> dict[st
     }
 
 
+UNITS: dict[str, Callable[[Any], Any]] = {"plant": plant_task, "certify": certify_task}
+
+
+def unit_task(task: tuple[str, Any]) -> Any:
+    """Picklable unit: ``(name, task)`` run by ``UNITS[name]`` (:func:`plant_task` or
+    :func:`~workbench.design.evaluate.certify_task`), so that both share one batch."""
+    name, inner = task
+    return UNITS[name](inner)
+
+
 def robustness(
     study: Study,
     *,
@@ -116,20 +127,29 @@ def robustness(
     scheduler: str | None = None,
     workers: int | None = None,
     quiet: bool = False,
+    also: list[tuple[Study, dict[str, float] | None, bool]] | None = None,
 ) -> dict[str, Any]:
     """``{box, certified, worst_plant, kyp, bound, plants}`` of *study*'s own design.
 
     Every plant of :func:`box_points` gets the cheap worst case (one simulation of the
     linearised worst signal); the worst of them, and the nominal design plant, are searched
     again with the gradient method (``nominal`` holds the latter). The certified bound over
-    the box takes at most *box_budget* sub-box certificates.
+    the box takes at most *box_budget* sub-box certificates. *also*: tasks of
+    :func:`~workbench.design.evaluate.certify_task` (another design's certificate) to run in
+    the batch of the worst plant's search, whose one long task would otherwise leave a core
+    idle; their results are ``also``, in order.
+
+    The batches: the nominal plant's gradient search with the cheap worst cases (the longest
+    task first), then the worst plant's search and certificate with *also*.
     """
     from workbench.design.bound import box_certificate
     from workbench.worstcase.certify.box.branch_and_bound import MAX_BOXES
 
     box = study.uncertainty.model_dump(mode="json")
     margin = design_margin(study.mrac)
-    tasks = [(study, p, budget, False, False) for p in box_points(study)]
+    nominal_scales = {"omega_scale": 1.0, "zeta_scale": 1.0, "kp_scale": 1.0}
+    tasks = [(study, nominal_scales, budget, True, False)]
+    tasks += [(study, p, budget, False, False) for p in box_points(study)]
     batch = run_tasks(
         plant_task,
         tasks,
@@ -141,14 +161,15 @@ def robustness(
     )
     if batch.interrupted:
         raise KeyboardInterrupt
-    plants = [r for r in batch.results if r is not None]
+    nominal = batch.results[0]
+    plants = [r for r in batch.results[1:] if r is not None]
 
     worst = max(plants, key=lambda r: r["found"]) if plants else None
-    nominal_scales = {"omega_scale": 1.0, "zeta_scale": 1.0, "kp_scale": 1.0}
+    extra = [("certify", t) for t in also or []]
     searched = run_tasks(
-        plant_task,
-        [(study, nominal_scales, budget, True, False)]
-        + ([(study, worst["scales"], budget, True, True)] if worst is not None else []),
+        unit_task,
+        ([("plant", (study, worst["scales"], budget, True, True))] if worst is not None else [])
+        + extra,
         executor=executor,
         scheduler=scheduler,
         workers=workers,
@@ -157,9 +178,9 @@ def robustness(
     )
     if searched.interrupted:
         raise KeyboardInterrupt
-    nominal = searched.results[0]
+    others = list(searched.results[len(searched.results) - len(extra) :])
     if worst is not None:
-        again = searched.results[1]
+        again = searched.results[0]
         if again["found"] < worst["found"]:  # keep the larger of the two lower bounds
             again.update(found=worst["found"], found_method=worst["found_method"])
         worst.update(again)
@@ -237,4 +258,5 @@ def robustness(
         },
         "plants": plants,
         "nominal": nominal,
+        "also": others,
     }

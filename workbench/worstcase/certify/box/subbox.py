@@ -151,8 +151,22 @@ def _centre_problem(study: Any, box: SubBox, controller: str) -> tuple[Any, Plan
     sc = box.centre()
     centre = perturbed(base, sc["omega_scale"], sc["zeta_scale"], sc["kp_scale"])
     loop = build_closed_loop(study, controller=controller, plant=centre)
-    problem = build_problem(study, controller=controller, objective="peak", loop=loop, jit=False)
+    problem = build_problem(
+        study,
+        controller=controller,
+        objective="peak",
+        loop=loop,
+        jit=False,
+        simulator=_no_simulator,
+    )
     return problem, perturbation_of(base, loop.setup["plant"], box)
+
+
+def _no_simulator(loop: Any, *, dt: float, n_steps: int) -> Any:
+    """No simulator for a sub-box's problem: its certificate only reads the loop, ``dbar``
+    and the horizon, and building the RK4 graph over the horizon took a tenth of the box's
+    time (the problem's ``simulator`` is None; a search on it fails at once)."""
+    return None
 
 
 def float_weights(study: Any, box: SubBox, controller: str, c: float) -> tuple[float, ...] | None:
@@ -354,7 +368,7 @@ def rechecked_proposal(problem: Any, pert: PlantPerturbation, proposal: dict[str
     check = recheck_adaptive(problem, cert, perturbation=pert)
     if not check.ok or check.bound is None:
         return None
-    cand = {f"{ADAPTIVE} (float)": peak, ADAPTIVE: check.bound}
+    cand: dict[str, float | None] = {f"{ADAPTIVE} (float)": peak, ADAPTIVE: check.bound}
     return certified(cert, check, method=ADAPTIVE, assumptions=ASSUMPTIONS, candidates=cand)
 
 
