@@ -262,6 +262,49 @@ def test_screened_leaves_are_certified_or_halved_and_still_tile() -> None:
     assert len(short[2]) == 3 and short[4] == 5  # three halves left: the box is not covered
 
 
+def test_splits_below_the_largest_leaf_are_undone_and_redone_when_that_is_worse() -> None:
+    """By hand: the quarters' bounds are 1.95, 2.05, 2.15, 2.25 (1 + centre + width), the worst
+    and the best are split (halves 2.175, 2.225 and 1.875, 1.925). The box's bound is 2.225, so
+    the split of the best quarter (1.95) bought nothing and is undone; if that quarter's own
+    certificate then came out above 2.225, its halves are certified instead."""
+    from workbench.runtime.executors import run_tasks
+    from workbench.worstcase.certify.box.branch_and_bound import certify_leaves, coarsened
+
+    whole = SubBox.of(
+        {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
+    )
+    quarters = [fake_screen((None, b.to_dict(), "mrac_smc", (1.0,))) for b in _quarters(whole)]
+    above: dict[int, dict[str, Any]] = {}
+    leaves = quarters[1:3]
+    for q in (quarters[0], quarters[3]):
+        for h in SubBox.of(q["box"]).split("omega_scale"):
+            half = fake_screen((None, h.to_dict(), "mrac_smc", (1.0,)))
+            above[id(half)] = q
+            leaves.append(half)
+    got = coarsened(leaves, above)
+    assert len(got) == 5 and tiles([SubBox.of(r["box"]) for r in got], whole)
+    (back,) = [r for r in got if "refines" in r]
+    assert back["box"]["omega_scale"] == [0.8, 0.9] and len(back["refines"]) == 2
+    assert max(r["bound"] for r in got) == pytest.approx(2.225, abs=1e-12)
+    run = {"executor": "local", "workers": 1, "quiet": True}
+    for certify, count, rechecked in [(fake_sized, 5, 5), (worse_low_quarter, 6, 7)]:
+        out, failed, pending, n, spent = certify_leaves(
+            None, got, "mrac_smc", (1.0,), False, 8, run_tasks, run, certify
+        )
+        assert len(out) == count and n == rechecked and not failed and not pending
+        assert spent == 0 and all(r["certified"] for r in out)
+        assert tiles([SubBox.of(r["box"]) for r in out], whole)
+        assert max(r["bound"] for r in out) == pytest.approx(2.225, abs=1e-12)
+
+
+def worse_low_quarter(task: tuple[Any, ...]) -> dict[str, Any]:
+    """:func:`fake_sized`, with the quarter [0.8, 0.9] certified at 3 (above every other leaf)."""
+    got = fake_sized(task)
+    if task[1]["omega_scale"] == [0.8, 0.9]:
+        return {**got, "bound": 3.0}
+    return got
+
+
 def failing_wider(width: float, task: tuple[Any, ...]) -> dict[str, Any]:
     """:func:`fake_sized`, failing on every sub-box wider than *width* in frequency."""
     got = fake_sized(task)

@@ -102,6 +102,7 @@ def tighten_worst(
     spent = 0
     leaves = list(leaves)
     root: dict[int, dict[str, Any]] = {}  # id() of an unproven leaf -> the cover leaf it refines
+    above: dict[int, dict[str, Any]] = {}  # id() of a half -> the leaf it was split from
     kept: set[int] = set()  # id() of the leaves whose split did not lower them
     tried: list[Any] = []  # every record stays alive, so no id() above is reused
     while budget - spent >= 2:
@@ -137,12 +138,15 @@ def tighten_worst(
                 leaves.remove(parent)
                 leaves.extend(pair)  # type: ignore[arg-type]
                 for r in pair:
+                    above[id(r)] = parent
                     if not r["certified"]:  # type: ignore[index]
                         root[id(r)] = root.get(id(parent), parent)
             else:
                 kept.add(id(parent))
+    if not prove:
+        return spent, coarsened(leaves, above)
     unproven = [r for r in leaves if not r["certified"]]
-    if not unproven or not prove:
+    if not unproven:
         return spent, leaves
     batch = run_tasks(
         certify,
@@ -166,6 +170,42 @@ def tighten_worst(
         else:
             out.append(proven[id(r)])  # type: ignore[arg-type]
     return spent, out
+
+
+SLACK = 1e-3  # a split is undone only below the largest leaf by this much (relative)
+
+
+def coarsened(
+    leaves: list[dict[str, Any]], above: dict[int, dict[str, Any]]
+) -> list[dict[str, Any]]:
+    """*leaves* with every split undone whose parent's bound is below the largest leaf's anyway.
+
+    The box's bound is the largest leaf's, so a split that lowered a leaf that ends below it
+    only costs a certificate more. *above* maps ``id()`` of a half to the leaf it was split from;
+    each leaf is replaced by its coarsest ancestor whose bound is at most the largest leaf's
+    less :data:`SLACK` (an ancestor tiles exactly the leaves below it, so the cover stays a
+    cover). A restored ancestor carries the leaves it replaces as ``refines``, so that
+    :func:`certify_leaves` can certify them instead if its own certificate comes out above the
+    other leaves' largest. Decides from the screens' floats only: which leaves get certified.
+    """
+    if not leaves:
+        return leaves
+    limit = max(r["bound"] for r in leaves) * (1 - SLACK)
+    out: list[dict[str, Any]] = []
+    below: dict[int, list[dict[str, Any]]] = {}
+    tops: dict[int, dict[str, Any]] = {}
+    for r in leaves:
+        top, a = r, above.get(id(r))
+        while a is not None:
+            if a["bound"] <= limit:
+                top = a
+            a = above.get(id(a))
+        if top is r:
+            out.append(r)
+        else:
+            tops[id(top)] = top
+            below.setdefault(id(top), []).append(r)
+    return out + [{**top, "refines": below[k]} for k, top in tops.items()]
 
 
 def _generations(
@@ -238,7 +278,10 @@ def certify_leaves(
     which searches again, warm then in full, only where the re-check fails). A leaf that still
     does not certify is halved and its halves certified (:func:`_generations`, at most *budget*
     certificates, counted in *spent*), so the leaves keep tiling the box; what is left of it
-    then is *pending*. *rechecked*: the leaves handed to the batch. *certify* replaces
+    then is *pending*. A leaf restored by :func:`coarsened` whose certificate fails or comes
+    out above the other leaves' largest is replaced by the leaves it ``refines``, certified in
+    a second batch, so undoing a split never raises the box's bound. *rechecked*: the leaves
+    handed to those batches. *certify* replaces
     :func:`~workbench.worstcase.certify.box.subbox.certify_sub_box` (same task and record).
     """
     certify = certify or certify_sub_box
@@ -251,9 +294,34 @@ def certify_leaves(
     batch = run_tasks(certify, tasks, label="box certificates (leaves)", **run)
     if batch.interrupted:
         raise KeyboardInterrupt
+    rechecked = len(tasks)
+    results = list(batch.results)
+    plain = [g for r, g in zip(todo, results, strict=True) if "refines" not in r]
+    top = max((g["bound"] for g in done + plain if g is not None and g["certified"]), default=None)
+    undone = [  # an undone split whose certificate is not below the other leaves: redo it
+        j
+        for j, (r, g) in enumerate(zip(todo, results, strict=True))
+        if "refines" in r and (g is None or not g["certified"] or top is None or g["bound"] > top)
+    ]
+    if undone:
+        parts = [(j, q) for j in undone for q in todo[j]["refines"]]
+        redo = run_tasks(
+            certify,
+            [
+                (study, q["box"], controller, c_grid, pieces, q.get("start"), q.get("candidate"))
+                for _, q in parts
+            ],
+            label="box certificates (leaves of undone splits)",
+            **run,
+        )
+        if redo.interrupted:
+            raise KeyboardInterrupt
+        rechecked += len(parts)
+        todo = [r for j, r in enumerate(todo) if j not in undone] + [q for _, q in parts]
+        results = [g for j, g in enumerate(results) if j not in undone] + list(redo.results)
     failed: list[dict[str, Any]] = []
     again: list[tuple[SubBox, Any]] = []
-    for r, got in zip(todo, batch.results, strict=True):
+    for r, got in zip(todo, results, strict=True):
         if got is not None and got["certified"]:
             done.append(got)
         else:
@@ -272,7 +340,7 @@ def certify_leaves(
         run,
         "box certificates (halves of failed leaves)",
     )
-    return done + more, failed + lost, pending, len(todo), spent
+    return done + more, failed + lost, pending, rechecked, spent
 
 
 def box_bound(
