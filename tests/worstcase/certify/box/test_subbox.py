@@ -422,19 +422,22 @@ def test_initial_depth_is_the_smallest_that_closes(monkeypatch: pytest.MonkeyPat
 
     seen: list[float] = []
 
-    def closes(_study: Any, box: SubBox, _controller: str, _c: float) -> bool:
+    def closes(_study: Any, box: SubBox, _controller: str, _c: float) -> tuple[float] | None:
         lo, hi = box.omega_scale
         seen.append(float(hi - lo))
         assert float(lo + hi) / 2 == pytest.approx(1.0)  # probes are centred on the box
-        return hi - lo <= Fraction(1, 10) + Fraction(1, 10**12)
+        return (float(hi - lo),) if hi - lo <= Fraction(1, 10) + Fraction(1, 10**12) else None
 
-    monkeypatch.setattr(boxes, "closes_in_floats", closes)
+    monkeypatch.setattr(boxes, "float_weights", closes)
     whole = SubBox.of(
         {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
     )
     depth, probes = boxes.initial_depth(None, whole, "mrac_smc", 1.0, max_depth=6)
     assert depth == 2 and len(probes) == len(seen) == 3  # bisection over 0..6: 3, 1, 2
     assert [p["depth"] for p in probes] == [3, 1, 2]
+    weights = [p["weights"] for p in probes]  # the warm starts of the cells of their sizes
+    assert weights[1] is None and weights[0] == pytest.approx([0.05], abs=1e-12)
+    assert weights[2] == pytest.approx([0.1], abs=1e-12)
 
 
 def test_pieces_help_compares_the_two_storages(monkeypatch: pytest.MonkeyPatch) -> None:

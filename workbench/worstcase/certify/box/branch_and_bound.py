@@ -411,7 +411,9 @@ def box_bound(
     if closing:  # the cells' size: do the piecewise storage's extra LMIs pay there?
         pieces = pieces_help(study, SubBox.of(closing[-1]["box"]), controller, c_grid[-1])
         if not pieces and warm:  # the cells' warm start: the probe's fixed-point weights
-            start = float_weights(study, SubBox.of(closing[-1]["box"]), controller, c_grid[-1])
+            start = closing[-1].get("weights") or float_weights(
+                study, SubBox.of(closing[-1]["box"]), controller, c_grid[-1]
+            )
     screened = warm and not pieces and certify is None and start is not None
     cells = [whole]
     for _ in range(depth):

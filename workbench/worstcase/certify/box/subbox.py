@@ -221,7 +221,9 @@ def initial_depth(
 
     A heuristic that only saves failed certificates (soundness does not depend on it): the
     smallest depth at which the cell of that size *centred on the box's centre* closes in the
-    float search, found by bisection over ``0..max_depth``.
+    float search (:func:`float_weights`), found by bisection over ``0..max_depth``. Each probe
+    keeps the ``weights`` at its fixed point (None where it does not close): the warm start of
+    the cells of its size.
     """
     probes: list[dict[str, Any]] = []
     mid = {a: (lo + hi) / 2 for a, (lo, hi) in whole.ranges().items()}
@@ -236,8 +238,16 @@ def initial_depth(
     lo, hi = 0, max_depth
     while lo < hi:
         d = (lo + hi) // 2
-        ok = closes_in_floats(study, cell(d), controller, c)
-        probes.append({"depth": d, "box": cell(d).to_dict(), "closes": ok})
+        start = float_weights(study, cell(d), controller, c)
+        ok = start is not None
+        probes.append(
+            {
+                "depth": d,
+                "box": cell(d).to_dict(),
+                "closes": ok,
+                "weights": None if start is None else list(start),
+            }
+        )
         if ok:
             hi = d
         else:
