@@ -3,7 +3,8 @@
 No peer tool re-tunes this controller to certified figures, so the reference is the issue's
 target of 120 s on a 2-core machine: ``ratio`` = 120 / wall seconds (above 1 meets it). CPU
 seconds of this process and its finished children are reported beside the wall time, because on
-a shared machine the wall time mostly measures the other users.
+a shared machine the wall time mostly measures the other users. Beside the certified bounds
+(the chosen design's, the box's) stand the peaks found (lower bounds) and the box's found/bound.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ def design_default() -> dict[str, Any]:
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     d = result.data
+    box = d["robust"]["bound"]
     paper_found = d["paper"]["found"]
     chosen = d["chosen"]
     return {
@@ -56,4 +58,10 @@ def design_default() -> dict[str, Any]:
         "robust_bound": d["robust"]["bound"].get("bound"),
         "box_certificates": d["robust"]["bound"].get("certificates"),
         "box_wall_s": d["robust"]["bound"].get("wall_s"),
+        "chosen_found": chosen["found"],
+        "box_largest_found": box.get("largest_found"),
+        "box_found_over_bound": None
+        if not box.get("bound") or box.get("largest_found") is None
+        else box["largest_found"] / box["bound"],
+        "box_leaves": len(box.get("leaves") or []),
     }
