@@ -250,6 +250,7 @@ def test_design_refuses_a_users_files_before_designing(tmp_path, monkeypatch, ca
         raise AssertionError("the design ran before --out was checked")
 
     monkeypatch.setattr(design_command, "design", designed)
+    monkeypatch.setattr(design_command, "_design", designed)  # what `workbench design` runs
     mine = tmp_path / "mine.toml"
     mine.write_text("# my own study\n")
     assert main(["design", "--out", str(mine)]) == 2
