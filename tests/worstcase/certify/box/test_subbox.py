@@ -24,9 +24,11 @@ from workbench.worstcase.certify.box.branch_and_bound import box_bound
 from workbench.worstcase.certify.box.subbox import (
     AXES,
     SubBox,
+    _centre_problem,
     certify_sub_box,
     family_base,
     perturbation_of,
+    rechecked_proposal,
     screen_sub_box,
     split_axis,
     tiles,
@@ -237,6 +239,81 @@ def test_screened_tightening_certifies_what_it_keeps_or_keeps_the_cover() -> Non
     assert any(r["box"]["omega_scale"] == [1.1, 1.2] for r in leaves)
 
 
+def test_screened_leaves_are_certified_or_halved_and_still_tile() -> None:
+    """The final batch of a screened cover: every leaf certified from its proposal; a leaf that
+    does not certify is halved and its halves certified, so the leaves tile the box, all of
+    them certified, and the certificates of the halves are counted."""
+    from workbench.runtime.executors import run_tasks
+    from workbench.worstcase.certify.box.branch_and_bound import certify_leaves
+
+    whole = SubBox.of(
+        {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
+    )
+    screens = [fake_screen((None, b.to_dict(), "mrac_smc", (1.0,))) for b in _quarters(whole)]
+    run = {"executor": "local", "workers": 1, "quiet": True}
+    fails_wide = functools.partial(failing_wider, 0.06)  # the 0.1-wide quarters fail
+    leaves, failed, pending, rechecked, spent = certify_leaves(
+        None, screens, "mrac_smc", (1.0,), False, 8, run_tasks, run, fails_wide
+    )
+    assert rechecked == 4 and spent == 8 and len(failed) == 4 and not pending
+    assert len(leaves) == 8 and all(r["certified"] for r in leaves)
+    assert tiles([SubBox.of(r["box"]) for r in leaves], whole)
+    short = certify_leaves(None, screens, "mrac_smc", (1.0,), False, 5, run_tasks, run, fails_wide)
+    assert len(short[2]) == 3 and short[4] == 5  # three halves left: the box is not covered
+
+
+def test_splits_below_the_largest_leaf_are_undone_and_redone_when_that_is_worse() -> None:
+    """By hand: the quarters' bounds are 1.95, 2.05, 2.15, 2.25 (1 + centre + width), the worst
+    and the best are split (halves 2.175, 2.225 and 1.875, 1.925). The box's bound is 2.225, so
+    the split of the best quarter (1.95) bought nothing and is undone; if that quarter's own
+    certificate then came out above 2.225, its halves are certified instead."""
+    from workbench.runtime.executors import run_tasks
+    from workbench.worstcase.certify.box.branch_and_bound import certify_leaves, coarsened
+
+    whole = SubBox.of(
+        {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
+    )
+    quarters = [fake_screen((None, b.to_dict(), "mrac_smc", (1.0,))) for b in _quarters(whole)]
+    above: dict[int, dict[str, Any]] = {}
+    leaves = quarters[1:3]
+    for q in (quarters[0], quarters[3]):
+        for h in SubBox.of(q["box"]).split("omega_scale"):
+            half = fake_screen((None, h.to_dict(), "mrac_smc", (1.0,)))
+            above[id(half)] = q
+            leaves.append(half)
+    got = coarsened(leaves, above)
+    assert len(got) == 5 and tiles([SubBox.of(r["box"]) for r in got], whole)
+    (back,) = [r for r in got if "refines" in r]
+    assert back["box"]["omega_scale"] == [0.8, 0.9] and len(back["refines"]) == 2
+    assert max(r["bound"] for r in got) == pytest.approx(2.225, abs=1e-12)
+    run = {"executor": "local", "workers": 1, "quiet": True}
+    for certify, count, rechecked in [(fake_sized, 5, 5), (worse_low_quarter, 6, 7)]:
+        out, failed, pending, n, spent = certify_leaves(
+            None, got, "mrac_smc", (1.0,), False, 8, run_tasks, run, certify
+        )
+        assert len(out) == count and n == rechecked and not failed and not pending
+        assert spent == 0 and all(r["certified"] for r in out)
+        assert tiles([SubBox.of(r["box"]) for r in out], whole)
+        assert max(r["bound"] for r in out) == pytest.approx(2.225, abs=1e-12)
+
+
+def worse_low_quarter(task: tuple[Any, ...]) -> dict[str, Any]:
+    """:func:`fake_sized`, with the quarter [0.8, 0.9] certified at 3 (above every other leaf)."""
+    got = fake_sized(task)
+    if task[1]["omega_scale"] == [0.8, 0.9]:
+        return {**got, "bound": 3.0}
+    return got
+
+
+def failing_wider(width: float, task: tuple[Any, ...]) -> dict[str, Any]:
+    """:func:`fake_sized`, failing on every sub-box wider than *width* in frequency."""
+    got = fake_sized(task)
+    lo, hi = task[1]["omega_scale"]
+    if hi - lo > width:
+        return {**got, "bound": None, "certified": False, "reason": "does not close"}
+    return got
+
+
 def _quarters(box: SubBox) -> list[SubBox]:
     a, b = box.split("omega_scale")
     return [*a.split("omega_scale"), *b.split("omega_scale")]
@@ -276,6 +353,23 @@ def test_warm_certificate_is_rechecked_and_lies_above_the_corners(study: Any) ->
     screened = screen_sub_box((study, right, "mrac_smc", (1.0,), False, first["weights"]))
     assert not screened["certified"] and screened["bound"] is not None
     assert screened["bound"] == pytest.approx(warm["bound"], rel=1e-6)  # proposed, then proven
+    # the screen's proposal, re-checked without searching again: the warm certificate itself
+    task = (study, right, "mrac_smc", (1.0,), False, first["weights"], screened["candidate"])
+    proven = certify_sub_box(task)
+    assert proven["certified"] and proven["warm"]
+    assert screened["bound"] <= proven["bound"] == pytest.approx(warm["bound"], rel=1e-12)
+    problem, pert = _centre_problem(study, SubBox.of(right), "mrac_smc")
+    assert rechecked_proposal(problem, pert, screened["candidate"]).certified
+    for scale in (0.5, 0.99):  # a claimed point below the least fixed point is refused
+        arrays = screened["candidate"]["arrays"]
+        lower = [v * scale for v in arrays["claimed"]]
+        forged = {**screened["candidate"], "arrays": {**arrays, "claimed": lower}}
+        assert rechecked_proposal(problem, pert, forged) is None
+        again = certify_sub_box((*task[:6], forged))  # ... and the searches certify it instead
+        assert again["certified"] and again["bound"] == pytest.approx(warm["bound"], rel=1e-12)
+    wider = {**right, "kp_scale": [0.9, 1.1]}  # the proposal of one box proves nothing of another
+    problem, pert = _centre_problem(study, SubBox.of(wider), "mrac_smc")
+    assert rechecked_proposal(problem, pert, screened["candidate"]) is None
 
 
 def test_plant_input_decomposition_matches_the_loop(study: Any) -> None:
@@ -328,19 +422,22 @@ def test_initial_depth_is_the_smallest_that_closes(monkeypatch: pytest.MonkeyPat
 
     seen: list[float] = []
 
-    def closes(_study: Any, box: SubBox, _controller: str, _c: float) -> bool:
+    def closes(_study: Any, box: SubBox, _controller: str, _c: float) -> tuple[float] | None:
         lo, hi = box.omega_scale
         seen.append(float(hi - lo))
         assert float(lo + hi) / 2 == pytest.approx(1.0)  # probes are centred on the box
-        return hi - lo <= Fraction(1, 10) + Fraction(1, 10**12)
+        return (float(hi - lo),) if hi - lo <= Fraction(1, 10) + Fraction(1, 10**12) else None
 
-    monkeypatch.setattr(boxes, "closes_in_floats", closes)
+    monkeypatch.setattr(boxes, "float_weights", closes)
     whole = SubBox.of(
         {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
     )
     depth, probes = boxes.initial_depth(None, whole, "mrac_smc", 1.0, max_depth=6)
     assert depth == 2 and len(probes) == len(seen) == 3  # bisection over 0..6: 3, 1, 2
     assert [p["depth"] for p in probes] == [3, 1, 2]
+    weights = [p["weights"] for p in probes]  # the warm starts of the cells of their sizes
+    assert weights[1] is None and weights[0] == pytest.approx([0.05], abs=1e-12)
+    assert weights[2] == pytest.approx([0.1], abs=1e-12)
 
 
 def test_pieces_help_compares_the_two_storages(monkeypatch: pytest.MonkeyPatch) -> None:
