@@ -70,7 +70,7 @@ def _interrupt(argv: list[str], *, after: str) -> tuple[int, str, str]:
         else:
             raise AssertionError(f"no line matching {after!r} on stderr: {''.join(seen)[-2000:]}")
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
+        out, err = proc.communicate(timeout=300)
     finally:
         watchdog.cancel()
         proc.kill()

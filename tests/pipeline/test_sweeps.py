@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import signal
 import subprocess
@@ -288,6 +289,7 @@ def test_ctrl_c_on_the_cli_prints_the_completed_points(short_study_file) -> None
 
 @pytest.mark.slow
 def test_worstcase_per_point_equals_a_direct_search(study) -> None:
+    from workbench.pipeline.shared import certify_shared
     from workbench.worstcase.search.driver import search_worst_case as worstcase
 
     small = with_overrides(
@@ -303,8 +305,12 @@ def test_worstcase_per_point_equals_a_direct_search(study) -> None:
     )
     for p in result.data["points"]:
         assert p["status"] == "done"
+        point = with_overrides(small, p["params"])
+        # the point's certificate as the sweep's run computed it (the persistent cache); the
+        # search, whose found peak is compared, runs anew
+        certify = functools.partial(certify_shared, point.hash)
         direct = worstcase(
-            study=with_overrides(small, p["params"]), controller="mrac_smc", objective="peak"
+            study=point, controller="mrac_smc", objective="peak", certify=certify
         ).data
         assert p["worstcase"]["dbar"] == p["params"]["worstcase.dbar"]
         assert p["worstcase"]["found"] == direct["found"]
