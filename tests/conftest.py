@@ -11,8 +11,73 @@ from __future__ import annotations
 
 import os
 
+import pytest
 from hypothesis import settings
 
 settings.register_profile("default", derandomize=True, print_blob=True)
 settings.register_profile("explore", derandomize=False, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
+
+
+#: Seconds per test of the longest tests (by function name, parameters aside), measured with
+#: ``--durations`` on the 2-core machine under load; every other test counts as :data:`OTHER_S`
+#: (the mean of the others), each case of a parametrized one as :data:`CASE_S` (the many cases
+#: of the exact-arithmetic and parser tests take milliseconds).
+#: Only the order of the run depends on these: the most expensive files start first, so that no
+#: long test starts last while the other worker idles. A stale entry costs time, never a verdict.
+COST_S: dict[str, float] = {
+    "test_a_killed_design_resumes_and_ends_as_an_uninterrupted_one": 221,
+    "test_certified_design_recertifies_every_pareto_point": 168,
+    "test_worstcase_per_point_equals_a_direct_search": 38,
+    "test_simulate_runs_on_the_new_study": 29,
+    "test_finer_windows_reach_dbar_2": 28,
+    "test_new_writes_a_study_modes_and_prove_run_on": 24,
+    "test_a_full_disk_during_report_leaves_the_previous_report_intact": 23,
+    "test_real_steps_end_to_end_on_a_short_study": 19,
+    "test_every_search_method_keeps_what_it_found": 18,
+    "test_simulate_command_saves_result_and_figure": 15,
+    "test_reading_every_public_name_never_imports_pyplot": 14,
+    "test_committed_box_bound_covers_the_box_and_its_worst_leaf_recertifies": 14,
+    "test_user_copies_of_the_design_plant_give_the_same_simulation_and_proofs": 13,
+    "test_centred_certificate_is_tighter_and_above_every_signal": 13,
+    "test_dask_and_local_executors_give_identical_points": 12,
+    "test_report_loads_cleanly": 11,
+    "test_dense_report_figures_are_sharp": 11,
+    "test_reaches_beyond_the_excursion_fixed_point": 11,
+    "test_the_report_draws_a_dense_scenario_as_png_alone_as_its_svg_is_never_kept": 11,
+    "test_ctrl_c_on_the_cli_prints_the_completed_points": 10,
+    "test_a_damaged_library_is_rebuilt_with_one_warning": 8,
+    "test_no_attack_exceeds_a_certified_bound": 8,
+    "test_a_simulation_and_a_certificate_are_bit_identical_in_a_fresh_process": 8,
+    "test_a_mismatching_model_makes_the_certificate_null": 8,
+    "test_dispatch_lists_every_method_tried": 8,
+    "test_contract_keys": 7,
+    "test_a_scheduler_lost_mid_sweep_is_one_line_exit_2_and_keeps_the_finished_point": 7,
+    "test_the_python_block_of_the_readme_runs": 7,
+    "test_pdf_opens_with_numbered_pages": 6,
+    "test_recheck_rejects_tampered_certificates": 6,
+}
+OTHER_S = 0.3
+CASE_S = 0.02
+
+
+@pytest.hookimpl(trylast=True)  # after ``-m`` has deselected: the costs of what runs
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the most expensive test files first, each file's tests in their own order.
+
+    With ``--dist loadfile`` (pyproject's addopts) pytest-xdist hands out whole files, in this
+    order, to whichever worker is free: module fixtures are built once, and the long files are
+    spread over the workers before the short ones fill the gaps.
+    """
+    cost: dict[str, float] = {}
+    first: dict[str, int] = {}
+    for i, item in enumerate(items):
+        path = _file(item)
+        other = CASE_S if "[" in item.name else OTHER_S
+        cost[path] = cost.get(path, 0.0) + COST_S.get(item.name.split("[")[0], other)
+        first.setdefault(path, i)
+    items.sort(key=lambda item: (-cost[_file(item)], first[_file(item)]))
+
+
+def _file(item: pytest.Item) -> str:
+    return item.nodeid.partition("::")[0]
