@@ -55,8 +55,13 @@ def command(
 
     ``drift_from`` (objective ``drift`` only) measures the drift from ``theta_star`` or from
     ``theta0``. A KeyboardInterrupt during the search keeps the best signal so far
-    (``interrupted: true``).
+    (``interrupted: true``). The certificate comes through the persistent certificate cache
+    (:mod:`workbench.pipeline.shared`), as in ``workbench run``: asking again for the same
+    problem reads the verified entry instead of proving it again.
     """
+    import functools
+
+    from workbench.pipeline.shared import certify_shared
     from workbench.worstcase.search.driver import search_worst_case
 
     if out is not None:
@@ -71,6 +76,7 @@ def command(
         dbar=dbar,
         drift_from=drift_from,
         for_all_t=for_all_t,
+        certify=functools.partial(certify_shared, study.hash),
     )
     if out is not None:
         result.save(out)

@@ -197,3 +197,27 @@ def test_cli_bound_for_all_t(short_file: Path, capsys: Any) -> None:
     assert forever["finite_horizon_s"] >= doc["horizon_s"]
     assert main([*argv, "--json"]) == 0  # not asked: not computed
     assert "for_all_t" not in json.loads(capsys.readouterr().out)["bound_details"]
+
+
+def test_cli_asking_again_reads_the_verified_certificate(
+    short_file: Path, tmp_path: Path, capsys: Any, monkeypatch: Any
+) -> None:
+    from workbench.worstcase.certify import dispatch
+
+    monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path / "cache"))
+    monkeypatch.delenv("WORKBENCH_CACHE_MAX_MB", raising=False)
+    argv = ["worstcase", str(short_file), "--controller", "fixed", "--method", "random"]
+    argv += ["--budget", "2", "--json"]
+    assert main(argv) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["bound"] is not None and first["bound"] >= first["found"]
+    assert len(list((tmp_path / "cache" / "certificates").iterdir())) == 1
+
+    def no_second_proof(problem: Any, **kw: Any) -> Any:
+        raise AssertionError("the certificate was proven again")
+
+    monkeypatch.setattr(dispatch, "certify_bound", no_second_proof)
+    assert main(argv) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["bound"] == first["bound"]
+    assert again["bound_details"] == first["bound_details"]
