@@ -315,7 +315,9 @@ def test_bench_times_a_cold_and_a_cached_run_in_new_processes(tmp_path, monkeypa
     assert out["steps"] == {"modes": "computed", "prove": "computed"}
     assert out["cached"]["steps"] == {"modes": "cached", "prove": "cached"} and out["all_cached"]
     # new processes: the cold one slept 0.3 s, the cached one 0.05 s, plus interpreter start
-    assert out["cold_s"] >= 0.3 and out["cached_s"] >= 0.05 and out["cold_s"] > out["cached_s"]
+    # (which of the two took longer is not asserted: a start on a loaded machine can outlast
+    # the 0.25 s between the sleeps)
+    assert out["cold_s"] >= 0.3 and out["cached_s"] >= 0.05
     assert out["peer_s"] == 30.0 and out["ratio"] == pytest.approx(30.0 / out["cold_s"])
     assert out["cached_ratio"] == pytest.approx(1.0 / out["cached_s"])
     assert out["cold"]["cpu_s"] > 0 and out["cold"]["report_s"] == 0.1
