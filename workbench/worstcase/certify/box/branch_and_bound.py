@@ -59,6 +59,21 @@ def _start(parent: dict[str, Any], start: Any, warm: bool) -> Any:
     return (parent.get("weights") or start) if warm else None
 
 
+def _batch(run_tasks: Any, unit: Any, tasks: list[Any], label: str, run: dict[str, Any]) -> list:
+    """*unit* over *tasks* in one batch of *run_tasks*: its results, in order (a Ctrl-C during
+    the batch is raised here as KeyboardInterrupt)."""
+    batch = run_tasks(unit, tasks, label=label, **run)
+    if batch.interrupted:
+        raise KeyboardInterrupt
+    return list(batch.results)
+
+
+def _leaf_task(study: Any, r: dict[str, Any], controller: str, c_grid: Any, pieces: bool) -> tuple:
+    """The task certifying screened leaf *r* (:func:`certify_sub_box`): its box, warm start and
+    its screen's proposal."""
+    return (study, r["box"], controller, c_grid, pieces, r.get("start"), r.get("candidate"))
+
+
 def tighten_worst(
     study: Any,
     leaves: list[dict[str, Any]],
@@ -112,21 +127,20 @@ def tighten_worst(
         open_ = [r for r in leaves if id(r) not in kept]
         parents = open_[: min(PARENTS, (budget - spent) // 2)]
         halves = [(p, h) for p in parents for h in _halves(p)]
-        batch = run_tasks(
+        screened = _batch(
+            run_tasks,
             screen,
             [
                 (study, h.to_dict(), controller, c_grid, pieces, _start(p, start, warm))
                 for p, h in halves
             ],
-            label="box bound tightening",
-            **run,
+            "box bound tightening",
+            run,
         )
-        if batch.interrupted:
-            raise KeyboardInterrupt
         spent += len(halves)
-        tried.extend(batch.results)
+        tried.extend(screened)
         for j, parent in enumerate(parents):
-            pair = batch.results[2 * j : 2 * j + 2]
+            pair = screened[2 * j : 2 * j + 2]
             if (
                 all(r is not None and r["bound"] is not None for r in pair)
                 and max(
@@ -148,15 +162,14 @@ def tighten_worst(
     unproven = [r for r in leaves if not r["certified"]]
     if not unproven:
         return spent, leaves
-    batch = run_tasks(
+    got_all = _batch(
+        run_tasks,
         certify,
         [(study, r["box"], controller, c_grid, pieces, r.get("start")) for r in unproven],
-        label="box bound tightening (certificates)",
-        **run,
+        "box bound tightening (certificates)",
+        run,
     )
-    if batch.interrupted:
-        raise KeyboardInterrupt
-    proven = {id(r): got for r, got in zip(unproven, batch.results, strict=True)}
+    proven = {id(r): got for r, got in zip(unproven, got_all, strict=True)}
     failed_roots = {id(root[id(r)]) for r in unproven if not (proven[id(r)] or {}).get("certified")}
     out: list[dict[str, Any]] = []
     restored: set[int] = set()
@@ -235,13 +248,11 @@ def _generations(
         batch_cells = pending[: budget - spent]
         rest = pending[len(batch_cells) :]
         tasks = [(study, b.to_dict(), controller, c_grid, pieces, w) for b, w in batch_cells]
-        batch = run_tasks(unit, tasks, label=f"{label} (generation {generation + 1})", **run)
-        if batch.interrupted:
-            raise KeyboardInterrupt
+        results = _batch(run_tasks, unit, tasks, f"{label} (generation {generation + 1})", run)
         spent += len(batch_cells)
         generation += 1
         nxt: list[tuple[SubBox, Any]] = list(rest)
-        for (b, w), r in zip(batch_cells, batch.results, strict=True):
+        for (b, w), r in zip(batch_cells, results, strict=True):
             if r is not None and accept(r):
                 leaves.append(r)
             else:
@@ -287,15 +298,9 @@ def certify_leaves(
     certify = certify or certify_sub_box
     done = [r for r in leaves if r["certified"]]
     todo = [r for r in leaves if not r["certified"]]
-    tasks = [
-        (study, r["box"], controller, c_grid, pieces, r.get("start"), r.get("candidate"))
-        for r in todo
-    ]
-    batch = run_tasks(certify, tasks, label="box certificates (leaves)", **run)
-    if batch.interrupted:
-        raise KeyboardInterrupt
+    tasks = [_leaf_task(study, r, controller, c_grid, pieces) for r in todo]
+    results = _batch(run_tasks, certify, tasks, "box certificates (leaves)", run)
     rechecked = len(tasks)
-    results = list(batch.results)
     plain = [g for r, g in zip(todo, results, strict=True) if "refines" not in r]
     top = max((g["bound"] for g in done + plain if g is not None and g["certified"]), default=None)
     undone = [  # an undone split whose certificate is not below the other leaves: redo it
@@ -305,20 +310,16 @@ def certify_leaves(
     ]
     if undone:
         parts = [(j, q) for j in undone for q in todo[j]["refines"]]
-        redo = run_tasks(
+        redo = _batch(
+            run_tasks,
             certify,
-            [
-                (study, q["box"], controller, c_grid, pieces, q.get("start"), q.get("candidate"))
-                for _, q in parts
-            ],
-            label="box certificates (leaves of undone splits)",
-            **run,
+            [_leaf_task(study, q, controller, c_grid, pieces) for _, q in parts],
+            "box certificates (leaves of undone splits)",
+            run,
         )
-        if redo.interrupted:
-            raise KeyboardInterrupt
         rechecked += len(parts)
         todo = [r for j, r in enumerate(todo) if j not in undone] + [q for _, q in parts]
-        results = [g for j, g in enumerate(results) if j not in undone] + list(redo.results)
+        results = [g for j, g in enumerate(results) if j not in undone] + redo
     failed: list[dict[str, Any]] = []
     again: list[tuple[SubBox, Any]] = []
     for r, got in zip(todo, results, strict=True):
