@@ -275,7 +275,7 @@ CERTIFICATES = (
     ("workbench.worstcase.certify.linear", "ASSUMPTIONS"),
     ("workbench.worstcase.certify.fixed_smc.small_gain", "SMC_ASSUMPTIONS"),
     ("workbench.worstcase.certify.adaptive.search", "ASSUMPTIONS"),
-    ("workbench.worstcase.certify.adaptive.windowed", "ASSUMPTIONS"),
+    ("workbench.worstcase.certify.adaptive.windowed.argument", "ASSUMPTIONS"),
 )
 
 

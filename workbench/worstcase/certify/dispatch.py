@@ -12,7 +12,7 @@ controller                argument
 ``mrac``, ``mrac_smc``    the excursion fixed point
                           (:func:`workbench.worstcase.certify.adaptive.search.adaptive_bound`)
                           and the windowed certificate
-                          (:func:`workbench.worstcase.certify.adaptive.windowed_search.windowed_bound`):
+                          (:func:`workbench.worstcase.certify.adaptive.windowed.search.windowed_bound`):
                           both are tried, the tighter certified one is the bound
 ========================  ==========================================================
 
@@ -35,7 +35,7 @@ import numpy as np
 
 from workbench.control.loop import ADAPTIVE_CONTROLLERS
 from workbench.worstcase.certify.adaptive.search import adaptive_bound
-from workbench.worstcase.certify.adaptive.windowed_search import windowed_bound
+from workbench.worstcase.certify.adaptive.windowed.search import windowed_bound
 from workbench.worstcase.certify.certificate import BoundCertificate
 
 PEAK_OBJECTIVES = ("peak", "final")

@@ -12,9 +12,9 @@ import pytest
 
 from workbench.study.model import load_study, with_overrides
 from workbench.worstcase.certify.adaptive.search import adaptive_bound
-from workbench.worstcase.certify.adaptive.windowed import METHOD
-from workbench.worstcase.certify.adaptive.windowed_recheck import recheck_windowed
-from workbench.worstcase.certify.adaptive.windowed_search import windowed_bound
+from workbench.worstcase.certify.adaptive.windowed.argument import METHOD
+from workbench.worstcase.certify.adaptive.windowed.recheck import recheck_windowed
+from workbench.worstcase.certify.adaptive.windowed.search import windowed_bound
 from workbench.worstcase.certify.certificate import CHECK_FAILED, BoundCertificate
 from workbench.worstcase.certify.dispatch import certify_bound
 from workbench.worstcase.linear import bounds
@@ -152,7 +152,7 @@ def test_finer_windows_reach_dbar_2(attack_signals: Any) -> None:
 def test_a_finer_cut_only_after_a_late_divergence(
     mrac: tuple[Any, BoundCertificate], monkeypatch: pytest.MonkeyPatch, window: int, finer: bool
 ) -> None:
-    from workbench.worstcase.certify.adaptive import windowed_search
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
     from workbench.worstcase.certify.certificate import DIVERGES
 
     problem, _ = mrac
@@ -252,7 +252,8 @@ def test_centre_shift_is_exact(study: Any) -> None:
 
 def _solves_and_bound(problem: Any, monkeypatch: pytest.MonkeyPatch, stop: float) -> Any:
     """The windowed certificate with ``STOP_GAIN = stop`` and how many LMIs its search solved."""
-    from workbench.worstcase.certify.adaptive import dissipation, windowed_search
+    from workbench.worstcase.certify.adaptive import dissipation
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
 
     calls: list[int] = []
     solve = dissipation.RateSolver.solve
@@ -272,7 +273,7 @@ def _early_stop_is_free(problem: Any, monkeypatch: pytest.MonkeyPatch) -> tuple[
     """STOP_GAIN against solving every round (``STOP_GAIN = 0``, the search before it): both
     certified and re-checked, the early-stopped bound no looser than KEEP (a round after a small
     gain gains less than KEEP and is discarded); the two solve counts."""
-    from workbench.worstcase.certify.adaptive import windowed_search
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
 
     stopped, n_stopped = _solves_and_bound(problem, monkeypatch, windowed_search.STOP_GAIN)
     full, n_full = _solves_and_bound(problem, monkeypatch, 0.0)
@@ -288,7 +289,7 @@ def test_the_early_stop_is_as_tight_as_every_round(
 ) -> None:
     """The fixture's certificate (early stop) against the search solving every round: no looser
     than KEEP, and the early-stopped search solves no more LMIs."""
-    from workbench.worstcase.certify.adaptive import windowed_search
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
 
     problem, cert = mrac
     full, n_full = _solves_and_bound(problem, monkeypatch, 0.0)

@@ -92,7 +92,7 @@ INFLATE = 1e-4
 #: (relative).
 KEEP = 1e-4
 #: After a re-solve that tightened by less than STOP_GAIN no further one is tried: the rule and
-#: the value of :data:`~workbench.worstcase.certify.adaptive.windowed_search.STOP_GAIN` (here a
+#: the value of :data:`~workbench.worstcase.certify.adaptive.windowed.search.STOP_GAIN` (here a
 #: re-solve after one that gained g gained at most 0.003 g on the paper study).
 STOP_GAIN = 7e-4
 

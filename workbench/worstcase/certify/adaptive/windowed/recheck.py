@@ -1,7 +1,7 @@
 """The validated re-check of a windowed certificate (the argument:
-:mod:`workbench.worstcase.certify.adaptive.windowed`): the exact model rebuilt, every matrix
-inequality decided in rational arithmetic, the l1 chunks enclosed from above, and the map
-evaluated in arb balls at the claim.
+:mod:`workbench.worstcase.certify.adaptive.windowed.argument`): the exact model rebuilt,
+every matrix inequality decided in rational arithmetic, the l1 chunks enclosed from above, and
+the map evaluated in arb balls at the claim.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from workbench.worstcase.certify.adaptive.recheck import (
     passed,
     rounding_terms,
 )
-from workbench.worstcase.certify.adaptive.windowed import (
+from workbench.worstcase.certify.adaptive.windowed.argument import (
     Windowed,
     windowed_map,
 )

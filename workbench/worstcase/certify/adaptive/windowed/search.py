@@ -1,7 +1,8 @@
 """The float search of the windowed certificate (the argument:
-:mod:`workbench.worstcase.certify.adaptive.windowed`): multipliers, dissipation storages and a
-strict post-fixed point of the windowed map, re-centred where that tightens, each candidate
-handed to :func:`~workbench.worstcase.certify.adaptive.windowed_recheck.recheck_windowed`.
+:mod:`workbench.worstcase.certify.adaptive.windowed.argument`): multipliers, dissipation
+storages and a strict post-fixed point of the windowed map, re-centred where that tightens,
+each candidate handed to
+:func:`~workbench.worstcase.certify.adaptive.windowed.recheck.recheck_windowed`.
 Nothing here is proven; :func:`windowed_bound` keeps only what the re-check passes.
 """
 
@@ -27,14 +28,14 @@ from workbench.worstcase.certify.adaptive.model import (
 from workbench.worstcase.certify.adaptive.recheck import (
     certified,
 )
-from workbench.worstcase.certify.adaptive.windowed import (
+from workbench.worstcase.certify.adaptive.windowed.argument import (
     ASSUMPTIONS,
     METHOD,
     Windowed,
     WindowFailed,
     windowed_map,
 )
-from workbench.worstcase.certify.adaptive.windowed_recheck import recheck_windowed
+from workbench.worstcase.certify.adaptive.windowed.recheck import recheck_windowed
 from workbench.worstcase.certify.certificate import (
     DIVERGES,
     NOT_CONVERGED,

@@ -69,10 +69,10 @@ the loop is frozen at (:func:`~workbench.worstcase.certify.adaptive.model.build_
 inside and the bootstrap is unchanged. theta drifts one way (the adaptation integral of
 :math:`y\varphi_1` has a sign on the paper study), so freezing at the centre of the proven
 range of :math:`\theta(T)` halves the excursion the frozen loop carries
-(:func:`~workbench.worstcase.certify.adaptive.windowed_search._recentred`).
+(:func:`~workbench.worstcase.certify.adaptive.windowed.search._recentred`).
 
 Soundness: the float search proposes the multipliers and the claim;
-:func:`~workbench.worstcase.certify.adaptive.windowed_recheck.recheck_windowed` rebuilds the exact
+:func:`~workbench.worstcase.certify.adaptive.windowed.recheck.recheck_windowed` rebuilds the exact
 model, decides every matrix inequality in exact rational arithmetic
 (:func:`~workbench.worstcase.certify.adaptive.dissipation.check_rate`,
 :func:`~workbench.worstcase.certify.adaptive.dissipation.check_lyapunov`), bounds each chunk
@@ -84,9 +84,9 @@ proven rounding terms of
 balls at the claim, which must be a strict post-fixed point.
 
 The module holds the argument and its map, shared by the float search
-(:mod:`~workbench.worstcase.certify.adaptive.windowed_search`, with the public entry
-:func:`~workbench.worstcase.certify.adaptive.windowed_search.windowed_bound`) and the
-validated re-check (:mod:`~workbench.worstcase.certify.adaptive.windowed_recheck`).
+(:mod:`~workbench.worstcase.certify.adaptive.windowed.search`, with the public entry
+:func:`~workbench.worstcase.certify.adaptive.windowed.search.windowed_bound`) and the
+validated re-check (:mod:`~workbench.worstcase.certify.adaptive.windowed.recheck`).
 """
 
 from __future__ import annotations
