@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from workbench.design import retune as retune_mod
+from workbench.design import ranking as ranking_mod
 from workbench.design.search import Mode
 
 RATIO = 1.05  # the fake certifier's bound over the found peak
@@ -30,12 +30,12 @@ def rec(found: float, **extra: float) -> dict[str, Any]:
 
 @pytest.fixture
 def fake(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(retune_mod, "certify_task", fake_certify)
+    monkeypatch.setattr(ranking_mod, "certify_task", fake_certify)
 
 
 def rank(final: list, feasible: list, mode: Mode = CERTIFIED_PEAK) -> dict[str, Any]:
     paper = rec(9.0)
-    got = retune_mod.rank_by_bound(None, paper, final, feasible, mode, {"workers": 2})  # type: ignore[arg-type]
+    got = ranking_mod.rank_by_bound(None, paper, final, feasible, mode, {"workers": 2})  # type: ignore[arg-type]
     assert paper["bound"] == pytest.approx(RATIO * 1.0, rel=1e-15)  # the input design: always
     return got
 
@@ -63,7 +63,7 @@ def test_every_candidate_that_can_still_win_is_certified(fake: None) -> None:
 def test_the_budget_is_a_count_and_the_rest_is_unranked(
     fake: None, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(retune_mod, "RANK_MAX", 3)
+    monkeypatch.setattr(ranking_mod, "RANK_MAX", 3)
     final = [rec(10.0)]
     feasible = [rec(f, fails=1) for f in (1.0, 2.0, 3.0, 4.0, 5.0)]
     got = rank(final, feasible)

@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 
 from workbench.design import journal
-from workbench.design.evaluate import SEARCH_BUDGET, certify_task, evaluate_task
-from workbench.design.journal import run_tasks
+from workbench.design.evaluate import SEARCH_BUDGET, evaluate_task
 from workbench.design.margin import kyp_margin
+from workbench.design.ranking import rank_by_bound, store_certificate
 from workbench.design.search import Mode, pareto_layers, peak_of, score, search
 from workbench.design.space import current, free, overrides
 from workbench.design.studyfile import redesign_header, redesign_text
@@ -35,8 +35,6 @@ from workbench.study.text import with_header
 
 PARETO_MIN = 5
 PARETO_MAX = 6
-RANK_BATCH = 2  # candidate certificates per batch of the ranking (one per default worker)
-RANK_MAX = 12  # at most this many candidate certificates (the input design's comes on top)
 FIGURES = ("p0", "zeta_m", "omega_m", "lam", "eta", "a", "gamma_scale", "theta0_scale")
 
 
@@ -215,142 +213,6 @@ def _design(
     )
 
 
-def _certify_into(
-    study: Study,
-    items: list[tuple[dict[str, Any], dict[str, float] | None, bool]],
-    opts: dict[str, Any],
-    label: str,
-) -> None:
-    """Certify each ``(record, values, search)`` in one batch (``values`` None: the input
-    design); store ``bound``/``bound_details``, and a larger found peak when searched."""
-    tasks = [(study, values, s_) for _, values, s_ in items]
-    certs = run_tasks(certify_task, tasks, label=label, **opts)
-    if certs.interrupted:
-        raise KeyboardInterrupt
-    for (rec, _, _), got in zip(items, certs.results, strict=True):
-        _store_certificate(rec, got)
-
-
-def _store_certificate(rec: dict[str, Any], got: dict[str, Any]) -> None:
-    """Store :func:`certify_task`'s result *got* in the candidate record *rec*: its bound and
-    certificate, and its found peak where the search found a larger one."""
-    rec["bound"], rec["bound_details"] = got["certificate"]["bound"], got["certificate"]
-    if got["found"] is not None and got["found"] >= rec["found"]:
-        rec["found"], rec["found_method"] = got["found"], got["found_method"]
-
-
-def rank_by_bound(
-    study: Study,
-    paper: dict[str, Any],
-    final: list[dict[str, Any]],
-    feasible: list[dict[str, Any]],
-    mode: Mode,
-    opts: dict[str, Any],
-    certify_paper: bool = True,
-) -> dict[str, Any]:
-    """Certify the input design and every feasible candidate that can still have the smallest
-    certified bound, so that the design is ranked by the certified bound wherever it matters.
-    (The input design's bound ranks nothing; without *certify_paper* it is left to the caller.)
-
-    Soundness of the discard: a candidate's found peak is the peak of one admissible signal, a
-    lower bound on its true worst peak, which every certified bound of it is at least. A
-    candidate whose found peak exceeds the best certified bound so far is therefore certainly
-    worse than that design, and is not certified (a Pareto point among them keeps its found
-    peak, with ``bound`` None and that reason). The others, the Pareto points and every other
-    feasible candidate alike, are certified in increasing order of their found peak (the cheap
-    estimate), :data:`RANK_BATCH` at a time, until none is left or :data:`RANK_MAX` candidate
-    certificates are spent (a fixed count, so that the result does not depend on the
-    machine's speed); those left then are reported as ``unranked``. With the ``control_rms``
-    objective the Pareto points are certified as they are, without a discard.
-
-    Returns ``extra`` (the candidates tried that are not Pareto points) and ``summary`` (the
-    counts: ``tried``, ``certified``, ``extra_certified`` beyond the Pareto points,
-    ``discarded``, ``unranked``, ``best_bound``).
-    """
-    summary: dict[str, Any] = {
-        "by": "certified bound, wherever a candidate's found peak does not exceed the best "
-        "certified bound (a found peak is a lower bound on the candidate's true worst peak)",
-        "tried": 0,
-        "certified": 0,
-        "extra_certified": 0,
-        "discarded": 0,
-        "unranked": 0,
-        "budget": RANK_MAX,
-    }
-    if mode.objective != "certified_peak":
-        first = [(paper, None, True)] if certify_paper else []
-        _certify_into(
-            study,
-            [*first, *[(r, r["parameters"], False) for r in final]],
-            opts,
-            "design certificates",
-        )
-        summary.update(
-            by="not used: the objective is control RMS",
-            tried=len(final),
-            certified=sum(1 for r in final if r["bound"] is not None),
-        )
-        return {"extra": [], "summary": summary}
-    seen: list[dict[str, float]] = []
-    left: list[dict[str, Any]] = []
-    for r in sorted([*final, *feasible], key=lambda r: float(r["found"])):
-        if r["parameters"] not in seen:
-            seen.append(r["parameters"])
-            left.append(r)
-    done: list[dict[str, Any]] = []
-
-    def best_bound() -> float:
-        return min((float(r["bound"]) for r in done if r["bound"] is not None), default=math.inf)
-
-    def drop(limit: float) -> None:
-        nonlocal left
-        for r in left:
-            if float(r["found"]) > limit:
-                r["bound"] = None
-                r["bound_details"] = {
-                    "bound": None,
-                    "certified": False,
-                    "reason": f"not certified: its found peak {float(r['found']):.6g} exceeds "
-                    f"the certified bound {limit:.6g} of another candidate, so it cannot be "
-                    "the best",
-                }
-                summary["discarded"] += 1
-        left = [r for r in left if float(r["found"]) <= limit]
-
-    items: list[tuple[dict[str, Any], dict[str, float] | None, bool]] = (
-        [(paper, None, True)] if certify_paper else []
-    )
-    while True:
-        drop(best_bound())
-        room = max(0, RANK_MAX - len(done))
-        batch = left[: min(RANK_BATCH, room)]
-        if not batch and not items:
-            break
-        left = left[len(batch) :]
-        items += [(r, r["parameters"], False) for r in batch]
-        _certify_into(study, items, opts, "design certificates")
-        done += batch
-        items = []
-        if not batch:
-            break
-    drop(best_bound())
-    for r in left:
-        r["bound"] = None
-        r["bound_details"] = {
-            "bound": None,
-            "certified": False,
-            "reason": f"not certified: the design's budget of {RANK_MAX} candidate "
-            "certificates was spent on candidates with smaller found peaks",
-        }
-    summary["unranked"] = len(left)
-    summary["tried"] = len(done)
-    summary["certified"] = sum(1 for r in done if r["bound"] is not None)
-    summary["extra_certified"] = sum(1 for r in done if r not in final and r["bound"] is not None)
-    limit = best_bound()
-    summary["best_bound"] = None if limit == math.inf else limit
-    return {"extra": [r for r in done if r not in final], "summary": summary}
-
-
 NOTE = "workbench design, seed {seed}, ranked by {used}"
 
 
@@ -445,7 +307,7 @@ def _designed(
         workers=workers,
         also=[(study, None, True)],  # the input design's certificate, beside the searches
     )
-    _store_certificate(paper, data["robust"].pop("also")[0])
+    store_certificate(paper, data["robust"].pop("also")[0])
     data["paper"] = _point_record(paper, mode)
     nominal = data["robust"].pop("nominal")
     if nominal["found"] >= (data["chosen"]["found"] or 0.0):

@@ -16,7 +16,7 @@ bounds sit within a few per cent of the peaks found (found/bound 0.93 on the pap
 0.96 on the redesign). So the search ranks each candidate by its found peak; the Pareto points
 (found peak against control RMS) and the input design are then certified, then every other
 feasible candidate whose found peak (a lower bound on its worst peak) does not exceed the best
-certified bound so far (:func:`workbench.design.retune.rank_by_bound`), and the chosen design
+certified bound so far (:func:`workbench.design.ranking.rank_by_bound`), and the chosen design
 is the candidate with the smallest certified bound. Only certified values are reported as
 bounds; a point the certifier cannot bound has ``bound: null`` with the reason.
 ``control_rms``: the pooled control RMS over Figs 2-6, with the found peak not above the input
