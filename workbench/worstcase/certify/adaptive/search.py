@@ -82,7 +82,7 @@ from workbench.worstcase.certify.certificate import (
 from workbench.worstcase.linear.bounds import exp_integral, power_rows
 from workbench.worstcase.problem import WorstCaseProblem
 
-__all__ = ["adaptive_bound", "recheck_adaptive", "search_c"]
+__all__ = ["adaptive_bound", "recheck_adaptive", "search_c", "unproven_candidate"]
 
 METHOD = "excursion_fixed_point"
 C_GRID = (0.5, 0.8, 0.9, 1.0)
@@ -310,10 +310,11 @@ def search_c(
 # ------------------------------------------------------------------ the public entry
 
 
-def _candidate(
+def unproven_candidate(
     problem: WorstCaseProblem, s: Search, scan: list[dict[str, Any]], wall: float
 ) -> BoundCertificate:
-    """The float search's unproven candidate (``certified`` false), the re-check's input."""
+    """The float search's unproven candidate (``certified`` false), the re-check's input
+    (also built by the box cover's warm searches, :mod:`workbench.worstcase.certify.box.subbox`)."""
     m = s.model
     assert s.claimed is not None
     arrays: dict[str, np.ndarray] = {
@@ -445,7 +446,7 @@ def _validated(
 ) -> BoundCertificate:
     """The re-checked certificate of the float search's *best* (``certified`` false, with the
     reason, when the validated re-check fails)."""
-    cert = _candidate(problem, best, scan, wall)
+    cert = unproven_candidate(problem, best, scan, wall)
     check = recheck_adaptive(problem, cert, perturbation=perturbation)
     cand = {
         f"{METHOD} (float)": float(best.values["Y"])

@@ -340,10 +340,10 @@ def _weights_of(values: dict[str, Any], dbar: float, pert: PlantPerturbation) ->
 def _proposal(problem: Any, got: Any, c: float, t0: float) -> dict[str, Any]:
     """The warm search *got*'s unproven candidate as plain lists (picklable, journal-keyable):
     exactly what :func:`warm_certificate` would hand to the validated re-check."""
-    from workbench.worstcase.certify.adaptive.search import _candidate
+    from workbench.worstcase.certify.adaptive.search import unproven_candidate
 
     scan = [{"c": c, "segments": 1, "peak": got.values["Y"], "reason": None, "warm": True}]
-    cert = _candidate(problem, got, scan, time.perf_counter() - t0)
+    cert = unproven_candidate(problem, got, scan, time.perf_counter() - t0)
     return {
         "arrays": {k: np.asarray(v, float).tolist() for k, v in cert.arrays.items()},
         "details": cert.details,
