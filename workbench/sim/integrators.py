@@ -51,9 +51,10 @@ from workbench.control.loop import ClosedLoop
 from workbench.errors import ParameterError
 from workbench.sim import reuse
 from workbench.sim.jit import compile as jit
-from workbench.sim.jit.compile import compiled, compiled_scan, environment, last_status, reused
+from workbench.sim.jit.compile import compiled, environment, last_status, reused
 from workbench.sim.jit.index import compiled_known
 from workbench.sim.jit.lanes import compiled_scan_lanes
+from workbench.sim.jit.scan import compiled_scan
 
 T = TypeVar("T")
 
@@ -356,7 +357,7 @@ def rk4_summary_simulator(
         \\sum_k u_k^2,\\; \\max_k |u_k|\\Big]
 
     over the samples after each step. No per-step state history is kept: with ``jit`` the steps run
-    in one compiled C loop (:func:`workbench.sim.jit.compile.compiled_scan`); otherwise, and as the
+    in one compiled C loop (:func:`workbench.sim.jit.scan.compiled_scan`); otherwise, and as the
     fallback, as blocks inside blocks (``mapaccum`` of a ``mapaccum``) in CasADi's virtual machine,
     so memory stays small for thousands of runs either way.
     """

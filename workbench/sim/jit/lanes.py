@@ -1,6 +1,6 @@
 """Several runs of a compiled scan in lockstep, every variable a SIMD vector of the runs.
 
-``compiled_scan_lanes(...)`` is :func:`workbench.sim.jit.compile.compiled_scan` for ``lanes``
+``compiled_scan_lanes(...)`` is :func:`workbench.sim.jit.scan.compiled_scan` for ``lanes``
 independent runs at once: the step is emitted from its SX instructions as C on GCC vectors, so
 independent runs fill the pipeline while one waits on ``tanh``, and each run gets exactly the
 numbers of the scalar code (library functions are called lane by lane). Returns None where the
@@ -12,6 +12,7 @@ from __future__ import annotations
 import casadi as ca
 
 from workbench.sim.jit import compile as jit
+from workbench.sim.jit import scan
 
 # SX operations the lane-wise emitter of compiled_scan_lanes knows, as C on vectors ``a``, ``b``
 _VEC_BINARY = {ca.OP_ADD: "{a} + {b}", ca.OP_SUB: "{a} - {b}", ca.OP_MUL: "{a} * {b}"}
@@ -150,7 +151,7 @@ def compiled_scan_lanes(
     vec = _lane_step(step, vec_name, lanes)
     dense_out = all(final.sparsity_out(i).is_dense() for i in range(final.n_out()))
     columns = all(final.size2_out(i) == 1 for i in range(final.n_out()))
-    if vec is None or not (dense_out and columns and jit.scan_shapes_ok(init, step, final)):
+    if vec is None or not (dense_out and columns and scan.scan_shapes_ok(init, step, final)):
         jit.set_status("fallback: operation not supported in lanes")
         return None
     nz, m, n_out = step.nnz_in(0), step.nnz_in(1), final.n_out()
@@ -162,7 +163,7 @@ def compiled_scan_lanes(
         f"static const casadi_int {name}_sp_o{i}[3] = {{{final.size1_out(i)}, {lanes}, 1}};\n"
         for i in range(n_out)
     )
-    driver = (_LANES_C + jit.C_INTERFACE).format(
+    driver = (_LANES_C + scan.C_INTERFACE).format(
         name=name,
         lanes=lanes,
         n=n_steps,
@@ -176,7 +177,7 @@ def compiled_scan_lanes(
         final=final.name(),
         out_sizes=", ".join(str(final.size1_out(i)) for i in range(n_out)),
         out_sparsities=out_sp,
-        **jit.interface_cases(name, names_in, names_out, n_out),
+        **scan.interface_cases(name, names_in, names_out, n_out),
         sz_arg=n_in + max(init.sz_arg(), final.sz_arg()),
         sz_res=n_out + max(init.sz_res(), final.sz_res()),
         sz_iw=max(init.sz_iw(), final.sz_iw()),
