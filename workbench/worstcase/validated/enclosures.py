@@ -10,14 +10,43 @@ rational number it represents.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections import OrderedDict
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import Any, TypeVar
 
 import numpy as np
 from flint import arb, arb_mat, ctx
 
 PRECISION = 96  # bits of the ball arithmetic
 TAYLOR_ORDER = 4
+
+#: Shared ball data kept per process, most recently used last: the state flows of
+#: :class:`Response` by (reduced ``A``, ``B``, horizon, precision), and the ball exponentials
+#: of :class:`Flow` by (matrix, grid step, precision). Each is a function of those numbers
+#: alone, so the channels of one model that share a (reduced) state matrix and input column
+#: compute them once and get the same balls they would compute alone.
+KEPT_FLOWS = 16
+KEPT_POWERS = 32
+_FLOWS: OrderedDict[tuple[Any, ...], Flow] = OrderedDict()
+_POWERS: OrderedDict[tuple[Any, ...], dict[int, arb_mat]] = OrderedDict()
+
+_V = TypeVar("_V")
+
+
+def _kept(
+    store: OrderedDict[tuple[Any, ...], _V], key: tuple[Any, ...], make: Callable[[], _V], size: int
+) -> _V:
+    """``store[key]``, made by *make* when absent; at most *size* entries, least recent out."""
+    got = store.get(key)
+    if got is None:
+        got = make()
+        store[key] = got
+        while len(store) > size:
+            store.popitem(last=False)
+    else:
+        store.move_to_end(key)
+    return got
 
 
 @contextmanager
@@ -68,12 +97,17 @@ class Flow:
     (as :math:`j! \ge N! (N + 1)^{j - N}`), added as a ball to every entry. A point costs a few
     ball matrix-vector products instead of a ball exponential and stays a proven enclosure;
     a point outside ``[0, T]`` gets its exponential directly.
+
+    *key*, when given, names ``M`` exactly (its floats): flows of the same matrix on the same
+    grid then share the exponentials :math:`E_j` (:data:`_POWERS`).
     """
 
     TERMS = 5  # N: with x <= 2^-20, R <= 7e-33 ||z||, below the 96-bit ulp
     SHIFT = 20  # ||M|| h <= 2^-SHIFT
 
-    def __init__(self, M: arb_mat, z0: arb_mat, norm: arb, horizon: float) -> None:
+    def __init__(
+        self, M: arb_mat, z0: arb_mat, norm: arb, horizon: float, key: bytes | None = None
+    ) -> None:
         self.M = M
         self.norm = norm  # proven upper bound of ||M||_inf
         self.n = z0.nrows()
@@ -83,7 +117,9 @@ class Flow:
             self.K -= 1
         self.h = math.ldexp(horizon, -self.K)
         self.cells = 2**self.K
-        self._E: dict[int, arb_mat] = {}
+        self._E: dict[int, arb_mat] = (
+            {} if key is None else _kept(_POWERS, (key, self.h, ctx.prec), dict, KEPT_POWERS)
+        )
         self._anchor: dict[int, arb_mat] = {0: z0}
         self._z: dict[float, arb_mat] = {}
         self.z0 = z0
@@ -98,10 +134,19 @@ class Flow:
     def anchor(self, k: int) -> arb_mat:
         """Enclosure of ``z(k h)``, ``0 <= k <= 2^K``."""
         z = self._anchor.get(k)
-        if z is None:
-            low = k & -k
-            z = self._power(low.bit_length() - 1) * self.anchor(k - low)
-            self._anchor[k] = z
+        if z is not None:
+            return z
+        chain = []  # k, then k with its lowest bits cleared one by one, down to a cached anchor
+        while z is None:
+            chain.append(k)
+            k -= k & -k
+            z = self._anchor.get(k)
+        powers, anchors = self._E, self._anchor
+        for k in reversed(chain):  # z(k) = E_(lowest bit of k) z(k - lowest bit)
+            j = (k & -k).bit_length() - 1
+            E = powers.get(j)
+            z = (self._power(j) if E is None else E) * z
+            anchors[k] = z
         return z
 
     def at(self, t: float) -> arb_mat:
@@ -117,19 +162,39 @@ class Flow:
             self._z[t] = z
             return z
         base = self.anchor(k)
+        M = self.M
         total, term = base, base
         for j in range(1, self.TERMS):
-            term = (self.M * term) * (tau / j)
+            term = (M * term) * (tau / j)
             total = total + term
         N = self.TERMS
-        size = max((abs(base[i, 0]) for i in range(self.n)), key=lambda v: float(v.upper()))
+        size = largest_abs(base)
         power = arb(1)
         for _ in range(N):
             power *= x
         rem = float_up(power / math.factorial(N) * size / (1 - x / (N + 1)))
-        z = total + arb_mat([[arb(0, rem)] for _ in range(self.n)])
+        z = total + arb_mat(self.n, 1, [arb(0, rem)] * self.n)
         self._z[t] = z
         return z
+
+
+def largest_abs(v: arb_mat) -> arb:
+    """``|v_i|`` (a ball) of the entry of *v* whose ball reaches highest (the first such)."""
+    entries = v.entries()
+    best = abs(entries[0])
+    top = float(best.upper())
+    for e in entries[1:]:
+        a = abs(e)
+        u = float(a.upper())
+        if u > top:
+            best, top = a, u
+    return best
+
+
+def _matrix_key(M: np.ndarray) -> bytes:
+    """The exact floats of *M* with its shape, as bytes (a cache key)."""
+    M = np.ascontiguousarray(M, dtype=float)
+    return repr(M.shape).encode() + M.tobytes()
 
 
 def inf_norm(M: arb_mat) -> arb:
@@ -145,7 +210,8 @@ def inf_norm(M: arb_mat) -> arb:
 class Response:
     r"""Ball data of ``h(t) = C e^{At} B`` and its Taylor enclosures (cached per point).
 
-    The states :math:`e^{At} B` come from one :class:`Flow` of ``A``; the primitive
+    The states :math:`e^{At} B` come from one :class:`Flow` of ``A``, shared with every
+    response of the same ``A``, ``B``, horizon and precision (:data:`_FLOWS`); the primitive
     :math:`F(t) = C \Psi(t) B` from a second flow, of the augmented system
     :math:`\dot x = A x,\ \dot F = C x` (matrix ``[[A, 0], [C, 0]]`` from ``(B, 0)``), whose
     last entry is exactly :math:`\int_0^t C e^{As} B ds`.
@@ -161,14 +227,26 @@ class Response:
         for _ in range(TAYLOR_ORDER + 1):
             self.rows.append(self.rows[-1] * self.A)
         self.row_norm = [sum((abs(r[0, j]) for j in range(n)), arb(0)) for r in self.rows]
+        # the rows C A^(order + k), k < TAYLOR_ORDER, stacked: one product per enclosure
+        self.stacked = [
+            arb_mat([[r[0, j] for j in range(n)] for r in self.rows[order : order + TAYLOR_ORDER]])
+            for order in range(2)
+        ]
+        self._vnorm: dict[float, arb] = {}
         self.a_norm = inf_norm(self.A)
-        self.flow = Flow(self.A, self.B, self.a_norm, horizon)
+        akey = _matrix_key(A)
+        self.flow = _kept(
+            _FLOWS,
+            (akey, _matrix_key(B.reshape(-1, 1)), float(horizon), ctx.prec),
+            lambda: Flow(self.A, self.B, self.a_norm, horizon, key=akey),
+            KEPT_FLOWS,
+        )
         big = np.zeros((n + 1, n + 1))
         big[:n, :n] = A
         big[n, :n] = C.ravel()
         M = arb_mat([[float(v) for v in row] for row in big])
         z0 = arb_mat([[float(v)] for v in B.ravel()] + [[0.0]])
-        self.integral = Flow(M, z0, inf_norm(M), horizon)
+        self.integral = Flow(M, z0, inf_norm(M), horizon, key=_matrix_key(big))
 
     def state(self, t: float) -> arb_mat:
         """Ball enclosure of ``e^{A t} B``."""
@@ -184,12 +262,18 @@ class Response:
         r = math.nextafter(max(m - a, b - m), math.inf)
         v = self.state(m)
         tau = arb(0, r)
-        coeffs = [(self.rows[order + k] * v)[0, 0] for k in range(TAYLOR_ORDER)]
+        coeffs = (
+            (self.stacked[order] * v).entries()
+            if order < len(self.stacked)
+            else [(self.rows[order + k] * v)[0, 0] for k in range(TAYLOR_ORDER)]
+        )
         total, power = arb(0), arb(1)
         for k in range(TAYLOR_ORDER):  # arb ** int gives nan on balls around 0: multiply
             total += coeffs[k] * power / math.factorial(k)
             power *= tau
-        vnorm = max((abs(v[i, 0]) for i in range(self.n)), key=lambda x: float(x.upper()))
+        vnorm = self._vnorm.get(m)
+        if vnorm is None:
+            vnorm = self._vnorm[m] = largest_abs(v)
         rem = (
             self.row_norm[order + TAYLOR_ORDER]
             * (self.a_norm * arb(r)).exp()

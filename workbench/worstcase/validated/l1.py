@@ -304,25 +304,60 @@ def l1_chunks(
     return list(got.details["chunks"])
 
 
-def _l1_upper(
-    A: np.ndarray,
-    B: np.ndarray,
-    C: np.ndarray,
-    D: float,
-    *,
-    horizon: float,
-    max_pieces: int,
-    ends: tuple[list[float], list[float]] | None = None,
-) -> L1Bound:
-    """:func:`l1_upper` of checked float data (not memoised); with *ends* (the floats below
-    and above each window end, :func:`l1_chunks`) also ``details["chunks"]``."""
+@dataclass(frozen=True)
+class _Partition:
+    """The proven pieces of one channel's ``[0, T]`` (the signs and enclosures of
+    :func:`_pieces`, the unsigned intervals around the crossings) with the ball data that
+    proved them: what :func:`_l1_upper` sums, for any feed-through and any window ends."""
+
+    resp: Response | None  # None when the exact reduction leaves no state
+    pieces: list[tuple[float, float, int, arb | None]]
+    states: int
+    crossings: int
+
+
+#: Partitions kept per process by the channel's floats, horizon and work limit, most recently
+#: used last: a channel's norm (:func:`l1_upper`) and its chunks for every number of windows
+#: (:func:`l1_chunks`) come from one partition, as each did alone.
+PARTITIONS_KEPT = 64
+_PARTITIONS: OrderedDict[tuple[Any, ...], _Partition | L1Bound] = OrderedDict()
+
+
+def _partition(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, *, horizon: float, max_pieces: int
+) -> _Partition | L1Bound:
+    """The partition of checked float data (kept in :data:`_PARTITIONS`), or the failed
+    :class:`L1Bound` when it needs more than *max_pieces* pieces."""
+    key = (
+        A.shape,
+        A.tobytes(),
+        B.tobytes(),
+        C.tobytes(),
+        float(horizon),
+        max_pieces,
+        PRECISION,
+        TAYLOR_ORDER,
+        NEGLIGIBLE,
+    )
+    got = _PARTITIONS.get(key)
+    if got is None:
+        got = _cut(A, B, C, horizon=horizon, max_pieces=max_pieces)
+        _PARTITIONS[key] = got
+        while len(_PARTITIONS) > PARTITIONS_KEPT:
+            _PARTITIONS.popitem(last=False)
+    else:
+        _PARTITIONS.move_to_end(key)
+    return got
+
+
+def _cut(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, *, horizon: float, max_pieces: int
+) -> _Partition | L1Bound:
+    """:func:`_partition`, computed: steps 1 to 3 of the module docstring."""
     A, B, C = balance(*reduce_structurally(A, B, C))
     n = A.shape[0]
     if n == 0:
-        if ends is not None:
-            chunks = [abs(D)] + [0.0] * (len(ends[0]) - 2)
-            return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0, "chunks": chunks})
-        return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0})
+        return _Partition(None, [], 0, 0)
     cross = [t for t in float_crossings(A, B, C, horizon=horizon) if 0 < t < horizon]
     with working_precision(PRECISION):
         resp = Response(A, B, C, horizon)
@@ -358,10 +393,34 @@ def _l1_upper(
             nxt = merged[j + 1][0] if j + 1 < len(merged) else horizon
             if nxt > hi:
                 pieces.extend(_pieces(resp, hi, nxt, min_width, budget, negligible))
-        if budget[0] <= 0:
-            return L1Bound(
-                None, None, False, f"more than {max_pieces} pieces needed", len(pieces), {}
-            )
+    if budget[0] <= 0:
+        return L1Bound(None, None, False, f"more than {max_pieces} pieces needed", len(pieces), {})
+    return _Partition(resp, pieces, n, len(cross))
+
+
+def _l1_upper(
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+    D: float,
+    *,
+    horizon: float,
+    max_pieces: int,
+    ends: tuple[list[float], list[float]] | None = None,
+) -> L1Bound:
+    """:func:`l1_upper` of checked float data (the sums not memoised, the partition kept by
+    :func:`_partition`); with *ends* (the floats below and above each window end,
+    :func:`l1_chunks`) also ``details["chunks"]``."""
+    part = _partition(A, B, C, horizon=horizon, max_pieces=max_pieces)
+    if isinstance(part, L1Bound):
+        return replace(part, details=dict(part.details))
+    n, resp, pieces = part.states, part.resp, part.pieces
+    if resp is None:
+        if ends is not None:
+            chunks = [abs(D)] + [0.0] * (len(ends[0]) - 2)
+            return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0, "chunks": chunks})
+        return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0})
+    with working_precision(PRECISION):
         if ends is not None:
             return _chunked(resp, _split(pieces, sorted({*ends[0], *ends[1]})), ends, D)
         upper, lower = arb(0), arb(0)
@@ -401,7 +460,7 @@ def _l1_upper(
                 "signed": signed,
                 "unsigned": unsigned,
                 "unsigned_width": unsigned_width,
-                "crossings": len(cross),
+                "crossings": part.crossings,
             },
         )
 
