@@ -8,8 +8,15 @@ Nothing here is proven except :func:`reduce_structurally` (an exact graph argume
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import scipy.linalg as sla
+
+#: Largest modal grid (time points times states) whose exponentials are kept for the other
+#: channels of the same state matrix (:func:`_grid_exponentials`; 16 bytes each).
+KEPT_GRID = 2**20
+CHUNK = 65536  # times per block of the modal evaluation
 
 
 def reduce_structurally(
@@ -64,22 +71,58 @@ def balance(
     return Ab, Bb, Cb
 
 
+@lru_cache(maxsize=16)
+def _eigen(shape: tuple[int, ...], a: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """``eigvals(A)``, ``eig(A)`` and whether its eigenvectors are usable (finite, condition
+    number at most 1e8), kept by the floats of ``A`` (read-only): every channel of one state
+    matrix reads the same decomposition."""
+    A = np.frombuffer(a, float).reshape(shape)
+    eig = np.linalg.eigvals(A)
+    lam, V = np.linalg.eig(A)
+    good = bool(np.all(np.isfinite(V)) and not np.linalg.cond(V) > 1e8)
+    for x in (eig, lam, V):
+        x.setflags(write=False)
+    return eig, lam, V, good
+
+
 def _modal(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """Eigenvalues and residues of ``C e^{At} B`` in floats, None if the eigenvectors are poor."""
-    lam, V = np.linalg.eig(A)
-    if not np.all(np.isfinite(V)) or np.linalg.cond(V) > 1e8:
+    _, lam, V, good = _eigen(A.shape, np.ascontiguousarray(A, float).tobytes())
+    if not good:
         return None
     res = (C @ V).ravel() * np.linalg.solve(V, B).ravel()
     return lam, res
 
 
-def _modal_eval(modal: tuple[np.ndarray, np.ndarray], t: np.ndarray, order: int) -> np.ndarray:
-    """``h`` (order 0), ``h'`` (1) or ``F = int_0^t h`` (-1) at the times *t*, from the modes."""
+@lru_cache(maxsize=8)
+def _grid_exponentials(
+    shape: tuple[int, ...], a: bytes, n: int, step: float
+) -> tuple[np.ndarray, ...]:
+    """The blocks of ``exp(outer(t, lam))`` on the grid ``t = arange(n + 1) * step`` (read-only),
+    kept by the floats of ``A`` and the grid: the channels of one state matrix share them."""
+    lam = _eigen(shape, a)[1]
+    t = np.arange(n + 1) * step
+    out = []
+    for start in range(0, t.size, CHUNK):
+        e = np.exp(np.outer(t[start : start + CHUNK], lam))
+        e.setflags(write=False)
+        out.append(e)
+    return tuple(out)
+
+
+def _modal_eval(
+    modal: tuple[np.ndarray, np.ndarray],
+    t: np.ndarray,
+    order: int,
+    exps: tuple[np.ndarray, ...] | None = None,
+) -> np.ndarray:
+    """``h`` (order 0), ``h'`` (1) or ``F = int_0^t h`` (-1) at the times *t*, from the modes;
+    *exps*: the blocks of ``exp(outer(t, lam))`` when already computed."""
     lam, res = modal
     out = np.empty(t.size)
-    for start in range(0, t.size, 65536):
-        tt = t[start : start + 65536]
-        e = np.exp(np.outer(tt, lam))
+    for block, start in enumerate(range(0, t.size, CHUNK)):
+        tt = t[start : start + CHUNK]
+        e = np.exp(np.outer(tt, lam)) if exps is None else exps[block]
         if order >= 0:
             out[start : start + tt.size] = (e @ (res * lam**order)).real
         else:
@@ -97,7 +140,8 @@ def float_crossings(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, horizon: flo
     From the eigen-decomposition when its eigenvectors are well conditioned (vectorised), else
     from powers of the one-step exponential; a fine grid, then Newton steps.
     """
-    eig = np.linalg.eigvals(A)
+    key = (A.shape, np.ascontiguousarray(A, float).tobytes())
+    eig = _eigen(*key)[0]
     fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
     modal = _modal(A, B, C)
     per_period = 40 if modal is not None else 20 * 2 * np.pi  # Newton follows the modal grid
@@ -105,7 +149,8 @@ def float_crossings(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, horizon: flo
     step = horizon / n
     grid = np.arange(n + 1) * step
     if modal is not None:
-        h = _modal_eval(modal, grid, 0)
+        exps = _grid_exponentials(*key, n, step) if (n + 1) * A.shape[0] <= KEPT_GRID else None
+        h = _modal_eval(modal, grid, 0, exps)
         k = np.nonzero(np.sign(h[:-1]) * np.sign(h[1:]) < 0)[0]
         t = grid[k] + step * h[k] / (h[k] - h[k + 1])
         for _ in range(3):

@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -124,14 +125,30 @@ def negligible_size(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float)
     depends on the float grid. It spares the sign proofs in a decayed tail, where ``|h|`` is
     far below the enclosures' radius and the pieces would otherwise shrink to rounding widths.
     """
-    steps = 512
-    ad = sla.expm(A * (horizon / steps))
-    v, c = B.ravel().astype(float), C.ravel()
-    top = abs(float(c @ v))
-    for _ in range(steps):
-        v = ad @ v
+    c = C.ravel()
+    states = _grid_states(A.shape, A.tobytes(), B.tobytes(), float(horizon))
+    top = abs(float(c @ states[0]))
+    for v in states[1:]:
         top = max(top, abs(float(c @ v)))
     return NEGLIGIBLE * top * horizon if math.isfinite(top) else 0.0
+
+
+@lru_cache(maxsize=32)
+def _grid_states(shape: tuple[int, ...], a: bytes, b: bytes, horizon: float) -> np.ndarray:
+    """The float states ``B, ad B, ad^2 B, ...`` (513 rows), ``ad = expm(A T / 512)``, of
+    :func:`negligible_size`: kept by the floats of ``A, B`` and ``T``, so every output of one
+    input column reads the same rows (read-only)."""
+    steps = 512
+    A = np.frombuffer(a, float).reshape(shape)
+    ad = sla.expm(A * (horizon / steps))
+    out = np.empty((steps + 1, shape[0]))
+    v = np.frombuffer(b, float).copy()
+    out[0] = v
+    for j in range(steps):
+        v = ad @ v
+        out[j + 1] = v
+    out.setflags(write=False)
+    return out
 
 
 def _pieces(
