@@ -181,14 +181,13 @@ class Flow:
 def largest_abs(v: arb_mat) -> arb:
     """``|v_i|`` (a ball) of the entry of *v* whose ball reaches highest (the first such)."""
     entries = v.entries()
-    best = abs(entries[0])
-    top = float(best.upper())
+    best = entries[0]
+    top = float(best.abs_upper())  # the upper end of |v_i|, as float(abs(v_i).upper())
     for e in entries[1:]:
-        a = abs(e)
-        u = float(a.upper())
+        u = float(e.abs_upper())
         if u > top:
-            best, top = a, u
-    return best
+            best, top = e, u
+    return abs(best)
 
 
 def _matrix_key(M: np.ndarray) -> bytes:

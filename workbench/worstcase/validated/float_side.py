@@ -46,6 +46,16 @@ def reduce_structurally(
     return A[np.ix_(keep, keep)], B2[keep], C2[:, keep]
 
 
+@lru_cache(maxsize=32)
+def _balancing(shape: tuple[int, ...], a: bytes) -> np.ndarray:
+    """The diagonal scaling of :func:`balance`, kept by the floats of ``A`` (read-only)."""
+    A = np.frombuffer(a, float).reshape(shape)
+    _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+    scale = np.array(scale, float)
+    scale.setflags(write=False)
+    return scale
+
+
 def balance(
     A: np.ndarray, B: np.ndarray, C: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -56,8 +66,7 @@ def balance(
     """
     if A.shape[0] == 0:
         return A, B, C
-    _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
-    scale = np.asarray(scale, float)
+    scale = _balancing(A.shape, np.ascontiguousarray(A, float).tobytes())
     mant, _ = np.frexp(scale)
     if not np.all(mant == 0.5):
         return A, B, C

@@ -127,9 +127,7 @@ def negligible_size(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float)
     """
     c = C.ravel()
     states = _grid_states(A.shape, A.tobytes(), B.tobytes(), float(horizon))
-    top = abs(float(c @ states[0]))
-    for v in states[1:]:
-        top = max(top, abs(float(c @ v)))
+    top = float(max(map(abs, map(c.dot, states))))  # the first largest |c v|, row by row
     return NEGLIGIBLE * top * horizon if math.isfinite(top) else 0.0
 
 
