@@ -36,6 +36,15 @@ The argument, step by step:
 The upper bound is rounded upward to a float, the lower one downward. The result depends on the
 floats of ``A, B, C, D`` and the horizon alone, so :func:`l1_upper` keeps the last
 :data:`MEMO_SIZE` results and answers an exactly repeated call from them.
+
+*Shared work.* The channels of one model repeat much of this: the same reduced state matrix
+and input column give the same flow :math:`e^{At}B`, the same state matrix the same ball
+exponentials, eigen-decomposition and balancing, and a channel's norm and its chunks
+(:func:`l1_chunks`, at any number of windows) the same partition. Each of these is kept per
+process by the exact floats it is a function of (:data:`_PARTITIONS`,
+:data:`~workbench.worstcase.validated.enclosures._FLOWS`, ...), so a channel computed after
+others gets, ball for ball, what it would compute alone: sharing changes the time, never a
+bound. :func:`forget_kept` empties them.
 """
 
 from __future__ import annotations
@@ -80,6 +89,7 @@ __all__ = [
     "l1_upper_channels",
     "negligible_size",
     "reduce_structurally",
+    "forget_kept",
 ]
 
 #: Norms kept by :func:`l1_upper` for exactly repeated data (the certificates of one loop at
@@ -114,6 +124,22 @@ class L1Bound:
     reason: str | None = None
     intervals: int = 0
     details: dict[str, Any] = field(default_factory=dict)
+
+
+def forget_kept() -> None:
+    """Empty every per-process store of the validated l1 norms: the results
+    (:data:`_MEMO`), the partitions (:data:`_PARTITIONS`), the shared state flows and ball
+    exponentials (:mod:`~workbench.worstcase.validated.enclosures`) and the float side's
+    decompositions. Each holds a function of its key's floats alone, so only time changes."""
+    from workbench.worstcase.validated import enclosures, float_side
+
+    _MEMO.clear()
+    _PARTITIONS.clear()
+    _grid_states.cache_clear()
+    enclosures._FLOWS.clear()
+    enclosures._POWERS.clear()
+    for kept in (float_side._eigen, float_side._grid_exponentials, float_side._balancing):
+        kept.cache_clear()
 
 
 def negligible_size(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float) -> float:
