@@ -232,6 +232,8 @@ class Response:
             for order in range(2)
         ]
         self._vnorm: dict[float, arb] = {}
+        self._values: dict[tuple[float, int], arb] = {}
+        self._growth: dict[float, arb] = {}  # e^(||A|| r) by half-width r
         self.a_norm = inf_norm(self.A)
         akey = _matrix_key(A)
         self.flow = _kept(
@@ -252,8 +254,11 @@ class Response:
         return self.flow.at(t)
 
     def value(self, t: float, order: int = 0) -> arb:
-        """Ball enclosure of the *order*-th derivative of ``h`` at the point *t*."""
-        return (self.rows[order] * self.state(t))[0, 0]
+        """Ball enclosure of the *order*-th derivative of ``h`` at the point *t* (cached)."""
+        got = self._values.get((t, order))
+        if got is None:
+            got = self._values[(t, order)] = (self.rows[order] * self.state(t))[0, 0]
+        return got
 
     def enclose(self, a: float, b: float, order: int = 0) -> arb:
         """Ball containing ``h^{(order)}(t)`` for every ``t`` in ``[a, b]``."""
@@ -273,9 +278,12 @@ class Response:
         vnorm = self._vnorm.get(m)
         if vnorm is None:
             vnorm = self._vnorm[m] = largest_abs(v)
+        growth = self._growth.get(r)
+        if growth is None:
+            growth = self._growth[r] = (self.a_norm * arb(r)).exp()
         rem = (
             self.row_norm[order + TAYLOR_ORDER]
-            * (self.a_norm * arb(r)).exp()
+            * growth
             * vnorm
             * abs(power)
             / math.factorial(TAYLOR_ORDER)
