@@ -200,10 +200,12 @@ def validated_l1() -> dict[str, Any]:
     The channels are those of ``mrac_smc`` on the paper's study (the loop transformation's float
     model at ``c = 0``, every output against every input), over the study's horizon. The workbench
     computes each with :func:`~workbench.worstcase.validated.l1.l1_upper` (proven bounds, ball
-    arithmetic; its memo emptied first, so channels that coincide are computed once, as in the
-    certificate's re-check); the peer is the same integral in floating point, exact between float
-    zero crossings (:func:`~workbench.worstcase.linear.bounds.l1_continuous`, not validated), for
-    every channel. ``ratio`` = peer_s / workbench_s (below 1: the price of the proof);
+    arithmetic; its stores emptied first (:func:`~workbench.worstcase.validated.l1.forget_kept`),
+    so the work the channels share is computed once, as in the certificate's re-check); the peer
+    is the same integral in floating point, exact between float zero crossings
+    (:func:`~workbench.worstcase.linear.bounds.l1_continuous`, not validated; the stores emptied
+    again before it), for every channel. ``ratio`` = peer_s / workbench_s (below 1: the price
+    of the proof);
     ``max_rel_gap`` is the largest ``(upper - float) / float`` (slightly negative when the float
     value's own rounding puts it above the proven bound), and ``bracketed`` says whether every float
     value lies within the proven bounds up to 1e-9 relative.
@@ -230,12 +232,13 @@ def validated_l1() -> dict[str, Any]:
         for k in range(model.Bf.shape[1])
         if np.any(model.Bf[:, k] != 0)
     ]
-    validated._MEMO.clear()
+    validated.forget_kept()
     t0 = time.perf_counter()
     proven = [
         validated.l1_upper(model.Af, B, C, D, horizon=problem.horizon) for B, C, D in channels
     ]
     workbench_s = time.perf_counter() - t0
+    validated.forget_kept()  # the peer finds none of the float side's decompositions kept
     t1 = time.perf_counter()
     floats = [
         l1_continuous(

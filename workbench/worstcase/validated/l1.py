@@ -360,7 +360,7 @@ class _Partition:
 #: Partitions kept per process by the channel's floats, horizon and work limit, most recently
 #: used last: a channel's norm (:func:`l1_upper`) and its chunks for every number of windows
 #: (:func:`l1_chunks`) come from one partition, as each did alone.
-PARTITIONS_KEPT = 64
+PARTITIONS_KEPT = 32
 _PARTITIONS: OrderedDict[tuple[Any, ...], _Partition | L1Bound] = OrderedDict()
 
 
