@@ -15,7 +15,7 @@ import scipy.linalg as sla
 
 #: Largest modal grid (time points times states) whose exponentials are kept for the other
 #: channels of the same state matrix (:func:`_grid_exponentials`; 16 bytes each).
-KEPT_GRID = 2**20
+KEPT_GRID = 2**18
 CHUNK = 65536  # times per block of the modal evaluation
 
 
