@@ -36,6 +36,15 @@ The argument, step by step:
 The upper bound is rounded upward to a float, the lower one downward. The result depends on the
 floats of ``A, B, C, D`` and the horizon alone, so :func:`l1_upper` keeps the last
 :data:`MEMO_SIZE` results and answers an exactly repeated call from them.
+
+*Shared work.* The channels of one model repeat much of this: the same reduced state matrix
+and input column give the same flow :math:`e^{At}B`, the same state matrix the same ball
+exponentials, eigen-decomposition and balancing, and a channel's norm and its chunks
+(:func:`l1_chunks`, at any number of windows) the same partition. Each of these is kept per
+process by the exact floats it is a function of (:data:`_PARTITIONS`,
+:data:`~workbench.worstcase.validated.enclosures._FLOWS`, ...), so a channel computed after
+others gets, ball for ball, what it would compute alone: sharing changes the time, never a
+bound. :func:`forget_kept` empties them.
 """
 
 from __future__ import annotations
@@ -43,6 +52,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -79,6 +89,7 @@ __all__ = [
     "l1_upper_channels",
     "negligible_size",
     "reduce_structurally",
+    "forget_kept",
 ]
 
 #: Norms kept by :func:`l1_upper` for exactly repeated data (the certificates of one loop at
@@ -115,6 +126,22 @@ class L1Bound:
     details: dict[str, Any] = field(default_factory=dict)
 
 
+def forget_kept() -> None:
+    """Empty every per-process store of the validated l1 norms: the results
+    (:data:`_MEMO`), the partitions (:data:`_PARTITIONS`), the shared state flows and ball
+    exponentials (:mod:`~workbench.worstcase.validated.enclosures`) and the float side's
+    decompositions. Each holds a function of its key's floats alone, so only time changes."""
+    from workbench.worstcase.validated import enclosures, float_side
+
+    _MEMO.clear()
+    _PARTITIONS.clear()
+    _grid_states.cache_clear()
+    enclosures._FLOWS.clear()
+    enclosures._POWERS.clear()
+    for kept in (float_side._eigen, float_side._grid_exponentials, float_side._balancing):
+        kept.cache_clear()
+
+
 def negligible_size(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float) -> float:
     """A piece's contribution (width times the bound on ``|h|``) below which no sign is proven.
 
@@ -124,14 +151,28 @@ def negligible_size(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float)
     depends on the float grid. It spares the sign proofs in a decayed tail, where ``|h|`` is
     far below the enclosures' radius and the pieces would otherwise shrink to rounding widths.
     """
-    steps = 512
-    ad = sla.expm(A * (horizon / steps))
-    v, c = B.ravel().astype(float), C.ravel()
-    top = abs(float(c @ v))
-    for _ in range(steps):
-        v = ad @ v
-        top = max(top, abs(float(c @ v)))
+    c = C.ravel()
+    states = _grid_states(A.shape, A.tobytes(), B.tobytes(), float(horizon))
+    top = float(max(map(abs, map(c.dot, states))))  # the first largest |c v|, row by row
     return NEGLIGIBLE * top * horizon if math.isfinite(top) else 0.0
+
+
+@lru_cache(maxsize=32)
+def _grid_states(shape: tuple[int, ...], a: bytes, b: bytes, horizon: float) -> np.ndarray:
+    """The float states ``B, ad B, ad^2 B, ...`` (513 rows), ``ad = expm(A T / 512)``, of
+    :func:`negligible_size`: kept by the floats of ``A, B`` and ``T``, so every output of one
+    input column reads the same rows (read-only)."""
+    steps = 512
+    A = np.frombuffer(a, float).reshape(shape)
+    ad = sla.expm(A * (horizon / steps))
+    out = np.empty((steps + 1, shape[0]))
+    v = np.frombuffer(b, float).copy()
+    out[0] = v
+    for j in range(steps):
+        v = ad @ v
+        out[j + 1] = v
+    out.setflags(write=False)
+    return out
 
 
 def _pieces(
@@ -304,25 +345,60 @@ def l1_chunks(
     return list(got.details["chunks"])
 
 
-def _l1_upper(
-    A: np.ndarray,
-    B: np.ndarray,
-    C: np.ndarray,
-    D: float,
-    *,
-    horizon: float,
-    max_pieces: int,
-    ends: tuple[list[float], list[float]] | None = None,
-) -> L1Bound:
-    """:func:`l1_upper` of checked float data (not memoised); with *ends* (the floats below
-    and above each window end, :func:`l1_chunks`) also ``details["chunks"]``."""
+@dataclass(frozen=True)
+class _Partition:
+    """The proven pieces of one channel's ``[0, T]`` (the signs and enclosures of
+    :func:`_pieces`, the unsigned intervals around the crossings) with the ball data that
+    proved them: what :func:`_l1_upper` sums, for any feed-through and any window ends."""
+
+    resp: Response | None  # None when the exact reduction leaves no state
+    pieces: list[tuple[float, float, int, arb | None]]
+    states: int
+    crossings: int
+
+
+#: Partitions kept per process by the channel's floats, horizon and work limit, most recently
+#: used last: a channel's norm (:func:`l1_upper`) and its chunks for every number of windows
+#: (:func:`l1_chunks`) come from one partition, as each did alone.
+PARTITIONS_KEPT = 32
+_PARTITIONS: OrderedDict[tuple[Any, ...], _Partition | L1Bound] = OrderedDict()
+
+
+def _partition(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, *, horizon: float, max_pieces: int
+) -> _Partition | L1Bound:
+    """The partition of checked float data (kept in :data:`_PARTITIONS`), or the failed
+    :class:`L1Bound` when it needs more than *max_pieces* pieces."""
+    key = (
+        A.shape,
+        A.tobytes(),
+        B.tobytes(),
+        C.tobytes(),
+        float(horizon),
+        max_pieces,
+        PRECISION,
+        TAYLOR_ORDER,
+        NEGLIGIBLE,
+    )
+    got = _PARTITIONS.get(key)
+    if got is None:
+        got = _cut(A, B, C, horizon=horizon, max_pieces=max_pieces)
+        _PARTITIONS[key] = got
+        while len(_PARTITIONS) > PARTITIONS_KEPT:
+            _PARTITIONS.popitem(last=False)
+    else:
+        _PARTITIONS.move_to_end(key)
+    return got
+
+
+def _cut(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, *, horizon: float, max_pieces: int
+) -> _Partition | L1Bound:
+    """:func:`_partition`, computed: steps 1 to 3 of the module docstring."""
     A, B, C = balance(*reduce_structurally(A, B, C))
     n = A.shape[0]
     if n == 0:
-        if ends is not None:
-            chunks = [abs(D)] + [0.0] * (len(ends[0]) - 2)
-            return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0, "chunks": chunks})
-        return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0})
+        return _Partition(None, [], 0, 0)
     cross = [t for t in float_crossings(A, B, C, horizon=horizon) if 0 < t < horizon]
     with working_precision(PRECISION):
         resp = Response(A, B, C, horizon)
@@ -358,10 +434,34 @@ def _l1_upper(
             nxt = merged[j + 1][0] if j + 1 < len(merged) else horizon
             if nxt > hi:
                 pieces.extend(_pieces(resp, hi, nxt, min_width, budget, negligible))
-        if budget[0] <= 0:
-            return L1Bound(
-                None, None, False, f"more than {max_pieces} pieces needed", len(pieces), {}
-            )
+    if budget[0] <= 0:
+        return L1Bound(None, None, False, f"more than {max_pieces} pieces needed", len(pieces), {})
+    return _Partition(resp, pieces, n, len(cross))
+
+
+def _l1_upper(
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+    D: float,
+    *,
+    horizon: float,
+    max_pieces: int,
+    ends: tuple[list[float], list[float]] | None = None,
+) -> L1Bound:
+    """:func:`l1_upper` of checked float data (the sums not memoised, the partition kept by
+    :func:`_partition`); with *ends* (the floats below and above each window end,
+    :func:`l1_chunks`) also ``details["chunks"]``."""
+    part = _partition(A, B, C, horizon=horizon, max_pieces=max_pieces)
+    if isinstance(part, L1Bound):
+        return replace(part, details=dict(part.details))
+    n, resp, pieces = part.states, part.resp, part.pieces
+    if resp is None:
+        if ends is not None:
+            chunks = [abs(D)] + [0.0] * (len(ends[0]) - 2)
+            return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0, "chunks": chunks})
+        return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0})
+    with working_precision(PRECISION):
         if ends is not None:
             return _chunked(resp, _split(pieces, sorted({*ends[0], *ends[1]})), ends, D)
         upper, lower = arb(0), arb(0)
@@ -401,7 +501,7 @@ def _l1_upper(
                 "signed": signed,
                 "unsigned": unsigned,
                 "unsigned_width": unsigned_width,
-                "crossings": len(cross),
+                "crossings": part.crossings,
             },
         )
 
