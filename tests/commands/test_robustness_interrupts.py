@@ -23,6 +23,7 @@ from workbench.study.model import DEFAULT_STUDY
 
 ROOT = Path(__file__).resolve().parents[2]
 HELD = Path(__file__).with_name("held_stderr.py")
+RAN_OUT = "held_stderr: the hold ran out without a SIGINT"  # what HELD prints then
 pytestmark = [  # real processes interrupted mid-work: end-to-end, run with -m slow (CI does)
     pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals"),
     pytest.mark.slow,
@@ -80,6 +81,7 @@ def _interrupt(argv: list[str], *, after: str) -> tuple[int, str, str]:
 
 def _clean(err: str) -> None:
     assert "Traceback" not in err and "internal error" not in err, err[-2000:]
+    assert RAN_OUT not in err, err[-2000:]  # the signal came while the command was held
 
 
 @pytest.mark.parametrize("method", ["ocp", "global", "random"])
