@@ -194,10 +194,82 @@ def test_an_interrupted_run_leaves_the_previous_report_intact(study, tmp_path) -
         _run(study, tmp_path, _steps(study, counted, interrupted), force=True)
     assert html.read_bytes() == before
     manifest = json.loads((tmp_path / "paper" / "results" / "manifest.json").read_text())
-    assert manifest["steps"]["step-0"]["status"] == "computed"
-    # a worker stopped mid-save may leave a hidden temporary folder; the next run removes it
-    _run(study, tmp_path, _steps(study, counted))
+    entry = manifest["steps"].get("step-0")  # what step-0's folder holds: the last run's result,
+    if entry is not None:  # or this run's, reported; no entry when this run's replaced it unseen
+        assert entry["status"] == "computed"
+        assert entry["digest"] == store.digest_folder(tmp_path / "paper" / "results" / "step-0")
+    # a worker stopped mid-save may leave a hidden temporary folder; the next run removes it;
+    # a worker stopped after its save leaves a result that is recomputed, never called corrupt
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        _run(study, tmp_path, _steps(study, counted))
+    assert not [w for w in caught if issubclass(w.category, WorkbenchWarning)]
     assert not list((tmp_path / "paper").rglob(".*"))
+
+
+SAVED_BEFORE: list[str] = []  # the digest of step-0's first result (read by forked workers)
+
+
+def stamped(*, study: Study) -> Result:
+    """A step whose every result differs from the last one (a new folder digest)."""
+    import time
+
+    return Result.create("fake", {"value": time.time_ns()}, study_name=study.name)
+
+
+def interrupted_after_step_0_is_replaced(*, study: Study) -> Result:
+    """Stop the run once step-0's worker has saved its new result (at most after 60 s)."""
+    import time
+
+    folder = store.ReportPaths.for_study(study.name, Path(SAVED_BEFORE[1])).step("step-0")
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            if store.digest_folder(folder) != SAVED_BEFORE[0]:
+                break
+        except OSError:
+            pass  # between the old folder and the new one
+        time.sleep(0.01)
+    raise KeyboardInterrupt
+
+
+def test_a_step_stopped_between_its_save_and_its_report_is_recomputed_quietly(
+    study, tmp_path, monkeypatch
+) -> None:
+    """A run interrupted after a worker saved its step's new result but before it reported it
+    (the manifest still holds the last run's entry) must not make the next run call that
+    complete result corrupt: the entry is dropped, and the step is recomputed without a warning.
+    """
+    import os
+    import time
+
+    from workbench.report import figures
+
+    first = _run(study, tmp_path, _steps(study, stamped))
+    folder = tmp_path / "paper" / "results" / "step-0"
+    SAVED_BEFORE[:] = [first.data["steps"][0]["digest"], str(tmp_path)]
+    parent = os.getpid()
+    real = figures.prerender
+
+    def stuck(paths, name, result, digest):  # step-0's worker: saved, never reports
+        if os.getpid() != parent and name == "step-0":
+            time.sleep(120)
+        return real(paths, name, result, digest)
+
+    monkeypatch.setattr(figures, "prerender", stuck)
+    steps = _steps(study, stamped, interrupted_after_step_0_is_replaced)
+    with pytest.raises(KeyboardInterrupt):
+        _run(study, tmp_path, steps, force=True, workers=2)
+    assert store.digest_folder(folder) != SAVED_BEFORE[0]  # replaced by a complete result
+    manifest = json.loads((tmp_path / "paper" / "results" / "manifest.json").read_text())
+    assert "step-0" not in manifest["steps"]  # the entry that no longer describes it
+    monkeypatch.setattr(figures, "prerender", real)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        again = _run(study, tmp_path, _steps(study, stamped))
+    assert not [w for w in caught if issubclass(w.category, WorkbenchWarning)]
+    assert again.data["steps"][0]["status"] == "computed"
+    assert again.data["steps"][0]["digest"] == store.digest_folder(folder)
 
 
 def test_report_re_renders_from_saved_results_alone(study, tmp_path, capsys) -> None:

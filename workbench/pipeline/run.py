@@ -241,6 +241,36 @@ def redesign_steps(study: Study) -> list[Step]:
     ]
 
 
+def _forget_replaced(
+    paths: ReportPaths,
+    manifest: dict[str, Any],
+    started: set[str],
+    old: dict[str, dict[str, Any]],
+) -> None:
+    """Drop the last run's entries of stopped steps whose folder now holds another result.
+
+    A step's worker saves its new result (atomically) and then reports it; a run stopped in
+    between leaves a complete new result in the folder and the last run's entry, with the last
+    run's digest, in the manifest. The next run would call that result corrupt (with a warning)
+    and recompute it; without the entry it recomputes it quietly, as any step never finished.
+    """
+    stale = []
+    for name in started:
+        entry = manifest["steps"].get(name)
+        if entry is None or entry is not old.get(name) or entry.get("digest") is None:
+            continue  # reported in this run, or nothing the folder could contradict
+        try:
+            replaced = store.digest_folder(paths.step(name)) != entry["digest"]
+        except OSError:  # no complete result: the next run recomputes it without a warning
+            continue
+        if replaced:
+            stale.append(name)
+    for name in stale:
+        del manifest["steps"][name]
+    if stale:
+        store.write_manifest(paths, manifest)
+
+
 def _report_key(paths: ReportPaths, manifest: dict[str, Any], no_pdf: bool) -> str:
     """What the report is rendered from: step outcomes, the study, and the report's own code."""
     parts = {
@@ -342,8 +372,10 @@ def _run_locked(
     manifest["steps"] = {name: entry for name, entry in old.items() if name in manifest["order"]}
     count = workers if workers is not None else min(4, os.cpu_count() or 1)
     with Progress("run", total=len(plan), quiet=quiet) as progress:
+        started: set[str] = set()
 
         def starting(step: Step) -> None:
+            started.add(step.name)
             progress.step(f"{step.title} ...", advance=0, force=True)
 
         def done(step: Step, entry: dict[str, Any]) -> None:
@@ -355,9 +387,13 @@ def _run_locked(
 
         # a certificate two steps need is computed once (see workbench.pipeline.shared)
         with shared.run_folder(paths.results / ".certificates"):
-            runner.execute(
-                plan, paths, old, force=force, workers=count, done=done, starting=starting
-            )
+            try:
+                runner.execute(
+                    plan, paths, old, force=force, workers=count, done=done, starting=starting
+                )
+            except BaseException:  # an interrupt: the manifest describes what the folders hold
+                _forget_replaced(paths, manifest, started, old)
+                raise
         key = _report_key(paths, manifest, no_pdf)
         fresh = paths.html.is_file() and (no_pdf or paths.pdf.is_file())
         if key == previous_report and fresh and not force:
