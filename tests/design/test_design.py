@@ -3,14 +3,17 @@
 The tiny study keeps the paper's plant and controller but one 4 s scenario, a 2 s worst-case
 horizon, no JIT compilation, and two free parameters. The module's design runs without a
 certifier (as in a build that has none): the search ranks by the found peak and every bound is
-null with its reason. ``test_certified_design_recertifies_every_pareto_point`` (marked slow) runs
-it with the certifier and re-certifies each Pareto point independently.
+null with its reason. ``test_certified_design_recertifies_every_pareto_point`` (marked slow)
+takes the design with the certifier (``workbench design``, computed once per session and shared
+with the resume test of test_journal.py, see conftest.py) and re-certifies each Pareto point
+independently.
 """
 
 from __future__ import annotations
 
 import json
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +30,8 @@ from workbench.design.studyfile import dump_toml
 from workbench.errors import ParameterError
 from workbench.study.model import load_study, study_from_dict
 from workbench.worstcase.problem import build_problem
+
+from .shared_design import Designed
 
 
 def tiny_raw(**ranges: list[float]) -> dict[str, Any]:
@@ -109,10 +114,15 @@ def test_without_a_certifier_every_bound_is_null_with_the_reason(
 
 
 @pytest.mark.slow
-def test_certified_design_recertifies_every_pareto_point(tmp_path: Path) -> None:
-    study = study_from_dict(tiny_raw())
-    result = retune(study=study, out=tmp_path / "c.toml", workers=2, box_budget=1)
-    d = result.data
+def test_certified_design_recertifies_every_pareto_point(
+    uninterrupted_design: Callable[[], Designed],
+) -> None:
+    """The certified design (``workbench design --box-budget 1 --workers 2`` of the tiny study,
+    shared with the resume test, conftest.py); each Pareto point is certified again here."""
+    designed = uninterrupted_design()
+    study = load_study(designed.study_file)
+    assert study.hash == study_from_dict(tiny_raw()).hash  # the study this module designs
+    d = designed.doc
     box = d["robust"]["bound"]
     assert box["certificates"] == 1 and box["budget"] == 1
     if box["certified"]:

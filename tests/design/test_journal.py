@@ -11,6 +11,7 @@ import subprocess
 import sys
 import tomllib
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -18,12 +19,12 @@ import pytest
 
 from workbench.design import journal
 from workbench.design import retune as retune_mod
-from workbench.design.studyfile import dump_toml
 from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.results import record
 from workbench.results.record import Result
 from workbench.study.model import study_from_dict
 
+from .shared_design import Designed, design_cmd, design_env
 from .test_design import tiny_raw
 
 COUNTS = "WB_TEST_JOURNAL_COUNTS"
@@ -133,24 +134,18 @@ def test_full_disk_while_writing_leaves_the_previous_pair(
     assert not journal.journal_path(out).exists()
 
 
-def _design_cmd(study_file: Path, out: Path) -> list[str]:
-    return [
-        sys.executable, "-m", "workbench", "design", str(study_file), "--out", str(out),
-        "--box-budget", "1", "--workers", "2",
-    ]  # fmt: skip
-
-
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="process groups")
-def test_a_killed_design_resumes_and_ends_as_an_uninterrupted_one(tmp_path: Path) -> None:
-    study = study_from_dict(tiny_raw())
-    study_file = tmp_path / "tiny.toml"
-    study_file.write_text(dump_toml(study, {}))
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
+def test_a_killed_design_resumes_and_ends_as_an_uninterrupted_one(
+    tmp_path: Path, tiny_study_file: Path, uninterrupted_design: Callable[[], Designed]
+) -> None:
+    """Killed, resumed, then compared with an uninterrupted design of the same study that other
+    processes computed (shared with the re-certification of the Pareto points, conftest.py)."""
+    env = design_env()
     out = tmp_path / "killed" / "tiny-redesign.toml"
     out.parent.mkdir()
     proc = subprocess.Popen(
-        _design_cmd(study_file, out), env=env, stderr=subprocess.PIPE, text=True,
+        design_cmd(tiny_study_file, out), env=env, stderr=subprocess.PIPE, text=True,
         start_new_session=True,
     )  # fmt: skip
     killed = False
@@ -165,21 +160,17 @@ def test_a_killed_design_resumes_and_ends_as_an_uninterrupted_one(tmp_path: Path
     assert not out.exists() and not out.with_suffix(".json").exists()  # no half study
     assert journal.journal_path(out).exists()
     resumed = subprocess.run(
-        _design_cmd(study_file, out), env=env, capture_output=True, text=True, timeout=1200
+        design_cmd(tiny_study_file, out), env=env, capture_output=True, text=True, timeout=1200
     )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     line = next(x for x in resumed.stderr.splitlines() if x.startswith("[design] resuming:"))
     assert int(line.split()[2]) >= 6  # the five candidates of the search and a certificate
     assert not journal.journal_path(out).exists()
-    fresh = tmp_path / "fresh" / "tiny-redesign.toml"
-    fresh.parent.mkdir()
-    whole = subprocess.run(
-        _design_cmd(study_file, fresh), env=env, capture_output=True, text=True, timeout=1200
-    )
-    assert whole.returncode == 0, whole.stderr[-2000:]
+    fresh = uninterrupted_design()  # asked for last: the other worker computes it meanwhile
+    assert fresh.out.parent != out.parent and not journal.journal_path(fresh.out).exists()
     a = json.loads(out.with_suffix(".json").read_text())
-    b = json.loads(fresh.with_suffix(".json").read_text())
+    b = fresh.doc
     for key in ("chosen", "pareto", "paper", "ranking"):
         assert a[key] == b[key]  # the same numbers, bit for bit, on the same machine
     assert a["robust"]["bound"]["bound"] == b["robust"]["bound"]["bound"]
-    assert tomllib.loads(out.read_text()) == tomllib.loads(fresh.read_text())
+    assert tomllib.loads(out.read_text()) == tomllib.loads(fresh.out.read_text())
