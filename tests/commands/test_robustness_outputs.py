@@ -309,19 +309,32 @@ class _FullDisk:
         return Half()
 
 
-@pytest.mark.parametrize("fail_at", [1, 2], ids=["page", "pdf"])
-def test_a_full_disk_during_report_leaves_the_previous_report_intact(
-    fail_at, tmp_path, monkeypatch, capsys
-) -> None:
-    """The page and the PDF are replaced together or not at all: a disk that fills up while
-    either is written leaves both previous files byte for byte, and no temporary beside them."""
-    import workbench.results.record as record
+@pytest.fixture(scope="module")
+def _first_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A run of one instant step with its page and PDF, rendered once for the module (a PDF
+    takes seconds); each test below works on its own copy."""
     from workbench.pipeline.run import Step, run
 
     study = load_study()
-    reports = tmp_path / "reports"
+    reports = tmp_path_factory.mktemp("first-report") / "reports"
     steps = [Step("modes", "Modal analysis", "modes", (_tiny_modes,), study)]
     run(study, out=reports, steps=steps, quiet=True)
+    return reports
+
+
+@pytest.mark.parametrize("fail_at", [1, 2], ids=["page", "pdf"])
+def test_a_full_disk_during_report_leaves_the_previous_report_intact(
+    fail_at, tmp_path, monkeypatch, capsys, _first_report
+) -> None:
+    """The page and the PDF are replaced together or not at all: a disk that fills up while
+    either is written leaves both previous files byte for byte, and no temporary beside them."""
+    import shutil
+
+    import workbench.results.record as record
+
+    study = load_study()
+    reports = tmp_path / "reports"
+    shutil.copytree(_first_report, reports)  # the report a first run left (no paths inside)
     paths = ReportPaths.for_study(study.name, reports)
     before = {p.name: p.read_bytes() for p in (paths.html, paths.pdf)}
     assert before["index.html"].startswith(b"<!doctype html>") and before["report.pdf"][:5] == (
