@@ -20,42 +20,53 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 
 #: Seconds per test of the longest tests (by function name, parameters aside), measured with
-#: ``--durations`` on the 2-core machine under load; every other test counts as :data:`OTHER_S`
+#: ``--durations`` on the 2-core machine under load (2026-12-23, ``-n 2 -m "slow or not slow"``
+#: with a fresh cache, beside another session's tests; a parametrized entry is per case);
+#: every other test counts as :data:`OTHER_S`
 #: (the mean of the others), each case of a parametrized one as :data:`CASE_S` (the many cases
 #: of the exact-arithmetic and parser tests take milliseconds).
 #: Only the order of the run depends on these: the most expensive files start first, so that no
 #: long test starts last while the other worker idles. A stale entry costs time, never a verdict.
 COST_S: dict[str, float] = {
-    "test_a_killed_design_resumes_and_ends_as_an_uninterrupted_one": 221,
-    "test_certified_design_recertifies_every_pareto_point": 168,
-    "test_worstcase_per_point_equals_a_direct_search": 38,
-    "test_simulate_runs_on_the_new_study": 29,
-    "test_finer_windows_reach_dbar_2": 28,
-    "test_new_writes_a_study_modes_and_prove_run_on": 24,
-    "test_a_full_disk_during_report_leaves_the_previous_report_intact": 23,
-    "test_real_steps_end_to_end_on_a_short_study": 19,
-    "test_every_search_method_keeps_what_it_found": 18,
-    "test_simulate_command_saves_result_and_figure": 15,
-    "test_reading_every_public_name_never_imports_pyplot": 14,
-    "test_committed_box_bound_covers_the_box_and_its_worst_leaf_recertifies": 14,
+    "test_certified_design_recertifies_every_pareto_point": 175,  # computes the shared design
+    "test_a_killed_design_resumes_and_ends_as_an_uninterrupted_one": 168,  # then reads it
+    "test_worstcase_per_point_equals_a_direct_search": 47,
+    "test_finer_windows_reach_dbar_2": 45,
+    "test_dispatch_lists_every_method_tried": 42,
+    "test_reaches_beyond_the_excursion_fixed_point": 30,
+    "test_the_early_stop_saves_the_rounds_that_would_be_discarded": 30,
+    "test_no_attack_exceeds_a_certified_bound": 24,
+    "test_a_mismatching_model_makes_the_certificate_null": 19,
+    "test_the_early_stop_of_the_re_solves_is_as_tight_as_every_re_solve": 19,
+    "test_report_loads_cleanly": 18,
+    "test_no_adaptation_gives_the_frozen_loop_l1_norm": 17,
+    "test_committed_box_bound_covers_the_box_and_its_worst_leaf_recertifies": 16,
+    "test_the_report_draws_a_dense_scenario_as_png_alone_as_its_svg_is_never_kept": 16,
+    "test_centred_certificate_is_tighter_and_above_every_signal": 15,
+    "test_a_full_disk_during_report_leaves_the_previous_report_intact": 15,
+    "test_html_is_well_formed_and_holds_every_section": 14,
+    "test_real_steps_end_to_end_on_a_short_study": 13,
     "test_user_copies_of_the_design_plant_give_the_same_simulation_and_proofs": 13,
-    "test_centred_certificate_is_tighter_and_above_every_signal": 13,
-    "test_dask_and_local_executors_give_identical_points": 12,
-    "test_report_loads_cleanly": 11,
+    "test_every_search_method_keeps_what_it_found": 12,
+    "test_recheck_rejects_tampered_certificates": 12,
+    "test_ctrl_c_on_the_cli_prints_the_completed_points": 11,
+    "test_figures_are_not_split_across_pages": 11,
     "test_dense_report_figures_are_sharp": 11,
-    "test_reaches_beyond_the_excursion_fixed_point": 11,
-    "test_the_report_draws_a_dense_scenario_as_png_alone_as_its_svg_is_never_kept": 11,
-    "test_ctrl_c_on_the_cli_prints_the_completed_points": 10,
-    "test_a_damaged_library_is_rebuilt_with_one_warning": 8,
-    "test_no_attack_exceeds_a_certified_bound": 8,
-    "test_a_simulation_and_a_certificate_are_bit_identical_in_a_fresh_process": 8,
-    "test_a_mismatching_model_makes_the_certificate_null": 8,
-    "test_dispatch_lists_every_method_tried": 8,
-    "test_contract_keys": 7,
-    "test_a_scheduler_lost_mid_sweep_is_one_line_exit_2_and_keeps_the_finished_point": 7,
-    "test_the_python_block_of_the_readme_runs": 7,
-    "test_pdf_opens_with_numbered_pages": 6,
-    "test_recheck_rejects_tampered_certificates": 6,
+    "test_warm_certificate_is_rechecked_and_lies_above_the_corners": 10,
+    "test_dask_and_local_executors_give_identical_points": 10,
+    "test_reading_every_public_name_never_imports_pyplot": 10,
+    "test_simulate_command_saves_result_and_figure": 10,
+    "test_flint_and_fractions_rechecks_agree_on_real_and_tampered_multipliers": 9,
+    "test_worstcase_studies_on_a_short_horizon": 9,
+    "test_a_scheduler_lost_mid_sweep_is_one_line_exit_2_and_keeps_the_finished_point": 9,
+    "test_sub_box_certificate_lies_above_the_corners": 8,
+    "test_simulate_runs_on_the_new_study": 8,
+    "test_new_writes_a_study_modes_and_prove_run_on": 7,
+    "test_a_damaged_library_is_rebuilt_with_one_warning": 7,
+    "test_a_simulation_and_a_certificate_are_bit_identical_in_a_fresh_process": 7,
+    "test_an_interrupted_simulation_leaves_no_output": 6,
+    "test_dense_report_html_stays_under_the_limit": 8,
+    "test_contract_keys": 5,
 }
 OTHER_S = 0.3
 CASE_S = 0.02
