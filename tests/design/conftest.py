@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from collections.abc import Callable
 from pathlib import Path
@@ -18,10 +19,11 @@ from .test_design import tiny_raw
 
 
 @pytest.fixture(scope="session")
-def _shared_folder(tmp_path_factory: pytest.TempPathFactory, worker_id: str) -> Path:
+def _shared_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A folder every worker of this session sees (the session's own one without xdist)."""
     base = tmp_path_factory.getbasetemp()
-    folder = (base if worker_id == "master" else base.parent) / "tiny-design"
+    worker = os.environ.get("PYTEST_XDIST_WORKER")  # set in xdist's workers (gw0, gw1, ...)
+    folder = (base if worker is None else base.parent) / "tiny-design"
     folder.mkdir(exist_ok=True)
     return folder
 
