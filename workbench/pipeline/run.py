@@ -23,6 +23,7 @@ report is re-rendered only when a step's outcome, the study or the report's code
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import functools
 import hashlib
@@ -256,19 +257,23 @@ def _forget_replaced(
     """
     stale = []
     for name in started:
-        entry = manifest["steps"].get(name)
-        if entry is None or entry is not old.get(name) or entry.get("digest") is None:
-            continue  # reported in this run, or nothing the folder could contradict
+        before = old.get(name)
+        if before is None or manifest["steps"].get(name) is not before:
+            continue  # no entry of the last run, or reported in this run
+        digest = before.get("digest")
+        if digest is None:  # nothing the folder could contradict
+            continue
         try:
-            replaced = store.digest_folder(paths.step(name)) != entry["digest"]
+            replaced = store.digest_folder(paths.step(name)) != digest
         except OSError:  # no complete result: the next run recomputes it without a warning
             continue
         if replaced:
             stale.append(name)
     for name in stale:
         del manifest["steps"][name]
-    if stale:
-        store.write_manifest(paths, manifest)
+    if stale:  # an unwritable manifest: the next run warns as before, the interrupt goes on
+        with contextlib.suppress(OSError):
+            store.write_manifest(paths, manifest)
 
 
 def _report_key(paths: ReportPaths, manifest: dict[str, Any], no_pdf: bool) -> str:
