@@ -3,15 +3,37 @@
 The JIT cache (:func:`workbench.sim.jit.compile.prune`) and the persistent certificate cache
 (:func:`workbench.pipeline.shared.prune`) both keep their entries' modification time as the time
 of last use (a hit refreshes it) and delete the oldest entries until the folder fits its cap.
+:func:`kept` is the same rule for the per-process stores in memory (the validated l1 norms'
+partitions, flows and ball exponentials, the compiled storage LMIs): at most a count of entries,
+a hit refreshes one, the least recently used goes first.
 """
 
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable, Iterable
+from collections import OrderedDict
+from collections.abc import Callable, Hashable, Iterable
 from pathlib import Path
+from typing import TypeVar
 
-__all__ = ["evict_least_recent"]
+__all__ = ["evict_least_recent", "kept"]
+
+_K = TypeVar("_K", bound=Hashable)
+_V = TypeVar("_V")
+
+
+def kept(store: OrderedDict[_K, _V], key: _K, make: Callable[[], _V], size: int) -> _V:
+    """``store[key]``, made by *make* when absent; *store* keeps at most *size* entries, the
+    least recently used (read or made) leaving first."""
+    got = store.get(key)
+    if got is None:
+        got = make()
+        store[key] = got
+        while len(store) > size:
+            store.popitem(last=False)
+    else:
+        store.move_to_end(key)
+    return got
 
 
 def evict_least_recent(

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 from flint import arb, arb_mat, ctx
+
+from workbench.runtime.lru import kept
 
 PRECISION = 96  # bits of the ball arithmetic
 TAYLOR_ORDER = 4
@@ -30,24 +32,6 @@ KEPT_FLOWS = 16
 KEPT_POWERS = 32
 _FLOWS: OrderedDict[tuple[Any, ...], Flow] = OrderedDict()
 _POWERS: OrderedDict[tuple[Any, ...], dict[int, arb_mat]] = OrderedDict()
-
-_V = TypeVar("_V")
-
-
-def _kept(
-    store: OrderedDict[tuple[Any, ...], _V], key: tuple[Any, ...], make: Callable[[], _V], size: int
-) -> _V:
-    """``store[key]``, made by *make* when absent; at most *size* entries, least recent out."""
-    got = store.get(key)
-    if got is None:
-        got = make()
-        store[key] = got
-        while len(store) > size:
-            store.popitem(last=False)
-    else:
-        store.move_to_end(key)
-    return got
-
 
 @contextmanager
 def working_precision(bits: int) -> Iterator[None]:
@@ -118,7 +102,7 @@ class Flow:
         self.h = math.ldexp(horizon, -self.K)
         self.cells = 2**self.K
         self._E: dict[int, arb_mat] = (
-            {} if key is None else _kept(_POWERS, (key, self.h, ctx.prec), dict, KEPT_POWERS)
+            {} if key is None else kept(_POWERS, (key, self.h, ctx.prec), dict, KEPT_POWERS)
         )
         self._anchor: dict[int, arb_mat] = {0: z0}
         self._z: dict[float, arb_mat] = {}
@@ -236,7 +220,7 @@ class Response:
         self._growth: dict[float, arb] = {}  # e^(||A|| r) by half-width r
         self.a_norm = inf_norm(self.A)
         akey = _matrix_key(A)
-        self.flow = _kept(
+        self.flow = kept(
             _FLOWS,
             (akey, _matrix_key(B.reshape(-1, 1)), float(horizon), ctx.prec),
             lambda: Flow(self.A, self.B, self.a_norm, horizon, key=akey),

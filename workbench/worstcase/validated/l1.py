@@ -59,6 +59,7 @@ import numpy as np
 import scipy.linalg as sla
 from flint import arb
 
+from workbench.runtime.lru import kept
 from workbench.worstcase.validated.enclosures import (
     PRECISION,
     TAYLOR_ORDER,
@@ -138,8 +139,8 @@ def forget_kept() -> None:
     _grid_states.cache_clear()
     enclosures._FLOWS.clear()
     enclosures._POWERS.clear()
-    for kept in (float_side._eigen, float_side._grid_exponentials, float_side._balancing):
-        kept.cache_clear()
+    for cached in (float_side._eigen, float_side._grid_exponentials, float_side._balancing):
+        cached.cache_clear()
 
 
 def negligible_size(A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float) -> float:
@@ -260,26 +261,12 @@ def l1_upper(
     bad = _non_finite(A, B, C, D)
     if bad is not None:
         return L1Bound(None, None, False, bad)
-    key = (
-        A.shape,
-        A.tobytes(),
-        B.tobytes(),
-        C.tobytes(),
-        D,
-        float(horizon),
-        max_pieces,
-        PRECISION,
-        TAYLOR_ORDER,
-        NEGLIGIBLE,
+    got = kept(
+        _MEMO,
+        (*_key(A, B, C, float(horizon), max_pieces), D),
+        lambda: _l1_upper(A, B, C, D, horizon=float(horizon), max_pieces=max_pieces),
+        MEMO_SIZE,
     )
-    got = _MEMO.get(key)
-    if got is None:
-        got = _l1_upper(A, B, C, D, horizon=float(horizon), max_pieces=max_pieces)
-        _MEMO[key] = got
-        while len(_MEMO) > MEMO_SIZE:
-            _MEMO.popitem(last=False)
-    else:
-        _MEMO.move_to_end(key)
     return replace(got, details=dict(got.details))
 
 
@@ -369,26 +356,30 @@ def _partition(
 ) -> _Partition | L1Bound:
     """The partition of checked float data (kept in :data:`_PARTITIONS`), or the failed
     :class:`L1Bound` when it needs more than *max_pieces* pieces."""
-    key = (
+    return kept(
+        _PARTITIONS,
+        _key(A, B, C, float(horizon), max_pieces),
+        lambda: _cut(A, B, C, horizon=horizon, max_pieces=max_pieces),
+        PARTITIONS_KEPT,
+    )
+
+
+def _key(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: float, max_pieces: int
+) -> tuple[Any, ...]:
+    """Everything a partition depends on: the channel's floats, the horizon, the work limit
+    and the settings of the enclosures (the norm's memo adds the feed-through)."""
+    return (
         A.shape,
         A.tobytes(),
         B.tobytes(),
         C.tobytes(),
-        float(horizon),
+        horizon,
         max_pieces,
         PRECISION,
         TAYLOR_ORDER,
         NEGLIGIBLE,
     )
-    got = _PARTITIONS.get(key)
-    if got is None:
-        got = _cut(A, B, C, horizon=horizon, max_pieces=max_pieces)
-        _PARTITIONS[key] = got
-        while len(_PARTITIONS) > PARTITIONS_KEPT:
-            _PARTITIONS.popitem(last=False)
-    else:
-        _PARTITIONS.move_to_end(key)
-    return got
 
 
 def _cut(

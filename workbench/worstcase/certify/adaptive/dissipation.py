@@ -39,6 +39,7 @@ solver only proposes the numbers.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from fractions import Fraction
 from typing import Any
 
@@ -47,6 +48,7 @@ import numpy as np
 import scipy.linalg as sla
 from flint import fmpq, fmpq_mat
 
+from workbench.runtime.lru import kept
 from workbench.verify.exact import definiteness, qmat, qnum, sym
 from workbench.verify.lmi import solve
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
@@ -182,19 +184,13 @@ class _Program:
 
 #: Compiled programs by the model's numbers, most recently used last: the same ``c`` is scanned
 #: at every ``dbar`` of a loop, and its program is canonicalised once per process.
-_PROGRAMS: dict[tuple[Any, ...], _Program] = {}
+_PROGRAMS: OrderedDict[tuple[Any, ...], _Program] = OrderedDict()
 PROGRAMS_KEPT = 16
 
 
 def _program(A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int) -> _Program:
     key = (A.shape, B.shape, A.tobytes(), B.tobytes(), PL.tobytes(), float(horizon), N)
-    prog = _PROGRAMS.pop(key, None)
-    if prog is None:
-        prog = _Program(A, B, PL, float(horizon), N)
-    _PROGRAMS[key] = prog
-    while len(_PROGRAMS) > PROGRAMS_KEPT:
-        _PROGRAMS.pop(next(iter(_PROGRAMS)))
-    return prog
+    return kept(_PROGRAMS, key, lambda: _Program(A, B, PL, float(horizon), N), PROGRAMS_KEPT)
 
 
 class RateSolver:
