@@ -33,6 +33,7 @@ KEPT_POWERS = 32
 _FLOWS: OrderedDict[tuple[Any, ...], Flow] = OrderedDict()
 _POWERS: OrderedDict[tuple[Any, ...], dict[int, arb_mat]] = OrderedDict()
 
+
 @contextmanager
 def working_precision(bits: int) -> Iterator[None]:
     old = ctx.prec
