@@ -88,6 +88,9 @@ _STATUS: dict[str, str] = {"status": "not used"}
 CAP_ENV = "WORKBENCH_CACHE_MAX_MB"
 DEFAULT_CAP_MB = 500.0
 IN_USE_S = 120.0
+#: A build lock (:func:`building`) older than this is deleted by :func:`prune` (at worst two
+#: processes then compile one library side by side, as without the lock).
+LOCK_KEPT_S = 86400.0
 
 
 def cache_dir() -> Path:
@@ -243,6 +246,10 @@ def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[P
             keep_since=time.time() - IN_USE_S,
             also=lambda lib: record_path(lib).unlink(missing_ok=True),
         )
+        for stale in (folder / LOCKS).glob("*"):  # build locks of keys not built for a day
+            with contextlib.suppress(OSError):
+                if stale.stat().st_mtime < time.time() - LOCK_KEPT_S:
+                    stale.unlink()
         for index in folder.glob("*.key"):  # entries of workbench.sim.jit.index
             with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
                 if not (folder / str(json.loads(index.read_text())["library"])).is_file():
@@ -374,22 +381,84 @@ def library_from_source(
     key = hashlib.sha256("\0".join(parts).encode()).hexdigest()[:16]
     folder = cache_dir()
     library = folder / f"{name}_{key}.so"
-    problem = None
-    with contextlib.suppress(OSError), lock(folder, exclusive=False):
-        if library.exists():
-            problem = verify(library, cc)
-            if problem is None:
-                with contextlib.suppress(OSError):
-                    os.utime(library)  # most recently used: the last to be pruned
-                set_status("cached")
-                return library
-    if problem is not None:
+    problem = _lookup(library, cc)
+    if problem is None:
+        return library
+    if problem != MISSING:
         _warn(f"JIT cache: the compiled library {library.name} {problem}; rebuilding it")
         _discard(library)
     private = _PRIVATE.get(library.name)
     if private is not None and verify(private, cc) is None:  # built here before, elsewhere
         set_status("cached")
         return private
+    with building(folder, key):
+        # another process may have built it while this one waited for the key's lock
+        problem = _lookup(library, cc)
+        if problem is None:
+            return library
+        if problem != MISSING:
+            _discard(library)
+        return _compile_new(folder, library, name, source, cc, flags, key, build)
+
+
+#: What :func:`_lookup` says of a library that is not in the folder.
+MISSING = "is missing"
+
+
+def _lookup(library: Path, cc: str) -> str | None:
+    """None when *library* is in the folder and verified (marked most recently used, status
+    ``"cached"``), else why not (:data:`MISSING`, or what :func:`verify` found)."""
+    try:
+        with lock(library.parent, exclusive=False):
+            if not library.exists():
+                return MISSING
+            problem = verify(library, cc)
+            if problem is None:
+                with contextlib.suppress(OSError):
+                    os.utime(library)  # most recently used: the last to be pruned
+                set_status("cached")
+            return problem
+    except OSError:
+        return MISSING
+
+
+@contextlib.contextmanager
+def building(folder: Path, key: str) -> Iterator[None]:
+    """Hold ``folder/.locks/<key>`` exclusively while the library of *key* is built.
+
+    Processes that miss the same library at once (a run's steps share their loops) then compile
+    it once: the others wait and find it in the folder. Other keys build side by side. A folder
+    where the lock cannot be made (read-only) is used without it.
+    """
+    try:
+        (folder / LOCKS).mkdir(parents=True, exist_ok=True)
+        handle = open(folder / LOCKS / key, "a+")  # noqa: SIM115 (closed below)
+    except OSError:
+        yield
+        return
+    with handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+#: The folder of the per-key build locks of :func:`building` (inside the cache folder).
+LOCKS = ".locks"
+
+
+def _compile_new(
+    folder: Path,
+    library: Path,
+    name: str,
+    source: str,
+    cc: str,
+    flags: tuple[str, ...],
+    key: str,
+    build: dict[str, str],
+) -> Path | None:
+    """Compile the library of a miss into *folder* (else a private folder), or None."""
     try:
         built = _build(folder, library.name, name, source, cc, flags, key, build)
     except (OSError, subprocess.SubprocessError) as exc:
