@@ -14,7 +14,10 @@ recently used libraries (a cache hit refreshes a library's time) until the folde
 ``$WORKBENCH_CACHE_MAX_MB`` megabytes (default :data:`DEFAULT_CAP_MB`). A library used or
 written in the last :data:`IN_USE_S` seconds is never deleted, and lookups and pruning take a
 shared and an exclusive lock on ``jit/.lock`` so that a library is not deleted between being
-found and being loaded (a library already loaded stays mapped after its file goes).
+found and being loaded (a library already loaded stays mapped after its file goes). A miss is
+compiled under an exclusive lock of its own key (:func:`building`, ``jit/.locks/<key>``): processes
+that miss the same library at once (the steps of a first ``workbench run`` share their loops)
+compile it once, the others wait and load it; different libraries compile side by side.
 
 Every library is verified before it is loaded: when it is written, its SHA-256, its size, its
 key and what it was built with (:func:`build_id`: machine, compiler, CasADi version; also part
