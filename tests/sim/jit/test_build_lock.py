@@ -88,3 +88,36 @@ def test_prune_deletes_build_locks_older_than_a_day_only(tmp_path: Path) -> None
     os.utime(old, (stamp, stamp))
     jit.prune(folder, cap_bytes=10**9)
     assert not old.exists() and new.exists()
+
+
+#: One process: the compiled Function of an index key, whose build is logged and takes a second.
+INDEXED = """
+import sys, time
+import casadi as ca
+from workbench.sim.jit.index import compiled_known
+
+def build():
+    with open(sys.argv[1], "a") as log:
+        log.write("built\\n")
+    time.sleep(1)
+    x = ca.SX.sym("x")
+    return ca.Function("thrice", [x], [3 * x])
+
+f = compiled_known("thrice", "thrice-key-v1", build, derivatives=False)
+print(float(f(2.0)))
+"""
+
+
+def test_two_processes_missing_one_index_entry_build_its_function_once(tmp_path: Path) -> None:
+    log = tmp_path / "builds.log"
+    env = {**os.environ, "WORKBENCH_CACHE": str(tmp_path / "cache")}
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", INDEXED, str(log)], env=env, stdout=subprocess.PIPE, text=True
+        )
+        for _ in range(2)
+    ]
+    outs = [p.communicate(timeout=120)[0].strip() for p in procs]
+    assert [p.returncode for p in procs] == [0, 0]
+    assert outs == ["6.0", "6.0"]
+    assert log.read_text().splitlines() == ["built"]

@@ -18,8 +18,11 @@ Within one process :mod:`workbench.sim.reuse` keeps what was built; across the p
     atomically after a library has been compiled (or found) and loaded, read under the
     folder's shared lock (which also marks the library as used, so pruning keeps it), and
     ignored when unreadable, when its digest differs, or when its library is gone
-    (:func:`workbench.sim.jit.compile.prune` deletes such entries). Without a compiler *build()* is
-    returned, as :func:`~workbench.sim.jit.compile.compiled` would.
+    (:func:`workbench.sim.jit.compile.prune` deletes such entries). A miss is built under the
+    entry's own build lock (:func:`~workbench.sim.jit.compile.building`), so processes that miss
+    the same entry at once build the Function once: the others wait and load what it indexed.
+    Without a compiler *build()* is returned, as :func:`~workbench.sim.jit.compile.compiled`
+    would.
 """
 
 from __future__ import annotations
@@ -51,8 +54,9 @@ def index_path(name: str, full_digest: str) -> Path:
     return jit.cache_dir() / f"{name}_{full_digest[:16]}.key"
 
 
-def _known(index: Path, full_digest: str) -> tuple[Path, str] | None:
-    """The library and Function name of a valid entry at *index* (refreshed), or None."""
+def _known(index: Path, full_digest: str, *, warn: bool = True) -> tuple[Path, str] | None:
+    """The library and Function name of a valid entry at *index* (refreshed), or None (with a
+    warning for a damaged entry, unless not *warn*)."""
     folder = index.parent
     if not index.is_file():
         return None
@@ -66,6 +70,8 @@ def _known(index: Path, full_digest: str) -> tuple[Path, str] | None:
         except OSError:
             return None
         except (ValueError, KeyError, TypeError):
+            if not warn:
+                return None
             warnings.warn(
                 f"JIT cache: the index entry {index.name} is damaged; rebuilding it",
                 WorkbenchWarning,
@@ -109,12 +115,33 @@ def compiled_known(
         return build()
     full = digest(key, derivatives, cc)
     index = index_path(name, full)
-    known = _known(index, full)
+    loaded = _load_known(index, full)
+    if loaded is not None:
+        return loaded
+    with jit.building(index.parent, f"index-{full[:16]}"):
+        # another process may have built and indexed it while this one waited (a damaged
+        # entry was warned about above)
+        loaded = _load_known(index, full, warn=False)
+        return (
+            loaded if loaded is not None else _build_and_index(index, full, build, derivatives, cc)
+        )
+
+
+def _load_known(index: Path, full_digest: str, *, warn: bool = True) -> ca.Function | None:
+    """The library of a valid entry at *index*, loaded (status ``"cached"``), or None."""
+    known = _known(index, full_digest, warn=warn)
     if known is not None:
         loaded = jit.load(known[1], known[0])  # verified first; a damaged one is rebuilt
         if loaded is not None:
             jit.set_status("cached")
             return loaded
+    return None
+
+
+def _build_and_index(
+    index: Path, full: str, build: Callable[[], ca.Function], derivatives: bool, cc: str
+) -> ca.Function:
+    """``build()`` compiled (or found by its C code), and its entry written at *index*."""
     f = build()
     got = jit.load_built(f.name(), lambda: jit.library_of(f, derivatives=derivatives, cc=cc))
     if got is None:
