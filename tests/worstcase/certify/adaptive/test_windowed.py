@@ -140,10 +140,11 @@ def test_finer_windows_reach_dbar_2(attack_signals: Any) -> None:
     """Paper study, 20 s, dbar 2: 8 windows do not close, 16 do; the bound is above every
     attack (measured found/bound 0.76 there: the loosest point of the certified region)."""
     problem = build_problem(load_study(), controller="mrac", objective="peak", dbar=2.0)
-    assert windowed_bound(problem, windows=(8,)).bound is None
     cert = windowed_bound(problem)
     assert cert.certified and cert.bound is not None, cert.reason
+    # the counts are tried in turn until one certifies: 8 windows were tried and did not
     assert cert.details["windows"] == 16
+    assert any(entry["windows"] == 8 for entry in cert.details["scan"])
     worst = _attack(problem, attack_signals, seed=20)
     assert 0.7 * cert.bound <= worst <= cert.bound
 
@@ -170,21 +171,24 @@ def test_a_finer_cut_only_after_a_late_divergence(
 
 
 @pytest.fixture(scope="module")
-def centred() -> tuple[Any, BoundCertificate, BoundCertificate]:
+def centred() -> tuple[Any, BoundCertificate, BoundCertificate, int]:
     """mrac at dbar 3 on a 5 s horizon (where theta has drifted enough for the centre to
-    matter, 0.5 % tighter): the plain and the re-centred certificate."""
+    matter, 0.5 % tighter): the plain and the re-centred certificate, and how many LMIs the
+    re-centred one's search solved."""
     longer = with_overrides(load_study(), {"worstcase.horizon": 5.0, "worstcase.grid": 0.01})
     problem = build_problem(longer, controller="mrac", objective="peak", dbar=3.0, jit=False)
     plain = windowed_bound(problem, windows=(WINDOWS,), centred=False)
-    return problem, plain, windowed_bound(problem, windows=(WINDOWS,))
+    with pytest.MonkeyPatch.context() as patch:
+        cert, solves = _counted(problem, patch)
+    return problem, plain, cert, solves
 
 
 def test_centred_certificate_is_tighter_and_above_every_signal(
-    centred: tuple[Any, BoundCertificate, BoundCertificate], attack_signals: Any
+    centred: tuple[Any, BoundCertificate, BoundCertificate, int], attack_signals: Any
 ) -> None:
     """Frozen at the centre of its proven theta range the bound tightens; it re-checks
     exactly and no search, random or perturbed attack exceeds it."""
-    problem, plain, cert = centred
+    problem, plain, cert, _ = centred
     assert plain.certified and cert.certified and cert.bound is not None, cert.reason
     assert "centre" in cert.details and "centre" not in plain.details
     assert plain.bound is not None and cert.bound < plain.bound
@@ -201,22 +205,22 @@ def test_centred_certificate_is_tighter_and_above_every_signal(
 
 
 def test_the_benchmark_checks_a_centred_certificate_on_its_own_model(
-    centred: tuple[Any, BoundCertificate, BoundCertificate],
+    centred: tuple[Any, BoundCertificate, BoundCertificate, int],
 ) -> None:
     """``bench --only adaptive_certificates`` decides the dissipation inequalities of a
     centred certificate on flint and on Fractions: both pass, on the model frozen at its
     centre (the one its storages were proven for)."""
     from workbench.bench.adaptive import exact_checks
 
-    problem, _, cert = centred
+    problem, _, cert, _ = centred
     got = exact_checks(problem, cert)
     assert got["exact_verdicts_agree_and_pass"] is True, got
 
 
 def test_recheck_rejects_a_tampered_centre(
-    centred: tuple[Any, BoundCertificate, BoundCertificate],
+    centred: tuple[Any, BoundCertificate, BoundCertificate, int],
 ) -> None:
-    problem, _, cert = centred
+    problem, _, cert, _ = centred
     centre = np.asarray(cert.details["centre"], float)
     moved = centre.copy()
     moved[0] += 1.0  # frozen far from where the claim was proven
@@ -250,10 +254,10 @@ def test_centre_shift_is_exact(study: Any) -> None:
     assert any(a != b for a, b in zip(np.ravel(moved.A0), np.ravel(base.A0), strict=True))
 
 
-def _solves_and_bound(problem: Any, monkeypatch: pytest.MonkeyPatch, stop: float) -> Any:
-    """The windowed certificate with ``STOP_GAIN = stop`` and how many LMIs its search solved."""
+def _counted(problem: Any, patch: pytest.MonkeyPatch) -> tuple[BoundCertificate, int]:
+    """The windowed certificate of *problem* and how many LMIs its search solved (the solver
+    counted through *patch*, which the caller undoes)."""
     from workbench.worstcase.certify.adaptive import dissipation
-    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
 
     calls: list[int] = []
     solve = dissipation.RateSolver.solve
@@ -262,26 +266,17 @@ def _solves_and_bound(problem: Any, monkeypatch: pytest.MonkeyPatch, stop: float
         calls.append(1)
         return solve(self, *args, **kwargs)
 
-    with monkeypatch.context() as patch:
-        patch.setattr(dissipation.RateSolver, "solve", counted)
-        patch.setattr(windowed_search, "STOP_GAIN", stop)
-        cert = windowed_bound(problem, windows=(WINDOWS,))
-    return cert, len(calls)
+    patch.setattr(dissipation.RateSolver, "solve", counted)
+    return windowed_bound(problem, windows=(WINDOWS,)), len(calls)
 
 
-def _early_stop_is_free(problem: Any, monkeypatch: pytest.MonkeyPatch) -> tuple[int, int]:
-    """STOP_GAIN against solving every round (``STOP_GAIN = 0``, the search before it): both
-    certified and re-checked, the early-stopped bound no looser than KEEP (a round after a small
-    gain gains less than KEEP and is discarded); the two solve counts."""
+def _solves_and_bound(problem: Any, monkeypatch: pytest.MonkeyPatch, stop: float) -> Any:
+    """The windowed certificate with ``STOP_GAIN = stop`` and how many LMIs its search solved."""
     from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
 
-    stopped, n_stopped = _solves_and_bound(problem, monkeypatch, windowed_search.STOP_GAIN)
-    full, n_full = _solves_and_bound(problem, monkeypatch, 0.0)
-    assert stopped.certified and full.certified, (stopped.reason, full.reason)
-    assert stopped.bound is not None and full.bound is not None
-    assert stopped.bound <= full.bound * (1 + windowed_search.KEEP)
-    assert recheck_windowed(problem, stopped).ok
-    return n_stopped, n_full
+    with monkeypatch.context() as patch:
+        patch.setattr(windowed_search, "STOP_GAIN", stop)
+        return _counted(problem, patch)
 
 
 def test_the_early_stop_is_as_tight_as_every_round(
@@ -301,10 +296,16 @@ def test_the_early_stop_is_as_tight_as_every_round(
 
 @pytest.mark.slow
 def test_the_early_stop_saves_the_rounds_that_would_be_discarded(
-    centred: tuple[Any, BoundCertificate, BoundCertificate], monkeypatch: pytest.MonkeyPatch
+    centred: tuple[Any, BoundCertificate, BoundCertificate, int], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """mrac at dbar 3 on 5 s: a search stops after two rounds (measured 48 LMI solves instead of
     54) and the bound is that of the search solving every round."""
-    problem, _, cert = centred
-    n_stopped, n_full = _early_stop_is_free(problem, monkeypatch)
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+
+    problem, _, stopped, n_stopped = centred  # the fixture's search stops early (STOP_GAIN)
+    full, n_full = _solves_and_bound(problem, monkeypatch, 0.0)
+    assert stopped.certified and full.certified, (stopped.reason, full.reason)
+    assert stopped.bound is not None and full.bound is not None
+    assert stopped.bound <= full.bound * (1 + windowed_search.KEEP)
+    assert recheck_windowed(problem, stopped).ok
     assert n_stopped < n_full
