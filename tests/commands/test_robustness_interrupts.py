@@ -95,6 +95,10 @@ def test_every_search_method_keeps_what_it_found(short_study: Path, method: str)
     doc = json.loads(out)  # exactly one JSON document
     assert doc["interrupted"] is True and doc["method"] == method
     assert doc["simulations"] >= 1 and doc["found"] is not None
+    # no certificate is started after the Ctrl-C: the bound is absent, with the reason
+    assert doc["bound"] is None and doc["fraction_of_bound"] is None
+    assert doc["bound_details"]["certified"] is False
+    assert "interrupted" in doc["bound_details"]["reason"]
 
 
 @pytest.mark.parametrize(

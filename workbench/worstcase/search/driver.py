@@ -102,6 +102,13 @@ def resimulate(problem: WorstCaseProblem, d: np.ndarray) -> dict[str, Any]:
     }
 
 
+#: The reason of the (absent) certified bound of a search stopped by Ctrl-C.
+INTERRUPTED = (
+    "not computed: the search was interrupted (Ctrl-C), and the command ends with what it "
+    "found; run it again to certify a bound"
+)
+
+
 def problem_bounds(problem: WorstCaseProblem) -> dict[str, Any] | None:
     """Analytic bounds (see :mod:`workbench.worstcase.linear.bounds`) if the loop is linear, else
     None."""
@@ -205,7 +212,8 @@ def search_worst_case(
     ``sup_{t >= 0}`` (``bound``, ``certified``, ``method``, ``reason``): the linear and
     ``fixed_smc`` loops get one, the adaptive loops the reason why not.
 
-    A KeyboardInterrupt during the search keeps the best signal so far (``interrupted: true``).
+    A KeyboardInterrupt during the search keeps the best signal so far (``interrupted: true``)
+    and computes no certificate: ``bound`` is None with the reason :data:`INTERRUPTED`.
     """
     w = study.worstcase
     budget = w.budget if budget is None else budget
@@ -234,12 +242,19 @@ def search_worst_case(
         from workbench.worstcase.certify.dispatch import certify_bound
 
         certify = certify_bound
-    certificate = certify(problem)
+    # after a Ctrl-C the command ends with what it found: no certificate is started (seconds
+    # to a minute of work that nobody asked to wait for)
+    certificate = BoundCertificate.none("none", INTERRUPTED) if outcome.interrupted else None
+    certificate = certify(problem) if certificate is None else certificate
     data = summarise(problem, outcome, check=check, bounds=bounds, certificate=certificate)
     if for_all_t:
         from workbench.worstcase.certify.dispatch import certify_bound
 
-        forever = certify_bound(problem, for_all_t=True)
+        forever = (
+            BoundCertificate.none("none", INTERRUPTED)
+            if outcome.interrupted
+            else certify_bound(problem, for_all_t=True)
+        )
         data["bound_details"]["for_all_t"] = {
             "bound": forever.bound if forever.certified else None,
             "certified": forever.certified,
