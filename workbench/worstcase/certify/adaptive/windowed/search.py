@@ -52,7 +52,12 @@ __all__ = ["C_GRID", "WINDOWS", "chunks_float", "windowed_bound"]
 #: Window counts tried in turn: the finer cut only where the coarser one does not close (it
 #: costs twice the validated norms and storage pieces).
 WINDOWS = (8, 16)
-C_GRID = (0.9, 0.5)
+#: Loop-transformation factors tried in turn, largest first, until one closes (``mrac_smc``):
+#: where a larger ``c`` closes it bounds tighter (measured: the paper study's 0.9 against 0.5 at
+#: every dbar; on strongly sliding designs of the coverage benchmark, where 0.9 diverges, 0.7
+#: bounds 0.04695 and 0.5 bounds 0.07681, 0.6 closes where 0.7 does not), and 0.8 and 1.0
+#: diverged on every design where 0.9 did.
+C_GRID = (0.9, 0.7, 0.6, 0.5)
 INFLATE = 1e-4
 MAX_ITER = 400
 
@@ -327,7 +332,7 @@ def windowed_bound(
         late = False
         found: list[tuple[float, Any]] = []
         # a finer cut only at the first c; a further c only where the ones before found none
-        # (on the paper study c = 0.9 closed tighter than 0.5 at every dbar)
+        # (see C_GRID)
         for c in grid[:1] if n_count else grid:
             if found:
                 break
