@@ -170,6 +170,27 @@ def test_a_finer_cut_only_after_a_late_divergence(
     assert ("8 windows not tried" in (cert.reason or "")) is not finer
 
 
+def test_mrac_smc_tries_c_from_the_largest_down_until_one_closes(
+    study: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Where 0.9 diverges, 0.7 and 0.6 come before 0.5 (the larger c that closes bounds
+    tighter, C_GRID), and every one tried is in the reason."""
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.certificate import DIVERGES
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    tried: list[float] = []
+
+    def diverges(_problem: Any, c: float, _count: int) -> Any:
+        tried.append(c)
+        return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
+
+    monkeypatch.setattr(windowed_search, "_search_c", diverges)
+    cert = windowed_search.windowed_bound(problem, windows=(8,))
+    assert cert.bound is None and tried == [0.9, 0.7, 0.6, 0.5]
+    assert all(f"8 windows, c = {c}: diverges" in (cert.reason or "") for c in tried)
+
+
 @pytest.fixture(scope="module")
 def centred() -> tuple[Any, BoundCertificate, BoundCertificate, int]:
     """mrac at dbar 3 on a 5 s horizon (where theta has drifted enough for the centre to
