@@ -170,11 +170,11 @@ def test_a_finer_cut_only_after_a_late_divergence(
     assert ("8 windows not tried" in (cert.reason or "")) is not finer
 
 
-def test_mrac_smc_tries_c_from_the_largest_down_until_one_closes(
+def test_mrac_smc_tries_every_c_where_the_first_diverges(
     study: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Where 0.9 diverges, 0.7 and 0.6 come before 0.5 (the larger c that closes bounds
-    tighter, C_GRID), and every one tried is in the reason."""
+    """Where 0.9 diverges, 0.7, 0.6 and 0.5 are tried (C_GRID), and every one tried is in the
+    reason."""
     from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
     from workbench.worstcase.certify.certificate import DIVERGES
 
@@ -189,6 +189,57 @@ def test_mrac_smc_tries_c_from_the_largest_down_until_one_closes(
     cert = windowed_search.windowed_bound(problem, windows=(8,))
     assert cert.bound is None and tried == [0.9, 0.7, 0.6, 0.5]
     assert all(f"8 windows, c = {c}: diverges" in (cert.reason or "") for c in tried)
+
+
+@pytest.mark.parametrize(
+    ("closes", "tried", "kept"),
+    [
+        ({0.9: 0.3, 0.7: 0.1}, [0.9], 0.9),  # the first closes: no other is tried
+        ({0.7: 0.3, 0.6: 0.2, 0.5: 0.25}, [0.9, 0.7, 0.6, 0.5], 0.6),  # the tightest is kept
+        ({0.7: 0.3, 0.5: 0.25}, [0.9, 0.7, 0.6, 0.5], 0.5),  # a smaller c may be tighter
+    ],
+)
+def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
+    study: Any,
+    monkeypatch: pytest.MonkeyPatch,
+    closes: dict[float, float],
+    tried: list[float],
+    kept: float,
+) -> None:
+    """The search and the re-check stood in for: each c either diverges or closes at the
+    given float peak, and every claim re-checks at its peak."""
+    from types import SimpleNamespace
+
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.certificate import DIVERGES
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    seen: list[float] = []
+
+    def search(_problem: Any, c: float, _count: int) -> Any:
+        seen.append(c)
+        if c not in closes:
+            return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
+        return (SimpleNamespace(c=c), None, {"Y": [closes[c]]}, None, None)
+
+    def candidate(_problem: Any, w: Any, *_args: Any) -> Any:
+        return SimpleNamespace(c=w.c, bound=closes[w.c])
+
+    def recheck(_problem: Any, cert: Any) -> Any:
+        return SimpleNamespace(ok=True, bound=cert.bound, reason=None)
+
+    def certified(cert: Any, check: Any, **_kw: Any) -> BoundCertificate:
+        return BoundCertificate(
+            bound=check.bound, certified=True, method=METHOD, details={"c": cert.c}
+        )
+
+    monkeypatch.setattr(windowed_search, "_search_c", search)
+    monkeypatch.setattr(windowed_search, "_candidate", candidate)
+    monkeypatch.setattr(windowed_search, "recheck_windowed", recheck)
+    monkeypatch.setattr(windowed_search, "certified", certified)
+    cert = windowed_search.windowed_bound(problem, windows=(8,), centred=False)
+    assert seen == tried
+    assert cert.certified and cert.details["c"] == kept and cert.bound == closes[kept]
 
 
 @pytest.fixture(scope="module")

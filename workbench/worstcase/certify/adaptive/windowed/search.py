@@ -52,11 +52,12 @@ __all__ = ["C_GRID", "WINDOWS", "chunks_float", "windowed_bound"]
 #: Window counts tried in turn: the finer cut only where the coarser one does not close (it
 #: costs twice the validated norms and storage pieces).
 WINDOWS = (8, 16)
-#: Loop-transformation factors tried in turn, largest first, until one closes (``mrac_smc``):
-#: where a larger ``c`` closes it bounds tighter (measured: the paper study's 0.9 against 0.5 at
-#: every dbar; on strongly sliding designs of the coverage benchmark, where 0.9 diverges, 0.7
-#: bounds 0.04695 and 0.5 bounds 0.07681, 0.6 closes where 0.7 does not), and 0.8 and 1.0
-#: diverged on every design where 0.9 did.
+#: Loop-transformation factors (``mrac_smc``): the first, and where it does not close every
+#: other one, the tightest that closes kept. Measured: on the paper study 0.9 closes tighter
+#: than 0.5 at every dbar; where 0.9 diverges, no value bounds tightest everywhere (one strongly
+#: sliding design of the coverage benchmark: 0.04695 at 0.7 against 0.07681 at 0.5; a weakly
+#: sliding one: 0.2462 at 0.7 against 0.1569 at 0.5), and 0.8 and 1.0 diverged on every design
+#: where 0.9 did.
 C_GRID = (0.9, 0.7, 0.6, 0.5)
 INFLATE = 1e-4
 MAX_ITER = 400
@@ -304,10 +305,10 @@ def windowed_bound(
     """Certified bound of an ``mrac``/``mrac_smc`` problem by the windowed argument.
 
     For each window count of *windows* in turn (until one certifies) the float search tries
-    the loop-transformation factors ``c`` of *c_grid* in turn until one closes (``mrac_smc``;
-    ``mrac`` has none; the finer counts only the first ``c``) and hands the closing claim to
-    :func:`recheck_windowed`; ``certified`` only when that passes, else ``bound`` is None with
-    the reason of every count and ``c`` tried. With *centred* (default) the best claim is
+    the first loop-transformation factor ``c`` of *c_grid* and, where it does not close, every
+    other one (``mrac_smc``; ``mrac`` has none; the finer counts only the first ``c``), and
+    hands the closing claims, tightest first, to :func:`recheck_windowed`; ``certified`` only
+    when that passes, else ``bound`` is None with the reason of every count and ``c`` tried. With *centred* (default) the best claim is
     also searched with the loop frozen at the centre of the range it proves for theta
     (:func:`_recentred`); the candidates are re-checked tightest first (the centred one when
     it is tighter in floats) and the first that passes is kept; every attempt is in
@@ -331,10 +332,10 @@ def windowed_bound(
             break
         late = False
         found: list[tuple[float, Any]] = []
-        # a finer cut only at the first c; a further c only where the ones before found none
-        # (see C_GRID)
-        for c in grid[:1] if n_count else grid:
-            if found:
+        # a finer cut only at the first c; the others only where the first does not close,
+        # and then all of them (see C_GRID)
+        for k, c in enumerate(grid[:1] if n_count else grid):
+            if found and k == 1:
                 break
             got = _search_c(problem, c, count)
             if isinstance(got, Failed):
