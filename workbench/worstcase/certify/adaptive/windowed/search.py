@@ -308,11 +308,11 @@ def windowed_bound(
     the first loop-transformation factor ``c`` of *c_grid* and, where it does not close, every
     other one (``mrac_smc``; ``mrac`` has none; the finer counts only the first ``c``), and
     hands the closing claims, tightest first, to :func:`recheck_windowed`; ``certified`` only
-    when that passes, else ``bound`` is None with the reason of every count and ``c`` tried. With *centred* (default) the best claim is
-    also searched with the loop frozen at the centre of the range it proves for theta
-    (:func:`_recentred`); the candidates are re-checked tightest first (the centred one when
-    it is tighter in floats) and the first that passes is kept; every attempt is in
-    ``details["scan"]``.
+    when that passes, else ``bound`` is None with the reason of every count and ``c`` tried.
+    With *centred* (default) the best claim is also searched with the loop frozen at the
+    centre of the range it proves for theta (:func:`_recentred`); the candidates are
+    re-checked tightest first (the centred one when it is tighter in floats) and the first
+    that passes is kept; every attempt is in ``details["scan"]``.
     """
     t0 = time.perf_counter()
     if problem.controller not in ("mrac", "mrac_smc"):
