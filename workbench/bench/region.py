@@ -21,6 +21,7 @@ one. ``ratio`` is the certified fraction of both loops together over the target 
 from __future__ import annotations
 
 import math
+import statistics
 import time
 from typing import Any
 
@@ -117,6 +118,7 @@ def certified_region(*, study: Study | None = None, workers: int | None = None) 
     bounded = sum(s["bounded"] for s in by_loop.values())
     certified = sum(s["certified"] for s in by_loop.values())
     worst = [s["worst_found_over_bound"] for s in by_loop.values()]
+    times = [p["certificate_s"] for p in batch.results if p is not None and p["method"]]
     return {
         "workbench_s": wall,
         "peer": "target: certified at every dbar where the search finds the loop bounded, "
@@ -125,15 +127,7 @@ def certified_region(*, study: Study | None = None, workers: int | None = None) 
         "ratio": certified / bounded if bounded else 0.0,
         "dbar": list(REGION_DBARS),
         "interrupted": batch.interrupted,
-        "seconds_per_certificate": _median(
-            [p["certificate_s"] for p in batch.results if p is not None and p["method"]]
-        ),
+        "seconds_per_certificate": statistics.median(times) if times else None,
         "worst_found_over_bound": min((w for w in worst if w is not None), default=None),
         "controllers": by_loop,
     }
-
-
-def _median(values: list[float]) -> float | None:
-    import statistics
-
-    return statistics.median(values) if values else None
