@@ -125,8 +125,16 @@ def lock(folder: Path, *, exclusive: bool) -> Iterator[None]:
     this process's permissions writes there. Raises OSError when *folder* cannot be created.
     """
     folder.mkdir(parents=True, exist_ok=True)
+    with _held(folder / ".lock", exclusive=exclusive):
+        yield
+
+
+@contextlib.contextmanager
+def _held(path: Path, *, exclusive: bool) -> Iterator[None]:
+    """Hold an flock on the file *path* (made if missing), or nothing where it cannot be made
+    (a read-only folder)."""
     try:
-        handle = open(folder / ".lock", "a+")  # noqa: SIM115 (closed below)
+        handle = open(path, "a+")  # noqa: SIM115 (closed below)
     except OSError:
         yield
         return
@@ -401,7 +409,11 @@ def library_from_source(
             return library
         if problem != MISSING:
             _discard(library)
-        return _compile_new(folder, library, name, source, cc, flags, key, build)
+        make = functools.partial(
+            _build, filename=library.name, name=name, source=source, cc=cc, flags=flags,
+            key=key, build=build,
+        )  # fmt: skip
+        return _compile_new(folder, library.name, make)
 
 
 #: What :func:`_lookup` says of a library that is not in the folder.
@@ -433,42 +445,26 @@ def building(folder: Path, key: str) -> Iterator[None]:
     it once: the others wait and find it in the folder. Other keys build side by side. A folder
     where the lock cannot be made (read-only) is used without it.
     """
-    try:
+    with contextlib.suppress(OSError):
         (folder / LOCKS).mkdir(parents=True, exist_ok=True)
-        handle = open(folder / LOCKS / key, "a+")  # noqa: SIM115 (closed below)
-    except OSError:
+    with _held(folder / LOCKS / key, exclusive=True):
         yield
-        return
-    with handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 #: The folder of the per-key build locks of :func:`building` (inside the cache folder).
 LOCKS = ".locks"
 
 
-def _compile_new(
-    folder: Path,
-    library: Path,
-    name: str,
-    source: str,
-    cc: str,
-    flags: tuple[str, ...],
-    key: str,
-    build: dict[str, str],
-) -> Path | None:
-    """Compile the library of a miss into *folder* (else a private folder), or None."""
+def _compile_new(folder: Path, filename: str, make: Callable[[Path], Path]) -> Path | None:
+    """``make(folder)`` (a :func:`_build` of the missing library *filename*), else
+    ``make`` into a private folder (warned), or None when the compiler fails there too."""
     try:
-        built = _build(folder, library.name, name, source, cc, flags, key, build)
+        built = make(folder)
     except (OSError, subprocess.SubprocessError) as exc:
         # a read-only or full folder (the compiler fails there too): a private folder
         why = getattr(exc, "strerror", None) or type(exc).__name__
         try:
-            built = _build(_private_dir(), library.name, name, source, cc, flags, key, build)
+            built = make(_private_dir())
         except (OSError, subprocess.SubprocessError) as again:
             set_status(f"fallback: compilation failed ({type(again).__name__})")
             if isinstance(exc, OSError):
@@ -477,7 +473,7 @@ def _compile_new(
                     "elsewhere failed too; using CasADi's virtual machine"
                 )
             return None
-        _PRIVATE[library.name] = built
+        _PRIVATE[filename] = built
         _warn(
             f"JIT cache: could not compile into the folder {folder} ({why}); "
             "compiled into a temporary folder instead"

@@ -164,20 +164,12 @@ def compiled_scan_lanes(
         for i in range(n_out)
     )
     driver = (_LANES_C + scan.C_INTERFACE).format(
-        name=name,
+        **scan.driver_fields(
+            name, n_steps, init, step, final, names_in, names_out, step_name=vec_name
+        ),
         lanes=lanes,
-        n=n_steps,
-        m=m,
-        nz=nz,
-        nx=init.nnz_in(0),
-        n_in=n_in,
-        n_out=n_out,
-        init=init.name(),
-        step=vec_name,
-        final=final.name(),
         out_sizes=", ".join(str(final.size1_out(i)) for i in range(n_out)),
         out_sparsities=out_sp,
-        **scan.interface_cases(name, names_in, names_out, n_out),
         sz_arg=n_in + max(init.sz_arg(), final.sz_arg()),
         sz_res=n_out + max(init.sz_res(), final.sz_res()),
         sz_iw=max(init.sz_iw(), final.sz_iw()),

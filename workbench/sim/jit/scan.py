@@ -4,7 +4,7 @@
 ``n_steps`` columns of row inputs (``z = step(z, p_k, p_{k+1})``) as one C ``for`` around the
 generated step, with the compiler, flags and verified cache of :mod:`workbench.sim.jit.compile`
 (:mod:`workbench.sim.jit.lanes` has the same loop for several runs in lockstep, and shares
-:data:`C_INTERFACE`, :func:`interface_cases` and :func:`scan_shapes_ok`). It returns None (use
+:data:`C_INTERFACE`, :func:`driver_fields` and :func:`scan_shapes_ok`). It returns None (use
 the virtual machine) where :func:`~workbench.sim.jit.compile.compiled` would fall back.
 """
 
@@ -14,7 +14,7 @@ import casadi as ca
 
 from workbench.sim.jit import compile as jit
 
-__all__ = ["C_INTERFACE", "compiled_scan", "interface_cases", "scan_shapes_ok"]
+__all__ = ["C_INTERFACE", "compiled_scan", "driver_fields", "interface_cases", "scan_shapes_ok"]
 
 _SCAN_C = """
 /* {name}: z = init(x0, p_0); z = step(z, p_k, p_(k+1)) for k < {n} (p_n = p_(n-1));
@@ -88,6 +88,36 @@ def interface_cases(
     }
 
 
+def driver_fields(
+    name: str,
+    n_steps: int,
+    init: ca.Function,
+    step: ca.Function,
+    final: ca.Function,
+    names_in: list[str],
+    names_out: list[str],
+    *,
+    step_name: str | None = None,
+) -> dict[str, object]:
+    """The format fields the C drivers of one run and of lockstep lanes
+    (:mod:`workbench.sim.jit.lanes`) share: sizes, part names and :func:`interface_cases`;
+    *step_name* names the step function the driver calls (default *step*'s)."""
+    nz, m, n_out = step.nnz_in(0), step.nnz_in(1), final.n_out()
+    return {
+        "name": name,
+        "n": n_steps,
+        "m": m,
+        "nz": nz,
+        "nx": init.nnz_in(0),
+        "n_in": 1 + m,
+        "n_out": n_out,
+        "init": init.name(),
+        "step": step.name() if step_name is None else step_name,
+        "final": final.name(),
+        **interface_cases(name, names_in, names_out, n_out),
+    }
+
+
 def compiled_scan(
     name: str,
     init: ca.Function,
@@ -125,18 +155,8 @@ def compiled_scan(
         for i in range(n_out)
     )
     driver = (_SCAN_C + C_INTERFACE).format(
-        name=name,
-        n=n_steps,
-        m=m,
-        nz=nz,
-        nx=init.nnz_in(0),
-        n_in=n_in,
-        n_out=n_out,
-        init=init.name(),
-        step=step.name(),
-        final=final.name(),
+        **driver_fields(name, n_steps, init, step, final, names_in, names_out),
         out_sparsities=out_sp,
-        **interface_cases(name, names_in, names_out, n_out),
         sz_arg=n_in + max(f.sz_arg() for f in subs),
         sz_res=n_out + max(f.sz_res() for f in subs),
         sz_iw=max(f.sz_iw() for f in subs),

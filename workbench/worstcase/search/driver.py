@@ -244,17 +244,13 @@ def search_worst_case(
         certify = certify_bound
     # after a Ctrl-C the command ends with what it found: no certificate is started (seconds
     # to a minute of work that nobody asked to wait for)
-    certificate = BoundCertificate.none("none", INTERRUPTED) if outcome.interrupted else None
-    certificate = certify(problem) if certificate is None else certificate
+    stopped = BoundCertificate.none("none", INTERRUPTED) if outcome.interrupted else None
+    certificate = stopped or certify(problem)
     data = summarise(problem, outcome, check=check, bounds=bounds, certificate=certificate)
     if for_all_t:
         from workbench.worstcase.certify.dispatch import certify_bound
 
-        forever = (
-            BoundCertificate.none("none", INTERRUPTED)
-            if outcome.interrupted
-            else certify_bound(problem, for_all_t=True)
-        )
+        forever = stopped or certify_bound(problem, for_all_t=True)
         data["bound_details"]["for_all_t"] = {
             "bound": forever.bound if forever.certified else None,
             "certified": forever.certified,

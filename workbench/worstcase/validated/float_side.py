@@ -46,6 +46,11 @@ def reduce_structurally(
     return A[np.ix_(keep, keep)], B2[keep], C2[:, keep]
 
 
+def _floats(A: np.ndarray) -> tuple[tuple[int, ...], bytes]:
+    """``(shape, bytes)`` of the floats of *A*: the key of the decompositions kept below."""
+    return A.shape, np.ascontiguousarray(A, float).tobytes()
+
+
 @lru_cache(maxsize=32)
 def _balancing(shape: tuple[int, ...], a: bytes) -> np.ndarray:
     """The diagonal scaling of :func:`balance`, kept by the floats of ``A`` (read-only)."""
@@ -66,7 +71,7 @@ def balance(
     """
     if A.shape[0] == 0:
         return A, B, C
-    scale = _balancing(A.shape, np.ascontiguousarray(A, float).tobytes())
+    scale = _balancing(*_floats(A))
     mant, _ = np.frexp(scale)
     if not np.all(mant == 0.5):
         return A, B, C
@@ -96,7 +101,7 @@ def _eigen(shape: tuple[int, ...], a: bytes) -> tuple[np.ndarray, np.ndarray, np
 
 def _modal(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """Eigenvalues and residues of ``C e^{At} B`` in floats, None if the eigenvectors are poor."""
-    _, lam, V, good = _eigen(A.shape, np.ascontiguousarray(A, float).tobytes())
+    _, lam, V, good = _eigen(*_floats(A))
     if not good:
         return None
     res = (C @ V).ravel() * np.linalg.solve(V, B).ravel()
@@ -149,7 +154,7 @@ def float_crossings(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, horizon: flo
     From the eigen-decomposition when its eigenvectors are well conditioned (vectorised), else
     from powers of the one-step exponential; a fine grid, then Newton steps.
     """
-    key = (A.shape, np.ascontiguousarray(A, float).tobytes())
+    key = _floats(A)
     eig = _eigen(*key)[0]
     fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
     modal = _modal(A, B, C)
