@@ -9,15 +9,12 @@ compiler is paid once per expression and machine, and nothing is written into th
 folder. Without a working compiler (``cc`` or ``$CC``), or when compilation fails, *f* itself is
 returned (CasADi's virtual machine: same answers, slower) and :func:`last_status` says why.
 
-The cache is capped: after each new library is written, :func:`prune` deletes the least
-recently used libraries (a cache hit refreshes a library's time) until the folder holds at most
-``$WORKBENCH_CACHE_MAX_MB`` megabytes (default :data:`DEFAULT_CAP_MB`). A library used or
-written in the last :data:`IN_USE_S` seconds is never deleted, and lookups and pruning take a
-shared and an exclusive lock on ``jit/.lock`` so that a library is not deleted between being
-found and being loaded (a library already loaded stays mapped after its file goes). A miss is
-compiled under an exclusive lock of its own key (:func:`building`, ``jit/.locks/<key>``): processes
-that miss the same library at once (the steps of a first ``workbench run`` share their loops)
-compile it once, the others wait and load it; different libraries compile side by side.
+The folder itself (its size cap and pruning, the lock of lookups against pruning, the per-key
+build locks, the records' paths) is :mod:`workbench.sim.jit.folder`; its names are also
+importable from here. A library is looked up under the folder's shared lock and a miss is
+compiled under its key's build lock, so processes that miss the same library at once (the steps
+of a first ``workbench run`` share their loops) compile it once, the others wait and load it
+(a library already loaded stays mapped after its file goes).
 
 Every library is verified before it is loaded: when it is written, its SHA-256, its size, its
 key and what it was built with (:func:`build_id`: machine, compiler, CasADi version; also part
@@ -43,7 +40,6 @@ from __future__ import annotations
 
 import atexit
 import contextlib
-import fcntl
 import functools
 import hashlib
 import json
@@ -52,21 +48,43 @@ import platform
 import shutil
 import subprocess
 import tempfile
-import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
 
-from workbench.errors import ParameterError, WorkbenchWarning
-from workbench.runtime.lru import evict_least_recent
+from workbench.errors import WorkbenchWarning
+from workbench.sim.jit.folder import (  # the folder's names, also under this module's
+    CAP_ENV,
+    DEFAULT_CAP_MB,
+    IN_USE_S,
+    LOCK_KEPT_S,
+    LOCKS,
+    building,
+    cache_cap_bytes,
+    cache_dir,
+    discard,
+    file_sha256,
+    lock,
+    prune,
+    record_path,
+)
 
 __all__ = [
+    "CAP_ENV",
+    "DEFAULT_CAP_MB",
+    "IN_USE_S",
+    "LOCKS",
+    "LOCK_KEPT_S",
     "build_id",
+    "building",
+    "cache_cap_bytes",
     "cache_dir",
     "compiled",
     "cpu_flags",
+    "discard",
+    "file_sha256",
     "last_status",
     "library_from_source",
     "library_of",
@@ -74,6 +92,7 @@ __all__ = [
     "load_built",
     "lock",
     "prune",
+    "record_path",
     "set_status",
     "verify",
 ]
@@ -88,62 +107,6 @@ FLAGS = ("-O1", "-shared", "-fPIC", "-fno-math-errno")
 #: their lockstep lanes, which ``-O3`` vectorises); the last ``-O`` given is the one used.
 LOOP_FLAGS = ("-O3",)
 _STATUS: dict[str, str] = {"status": "not used"}
-CAP_ENV = "WORKBENCH_CACHE_MAX_MB"
-DEFAULT_CAP_MB = 500.0
-IN_USE_S = 120.0
-#: A build lock (:func:`building`) older than this is deleted by :func:`prune` (at worst two
-#: processes then compile one library side by side, as without the lock).
-LOCK_KEPT_S = 86400.0
-
-
-def cache_dir() -> Path:
-    """``$WORKBENCH_CACHE/jit`` or ``~/.cache/beam-workbench/jit`` (created on demand)."""
-    root = os.environ.get("WORKBENCH_CACHE")
-    base = Path(root) if root else Path.home() / ".cache" / "beam-workbench"
-    return base / "jit"
-
-
-def cache_cap_bytes() -> int:
-    """The cache's size cap: ``$WORKBENCH_CACHE_MAX_MB`` megabytes, else :data:`DEFAULT_CAP_MB`."""
-    raw = os.environ.get(CAP_ENV, "").strip()
-    if not raw:
-        return int(DEFAULT_CAP_MB * 1e6)
-    try:
-        value = float(raw)
-    except ValueError:
-        value = float("nan")
-    if not (value >= 0 and value != float("inf")):
-        raise ParameterError(f"{CAP_ENV} must be a number of megabytes >= 0, got {raw!r}")
-    return int(value * 1e6)
-
-
-@contextlib.contextmanager
-def lock(folder: Path, *, exclusive: bool) -> Iterator[None]:
-    """Hold ``folder/.lock`` shared (lookups, loads) or exclusive (publishing, pruning).
-
-    A folder where the lock file cannot be made (read-only) is used without it: nothing with
-    this process's permissions writes there. Raises OSError when *folder* cannot be created.
-    """
-    folder.mkdir(parents=True, exist_ok=True)
-    with _held(folder / ".lock", exclusive=exclusive):
-        yield
-
-
-@contextlib.contextmanager
-def _held(path: Path, *, exclusive: bool) -> Iterator[None]:
-    """Hold an flock on the file *path* (made if missing), or nothing where it cannot be made
-    (a read-only folder)."""
-    try:
-        handle = open(path, "a+")  # noqa: SIM115 (closed below)
-    except OSError:
-        yield
-        return
-    with handle:
-        fcntl.flock(handle, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def set_status(status: str) -> None:
@@ -153,19 +116,6 @@ def set_status(status: str) -> None:
 
 def _warn(message: str) -> None:
     warnings.warn(message, WorkbenchWarning, stacklevel=3)
-
-
-def record_path(library: Path) -> Path:
-    """Where the digest record of *library* lives (beside it)."""
-    return library.with_name(library.name + ".sha256")
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 @functools.lru_cache(maxsize=8)
@@ -214,58 +164,11 @@ def verify(library: Path, cc: str | None = None) -> str | None:
         size = library.stat().st_size
         if size != record.get("size"):
             return f"is {size} bytes where its record says {record.get('size')}"
-        if _sha256(library) != record.get("sha256"):
+        if file_sha256(library) != record.get("sha256"):
             return "does not match its recorded SHA-256"
     except OSError as exc:
         return f"cannot be read ({exc.strerror or type(exc).__name__})"
     return None
-
-
-def _discard(library: Path) -> None:
-    """Delete a library that failed its check, and its record (where the folder allows)."""
-    with contextlib.suppress(OSError), lock(library.parent, exclusive=True):
-        library.unlink(missing_ok=True)
-        record_path(library).unlink(missing_ok=True)
-
-
-def prune(folder: Path | None = None, *, cap_bytes: int | None = None) -> list[Path]:
-    """Delete the least recently used libraries until *folder* fits *cap_bytes*.
-
-    Index entries (:mod:`workbench.sim.jit.index`) whose library is gone are deleted too.
-
-    Parameters
-    ----------
-    folder
-        The cache folder (default :func:`cache_dir`).
-    cap_bytes
-        The cap (default :func:`cache_cap_bytes`).
-
-    Returns
-    -------
-    list of Path
-        The libraries deleted, oldest first. Libraries used or written in the last
-        :data:`IN_USE_S` seconds are kept even when the folder stays above the cap.
-    """
-    folder = cache_dir() if folder is None else folder
-    cap = cache_cap_bytes() if cap_bytes is None else cap_bytes
-    if not folder.is_dir():
-        return []
-    with lock(folder, exclusive=True):
-        removed = evict_least_recent(
-            folder.glob("*.so"),
-            cap,
-            keep_since=time.time() - IN_USE_S,
-            also=lambda lib: record_path(lib).unlink(missing_ok=True),
-        )
-        for stale in (folder / LOCKS).glob("*"):  # build locks of keys not built for a day
-            with contextlib.suppress(OSError):
-                if stale.stat().st_mtime < time.time() - LOCK_KEPT_S:
-                    stale.unlink()
-        for index in folder.glob("*.key"):  # entries of workbench.sim.jit.index
-            with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
-                if not (folder / str(json.loads(index.read_text())["library"])).is_file():
-                    index.unlink()
-    return removed
 
 
 def compiler() -> str | None:
@@ -342,7 +245,7 @@ def load(name: str, library: Path) -> ca.Function | None:
         except RuntimeError as exc:
             problem = f"could not be loaded ({' '.join(str(exc).split())[:120]})"
     _warn(f"JIT cache: the compiled library {library.name} {problem}; rebuilding it")
-    _discard(library)
+    discard(library)
     set_status(f"fallback: the library {problem}"[:200])
     return None
 
@@ -397,7 +300,7 @@ def library_from_source(
         return library
     if problem != MISSING:
         _warn(f"JIT cache: the compiled library {library.name} {problem}; rebuilding it")
-        _discard(library)
+        discard(library)
     private = _PRIVATE.get(library.name)
     if private is not None and verify(private, cc) is None:  # built here before, elsewhere
         set_status("cached")
@@ -408,7 +311,7 @@ def library_from_source(
         if problem is None:
             return library
         if problem != MISSING:
-            _discard(library)
+            discard(library)
         make = functools.partial(
             _build, filename=library.name, name=name, source=source, cc=cc, flags=flags,
             key=key, build=build,
@@ -435,24 +338,6 @@ def _lookup(library: Path, cc: str) -> str | None:
             return problem
     except OSError:
         return MISSING
-
-
-@contextlib.contextmanager
-def building(folder: Path, key: str) -> Iterator[None]:
-    """Hold ``folder/.locks/<key>`` exclusively while the library of *key* is built.
-
-    Processes that miss the same library at once (a run's steps share their loops) then compile
-    it once: the others wait and find it in the folder. Other keys build side by side. A folder
-    where the lock cannot be made (read-only) is used without it.
-    """
-    with contextlib.suppress(OSError):
-        (folder / LOCKS).mkdir(parents=True, exist_ok=True)
-    with _held(folder / LOCKS / key, exclusive=True):
-        yield
-
-
-#: The folder of the per-key build locks of :func:`building` (inside the cache folder).
-LOCKS = ".locks"
 
 
 def _compile_new(folder: Path, filename: str, make: Callable[[Path], Path]) -> Path | None:
@@ -523,7 +408,8 @@ def _build(
             capture_output=True,
             timeout=300,
         )
-        record = {"key": key, "size": out.stat().st_size, "sha256": _sha256(out), "build": build}
+        size, digest = out.stat().st_size, file_sha256(out)
+        record = {"key": key, "size": size, "sha256": digest, "build": build}
         rec = Path(tmp) / "record"
         rec.write_text(json.dumps(record, sort_keys=True))
         with lock(folder, exclusive=True):
