@@ -1,5 +1,6 @@
 """The README's determinism statement, on this machine: a simulation and a certificate computed
-here are bit for bit the same in a fresh process with one BLAS thread.
+here are bit for bit the same in a fresh process with the other BLAS thread setting (one thread
+against one per core).
 
 Across machines only agreement to a tolerance is promised (see the README's Reproducibility
 section); what can be asserted everywhere is that one machine gives one answer, whatever the
@@ -66,7 +67,11 @@ def _here() -> dict[str, Any]:
 
 
 def test_a_simulation_and_a_certificate_are_bit_identical_in_a_fresh_process() -> None:
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    # the fresh process runs the other BLAS thread setting: one thread where this process has
+    # a thread per core, a thread per core where pytest-xdist set one (tests/conftest.py)
+    one = os.environ.get("OPENBLAS_NUM_THREADS") == "1"
+    threads = str(os.cpu_count() or 2) if one else "1"
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads}
     fresh = subprocess.Popen(  # meanwhile, the same computations in this process
         [sys.executable, "-c", SCRIPT], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE
     )
