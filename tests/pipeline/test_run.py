@@ -501,6 +501,52 @@ def test_a_first_run_starts_the_typically_longest_steps_first(study, tmp_path) -
     assert mrac.args == {"controller": "mrac", "dbars": [1.0, 2.0]}
 
 
+def sleeping(*, study: Study) -> Result:
+    import time
+
+    time.sleep(60)  # stopped by the run long before
+    return counted(study=study)
+
+
+def test_an_entry_sent_but_unread_when_the_run_stops_is_still_reported(study, tmp_path) -> None:
+    """Ctrl-C while a finished worker's entry waits unread in its pipe: the entry is reported
+    all the same (the worker saved the result before sending it), so the next run reuses the
+    step instead of computing it again."""
+    import multiprocessing
+    import time
+
+    from workbench.pipeline import runner
+
+    paths = ReportPaths(tmp_path / "r")
+    steps = [
+        Step("quick", "Quick", "export", (counted,), study, typical_s=100.0),
+        Step("slow", "Slow", "export", (sleeping,), study, typical_s=50.0),
+    ]
+    entries: dict[str, dict] = {}
+
+    def starting(step: Step) -> None:
+        if step.name != "slow":
+            return
+        deadline = time.monotonic() + 60  # until quick's worker has sent its entry and exited
+        while len(multiprocessing.active_children()) > 1 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        raise KeyboardInterrupt  # the parent stops before reading it
+
+    with pytest.raises(KeyboardInterrupt):
+        runner.execute(
+            steps, paths, {}, force=False, workers=2,
+            done=lambda step, entry: entries.__setitem__(step.name, entry), starting=starting,
+        )  # fmt: skip
+    assert list(entries) == ["quick"] and entries["quick"]["status"] == "computed"
+    assert not multiprocessing.active_children()  # the slow worker was stopped
+    again: dict[str, dict] = {}
+    runner.execute(
+        steps[:1], paths, entries, force=False, workers=2,
+        done=lambda step, entry: again.__setitem__(step.name, entry), starting=lambda step: None,
+    )  # fmt: skip
+    assert again["quick"]["status"] == "cached"
+
+
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_step_starts_after_the_steps_it_reads(study, tmp_path, workers) -> None:
     from workbench.pipeline import runner

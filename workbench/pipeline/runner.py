@@ -13,6 +13,7 @@ what finished, and stops its workers.
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import importlib
 import importlib.util
@@ -404,7 +405,29 @@ def execute(
             process.terminate()
         for _, process in running.values():
             process.join()
+        _collect_sent(running, done)
         raise
+
+
+def _collect_sent(running: dict[Any, tuple[Step, Any]], done: Callable[..., None]) -> None:
+    """Report the entries that stopped workers had sent but the parent had not read yet.
+
+    Called once every worker has exited, so a read never waits: a pipe holds a whole entry, a
+    cut one (a worker stopped while sending) or nothing. A computed step's result is saved
+    before its entry is sent, so the next run reuses it instead of computing it again; cut
+    entries, interrupted and failed ones are dropped (the next run computes those steps).
+    """
+    for receive, (step, _) in running.items():
+        channel: Any = receive
+        try:
+            entry = channel.recv() if channel.poll() else None
+        except Exception:  # noqa: BLE001 - a cut or unreadable message: nothing was reported
+            entry = None
+        finally:
+            channel.close()
+        if isinstance(entry, dict) and entry.get("status") == "computed":
+            with contextlib.suppress(OSError):  # an unwritable manifest: recomputed next run
+                done(step, entry)
 
 
 def next_ready(pending: list[tuple[Step, str]], running: set[str]) -> int | None:
