@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 from collections.abc import Callable
 from pathlib import Path
@@ -14,18 +13,15 @@ import pytest
 from workbench.design.studyfile import dump_toml
 from workbench.study.model import study_from_dict
 
-from .shared_design import Designed, design_cmd, design_env, locked
+from ..session_shared import locked, shared_folder
+from .shared_design import Designed, design_cmd, design_env
 from .test_design import tiny_raw
 
 
 @pytest.fixture(scope="session")
 def _shared_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A folder every worker of this session sees (the session's own one without xdist)."""
-    base = tmp_path_factory.getbasetemp()
-    worker = os.environ.get("PYTEST_XDIST_WORKER")  # set in xdist's workers (gw0, gw1, ...)
-    folder = (base if worker is None else base.parent) / "tiny-design"
-    folder.mkdir(exist_ok=True)
-    return folder
+    return shared_folder(tmp_path_factory, "tiny-design")
 
 
 @pytest.fixture(scope="session")

@@ -15,11 +15,8 @@ in its own processes and folder: the comparison stays between two independent co
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import os
 import sys
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -47,13 +44,3 @@ def design_cmd(study_file: Path, out: Path) -> list[str]:
 def design_env() -> dict[str, str]:
     """The environment of the design processes: this checkout's package first."""
     return {**os.environ, "PYTHONPATH": str(ROOT)}
-
-
-@contextlib.contextmanager
-def locked(path: Path) -> Iterator[None]:
-    with open(path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)

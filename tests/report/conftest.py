@@ -7,6 +7,7 @@ step is missing from the build and one fails, as happens while parts are being d
 
 from __future__ import annotations
 
+import pickle
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,8 @@ from workbench.report import figures
 from workbench.results.record import Result
 from workbench.results.store import ReportPaths
 from workbench.study.model import Study, load_study
+
+from ..session_shared import locked, shared_folder
 
 CLAIM_IDS = (
     "matching",
@@ -432,14 +435,23 @@ class Rendered:
 
 @pytest.fixture(scope="session")
 def rendered(tmp_path_factory: pytest.TempPathFactory) -> Rendered:
-    """The fake run saved and rendered (HTML and PDF) once for the whole session."""
+    """The fake run saved and rendered (HTML and PDF) once for the whole session: by the first
+    pytest-xdist worker that asks, in a folder they all see; the others wait and read it (the
+    tests read the report and never change it)."""
     study = load_study()
-    out = tmp_path_factory.mktemp("reports")
+    folder = shared_folder(tmp_path_factory, "rendered-report")
+    out = folder / "reports"
     paths = ReportPaths.for_study(study.name, out)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(figures, "_drawer", fake_drawer)
-        result = run(study, out=out, steps=fake_steps(study, paths), quiet=True)
-    return Rendered(paths=paths, result=result, study=study)
+    saved = folder / "result.pickle"
+    with locked(folder / ".lock"):
+        if not saved.exists():
+            with pytest.MonkeyPatch.context() as mp:
+                mp.setattr(figures, "_drawer", fake_drawer)
+                result = run(study, out=out, steps=fake_steps(study, paths), quiet=True)
+            partial = saved.with_suffix(".partial")
+            partial.write_bytes(pickle.dumps(result))
+            partial.replace(saved)
+    return Rendered(paths=paths, result=pickle.loads(saved.read_bytes()), study=study)
 
 
 def _dense_trace(t: np.ndarray, scale: float, seed: int) -> np.ndarray:
