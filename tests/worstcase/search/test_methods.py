@@ -11,7 +11,7 @@ import scipy.linalg
 
 from workbench.errors import ParameterError
 from workbench.study.model import with_overrides
-from workbench.worstcase.grid import NONLINEAR_GRID
+from workbench.worstcase.grid import NONLINEAR_GRID, NONLINEAR_PHASE_PER_CELL
 from workbench.worstcase.linear import bounds
 from workbench.worstcase.problem import WorstCaseProblem, build_problem, validate
 from workbench.worstcase.search.global_search import (
@@ -257,6 +257,41 @@ def test_user_grid_is_kept_and_auto_grid_of_an_adaptive_loop(small_study: Any, f
     adaptive = fake.loop(*CASE, adaptive=True)
     wc = build_problem(study, controller="mrac", loop=adaptive, jit=False, simulator=fake.rk4)
     assert (wc.grid, wc.grid_method) == (pytest.approx(NONLINEAR_GRID), "nonlinear_default")
+
+
+@pytest.mark.parametrize("omega, cells", [(6.0, 10), (60.0, 2), (200.0, 1)])
+def test_auto_grid_of_a_nonlinear_loop_follows_its_fastest_mode(
+    small_study: Any, fake: Any, omega: float, cells: int
+) -> None:
+    """At rest the adaptive fake loop is xdd + 2 zeta omega xd + (omega^2 + b c k) x = 0, whose
+    fastest mode is sqrt(omega^2 + b c k) (closed form). The grid is the coarsest multiple of dt,
+    at most NONLINEAR_GRID, that turns it by at most NONLINEAR_PHASE_PER_CELL; never below dt."""
+    study = with_overrides(small_study, {"worstcase.grid": "auto"})
+    loop = fake.loop(omega, 0.05, 2.0, 0.5, 1.0, adaptive=True)
+    wc = build_problem(study, controller="mrac", loop=loop, jit=False, simulator=fake.rk4)
+    rate = math.sqrt(omega**2 + 2.0 * 0.5 * 1.0)
+    assert wc.extra["grid"]["omega_max_rad_s"] == pytest.approx(rate, rel=1e-9)
+    assert wc.grid_method == "nonlinear_default" and wc.dt == 1e-3
+    assert wc.grid == pytest.approx(cells * wc.dt, rel=1e-12)
+    assert cells == 1 or rate * wc.grid <= NONLINEAR_PHASE_PER_CELL
+    coarsest = round(NONLINEAR_GRID / wc.dt)
+    assert cells == coarsest or rate * (cells + 1) * wc.dt > NONLINEAR_PHASE_PER_CELL
+
+
+@pytest.mark.slow
+def test_the_truth_plants_auto_grid_finds_the_higher_peak() -> None:
+    """The three-mode truth plant (fastest mode 117.7 rad/s): the auto grid, 1 ms, finds a worst
+    peak of mrac_smc at least 3 % above the 0.01 s grid's (0.04012 against 0.03855 measured;
+    the attack tests check that found peaks stay below the certified bounds)."""
+    from workbench.study.model import load_study
+    from workbench.worstcase.search.driver import run_method
+
+    study = with_overrides(load_study(), {"worstcase.plant": "truth"})
+    found = {}
+    for grid in ("auto", 0.01):
+        p = build_problem(with_overrides(study, {"worstcase.grid": grid}), controller="mrac_smc")
+        found[grid] = run_method(p, "ocp", budget=study.worstcase.budget, quiet=True).best_value
+    assert p.grid == 0.01 and found["auto"] >= 1.03 * found[0.01]
 
 
 def test_the_searched_horizon_is_the_certified_horizon(small_study: Any, fake: Any) -> None:
