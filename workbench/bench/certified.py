@@ -8,6 +8,9 @@ reports it) and bounded by :func:`~workbench.worstcase.certify.dispatch.certify_
                           of the validated enclosure), certified
 ``fixed_smc`` eta 0.5, 4  target: found / bound >= 0.95
 ``mrac``, ``mrac_smc``    eta 0.5, once an adaptive bound exists (target >= 0.5)
+``..._truth``             ``fixed_smc``, ``mrac`` and ``mrac_smc`` at eta 0.5 on the converged
+                          three-mode truth plant (target >= 0.95; ``worstcase.grid = "auto"``
+                          searches them on 1 ms, from their 117.7 rad/s mode)
 
 and search plus bound <= 30 s per case. The peer is the floating-point l1 integral of the fixed
 loop (:func:`~workbench.worstcase.linear.bounds.l1_continuous`): ``ratio`` is its time over the
@@ -26,20 +29,26 @@ from workbench.worstcase.problem import build_problem
 from workbench.worstcase.search.driver import resimulate, run_method
 
 CASES = (
-    ("fixed", None),
-    ("fixed_smc", 0.5),
-    ("fixed_smc", 4.0),
-    ("mrac", 0.5),
-    ("mrac_smc", 0.5),
+    ("fixed", None, "design"),
+    ("fixed_smc", 0.5, "design"),
+    ("fixed_smc", 4.0, "design"),
+    ("mrac", 0.5, "design"),
+    ("mrac_smc", 0.5, "design"),
+    ("fixed_smc", 0.5, "truth"),
+    ("mrac", 0.5, "truth"),
+    ("mrac_smc", 0.5, "truth"),
 )
 TARGETS = {"fixed": None, "fixed_smc": 0.95, "mrac": 0.5, "mrac_smc": 0.5}
+TRUTH_TARGET = 0.95
 
 
-def _case(study: Study, controller: str, eta: float | None) -> dict[str, Any]:
+def _case(study: Study, controller: str, eta: float | None, plant: str) -> dict[str, Any]:
     st = with_overrides(study, {"smc.eta": eta}) if eta is not None else study
     w = st.worstcase
     t0 = time.perf_counter()
-    problem = build_problem(st, controller=controller, objective="peak", dbar=1.0, horizon=20.0)
+    problem = build_problem(
+        st, controller=controller, objective="peak", plant=plant, dbar=1.0, horizon=20.0
+    )
     outcome = run_method(problem, "ocp", budget=w.budget, starts=w.starts, quiet=True)
     found = resimulate(problem, outcome.best_d)["value"] if outcome.best_d is not None else None
     search_s = time.perf_counter() - t0
@@ -48,10 +57,12 @@ def _case(study: Study, controller: str, eta: float | None) -> dict[str, Any]:
     bound_s = time.perf_counter() - t1
     bound = cert.bound if cert.certified else None
     frac = found / bound if (bound and found is not None) else None
-    target = TARGETS[controller]
+    target = TARGETS[controller] if plant == "design" else TRUTH_TARGET
     out: dict[str, Any] = {
         "controller": controller,
         "eta": eta,
+        "plant": plant,
+        "grid_s": problem.grid,
         "found": found,
         "bound": bound,
         "fraction": frac,
@@ -91,7 +102,10 @@ def certified_bounds(study: Study | None = None) -> dict[str, Any]:
     """Every case of :data:`CASES` (see the module docstring); timings include JIT builds."""
     study = study or load_study()
     cases = {
-        f"{c}" + (f"_eta{eta:g}" if c != "fixed" else ""): _case(study, c, eta) for c, eta in CASES
+        f"{c}"
+        + (f"_eta{eta:g}" if c != "fixed" else "")
+        + ("" if plant == "design" else f"_{plant}"): _case(study, c, eta, plant)
+        for c, eta, plant in CASES
     }
     fixed = cases["fixed"]
     return {

@@ -343,3 +343,25 @@ def test_the_early_stop_of_the_re_solves_is_as_tight_as_every_re_solve(
     assert stopped.bound <= full.bound * (1 + search.KEEP)
     assert n_stopped <= len(calls)
     assert recheck_adaptive(problem, stopped).ok
+
+
+def test_the_c_scan_adds_the_vertex_of_its_parabola_only_where_it_refines() -> None:
+    """parabola_vertex on exact parabolas (the vertex is known), and where it must decline."""
+    from workbench.worstcase.certify.adaptive.search import parabola_vertex
+
+    def scan(f, cs=(0.5, 0.8, 0.9, 1.0)):
+        return [(c, f(c)) for c in cs]
+
+    # the truth plant's shape: best at the grid's end, the minimum inside the first gap
+    assert parabola_vertex(scan(lambda c: 0.044 + 0.3 * (c - 0.646) ** 2)) == 0.646
+    assert parabola_vertex(scan(lambda c: 1.0 + (c - 0.7) ** 2)) == 0.7
+    # the truth plant's float peaks themselves (the fixed point's, not a parabola)
+    truth = [(0.5, 0.049251046), (0.8, 0.049452064), (0.9, 0.053007575), (1.0, 0.057057915)]
+    assert parabola_vertex(truth) == 0.646
+    # no refinement: a vertex next to a scanned c, outside the points, concave, too small a
+    # gain, or fewer than three points that closed
+    assert parabola_vertex(scan(lambda c: (c - 0.905) ** 2)) is None
+    assert parabola_vertex(scan(lambda c: (c - 1.3) ** 2)) is None
+    assert parabola_vertex(scan(lambda c: -((c - 0.7) ** 2))) is None
+    assert parabola_vertex(scan(lambda c: 1.0 + 1e-3 * (c - 0.65) ** 2)) is None
+    assert parabola_vertex([(0.5, 1.0), (0.8, 0.5)]) is None

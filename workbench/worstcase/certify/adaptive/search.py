@@ -360,6 +360,42 @@ def unproven_candidate(
     )
 
 
+#: The quick scan adds the vertex of the parabola through its best ``c`` and the two nearest
+#: (:func:`parabola_vertex`) when that vertex lies this far from every ``c`` scanned, at least ...
+VERTEX_SPACING = 0.02
+#: ... and the parabola predicts a peak this much (relative) below the best one scanned.
+VERTEX_GAIN = 5e-3
+
+
+def parabola_vertex(points: list[tuple[float, float]]) -> float | None:
+    """Where the parabola through the scan's best ``(c, peak)`` and its two nearest neighbours
+    in ``c`` has its minimum, rounded to 1e-3; None unless that is a real refinement.
+
+    The float peak of the single fixed point varies smoothly with ``c``, and a coarse grid can
+    miss its minimum by far: on the three-mode truth plant the grid's best is 0.04925 at
+    c = 0.5, the vertex through c = 0.5, 0.8, 0.9 is 0.646, and its peak 0.04468. The vertex must
+    lie between the three points (no extrapolation), be convex, stay :data:`VERTEX_SPACING` away
+    from every scanned ``c`` and promise a gain of :data:`VERTEX_GAIN`; the search itself then
+    decides (the new ``c`` is one more scan entry, kept only if it is the best).
+    """
+    pts = sorted({float(c): float(y) for c, y in points}.items())
+    if len(pts) < 3:
+        return None
+    i = min(range(len(pts)), key=lambda j: pts[j][1])
+    lo = min(max(i - 1, 0), len(pts) - 3)
+    (c0, y0), (c1, y1), (c2, y2) = pts[lo : lo + 3]
+    d01, d12 = (y1 - y0) / (c1 - c0), (y2 - y1) / (c2 - c1)
+    curvature = (d12 - d01) / (c2 - c0)
+    if not curvature > 0:
+        return None
+    vertex = 0.5 * (c0 + c1) - d01 / (2.0 * curvature)
+    predicted = y0 + d01 * (vertex - c0) + curvature * (vertex - c0) * (vertex - c1)
+    vertex = round(vertex, 3)
+    if not c0 <= vertex <= c2 or min(abs(vertex - c) for c, _ in pts) < VERTEX_SPACING:
+        return None
+    return vertex if predicted < (1.0 - VERTEX_GAIN) * pts[i][1] else None
+
+
 def float_search(
     problem: WorstCaseProblem,
     *,
@@ -369,7 +405,9 @@ def float_search(
 ) -> tuple[list[Search], list[dict[str, Any]], list[str]]:
     """The float search of :func:`adaptive_bound`: ``(found, scan, reasons)``, no proof.
 
-    A quick scan of ``c`` (``mrac_smc`` only) with the affine storage, then the best ``c`` (or,
+    A quick scan of ``c`` (``mrac_smc`` only) with the affine storage, with the vertex of the
+    parabola through its best points when that refines it (:func:`parabola_vertex`), then the
+    best ``c`` (or,
     if none closed, the last of the grid, at one guess of Psi) with the storage piecewise affine on
     :data:`SEGMENTS` pieces, its multipliers first solved at the weights of the affine storage's
     fixed point: weights tuned to a guess overfit the piecewise storage to that guess, and its
@@ -384,21 +422,25 @@ def float_search(
     reasons: list[str] = []
     scan: list[dict[str, Any]] = []
     hopeless: list[bool] = []  # per scan entry: the disturbance alone moves theta too far
-    for c in grid:  # a quick scan with the affine storage
+
+    def affine(c: float) -> None:  # one c of the quick scan with the affine storage
+        nonlocal best
         got = search_c(problem.loop, c, problem.dbar, problem.horizon, perturbation=perturbation)
         hopeless.append(not isinstance(got, Failed) and got.claimed is None and got.hopeless)
-        if isinstance(got, Failed):
+        if isinstance(got, Failed) or got.claimed is None:
             reasons.append(f"c = {c}: {got.reason}")
             scan.append({"c": c, "segments": 1, "peak": None, "reason": got.reason})
-            continue
-        if got.claimed is None:
-            reasons.append(f"c = {c}: {got.reason}")
-            scan.append({"c": c, "segments": 1, "peak": None, "reason": got.reason})
-            continue
+            return
         scan.append({"c": c, "segments": 1, "peak": got.values["Y"], "reason": None})
         found.append(got)
         if best is None or got.values["Y"] < best.values["Y"]:
             best = got
+
+    for c in grid:
+        affine(c)
+    vertex = parabola_vertex([(e["c"], e["peak"]) for e in scan if e["peak"] is not None])
+    if vertex is not None:
+        affine(vertex)
     start: tuple[float, ...] | None = None
     prior: dict[tuple[str, int], Rates] | None = None
     if not pieces or all(hopeless):
