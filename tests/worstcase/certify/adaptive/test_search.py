@@ -4,6 +4,7 @@ null with a reason where the argument does not close, and a re-check that reject
 from __future__ import annotations
 
 from dataclasses import replace
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -365,3 +366,45 @@ def test_the_c_scan_adds_the_vertex_of_its_parabola_only_where_it_refines() -> N
     assert parabola_vertex(scan(lambda c: -((c - 0.7) ** 2))) is None
     assert parabola_vertex(scan(lambda c: 1.0 + 1e-3 * (c - 0.65) ** 2)) is None
     assert parabola_vertex([(0.5, 1.0), (0.8, 0.5)]) is None
+
+
+def test_below_the_grid_the_largest_closing_c_is_narrowed_by_halving() -> None:
+    """below_grid on a fake scan that closes on [0.15, 0.33]: 0.4 fails, 0.3 closes, then the
+    gap (0.3, 0.4) is halved twice (0.35 fails, 0.325 closes); nothing at or above the grid."""
+    from workbench.worstcase.certify.adaptive.search import FALLBACK_C, below_grid
+
+    tried: list[float] = []
+
+    def try_c(c: float) -> bool:
+        tried.append(c)
+        return 0.15 <= c <= 0.33
+
+    below_grid(try_c, 0.5)
+    assert tried == [0.4, 0.3, 0.35, 0.325]
+    tried.clear()
+    below_grid(lambda c: tried.append(c) or False, 0.5)  # nothing closes: every fallback tried
+    assert tried == list(FALLBACK_C)
+    tried.clear()
+    below_grid(try_c, 0.3)  # only the fallbacks below the grid's lowest c
+    assert tried[0] == 0.2
+
+
+@pytest.mark.slow
+def test_a_strongly_sliding_design_is_certified_below_the_grid() -> None:
+    """A design of the coverage benchmark (eta a = 3.7) on which the single fixed point diverges
+    at every c of the grid: certified at a c below it, re-checked, above the peak a search finds
+    (0.0510 against 0.11455 measured: loose, where there was no bound)."""
+    from workbench.design.space import apply
+    from workbench.worstcase.search.driver import run_method
+
+    values = {"p0": 0.8738, "zeta_m": 0.0905, "omega_m": 10.04987562112089, "lam": 6.597,
+              "eta": 1.082, "a": 3.444, "gamma_scale": 0.778, "theta0_scale": 1.0}  # fmt: skip
+    study = apply(load_study(), values)
+    cert = adaptive_bound(build_problem(study, controller="mrac_smc", jit=False))
+    assert cert.certified and cert.details["recheck"]["reason"] is None
+    scan = cert.details["scan"]
+    assert all(e["peak"] is None for e in scan if e["c"] >= 0.5)  # the grid: none closes
+    assert float(Fraction(cert.details["c"])) < 0.5
+    found = run_method(build_problem(study, controller="mrac_smc"), "ocp", budget=60, starts=1,
+                       quiet=True).best_value  # fmt: skip
+    assert 0.0 < found <= cert.bound

@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from fractions import Fraction
 from typing import Any
 
@@ -396,6 +397,38 @@ def parabola_vertex(points: list[tuple[float, float]]) -> float | None:
     return vertex if predicted < (1.0 - VERTEX_GAIN) * pts[i][1] else None
 
 
+#: The smaller ``c`` tried, largest first, where no ``c`` of the grid closes (:func:`below_grid`).
+FALLBACK_C = (0.4, 0.3, 0.2, 0.1)
+#: Halvings of the gap between the first of them that closes and the one above it.
+FALLBACK_HALVINGS = 2
+
+
+def below_grid(try_c: Callable[[float], bool], lowest: float) -> None:
+    """Where no ``c`` of the grid closes: try :data:`FALLBACK_C` below *lowest*, largest first,
+    until one closes, then halve the gap to the ``c`` above it :data:`FALLBACK_HALVINGS` times,
+    moving up where the middle closes and down where it does not.
+
+    *try_c(c)* scans one ``c`` and tells whether it closed. On strongly sliding designs
+    (``eta a`` above 3) the single fixed point diverges for every ``c >= 0.5`` and closes in a
+    band below, tightest at the band's top: four of the coverage benchmark's five uncertified
+    designs close there (one at 0.2357 with c = 0.15 and 0.1275 with 0.3, diverging at 0.35).
+    Loose, but a certificate where there was none.
+    """
+    above = lowest
+    for c in (c for c in FALLBACK_C if c < lowest):
+        if not try_c(c):
+            above = c
+            continue
+        low = c
+        for _ in range(FALLBACK_HALVINGS):
+            mid = round(0.5 * (low + above), 4)
+            if try_c(mid):
+                low = mid
+            else:
+                above = mid
+        return
+
+
 def float_search(
     problem: WorstCaseProblem,
     *,
@@ -423,24 +456,27 @@ def float_search(
     scan: list[dict[str, Any]] = []
     hopeless: list[bool] = []  # per scan entry: the disturbance alone moves theta too far
 
-    def affine(c: float) -> None:  # one c of the quick scan with the affine storage
+    def affine(c: float) -> bool:  # one c of the quick scan with the affine storage
         nonlocal best
         got = search_c(problem.loop, c, problem.dbar, problem.horizon, perturbation=perturbation)
         hopeless.append(not isinstance(got, Failed) and got.claimed is None and got.hopeless)
         if isinstance(got, Failed) or got.claimed is None:
             reasons.append(f"c = {c}: {got.reason}")
             scan.append({"c": c, "segments": 1, "peak": None, "reason": got.reason})
-            return
+            return False
         scan.append({"c": c, "segments": 1, "peak": got.values["Y"], "reason": None})
         found.append(got)
         if best is None or got.values["Y"] < best.values["Y"]:
             best = got
+        return True
 
     for c in grid:
         affine(c)
     vertex = parabola_vertex([(e["c"], e["peak"]) for e in scan if e["peak"] is not None])
     if vertex is not None:
         affine(vertex)
+    if best is None and len(grid) > 1 and not all(hopeless):
+        below_grid(affine, min(grid))
     start: tuple[float, ...] | None = None
     prior: dict[tuple[str, int], Rates] | None = None
     if not pieces or all(hopeless):
