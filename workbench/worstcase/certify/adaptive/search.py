@@ -409,7 +409,7 @@ def below_grid(try_c: Callable[[float], bool], lowest: float) -> None:
     moving up where the middle closes and down where it does not.
 
     *try_c(c)* scans one ``c`` and tells whether it closed. On strongly sliding designs
-    (``eta a`` above 3) the single fixed point diverges for every ``c >= 0.5`` and closes in a
+    (``eta a`` of 3 to 4) the single fixed point diverges for every ``c >= 0.5`` and closes in a
     band below, tightest at the band's top: four of the coverage benchmark's five uncertified
     designs close there (one at 0.2357 with c = 0.15 and 0.1275 with 0.3, diverging at 0.35).
     Loose, but a certificate where there was none.
