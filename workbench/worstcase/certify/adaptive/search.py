@@ -438,9 +438,9 @@ def float_search(
 ) -> tuple[list[Search], list[dict[str, Any]], list[str]]:
     """The float search of :func:`adaptive_bound`: ``(found, scan, reasons)``, no proof.
 
-    A quick scan of ``c`` (``mrac_smc`` only) with the affine storage, with the vertex of the
-    parabola through its best points when that refines it (:func:`parabola_vertex`), then the
-    best ``c`` (or,
+    A quick scan of ``c`` (``mrac_smc`` only) with the affine storage, plus the vertex of the
+    parabola through its best points where that refines it (:func:`parabola_vertex`) and, where
+    no ``c`` of the grid closes, the smaller ones of :func:`below_grid`; then the best ``c`` (or,
     if none closed, the last of the grid, at one guess of Psi) with the storage piecewise affine on
     :data:`SEGMENTS` pieces, its multipliers first solved at the weights of the affine storage's
     fixed point: weights tuned to a guess overfit the piecewise storage to that guess, and its
