@@ -62,6 +62,8 @@ COST_S: dict[str, float] = {
     "test_sub_box_certificate_lies_above_the_corners": 8,
     "test_simulate_runs_on_the_new_study": 8,
     "test_new_writes_a_study_modes_and_prove_run_on": 7,
+    "test_a_strongly_sliding_design_is_certified_below_the_grid": 7,
+    "test_the_truth_plants_auto_grid_finds_the_higher_peak": 4,
     "test_a_damaged_library_is_rebuilt_with_one_warning": 7,
     "test_a_simulation_and_a_certificate_are_bit_identical_in_a_fresh_process": 7,
     "test_an_interrupted_simulation_leaves_no_output": 6,
