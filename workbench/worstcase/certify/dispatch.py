@@ -65,6 +65,17 @@ def _timed(problem: Any, methods: list[Any]) -> BoundCertificate:
     return _tightest(certs, seconds)
 
 
+def _adaptive(problem: Any) -> BoundCertificate:
+    """Both adaptive methods, the tighter kept. Where the single fixed point does not close
+    (the adaptation moves theta far), the windowed search also descends to smaller ``c``
+    (:data:`~workbench.worstcase.certify.adaptive.windowed.search.DESCEND`)."""
+    t0 = time.perf_counter()
+    single = adaptive_bound(problem)
+    t1 = time.perf_counter()
+    windowed = windowed_bound(problem, descend=not single.certified)
+    return _tightest([single, windowed], [t1 - t0, time.perf_counter() - t1])
+
+
 def _tightest(
     certs: list[BoundCertificate], seconds: list[float] | None = None
 ) -> BoundCertificate:
@@ -130,7 +141,7 @@ def _dispatch(problem: Any, *, for_all_t: bool) -> BoundCertificate:
     if controller in ADAPTIVE_CONTROLLERS:
         if for_all_t:
             return BoundCertificate.none("none", FINITE_HORIZON_ONLY)
-        return _timed(problem, [adaptive_bound, windowed_bound])
+        return _adaptive(problem)
     if problem.objective not in PEAK_OBJECTIVES:
         return BoundCertificate.none(
             "none",

@@ -192,11 +192,16 @@ def test_mrac_smc_tries_every_c_where_the_first_diverges(
 
 
 @pytest.mark.parametrize(
-    ("closes", "tried", "kept"),
+    ("closes", "tried", "kept", "descend"),
     [
-        ({0.9: 0.3, 0.7: 0.1}, [0.9], 0.9),  # the first closes: no other is tried
-        ({0.7: 0.3, 0.6: 0.2, 0.5: 0.25}, [0.9, 0.7, 0.6, 0.5], 0.6),  # the tightest is kept
-        ({0.7: 0.3, 0.5: 0.25}, [0.9, 0.7, 0.6, 0.5], 0.5),  # a smaller c may be tighter
+        ({0.9: 0.3, 0.7: 0.1}, [0.9], 0.9, False),  # the first closes: no other is tried
+        ({0.7: 0.3, 0.6: 0.2, 0.5: 0.25}, [0.9, 0.7, 0.6, 0.5], 0.6, False),  # the tightest
+        ({0.7: 0.3, 0.5: 0.25}, [0.9, 0.7, 0.6, 0.5], 0.5, False),  # a smaller c may be tighter
+        # descending (the single fixed point did not close): on while each tightens by 1e-3
+        ({0.9: 0.3, 0.8: 0.28, 0.7: 0.25, 0.6: 0.2499}, [0.9, 0.8, 0.7, 0.6], 0.6, True),
+        ({0.9: 0.3, 0.8: 0.31, 0.7: 0.1}, [0.9, 0.8], 0.9, True),  # no gain: stop there
+        ({0.9: 0.3, 0.8: 0.28}, [0.9, 0.8, 0.7], 0.8, True),  # 0.7 diverges: stop there
+        ({0.7: 0.3, 0.6: 0.2}, [0.9, 0.7, 0.6, 0.5], 0.6, True),  # the first diverges: as before
     ],
 )
 def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
@@ -205,6 +210,7 @@ def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
     closes: dict[float, float],
     tried: list[float],
     kept: float,
+    descend: bool,
 ) -> None:
     """The search and the re-check stood in for: each c either diverges or closes at the
     given float peak, and every claim re-checks at its peak."""
@@ -237,9 +243,32 @@ def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
     monkeypatch.setattr(windowed_search, "_candidate", candidate)
     monkeypatch.setattr(windowed_search, "recheck_windowed", recheck)
     monkeypatch.setattr(windowed_search, "certified", certified)
-    cert = windowed_search.windowed_bound(problem, windows=(8,), centred=False)
+    cert = windowed_search.windowed_bound(problem, windows=(8,), centred=False, descend=descend)
     assert seen == tried
     assert cert.certified and cert.details["c"] == kept and cert.bound == closes[kept]
+
+
+@pytest.mark.parametrize("closes", [True, False])
+def test_the_windowed_search_descends_where_the_single_fixed_point_does_not_close(
+    study: Any, monkeypatch: pytest.MonkeyPatch, closes: bool
+) -> None:
+    from workbench.worstcase.certify import dispatch
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    single = BoundCertificate(bound=0.2, certified=True, method="excursion_fixed_point")
+    asked: list[bool] = []
+
+    def windowed(_problem: Any, *, descend: bool) -> BoundCertificate:
+        asked.append(descend)
+        return BoundCertificate(bound=0.1, certified=True, method=METHOD)
+
+    monkeypatch.setattr(
+        dispatch, "adaptive_bound",
+        lambda _p: single if closes else BoundCertificate.none("excursion_fixed_point", "x"),
+    )  # fmt: skip
+    monkeypatch.setattr(dispatch, "windowed_bound", windowed)
+    cert = dispatch.certify_bound(problem)
+    assert asked == [not closes] and cert.bound == 0.1 and cert.method == METHOD
 
 
 @pytest.fixture(scope="module")

@@ -59,6 +59,14 @@ WINDOWS = (8, 16)
 #: sliding one: 0.2462 at 0.7 against 0.1569 at 0.5), and 0.8 and 1.0 diverged on every design
 #: where 0.9 did.
 C_GRID = (0.9, 0.7, 0.6, 0.5)
+#: With *descend* (:func:`windowed_bound`; the dispatcher sets it where the single fixed point
+#: did not close, i.e. where the adaptation moves theta far), after the first ``c`` closes these
+#: are tried in turn while each tightens the float peak by more than DESCEND_GAIN. Measured on
+#: the paper study's mrac_smc (8 windows, certified): at dbar 1 0.9 is the tightest (0.17149,
+#: the single fixed point closes there), at dbar 2 0.7 (0.392102 against 0.404111 at 0.9,
+#: 0.397267 at 0.8, 0.393080 at 0.6), at dbar 1.5 0.8 (0.273813).
+DESCEND = (0.8, 0.7, 0.6, 0.5)
+DESCEND_GAIN = 1e-3
 INFLATE = 1e-4
 MAX_ITER = 400
 
@@ -301,12 +309,15 @@ def windowed_bound(
     windows: tuple[int, ...] = WINDOWS,
     c_grid: tuple[float, ...] = C_GRID,
     centred: bool = True,
+    descend: bool = False,
 ) -> BoundCertificate:
     """Certified bound of an ``mrac``/``mrac_smc`` problem by the windowed argument.
 
     For each window count of *windows* in turn (until one certifies) the float search tries
     the first loop-transformation factor ``c`` of *c_grid* and, where it does not close, every
-    other one (``mrac_smc``; ``mrac`` has none; the finer counts only the first ``c``), and
+    other one (``mrac_smc``; ``mrac`` has none; the finer counts only the first ``c``); where
+    the first closes and *descend* is set, the smaller ``c`` of :data:`DESCEND` while each
+    tightens the float peak (first count only), and
     hands the closing claims, tightest first, to :func:`recheck_windowed`; ``certified`` only
     when that passes, else ``bound`` is None with the reason of every count and ``c`` tried.
     With *centred* (default) the best claim is also searched with the loop frozen at the
@@ -346,6 +357,8 @@ def windowed_bound(
             peak = float(max(got[2]["Y"]))
             scan.append({"windows": count, "c": c, "peak": peak, "reason": None})
             found.append((peak, got))
+        if descend and smc and not n_count and len(found) == 1:  # only the first c was tried
+            _descend(problem, grid[0], count, found, scan)
         found.sort(key=lambda f: f[0])
         if centred and found:  # the centred claim first when it is tighter in floats
             found = sorted(_recentred(problem, found[0], count, scan) + found, key=lambda f: f[0])
@@ -362,6 +375,30 @@ def windowed_bound(
             }
             return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
     return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
+
+
+def _descend(
+    problem: WorstCaseProblem,
+    first: float,
+    count: int,
+    found: list[tuple[float, Any]],
+    scan: list[dict[str, Any]],
+) -> None:
+    """Try the :data:`DESCEND` factors below *first* in turn, adding each claim that closes to
+    *found* (and every try to *scan*), while each tightens the best float peak by more than
+    :data:`DESCEND_GAIN`. Nothing here is proven: the caller re-checks what it keeps."""
+    best = min(peak for peak, _ in found)
+    for c in (c for c in DESCEND if c < first):
+        got = _search_c(problem, c, count)
+        if isinstance(got, Failed):
+            scan.append({"windows": count, "c": c, "peak": None, "reason": got.reason})
+            return
+        peak = float(max(got[2]["Y"]))
+        scan.append({"windows": count, "c": c, "peak": peak, "reason": None})
+        found.append((peak, got))
+        if not peak < best * (1.0 - DESCEND_GAIN):
+            return
+        best = peak
 
 
 def _recentred(
