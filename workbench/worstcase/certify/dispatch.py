@@ -55,16 +55,6 @@ def _tried(certs: list[BoundCertificate], seconds: list[float]) -> list[dict[str
     ]
 
 
-def _timed(problem: Any, methods: list[Any]) -> BoundCertificate:
-    """Run every method on *problem*, time each, and keep the tightest certified bound."""
-    certs, seconds = [], []
-    for method in methods:
-        t0 = time.perf_counter()
-        certs.append(method(problem))
-        seconds.append(time.perf_counter() - t0)
-    return _tightest(certs, seconds)
-
-
 def _adaptive(problem: Any) -> BoundCertificate:
     """Both adaptive methods, the tighter kept. Where the single fixed point does not close
     (the adaptation moves theta far), the windowed search also descends to smaller ``c``
