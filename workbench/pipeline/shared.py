@@ -230,7 +230,7 @@ def persistent_key(problem: Any) -> str | None:
 def _persistent(problem: Any) -> BoundCertificate:
     """:func:`~workbench.worstcase.certify.dispatch.certify_bound` of *problem* through the
     persistent cache (read, verified; else computed and written, then the cache pruned)."""
-    from workbench.sim.jit.compile import cache_cap_bytes
+    from workbench.sim.jit.folder import cache_cap_bytes
     from workbench.worstcase.certify.dispatch import certify_bound
 
     cap = cache_cap_bytes()

@@ -348,7 +348,7 @@ def test_the_early_stop_of_the_re_solves_is_as_tight_as_every_re_solve(
 
 def test_the_c_scan_adds_the_vertex_of_its_parabola_only_where_it_refines() -> None:
     """parabola_vertex on exact parabolas (the vertex is known), and where it must decline."""
-    from workbench.worstcase.certify.adaptive.search import parabola_vertex
+    from workbench.worstcase.certify.adaptive.c_scan import parabola_vertex
 
     def scan(f, cs=(0.5, 0.8, 0.9, 1.0)):
         return [(c, f(c)) for c in cs]
@@ -371,7 +371,7 @@ def test_the_c_scan_adds_the_vertex_of_its_parabola_only_where_it_refines() -> N
 def test_below_the_grid_the_largest_closing_c_is_narrowed_by_halving() -> None:
     """below_grid on a fake scan that closes on [0.15, 0.33]: 0.4 fails, 0.3 closes, then the
     gap (0.3, 0.4) is halved twice (0.35 fails, 0.325 closes); nothing at or above the grid."""
-    from workbench.worstcase.certify.adaptive.search import FALLBACK_C, below_grid
+    from workbench.worstcase.certify.adaptive.c_scan import FALLBACK_C, below_grid
 
     tried: list[float] = []
 

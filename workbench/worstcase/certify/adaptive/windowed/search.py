@@ -345,6 +345,7 @@ def windowed_bound(
         found: list[tuple[float, Any]] = []
         # a finer cut only at the first c; the others only where the first does not close,
         # and then all of them (see C_GRID)
+        first_closed = False
         for k, c in enumerate(grid[:1] if n_count else grid):
             if found and k == 1:
                 break
@@ -357,7 +358,8 @@ def windowed_bound(
             peak = float(max(got[2]["Y"]))
             scan.append({"windows": count, "c": c, "peak": peak, "reason": None})
             found.append((peak, got))
-        if descend and smc and not n_count and len(found) == 1:  # only the first c was tried
+            first_closed = first_closed or k == 0
+        if descend and smc and not n_count and first_closed:  # no other c was tried
             _descend(problem, grid[0], count, found, scan)
         found.sort(key=lambda f: f[0])
         if centred and found:  # the centred claim first when it is tighter in floats
