@@ -65,7 +65,7 @@ COST_S: dict[str, float] = {
     "test_a_strongly_sliding_design_is_certified_below_the_grid": 7,
     "test_the_truth_plants_auto_grid_finds_the_higher_peak": 4,
     "test_a_damaged_library_is_rebuilt_with_one_warning": 7,
-    "test_a_simulation_and_a_certificate_are_bit_identical_in_a_fresh_process": 7,
+    "test_a_simulation_a_search_and_the_certificates_are_bit_identical_in_a_fresh_process": 14,
     "test_an_interrupted_simulation_leaves_no_output": 6,
     "test_dense_report_html_stays_under_the_limit": 8,
     "test_contract_keys": 5,
@@ -83,7 +83,8 @@ def pytest_configure(config: pytest.Config) -> None:
     already sets one: the workers (started after this hook, with this environment) and the
     processes they start then share the cores without each BLAS spawning a thread per core and
     waiting on the others (measured: the default run 5 % faster on 2 cores). Every verdict must
-    hold under either setting; CI runs the certificate tests under the machine's default too."""
+    hold under either setting: tests/test_reproducibility.py asserts that a simulation, a found
+    peak and a certificate of each family have the same bits under the other one."""
     workers = getattr(config.option, "numprocesses", None)
     if isinstance(workers, int) and workers >= 2 and not any(v in os.environ for v in BLAS_THREADS):
         for name in BLAS_THREADS:

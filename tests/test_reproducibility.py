@@ -1,6 +1,9 @@
-"""The README's determinism statement, on this machine: a simulation and a certificate computed
-here are bit for bit the same in a fresh process with the other BLAS thread setting (one thread
-against one per core).
+"""The README's determinism statement, on this machine: a simulation, a found peak and the
+certificates of every family (the fixed controller with the compensator, the adaptive loop's
+excursion fixed point and windowed argument, a sub-box of a plant box) computed here are bit for
+bit the same in a fresh process with the other BLAS thread setting (one thread against one per
+core). Every assertion of the other tests on these computations therefore holds under either
+setting (this is why CI does not re-run those tests under the other one).
 
 Across machines only agreement to a tolerance is promised (see the README's Reproducibility
 section); what can be asserted everywhere is that one machine gives one answer, whatever the
@@ -18,18 +21,25 @@ from typing import Any
 
 import numpy as np
 
-# A short compiled simulation (the study's default JIT) and the certified bound of the fixed
+# A short compiled simulation (the study's default JIT), the peak a seeded gradient search
+# finds, and certified bounds, each as bits (a SHA-256 of the arrays, a float's hex): the fixed
 # controller with the compensator at eta = 4 (small gain and star-norm LMI: solver floats
-# proposed to an exact re-check), each as bits: a SHA-256 of the arrays, the bound's float.hex.
+# proposed to an exact re-check); mrac_smc through the dispatcher, which runs both adaptive
+# methods (the excursion fixed point over its c scan, and the windowed argument with its
+# re-centring, dissipation LMIs and ball re-check); one sub-box of the redesign's plant box.
 SCRIPT = r"""
 import hashlib, json
+from pathlib import Path
 import numpy as np
+import workbench
 from workbench.control.loop import build_closed_loop
 from workbench.plant.from_study import plant_for
 from workbench.sim.simulate import simulate_scenario
 from workbench.study.model import load_study, with_overrides
+from workbench.worstcase.certify.box.subbox import certify_sub_box
 from workbench.worstcase.certify.dispatch import certify_bound
 from workbench.worstcase.problem import build_problem
+from workbench.worstcase.search.ocp import solve_ocp
 
 
 def simulation_digest():
@@ -43,17 +53,40 @@ def simulation_digest():
     return h.hexdigest()
 
 
-def certificate():
+def _bits(cert):
+    h = hashlib.sha256()
+    for key in sorted(cert.arrays):
+        h.update(key.encode())
+        h.update(np.ascontiguousarray(np.asarray(cert.arrays[key], float)).tobytes())
+    tried = [m["method"] for m in cert.details.get("methods_tried", [])]
+    bound = None if cert.bound is None else cert.bound.hex()
+    return {"certified": cert.certified, "method": cert.method, "tried": tried, "bound": bound,
+            "arrays": h.hexdigest()}
+
+
+def certificates():
     study = with_overrides(load_study(), {"worstcase.horizon": 2.0, "worstcase.grid": 0.01})
     loop = build_closed_loop(
         study, controller="fixed_smc", plant=plant_for(study, "design"), eta=4.0
     )
-    cert = certify_bound(build_problem(study, controller="fixed_smc", loop=loop, jit=False))
-    return {"certified": cert.certified, "method": cert.method, "bound": cert.bound.hex()}
+    fixed_smc = certify_bound(build_problem(study, controller="fixed_smc", loop=loop, jit=False))
+    problem = build_problem(study, controller="mrac_smc", jit=False)
+    adaptive = certify_bound(problem)
+    found = solve_ocp(problem, budget=8, starts=1, seed=3)
+    path = Path(workbench.__file__).parent / "studies" / "paper-redesign.toml"
+    redesign = with_overrides(load_study(path), {"worstcase.horizon": 2.0})
+    box = {"omega_scale": [0.98, 1.0], "zeta_scale": [0.99, 1.01], "kp_scale": [0.99, 1.01]}
+    sub = certify_sub_box((redesign, box, "mrac_smc", (1.0,), False))
+    return {
+        "fixed_smc": _bits(fixed_smc),
+        "mrac_smc": _bits(adaptive),
+        "found": float(found.best_value).hex(),
+        "sub_box": {"certified": sub["certified"], "bound": float(sub["bound"]).hex()},
+    }
 
 
 if __name__ == "__main__":
-    print(json.dumps({"simulation": simulation_digest(), "certificate": certificate()}))
+    print(json.dumps({"simulation": simulation_digest(), "certificates": certificates()}))
 """
 
 
@@ -62,11 +95,11 @@ def _here() -> dict[str, Any]:
     exec(compile(SCRIPT, "reproducibility", "exec"), namespace)
     return {
         "simulation": namespace["simulation_digest"](),
-        "certificate": namespace["certificate"](),
+        "certificates": namespace["certificates"](),
     }
 
 
-def test_a_simulation_and_a_certificate_are_bit_identical_in_a_fresh_process() -> None:
+def test_a_simulation_a_search_and_the_certificates_are_bit_identical_in_a_fresh_process() -> None:
     # the fresh process runs the other BLAS thread setting: one thread where this process has
     # a thread per core, a thread per core where pytest-xdist set one (tests/conftest.py)
     one = os.environ.get("OPENBLAS_NUM_THREADS") == "1"
@@ -82,7 +115,13 @@ def test_a_simulation_and_a_certificate_are_bit_identical_in_a_fresh_process() -
         fresh.kill()
     assert fresh.returncode == 0, err.decode()[-3000:]
     there = json.loads(out.decode().splitlines()[-1])
-    assert here["certificate"]["certified"] is True  # its exact/ball re-check passed
-    assert np.isfinite(float.fromhex(here["certificate"]["bound"]))
+    certs = here["certificates"]
+    # each re-check passed (a certificate is certified only then), with the method expected
+    assert certs["fixed_smc"]["certified"] is True
+    assert certs["mrac_smc"]["certified"] is True
+    assert certs["mrac_smc"]["tried"] == ["excursion_fixed_point", "windowed_excursion"]
+    assert certs["sub_box"]["certified"] is True
+    found = float.fromhex(certs["found"])
+    assert 0 < found <= float.fromhex(certs["mrac_smc"]["bound"])  # the bound is above it
     assert there == here
     assert len(here["simulation"]) == len(hashlib.sha256().hexdigest())
