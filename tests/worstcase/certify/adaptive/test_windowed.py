@@ -4,6 +4,7 @@ re-check that rejects tampered claims and multipliers."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -31,9 +32,25 @@ def study() -> Any:
 
 
 @pytest.fixture(scope="module")
-def mrac(study: Any) -> tuple[Any, BoundCertificate]:
-    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
-    return problem, windowed_bound(problem, windows=(WINDOWS,))
+def mrac_at(study: Any) -> Callable[[float], tuple[Any, BoundCertificate]]:
+    """mrac's problem and windowed certificate at a dbar, each computed once per module."""
+    done: dict[float, tuple[Any, BoundCertificate]] = {}
+
+    def get(dbar: float) -> tuple[Any, BoundCertificate]:
+        if dbar not in done:
+            problem = build_problem(
+                study, controller="mrac", objective="peak", dbar=dbar, jit=False
+            )
+            done[dbar] = problem, windowed_bound(problem, windows=(WINDOWS,))
+        return done[dbar]
+
+    return get
+
+
+@pytest.fixture(scope="module")
+def mrac(study: Any, mrac_at: Callable[[float], tuple[Any, BoundCertificate]]) -> Any:
+    assert float(study.worstcase.dbar) == 1.0
+    return mrac_at(1.0)
 
 
 def _attack(problem: Any, signals: Any, seed: int) -> float:
@@ -48,10 +65,9 @@ def _attack(problem: Any, signals: Any, seed: int) -> float:
 
 @pytest.mark.parametrize("dbar", [1.0, 3.0])
 def test_bound_is_certified_and_above_every_signal(
-    study: Any, dbar: float, attack_signals: Any
+    mrac_at: Callable[[float], tuple[Any, BoundCertificate]], dbar: float, attack_signals: Any
 ) -> None:
-    problem = build_problem(study, controller="mrac", objective="peak", dbar=dbar, jit=False)
-    cert = windowed_bound(problem, windows=(WINDOWS,))
+    problem, cert = mrac_at(dbar)
     assert cert.certified and cert.bound is not None, cert.reason
     assert cert.method == METHOD
     worst = _attack(problem, attack_signals, seed=int(dbar))
@@ -246,6 +262,64 @@ def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
     cert = windowed_search.windowed_bound(problem, windows=(8,), centred=False, descend=descend)
     assert seen == tried
     assert cert.certified and cert.details["c"] == kept and cert.bound == closes[kept]
+
+
+@pytest.mark.parametrize(
+    ("descend", "fine_closes", "counts", "kept"),
+    [
+        (False, True, [8], 0.25),  # the re-centring on the cut that closed
+        (True, True, [16], 0.2),  # descending: on the next, finer cut
+        (True, False, [16, 8], 0.25),  # the finer cut does not close: on the first, as before
+    ],
+)
+def test_descending_re_centres_on_the_finer_cut(
+    study: Any,
+    monkeypatch: pytest.MonkeyPatch,
+    descend: bool,
+    fine_closes: bool,
+    counts: list[int],
+    kept: float,
+) -> None:
+    """The search, the re-centring and the re-check stood in for: 0.9 closes on 8 windows at
+    0.3 (every smaller c diverges); a re-centred claim closes at 0.25 on 8 windows and at 0.2
+    on 16 (or not at all on 16); the tightest claim that re-checks is kept."""
+    from types import SimpleNamespace
+
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.certificate import DIVERGES
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    recentred: list[int] = []
+
+    def search(_problem: Any, c: float, count: int) -> Any:
+        if c != 0.9 or count != 8:
+            return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
+        return (SimpleNamespace(peak=0.3), None, {"Y": [0.3]}, None, None)
+
+    def recentre(_problem: Any, _plain: Any, count: int, _scan: Any) -> list[Any]:
+        recentred.append(count)
+        if count == 16 and not fine_closes:
+            return []
+        peak = 0.2 if count == 16 else 0.25
+        return [(peak, (SimpleNamespace(peak=peak), None, {"Y": [peak]}, None, None))]
+
+    def candidate(_problem: Any, w: Any, *_args: Any) -> Any:
+        return SimpleNamespace(bound=w.peak)
+
+    def recheck(_problem: Any, cert: Any) -> Any:
+        return SimpleNamespace(ok=True, bound=cert.bound, reason=None)
+
+    def certified(cert: Any, check: Any, **_kw: Any) -> BoundCertificate:
+        return BoundCertificate(bound=check.bound, certified=True, method=METHOD)
+
+    monkeypatch.setattr(windowed_search, "_search_c", search)
+    monkeypatch.setattr(windowed_search, "_recentred", recentre)
+    monkeypatch.setattr(windowed_search, "_candidate", candidate)
+    monkeypatch.setattr(windowed_search, "recheck_windowed", recheck)
+    monkeypatch.setattr(windowed_search, "certified", certified)
+    cert = windowed_search.windowed_bound(problem, windows=(8, 16), descend=descend)
+    assert recentred == counts
+    assert cert.certified and cert.bound == kept
 
 
 @pytest.mark.parametrize("closes", [True, False])

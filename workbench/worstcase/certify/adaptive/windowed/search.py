@@ -67,6 +67,13 @@ C_GRID = (0.9, 0.7, 0.6, 0.5)
 #: 0.397267 at 0.8, 0.393080 at 0.6), at dbar 1.5 0.8 (0.273813).
 DESCEND = (0.8, 0.7, 0.6, 0.5)
 DESCEND_GAIN = 1e-3
+#: With *descend*, the re-centred searches (:func:`_recentred`) run on the next window count of
+#: *windows* (16 after 8), at the tightest claim's ``c``, and on the first count only where the
+#: finer one does not close: where the adaptation moves theta far, the finer cut tightens the
+#: bound. Measured on the paper study's mrac_smc at dbar 2 (c = 0.7): re-centred on 8 windows
+#: 0.392102, on 16 0.389160 (32 windows: 0.387248 at three times the time); at dbar 1.5
+#: 0.273813 -> 0.272758. mrac there diverges on 8 windows and closes on 16 alone, unchanged.
+REFINE = True
 INFLATE = 1e-4
 MAX_ITER = 400
 
@@ -321,7 +328,8 @@ def windowed_bound(
     hands the closing claims, tightest first, to :func:`recheck_windowed`; ``certified`` only
     when that passes, else ``bound`` is None with the reason of every count and ``c`` tried.
     With *centred* (default) the best claim is also searched with the loop frozen at the
-    centre of the range it proves for theta (:func:`_recentred`); the candidates are
+    centre of the range it proves for theta (:func:`_recentred`; with *descend*, on the next
+    window count of *windows*, see :data:`REFINE`); the candidates are
     re-checked tightest first (the centred one when it is tighter in floats) and the first
     that passes is kept; every attempt is in ``details["scan"]``.
     """
@@ -362,8 +370,15 @@ def windowed_bound(
         if descend and smc and not n_count and first_closed:  # no other c was tried
             _descend(problem, grid[0], count, found, scan)
         found.sort(key=lambda f: f[0])
+        # with descend, the re-centred search runs on the next, finer cut (see REFINE)
+        fine = count
+        if REFINE and descend and n_count + 1 < len(windows):
+            fine = windows[n_count + 1]
         if centred and found:  # the centred claim first when it is tighter in floats
-            found = sorted(_recentred(problem, found[0], count, scan) + found, key=lambda f: f[0])
+            centre = _recentred(problem, found[0], fine, scan)
+            if fine != count and not centre:  # the finer cut does not close: as before
+                centre = _recentred(problem, found[0], count, scan)
+            found = sorted(centre + found, key=lambda f: f[0])
         for peak, (w, claimed, info, PL, alpha) in found:
             wall = time.perf_counter() - t0
             cert = _candidate(problem, w, claimed, info, PL, alpha, scan, wall)
