@@ -19,8 +19,6 @@ import subprocess
 import sys
 from typing import Any
 
-import numpy as np
-
 # A short compiled simulation (the study's default JIT), the peak a seeded gradient search
 # finds, and certified bounds, each as bits (a SHA-256 of the arrays, a float's hex): the fixed
 # controller with the compensator at eta = 4 (small gain and star-norm LMI: solver floats
