@@ -1,9 +1,13 @@
 """The README's determinism statement, on this machine: a simulation, a found peak and the
 certificates of every family (the fixed controller with the compensator, the adaptive loop's
-excursion fixed point and windowed argument, a sub-box of a plant box) computed here are bit for
-bit the same in a fresh process with the other BLAS thread setting (one thread against one per
-core). Every assertion of the other tests on these computations therefore holds under either
-setting (this is why CI does not re-run those tests under the other one).
+excursion fixed point and windowed argument, a sub-box of a plant box, the linear and the
+compensated loop on the three-mode truth plant) computed here are bit for bit the same in a
+fresh process with the other BLAS thread setting (one thread against one per core).
+
+So every assertion of the other tests on these computations holds under either setting. CI
+relies on this test instead of re-running the certificate tests under the other setting (which
+covered each of them, at about 80 s); a code path that none of these computations takes is not
+covered.
 
 Across machines only agreement to a tolerance is promised (see the README's Reproducibility
 section); what can be asserted everywhere is that one machine gives one answer, whatever the
@@ -24,7 +28,8 @@ from typing import Any
 # controller with the compensator at eta = 4 (small gain and star-norm LMI: solver floats
 # proposed to an exact re-check); mrac_smc through the dispatcher, which runs both adaptive
 # methods (the excursion fixed point over its c scan, and the windowed argument with its
-# re-centring, dissipation LMIs and ball re-check); one sub-box of the redesign's plant box.
+# re-centring, dissipation LMIs and ball re-check); one sub-box of the redesign's plant box;
+# the fixed controller without and with the compensator on the three-mode truth plant.
 SCRIPT = r"""
 import hashlib, json
 from pathlib import Path
@@ -68,6 +73,10 @@ def certificates():
         study, controller="fixed_smc", plant=plant_for(study, "design"), eta=4.0
     )
     fixed_smc = certify_bound(build_problem(study, controller="fixed_smc", loop=loop, jit=False))
+    truth = {  # the three-mode truth plant: larger matrices through LAPACK and BLAS
+        c: _bits(certify_bound(build_problem(study, controller=c, plant="truth", jit=False)))
+        for c in ("fixed", "fixed_smc")
+    }
     problem = build_problem(study, controller="mrac_smc", jit=False)
     adaptive = certify_bound(problem)
     found = solve_ocp(problem, budget=8, starts=1, seed=3)
@@ -77,6 +86,7 @@ def certificates():
     sub = certify_sub_box((redesign, box, "mrac_smc", (1.0,), False))
     return {
         "fixed_smc": _bits(fixed_smc),
+        "truth": truth,
         "mrac_smc": _bits(adaptive),
         "found": float(found.best_value).hex(),
         "sub_box": {"certified": sub["certified"], "bound": float(sub["bound"]).hex()},
@@ -119,6 +129,7 @@ def test_a_simulation_a_search_and_the_certificates_are_bit_identical_in_a_fresh
     assert certs["mrac_smc"]["certified"] is True
     assert certs["mrac_smc"]["tried"] == ["excursion_fixed_point", "windowed_excursion"]
     assert certs["sub_box"]["certified"] is True
+    assert all(c["certified"] is True for c in certs["truth"].values())
     found = float.fromhex(certs["found"])
     assert 0 < found <= float.fromhex(certs["mrac_smc"]["bound"])  # the bound is above it
     assert there == here
