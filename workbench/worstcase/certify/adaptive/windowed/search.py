@@ -69,10 +69,11 @@ DESCEND = (0.8, 0.7, 0.6, 0.5)
 DESCEND_GAIN = 1e-3
 #: With *descend*, the re-centred searches (:func:`_recentred`) run on the next window count of
 #: *windows* (16 after 8), at the tightest claim's ``c``, and on the first count only where the
-#: finer one does not close: where the adaptation moves theta far, the finer cut tightens the
-#: bound. Measured on the paper study's mrac_smc at dbar 2 (c = 0.7): re-centred on 8 windows
-#: 0.392102, on 16 0.389160 (32 windows: 0.387248 at three times the time); at dbar 1.5
-#: 0.273813 -> 0.272758. mrac there diverges on 8 windows and closes on 16 alone, unchanged.
+#: finer one closes no tighter than the plain claim: where the adaptation moves theta far, the
+#: finer cut tightens the bound. Measured on the paper study's mrac_smc at dbar 2 (c = 0.7):
+#: re-centred on 8 windows 0.392102, on 16 0.389160 (32 windows: 0.387248 at three times the
+#: time); at dbar 1.5 0.273813 -> 0.272758. mrac there diverges on 8 windows and closes on 16
+#: alone, unchanged.
 REFINE = True
 INFLATE = 1e-4
 MAX_ITER = 400
@@ -376,7 +377,7 @@ def windowed_bound(
             fine = windows[n_count + 1]
         if centred and found:  # the centred claim first when it is tighter in floats
             centre = _recentred(problem, found[0], fine, scan)
-            if fine != count and not centre:  # the finer cut does not close: as before
+            if fine != count and not centre:  # the finer cut closes no tighter: as before
                 centre = _recentred(problem, found[0], count, scan)
             found = sorted(centre + found, key=lambda f: f[0])
         for peak, (w, claimed, info, PL, alpha) in found:
@@ -384,7 +385,7 @@ def windowed_bound(
             cert = _candidate(problem, w, claimed, info, PL, alpha, scan, wall)
             check = recheck_windowed(problem, cert)
             if not (check.ok and check.bound is not None):
-                reasons.append(f"{count} windows: validated re-check failed: {check.reason}")
+                reasons.append(f"{w.windows} windows: validated re-check failed: {check.reason}")
                 continue
             cand: dict[str, float | None] = {
                 f"{METHOD} (float)": peak if problem.objective in ("peak", "final") else None,
