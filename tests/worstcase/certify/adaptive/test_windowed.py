@@ -264,6 +264,33 @@ def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
     assert cert.certified and cert.details["c"] == kept and cert.bound == closes[kept]
 
 
+def test_a_fixed_point_diverging_in_the_first_round_ends_the_search(
+    study: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The multipliers stood in for and the fixed point made to diverge: one round of LMI
+    solves, not three at growing psi weights (which never closed one, see ROUNDS), and the
+    divergence is the reason."""
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.certificate import DIVERGES
+
+    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
+    weights: list[list[float]] = []
+
+    def rates(_w: Any, _solver: Any, U: np.ndarray, _X: float) -> dict[Any, Any]:
+        weights.append([float(v) for v in U])
+        return {}
+
+    def diverges(*_args: Any) -> Any:
+        return windowed_search.WindowFailed(DIVERGES, "diverges in window 3", window=2)
+
+    monkeypatch.setattr(windowed_search, "_solve_rates", rates)
+    monkeypatch.setattr(windowed_search, "_iterate", diverges)
+    got = windowed_search._search_c(problem, 0.0, WINDOWS)
+    assert isinstance(got, windowed_search.WindowFailed) and got.reason == "diverges in window 3"
+    dbar = float(problem.dbar)
+    assert weights == [[dbar, 1e-2 * dbar, 0.0]]
+
+
 @pytest.mark.parametrize(
     ("descend", "fine_closes", "counts", "kept"),
     [

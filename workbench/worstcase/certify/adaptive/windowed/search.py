@@ -87,7 +87,12 @@ LATE = 0.75
 #: RECENTRE_GAIN.
 RECENTRE = 2
 RECENTRE_GAIN = 2e-3
-#: Rounds of multipliers re-solved at the last fixed point's weights (:func:`_search_c`).
+#: Rounds of multipliers re-solved at the last fixed point's weights (:func:`_search_c`). A
+#: fixed point that diverges in the first round ends the search at that ``c``: retrying at a ten
+#: and a hundred times larger psi weight (as the search did before) never closed one, measured
+#: on every windowed search of the 64 designs of ``certified_coverage`` (44 that diverged, each
+#: in all three rounds) and of the paper study's adaptive loops at dbar 1, 1.5, 2 and 3, and
+#: cost 20 % of the coverage's certificate time.
 ROUNDS = 3
 #: A round is kept only when it tightens the float peak by more than KEEP (relative).
 KEEP = 1e-4
@@ -232,10 +237,7 @@ def _search_c(
         w.rates = rates
         got = _iterate(w, dbar, scale)
         if isinstance(got, Failed):
-            why = got
-            if best is None:
-                U[1] *= 10  # a larger psi weight: the multipliers then favour the psi channel
-                continue
+            why = got  # no retry at a larger psi weight: see ROUNDS
             break
         _, info = windowed_map(w, got, dbar, ball=False)
         Y = max(info["Y"])
