@@ -58,7 +58,9 @@ def _tried(certs: list[BoundCertificate], seconds: list[float]) -> list[dict[str
 def _adaptive(problem: Any) -> BoundCertificate:
     """Both adaptive methods, the tighter kept. Where the single fixed point does not close
     (the adaptation moves theta far), the windowed search also descends to smaller ``c``
-    (:data:`~workbench.worstcase.certify.adaptive.windowed.search.DESCEND`)."""
+    (:data:`~workbench.worstcase.certify.adaptive.windowed.search.DESCEND`) and re-centres
+    on the finer window count
+    (:data:`~workbench.worstcase.certify.adaptive.windowed.search.REFINE`)."""
     t0 = time.perf_counter()
     single = adaptive_bound(problem)
     t1 = time.perf_counter()

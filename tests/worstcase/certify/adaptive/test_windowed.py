@@ -207,6 +207,29 @@ def test_mrac_smc_tries_every_c_where_the_first_diverges(
     assert all(f"8 windows, c = {c}: diverges" in (cert.reason or "") for c in tried)
 
 
+def _every_claim_rechecks_at_its_peak(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Stand in for the candidate and its re-check: a stood-in claim (``peak``, and ``c`` where
+    the search sets it) is certified at its peak, with its ``c`` in the details."""
+    from types import SimpleNamespace
+
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+
+    def candidate(_problem: Any, w: Any, *_args: Any) -> Any:
+        return SimpleNamespace(c=getattr(w, "c", None), bound=w.peak)
+
+    def recheck(_problem: Any, cert: Any) -> Any:
+        return SimpleNamespace(ok=True, bound=cert.bound, reason=None)
+
+    def certified(cert: Any, check: Any, **_kw: Any) -> BoundCertificate:
+        return BoundCertificate(
+            bound=check.bound, certified=True, method=METHOD, details={"c": cert.c}
+        )
+
+    monkeypatch.setattr(windowed_search, "_candidate", candidate)
+    monkeypatch.setattr(windowed_search, "recheck_windowed", recheck)
+    monkeypatch.setattr(windowed_search, "certified", certified)
+
+
 @pytest.mark.parametrize(
     ("closes", "tried", "kept", "descend"),
     [
@@ -242,23 +265,10 @@ def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
         seen.append(c)
         if c not in closes:
             return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
-        return (SimpleNamespace(c=c), None, {"Y": [closes[c]]}, None, None)
-
-    def candidate(_problem: Any, w: Any, *_args: Any) -> Any:
-        return SimpleNamespace(c=w.c, bound=closes[w.c])
-
-    def recheck(_problem: Any, cert: Any) -> Any:
-        return SimpleNamespace(ok=True, bound=cert.bound, reason=None)
-
-    def certified(cert: Any, check: Any, **_kw: Any) -> BoundCertificate:
-        return BoundCertificate(
-            bound=check.bound, certified=True, method=METHOD, details={"c": cert.c}
-        )
+        return (SimpleNamespace(c=c, peak=closes[c]), None, {"Y": [closes[c]]}, None, None)
 
     monkeypatch.setattr(windowed_search, "_search_c", search)
-    monkeypatch.setattr(windowed_search, "_candidate", candidate)
-    monkeypatch.setattr(windowed_search, "recheck_windowed", recheck)
-    monkeypatch.setattr(windowed_search, "certified", certified)
+    _every_claim_rechecks_at_its_peak(monkeypatch)
     cert = windowed_search.windowed_bound(problem, windows=(8,), centred=False, descend=descend)
     assert seen == tried
     assert cert.certified and cert.details["c"] == kept and cert.bound == closes[kept]
@@ -330,20 +340,9 @@ def test_descending_re_centres_on_the_finer_cut(
         peak = 0.2 if count == 16 else 0.25
         return [(peak, (SimpleNamespace(peak=peak), None, {"Y": [peak]}, None, None))]
 
-    def candidate(_problem: Any, w: Any, *_args: Any) -> Any:
-        return SimpleNamespace(bound=w.peak)
-
-    def recheck(_problem: Any, cert: Any) -> Any:
-        return SimpleNamespace(ok=True, bound=cert.bound, reason=None)
-
-    def certified(cert: Any, check: Any, **_kw: Any) -> BoundCertificate:
-        return BoundCertificate(bound=check.bound, certified=True, method=METHOD)
-
     monkeypatch.setattr(windowed_search, "_search_c", search)
     monkeypatch.setattr(windowed_search, "_recentred", recentre)
-    monkeypatch.setattr(windowed_search, "_candidate", candidate)
-    monkeypatch.setattr(windowed_search, "recheck_windowed", recheck)
-    monkeypatch.setattr(windowed_search, "certified", certified)
+    _every_claim_rechecks_at_its_peak(monkeypatch)
     cert = windowed_search.windowed_bound(problem, windows=(8, 16), descend=descend)
     assert recentred == counts
     assert cert.certified and cert.bound == kept

@@ -374,9 +374,8 @@ def windowed_bound(
             _descend(problem, grid[0], count, found, scan)
         found.sort(key=lambda f: f[0])
         # with descend, the re-centred search runs on the next, finer cut (see REFINE)
-        fine = count
-        if REFINE and descend and n_count + 1 < len(windows):
-            fine = windows[n_count + 1]
+        refine = REFINE and descend and n_count + 1 < len(windows)
+        fine = windows[n_count + 1] if refine else count
         if centred and found:  # the centred claim first when it is tighter in floats
             centre = _recentred(problem, found[0], fine, scan)
             if fine != count and not centre:  # the finer cut closes no tighter: as before
