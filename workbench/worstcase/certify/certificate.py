@@ -38,6 +38,7 @@ SOLVER_FAILED = "solver_failed"  # a floating-point solver found no point
 DIVERGES = "diverges"  # a fixed-point iteration left every bounded region
 HOPELESS = "hopeless"  # diverges at the first step: no weighting can close it
 NOT_CONVERGED = "not_converged"  # a fixed-point iteration hit its cap
+DOMINATED = "dominated"  # not searched: it cannot end below a bound already certified
 FAILED_STATUSES = (
     NOT_APPLICABLE,
     NOT_AFFINE,
@@ -49,6 +50,7 @@ FAILED_STATUSES = (
     DIVERGES,
     HOPELESS,
     NOT_CONVERGED,
+    DOMINATED,
 )
 
 PASSED = "passed"  # the status of a Recheck that passed

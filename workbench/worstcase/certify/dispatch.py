@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -56,15 +57,23 @@ def _tried(certs: list[BoundCertificate], seconds: list[float]) -> list[dict[str
 
 
 def _adaptive(problem: Any) -> BoundCertificate:
-    """Both adaptive methods, the tighter kept. Where the single fixed point does not close
-    (the adaptation moves theta far), the windowed search also descends to smaller ``c``
+    """Both adaptive methods, the tighter kept. Where the single fixed point closes, the
+    windowed search starts at its tightest ``c``
+    (:data:`~workbench.worstcase.certify.adaptive.windowed.search.FIRST_C`) and skips what
+    cannot end below its bound (``beat``); where it does not close (the adaptation moves theta
+    far), the windowed search also descends to smaller ``c``
     (:data:`~workbench.worstcase.certify.adaptive.windowed.search.DESCEND`) and re-centres
     on the finer window count
     (:data:`~workbench.worstcase.certify.adaptive.windowed.search.REFINE`)."""
     t0 = time.perf_counter()
     single = adaptive_bound(problem)
     t1 = time.perf_counter()
-    windowed = windowed_bound(problem, descend=not single.certified)
+    if single.certified and single.bound is not None:  # what the windowed search must beat
+        c = single.details.get("c")
+        first_c = None if c is None else float(Fraction(str(c)))
+        windowed = windowed_bound(problem, beat=float(single.bound), first_c=first_c)
+    else:
+        windowed = windowed_bound(problem, descend=True)
     return _tightest([single, windowed], [t1 - t0, time.perf_counter() - t1])
 
 

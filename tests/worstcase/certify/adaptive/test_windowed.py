@@ -80,9 +80,16 @@ def test_bound_is_certified_and_above_every_signal(
     assert cert.bound == pytest.approx(peaks[-1], rel=1e-6)
 
 
-def test_smc_bound_is_above_every_signal(study: Any, attack_signals: Any) -> None:
+@pytest.fixture(scope="module")
+def smc(study: Any) -> tuple[Any, BoundCertificate]:
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
-    cert = windowed_bound(problem, windows=(WINDOWS,))
+    return problem, windowed_bound(problem, windows=(WINDOWS,))
+
+
+def test_smc_bound_is_above_every_signal(
+    smc: tuple[Any, BoundCertificate], attack_signals: Any
+) -> None:
+    problem, cert = smc
     assert cert.certified and cert.bound is not None, cert.reason
     worst = _attack(problem, attack_signals, seed=5)
     assert 0.85 * cert.bound <= worst <= cert.bound
@@ -101,6 +108,62 @@ def test_no_adaptation_gives_the_frozen_loop_l1_norm(study: Any) -> None:
     exact = bounds.l1_continuous(lin, horizon=HORIZON) * problem.dbar
     assert exact <= cert.bound <= exact * (1 + 1e-6)
     assert max(cert.details["delta_bound"]) < 1e-290
+
+
+def _floor(problem: Any, c: Any) -> float:
+    from fractions import Fraction
+
+    from workbench.worstcase.certify.adaptive.model import build_model
+    from workbench.worstcase.certify.adaptive.windowed.floor import peak_floor
+    from workbench.worstcase.certify.adaptive.windowed.search import chunks_float
+
+    model = build_model(problem.loop, Fraction(str(c)))
+    return peak_floor(model, chunks_float(model, HORIZON, WINDOWS), float(problem.dbar))
+
+
+def test_the_floor_is_the_frozen_loops_l1_norm_without_a_compensator(
+    mrac: tuple[Any, BoundCertificate], study: Any
+) -> None:
+    """mrac: the floor is dbar times the frozen loop's l1 norm over [0, T] (a second method:
+    the continuous l1 norm of the linearised fixed loop), to the trapezoid rule's accuracy,
+    and below the claim's float peak and (within MARGIN) its re-checked bound."""
+    from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN
+
+    problem, cert = mrac
+    fixed = build_problem(study, controller="fixed", objective="peak", jit=False)
+    lin = bounds.linearise(fixed.loop)
+    assert lin is not None
+    exact = bounds.l1_continuous(lin, horizon=HORIZON) * problem.dbar
+    floor = _floor(problem, 0)
+    assert floor == pytest.approx(exact, rel=1e-5)
+    assert cert.bound is not None and floor <= max(cert.details["peak_per_window"])
+    assert floor <= cert.bound * (1 + MARGIN)  # the re-check's chunks are not the float ones
+
+
+def test_a_search_that_cannot_win_is_not_run_and_one_that_can_is_unchanged(
+    smc: tuple[Any, BoundCertificate], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """mrac_smc: the floor lies below the claim and its re-check; asked to beat a bound below
+    the floor (by more than MARGIN) the search solves no LMI and says why; asked to beat one
+    above its own bound it ends at the very same bound as without."""
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN
+
+    problem, cert = smc
+    assert cert.certified and cert.bound is not None, cert.reason
+    floor = _floor(problem, cert.details["c"])
+    assert 0 < floor <= max(cert.details["peak_per_window"])
+    assert floor <= cert.bound * (1 + MARGIN)
+    solves: list[int] = []
+    real = windowed_search._solve_rates
+    monkeypatch.setattr(
+        windowed_search, "_solve_rates", lambda *a: solves.append(1) or real(*a)
+    )  # fmt: skip
+    beaten = windowed_bound(problem, windows=(WINDOWS,), beat=floor / (1 + 2 * MARGIN))
+    assert not beaten.certified and beaten.bound is None and solves == []
+    assert "not searched" in (beaten.reason or "") and f"{WINDOWS} windows" in beaten.reason
+    same = windowed_bound(problem, windows=(WINDOWS,), beat=2 * cert.bound)
+    assert same.certified and same.bound == cert.bound and solves
 
 
 def test_recheck_rejects_tampered_certificates(mrac: tuple[Any, BoundCertificate]) -> None:
@@ -175,7 +238,7 @@ def test_a_finer_cut_only_after_a_late_divergence(
     problem, _ = mrac
     calls: list[int] = []
 
-    def diverges(_problem: Any, _c: float, count: int) -> Any:
+    def diverges(_problem: Any, _c: float, count: int, **_kw: Any) -> Any:
         calls.append(count)
         return windowed_search.WindowFailed(DIVERGES, "diverges", window=window)
 
@@ -197,7 +260,7 @@ def test_mrac_smc_tries_every_c_where_the_first_diverges(
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
     tried: list[float] = []
 
-    def diverges(_problem: Any, c: float, _count: int) -> Any:
+    def diverges(_problem: Any, c: float, _count: int, **_kw: Any) -> Any:
         tried.append(c)
         return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
 
@@ -231,16 +294,22 @@ def _every_claim_rechecks_at_its_peak(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 @pytest.mark.parametrize(
-    ("closes", "tried", "kept", "descend"),
+    ("closes", "tried", "kept", "descend", "first_c"),
     [
-        ({0.9: 0.3, 0.7: 0.1}, [0.9], 0.9, False),  # the first closes: no other is tried
-        ({0.7: 0.3, 0.6: 0.2, 0.5: 0.25}, [0.9, 0.7, 0.6, 0.5], 0.6, False),  # the tightest
-        ({0.7: 0.3, 0.5: 0.25}, [0.9, 0.7, 0.6, 0.5], 0.5, False),  # a smaller c may be tighter
+        ({0.9: 0.3, 0.7: 0.1}, [0.9], 0.9, False, None),  # the first closes: no other is tried
+        ({0.7: 0.3, 0.6: 0.2, 0.5: 0.25}, [0.9, 0.7, 0.6, 0.5], 0.6, False, None),  # tightest
+        ({0.7: 0.3, 0.5: 0.25}, [0.9, 0.7, 0.6, 0.5], 0.5, False, None),  # smaller may be tighter
         # descending (the single fixed point did not close): on while each tightens by 1e-3
-        ({0.9: 0.3, 0.8: 0.28, 0.7: 0.25, 0.6: 0.2499}, [0.9, 0.8, 0.7, 0.6], 0.6, True),
-        ({0.9: 0.3, 0.8: 0.31, 0.7: 0.1}, [0.9, 0.8], 0.9, True),  # no gain: stop there
-        ({0.9: 0.3, 0.8: 0.28}, [0.9, 0.8, 0.7], 0.8, True),  # 0.7 diverges: stop there
-        ({0.7: 0.3, 0.6: 0.2}, [0.9, 0.7, 0.6, 0.5], 0.6, True),  # the first diverges: as before
+        ({0.9: 0.3, 0.8: 0.28, 0.7: 0.25, 0.6: 0.2499}, [0.9, 0.8, 0.7, 0.6], 0.6, True, None),
+        ({0.9: 0.3, 0.8: 0.31, 0.7: 0.1}, [0.9, 0.8], 0.9, True, None),  # no gain: stop there
+        ({0.9: 0.3, 0.8: 0.28}, [0.9, 0.8, 0.7], 0.8, True, None),  # 0.7 diverges: stop there
+        ({0.7: 0.3, 0.6: 0.2}, [0.9, 0.7, 0.6, 0.5], 0.6, True, None),  # the first diverges
+        # the single fixed point's c first, beside the first of the grid; the others only where
+        # neither closes
+        ({1.0: 0.2, 0.9: 0.3, 0.7: 0.1}, [1.0, 0.9], 1.0, False, 1.0),
+        ({0.9: 0.3, 0.7: 0.1}, [1.0, 0.9], 0.9, False, 1.0),
+        ({0.6: 0.3}, [1.0, 0.9, 0.7, 0.6, 0.5], 0.6, False, 1.0),
+        ({0.9: 0.3, 0.7: 0.1}, [0.9], 0.9, False, 0.9),  # already the first: tried once
     ],
 )
 def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
@@ -250,28 +319,43 @@ def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
     tried: list[float],
     kept: float,
     descend: bool,
+    first_c: float | None,
 ) -> None:
     """The search and the re-check stood in for: each c either diverges or closes at the
-    given float peak, and every claim re-checks at its peak."""
+    given float peak, and every claim re-checks at its peak. With *first_c* (the single fixed
+    point's c, which closed at 0.35) every search is asked to end below 0.35 (times 1 +
+    MARGIN) and below the best claim found before it."""
     from types import SimpleNamespace
 
     from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN
     from workbench.worstcase.certify.certificate import DIVERGES
 
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
     seen: list[float] = []
+    asked: list[float | None] = []
 
-    def search(_problem: Any, c: float, _count: int) -> Any:
+    def search(_problem: Any, c: float, _count: int, above: float | None = None) -> Any:
         seen.append(c)
+        asked.append(above)
         if c not in closes:
             return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
         return (SimpleNamespace(c=c, peak=closes[c]), None, {"Y": [closes[c]]}, None, None)
 
     monkeypatch.setattr(windowed_search, "_search_c", search)
     _every_claim_rechecks_at_its_peak(monkeypatch)
-    cert = windowed_search.windowed_bound(problem, windows=(8,), centred=False, descend=descend)
+    beat = None if first_c is None else 0.35
+    cert = windowed_search.windowed_bound(
+        problem, windows=(8,), centred=False, descend=descend, beat=beat, first_c=first_c
+    )
     assert seen == tried
     assert cert.certified and cert.details["c"] == kept and cert.bound == closes[kept]
+    if not descend:  # asked to end below the best claim before it, and below beat
+        ends = [closes.get(c) for c in tried]
+        ceiling = [] if beat is None else [beat * (1 + MARGIN)]
+        expect = [min([e for e in ends[:i] if e is not None] + ceiling, default=None)
+                  for i in range(len(tried))]  # fmt: skip
+        assert asked == expect
 
 
 def test_a_fixed_point_diverging_in_the_first_round_ends_the_search(
@@ -328,12 +412,12 @@ def test_descending_re_centres_on_the_finer_cut(
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
     recentred: list[int] = []
 
-    def search(_problem: Any, c: float, count: int) -> Any:
+    def search(_problem: Any, c: float, count: int, **_kw: Any) -> Any:
         if c != 0.9 or count != 8:
             return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
         return (SimpleNamespace(peak=0.3), None, {"Y": [0.3]}, None, None)
 
-    def recentre(_problem: Any, _plain: Any, count: int, _scan: Any) -> list[Any]:
+    def recentre(_problem: Any, _plain: Any, count: int, _scan: Any, _ceiling: Any) -> list[Any]:
         recentred.append(count)
         if count == 16 and not fine_closes:
             return []
@@ -349,17 +433,19 @@ def test_descending_re_centres_on_the_finer_cut(
 
 
 @pytest.mark.parametrize("closes", [True, False])
-def test_the_windowed_search_descends_where_the_single_fixed_point_does_not_close(
+def test_the_windowed_search_beats_or_descends_from_the_single_fixed_point(
     study: Any, monkeypatch: pytest.MonkeyPatch, closes: bool
 ) -> None:
     from workbench.worstcase.certify import dispatch
 
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
-    single = BoundCertificate(bound=0.2, certified=True, method="excursion_fixed_point")
-    asked: list[bool] = []
+    single = BoundCertificate(
+        bound=0.2, certified=True, method="excursion_fixed_point", details={"c": "323/500"}
+    )
+    asked: list[dict[str, Any]] = []
 
-    def windowed(_problem: Any, *, descend: bool) -> BoundCertificate:
-        asked.append(descend)
+    def windowed(_problem: Any, **kw: Any) -> BoundCertificate:
+        asked.append(kw)
         return BoundCertificate(bound=0.1, certified=True, method=METHOD)
 
     monkeypatch.setattr(
@@ -368,7 +454,9 @@ def test_the_windowed_search_descends_where_the_single_fixed_point_does_not_clos
     )  # fmt: skip
     monkeypatch.setattr(dispatch, "windowed_bound", windowed)
     cert = dispatch.certify_bound(problem)
-    assert asked == [not closes] and cert.bound == 0.1 and cert.method == METHOD
+    # where it closes: its bound to beat and its c first; where not: descend
+    want = {"beat": 0.2, "first_c": 0.646} if closes else {"descend": True}
+    assert asked == [want] and cert.bound == 0.1 and cert.method == METHOD
 
 
 @pytest.fixture(scope="module")

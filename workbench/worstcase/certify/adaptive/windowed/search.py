@@ -35,9 +35,11 @@ from workbench.worstcase.certify.adaptive.windowed.argument import (
     WindowFailed,
     windowed_map,
 )
+from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN, dominated
 from workbench.worstcase.certify.adaptive.windowed.recheck import recheck_windowed
 from workbench.worstcase.certify.certificate import (
     DIVERGES,
+    DOMINATED,
     NOT_CONVERGED,
     SOLVER_FAILED,
     UNSTABLE,
@@ -75,6 +77,12 @@ DESCEND_GAIN = 1e-3
 #: time); at dbar 1.5 0.273813 -> 0.272758. mrac there diverges on 8 windows and closes on 16
 #: alone, unchanged.
 REFINE = True
+#: Where the single fixed point closes, the windowed search tries its tightest ``c`` first
+#: (beside ``C_GRID[0]``). Measured on the tiny design of the tests (2 s horizon, eta 2.7):
+#: the single fixed point is tightest at c = 1 (0.041202); the windowed claim at 0.9 is 0.043486
+#: and at 1 0.041047 (found 0.040970). On the paper study's ``mrac_smc`` at dbar 0.25 and 0.5
+#: the single fixed point is tightest at 1 too; at dbar 1 at 0.9, and nothing changes there.
+FIRST_C = True
 INFLATE = 1e-4
 MAX_ITER = 400
 
@@ -196,16 +204,26 @@ def _solve_rates(
 
 
 def _search_c(
-    problem: WorstCaseProblem, c: float, windows: int, centre: np.ndarray | None = None
+    problem: WorstCaseProblem,
+    c: float,
+    windows: int,
+    centre: np.ndarray | None = None,
+    above: float | None = None,
 ) -> tuple[Windowed, list[list[float]], dict[str, Any], np.ndarray, float] | Failed:
     """Model, multipliers and a strict post-fixed point of the windowed map for one ``c``
-    (with the loop frozen at *centre* instead of ``theta(0)`` when given)."""
+    (with the loop frozen at *centre* instead of ``theta(0)`` when given). With *above*, a
+    search whose floor (:mod:`~workbench.worstcase.certify.adaptive.windowed.floor`) is above
+    it is not run: ``Failed(DOMINATED)``."""
     dbar, T = float(problem.dbar), float(problem.horizon)
     model = build_model(problem.loop, Fraction(c).limit_denominator(1000), centre=centre)
     if isinstance(model, Failed):
         return model
     if not np.all(np.linalg.eigvals(model.Af).real < 0):
         return Failed(UNSTABLE, f"the transformed frozen loop is unstable at c = {c}")
+    chunks = chunks_float(model, T, windows)
+    why_not = dominated(model, chunks, dbar, above)
+    if why_not is not None:
+        return Failed(DOMINATED, why_not)
     PL, alpha = lyapunov_weight(model.Af)
     if not alpha > 0:
         return Failed(UNSTABLE, "the frozen loop has no decay rate alpha > 0")
@@ -214,7 +232,7 @@ def _search_c(
         model=model,
         windows=windows,
         horizon=T,
-        chunks=chunks_float(model, T, windows),
+        chunks=chunks,
         bnorm=bnorm,
         decay=_decay(alpha, T / windows, windows, ball=False),
         rates={},
@@ -320,6 +338,8 @@ def windowed_bound(
     c_grid: tuple[float, ...] = C_GRID,
     centred: bool = True,
     descend: bool = False,
+    beat: float | None = None,
+    first_c: float | None = None,
 ) -> BoundCertificate:
     """Certified bound of an ``mrac``/``mrac_smc`` problem by the windowed argument.
 
@@ -335,6 +355,15 @@ def windowed_bound(
     window count of *windows*, see :data:`REFINE`); the candidates are
     re-checked tightest first (the centred one when it is tighter in floats) and the first
     that passes is kept; every attempt is in ``details["scan"]``.
+
+    *beat* (the dispatcher gives the single fixed point's certified bound) skips every search
+    whose floor (:func:`~workbench.worstcase.certify.adaptive.windowed.floor.dominated`) shows
+    it cannot end below it, or below the best claim already found; a skipped search counts as
+    one that diverged late (the finer count is considered, and skipped in turn where its own
+    floor is too high). *first_c* (the single fixed point's tightest ``c``) is tried before
+    *c_grid*, and the first of *c_grid* beside it: where the adaptation moves theta little the
+    tightest ``c`` of the single fixed point is the tightest here too (measured: see
+    :data:`FIRST_C`).
     """
     t0 = time.perf_counter()
     if problem.controller not in ("mrac", "mrac_smc"):
@@ -342,6 +371,11 @@ def windowed_bound(
     smc = bool(problem.loop.setup["controller"]["smc"]["enabled"])
     smc = smc and float(problem.loop.setup["controller"]["smc"]["eta"]) > 0
     grid = c_grid if smc else (0.0,)
+    lead = 1  # the factors tried first, every time; the others only where none of them closes
+    if smc and FIRST_C and first_c is not None and first_c not in grid:
+        grid, lead = (first_c, *grid), 2
+    # a claim must end below beat (proven by another method) by more than the floor's error
+    ceiling = [] if beat is None else [beat * (1.0 + MARGIN)]
     scan: list[dict[str, Any]] = []
     reasons: list[str] = []
     late = True  # whether the last cut diverged late enough for a finer one to be tried
@@ -357,11 +391,13 @@ def windowed_bound(
         # a finer cut only at the first c; the others only where the first does not close,
         # and then all of them (see C_GRID)
         first_closed = False
-        for k, c in enumerate(grid[:1] if n_count else grid):
-            if found and k == 1:
+        for k, c in enumerate(grid[:lead] if n_count else grid):
+            if found and k == lead:
                 break
-            got = _search_c(problem, c, count)
+            target = min([peak for peak, _ in found] + ceiling, default=None)
+            got = _search_c(problem, c, count, above=target)
             if isinstance(got, Failed):
+                late = late or got.status == DOMINATED
                 late = late or (isinstance(got, WindowFailed) and got.window >= LATE * count)
                 reasons.append(f"{count} windows, c = {c}: {got.reason}")
                 scan.append({"windows": count, "c": c, "peak": None, "reason": got.reason})
@@ -369,7 +405,7 @@ def windowed_bound(
             peak = float(max(got[2]["Y"]))
             scan.append({"windows": count, "c": c, "peak": peak, "reason": None})
             found.append((peak, got))
-            first_closed = first_closed or k == 0
+            first_closed = first_closed or k < lead
         if descend and smc and not n_count and first_closed:  # no other c was tried
             _descend(problem, grid[0], count, found, scan)
         found.sort(key=lambda f: f[0])
@@ -377,9 +413,9 @@ def windowed_bound(
         refine = REFINE and descend and n_count + 1 < len(windows)
         fine = windows[n_count + 1] if refine else count
         if centred and found:  # the centred claim first when it is tighter in floats
-            centre = _recentred(problem, found[0], fine, scan)
+            centre = _recentred(problem, found[0], fine, scan, ceiling)
             if fine != count and not centre:  # the finer cut closes no tighter: as before
-                centre = _recentred(problem, found[0], count, scan)
+                centre = _recentred(problem, found[0], count, scan, ceiling)
             found = sorted(centre + found, key=lambda f: f[0])
         for peak, (w, claimed, info, PL, alpha) in found:
             wall = time.perf_counter() - t0
@@ -408,7 +444,7 @@ def _descend(
     :data:`DESCEND_GAIN`. Nothing here is proven: the caller re-checks what it keeps."""
     best = min(peak for peak, _ in found)
     for c in (c for c in DESCEND if c < first):
-        got = _search_c(problem, c, count)
+        got = _search_c(problem, c, count, above=best)  # a claim above best is never kept
         if isinstance(got, Failed):
             scan.append({"windows": count, "c": c, "peak": None, "reason": got.reason})
             return
@@ -421,7 +457,11 @@ def _descend(
 
 
 def _recentred(
-    problem: WorstCaseProblem, plain: tuple[float, Any], count: int, scan: list[dict[str, Any]]
+    problem: WorstCaseProblem,
+    plain: tuple[float, Any],
+    count: int,
+    scan: list[dict[str, Any]],
+    ceiling: list[float] | None = None,
 ) -> list[tuple[float, Any]]:
     """The float search with the loop frozen at the centre of the range of theta(T) that the
     *plain* claim ``(peak, search)`` proves: ``[(peak, search)]`` when it is tighter, else ``[]``.
@@ -430,7 +470,9 @@ def _recentred(
     centre of the proven range halves the largest excursion the frozen loop must carry. The
     search re-centres up to :data:`RECENTRE` times (each time at the centre of the range the
     last one proves) while its bound tightens by more than :data:`RECENTRE_GAIN`; every try is
-    in *scan*. Nothing here is proven: the caller re-checks what it keeps.
+    in *scan*. A re-centring is not run where its floor shows that it cannot tighten the last
+    peak by more than :data:`KEEP` (or end below *ceiling*). Nothing here is proven: the caller
+    re-checks what it keeps.
     """
     floor, (w, _claimed, source, _PL, _alpha) = plain
     m = w.model
@@ -440,7 +482,8 @@ def _recentred(
         for j, i in enumerate(m.active):
             lo, hi = source["range"][j]
             centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
-        got = _search_c(problem, float(m.c), count, centre)
+        above = min([floor * (1.0 - KEEP), *(ceiling or [])])
+        got = _search_c(problem, float(m.c), count, centre, above)
         entry: dict[str, Any] = {"windows": count, "c": float(m.c), "centre": centre.tolist()}
         if isinstance(got, Failed):
             scan.append({**entry, "peak": None, "reason": got.reason})

@@ -1,0 +1,90 @@
+r"""A floor under every peak the windowed search can give, from the chunk norms alone (no LMI).
+
+The windowed map (:func:`~workbench.worstcase.certify.adaptive.windowed.argument.windowed_map`)
+bounds each output by chunk sums over the input envelope :math:`U_j = (\bar d, \Psi_j,
+\rho(S_j))`, with non-negative chunks and :math:`\rho` non-decreasing. Drop every term of the
+adaptation (:math:`\Psi_j = 0`): what is left is the *restricted* map
+
+.. math::
+
+    S_k \mapsto \sum_{m \le k} c^{s,d}_m \bar d + c^{s,r}_m \rho(S_{k-m}), \qquad
+    Y_k = \sum_{m \le k} c^{y,d}_m \bar d + c^{y,r}_m \rho(S_{k-m}),
+
+which is below the full map at every point and monotone. Any claim the search can end with is
+a post-fixed point :math:`x \ge F(x)` of the full map, so the iterates of the restricted map
+from 0 stay below it (:math:`z \le x \Rightarrow F_r(z) \le F_r(x) \le F(x) \le x`), and the
+claim's peak :math:`\max_k Y_k` is at least the floor :math:`\max_k Y_k(z)` at any iterate
+*z*. The validated re-check only adds to these terms (chunks bounded from above, rounding
+terms), so the floor is also below every bound the re-check can prove, up to the error of the
+float chunks (a trapezoid rule with at least 4000 steps per window). Measured: the float peak
+of a claim and its re-checked bound differ by at most 1.3e-7 relative (the paper study's mrac
+at dbar 1, ``mrac_smc`` at dbar 1 and 2, and the tests' 2.5-s study), so :data:`MARGIN`
+leaves a factor of thousands.
+
+:func:`dominated` uses it to skip a search that cannot end below a bound already certified
+(the single fixed point's): skipping it changes no bound, and saves its LMI solves (measured
+on the paper study's ``mrac_smc`` at dbar 0.25 and 0.5, where the single fixed point is
+tighter than every windowed claim: 12.5 and 20.5 s). Nothing here is proven, and nothing
+proven depends on it: it only decides what is not searched.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from workbench.worstcase.certify.adaptive.excursion import rho_of
+from workbench.worstcase.certify.adaptive.model import AdaptiveModel
+
+__all__ = ["MARGIN", "dominated", "peak_floor"]
+
+#: A search is skipped only when its floor exceeds a bound proven by another method by this
+#: much (relative): thousands of times the float chunks' error (see the module documentation).
+MARGIN = 1e-3
+_ITERATIONS = 60
+
+
+def peak_floor(m: AdaptiveModel, chunks: dict[str, list[list[Any]]], dbar: float) -> float:
+    """The floor under the peak of every claim the windowed search can give on model *m* with
+    the float chunk norms *chunks* (output -> input -> window, as
+    :func:`~workbench.worstcase.certify.adaptive.windowed.search.chunks_float` gives them):
+    the restricted map iterated from 0."""
+    W = len(chunks["y"][0])
+
+    def output(name: str, rho: list[float], k: int) -> float:
+        d, r = chunks[name][0], chunks[name][2] if m.smc else None  # inputs: d, psi, r
+        tot = sum(d[j] for j in range(k + 1)) * dbar
+        if r is not None:
+            tot += sum(r[j] * rho[k - j] for j in range(k + 1))
+        return float(tot)
+
+    S = [0.0] * W
+    for _ in range(_ITERATIONS if m.smc else 0):
+        rho = [float(rho_of(m, s, ball=False)) for s in S]
+        new = np.maximum.accumulate([output("s", rho, k) for k in range(W)]).tolist()
+        done = np.allclose(new, S, rtol=1e-12, atol=0.0)
+        S = new
+        if done:
+            break
+    rho = [float(rho_of(m, s, ball=False)) for s in S]
+    return max(output("y", rho, k) for k in range(W))
+
+
+def dominated(
+    m: AdaptiveModel, chunks: dict[str, list[list[Any]]], dbar: float, above: float | None
+) -> str | None:
+    """Why the search on model *m* and *chunks* cannot end at or below *above* (its floor is
+    higher), or None (no *above*, or the search might). Against a bound proven by another
+    method, pass that bound times ``1 + MARGIN``; against a float peak of the same chunks, the
+    peak itself."""
+    if above is None:
+        return None
+    floor = peak_floor(m, chunks, dbar)
+    if floor > above:
+        return (
+            f"not searched: every claim on {len(chunks['y'][0])} windows has a peak of at least "
+            f"{floor:.6g} (its disturbance and compensator terms alone), above {above:.6g}, "
+            "what it would have to beat"
+        )
+    return None
