@@ -58,7 +58,7 @@ def _tried(certs: list[BoundCertificate], seconds: list[float]) -> list[dict[str
 
 def _adaptive(problem: Any) -> BoundCertificate:
     """Both adaptive methods, the tighter kept. Where the single fixed point closes, the
-    windowed search starts at its tightest ``c``
+    windowed search also tries its tightest ``c``, first
     (:data:`~workbench.worstcase.certify.adaptive.windowed.search.FIRST_C`) and skips what
     cannot end below its bound (``beat``); where it does not close (the adaptation moves theta
     far), the windowed search also descends to smaller ``c``

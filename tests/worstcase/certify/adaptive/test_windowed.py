@@ -310,6 +310,11 @@ def _every_claim_rechecks_at_its_peak(monkeypatch: pytest.MonkeyPatch) -> None:
         ({0.9: 0.3, 0.7: 0.1}, [1.0, 0.9], 0.9, False, 1.0),
         ({0.6: 0.3}, [1.0, 0.9, 0.7, 0.6, 0.5], 0.6, False, 1.0),
         ({0.9: 0.3, 0.7: 0.1}, [0.9], 0.9, False, 0.9),  # already the first: tried once
+        ({0.5: 0.2, 0.9: 0.3}, [0.5, 0.9], 0.5, False, 0.5),  # one of the grid: tried first
+        ({0.7: 0.3}, [0.5, 0.9, 0.7, 0.6], 0.7, False, 0.5),  # and not tried twice
+        # the grid runs as without it: where 0.9 does not close, its others are still tried
+        ({0.5: 0.3, 0.7: 0.1}, [0.5, 0.9, 0.7, 0.6], 0.7, False, 0.5),
+        ({0.35: 0.3, 0.7: 0.1}, [0.35, 0.9, 0.7, 0.6, 0.5], 0.7, False, 0.35),
     ],
 )
 def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(

@@ -2,7 +2,9 @@
 
 :mod:`~workbench.worstcase.certify.adaptive.windowed.argument` (the argument, the windowed map
 and the assumptions), :mod:`~workbench.worstcase.certify.adaptive.windowed.search` (the float
-search, :func:`~workbench.worstcase.certify.adaptive.windowed.search.windowed_bound`) and
+search, :func:`~workbench.worstcase.certify.adaptive.windowed.search.windowed_bound`),
+:mod:`~workbench.worstcase.certify.adaptive.windowed.floor` (a floor under every claim the
+search can give, which decides what is not searched) and
 :mod:`~workbench.worstcase.certify.adaptive.windowed.recheck` (the validated re-check).
 """
 

@@ -76,8 +76,8 @@ def dominated(
 ) -> str | None:
     """Why the search on model *m* and *chunks* cannot end at or below *above* (its floor is
     higher), or None (no *above*, or the search might). Against a bound proven by another
-    method, pass that bound times ``1 + MARGIN``; against a float peak of the same chunks, the
-    peak itself."""
+    method, pass that bound times ``1 + MARGIN``; against another claim's float peak (a claim
+    the caller already has, which a claim above it could only follow), the peak itself."""
     if above is None:
         return None
     floor = peak_floor(m, chunks, dbar)

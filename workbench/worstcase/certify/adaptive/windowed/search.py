@@ -77,11 +77,14 @@ DESCEND_GAIN = 1e-3
 #: time); at dbar 1.5 0.273813 -> 0.272758. mrac there diverges on 8 windows and closes on 16
 #: alone, unchanged.
 REFINE = True
-#: Where the single fixed point closes, the windowed search tries its tightest ``c`` first
-#: (beside ``C_GRID[0]``). Measured on the tiny design of the tests (2 s horizon, eta 2.7):
-#: the single fixed point is tightest at c = 1 (0.041202); the windowed claim at 0.9 is 0.043486
-#: and at 1 0.041047 (found 0.040970). On the paper study's ``mrac_smc`` at dbar 0.25 and 0.5
-#: the single fixed point is tightest at 1 too; at dbar 1 at 0.9, and nothing changes there.
+#: Where the single fixed point closes, the windowed search also tries its tightest ``c``, first
+#: (``C_GRID`` then runs as without it). Measured on the tiny design of the tests (2 s horizon,
+#: eta 2.7): the single fixed point is tightest at c = 1 (0.041202); the windowed claim at 0.9 is
+#: 0.043486 and at 1 0.041047 (found 0.040970). On the paper study's ``mrac_smc`` at dbar 0.25
+#: and 0.5 the single fixed point is tightest at 1 too; at dbar 1 at 0.9, and nothing changes
+#: there. It must not replace the grid: where the single fixed point is tightest at 0.5 and
+#: 0.9 diverges, 0.7 is the windowed search's tightest on six designs of ``certified_coverage``
+#: (0.0468 against 0.0768 at 0.5), and stopping at the first ``c`` that closes lost that.
 FIRST_C = True
 INFLATE = 1e-4
 MAX_ITER = 400
@@ -360,10 +363,10 @@ def windowed_bound(
     whose floor (:func:`~workbench.worstcase.certify.adaptive.windowed.floor.dominated`) shows
     it cannot end below it, or below the best claim already found; a skipped search counts as
     one that diverged late (the finer count is considered, and skipped in turn where its own
-    floor is too high). *first_c* (the single fixed point's tightest ``c``) is tried before
-    *c_grid*, and the first of *c_grid* beside it: where the adaptation moves theta little the
-    tightest ``c`` of the single fixed point is the tightest here too (measured: see
-    :data:`FIRST_C`).
+    floor is too high). *first_c* (the single fixed point's tightest ``c``) is one more
+    candidate, tried before *c_grid*, which then runs as without it (its first, and the others
+    where the first does not close): the windowed search's set of claims only grows, so its
+    tightest is at least as tight (measured: see :data:`FIRST_C`).
     """
     t0 = time.perf_counter()
     if problem.controller not in ("mrac", "mrac_smc"):
@@ -371,9 +374,9 @@ def windowed_bound(
     smc = bool(problem.loop.setup["controller"]["smc"]["enabled"])
     smc = smc and float(problem.loop.setup["controller"]["smc"]["eta"]) > 0
     grid = c_grid if smc else (0.0,)
-    lead = 1  # the factors tried first, every time; the others only where none of them closes
-    if smc and FIRST_C and first_c is not None and first_c not in grid:
-        grid, lead = (first_c, *grid), 2
+    # the single fixed point's c: one more candidate, tried first; the grid runs as without it
+    first = (first_c,) if smc and FIRST_C and first_c is not None and first_c != grid[0] else ()
+    grid = tuple(c for c in grid if c not in first)
     # a claim must end below beat (proven by another method) by more than the floor's error
     ceiling = [] if beat is None else [beat * (1.0 + MARGIN)]
     scan: list[dict[str, Any]] = []
@@ -388,11 +391,11 @@ def windowed_bound(
             break
         late = False
         found: list[tuple[float, Any]] = []
-        # a finer cut only at the first c; the others only where the first does not close,
-        # and then all of them (see C_GRID)
+        # a finer cut only at the first c of the grid (and first_c); the grid's others only
+        # where its first does not close, and then all of them (see C_GRID)
         first_closed = False
-        for k, c in enumerate(grid[:lead] if n_count else grid):
-            if found and k == lead:
+        for c in first + (grid[:1] if n_count else grid):
+            if first_closed and c in grid[1:]:
                 break
             target = min([peak for peak, _ in found] + ceiling, default=None)
             got = _search_c(problem, c, count, above=target)
@@ -405,7 +408,7 @@ def windowed_bound(
             peak = float(max(got[2]["Y"]))
             scan.append({"windows": count, "c": c, "peak": peak, "reason": None})
             found.append((peak, got))
-            first_closed = first_closed or k < lead
+            first_closed = first_closed or c == grid[0]
         if descend and smc and not n_count and first_closed:  # no other c was tried
             _descend(problem, grid[0], count, found, scan)
         found.sort(key=lambda f: f[0])
