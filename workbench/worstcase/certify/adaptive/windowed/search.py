@@ -447,7 +447,7 @@ def _descend(
     :data:`DESCEND_GAIN`. Nothing here is proven: the caller re-checks what it keeps."""
     best = min(peak for peak, _ in found)
     for c in (c for c in DESCEND if c < first):
-        got = _search_c(problem, c, count, above=best)  # a claim above best is never kept
+        got = _search_c(problem, c, count, above=best)  # above best it is never the tightest
         if isinstance(got, Failed):
             scan.append({"windows": count, "c": c, "peak": None, "reason": got.reason})
             return
