@@ -104,7 +104,7 @@ from workbench.worstcase.certify.certificate import (
     Failed,
 )
 
-__all__ = ["ASSUMPTIONS", "METHOD", "WindowFailed", "Windowed", "windowed_map"]
+__all__ = ["ASSUMPTIONS", "METHOD", "WindowFailed", "Windowed", "envelope_sum", "windowed_map"]
 
 METHOD = "windowed_excursion"
 
@@ -148,6 +148,21 @@ class Windowed:
     offset: list[Any] | None = None
 
 
+def envelope_sum(
+    chunks: list[list[Any]], U: list[list[Any]], k: int, zero: Any, corr: list[Any] | None = None
+) -> Any:
+    r"""One output's bound in window *k*: :math:`\sum_q \sum_{m \le k} c^q_m U_{k-m,q}` over the
+    inputs *q* of *chunks* (input -> window), plus ``corr[q] U_{k,q}`` per input with *corr*
+    (the rounding terms of the re-check). Floats or arb balls alike, from *zero*."""
+    tot = zero
+    for q, ch in enumerate(chunks):
+        for j in range(k + 1):
+            tot = tot + ch[j] * U[k - j][q]
+        if corr is not None:
+            tot = tot + corr[q] * U[k][q]
+    return tot
+
+
 def _max(a: Any, b: Any) -> Any:
     return a.max(b) if isinstance(a, arb) else max(a, b)
 
@@ -181,14 +196,7 @@ def windowed_map(
         return out
 
     def output(name: str, U: list[list[Any]], k: int) -> Any:
-        tot = zero
-        for q in range(m.m):
-            ch = w.chunks[name][q]
-            for j in range(k + 1):
-                tot = tot + ch[j] * U[k - j][q]
-            if w.corr is not None:
-                tot = tot + w.corr[name][q] * U[k][q]
-        return tot
+        return envelope_sum(w.chunks[name], U, k, zero, None if w.corr is None else w.corr[name])
 
     U = inputs(rows)
     names = m.phi_names()

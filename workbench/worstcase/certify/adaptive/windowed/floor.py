@@ -36,6 +36,7 @@ import numpy as np
 
 from workbench.worstcase.certify.adaptive.excursion import rho_of
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
+from workbench.worstcase.certify.adaptive.windowed.argument import envelope_sum
 
 __all__ = ["MARGIN", "dominated", "peak_floor"]
 
@@ -52,23 +53,19 @@ def peak_floor(m: AdaptiveModel, chunks: dict[str, list[list[Any]]], dbar: float
     the restricted map iterated from 0."""
     W = len(chunks["y"][0])
 
-    def output(name: str, rho: list[float], k: int) -> float:
-        d, r = chunks[name][0], chunks[name][2] if m.smc else None  # inputs: d, psi, r
-        tot = sum(d[j] for j in range(k + 1)) * dbar
-        if r is not None:
-            tot += sum(r[j] * rho[k - j] for j in range(k + 1))
-        return float(tot)
+    def envelope(S: list[float]) -> list[list[float]]:  # inputs d, psi = 0, r (as the map's)
+        return [[dbar, 0.0, float(rho_of(m, s, ball=False))] for s in S]
 
     S = [0.0] * W
     for _ in range(_ITERATIONS if m.smc else 0):
-        rho = [float(rho_of(m, s, ball=False)) for s in S]
-        new = np.maximum.accumulate([output("s", rho, k) for k in range(W)]).tolist()
+        U = envelope(S)
+        new = np.maximum.accumulate([envelope_sum(chunks["s"], U, k, 0.0) for k in range(W)])
         done = np.allclose(new, S, rtol=1e-12, atol=0.0)
-        S = new
+        S = new.tolist()
         if done:
             break
-    rho = [float(rho_of(m, s, ball=False)) for s in S]
-    return max(output("y", rho, k) for k in range(W))
+    U = envelope(S)
+    return float(max(envelope_sum(chunks["y"], U, k, 0.0) for k in range(W)))
 
 
 def dominated(
