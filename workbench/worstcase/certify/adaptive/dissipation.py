@@ -39,6 +39,7 @@ solver only proposes the numbers.
 from __future__ import annotations
 
 import math
+import warnings
 from collections import OrderedDict
 from fractions import Fraction
 from typing import Any
@@ -129,8 +130,28 @@ SOLVER_LIMITS: dict[str, dict[str, Any]] = {
 }
 
 
-# (relative safety margin, solver) tried in turn until one solves
-ATTEMPTS: tuple[tuple[float, str], ...] = ((1e-9, "CLARABEL"), (1e-11, "CLARABEL"), (1e-9, "SCS"))
+#: The first solve: CLARABEL without its Ruiz equilibration. Measured on the 64 designs of
+#: ``certified_coverage``, the paper study's adaptive loops (mrac and ``mrac_smc`` at dbar
+#: 0.25 to 2), the truth plant's ``mrac_smc`` and the tests' tiny study: a storage LMI then
+#: takes about 35 % fewer iterations (17.6 against 27.3 on the paper study's windowed
+#: storages) and the certificates 25 to 40 % less time; the optima move in their fourth to
+#: seventh digit (both ways; the equilibrated solve stops on its scaled tolerances), and 57 of
+#: the 63 coverage bounds and every paper-study bound measured got tighter (by up to 1.3e-3),
+#: 6 coverage bounds looser by at most 9.5e-5 relative. On the truth plant's windowed storages,
+#: which the equilibrated solve refuses as inaccurate, it is the one that solves. Where it fails
+#: or its answer is refused (large weights, dbar = 400 in the tests), :data:`ATTEMPTS` follow.
+#: Each option is given explicitly: cvxpy keeps CLARABEL's solver object between solves and
+#: reuses its settings, and CLARABEL builds a new one where the equilibration setting changes
+#: (it refuses to update that setting in place). Without equilibration an updated solver gives
+#: the very bits of a fresh one (measured), so each answer depends on its own problem only.
+FIRST: tuple[float, str, dict[str, Any]] = (1e-9, "CLARABEL", {"equilibrate_enable": False})
+#: (relative safety margin, solver, solver options) tried in turn after :data:`FIRST` until one
+#: solves; an answer of these that the float screen refuses ends the attempts.
+ATTEMPTS: tuple[tuple[float, str, dict[str, Any]], ...] = (
+    (1e-9, "CLARABEL", {"equilibrate_enable": True}),
+    (1e-11, "CLARABEL", {"equilibrate_enable": True}),
+    (1e-9, "SCS", {}),
+)
 #: Largest relative float violation of the inequalities an answer may have: well above
 #: rounding, far below the 1e-6 to 3e-5 of the "inaccurate" answers CLARABEL gives on the truth
 #: plant's windowed storages, which the exact check refuses.
@@ -199,13 +220,13 @@ class RateSolver:
     :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
     the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
     ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
-    the exact check, or None when the solver fails. *quick* makes one attempt instead of
-    :data:`ATTEMPTS` (for when a fallback is at hand). Only the quadratic form, the weights and
-    the margin change between solves; they are cvxpy parameters of a DPP problem, which cvxpy
-    canonicalises at its first solve only. The problem is kept per model (:func:`_program`), so
-    a model met again (the same ``c`` at another ``dbar``) is not canonicalised again; the
-    solver itself starts afresh with each RateSolver, so the answers are those of a problem
-    built anew.
+    the exact check, or None when the solver fails. :data:`FIRST` is tried first, then
+    :data:`ATTEMPTS`; *quick* tries the first of these only (for when a fallback is at hand).
+    Only the quadratic form, the weights and the margin change between solves; they are cvxpy
+    parameters of a DPP problem, which cvxpy canonicalises at its first solve only. The problem
+    is kept per model (:func:`_program`), so a model met again (the same ``c`` at another
+    ``dbar``) is not canonicalised again; the solver itself starts afresh with each RateSolver,
+    so the answers are those of a problem built anew.
     """
 
     def __init__(
@@ -248,10 +269,15 @@ class RateSolver:
         # an unused input still gets a tiny weight so that its multiplier stays bounded
         self.weights.value = np.where(used, np.maximum(U, floor) ** 2, floor**2)
         self.X2.value = X**2
-        attempts = ATTEMPTS[:1] if quick else ATTEMPTS
         self.violated = None
-        for rel, solver in attempts:
-            got = self._attempt(M, used, rel * scale, solver)
+        got = self._attempt(M, used, FIRST[0] * scale, FIRST[1], FIRST[2])
+        if got is not None:
+            violated = self.violation(M, *got)
+            if violated <= VIOLATION:
+                return got
+            self.violated = violated
+        for rel, solver, options in ATTEMPTS[:1] if quick else ATTEMPTS:
+            got = self._attempt(M, used, rel * scale, solver, options)
             if got is None:
                 continue
             violated = self.violation(M, *got)
@@ -264,13 +290,15 @@ class RateSolver:
         return None
 
     def _attempt(
-        self, M: np.ndarray, used: np.ndarray, margin: float, solver: str
+        self, M: np.ndarray, used: np.ndarray, margin: float, solver: str, options: dict[str, Any]
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """One solve at the safety *margin*, rounded outward a little; None when it fails."""
         self.M.value = M
         self.margin.value = margin
         try:
-            solve(self.problem, solver, **SOLVER_LIMITS[solver])
+            with warnings.catch_warnings():  # an inaccurate answer is screened and checked
+                warnings.simplefilter("ignore")
+                solve(self.problem, solver, **SOLVER_LIMITS[solver], **options)
         except cp.SolverError:
             return None
         Ps = [P.value for P in self.P if P.value is not None]
