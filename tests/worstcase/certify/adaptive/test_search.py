@@ -179,32 +179,44 @@ def test_a_worse_solver_answer_keeps_the_prior_multipliers(study: Any) -> None:
     assert all(got.rates[k] is not prior[k] for k in prior)
 
 
-def test_a_model_met_again_reuses_its_compiled_program(study: Any) -> None:
-    """Two RateSolvers of the same model share one cvxpy problem (canonicalised once); another
-    model or storage length gets its own; a solve through the shared one passes the exact check."""
+def test_every_model_of_one_shape_shares_one_compiled_program(study: Any) -> None:
+    """RateSolvers of one shape share one cvxpy problem (canonicalised once), whatever their
+    model; another storage length gets its own. A solve through the shared problem, after
+    another model's, gives the bits of a solve through a problem compiled afresh, and passes
+    the exact check (its numbers are the model's, not the earlier one's)."""
+    from workbench.worstcase.certify.adaptive import dissipation
     from workbench.worstcase.certify.adaptive.dissipation import (
         RateSolver,
         check_rate,
         lyapunov_weight,
     )
 
-    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
-    model = build_model(problem.loop)
-    assert not isinstance(model, Failed)
-    PL, _alpha = lyapunov_weight(model.Af)
-    first = RateSolver(model, PL, horizon=problem.horizon, segments=1)
-    again = RateSolver(model, PL, horizon=problem.horizon, segments=1)
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    one, other = build_model(problem.loop, Fraction(9, 10)), build_model(problem.loop, 1)
+    assert not isinstance(one, Failed) and not isinstance(other, Failed)
+    assert not np.array_equal(one.Af, other.Af)
+    PL1, _ = lyapunov_weight(one.Af)
+    PL2, _ = lyapunov_weight(other.Af)
+    T = problem.horizon
+    first = RateSolver(one, PL1, horizon=T, segments=1)
+    again = RateSolver(other, PL2, horizon=T, segments=1)
     assert again.problem is first.problem
-    assert RateSolver(model, PL, horizon=problem.horizon, segments=2).problem is not first.problem
-    assert RateSolver(model, 2 * PL, horizon=problem.horizon, segments=1).problem is not (
-        first.problem
-    )
-    nm = model.phi_names()[0]
-    U = np.array([problem.dbar, 0.01 * problem.dbar, 0.0])
+    assert RateSolver(one, PL1, horizon=T, segments=2).problem is not first.problem
+    nm = one.phi_names()[0]
+    U = np.array([problem.dbar, 0.01 * problem.dbar, 0.05])
+    assert first.solve(nm, 1, U, 0.1) is not None  # the shared problem holds model one now
     got = again.solve(nm, 1, U, 0.1)
     assert got is not None
-    assert check_rate(model, nm, 1, *got, PL, problem.horizon)
-    assert not check_rate(model, nm, 1, got[0], got[1] * 0.0, got[2], PL, problem.horizon)
+    assert check_rate(other, nm, 1, *got, PL2, T)
+    assert not check_rate(other, nm, 1, got[0], got[1] * 0.0, got[2], PL2, T)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(dissipation, "_PROGRAMS", type(dissipation._PROGRAMS)())
+        fresh = RateSolver(other, PL2, horizon=T, segments=1)
+        assert fresh.problem is not first.problem
+        alone = fresh.solve(nm, 1, U, 0.1)
+    assert alone is not None
+    for a, b in zip(got, alone, strict=True):
+        assert np.array_equal(a, b)
 
 
 def test_flint_and_fractions_rechecks_agree_on_real_and_tampered_multipliers(

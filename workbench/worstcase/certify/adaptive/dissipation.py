@@ -174,48 +174,54 @@ def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
 
 
 class _Program:
-    """The cvxpy problem of :class:`RateSolver` for one model's numbers (see there)."""
+    """The cvxpy problem of :class:`RateSolver` for one shape ``(n, m, N)`` (see there): the
+    model's matrices, the Lyapunov weight and the segment length are parameters too, so one
+    canonicalisation serves every model of that shape (every ``c``, centre, dbar and window
+    count's storage of a loop, and every design of one plant). :meth:`bind` sets them."""
 
-    def __init__(self, A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int):
-        n, m = A.shape[0], B.shape[1]
+    def __init__(self, n: int, m: int, N: int):
         self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
         self.lam = cp.Variable((N, m), nonneg=True)
         self.nu = cp.Variable(N + 1, nonneg=True)
         beta = cp.Variable()
+        self.A = cp.Parameter((n, n))
+        self.B = cp.Parameter((n, m))
+        self.PL = cp.Parameter((n, n), symmetric=True)
+        self.inv_h = cp.Parameter(nonneg=True)  # N / horizon
         self.M = cp.Parameter((n + m, n + m), symmetric=True)
-        self.weights = cp.Parameter(m, nonneg=True)
+        self.hweights = cp.Parameter(m, nonneg=True)  # (horizon / N) * U_k^2
         self.X2 = cp.Parameter(nonneg=True)
         self.margin = cp.Parameter(nonneg=True)
-        h = horizon / N
+        A, B = self.A, self.B
         cons = []
         cum: Any = 0
         for j in range(N):
-            dP = (self.P[j + 1] - self.P[j]) / h
+            dP = self.inv_h * (self.P[j + 1] - self.P[j])
             for P in (self.P[j], self.P[j + 1]):
                 L = cp.bmat([[dP + A.T @ P + P @ A, P @ B], [B.T @ P, -cp.diag(self.lam[j])]])
                 L = L + self.M
                 cons.append(0.5 * (L + L.T) << -self.margin * np.eye(n + m))
-            cum = cum + h * (self.lam[j] @ self.weights)
+            cum = cum + self.lam[j] @ self.hweights
             cons.append(beta >= cum + self.X2 * self.nu[j + 1])
         cons.append(beta >= self.X2 * self.nu[0])
         for j in range(N + 1):
-            cons.append(self.P[j] + self.nu[j] * PL >> self.margin * np.eye(n))
+            cons.append(self.P[j] + self.nu[j] * self.PL >> self.margin * np.eye(n))
         self.problem = cp.Problem(cp.Minimize(beta), cons)
+        assert self.problem.is_dpp()
 
 
-#: Compiled programs by the model's numbers, most recently used last: the same ``c`` is scanned
-#: at every ``dbar`` of a loop, and its program is canonicalised once per process.
-_PROGRAMS: OrderedDict[tuple[Any, ...], _Program] = OrderedDict()
+#: Compiled programs by shape ``(n, m, N)``, most recently used last: each is canonicalised
+#: once per process.
+_PROGRAMS: OrderedDict[tuple[int, int, int], _Program] = OrderedDict()
 PROGRAMS_KEPT = 16
 
 
-def _program(A: np.ndarray, B: np.ndarray, PL: np.ndarray, horizon: float, N: int) -> _Program:
-    key = (A.shape, B.shape, A.tobytes(), B.tobytes(), PL.tobytes(), float(horizon), N)
-    return kept(_PROGRAMS, key, lambda: _Program(A, B, PL, float(horizon), N), PROGRAMS_KEPT)
+def _program(n: int, m: int, N: int) -> _Program:
+    return kept(_PROGRAMS, (n, m, N), lambda: _Program(n, m, N), PROGRAMS_KEPT)
 
 
 class RateSolver:
-    r"""The LMIs of the module docstring, compiled once per model (cvxpy parameters).
+    r"""The LMIs of the module docstring, compiled once per shape (cvxpy parameters).
 
     :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
     the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
@@ -223,10 +229,10 @@ class RateSolver:
     the exact check, or None when the solver fails. :data:`FIRST` is tried first, then
     :data:`ATTEMPTS`; *quick* tries the first of these only (for when a fallback is at hand).
     Only the quadratic form, the weights and the margin change between solves; they are cvxpy
-    parameters of a DPP problem, which cvxpy canonicalises at its first solve only. The problem
-    is kept per model (:func:`_program`), so a model met again (the same ``c`` at another
-    ``dbar``) is not canonicalised again; the solver itself starts afresh with each RateSolver,
-    so the answers are those of a problem built anew.
+    parameters of a DPP problem, which cvxpy canonicalises at its first solve only, and so are
+    the model's matrices: one problem is kept per shape (:func:`_program`) and serves every
+    model of it (every ``c``, centre and ``dbar`` of a loop); the solver itself starts afresh
+    with each RateSolver, so the answers are those of a problem built anew.
     """
 
     def __init__(
@@ -245,12 +251,10 @@ class RateSolver:
         #: relative float violation of the last answer refused (None when none was)
         self.violated: float | None = None
         self.horizon = horizon
-        prog = _program(
-            np.asarray(A, float), np.asarray(B, float), np.asarray(PL, float), horizon, N
-        )
+        self._prog = prog = _program(n, m, N)
         self.P, self.lam, self.nu = prog.P, prog.lam, prog.nu
-        self.M, self.weights, self.X2, self.margin = prog.M, prog.weights, prog.X2, prog.margin
         self.problem = prog.problem
+        self._A, self._B = np.asarray(A, float), np.asarray(B, float)
         # CLARABEL's solver object is kept by cvxpy between solves and updated in place; a new
         # RateSolver starts from a new one, so that its answers depend on its own solves only
         # (the same as with a problem built afresh, bit for bit), not on earlier searches.
@@ -267,8 +271,14 @@ class RateSolver:
         scale = max(1e-30, float(np.max(np.abs(M))))
         floor = 1e-12 * max(1.0, float(np.max(U)))
         # an unused input still gets a tiny weight so that its multiplier stays bounded
-        self.weights.value = np.where(used, np.maximum(U, floor) ** 2, floor**2)
-        self.X2.value = X**2
+        weights = np.where(used, np.maximum(U, floor) ** 2, floor**2)
+        prog = self._prog
+        # the program is shared by every solver of this shape: its model is set at each solve
+        prog.A.value, prog.B.value, prog.PL.value = self._A, self._B, self.PL
+        h = self.horizon / self.N
+        prog.inv_h.value = 1.0 / h
+        prog.hweights.value = h * weights
+        prog.X2.value = X**2
         self.violated = None
         got = self._attempt(M, used, FIRST[0] * scale, FIRST[1], FIRST[2])
         if got is not None:
@@ -293,8 +303,8 @@ class RateSolver:
         self, M: np.ndarray, used: np.ndarray, margin: float, solver: str, options: dict[str, Any]
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """One solve at the safety *margin*, rounded outward a little; None when it fails."""
-        self.M.value = M
-        self.margin.value = margin
+        self._prog.M.value = M
+        self._prog.margin.value = margin
         try:
             with warnings.catch_warnings():  # an inaccurate answer is screened and checked
                 warnings.simplefilter("ignore")
