@@ -438,6 +438,23 @@ def test_initial_depth_is_the_smallest_that_closes(monkeypatch: pytest.MonkeyPat
     weights = [p["weights"] for p in probes]  # the warm starts of the cells of their sizes
     assert weights[1] is None and weights[0] == pytest.approx([0.05], abs=1e-12)
     assert weights[2] == pytest.approx([0.1], abs=1e-12)
+    # a budget for finer cells: the smallest depth that closes is 2, the cells are cut to 4
+    # (one more probe, of that size) where those close too
+    seen.clear()
+    depth, probes = boxes.initial_depth(None, whole, "mrac_smc", 1.0, max_depth=6, at_least=4)
+    assert depth == 4 and [p["depth"] for p in probes] == [3, 1, 2, 4] and len(seen) == 4
+    assert probes[-1]["closes"] and probes[-1]["weights"] == pytest.approx([0.025], abs=1e-12)
+    depth, probes = boxes.initial_depth(None, whole, "mrac_smc", 1.0, max_depth=6, at_least=3)
+    assert depth == 3 and len(probes) == 3  # the bisection's own probe of depth 3 is reused
+    assert boxes.initial_depth(None, whole, "mrac_smc", 1.0, max_depth=6, at_least=1)[0] == 2
+
+    def only_the_middle(_study: Any, box: SubBox, _controller: str, _c: float) -> Any:
+        lo, hi = box.omega_scale  # closes at widths 0.1 and 0.05 alone, not at 0.025
+        return (1.0,) if 0.04 <= float(hi - lo) <= 0.11 else None
+
+    monkeypatch.setattr(boxes, "float_weights", only_the_middle)
+    depth, probes = boxes.initial_depth(None, whole, "mrac_smc", 1.0, max_depth=6, at_least=4)
+    assert depth == 2 and not probes[-1]["closes"]
 
 
 def test_pieces_help_compares_the_two_storages(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -369,7 +369,10 @@ def box_bound(
     sub-box (a picklable function of ``(study, ranges, controller,
     c_grid)``; default :func:`certify_sub_box`). With *probe*, the box is first cut into
     ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget allows), so
-    that the sizes that cannot close are not certified in vain; and the cells skip the piecewise
+    that the sizes that cannot close are not certified in vain, and at least the depth whose
+    cells leave *tighten* of the budget to the tightening (measured on the paper's redesign,
+    +-20 % box, budget 64: where 16 cells close at the centre, starting from them ends at
+    0.013300 with 39 leaves, from 32 cells at 0.012696 with 48); and the cells skip the piecewise
     storage when it does not tighten the float search on the probe of their size
     (:func:`pieces_help`, reported as ``storage_pieces``). Once the box is covered, at most
     *tighten* more sub-boxes (within *max_boxes*) split the worst leaves (:func:`tighten_worst`);
@@ -402,7 +405,12 @@ def box_bound(
     probes: list[dict[str, Any]] = []
     if probe:
         depth, probes = initial_depth(
-            study, whole, controller, c_grid[-1], max_depth=max(0, int(max_boxes).bit_length() - 1)
+            study,
+            whole,
+            controller,
+            c_grid[-1],
+            max_depth=max(0, int(max_boxes).bit_length() - 1),
+            at_least=max(0, int(max(1, max_boxes - tighten)).bit_length() - 1),
         )
         if not quiet:
             print(f"[box certificates] starting from {2**depth} cells", file=sys.stderr, flush=True)

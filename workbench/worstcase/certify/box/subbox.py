@@ -215,15 +215,17 @@ def refine(boxes: list[SubBox]) -> list[SubBox]:
 
 
 def initial_depth(
-    study: Any, whole: SubBox, controller: str, c: float, *, max_depth: int
+    study: Any, whole: SubBox, controller: str, c: float, *, max_depth: int, at_least: int = 0
 ) -> tuple[int, list[dict[str, Any]]]:
     """How many rounds of :func:`refine` to apply before certifying, and the probes made.
 
     A heuristic that only saves failed certificates (soundness does not depend on it): the
     smallest depth at which the cell of that size *centred on the box's centre* closes in the
-    float search (:func:`float_weights`), found by bisection over ``0..max_depth``. Each probe
-    keeps the ``weights`` at its fixed point (None where it does not close): the warm start of
-    the cells of its size.
+    float search (:func:`float_weights`), found by bisection over ``0..max_depth``, but at
+    least *at_least* where that cell closes too (a budget that affords finer cells spends them
+    on the cover rather than leaving them unused: see :func:`~workbench.worstcase.certify.box.
+    branch_and_bound.box_bound`). Each probe keeps the ``weights`` at its fixed point (None
+    where it does not close): the warm start of the cells of its size.
     """
     probes: list[dict[str, Any]] = []
     mid = {a: (lo + hi) / 2 for a, (lo, hi) in whole.ranges().items()}
@@ -252,6 +254,22 @@ def initial_depth(
             hi = d
         else:
             lo = d + 1
+    deeper = min(at_least, max_depth)
+    if lo < deeper:
+        known = [p for p in probes if p["depth"] == deeper]
+        if not known:
+            start = float_weights(study, cell(deeper), controller, c)
+            known = [
+                {
+                    "depth": deeper,
+                    "box": cell(deeper).to_dict(),
+                    "closes": start is not None,
+                    "weights": None if start is None else list(start),
+                }
+            ]
+            probes += known
+        if known[0]["closes"]:
+            return deeper, probes
     return lo, probes
 
 
