@@ -136,7 +136,7 @@ SOLVER_LIMITS: dict[str, dict[str, Any]] = {
 #: takes about 35 % fewer iterations (17.6 against 27.3 on the paper study's windowed
 #: storages) and the certificates 25 to 40 % less time; the optima move in their fourth to
 #: seventh digit (both ways; the equilibrated solve stops on its scaled tolerances), and 57 of
-#: the 63 coverage bounds and every paper-study bound measured got tighter (by up to 1.3e-3),
+#: the 63 coverage bounds and every paper-study bound measured got tighter (by up to 1.4e-3),
 #: 6 coverage bounds looser by at most 9.5e-5 relative. On the truth plant's windowed storages,
 #: which the equilibrated solve refuses as inaccurate, it is the one that solves. Where it fails
 #: or its answer is refused (large weights, dbar = 400 in the tests), :data:`ATTEMPTS` follow.
@@ -177,7 +177,8 @@ class _Program:
     """The cvxpy problem of :class:`RateSolver` for one shape ``(n, m, N)`` (see there): the
     model's matrices, the Lyapunov weight and the segment length are parameters too, so one
     canonicalisation serves every model of that shape (every ``c``, centre, dbar and window
-    count's storage of a loop, and every design of one plant). :meth:`bind` sets them."""
+    count's storage of a loop, and every design of one plant); :meth:`RateSolver.solve` sets
+    them at each solve."""
 
     def __init__(self, n: int, m: int, N: int):
         self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
