@@ -219,6 +219,58 @@ def test_every_model_of_one_shape_shares_one_compiled_program(study: Any) -> Non
         assert np.array_equal(a, b)
 
 
+def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_back(
+    study: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The first solve runs CLARABEL without its equilibration; an answer that the float
+    screen refuses there is solved again by the equilibrated chain, whose answer is kept and
+    passes the exact check. With *quick*, one attempt of that chain follows at most."""
+    from workbench.worstcase.certify.adaptive import dissipation
+    from workbench.worstcase.certify.adaptive.dissipation import (
+        RateSolver,
+        check_rate,
+        lyapunov_weight,
+    )
+
+    problem = build_problem(study, controller="mrac", objective="peak", jit=False)
+    model = build_model(problem.loop)
+    assert not isinstance(model, Failed)
+    PL, _ = lyapunov_weight(model.Af)
+    solver = RateSolver(model, PL, horizon=problem.horizon, segments=1)
+    nm = model.phi_names()[0]
+    U = np.array([problem.dbar, 0.01 * problem.dbar, 0.0])
+    asked: list[Any] = []
+    real = dissipation.solve
+
+    def spy(prob: Any, name: str, **opts: Any) -> None:
+        asked.append((name, opts.get("equilibrate_enable")))
+        real(prob, name, **opts)
+
+    monkeypatch.setattr(dissipation, "solve", spy)
+    got = solver.solve(nm, 1, U, 0.1)
+    assert got is not None and asked == [("CLARABEL", False)]
+    assert solver.violated is None
+    screen = RateSolver.violation
+    calls = {"n": 0}
+
+    def first_refused(self: Any, *a: Any) -> float:
+        calls["n"] += 1
+        return 1.0 if calls["n"] == 1 else screen(self, *a)
+
+    monkeypatch.setattr(RateSolver, "violation", first_refused)
+    asked.clear()
+    again = solver.solve(nm, 1, U, 0.1)
+    assert asked == [("CLARABEL", False), ("CLARABEL", True)]
+    assert again is not None and check_rate(model, nm, 1, *again, PL, problem.horizon)
+    monkeypatch.setattr(RateSolver, "violation", lambda *_a: 1.0)  # every answer refused
+    asked.clear()
+    assert solver.solve(nm, 1, U, 0.1, quick=True) is None
+    assert asked == [("CLARABEL", False), ("CLARABEL", True)] and solver.violated == 1.0
+    asked.clear()
+    assert solver.solve(nm, 1, U, 0.1) is None  # the chain stops at its first refused answer
+    assert asked == [("CLARABEL", False), ("CLARABEL", True)]
+
+
 def test_flint_and_fractions_rechecks_agree_on_real_and_tampered_multipliers(
     mrac: tuple[Any, BoundCertificate],
 ) -> None:
