@@ -199,12 +199,12 @@ def test_every_model_of_one_shape_shares_one_compiled_program(study: Any) -> Non
     PL2, _ = lyapunov_weight(other.Af)
     T = problem.horizon
     first = RateSolver(one, PL1, horizon=T, segments=1)
-    again = RateSolver(other, PL2, horizon=T, segments=1)
-    assert again.problem is first.problem
     assert RateSolver(one, PL1, horizon=T, segments=2).problem is not first.problem
     nm = one.phi_names()[0]
     U = np.array([problem.dbar, 0.01 * problem.dbar, 0.05])
     assert first.solve(nm, 1, U, 0.1) is not None  # the shared problem holds model one now
+    again = RateSolver(other, PL2, horizon=T, segments=1)  # a new solver object, as below
+    assert again.problem is first.problem
     got = again.solve(nm, 1, U, 0.1)
     assert got is not None
     assert check_rate(other, nm, 1, *got, PL2, T)
