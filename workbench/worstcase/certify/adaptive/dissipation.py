@@ -281,23 +281,20 @@ class RateSolver:
         prog.hweights.value = h * weights
         prog.X2.value = X**2
         self.violated = None
-        got = self._attempt(M, used, FIRST[0] * scale, FIRST[1], FIRST[2])
-        if got is not None:
-            violated = self.violation(M, *got)
-            if violated <= VIOLATION:
-                return got
-            self.violated = violated
-        for rel, solver, options in ATTEMPTS[:1] if quick else ATTEMPTS:
+        attempts = (FIRST, *(ATTEMPTS[:1] if quick else ATTEMPTS))
+        for i, (rel, solver, options) in enumerate(attempts):
             got = self._attempt(M, used, rel * scale, solver, options)
             if got is None:
                 continue
             violated = self.violation(M, *got)
-            if violated > VIOLATION:
-                # an inaccurate answer that the exact check would refuse: refuse it here, at
-                # the cost of a few eigenvalues instead of the validated re-check's seconds
-                self.violated = violated
+            if violated <= VIOLATION:
+                return got
+            # an inaccurate answer that the exact check would refuse: refuse it here, at the
+            # cost of a few eigenvalues instead of the validated re-check's seconds; FIRST's
+            # falls back to the equilibrated chain, which ends at its first refused answer
+            self.violated = violated
+            if i > 0:
                 return None
-            return got
         return None
 
     def _attempt(

@@ -237,38 +237,28 @@ def initial_depth(
         half = {a: (hi - lo) / 2 for a, (lo, hi) in b.ranges().items()}
         return SubBox(**{a: (mid[a] - half[a], mid[a] + half[a]) for a in AXES})
 
+    def probe(depth: int) -> dict[str, Any]:
+        start = float_weights(study, cell(depth), controller, c)
+        made = {
+            "depth": depth,
+            "box": cell(depth).to_dict(),
+            "closes": start is not None,
+            "weights": None if start is None else list(start),
+        }
+        probes.append(made)
+        return made
+
     lo, hi = 0, max_depth
     while lo < hi:
         d = (lo + hi) // 2
-        start = float_weights(study, cell(d), controller, c)
-        ok = start is not None
-        probes.append(
-            {
-                "depth": d,
-                "box": cell(d).to_dict(),
-                "closes": ok,
-                "weights": None if start is None else list(start),
-            }
-        )
-        if ok:
+        if probe(d)["closes"]:
             hi = d
         else:
             lo = d + 1
     deeper = min(at_least, max_depth)
     if lo < deeper:
-        known = [p for p in probes if p["depth"] == deeper]
-        if not known:
-            start = float_weights(study, cell(deeper), controller, c)
-            known = [
-                {
-                    "depth": deeper,
-                    "box": cell(deeper).to_dict(),
-                    "closes": start is not None,
-                    "weights": None if start is None else list(start),
-                }
-            ]
-            probes += known
-        if known[0]["closes"]:
+        known = next((p for p in probes if p["depth"] == deeper), None) or probe(deeper)
+        if known["closes"]:
             return deeper, probes
     return lo, probes
 

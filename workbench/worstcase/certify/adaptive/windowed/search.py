@@ -400,8 +400,11 @@ def windowed_bound(
             target = min([peak for peak, _ in found] + ceiling, default=None)
             got = _search_c(problem, c, count, above=target)
             if isinstance(got, Failed):
-                late = late or got.status == DOMINATED
-                late = late or (isinstance(got, WindowFailed) and got.window >= LATE * count)
+                late = (
+                    late
+                    or got.status == DOMINATED
+                    or (isinstance(got, WindowFailed) and got.window >= LATE * count)
+                )
                 reasons.append(f"{count} windows, c = {c}: {got.reason}")
                 scan.append({"windows": count, "c": c, "peak": None, "reason": got.reason})
                 continue
