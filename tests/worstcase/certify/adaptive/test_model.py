@@ -19,7 +19,8 @@ from workbench.plant.model import Plant
 from workbench.study.model import load_study, with_overrides
 from workbench.worstcase.certify import graph_polynomial as gp
 from workbench.worstcase.certify.adaptive import model as model_mod
-from workbench.worstcase.certify.adaptive.model import _parts, build_model, model_matches
+from workbench.worstcase.certify.adaptive.fidelity import model_matches
+from workbench.worstcase.certify.adaptive.model import _parts, build_model
 from workbench.worstcase.certify.adaptive.search import adaptive_bound, recheck_adaptive
 from workbench.worstcase.certify.certificate import CHECK_FAILED, NOT_APPLICABLE, Failed
 from workbench.worstcase.problem import build_problem

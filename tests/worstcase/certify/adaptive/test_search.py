@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from workbench.study.model import load_study, with_overrides
-from workbench.worstcase.certify.adaptive.model import build_model, model_matches
+from workbench.worstcase.certify.adaptive.fidelity import model_matches
+from workbench.worstcase.certify.adaptive.model import build_model
 from workbench.worstcase.certify.adaptive.search import adaptive_bound, recheck_adaptive
 from workbench.worstcase.certify.certificate import CHECK_FAILED, BoundCertificate, Failed
 from workbench.worstcase.linear import bounds

@@ -534,11 +534,12 @@ def test_centre_shift_is_exact(study: Any) -> None:
     from fractions import Fraction
 
     from workbench.worstcase.certify.adaptive import model as am
+    from workbench.worstcase.certify.adaptive.fidelity import centre_matches
 
     problem = build_problem(study, controller="mrac", objective="peak", jit=False)
     theta0 = np.asarray(problem.loop.setup["controller"]["theta0"], float)
     centre = theta0 + np.array([-0.1, 0.02, -0.03, 0.0])
-    assert am.centre_matches(problem.loop, centre) is None
+    assert centre_matches(problem.loop, centre) is None
     base, moved = am._parts(problem.loop), am._parts(problem.loop, centre)
     assert not isinstance(base, am.Failed) and not isinstance(moved, am.Failed)
     # u_p of the frozen loop is theta' w: at the centre it differs by (centre - theta0)' w

@@ -1,7 +1,7 @@
 r"""Independent validated re-check of an adaptive-loop certificate (:func:`recheck_adaptive`).
 
 The model is rebuilt exactly from the loop's setup and proven equal to its CasADi right-hand side
-(:func:`~workbench.worstcase.certify.adaptive.model.model_matches`);
+(:func:`~workbench.worstcase.certify.adaptive.fidelity.model_matches`);
 every matrix inequality (each dissipation certificate and the Lyapunov weight) is decided in
 exact rational arithmetic on the exact model; every l1 norm is a validated ball-arithmetic bound
 (:func:`workbench.worstcase.validated.l1.l1_upper`) of the float model plus a proven bound on the
@@ -20,11 +20,11 @@ from flint import arb, ctx
 
 from workbench.worstcase.certify.adaptive.dissipation import check_lyapunov, check_rate
 from workbench.worstcase.certify.adaptive.excursion import Rates, Search, excursion_step, qball
+from workbench.worstcase.certify.adaptive.fidelity import model_matches
 from workbench.worstcase.certify.adaptive.model import (
     AdaptiveModel,
     PlantPerturbation,
     build_model,
-    model_matches,
     qarray,
 )
 from workbench.worstcase.certify.certificate import (

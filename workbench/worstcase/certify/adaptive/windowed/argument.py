@@ -59,7 +59,7 @@ and the next segment's fixed point diverges; see docs/certificates.rst.)
 *Frozen at a centre.* Any fixed :math:`\theta_c` may replace :math:`\theta(0)` as the point
 the loop is frozen at (:func:`~workbench.worstcase.certify.adaptive.model.build_model`'s
 ``centre``): :math:`A_0(\theta_c) = A_0(\theta(0)) + B_v(\theta_c - \theta(0))^T C_w` exactly
-(:func:`~workbench.worstcase.certify.adaptive.model.centre_matches`), and with
+(:func:`~workbench.worstcase.certify.adaptive.fidelity.centre_matches`), and with
 :math:`\tilde\theta = \theta - \theta_c` the loop is the same linear system. Only
 :math:`\tilde\theta(0) = o = \theta(0) - \theta_c` is no longer 0; :math:`\psi` and
 :math:`\zeta` still start at 0 since :math:`\varphi(0) = 0`. The storages bound each sign,

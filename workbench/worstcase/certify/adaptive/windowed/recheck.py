@@ -16,11 +16,10 @@ from workbench.worstcase.certify.adaptive.dissipation import (
     check_lyapunov,
 )
 from workbench.worstcase.certify.adaptive.excursion import qball
+from workbench.worstcase.certify.adaptive.fidelity import centre_matches, model_matches
 from workbench.worstcase.certify.adaptive.model import (
     AdaptiveModel,
     build_model,
-    centre_matches,
-    model_matches,
     qarray,
 )
 from workbench.worstcase.certify.adaptive.recheck import (
