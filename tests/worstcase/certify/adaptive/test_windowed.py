@@ -265,9 +265,17 @@ def test_mrac_smc_tries_every_c_where_the_first_diverges(
         return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
 
     monkeypatch.setattr(windowed_search, "_search_c", diverges)
+    _no_floor_candidate(monkeypatch)
     cert = windowed_search.windowed_bound(problem, windows=(8,))
     assert cert.bound is None and tried == [0.9, 0.7, 0.6, 0.5]
     assert all(f"8 windows, c = {c}: diverges" in (cert.reason or "") for c in tried)
+
+
+def _no_floor_candidate(monkeypatch: pytest.MonkeyPatch) -> None:
+    """No lowest-floor candidate (FLOOR_C): the grid's own logic alone."""
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+
+    monkeypatch.setattr(windowed_search, "lowest_floor", lambda _problem, _count: None)
 
 
 def _every_claim_rechecks_at_its_peak(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -349,6 +357,7 @@ def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
 
     monkeypatch.setattr(windowed_search, "_search_c", search)
     _every_claim_rechecks_at_its_peak(monkeypatch)
+    _no_floor_candidate(monkeypatch)
     beat = None if first_c is None else 0.35
     cert = windowed_search.windowed_bound(
         problem, windows=(8,), centred=False, descend=descend, beat=beat, first_c=first_c
@@ -388,6 +397,89 @@ def test_a_fixed_point_diverging_in_the_first_round_ends_the_search(
     assert isinstance(got, windowed_search.WindowFailed) and got.reason == "diverges in window 3"
     dbar = float(problem.dbar)
     assert weights == [[dbar, 1e-2 * dbar, 0.0]]
+
+
+@pytest.mark.parametrize(
+    ("closes", "lowest", "seen", "kept"),
+    [
+        # the lowest floor's c promises more than FLOOR_PROMISE below the best claim: tried
+        ({0.9: 0.3, 0.34: 0.26}, (0.34, 0.25), [(0.9, 8), (0.34, 8)], 0.34),
+        ({0.9: 0.3, 0.34: 0.31}, (0.34, 0.25), [(0.9, 8), (0.34, 8)], 0.9),  # tried, looser
+        ({0.9: 0.3}, (0.34, 0.25), [(0.9, 8), (0.34, 8)], 0.9),  # tried, diverges
+        ({0.9: 0.3, 0.34: 0.2}, (0.34, 0.2985), [(0.9, 8)], 0.9),  # less than 1 % below
+        ({0.9: 0.3}, (0.9, 0.1), [(0.9, 8)], 0.9),  # already tried: not twice
+        ({0.9: 0.3}, None, [(0.9, 8)], 0.9),  # every c unstable: no candidate
+        # the grid does not close: tried whatever its floor, and on the finer cut too, beside
+        # the grid's first
+        ({0.17: 0.23}, (0.17, 0.2), [(0.9, 8), (0.7, 8), (0.6, 8), (0.5, 8), (0.17, 8)], 0.17),
+        (
+            {(0.17, 16): 0.24},
+            (0.17, 0.2),
+            [(0.9, 8), (0.7, 8), (0.6, 8), (0.5, 8), (0.17, 8), (0.9, 16), (0.17, 16)],
+            0.17,
+        ),
+    ],
+)
+def test_the_lowest_floors_c_is_one_more_candidate_where_it_promises(
+    study: Any,
+    monkeypatch: pytest.MonkeyPatch,
+    closes: dict[Any, float],
+    lowest: tuple[float, float] | None,
+    seen: list[tuple[float, int]],
+    kept: float,
+) -> None:
+    """The search, the floors and the re-check stood in for: each (c, count) either diverges
+    late or closes at the given float peak. The lowest floor's c is searched after the grid,
+    where its floor lies more than FLOOR_PROMISE below the tightest claim (asked to end below
+    it) or where no claim closed, and its try is listed in the scan with its floor."""
+    from types import SimpleNamespace
+
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.certificate import DIVERGES
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    tried: list[tuple[float, int]] = []
+    asked: list[float | None] = []
+
+    def search(_problem: Any, c: float, count: int, above: float | None = None) -> Any:
+        tried.append((c, count))
+        asked.append(above)
+        peak = closes.get((c, count), closes.get(c) if count == 8 else None)
+        if peak is None:
+            return windowed_search.WindowFailed(DIVERGES, "diverges", window=count - 1)
+        return (SimpleNamespace(c=c, peak=peak), None, {"Y": [peak]}, None, None)
+
+    monkeypatch.setattr(windowed_search, "_search_c", search)
+    monkeypatch.setattr(windowed_search, "lowest_floor", lambda _problem, _count: lowest)
+    _every_claim_rechecks_at_its_peak(monkeypatch)
+    cert = windowed_search.windowed_bound(problem, windows=(8, 16), centred=False)
+    assert tried == seen
+    assert cert.certified and cert.details["c"] == kept
+    if lowest is not None and (lowest[0], 8) in seen and lowest[0] != 0.9:
+        i = seen.index((lowest[0], 8))
+        assert asked[i] == (0.3 if 0.9 in closes else None)  # below the best claim before it
+
+
+def test_the_lowest_floor_is_below_the_claim_at_its_c(study: Any) -> None:
+    """On the tests' study (mrac_smc, 2.5 s): the floor returned is the least of the coarse
+    factors' floors and of the hundredths within 0.04 of the coarse least, each recomputed
+    here, and the float search at its c closes at a peak no lower than it (the floor's
+    defining property) and within 20 % of it (theta moves little in 2.5 s)."""
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    got = windowed_search.lowest_floor(problem, WINDOWS)
+    assert got is not None
+    c, floor = got
+    coarse = {k / 20: windowed_search._floor_at(problem, k / 20, WINDOWS) for k in range(1, 21)}
+    least = min(coarse, key=coarse.__getitem__)
+    fine = {round(least + k / 100, 2) for k in range(-4, 5)} - {0.0}
+    floors = {**coarse, **{x: windowed_search._floor_at(problem, x, WINDOWS) for x in fine}}
+    assert floor == min(floors.values()) and floors[c] == floor
+    claim = windowed_search._search_c(problem, c, WINDOWS)
+    assert not isinstance(claim, windowed_search.Failed), claim.reason
+    peak = float(max(claim[2]["Y"]))
+    assert floor <= peak <= 1.2 * floor
 
 
 @pytest.mark.parametrize(
@@ -432,6 +524,7 @@ def test_descending_re_centres_on_the_finer_cut(
     monkeypatch.setattr(windowed_search, "_search_c", search)
     monkeypatch.setattr(windowed_search, "_recentred", recentre)
     _every_claim_rechecks_at_its_peak(monkeypatch)
+    _no_floor_candidate(monkeypatch)
     cert = windowed_search.windowed_bound(problem, windows=(8, 16), descend=descend)
     assert recentred == counts
     assert cert.certified and cert.bound == kept

@@ -35,7 +35,7 @@ from workbench.worstcase.certify.adaptive.windowed.argument import (
     WindowFailed,
     windowed_map,
 )
-from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN, dominated
+from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN, dominated, peak_floor
 from workbench.worstcase.certify.adaptive.windowed.recheck import recheck_windowed
 from workbench.worstcase.certify.certificate import (
     DIVERGES,
@@ -49,7 +49,7 @@ from workbench.worstcase.certify.certificate import (
 from workbench.worstcase.linear.bounds import exp_integral, power_rows
 from workbench.worstcase.problem import WorstCaseProblem
 
-__all__ = ["C_GRID", "WINDOWS", "chunks_float", "windowed_bound"]
+__all__ = ["C_GRID", "WINDOWS", "chunks_float", "lowest_floor", "windowed_bound"]
 
 #: Window counts tried in turn: the finer cut only where the coarser one does not close (it
 #: costs twice the validated norms and storage pieces).
@@ -86,6 +86,21 @@ REFINE = True
 #: 0.9 diverges, 0.7 is the windowed search's tightest on six designs of ``certified_coverage``
 #: (0.0468 against 0.0768 at 0.5), and stopping at the first ``c`` that closes lost that.
 FIRST_C = True
+#: Where the grid's factors all diverge or its tightest closes well above the floor of another
+#: ``c``, the ``c`` with the lowest floor (:func:`lowest_floor`, first count only) is one more
+#: candidate: it is searched where its floor lies below the tightest claim so far by more than
+#: FLOOR_PROMISE (relative), or where no claim closed. The floor leaves out the adaptation's
+#: terms only, so where the compensator's remainder dominates, the ``c`` that minimises it is
+#: where the claims are lowest too. Measured on the eight loosest designs of
+#: ``certified_coverage`` (strongly sliding: eta 0.65-1.45, tightest at c = 0.3 to 0.7 on the
+#: grid): the floor is lowest at c = 0.32 to 0.65, and there the plain float claim is tighter
+#: on six (0.0545 against 0.0493, 0.1368 against 0.1345), about equal on one and looser on one
+#: (which keeps its grid claim); on the paper study the floor is lowest at the grid's 0.9 and
+#: nothing is searched.
+FLOOR_C = True
+FLOOR_PROMISE = 1e-2
+#: The coarse factors of :func:`lowest_floor`; then every 0.01 within 0.04 of the lowest.
+FLOOR_COARSE = tuple(round(0.05 * k, 2) for k in range(1, 21))
 INFLATE = 1e-4
 MAX_ITER = 400
 
@@ -141,6 +156,31 @@ def chunks_float(
             ch[0] += abs(float(D[q]))
             out[name].append(ch)
     return out
+
+
+def _floor_at(problem: WorstCaseProblem, c: float, windows: int) -> float:
+    """The floor (:func:`~workbench.worstcase.certify.adaptive.windowed.floor.peak_floor`) of
+    the windowed claims at one ``c`` (inf where the transformed frozen loop is unstable)."""
+    model = build_model(problem.loop, Fraction(c).limit_denominator(1000))
+    if isinstance(model, Failed) or not np.all(np.linalg.eigvals(model.Af).real < 0):
+        return math.inf
+    chunks = chunks_float(model, float(problem.horizon), windows)
+    value = peak_floor(model, chunks, float(problem.dbar))
+    return value if math.isfinite(value) else math.inf
+
+
+def lowest_floor(problem: WorstCaseProblem, windows: int) -> tuple[float, float] | None:
+    """``(c, floor)`` with the lowest floor on :data:`FLOOR_COARSE` and then on the hundredths
+    within 0.04 of its lowest, or None where every one is unstable. Each floor costs a float
+    model and its chunk norms (about 15 ms); nothing here is proven."""
+    coarse = {c: _floor_at(problem, c, windows) for c in FLOOR_COARSE}
+    best = min(coarse, key=lambda c: (coarse[c], c))
+    if not math.isfinite(coarse[best]):
+        return None
+    fine = {round(best + 0.01 * k, 2) for k in range(-4, 5)} - set(coarse)
+    floors = {**coarse, **{c: _floor_at(problem, c, windows) for c in fine if 0 < c <= 1}}
+    c = min(floors, key=lambda c: (floors[c], c))
+    return c, floors[c]
 
 
 def _decay(alpha: Any, h: Any, windows: int, *, ball: bool) -> list[Any]:
@@ -382,6 +422,7 @@ def windowed_bound(
     scan: list[dict[str, Any]] = []
     reasons: list[str] = []
     late = True  # whether the last cut diverged late enough for a finer one to be tried
+    floor_c: tuple[float, float] | None = None  # (c, its floor) where searched on the first cut
     for n_count, count in enumerate(windows):
         if not late:
             reasons.append(
@@ -397,23 +438,19 @@ def windowed_bound(
         for c in first + (grid[:1] if n_count else grid):
             if first_closed and c in grid[1:]:
                 break
-            target = min([peak for peak, _ in found] + ceiling, default=None)
-            got = _search_c(problem, c, count, above=target)
-            if isinstance(got, Failed):
-                late = (
-                    late
-                    or got.status == DOMINATED
-                    or (isinstance(got, WindowFailed) and got.window >= LATE * count)
-                )
-                reasons.append(f"{count} windows, c = {c}: {got.reason}")
-                scan.append({"windows": count, "c": c, "peak": None, "reason": got.reason})
-                continue
-            peak = float(max(got[2]["Y"]))
-            scan.append({"windows": count, "c": c, "peak": peak, "reason": None})
-            found.append((peak, got))
-            first_closed = first_closed or c == grid[0]
+            closed, diverged_late = _try_c(problem, c, count, found, ceiling, scan, reasons)
+            late = late or diverged_late
+            first_closed = first_closed or (closed and c == grid[0])
         if descend and smc and not n_count and first_closed:  # no other c was tried
             _descend(problem, grid[0], count, found, scan)
+        if smc and FLOOR_C and not n_count:  # one more candidate: the lowest floor's c
+            floor_c = _floor_candidate(problem, count, found, scan)
+        if floor_c is not None:  # tried on the finer cuts too, beside the grid's first
+            _, diverged_late = _try_c(
+                problem, floor_c[0], count, found, ceiling, scan, reasons,
+                {"lowest_floor": floor_c[1]},
+            )  # fmt: skip
+            late = late or diverged_late
         found.sort(key=lambda f: f[0])
         # with descend, the re-centred search runs on the next, finer cut (see REFINE)
         refine = REFINE and descend and n_count + 1 < len(windows)
@@ -436,6 +473,57 @@ def windowed_bound(
             }
             return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
     return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
+
+
+def _try_c(
+    problem: WorstCaseProblem,
+    c: float,
+    count: int,
+    found: list[tuple[float, Any]],
+    ceiling: list[float],
+    scan: list[dict[str, Any]],
+    reasons: list[str],
+    extra: dict[str, Any] | None = None,
+) -> tuple[bool, bool]:
+    """Search one ``c`` on *count* windows, to end below every claim in *found* and below
+    *ceiling*; the try goes to *scan* (with *extra*), a closing claim to *found*, a failure's
+    reason to *reasons*. Returns (closed, failed in a way that lets a finer cut be tried: it
+    was dominated or diverged late)."""
+    target = min([peak for peak, _ in found] + ceiling, default=None)
+    got = _search_c(problem, c, count, above=target)
+    entry = {"windows": count, "c": c, **(extra or {})}
+    if isinstance(got, Failed):
+        reasons.append(f"{count} windows, c = {c}: {got.reason}")
+        scan.append({**entry, "peak": None, "reason": got.reason})
+        late = got.status == DOMINATED or (
+            isinstance(got, WindowFailed) and got.window >= LATE * count
+        )
+        return False, late
+    peak = float(max(got[2]["Y"]))
+    scan.append({**entry, "peak": peak, "reason": None})
+    found.append((peak, got))
+    return True, False
+
+
+def _floor_candidate(
+    problem: WorstCaseProblem,
+    count: int,
+    found: list[tuple[float, Any]],
+    scan: list[dict[str, Any]],
+) -> tuple[float, float] | None:
+    """``(c, floor)`` of :func:`lowest_floor` where it is worth a search (see :data:`FLOOR_C`):
+    not tried yet on *count* windows, and its floor below the tightest claim in *found* by more
+    than :data:`FLOOR_PROMISE`, or no claim found; else None."""
+    lowest = lowest_floor(problem, count)
+    if lowest is None:
+        return None
+    c, floor = lowest
+    if any(e["windows"] == count and e["c"] == c and "centre" not in e for e in scan):
+        return None
+    best = min((peak for peak, _ in found), default=None)
+    if best is not None and not floor < best * (1.0 - FLOOR_PROMISE):
+        return None
+    return lowest
 
 
 def _descend(
