@@ -98,7 +98,7 @@ FIRST_C = True
 #: (which keeps its grid claim); on the paper study the floor is lowest at the grid's 0.9 and
 #: nothing is searched.
 FLOOR_C = True
-FLOOR_PROMISE = 1e-2
+FLOOR_PROMISE = 2e-2
 #: The coarse factors of :func:`lowest_floor`; then every 0.01 within 0.04 of the lowest.
 FLOOR_COARSE = tuple(round(0.05 * k, 2) for k in range(1, 21))
 INFLATE = 1e-4
