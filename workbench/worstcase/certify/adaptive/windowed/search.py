@@ -87,16 +87,18 @@ REFINE = True
 #: (0.0468 against 0.0768 at 0.5), and stopping at the first ``c`` that closes lost that.
 FIRST_C = True
 #: Where the grid's factors all diverge or its tightest closes well above the floor of another
-#: ``c``, the ``c`` with the lowest floor (:func:`lowest_floor`, first count only) is one more
-#: candidate: it is searched where its floor lies below the tightest claim so far by more than
-#: FLOOR_PROMISE (relative), or where no claim closed. The floor leaves out the adaptation's
-#: terms only, so where the compensator's remainder dominates, the ``c`` that minimises it is
-#: where the claims are lowest too. Measured on the eight loosest designs of
-#: ``certified_coverage`` (strongly sliding: eta 0.65-1.45, tightest at c = 0.3 to 0.7 on the
-#: grid): the floor is lowest at c = 0.32 to 0.65, and there the plain float claim is tighter
-#: on six (0.0545 against 0.0493, 0.1368 against 0.1345), about equal on one and looser on one
-#: (which keeps its grid claim); on the paper study the floor is lowest at the grid's 0.9 and
-#: nothing is searched.
+#: ``c``, the ``c`` with the lowest floor (:func:`lowest_floor`, found on the first count and
+#: tried on the finer ones too) is one more candidate: it is searched where its floor lies below
+#: every claim so far by more than FLOOR_PROMISE (relative), or where no claim closed. The floor
+#: leaves out the adaptation's terms only, so where the compensator's remainder dominates, the
+#: ``c`` that minimises it is where the claims are lowest too, and the floor falls steeply on one
+#: side of its minimum (the grid's tenths miss it). Measured on ``certified_coverage``: the one
+#: design no ``c`` of either grid closed is certified at c = 0.17 (0.20933, found 0.15182); 33 of
+#: the other 63 get tighter, by up to 14.4 % (the loosest from found/bound 0.384 to 0.418), none
+#: looser; the benchmark's time is unchanged (471 s). Paper study, ``mrac_smc``: dbar 1
+#: 0.171491 -> 0.171314 (c = 0.88), 1.5 0.272774 -> 0.272458 (0.77), 2 0.389142 -> 0.388427
+#: (0.66), 1 to 4 s more each. A 1 % promise cost ``workbench design`` 12 s more (97.4 s
+#: against 85.1 s) for a 1.3 % tighter chosen bound; at 2 % its time and bounds are as before.
 FLOOR_C = True
 FLOOR_PROMISE = 2e-2
 #: The coarse factors of :func:`lowest_floor`; then every 0.01 within 0.04 of the lowest.
