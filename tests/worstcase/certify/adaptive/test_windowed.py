@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import replace
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -480,6 +481,33 @@ def test_the_lowest_floor_is_below_the_claim_at_its_c(study: Any) -> None:
     assert not isinstance(claim, windowed_search.Failed), claim.reason
     peak = float(max(claim[2]["Y"]))
     assert floor <= peak <= 1.2 * floor
+
+
+def test_a_strongly_sliding_design_certifies_at_its_lowest_floors_c(attack_signals: Any) -> None:
+    """A design of ``certified_coverage`` (eta 1.448, a 2.989) on a 5 s horizon: the grid's
+    0.9 closes loosely and the lowest floor's c (0.72) closes at about half of it; the kept
+    bound is that one, re-checked, and no search, random or perturbed attack exceeds it."""
+    from workbench.design.space import apply
+
+    design = {
+        "p0": 0.6332, "zeta_m": 0.1654, "omega_m": 10.04987562112089, "lam": 6.77,
+        "eta": 1.448, "a": 2.989, "gamma_scale": 3.283, "theta0_scale": 1.0,
+    }  # fmt: skip
+    study = with_overrides(load_study(), {"worstcase.horizon": 5.0, "worstcase.grid": 0.01})
+    problem = build_problem(
+        apply(study, design), controller="mrac_smc", objective="peak", dbar=1.0, jit=False
+    )
+    cert = windowed_bound(problem, windows=(WINDOWS,))
+    assert cert.certified and cert.bound is not None, cert.reason
+    scan = cert.details["scan"]
+    grid = next(e for e in scan if e["c"] == 0.9 and "centre" not in e)
+    tried = next(e for e in scan if "lowest_floor" in e)
+    assert grid["peak"] is not None and tried["peak"] is not None
+    assert tried["lowest_floor"] <= tried["peak"] < 0.6 * grid["peak"]
+    assert float(Fraction(cert.details["c"])) == tried["c"]
+    assert cert.bound < 0.6 * grid["peak"]
+    worst = _attack(problem, attack_signals, seed=3)
+    assert 0.7 * cert.bound <= worst <= cert.bound
 
 
 @pytest.mark.parametrize(
