@@ -197,6 +197,9 @@ class BoxCertificate:
         The depth probes, the certified leaves and the failed sub-box certificates.
     worst_box : dict or None
         The leaf with the largest bound.
+    factor : dict or None
+        The loop-transformation factor ``c`` of the cells and how it was chosen
+        (:func:`workbench.worstcase.certify.box.factor.box_factor`).
     """
 
     certified: bool
@@ -215,6 +218,7 @@ class BoxCertificate:
     leaves: list[dict[str, Any]] = field(default_factory=list)
     failed: list[dict[str, Any]] = field(default_factory=list)
     worst_box: dict[str, Any] | None = None
+    factor: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if self.certified != (self.bound is not None):
@@ -251,6 +255,7 @@ class BoxCertificate:
             "leaves": self.leaves,
             "failed": self.failed,
             "worst_box": self.worst_box,
+            "factor": self.factor,
             "reason": self.reason,
             "wall_s": self.wall_s,
         }

@@ -27,6 +27,7 @@ import time
 from fractions import Fraction
 from typing import Any
 
+from workbench.worstcase.certify.box.factor import box_factor
 from workbench.worstcase.certify.box.subbox import (
     METHOD,
     SubBox,
@@ -349,7 +350,7 @@ def box_bound(
     *,
     controller: str = "mrac_smc",
     max_boxes: int = MAX_BOXES,
-    c_grid: tuple[float, ...] = (1.0,),
+    c_grid: tuple[float, ...] | None = None,
     executor: str = "local",
     scheduler: str | None = None,
     workers: int | None = None,
@@ -367,7 +368,9 @@ def box_bound(
     sub-boxes are tried (breadth first, each generation in parallel through
     :func:`workbench.runtime.executors.run_tasks`). *certify* replaces the certificate of one
     sub-box (a picklable function of ``(study, ranges, controller,
-    c_grid)``; default :func:`certify_sub_box`). With *probe*, the box is first cut into
+    c_grid)``; default :func:`certify_sub_box`). Every cell is certified at the factor ``c`` of
+    *c_grid* (its last); by default the one of
+    :func:`~workbench.worstcase.certify.box.factor.box_factor`, reported as ``factor``. With *probe*, the box is first cut into
     ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget allows), so
     that the sizes that cannot close are not certified in vain, and at least the depth whose
     cells leave *tighten* of the budget to the tightening (measured on the paper's redesign,
@@ -401,6 +404,10 @@ def box_bound(
     t0 = time.perf_counter()
     whole = SubBox.of(study.uncertainty.model_dump())
     total = whole.volume()
+    factor = None
+    if c_grid is None:  # the c of the lowest largest floor over the box's plants
+        factor = box_factor(study, whole, controller)
+        c_grid = (float(factor["c"]),)
     depth = 0
     probes: list[dict[str, Any]] = []
     if probe:
@@ -507,6 +514,7 @@ def box_bound(
         leaves=leaves,
         failed=failed,
         worst_box=None if worst is None else worst["box"],
+        factor=factor or {"c": c_grid[-1], "chosen_by": "given"},
         reason=reason,
         wall_s=time.perf_counter() - t0,
     )

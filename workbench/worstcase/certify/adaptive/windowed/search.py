@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from fractions import Fraction
 from typing import Any
 
@@ -171,16 +172,24 @@ def _floor_at(problem: WorstCaseProblem, c: float, windows: int) -> float:
     return value if math.isfinite(value) else math.inf
 
 
-def lowest_floor(problem: WorstCaseProblem, windows: int) -> tuple[float, float] | None:
+def lowest_floor(
+    problems: WorstCaseProblem | Sequence[WorstCaseProblem], windows: int
+) -> tuple[float, float] | None:
     """``(c, floor)`` with the lowest floor on :data:`FLOOR_COARSE` and then on the hundredths
-    within 0.04 of its lowest, or None where every one is unstable. Each floor costs a float
-    model and its chunk norms (about 15 ms); nothing here is proven."""
-    coarse = {c: _floor_at(problem, c, windows) for c in FLOOR_COARSE}
+    within 0.04 of its lowest, or None where every one is unstable. Given several *problems*
+    (the plants of a box), the floor of a ``c`` is the largest of theirs. Each floor costs a
+    float model and its chunk norms (about 15 ms on the paper study); nothing here is proven."""
+    group = [problems] if isinstance(problems, WorstCaseProblem) else list(problems)
+
+    def floor(c: float) -> float:
+        return max(_floor_at(problem, c, windows) for problem in group)
+
+    coarse = {c: floor(c) for c in FLOOR_COARSE}
     best = min(coarse, key=lambda c: (coarse[c], c))
     if not math.isfinite(coarse[best]):
         return None
     fine = {round(best + 0.01 * k, 2) for k in range(-4, 5)} - set(coarse)
-    floors = {**coarse, **{c: _floor_at(problem, c, windows) for c in fine if 0 < c <= 1}}
+    floors = {**coarse, **{c: floor(c) for c in fine if 0 < c <= 1}}
     c = min(floors, key=lambda c: (floors[c], c))
     return c, floors[c]
 
