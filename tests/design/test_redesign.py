@@ -71,9 +71,9 @@ import json, sys
 from workbench.design.redesign import load_redesign
 from workbench.study.model import load_study
 from workbench.worstcase.certify.box.subbox import certify_sub_box
-box, pieces, start = json.loads(sys.argv[1])
+box, c, pieces, start = json.loads(sys.argv[1])
 redesign = load_redesign(load_study())
-got = [certify_sub_box((redesign, box, "mrac_smc", (1.0,), pieces, start)) for _ in range(2)]
+got = [certify_sub_box((redesign, box, "mrac_smc", (c,), pieces, start)) for _ in range(2)]
 print(json.dumps([[r["certified"], r["bound"].hex()] for r in got]))
 """
 
@@ -101,9 +101,10 @@ def test_committed_box_bound_covers_the_box_and_its_worst_leaf_recertifies() -> 
     redesign = load_redesign(study)
     box = data["robust"]["bound"]
     worst = max(box["leaves"], key=lambda leaf: leaf["bound"])
-    pieces = bool(box["storage_pieces"])  # the worst leaf's own task: storage and warm start
+    pieces = bool(box["storage_pieces"])  # the worst leaf's own task: factor, storage, start
+    c = float(box["factor"]["c"])
     fresh = subprocess.Popen(  # a fresh process re-certifies the worst leaf twice, meanwhile
-        [sys.executable, "-c", RECERTIFY, json.dumps([worst["box"], pieces, worst["start"]])],
+        [sys.executable, "-c", RECERTIFY, json.dumps([worst["box"], c, pieces, worst["start"]])],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -119,9 +120,7 @@ def test_committed_box_bound_covers_the_box_and_its_worst_leaf_recertifies() -> 
         for plant in data["robust"]["plants"]:  # each saved peak lies under its leaves' bounds
             holding = [leaf for leaf in box["leaves"] if _inside(plant["scales"], leaf["box"])]
             assert holding and all(leaf["bound"] >= plant["found"] for leaf in holding)
-        again = certify_sub_box(
-            (redesign, worst["box"], "mrac_smc", (1.0,), pieces, worst["start"])
-        )
+        again = certify_sub_box((redesign, worst["box"], "mrac_smc", (c,), pieces, worst["start"]))
         assert again["certified"]  # certified means the exact/ball re-check passed
         assert again["box"] == worst["box"]
         assert again["bound"] == pytest.approx(worst["bound"], rel=CROSS_MACHINE_REL)

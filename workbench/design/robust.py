@@ -249,6 +249,7 @@ def robustness(
             "storage_pieces": covering.storage_pieces,
             "budget": box_budget,
             "worst_box": covering.worst_box,
+            "factor": covering.factor,
             "leaves": [
                 {k: r.get(k) for k in ("box", "bound", "gains", "start", "warm", "wall_s")}
                 for r in covering.leaves

@@ -28,6 +28,7 @@ BOX_KEYS = [
     "leaves",
     "failed",
     "worst_box",
+    "factor",
     "reason",
     "wall_s",
 ]

@@ -140,6 +140,7 @@ def test_branch_and_bound_bookkeeping(study: Any) -> None:
         },
     )
     opts = {"certify": fake_certify, "quiet": True, "workers": 1, "probe": False, "tighten": 0}
+    opts["c_grid"] = (1.0,)  # given: the factor's floors are not what this counts
     got = box_bound(st, max_boxes=50, **opts)
     # omega is split first (weight 3) until 0.1 wide: 4 leaves, 1 + 2 failed parents
     assert got.certified and got.covered_fraction == 1.0
@@ -178,7 +179,14 @@ def test_tightening_splits_the_worst_leaves_and_keeps_a_cover(
         },
     )
     got = box_bound(
-        st, max_boxes=50, certify=fake_sized, quiet=True, workers=1, probe=False, tighten=8
+        st,
+        max_boxes=50,
+        certify=fake_sized,
+        quiet=True,
+        workers=1,
+        probe=False,
+        tighten=8,
+        c_grid=(1.0,),
     )
     assert got.certified and got.cover_bound == pytest.approx(2.25, abs=1e-12)
     assert got.tightening_certificates == 8 and got.certificates == 15
@@ -187,7 +195,14 @@ def test_tightening_splits_the_worst_leaves_and_keeps_a_cover(
     whole = SubBox.of(st.uncertainty.model_dump())
     assert len(got.leaves) == 8 and tiles([SubBox.of(r["box"]) for r in got.leaves], whole)
     capped = box_bound(
-        st, max_boxes=9, certify=fake_sized, quiet=True, workers=1, probe=False, tighten=8
+        st,
+        max_boxes=9,
+        certify=fake_sized,
+        quiet=True,
+        workers=1,
+        probe=False,
+        tighten=8,
+        c_grid=(1.0,),
     )
     assert capped.tightening_certificates == 2  # the budget left after the cover
     assert capped.bound == pytest.approx(2.225, abs=1e-12)
@@ -407,6 +422,7 @@ def test_sub_box_certificate_lies_above_the_corners(study: Any) -> None:
     got = box_bound(st, max_boxes=1, quiet=True, workers=1)
     assert got.certified, got.reason
     assert got.certificates == 1 and len(got.leaves) == 1
+    assert got.factor is not None and got.factor["largest_floor"] is not None  # c chosen
     bound = got.bound
     base = perturbed(plant_for(st, "design"), 1.0, 1.0, 1.0)
     found = []

@@ -367,25 +367,25 @@ def box_bound(
     None unless every leaf is certified and the leaves cover the box. At most *max_boxes*
     sub-boxes are tried (breadth first, each generation in parallel through
     :func:`workbench.runtime.executors.run_tasks`). *certify* replaces the certificate of one
-    sub-box (a picklable function of ``(study, ranges, controller,
-    c_grid)``; default :func:`certify_sub_box`). Every cell is certified at the factor ``c`` of
-    *c_grid* (its last); by default the one of
-    :func:`~workbench.worstcase.certify.box.factor.box_factor`, reported as ``factor``. With *probe*, the box is first cut into
-    ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget allows), so
-    that the sizes that cannot close are not certified in vain, and at least the depth whose
-    cells leave *tighten* of the budget to the tightening (measured on the paper's redesign,
-    +-20 % box, budget 64: where 16 cells close at the centre, starting from them ends at
-    0.013300 with 39 leaves, from 32 cells at 0.012696 with 48); and the cells skip the piecewise
-    storage when it does not tighten the float search on the probe of their size
-    (:func:`pieces_help`, reported as ``storage_pieces``). Once the box is covered, at most
-    *tighten* more sub-boxes (within *max_boxes*) split the worst leaves (:func:`tighten_worst`);
-    ``cover_bound`` is the bound before that. *runner* replaces
-    :func:`workbench.runtime.executors.run_tasks` (same signature and result), e.g. with
-    :func:`workbench.design.journal.run_tasks`, which resumes a killed design. With *warm* (and
-    the affine storage) each cell's float search starts from the probe's fixed-point weights
-    and each half's from its parent's (:func:`~workbench.worstcase.certify.box.subbox.
-    warm_certificate`, the full search where that gives no certificate): only the proposals
-    change, every leaf passes the same validated re-check.
+    sub-box (a picklable function of ``(study, ranges, controller, c_grid)``; default
+    :func:`certify_sub_box`). Every cell is certified at the factor ``c`` of *c_grid* (its
+    last); by default the one of :func:`~workbench.worstcase.certify.box.factor.box_factor`,
+    reported as ``factor``. With *probe*, the box is first cut into ``2**depth`` equal cells,
+    *depth* from :func:`initial_depth` (at most the budget allows), so that the sizes that
+    cannot close are not certified in vain, and at least the depth whose cells leave *tighten*
+    of the budget to the tightening (measured on the paper's redesign, +-20 % box, budget 64:
+    where 16 cells close at the centre, starting from them ends at 0.013300 with 39 leaves, from
+    32 cells at 0.012696 with 48); and the cells skip the piecewise storage when it does not
+    tighten the float search on the probe of their size (:func:`pieces_help`, reported as
+    ``storage_pieces``). Once the box is covered, at most *tighten* more sub-boxes (within
+    *max_boxes*) split the worst leaves (:func:`tighten_worst`); ``cover_bound`` is the bound
+    before that. *runner* replaces :func:`workbench.runtime.executors.run_tasks` (same signature
+    and result), e.g. with :func:`workbench.design.journal.run_tasks`, which resumes a killed
+    design. With *warm* (and the affine storage) each cell's float search starts from the
+    probe's fixed-point weights and each half's from its parent's
+    (:func:`~workbench.worstcase.certify.box.subbox.warm_certificate`, the full search where
+    that gives no certificate): only the proposals change, every leaf passes the same validated
+    re-check.
 
     **Screened cover** (*warm*, the affine storage, a warm start from the probe and the default
     *certify*): the cover and the tightening are both decided by the float search alone
