@@ -145,8 +145,10 @@ def test_a_search_that_cannot_win_is_not_run_and_one_that_can_is_unchanged(
     smc: tuple[Any, BoundCertificate], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """mrac_smc: the floor lies below the claim and its re-check; asked to beat a bound below
-    the floor (by more than MARGIN) the search solves no LMI and says why; asked to beat one
-    above its own bound it ends at the very same bound as without."""
+    the floor (by more than MARGIN) the grid's search solves no LMI and says why, while the
+    lowest floor's c (whose floor lies below that bound; measured c = 0.99) closes below it,
+    re-checked; asked to beat one above its own bound it ends at the very same bound as
+    without."""
     from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
     from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN
 
@@ -160,9 +162,15 @@ def test_a_search_that_cannot_win_is_not_run_and_one_that_can_is_unchanged(
     monkeypatch.setattr(
         windowed_search, "_solve_rates", lambda *a: solves.append(1) or real(*a)
     )  # fmt: skip
-    beaten = windowed_bound(problem, windows=(WINDOWS,), beat=floor / (1 + 2 * MARGIN))
+    with monkeypatch.context() as patch:
+        _no_floor_candidate(patch)
+        beaten = windowed_bound(problem, windows=(WINDOWS,), beat=floor / (1 + 2 * MARGIN))
     assert not beaten.certified and beaten.bound is None and solves == []
     assert "not searched" in (beaten.reason or "") and f"{WINDOWS} windows" in beaten.reason
+    won = windowed_bound(problem, windows=(WINDOWS,), beat=floor / (1 + 2 * MARGIN))
+    assert won.certified and won.bound is not None and won.bound < floor / (1 + 2 * MARGIN)
+    assert float(Fraction(won.details["c"])) != 0.9 and recheck_windowed(problem, won).ok
+    solves.clear()
     same = windowed_bound(problem, windows=(WINDOWS,), beat=2 * cert.bound)
     assert same.certified and same.bound == cert.bound and solves
 

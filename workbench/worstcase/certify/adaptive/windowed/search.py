@@ -417,7 +417,10 @@ def windowed_bound(
     floor is too high). *first_c* (the single fixed point's tightest ``c``) is one more
     candidate, tried before *c_grid*, which then runs as without it (its first, and the others
     where the first does not close): the windowed search's set of claims only grows, so its
-    tightest is at least as tight (measured: see :data:`FIRST_C`).
+    tightest is at least as tight (measured: see :data:`FIRST_C`). Last, on every count, the
+    ``c`` with the lowest floor (:func:`lowest_floor`, found on the first count) where it
+    promises to tighten the claims or none closed (:data:`FLOOR_C`; listed in the scan with its
+    ``lowest_floor``).
     """
     t0 = time.perf_counter()
     if problem.controller not in ("mrac", "mrac_smc"):
