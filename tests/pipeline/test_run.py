@@ -331,15 +331,18 @@ def test_real_steps_end_to_end_on_a_short_study(tmp_path) -> None:
     raw["scenarios"]["fig2"]["excitation"] = {**raw["scenarios"]["fig2"]["excitation"], "stop": 1.0}
     short = study_from_dict(raw)
     paths = ReportPaths.for_study("short", tmp_path)
-    steps = [s for s in plan_steps(short, paths) if s.name in ("modes", "simulate-fig2")]
+    names = ("modes", "simulate-fig2", "redesign-result")  # the last reads the committed design
+    steps = [s for s in plan_steps(short, paths) if s.name in names]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         result = run(short, out=tmp_path, steps=steps, no_pdf=True, quiet=True)
     status = {s["name"]: s["status"] for s in result.data["steps"]}
-    assert status == {"modes": "computed", "simulate-fig2": "computed"}, result.data["steps"]
+    assert status == dict.fromkeys(names, "computed"), result.data["steps"]
     html = paths.html.read_text()
     assert "1.2104" in html  # the computed fundamental, Tables I-II as printed
-    assert html.count("<img ") == 2  # mode shapes and the scenario figure, drawn by their modules
+    # the box bound says at which factor c its sub-boxes were certified, and why that one
+    assert "at the loop-transformation factor c = 0.96, the lowest largest floor" in html
+    assert html.count("<img ") == 3  # mode shapes, the scenario and the Pareto front (its modules)
 
 
 def test_an_unchanged_run_keeps_the_report_and_a_change_re_renders_it(study, tmp_path) -> None:
