@@ -471,8 +471,8 @@ def test_the_lowest_floors_c_is_one_more_candidate_where_it_promises(
 
 def test_the_lowest_floor_is_below_the_claim_at_its_c(study: Any) -> None:
     """On the tests' study (mrac_smc, 2.5 s): the floor returned is the least of the coarse
-    factors' floors and of the hundredths within 0.04 of the coarse least, each recomputed
-    here, and the float search at its c closes at a peak no lower than it (the floor's
+    factors' floors and of the hundredths in (0, 1] within 0.04 of the coarse least, each
+    recomputed here, and the float search at its c closes at a peak no lower than it (the floor's
     defining property) and within 20 % of it (theta moves little in 2.5 s)."""
     from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
 
@@ -482,7 +482,7 @@ def test_the_lowest_floor_is_below_the_claim_at_its_c(study: Any) -> None:
     c, floor = got
     coarse = {k / 20: windowed_search._floor_at(problem, k / 20, WINDOWS) for k in range(1, 21)}
     least = min(coarse, key=coarse.__getitem__)
-    fine = {round(least + k / 100, 2) for k in range(-4, 5)} - {0.0}
+    fine = {x for x in (round(least + k / 100, 2) for k in range(-4, 5)) if 0 < x <= 1}
     floors = {**coarse, **{x: windowed_search._floor_at(problem, x, WINDOWS) for x in fine}}
     assert floor == min(floors.values()) and floors[c] == floor
     claim = windowed_search._search_c(problem, c, WINDOWS)
