@@ -473,3 +473,63 @@ def test_a_strongly_sliding_design_is_certified_below_the_grid() -> None:
     found = run_method(build_problem(study, controller="mrac_smc"), "ocp", budget=60, starts=1,
                        quiet=True).best_value  # fmt: skip
     assert 0.0 < found <= cert.bound
+
+
+@pytest.mark.parametrize(
+    ("lowest", "grid", "perturbed", "tried"),
+    [
+        (0.97, (0.5, 0.8, 0.9, 1.0), False, [0.5, 0.8, 0.9, 1.0, 0.97]),  # after the grid
+        (0.88, (0.5, 0.8, 0.9, 1.0), False, [0.5, 0.8, 0.9, 1.0, 0.88]),  # 0.02 away: tried
+        (0.99, (0.5, 0.8, 0.9, 1.0), False, [0.5, 0.8, 0.9, 1.0]),  # closer than the spacing
+        (None, (0.5, 0.8, 0.9, 1.0), False, [0.5, 0.8, 0.9, 1.0]),  # no floor closes
+        (0.97, (1.0,), False, [1.0]),  # one c given (the box's cells): that c only
+        (0.97, (0.5, 0.8, 0.9, 1.0), True, [0.5, 0.8, 0.9, 1.0]),  # a perturbed plant: no
+    ],
+)
+def test_the_c_scan_adds_the_lowest_floors_c_where_it_is_new(
+    study: Any,
+    monkeypatch: pytest.MonkeyPatch,
+    lowest: float | None,
+    grid: tuple[float, ...],
+    perturbed: bool,
+    tried: list[float],
+) -> None:
+    """The affine searches stood in for (each c closes at 1 + |c - 0.93|, no vertex is
+    proposed): the floor's c is scanned after everything else, where it lies VERTEX_SPACING
+    from every c scanned, on the study's own plant and where a grid is scanned; the tightest
+    claim is kept first."""
+    from types import SimpleNamespace
+
+    from workbench.worstcase.certify.adaptive import search
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    seen: list[float] = []
+
+    def affine(_loop: Any, c: float, *_args: Any, **_kw: Any) -> Any:
+        seen.append(c)
+        peak = 1.0 + abs(c - 0.93)
+        return SimpleNamespace(claimed=[peak], hopeless=False, values={"Y": peak})
+
+    monkeypatch.setattr(search, "search_c", affine)
+    monkeypatch.setattr(search, "parabola_vertex", lambda _points: None)
+    monkeypatch.setattr(search, "floor_c", lambda _problem: lowest)
+    pert = object() if perturbed else None
+    found, scan, _ = search.float_search(problem, c_grid=grid, perturbation=pert, pieces=False)  # type: ignore[arg-type]
+    assert seen == tried and [e["c"] for e in scan] == tried
+    assert found[0].values["Y"] == min(1.0 + abs(c - 0.93) for c in tried)
+
+
+def test_the_floors_c_is_the_windowed_searchs_lowest_floor(
+    study: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """floor_c asks the windowed search's floor on its first window count (computed once per
+    problem, shared with the windowed search), and nothing where switched off."""
+    from workbench.worstcase.certify.adaptive import c_scan
+    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    want = windowed_search.lowest_floor(problem, windowed_search.WINDOWS[0])
+    assert want is not None and c_scan.floor_c(problem) == want[0]
+    assert windowed_search.problem_floor(problem, windowed_search.WINDOWS[0]) == want
+    monkeypatch.setattr(c_scan, "FLOOR_C", False)
+    assert c_scan.floor_c(problem) is None
