@@ -284,7 +284,7 @@ def _no_floor_candidate(monkeypatch: pytest.MonkeyPatch) -> None:
     """No lowest-floor candidate (FLOOR_C): the grid's own logic alone."""
     from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
 
-    monkeypatch.setattr(windowed_search, "problem_floor", lambda _problem, _count: None)
+    monkeypatch.setattr(windowed_search, "lowest_floor", lambda _problem, _count: None)
 
 
 def _every_claim_rechecks_at_its_peak(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -459,7 +459,7 @@ def test_the_lowest_floors_c_is_one_more_candidate_where_it_promises(
         return (SimpleNamespace(c=c, peak=peak), None, {"Y": [peak]}, None, None)
 
     monkeypatch.setattr(windowed_search, "_search_c", search)
-    monkeypatch.setattr(windowed_search, "problem_floor", lambda _problem, _count: lowest)
+    monkeypatch.setattr(windowed_search, "lowest_floor", lambda _problem, _count: lowest)
     _every_claim_rechecks_at_its_peak(monkeypatch)
     cert = windowed_search.windowed_bound(problem, windows=(8, 16), centred=False)
     assert tried == seen

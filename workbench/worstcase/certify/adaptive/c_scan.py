@@ -5,14 +5,12 @@ quick scan (:func:`~workbench.worstcase.certify.adaptive.search.float_search`) t
 grid. Two refinements choose further ``c`` from what the grid gave: the vertex of a parabola
 through the best points (:func:`parabola_vertex`), and, where no ``c`` of the grid closes, a
 descent below it (:func:`below_grid`). Both only propose ``c``; the search scans them like the
-grid's, and only the chosen one is re-checked. A third, :func:`floor_c`, proposes the ``c``
-where the windowed argument's floor is lowest.
+grid's, and only the chosen one is re-checked.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 #: The quick scan adds the vertex of the parabola through its best ``c`` and the two nearest
 #: (:func:`parabola_vertex`) when that vertex lies this far from every ``c`` scanned, at least ...
@@ -80,31 +78,3 @@ def below_grid(try_c: Callable[[float], bool], lowest: float) -> None:
             else:
                 above = mid
         return
-
-
-#: Whether the scan also tries the ``c`` of :func:`floor_c`.
-FLOOR_C = True
-
-
-def floor_c(problem: Any) -> float | None:
-    """The ``c`` whose windowed floor is lowest (the bound with the adaptation's terms left out,
-    :func:`~workbench.worstcase.certify.adaptive.windowed.search.lowest_floor`, on the windowed
-    search's first window count), or None.
-
-    The single fixed point's peak leaves the same compensator remainder and disturbance terms
-    as the floor, so its tightest ``c`` sits near the floor's, and the grid's tenths can miss
-    it. The scan tries it where it lies :data:`VERTEX_SPACING` from every ``c`` scanned: the
-    windowed search starts from the single fixed point's tightest ``c``, and on the truth plant
-    the floor's 0.64 instead of the parabola's 0.646 gives a tighter single fixed point
-    (0.044631 against 0.044707) but a looser windowed bound (0.0446199 against 0.0446102).
-    Measured (``mrac_smc``, the single fixed point's bound with the grid against the grid and
-    this ``c``): the paper redesign 0.0086382 at c = 1 against 0.0085216 at 0.97; the paper
-    study at dbar 1 0.176448 (0.9) against 0.175817 (0.88), at 0.5 0.082740 (1) against
-    0.082392 (0.97), at 0.25 0.040586 against 0.040541 (0.99, closer than the spacing to 1).
-    """
-    from workbench.worstcase.certify.adaptive.windowed.search import WINDOWS, problem_floor
-
-    if not FLOOR_C:
-        return None
-    got = problem_floor(problem, WINDOWS[0])
-    return None if got is None else got[0]

@@ -54,12 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.worstcase.certify.adaptive.c_scan import (
-    VERTEX_SPACING,
-    below_grid,
-    floor_c,
-    parabola_vertex,
-)
+from workbench.worstcase.certify.adaptive.c_scan import below_grid, parabola_vertex
 from workbench.worstcase.certify.adaptive.dissipation import (
     SEGMENTS,
     RateSolver,
@@ -377,8 +372,7 @@ def float_search(
 
     A quick scan of ``c`` (``mrac_smc`` only) with the affine storage, plus the ``c`` that
     :mod:`~workbench.worstcase.certify.adaptive.c_scan` proposes (the vertex of a parabola
-    through the best points; below the grid where none of it closes; the windowed floor's
-    lowest, on a problem of the study's own plant); then the best ``c`` (or,
+    through the best points; below the grid where none of it closes); then the best ``c`` (or,
     if none closed, the last of the grid, at one guess of Psi) with the storage piecewise affine on
     :data:`SEGMENTS` pieces, its multipliers first solved at the weights of the affine storage's
     fixed point: weights tuned to a guess overfit the piecewise storage to that guess, and its
@@ -415,9 +409,6 @@ def float_search(
         affine(vertex)
     if best is None and len(grid) > 1 and not all(hopeless):
         below_grid(affine, min(grid))
-    lowest = floor_c(problem) if smc and len(grid) > 1 and perturbation is None else None
-    if lowest is not None and all(abs(e["c"] - lowest) >= VERTEX_SPACING for e in scan):
-        affine(lowest)  # one more c, after everything the scan tried before (see floor_c)
     start: tuple[float, ...] | None = None
     prior: dict[tuple[str, int], Rates] | None = None
     if not pieces or all(hopeless):

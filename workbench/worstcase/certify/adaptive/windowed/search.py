@@ -8,7 +8,6 @@ Nothing here is proven; :func:`windowed_bound` keeps only what the re-check pass
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Sequence
@@ -51,7 +50,7 @@ from workbench.worstcase.certify.certificate import (
 from workbench.worstcase.linear.bounds import exp_integral, power_rows
 from workbench.worstcase.problem import WorstCaseProblem
 
-__all__ = ["C_GRID", "WINDOWS", "chunks_float", "lowest_floor", "problem_floor", "windowed_bound"]
+__all__ = ["C_GRID", "WINDOWS", "chunks_float", "lowest_floor", "windowed_bound"]
 
 #: Window counts tried in turn: the finer cut only where the coarser one does not close (it
 #: costs twice the validated norms and storage pieces).
@@ -193,13 +192,6 @@ def lowest_floor(
     floors = {**coarse, **{c: floor(c) for c in fine if 0 < c <= 1}}
     c = min(floors, key=lambda c: (floors[c], c))
     return c, floors[c]
-
-
-@functools.lru_cache(maxsize=8)
-def problem_floor(problem: WorstCaseProblem, windows: int) -> tuple[float, float] | None:
-    """:func:`lowest_floor` of one problem, kept for the last few problems (by identity): the
-    dispatcher asks it for the single fixed point's scan and again for the windowed search."""
-    return lowest_floor(problem, windows)
 
 
 def _decay(alpha: Any, h: Any, windows: int, *, ball: bool) -> list[Any]:
@@ -536,7 +528,7 @@ def _floor_candidate(
     """``(c, floor)`` of :func:`lowest_floor` where it is worth a search (see :data:`FLOOR_C`):
     not tried yet on *count* windows, and its floor below the tightest claim in *found* by more
     than :data:`FLOOR_PROMISE`, or no claim found; else None."""
-    lowest = problem_floor(problem, count)
+    lowest = lowest_floor(problem, count)
     if lowest is None:
         return None
     c, floor = lowest
