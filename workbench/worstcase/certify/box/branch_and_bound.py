@@ -24,10 +24,11 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import replace
 from fractions import Fraction
 from typing import Any
 
-from workbench.worstcase.certify.box.factor import box_factor
+from workbench.worstcase.certify.box.factor import DEFAULT_C, box_factor
 from workbench.worstcase.certify.box.subbox import (
     METHOD,
     SubBox,
@@ -370,7 +371,8 @@ def box_bound(
     sub-box (a picklable function of ``(study, ranges, controller, c_grid)``; default
     :func:`certify_sub_box`). Every cell is certified at the factor ``c`` of *c_grid* (its
     last); by default the one of :func:`~workbench.worstcase.certify.box.factor.box_factor`,
-    reported as ``factor``. With *probe*, the box is first cut into ``2**depth`` equal cells,
+    reported as ``factor``, and where the cover does not close at it, the cover at ``c = 1``
+    (``factor`` then says why). With *probe*, the box is first cut into ``2**depth`` equal cells,
     *depth* from :func:`initial_depth` (at most the budget allows), so that the sizes that
     cannot close are not certified in vain, and at least the depth whose cells leave *tighten*
     of the budget to the tightening (measured on the paper's redesign, +-20 % box, budget 64:
@@ -404,10 +406,26 @@ def box_bound(
     t0 = time.perf_counter()
     whole = SubBox.of(study.uncertainty.model_dump())
     total = whole.volume()
-    factor = None
     if c_grid is None:  # the c of the lowest largest floor over the box's plants
         factor = box_factor(study, whole, controller)
-        c_grid = (float(factor["c"]),)
+        options: dict[str, Any] = {
+            "controller": controller, "max_boxes": max_boxes, "executor": executor,
+            "scheduler": scheduler, "workers": workers, "quiet": quiet, "certify": certify,
+            "probe": probe, "tighten": tighten, "runner": runner, "warm": warm,
+        }  # fmt: skip
+        got = replace(box_bound(study, c_grid=(float(factor["c"]),), **options), factor=factor)
+        if got.certified or float(factor["c"]) == DEFAULT_C:
+            return got
+        # a factor whose cells do not all close (measured: c = 0.96 on the paper redesign with
+        # a budget of 128, whose 64 first cells span the whole damping range) falls back to
+        # the default, as the box was covered before the factor was chosen
+        again = box_bound(study, c_grid=(DEFAULT_C,), **options)
+        why = (
+            f"the default: at c = {factor['c']} (the lowest largest floor, "
+            f"{factor['largest_floor']:.6g}) the cover did not close ({got.reason})"
+        )
+        fallback = {**factor, "c": DEFAULT_C, "tried": factor["c"], "chosen_by": why}
+        return replace(again, factor=fallback, wall_s=time.perf_counter() - t0)
     depth = 0
     probes: list[dict[str, Any]] = []
     if probe:
@@ -514,7 +532,7 @@ def box_bound(
         leaves=leaves,
         failed=failed,
         worst_box=None if worst is None else worst["box"],
-        factor=factor or {"c": c_grid[-1], "chosen_by": "given"},
+        factor={"c": c_grid[-1], "chosen_by": "given"},
         reason=reason,
         wall_s=time.perf_counter() - t0,
     )

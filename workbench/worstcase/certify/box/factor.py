@@ -10,7 +10,10 @@ centre: the ``c`` whose largest floor over them is lowest
 paper's redesign (+-20 % box, budget 64): ``c = 0.96`` (largest floor 0.010305 against
 0.010553 at 1), and the box bound is 0.0122 against 0.0126956 at ``c = 1`` (c = 0.94:
 0.012174, 0.97: 0.012295, 0.9: 0.013105, 0.85: 0.015020). The choice is a heuristic of the
-search: each leaf is re-checked at it like at any other ``c``.
+search: each leaf is re-checked at it like at any other ``c``. The floor does not say whether
+the cells close (with a budget of 128, 64 first cells over the whole damping range, half do
+not at 0.96); :func:`~workbench.worstcase.certify.box.branch_and_bound.box_bound` then covers
+the box at :data:`DEFAULT_C` instead.
 """
 
 from __future__ import annotations
