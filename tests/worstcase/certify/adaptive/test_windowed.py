@@ -491,6 +491,7 @@ def test_the_lowest_floor_is_below_the_claim_at_its_c(study: Any) -> None:
     assert floor <= peak <= 1.2 * floor
 
 
+@pytest.mark.slow
 def test_a_strongly_sliding_design_certifies_at_its_lowest_floors_c(attack_signals: Any) -> None:
     """A design of ``certified_coverage`` (eta 1.448, a 2.989) on a 5 s horizon: the grid's
     0.9 closes loosely and the lowest floor's c (0.72) closes at about half of it; the kept

@@ -34,6 +34,7 @@ def test_the_plants_are_the_centre_and_each_corner_once() -> None:
     assert corners == want and all(lo == hi for b in plants for lo, hi in b.ranges().values())
 
 
+@pytest.mark.slow
 def test_the_factor_has_the_lowest_largest_floor(study: Any) -> None:
     """The redesign's +-20 % box: the chosen c's largest floor over the nine plants, recomputed
     here plant by plant, is the reported one and no larger than at any coarse c (1 included,
