@@ -92,8 +92,9 @@ def test_a_factor_whose_cover_does_not_close_falls_back_to_c_1(
     study: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Sub-box certificates stood in for: every cell closes at c = 1 and none at the factor's
-    0.96. The box is then covered at c = 1, and ``factor`` says which c was tried and why it
-    was left; where the factor's cover closes, it is kept."""
+    0.96. With the default budget the box is then covered at c = 1, and ``factor`` says which c
+    was tried and why it was left; where the factor's cover closes, it is kept; below the
+    default budget no second cover is run."""
     from workbench.worstcase.certify.box import branch_and_bound as bb
 
     chosen = {"c": 0.96, "largest_floor": 0.0103, "plants": 9, "chosen_by": "floors"}
@@ -106,7 +107,7 @@ def test_a_factor_whose_cover_does_not_close_falls_back_to_c_1(
             "uncertainty.kp_scale": [0.99, 1.01],
         },
     )
-    opts = {"quiet": True, "workers": 1, "probe": False, "tighten": 0, "max_boxes": 50}
+    opts = {"quiet": True, "workers": 1, "probe": False, "tighten": 0, "max_boxes": bb.MAX_BOXES}
     got = bb.box_bound(st, certify=at_one_only, **opts)
     assert got.certified and got.factor is not None
     assert got.factor["c"] == 1.0 and got.factor["tried"] == 0.96
@@ -114,3 +115,5 @@ def test_a_factor_whose_cover_does_not_close_falls_back_to_c_1(
     assert got.bound == bb.box_bound(st, certify=fake_certify, c_grid=(1.0,), **opts).bound
     kept = bb.box_bound(st, certify=fake_certify, **opts)  # closes at 0.96: no fallback
     assert kept.certified and kept.factor == chosen
+    small = bb.box_bound(st, certify=at_one_only, **{**opts, "max_boxes": 8})  # below default
+    assert not small.certified and small.factor == chosen  # no second cover

@@ -371,20 +371,21 @@ def box_bound(
     sub-box (a picklable function of ``(study, ranges, controller, c_grid)``; default
     :func:`certify_sub_box`). Every cell is certified at the factor ``c`` of *c_grid* (its
     last); by default the one of :func:`~workbench.worstcase.certify.box.factor.box_factor`,
-    reported as ``factor``, and where the cover does not close at it, the cover at ``c = 1``
-    (``factor`` then says why). With *probe*, the box is first cut into ``2**depth`` equal cells,
-    *depth* from :func:`initial_depth` (at most the budget allows), so that the sizes that
-    cannot close are not certified in vain, and at least the depth whose cells leave *tighten*
-    of the budget to the tightening (measured on the paper's redesign, +-20 % box, budget 64:
-    where 16 cells close at the centre, starting from them ends at 0.013300 with 39 leaves, from
-    32 cells at 0.012696 with 48); and the cells skip the piecewise storage when it does not
-    tighten the float search on the probe of their size (:func:`pieces_help`, reported as
-    ``storage_pieces``). Once the box is covered, at most *tighten* more sub-boxes (within
-    *max_boxes*) split the worst leaves (:func:`tighten_worst`); ``cover_bound`` is the bound
-    before that. *runner* replaces :func:`workbench.runtime.executors.run_tasks` (same signature
-    and result), e.g. with :func:`workbench.design.journal.run_tasks`, which resumes a killed
-    design. With *warm* (and the affine storage) each cell's float search starts from the
-    probe's fixed-point weights and each half's from its parent's
+    reported as ``factor``, and where the cover does not close at it (with at least the default
+    budget), the cover at ``c = 1`` (``factor`` then says why). With *probe*, the box is first
+    cut into ``2**depth`` equal cells, *depth* from :func:`initial_depth` (at most the budget
+    allows), so that the sizes that cannot close are not certified in vain, and at least the
+    depth whose cells leave *tighten* of the budget to the tightening (measured on the paper's
+    redesign, +-20 % box, budget 64: where 16 cells close at the centre, starting from them ends
+    at 0.013300 with 39 leaves, from 32 cells at 0.012696 with 48); and the cells skip the
+    piecewise storage when it does not tighten the float search on the probe of their size
+    (:func:`pieces_help`, reported as ``storage_pieces``). Once the box is covered, at most
+    *tighten* more sub-boxes (within *max_boxes*) split the worst leaves
+    (:func:`tighten_worst`); ``cover_bound`` is the bound before that. *runner* replaces
+    :func:`workbench.runtime.executors.run_tasks` (same signature and result), e.g. with
+    :func:`workbench.design.journal.run_tasks`, which resumes a killed design. With *warm* (and
+    the affine storage) each cell's float search starts from the probe's fixed-point weights and
+    each half's from its parent's
     (:func:`~workbench.worstcase.certify.box.subbox.warm_certificate`, the full search where
     that gives no certificate): only the proposals change, every leaf passes the same validated
     re-check.
@@ -414,11 +415,13 @@ def box_bound(
             "probe": probe, "tighten": tighten, "runner": runner, "warm": warm,
         }  # fmt: skip
         got = replace(box_bound(study, c_grid=(float(factor["c"]),), **options), factor=factor)
-        if got.certified or float(factor["c"]) == DEFAULT_C:
+        if got.certified or float(factor["c"]) == DEFAULT_C or max_boxes < MAX_BOXES:
             return got
         # a factor whose cells do not all close (measured: c = 0.96 on the paper redesign with
         # a budget of 128, whose 64 first cells span the whole damping range) falls back to
-        # the default, as the box was covered before the factor was chosen
+        # the default, as the box was covered before the factor was chosen; not below the
+        # default budget, where the cover at c = 1 would mostly run out of budget as well (a
+        # budget of 1 in the tests: twice the time for a second cover that fails)
         again = box_bound(study, c_grid=(DEFAULT_C,), **options)
         why = (
             f"the default: at c = {factor['c']} (the lowest largest floor, "
