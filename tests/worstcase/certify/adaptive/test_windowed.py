@@ -115,8 +115,7 @@ def _floor(problem: Any, c: Any) -> float:
     from fractions import Fraction
 
     from workbench.worstcase.certify.adaptive.model import build_model
-    from workbench.worstcase.certify.adaptive.windowed.floor import peak_floor
-    from workbench.worstcase.certify.adaptive.windowed.search import chunks_float
+    from workbench.worstcase.certify.adaptive.windowed.floor import chunks_float, peak_floor
 
     model = build_model(problem.loop, Fraction(str(c)))
     return peak_floor(model, chunks_float(model, HORIZON, WINDOWS), float(problem.dbar))
@@ -474,16 +473,17 @@ def test_the_lowest_floor_is_below_the_claim_at_its_c(study: Any) -> None:
     factors' floors and of the hundredths in (0, 1] within 0.04 of the coarse least, each
     recomputed here, and the float search at its c closes at a peak no lower than it (the floor's
     defining property) and within 20 % of it (theta moves little in 2.5 s)."""
+    from workbench.worstcase.certify.adaptive.windowed import floor as windowed_floor
     from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
 
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
-    got = windowed_search.lowest_floor(problem, WINDOWS)
+    got = windowed_floor.lowest_floor(problem, WINDOWS)
     assert got is not None
     c, floor = got
-    coarse = {k / 20: windowed_search._floor_at(problem, k / 20, WINDOWS) for k in range(1, 21)}
+    coarse = {k / 20: windowed_floor._floor_at(problem, k / 20, WINDOWS) for k in range(1, 21)}
     least = min(coarse, key=coarse.__getitem__)
     fine = {x for x in (round(least + k / 100, 2) for k in range(-4, 5)) if 0 < x <= 1}
-    floors = {**coarse, **{x: windowed_search._floor_at(problem, x, WINDOWS) for x in fine}}
+    floors = {**coarse, **{x: windowed_floor._floor_at(problem, x, WINDOWS) for x in fine}}
     assert floor == min(floors.values()) and floors[c] == floor
     claim = windowed_search._search_c(problem, c, WINDOWS)
     assert not isinstance(claim, windowed_search.Failed), claim.reason

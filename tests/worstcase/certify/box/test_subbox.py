@@ -178,32 +178,16 @@ def test_tightening_splits_the_worst_leaves_and_keeps_a_cover(
             "uncertainty.kp_scale": [0.99, 1.01],
         },
     )
-    got = box_bound(
-        st,
-        max_boxes=50,
-        certify=fake_sized,
-        quiet=True,
-        workers=1,
-        probe=False,
-        tighten=8,
-        c_grid=(1.0,),
-    )
+    opts = {"certify": fake_sized, "quiet": True, "workers": 1, "probe": False, "tighten": 8}
+    opts["c_grid"] = (1.0,)  # given: the factor's floors are not what this counts
+    got = box_bound(st, max_boxes=50, **opts)
     assert got.certified and got.cover_bound == pytest.approx(2.25, abs=1e-12)
     assert got.tightening_certificates == 8 and got.certificates == 15
     assert got.bound == pytest.approx(2.2125, abs=1e-12)
     assert got.worst_box["omega_scale"] == pytest.approx([1.175, 1.2], abs=1e-12)
     whole = SubBox.of(st.uncertainty.model_dump())
     assert len(got.leaves) == 8 and tiles([SubBox.of(r["box"]) for r in got.leaves], whole)
-    capped = box_bound(
-        st,
-        max_boxes=9,
-        certify=fake_sized,
-        quiet=True,
-        workers=1,
-        probe=False,
-        tighten=8,
-        c_grid=(1.0,),
-    )
+    capped = box_bound(st, max_boxes=9, **opts)
     assert capped.tightening_certificates == 2  # the budget left after the cover
     assert capped.bound == pytest.approx(2.225, abs=1e-12)
 
@@ -492,3 +476,42 @@ def test_pieces_help_compares_the_two_storages(monkeypatch: pytest.MonkeyPatch) 
         assert boxes.pieces_help(None, box, "mrac_smc", 1.0) is want
     peaks = {1: None, 5: 0.5}  # only the piecewise storage closed
     assert boxes.pieces_help(None, box, "mrac_smc", 1.0) is True
+
+
+def at_one_only(task: tuple[Any, ...]) -> dict[str, Any]:
+    """:func:`fake_certify` at c = 1 only."""
+    got = fake_certify(task)
+    if float(task[3][-1]) != 1.0:
+        return {**got, "certified": False, "bound": None, "reason": "diverges"}
+    return got
+
+
+def test_a_factor_whose_cover_does_not_close_falls_back_to_c_1(
+    study: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Sub-box certificates stood in for: every cell closes at c = 1 and none at the factor's
+    0.96. With the default budget the box is then covered at c = 1, and ``factor`` says which c
+    was tried and why it was left; where the factor's cover closes, it is kept; below the
+    default budget no second cover is run."""
+    from workbench.worstcase.certify.box import branch_and_bound as bb
+
+    chosen = {"c": 0.96, "largest_floor": 0.0103, "plants": 9, "chosen_by": "floors"}
+    monkeypatch.setattr(bb, "box_factor", lambda *_args: dict(chosen))
+    st = with_overrides(
+        study,
+        {
+            "uncertainty.omega_scale": [0.8, 1.2],
+            "uncertainty.zeta_scale": [0.99, 1.01],
+            "uncertainty.kp_scale": [0.99, 1.01],
+        },
+    )
+    opts = {"quiet": True, "workers": 1, "probe": False, "tighten": 0, "max_boxes": bb.MAX_BOXES}
+    got = bb.box_bound(st, certify=at_one_only, **opts)
+    assert got.certified and got.factor is not None
+    assert got.factor["c"] == 1.0 and got.factor["tried"] == 0.96
+    assert "did not close" in got.factor["chosen_by"]
+    assert got.bound == bb.box_bound(st, certify=fake_certify, c_grid=(1.0,), **opts).bound
+    kept = bb.box_bound(st, certify=fake_certify, **opts)  # closes at 0.96: no fallback
+    assert kept.certified and kept.factor == chosen
+    small = bb.box_bound(st, certify=at_one_only, **{**opts, "max_boxes": 8})  # below default
+    assert not small.certified and small.factor == chosen  # no second cover

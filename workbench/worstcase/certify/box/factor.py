@@ -6,7 +6,7 @@
 :mod:`workbench.worstcase.certify.adaptive.windowed.floor` (the windowed bound with the
 adaptation's terms left out, from the chunk norms alone) on the plants at the box's corners and
 centre: the ``c`` whose largest floor over them is lowest
-(:func:`~workbench.worstcase.certify.adaptive.windowed.search.lowest_floor`). Measured on the
+(:func:`~workbench.worstcase.certify.adaptive.windowed.floor.lowest_floor`). Measured on the
 paper's redesign (+-20 % box, budget 64): ``c = 0.96`` (largest floor 0.010305 against
 0.010553 at 1), and the box bound is 0.0122 against 0.0126956 at ``c = 1`` (c = 0.94:
 0.012174, 0.97: 0.012295, 0.9: 0.013105, 0.85: 0.015020). The choice is a heuristic of the
@@ -52,7 +52,7 @@ def box_factor(study: Any, box: SubBox, controller: str) -> dict[str, Any]:
     ``largest_floor`` is None where *controller* has no compensator or every floor is
     unbounded; ``c`` is then :data:`DEFAULT_C`.
     """
-    from workbench.worstcase.certify.adaptive.windowed.search import lowest_floor
+    from workbench.worstcase.certify.adaptive.windowed.floor import lowest_floor
 
     plants = box_plants(box)
     none = {"c": DEFAULT_C, "largest_floor": None, "plants": 0}

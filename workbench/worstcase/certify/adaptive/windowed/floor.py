@@ -30,15 +30,29 @@ proven depends on it: it only decides what is not searched.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
 from workbench.worstcase.certify.adaptive.excursion import rho_of
-from workbench.worstcase.certify.adaptive.model import AdaptiveModel
+from workbench.worstcase.certify.adaptive.model import AdaptiveModel, build_model
 from workbench.worstcase.certify.adaptive.windowed.argument import envelope_sum
+from workbench.worstcase.certify.certificate import UNSTABLE, Failed
+from workbench.worstcase.linear.bounds import exp_integral, power_rows
+from workbench.worstcase.problem import WorstCaseProblem
 
-__all__ = ["MARGIN", "dominated", "peak_floor"]
+__all__ = [
+    "FLOOR_COARSE",
+    "MARGIN",
+    "chunks_float",
+    "dominated",
+    "lowest_floor",
+    "model_and_chunks",
+    "peak_floor",
+]
 
 #: A search is skipped only when its floor exceeds a bound proven by another method by this
 #: much (relative): thousands of times the float chunks' error (see the module documentation).
@@ -49,7 +63,7 @@ _ITERATIONS = 60
 def peak_floor(m: AdaptiveModel, chunks: dict[str, list[list[Any]]], dbar: float) -> float:
     """The floor under the peak of every claim the windowed search can give on model *m* with
     the float chunk norms *chunks* (output -> input -> window, as
-    :func:`~workbench.worstcase.certify.adaptive.windowed.search.chunks_float` gives them):
+    :func:`chunks_float` gives them):
     the restricted map iterated from 0."""
     W = len(chunks["y"][0])
 
@@ -85,3 +99,80 @@ def dominated(
             "what it would have to beat"
         )
     return None
+
+
+#: The coarse factors of :func:`lowest_floor`; then every 0.01 within 0.04 of the lowest.
+FLOOR_COARSE = tuple(round(0.05 * k, 2) for k in range(1, 21))
+
+
+def chunks_float(
+    model: AdaptiveModel, horizon: float, windows: int
+) -> dict[str, list[list[float]]]:
+    """Floating-point chunk norms :math:`c_m` of every output-input channel (trapezoid rule)."""
+    eig = np.linalg.eigvals(model.Af)
+    fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
+    per = int(max(4000, math.ceil(horizon * fastest * 50 / windows)))
+    count = per * windows
+    step = horizon / count
+    ad, _ = exp_integral(model.Af, step)
+    out: dict[str, list[list[float]]] = {nm: [] for nm in model.outputs_f}
+    for q in range(model.m):
+        b = model.Bf[:, q]
+        states = power_rows(ad, b, count + 1) if np.any(b != 0) else None
+        for name, (C, D) in model.outputs_f.items():
+            if states is None:
+                out[name].append([abs(float(D[q]))] + [0.0] * (windows - 1))
+                continue
+            hv = np.abs(states @ C)
+            ch = []
+            for j in range(windows):
+                seg = hv[j * per : (j + 1) * per + 1]
+                ch.append(step * (seg.sum() - 0.5 * (seg[0] + seg[-1])))
+            ch[0] += abs(float(D[q]))
+            out[name].append(ch)
+    return out
+
+
+def model_and_chunks(
+    problem: WorstCaseProblem, c: float, windows: int, centre: np.ndarray | None = None
+) -> tuple[AdaptiveModel, dict[str, list[list[float]]]] | Failed:
+    """The model at ``c`` (frozen at *centre* when given) and its float chunk norms on
+    *windows* windows, or why not (the transformed frozen loop unstable)."""
+    model = build_model(problem.loop, Fraction(c).limit_denominator(1000), centre=centre)
+    if isinstance(model, Failed):
+        return model
+    if not np.all(np.linalg.eigvals(model.Af).real < 0):
+        return Failed(UNSTABLE, f"the transformed frozen loop is unstable at c = {c}")
+    return model, chunks_float(model, float(problem.horizon), windows)
+
+
+def _floor_at(problem: WorstCaseProblem, c: float, windows: int) -> float:
+    """The floor (:func:`peak_floor`) of the windowed claims at one ``c`` (inf where the
+    transformed frozen loop is unstable)."""
+    got = model_and_chunks(problem, c, windows)
+    if isinstance(got, Failed):
+        return math.inf
+    value = peak_floor(*got, float(problem.dbar))
+    return value if math.isfinite(value) else math.inf
+
+
+def lowest_floor(
+    problems: WorstCaseProblem | Sequence[WorstCaseProblem], windows: int
+) -> tuple[float, float] | None:
+    """``(c, floor)`` with the lowest floor on :data:`FLOOR_COARSE` and then on the hundredths
+    within 0.04 of its lowest, or None where every one is unstable. Given several *problems*
+    (the plants of a box), the floor of a ``c`` is the largest of theirs. Each floor costs a
+    float model and its chunk norms (about 15 ms on the paper study); nothing here is proven."""
+    group = [problems] if isinstance(problems, WorstCaseProblem) else list(problems)
+
+    def floor(c: float) -> float:
+        return max(_floor_at(problem, c, windows) for problem in group)
+
+    coarse = {c: floor(c) for c in FLOOR_COARSE}
+    best = min(coarse, key=lambda c: (coarse[c], c))
+    if not math.isfinite(coarse[best]):
+        return None
+    fine = {round(best + 0.01 * k, 2) for k in range(-4, 5)} - set(coarse)
+    floors = {**coarse, **{c: floor(c) for c in fine if 0 < c <= 1}}
+    c = min(floors, key=lambda c: (floors[c], c))
+    return c, floors[c]

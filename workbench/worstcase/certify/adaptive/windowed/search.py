@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
 from fractions import Fraction
 from typing import Any
 
@@ -22,10 +21,6 @@ from workbench.worstcase.certify.adaptive.dissipation import (
     lyapunov_weight,
 )
 from workbench.worstcase.certify.adaptive.excursion import Rates, rho_of
-from workbench.worstcase.certify.adaptive.model import (
-    AdaptiveModel,
-    build_model,
-)
 from workbench.worstcase.certify.adaptive.recheck import (
     certified,
 )
@@ -36,7 +31,12 @@ from workbench.worstcase.certify.adaptive.windowed.argument import (
     WindowFailed,
     windowed_map,
 )
-from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN, dominated, peak_floor
+from workbench.worstcase.certify.adaptive.windowed.floor import (
+    MARGIN,
+    dominated,
+    lowest_floor,
+    model_and_chunks,
+)
 from workbench.worstcase.certify.adaptive.windowed.recheck import recheck_windowed
 from workbench.worstcase.certify.certificate import (
     DIVERGES,
@@ -47,10 +47,9 @@ from workbench.worstcase.certify.certificate import (
     BoundCertificate,
     Failed,
 )
-from workbench.worstcase.linear.bounds import exp_integral, power_rows
 from workbench.worstcase.problem import WorstCaseProblem
 
-__all__ = ["C_GRID", "WINDOWS", "chunks_float", "lowest_floor", "windowed_bound"]
+__all__ = ["C_GRID", "WINDOWS", "windowed_bound"]
 
 #: Window counts tried in turn: the finer cut only where the coarser one does not close (it
 #: costs twice the validated norms and storage pieces).
@@ -102,8 +101,6 @@ FIRST_C = True
 #: against 85.1 s) for a 1.3 % tighter chosen bound; at 2 % its time and bounds are as before.
 FLOOR_C = True
 FLOOR_PROMISE = 2e-2
-#: The coarse factors of :func:`lowest_floor`; then every 0.01 within 0.04 of the lowest.
-FLOOR_COARSE = tuple(round(0.05 * k, 2) for k in range(1, 21))
 INFLATE = 1e-4
 MAX_ITER = 400
 
@@ -131,67 +128,6 @@ KEEP = 1e-4
 #: it gains less than KEEP and would be discarded; its six LMI solves are saved. (2e-3 was
 #: measured too large: one design's third round gained 1.3e-4 after 1.8e-3.)
 STOP_GAIN = 7e-4
-
-
-def chunks_float(
-    model: AdaptiveModel, horizon: float, windows: int
-) -> dict[str, list[list[float]]]:
-    """Floating-point chunk norms :math:`c_m` of every output-input channel (trapezoid rule)."""
-    eig = np.linalg.eigvals(model.Af)
-    fastest = float(np.max(np.abs(eig))) if eig.size else 1.0
-    per = int(max(4000, math.ceil(horizon * fastest * 50 / windows)))
-    count = per * windows
-    step = horizon / count
-    ad, _ = exp_integral(model.Af, step)
-    out: dict[str, list[list[float]]] = {nm: [] for nm in model.outputs_f}
-    for q in range(model.m):
-        b = model.Bf[:, q]
-        states = power_rows(ad, b, count + 1) if np.any(b != 0) else None
-        for name, (C, D) in model.outputs_f.items():
-            if states is None:
-                out[name].append([abs(float(D[q]))] + [0.0] * (windows - 1))
-                continue
-            hv = np.abs(states @ C)
-            ch = []
-            for j in range(windows):
-                seg = hv[j * per : (j + 1) * per + 1]
-                ch.append(step * (seg.sum() - 0.5 * (seg[0] + seg[-1])))
-            ch[0] += abs(float(D[q]))
-            out[name].append(ch)
-    return out
-
-
-def _floor_at(problem: WorstCaseProblem, c: float, windows: int) -> float:
-    """The floor (:func:`~workbench.worstcase.certify.adaptive.windowed.floor.peak_floor`) of
-    the windowed claims at one ``c`` (inf where the transformed frozen loop is unstable)."""
-    model = build_model(problem.loop, Fraction(c).limit_denominator(1000))
-    if isinstance(model, Failed) or not np.all(np.linalg.eigvals(model.Af).real < 0):
-        return math.inf
-    chunks = chunks_float(model, float(problem.horizon), windows)
-    value = peak_floor(model, chunks, float(problem.dbar))
-    return value if math.isfinite(value) else math.inf
-
-
-def lowest_floor(
-    problems: WorstCaseProblem | Sequence[WorstCaseProblem], windows: int
-) -> tuple[float, float] | None:
-    """``(c, floor)`` with the lowest floor on :data:`FLOOR_COARSE` and then on the hundredths
-    within 0.04 of its lowest, or None where every one is unstable. Given several *problems*
-    (the plants of a box), the floor of a ``c`` is the largest of theirs. Each floor costs a
-    float model and its chunk norms (about 15 ms on the paper study); nothing here is proven."""
-    group = [problems] if isinstance(problems, WorstCaseProblem) else list(problems)
-
-    def floor(c: float) -> float:
-        return max(_floor_at(problem, c, windows) for problem in group)
-
-    coarse = {c: floor(c) for c in FLOOR_COARSE}
-    best = min(coarse, key=lambda c: (coarse[c], c))
-    if not math.isfinite(coarse[best]):
-        return None
-    fine = {round(best + 0.01 * k, 2) for k in range(-4, 5)} - set(coarse)
-    floors = {**coarse, **{c: floor(c) for c in fine if 0 < c <= 1}}
-    c = min(floors, key=lambda c: (floors[c], c))
-    return c, floors[c]
 
 
 def _decay(alpha: Any, h: Any, windows: int, *, ball: bool) -> list[Any]:
@@ -269,12 +205,10 @@ def _search_c(
     search whose floor (:mod:`~workbench.worstcase.certify.adaptive.windowed.floor`) is above
     it is not run: ``Failed(DOMINATED)``."""
     dbar, T = float(problem.dbar), float(problem.horizon)
-    model = build_model(problem.loop, Fraction(c).limit_denominator(1000), centre=centre)
-    if isinstance(model, Failed):
-        return model
-    if not np.all(np.linalg.eigvals(model.Af).real < 0):
-        return Failed(UNSTABLE, f"the transformed frozen loop is unstable at c = {c}")
-    chunks = chunks_float(model, T, windows)
+    built = model_and_chunks(problem, c, windows, centre)
+    if isinstance(built, Failed):
+        return built
+    model, chunks = built
     why_not = dominated(model, chunks, dbar, above)
     if why_not is not None:
         return Failed(DOMINATED, why_not)
