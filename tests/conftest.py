@@ -76,6 +76,8 @@ CASE_S = 0.02
 
 #: The BLAS thread variables that one-thread-per-worker sets (OpenBLAS, and OpenMP builds).
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
+#: The storage LMIs' solver threads (workbench.runtime.threads.VARIABLE), one per worker too.
+SOLVER_THREADS = "WORKBENCH_SOLVER_THREADS"
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -89,6 +91,8 @@ def pytest_configure(config: pytest.Config) -> None:
     if isinstance(workers, int) and workers >= 2 and not any(v in os.environ for v in BLAS_THREADS):
         for name in BLAS_THREADS:
             os.environ[name] = "1"
+    if isinstance(workers, int) and workers >= 2:  # likewise the LMI batches' solver threads
+        os.environ.setdefault(SOLVER_THREADS, "1")
 
 
 @pytest.hookimpl(trylast=True)  # after ``-m`` has deselected: the costs of what runs

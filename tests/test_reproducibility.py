@@ -2,7 +2,8 @@
 certificates of every family (the fixed controller with the compensator, the adaptive loop's
 excursion fixed point and windowed argument, a sub-box of a plant box, the linear and the
 compensated loop on the three-mode truth plant) computed here are bit for bit the same in a
-fresh process with the other BLAS thread setting (one thread against one per core).
+fresh process with the other BLAS thread setting (one thread against one per core) and the other
+number of threads for the storage LMIs (one against two, ``WORKBENCH_SOLVER_THREADS``).
 
 So every assertion of the other tests on these computations holds under either setting. CI
 relies on this test instead of re-running the certificate tests under the other setting (which
@@ -22,6 +23,8 @@ import os
 import subprocess
 import sys
 from typing import Any
+
+from workbench.runtime.threads import VARIABLE
 
 # A short compiled simulation (the study's default JIT), the peak a seeded gradient search
 # finds, and certified bounds, each as bits (a SHA-256 of the arrays, a float's hex): the fixed
@@ -113,6 +116,9 @@ def test_a_simulation_a_search_and_the_certificates_are_bit_identical_in_a_fresh
     one = os.environ.get("OPENBLAS_NUM_THREADS") == "1"
     threads = str(os.cpu_count() or 2) if one else "1"
     env = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads}
+    # and the other number of threads for the storage LMIs' batches (workbench.runtime.threads)
+    solvers = "2" if os.environ.get(VARIABLE) == "1" else "1"
+    env[VARIABLE] = solvers
     fresh = subprocess.Popen(  # meanwhile, the same computations in this process
         [sys.executable, "-c", SCRIPT], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE
     )

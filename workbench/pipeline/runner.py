@@ -36,6 +36,7 @@ from workbench.results.record import Result
 from workbench.results.store import ReportPaths
 from workbench.runtime.executors import die_with_parent
 from workbench.runtime.interrupts import deferred_interrupt
+from workbench.runtime.threads import one_per_worker
 from workbench.study.model import Study
 
 
@@ -460,6 +461,7 @@ def _child(step: Step, paths: ReportPaths, key: str, send: Any, parent: int) -> 
     """
     signal.signal(signal.SIGINT, signal.default_int_handler)  # not the parent's fork-time one
     die_with_parent(parent)
+    one_per_worker()  # the steps share the cores
     try:
         send.send(compute(step, paths, key))
     except KeyboardInterrupt:  # stop the whole run, as an interrupt of the parent does

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import functools
 import logging
 import multiprocessing
 import os
@@ -46,6 +47,7 @@ from typing import Any
 
 from workbench.errors import ParameterError
 from workbench.runtime.progress import Progress
+from workbench.runtime.threads import one_per_worker
 
 EXECUTORS = ("local", "dask")
 DEFAULT_WORKERS = 2
@@ -171,6 +173,8 @@ def run_tasks(
     if not tasks:
         return Batch((), (), False, executor, n_workers)
     runner = _local if executor == "local" else _dask
+    if executor == "dask" or min(n_workers, len(tasks)) > 1:  # workers that share cores
+        fn = functools.partial(_as_worker, fn)
     with Progress(label, total=len(tasks), quiet=quiet) as progress:
         stream = runner(fn, tasks, scheduler, n_workers)
         try:
@@ -192,6 +196,13 @@ def run_tasks(
         finally:
             stream.close()  # runs the generator's cleanup: cancel, shut down
     return Batch(tuple(results), tuple(done), interrupted, executor, n_workers, lost)
+
+
+def _as_worker(fn: Callable[[Any], Any], task: Any) -> Any:
+    """*fn* of *task* in a worker that shares the cores with others: one solver thread
+    (:func:`~workbench.runtime.threads.one_per_worker`)."""
+    one_per_worker()
+    return fn(task)
 
 
 # ---------------------------------------------------------------- local processes

@@ -168,9 +168,12 @@ def test_a_worse_solver_answer_keeps_the_prior_multipliers(study: Any) -> None:
         def __init__(self, factor: float) -> None:
             self.factor = factor
 
-        def solve(self, nm: str, sign: int, *_a: Any, **_k: Any) -> tuple[Any, ...]:
-            r = prior[(nm, sign)]
-            return r.P * self.factor, r.lam * self.factor, r.nu * self.factor
+        def solve_many(self, requests: Any, *_a: Any) -> list[tuple[Any, None]]:
+            out = []
+            for nm, sign, _quick in requests:
+                r = prior[(nm, sign)]
+                out.append(((r.P * self.factor, r.lam * self.factor, r.nu * self.factor), None))
+            return out
 
     assert _solve_rates(got, Worse(2.0), U, prior) is None  # type: ignore[arg-type]
     assert all(got.rates[k] is prior[k] for k in prior)
@@ -218,6 +221,64 @@ def test_every_model_of_one_shape_shares_one_compiled_program(study: Any) -> Non
     assert alone is not None
     for a, b in zip(got, alone, strict=True):
         assert np.array_equal(a, b)
+
+
+def test_a_batch_on_two_threads_gives_the_answers_of_one_solve_at_a_time(
+    study: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """RateSolver.solve_many on two threads (each on a program of its own) against solve()
+    called one LMI at a time on a fresh solver (second computation): the same answers, bit for
+    bit and in order, for every regressor and sign, a quick one among them; each passes the
+    exact check. An error raised on the helper thread reaches the caller."""
+    from workbench.runtime.threads import VARIABLE
+    from workbench.worstcase.certify.adaptive import dissipation
+    from workbench.worstcase.certify.adaptive.dissipation import (
+        RateSolver,
+        check_rate,
+        lyapunov_weight,
+    )
+
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    model = build_model(problem.loop, Fraction(9, 10))
+    assert not isinstance(model, Failed)
+    PL, _ = lyapunov_weight(model.Af)
+    T = problem.horizon
+    U = np.array([problem.dbar, 0.01 * problem.dbar, 0.05])
+    requests = [
+        (nm, sign, nm == model.phi_names()[-1]) for nm in model.phi_names() for sign in (1, -1)
+    ]
+    assert len(requests) >= 4
+    monkeypatch.setenv(VARIABLE, "2")
+    threads: set[str] = set()
+    real = dissipation.solve
+
+    def spy(prob: Any, name: str, **opts: Any) -> None:
+        import threading
+
+        threads.add(threading.current_thread().name)
+        real(prob, name, **opts)
+
+    monkeypatch.setattr(dissipation, "solve", spy)
+    batch = RateSolver(model, PL, horizon=T, segments=2).solve_many(requests, U, 0.1)
+    assert len(threads) == 2  # both threads solved
+    one = RateSolver(model, PL, horizon=T, segments=2)
+    for (nm, sign, quick), (got, violated) in zip(requests, batch, strict=True):
+        alone = one.solve(nm, sign, U, 0.1, quick=quick)
+        assert got is not None and alone is not None and violated is None
+        for a, b in zip(got, alone, strict=True):
+            assert np.array_equal(a, b)
+        assert check_rate(model, nm, sign, *got, PL, T)
+
+    def broken(prob: Any, name: str, **opts: Any) -> None:
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            raise RuntimeError("helper thread failed")
+        real(prob, name, **opts)
+
+    monkeypatch.setattr(dissipation, "solve", broken)
+    with pytest.raises(RuntimeError, match="helper thread failed"):
+        RateSolver(model, PL, horizon=T, segments=2).solve_many(requests, U, 0.1)
 
 
 def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_back(

@@ -685,13 +685,13 @@ def _counted(problem: Any, patch: pytest.MonkeyPatch) -> tuple[BoundCertificate,
     from workbench.worstcase.certify.adaptive import dissipation
 
     calls: list[int] = []
-    solve = dissipation.RateSolver.solve
+    solve = dissipation.RateSolver._solve  # under solve and solve_many alike
 
     def counted(self: Any, *args: Any, **kwargs: Any) -> Any:
         calls.append(1)
         return solve(self, *args, **kwargs)
 
-    patch.setattr(dissipation.RateSolver, "solve", counted)
+    patch.setattr(dissipation.RateSolver, "_solve", counted)
     return windowed_bound(problem, windows=(WINDOWS,)), len(calls)
 
 

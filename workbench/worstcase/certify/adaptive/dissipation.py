@@ -39,8 +39,10 @@ solver only proposes the numbers.
 from __future__ import annotations
 
 import math
+import threading
 import warnings
 from collections import OrderedDict
+from collections.abc import Sequence
 from fractions import Fraction
 from typing import Any
 
@@ -50,6 +52,7 @@ import scipy.linalg as sla
 from flint import fmpq, fmpq_mat
 
 from workbench.runtime.lru import kept
+from workbench.runtime.threads import solver_threads
 from workbench.verify.exact import definiteness, qmat, qnum, sym
 from workbench.verify.lmi import solve
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
@@ -211,14 +214,21 @@ class _Program:
         assert self.problem.is_dpp()
 
 
-#: Compiled programs by shape ``(n, m, N)``, most recently used last: each is canonicalised
-#: once per process.
-_PROGRAMS: OrderedDict[tuple[int, int, int], _Program] = OrderedDict()
+#: Compiled programs by shape ``(n, m, N)`` and thread slot, most recently used last: each is
+#: canonicalised once per process (0.2 to 0.4 s).
+_PROGRAMS: OrderedDict[tuple[int, int, int, int], _Program] = OrderedDict()
 PROGRAMS_KEPT = 16
 
 
-def _program(n: int, m: int, N: int) -> _Program:
-    return kept(_PROGRAMS, (n, m, N), lambda: _Program(n, m, N), PROGRAMS_KEPT)
+def _program(n: int, m: int, N: int, slot: int = 0) -> _Program:
+    """The program of shape ``(n, m, N)`` for thread *slot* (one per thread that solves)."""
+    return kept(_PROGRAMS, (n, m, N, slot), lambda: _Program(n, m, N), 2 * PROGRAMS_KEPT)
+
+
+#: One LMI of a batch: (regressor name, sign, quick).
+Request = tuple[str, int, bool]
+#: Its answer ``(P, lam, nu)`` or None, and the relative violation of a refused answer.
+Answer = tuple[tuple[np.ndarray, np.ndarray, np.ndarray] | None, float | None]
 
 
 class RateSolver:
@@ -252,19 +262,71 @@ class RateSolver:
         #: relative float violation of the last answer refused (None when none was)
         self.violated: float | None = None
         self.horizon = horizon
-        self._prog = prog = _program(n, m, N)
+        self._A, self._B = np.asarray(A, float), np.asarray(B, float)
+        self._progs: dict[int, _Program] = {}
+        self._prog = prog = self._program(0)
         self.P, self.lam, self.nu = prog.P, prog.lam, prog.nu
         self.problem = prog.problem
-        self._A, self._B = np.asarray(A, float), np.asarray(B, float)
-        # CLARABEL's solver object is kept by cvxpy between solves and updated in place; a new
-        # RateSolver starts from a new one, so that its answers depend on its own solves only
-        # (the same as with a problem built afresh, bit for bit), not on earlier searches.
-        if isinstance(getattr(self.problem, "_solver_cache", None), dict):
-            self.problem._solver_cache.clear()
+
+    def _program(self, slot: int) -> _Program:
+        """Thread *slot*'s program (taken on the calling thread, before any solve)."""
+        if slot not in self._progs:
+            prog = _program(self.n, self.m, self.N, slot)
+            # CLARABEL's solver object is kept by cvxpy between solves and updated in place; a
+            # new RateSolver starts from a new one, so that its answers depend on its own solves
+            # only (the same as with a problem built afresh, bit for bit), not on earlier ones.
+            if isinstance(getattr(prog.problem, "_solver_cache", None), dict):
+                prog.problem._solver_cache.clear()
+            self._progs[slot] = prog
+        return self._progs[slot]
 
     def solve(
         self, phi: str, sign: int, U: np.ndarray, X: float, *, quick: bool = False
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """One LMI (see the class); ``violated`` says why a refused answer was refused."""
+        with warnings.catch_warnings():  # an inaccurate answer is screened and checked
+            warnings.simplefilter("ignore")
+            got, self.violated = self._solve(self._prog, phi, sign, U, X, quick)
+        return got
+
+    def solve_many(self, requests: Sequence[Request], U: np.ndarray, X: float) -> list[Answer]:
+        """The answers of :meth:`solve` to every ``(phi, sign, quick)`` of *requests*, in order.
+
+        On :func:`~workbench.runtime.threads.solver_threads` threads (CLARABEL releases the GIL
+        while it solves): the requests are dealt to them in turn, each thread solving its share
+        in order on a program of its own. Every answer depends on its own problem only (see
+        :data:`FIRST`), so it is the one :meth:`solve` gives alone, bit for bit.
+        """
+        slots = max(1, min(solver_threads(), len(requests)))
+        progs = [self._program(k) for k in range(slots)]
+        out: list[Answer | None] = [None] * len(requests)
+        errors: list[BaseException] = []
+
+        def work(k: int) -> None:
+            try:
+                for i in range(k, len(requests), slots):
+                    phi, sign, quick = requests[i]
+                    out[i] = self._solve(progs[k], phi, sign, U, X, quick)
+            except BaseException as exc:  # handed to the calling thread
+                errors.append(exc)
+
+        with warnings.catch_warnings():  # for every thread: the filters are the process's
+            warnings.simplefilter("ignore")
+            threads = [
+                threading.Thread(target=work, args=(k,), daemon=True) for k in range(1, slots)
+            ]
+            for t in threads:
+                t.start()
+            work(0)
+            for t in threads:
+                t.join()
+        if errors:
+            raise errors[0]
+        return [a for a in out if a is not None]
+
+    def _solve(
+        self, prog: _Program, phi: str, sign: int, U: np.ndarray, X: float, quick: bool
+    ) -> Answer:
         n, m = self.n, self.m
         M = sign * quadratic_form(self.model, phi, exact=False)
         B = self.model.Bf
@@ -273,46 +335,49 @@ class RateSolver:
         floor = 1e-12 * max(1.0, float(np.max(U)))
         # an unused input still gets a tiny weight so that its multiplier stays bounded
         weights = np.where(used, np.maximum(U, floor) ** 2, floor**2)
-        prog = self._prog
         # the program is shared by every solver of this shape: its model is set at each solve
         prog.A.value, prog.B.value, prog.PL.value = self._A, self._B, self.PL
         h = self.horizon / self.N
         prog.inv_h.value = 1.0 / h
         prog.hweights.value = h * weights
         prog.X2.value = X**2
-        self.violated = None
+        violated: float | None = None
         attempts = (FIRST, *(ATTEMPTS[:1] if quick else ATTEMPTS))
         for i, (rel, solver, options) in enumerate(attempts):
-            got = self._attempt(M, used, rel * scale, solver, options)
+            got = self._attempt(prog, M, used, rel * scale, solver, options)
             if got is None:
                 continue
-            violated = self.violation(M, *got)
-            if violated <= VIOLATION:
-                return got
+            violation = self.violation(M, *got)
+            if violation <= VIOLATION:
+                return got, violated
             # an inaccurate answer that the exact check would refuse: refuse it here, at the
             # cost of a few eigenvalues instead of the validated re-check's seconds; FIRST's
             # falls back to the equilibrated chain, which ends at its first refused answer
-            self.violated = violated
+            violated = violation
             if i > 0:
-                return None
-        return None
+                return None, violated
+        return None, violated
 
     def _attempt(
-        self, M: np.ndarray, used: np.ndarray, margin: float, solver: str, options: dict[str, Any]
+        self,
+        prog: _Program,
+        M: np.ndarray,
+        used: np.ndarray,
+        margin: float,
+        solver: str,
+        options: dict[str, Any],
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """One solve at the safety *margin*, rounded outward a little; None when it fails."""
-        self._prog.M.value = M
-        self._prog.margin.value = margin
+        prog.M.value = M
+        prog.margin.value = margin
         try:
-            with warnings.catch_warnings():  # an inaccurate answer is screened and checked
-                warnings.simplefilter("ignore")
-                solve(self.problem, solver, **SOLVER_LIMITS[solver], **options)
+            solve(prog.problem, solver, **SOLVER_LIMITS[solver], **options)
         except cp.SolverError:
             return None
-        Ps = [P.value for P in self.P if P.value is not None]
-        lam, nu = self.lam.value, self.nu.value
-        ok = self.problem.status in ("optimal", "optimal_inaccurate")
-        if not (ok and len(Ps) == len(self.P) and lam is not None and nu is not None):
+        Ps = [P.value for P in prog.P if P.value is not None]
+        lam, nu = prog.lam.value, prog.nu.value
+        ok = prog.problem.status in ("optimal", "optimal_inaccurate")
+        if not (ok and len(Ps) == len(prog.P) and lam is not None and nu is not None):
             return None
         lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
         nu_v = np.maximum(nu, 0.0) * (1 + 1e-7) + 1e-12

@@ -176,20 +176,23 @@ def _solve_rates(
     def value(r: Rates) -> float:
         return max(node_values(r.lam, r.nu, np.asarray(U, float) ** 2, X**2, solver.horizon))
 
-    for nm in s.model.phi_names():
-        for sign in (1, -1):
-            old = None if prior is None else prior.get((nm, sign))
-            got = solver.solve(nm, sign, U, X, quick=quick or old is not None)
-            if got is None and old is None:
-                return Failed(
-                    SOLVER_FAILED,
-                    f"dissipation LMI for {'+' if sign > 0 else '-'}int y {nm} not solved",
-                )
-            new = None if got is None else Rates(*got)
-            if new is None or (old is not None and value(old) < value(new)):
-                new = old
-            assert new is not None
-            rates[(nm, sign)] = new
+    pairs = [(nm, sign) for nm in s.model.phi_names() for sign in (1, -1)]
+    priors = [None if prior is None else prior.get(pair) for pair in pairs]
+    requests = [
+        (nm, sign, quick or old is not None) for (nm, sign), old in zip(pairs, priors, strict=True)
+    ]
+    answers = solver.solve_many(requests, U, X)
+    for (nm, sign), old, (got, _) in zip(pairs, priors, answers, strict=True):
+        if got is None and old is None:
+            return Failed(
+                SOLVER_FAILED,
+                f"dissipation LMI for {'+' if sign > 0 else '-'}int y {nm} not solved",
+            )
+        new = None if got is None else Rates(*got)
+        if new is None or (old is not None and value(old) < value(new)):
+            new = old
+        assert new is not None
+        rates[(nm, sign)] = new
     s.rates = rates
     return None
 

@@ -173,23 +173,23 @@ def _iterate(w: Windowed, dbar: float, scale: float) -> list[list[float]] | Wind
 def _solve_rates(
     w: Windowed, solver: RateSolver, U: np.ndarray, X: float
 ) -> dict[tuple[str, int], Rates] | Failed:
+    pairs = [(nm, sign) for nm in w.model.phi_names() for sign in (1, -1)]
+    answers = solver.solve_many([(nm, sign, False) for nm, sign in pairs], U, X)
     rates = {}
-    for nm in w.model.phi_names():
-        for sign in (1, -1):
-            got = solver.solve(nm, sign, U, X)
-            if got is None:
-                why = ""
-                if solver.violated is not None:
-                    why = (
-                        f" (the solver's answer violates it by {solver.violated:.1e} relative "
-                        "in floats: the exact check would refuse it)"
-                    )
-                return Failed(
-                    SOLVER_FAILED,
-                    f"dissipation LMI for {'+' if sign > 0 else '-'}int "
-                    f"y {nm} on {w.windows} pieces not solved{why}",
+    for (nm, sign), (got, violated) in zip(pairs, answers, strict=True):
+        if got is None:
+            why = ""
+            if violated is not None:
+                why = (
+                    f" (the solver's answer violates it by {violated:.1e} relative "
+                    "in floats: the exact check would refuse it)"
                 )
-            rates[(nm, sign)] = Rates(*got)
+            return Failed(
+                SOLVER_FAILED,
+                f"dissipation LMI for {'+' if sign > 0 else '-'}int "
+                f"y {nm} on {w.windows} pieces not solved{why}",
+            )
+        rates[(nm, sign)] = Rates(*got)
     return rates
 
 
