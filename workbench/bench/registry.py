@@ -32,6 +32,7 @@ BENCHMARKS: dict[str, str] = {
     "run_end_to_end": "workbench.bench.run:bench_run_end_to_end",
     "design": "workbench.bench.design:design_default",
     "adaptive_certificates": "workbench.bench.adaptive:adaptive_certificates",
+    "solver_threads": "workbench.bench.threads:solver_threads",
 }
 
 
