@@ -226,10 +226,11 @@ def test_every_model_of_one_shape_shares_one_compiled_program(study: Any) -> Non
 def test_a_batch_on_two_threads_gives_the_answers_of_one_solve_at_a_time(
     study: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """RateSolver.solve_many on two threads (each on a program of its own) against solve()
-    called one LMI at a time on a fresh solver (second computation): the same answers, bit for
-    bit and in order, for every regressor and sign, a quick one among them; each passes the
-    exact check. An error raised on the helper thread reaches the caller."""
+    """RateSolver.solve_many on two threads (each on a program of its own, taking requests as
+    they become free) against solve() called one LMI at a time on a fresh solver (second
+    computation): the same answers, bit for bit and in order, for every regressor and sign, a
+    quick one among them; each passes the exact check. An error raised on the helper thread
+    reaches the caller."""
     from workbench.runtime.threads import VARIABLE
     from workbench.worstcase.certify.adaptive import dissipation
     from workbench.worstcase.certify.adaptive.dissipation import (
@@ -249,18 +250,31 @@ def test_a_batch_on_two_threads_gives_the_answers_of_one_solve_at_a_time(
     ]
     assert len(requests) >= 4
     monkeypatch.setenv(VARIABLE, "2")
-    threads: set[str] = set()
+    import threading
+
+    threads: list[str] = []
     real = dissipation.solve
 
-    def spy(prob: Any, name: str, **opts: Any) -> None:
-        import threading
+    def gated(helper_does: Any) -> Any:
+        """A solve whose calling thread waits, before its first LMI, for the helper's first
+        (which compiles its program first), so that both threads take requests."""
+        helper = threading.Event()
 
-        threads.add(threading.current_thread().name)
-        real(prob, name, **opts)
+        def run(prob: Any, name: str, **opts: Any) -> None:
+            if threading.current_thread() is threading.main_thread():
+                helper.wait(60.0)
+                threads.append("main")
+            else:
+                threads.append("helper")
+                helper.set()
+                helper_does()
+            real(prob, name, **opts)
 
-    monkeypatch.setattr(dissipation, "solve", spy)
+        return run
+
+    monkeypatch.setattr(dissipation, "solve", gated(lambda: None))
     batch = RateSolver(model, PL, horizon=T, segments=2).solve_many(requests, U, 0.1)
-    assert len(threads) == 2  # both threads solved
+    assert {"main", "helper"} <= set(threads)  # both threads solved
     one = RateSolver(model, PL, horizon=T, segments=2)
     for (nm, sign, quick), (got, violated) in zip(requests, batch, strict=True):
         alone = one.solve(nm, sign, U, 0.1, quick=quick)
@@ -269,14 +283,10 @@ def test_a_batch_on_two_threads_gives_the_answers_of_one_solve_at_a_time(
             assert np.array_equal(a, b)
         assert check_rate(model, nm, sign, *got, PL, T)
 
-    def broken(prob: Any, name: str, **opts: Any) -> None:
-        import threading
+    def fail() -> None:
+        raise RuntimeError("helper thread failed")
 
-        if threading.current_thread() is not threading.main_thread():
-            raise RuntimeError("helper thread failed")
-        real(prob, name, **opts)
-
-    monkeypatch.setattr(dissipation, "solve", broken)
+    monkeypatch.setattr(dissipation, "solve", gated(fail))
     with pytest.raises(RuntimeError, match="helper thread failed"):
         RateSolver(model, PL, horizon=T, segments=2).solve_many(requests, U, 0.1)
 

@@ -269,7 +269,7 @@ class RateSolver:
         self.problem = prog.problem
 
     def _program(self, slot: int) -> _Program:
-        """Thread *slot*'s program (taken on the calling thread, before any solve)."""
+        """Thread *slot*'s program (each slot is only ever taken by one thread at a time)."""
         if slot not in self._progs:
             prog = _program(self.n, self.m, self.N, slot)
             # CLARABEL's solver object is kept by cvxpy between solves and updated in place; a
@@ -293,20 +293,28 @@ class RateSolver:
         """The answers of :meth:`solve` to every ``(phi, sign, quick)`` of *requests*, in order.
 
         On :func:`~workbench.runtime.threads.solver_threads` threads (CLARABEL releases the GIL
-        while it solves): the requests are dealt to them in turn, each thread solving its share
-        in order on a program of its own. Every answer depends on its own problem only (see
-        :data:`FIRST`), so it is the one :meth:`solve` gives alone, bit for bit.
+        while it solves), each on a program of its own: a thread takes the next request as it
+        becomes free. A helper thread compiles its program (0.2 to 0.4 s of Python, the first
+        time per shape and process) while the calling thread already solves. Every answer
+        depends on its own problem only (see :data:`FIRST`), whichever thread and program solve
+        it, so it is the one :meth:`solve` gives alone, bit for bit.
         """
         slots = max(1, min(solver_threads(), len(requests)))
-        progs = [self._program(k) for k in range(slots)]
         out: list[Answer | None] = [None] * len(requests)
         errors: list[BaseException] = []
+        taken = iter(range(len(requests)))
+        lock = threading.Lock()
 
         def work(k: int) -> None:
             try:
-                for i in range(k, len(requests), slots):
+                prog = self._program(k)
+                while not errors:
+                    with lock:
+                        i = next(taken, None)
+                    if i is None:
+                        return
                     phi, sign, quick = requests[i]
-                    out[i] = self._solve(progs[k], phi, sign, U, X, quick)
+                    out[i] = self._solve(prog, phi, sign, U, X, quick)
             except BaseException as exc:  # handed to the calling thread
                 errors.append(exc)
 
