@@ -1,8 +1,10 @@
-"""The solver threads of a process: the default, the variable, and one per worker."""
+"""The solver threads of a process: the default, the variable (a malformed one refused by the
+CLI before any work), and one per worker."""
 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 
@@ -37,3 +39,18 @@ def test_workers_that_share_the_cores_solve_on_one_thread(monkeypatch: pytest.Mo
     alone = run_tasks(_threads_here, [0], workers=2, quiet=True)  # one task: one worker
     assert alone.results == ("2",)
     assert os.environ[VARIABLE] == "2"  # the parent keeps its own
+
+
+def test_a_malformed_variable_is_refused_before_any_work(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from workbench.commands.cli import main
+
+    monkeypatch.setenv(VARIABLE, "many")
+    monkeypatch.chdir(tmp_path)
+    assert main(["modes"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"workbench: error: {VARIABLE} must be a whole number of threads >= 1, got 'many'"
+    )
+    assert not any(tmp_path.iterdir())  # nothing written

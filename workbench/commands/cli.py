@@ -30,6 +30,7 @@ from workbench.commands.options import OptionError as _OptionError
 from workbench.commands.options import Parser as _Parser
 from workbench.errors import ENVIRONMENT_ERRNO, WorkbenchError, describe
 from workbench.runtime.progress import plain_lines
+from workbench.runtime.threads import solver_threads
 from workbench.study.model import load_study
 
 # command name -> module: HELP, STUDY (default True), add_arguments(), command(), format_text()
@@ -222,6 +223,7 @@ def _main(argv: list[str] | None, command: list[str | None]) -> int:
         parser.print_usage(sys.stderr)
         print("workbench: error: a COMMAND is required (workbench -h lists them)", file=sys.stderr)
         return 2
+    solver_threads()  # a malformed $WORKBENCH_SOLVER_THREADS is refused before any work
     options = {k: v for k, v in vars(args).items() if k not in ("command", "json")}
     if "study" in options:
         options["study"] = load_study(options["study"])
