@@ -15,10 +15,17 @@ CPU time, no core left to fill). ``$WORKBENCH_SOLVER_THREADS`` sets the number e
 from __future__ import annotations
 
 import os
+import threading
+from collections.abc import Callable, Sequence
+from typing import TypeVar
 
 from workbench.errors import ParameterError
 
-__all__ = ["DEFAULT_MAX", "VARIABLE", "one_per_worker", "solver_threads"]
+__all__ = ["DEFAULT_MAX", "VARIABLE", "on_threads", "one_per_worker", "solver_threads"]
+
+_S = TypeVar("_S")
+_T = TypeVar("_T")
+_R = TypeVar("_R")
 
 VARIABLE = "WORKBENCH_SOLVER_THREADS"
 #: Threads by default: the cores this process may run on, at most this many (a batch holds six
@@ -42,3 +49,45 @@ def one_per_worker() -> None:
     """This process is one of several workers: one solver thread from now on (and in the
     processes it starts)."""
     os.environ[VARIABLE] = "1"
+
+
+def on_threads(
+    items: Sequence[_T],
+    threads: int,
+    start: Callable[[int], _S],
+    do: Callable[[_S, _T], _R],
+) -> list[_R]:
+    """``do(state, item)`` for every item, the results in the items' order, on at most
+    *threads* threads: the calling thread and helpers, each taking the next item as it becomes
+    free, with the state ``start(k)`` that thread *k* made for itself (a helper makes its own
+    while the calling thread already works). A helper's exception is raised in the caller once
+    every thread has stopped, after at most one more item each; helpers are daemon threads. The
+    results must not depend on which thread computes an item.
+    """
+    slots = max(1, min(threads, len(items)))
+    out: list[_R | None] = [None] * len(items)
+    errors: list[BaseException] = []
+    taken = iter(range(len(items)))
+    lock = threading.Lock()
+
+    def work(k: int) -> None:
+        try:
+            state = start(k)
+            while not errors:
+                with lock:
+                    i = next(taken, None)
+                if i is None:
+                    return
+                out[i] = do(state, items[i])
+        except BaseException as exc:  # handed to the calling thread
+            errors.append(exc)
+
+    helpers = [threading.Thread(target=work, args=(k,), daemon=True) for k in range(1, slots)]
+    for t in helpers:
+        t.start()
+    work(0)
+    for t in helpers:
+        t.join()
+    if errors:
+        raise errors[0]
+    return out  # type: ignore[return-value]  # every slot filled: no error was raised

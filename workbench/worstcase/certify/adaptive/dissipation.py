@@ -39,7 +39,6 @@ solver only proposes the numbers.
 from __future__ import annotations
 
 import math
-import threading
 import warnings
 from collections import OrderedDict
 from collections.abc import Sequence
@@ -52,7 +51,7 @@ import scipy.linalg as sla
 from flint import fmpq, fmpq_mat
 
 from workbench.runtime.lru import kept
-from workbench.runtime.threads import solver_threads
+from workbench.runtime.threads import on_threads, solver_threads
 from workbench.verify.exact import definiteness, qmat, qnum, sym
 from workbench.verify.lmi import solve
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
@@ -284,53 +283,28 @@ class RateSolver:
         self, phi: str, sign: int, U: np.ndarray, X: float, *, quick: bool = False
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """One LMI (see the class); ``violated`` says why a refused answer was refused."""
-        with warnings.catch_warnings():  # an inaccurate answer is screened and checked
-            warnings.simplefilter("ignore")
-            got, self.violated = self._solve(self._prog, phi, sign, U, X, quick)
+        ((got, self.violated),) = self.solve_many([(phi, sign, quick)], U, X)
         return got
 
     def solve_many(self, requests: Sequence[Request], U: np.ndarray, X: float) -> list[Answer]:
         """The answers of :meth:`solve` to every ``(phi, sign, quick)`` of *requests*, in order.
 
         On :func:`~workbench.runtime.threads.solver_threads` threads (CLARABEL releases the GIL
-        while it solves), each on a program of its own: a thread takes the next request as it
-        becomes free. A helper thread compiles its program (0.2 to 0.4 s of Python, the first
-        time per shape and process) while the calling thread already solves. Every answer
-        depends on its own problem only (see :data:`FIRST`), whichever thread and program solve
-        it, so it is the one :meth:`solve` gives alone, bit for bit.
+        while it solves; :func:`~workbench.runtime.threads.on_threads`), each on a program of
+        its own: a thread takes the next request as it becomes free, and a helper compiles its
+        program (0.2 to 0.4 s of Python, the first time per shape and process) while the
+        calling thread already solves. Every answer depends on its own problem only (see
+        :data:`FIRST`), whichever thread and program solve it, so it is the one a batch of that
+        request alone gives, bit for bit.
         """
-        slots = max(1, min(solver_threads(), len(requests)))
-        out: list[Answer | None] = [None] * len(requests)
-        errors: list[BaseException] = []
-        taken = iter(range(len(requests)))
-        lock = threading.Lock()
 
-        def work(k: int) -> None:
-            try:
-                prog = self._program(k)
-                while not errors:
-                    with lock:
-                        i = next(taken, None)
-                    if i is None:
-                        return
-                    phi, sign, quick = requests[i]
-                    out[i] = self._solve(prog, phi, sign, U, X, quick)
-            except BaseException as exc:  # handed to the calling thread
-                errors.append(exc)
+        def answer(prog: _Program, request: Request) -> Answer:
+            phi, sign, quick = request
+            return self._solve(prog, phi, sign, U, X, quick)
 
-        with warnings.catch_warnings():  # for every thread: the filters are the process's
-            warnings.simplefilter("ignore")
-            threads = [
-                threading.Thread(target=work, args=(k,), daemon=True) for k in range(1, slots)
-            ]
-            for t in threads:
-                t.start()
-            work(0)
-            for t in threads:
-                t.join()
-        if errors:
-            raise errors[0]
-        return [a for a in out if a is not None]
+        with warnings.catch_warnings():  # an inaccurate answer is screened and checked; the
+            warnings.simplefilter("ignore")  # filters are the process's, so every thread's
+            return on_threads(requests, solver_threads(), self._program, answer)
 
     def _solve(
         self, prog: _Program, phi: str, sign: int, U: np.ndarray, X: float, quick: bool

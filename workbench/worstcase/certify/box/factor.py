@@ -39,11 +39,7 @@ def box_plants(box: SubBox) -> list[SubBox]:
         SubBox(*((v, v) for v in values))
         for values in itertools.product(*(sorted({lo, hi}) for lo, hi in ranges.values()))
     ]
-    out: list[SubBox] = []
-    for b in [centre, *corners]:
-        if b not in out:
-            out.append(b)
-    return out
+    return list(dict.fromkeys([centre, *corners]))  # a zero-width axis repeats corners
 
 
 def box_factor(study: Any, box: SubBox, controller: str) -> dict[str, Any]:
@@ -55,13 +51,18 @@ def box_factor(study: Any, box: SubBox, controller: str) -> dict[str, Any]:
     from workbench.worstcase.certify.adaptive.windowed.floor import lowest_floor
 
     plants = box_plants(box)
-    none = {"c": DEFAULT_C, "largest_floor": None, "plants": 0}
+    none = {
+        "c": DEFAULT_C,
+        "largest_floor": None,
+        "plants": 0,
+        "chosen_by": "no compensator: c does not enter the loop",
+    }
     if controller != "mrac_smc":
-        return {**none, "chosen_by": "no compensator: c does not enter the loop"}
+        return none
     problems = [_centre_problem(study, b, controller)[0] for b in plants]
     smc = problems[0].loop.setup["controller"]["smc"]
     if not smc["enabled"] or not float(smc["eta"]) > 0:
-        return {**none, "chosen_by": "no compensator: c does not enter the loop"}
+        return none
     got = lowest_floor(problems, FLOOR_WINDOWS)
     if got is None:
         return {**none, "plants": len(plants), "chosen_by": "every floor unbounded: the default"}
