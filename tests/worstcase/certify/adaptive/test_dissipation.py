@@ -47,3 +47,55 @@ def test_an_infeasible_answer_is_refused(solver: Any, monkeypatch: pytest.Monkey
     monkeypatch.setattr(rs, "_attempt", lambda *_a, **_k: bad)
     assert rs.solve("phi_2", -1, np.array([1.0, 0.01, 0.05]), 0.5) is None
     assert rs.violated is not None and rs.violated > ds.VIOLATION
+
+
+def _value(got: Any, U: np.ndarray, X: float) -> float:
+    _, lam, nu = got
+    return max(ds.node_values(lam, nu, U**2, X**2, HORIZON))
+
+
+def test_the_unrefined_first_solve_bounds_as_tightly_as_the_refined_default(
+    solver: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """FIRST (no iterative refinement, regularisation 1e-10): proven, and its bound within the
+    solver's accuracy of CLARABEL's own refined solve of the same LMI (measured lower)."""
+    model, PL, _ = solver
+    U, X = np.array([1.0, 0.01, 0.05]), 0.5
+    first = ds.RateSolver(model, PL, horizon=HORIZON, segments=4).solve("phi_1", -1, U, X)
+    assert first is not None and ds.check_rate(model, "phi_1", -1, *first, PL, HORIZON)
+    defaults = (ds.FIRST[0], ds.FIRST[1], {"equilibrate_enable": False, **ds._DEFAULTS})
+    monkeypatch.setattr(ds, "FIRST", defaults)
+    refined = ds.RateSolver(model, PL, horizon=HORIZON, segments=4).solve("phi_1", -1, U, X)
+    assert refined is not None
+    assert _value(first, U, X) <= _value(refined, U, X) * (1 + 1e-4)
+
+
+def test_a_fallback_solves_with_clarabels_defaults(
+    solver: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """After a first solve, a fallback's CLARABEL object carries none of FIRST's settings."""
+    model, PL, _ = solver
+    rs = ds.RateSolver(model, PL, horizon=HORIZON, segments=4)
+    U, X = np.array([1.0, 0.01, 0.05]), 0.5
+    assert rs.solve("phi_2", 1, U, X) is not None  # FIRST, its solver object kept by cvxpy
+    real = rs._attempt
+    used: list[dict[str, Any]] = []
+
+    def refuse_first(prog: Any, M: Any, used_: Any, margin: Any, name: str, options: Any) -> Any:
+        if options is ds.FIRST[2]:
+            return None  # as if FIRST had failed: the fallbacks follow
+        got = real(prog, M, used_, margin, name, options)
+        settings = prog.problem._solver_cache["CLARABEL"].get_settings()
+        used.append(
+            {
+                "refinement": settings.iterative_refinement_enable,
+                "regularisation": settings.static_regularization_constant,
+                "equilibrate": settings.equilibrate_enable,
+            }
+        )
+        return got
+
+    monkeypatch.setattr(rs, "_attempt", refuse_first)
+    got = rs.solve("phi_2", 1, U, X)
+    assert got is not None and ds.check_rate(model, "phi_2", 1, *got, PL, HORIZON)
+    assert used and used[0] == {"refinement": True, "regularisation": 1e-8, "equilibrate": True}
