@@ -73,7 +73,9 @@ def test_the_unrefined_first_solve_bounds_as_tightly_as_the_refined_default(
 def test_a_fallback_solves_with_clarabels_defaults(
     solver: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """After a first solve, a fallback's CLARABEL object carries none of FIRST's settings."""
+    """Where FIRST fails, REFINED (unequilibrated, as FIRST) updates FIRST's CLARABEL object in
+    place, and solves with CLARABEL's defaults, not FIRST's settings; then the equilibrated
+    chain, also with the defaults."""
     model, PL, _ = solver
     rs = ds.RateSolver(model, PL, horizon=HORIZON, segments=4)
     U, X = np.array([1.0, 0.01, 0.05]), 0.5
@@ -81,21 +83,27 @@ def test_a_fallback_solves_with_clarabels_defaults(
     real = rs._attempt
     used: list[dict[str, Any]] = []
 
-    def refuse_first(prog: Any, M: Any, used_: Any, margin: Any, name: str, options: Any) -> Any:
-        if options is ds.FIRST[2]:
-            return None  # as if FIRST had failed: the fallbacks follow
-        got = real(prog, M, used_, margin, name, options)
-        settings = prog.problem._solver_cache["CLARABEL"].get_settings()
-        used.append(
-            {
-                "refinement": settings.iterative_refinement_enable,
-                "regularisation": settings.static_regularization_constant,
-                "equilibrate": settings.equilibrate_enable,
-            }
-        )
-        return got
+    def refuse(skip: tuple[Any, ...]) -> Any:
+        def attempt(prog: Any, M: Any, used_: Any, margin: Any, name: str, options: Any) -> Any:
+            if any(options is entry[2] for entry in skip):
+                return None  # as if this attempt had failed: the next one follows
+            got = real(prog, M, used_, margin, name, options)
+            settings = prog.problem._solver_cache["CLARABEL"].get_settings()
+            used.append(
+                {
+                    "refinement": settings.iterative_refinement_enable,
+                    "regularisation": settings.static_regularization_constant,
+                    "equilibrate": settings.equilibrate_enable,
+                }
+            )
+            return got
 
-    monkeypatch.setattr(rs, "_attempt", refuse_first)
-    got = rs.solve("phi_2", 1, U, X)
-    assert got is not None and ds.check_rate(model, "phi_2", 1, *got, PL, HORIZON)
-    assert used and used[0] == {"refinement": True, "regularisation": 1e-8, "equilibrate": True}
+        return attempt
+
+    defaults = {"refinement": True, "regularisation": 1e-8}
+    for skip, equilibrate in (((ds.FIRST,), False), ((ds.FIRST, ds.REFINED), True)):
+        used.clear()
+        monkeypatch.setattr(rs, "_attempt", refuse(skip))
+        got = rs.solve("phi_2", 1, U, X)
+        assert got is not None and ds.check_rate(model, "phi_2", 1, *got, PL, HORIZON)
+        assert used and used[0] == {**defaults, "equilibrate": equilibrate}

@@ -294,9 +294,10 @@ def test_a_batch_on_two_threads_gives_the_answers_of_one_solve_at_a_time(
 def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_back(
     study: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The first solve runs CLARABEL without its equilibration; an answer that the float
-    screen refuses there is solved again by the equilibrated chain, whose answer is kept and
-    passes the exact check. With *quick*, one attempt of that chain follows at most."""
+    """The first solve runs CLARABEL without its equilibration and unrefined; an answer that the
+    float screen refuses there is solved again unequilibrated with CLARABEL's refinement, whose
+    answer is kept and passes the exact check; one refused there too goes to the equilibrated
+    chain. With *quick*, one attempt of that chain follows at most."""
     from workbench.worstcase.certify.adaptive import dissipation
     from workbench.worstcase.certify.adaptive.dissipation import (
         RateSolver,
@@ -315,12 +316,17 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     real = dissipation.solve
 
     def spy(prob: Any, name: str, **opts: Any) -> None:
-        asked.append((name, opts.get("equilibrate_enable")))
+        asked.append(
+            (name, opts.get("equilibrate_enable"), opts.get("iterative_refinement_enable"))
+        )
         real(prob, name, **opts)
 
     monkeypatch.setattr(dissipation, "solve", spy)
     got = solver.solve(nm, 1, U, 0.1)
-    assert got is not None and asked == [("CLARABEL", False)]
+    first = ("CLARABEL", False, False)  # (solver, equilibrated, refined)
+    refined = ("CLARABEL", False, True)
+    equilibrated = ("CLARABEL", True, True)
+    assert got is not None and asked == [first]
     assert solver.violated is None
     screen = RateSolver.violation
     calls = {"n": 0}
@@ -332,15 +338,15 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     monkeypatch.setattr(RateSolver, "violation", first_refused)
     asked.clear()
     again = solver.solve(nm, 1, U, 0.1)
-    assert asked == [("CLARABEL", False), ("CLARABEL", True)]
+    assert asked == [first, refined]
     assert again is not None and check_rate(model, nm, 1, *again, PL, problem.horizon)
     monkeypatch.setattr(RateSolver, "violation", lambda *_a: 1.0)  # every answer refused
     asked.clear()
     assert solver.solve(nm, 1, U, 0.1, quick=True) is None
-    assert asked == [("CLARABEL", False), ("CLARABEL", True)] and solver.violated == 1.0
+    assert asked == [first, refined, equilibrated] and solver.violated == 1.0
     asked.clear()
     assert solver.solve(nm, 1, U, 0.1) is None  # the chain stops at its first refused answer
-    assert asked == [("CLARABEL", False), ("CLARABEL", True)]
+    assert asked == [first, refined, equilibrated]
 
 
 def test_flint_and_fractions_rechecks_agree_on_real_and_tampered_multipliers(

@@ -182,8 +182,25 @@ _DEFAULTS: dict[str, Any] = {
     "iterative_refinement_enable": True,
     "static_regularization_constant": 1e-8,
 }
-#: (relative safety margin, solver, solver options) tried in turn after :data:`FIRST` until one
-#: solves; an answer of these that the float screen refuses ends the attempts.
+#: Where :data:`FIRST` fails, the same unequilibrated solve with CLARABEL's defaults (the first
+#: solve before FIRST was unrefined). On badly conditioned storages the unrefined solve at the
+#: small regularisation stops with a ``NumericalError`` after about three iterations. Measured
+#: on the two-mode plant of ``tests/worstcase/certify/adaptive/test_model.py`` (the paper's
+#: controller on a plant with a second mode at 30 rad/s), where FIRST fails on nearly every
+#: storage LMI: its bounds are those of the settings before, bit for bit (``mrac_smc``
+#: 0.2384334, mrac 0.3217229 at dbar 1), at 18 % more time (47.7 s against 40.4 s and 30.2 s
+#: against 25.6 s, back to back, one solver thread). On the paper study, its truth plant and
+#: the coverage designs it is rarely needed.
+REFINED: tuple[float, str, dict[str, Any]] = (
+    1e-9,
+    "CLARABEL",
+    {"equilibrate_enable": False, **_DEFAULTS},
+)
+#: The unequilibrated attempts: an answer of theirs that the float screen refuses falls back to
+#: :data:`ATTEMPTS`.
+UNEQUILIBRATED = (FIRST, REFINED)
+#: (relative safety margin, solver, solver options) tried in turn after :data:`UNEQUILIBRATED`
+#: until one solves; an answer of these that the float screen refuses ends the attempts.
 ATTEMPTS: tuple[tuple[float, str, dict[str, Any]], ...] = (
     (1e-9, "CLARABEL", {"equilibrate_enable": True, **_DEFAULTS}),
     (1e-11, "CLARABEL", {"equilibrate_enable": True, **_DEFAULTS}),
@@ -272,7 +289,8 @@ class RateSolver:
     the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
     ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
     the exact check, or None when the solver fails. :data:`FIRST` is tried first, then
-    :data:`ATTEMPTS`; *quick* tries the first of these only (for when a fallback is at hand).
+    :data:`REFINED`, then :data:`ATTEMPTS`; *quick* tries the first of these only (for when a
+    fallback is at hand).
     Only the quadratic form, the weights and the margin change between solves; they are cvxpy
     parameters of a DPP problem, which cvxpy canonicalises at its first solve only, and so are
     the model's matrices: one problem is kept per shape (:func:`_program`) and serves every
@@ -359,7 +377,7 @@ class RateSolver:
         prog.hweights.value = h * weights
         prog.X2.value = X**2
         violated: float | None = None
-        attempts = (FIRST, *(ATTEMPTS[:1] if quick else ATTEMPTS))
+        attempts = (*UNEQUILIBRATED, *(ATTEMPTS[:1] if quick else ATTEMPTS))
         for i, (rel, solver, options) in enumerate(attempts):
             got = self._attempt(prog, M, used, rel * scale, solver, options)
             if got is None:
@@ -368,10 +386,11 @@ class RateSolver:
             if violation <= VIOLATION:
                 return got, violated
             # an inaccurate answer that the exact check would refuse: refuse it here, at the
-            # cost of a few eigenvalues instead of the validated re-check's seconds; FIRST's
-            # falls back to the equilibrated chain, which ends at its first refused answer
+            # cost of a few eigenvalues instead of the validated re-check's seconds; the
+            # unequilibrated attempts' fall back to the equilibrated chain, which ends at its
+            # first refused answer
             violated = violation
-            if i > 0:
+            if i >= len(UNEQUILIBRATED):
                 return None, violated
         return None, violated
 
