@@ -161,8 +161,9 @@ SOLVER_LIMITS: dict[str, dict[str, Any]] = {
 #: up to 1.2e-3), two looser by 6e-8 and one by 5.0e-4 (a re-centred claim on 16 windows:
 #: 0.195860 against 0.195762).
 #:
-#: Where it fails or its answer is refused (large weights, dbar = 400 in the tests),
-#: :data:`ATTEMPTS` follow, with CLARABEL's defaults. Each option is given explicitly: cvxpy
+#: Where it fails or its answer is refused (badly conditioned storages; large weights, dbar =
+#: 400 in the tests), :data:`REFINED` and then :data:`ATTEMPTS` follow, with CLARABEL's
+#: defaults. Each option is given explicitly: cvxpy
 #: keeps CLARABEL's solver object between solves and reuses its settings, and CLARABEL builds a
 #: new one where the equilibration setting changes (it refuses to update that setting in
 #: place). Without equilibration an updated solver gives the very bits of a fresh one
@@ -289,8 +290,8 @@ class RateSolver:
     the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
     ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
     the exact check, or None when the solver fails. :data:`FIRST` is tried first, then
-    :data:`REFINED`, then :data:`ATTEMPTS`; *quick* tries the first of these only (for when a
-    fallback is at hand).
+    :data:`REFINED`, then :data:`ATTEMPTS`; *quick* tries only the first of :data:`ATTEMPTS`
+    (for when a fallback is at hand).
     Only the quadratic form, the weights and the margin change between solves; they are cvxpy
     parameters of a DPP problem, which cvxpy canonicalises at its first solve only, and so are
     the model's matrices: one problem is kept per shape (:func:`_program`) and serves every
@@ -386,9 +387,9 @@ class RateSolver:
             if violation <= VIOLATION:
                 return got, violated
             # an inaccurate answer that the exact check would refuse: refuse it here, at the
-            # cost of a few eigenvalues instead of the validated re-check's seconds; the
-            # unequilibrated attempts' fall back to the equilibrated chain, which ends at its
-            # first refused answer
+            # cost of a few eigenvalues instead of the validated re-check's seconds; after a
+            # refused unequilibrated answer the next attempt follows, while the equilibrated
+            # chain ends at its first refused answer
             violated = violation
             if i >= len(UNEQUILIBRATED):
                 return None, violated
