@@ -311,6 +311,17 @@ SPECS: dict[str, Spec] = {
 }
 
 
+#: Result kind -> the further figures the report draws from it, each ``(module, drawing
+#: function)``, cached under the function's name (:func:`named`). The run's workers draw them
+#: with the step's own figure (:func:`prerender`): drawn at rendering time instead, after the
+#: last step, the four of the default study took 2.6 s of a cold run's serial tail.
+NAMED: dict[str, tuple[tuple[str, str], ...]] = {
+    "worstcase_bounds": (("bounds", "bracket_figure"), ("bounds", "region_figure")),
+    "design": (("redesign", "pareto_figure"),),
+    "redesign-scenarios": (("redesign", "overlay_figure"),),
+}
+
+
 def for_result(
     paths: ReportPaths,
     *,
@@ -349,17 +360,46 @@ DRAWING_MODULES = (
 
 
 def preload() -> None:
-    """Import every figure module of :data:`SPECS` and what drawing needs.
+    """Import every figure module of :data:`SPECS` and :data:`NAMED` and what drawing needs.
 
     ``workbench run`` calls it once before forking the processes that compute its steps (each
     draws its step's figure, :func:`prerender`), so that matplotlib is imported once per run
     instead of once per step.
     """
-    for name in (*DRAWING_MODULES, *(f"workbench.figures.{s.module}" for s in SPECS.values())):
+    modules = {*(s.module for s in SPECS.values()), *(m for f in NAMED.values() for m, _ in f)}
+    for name in (*DRAWING_MODULES, *(f"workbench.figures.{m}" for m in sorted(modules))):
         importlib.import_module(name)
 
 
+def named(
+    paths: ReportPaths,
+    *,
+    module: str,
+    name: str,
+    step: str,
+    result: Result | None,
+    digest: str,
+    alt: str = "",
+    caption: str = "",
+) -> Embedded | Missing:
+    """The figure that *module*'s function *name* draws of a step's result (see :data:`NAMED`)."""
+    return figure(
+        paths,
+        module=module,
+        step=step,
+        result=result,
+        digest=digest,
+        alt=alt,
+        caption=caption,
+        names=(name,),
+        tag=name,
+    )
+
+
 def prerender(paths: ReportPaths, step: str, result: Result, digest: str) -> None:
-    """Draw a freshly computed step's figure into the cache (so rendering only embeds it)."""
+    """Draw a freshly computed step's figures into the cache (so rendering only embeds them):
+    its own (:data:`SPECS`) and the further ones the report draws of it (:data:`NAMED`)."""
     if result.kind in SPECS:
         for_result(paths, step=step, result=result, digest=digest)
+    for module, name in NAMED.get(result.kind, ()):
+        named(paths, module=module, name=name, step=step, result=result, digest=digest)

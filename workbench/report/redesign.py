@@ -21,16 +21,15 @@ PARAMETERS = ("p0", "zeta_m", "omega_m", "lam", "eta", "a", "gamma_scale", "thet
 def _figure(run: SavedRun, step: str, module_name: str, draw: str, alt: str, caption: str) -> Any:
     saved = run.first(step)
     entry = run.manifest["steps"].get(step, {})
-    return figures.figure(
+    return figures.named(
         run.paths,
         module=module_name,
+        name=draw,
         step=step,
         result=None if saved is None else saved.result,
         digest=entry.get("digest", ""),
         alt=alt,
         caption=caption,
-        names=(draw,),
-        tag=draw,
     )
 
 

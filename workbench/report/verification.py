@@ -252,16 +252,15 @@ def bounds(run: SavedRun) -> dict[str, Any] | None:
     digest = entry.get("digest", "")
 
     def draw(name: str, alt: str, caption: str) -> Any:
-        return figures.figure(
+        return figures.named(
             run.paths,
             module="bounds",
+            name=name,
             step=BOUNDS_STEP,
             result=step.result,
             digest=digest,
             alt=alt,
             caption=caption,
-            names=(name,),
-            tag=name,
         )
 
     claim = d.get("claim") or {}
