@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from workbench.study.model import load_study, with_overrides
+from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive import dissipation as ds
 from workbench.worstcase.certify.adaptive.model import build_model
 from workbench.worstcase.problem import build_problem
@@ -58,13 +59,18 @@ def test_the_unrefined_first_solve_bounds_as_tightly_as_the_refined_default(
     solver: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """FIRST (no iterative refinement, regularisation 1e-10): proven, and its bound within the
-    solver's accuracy of CLARABEL's own refined solve of the same LMI (measured lower)."""
+    solver's accuracy of CLARABEL's own refined solve of the same LMI (on the paper study's
+    storages measured lower, here 7e-7 higher)."""
     model, PL, _ = solver
     U, X = np.array([1.0, 0.01, 0.05]), 0.5
     first = ds.RateSolver(model, PL, horizon=HORIZON, segments=4).solve("phi_1", -1, U, X)
     assert first is not None and ds.check_rate(model, "phi_1", -1, *first, PL, HORIZON)
-    defaults = (ds.FIRST[0], ds.FIRST[1], {"equilibrate_enable": False, **ds._DEFAULTS})
-    monkeypatch.setattr(ds, "FIRST", defaults)
+    defaults = (
+        attempts.FIRST[0],
+        attempts.FIRST[1],
+        {"equilibrate_enable": False, **attempts._DEFAULTS},
+    )
+    monkeypatch.setattr(attempts, "FIRST", defaults)
     refined = ds.RateSolver(model, PL, horizon=HORIZON, segments=4).solve("phi_1", -1, U, X)
     assert refined is not None
     assert _value(first, U, X) <= _value(refined, U, X) * (1 + 1e-4)
@@ -101,7 +107,10 @@ def test_a_fallback_solves_with_clarabels_defaults(
         return attempt
 
     defaults = {"refinement": True, "regularisation": 1e-8}
-    for skip, equilibrate in (((ds.FIRST,), False), ((ds.FIRST, ds.REFINED), True)):
+    for skip, equilibrate in (
+        ((attempts.FIRST,), False),
+        ((attempts.FIRST, attempts.REFINED), True),
+    ):
         used.clear()
         monkeypatch.setattr(rs, "_attempt", refuse(skip))
         got = rs.solve("phi_2", 1, U, X)

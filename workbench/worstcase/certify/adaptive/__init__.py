@@ -3,9 +3,11 @@
 :mod:`~workbench.worstcase.certify.adaptive.model` (the loop's error model, exact over the
 rationals), :mod:`~workbench.worstcase.certify.adaptive.fidelity` (the proof that the model is
 the loop), :mod:`~workbench.worstcase.certify.adaptive.dissipation` (the Lyapunov weight and the
-dissipation rate), :mod:`~workbench.worstcase.certify.adaptive.excursion` (the parameter excursion's
-fixed point), :mod:`~workbench.worstcase.certify.adaptive.search` (the search over the certificate's
-free parameters, :func:`~workbench.worstcase.certify.adaptive.search.adaptive_bound`) and
+dissipation rate, solved with the settings of
+:mod:`~workbench.worstcase.certify.adaptive.attempts`),
+:mod:`~workbench.worstcase.certify.adaptive.excursion` (the parameter excursion's fixed point),
+:mod:`~workbench.worstcase.certify.adaptive.search` (the search over the certificate's free
+parameters, :func:`~workbench.worstcase.certify.adaptive.search.adaptive_bound`) and
 :mod:`~workbench.worstcase.certify.adaptive.recheck` (the independent re-check).
 """
 

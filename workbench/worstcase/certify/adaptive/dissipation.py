@@ -54,6 +54,7 @@ from workbench.runtime.lru import kept
 from workbench.runtime.threads import on_threads, solver_threads
 from workbench.verify.exact import definiteness, qmat, qnum, sym
 from workbench.verify.lmi import solve
+from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
 from workbench.worstcase.certify.certificate import CHECK_FAILED, UNSTABLE, Failed
 
@@ -124,89 +125,7 @@ def state_coefficients(B: np.ndarray, PL: np.ndarray, alpha: float, horizon: flo
 
 
 SEGMENTS = 5
-# Iteration caps: an infeasible or ill-posed weighting otherwise costs SCS its default 1e5
-# iterations (minutes); a solve that stops at the cap is just a failed proposal.
-SOLVER_LIMITS: dict[str, dict[str, Any]] = {
-    "CLARABEL": {"max_iter": 200},
-    "SCS": {"max_iters": 5000},
-}
 
-
-#: The first solve: CLARABEL without its Ruiz equilibration, without iterative refinement and
-#: with a static regularisation of 1e-10 instead of its default 1e-8.
-#:
-#: *Equilibration.* Measured on the 64 designs of ``certified_coverage``, the paper study's
-#: adaptive loops (mrac and ``mrac_smc`` at dbar 0.25 to 2), the truth plant's ``mrac_smc`` and
-#: the tests' tiny study: without it a storage LMI takes about 35 % fewer iterations (17.6
-#: against 27.3 on the paper study's windowed storages) and the certificates 25 to 40 % less
-#: time, and most bounds got tighter. On the truth plant's windowed storages, which the
-#: equilibrated solve refuses as inaccurate, it is the one that solves.
-#:
-#: *Refinement and regularisation.* CLARABEL perturbs the diagonal of its KKT system by the
-#: static regularisation and corrects each solve by iterative refinement, about 40 % of a
-#: solve's time. With the perturbation a hundred times smaller the unrefined solves are
-#: accurate enough: on the paper study's storage LMIs of ``mrac_smc`` at dbar 2 (one per
-#: length N = 1, 8, 16) a solve takes 0.69 to 0.71 of the time and its optimum is lower by
-#: 1.6e-5 to 2.0e-4 relative. Refinement off at the default 1e-8 takes 0.51 to 0.63 of the
-#: time, but its optima are higher by 2.6e-5 to 1.6e-4, and four of the six paper-study bounds
-#: and both truth-plant bounds below got looser; at 1e-12 the optima are lower by up to 5.1e-4
-#: but a solve takes 0.83 to 0.99 of the time; at 1e-11 five of the six bounds lie between
-#: those of 1e-8 and 1e-10. Measured against the settings before (equilibration off only),
-#: cold, on one solver thread: the paper study's six adaptive certificates (mrac and
-#: ``mrac_smc`` at dbar 0.5, 1 and 2) take 36.6 s instead of 44.1 s, and every bound is tighter
-#: (mrac at dbar 2 0.460022 -> 0.459927, ``mrac_smc`` at dbar 1 0.1713142 -> 0.1713140); the
-#: truth plant's ``mrac_smc`` 0.0446101 -> 0.0446047 and mrac 0.0551321 -> 0.0551279;
-#: ``certified_coverage`` takes 238 s instead of 471 s (the median certificate 5.9 s instead
-#: of 11.2 s, the longest 10.1 s instead of 23.4 s), all 64 certified, 61 bounds tighter (by
-#: up to 1.2e-3), two looser by 6e-8 and one by 5.0e-4 (a re-centred claim on 16 windows:
-#: 0.195860 against 0.195762).
-#:
-#: Where it fails or its answer is refused (badly conditioned storages; large weights, dbar =
-#: 400 in the tests), :data:`REFINED` and then :data:`ATTEMPTS` follow, with CLARABEL's
-#: defaults. Each option is given explicitly: cvxpy
-#: keeps CLARABEL's solver object between solves and reuses its settings, and CLARABEL builds a
-#: new one where the equilibration setting changes (it refuses to update that setting in
-#: place). Without equilibration an updated solver gives the very bits of a fresh one
-#: (measured, and tested on two threads), so each answer depends on its own problem only.
-FIRST: tuple[float, str, dict[str, Any]] = (
-    1e-9,
-    "CLARABEL",
-    {
-        "equilibrate_enable": False,
-        "iterative_refinement_enable": False,
-        "static_regularization_constant": 1e-10,
-    },
-)
-#: CLARABEL's own defaults for what :data:`FIRST` changes, stated so that no solver object
-#: carries FIRST's settings into a fallback.
-_DEFAULTS: dict[str, Any] = {
-    "iterative_refinement_enable": True,
-    "static_regularization_constant": 1e-8,
-}
-#: Where :data:`FIRST` fails, the same unequilibrated solve with CLARABEL's defaults (the first
-#: solve before FIRST was unrefined). On badly conditioned storages the unrefined solve at the
-#: small regularisation stops with a ``NumericalError`` after about three iterations. Measured
-#: on the two-mode plant of ``tests/worstcase/certify/adaptive/test_model.py`` (the paper's
-#: controller on a plant with a second mode at 30 rad/s), where FIRST fails on nearly every
-#: storage LMI: its bounds are those of the settings before, bit for bit (``mrac_smc``
-#: 0.2384334, mrac 0.3217229 at dbar 1), at 18 % more time (47.7 s against 40.4 s and 30.2 s
-#: against 25.6 s, back to back, one solver thread). On the paper study, its truth plant and
-#: the coverage designs it is rarely needed.
-REFINED: tuple[float, str, dict[str, Any]] = (
-    1e-9,
-    "CLARABEL",
-    {"equilibrate_enable": False, **_DEFAULTS},
-)
-#: The unequilibrated attempts: an answer of theirs that the float screen refuses falls back to
-#: :data:`ATTEMPTS`.
-UNEQUILIBRATED = (FIRST, REFINED)
-#: (relative safety margin, solver, solver options) tried in turn after :data:`UNEQUILIBRATED`
-#: until one solves; an answer of these that the float screen refuses ends the attempts.
-ATTEMPTS: tuple[tuple[float, str, dict[str, Any]], ...] = (
-    (1e-9, "CLARABEL", {"equilibrate_enable": True, **_DEFAULTS}),
-    (1e-11, "CLARABEL", {"equilibrate_enable": True, **_DEFAULTS}),
-    (1e-9, "SCS", {}),
-)
 #: Largest relative float violation of the inequalities an answer may have: well above
 #: rounding, far below the 1e-6 to 3e-5 of the "inaccurate" answers CLARABEL gives on the truth
 #: plant's windowed storages, which the exact check refuses.
@@ -289,8 +208,9 @@ class RateSolver:
     :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
     the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
     ``(N, 3)``, ``nu`` ``(N + 1,)``), with a small safety margin so that the rounded numbers pass
-    the exact check, or None when the solver fails. :data:`FIRST` is tried first, then
-    :data:`REFINED`, then :data:`ATTEMPTS`; *quick* tries only the first of :data:`ATTEMPTS`
+    the exact check, or None when the solver fails. The CLARABEL settings are tried in the order
+    of :func:`~workbench.worstcase.certify.adaptive.attempts.chain`; *quick* tries only the first
+    of :data:`~workbench.worstcase.certify.adaptive.attempts.ATTEMPTS`
     (for when a fallback is at hand).
     Only the quadratic form, the weights and the margin change between solves; they are cvxpy
     parameters of a DPP problem, which cvxpy canonicalises at its first solve only, and so are
@@ -317,9 +237,11 @@ class RateSolver:
         self.horizon = horizon
         self._A, self._B = np.asarray(A, float), np.asarray(B, float)
         self._progs: dict[int, _Program] = {}
-        self._prog = prog = self._program(0)
-        self.P, self.lam, self.nu = prog.P, prog.lam, prog.nu
-        self.problem = prog.problem
+
+    @property
+    def problem(self) -> cp.Problem:
+        """The cvxpy problem this solver solves on the calling thread (its shape's, shared)."""
+        return self._program(0).problem
 
     def _program(self, slot: int) -> _Program:
         """Thread *slot*'s program (each slot is only ever taken by one thread at a time)."""
@@ -348,7 +270,8 @@ class RateSolver:
         its own: a thread takes the next request as it becomes free, and a helper compiles its
         program (0.2 to 0.4 s of Python, the first time per shape and process) while the
         calling thread already solves. Every answer depends on its own problem only (see
-        :data:`FIRST`), whichever thread and program solve it, so it is the one a batch of that
+        :data:`~workbench.worstcase.certify.adaptive.attempts.FIRST`), whichever thread and
+        program solve it, so it is the one a batch of that
         request alone gives, bit for bit.
         """
 
@@ -378,8 +301,8 @@ class RateSolver:
         prog.hweights.value = h * weights
         prog.X2.value = X**2
         violated: float | None = None
-        attempts = (*UNEQUILIBRATED, *(ATTEMPTS[:1] if quick else ATTEMPTS))
-        for i, (rel, solver, options) in enumerate(attempts):
+        tried, unequilibrated = attempts.chain(quick)
+        for i, (rel, solver, options) in enumerate(tried):
             got = self._attempt(prog, M, used, rel * scale, solver, options)
             if got is None:
                 continue
@@ -391,7 +314,7 @@ class RateSolver:
             # refused unequilibrated answer the next attempt follows, while the equilibrated
             # chain ends at its first refused answer
             violated = violation
-            if i >= len(UNEQUILIBRATED):
+            if i >= unequilibrated:
                 return None, violated
         return None, violated
 
@@ -408,7 +331,7 @@ class RateSolver:
         prog.M.value = M
         prog.margin.value = margin
         try:
-            solve(prog.problem, solver, **SOLVER_LIMITS[solver], **options)
+            solve(prog.problem, solver, **attempts.SOLVER_LIMITS[solver], **options)
         except cp.SolverError:
             return None
         Ps = [P.value for P in prog.P if P.value is not None]
