@@ -145,7 +145,7 @@ def falsification_peer(study: Study | None = None, budget: int | None = None) ->
     study = study or load_study()
     budget = budget or study.worstcase.budget
     problem = build_problem(study, controller="fixed", objective="peak")
-    problem.fast_simulator  # compile (or load) once, outside both timings  # noqa: B018
+    problem.plain_simulator  # compile (or load) once, outside both timings  # noqa: B018
     t0 = time.perf_counter()
     ours = global_search(problem, budget=budget)
     workbench_s = time.perf_counter() - t0

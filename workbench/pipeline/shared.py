@@ -72,7 +72,9 @@ CACHE_SUBDIR = "certificates"
 SUFFIX = ".cert"
 #: Problem fields that are not numbers of the problem: CasADi functions built from the
 #: numbers by the code, and the build's own timing.
-NOT_NUMBERS = frozenset({"simulator", "fast_factory", "extra", "rhs", "compensator"})
+NOT_NUMBERS = frozenset(
+    {"simulator", "fast_factory", "plain_factory", "extra", "rhs", "compensator"}
+)
 _WARNED: set[str] = set()
 
 

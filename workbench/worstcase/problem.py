@@ -96,11 +96,23 @@ class WorstCaseProblem:
     grid_method: str = "user"
     fast_factory: Callable[[], ca.Function] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    plain_factory: Callable[[], ca.Function] | None = None
 
     @cached_property
     def fast_simulator(self) -> ca.Function:
-        """The compiled (JIT, first derivatives) simulator if available, else ``simulator``."""
+        """The compiled (JIT, first derivatives) simulator if available, else ``simulator``:
+        what the gradient method differentiates."""
         return self.fast_factory() if self.fast_factory is not None else self.simulator
+
+    @cached_property
+    def plain_simulator(self) -> ca.Function:
+        """What :meth:`simulate` runs: :attr:`fast_simulator` once it is built (a gradient
+        search builds it first), else the compiled simulator without derivatives, a fifth of
+        its compile time (the searches that only simulate, and the exact optimum of a linear
+        loop, never differentiate), else ``simulator``. The forward code is the same."""
+        if "fast_simulator" in self.__dict__ or self.plain_factory is None:
+            return self.fast_simulator
+        return self.plain_factory()
 
     @property
     def n_cells(self) -> int:
@@ -174,7 +186,7 @@ class WorstCaseProblem:
 
     def simulate(self, d: np.ndarray) -> Response:
         """Simulate the loop under cell values *d* with the fixed-step integrator."""
-        out = self.fast_simulator(
+        out = self.plain_simulator(
             x0=self.loop.x0,
             d=self.expand(d),
             r=np.zeros((1, self.n_steps)),
@@ -185,7 +197,7 @@ class WorstCaseProblem:
 
     def states(self, d: np.ndarray) -> np.ndarray:
         """The loop's states after every step under *d* (``nx x n_steps``)."""
-        out = self.fast_simulator(
+        out = self.plain_simulator(
             x0=self.loop.x0,
             d=self.expand(d),
             r=np.zeros((1, self.n_steps)),
@@ -197,8 +209,13 @@ class WorstCaseProblem:
         """The same problem (same compiled simulators) with another disturbance bound."""
         from dataclasses import replace
 
-        fast = self.fast_simulator
-        return replace(self, dbar=float(dbar), fast_factory=lambda: fast)
+        def fast() -> ca.Function:
+            return self.fast_simulator
+
+        def plain() -> ca.Function:
+            return self.plain_simulator
+
+        return replace(self, dbar=float(dbar), fast_factory=fast, plain_factory=plain)
 
     def value(self, traj: Response) -> float:
         """The objective (to maximise) of a simulated trajectory."""
@@ -375,10 +392,12 @@ def build_problem(
     sim = (simulator or _default_simulator)(loop, dt=dt, n_steps=n_steps)
     use_jit = study.simulation.jit if jit is None else jit
     fast: Callable[[], ca.Function] | None = None
+    plain: Callable[[], ca.Function] | None = None
     if simulator is None and use_jit:
         from workbench.sim.integrators import rk4_simulator
 
         fast = partial(rk4_simulator, loop, dt=dt, n_steps=n_steps, jit=True)
+        plain = partial(fast, jit_derivatives=False)
 
     omegas = tuple(getattr(loop.plant, "natural_frequencies_rad_s", ()) or ())
     return WorstCaseProblem(
@@ -401,6 +420,7 @@ def build_problem(
         grid_method=cells.method,
         fast_factory=fast,
         extra={"build_s": time.perf_counter() - t0, "grid": cells.to_dict()},
+        plain_factory=plain,
     )
 
 

@@ -10,6 +10,7 @@ import pytest
 import scipy.linalg
 
 from workbench.errors import ParameterError
+from workbench.sim.jit import compile as jit
 from workbench.study.model import with_overrides
 from workbench.worstcase.grid import NONLINEAR_GRID, NONLINEAR_PHASE_PER_CELL
 from workbench.worstcase.linear import bounds
@@ -50,9 +51,17 @@ def test_ocp_reaches_l1_bound(linear: Any, fake: Any) -> None:
     assert out.best_value <= exact * (1 + 1e-6)
     assert out.best_value >= 0.999 * exact
     assert out.best_value == pytest.approx(on_grid, rel=1e-6)  # the grid optimum itself
-    assert np.mean(np.sign(out.best_d) == sign) > 0.98  # bang-bang, sign of h(T - t)
-    # a verified linear loop: the affine target's box optimum is one sign step from rest
-    assert out.details["solver"] == "sign" and out.gradients == 2
+    # a verified linear loop: the box optimum dbar sign(g) from the exact cell coefficients,
+    # simulated once, no gradient
+    assert out.details["solver"] == "exact_linear"
+    assert out.gradients == 0 and out.simulations == 1
+    assert np.array_equal(out.best_d, np.where(sign != 0, sign, 1.0))
+    # a second method: the sign-of-gradient ascent (adjoint sweeps of the integrator) reaches
+    # the same vertex in one step and confirms it with a second gradient
+    ascent = solve_ocp(_problem(linear, fake), budget=60, starts=2, solver="sign")
+    assert ascent.details["solver"] == "sign" and ascent.gradients == 2
+    assert np.mean(np.sign(ascent.best_d) == sign) > 0.98  # bang-bang, sign of h(T - t)
+    assert ascent.best_value == pytest.approx(out.best_value, rel=1e-9)
     ipopt = solve_ocp(_problem(linear, fake), budget=60, starts=1, solver="ipopt")
     assert ipopt.details["solver"] == "ipopt"
     assert ipopt.best_value == pytest.approx(on_grid, rel=1e-6)
@@ -359,3 +368,31 @@ def test_the_objective_read_into_numpy_is_casadis_own_answer(linear: Any, fake: 
     assert np.array_equal(fun.last.y, np.array(y_dm).ravel())
     assert np.array_equal(fun.last.x_final, np.array(xf_dm).ravel())
     assert np.any(g != 0) and tracker.simulations == 1
+
+
+@pytest.mark.skipif(jit.compiler() is None, reason="no C compiler")
+def test_simulating_compiles_no_derivatives_until_a_gradient_is_taken(
+    small_study: Any, tmp_path: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path))
+    study = with_overrides(small_study, {"worstcase.horizon": 0.5})
+    problem = build_problem(study, controller="open_loop", objective="peak", jit=True)
+    # the exact optimum of a linear loop only simulates: one library, without derivatives
+    out = solve_ocp(problem, budget=10, starts=1)
+    assert out.details["solver"] == "exact_linear" and out.simulations == 1
+    assert "fast_simulator" not in problem.__dict__
+    assert len(list((tmp_path / "jit").glob("*.so"))) == 1
+    plain = problem.simulate(out.best_d)
+    # a problem with another dbar shares the simulator it has
+    assert problem.with_dbar(0.5).plain_simulator is problem.plain_simulator
+    # the gradient method compiles the derivatives; its forward code gives the same bits
+    ascent = solve_ocp(problem, budget=10, starts=1, solver="sign")
+    assert ascent.gradients == 2 and "fast_simulator" in problem.__dict__
+    assert len(list((tmp_path / "jit").glob("*.so"))) == 2
+    # a problem that differentiates first simulates with that same library
+    other = build_problem(study, controller="open_loop", objective="peak", jit=True)
+    solve_ocp(other, budget=10, starts=1, solver="sign")
+    assert other.plain_simulator is other.fast_simulator
+    again = other.simulate(out.best_d)
+    assert np.array_equal(again.y, plain.y) and np.array_equal(again.x_final, plain.x_final)
+    assert ascent.best_value == pytest.approx(out.best_value, rel=1e-9)

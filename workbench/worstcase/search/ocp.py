@@ -14,11 +14,15 @@ sign of the target does not matter.
 Solvers (``solver="auto"`` picks):
 
 * peak or final value of a loop that :func:`~workbench.worstcase.linear.bounds.linearise` verifies
-to be
-  linear, with no rate or energy bound: :math:`y(t_k)` is affine in :math:`d` and the feasible set
-  a box, so the optimum is the vertex :math:`\bar d\,\mathrm{sign}(\nabla_d y(t_k))`: the
-  sign-of-gradient ascent below reaches it in one step and confirms it with a second gradient
-  (two adjoint sweeps, however fine the grid);
+  to be linear, with no rate or energy bound: :math:`y(t_k)` is linear in :math:`d` and the
+  feasible set a box, so the optimum is the vertex :math:`\bar d\,\mathrm{sign}(g)` of the
+  coefficients :math:`g_j` of the cells, at the end of the horizon (from rest, a later
+  :math:`t_k` sums the same coefficients over more cells). The coefficients are the loop's
+  impulse response integrated exactly over each cell
+  (:func:`~workbench.worstcase.linear.bounds.l1_grid`, matrix exponentials, no gradient and so
+  no compiled derivatives), and the signal is simulated once (``exact_linear``). The
+  sign-of-gradient ascent below (``solver="sign"``) reaches the same vertex in one step and
+  confirms it with a second gradient (two adjoint sweeps through the compiled derivatives);
 * peak or final value of another linear loop (``open_loop``, ``fixed``, ``ideal``), and any problem
   with rate or energy bounds: IPOPT with the exact Hessian (for a linear loop's ``y(t_k)`` it is
   zero and IPOPT converges in about ten iterations) or otherwise L-BFGS (``limited-memory``), the
@@ -44,7 +48,7 @@ import numpy as np
 
 from workbench.runtime.interrupts import deferred_interrupt
 from workbench.sim.integrators import evaluate
-from workbench.worstcase.linear.bounds import linearise
+from workbench.worstcase.linear.bounds import l1_grid, linearise
 from workbench.worstcase.problem import (
     BudgetExhausted,
     Response,
@@ -134,6 +138,38 @@ def _sign_ascent(
         if not accepted:
             break
     return {"solver": "sign", "iterations": iterations, "target": J}
+
+
+def _exact_linear(problem: WorstCaseProblem, tracker: Tracker) -> SearchOutcome | None:
+    """The worst signal of a verified-linear loop (peak or final value, only ``|d| <= dbar``):
+    ``dbar sign(g)`` from the exact cell coefficients of ``y(T)``, simulated once; None where
+    the loop is not verified linear or the cells differ from the problem's."""
+    lin = linearise(problem.loop)
+    if lin is None:
+        return None
+    _, sign = l1_grid(lin, horizon=problem.horizon, grid=problem.grid)
+    if sign.size != problem.n_cells:
+        return None
+    interrupted = False
+    try:
+        target = tracker.evaluate(problem.dbar * np.where(sign != 0, sign, 1.0))
+    except BudgetExhausted:
+        target = math.nan
+    except KeyboardInterrupt:
+        interrupted, target = True, math.nan
+    info = {
+        "solver": "exact_linear",
+        "iterations": 0,
+        "target": target,
+        "target_time_s": float(problem.times[-1]),
+        "best_so_far": tracker.best_value,
+    }
+    return SearchOutcome.from_tracker(
+        "ocp",
+        tracker,
+        interrupted=interrupted,
+        details={"solver": "exact_linear", "starts": [info]},
+    )
 
 
 def _ipopt(
@@ -245,6 +281,10 @@ def solve_ocp(
             use = "ipopt" if (smooth_linear or problem.constrained) else "sign"
     if use == "sign" and problem.constrained:
         use = "ipopt"  # the bang-bang update ignores rate and energy bounds
+    if solver == "auto" and use == "sign" and problem.linear:
+        vertex = _exact_linear(problem, tracker)
+        if vertex is not None:
+            return vertex
     runs: list[dict[str, Any]] = []
     interrupted = False
     used_targets: set[int] = set()
