@@ -68,7 +68,7 @@ def _mutate(path: str, value: object) -> dict:
             "worstcase.region_certified",
             [1.0, 0.7],
             "worstcase.region_certified is invalid: must be distinct values among 0.25, 0.5, 1, "
-            "1.5, 2, 3, 4",
+            "1.5, 2, 2.5, 3, 4",
         ),
         ("worstcase.region_certified", [2.0, 2.0], "must be distinct values among 0.25"),
         # horizon / grid overflows to inf: refused, not an OverflowError from round(inf)

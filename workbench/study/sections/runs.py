@@ -81,7 +81,7 @@ class Scenario(StudyModel):
 
 #: The dbar values of the report's certified-region figure (the found worst and the certified
 #: bound of every controller against dbar).
-REGION_DBARS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
+REGION_DBARS = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0)
 
 
 class WorstCase(StudyModel):

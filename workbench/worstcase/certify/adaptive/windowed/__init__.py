@@ -4,7 +4,9 @@
 and the assumptions), :mod:`~workbench.worstcase.certify.adaptive.windowed.search` (the float
 search, :func:`~workbench.worstcase.certify.adaptive.windowed.search.windowed_bound`),
 :mod:`~workbench.worstcase.certify.adaptive.windowed.floor` (a floor under every claim the
-search can give, which decides what is not searched) and
+search can give, which decides what is not searched),
+:mod:`~workbench.worstcase.certify.adaptive.windowed.continuation` (the search carried up from
+a smaller dbar where a cold start diverges) and
 :mod:`~workbench.worstcase.certify.adaptive.windowed.recheck` (the validated re-check).
 """
 

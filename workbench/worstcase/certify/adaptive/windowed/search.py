@@ -101,6 +101,11 @@ FIRST_C = True
 #: against 85.1 s) for a 1.3 % tighter chosen bound; at 2 % its time and bounds are as before.
 FLOOR_C = True
 FLOOR_PROMISE = 2e-2
+#: Where no claim closed and no other method bounds the loop (the single fixed point did not
+#: close), the search on the finest count is carried up from a smaller dbar that closes, at the
+#: ``c`` with the lowest floor (:mod:`~workbench.worstcase.certify.adaptive.windowed.continuation`).
+#: Measured on the paper study (dbar where the cold search diverges): see that module.
+CONTINUE = True
 INFLATE = 1e-4
 MAX_ITER = 400
 
@@ -354,7 +359,9 @@ def windowed_bound(
     tightest is at least as tight (measured: see :data:`FIRST_C`). Last, on every count, the
     ``c`` with the lowest floor (:func:`lowest_floor`, found on the first count) where it
     promises to tighten the claims or none closed (:data:`FLOOR_C`; listed in the scan with its
-    ``lowest_floor``).
+    ``lowest_floor``). Where nothing was certified, *descend* is set and there is no *beat*,
+    the finest count's search is carried up from a smaller dbar (:data:`CONTINUE`; the claims at
+    ``problem.dbar`` re-checked like the others, ``details["continuation"]`` saying from where).
     """
     t0 = time.perf_counter()
     if problem.controller not in ("mrac", "mrac_smc"):
@@ -408,19 +415,47 @@ def windowed_bound(
             if fine != count and not centre:  # the finer cut closes no tighter: as before
                 centre = _recentred(problem, found[0], count, scan, ceiling)
             found = sorted(centre + found, key=lambda f: f[0])
-        for peak, (w, claimed, info, PL, alpha) in found:
-            wall = time.perf_counter() - t0
-            cert = _candidate(problem, w, claimed, info, PL, alpha, scan, wall)
-            check = recheck_windowed(problem, cert)
-            if not (check.ok and check.bound is not None):
-                reasons.append(f"{w.windows} windows: validated re-check failed: {check.reason}")
-                continue
-            cand: dict[str, float | None] = {
-                f"{METHOD} (float)": peak if problem.objective in ("peak", "final") else None,
-                METHOD: check.bound,
-            }
-            return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
+        cert = _first_certified(problem, found, scan, reasons, t0)
+        if cert is not None:
+            return cert
+    if CONTINUE and descend and beat is None:  # no claim closed and no other bound: carry one
+        from workbench.worstcase.certify.adaptive.windowed.continuation import continued
+
+        count = windows[-1]
+        lowest = lowest_floor(problem, count) if smc else None
+        for c in (lowest[0],) if lowest is not None else grid[:1]:
+            claims, carried = continued(problem, c, count, scan, reasons)
+            cert = _first_certified(problem, claims, scan, reasons, t0, {"continuation": carried})
+            if cert is not None:
+                return cert
     return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
+
+
+def _first_certified(
+    problem: WorstCaseProblem,
+    found: list[tuple[float, Any]],
+    scan: list[dict[str, Any]],
+    reasons: list[str],
+    t0: float,
+    extra: dict[str, Any] | None = None,
+) -> BoundCertificate | None:
+    """The first claim of *found* (tightest first) that the validated re-check passes, as the
+    certificate (with *extra* in its details), or None (each refusal's reason in *reasons*)."""
+    for peak, (w, claimed, info, PL, alpha) in found:
+        wall = time.perf_counter() - t0
+        cert = _candidate(problem, w, claimed, info, PL, alpha, scan, wall)
+        if extra:
+            cert.details.update(extra)
+        check = recheck_windowed(problem, cert)
+        if not (check.ok and check.bound is not None):
+            reasons.append(f"{w.windows} windows: validated re-check failed: {check.reason}")
+            continue
+        cand: dict[str, float | None] = {
+            f"{METHOD} (float)": peak if problem.objective in ("peak", "final") else None,
+            METHOD: check.bound,
+        }
+        return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
+    return None
 
 
 def _try_c(

@@ -1,0 +1,121 @@
+r"""Continuation in dbar: the windowed float search carried up from a smaller dbar that closes.
+
+Where the windowed fixed point diverges from a cold start (the loop frozen at
+:math:`\theta(0)`, then re-centred from what that claim proves), no claim is there to re-centre
+from. The frozen centre :math:`\theta_c` is a free parameter of the argument (see
+:mod:`workbench.worstcase.certify.adaptive.windowed.argument` and the docs' *A frozen centre
+other than* :math:`\theta(0)`), so any centre may be tried, and the one that a smaller dbar's
+claim proves is a good guess: theta drifts the same way, a little farther. The search starts at
+the largest :math:`\bar d_0 = \bar d\,q^k` (``START_RATIO``) where the plain search closes, and
+walks up to :math:`\bar d` in steps of at most ``STEP`` of it, each search frozen at the centre of
+the range of :math:`\theta(T)` the last claim proves, a step that diverges halved (at most
+``HALVINGS`` times); at :math:`\bar d` the claim is re-centred as every windowed claim is.
+
+Only the claim at :math:`\bar d` itself is a candidate, and it is re-checked like any other
+(its centre stored in ``bound_details.centre``): the claims at the smaller dbar values only
+propose the centre and prove nothing. Measured on the paper study (16 windows): mrac, cold,
+closes up to dbar 2 and diverges from 2.25; carried from 2 it closes at 2.25, 2.5, 2.6 and 2.7
+(diverges at 2.75), ``mrac_smc`` (c = 0.66) up to 2.75.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from workbench.worstcase.certify.certificate import Failed
+from workbench.worstcase.problem import WorstCaseProblem
+
+#: The start is the largest ``dbar * START_RATIO**k``, k = 1 .. STARTS, where the plain search
+#: closes.
+START_RATIO = 0.8
+STARTS = 4
+#: Steps up to dbar: at most this share of it, ...
+STEP = 0.1
+#: ... a step whose search diverges halved at most this many times (then the walk stops).
+HALVINGS = 2
+
+
+def _centre(search: tuple[Any, ...]) -> Any:
+    """The centre of the range of :math:`\\theta(T)` that a claim ``(w, claimed, info, ..)``
+    proves (the one :func:`~workbench.worstcase.certify.adaptive.windowed.search._recentred`
+    re-centres at)."""
+    import numpy as np
+
+    w, _claimed, info = search[0], search[1], search[2]
+    m = w.model
+    centre = np.asarray(m.theta0, float).copy()
+    for j, i in enumerate(m.active):
+        lo, hi = info["range"][j]
+        centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
+    return centre
+
+
+def continued(
+    problem: WorstCaseProblem,
+    c: float,
+    count: int,
+    scan: list[dict[str, Any]],
+    reasons: list[str],
+) -> tuple[list[tuple[float, Any]], dict[str, Any] | None]:
+    """Claims at ``problem.dbar`` on *count* windows at factor *c*, carried up from a smaller
+    dbar (see the module documentation): ``([(peak, search), ...], continuation details)``,
+    tightest first, or ``([], None)`` with the reason in *reasons*. Every search is in *scan*
+    (with its ``dbar`` and ``"continuation": True``). Nothing here is proven."""
+    from workbench.worstcase.certify.adaptive.windowed import search as ws
+
+    target = float(problem.dbar)
+
+    def run(dbar: float, centre: Any) -> Any:
+        step_problem = problem if dbar == target else problem.with_dbar(dbar)
+        got = ws._search_c(step_problem, c, count, centre)
+        entry: dict[str, Any] = {"windows": count, "c": c, "dbar": dbar, "continuation": True}
+        if centre is not None:
+            entry["centre"] = [float(v) for v in centre]
+        if isinstance(got, Failed):
+            scan.append({**entry, "peak": None, "reason": got.reason})
+        else:
+            scan.append({**entry, "peak": float(max(got[2]["Y"])), "reason": None})
+        return got
+
+    start: tuple[float, Any] | None = None
+    for k in range(1, STARTS + 1):
+        d0 = round(target * START_RATIO**k, 12)  # 1.76, not 1.7600000000000002
+        got = run(d0, None)
+        if not isinstance(got, Failed):
+            start = (d0, got)
+            break
+    if start is None:
+        reasons.append(
+            f"continuation, c = {c}: the plain search closes at none of dbar * "
+            f"{START_RATIO}^1..{STARTS} on {count} windows"
+        )
+        return [], None
+    dbar, got = start
+    walked = [dbar]
+    step = (target - dbar) / math.ceil((target - dbar) / (STEP * target) - 1e-12)
+    halvings = 0
+    while dbar < target:
+        nxt = min(target, round(dbar + step, 12))
+        if target - nxt < 1e-9 * target:
+            nxt = target
+        trial = run(nxt, _centre(got))
+        if isinstance(trial, Failed):
+            if halvings == HALVINGS:
+                reasons.append(
+                    f"continuation, c = {c}: carried from dbar {start[0]:.4g} to {dbar:.4g} "
+                    f"on {count} windows; at {nxt:.4g}: {trial.reason}"
+                )
+                return [], None
+            step, halvings = step / 2, halvings + 1
+            continue
+        dbar, got = nxt, trial
+        walked.append(dbar)
+    peak = float(max(got[2]["Y"]))
+    found = [(peak, got)]
+    before = len(scan)
+    found += ws._recentred(problem, (peak, got), count, scan)
+    for entry in scan[before:]:  # the re-centrings at dbar belong to the continuation too
+        entry.update({"dbar": target, "continuation": True})
+    details = {"from_dbar": start[0], "dbars": walked, "c": c, "windows": count}
+    return sorted(found, key=lambda f: f[0]), details
