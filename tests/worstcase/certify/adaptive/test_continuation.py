@@ -26,14 +26,18 @@ class _Problem(SimpleNamespace):
 
 
 def _stand_in(monkeypatch: pytest.MonkeyPatch, reach: Any) -> list[tuple[float, Any]]:
-    """The float search stood in for: it closes at ``dbar`` iff ``dbar <= reach(centre)``, and
-    its claim proves the range ``[dbar, dbar]`` of theta(T) - theta(0), so the next centre is
-    ``theta(0) + dbar`` (theta(0) = 0). Returns the list of ``(dbar, centre)`` searched."""
+    """The float search stood in for: it closes at ``dbar`` iff ``dbar <= reach(centre)`` (or
+    ``reach(centre, windows)`` where it takes two arguments), and its claim proves the range
+    ``[dbar, dbar]`` of theta(T) - theta(0), so the next centre is ``theta(0) + dbar``
+    (theta(0) = 0). Returns the list of ``(dbar, centre)`` searched (``windows`` too, where
+    *reach* takes it)."""
     calls: list[tuple[float, Any]] = []
+    both = reach.__code__.co_argcount == 2
 
     def search(problem: Any, c: float, count: int, centre: Any = None, above: Any = None) -> Any:
-        calls.append((problem.dbar, None if centre is None else float(centre[0])))
-        if problem.dbar > reach(None if centre is None else float(centre[0])):
+        at = None if centre is None else float(centre[0])
+        calls.append((problem.dbar, at, count) if both else (problem.dbar, at))
+        if problem.dbar > (reach(at, count) if both else reach(at)):
             return windowed_search.WindowFailed(DIVERGES, "diverges", window=count - 1)
         model = SimpleNamespace(theta0=np.zeros(1), active=(0,))
         w = SimpleNamespace(model=model)
@@ -71,7 +75,25 @@ def test_a_diverging_step_is_halved_and_the_walk_stops_after_the_last_halving(
     claims, details = continuation.continued(_Problem(dbar=2.5), 0.5, 16, [], reasons)
     assert claims == [] and details is None
     assert "carried from dbar 2 to 2.25" in reasons[0] and "at 2.312" in reasons[0]
-    assert [d for d, _ in calls] == [2.0, 2.25, 2.5, 2.375, 2.3125]
+    # stopped at 2.25, 90 % of the way: one search at 2.5 on twice the windows, which diverges
+    assert [d for d, _ in calls] == [2.0, 2.25, 2.5, 2.375, 2.3125, 2.5]
+    assert "at 2.5 on 32 windows: diverges" in reasons[0]
+    # where the finer cut closes, its claim at 2.5 is the candidate
+    calls = _stand_in(
+        monkeypatch,
+        lambda centre, windows: (
+            2.0 if centre is None else (centre + 0.3 if windows == 32 else min(centre + 0.3, 2.3))
+        ),
+    )
+    claims, details = continuation.continued(_Problem(dbar=2.5), 0.5, 16, [], [])
+    assert calls[-1] == (2.5, 2.25, 32) and [peak for peak, _ in claims] == [2.5]
+    assert details == {"from_dbar": 2.0, "dbars": [2.0, 2.25, 2.5], "c": 0.5, "windows": 32}
+    # stopped short of 90 %: no finer search
+    calls = _stand_in(
+        monkeypatch, lambda centre, windows: 2.0 if centre is None else min(centre + 0.3, 2.2)
+    )
+    assert continuation.continued(_Problem(dbar=2.5), 0.5, 16, [], []) == ([], None)
+    assert calls and all(w == 16 for _, _, w in calls)
     # no start: the cold search closes nowhere below
     _stand_in(monkeypatch, lambda centre: 0.1)
     reasons = []

@@ -15,7 +15,9 @@ Only the claim at :math:`\bar d` itself is a candidate, and it is re-checked lik
 (its centre stored in ``bound_details.centre``): the claims at the smaller dbar values only
 propose the centre and prove nothing. Measured on the paper study (16 windows): mrac, cold,
 closes up to dbar 2 and diverges from 2.25; carried from 2 it closes at 2.25, 2.5, 2.6 and 2.7
-(diverges at 2.75), ``mrac_smc`` (c = 0.66) up to 2.75.
+(diverges at 2.75), ``mrac_smc`` (c = 0.66) up to 2.75. Where the walk stops close to dbar
+(``FINER_REACH``), one search on twice the windows at dbar itself follows (not re-centred:
+measured on dbar 3, two re-centrings on 32 windows cost 10 s and tightened by 2e-4).
 """
 
 from __future__ import annotations
@@ -34,6 +36,11 @@ STARTS = 4
 STEP = 0.1
 #: ... a step whose search diverges halved at most this many times (then the walk stops).
 HALVINGS = 2
+#: Where the walk stops at or above this share of dbar, one search at dbar itself on twice the
+#: windows, frozen at the last claim's centre (finer windows close where the coarser diverge
+#: late). Measured on the paper study at dbar 3: ``mrac_smc``'s walk (16 windows) stops at
+#: 2.97 and 32 windows close at 3; mrac's at 2.73, and 32 windows close at 2.8 but not at 3.
+FINER_REACH = 0.9
 
 
 def _centre(search: tuple[Any, ...]) -> Any:
@@ -66,10 +73,10 @@ def continued(
 
     target = float(problem.dbar)
 
-    def run(dbar: float, centre: Any) -> Any:
+    def run(dbar: float, centre: Any, windows: int) -> Any:
         step_problem = problem if dbar == target else problem.with_dbar(dbar)
-        got = ws._search_c(step_problem, c, count, centre)
-        entry: dict[str, Any] = {"windows": count, "c": c, "dbar": dbar, "continuation": True}
+        got = ws._search_c(step_problem, c, windows, centre)
+        entry: dict[str, Any] = {"windows": windows, "c": c, "dbar": dbar, "continuation": True}
         if centre is not None:
             entry["centre"] = [float(v) for v in centre]
         if isinstance(got, Failed):
@@ -81,7 +88,7 @@ def continued(
     start: tuple[float, Any] | None = None
     for k in range(1, STARTS + 1):
         d0 = round(target * START_RATIO**k, 12)  # 1.76, not 1.7600000000000002
-        got = run(d0, None)
+        got = run(d0, None, count)
         if not isinstance(got, Failed):
             start = (d0, got)
             break
@@ -94,27 +101,38 @@ def continued(
     dbar, got = start
     walked = [dbar]
     step = (target - dbar) / math.ceil((target - dbar) / (STEP * target) - 1e-12)
-    halvings = 0
+    halvings, finer = 0, False
     while dbar < target:
         nxt = min(target, round(dbar + step, 12))
         if target - nxt < 1e-9 * target:
             nxt = target
-        trial = run(nxt, _centre(got))
+        trial = run(nxt, _centre(got), count)
         if isinstance(trial, Failed):
-            if halvings == HALVINGS:
-                reasons.append(
-                    f"continuation, c = {c}: carried from dbar {start[0]:.4g} to {dbar:.4g} "
-                    f"on {count} windows; at {nxt:.4g}: {trial.reason}"
-                )
+            if halvings < HALVINGS:
+                step, halvings = step / 2, halvings + 1
+                continue
+            why = (
+                f"continuation, c = {c}: carried from dbar {start[0]:.4g} to {dbar:.4g} "
+                f"on {count} windows; at {nxt:.4g}: {trial.reason}"
+            )
+            if dbar < FINER_REACH * target:
+                reasons.append(why)
                 return [], None
-            step, halvings = step / 2, halvings + 1
-            continue
+            carried = run(target, _centre(got), 2 * count)
+            if isinstance(carried, Failed):
+                reasons.append(f"{why}; at {target:.4g} on {2 * count} windows: {carried.reason}")
+                return [], None
+            finer = True
+            dbar, got, count = target, carried, 2 * count
+            walked.append(target)
+            break
         dbar, got = nxt, trial
         walked.append(dbar)
     peak = float(max(got[2]["Y"]))
     found = [(peak, got)]
     before = len(scan)
-    found += ws._recentred(problem, (peak, got), count, scan)
+    if not finer:  # (on the finer cut each re-centring costs 5 s, for 2e-4 on dbar 3)
+        found += ws._recentred(problem, (peak, got), count, scan)
     for entry in scan[before:]:  # the re-centrings at dbar belong to the continuation too
         entry.update({"dbar": target, "continuation": True})
     details = {"from_dbar": start[0], "dbars": walked, "c": c, "windows": count}
