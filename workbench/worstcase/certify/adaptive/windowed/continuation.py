@@ -44,18 +44,11 @@ FINER_REACH = 0.9
 
 
 def _centre(search: tuple[Any, ...]) -> Any:
-    """The centre of the range of :math:`\\theta(T)` that a claim ``(w, claimed, info, ..)``
-    proves (the one :func:`~workbench.worstcase.certify.adaptive.windowed.search._recentred`
-    re-centres at)."""
-    import numpy as np
+    """The centre of the range of :math:`\theta(T)` that a claim ``(w, claimed, info, ..)``
+    proves (the one every re-centring starts from)."""
+    from workbench.worstcase.certify.adaptive.windowed.search import proven_centre
 
-    w, _claimed, info = search[0], search[1], search[2]
-    m = w.model
-    centre = np.asarray(m.theta0, float).copy()
-    for j, i in enumerate(m.active):
-        lo, hi = info["range"][j]
-        centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
-    return centre
+    return proven_centre(search[0].model, search[2])
 
 
 def continued(

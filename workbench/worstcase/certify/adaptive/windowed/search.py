@@ -533,6 +533,16 @@ def _descend(
         best = peak
 
 
+def proven_centre(m: Any, info: dict[str, Any]) -> np.ndarray:
+    """The centre of the range of :math:`\theta(T)` that a claim on model *m* proves (*info*
+    of the windowed map at the claim): theta(0) plus the midpoint of its ``range``."""
+    centre = np.asarray(m.theta0, float).copy()
+    for j, i in enumerate(m.active):
+        lo, hi = info["range"][j]
+        centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
+    return centre
+
+
 def _recentred(
     problem: WorstCaseProblem,
     plain: tuple[float, Any],
@@ -555,10 +565,7 @@ def _recentred(
     m = w.model
     best: tuple[float, Any] | None = None
     for _ in range(RECENTRE):
-        centre = np.asarray(m.theta0, float).copy()
-        for j, i in enumerate(m.active):
-            lo, hi = source["range"][j]
-            centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
+        centre = proven_centre(m, source)
         above = min([floor * (1.0 - KEEP), *(ceiling or [])])
         got = _search_c(problem, float(m.c), count, centre, above)
         entry: dict[str, Any] = {"windows": count, "c": float(m.c), "centre": centre.tolist()}
