@@ -48,7 +48,7 @@ import numpy as np
 
 from workbench.runtime.interrupts import deferred_interrupt
 from workbench.sim.integrators import evaluate
-from workbench.worstcase.linear.bounds import l1_grid, linearise
+from workbench.worstcase.linear.bounds import LinearLoop, l1_grid, linearise
 from workbench.worstcase.problem import (
     BudgetExhausted,
     Response,
@@ -140,16 +140,11 @@ def _sign_ascent(
     return {"solver": "sign", "iterations": iterations, "target": J}
 
 
-def _exact_linear(problem: WorstCaseProblem, tracker: Tracker) -> SearchOutcome | None:
-    """The worst signal of a verified-linear loop (peak or final value, only ``|d| <= dbar``):
-    ``dbar sign(g)`` from the exact cell coefficients of ``y(T)``, simulated once; None where
-    the loop is not verified linear or the cells differ from the problem's."""
-    lin = linearise(problem.loop)
-    if lin is None:
-        return None
+def _exact_linear(problem: WorstCaseProblem, tracker: Tracker, lin: LinearLoop) -> SearchOutcome:
+    """The worst signal of the verified-linear loop *lin* (peak or final value, only
+    ``|d| <= dbar``): ``dbar sign(g)`` from the exact cell coefficients of ``y(T)`` (the grid
+    divides the horizon, so they are the problem's cells), simulated once."""
     _, sign = l1_grid(lin, horizon=problem.horizon, grid=problem.grid)
-    if sign.size != problem.n_cells:
-        return None
     interrupted = False
     try:
         target = tracker.evaluate(problem.dbar * np.where(sign != 0, sign, 1.0))
@@ -275,16 +270,12 @@ def solve_ocp(
     use = solver
     if use == "auto":
         smooth_linear = problem.linear and problem.objective in ("peak", "final")
-        if smooth_linear and not problem.constrained and linearise(problem.loop) is not None:
-            use = "sign"  # an affine target over a box: its optimum is one sign step away
-        else:
-            use = "ipopt" if (smooth_linear or problem.constrained) else "sign"
+        lin = linearise(problem.loop) if smooth_linear and not problem.constrained else None
+        if lin is not None:  # a linear target over a box: its optimum is a vertex, computed
+            return _exact_linear(problem, tracker, lin)
+        use = "ipopt" if (smooth_linear or problem.constrained) else "sign"
     if use == "sign" and problem.constrained:
         use = "ipopt"  # the bang-bang update ignores rate and energy bounds
-    if solver == "auto" and use == "sign" and problem.linear:
-        vertex = _exact_linear(problem, tracker)
-        if vertex is not None:
-            return vertex
     runs: list[dict[str, Any]] = []
     interrupted = False
     used_targets: set[int] = set()

@@ -48,12 +48,20 @@ def _stand_in(monkeypatch: pytest.MonkeyPatch, reach: Any) -> list[tuple[float, 
     return calls
 
 
+def _continued(*args: Any) -> Any:
+    """:func:`continuation.continued` with the search functions stood in for by
+    :func:`_stand_in` (as the windowed search passes its own)."""
+    return continuation.continued(
+        *args, search=windowed_search._search_c, recentre=windowed_search._recentred
+    )
+
+
 def test_the_walk_starts_where_the_cold_search_closes_and_carries_the_centre(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     calls = _stand_in(monkeypatch, lambda centre: 2.0 if centre is None else centre + 0.3)
     scan: list[dict[str, Any]] = []
-    claims, details = continuation.continued(_Problem(dbar=2.5), 0.0, 16, scan, [])
+    claims, details = _continued(_Problem(dbar=2.5), 0.0, 16, scan, [])
     # the start: 0.8 * 2.5 = 2; steps of at most 10 % of 2.5, each at the last claim's centre
     assert calls == [(2.0, None), (2.25, 2.0), (2.5, 2.25)]
     assert details == {"from_dbar": 2.0, "dbars": [2.0, 2.25, 2.5], "c": 0.0, "windows": 16}
@@ -65,14 +73,14 @@ def test_a_diverging_step_is_halved_and_the_walk_stops_after_the_last_halving(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     _stand_in(monkeypatch, lambda centre: 2.0 if centre is None else centre + 0.1)
-    claims, details = continuation.continued(_Problem(dbar=2.5), 0.0, 16, [], [])
+    claims, details = _continued(_Problem(dbar=2.5), 0.0, 16, [], [])
     assert details is not None and details["dbars"][-1] == 2.5
     assert np.all(np.diff(details["dbars"]) <= 0.1 + 1e-12)  # halved to 0.0625, then walked on
     assert claims and claims[0][0] == 2.5
     # a wall at 2.3: the start closes at 2, the walk halves its step twice and gives up
     calls = _stand_in(monkeypatch, lambda centre: 2.0 if centre is None else min(centre + 0.3, 2.3))
     reasons: list[str] = []
-    claims, details = continuation.continued(_Problem(dbar=2.5), 0.5, 16, [], reasons)
+    claims, details = _continued(_Problem(dbar=2.5), 0.5, 16, [], reasons)
     assert claims == [] and details is None
     assert "carried from dbar 2 to 2.25" in reasons[0] and "at 2.312" in reasons[0]
     # stopped at 2.25, 90 % of the way: one search at 2.5 on twice the windows, which diverges
@@ -85,19 +93,19 @@ def test_a_diverging_step_is_halved_and_the_walk_stops_after_the_last_halving(
             2.0 if centre is None else (centre + 0.3 if windows == 32 else min(centre + 0.3, 2.3))
         ),
     )
-    claims, details = continuation.continued(_Problem(dbar=2.5), 0.5, 16, [], [])
+    claims, details = _continued(_Problem(dbar=2.5), 0.5, 16, [], [])
     assert calls[-1] == (2.5, 2.25, 32) and [peak for peak, _ in claims] == [2.5]
     assert details == {"from_dbar": 2.0, "dbars": [2.0, 2.25, 2.5], "c": 0.5, "windows": 32}
     # stopped short of 90 %: no finer search
     calls = _stand_in(
         monkeypatch, lambda centre, windows: 2.0 if centre is None else min(centre + 0.3, 2.2)
     )
-    assert continuation.continued(_Problem(dbar=2.5), 0.5, 16, [], []) == ([], None)
+    assert _continued(_Problem(dbar=2.5), 0.5, 16, [], []) == ([], None)
     assert calls and all(w == 16 for _, _, w in calls)
     # no start: the cold search closes nowhere below
     _stand_in(monkeypatch, lambda centre: 0.1)
     reasons = []
-    assert continuation.continued(_Problem(dbar=2.5), 0.0, 16, [], reasons) == ([], None)
+    assert _continued(_Problem(dbar=2.5), 0.0, 16, [], reasons) == ([], None)
     assert "closes at none of dbar * 0.8^1..4" in reasons[0]
 
 

@@ -94,6 +94,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from flint import arb
 
 from workbench.worstcase.certify.adaptive.excursion import Rates, rho_of
@@ -254,3 +255,13 @@ def windowed_map(
     # delta: the proven |theta - theta(0)| (with a centre, not the claim's |theta - centre|)
     # range: the last window's one-sided bounds on theta - theta(0) (for choosing a centre)
     return new, {"Y": Y, "delta": excursion, "range": lo_hi}
+
+
+def proven_centre(m: Any, info: dict[str, Any]) -> np.ndarray:
+    """The centre of the range of :math:`\theta(T)` that a claim on model *m* proves (*info*
+    of :func:`windowed_map` at the claim): theta(0) plus the midpoint of its ``range``."""
+    centre = np.asarray(m.theta0, float).copy()
+    for j, i in enumerate(m.active):
+        lo, hi = info["range"][j]
+        centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
+    return centre

@@ -23,8 +23,10 @@ measured on dbar 3, two re-centrings on 32 windows cost 10 s and tightened by 2e
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
+from workbench.worstcase.certify.adaptive.windowed.argument import proven_centre
 from workbench.worstcase.certify.certificate import Failed
 from workbench.worstcase.problem import WorstCaseProblem
 
@@ -43,32 +45,27 @@ HALVINGS = 2
 FINER_REACH = 0.9
 
 
-def _centre(search: tuple[Any, ...]) -> Any:
-    """The centre of the range of :math:`\theta(T)` that a claim ``(w, claimed, info, ..)``
-    proves (the one every re-centring starts from)."""
-    from workbench.worstcase.certify.adaptive.windowed.search import proven_centre
-
-    return proven_centre(search[0].model, search[2])
-
-
 def continued(
     problem: WorstCaseProblem,
     c: float,
     count: int,
     scan: list[dict[str, Any]],
     reasons: list[str],
+    *,
+    search: Callable[..., Any],
+    recentre: Callable[..., list[tuple[float, Any]]],
 ) -> tuple[list[tuple[float, Any]], dict[str, Any] | None]:
     """Claims at ``problem.dbar`` on *count* windows at factor *c*, carried up from a smaller
     dbar (see the module documentation): ``([(peak, search), ...], continuation details)``,
     tightest first, or ``([], None)`` with the reason in *reasons*. Every search is in *scan*
-    (with its ``dbar`` and ``"continuation": True``). Nothing here is proven."""
-    from workbench.worstcase.certify.adaptive.windowed import search as ws
-
+    (with its ``dbar`` and ``"continuation": True``). *search* and *recentre* are the windowed
+    search's float search of one ``c`` and its re-centring
+    (:mod:`~workbench.worstcase.certify.adaptive.windowed.search`). Nothing here is proven."""
     target = float(problem.dbar)
 
     def run(dbar: float, centre: Any, windows: int) -> Any:
         step_problem = problem if dbar == target else problem.with_dbar(dbar)
-        got = ws._search_c(step_problem, c, windows, centre)
+        got = search(step_problem, c, windows, centre)
         entry: dict[str, Any] = {"windows": windows, "c": c, "dbar": dbar, "continuation": True}
         if centre is not None:
             entry["centre"] = [float(v) for v in centre]
@@ -99,7 +96,7 @@ def continued(
         nxt = min(target, round(dbar + step, 12))
         if target - nxt < 1e-9 * target:
             nxt = target
-        trial = run(nxt, _centre(got), count)
+        trial = run(nxt, proven_centre(got[0].model, got[2]), count)
         if isinstance(trial, Failed):
             if halvings < HALVINGS:
                 step, halvings = step / 2, halvings + 1
@@ -111,12 +108,11 @@ def continued(
             if dbar < FINER_REACH * target:
                 reasons.append(why)
                 return [], None
-            carried = run(target, _centre(got), 2 * count)
+            carried = run(target, proven_centre(got[0].model, got[2]), 2 * count)
             if isinstance(carried, Failed):
                 reasons.append(f"{why}; at {target:.4g} on {2 * count} windows: {carried.reason}")
                 return [], None
-            finer = True
-            dbar, got, count = target, carried, 2 * count
+            finer, got, count = True, carried, 2 * count
             walked.append(target)
             break
         dbar, got = nxt, trial
@@ -125,7 +121,7 @@ def continued(
     found = [(peak, got)]
     before = len(scan)
     if not finer:  # (on the finer cut each re-centring costs 5 s, for 2e-4 on dbar 3)
-        found += ws._recentred(problem, (peak, got), count, scan)
+        found += recentre(problem, (peak, got), count, scan)
     for entry in scan[before:]:  # the re-centrings at dbar belong to the continuation too
         entry.update({"dbar": target, "continuation": True})
     details = {"from_dbar": start[0], "dbars": walked, "c": c, "windows": count}

@@ -29,8 +29,10 @@ from workbench.worstcase.certify.adaptive.windowed.argument import (
     METHOD,
     Windowed,
     WindowFailed,
+    proven_centre,
     windowed_map,
 )
+from workbench.worstcase.certify.adaptive.windowed.continuation import continued
 from workbench.worstcase.certify.adaptive.windowed.floor import (
     MARGIN,
     dominated,
@@ -419,12 +421,12 @@ def windowed_bound(
         if cert is not None:
             return cert
     if CONTINUE and descend and beat is None:  # no claim closed and no other bound: carry one
-        from workbench.worstcase.certify.adaptive.windowed.continuation import continued
-
         count = windows[-1]
         lowest = lowest_floor(problem, count) if smc else None
         for c in (lowest[0],) if lowest is not None else grid[:1]:
-            claims, carried = continued(problem, c, count, scan, reasons)
+            claims, carried = continued(
+                problem, c, count, scan, reasons, search=_search_c, recentre=_recentred
+            )
             cert = _first_certified(problem, claims, scan, reasons, t0, {"continuation": carried})
             if cert is not None:
                 return cert
@@ -531,16 +533,6 @@ def _descend(
         if not peak < best * (1.0 - DESCEND_GAIN):
             return
         best = peak
-
-
-def proven_centre(m: Any, info: dict[str, Any]) -> np.ndarray:
-    """The centre of the range of :math:`\theta(T)` that a claim on model *m* proves (*info*
-    of the windowed map at the claim): theta(0) plus the midpoint of its ``range``."""
-    centre = np.asarray(m.theta0, float).copy()
-    for j, i in enumerate(m.active):
-        lo, hi = info["range"][j]
-        centre[i] = m.theta0[i] + 0.5 * (float(lo) + float(hi))
-    return centre
 
 
 def _recentred(
