@@ -6,6 +6,7 @@ modules); one test runs the real modal analysis and a 2-second scenario end to e
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import tomllib
@@ -153,6 +154,30 @@ def test_a_cached_step_is_reused_without_importing_its_module(study, tmp_path, m
     (tmp_path / "wb_fake_step.py").unlink()  # gone from the build: resolved, unavailable
     third = _run(study, tmp_path / "out", steps)
     assert third.data["steps"][0]["status"] == "unavailable"
+
+
+def test_the_parent_preloads_what_the_workers_of_a_first_run_import(
+    study, tmp_path, monkeypatch
+) -> None:
+    import sys
+
+    from workbench.pipeline import runner
+
+    (tmp_path / "wb_preloaded_step.py").write_text("def compute(*, study):\n    return None\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "wb_preloaded_step", raising=False)
+    monkeypatch.setattr(runner, "PRELOAD", ("wb_no_such_module", "json"))
+    steps = [
+        Step("a", "A", "modes", ("wb_preloaded_step:compute",), study),
+        Step("b", "B", "modes", ("workbench.not_landed_yet:command",), study),
+    ]
+    runner._preload(steps)  # a module that is not there is left to its step
+    assert "wb_preloaded_step" in sys.modules
+    assert "wb_no_such_module" not in sys.modules
+    # the real list names modules of this build only
+    monkeypatch.undo()
+    for name in runner.PRELOAD:
+        assert importlib.util.find_spec(name) is not None, name
 
 
 @pytest.mark.parametrize("damage", ["garbage-json", "truncated-npz", "edited-json"])
