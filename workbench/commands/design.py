@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--box-budget",
         type=positive_int("--box-budget", MAX_BOX_CERTIFICATES),
         default=None,
-        help="sub-box certificates for the bound over the uncertainty box (default 64)",
+        help="sub-box certificates for the bound over the uncertainty box (default 192)",
     )
 
 

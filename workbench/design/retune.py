@@ -233,7 +233,8 @@ def retune(
 
     *box_budget*: at most this many sub-box certificates for the bound over the uncertainty
     box (:func:`workbench.worstcase.certify.box.branch_and_bound.box_bound`, default
-    :data:`~workbench.worstcase.certify.box.branch_and_bound.MAX_BOXES`).
+    :data:`~workbench.design.robust.BOX_BUDGET`; the tightening stops at the gap
+    :data:`~workbench.design.robust.GAP` to the found worst peak).
     """
 
     out = Path(out)

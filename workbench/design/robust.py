@@ -42,6 +42,18 @@ from workbench.design.margin import design_margin
 from workbench.study.model import Study
 
 TF_TOL = 1e-8
+#: The relative gap the box's tightening stops at: once the usual tightening is spent, the worst
+#: leaves are split further while the largest leaf's bound is above the found worst peak over
+#: the box (``worst_plant``) divided by GAP, so that found / bound reaches GAP where the budget
+#: allows, and no certificate is spent beyond it.
+GAP = 0.9
+#: The default budget of the box's sub-box certificates: the cover and the usual tightening of
+#: :data:`~workbench.worstcase.certify.box.branch_and_bound.MAX_BOXES`, and up to 128 more
+#: halves for the gap. Measured on the paper's redesign (+-20 % box, found 0.0100447): the usual
+#: 64 end at 0.0121694 (found / bound 0.825, 29.9 s), 96 at 0.0115431 (0.870, 40.1 s), 128 at
+#: 0.0112843 (0.890, 49.9 s), 160 at 0.0110803 (0.907, 59.8 s); most of the time is the
+#: validated re-check of the final leaves (48 of them after 64 certificates, 96 after 160).
+BOX_BUDGET = 192
 
 
 def box_points(study: Study) -> list[dict[str, float]]:
@@ -134,7 +146,8 @@ def robustness(
     Every plant of :func:`box_points` gets the cheap worst case (one simulation of the
     linearised worst signal); the worst of them, and the nominal design plant, are searched
     again with the gradient method (``nominal`` holds the latter). The certified bound over
-    the box takes at most *box_budget* sub-box certificates. *also*: tasks of
+    the box takes at most *box_budget* sub-box certificates (default :data:`BOX_BUDGET`), its
+    tightening stopping at the gap :data:`GAP` to the worst plant's found peak. *also*: tasks of
     :func:`~workbench.design.evaluate.certify_task` (another design's certificate) to run in
     the batch of the worst plant's search, whose one long task would otherwise leave a core
     idle; their results are ``also``, in order.
@@ -143,7 +156,7 @@ def robustness(
     task first), then the worst plant's search and certificate with *also*.
     """
     from workbench.design.bound import box_certificate
-    from workbench.worstcase.certify.box.branch_and_bound import MAX_BOXES
+    from workbench.worstcase.certify.box.branch_and_bound import MAX_BOXES, TIGHTEN
 
     box = study.uncertainty.model_dump(mode="json")
     margin = design_margin(study.mrac)
@@ -186,18 +199,20 @@ def robustness(
         worst.update(again)
     tf_ok = bool(plants) and all(r["tf_rel_error"] <= TF_TOL for r in plants)
     kyp_ok = margin.margin is not None and tf_ok
-    box_budget = MAX_BOXES if box_budget is None else box_budget
+    box_budget = BOX_BUDGET if box_budget is None else box_budget
+    largest_found = None if worst is None else worst["found"]
     covering = box_certificate(
         study,
         runner=run_tasks,
         max_boxes=box_budget,
+        tighten=max(TIGHTEN, box_budget - (MAX_BOXES - TIGHTEN)),
+        target=None if not largest_found else largest_found / GAP,
         executor=executor,
         scheduler=scheduler,
         workers=workers,
         quiet=quiet,
     )
     bound_certified = bool(covering.certified)
-    largest_found = None if worst is None else worst["found"]
     reason = covering.reason
     if (
         bound_certified

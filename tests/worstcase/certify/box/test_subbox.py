@@ -238,6 +238,38 @@ def test_screened_tightening_certifies_what_it_keeps_or_keeps_the_cover() -> Non
     assert any(r["box"]["omega_scale"] == [1.1, 1.2] for r in leaves)
 
 
+def test_the_tightening_stops_at_the_target_once_its_first_halves_are_spent() -> None:
+    """With a target the rounds end as soon as the worst leaf is at most the target, but not
+    before the *first* halves: by hand (bound 1 + centre + width, four rounds of 8 halves
+    available), the worst leaf goes 2.25 -> 2.225 after one round, which meets a target of
+    2.23, so with first = 0 (or 8) one round is spent and with first = 16 a second one too
+    (2.2125); without a target all four rounds are."""
+    from workbench.worstcase.certify.box.branch_and_bound import tighten_worst
+
+    whole = SubBox.of(
+        {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
+    )
+    cover = [fake_sized((None, b.to_dict(), "mrac_smc", (1.0,))) for b in _quarters(whole)]
+    run = {"executor": "local", "workers": 1, "quiet": True}
+
+    def tighten(**opts: Any) -> tuple[int, float]:
+        spent, leaves = tighten_worst(
+            None, cover, "mrac_smc", (1.0,), False, 32, fake_sized, run, screen=fake_screen,
+            **opts,
+        )  # fmt: skip
+        assert all(r["certified"] for r in leaves)
+        assert tiles([SubBox.of(r["box"]) for r in leaves], whole)
+        return spent, max(r["bound"] for r in leaves)
+
+    spent, worst = tighten(target=2.23)
+    assert spent == 8 and worst == pytest.approx(2.225, abs=1e-12)
+    assert tighten(target=2.23, first=8) == (spent, worst)
+    spent, worst = tighten(target=2.23, first=16)
+    assert spent == 16 and worst == pytest.approx(2.2125, abs=1e-12)
+    spent, worst = tighten()
+    assert spent == 32 and worst < 2.2125
+
+
 def test_screened_leaves_are_certified_or_halved_and_still_tile() -> None:
     """The final batch of a screened cover: every leaf certified from its proposal; a leaf that
     does not certify is halved and its halves certified, so the leaves tile the box, all of

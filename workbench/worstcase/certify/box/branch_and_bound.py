@@ -90,6 +90,8 @@ def tighten_worst(
     warm: bool = True,
     screen: Any = None,
     prove: bool = True,
+    target: float | None = None,
+    first: int = 0,
 ) -> tuple[int, list[dict[str, Any]]]:
     """Lower the box bound (the largest leaf's) by splitting the worst leaves: ``(spent, leaves)``.
 
@@ -98,7 +100,11 @@ def tighten_worst(
     warm started from its parent's fixed-point weights (else *start*). A leaf is replaced only
     when both its halves close and the larger of their bounds is below its own (they tile it, so
     the cover stays a cover); a leaf whose halves do not lower it is kept and not split again.
-    Rounds stop when *budget* halves have been tried or the worst leaf is such a leaf.
+    Rounds stop when *budget* halves have been tried, the worst leaf is such a leaf, or (with
+    *target*, once the *first* halves have been tried) the worst leaf's bound is at most
+    *target*: the gap a caller asks for is reached and further splits would only cost
+    certificates (the *first* halves are tried whatever the target, so a target never ends with
+    a looser box than the same budget without one would have kept by then).
 
     With the affine storage and *warm*, *screen* is the float search alone
     (:func:`~workbench.worstcase.certify.box.subbox.screen_sub_box`, no proof, a fraction of a
@@ -124,7 +130,8 @@ def tighten_worst(
     tried: list[Any] = []  # every record stays alive, so no id() above is reused
     while budget - spent >= 2:
         leaves.sort(key=lambda r: -r["bound"])
-        if id(leaves[0]) in kept:
+        reached = target is not None and spent >= first and leaves[0]["bound"] <= target
+        if id(leaves[0]) in kept or reached:
             break
         open_ = [r for r in leaves if id(r) not in kept]
         parents = open_[: min(PARENTS, (budget - spent) // 2)]
@@ -361,6 +368,7 @@ def box_bound(
     tighten: int = TIGHTEN,
     runner: Any = None,
     warm: bool = True,
+    target: float | None = None,
 ) -> BoxCertificate:
     """Certified bound on the worst-case peak of *controller* over the study's uncertainty box.
 
@@ -383,7 +391,10 @@ def box_bound(
     *tighten* more sub-boxes (within *max_boxes*) split the worst leaves
     (:func:`tighten_worst`); ``cover_bound`` is the bound before that. *runner* replaces
     :func:`workbench.runtime.executors.run_tasks` (same signature and result), e.g. with
-    :func:`workbench.design.journal.run_tasks`, which resumes a killed design. With *warm* (and
+    :func:`workbench.design.journal.run_tasks`, which resumes a killed design. *target*: once
+    :data:`TIGHTEN` halves have been tried, the tightening stops as soon as the largest leaf is
+    at most this bound (:func:`tighten_worst`; ``workbench design`` asks for its found worst
+    peak over :data:`~workbench.design.robust.GAP`). With *warm* (and
     the affine storage) each cell's float search starts from the probe's fixed-point weights and
     each half's from its parent's
     (:func:`~workbench.worstcase.certify.box.subbox.warm_certificate`, the full search where
@@ -413,6 +424,7 @@ def box_bound(
             "controller": controller, "max_boxes": max_boxes, "executor": executor,
             "scheduler": scheduler, "workers": workers, "quiet": quiet, "certify": certify,
             "probe": probe, "tighten": tighten, "runner": runner, "warm": warm,
+            "target": target,
         }  # fmt: skip
         got = replace(box_bound(study, c_grid=(float(factor["c"]),), **options), factor=factor)
         if got.certified or float(factor["c"]) == DEFAULT_C or max_boxes < MAX_BOXES:
@@ -486,6 +498,8 @@ def box_bound(
             start,
             warm,
             prove=not screened,
+            target=target,
+            first=TIGHTEN,
         )
         spent += extra
         tightening = extra
