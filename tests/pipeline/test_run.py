@@ -164,15 +164,19 @@ def test_the_parent_preloads_what_the_workers_of_a_first_run_import(
     from workbench.pipeline import runner
 
     (tmp_path / "wb_preloaded_step.py").write_text("def compute(*, study):\n    return None\n")
+    (tmp_path / "wb_preloaded_extra.py").write_text("VALUE = 1\n")
     monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.delitem(sys.modules, "wb_preloaded_step", raising=False)
-    monkeypatch.setattr(runner, "PRELOAD", ("wb_no_such_module", "json"))
+    for name in ("wb_preloaded_step", "wb_preloaded_extra"):
+        monkeypatch.delitem(sys.modules, name, raising=False)
+    monkeypatch.setattr(runner, "PRELOAD", ("wb_no_such_module", "wb_preloaded_extra"))
     steps = [
         Step("a", "A", "modes", ("wb_preloaded_step:compute",), study),
         Step("b", "B", "modes", ("workbench.not_landed_yet:command",), study),
     ]
+    runner._preload([], modules=False)  # a run of a few steps: matplotlib only
+    assert "wb_preloaded_extra" not in sys.modules
     runner._preload(steps)  # a module that is not there is left to its step
-    assert "wb_preloaded_step" in sys.modules
+    assert "wb_preloaded_step" in sys.modules and "wb_preloaded_extra" in sys.modules
     assert "wb_no_such_module" not in sys.modules
     # the real list names modules of this build only
     monkeypatch.undo()

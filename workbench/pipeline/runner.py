@@ -367,6 +367,8 @@ def execute(
     pending.sort(key=lambda sk: -rank[sk[0].name])
     context = multiprocessing.get_context("fork")
     running: dict[Any, tuple[Step, Any]] = {}  # receiving end -> (step, its process)
+    # many steps to compute (a first run): the workers inherit their modules from the parent
+    many = len(pending) >= PRELOAD_STEPS
     preloaded = False
     try:
         while pending or running:
@@ -386,7 +388,7 @@ def execute(
                     send.close()
                 starting(step)
                 if not preloaded:  # while the first step computes: the later ones inherit it
-                    _preload([step for step, _ in pending])
+                    _preload([step for step, _ in pending] if many else [], modules=many)
                     preloaded = True
             for ready in connection.wait(list(running)):
                 step, process = running.pop(ready)
@@ -457,13 +459,19 @@ PRELOAD = (
 )
 
 
-def _preload(steps: list[Step]) -> None:
+#: Steps to compute from which the parent also preloads the workers' modules (:func:`_preload`,
+#: about 0.9 s of CPU); below it each worker imports what it needs, which costs less.
+PRELOAD_STEPS = 4
+
+
+def _preload(steps: list[Step], *, modules: bool = True) -> None:
     """Import, once in the parent, what the workers would each import again: the figures'
     matplotlib, every step's target module (:func:`resolve`) and :data:`PRELOAD`.
 
     Every worker is forked from the parent and inherits its modules, so a step no longer pays
     its imports (0.3 to 0.5 s of CPU each on the paper study, measured, about 20 workers in a
-    first run) while the parent pays them once (0.9 s, while the first step computes). Only
+    first run) while the parent pays them once (0.9 s, while the first step computes; without
+    *modules*, for a run of a few steps, matplotlib only). Only
     imports: nothing is computed or solved here (a solver's thread pool would not survive the
     fork). A module that cannot be imported is left to the step that needs it, which reports
     why.
@@ -474,7 +482,7 @@ def _preload(steps: list[Step]) -> None:
         figures.preload()
     for step in steps:
         resolve(step.targets)
-    for name in PRELOAD:
+    for name in PRELOAD if modules else ():
         with contextlib.suppress(ImportError):
             importlib.import_module(name)
 
