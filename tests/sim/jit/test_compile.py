@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import pytest
@@ -112,3 +113,36 @@ def test_the_library_flags_give_the_bits_of_o3_values_and_derivatives(
         answers.append([np.array(v) for v in (*outs, *rev, *fwd)])
     assert all(np.array_equal(a, b) for a, b in zip(*answers, strict=True))
     assert np.allclose(answers[0][0], np.array(f(x0, d, r, on)[0]), rtol=1e-12, atol=1e-15)
+
+
+def test_a_one_run_scan_is_built_with_the_plain_flags_and_the_lanes_with_o3(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The one-run scan (a design candidate's control effort) is compiled with FLAGS alone,
+    the lockstep lanes (Monte Carlo batches) with LOOP_FLAGS too (see LOOP_FLAGS)."""
+    from workbench.control.loop import build_closed_loop
+    from workbench.plant.from_study import plant_for
+    from workbench.sim.integrators import rk4_summary_lanes, rk4_summary_simulator
+    from workbench.study.model import load_study
+
+    if jit.compiler() is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path))
+    built: list[tuple[str, tuple[str, ...]]] = []
+    real = jit.library_from_source
+
+    def recording(name: str, source: str, cc: str, extra: tuple[str, ...] = ()) -> Any:
+        built.append((name, tuple(extra)))
+        return real(name, source, cc, extra)
+
+    monkeypatch.setattr(jit, "library_from_source", recording)
+    study = load_study()
+    loop = build_closed_loop(study, controller="mrac_smc", plant=plant_for(study, "design"))
+    assert rk4_summary_simulator(loop, dt=1e-3, n_steps=40, jit=True) is not None
+    assert rk4_summary_lanes(loop, dt=1e-3, n_steps=40, lanes=2) is not None
+    extras = dict(built)
+    lanes = [n for n in extras if n.endswith("_x2")]
+    scans = [n for n in extras if n.startswith("rk4sum_") and n not in lanes]
+    assert scans and lanes, built
+    assert all(extras[n] == () for n in scans)
+    assert all("-O3" in extras[n] for n in lanes)

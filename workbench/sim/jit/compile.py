@@ -103,8 +103,12 @@ __all__ = [
 #: ``-ffast-math``), while a library with derivatives compiles in about 55 % of the CPU time
 #: (2.1 against 3.7 s), which a first ``workbench run`` pays some thirty times.
 FLAGS = ("-O1", "-shared", "-fPIC", "-fno-math-errno")
-#: Added for the loops that are run thousands of times (the scans of Monte Carlo batches and
-#: their lockstep lanes, which ``-O3`` vectorises); the last ``-O`` given is the one used.
+#: Added for the loops that are run thousands of times (the lockstep lanes of Monte Carlo
+#: batches, which ``-O3`` vectorises); the last ``-O`` given is the one used. The one-run scan
+#: (:mod:`workbench.sim.jit.scan`: a design candidate's control effort, a batch's remainder)
+#: keeps :data:`FLAGS`: measured on the paper loop's 40 s scenario, it compiles in 0.12 s of CPU
+#: against 0.16-0.23 s with ``-O3`` and runs in 11.2 against 10.8 ms, the same bits, and a
+#: design compiles one per candidate (about 50) and runs each a few times.
 LOOP_FLAGS = ("-O3",)
 _STATUS: dict[str, str] = {"status": "not used"}
 

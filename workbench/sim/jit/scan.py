@@ -2,8 +2,9 @@
 
 ``compiled_scan(name, init, step, final, n_steps, names_in, names_out)`` compiles a loop over
 ``n_steps`` columns of row inputs (``z = step(z, p_k, p_{k+1})``) as one C ``for`` around the
-generated step, with the compiler, flags and verified cache of :mod:`workbench.sim.jit.compile`
-(:mod:`workbench.sim.jit.lanes` has the same loop for several runs in lockstep, and shares
+generated step, with the compiler, flags (:data:`~workbench.sim.jit.compile.FLAGS`) and
+verified cache of :mod:`workbench.sim.jit.compile` (:mod:`workbench.sim.jit.lanes` has the
+same loop for several runs in lockstep, with ``-O3``, and shares
 :data:`C_INTERFACE`, :func:`driver_fields` and :func:`scan_shapes_ok`). It returns None (use
 the virtual machine) where :func:`~workbench.sim.jit.compile.compiled` would fall back.
 """
@@ -163,7 +164,7 @@ def compiled_scan(
         sz_w=2 * nz + 2 * m + max(f.sz_w() for f in subs),
     )
     source = gen.dump() + driver
-    loaded = jit.load_built(name, lambda: jit.library_from_source(name, source, cc, jit.LOOP_FLAGS))
+    loaded = jit.load_built(name, lambda: jit.library_from_source(name, source, cc))
     return None if loaded is None else loaded[0]
 
 
