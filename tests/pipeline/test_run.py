@@ -173,7 +173,7 @@ def test_the_parent_preloads_what_the_workers_of_a_first_run_import(
         Step("a", "A", "modes", ("wb_preloaded_step:compute",), study),
         Step("b", "B", "modes", ("workbench.not_landed_yet:command",), study),
     ]
-    runner._preload([], modules=False)  # a run of a few steps: matplotlib only
+    runner._preload([])  # a run of a few steps: matplotlib only
     assert "wb_preloaded_extra" not in sys.modules
     runner._preload(steps)  # a module that is not there is left to its step
     assert "wb_preloaded_step" in sys.modules and "wb_preloaded_extra" in sys.modules

@@ -388,7 +388,7 @@ def execute(
                     send.close()
                 starting(step)
                 if not preloaded:  # while the first step computes: the later ones inherit it
-                    _preload([step for step, _ in pending] if many else [], modules=many)
+                    _preload([step for step, _ in pending] if many else [])
                     preloaded = True
             for ready in connection.wait(list(running)):
                 step, process = running.pop(ready)
@@ -464,14 +464,15 @@ PRELOAD = (
 PRELOAD_STEPS = 4
 
 
-def _preload(steps: list[Step], *, modules: bool = True) -> None:
+def _preload(steps: list[Step]) -> None:
     """Import, once in the parent, what the workers would each import again: the figures'
-    matplotlib, every step's target module (:func:`resolve`) and :data:`PRELOAD`.
+    matplotlib and, given *steps*, every step's target module (:func:`resolve`) and
+    :data:`PRELOAD`.
 
     Every worker is forked from the parent and inherits its modules, so a step no longer pays
     its imports (0.3 to 0.5 s of CPU each on the paper study, measured, about 20 workers in a
-    first run) while the parent pays them once (0.9 s, while the first step computes; without
-    *modules*, for a run of a few steps, matplotlib only). Only
+    first run) while the parent pays them once (0.9 s, while the first step computes; with no
+    *steps*, for a run of a few steps, matplotlib only). Only
     imports: nothing is computed or solved here (a solver's thread pool would not survive the
     fork). A module that cannot be imported is left to the step that needs it, which reports
     why.
@@ -482,7 +483,7 @@ def _preload(steps: list[Step], *, modules: bool = True) -> None:
         figures.preload()
     for step in steps:
         resolve(step.targets)
-    for name in PRELOAD if modules else ():
+    for name in PRELOAD if steps else ():
         with contextlib.suppress(ImportError):
             importlib.import_module(name)
 

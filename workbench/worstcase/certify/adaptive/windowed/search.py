@@ -423,13 +423,13 @@ def windowed_bound(
     if CONTINUE and descend and beat is None:  # no claim closed and no other bound: carry one
         count = windows[-1]
         lowest = lowest_floor(problem, count) if smc else None
-        for c in (lowest[0],) if lowest is not None else grid[:1]:
-            claims, carried = continued(
-                problem, c, count, scan, reasons, search=_search_c, recentre=_recentred
-            )
-            cert = _first_certified(problem, claims, scan, reasons, t0, {"continuation": carried})
-            if cert is not None:
-                return cert
+        c = grid[0] if lowest is None else lowest[0]
+        claims, carried = continued(
+            problem, c, count, scan, reasons, search=_search_c, recentre=_recentred
+        )
+        cert = _first_certified(problem, claims, scan, reasons, t0, {"continuation": carried})
+        if cert is not None:
+            return cert
     return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
 
 
