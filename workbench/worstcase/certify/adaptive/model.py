@@ -29,7 +29,9 @@ Nothing is linearised: the identity holds along every solution.
 
 :func:`build_model` computes all matrices in exact rational arithmetic from the loop's
 setup (every float there is the rational number it represents), removes the states that no
-input reaches (they stay exactly zero, e.g. :math:`\varphi_{2n}`, the filtered ``r``), scales
+input reaches (they stay exactly zero, e.g. :math:`\varphi_{2n}`, the filtered ``r``), keeps
+only the states that span the exact reachable subspace (:func:`reachable_subspace`: the others
+are fixed combinations of them along every solution from rest), scales
 the states by powers of two (exact) and rounds to floats for the floating-point solvers;
 ``error`` keeps the exact difference so that validated checks can account for it.
 :func:`~workbench.worstcase.certify.adaptive.fidelity.model_matches` proves that the model is
@@ -52,6 +54,9 @@ from workbench.worstcase.certify.certificate import (
 )
 
 INPUTS = ("d", "psi", "r")
+#: Whether :func:`build_model` restricts the system to its exact reachable subspace
+#: (:func:`reachable_subspace`).
+REDUCE = True
 PERTURBED_INPUTS = (*INPUTS, "w")
 
 
@@ -125,7 +130,8 @@ class AdaptiveModel:
     centre : numpy.ndarray or None
         The theta the loop is frozen at, when it is not :math:`\theta(0)`.
     states : tuple of str
-        Labels of the kept states.
+        Labels of the kept states (those spanning the reachable subspace; the model's
+        coordinates are these states, scaled).
     """
 
     A: np.ndarray
@@ -290,6 +296,69 @@ def _reachable(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         seen = new
 
 
+def _fq(M: np.ndarray) -> Any:
+    """An exact object array of Fractions as a flint matrix."""
+    from flint import fmpq, fmpq_mat
+
+    rows, cols = M.shape
+    return fmpq_mat(
+        rows, cols, [fmpq(Fraction(v).numerator, Fraction(v).denominator) for v in M.ravel()]
+    )
+
+
+def _unfq(M: Any) -> np.ndarray:
+    """A flint matrix as an exact object array of Fractions."""
+    out = np.empty((M.nrows(), M.ncols()), dtype=object)
+    for i in range(M.nrows()):
+        for j in range(M.ncols()):
+            v = M[i, j]
+            out[i, j] = Fraction(int(v.p), int(v.q))
+    return out
+
+
+def reachable_subspace(A: np.ndarray, B: np.ndarray) -> tuple[tuple[int, ...], np.ndarray] | None:
+    r"""The states that span the reachable subspace of ``(A, B)`` and its basis, exactly.
+
+    The subspace :math:`\mathcal R` spanned by :math:`B, AB, \dots, A^{n-1}B` (computed in exact
+    rational arithmetic) is :math:`A`-invariant and holds every solution from
+    :math:`\zeta(0) = 0`. The reduced row echelon form of the transposed Krylov matrix gives
+    its basis :math:`V` (``n x r``) whose rows at the pivot states ``P`` are the identity:
+    every :math:`\zeta \in \mathcal R` is :math:`V\zeta_P`, so the other states are fixed
+    combinations of the pivot ones. None when :math:`\mathcal R` is the whole space.
+    Measured on the paper study's adaptive loops: 5 of the 7 states of the design plant's
+    loop and 9 of the 11 of the truth plant's span it, exactly (the filters of ``u_p`` and
+    of ``y`` and the regressors :math:`\varphi` obey two linear identities along every
+    solution).
+    """
+    n = A.shape[0]
+    if n == 0 or B.size == 0:
+        return None
+    Aq, block = _fq(A), _fq(B)
+    blocks = [block]
+    for _ in range(n - 1):
+        block = Aq * block
+        blocks.append(block)
+    krylov = np.concatenate([_unfq(b) for b in blocks], axis=1)
+    echelon, rank = _fq(krylov.T).rref()
+    if rank == n:
+        return None
+    rows = _unfq(echelon)[:rank]
+    pivots = tuple(int(next(j for j in range(n) if row[j] != 0)) for row in rows)
+    return pivots, rows.T
+
+
+def _restrict(
+    A: np.ndarray, B: np.ndarray, pivots: tuple[int, ...], V: np.ndarray
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(A_r, B_r)`` with :math:`AV = VA_r` and :math:`B = VB_r`, checked exactly; None when
+    an identity fails (then the caller keeps the full system)."""
+    P = list(pivots)
+    Ar, Br = A[P, :] @ V, B[P, :]
+    if not (np.all(A @ V == V @ Ar) and np.all(B == V @ Br)):
+        return None
+    return Ar, Br
+
+
 def build_model(
     loop: Any,
     c: float | Fraction = 0,
@@ -379,6 +448,15 @@ def build_model(
     A, B = A[np.ix_(keep, keep)], B[keep]
     raw = {name: (C[keep], D) for name, (C, D) in raw.items()}
     states = tuple(s for s, k_ in zip(parts.labels, keep, strict=True) if k_)
+    # the exact reachable subspace: zeta = V zeta_P along every solution (see
+    # reachable_subspace), so the model keeps only the pivot states
+    subspace = reachable_subspace(A, B) if REDUCE else None
+    restricted = None if subspace is None else _restrict(A, B, *subspace)
+    if subspace is not None and restricted is not None:
+        pivots, V = subspace
+        A, B = restricted
+        raw = {name: (C @ V, D) for name, (C, D) in raw.items()}
+        states = tuple(states[i] for i in pivots)
     # exact power-of-two scaling for conditioning: zeta_new = diag(1/sc) zeta
     Af0 = to_float(A)
     if Af0.size:
