@@ -47,6 +47,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from workbench.verify.exact import qmat
 from workbench.worstcase.certify.certificate import (
     NOT_APPLICABLE,
     NOT_AT_REST,
@@ -296,18 +297,8 @@ def _reachable(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         seen = new
 
 
-def _fq(M: np.ndarray) -> Any:
-    """An exact object array of Fractions as a flint matrix."""
-    from flint import fmpq, fmpq_mat
-
-    rows, cols = M.shape
-    return fmpq_mat(
-        rows, cols, [fmpq(Fraction(v).numerator, Fraction(v).denominator) for v in M.ravel()]
-    )
-
-
-def _unfq(M: Any) -> np.ndarray:
-    """A flint matrix as an exact object array of Fractions."""
+def _fractions(M: Any) -> np.ndarray:
+    """A flint rational matrix as an exact object array of Fractions."""
     out = np.empty((M.nrows(), M.ncols()), dtype=object)
     for i in range(M.nrows()):
         for j in range(M.ncols()):
@@ -333,16 +324,16 @@ def reachable_subspace(A: np.ndarray, B: np.ndarray) -> tuple[tuple[int, ...], n
     n = A.shape[0]
     if n == 0 or B.size == 0:
         return None
-    Aq, block = _fq(A), _fq(B)
+    Aq, block = qmat(A), qmat(B)
     blocks = [block]
     for _ in range(n - 1):
         block = Aq * block
         blocks.append(block)
-    krylov = np.concatenate([_unfq(b) for b in blocks], axis=1)
-    echelon, rank = _fq(krylov.T).rref()
+    krylov = np.concatenate([_fractions(b) for b in blocks], axis=1)
+    echelon, rank = qmat(krylov.T).rref()
     if rank == n:
         return None
-    rows = _unfq(echelon)[:rank]
+    rows = _fractions(echelon)[:rank]
     pivots = tuple(int(next(j for j in range(n) if row[j] != 0)) for row in rows)
     return pivots, rows.T
 
