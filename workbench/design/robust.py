@@ -201,11 +201,12 @@ def robustness(
     kyp_ok = margin.margin is not None and tf_ok
     box_budget = BOX_BUDGET if box_budget is None else box_budget
     largest_found = None if worst is None else worst["found"]
+    cover = MAX_BOXES - TIGHTEN  # the cover's share of the default budget; the rest tightens
     covering = box_certificate(
         study,
         runner=run_tasks,
         max_boxes=box_budget,
-        tighten=max(TIGHTEN, box_budget - (MAX_BOXES - TIGHTEN)),
+        tighten=max(TIGHTEN, box_budget - cover),
         target=None if not largest_found else largest_found / GAP,
         executor=executor,
         scheduler=scheduler,

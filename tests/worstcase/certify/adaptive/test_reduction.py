@@ -13,7 +13,8 @@ from scipy.integrate import solve_ivp
 
 from workbench.study.model import load_study
 from workbench.worstcase.certify.adaptive import model as model_mod
-from workbench.worstcase.certify.adaptive.model import build_model, reachable_subspace
+from workbench.worstcase.certify.adaptive.model import build_model
+from workbench.worstcase.certify.adaptive.reduction import reachable_subspace
 from workbench.worstcase.problem import build_problem
 
 

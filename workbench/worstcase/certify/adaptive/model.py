@@ -30,8 +30,9 @@ Nothing is linearised: the identity holds along every solution.
 :func:`build_model` computes all matrices in exact rational arithmetic from the loop's
 setup (every float there is the rational number it represents), removes the states that no
 input reaches (they stay exactly zero, e.g. :math:`\varphi_{2n}`, the filtered ``r``), keeps
-only the states that span the exact reachable subspace (:func:`reachable_subspace`: the others
-are fixed combinations of them along every solution from rest), scales
+only the states that span the exact reachable subspace
+(:mod:`~workbench.worstcase.certify.adaptive.reduction`: the others are fixed combinations of
+them along every solution from rest), scales
 the states by powers of two (exact) and rounds to floats for the floating-point solvers;
 ``error`` keeps the exact difference so that validated checks can account for it.
 :func:`~workbench.worstcase.certify.adaptive.fidelity.model_matches` proves that the model is
@@ -47,7 +48,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from workbench.verify.exact import qmat
+from workbench.worstcase.certify.adaptive.reduction import reachable_subspace, restrict
 from workbench.worstcase.certify.certificate import (
     NOT_APPLICABLE,
     NOT_AT_REST,
@@ -56,7 +57,7 @@ from workbench.worstcase.certify.certificate import (
 
 INPUTS = ("d", "psi", "r")
 #: Whether :func:`build_model` restricts the system to its exact reachable subspace
-#: (:func:`reachable_subspace`).
+#: (:func:`~workbench.worstcase.certify.adaptive.reduction.reachable_subspace`).
 REDUCE = True
 PERTURBED_INPUTS = (*INPUTS, "w")
 
@@ -297,59 +298,6 @@ def _reachable(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         seen = new
 
 
-def _fractions(M: Any) -> np.ndarray:
-    """A flint rational matrix as an exact object array of Fractions."""
-    out = np.empty((M.nrows(), M.ncols()), dtype=object)
-    for i in range(M.nrows()):
-        for j in range(M.ncols()):
-            v = M[i, j]
-            out[i, j] = Fraction(int(v.p), int(v.q))
-    return out
-
-
-def reachable_subspace(A: np.ndarray, B: np.ndarray) -> tuple[tuple[int, ...], np.ndarray] | None:
-    r"""The states that span the reachable subspace of ``(A, B)`` and its basis, exactly.
-
-    The subspace :math:`\mathcal R` spanned by :math:`B, AB, \dots, A^{n-1}B` (computed in exact
-    rational arithmetic) is :math:`A`-invariant and holds every solution from
-    :math:`\zeta(0) = 0`. The reduced row echelon form of the transposed Krylov matrix gives
-    its basis :math:`V` (``n x r``) whose rows at the pivot states ``P`` are the identity:
-    every :math:`\zeta \in \mathcal R` is :math:`V\zeta_P`, so the other states are fixed
-    combinations of the pivot ones. None when :math:`\mathcal R` is the whole space.
-    Measured on the paper study's adaptive loops: 5 of the 7 states of the design plant's
-    loop and 9 of the 11 of the truth plant's span it, exactly (the filters of ``u_p`` and
-    of ``y`` and the regressors :math:`\varphi` obey two linear identities along every
-    solution).
-    """
-    n = A.shape[0]
-    if n == 0 or B.size == 0:
-        return None
-    Aq, block = qmat(A), qmat(B)
-    blocks = [block]
-    for _ in range(n - 1):
-        block = Aq * block
-        blocks.append(block)
-    krylov = np.concatenate([_fractions(b) for b in blocks], axis=1)
-    echelon, rank = qmat(krylov.T).rref()
-    if rank == n:
-        return None
-    rows = _fractions(echelon)[:rank]
-    pivots = tuple(int(next(j for j in range(n) if row[j] != 0)) for row in rows)
-    return pivots, rows.T
-
-
-def _restrict(
-    A: np.ndarray, B: np.ndarray, pivots: tuple[int, ...], V: np.ndarray
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """``(A_r, B_r)`` with :math:`AV = VA_r` and :math:`B = VB_r`, checked exactly; None when
-    an identity fails (then the caller keeps the full system)."""
-    P = list(pivots)
-    Ar, Br = A[P, :] @ V, B[P, :]
-    if not (np.all(A @ V == V @ Ar) and np.all(B == V @ Br)):
-        return None
-    return Ar, Br
-
-
 def build_model(
     loop: Any,
     c: float | Fraction = 0,
@@ -442,7 +390,7 @@ def build_model(
     # the exact reachable subspace: zeta = V zeta_P along every solution (see
     # reachable_subspace), so the model keeps only the pivot states
     subspace = reachable_subspace(A, B) if REDUCE else None
-    restricted = None if subspace is None else _restrict(A, B, *subspace)
+    restricted = None if subspace is None else restrict(A, B, *subspace)
     if subspace is not None and restricted is not None:
         pivots, V = subspace
         A, B = restricted
