@@ -25,8 +25,8 @@ PRECISION = 96  # bits of the ball arithmetic
 #: one more row of a product that is computed anyway, while the point states it expands around
 #: (:meth:`Flow.at`, several ball products each) are most of a partition's time; with more terms
 #: a piece proves its sign at a larger width, so fewer pieces are cut. Measured against 4
-#: (alternating runs): the truth plant's certificates (11 states, a 117.7 rad/s mode) 1.4 times
-#: faster (``mrac_smc`` 23.6-23.9 s -> 16.2-17.6 s, ``fixed_smc`` 3.2 -> 1.9-2.4 s), the design
+#: (alternating runs): the truth plant's certificates (its 117.7 rad/s mode) 1.4 times faster
+#: (``mrac_smc`` 23.6-23.9 s -> 16.2-17.6 s, ``fixed_smc`` 3.2 -> 1.9-2.4 s), the design
 #: plant's and ``workbench design`` within the runs' spread; the paper study's bounds the same
 #: to the last bit, the redesign's box bound 6e-13 relative lower (other pieces, so other
 #: unsigned slivers around the crossings and in the decayed tail).
