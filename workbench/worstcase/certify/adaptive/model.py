@@ -390,8 +390,7 @@ def build_model(
     # the exact reachable subspace: zeta = V zeta_P along every solution (see
     # reachable_subspace), so the model keeps only the pivot states
     subspace = reachable_subspace(A, B) if REDUCE else None
-    restricted = None if subspace is None else restrict(A, B, *subspace)
-    if subspace is not None and restricted is not None:
+    if subspace is not None and (restricted := restrict(A, B, *subspace)) is not None:
         pivots, V = subspace
         A, B = restricted
         raw = {name: (C @ V, D) for name, (C, D) in raw.items()}
