@@ -97,3 +97,23 @@ def test_unknown_figure_formats_are_refused(saved: Any, tmp_path: Path) -> None:
 
     with pytest.raises(ParameterError, match="formats must be a non-empty subset"):
         scenario_figure(_dense(saved, 1.0), tmp_path, formats=("pdf",))
+
+
+def test_titles_placed_at_the_top_give_the_pixels_matplotlib_chooses(
+    saved: Any, tmp_path: Path
+) -> None:
+    """The report draws under ``axes.titley = 1.0`` (no measuring of every axes' ticks to
+    place its title): the same PNG and SVG bytes as matplotlib's own placement, on the figure
+    with the most titled axes."""
+    import matplotlib
+
+    from workbench.report import figures
+
+    result = _dense(saved, 2.0)
+    automatic = {k: v for k, v in figures.SVG_RC.items() if k != "axes.titley"}
+    assert figures.SVG_RC["axes.titley"] == 1.0
+    with matplotlib.rc_context(figures.SVG_RC):
+        placed = scenario_figure(result, tmp_path / "placed")
+    with matplotlib.rc_context(automatic):
+        chosen = scenario_figure(result, tmp_path / "chosen")
+    assert [p.read_bytes() for p in placed] == [p.read_bytes() for p in chosen]

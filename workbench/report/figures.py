@@ -51,12 +51,16 @@ PNG_COLORS = 32
 PNG_PALETTE = "MAXCOVERAGE"
 #: Matplotlib settings figures are drawn and saved under: text as SVG ``<text>`` (not glyph
 #: paths) in DejaVu Sans, matplotlib's own font that the layout is measured in, then fonts of
-#: close width; fixed ids so that the same figure gives the same bytes.
+#: close width; fixed ids so that the same figure gives the same bytes; titles at the top of
+#: their axes, where matplotlib would put them anyway (no figure has tick labels or an axis
+#: label above its axes), without measuring every axes' ticks at each draw to decide it (a
+#: fifth of the time of a scenario figure; the same pixels).
 SVG_RC: dict[RcKeyType, Any] = {
     "svg.fonttype": "none",
     "font.family": ["sans-serif"],
     "font.sans-serif": ["DejaVu Sans", "Verdana", "Arial", "sans-serif"],
     "svg.hashsalt": "beam-workbench",
+    "axes.titley": 1.0,
 }
 #: Decimals of a point (1/72 in) SVG coordinates are written with: 0.005 pt at most off.
 SVG_DIGITS = 2
