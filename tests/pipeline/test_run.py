@@ -610,6 +610,41 @@ def test_a_step_starts_after_the_steps_it_reads(study, tmp_path, workers) -> Non
         assert events[0] == "start writer"
 
 
+def test_the_idle_work_runs_once_after_the_last_step_has_started(study, tmp_path) -> None:
+    """The parent's idle work (the report's imports) comes once, when every step has started
+    and a worker is free, so no fork follows it; a run in one process has no idle core."""
+    from workbench.pipeline import runner
+
+    steps = [Step(f"s{i}", f"S{i}", "export", (counted,), study) for i in range(3)]
+    for workers, calls in ((2, 1), (1, 0)):
+        events: list[str] = []
+        runner.execute(
+            steps,
+            ReportPaths(tmp_path / f"r{workers}"),
+            {},
+            force=False,
+            workers=workers,
+            done=lambda step, entry: events.append("done"),
+            starting=lambda step: events.append("start"),
+            idle=lambda: events.append("idle"),
+        )
+        assert events.count("idle") == calls and events.count("done") == 3
+        if calls:
+            last_start = max(i for i, e in enumerate(events) if e == "start")
+            assert events.index("idle") > last_start and "done" in events[: events.index("idle")]
+
+
+def test_preparing_the_report_leaves_its_pdf_as_it_was() -> None:
+    """:func:`workbench.report.render.prepare` only loads: the same page gives the same PDF
+    bytes before and after it."""
+    from workbench.report import pdf, render
+
+    page = "<html><body><h1>Report</h1><p>tip 0.0123 mm</p></body></html>"
+    before = pdf.html_to_pdf(page).payload
+    render.prepare(pdf=True)
+    assert pdf.html_to_pdf(page).payload == before
+
+
 def test_steps_waiting_for_each_other_still_run(study, tmp_path) -> None:
     from workbench.pipeline import runner
 

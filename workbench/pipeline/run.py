@@ -276,6 +276,16 @@ def _forget_replaced(
             store.write_manifest(paths, manifest)
 
 
+def _prepare_report(*, pdf: bool) -> None:
+    """What rendering the report loads before it starts, loaded while the last steps compute
+    (:func:`workbench.report.render.prepare`: the imports of Jinja2 and WeasyPrint and
+    WeasyPrint's font set-up). A failure is left to the rendering, which reports it."""
+    with contextlib.suppress(Exception):
+        from workbench.report import render
+
+        render.prepare(pdf=pdf)
+
+
 def _report_key(paths: ReportPaths, manifest: dict[str, Any], no_pdf: bool) -> str:
     """What the report is rendered from: step outcomes, the study, and the report's own code."""
     parts = {
@@ -394,7 +404,14 @@ def _run_locked(
         with shared.run_folder(paths.results / ".certificates"):
             try:
                 runner.execute(
-                    plan, paths, old, force=force, workers=count, done=done, starting=starting
+                    plan,
+                    paths,
+                    old,
+                    force=force,
+                    workers=count,
+                    done=done,
+                    starting=starting,
+                    idle=functools.partial(_prepare_report, pdf=not no_pdf),
                 )
             except BaseException:  # an interrupt: the manifest describes what the folders hold
                 _forget_replaced(paths, manifest, started, old)

@@ -328,6 +328,7 @@ def execute(
     workers: int,
     done: Callable[[Step, dict[str, Any]], None],
     starting: Callable[[Step], None],
+    idle: Callable[[], None] | None = None,
 ) -> None:
     """Run *plan*, calling ``done(step, entry)`` as each step finishes (in completion order).
 
@@ -345,6 +346,10 @@ def execute(
         Worker processes for the steps to compute (1: in this process, in order).
     done, starting
         Callbacks for the manifest and progress.
+    idle
+        Called once in this process, when steps run side by side, as soon as every step has
+        started and a worker's core is free: work for after the run (the report's imports)
+        done while the last steps compute. Nothing is forked after it.
     """
     pending: list[tuple[Step, str]] = []
     for step in plan:
@@ -390,6 +395,9 @@ def execute(
                 if not preloaded:  # while the first step computes: the later ones inherit it
                     _preload([step for step, _ in pending] if many else [])
                     preloaded = True
+            if idle is not None and not pending and len(running) < workers:
+                idle()  # nothing left to start (so no fork follows) and a core is free
+                idle = None
             for ready in connection.wait(list(running)):
                 step, process = running.pop(ready)
                 channel: Any = ready

@@ -57,3 +57,20 @@ def html_to_pdf(html: str, *, base_url: str | Path | None = None) -> Pdf:
         document = HTML(string=html, base_url=str(base_url) if base_url else None).render()
         payload = document.write_pdf()
     return Pdf(payload=bytes(payload or b""), pages=len(document.pages))
+
+
+#: The page :func:`warm_up` lays out: one line in the report's font.
+_WARM_UP = (
+    '<html><head><style>body { font-family: "DejaVu Sans", sans-serif; }</style></head>'
+    "<body><p>warm-up</p></body></html>"
+)
+
+
+def warm_up() -> None:
+    """Import WeasyPrint and lay out a one-line page, so that the report's PDF starts with its
+    modules loaded and its font map set up (about 1 s of a first run's serial end, measured).
+    The report laid out after it is the same."""
+    from weasyprint import HTML
+
+    with _quiet():
+        HTML(string=_WARM_UP).render()

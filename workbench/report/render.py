@@ -54,6 +54,15 @@ def environment() -> Environment:
     )
 
 
+def prepare(*, pdf: bool = True) -> None:
+    """Load what rendering needs before any result is read: the templates, compiled, and with
+    *pdf* WeasyPrint and its fonts (:func:`workbench.report.pdf.warm_up`). Rendering is the
+    same with or without it; ``workbench run`` calls it while its last steps compute."""
+    environment().get_template(TEMPLATE)
+    if pdf:
+        pdf_module.warm_up()
+
+
 def render_html(
     paths: ReportPaths, *, current_hash: str | None = None, run: SavedRun | None = None
 ) -> str:
