@@ -610,28 +610,30 @@ def test_a_step_starts_after_the_steps_it_reads(study, tmp_path, workers) -> Non
         assert events[0] == "start writer"
 
 
-def test_the_idle_work_runs_once_after_the_last_step_has_started(study, tmp_path) -> None:
+@pytest.mark.parametrize(("workers", "calls"), [(2, 1), (1, 0)])
+def test_the_idle_work_runs_once_after_the_last_step_has_started(
+    study, tmp_path, workers, calls
+) -> None:
     """The parent's idle work (the report's imports) comes once, when every step has started
     and a worker is free, so no fork follows it; a run in one process has no idle core."""
     from workbench.pipeline import runner
 
     steps = [Step(f"s{i}", f"S{i}", "export", (counted,), study) for i in range(3)]
-    for workers, calls in ((2, 1), (1, 0)):
-        events: list[str] = []
-        runner.execute(
-            steps,
-            ReportPaths(tmp_path / f"r{workers}"),
-            {},
-            force=False,
-            workers=workers,
-            done=lambda step, entry: events.append("done"),
-            starting=lambda step: events.append("start"),
-            idle=lambda: events.append("idle"),
-        )
-        assert events.count("idle") == calls and events.count("done") == 3
-        if calls:
-            last_start = max(i for i, e in enumerate(events) if e == "start")
-            assert events.index("idle") > last_start and "done" in events[: events.index("idle")]
+    events: list[str] = []
+    runner.execute(
+        steps,
+        ReportPaths(tmp_path / "r"),
+        {},
+        force=False,
+        workers=workers,
+        done=lambda step, entry: events.append("done"),
+        starting=lambda step: events.append("start"),
+        idle=lambda: events.append("idle"),
+    )
+    assert events.count("idle") == calls and events.count("done") == 3
+    if calls:
+        last_start = max(i for i, e in enumerate(events) if e == "start")
+        assert events.index("idle") > last_start and "done" in events[: events.index("idle")]
 
 
 def test_preparing_the_report_leaves_its_pdf_as_it_was() -> None:
