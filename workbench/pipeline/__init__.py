@@ -1,12 +1,12 @@
 """The run of a whole study and its steps, and the studies built from many runs.
 
 :mod:`~workbench.pipeline.run` (``workbench run``: the plan of steps, their cache and the report),
-:mod:`~workbench.pipeline.runner` (one :class:`~workbench.pipeline.runner.Step`, computed or reused,
-executed over worker processes), :mod:`~workbench.pipeline.brackets` (found against certified bounds
-over disturbance levels, the certified region), :mod:`~workbench.pipeline.studies` (the worst-case
-studies of the report: high-frequency share, cross-plant, drift), :mod:`~workbench.pipeline.sweeps`
-(``workbench sweep``) and :mod:`~workbench.pipeline.shared` (certificates shared between steps of
-one run).
+:mod:`~workbench.pipeline.runner` (the steps, each a :class:`~workbench.pipeline.step.Step`,
+reused or computed over worker processes, :mod:`~workbench.pipeline.triage` deciding which),
+:mod:`~workbench.pipeline.brackets` (found against certified bounds over disturbance levels, the
+certified region), :mod:`~workbench.pipeline.studies` (the worst-case studies of the report:
+high-frequency share, cross-plant, drift), :mod:`~workbench.pipeline.sweeps` (``workbench
+sweep``) and :mod:`~workbench.pipeline.shared` (certificates shared between steps of one run).
 """
 
 from typing import TYPE_CHECKING
@@ -34,15 +34,16 @@ __all__ = [
 if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
     from workbench.pipeline.brackets import bound_brackets, certified_region
     from workbench.pipeline.run import plan_steps
-    from workbench.pipeline.runner import Step, estimate_seconds, execute
+    from workbench.pipeline.runner import estimate_seconds, execute
     from workbench.pipeline.shared import certify_shared, run_folder
+    from workbench.pipeline.step import Step
     from workbench.pipeline.studies import cross_study, drift_study, plant_study, worstcase_studies
     from workbench.pipeline.sweeps import evaluate_point, scenario_metrics, worstcase_metrics
 
 __getattr__, __dir__ = lazy_exports(
     __name__,
     {
-        "Step": "workbench.pipeline.runner",
+        "Step": "workbench.pipeline.step",
         "execute": "workbench.pipeline.runner",
         "estimate_seconds": "workbench.pipeline.runner",
         "plan_steps": "workbench.pipeline.run",

@@ -7,7 +7,7 @@ one step they run one after the other, and that step is the longest of a first `
 So the run plans one step per adaptive controller for its certificates (:func:`costly_groups`,
 named by :func:`step_name`, computed by :func:`certificate_step`), which run side by side with
 the other steps, and ``worstcase-bounds`` starts after them
-(:attr:`~workbench.pipeline.runner.Step.after`) and reads them back from the run's shared folder
+(:attr:`~workbench.pipeline.step.Step.after`) and reads them back from the run's shared folder
 (:mod:`workbench.pipeline.shared`): exactly the certificates it would have computed (the same
 problem, the same key). Alone, it computes them.
 

@@ -35,7 +35,7 @@ from typing import Any
 
 from workbench.export.write import FORMATS
 from workbench.pipeline import certificates, runner, shared
-from workbench.pipeline.runner import Step
+from workbench.pipeline.step import Step
 from workbench.results import store
 from workbench.results.record import Result
 from workbench.results.store import ReportPaths

@@ -1,8 +1,8 @@
-"""Run the steps of ``workbench run``: find each step's function, reuse or compute, in parallel.
+"""Run the steps of ``workbench run``: reuse or compute each one, in parallel.
 
-The parent process decides for every step whether it is unavailable (its module is not in this
-build), cached (key and digest match; a corrupt saved result is reported with a
-:class:`~workbench.errors.WorkbenchWarning` and recomputed) or to be computed. Steps to compute
+The parent process decides for every step (:class:`~workbench.pipeline.step.Step`) whether it is
+unavailable (its module is not in this build), cached or to be computed
+(:func:`~workbench.pipeline.triage.triage`). Steps to compute
 run in forked worker processes, one per step (they are independent: each reads the study and
 writes its own folder; a step may name steps it starts after, :attr:`Step.after`, for what it
 reads from them, and the steps that begin the longest chains start first, :func:`priorities`);
@@ -16,155 +16,38 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import importlib
-import importlib.util
-import inspect
-import json
 import multiprocessing
 import os
 import resource
 import signal
-import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from multiprocessing import connection
-from pathlib import Path
 from typing import Any
 
+from workbench.pipeline.step import Step, call_step, resolve
+from workbench.pipeline.triage import known_target, triage
 from workbench.results import store
-from workbench.results.record import Result
 from workbench.results.store import ReportPaths
 from workbench.runtime.executors import die_with_parent
 from workbench.runtime.interrupts import deferred_interrupt
 from workbench.runtime.threads import one_per_worker
-from workbench.study.model import Study
 
-
-@dataclass(frozen=True)
-class Step:
-    """One unit of work of a run.
-
-    Attributes
-    ----------
-    name
-        Folder name under ``results/`` and key in the manifest, e.g. ``simulate-fig2``.
-    title
-        Human-readable title for progress lines and the report.
-    group
-        Report section the step feeds: ``modes``, ``simulate``, ``prove``, ``worstcase``,
-        ``export`` or ``sweep``.
-    targets
-        ``"module:function"`` candidates (or the functions themselves), the first importable
-        one is called.
-    study
-        The study passed to the function (a calibrated variant for ``modes-calibrated``).
-    args
-        Further keyword arguments (JSON-able), e.g. ``{"scenario": "fig2"}``.
-    out
-        Folder passed as ``out=`` (the export's destination), or None.
-    typical_s
-        Typical seconds of a first (cold) computation, for ordering the first run; None for
-        the group's (:data:`TYPICAL_S`). Later runs order by the last measured time.
-    after
-        Names of steps of the same run that this one starts after (those still to compute):
-        they compute what it reads, e.g. the certificates that ``worstcase-bounds`` reads from
-        the run's shared folder (:mod:`workbench.pipeline.shared`), so that it reads them
-        instead of waiting for them in a worker while a core idles. Only the order depends on
-        it: a step computes the same result whether they ran first or not.
-    """
-
-    name: str
-    title: str
-    group: str
-    targets: tuple[str | Callable[..., Result], ...]
-    study: Study
-    args: dict[str, Any] = field(default_factory=dict)
-    out: Path | None = None
-    typical_s: float | None = None
-    after: tuple[str, ...] = ()
-
-
-def resolve(
-    targets: tuple[str | Callable[..., Result], ...],
-) -> tuple[Callable[..., Result] | None, str, str]:
-    """The first importable ``module:function`` of *targets* (callables are taken as they are).
-
-    Returns
-    -------
-    (function or None, target, reason)
-        *target* names the function (``module:qualname``); *reason* says why no candidate was
-        usable (empty when one was).
-    """
-    reasons = []
-    for target in targets:
-        if callable(target):
-            return target, f"{target.__module__}:{target.__qualname__}", ""
-        module_name, func_name = target.split(":")
-        try:
-            module = importlib.import_module(module_name)
-        except ImportError as exc:  # not landed yet, or needs a part that has not
-            reasons.append(f"{module_name}: {exc}")
-            continue
-        func = getattr(module, func_name, None)
-        if callable(func):
-            return func, target, ""
-        reasons.append(f"{module_name} has no {func_name}()")
-    first = targets[0] if targets else "nothing"
-    return None, first if isinstance(first, str) else repr(first), "; ".join(reasons)
-
-
-def call_step(func: Callable[..., Result], step: Step) -> Result:
-    """Call *func* with the study and the step's arguments it accepts (keyword-only API)."""
-    offered: dict[str, Any] = {"study": step.study, **step.args}
-    if step.out is not None:
-        offered["out"] = step.out
-    params = inspect.signature(func).parameters
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
-        kwargs = offered
-    else:
-        kwargs = {k: v for k, v in offered.items() if k in params}
-    result = func(**kwargs)
-    if not isinstance(result, Result):
-        raise TypeError(f"{step.name} returned {type(result).__name__}, expected a Result")
-    return result
-
-
-def _outputs_present(step: Step, files: list[Any]) -> bool:
-    if step.out is None:
-        return True
-    return step.out.is_dir() and all(Path(f).exists() for f in files if isinstance(f, str))
-
-
-def _cached(step: Step, paths: ReportPaths, entry: dict[str, Any], key: str) -> bool:
-    """Whether the saved result of *step* has this key and intact files (warns if corrupt)."""
-    if entry.get("key") != key or entry.get("status") not in ("computed", "cached"):
-        return False
-    folder = paths.step(step.name)
-    if not all((folder / name).is_file() for name in ("result.json", "arrays.npz")):
-        return False  # never finished (a killed run mid-save) or removed: recompute, no warning
-    digest = entry.get("digest")
-    try:
-        if digest is None:  # no digest recorded: the files must at least load
-            files = store.load_verified(folder, None).data.get("files", [])
-        else:  # the same bytes as the run wrote: they load, without decompressing the arrays
-            actual = store.digest_folder(folder)
-            if actual != digest:
-                raise store.CorruptResult(
-                    f"{folder}: files changed since they were saved (digest mismatch)"
-                )
-            files = _saved_files(folder) if step.out is not None else []
-    except (store.CorruptResult, OSError) as exc:
-        message = f"cached result of step {step.name} is corrupt, recomputing: {exc}"
-        store.warn(message)
-        return False
-    return _outputs_present(step, files)
-
-
-def _saved_files(folder: Path) -> list[Any]:
-    """The ``files`` a saved result lists (its ``result.json`` alone is read)."""
-    doc = json.loads((folder / "result.json").read_text())
-    files = doc.get("data", {}).get("files", []) if isinstance(doc, dict) else []
-    return files if isinstance(files, list) else []
+#: Step, resolve and call_step (:mod:`~workbench.pipeline.step`), triage and known_target
+#: (:mod:`~workbench.pipeline.triage`) are also offered here, where callers have found them.
+__all__ = [
+    "Step",
+    "call_step",
+    "compute",
+    "cpu_seconds",
+    "estimate_seconds",
+    "execute",
+    "known_target",
+    "next_ready",
+    "priorities",
+    "resolve",
+    "triage",
+]
 
 
 def compute(step: Step, paths: ReportPaths, key: str) -> dict[str, Any]:
@@ -208,73 +91,6 @@ def cpu_seconds() -> float:
     own = resource.getrusage(resource.RUSAGE_SELF)
     waited = resource.getrusage(resource.RUSAGE_CHILDREN)
     return own.ru_utime + own.ru_stime + waited.ru_utime + waited.ru_stime
-
-
-def triage(
-    step: Step, paths: ReportPaths, entry: dict[str, Any], *, force: bool
-) -> tuple[dict[str, Any] | None, str]:
-    """Decide in the parent: an entry for an unavailable or cached step, or None and the key.
-
-    A step whose last entry names a target that is still its first candidate found (by
-    :func:`known_target`, without importing anything) is checked against the cache first, so
-    that a run with every step cached imports none of the computing modules.
-    """
-    known = None if force else known_target(step.targets, entry.get("target"))
-    if known is not None:
-        key = _key(step, known)
-        if _cached(step, paths, entry, key):
-            base = {"title": step.title, "group": step.group, "target": known, "args": step.args}
-            return {**entry, **base, "status": "cached", "wall_s": 0.0}, key
-    func, target, reason = resolve(step.targets)
-    base = {"title": step.title, "group": step.group, "target": target, "args": step.args}
-    if func is None:
-        message = f"not available in this build: {reason}"
-        return {**base, "status": "unavailable", "message": message}, ""
-    key = _key(step, target)
-    if not force and target != known and _cached(step, paths, entry, key):
-        return {**entry, **base, "status": "cached", "wall_s": 0.0}, key
-    return None, key
-
-
-def _key(step: Step, target: str) -> str:
-    return store.cache_key(
-        step=step.name,
-        target=target,
-        args=step.args,
-        study_hash=step.study.hash,
-        code=store.code_version(),
-    )
-
-
-def _module_exists(name: str) -> bool:
-    """Whether module *name* is installed (its spec is found; the module itself is not run)."""
-    if name in sys.modules:
-        return True
-    try:
-        return importlib.util.find_spec(name) is not None
-    except (ImportError, ValueError):  # a parent package missing, or a broken one
-        return False
-
-
-def known_target(targets: tuple[str | Callable[..., Result], ...], target: Any) -> str | None:
-    """*target* when it is the first of the string *targets* whose module is installed.
-
-    What :func:`resolve` would pick, told without importing: every candidate before *target*
-    has no module (one that has may have landed since, so None: resolve it), and *target*'s
-    module exists. The cache key holds the code version, so a function that was found in that
-    module is still there when the key matches. None for callables and unknown targets.
-    """
-    if not isinstance(target, str):
-        return None
-    for candidate in targets:
-        if not isinstance(candidate, str):
-            return None
-        module_name = candidate.split(":")[0]
-        if candidate == target:
-            return target if _module_exists(module_name) else None
-        if _module_exists(module_name):
-            return None
-    return None
 
 
 #: Typical seconds of a step by group, for ordering the first run (cold, 2 cores).
