@@ -54,7 +54,7 @@ PNG_PALETTE = "MAXCOVERAGE"
 #: close width; fixed ids so that the same figure gives the same bytes; titles at the top of
 #: their axes, where matplotlib would put them anyway (no figure has tick labels or an axis
 #: label above its axes), without measuring every axes' ticks at each draw to decide it (a
-#: fifth of the time of a scenario figure; the same pixels).
+#: scenario figure 1.31 -> 1.0 s, measured; the same pixels).
 SVG_RC: dict[RcKeyType, Any] = {
     "svg.fonttype": "none",
     "font.family": ["sans-serif"],
