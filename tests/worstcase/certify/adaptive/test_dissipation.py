@@ -79,30 +79,38 @@ def test_the_unrefined_first_solve_bounds_as_tightly_as_the_refined_default(
 def test_a_fallback_solves_with_clarabels_defaults(
     solver: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Where FIRST fails, REFINED (unequilibrated, as FIRST) updates FIRST's CLARABEL object in
-    place, and solves with CLARABEL's defaults, not FIRST's settings; then the equilibrated
-    chain, also with the defaults."""
+    """Where FIRST fails, REFINED (unequilibrated, as FIRST) solves with CLARABEL's defaults,
+    not FIRST's settings; then the equilibrated chain, also with the defaults. The settings are
+    read from the solver object CLARABEL is built with."""
+    import clarabel
+
     model, PL, _ = solver
     rs = ds.RateSolver(model, PL, horizon=HORIZON, segments=4)
     U, X = np.array([1.0, 0.01, 0.05]), 0.5
-    assert rs.solve("phi_2", 1, U, X) is not None  # FIRST, its solver object kept by cvxpy
+    assert rs.solve("phi_2", 1, U, X) is not None  # FIRST
     real = rs._attempt
+    built = clarabel.DefaultSolver
     used: list[dict[str, Any]] = []
 
+    def recording(*args: Any) -> Any:
+        settings = args[-1]
+        used.append(
+            {
+                "refinement": settings.iterative_refinement_enable,
+                "regularisation": settings.static_regularization_constant,
+                "equilibrate": settings.equilibrate_enable,
+            }
+        )
+        return built(*args)
+
+    monkeypatch.setattr(clarabel, "DefaultSolver", recording)
+
     def refuse(skip: tuple[Any, ...]) -> Any:
-        def attempt(prog: Any, M: Any, used_: Any, margin: Any, name: str, options: Any) -> Any:
+        def attempt(*args: Any) -> Any:
+            options = args[-1]
             if any(options is entry[2] for entry in skip):
                 return None  # as if this attempt had failed: the next one follows
-            got = real(prog, M, used_, margin, name, options)
-            settings = prog.problem._solver_cache["CLARABEL"].get_settings()
-            used.append(
-                {
-                    "refinement": settings.iterative_refinement_enable,
-                    "regularisation": settings.static_regularization_constant,
-                    "equilibrate": settings.equilibrate_enable,
-                }
-            )
-            return got
+            return real(*args)
 
         return attempt
 

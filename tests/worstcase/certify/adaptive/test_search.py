@@ -14,6 +14,7 @@ from workbench.study.model import load_study, with_overrides
 from workbench.worstcase.certify.adaptive.fidelity import model_matches
 from workbench.worstcase.certify.adaptive.model import build_model
 from workbench.worstcase.certify.adaptive.search import adaptive_bound, recheck_adaptive
+from workbench.worstcase.certify.adaptive.storage_data import StorageShape
 from workbench.worstcase.certify.certificate import CHECK_FAILED, BoundCertificate, Failed
 from workbench.worstcase.linear import bounds
 from workbench.worstcase.problem import build_problem
@@ -183,11 +184,11 @@ def test_a_worse_solver_answer_keeps_the_prior_multipliers(study: Any) -> None:
     assert all(got.rates[k] is not prior[k] for k in prior)
 
 
-def test_every_model_of_one_shape_shares_one_compiled_program(study: Any) -> None:
-    """RateSolvers of one shape share one cvxpy problem (canonicalised once), whatever their
-    model; another storage length gets its own. A solve through the shared problem, after
-    another model's, gives the bits of a solve through a problem compiled afresh, and passes
-    the exact check (its numbers are the model's, not the earlier one's)."""
+def test_every_model_of_one_shape_shares_one_data_layout(study: Any) -> None:
+    """RateSolvers of one shape share one layout of CLARABEL's data, whatever their model;
+    another storage length gets its own. A solve through the shared layout, after another
+    model's, gives the bits of a solve through a layout built afresh, and passes the exact
+    check (its numbers are the model's, not the earlier one's)."""
     from workbench.worstcase.certify.adaptive import dissipation
     from workbench.worstcase.certify.adaptive.dissipation import (
         RateSolver,
@@ -203,20 +204,20 @@ def test_every_model_of_one_shape_shares_one_compiled_program(study: Any) -> Non
     PL2, _ = lyapunov_weight(other.Af)
     T = problem.horizon
     first = RateSolver(one, PL1, horizon=T, segments=1)
-    assert RateSolver(one, PL1, horizon=T, segments=2).problem is not first.problem
+    assert RateSolver(one, PL1, horizon=T, segments=2).shape is not first.shape
     nm = one.phi_names()[0]
     U = np.array([problem.dbar, 0.01 * problem.dbar, 0.05])
-    assert first.solve(nm, 1, U, 0.1) is not None  # the shared problem holds model one now
+    assert first.solve(nm, 1, U, 0.1) is not None
     again = RateSolver(other, PL2, horizon=T, segments=1)  # a new solver object, as below
-    assert again.problem is first.problem
+    assert again.shape is first.shape
     got = again.solve(nm, 1, U, 0.1)
     assert got is not None
     assert check_rate(other, nm, 1, *got, PL2, T)
     assert not check_rate(other, nm, 1, got[0], got[1] * 0.0, got[2], PL2, T)
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(dissipation, "_PROGRAMS", type(dissipation._PROGRAMS)())
+        mp.setattr(dissipation, "_SHAPES", type(dissipation._SHAPES)())
         fresh = RateSolver(other, PL2, horizon=T, segments=1)
-        assert fresh.problem is not first.problem
+        assert fresh.shape is not first.shape
         alone = fresh.solve(nm, 1, U, 0.1)
     assert alone is not None
     for a, b in zip(got, alone, strict=True):
@@ -226,13 +227,11 @@ def test_every_model_of_one_shape_shares_one_compiled_program(study: Any) -> Non
 def test_a_batch_on_two_threads_gives_the_answers_of_one_solve_at_a_time(
     study: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """RateSolver.solve_many on two threads (each on a program of its own, taking requests as
-    they become free) against solve() called one LMI at a time on a fresh solver (second
-    computation): the same answers, bit for bit and in order, for every regressor and sign, a
-    quick one among them; each passes the exact check. An error raised on the helper thread
-    reaches the caller."""
+    """RateSolver.solve_many on two threads (taking requests as they become free) against
+    solve() called one LMI at a time on a fresh solver (second computation): the same answers,
+    bit for bit and in order, for every regressor and sign, a quick one among them; each passes
+    the exact check. An error raised on the helper thread reaches the caller."""
     from workbench.runtime.threads import VARIABLE
-    from workbench.worstcase.certify.adaptive import dissipation
     from workbench.worstcase.certify.adaptive.dissipation import (
         RateSolver,
         check_rate,
@@ -253,14 +252,14 @@ def test_a_batch_on_two_threads_gives_the_answers_of_one_solve_at_a_time(
     import threading
 
     threads: list[str] = []
-    real = dissipation.solve
+    real = StorageShape.solve
 
     def gated(helper_does: Any) -> Any:
-        """A solve whose calling thread waits, before its first LMI, for the helper's first
-        (which compiles its program first), so that both threads take requests."""
+        """A solve whose calling thread waits, before its first LMI, for the helper's first,
+        so that both threads take requests."""
         helper = threading.Event()
 
-        def run(prob: Any, name: str, **opts: Any) -> None:
+        def run(shape: Any, data: Any, options: Any) -> Any:
             if threading.current_thread() is threading.main_thread():
                 helper.wait(60.0)
                 threads.append("main")
@@ -268,11 +267,11 @@ def test_a_batch_on_two_threads_gives_the_answers_of_one_solve_at_a_time(
                 threads.append("helper")
                 helper.set()
                 helper_does()
-            real(prob, name, **opts)
+            return real(shape, data, options)
 
         return run
 
-    monkeypatch.setattr(dissipation, "solve", gated(lambda: None))
+    monkeypatch.setattr(StorageShape, "solve", gated(lambda: None))
     batch = RateSolver(model, PL, horizon=T, segments=2).solve_many(requests, U, 0.1)
     assert {"main", "helper"} <= set(threads)  # both threads solved
     one = RateSolver(model, PL, horizon=T, segments=2)
@@ -286,7 +285,7 @@ def test_a_batch_on_two_threads_gives_the_answers_of_one_solve_at_a_time(
     def fail() -> None:
         raise RuntimeError("helper thread failed")
 
-    monkeypatch.setattr(dissipation, "solve", gated(fail))
+    monkeypatch.setattr(StorageShape, "solve", gated(fail))
     with pytest.raises(RuntimeError, match="helper thread failed"):
         RateSolver(model, PL, horizon=T, segments=2).solve_many(requests, U, 0.1)
 
@@ -313,15 +312,26 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     nm = model.phi_names()[0]
     U = np.array([problem.dbar, 0.01 * problem.dbar, 0.0])
     asked: list[Any] = []
-    real = dissipation.solve
+    real, real_direct = dissipation.solve, StorageShape.solve
 
-    def spy(prob: Any, name: str, **opts: Any) -> None:
+    def spy(prob: Any, name: str, **opts: Any) -> None:  # the solves through cvxpy (SCS)
         asked.append(
             (name, opts.get("equilibrate_enable"), opts.get("iterative_refinement_enable"))
         )
         real(prob, name, **opts)
 
+    def spy_direct(shape: Any, data: Any, options: Any) -> Any:  # CLARABEL's
+        asked.append(
+            (
+                "CLARABEL",
+                options.get("equilibrate_enable"),
+                options.get("iterative_refinement_enable"),
+            )
+        )
+        return real_direct(shape, data, options)
+
     monkeypatch.setattr(dissipation, "solve", spy)
+    monkeypatch.setattr(StorageShape, "solve", spy_direct)
     got = solver.solve(nm, 1, U, 0.1)
     first = ("CLARABEL", False, False)  # (solver, equilibrated, refined)
     refined = ("CLARABEL", False, True)

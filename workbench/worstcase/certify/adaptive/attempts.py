@@ -53,11 +53,9 @@ SOLVER_LIMITS: dict[str, dict[str, Any]] = {
 #:
 #: Where it fails or its answer is refused (badly conditioned storages; large weights, dbar =
 #: 400 in the tests), :data:`REFINED` and then :data:`ATTEMPTS` follow, with CLARABEL's
-#: defaults. Each option is given explicitly: cvxpy
-#: keeps CLARABEL's solver object between solves and reuses its settings, and CLARABEL builds a
-#: new one where the equilibration setting changes (it refuses to update that setting in
-#: place). Without equilibration an updated solver gives the very bits of a fresh one
-#: (measured, and tested on two threads), so each answer depends on its own problem only.
+#: defaults. Each option is given explicitly, so that the settings of an attempt are its own
+#: whatever solved before it (each CLARABEL solve gets a solver object of its own:
+#: :class:`~workbench.worstcase.certify.adaptive.storage_data.StorageShape`).
 FIRST: tuple[float, str, dict[str, Any]] = (
     1e-9,
     "CLARABEL",

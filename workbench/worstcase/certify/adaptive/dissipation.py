@@ -42,6 +42,7 @@ import math
 import warnings
 from collections import OrderedDict
 from collections.abc import Sequence
+from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
@@ -56,6 +57,7 @@ from workbench.verify.exact import definiteness, qmat, qnum, sym
 from workbench.verify.lmi import solve
 from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
+from workbench.worstcase.certify.adaptive.storage_data import SOLVED, StorageShape
 from workbench.worstcase.certify.certificate import CHECK_FAILED, UNSTABLE, Failed
 
 
@@ -148,11 +150,10 @@ def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
 
 
 class _Program:
-    """The cvxpy problem of :class:`RateSolver` for one shape ``(n, m, N)`` (see there): the
-    model's matrices, the Lyapunov weight and the segment length are parameters too, so one
-    canonicalisation serves every model of that shape (every ``c``, centre, dbar and window
-    count's storage of a loop, and every design of one plant); :meth:`RateSolver.solve` sets
-    them at each solve."""
+    """The cvxpy problem of :class:`RateSolver` for one shape ``(n, m, N)`` (see there), for the
+    solvers that are not called directly (SCS, the last fallback): the model's matrices, the
+    Lyapunov weight and the segment length are parameters too, so one canonicalisation serves
+    every model of that shape; :meth:`RateSolver._attempt` sets them at each solve."""
 
     def __init__(self, n: int, m: int, N: int):
         self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
@@ -185,15 +186,22 @@ class _Program:
         assert self.problem.is_dpp()
 
 
-#: Compiled programs by shape ``(n, m, N)`` and thread slot, most recently used last: each is
-#: canonicalised once per process (0.2 to 0.4 s).
+#: Compiled cvxpy programs by shape ``(n, m, N)`` and thread slot, most recently used last:
+#: each is canonicalised once per process (0.2 to 0.4 s), and only where a solve reaches SCS.
 _PROGRAMS: OrderedDict[tuple[int, int, int, int], _Program] = OrderedDict()
 PROGRAMS_KEPT = 16
+#: The conic data layouts of CLARABEL's direct solves by shape (read only, shared by threads).
+_SHAPES: OrderedDict[tuple[int, int, int], StorageShape] = OrderedDict()
 
 
 def _program(n: int, m: int, N: int, slot: int = 0) -> _Program:
     """The program of shape ``(n, m, N)`` for thread *slot* (one per thread that solves)."""
     return kept(_PROGRAMS, (n, m, N, slot), lambda: _Program(n, m, N), 2 * PROGRAMS_KEPT)
+
+
+def storage_shape(n: int, m: int, N: int) -> StorageShape:
+    """The layout of CLARABEL's conic data for shape ``(n, m, N)`` (kept per process)."""
+    return kept(_SHAPES, (n, m, N), lambda: StorageShape(n, m, N), PROGRAMS_KEPT)
 
 
 #: One LMI of a batch: (regressor name, sign, quick).
@@ -202,8 +210,16 @@ Request = tuple[str, int, bool]
 Answer = tuple[tuple[np.ndarray, np.ndarray, np.ndarray] | None, float | None]
 
 
+@dataclass(frozen=True)
+class _Weights:
+    """What one LMI's solves share besides its quadratic form: ``h U^2`` and ``X^2``."""
+
+    hweights: np.ndarray
+    X2: float
+
+
 class RateSolver:
-    r"""The LMIs of the module docstring, compiled once per shape (cvxpy parameters).
+    r"""The LMIs of the module docstring, one per regressor, sign and weights.
 
     :meth:`solve` minimises the largest node value of the bound for one regressor, one sign and
     the weights *U*, and returns ``(P, lam, nu)`` (``P`` of shape ``(N + 1, n, n)``, ``lam``
@@ -212,11 +228,11 @@ class RateSolver:
     of :func:`~workbench.worstcase.certify.adaptive.attempts.chain`; *quick* tries only the first
     of :data:`~workbench.worstcase.certify.adaptive.attempts.ATTEMPTS`
     (for when a fallback is at hand).
-    Only the quadratic form, the weights and the margin change between solves; they are cvxpy
-    parameters of a DPP problem, which cvxpy canonicalises at its first solve only, and so are
-    the model's matrices: one problem is kept per shape (:func:`_program`) and serves every
-    model of it (every ``c``, centre and ``dbar`` of a loop); the solver itself starts afresh
-    with each RateSolver, so the answers are those of a problem built anew.
+    CLARABEL gets its conic data directly
+    (:class:`~workbench.worstcase.certify.adaptive.storage_data.StorageShape`, one layout per
+    shape) and a solver object built for each solve, so every answer depends on its own problem
+    only, whichever thread solves it. SCS, the last attempt, goes through a cvxpy problem with
+    the model's matrices as parameters (:func:`_program`, compiled once per shape and thread).
     """
 
     def __init__(
@@ -236,24 +252,19 @@ class RateSolver:
         self.violated: float | None = None
         self.horizon = horizon
         self._A, self._B = np.asarray(A, float), np.asarray(B, float)
-        self._progs: dict[int, _Program] = {}
-
-    @property
-    def problem(self) -> cp.Problem:
-        """The cvxpy problem this solver solves on the calling thread (its shape's, shared)."""
-        return self._program(0).problem
+        self.shape = storage_shape(n, m, N)
 
     def _program(self, slot: int) -> _Program:
-        """Thread *slot*'s program (each slot is only ever taken by one thread at a time)."""
-        if slot not in self._progs:
-            prog = _program(self.n, self.m, self.N, slot)
-            # CLARABEL's solver object is kept by cvxpy between solves and updated in place; a
-            # new RateSolver starts from a new one, so that its answers depend on its own solves
-            # only (the same as with a problem built afresh, bit for bit), not on earlier ones.
-            if isinstance(getattr(prog.problem, "_solver_cache", None), dict):
-                prog.problem._solver_cache.clear()
-            self._progs[slot] = prog
-        return self._progs[slot]
+        """Thread *slot*'s cvxpy program (each slot is only ever taken by one thread at a time),
+        with the model's numbers set."""
+        prog = _program(self.n, self.m, self.N, slot)
+        # cvxpy keeps SCS's solver state between solves; start from a new one every time, so
+        # that an answer depends on its own problem only
+        if isinstance(getattr(prog.problem, "_solver_cache", None), dict):
+            prog.problem._solver_cache.clear()
+        prog.A.value, prog.B.value, prog.PL.value = self._A, self._B, self.PL
+        prog.inv_h.value = self.N / self.horizon
+        return prog
 
     def solve(
         self, phi: str, sign: int, U: np.ndarray, X: float, *, quick: bool = False
@@ -266,25 +277,21 @@ class RateSolver:
         """The answers of :meth:`solve` to every ``(phi, sign, quick)`` of *requests*, in order.
 
         On :func:`~workbench.runtime.threads.solver_threads` threads (CLARABEL releases the GIL
-        while it solves; :func:`~workbench.runtime.threads.on_threads`), each on a program of
-        its own: a thread takes the next request as it becomes free, and a helper compiles its
-        program (0.2 to 0.4 s of Python, the first time per shape and process) while the
-        calling thread already solves. Every answer depends on its own problem only (see
-        :data:`~workbench.worstcase.certify.adaptive.attempts.FIRST`), whichever thread and
-        program solve it, so it is the one a batch of that
-        request alone gives, bit for bit.
+        while it solves; :func:`~workbench.runtime.threads.on_threads`): a thread takes the next
+        request as it becomes free. Every answer depends on its own problem only, so it is the
+        one a batch of that request alone gives, bit for bit.
         """
 
-        def answer(prog: _Program, request: Request) -> Answer:
+        def answer(slot: int, request: Request) -> Answer:
             phi, sign, quick = request
-            return self._solve(prog, phi, sign, U, X, quick)
+            return self._solve(slot, phi, sign, U, X, quick)
 
         with warnings.catch_warnings():  # an inaccurate answer is screened and checked; the
             warnings.simplefilter("ignore")  # filters are the process's, so every thread's
-            return on_threads(requests, solver_threads(), self._program, answer)
+            return on_threads(requests, solver_threads(), lambda slot: slot, answer)
 
     def _solve(
-        self, prog: _Program, phi: str, sign: int, U: np.ndarray, X: float, quick: bool
+        self, slot: int, phi: str, sign: int, U: np.ndarray, X: float, quick: bool
     ) -> Answer:
         n, m = self.n, self.m
         M = sign * quadratic_form(self.model, phi, exact=False)
@@ -294,16 +301,12 @@ class RateSolver:
         floor = 1e-12 * max(1.0, float(np.max(U)))
         # an unused input still gets a tiny weight so that its multiplier stays bounded
         weights = np.where(used, np.maximum(U, floor) ** 2, floor**2)
-        # the program is shared by every solver of this shape: its model is set at each solve
-        prog.A.value, prog.B.value, prog.PL.value = self._A, self._B, self.PL
         h = self.horizon / self.N
-        prog.inv_h.value = 1.0 / h
-        prog.hweights.value = h * weights
-        prog.X2.value = X**2
+        given = _Weights(h * weights, float(X) ** 2)
         violated: float | None = None
         tried, unequilibrated = attempts.chain(quick)
         for i, (rel, solver, options) in enumerate(tried):
-            got = self._attempt(prog, M, used, rel * scale, solver, options)
+            got = self._attempt(slot, given, M, used, rel * scale, solver, options)
             if got is None:
                 continue
             violation = self.violation(M, *got)
@@ -320,7 +323,8 @@ class RateSolver:
 
     def _attempt(
         self,
-        prog: _Program,
+        slot: int,
+        given: _Weights,
         M: np.ndarray,
         used: np.ndarray,
         margin: float,
@@ -328,20 +332,38 @@ class RateSolver:
         options: dict[str, Any],
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """One solve at the safety *margin*, rounded outward a little; None when it fails."""
-        prog.M.value = M
-        prog.margin.value = margin
-        try:
-            solve(prog.problem, solver, **attempts.SOLVER_LIMITS[solver], **options)
-        except cp.SolverError:
-            return None
-        Ps = [P.value for P in prog.P if P.value is not None]
-        lam, nu = prog.lam.value, prog.nu.value
-        ok = prog.problem.status in ("optimal", "optimal_inaccurate")
-        if not (ok and len(Ps) == len(prog.P) and lam is not None and nu is not None):
-            return None
+        if solver == "CLARABEL":
+            data = self.shape.data(
+                self._A,
+                self._B,
+                self.PL,
+                self.N / self.horizon,
+                M,
+                given.hweights,
+                given.X2,
+                margin,
+            )
+            sol = self.shape.solve(data, {**attempts.SOLVER_LIMITS[solver], **options})
+            if sol.status not in SOLVED:
+                return None
+            P_raw, lam, nu = sol.P, sol.lam, sol.nu
+        else:
+            prog = self._program(slot)
+            prog.hweights.value, prog.X2.value = given.hweights, given.X2
+            prog.M.value, prog.margin.value = M, margin
+            try:
+                solve(prog.problem, solver, **attempts.SOLVER_LIMITS[solver], **options)
+            except cp.SolverError:
+                return None
+            Ps = [P.value for P in prog.P if P.value is not None]
+            lam_got, nu_got = prog.lam.value, prog.nu.value
+            ok = prog.problem.status in ("optimal", "optimal_inaccurate")
+            if not (ok and len(Ps) == len(prog.P) and lam_got is not None and nu_got is not None):
+                return None
+            P_raw, lam, nu = np.array(Ps), lam_got, nu_got
         lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
         nu_v = np.maximum(nu, 0.0) * (1 + 1e-7) + 1e-12
-        P_v = np.array([0.5 * (P + P.T) for P in Ps])
+        P_v = np.array([0.5 * (P + P.T) for P in P_raw])
         return P_v, lam_v, nu_v
 
     def violation(self, M: np.ndarray, P: np.ndarray, lam: np.ndarray, nu: np.ndarray) -> float:

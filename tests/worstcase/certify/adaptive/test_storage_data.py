@@ -1,0 +1,133 @@
+"""CLARABEL's conic data of the storage LMIs, assembled directly: every cone's slack is the
+matrix of the module docstring (checked entry by entry against numpy for random variables), and
+the optimum is the one the cvxpy formulation of the same LMI reaches (a second method)."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import pytest
+
+from workbench.study.model import load_study, with_overrides
+from workbench.verify.lmi import solve
+from workbench.worstcase.certify.adaptive import attempts
+from workbench.worstcase.certify.adaptive import dissipation as ds
+from workbench.worstcase.certify.adaptive.model import build_model
+from workbench.worstcase.certify.adaptive.storage_data import StorageShape, svec
+from workbench.worstcase.problem import build_problem
+
+HORIZON = 2.5
+
+
+def _unsvec(v: np.ndarray, q: int) -> np.ndarray:
+    """The symmetric matrix of CLARABEL's vector *v* (upper triangle by columns, sqrt 2)."""
+    S = np.zeros((q, q))
+    k = 0
+    for c in range(q):
+        for r in range(c + 1):
+            S[r, c] = S[c, r] = v[k] if r == c else v[k] / np.sqrt(2.0)
+            k += 1
+    return S
+
+
+def test_svec_is_clarabels_triangle() -> None:
+    """The inner product of two svec vectors is the trace inner product of the matrices."""
+    rng = np.random.default_rng(1)
+    X, Y = rng.normal(size=(2, 4, 4))
+    X, Y = X + X.T, Y + Y.T
+    assert svec(X) @ svec(Y) == pytest.approx(np.trace(X @ Y), rel=1e-13)
+    assert np.allclose(_unsvec(svec(X), 4), X, rtol=0, atol=1e-15)
+
+
+def test_every_slack_is_the_matrix_it_stands_for() -> None:
+    """For random data and random variables, ``b - A x`` is, cone by cone: ``lam``, ``nu``,
+    ``beta`` minus each node value, ``-margin I - M - L_j(P_e)`` for both ends of every piece,
+    and ``P_j + nu_j P_L - margin I``; the objective is ``beta``."""
+    n, m, N = 3, 2, 3
+    rng = np.random.default_rng(7)
+    shape = StorageShape(n, m, N)
+    A, B = rng.normal(size=(n, n)), rng.normal(size=(n, m))
+    PL = rng.normal(size=(n, n))
+    PL = PL @ PL.T
+    M = rng.normal(size=(n + m, n + m))
+    M = M + M.T
+    inv_h, hw, X2, margin = 1.7, rng.uniform(0.1, 2.0, size=m), 0.3, 1e-3
+    matrix, b, objective = shape.data(A, B, PL, inv_h, M, hw, X2, margin)
+    x = rng.normal(size=shape.variables)
+    s = b - matrix @ x
+    t = n * (n + 1) // 2
+    P = [_unsvec_P(x[j * t : (j + 1) * t], n) for j in range(N + 1)]
+    lam = x[shape.first_lam : shape.first_nu].reshape(N, m)
+    nu = x[shape.first_nu : shape.beta]
+    beta = x[shape.beta]
+    assert objective @ x == beta
+    orthant = s[: shape.nonneg]
+    cum = np.cumsum(lam @ hw)
+    expect = np.concatenate([lam.ravel(), nu, beta - cum - X2 * nu[1:], [beta - X2 * nu[0]]])
+    assert np.allclose(orthant, expect, rtol=0, atol=1e-12)
+    r0, q = shape.nonneg, n + m
+    for j in range(N):
+        dP = inv_h * (P[j + 1] - P[j])
+        for Pe in (P[j], P[j + 1]):
+            L = np.block([[dP + A.T @ Pe + Pe @ A, Pe @ B], [B.T @ Pe, -np.diag(lam[j])]])
+            got = _unsvec(s[r0 : r0 + shape.tq], q)
+            assert np.allclose(got, -margin * np.eye(q) - M - L, rtol=0, atol=1e-12)
+            r0 += shape.tq
+    for j in range(N + 1):
+        got = _unsvec(s[r0 : r0 + t], n)
+        assert np.allclose(got, P[j] + nu[j] * PL - margin * np.eye(n), rtol=0, atol=1e-12)
+        r0 += t
+    assert r0 == shape.rows == len(b)
+
+
+def _unsvec_P(v: np.ndarray, n: int) -> np.ndarray:
+    """P_j from its variables: the upper triangle by columns, unscaled."""
+    P = np.zeros((n, n))
+    k = 0
+    for c in range(n):
+        for r in range(c + 1):
+            P[r, c] = P[c, r] = v[k]
+            k += 1
+    return P
+
+
+@pytest.fixture(scope="module")
+def storage() -> Any:
+    study = with_overrides(load_study(), {"worstcase.horizon": HORIZON, "worstcase.grid": 0.01})
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    model = build_model(problem.loop, Fraction(9, 10))
+    PL, _ = ds.lyapunov_weight(model.Af)
+    return model, PL
+
+
+@pytest.mark.parametrize("phi, sign", [("phi_1", 1), ("phi_2", -1)])
+def test_the_optimum_is_the_cvxpy_formulations(storage: Any, phi: str, sign: int) -> None:
+    """The same storage LMI solved through cvxpy's canonicalisation of :class:`_Program` and
+    through the direct data, both with FIRST's settings: optima within the solver's accuracy,
+    and the direct answer passes the exact check. Measured here: the two differ by 2.4e-5 and
+    8.2e-5 (relative), while each lies 1.3e-3 and 4.3e-3 above the optimum of a solve to
+    tolerances of 1e-12 (where FIRST stops is the solver's accuracy); over the 249 solves of
+    the paper study's ``mrac_smc`` certificate at dbar 2 the median difference was 5e-9."""
+    model, PL = storage
+    N = 4
+    n, m = model.Af.shape[0], model.Bf.shape[1]
+    M = sign * ds.quadratic_form(model, phi, exact=False)
+    U, X = np.array([1.0, 0.01, 0.05]), 0.5
+    hw, margin = (HORIZON / N) * U**2, 1e-9 * float(np.max(np.abs(M)))
+    options = {**attempts.SOLVER_LIMITS["CLARABEL"], **attempts.FIRST[2]}
+    prog = ds._Program(n, m, N)
+    prog.A.value, prog.B.value, prog.PL.value = model.Af, model.Bf, PL
+    prog.inv_h.value, prog.hweights.value, prog.X2.value = N / HORIZON, hw, X**2
+    prog.M.value, prog.margin.value = M, margin
+    solve(prog.problem, "CLARABEL", **options)
+    assert prog.problem.status == "optimal"
+    shape = StorageShape(n, m, N)
+    sol = shape.solve(shape.data(model.Af, model.Bf, PL, N / HORIZON, M, hw, X**2, margin), options)
+    assert sol.status == "Solved"
+    value = max(X**2 * sol.nu[0], *(np.cumsum(sol.lam @ hw) + X**2 * sol.nu[1:]))
+    assert value == pytest.approx(prog.problem.value, rel=1e-3)
+    lam = np.maximum(sol.lam, 0.0) * (1 + 1e-7) + margin
+    nu = np.maximum(sol.nu, 0.0) * (1 + 1e-7) + 1e-12
+    assert ds.check_rate(model, phi, sign, sol.P, lam, nu, PL, HORIZON)
