@@ -76,7 +76,7 @@ def test_writing_a_library_prunes_with_a_tiny_cap_and_a_hit_refreshes_it(
 def test_the_library_flags_give_the_bits_of_o3_values_and_derivatives(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """``FLAGS`` (-O1) against ``-O3`` on an RK4 simulator of the paper's loop, with its
+    """``FLAGS`` (-Og) against ``-O3`` on an RK4 simulator of the paper's loop, with its
     derivatives: IEEE arithmetic at both levels, so every output is the same double."""
     import numpy as np
 
@@ -86,7 +86,7 @@ def test_the_library_flags_give_the_bits_of_o3_values_and_derivatives(
     from workbench.study.model import load_study
 
     monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path))
-    assert "-O1" in jit.FLAGS and jit.LOOP_FLAGS == ("-O3",)
+    assert "-Og" in jit.FLAGS and jit.LOOP_FLAGS == ("-O3",)
     study = load_study()
     loop = build_closed_loop(study, controller="mrac_smc", plant=plant_for(study, "design"))
     f = rk4_simulator(loop, dt=1e-3, n_steps=300)

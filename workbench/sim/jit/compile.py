@@ -97,12 +97,16 @@ __all__ = [
     "verify",
 ]
 
-#: Flags of every library. ``-O1``: the generated simulators and their derivatives run as fast
-#: as with ``-O3`` (a 40 s RK4 run of the paper's loop: 61 ms against 66 ms; its reverse
-#: derivative 154 against 125 ms) and give the same bits (IEEE arithmetic either way: no
-#: ``-ffast-math``), while a library with derivatives compiles in about 55 % of the CPU time
-#: (2.1 against 3.7 s), which a first ``workbench run`` pays some thirty times.
-FLAGS = ("-O1", "-shared", "-fPIC", "-fno-math-errno")
+#: Flags of every library. ``-Og``: the generated simulators and their derivatives run as fast
+#: as with ``-O1`` or ``-O3`` and give the same bits (IEEE arithmetic at every level: no
+#: ``-ffast-math``, no FMA without ``-march``), while they compile in less CPU time, which a
+#: first ``workbench run`` pays some thirty times (27 libraries). Measured with gcc 12 on the
+#: paper's ``mrac_smc`` loop over 20 s (20 000 RK4 steps): with its derivatives it compiles in
+#: 1.35 s against 2.02 s at ``-O1`` (3.7 s at ``-O3``), without them in 0.28 against 0.43 s;
+#: a run takes 11.6 against 12.3 ms, its reverse derivative 152 against 149 ms, and the
+#: outputs and the reverse derivative are equal bit for bit. ``-O0`` compiles in 0.94 s but
+#: runs 1.5 to 1.7 times slower.
+FLAGS = ("-Og", "-shared", "-fPIC", "-fno-math-errno")
 #: Added for the loops that are run thousands of times (the lockstep lanes of Monte Carlo
 #: batches, which ``-O3`` vectorises); the last ``-O`` given is the one used. The one-run scan
 #: (:mod:`workbench.sim.jit.scan`: a design candidate's control effort, a batch's remainder)
