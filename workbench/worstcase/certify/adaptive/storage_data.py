@@ -39,7 +39,7 @@ import clarabel
 import numpy as np
 import scipy.sparse as sps
 
-__all__ = ["SOLVED", "StorageShape", "svec"]
+__all__ = ["SOLVED", "Solution", "StorageShape", "svec"]
 
 #: CLARABEL's statuses whose answer is kept (cvxpy's ``optimal`` and ``optimal_inaccurate``);
 #: any other is a failed attempt.
