@@ -19,7 +19,8 @@ import pytest
 
 from workbench.commands.cli import main
 from workbench.errors import ParameterError
-from workbench.results.record import Result, check_output, write_folder
+from workbench.results.outputs import check_output, write_folder
+from workbench.results.record import Result
 from workbench.results.store import ReportPaths, ensure_writable, remove_leftovers
 from workbench.study.model import DEFAULT_STUDY, load_study
 
@@ -210,7 +211,7 @@ def test_a_closed_or_full_stdout_from_a_real_process() -> None:
 
 
 def test_an_output_file_never_replaces_a_users_file(tmp_path) -> None:
-    from workbench.results.record import check_output_file
+    from workbench.results.outputs import check_output_file
 
     mine = tmp_path / "study.toml"
     mine.write_text("# my study")
@@ -277,7 +278,7 @@ def _tiny_modes(*, study) -> Result:
 
 
 class _FullDisk:
-    """``os`` for :mod:`workbench.results.record`, whose *fail_at*-th opened file hits ENOSPC
+    """``os`` for :mod:`workbench.results.outputs`, whose *fail_at*-th opened file hits ENOSPC
     half-way through its payload; everything else is the real ``os``."""
 
     def __init__(self, fail_at: int) -> None:
@@ -330,7 +331,7 @@ def test_a_full_disk_during_report_leaves_the_previous_report_intact(
     either is written leaves both previous files byte for byte, and no temporary beside them."""
     import shutil
 
-    import workbench.results.record as record
+    import workbench.results.outputs as outputs
 
     study = load_study()
     reports = tmp_path / "reports"
@@ -345,14 +346,14 @@ def test_a_full_disk_during_report_leaves_the_previous_report_intact(
     paths.html.write_bytes(before["index.html"] + b"<!-- previous -->")
     before["index.html"] = paths.html.read_bytes()
     disk = _FullDisk(fail_at)
-    monkeypatch.setattr(record, "os", disk)
+    monkeypatch.setattr(outputs, "os", disk)
     assert main(["report", "--out", str(reports)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "with free space (No space left on device)" in err, err
     assert disk.opened == fail_at and len(disk.payloads) == 1  # the failure did happen there
     assert {p.name: p.read_bytes() for p in (paths.html, paths.pdf)} == before
     assert sorted(p.name for p in paths.root.iterdir()) == listing  # no .index.html.XXXX left
-    monkeypatch.setattr(record, "os", os)  # the disk has room again: the report is replaced
+    monkeypatch.setattr(outputs, "os", os)  # the disk has room again: the report is replaced
     assert main(["report", "--out", str(reports)]) == 0
     assert paths.html.read_bytes() != before["index.html"]
     assert paths.pdf.read_bytes()[:5] == b"%PDF-"

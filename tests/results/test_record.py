@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from workbench.errors import ParameterError
-from workbench.results.record import Result, atomic_write_text, to_jsonable
+from workbench.results.outputs import atomic_write_text
+from workbench.results.record import Result, to_jsonable
 
 
 def _result() -> Result:

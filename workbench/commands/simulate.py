@@ -8,7 +8,8 @@ from typing import Any
 
 from workbench.commands.options import folder, progress_lines
 from workbench.control.loop import CONTROLLERS
-from workbench.results.record import Result, check_output
+from workbench.results.outputs import check_output
+from workbench.results.record import Result
 from workbench.study.model import Study
 
 HELP = "simulate one scenario for every controller"

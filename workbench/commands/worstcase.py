@@ -7,7 +7,8 @@ from pathlib import Path
 
 from workbench.commands.options import choice, folder, positive_float, positive_int
 from workbench.control.loop import CONTROLLERS
-from workbench.results.record import Result, check_output
+from workbench.results.outputs import check_output
+from workbench.results.record import Result
 from workbench.runtime.limits import MAX_BUDGET
 from workbench.study.model import Study
 from workbench.worstcase.problem import METHODS, OBJECTIVES

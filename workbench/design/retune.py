@@ -29,7 +29,8 @@ from workbench.design.search import Mode, pareto_layers, peak_of, score, search
 from workbench.design.space import current, free, overrides
 from workbench.design.studyfile import redesign_header, redesign_text
 from workbench.errors import ParameterError
-from workbench.results.record import Result, atomic_write_files, check_output_file
+from workbench.results.outputs import atomic_write_files, check_output_file
+from workbench.results.record import Result
 from workbench.study.model import Study
 from workbench.study.text import with_header
 

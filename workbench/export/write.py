@@ -19,7 +19,7 @@ importable from here too).
 The folder is written atomically: everything goes into a temporary sibling folder that is renamed
 to ``DIR`` at the end, so an error leaves no partial output (and an earlier export survives).
 An existing ``DIR`` is only replaced if it is empty or holds nothing but an earlier export (the
-files its manifest lists): see :func:`workbench.results.record.check_output`.
+files its manifest lists): see :func:`workbench.results.outputs.check_output`.
 """
 
 from __future__ import annotations
@@ -42,15 +42,8 @@ from workbench.export.symbolic import (
     horizon_steps,
     simulate_chained,
 )
-from workbench.results.record import (
-    Result,
-    check_output,
-    git_commit,
-    only,
-    to_jsonable,
-    versions,
-    write_folder,
-)
+from workbench.results.outputs import check_output, only, write_folder
+from workbench.results.record import Result, git_commit, to_jsonable, versions
 from workbench.study.model import Study
 
 __all__ = [

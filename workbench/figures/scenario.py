@@ -21,7 +21,8 @@ from matplotlib.figure import Figure
 from workbench.control.loop import CONTROLLERS
 from workbench.errors import ParameterError
 from workbench.figures.envelope import envelope
-from workbench.results.record import Result, atomic_write_bytes
+from workbench.results.outputs import atomic_write_bytes
+from workbench.results.record import Result
 
 TITLES = {
     "open_loop": "open loop",

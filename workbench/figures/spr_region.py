@@ -17,7 +17,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from workbench.errors import ParameterError
-from workbench.results.record import Result, atomic_write_bytes
+from workbench.results.outputs import atomic_write_bytes
+from workbench.results.record import Result
 
 
 def spr_region_figure(result: Result, folder: Path) -> list[Path]:

@@ -276,7 +276,7 @@ def prune(folder: Path, cap_bytes: int) -> list[Path]:
 
 def _write(path: Path, key: str, cert: BoundCertificate) -> None:
     """Write *cert* under *key* to *path* atomically, with its digest and size (header line)."""
-    from workbench.results.record import atomic_write_bytes
+    from workbench.results.outputs import atomic_write_bytes
 
     payload = pickle.dumps(cert)
     digest = hashlib.sha256(payload).hexdigest()

@@ -28,7 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from workbench.results.record import Result, atomic_write_bytes
+from workbench.results.outputs import atomic_write_bytes
+from workbench.results.record import Result
 from workbench.results.store import PACKAGE_DIR, ReportPaths
 
 if TYPE_CHECKING:

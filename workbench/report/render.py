@@ -23,7 +23,8 @@ from jinja2 import (
 from workbench.report import pdf as pdf_module
 from workbench.report.context import SECTIONS, build_context
 from workbench.report.saved import SavedRun, load_run
-from workbench.results.record import Result, atomic_write_files
+from workbench.results.outputs import atomic_write_files
+from workbench.results.record import Result
 from workbench.results.store import ReportPaths, ensure_writable
 from workbench.study.model import Study
 

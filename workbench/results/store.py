@@ -28,15 +28,8 @@ from pathlib import Path
 from typing import Any
 
 from workbench.errors import ParameterError, WorkbenchWarning
-from workbench.results.record import (
-    Result,
-    atomic_write_text,
-    check_output,
-    only,
-    remove_temporaries,
-    to_jsonable,
-    versions,
-)
+from workbench.results.outputs import atomic_write_text, check_output, only, remove_temporaries
+from workbench.results.record import Result, to_jsonable, versions
 
 MANIFEST_SCHEMA = 1
 PACKAGE_DIR = Path(__file__).resolve().parent.parent

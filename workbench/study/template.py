@@ -9,7 +9,7 @@ out are written commented out, with every key they take.
 
 :func:`write_study_template` writes it to a new file, refusing to replace a file unless it is a
 template written here and left unedited (the rule of every ``--out``:
-:func:`workbench.results.record.check_output_file`).
+:func:`workbench.results.outputs.check_output_file`).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from workbench.errors import ParameterError
-from workbench.results.record import atomic_write_text, check_output_file
+from workbench.results.outputs import atomic_write_text, check_output_file
 from workbench.study.fields import MAX_NAME, NAME_PATTERN, StudyModel
 from workbench.study.model import DEFAULT_STUDY, Study, load_study, study_from_dict
 from workbench.study.reference import NAME, REQUIRED, FieldDoc, field_docs, section_of
