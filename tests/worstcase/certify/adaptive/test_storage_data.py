@@ -131,3 +131,21 @@ def test_the_optimum_is_the_cvxpy_formulations(storage: Any, phi: str, sign: int
     lam = np.maximum(sol.lam, 0.0) * (1 + 1e-7) + margin
     nu = np.maximum(sol.nu, 0.0) * (1 + 1e-7) + 1e-12
     assert ds.check_rate(model, phi, sign, sol.P, lam, nu, PL, HORIZON)
+
+
+def test_the_certificates_load_without_cvxpy() -> None:
+    """CLARABEL is called directly, so loading the certificates (and the storage solver) does
+    not import cvxpy, whose import takes about 0.7 s; only an SCS fallback loads it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import workbench.worstcase.certify.dispatch\n"
+        "import workbench.worstcase.certify.adaptive.dissipation\n"
+        "print('cvxpy' in sys.modules)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert out.stdout.strip() == "False"

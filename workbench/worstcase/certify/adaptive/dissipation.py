@@ -44,9 +44,8 @@ from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 from flint import fmpq, fmpq_mat
@@ -54,11 +53,22 @@ from flint import fmpq, fmpq_mat
 from workbench.runtime.lru import kept
 from workbench.runtime.threads import on_threads, solver_threads
 from workbench.verify.exact import definiteness, qmat, qnum, sym
-from workbench.verify.lmi import solve
 from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
 from workbench.worstcase.certify.adaptive.storage_data import SOLVED, StorageShape
 from workbench.worstcase.certify.certificate import CHECK_FAILED, UNSTABLE, Failed
+
+if TYPE_CHECKING:
+    import cvxpy as cp
+
+
+def solve(prob: cp.Problem, solver: str, **opts: Any) -> None:
+    """:func:`workbench.verify.lmi.solve`, imported when a solve goes through cvxpy (SCS, the
+    last fallback): CLARABEL's solves need neither it nor cvxpy, whose import takes about
+    0.7 s."""
+    from workbench.verify.lmi import solve as solve_lmi
+
+    solve_lmi(prob, solver, **opts)
 
 
 def _sym_q(M: np.ndarray) -> np.ndarray:
@@ -156,6 +166,8 @@ class _Program:
     every model of that shape; :meth:`RateSolver._attempt` sets them at each solve."""
 
     def __init__(self, n: int, m: int, N: int):
+        import cvxpy as cp
+
         self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
         self.lam = cp.Variable((N, m), nonneg=True)
         self.nu = cp.Variable(N + 1, nonneg=True)
@@ -348,6 +360,8 @@ class RateSolver:
                 return None
             P_raw, lam, nu = sol.P, sol.lam, sol.nu
         else:
+            import cvxpy as cp
+
             prog = self._program(slot)
             prog.hweights.value, prog.X2.value = given.hweights, given.X2
             prog.M.value, prog.margin.value = M, margin
