@@ -149,3 +149,20 @@ def test_the_certificates_load_without_cvxpy() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
     )
     assert out.stdout.strip() == "False"
+
+
+def test_the_scs_fallback_goes_through_cvxpy(storage: Any) -> None:
+    """SCS, the last attempt, is solved through the cvxpy formulation: it gives an answer of the
+    right shapes, close to feasible by the float screen (measured here: a violation of 1.4e-5,
+    which the screen refuses; a refused answer ends the chain, as it should)."""
+    model, PL = storage
+    rs = ds.RateSolver(model, PL, horizon=HORIZON, segments=4)
+    M = ds.quadratic_form(model, "phi_1", exact=False)
+    U, X = np.array([1.0, 0.01, 0.05]), 0.5
+    used = np.ones(3, bool)
+    given = ds._Weights((HORIZON / 4) * U**2, X**2)
+    got = rs._attempt(0, given, M, used, 1e-9 * float(np.max(np.abs(M))), "SCS", {})
+    assert got is not None
+    P, lam, nu = got
+    assert P.shape == (5, *model.Af.shape) and lam.shape == (4, 3) and nu.shape == (5,)
+    assert rs.violation(M, P, lam, nu) < 1e-2
