@@ -128,7 +128,8 @@ def test_the_stiff_loop_is_bounded_where_cvodes_gives_up() -> None:
 def test_the_memory_estimate_of_a_monte_carlo_run_and_a_sweep() -> None:
     """By hand from the documented estimate: 40 000 steps, four lanes with no state history at
     4 + 0 values of 32 bytes a step, 48 bytes per collected value."""
-    from workbench.pipeline.sweeps import grid, memory_bytes
+    from workbench.pipeline.sweep_points import grid
+    from workbench.pipeline.sweeps import memory_bytes
     from workbench.sim.monte_carlo import memory_bytes as mc_bytes
 
     lanes = 40_000 * 4 * 4 * 32  # 20 480 000

@@ -6,7 +6,8 @@ reused or computed over worker processes, :mod:`~workbench.pipeline.triage` deci
 :mod:`~workbench.pipeline.brackets` (found against certified bounds over disturbance levels, the
 certified region), :mod:`~workbench.pipeline.studies` (the worst-case studies of the report:
 high-frequency share, cross-plant, drift), :mod:`~workbench.pipeline.sweeps` (``workbench
-sweep``) and :mod:`~workbench.pipeline.shared` (certificates shared between steps of one run).
+sweep``, its points validated by :mod:`~workbench.pipeline.sweep_points`) and
+:mod:`~workbench.pipeline.shared` (certificates shared between steps of one run).
 """
 
 from typing import TYPE_CHECKING
