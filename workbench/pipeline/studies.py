@@ -60,7 +60,10 @@ def cross_study(study: Study, *, budget: int) -> dict[str, Any]:
         loop = build_closed_loop(
             study, controller="mrac_smc", plant=plant_for(study, study.worstcase.plant), eta=eta
         )
-        p = build_problem(study, controller="mrac_smc", loop=loop, jit=False)
+        # compiled as the study says (simulation.jit): at eta 2 and 4 the search takes 1.5 to
+        # 1.8 s of CPU with the compiler's, against 3.1 to 3.9 s in CasADi's virtual machine,
+        # for the same peaks bit for bit
+        p = build_problem(study, controller="mrac_smc", loop=loop)
         own = solve_ocp(p, budget=budget, starts=1).best_value
         by_eta.append({"eta": eta, "own_worst": own, "mrac_worst": _peak(p, worst["mrac"])})
     return {
