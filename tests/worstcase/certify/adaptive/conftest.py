@@ -1,4 +1,5 @@
-"""The attack signals both adaptive certificates' tests throw at a bound."""
+"""The attack signals both adaptive certificates' tests throw at a bound, and the storage model
+the dissipation tests solve on."""
 
 from __future__ import annotations
 
@@ -29,3 +30,26 @@ def _signals(problem: Any, best: np.ndarray, seed: int = 0) -> list[np.ndarray]:
 def attack_signals() -> Callable[..., list[np.ndarray]]:
     """:func:`_signals`, for tests (conftest is not importable under importlib mode)."""
     return _signals
+
+
+#: Horizon of :func:`storage_model` (s).
+STORAGE_HORIZON = 2.5
+
+
+@pytest.fixture(scope="module")
+def storage_model() -> tuple[Any, np.ndarray, float]:
+    """The paper study's ``mrac_smc`` at c = 0.9 over 2.5 s: its adaptive model, Lyapunov
+    weight and horizon, what the storage LMIs of the dissipation tests are built on."""
+    from fractions import Fraction
+
+    from workbench.study.model import load_study, with_overrides
+    from workbench.worstcase.certify.adaptive import dissipation as ds
+    from workbench.worstcase.certify.adaptive.model import build_model
+    from workbench.worstcase.problem import build_problem
+
+    overrides = {"worstcase.horizon": STORAGE_HORIZON, "worstcase.grid": 0.01}
+    study = with_overrides(load_study(), overrides)
+    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
+    model = build_model(problem.loop, Fraction(9, 10))
+    PL, _ = ds.lyapunov_weight(model.Af)
+    return model, PL, STORAGE_HORIZON

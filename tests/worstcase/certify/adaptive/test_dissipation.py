@@ -3,27 +3,21 @@ passes is proven, an answer made infeasible is refused before any exact arithmet
 
 from __future__ import annotations
 
-from fractions import Fraction
 from typing import Any
 
 import numpy as np
 import pytest
 
-from workbench.study.model import load_study, with_overrides
 from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive import dissipation as ds
-from workbench.worstcase.certify.adaptive.model import build_model
-from workbench.worstcase.problem import build_problem
 
 HORIZON = 2.5
 
 
 @pytest.fixture(scope="module")
-def solver() -> Any:
-    study = with_overrides(load_study(), {"worstcase.horizon": HORIZON, "worstcase.grid": 0.01})
-    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
-    model = build_model(problem.loop, Fraction(9, 10))
-    PL, _ = ds.lyapunov_weight(model.Af)
+def solver(storage_model: Any) -> Any:
+    model, PL, horizon = storage_model
+    assert horizon == HORIZON
     return model, PL, ds.RateSolver(model, PL, horizon=HORIZON, segments=4)
 
 

@@ -4,19 +4,15 @@ the optimum is the one the cvxpy formulation of the same LMI reaches (a second m
 
 from __future__ import annotations
 
-from fractions import Fraction
 from typing import Any
 
 import numpy as np
 import pytest
 
-from workbench.study.model import load_study, with_overrides
 from workbench.verify.lmi import solve
 from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive import dissipation as ds
-from workbench.worstcase.certify.adaptive.model import build_model
 from workbench.worstcase.certify.adaptive.storage_data import StorageShape, svec
-from workbench.worstcase.problem import build_problem
 
 HORIZON = 2.5
 
@@ -94,11 +90,9 @@ def _unsvec_P(v: np.ndarray, n: int) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def storage() -> Any:
-    study = with_overrides(load_study(), {"worstcase.horizon": HORIZON, "worstcase.grid": 0.01})
-    problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
-    model = build_model(problem.loop, Fraction(9, 10))
-    PL, _ = ds.lyapunov_weight(model.Af)
+def storage(storage_model: Any) -> Any:
+    model, PL, horizon = storage_model
+    assert horizon == HORIZON
     return model, PL
 
 
