@@ -12,6 +12,7 @@ import subprocess
 import tomllib
 import warnings
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -579,6 +580,27 @@ def test_an_entry_sent_but_unread_when_the_run_stops_is_still_reported(study, tm
     assert again["quick"]["status"] == "cached"
 
 
+def _events(
+    steps: list[Step], tmp_path: Path, workers: int, label: Any, *, idle: bool = False
+) -> list[str]:
+    """What ``runner.execute`` of fresh *steps* reports, in order: ``label("start", step)``,
+    ``label("done", step)`` and, with *idle*, ``"idle"`` for its idle work."""
+    from workbench.pipeline import runner
+
+    events: list[str] = []
+    runner.execute(
+        steps,
+        ReportPaths(tmp_path / "r"),
+        {},
+        force=False,
+        workers=workers,
+        done=lambda step, entry: events.append(label("done", step)),
+        starting=lambda step: events.append(label("start", step)),
+        idle=(lambda: events.append("idle")) if idle else None,
+    )
+    return events
+
+
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_step_starts_after_the_steps_it_reads(study, tmp_path, workers) -> None:
     from workbench.pipeline import runner
@@ -588,16 +610,7 @@ def test_a_step_starts_after_the_steps_it_reads(study, tmp_path, workers) -> Non
         Step("other", "Other", "export", (counted,), study, typical_s=20.0),
         Step("writer", "Writer", "export", (counted,), study, typical_s=10.0),
     ]
-    events: list[str] = []
-    runner.execute(
-        steps,
-        ReportPaths(tmp_path / "r"),
-        {},
-        force=False,
-        workers=workers,
-        done=lambda step, entry: events.append(f"done {step.name}"),
-        starting=lambda step: events.append(f"start {step.name}"),
-    )
+    events = _events(steps, tmp_path, workers, lambda what, step: f"{what} {step.name}")
     assert events.index("done writer") < events.index("start reader")
     assert sorted(e for e in events if e.startswith("done")) == [
         "done other",
@@ -616,20 +629,8 @@ def test_the_idle_work_runs_once_after_the_last_step_has_started(
 ) -> None:
     """The parent's idle work (the report's imports) comes once, when every step has started
     and a worker is free, so no fork follows it; a run in one process has no idle core."""
-    from workbench.pipeline import runner
-
     steps = [Step(f"s{i}", f"S{i}", "export", (counted,), study) for i in range(3)]
-    events: list[str] = []
-    runner.execute(
-        steps,
-        ReportPaths(tmp_path / "r"),
-        {},
-        force=False,
-        workers=workers,
-        done=lambda step, entry: events.append("done"),
-        starting=lambda step: events.append("start"),
-        idle=lambda: events.append("idle"),
-    )
+    events = _events(steps, tmp_path, workers, lambda what, step: what, idle=True)
     assert events.count("idle") == calls and events.count("done") == 3
     if calls:
         last_start = max(i for i, e in enumerate(events) if e == "start")

@@ -107,34 +107,39 @@ class StorageShape:
         self.rows = self.nonneg + 2 * N * self.tq + (N + 1) * self.t
         self._nonneg_pattern = self._nonneg_entries()
         self._pattern = self._structure()
+        # the parts of the data that are the same for every model: no quadratic term, min beta
+        self._zero = sps.csc_matrix((self.variables, self.variables))
+        self._objective = np.zeros(self.variables)
+        self._objective[self.beta] = 1.0
 
     def _nonneg_entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Rows, columns and which weight each entry of the orthant's rows carries: -1
-        (``lam``, ``nu`` and ``beta``), a weight index ``k`` (``lam_{i,k}``) or ``-2`` (X^2)."""
+        """Rows, columns and where each entry of the orthant's rows takes its value from in
+        ``[-1, X^2, h U_0^2, h U_1^2, ...]`` (:meth:`data`): 0 (``lam``, ``nu`` and ``beta``),
+        1 (``X^2``) or ``2 + k`` (``lam_{i,k}``)."""
         N, m = self.N, self.m
         rows: list[int] = []
         cols: list[int] = []
-        kind: list[int] = []
+        source: list[int] = []
 
-        def add(row: int, col: int, what: int) -> None:
+        def add(row: int, col: int, where: int) -> None:
             rows.append(row)
             cols.append(col)
-            kind.append(what)
+            source.append(where)
 
         for i in range(N * m):  # -lam + s = 0
-            add(i, self.first_lam + i, -1)
+            add(i, self.first_lam + i, 0)
         for j in range(N + 1):  # -nu + s = 0
-            add(N * m + j, self.first_nu + j, -1)
+            add(N * m + j, self.first_nu + j, 0)
         base = N * m + N + 1
         for j in range(N):  # -beta + sum_{i <= j} h lam_i U^2 + X^2 nu_{j+1} + s = 0
-            add(base + j, self.beta, -1)
+            add(base + j, self.beta, 0)
             for i in range(j + 1):
                 for k in range(m):
-                    add(base + j, self.first_lam + i * m + k, k)
-            add(base + j, self.first_nu + j + 1, -2)
-        add(base + N, self.beta, -1)
-        add(base + N, self.first_nu, -2)
-        return np.array(rows), np.array(cols), np.array(kind)
+                    add(base + j, self.first_lam + i * m + k, 2 + k)
+            add(base + j, self.first_nu + j + 1, 1)
+        add(base + N, self.beta, 0)
+        add(base + N, self.first_nu, 1)
+        return np.array(rows), np.array(cols), np.array(source)
 
     def _own(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         """``svec([[A'E + E A, E B], [B'E, 0]])`` for every basis matrix E: ``(t, tq)``."""
@@ -198,10 +203,8 @@ class StorageShape:
         n, N = self.n, self.N
         q = n + self.m
         pattern = self._pattern
-        _rows, _cols, kind = self._nonneg_pattern
-        orthant = np.where(kind == -1, -1.0, 0.0)
-        orthant = np.where(kind == -2, X2, orthant)
-        orthant = np.where(kind >= 0, np.asarray(hweights, float)[np.maximum(kind, 0)], orthant)
+        source = self._nonneg_pattern[2]
+        orthant = np.concatenate([[-1.0, X2], np.asarray(hweights, float)])[source]
         own = self._own(np.asarray(A, float), np.asarray(B, float))
         rate = inv_h * self.lifted
         coeffs = {"start": (own - rate, rate), "end": (-rate, rate + own)}
@@ -225,9 +228,7 @@ class StorageShape:
                 np.tile(svec(-margin * np.eye(n)), N + 1),
             ]
         )
-        objective = np.zeros(self.variables)
-        objective[self.beta] = 1.0
-        return matrix, b, objective
+        return matrix, b, self._objective
 
     def solve(
         self, data: tuple[sps.csc_matrix, np.ndarray, np.ndarray], options: dict[str, Any]
@@ -240,8 +241,7 @@ class StorageShape:
         settings.max_threads = 1
         for key, value in options.items():
             setattr(settings, key, value)
-        zero = sps.csc_matrix((self.variables, self.variables))
-        sol = clarabel.DefaultSolver(zero, objective, matrix, b, self.cones, settings).solve()
+        sol = clarabel.DefaultSolver(self._zero, objective, matrix, b, self.cones, settings).solve()
         x = np.asarray(sol.x, float)
         n, N, t = self.n, self.N, self.t
         P = np.zeros((N + 1, n, n))
