@@ -28,6 +28,13 @@ def _fresh() -> None:
     forget_kept()
 
 
+@pytest.fixture
+def flows_only(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every channel through the flow-based enclosures (the ones with shared stores), as for a
+    state matrix whose eigenvalues cannot be isolated."""
+    monkeypatch.setattr(validated, "modal_response", lambda *args: None)
+
+
 def _fields(r: validated.L1Bound) -> tuple:
     return (r.upper, r.lower, r.certified, r.intervals, r.details)
 
@@ -54,6 +61,7 @@ def _quadrature(b: np.ndarray, c: np.ndarray, a: float, z: float) -> float:
     return total
 
 
+@pytest.mark.usefixtures("flows_only")
 def test_channels_computed_together_are_the_lone_channels_ball_for_ball() -> None:
     """All six channels through the shared flows, exponentials and float side, then each alone
     with every store emptied: the same bounds to the last bit, the same pieces."""
@@ -96,10 +104,26 @@ def test_shared_flow_points_are_the_lone_flow_points() -> None:
             )
 
 
+def test_modal_channels_together_are_the_lone_channels() -> None:
+    """Through the modal enclosures (these eigenvalues are simple): the channels computed
+    together are, bit for bit, the channels computed alone."""
+    together = l1_upper_channels(A, B, C, horizon=T)
+    assert len(enclosures._FLOWS) == 0  # no flow was needed
+    for i in range(3):
+        for j in range(2):
+            forget_kept()
+            assert _fields(together[i][j]) == _fields(l1_upper(A, B[:, j], C[i], horizon=T))
+
+
+@pytest.mark.parametrize("kind", ["modal", "flow"])
 @pytest.mark.parametrize(("i", "j"), [(0, 0), (1, 0), (2, 0), (1, 1), (2, 1)])
-def test_shared_channels_bracket_an_adaptive_quadrature(i: int, j: int) -> None:
+def test_shared_channels_bracket_an_adaptive_quadrature(
+    i: int, j: int, kind: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """Each channel, computed after the others (shared work), brackets the quadrature; the
     quadrature's own error (below 1e-11 per piece) is what the margin allows."""
+    if kind == "flow":
+        monkeypatch.setattr(validated, "modal_response", lambda *args: None)
     l1_upper_channels(A, B, C, horizon=T)
     got = l1_upper(A, B[:, j], C[i], horizon=T)
     exact = _quadrature(B[:, j], C[i], 0.0, T)
@@ -145,6 +169,7 @@ def test_norm_and_chunks_of_a_channel_come_from_one_partition(
         assert exact - 1e-10 <= chunk <= exact * (1 + 1e-9) + 1e-10
 
 
+@pytest.mark.usefixtures("flows_only")
 def test_stores_stay_bounded_and_answers_do_not_change(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(enclosures, "KEPT_FLOWS", 1)
     monkeypatch.setattr(enclosures, "KEPT_POWERS", 1)

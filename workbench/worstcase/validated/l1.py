@@ -23,6 +23,10 @@ The argument, step by step:
    (ball exponentials at the powers of two of a fine dyadic grid, then a short Taylor series with
    a proven remainder to the point),
    :math:`|R_K| \le \|C A^K\|_1 e^{\|A\|_\infty r} \|v_m\|_\infty r^K / K!`, :math:`r = (b-a)/2`.
+   Where the eigenvalues of ``A`` are simple (a certified ball diagonalisation), the same
+   Taylor model comes from :math:`h = \sum_i g_i e^{\lambda_i t}` instead
+   (:mod:`~workbench.worstcase.validated.modal`): ``n`` exponentials per point instead of a
+   chain of ball matrix products, the point values and the primitive of step 4 likewise.
    A piece has a proven constant sign when that enclosure excludes 0, or when the enclosure of
    :math:`h'` excludes 0 and the point values :math:`h(a), h(b)` have the same proven sign.
    Pieces that fail are bisected; below a minimum width, or once their whole contribution is
@@ -75,6 +79,7 @@ from workbench.worstcase.validated.float_side import (
     l1_float,
     reduce_structurally,
 )
+from workbench.worstcase.validated.modal import ModalResponse, modal_response
 
 __all__ = [
     "PRECISION",
@@ -177,7 +182,7 @@ def _grid_states(shape: tuple[int, ...], a: bytes, b: bytes, horizon: float) -> 
 
 
 def _pieces(
-    resp: Response,
+    resp: Response | ModalResponse,
     a: float,
     b: float,
     min_width: float,
@@ -338,7 +343,7 @@ class _Partition:
     :func:`_pieces`, the unsigned intervals around the crossings) with the ball data that
     proved them: what :func:`_l1_upper` sums, for any feed-through and any window ends."""
 
-    resp: Response | None  # None when the exact reduction leaves no state
+    resp: Response | ModalResponse | None  # None when the exact reduction leaves no state
     pieces: list[tuple[float, float, int, arb | None]]
     states: int
     crossings: int
@@ -392,7 +397,7 @@ def _cut(
         return _Partition(None, [], 0, 0)
     cross = [t for t in float_crossings(A, B, C, horizon=horizon) if 0 < t < horizon]
     with working_precision(PRECISION):
-        resp = Response(A, B, C, horizon)
+        resp = modal_response(A, B, C) or Response(A, B, C, horizon)
         spacing = horizon / max(1, len(cross) + 1)
         # a short unsigned interval around every crossing (and t = 0), wide enough for the
         # values at its ends to have proven signs
@@ -498,7 +503,7 @@ def _l1_upper(
 
 
 def _chunked(
-    resp: Response,
+    resp: Response | ModalResponse,
     pieces: list[tuple[float, float, int, arb | None]],
     ends: tuple[list[float], list[float]],
     D: float,
