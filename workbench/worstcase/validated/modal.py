@@ -19,9 +19,9 @@ same enclosures as :class:`~workbench.worstcase.validated.enclosures.Response`, 
   (the sum is real, so its real part's ball contains it);
 - over a piece :math:`[m - r, m + r]`, the Taylor model
   :math:`\sum_{k < K} h^{(j+k)}(m) \tau^k / k! + R_K` with the Lagrange remainder
-  :math:`|R_K| \le \sum_i |g_i| |\lambda_i|^{j+K} |e^{\lambda_i m}| e^{|\mathrm{Re}\,\lambda_i| r}
-  r^K / K!` (as :math:`|e^{\lambda_i (m + \tau)}| \le |e^{\lambda_i m}|
-  e^{|\mathrm{Re}\,\lambda_i| |\tau|}`), ``K`` the
+  :math:`|R_K| \le e^{\sigma r} \sum_i |g_i| |\lambda_i|^{j+K} |e^{\lambda_i m}|
+  r^K / K!`, :math:`\sigma = \max_i |\mathrm{Re}\,\lambda_i|` (as :math:`|e^{\lambda_i (m +
+  \tau)}| \le |e^{\lambda_i m}| e^{|\mathrm{Re}\,\lambda_i| |\tau|}`), ``K`` the
   :data:`~workbench.worstcase.validated.enclosures.TAYLOR_ORDER` of the flow-based model;
 - the primitive :math:`F(t) = \int_0^t h = \mathrm{Re} \sum_i g_i (e^{\lambda_i t} - 1) /
   \lambda_i`.
@@ -38,7 +38,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from flint import acb, acb_mat, acb_poly, arb
+from flint import acb, acb_mat, acb_poly, arb, arb_mat
 
 from workbench.worstcase.validated.enclosures import TAYLOR_ORDER
 
@@ -69,18 +69,27 @@ class ModalResponse:
             acb_mat([[c / math.factorial(k) for c in rows[order + k]] for k in range(TAYLOR_ORDER)])
             for order in range(2)
         ]
-        self.top = [[abs(c) for c in rows[order + TAYLOR_ORDER]] for order in range(2)]
-        self.re_abs = [abs(lm.real) for lm in lam]
+        #: ``|g_i lambda_i^(order + K)|``, a row per order: the remainder's coefficients
+        self.top = [arb_mat([[abs(c) for c in rows[order + TAYLOR_ORDER]]]) for order in range(2)]
+        #: the largest ``|Re lambda_i|`` (a ball whose upper end bounds each of them)
+        self.sigma = max((abs(lm.real) for lm in lam), key=lambda x: float(x.upper()))
         self.integral = acb_mat([[c / lm for c, lm in zip(g, lam, strict=True)]])
         self._exp: dict[float, acb_mat] = {}
+        self._abs: dict[float, arb_mat] = {}
         self._values: dict[tuple[float, int], arb] = {}
-        self._growth: dict[float, list[arb]] = {}
 
     def _exps(self, t: float) -> acb_mat:
         got = self._exp.get(t)
         if got is None:
             at = arb(t)
             got = self._exp[t] = acb_mat([[(lm * at).exp()] for lm in self.lam])
+        return got
+
+    def _sizes(self, t: float) -> arb_mat:
+        """``|e^{lambda_i t}|`` as a column (cached per point)."""
+        got = self._abs.get(t)
+        if got is None:
+            got = self._abs[t] = arb_mat([[abs(e)] for e in self._exps(t).entries()])
         return got
 
     def value(self, t: float, order: int = 0) -> arb:
@@ -97,14 +106,11 @@ class ModalResponse:
         exps = self._exps(m)
         # sum_k h^(order+k)(m) tau^k / k! over the ball tau = [-r, r], in one evaluation
         taylor = acb_poly((self.stacked[order] * exps).entries())(acb(arb(0, r))).real
-        growth = self._growth.get(r)
-        if growth is None:
-            rr = arb(r)
-            growth = self._growth[r] = [(x * rr).exp() for x in self.re_abs]
-        sup = arb(0)
-        for c, e, grow in zip(self.top[order], exps.entries(), growth, strict=True):
-            sup += c * abs(e) * grow
-        rem = sup * arb(r) ** TAYLOR_ORDER / math.factorial(TAYLOR_ORDER)
+        # sup over the piece of |h^(order+K)| <= sum_i |g_i lambda_i^(order+K)| |e^{lambda_i m}|
+        # e^{|Re lambda_i| r}, and each |Re lambda_i| <= sigma
+        rr = arb(r)
+        sup = (self.top[order] * self._sizes(m))[0, 0] * (self.sigma * rr).exp()
+        rem = sup * rr**TAYLOR_ORDER / math.factorial(TAYLOR_ORDER)
         return taylor + rem * _UNIT  # the remainder as the ball [-rem, rem]
 
     def primitive(self, t: float) -> arb:
