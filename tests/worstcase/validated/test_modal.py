@@ -10,7 +10,6 @@ import pytest
 import scipy.linalg as sla
 from flint import arb
 
-from workbench.worstcase.validated import l1 as validated
 from workbench.worstcase.validated.enclosures import PRECISION, Response, working_precision
 from workbench.worstcase.validated.l1 import forget_kept, l1_upper
 from workbench.worstcase.validated.modal import ModalResponse, modal_response
@@ -127,7 +126,7 @@ def test_the_flow_answers_where_there_is_no_modal_form() -> None:
 
 @pytest.mark.parametrize(("seed", "n"), [(6, 3), (7, 4), (8, 6)])
 def test_norms_through_modes_and_through_flows_bracket_each_other(
-    seed: int, n: int, monkeypatch: pytest.MonkeyPatch
+    seed: int, n: int, request: pytest.FixtureRequest
 ) -> None:
     """The two enclosures give two proven brackets of one number: each lower bound is below the
     other's upper bound, and the two agree to the width of their brackets."""
@@ -135,7 +134,7 @@ def test_norms_through_modes_and_through_flows_bracket_each_other(
     forget_kept()
     modal = l1_upper(A, B, C, horizon=4 * T)
     forget_kept()
-    monkeypatch.setattr(validated, "modal_response", lambda *args: None)
+    request.getfixturevalue("flows_only")
     flow = l1_upper(A, B, C, horizon=4 * T)
     for r in (modal, flow):
         assert r.certified and r.lower is not None and r.upper is not None

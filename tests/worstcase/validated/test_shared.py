@@ -28,13 +28,6 @@ def _fresh() -> None:
     forget_kept()
 
 
-@pytest.fixture
-def flows_only(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Every channel through the flow-based enclosures (the ones with shared stores), as for a
-    state matrix whose eigenvalues cannot be isolated."""
-    monkeypatch.setattr(validated, "modal_response", lambda *args: None)
-
-
 def _fields(r: validated.L1Bound) -> tuple:
     return (r.upper, r.lower, r.certified, r.intervals, r.details)
 
@@ -118,12 +111,12 @@ def test_modal_channels_together_are_the_lone_channels() -> None:
 @pytest.mark.parametrize("kind", ["modal", "flow"])
 @pytest.mark.parametrize(("i", "j"), [(0, 0), (1, 0), (2, 0), (1, 1), (2, 1)])
 def test_shared_channels_bracket_an_adaptive_quadrature(
-    i: int, j: int, kind: str, monkeypatch: pytest.MonkeyPatch
+    i: int, j: int, kind: str, request: pytest.FixtureRequest
 ) -> None:
     """Each channel, computed after the others (shared work), brackets the quadrature; the
     quadrature's own error (below 1e-11 per piece) is what the margin allows."""
     if kind == "flow":
-        monkeypatch.setattr(validated, "modal_response", lambda *args: None)
+        request.getfixturevalue("flows_only")
     l1_upper_channels(A, B, C, horizon=T)
     got = l1_upper(A, B[:, j], C[i], horizon=T)
     exact = _quadrature(B[:, j], C[i], 0.0, T)
