@@ -159,6 +159,14 @@ def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
     return out
 
 
+@dataclass(frozen=True)
+class _Weights:
+    """What one LMI's solves share besides its quadratic form: ``h U^2`` and ``X^2``."""
+
+    hweights: np.ndarray
+    X2: float
+
+
 class _Program:
     """The cvxpy problem of :class:`RateSolver` for one shape ``(n, m, N)`` (see there), for the
     solvers that are not called directly (SCS, the last fallback): the model's matrices, the
@@ -197,6 +205,26 @@ class _Program:
         self.problem = cp.Problem(cp.Minimize(beta), cons)
         assert self.problem.is_dpp()
 
+    def solve(
+        self, weights: _Weights, M: np.ndarray, margin: float, solver: str, options: dict[str, Any]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(P, lam, nu)`` of one solve by *solver* with the model's numbers already set
+        (:meth:`RateSolver._program`), or None when it fails."""
+        import cvxpy as cp
+
+        self.hweights.value, self.X2.value = weights.hweights, weights.X2
+        self.M.value, self.margin.value = M, margin
+        try:
+            solve(self.problem, solver, **attempts.SOLVER_LIMITS[solver], **options)
+        except cp.SolverError:
+            return None
+        Ps = [P.value for P in self.P if P.value is not None]
+        lam, nu = self.lam.value, self.nu.value
+        ok = self.problem.status in ("optimal", "optimal_inaccurate")
+        if not (ok and len(Ps) == len(self.P) and lam is not None and nu is not None):
+            return None
+        return np.array(Ps), lam, nu
+
 
 #: Compiled cvxpy programs by shape ``(n, m, N)`` and thread slot, most recently used last:
 #: each is canonicalised once per process (0.2 to 0.4 s), and only where a solve reaches SCS.
@@ -220,14 +248,6 @@ def storage_shape(n: int, m: int, N: int) -> StorageShape:
 Request = tuple[str, int, bool]
 #: Its answer ``(P, lam, nu)`` or None, and the relative violation of a refused answer.
 Answer = tuple[tuple[np.ndarray, np.ndarray, np.ndarray] | None, float | None]
-
-
-@dataclass(frozen=True)
-class _Weights:
-    """What one LMI's solves share besides its quadratic form: ``h U^2`` and ``X^2``."""
-
-    hweights: np.ndarray
-    X2: float
 
 
 class RateSolver:
@@ -346,35 +366,18 @@ class RateSolver:
         """One solve at the safety *margin*, rounded outward a little; None when it fails."""
         if solver == "CLARABEL":
             data = self.shape.data(
-                self._A,
-                self._B,
-                self.PL,
-                self.N / self.horizon,
-                M,
-                given.hweights,
-                given.X2,
+                self._A, self._B, self.PL, self.N / self.horizon, M, given.hweights, given.X2,
                 margin,
-            )
+            )  # fmt: skip
             sol = self.shape.solve(data, {**attempts.SOLVER_LIMITS[solver], **options})
             if sol.status not in SOLVED:
                 return None
             P_raw, lam, nu = sol.P, sol.lam, sol.nu
         else:
-            import cvxpy as cp
-
-            prog = self._program(slot)
-            prog.hweights.value, prog.X2.value = given.hweights, given.X2
-            prog.M.value, prog.margin.value = M, margin
-            try:
-                solve(prog.problem, solver, **attempts.SOLVER_LIMITS[solver], **options)
-            except cp.SolverError:
+            got = self._program(slot).solve(given, M, margin, solver, options)
+            if got is None:
                 return None
-            Ps = [P.value for P in prog.P if P.value is not None]
-            lam_got, nu_got = prog.lam.value, prog.nu.value
-            ok = prog.problem.status in ("optimal", "optimal_inaccurate")
-            if not (ok and len(Ps) == len(prog.P) and lam_got is not None and nu_got is not None):
-                return None
-            P_raw, lam, nu = np.array(Ps), lam_got, nu_got
+            P_raw, lam, nu = got
         lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
         nu_v = np.maximum(nu, 0.0) * (1 + 1e-7) + 1e-12
         P_v = np.array([0.5 * (P + P.T) for P in P_raw])
