@@ -11,7 +11,7 @@ import scipy.integrate as si
 import scipy.linalg as sla
 import scipy.optimize as so
 
-from workbench.worstcase.validated import enclosures
+from workbench.worstcase.validated import enclosures, modal
 from workbench.worstcase.validated import l1 as validated
 from workbench.worstcase.validated.l1 import forget_kept, l1_chunks, l1_upper, l1_upper_channels
 
@@ -102,6 +102,7 @@ def test_modal_channels_together_are_the_lone_channels() -> None:
     together are, bit for bit, the channels computed alone."""
     together = l1_upper_channels(A, B, C, horizon=T)
     assert len(enclosures._FLOWS) == 0  # no flow was needed
+    assert 0 < len(modal._DIAGONALS) < 6  # the channels of one reduced A share its balls
     for i in range(3):
         for j in range(2):
             forget_kept()

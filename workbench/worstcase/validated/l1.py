@@ -135,11 +135,13 @@ class L1Bound:
 def forget_kept() -> None:
     """Empty every per-process store of the validated l1 norms: the results
     (:data:`_MEMO`), the partitions (:data:`_PARTITIONS`), the shared state flows and ball
-    exponentials (:mod:`~workbench.worstcase.validated.enclosures`) and the float side's
+    exponentials (:mod:`~workbench.worstcase.validated.enclosures`), the ball diagonalisations
+    (:mod:`~workbench.worstcase.validated.modal`) and the float side's
     decompositions. Each holds a function of its key's floats alone, so only time changes."""
-    from workbench.worstcase.validated import enclosures, float_side
+    from workbench.worstcase.validated import enclosures, float_side, modal
 
     _MEMO.clear()
+    modal._DIAGONALS.clear()
     _PARTITIONS.clear()
     _grid_states.cache_clear()
     enclosures._FLOWS.clear()

@@ -36,18 +36,28 @@ the radii of their balls.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
+from typing import Any
 
 import numpy as np
-from flint import acb, acb_mat, acb_poly, arb, arb_mat
+from flint import acb, acb_mat, acb_poly, arb, arb_mat, ctx
 
-from workbench.worstcase.validated.enclosures import TAYLOR_ORDER
+from workbench.runtime.lru import kept
+from workbench.worstcase.validated.enclosures import TAYLOR_ORDER, _matrix_key
 
-__all__ = ["MAX_RELATIVE_RADIUS", "ModalResponse", "modal_response"]
+__all__ = ["KEPT_DIAGONALS", "MAX_RELATIVE_RADIUS", "ModalResponse", "modal_response"]
 
 #: A diagonalisation is used only when every ``g_i`` and eigenvalue is known to this relative
 #: accuracy (2^-50 of the largest ``|g_i|``, resp. of ``|lambda_i|``): wider balls would
 #: weaken the sign proofs; the flow-based enclosures are then used instead.
 MAX_RELATIVE_RADIUS = 2.0**-50
+#: Ball diagonalisations kept per process by the floats of ``A`` and the precision, most
+#: recently used last: the channels of one reduced state matrix diagonalise it once, and get the
+#: balls they would compute alone.
+KEPT_DIAGONALS = 16
+_DIAGONALS: OrderedDict[tuple[Any, ...], tuple[list[acb], acb_mat, acb_mat] | tuple[()]] = (
+    OrderedDict()
+)
 _UNIT = arb(0, 1)  # the ball [-1, 1]
 
 
@@ -129,6 +139,17 @@ def _narrow(x: acb, scale: float) -> bool:
     return rad <= MAX_RELATIVE_RADIUS * scale
 
 
+def _diagonalise(A: np.ndarray) -> tuple[list[acb], acb_mat, acb_mat] | tuple[()]:
+    """``(eigenvalues, R, L = R^-1)`` of the exact *A* as balls, or ``()`` where the eigenvalues
+    cannot be isolated or ``R`` has a singular member."""
+    M = acb_mat([[float(v) for v in row] for row in A])
+    try:
+        lam, R = M.eig(right=True)
+        return list(lam), R, R.inv()
+    except (ValueError, ArithmeticError):
+        return ()
+
+
 def modal_response(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> ModalResponse | None:
     """The :class:`ModalResponse` of ``C e^{At} B`` at the working precision, or None when the
     eigenvalues of ``A`` cannot be isolated, one of them may be 0, or the balls are wider than
@@ -138,12 +159,10 @@ def modal_response(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> ModalResponse
     exact number it represents.
     """
     n = A.shape[0]
-    M = acb_mat([[float(v) for v in row] for row in A])
-    try:
-        lam, R = M.eig(right=True)
-        L = R.inv()
-    except (ValueError, ArithmeticError):
+    diagonal = kept(_DIAGONALS, (_matrix_key(A), ctx.prec), lambda: _diagonalise(A), KEPT_DIAGONALS)
+    if not diagonal:
         return None
+    lam, R, L = diagonal
     b = acb_mat([[float(v)] for v in B.ravel()])
     c = acb_mat([[float(v) for v in C.ravel()]])
     lb, cr = L * b, c * R
