@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from workbench.worstcase.linear import bounds
+from workbench.worstcase.validated.chunks import l1_chunks
 from workbench.worstcase.validated.l1 import (
     balance,
-    l1_chunks,
     l1_upper,
     l1_upper_channels,
     reduce_structurally,

@@ -13,7 +13,8 @@ import scipy.optimize as so
 
 from workbench.worstcase.validated import enclosures, modal
 from workbench.worstcase.validated import l1 as validated
-from workbench.worstcase.validated.l1 import forget_kept, l1_chunks, l1_upper, l1_upper_channels
+from workbench.worstcase.validated.chunks import l1_chunks
+from workbench.worstcase.validated.l1 import forget_kept, l1_upper, l1_upper_channels
 
 T = 6.0
 # a lag x1 (-0.8) driving a damped oscillator (x2, x3; sigma 0.3, omega 4): the channels reduce

@@ -1,10 +1,12 @@
 """Validated arithmetic: ball-arithmetic l1 norms, enclosures and the float side.
 
 :mod:`~workbench.worstcase.validated.l1` (the validated l1 upper bound of a channel,
-:class:`~workbench.worstcase.validated.l1.L1Bound`),
-:mod:`~workbench.worstcase.validated.enclosures` (ball enclosures of flows and responses, directed
-rounding) and :mod:`~workbench.worstcase.validated.float_side` (the float side: structural
-reduction, balancing, crossings, the float l1 integral).
+:class:`~workbench.worstcase.validated.l1.L1Bound`), :mod:`~workbench.worstcase.validated.chunks`
+(the same over the windows of the horizon), :mod:`~workbench.worstcase.validated.enclosures`
+(ball enclosures of flows and responses, directed rounding),
+:mod:`~workbench.worstcase.validated.modal` (the same from a ball diagonalisation) and
+:mod:`~workbench.worstcase.validated.float_side` (the float side: structural reduction,
+balancing, crossings, the float l1 integral).
 """
 
 from typing import TYPE_CHECKING

@@ -44,11 +44,11 @@ floats of ``A, B, C, D`` and the horizon alone, so :func:`l1_upper` keeps the la
 *Shared work.* The channels of one model repeat much of this: the same reduced state matrix
 and input column give the same flow :math:`e^{At}B`, the same state matrix the same ball
 exponentials, eigen-decomposition and balancing, and a channel's norm and its chunks
-(:func:`l1_chunks`, at any number of windows) the same partition. Each of these is kept per
-process by the exact floats it is a function of (:data:`_PARTITIONS`,
-:data:`~workbench.worstcase.validated.enclosures._FLOWS`, ...), so a channel computed after
-others gets, ball for ball, what it would compute alone: sharing changes the time, never a
-bound. :func:`forget_kept` empties them.
+(:func:`~workbench.worstcase.validated.chunks.l1_chunks`, at any number of windows) the same
+partition. Each of these is kept per process by the exact floats it is a function of
+(:data:`_PARTITIONS`, :data:`~workbench.worstcase.validated.enclosures._FLOWS`, ...), so a
+channel computed after others gets, ball for ball, what it would compute alone: sharing changes
+the time, never a bound. :func:`forget_kept` empties them.
 """
 
 from __future__ import annotations
@@ -90,7 +90,6 @@ __all__ = [
     "float_down",
     "float_up",
     "l1_float",
-    "l1_chunks",
     "l1_upper",
     "l1_upper_channels",
     "negligible_size",
@@ -277,73 +276,12 @@ def l1_upper(
     return replace(got, details=dict(got.details))
 
 
-def _split(
-    pieces: list[tuple[float, float, int, arb | None]], cuts: list[float]
-) -> list[tuple[float, float, int, arb | None]]:
-    """*pieces* cut at every point of *cuts* inside one: a proven sign and an enclosure of
-    ``h`` over a piece hold on each part of it."""
-    out: list[tuple[float, float, int, arb | None]] = []
-    for lo, hi, s, enc in pieces:
-        inner = [c for c in cuts if lo < c < hi]
-        ends = [lo, *inner, hi]
-        out.extend((a, b, s, enc) for a, b in zip(ends, ends[1:], strict=False))
-    return out
-
-
-def l1_chunks(
-    A: np.ndarray,
-    B: np.ndarray,
-    C: np.ndarray,
-    D: float = 0.0,
-    *,
-    horizon: float,
-    windows: int,
-    max_pieces: int = 200_000,
-) -> list[float] | str:
-    r"""Proven upper bounds of the chunks :math:`\int_{t_m}^{t_{m+1}} |C e^{At} B| dt`
-    (plus :math:`|D|` for the first), :math:`t_m = mT/W`, from one partition of
-    :math:`[0, T]`; or the reason there are none.
-
-    The partition of :func:`l1_upper` is cut again at both floats next to every
-    :math:`t_m` (below and above; one float when :math:`t_m` is one). A proven sign or
-    enclosure of a piece holds on its parts, so each part's contribution is bounded as in
-    :func:`l1_upper` (a signed run's :math:`|F(b) - F(a)|`, an unsigned part's width times its
-    piece's :math:`\sup|h|`). Chunk *m* sums the parts inside
-    :math:`[\mathrm{down}(t_m), \mathrm{up}(t_{m+1})]`, which contains the exact window (the
-    one-float slivers around an inexact :math:`t_m` count in both chunks). One pass replaces the
-    :math:`W` norms on :math:`[0, t_m]` that the differences of :func:`l1_upper` need.
-    """
-    from fractions import Fraction
-
-    A, B, C = _shaped(A, B, C)
-    if not (math.isfinite(horizon) and horizon > 0) or windows < 1:
-        return f"horizon must be > 0 and windows >= 1, got {horizon}, {windows}"
-    bad = _non_finite(A, B, C, float(D))
-    if bad is not None:
-        return bad
-    h = Fraction(horizon) / windows
-    downs, ups = [0.0], [0.0]
-    for m in range(1, windows + 1):
-        t = h * m
-        f = float(t)
-        lo = f if Fraction(f) <= t else math.nextafter(f, -math.inf)
-        hi = f if Fraction(f) >= t else math.nextafter(f, math.inf)
-        downs.append(lo)
-        ups.append(hi)
-    ups[-1] = downs[-1] = float(horizon)
-    got = _l1_upper(
-        A, B, C, float(D), horizon=float(horizon), max_pieces=max_pieces, ends=(downs, ups)
-    )
-    if not got.certified:
-        return got.reason or "not certified"
-    return list(got.details["chunks"])
-
-
 @dataclass(frozen=True)
 class _Partition:
     """The proven pieces of one channel's ``[0, T]`` (the signs and enclosures of
     :func:`_pieces`, the unsigned intervals around the crossings) with the ball data that
-    proved them: what :func:`_l1_upper` sums, for any feed-through and any window ends."""
+    proved them: what :func:`_l1_upper` sums, for any feed-through, and
+    :func:`~workbench.worstcase.validated.chunks.l1_chunks` for any window ends."""
 
     resp: Response | ModalResponse | None  # None when the exact reduction leaves no state
     pieces: list[tuple[float, float, int, arb | None]]
@@ -353,7 +291,8 @@ class _Partition:
 
 #: Partitions kept per process by the channel's floats, horizon and work limit, most recently
 #: used last: a channel's norm (:func:`l1_upper`) and its chunks for every number of windows
-#: (:func:`l1_chunks`) come from one partition, as each did alone.
+#: (:func:`~workbench.worstcase.validated.chunks.l1_chunks`) come from one partition, as each
+#: did alone.
 PARTITIONS_KEPT = 32
 _PARTITIONS: OrderedDict[tuple[Any, ...], _Partition | L1Bound] = OrderedDict()
 
@@ -445,23 +384,16 @@ def _l1_upper(
     *,
     horizon: float,
     max_pieces: int,
-    ends: tuple[list[float], list[float]] | None = None,
 ) -> L1Bound:
     """:func:`l1_upper` of checked float data (the sums not memoised, the partition kept by
-    :func:`_partition`); with *ends* (the floats below and above each window end,
-    :func:`l1_chunks`) also ``details["chunks"]``."""
+    :func:`_partition`)."""
     part = _partition(A, B, C, horizon=horizon, max_pieces=max_pieces)
     if isinstance(part, L1Bound):
         return replace(part, details=dict(part.details))
     n, resp, pieces = part.states, part.resp, part.pieces
     if resp is None:
-        if ends is not None:
-            chunks = [abs(D)] + [0.0] * (len(ends[0]) - 2)
-            return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0, "chunks": chunks})
         return L1Bound(abs(D), abs(D), True, None, 0, {"states": 0})
     with working_precision(PRECISION):
-        if ends is not None:
-            return _chunked(resp, _split(pieces, sorted({*ends[0], *ends[1]})), ends, D)
         upper, lower = arb(0), arb(0)
         unsigned_width = 0.0
         signed = unsigned = 0
@@ -502,52 +434,6 @@ def _l1_upper(
                 "crossings": part.crossings,
             },
         )
-
-
-def _chunked(
-    resp: Response | ModalResponse,
-    pieces: list[tuple[float, float, int, arb | None]],
-    ends: tuple[list[float], list[float]],
-    D: float,
-) -> L1Bound:
-    """The chunk sums of :func:`l1_chunks` over pieces that no cut point crosses."""
-    downs, ups = ends
-    W = len(downs) - 1
-    chunks = [arb(0) for _ in range(W)]
-
-    def add(lo: float, hi: float, value: arb) -> None:
-        for m in range(W):
-            if downs[m] <= lo and hi <= ups[m + 1]:
-                chunks[m] += value
-
-    k = 0
-    while k < len(pieces):
-        lo, hi, s, enc = pieces[k]
-        if s == 0:
-            sup = resp.enclose(lo, hi) if enc is None else enc
-            add(lo, hi, (arb(hi) - arb(lo)) * sup.abs_upper())
-            k += 1
-            continue
-        start = lo
-        while True:  # a signed run, closed at the next cut point
-            end = pieces[k][1]
-            at_cut = end in downs or end in ups
-            k += 1
-            if at_cut or k >= len(pieces) or pieces[k][2] != s:
-                break
-        add(start, end, abs(resp.primitive(end) - resp.primitive(start)).abs_upper())
-    chunks[0] += abs(arb(D))
-    if not all(c.is_finite() for c in chunks):
-        return L1Bound(None, None, False, "ball arithmetic overflowed", len(pieces), {})
-    ups_f = [float_up(c) for c in chunks]
-    return L1Bound(
-        upper=None,
-        lower=None,
-        certified=True,
-        reason=None,
-        intervals=len(pieces),
-        details={"chunks": ups_f},
-    )
 
 
 def l1_upper_channels(

@@ -76,7 +76,7 @@ Soundness: the float search proposes the multipliers and the claim;
 model, decides every matrix inequality in exact rational arithmetic
 (:func:`~workbench.worstcase.certify.adaptive.dissipation.check_rate`,
 :func:`~workbench.worstcase.certify.adaptive.dissipation.check_lyapunov`), bounds each chunk
-:math:`c_m` from above by :func:`~workbench.worstcase.validated.l1.l1_chunks` (one validated
+:math:`c_m` from above by :func:`~workbench.worstcase.validated.chunks.l1_chunks` (one validated
 partition of :math:`[0, T]` per channel, cut again at the window ends rounded outward; every
 part's contribution proven as in :func:`~workbench.worstcase.validated.l1.l1_upper`), adds the
 proven rounding terms of

@@ -41,7 +41,8 @@ from workbench.worstcase.certify.certificate import (
     Recheck,
 )
 from workbench.worstcase.problem import WorstCaseProblem
-from workbench.worstcase.validated.l1 import float_up, l1_chunks
+from workbench.worstcase.validated.chunks import l1_chunks
+from workbench.worstcase.validated.l1 import float_up
 
 __all__ = ["recheck_windowed"]
 
@@ -50,7 +51,7 @@ def _chunks_validated(
     model: AdaptiveModel, T: float, W: int
 ) -> dict[str, list[list[arb]]] | Failed:
     """Chunk norms enclosed from above, each channel from one validated partition of
-    :math:`[0, T]` (:func:`~workbench.worstcase.validated.l1.l1_chunks`)."""
+    :math:`[0, T]` (:func:`~workbench.worstcase.validated.chunks.l1_chunks`)."""
     out: dict[str, list[list[arb]]] = {}
     seen: dict[tuple[bytes, int, float], list[arb]] = {}
     for name, (C, D) in model.outputs_f.items():
