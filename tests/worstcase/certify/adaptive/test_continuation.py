@@ -43,7 +43,7 @@ def _stand_in(monkeypatch: pytest.MonkeyPatch, reach: Any) -> list[tuple[float, 
         w = SimpleNamespace(model=model)
         return (w, None, {"Y": [problem.dbar], "range": [(problem.dbar, problem.dbar)]})
 
-    monkeypatch.setattr(windowed_search, "_search_c", search)
+    monkeypatch.setattr(windowed_search, "claim_at", search)
     monkeypatch.setattr(windowed_search, "_recentred", lambda *_a, **_k: [])
     return calls
 
@@ -52,7 +52,7 @@ def _continued(*args: Any) -> Any:
     """:func:`continuation.continued` with the search functions stood in for by
     :func:`_stand_in` (as the windowed search passes its own)."""
     return continuation.continued(
-        *args, search=windowed_search._search_c, recentre=windowed_search._recentred
+        *args, search=windowed_search.claim_at, recentre=windowed_search._recentred
     )
 
 

@@ -148,7 +148,7 @@ def test_a_search_that_cannot_win_is_not_run_and_one_that_can_is_unchanged(
     lowest floor's c (whose floor lies below that bound; measured c = 0.99) closes below it,
     re-checked; asked to beat one above its own bound it ends at the very same bound as
     without."""
-    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.adaptive.windowed import claim
     from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN
 
     problem, cert = smc
@@ -157,10 +157,8 @@ def test_a_search_that_cannot_win_is_not_run_and_one_that_can_is_unchanged(
     assert 0 < floor <= max(cert.details["peak_per_window"])
     assert floor <= cert.bound * (1 + MARGIN)
     solves: list[int] = []
-    real = windowed_search._solve_rates
-    monkeypatch.setattr(
-        windowed_search, "_solve_rates", lambda *a: solves.append(1) or real(*a)
-    )  # fmt: skip
+    real = claim._solve_rates
+    monkeypatch.setattr(claim, "_solve_rates", lambda *a: solves.append(1) or real(*a))
     with monkeypatch.context() as patch:
         _no_floor_candidate(patch)
         beaten = windowed_bound(problem, windows=(WINDOWS,), beat=floor / (1 + 2 * MARGIN))
@@ -250,7 +248,7 @@ def test_a_finer_cut_only_after_a_late_divergence(
         calls.append(count)
         return windowed_search.WindowFailed(DIVERGES, "diverges", window=window)
 
-    monkeypatch.setattr(windowed_search, "_search_c", diverges)
+    monkeypatch.setattr(windowed_search, "claim_at", diverges)
     cert = windowed_search.windowed_bound(problem, windows=(4, 8))
     assert cert.bound is None and not cert.certified
     assert calls == ([4, 8] if finer else [4])  # 3 of 4 windows is the LATE share
@@ -272,7 +270,7 @@ def test_mrac_smc_tries_every_c_where_the_first_diverges(
         tried.append(c)
         return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
 
-    monkeypatch.setattr(windowed_search, "_search_c", diverges)
+    monkeypatch.setattr(windowed_search, "claim_at", diverges)
     _no_floor_candidate(monkeypatch)
     cert = windowed_search.windowed_bound(problem, windows=(8,))
     assert cert.bound is None and tried == [0.9, 0.7, 0.6, 0.5]
@@ -363,7 +361,7 @@ def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
             return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
         return (SimpleNamespace(c=c, peak=closes[c]), None, {"Y": [closes[c]]}, None, None)
 
-    monkeypatch.setattr(windowed_search, "_search_c", search)
+    monkeypatch.setattr(windowed_search, "claim_at", search)
     _every_claim_rechecks_at_its_peak(monkeypatch)
     _no_floor_candidate(monkeypatch)
     beat = None if first_c is None else 0.35
@@ -386,7 +384,7 @@ def test_a_fixed_point_diverging_in_the_first_round_ends_the_search(
     """The multipliers stood in for and the fixed point made to diverge: one round of LMI
     solves, not three at growing psi weights (which never closed one, see ROUNDS), and the
     divergence is the reason."""
-    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.adaptive.windowed import claim
     from workbench.worstcase.certify.certificate import DIVERGES
 
     problem = build_problem(study, controller="mrac", objective="peak", jit=False)
@@ -397,12 +395,12 @@ def test_a_fixed_point_diverging_in_the_first_round_ends_the_search(
         return {}
 
     def diverges(*_args: Any) -> Any:
-        return windowed_search.WindowFailed(DIVERGES, "diverges in window 3", window=2)
+        return claim.WindowFailed(DIVERGES, "diverges in window 3", window=2)
 
-    monkeypatch.setattr(windowed_search, "_solve_rates", rates)
-    monkeypatch.setattr(windowed_search, "_iterate", diverges)
-    got = windowed_search._search_c(problem, 0.0, WINDOWS)
-    assert isinstance(got, windowed_search.WindowFailed) and got.reason == "diverges in window 3"
+    monkeypatch.setattr(claim, "_solve_rates", rates)
+    monkeypatch.setattr(claim, "_iterate", diverges)
+    got = claim.claim_at(problem, 0.0, WINDOWS)
+    assert isinstance(got, claim.WindowFailed) and got.reason == "diverges in window 3"
     dbar = float(problem.dbar)
     assert weights == [[dbar, 1e-2 * dbar, 0.0]]
 
@@ -457,7 +455,7 @@ def test_the_lowest_floors_c_is_one_more_candidate_where_it_promises(
             return windowed_search.WindowFailed(DIVERGES, "diverges", window=count - 1)
         return (SimpleNamespace(c=c, peak=peak), None, {"Y": [peak]}, None, None)
 
-    monkeypatch.setattr(windowed_search, "_search_c", search)
+    monkeypatch.setattr(windowed_search, "claim_at", search)
     monkeypatch.setattr(windowed_search, "lowest_floor", lambda _problem, _count: lowest)
     _every_claim_rechecks_at_its_peak(monkeypatch)
     cert = windowed_search.windowed_bound(problem, windows=(8, 16), centred=False)
@@ -485,7 +483,7 @@ def test_the_lowest_floor_is_below_the_claim_at_its_c(study: Any) -> None:
     fine = {x for x in (round(least + k / 100, 2) for k in range(-4, 5)) if 0 < x <= 1}
     floors = {**coarse, **{x: windowed_floor._floor_at(problem, x, WINDOWS) for x in fine}}
     assert floor == min(floors.values()) and floors[c] == floor
-    claim = windowed_search._search_c(problem, c, WINDOWS)
+    claim = windowed_search.claim_at(problem, c, WINDOWS)
     assert not isinstance(claim, windowed_search.Failed), claim.reason
     peak = float(max(claim[2]["Y"]))
     assert floor <= peak <= 1.2 * floor
@@ -558,7 +556,7 @@ def test_descending_re_centres_on_the_finer_cut(
         peak = 0.2 if count == 16 else 0.25
         return [(peak, (SimpleNamespace(peak=peak), None, {"Y": [peak]}, None, None))]
 
-    monkeypatch.setattr(windowed_search, "_search_c", search)
+    monkeypatch.setattr(windowed_search, "claim_at", search)
     monkeypatch.setattr(windowed_search, "_recentred", recentre)
     _every_claim_rechecks_at_its_peak(monkeypatch)
     _no_floor_candidate(monkeypatch)
@@ -697,10 +695,10 @@ def _counted(problem: Any, patch: pytest.MonkeyPatch) -> tuple[BoundCertificate,
 
 def _solves_and_bound(problem: Any, monkeypatch: pytest.MonkeyPatch, stop: float) -> Any:
     """The windowed certificate with ``STOP_GAIN = stop`` and how many LMIs its search solved."""
-    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.adaptive.windowed import claim
 
     with monkeypatch.context() as patch:
-        patch.setattr(windowed_search, "STOP_GAIN", stop)
+        patch.setattr(claim, "STOP_GAIN", stop)
         return _counted(problem, patch)
 
 
@@ -709,13 +707,13 @@ def test_the_early_stop_is_as_tight_as_every_round(
 ) -> None:
     """The fixture's certificate (early stop) against the search solving every round: no looser
     than KEEP, and the early-stopped search solves no more LMIs."""
-    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.adaptive.windowed import claim
 
     problem, cert = mrac
     full, n_full = _solves_and_bound(problem, monkeypatch, 0.0)
     assert cert.certified and full.certified and cert.bound is not None
     assert full.bound is not None
-    assert cert.bound <= full.bound * (1 + windowed_search.KEEP)
+    assert cert.bound <= full.bound * (1 + claim.KEEP)
     assert n_full >= 6 * len(cert.details["scan"])  # at least one round of 2 x 3 LMIs each
 
 
@@ -725,12 +723,12 @@ def test_the_early_stop_saves_the_rounds_that_would_be_discarded(
 ) -> None:
     """mrac at dbar 3 on 5 s: a search stops after two rounds (measured 48 LMI solves instead of
     54) and the bound is that of the search solving every round."""
-    from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
+    from workbench.worstcase.certify.adaptive.windowed import claim
 
     problem, _, stopped, n_stopped = centred  # the fixture's search stops early (STOP_GAIN)
     full, n_full = _solves_and_bound(problem, monkeypatch, 0.0)
     assert stopped.certified and full.certified, (stopped.reason, full.reason)
     assert stopped.bound is not None and full.bound is not None
-    assert stopped.bound <= full.bound * (1 + windowed_search.KEEP)
+    assert stopped.bound <= full.bound * (1 + claim.KEEP)
     assert recheck_windowed(problem, stopped).ok
     assert n_stopped < n_full

@@ -2,7 +2,9 @@
 
 :mod:`~workbench.worstcase.certify.adaptive.windowed.argument` (the argument, the windowed map
 and the assumptions), :mod:`~workbench.worstcase.certify.adaptive.windowed.search` (the float
-search, :func:`~workbench.worstcase.certify.adaptive.windowed.search.windowed_bound`),
+search, :func:`~workbench.worstcase.certify.adaptive.windowed.search.windowed_bound`: which
+claims to search), :mod:`~workbench.worstcase.certify.adaptive.windowed.claim` (one claim: the
+multipliers, storages and post-fixed point at one ``c``),
 :mod:`~workbench.worstcase.certify.adaptive.windowed.floor` (a floor under every claim the
 search can give, which decides what is not searched),
 :mod:`~workbench.worstcase.certify.adaptive.windowed.continuation` (the search carried up from

@@ -1,54 +1,34 @@
 """The float search of the windowed certificate (the argument:
-:mod:`workbench.worstcase.certify.adaptive.windowed.argument`): multipliers, dissipation
-storages and a strict post-fixed point of the windowed map, re-centred where that tightens,
-each candidate handed to
+:mod:`workbench.worstcase.certify.adaptive.windowed.argument`): which claims to search (window
+counts, loop-transformation factors ``c``, the lowest floor's ``c``, re-centrings, the
+continuation in dbar), each one searched by
+:func:`~workbench.worstcase.certify.adaptive.windowed.claim.claim_at`, and the closing claims
+handed, tightest first, to
 :func:`~workbench.worstcase.certify.adaptive.windowed.recheck.recheck_windowed`.
 Nothing here is proven; :func:`windowed_bound` keeps only what the re-check passes.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from fractions import Fraction
 from typing import Any
 
 import numpy as np
-from flint import arb
 
-from workbench.worstcase.certify.adaptive.dissipation import (
-    RateSolver,
-    lyapunov_weight,
-)
-from workbench.worstcase.certify.adaptive.excursion import Rates, rho_of
-from workbench.worstcase.certify.adaptive.recheck import (
-    certified,
-)
+from workbench.worstcase.certify.adaptive.recheck import certified
 from workbench.worstcase.certify.adaptive.windowed.argument import (
     ASSUMPTIONS,
     METHOD,
     Windowed,
     WindowFailed,
     proven_centre,
-    windowed_map,
 )
+from workbench.worstcase.certify.adaptive.windowed.claim import KEEP, claim_at
 from workbench.worstcase.certify.adaptive.windowed.continuation import continued
-from workbench.worstcase.certify.adaptive.windowed.floor import (
-    MARGIN,
-    dominated,
-    lowest_floor,
-    model_and_chunks,
-)
+from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN, lowest_floor
 from workbench.worstcase.certify.adaptive.windowed.recheck import recheck_windowed
-from workbench.worstcase.certify.certificate import (
-    DIVERGES,
-    DOMINATED,
-    NOT_CONVERGED,
-    SOLVER_FAILED,
-    UNSTABLE,
-    BoundCertificate,
-    Failed,
-)
+from workbench.worstcase.certify.certificate import DOMINATED, BoundCertificate, Failed
 from workbench.worstcase.problem import WorstCaseProblem
 
 __all__ = ["C_GRID", "WINDOWS", "windowed_bound"]
@@ -108,8 +88,6 @@ FLOOR_PROMISE = 2e-2
 #: ``c`` with the lowest floor (:mod:`~workbench.worstcase.certify.adaptive.windowed.continuation`).
 #: Measured on the paper study (dbar where the cold search diverges): see that module.
 CONTINUE = True
-INFLATE = 1e-4
-MAX_ITER = 400
 
 #: A finer cut is tried only when the coarser one diverged no earlier than this share of its
 #: windows: a fixed point that leaves early is not saved by finer windows (measured on the
@@ -120,164 +98,6 @@ LATE = 0.75
 #: RECENTRE_GAIN.
 RECENTRE = 2
 RECENTRE_GAIN = 2e-3
-#: Rounds of multipliers re-solved at the last fixed point's weights (:func:`_search_c`). A
-#: fixed point that diverges in the first round ends the search at that ``c``: retrying at a ten
-#: and a hundred times larger psi weight (as the search did before) never closed one, measured
-#: on every windowed search of the 64 designs of ``certified_coverage`` (44 that diverged, each
-#: in all three rounds) and of the paper study's adaptive loops at dbar 1, 1.5, 2 and 3, and
-#: cost 20 % of the coverage's certificate time.
-ROUNDS = 3
-#: A round is kept only when it tightens the float peak by more than KEEP (relative).
-KEEP = 1e-4
-#: After a round that tightened by less than STOP_GAIN no further round is solved. Measured (the
-#: paper study's adaptive loops at dbar 1 and 2, and 16 designs of ``certified_coverage``): a
-#: round after one that gained g gained at most 0.07 g, so after g < 7e-4 (twice that margin)
-#: it gains less than KEEP and would be discarded; its six LMI solves are saved. (2e-3 was
-#: measured too large: one design's third round gained 1.3e-4 after 1.8e-3.)
-STOP_GAIN = 7e-4
-
-
-def _decay(alpha: Any, h: Any, windows: int, *, ball: bool) -> list[Any]:
-    out = []
-    for j in range(windows):
-        if ball:
-            a = arb(alpha)
-            out.append(((-a * j * h).exp() - (-a * (j + 1) * h).exp()) / a)
-        else:
-            out.append((math.exp(-alpha * j * h) - math.exp(-alpha * (j + 1) * h)) / alpha)
-    return out
-
-
-def _iterate(w: Windowed, dbar: float, scale: float) -> list[list[float]] | WindowFailed:
-    """Least fixed point of the float map from zero, or why it does not close."""
-    na = len(w.model.active)
-    x = [[0.0] * (na + 2) for _ in range(w.windows)]
-    for it in range(MAX_ITER):
-        new, _ = windowed_map(w, x, dbar, ball=False)
-        arr = np.asarray(new, float)
-        out = (
-            ~np.all(np.isfinite(arr), axis=1)
-            | np.any(arr[:, :na] > 10 * scale, axis=1)
-            | np.any(arr[:, na:] > 1e6, axis=1)
-        )
-        if np.any(out):
-            last = arr
-            k = int(np.argmax(out))  # the first window that left the bounded region
-            return WindowFailed(
-                DIVERGES,
-                window=k,
-                reason=f"windowed fixed point diverges after {it + 1} iterations, first in window "
-                f"{k + 1} of {w.windows} (t in [{k * w.horizon / w.windows:.3g}, "
-                f"{(k + 1) * w.horizon / w.windows:.3g}] s): delta = "
-                f"{np.array2string(last[k, :na], precision=3)}",
-            )
-        if np.all(np.abs(arr - np.asarray(x)) <= 1e-13 * (np.abs(arr) + 1e-300)):
-            return new
-        x = new
-    return WindowFailed(NOT_CONVERGED, f"windowed fixed point not reached in {MAX_ITER} iterations")
-
-
-def _solve_rates(
-    w: Windowed, solver: RateSolver, U: np.ndarray, X: float
-) -> dict[tuple[str, int], Rates] | Failed:
-    pairs = [(nm, sign) for nm in w.model.phi_names() for sign in (1, -1)]
-    answers = solver.solve_many([(nm, sign, False) for nm, sign in pairs], U, X)
-    rates = {}
-    for (nm, sign), (got, violated) in zip(pairs, answers, strict=True):
-        if got is None:
-            why = ""
-            if violated is not None:
-                why = (
-                    f" (the solver's answer violates it by {violated:.1e} relative "
-                    "in floats: the exact check would refuse it)"
-                )
-            return Failed(
-                SOLVER_FAILED,
-                f"dissipation LMI for {'+' if sign > 0 else '-'}int "
-                f"y {nm} on {w.windows} pieces not solved{why}",
-            )
-        rates[(nm, sign)] = Rates(*got)
-    return rates
-
-
-def _search_c(
-    problem: WorstCaseProblem,
-    c: float,
-    windows: int,
-    centre: np.ndarray | None = None,
-    above: float | None = None,
-) -> tuple[Windowed, list[list[float]], dict[str, Any], np.ndarray, float] | Failed:
-    """Model, multipliers and a strict post-fixed point of the windowed map for one ``c``
-    (with the loop frozen at *centre* instead of ``theta(0)`` when given). With *above*, a
-    search whose floor (:mod:`~workbench.worstcase.certify.adaptive.windowed.floor`) is above
-    it is not run: ``Failed(DOMINATED)``."""
-    dbar, T = float(problem.dbar), float(problem.horizon)
-    built = model_and_chunks(problem, c, windows, centre)
-    if isinstance(built, Failed):
-        return built
-    model, chunks = built
-    why_not = dominated(model, chunks, dbar, above)
-    if why_not is not None:
-        return Failed(DOMINATED, why_not)
-    PL, alpha = lyapunov_weight(model.Af)
-    if not alpha > 0:
-        return Failed(UNSTABLE, "the frozen loop has no decay rate alpha > 0")
-    bnorm = [math.sqrt(max(0.0, float(b @ PL @ b))) for b in model.Bf.T]
-    w = Windowed(
-        model=model,
-        windows=windows,
-        horizon=T,
-        chunks=chunks,
-        bnorm=bnorm,
-        decay=_decay(alpha, T / windows, windows, ball=False),
-        rates={},
-        offset=None if centre is None else [float(v) for v in model.centre_offset],
-    )
-    solver = RateSolver(model, PL, horizon=T, segments=windows)
-    scale = 1.0 + float(np.max(np.abs(model.theta0)))
-    tau = (1 - math.exp(-alpha * T)) / alpha
-    best: tuple[dict, list[list[float]], float] | None = None
-    why: Failed | None = None
-    U = np.array([dbar, 1e-2 * dbar, 0.0])
-    for _round in range(ROUNDS):
-        if model.smc:
-            U[2] = float(rho_of(model, float(sum(w.chunks["s"][0])) * dbar, ball=False))
-        X = tau * float(np.dot(bnorm, U))
-        rates = _solve_rates(w, solver, U, X)
-        if isinstance(rates, Failed):
-            why = rates
-            break
-        w.rates = rates
-        got = _iterate(w, dbar, scale)
-        if isinstance(got, Failed):
-            why = got  # no retry at a larger psi weight: see ROUNDS
-            break
-        _, info = windowed_map(w, got, dbar, ball=False)
-        Y = max(info["Y"])
-        if best is not None and Y >= best[2] * (1 - KEEP):
-            break
-        gained = None if best is None else 1 - Y / best[2]
-        best = (rates, got, Y)
-        if gained is not None and gained < STOP_GAIN:
-            break  # the next round would gain less than KEEP (measured: see STOP_GAIN)
-        na = len(model.active)
-        last = got[-1]
-        U = np.array([dbar, last[na + 1], float(rho_of(model, last[na], ball=False))])
-    if best is None:
-        return why or Failed(DIVERGES, "windowed fixed point does not close")
-    w.rates = best[0]
-    claimed = best[1]
-    for _ in range(MAX_ITER):
-        image, _ = windowed_map(w, claimed, dbar, ball=False)
-        nxt = [[(1 + INFLATE) * v + 1e-30 * (1.0 + dbar) for v in row] for row in image]
-        done = np.all(np.abs(np.asarray(nxt) - np.asarray(claimed)) <= 1e-12 * np.abs(nxt))
-        claimed = nxt
-        if done:
-            break
-    image, info = windowed_map(w, claimed, dbar, ball=False)
-    if not np.all(np.asarray(image) < np.asarray(claimed)):
-        return Failed(DIVERGES, "no strict post-fixed point of the windowed map")
-    return w, claimed, info, PL, alpha
 
 
 def _candidate(
@@ -425,7 +245,7 @@ def windowed_bound(
         lowest = lowest_floor(problem, count) if smc else None
         c = grid[0] if lowest is None else lowest[0]
         claims, carried = continued(
-            problem, c, count, scan, reasons, search=_search_c, recentre=_recentred
+            problem, c, count, scan, reasons, search=claim_at, recentre=_recentred
         )
         cert = _first_certified(problem, claims, scan, reasons, t0, {"continuation": carried})
         if cert is not None:
@@ -475,7 +295,7 @@ def _try_c(
     reason to *reasons*. Returns (closed, failed in a way that lets a finer cut be tried: it
     was dominated or diverged late)."""
     target = min([peak for peak, _ in found] + ceiling, default=None)
-    got = _search_c(problem, c, count, above=target)
+    got = claim_at(problem, c, count, above=target)
     entry = {"windows": count, "c": c, **(extra or {})}
     if isinstance(got, Failed):
         reasons.append(f"{count} windows, c = {c}: {got.reason}")
@@ -523,7 +343,7 @@ def _descend(
     :data:`DESCEND_GAIN`. Nothing here is proven: the caller re-checks what it keeps."""
     best = min(peak for peak, _ in found)
     for c in (c for c in DESCEND if c < first):
-        got = _search_c(problem, c, count, above=best)  # above best it is never the tightest
+        got = claim_at(problem, c, count, above=best)  # above best it is never the tightest
         if isinstance(got, Failed):
             scan.append({"windows": count, "c": c, "peak": None, "reason": got.reason})
             return
@@ -559,7 +379,7 @@ def _recentred(
     for _ in range(RECENTRE):
         centre = proven_centre(m, source)
         above = min([floor * (1.0 - KEEP), *(ceiling or [])])
-        got = _search_c(problem, float(m.c), count, centre, above)
+        got = claim_at(problem, float(m.c), count, centre, above)
         entry: dict[str, Any] = {"windows": count, "c": float(m.c), "centre": centre.tolist()}
         if isinstance(got, Failed):
             scan.append({**entry, "peak": None, "reason": got.reason})
