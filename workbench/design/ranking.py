@@ -33,10 +33,8 @@ def certify_into(
     """Certify each ``(record, values, search)`` in one batch (``values`` None: the input
     design); store ``bound``/``bound_details``, and a larger found peak when searched."""
     tasks = [(study, values, s_) for _, values, s_ in items]
-    certs = run_tasks(certify_task, tasks, label=label, **opts)
-    if certs.interrupted:
-        raise KeyboardInterrupt
-    for (rec, _, _), got in zip(items, certs.results, strict=True):
+    certs = run_tasks(certify_task, tasks, label=label, **opts).finished()
+    for (rec, _, _), got in zip(items, certs, strict=True):
         store_certificate(rec, got)
 
 

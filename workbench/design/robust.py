@@ -156,14 +156,15 @@ def robustness(
     task first), then the worst plant's search and certificate with *also*.
     """
     from workbench.design.bound import box_certificate
-    from workbench.worstcase.certify.box.branch_and_bound import MAX_BOXES, TIGHTEN
+    from workbench.worstcase.certify.box.branch_and_bound import MAX_BOXES
+    from workbench.worstcase.certify.box.tighten import TIGHTEN
 
     box = study.uncertainty.model_dump(mode="json")
     margin = design_margin(study.mrac)
     nominal_scales = {"omega_scale": 1.0, "zeta_scale": 1.0, "kp_scale": 1.0}
     tasks = [(study, nominal_scales, budget, True, False)]
     tasks += [(study, p, budget, False, False) for p in box_points(study)]
-    batch = run_tasks(
+    results = run_tasks(
         plant_task,
         tasks,
         executor=executor,
@@ -171,11 +172,9 @@ def robustness(
         workers=workers,
         label="design robustness",
         quiet=quiet,
-    )
-    if batch.interrupted:
-        raise KeyboardInterrupt
-    nominal = batch.results[0]
-    plants = [r for r in batch.results[1:] if r is not None]
+    ).finished()
+    nominal = results[0]
+    plants = [r for r in results[1:] if r is not None]
 
     worst = max(plants, key=lambda r: r["found"]) if plants else None
     extra = [("certify", t) for t in also or []]
@@ -188,12 +187,10 @@ def robustness(
         workers=workers,
         label="design gradient searches",
         quiet=quiet,
-    )
-    if searched.interrupted:
-        raise KeyboardInterrupt
-    others = list(searched.results[len(searched.results) - len(extra) :])
+    ).finished()
+    others = searched[len(searched) - len(extra) :]
     if worst is not None:
-        again = searched.results[0]
+        again = searched[0]
         if again["found"] < worst["found"]:  # keep the larger of the two lower bounds
             again.update(found=worst["found"], found_method=worst["found_method"])
         worst.update(again)

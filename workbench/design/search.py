@@ -131,11 +131,9 @@ def search(
     def evaluate_all(_func: Any, xs: Any) -> list[float]:
         xs = [np.asarray(x, float) for x in xs]
         tasks = [(study, point(study, x), SEARCH_BUDGET, False, False) for x in xs]
-        batch = run_tasks(evaluate_task, tasks, label="design candidates", **run_opts)
-        if batch.interrupted:
-            raise KeyboardInterrupt
-        records.extend(batch.results)
-        return [score(r, mode) for r in batch.results]
+        results = run_tasks(evaluate_task, tasks, label="design candidates", **run_opts).finished()
+        records.extend(results)
+        return [score(r, mode) for r in results]
 
     rng = np.random.default_rng(study.design.seed)
     lo = np.array([b[0] for b in bounds(study)])

@@ -89,6 +89,13 @@ class Batch:
         """True when every task finished."""
         return all(self.done)
 
+    def finished(self) -> list[Any]:
+        """The results, in task order, for a caller that cannot go on with part of a batch:
+        a batch interrupted by Ctrl-C raises KeyboardInterrupt here."""
+        if self.interrupted:
+            raise KeyboardInterrupt
+        return list(self.results)
+
 
 class SchedulerLost(Exception):
     """The dask scheduler went away: the client cancelled the unfinished tasks (internal)."""

@@ -167,9 +167,9 @@ def test_tightening_splits_the_worst_leaves_and_keeps_a_cover(
 ) -> None:
     """Two rounds of two splits (8 certificates) after the 7 of the cover: by hand, the worst
     leaf goes 2.25 -> 2.225 -> 2.2125, and the 8 leaves still tile the box exactly."""
-    import workbench.worstcase.certify.box.branch_and_bound as bb
+    from workbench.worstcase.certify.box import tighten
 
-    monkeypatch.setattr(bb, "PARENTS", 2)
+    monkeypatch.setattr(tighten, "PARENTS", 2)
     st = with_overrides(
         study,
         {
@@ -211,7 +211,7 @@ def test_screened_tightening_certifies_what_it_keeps_or_keeps_the_cover() -> Non
     """The halves are screened and only the kept ones certified; where a kept half does not
     certify, the cover's own certified leaf of that region comes back, so the leaves still tile
     the box and every one of them is certified."""
-    from workbench.worstcase.certify.box.branch_and_bound import tighten_worst
+    from workbench.worstcase.certify.box.tighten import tighten_worst
 
     whole = SubBox.of(
         {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
@@ -244,7 +244,7 @@ def test_the_tightening_stops_at_the_target_once_its_first_halves_are_spent() ->
     available), the worst leaf goes 2.25 -> 2.225 after one round, which meets a target of
     2.23, so with first = 0 (or 8) one round is spent and with first = 16 a second one too
     (2.2125); without a target all four rounds are."""
-    from workbench.worstcase.certify.box.branch_and_bound import tighten_worst
+    from workbench.worstcase.certify.box.tighten import tighten_worst
 
     whole = SubBox.of(
         {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}
@@ -299,7 +299,8 @@ def test_splits_below_the_largest_leaf_are_undone_and_redone_when_that_is_worse(
     the split of the best quarter (1.95) bought nothing and is undone; if that quarter's own
     certificate then came out above 2.225, its halves are certified instead."""
     from workbench.runtime.executors import run_tasks
-    from workbench.worstcase.certify.box.branch_and_bound import certify_leaves, coarsened
+    from workbench.worstcase.certify.box.branch_and_bound import certify_leaves
+    from workbench.worstcase.certify.box.tighten import coarsened
 
     whole = SubBox.of(
         {"omega_scale": (0.8, 1.2), "zeta_scale": (0.99, 1.01), "kp_scale": (0.99, 1.01)}

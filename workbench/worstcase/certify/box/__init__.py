@@ -3,7 +3,9 @@
 :mod:`~workbench.worstcase.certify.box.subbox` (one sub-box certified,
 :class:`~workbench.worstcase.certify.box.subbox.SubBox`) and
 :mod:`~workbench.worstcase.certify.box.branch_and_bound` (the box split until every piece is
-certified, :func:`~workbench.worstcase.certify.box.branch_and_bound.box_bound`).
+certified, :func:`~workbench.worstcase.certify.box.branch_and_bound.box_bound`) and
+:mod:`~workbench.worstcase.certify.box.tighten` (the worst leaves split further once the box is
+covered).
 """
 
 from typing import TYPE_CHECKING
@@ -19,8 +21,9 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
-    from workbench.worstcase.certify.box.branch_and_bound import MAX_BOXES, box_bound, tighten_worst
+    from workbench.worstcase.certify.box.branch_and_bound import MAX_BOXES, box_bound
     from workbench.worstcase.certify.box.subbox import SubBox, certify_sub_box
+    from workbench.worstcase.certify.box.tighten import tighten_worst
 
 __getattr__, __dir__ = lazy_exports(
     __name__,
@@ -29,6 +32,6 @@ __getattr__, __dir__ = lazy_exports(
         "certify_sub_box": "workbench.worstcase.certify.box.subbox",
         "MAX_BOXES": "workbench.worstcase.certify.box.branch_and_bound",
         "box_bound": "workbench.worstcase.certify.box.branch_and_bound",
-        "tighten_worst": "workbench.worstcase.certify.box.branch_and_bound",
+        "tighten_worst": "workbench.worstcase.certify.box.tighten",
     },
 )
