@@ -94,7 +94,8 @@ def test_committed_box_bound_covers_the_box_and_its_worst_leaf_recertifies() -> 
 
     from workbench.design.evaluate import worst_case
     from workbench.design.robust import _plant
-    from workbench.worstcase.certify.box.subbox import SubBox, certify_sub_box, tiles
+    from workbench.worstcase.certify.box.cells import SubBox, tiles
+    from workbench.worstcase.certify.box.subbox import certify_sub_box
 
     study = load_study()
     data = result_step(study=study).data

@@ -12,8 +12,9 @@ import workbench
 from workbench.study.model import load_study, with_overrides
 from workbench.worstcase.certify.adaptive.windowed import floor as windowed_floor
 from workbench.worstcase.certify.box import factor as box_factor_module
+from workbench.worstcase.certify.box.cells import SubBox
 from workbench.worstcase.certify.box.factor import DEFAULT_C, FLOOR_WINDOWS, box_factor, box_plants
-from workbench.worstcase.certify.box.subbox import SubBox, _centre_problem
+from workbench.worstcase.certify.box.subbox import _centre_problem
 
 
 @pytest.fixture(scope="module")

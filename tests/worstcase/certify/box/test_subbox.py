@@ -21,17 +21,14 @@ from workbench.study.model import load_study, with_overrides
 from workbench.verify.regions import perturbed
 from workbench.worstcase.certify.adaptive.model import _parts
 from workbench.worstcase.certify.box.branch_and_bound import box_bound
+from workbench.worstcase.certify.box.cells import AXES, SubBox, split_axis, tiles
 from workbench.worstcase.certify.box.subbox import (
-    AXES,
-    SubBox,
     _centre_problem,
     certify_sub_box,
     family_base,
     perturbation_of,
     rechecked_proposal,
     screen_sub_box,
-    split_axis,
-    tiles,
 )
 from workbench.worstcase.certify.certificate import Failed
 

@@ -29,17 +29,15 @@ from dataclasses import replace
 from fractions import Fraction
 from typing import Any
 
+from workbench.worstcase.certify.box.cells import SubBox, refine, tiles
 from workbench.worstcase.certify.box.factor import DEFAULT_C, box_factor
 from workbench.worstcase.certify.box.subbox import (
     METHOD,
-    SubBox,
     certify_sub_box,
     float_weights,
     initial_depth,
     pieces_help,
-    refine,
     screen_sub_box,
-    tiles,
 )
 from workbench.worstcase.certify.box.tighten import TIGHTEN, tighten_worst
 from workbench.worstcase.certify.certificate import BoxCertificate
@@ -71,8 +69,9 @@ def _generations(
     """Breadth-first cover of the ``(box, start)`` cells *pending* by *unit* (a certificate or
     a screen), each generation in one batch: ``(leaves, failed, pending, spent)``.
 
-    A cell whose record *accept* takes is a leaf; any other is halved along :func:`split_axis`
-    (its halves keep its warm start) for the next generation, until *budget* cells are spent.
+    A cell whose record *accept* takes is a leaf; any other is halved along
+    :func:`~workbench.worstcase.certify.box.cells.split_axis` (its halves keep its warm start)
+    for the next generation, until *budget* cells are spent.
     """
     leaves: list[dict[str, Any]] = []
     failed: list[dict[str, Any]] = []

@@ -21,7 +21,8 @@ from __future__ import annotations
 import itertools
 from typing import Any
 
-from workbench.worstcase.certify.box.subbox import AXES, SubBox, _centre_problem
+from workbench.worstcase.certify.box.cells import AXES, SubBox
+from workbench.worstcase.certify.box.subbox import _centre_problem
 
 __all__ = ["DEFAULT_C", "FLOOR_WINDOWS", "box_factor"]
 

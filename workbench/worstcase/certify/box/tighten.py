@@ -13,12 +13,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from workbench.worstcase.certify.box.subbox import (
-    SubBox,
-    certify_sub_box,
-    screen_sub_box,
-    split_axis,
-)
+from workbench.worstcase.certify.box.cells import SubBox, split_axis
+from workbench.worstcase.certify.box.subbox import certify_sub_box, screen_sub_box
 
 __all__ = ["PARENTS", "SLACK", "TIGHTEN", "coarsened", "tighten_worst"]
 
