@@ -34,16 +34,20 @@ def _stand_in(monkeypatch: pytest.MonkeyPatch, reach: Any) -> list[tuple[float, 
     calls: list[tuple[float, Any]] = []
     both = reach.__code__.co_argcount == 2
 
-    def search(problem: Any, c: float, count: int, centre: Any = None, above: Any = None) -> Any:
+    def search(
+        problem: Any, c: float, count: int, centre: Any = None, above: Any = None, seed: Any = None
+    ) -> Any:
         at = None if centre is None else float(centre[0])
         calls.append((problem.dbar, at, count) if both else (problem.dbar, at))
         if problem.dbar > (reach(at, count) if both else reach(at)):
             return windowed_search.WindowFailed(DIVERGES, "diverges", window=count - 1)
         model = SimpleNamespace(theta0=np.zeros(1), active=(0,))
         w = SimpleNamespace(model=model)
-        return (w, None, {"Y": [problem.dbar], "range": [(problem.dbar, problem.dbar)]})
+        claim = [[problem.dbar, 0.0, 0.0]]  # (delta, S, Psi): what scales into the next seed
+        return (w, claim, {"Y": [problem.dbar], "range": [(problem.dbar, problem.dbar)]})
 
     monkeypatch.setattr(windowed_search, "claim_at", search)
+    monkeypatch.setattr(windowed_search, "CONSTRAIN", False)  # stand-in claims
     monkeypatch.setattr(windowed_search, "_recentred", lambda *_a, **_k: [])
     return calls
 

@@ -249,6 +249,8 @@ def test_a_finer_cut_only_after_a_late_divergence(
         return windowed_search.WindowFailed(DIVERGES, "diverges", window=window)
 
     monkeypatch.setattr(windowed_search, "claim_at", diverges)
+
+    monkeypatch.setattr(windowed_search, "CONSTRAIN", False)  # stand-in claims
     cert = windowed_search.windowed_bound(problem, windows=(4, 8))
     assert cert.bound is None and not cert.certified
     assert calls == ([4, 8] if finer else [4])  # 3 of 4 windows is the LATE share
@@ -271,6 +273,8 @@ def test_mrac_smc_tries_every_c_where_the_first_diverges(
         return windowed_search.WindowFailed(DIVERGES, "diverges", window=0)
 
     monkeypatch.setattr(windowed_search, "claim_at", diverges)
+
+    monkeypatch.setattr(windowed_search, "CONSTRAIN", False)  # stand-in claims
     _no_floor_candidate(monkeypatch)
     cert = windowed_search.windowed_bound(problem, windows=(8,))
     assert cert.bound is None and tried == [0.9, 0.7, 0.6, 0.5]
@@ -362,6 +366,8 @@ def test_where_the_first_c_diverges_the_tightest_closing_c_is_kept(
         return (SimpleNamespace(c=c, peak=closes[c]), None, {"Y": [closes[c]]}, None, None)
 
     monkeypatch.setattr(windowed_search, "claim_at", search)
+
+    monkeypatch.setattr(windowed_search, "CONSTRAIN", False)  # stand-in claims
     _every_claim_rechecks_at_its_peak(monkeypatch)
     _no_floor_candidate(monkeypatch)
     beat = None if first_c is None else 0.35
@@ -456,6 +462,8 @@ def test_the_lowest_floors_c_is_one_more_candidate_where_it_promises(
         return (SimpleNamespace(c=c, peak=peak), None, {"Y": [peak]}, None, None)
 
     monkeypatch.setattr(windowed_search, "claim_at", search)
+
+    monkeypatch.setattr(windowed_search, "CONSTRAIN", False)  # stand-in claims
     monkeypatch.setattr(windowed_search, "lowest_floor", lambda _problem, _count: lowest)
     _every_claim_rechecks_at_its_peak(monkeypatch)
     cert = windowed_search.windowed_bound(problem, windows=(8, 16), centred=False)
@@ -557,6 +565,8 @@ def test_descending_re_centres_on_the_finer_cut(
         return [(peak, (SimpleNamespace(peak=peak), None, {"Y": [peak]}, None, None))]
 
     monkeypatch.setattr(windowed_search, "claim_at", search)
+
+    monkeypatch.setattr(windowed_search, "CONSTRAIN", False)  # stand-in claims
     monkeypatch.setattr(windowed_search, "_recentred", recentre)
     _every_claim_rechecks_at_its_peak(monkeypatch)
     _no_floor_candidate(monkeypatch)

@@ -34,6 +34,16 @@ The time-varying storage is what lets the bound see the finite horizon (the reso
 of the loop takes several of its 8 s time constants). Every matrix inequality is decided in
 exact rational arithmetic on the exact model (:func:`workbench.verify.exact.definiteness`); the
 solver only proposes the numbers.
+
+*A constraint on* :math:`\psi` (the windowed certificate's, :mod:`~workbench.worstcase.certify.
+adaptive.windowed.constraint`). Where it is known that on piece ``j`` every solution satisfies
+:math:`[\zeta; u]^T G_j [\zeta; u] \ge 0` (there: :math:`\psi^2 \le \sum_i \kappa_{j,i}
+\varphi_i^2`, so :math:`G_j = \sum_i \kappa_{j,i} r_i r_i^T - e_\psi e_\psi^T`), the
+inequalities may carry :math:`+\mu_j G_j` with a multiplier :math:`\mu_j \ge 0`
+(S-procedure): along such a solution :math:`\frac{d}{dt}V \pm y\varphi_i \le u^T\Lambda u -
+\mu_j [\zeta; u]^T G_j [\zeta; u] \le u^T\Lambda u`, so the bound above holds unchanged, for
+every solution that satisfies the constraint. The :math:`\psi^2` that the constraint absorbs
+is no longer charged as :math:`\lambda_\psi\Psi^2`.
 """
 
 from __future__ import annotations
@@ -231,7 +241,7 @@ class _Program:
 _PROGRAMS: OrderedDict[tuple[int, int, int, int], _Program] = OrderedDict()
 PROGRAMS_KEPT = 16
 #: The conic data layouts of CLARABEL's direct solves by shape (read only, shared by threads).
-_SHAPES: OrderedDict[tuple[int, int, int], StorageShape] = OrderedDict()
+_SHAPES: OrderedDict[tuple[int, int, int, bool], StorageShape] = OrderedDict()
 
 
 def _program(n: int, m: int, N: int, slot: int = 0) -> _Program:
@@ -239,15 +249,18 @@ def _program(n: int, m: int, N: int, slot: int = 0) -> _Program:
     return kept(_PROGRAMS, (n, m, N, slot), lambda: _Program(n, m, N), 2 * PROGRAMS_KEPT)
 
 
-def storage_shape(n: int, m: int, N: int) -> StorageShape:
-    """The layout of CLARABEL's conic data for shape ``(n, m, N)`` (kept per process)."""
-    return kept(_SHAPES, (n, m, N), lambda: StorageShape(n, m, N), PROGRAMS_KEPT)
+def storage_shape(n: int, m: int, N: int, constrained: bool = False) -> StorageShape:
+    """The layout of CLARABEL's conic data for shape ``(n, m, N)``, with the multipliers of a
+    constraint on psi when *constrained* (kept per process)."""
+    key = (n, m, N, constrained)
+    return kept(_SHAPES, key, lambda: StorageShape(n, m, N, constrained), PROGRAMS_KEPT)
 
 
 #: One LMI of a batch: (regressor name, sign, quick).
 Request = tuple[str, int, bool]
-#: Its answer ``(P, lam, nu)`` or None, and the relative violation of a refused answer.
-Answer = tuple[tuple[np.ndarray, np.ndarray, np.ndarray] | None, float | None]
+#: Its answer ``(P, lam, nu)`` (``(P, lam, nu, mu)`` with a constraint) or None, and the
+#: relative violation of a refused answer.
+Answer = tuple[tuple[np.ndarray, ...] | None, float | None]
 
 
 class RateSolver:
@@ -285,6 +298,21 @@ class RateSolver:
         self.horizon = horizon
         self._A, self._B = np.asarray(A, float), np.asarray(B, float)
         self.shape = storage_shape(n, m, N)
+        #: the forms G_j of a constraint on psi (:meth:`constrain`), or None
+        self.forms: np.ndarray | None = None
+
+    def constrain(self, forms: np.ndarray | None) -> None:
+        """Solve the next LMIs with the multiplier terms ``mu_j G_j`` of a constraint whose
+        forms are *forms* (``(N, n + m, n + m)``), or without (None). Constrained LMIs go to
+        CLARABEL only (no SCS fallback); their answers are ``(P, lam, nu, mu)``."""
+        n, m, N = self.n, self.m, self.N
+        if forms is not None:
+            forms = np.asarray(forms, float)
+            if forms.shape != (N, n + m, n + m):
+                want = (N, n + m, n + m)
+                raise ValueError(f"constraint forms of shape {forms.shape}, not {want}")
+        self.forms = forms
+        self.shape = storage_shape(n, m, N, forms is not None)
 
     def _program(self, slot: int) -> _Program:
         """Thread *slot*'s cvxpy program (each slot is only ever taken by one thread at a time),
@@ -300,7 +328,7 @@ class RateSolver:
 
     def solve(
         self, phi: str, sign: int, U: np.ndarray, X: float, *, quick: bool = False
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    ) -> tuple[np.ndarray, ...] | None:
         """One LMI (see the class); ``violated`` says why a refused answer was refused."""
         ((got, self.violated),) = self.solve_many([(phi, sign, quick)], U, X)
         return got
@@ -337,6 +365,8 @@ class RateSolver:
         given = _Weights(h * weights, float(X) ** 2)
         violated: float | None = None
         tried, unequilibrated = attempts.chain(quick)
+        if self.forms is not None:  # the constrained LMIs are solved by CLARABEL alone
+            tried = tuple(a for a in tried if a[1] == "CLARABEL")
         for i, (rel, solver, options) in enumerate(tried):
             got = self._attempt(slot, given, M, used, rel * scale, solver, options)
             if got is None:
@@ -362,17 +392,18 @@ class RateSolver:
         margin: float,
         solver: str,
         options: dict[str, Any],
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    ) -> tuple[np.ndarray, ...] | None:
         """One solve at the safety *margin*, rounded outward a little; None when it fails."""
+        mu = None
         if solver == "CLARABEL":
             data = self.shape.data(
                 self._A, self._B, self.PL, self.N / self.horizon, M, given.hweights, given.X2,
-                margin,
+                margin, self.forms,
             )  # fmt: skip
             sol = self.shape.solve(data, {**attempts.SOLVER_LIMITS[solver], **options})
             if sol.status not in SOLVED:
                 return None
-            P_raw, lam, nu = sol.P, sol.lam, sol.nu
+            P_raw, lam, nu, mu = sol.P, sol.lam, sol.nu, sol.mu
         else:
             got = self._program(slot).solve(given, M, margin, solver, options)
             if got is None:
@@ -381,9 +412,19 @@ class RateSolver:
         lam_v = np.where(used, np.maximum(lam, 0.0) * (1 + 1e-7) + margin, 0.0)
         nu_v = np.maximum(nu, 0.0) * (1 + 1e-7) + 1e-12
         P_v = np.array([0.5 * (P + P.T) for P in P_raw])
-        return P_v, lam_v, nu_v
+        if mu is None:
+            return P_v, lam_v, nu_v
+        # mu multiplies an indefinite form: not rounded outward (the screen and the check decide)
+        return P_v, lam_v, nu_v, np.maximum(np.asarray(mu, float), 0.0)
 
-    def violation(self, M: np.ndarray, P: np.ndarray, lam: np.ndarray, nu: np.ndarray) -> float:
+    def violation(
+        self,
+        M: np.ndarray,
+        P: np.ndarray,
+        lam: np.ndarray,
+        nu: np.ndarray,
+        mu: np.ndarray | None = None,
+    ) -> float:
         """Largest violation of the matrix inequalities in floats, relative to the data's size
         (a cheap screen before the exact check: a clearly positive value is refused there)."""
         A, B = self.model.Af, self.model.Bf
@@ -394,6 +435,8 @@ class RateSolver:
             dP = (P[j + 1] - P[j]) / h
             for Pe in (P[j], P[j + 1]):
                 L = np.block([[dP + A.T @ Pe + Pe @ A, Pe @ B], [B.T @ Pe, -np.diag(lam[j])]]) + M
+                if mu is not None and self.forms is not None:
+                    L = L + mu[j] * self.forms[j]
                 worst = max(worst, float(np.max(np.linalg.eigvalsh(0.5 * (L + L.T)))) / scale)
         size = max(1e-30, float(np.max(np.abs(P))))
         for j in range(self.N + 1):
@@ -411,12 +454,18 @@ def check_rate(
     nu: np.ndarray,
     PL: np.ndarray,
     horizon: float,
+    mu: np.ndarray | None = None,
+    forms: Sequence[fmpq_mat] | None = None,
 ) -> bool:
     """Exact check of every matrix inequality of the module docstring on the exact model.
 
     The matrices are exact rationals in C (:func:`workbench.verify.exact.qmat`); every float
-    of *P*, *lam*, *nu*, *PL* is the rational it represents.
+    of *P*, *lam*, *nu*, *PL* and *mu* is the rational it represents. With *mu*, the
+    inequalities carry ``mu_j G_j`` for the exact forms *forms* of a constraint (the module
+    docstring), which the caller derives from what the constraint assumes.
     """
+    if (mu is None) != (forms is None):
+        return False
     A, B = model.A, model.B
     n, m = A.shape[0], B.shape[1]
     P, lam, nu = np.asarray(P, float), np.asarray(lam, float), np.asarray(nu, float)
@@ -425,6 +474,12 @@ def check_rate(
         return False
     if np.any(lam < 0) or np.any(nu < 0) or not np.all(np.isfinite(P)):
         return False
+    if mu is not None:
+        mu = np.asarray(mu, float)
+        if mu.shape != (N,) or np.any(mu < 0) or forms is None or len(forms) != N:
+            return False
+        if any(G.nrows() != n + m or G.ncols() != n + m for G in forms):
+            return False
     Aq, Bq = qmat(A), qmat(B)
     AqT = Aq.transpose()
     inv_h = qnum(N) / qnum(float(horizon))
@@ -433,6 +488,7 @@ def check_rate(
     PLq = sym(qmat(PL))
     for j in range(N):
         dP = (Pq[j + 1] - Pq[j]) * inv_h
+        Mj = Mq if mu is None or forms is None else Mq + forms[j] * qnum(float(mu[j]))
         for Pe in (Pq[j], Pq[j + 1]):
             top = dP + AqT * Pe + Pe * Aq
             cross = Pe * Bq
@@ -447,7 +503,7 @@ def check_rate(
                         v = cross[c, r - n]
                     else:
                         v = -qnum(float(lam[j, r - n])) if r == c else fmpq(0)
-                    entries.append(-(v + Mq[r, c]))
+                    entries.append(-(v + Mj[r, c]))
             if definiteness(fmpq_mat(n + m, n + m, entries)) == "indefinite":
                 return False
     return all(definiteness(Pq[j] + PLq * qnum(float(nu[j]))) != "indefinite" for j in range(N + 1))

@@ -41,6 +41,8 @@ class Rates:
     P: np.ndarray
     lam: np.ndarray
     nu: np.ndarray
+    #: the multipliers of a constraint on psi, one per piece (the windowed certificate's), or None
+    mu: np.ndarray | None = None
 
 
 @dataclass(eq=False)

@@ -186,22 +186,26 @@ def checked_rates(
     PL: np.ndarray,
     horizon: float,
     pieces: int | None = None,
+    forms: Any = None,
 ) -> dict[tuple[str, int], Rates] | Recheck:
     """The storages and multipliers of every adaptation integral (``P_/lam_/nu_<phi>_<sign>``
     in *arr*), each dissipation inequality decided exactly (:func:`check_rate`); with
-    *pieces*, each must have that many storage pieces. A failed :class:`Recheck` naming the
-    first that does not hold."""
+    *pieces*, each must have that many storage pieces; with the exact *forms* of a constraint
+    on psi, each must carry its multipliers ``mu_<phi>_<sign>`` and is checked with them. A
+    failed :class:`Recheck` naming the first that does not hold."""
     rates: dict[tuple[str, int], Rates] = {}
     for nm in model.phi_names():
         for sign in (1, -1):
             key = f"{nm}_{'plus' if sign > 0 else 'minus'}"
             P, lam, nu = arr[f"P_{key}"], arr[f"lam_{key}"], arr[f"nu_{key}"]
+            mu = None if forms is None else arr.get(f"mu_{key}")
             shaped = pieces is None or np.asarray(lam).shape[0] == pieces
-            if not (shaped and check_rate(model, nm, sign, P, lam, nu, PL, horizon)):
+            shaped = shaped and (forms is None) == (mu is None)
+            if not (shaped and check_rate(model, nm, sign, P, lam, nu, PL, horizon, mu, forms)):
                 return Recheck.failed(
                     CHECK_FAILED, f"dissipation inequality for {key} fails the exact check"
                 )
-            rates[(nm, sign)] = Rates(P, lam, nu)
+            rates[(nm, sign)] = Rates(P, lam, nu, mu)
     return rates
 
 

@@ -7,16 +7,20 @@ storage LMI (shape ``(n, m, N)``: states, inputs, storage pieces) the variables 
 * the upper triangles of :math:`P_0, \dots, P_N` (column by column, ``n (n + 1) / 2`` each),
 * the multipliers :math:`\lambda_{j,k}` (``N x m``, row by row),
 * :math:`\nu_0, \dots, \nu_N` and the objective's epigraph variable :math:`\beta`,
+* with a constraint on :math:`\psi` (``constrained``), the multipliers :math:`\mu_0, \dots,
+  \mu_{N-1}` of its S-procedure, one per piece,
 
 and the cone :math:`K` is, in order,
 
 * the nonnegative orthant: :math:`\lambda \ge 0`, :math:`\nu \ge 0`, and
   :math:`\beta \ge \sum_{i \le j} h\,\lambda_i^T U^2 + X^2\nu_{j+1}` for every ``j < N``,
-  :math:`\beta \ge X^2 \nu_0`;
+  :math:`\beta \ge X^2 \nu_0`; with ``constrained`` also :math:`\mu \ge 0`;
 * for each piece ``j`` and each of its ends :math:`e \in \{j, j + 1\}`:
   :math:`-\mathrm{margin}\,I - M - L_j(P_e) \succeq 0`, with
   :math:`L_j(P_e) = \begin{bmatrix}\dot P_j + A^T P_e + P_e A & P_e B \\ B^T P_e &
-  -\mathrm{diag}(\lambda_j)\end{bmatrix}` and :math:`\dot P_j = (P_{j+1} - P_j)/h`;
+  -\mathrm{diag}(\lambda_j)\end{bmatrix}` and :math:`\dot P_j = (P_{j+1} - P_j)/h`
+  (with ``constrained``, :math:`L_j + \mu_j G_j` for the quadratic form :math:`G_j` of the
+  constraint on piece ``j``);
 * for each node ``j``: :math:`P_j + \nu_j P_L - \mathrm{margin}\,I \succeq 0`.
 
 A symmetric matrix enters a PSD cone as CLARABEL's ``PSDTriangleConeT`` vector: its upper
@@ -62,22 +66,27 @@ def svec(S: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class Solution:
     """One CLARABEL answer: its status, the unpacked ``P`` (``(N + 1, n, n)``), ``lam``
-    (``(N, m)``) and ``nu`` (``(N + 1,)``), and the iterations it took."""
+    (``(N, m)``) and ``nu`` (``(N + 1,)``), the iterations it took, and ``mu`` (``(N,)``) of a
+    constrained shape (None otherwise)."""
 
     status: str
     P: np.ndarray
     lam: np.ndarray
     nu: np.ndarray
     iterations: int
+    mu: np.ndarray | None = None
 
 
 class StorageShape:
-    """The fixed part of the conic data of one shape ``(n, m, N)``: variable layout, cones and
+    r"""The fixed part of the conic data of one shape ``(n, m, N)``: variable layout, cones and
     the basis of the symmetric matrices. It holds no model and no answer, so one instance
-    serves every model, weight and thread (read only)."""
+    serves every model, weight and thread (read only). *constrained* adds the multipliers
+    :math:`\mu_j` of a constraint on :math:`\psi` (its forms given to :meth:`data`); without
+    it the data are those of the plain LMIs, entry for entry."""
 
-    def __init__(self, n: int, m: int, N: int) -> None:
+    def __init__(self, n: int, m: int, N: int, constrained: bool = False) -> None:
         self.n, self.m, self.N = n, m, N
+        self.constrained = constrained
         q = n + m
         self.t = n * (n + 1) // 2  # entries of one P_j
         self.tq = q * (q + 1) // 2  # entries of one LMI block
@@ -97,8 +106,9 @@ class StorageShape:
         self.first_lam = (N + 1) * self.t
         self.first_nu = self.first_lam + N * m
         self.beta = self.first_nu + N + 1
-        self.variables = self.beta + 1
-        self.nonneg = N * m + 2 * (N + 1)
+        self.first_mu = self.beta + 1
+        self.variables = self.first_mu + (N if constrained else 0)
+        self.nonneg = N * m + 2 * (N + 1) + (N if constrained else 0)
         self.cones = (
             [clarabel.NonnegativeConeT(self.nonneg)]
             + [clarabel.PSDTriangleConeT(q)] * (2 * N)
@@ -139,6 +149,9 @@ class StorageShape:
             add(base + j, self.first_nu + j + 1, 1)
         add(base + N, self.beta, 0)
         add(base + N, self.first_nu, 1)
+        if self.constrained:
+            for j in range(N):  # -mu + s = 0
+                add(base + N + 1 + j, self.first_mu + j, 0)
         return np.array(rows), np.array(cols), np.array(source)
 
     def _own(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -173,6 +186,9 @@ class StorageShape:
                 (kj, rj), (kn, rn) = blocks[name]
                 rows += [r0 + rj, r0 + rn, r0 + lam[1]]
                 cols += [j * t + kj, (j + 1) * t + kn, self.first_lam + j * m + lam[0]]
+                if self.constrained:  # mu_j G_j: every entry of the block
+                    rows.append(r0 + np.arange(tq))
+                    cols.append(np.full(tq, self.first_mu + j))
                 parts.append(name)
                 r0 += tq
         for j in range(N + 1):  # -(P_j + nu_j PL) + s = -margin I
@@ -197,9 +213,13 @@ class StorageShape:
         hweights: np.ndarray,
         X2: float,
         margin: float,
+        forms: np.ndarray | None = None,
     ) -> tuple[sps.csc_matrix, np.ndarray, np.ndarray]:
         """``(A, b, q)`` of CLARABEL for the model ``(A, B)``, Lyapunov weight *PL*, ``1/h``,
-        the quadratic form *M*, the weights ``h U^2`` (*hweights*), ``X^2`` and the margin."""
+        the quadratic form *M*, the weights ``h U^2`` (*hweights*), ``X^2`` and the margin;
+        a constrained shape also takes the constraint's *forms* ``G_j`` (``(N, n + m, n + m)``)."""
+        if self.constrained != (forms is not None):
+            raise ValueError("a constrained shape takes the forms G_j, a plain one none")
         n, N = self.n, self.N
         q = n + self.m
         pattern = self._pattern
@@ -213,10 +233,17 @@ class StorageShape:
         for name, ((kj, rj), (kn, rn)) in pattern["blocks"].items():
             at_j, at_next = coeffs[name]
             per_block[name] = np.concatenate([at_j[kj, rj], at_next[kn, rn], lam])
-        pieces = np.concatenate([per_block["start"], per_block["end"]])
         node = -self.basis_vec[pattern["node"]]
         nodes = np.concatenate([node, -svec(np.asarray(PL, float))])
-        values = np.concatenate([orthant, np.tile(pieces, N), np.tile(nodes, N + 1)])
+        if forms is None:
+            pieces = np.concatenate([per_block["start"], per_block["end"]])
+            values = np.concatenate([orthant, np.tile(pieces, N), np.tile(nodes, N + 1)])
+        else:
+            G = svec(np.asarray(forms, float))
+            parts = [orthant]
+            for j in range(N):
+                parts += [per_block["start"], G[j], per_block["end"], G[j]]
+            values = np.concatenate([*parts, np.tile(nodes, N + 1)])
         matrix = sps.csc_matrix(
             (values, (pattern["rows"], pattern["cols"])), shape=(self.rows, self.variables)
         )
@@ -250,4 +277,5 @@ class StorageShape:
         P[:, self.p_cols, self.p_rows] = tri
         lam = x[self.first_lam : self.first_nu].reshape(N, self.m)
         nu = x[self.first_nu : self.beta].copy()
-        return Solution(str(sol.status), P, lam, nu, int(sol.iterations))
+        mu = x[self.first_mu : self.first_mu + N].copy() if self.constrained else None
+        return Solution(str(sol.status), P, lam, nu, int(sol.iterations), mu)

@@ -91,6 +91,7 @@ validated re-check (:mod:`~workbench.worstcase.certify.adaptive.windowed.recheck
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -147,6 +148,9 @@ class Windowed:
     corr: dict[str, list[Any]] | None = None  # rounding terms per output and input
     #: theta(0) - centre per active regressor, when the loop is frozen at a centre
     offset: list[Any] | None = None
+    #: the constraint on psi the multipliers assume (:mod:`~workbench.worstcase.certify.
+    #: adaptive.windowed.constraint`), or None: the map gives no bound outside it
+    constraint: Any = None
 
 
 def envelope_sum(
@@ -166,6 +170,20 @@ def envelope_sum(
 
 def _max(a: Any, b: Any) -> Any:
     return a.max(b) if isinstance(a, arb) else max(a, b)
+
+
+def _inside(assumed: Any, rows: list[list[Any]], na: int, ball: bool) -> bool:
+    """Whether every claimed excursion of *rows* is at most the *assumed* one (exactly, on
+    balls: the claims and the assumed bounds are floats, each the rational it represents)."""
+    for k, row in enumerate(rows):
+        for j in range(na):
+            bound = float(assumed[k][j])
+            if ball:
+                if not row[j] <= arb(bound):
+                    return False
+            elif not float(row[j]) <= bound:
+                return False
+    return True
 
 
 def windowed_map(
@@ -199,6 +217,12 @@ def windowed_map(
     def output(name: str, U: list[list[Any]], k: int) -> Any:
         return envelope_sum(w.chunks[name], U, k, zero, None if w.corr is None else w.corr[name])
 
+    if w.constraint is not None and not _inside(w.constraint.assumed, rows, na, ball):
+        # the multipliers hold only while the excursion stays inside the assumed one
+        inf: Any = arb("inf") if ball else math.inf
+        return [[inf] * (na + 2) for _ in range(W)], {
+            "Y": [inf] * W, "delta": [inf] * na, "range": [(-inf, inf)] * na,
+        }  # fmt: skip
     U = inputs(rows)
     names = m.phi_names()
     new: list[list[Any]] = []

@@ -10,6 +10,7 @@ claim or refuses it.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,7 @@ from workbench.worstcase.certify.adaptive.windowed.argument import (
     WindowFailed,
     windowed_map,
 )
+from workbench.worstcase.certify.adaptive.windowed.constraint import forms, propose
 from workbench.worstcase.certify.adaptive.windowed.floor import dominated, model_and_chunks
 from workbench.worstcase.certify.certificate import (
     DIVERGES,
@@ -32,7 +34,17 @@ from workbench.worstcase.certify.certificate import (
 )
 from workbench.worstcase.problem import WorstCaseProblem
 
-__all__ = ["INFLATE", "KEEP", "MAX_ITER", "ROUNDS", "STOP_GAIN", "claim_at"]
+__all__ = [
+    "CONSTRAINED_ROUNDS",
+    "INFLATE",
+    "KEEP",
+    "MAX_ITER",
+    "ROUNDS",
+    "STOP_GAIN",
+    "Claim",
+    "claim_at",
+    "constrained",
+]
 
 #: The claimed point: the fixed point, iterated with this relative inflation until it settles.
 INFLATE = 1e-4
@@ -114,17 +126,24 @@ def _solve_rates(
     return rates
 
 
+Claim = tuple[Windowed, list[list[float]], dict[str, Any], np.ndarray, float]
+
+
 def claim_at(
     problem: WorstCaseProblem,
     c: float,
     windows: int,
     centre: np.ndarray | None = None,
     above: float | None = None,
-) -> tuple[Windowed, list[list[float]], dict[str, Any], np.ndarray, float] | Failed:
+    seed: list[list[float]] | None = None,
+) -> Claim | Failed:
     """Model, multipliers and a strict post-fixed point of the windowed map for one ``c``
     (with the loop frozen at *centre* instead of ``theta(0)`` when given). With *above*, a
     search whose floor (:mod:`~workbench.worstcase.certify.adaptive.windowed.floor`) is above
-    it is not run: ``Failed(DOMINATED)``."""
+    it is not run: ``Failed(DOMINATED)``. Where the plain multipliers' fixed point diverges and
+    a *seed* claim is given (rows ``(delta..., S, Psi)`` per window, e.g. a smaller dbar's claim
+    scaled up), the multipliers constrained by the seed's psi (:func:`constrained`) are tried
+    from it."""
     dbar, T = float(problem.dbar), float(problem.horizon)
     built = model_and_chunks(problem, c, windows, centre)
     if isinstance(built, Failed):
@@ -178,9 +197,20 @@ def claim_at(
         last = got[-1]
         U = np.array([dbar, last[na + 1], float(rho_of(model, last[na], ball=False))])
     if best is None:
-        return why or Failed(DIVERGES, "windowed fixed point does not close")
+        failed = why or Failed(DIVERGES, "windowed fixed point does not close")
+        if seed is None or isinstance(failed, Failed) and failed.status == SOLVER_FAILED:
+            return failed
+        seeded = constrained(problem, (w, seed, {}, PL, alpha))
+        return seeded if not isinstance(seeded, Failed) else failed
     w.rates = best[0]
-    claimed = best[1]
+    return _settled(w, best[1], dbar, PL, alpha)
+
+
+def _settled(
+    w: Windowed, claimed: list[list[float]], dbar: float, PL: np.ndarray, alpha: float
+) -> Claim | Failed:
+    """The claim: the fixed point *claimed* of *w*'s map, iterated with the relative inflation
+    :data:`INFLATE` until it settles, if that is a strict post-fixed point."""
     for _ in range(MAX_ITER):
         image, _ = windowed_map(w, claimed, dbar, ball=False)
         nxt = [[(1 + INFLATE) * v + 1e-30 * (1.0 + dbar) for v in row] for row in image]
@@ -192,3 +222,48 @@ def claim_at(
     if not np.all(np.asarray(image) < np.asarray(claimed)):
         return Failed(DIVERGES, "no strict post-fixed point of the windowed map")
     return w, claimed, info, PL, alpha
+
+
+#: Rounds of the constrained multipliers (:func:`constrained`), each seeded by the last fixed
+#: point, while the float peak tightens by more than KEEP.
+CONSTRAINED_ROUNDS = 3
+
+
+def constrained(problem: WorstCaseProblem, got: Claim) -> Claim | Failed:
+    """A claim with multipliers constrained by psi's bound
+    (:mod:`~workbench.worstcase.certify.adaptive.windowed.constraint`), seeded by the claim of
+    *got* ``(w, claim, info, PL, alpha)`` on the same model and chunks: the constraint proposed
+    from the seed, the storage LMIs solved with it, the map's least fixed point under it; then
+    again from that fixed point (up to :data:`CONSTRAINED_ROUNDS`, while it tightens). Returns
+    the tightest claim (a new :class:`Windowed` carrying the constraint), or why none closed.
+    Nothing here is proven."""
+    base, seed, _info, PL, alpha = got
+    model, dbar, T = base.model, float(problem.dbar), float(problem.horizon)
+    na = len(model.active)
+    solver = RateSolver(model, PL, horizon=T, segments=base.windows)
+    scale = 1.0 + float(np.max(np.abs(model.theta0)))
+    tau = (1 - math.exp(-alpha * T)) / alpha
+    best: tuple[Windowed, list[list[float]], float] | None = None
+    why: Failed = Failed(DIVERGES, "the constrained windowed fixed point does not close")
+    for _round in range(CONSTRAINED_ROUNDS):
+        cons = propose(base, seed, dbar)
+        w = replace(base, rates={}, constraint=cons)
+        solver.constrain(forms(model, cons, exact=False))
+        last = np.maximum.accumulate(np.asarray(seed, float), axis=0)[-1]
+        U = np.array([dbar, last[na + 1], float(rho_of(model, float(last[na]), ball=False))])
+        rates = _solve_rates(w, solver, U, tau * float(np.dot(base.bnorm, U)))
+        if isinstance(rates, Failed):
+            why = rates
+            break
+        w.rates = rates
+        fixed = _iterate(w, dbar, scale)
+        if isinstance(fixed, Failed):
+            why = Failed(fixed.status, f"with psi constrained: {fixed.reason}")
+            break
+        Y = max(windowed_map(w, fixed, dbar, ball=False)[1]["Y"])
+        if best is not None and Y >= best[2] * (1 - KEEP):
+            break
+        best, seed = (w, fixed, Y), fixed
+    if best is None:
+        return why
+    return _settled(best[0], best[1], dbar, PL, alpha)

@@ -45,6 +45,23 @@ HALVINGS = 2
 FINER_REACH = 0.9
 
 
+#: How a claim at dbar is scaled up to seed the constrained multipliers at ``q dbar``
+#: (:func:`scaled`): the excursion grows like ``dbar^2`` (the adaptation integrals are
+#: quadratic), ``s`` like dbar, ``psi`` (excursion times regressor) like ``dbar^3``, each with
+#: this much room.
+SEED_ROOM = (1.2, 1.1, 1.2)
+
+
+def scaled(claim: list[list[float]], na: int, q: float) -> list[list[float]]:
+    """The claim *claim* (rows ``(delta..., S, Psi)``) of a dbar scaled to ``q dbar``, as the
+    seed of the constrained multipliers there (:data:`SEED_ROOM`); a guess, nothing proven."""
+    a, b, g = SEED_ROOM
+    return [
+        [v * q**2 * a for v in row[:na]] + [row[na] * q * b, row[na + 1] * q**3 * g]
+        for row in claim
+    ]
+
+
 def continued(
     problem: WorstCaseProblem,
     c: float,
@@ -63,9 +80,9 @@ def continued(
     (:mod:`~workbench.worstcase.certify.adaptive.windowed.search`). Nothing here is proven."""
     target = float(problem.dbar)
 
-    def run(dbar: float, centre: Any, windows: int) -> Any:
+    def run(dbar: float, centre: Any, windows: int, seed: Any = None) -> Any:
         step_problem = problem if dbar == target else problem.with_dbar(dbar)
-        got = search(step_problem, c, windows, centre)
+        got = search(step_problem, c, windows, centre, seed=seed)
         entry: dict[str, Any] = {"windows": windows, "c": c, "dbar": dbar, "continuation": True}
         if centre is not None:
             entry["centre"] = [float(v) for v in centre]
@@ -96,7 +113,8 @@ def continued(
         nxt = min(target, round(dbar + step, 12))
         if target - nxt < 1e-9 * target:
             nxt = target
-        trial = run(nxt, proven_centre(got[0].model, got[2]), count)
+        seed = scaled(got[1], len(got[0].model.active), nxt / dbar)
+        trial = run(nxt, proven_centre(got[0].model, got[2]), count, seed)
         if isinstance(trial, Failed):
             if halvings < HALVINGS:
                 step, halvings = step / 2, halvings + 1

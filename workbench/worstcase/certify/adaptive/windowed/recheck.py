@@ -32,6 +32,11 @@ from workbench.worstcase.certify.adaptive.windowed.argument import (
     Windowed,
     windowed_map,
 )
+from workbench.worstcase.certify.adaptive.windowed.constraint import (
+    PsiConstraint,
+    forms,
+    split_holds,
+)
 from workbench.worstcase.certify.certificate import (
     CHECK_FAILED,
     NOT_APPLICABLE,
@@ -115,7 +120,18 @@ def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Reche
     if isinstance(lyap, Failed):
         return Recheck.failed(lyap.status, lyap.reason)
     T = float(problem.horizon)
-    rates = checked_rates(model, arr, PL, T, pieces=W)
+    constraint, exact_forms = None, None
+    if "psi_assumed" in arr or "psi_split" in arr:
+        if "psi_assumed" not in arr or "psi_split" not in arr:
+            return Recheck.failed(CHECK_FAILED, "the psi constraint is incomplete")
+        constraint = PsiConstraint(
+            np.asarray(arr["psi_assumed"], float), np.asarray(arr["psi_split"], float)
+        )
+        bad = split_holds(constraint, W, na)
+        if bad is not None:
+            return Recheck.failed(CHECK_FAILED, bad)
+        exact_forms = forms(model, constraint, exact=True)
+    rates = checked_rates(model, arr, PL, T, pieces=W, forms=exact_forms)
     if isinstance(rates, Recheck):
         return rates
     old = ctx.prec
@@ -140,7 +156,10 @@ def recheck_windowed(problem: WorstCaseProblem, cert: BoundCertificate) -> Reche
         if centre is not None:  # theta(0) - centre, exact
             theta0 = problem.loop.setup["controller"]["theta0"]
             offset = [qball(Fraction(float(theta0[i])) - Fraction(centre[i])) for i in model.active]
-        w = Windowed(model, W, qball(Fraction(T)), chunks, bnorm, decay, rates, corr, offset)  # type: ignore[arg-type]
+        w = Windowed(
+            model, W, qball(Fraction(T)), chunks, bnorm, decay, rates, corr, offset,  # type: ignore[arg-type]
+            constraint,
+        )  # fmt: skip
         claimed = [[arb(float(v)) for v in row] for row in claimed_f]
         new, info = windowed_map(w, claimed, arb(problem.dbar), ball=True)
         # the map's running maximum makes a decreasing claim count as its envelope: demand the

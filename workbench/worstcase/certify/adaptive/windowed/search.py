@@ -24,7 +24,7 @@ from workbench.worstcase.certify.adaptive.windowed.argument import (
     WindowFailed,
     proven_centre,
 )
-from workbench.worstcase.certify.adaptive.windowed.claim import KEEP, claim_at
+from workbench.worstcase.certify.adaptive.windowed.claim import KEEP, claim_at, constrained
 from workbench.worstcase.certify.adaptive.windowed.continuation import continued
 from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN, lowest_floor
 from workbench.worstcase.certify.adaptive.windowed.recheck import recheck_windowed
@@ -98,6 +98,9 @@ LATE = 0.75
 #: RECENTRE_GAIN.
 RECENTRE = 2
 RECENTRE_GAIN = 2e-3
+#: The tightest claim of a window count is searched once more with psi constrained by its own
+#: claim (:func:`_constrained`), and kept first where it is tighter.
+CONSTRAIN = True
 
 
 def _candidate(
@@ -117,6 +120,11 @@ def _candidate(
         arrays[f"P_{key}"] = r.P
         arrays[f"lam_{key}"] = np.asarray(r.lam, float)
         arrays[f"nu_{key}"] = np.asarray(r.nu, float)
+        if r.mu is not None:
+            arrays[f"mu_{key}"] = np.asarray(r.mu, float)
+    if w.constraint is not None:
+        arrays["psi_assumed"] = np.asarray(w.constraint.assumed, float)
+        arrays["psi_split"] = np.asarray(w.constraint.split, float)
     details = {
         "c": str(m.c),
         "alpha": str(Fraction(alpha)),
@@ -136,6 +144,8 @@ def _candidate(
     }
     if m.centre is not None:
         details["centre"] = [float(v) for v in m.centre]
+    if w.constraint is not None:
+        details["psi_constrained"] = True
     return BoundCertificate(
         bound=float(max(info["Y"])),
         certified=False,
@@ -237,6 +247,8 @@ def windowed_bound(
             if fine != count and not centre:  # the finer cut closes no tighter: as before
                 centre = _recentred(problem, found[0], count, scan, ceiling)
             found = sorted(centre + found, key=lambda f: f[0])
+        if CONSTRAIN and found:
+            found = _constrained(problem, found, scan)
         cert = _first_certified(problem, found, scan, reasons, t0)
         if cert is not None:
             return cert
@@ -251,6 +263,26 @@ def windowed_bound(
         if cert is not None:
             return cert
     return BoundCertificate.none(METHOD, "; ".join(reasons) or "no candidate")
+
+
+def _constrained(
+    problem: WorstCaseProblem, found: list[tuple[float, Any]], scan: list[dict[str, Any]]
+) -> list[tuple[float, Any]]:
+    """*found* with, first, the tightest claim's search repeated with psi constrained
+    (:func:`~workbench.worstcase.certify.adaptive.windowed.claim.constrained`) where that
+    tightens its float peak by more than KEEP; the try goes to *scan*."""
+    peak0, got = found[0]
+    w = got[0]
+    tight = constrained(problem, got)
+    entry: dict[str, Any] = {"windows": w.windows, "c": float(w.model.c), "psi_constrained": True}
+    if w.model.centre is not None:
+        entry["centre"] = [float(v) for v in w.model.centre]
+    if isinstance(tight, Failed):
+        scan.append({**entry, "peak": None, "reason": tight.reason})
+        return found
+    peak = float(max(tight[2]["Y"]))
+    scan.append({**entry, "peak": peak, "reason": None})
+    return [(peak, tight), *found] if peak < peak0 * (1.0 - KEEP) else found
 
 
 def _first_certified(
