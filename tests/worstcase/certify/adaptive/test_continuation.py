@@ -25,12 +25,15 @@ class _Problem(SimpleNamespace):
         return _Problem(dbar=dbar)
 
 
-def _stand_in(monkeypatch: pytest.MonkeyPatch, reach: Any) -> list[tuple[float, Any]]:
+def _stand_in(
+    monkeypatch: pytest.MonkeyPatch, reach: Any, ahead: bool = False
+) -> list[tuple[float, Any]]:
     """The float search stood in for: it closes at ``dbar`` iff ``dbar <= reach(centre)`` (or
     ``reach(centre, windows)`` where it takes two arguments), and its claim proves the range
     ``[dbar, dbar]`` of theta(T) - theta(0), so the next centre is ``theta(0) + dbar``
     (theta(0) = 0). Returns the list of ``(dbar, centre)`` searched (``windows`` too, where
-    *reach* takes it)."""
+    *reach* takes it). *ahead*: whether a diverging step is tried again at the centre moved
+    ahead (off unless asked for, so that the other tests count the searches without it)."""
     calls: list[tuple[float, Any]] = []
     both = reach.__code__.co_argcount == 2
 
@@ -49,6 +52,7 @@ def _stand_in(monkeypatch: pytest.MonkeyPatch, reach: Any) -> list[tuple[float, 
     monkeypatch.setattr(windowed_search, "claim_at", search)
     monkeypatch.setattr(windowed_search, "CONSTRAIN", False)  # stand-in claims
     monkeypatch.setattr(windowed_search, "_recentred", lambda *_a, **_k: [])
+    monkeypatch.setattr(continuation, "AHEAD", ahead)
     return calls
 
 
@@ -111,6 +115,22 @@ def test_a_diverging_step_is_halved_and_the_walk_stops_after_the_last_halving(
     reasons = []
     assert _continued(_Problem(dbar=2.5), 0.0, 16, [], reasons) == ([], None)
     assert "closes at none of dbar * 0.8^1..4" in reasons[0]
+
+
+def test_a_diverging_step_is_tried_again_at_the_centre_moved_ahead(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The stand-in closes only at a centre at least dbar - 0.01 (theta(0) = 0): the last
+    claim's centre (the last dbar) lags, the one moved ahead by (next / last)^2 does not."""
+    calls = _stand_in(
+        monkeypatch, lambda centre: 2.0 if centre is None else (9.0 if centre >= 2.24 else 0.0),
+        ahead=True,
+    )  # fmt: skip
+    claims, details = _continued(_Problem(dbar=2.5), 0.0, 16, [], [])
+    assert details is not None and details["dbars"] == [2.0, 2.25, 2.5]
+    # each step: at the lagging centre (diverges), then ahead: 2 * (2.25 / 2)^2 = 2.53125
+    assert calls[1:3] == [(2.25, 2.0), (2.25, pytest.approx(2.53125))]
+    assert claims and claims[0][0] == 2.5
 
 
 @pytest.fixture(scope="module")

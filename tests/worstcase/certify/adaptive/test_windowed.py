@@ -234,6 +234,23 @@ def test_finer_windows_reach_dbar_2(attack_signals: Any) -> None:
     assert 0.7 * cert.bound <= worst <= cert.bound
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize(("dbar", "tight"), [(3.0, 0.75), (4.0, 0.6)])
+def test_the_psi_constraint_carries_mrac_to_dbar_3_and_4(
+    attack_signals: Any, dbar: float, tight: float
+) -> None:
+    """Paper study, 20 s: at dbar 3 and 4 no plain windowed claim closes (measured: the walk in
+    dbar stopped at 2.7 and 3.5), the storages constrained by psi's bound carry the walk there;
+    the certificate re-checks and no attack exceeds it (measured found/bound 0.84 and 0.68)."""
+    problem = build_problem(load_study(), controller="mrac", objective="peak", dbar=dbar)
+    cert = windowed_bound(problem, descend=True)
+    assert cert.certified and cert.bound is not None, cert.reason
+    assert cert.details["continuation"]["dbars"][-1] == dbar
+    assert cert.details.get("psi_constrained") is True  # the claim kept leans on the constraint
+    worst = _attack(problem, attack_signals, seed=int(10 * dbar))
+    assert tight * cert.bound <= worst <= cert.bound
+
+
 @pytest.mark.parametrize(("window", "finer"), [(0, False), (2, False), (3, True)])
 def test_a_finer_cut_only_after_a_late_divergence(
     mrac: tuple[Any, BoundCertificate], monkeypatch: pytest.MonkeyPatch, window: int, finer: bool

@@ -124,6 +124,10 @@ ASSUMPTIONS = (
     "affine in t (one piece per window), checked in exact rational arithmetic",
     "l1 chunks bounded from one validated ball-arithmetic partition (python-flint arb), plus a "
     "proven bound for the rounding of the model to floats",
+    "with bound_details.psi_constrained: the storage inequalities also carry an S-procedure "
+    "term for psi^2 <= sum_i kappa_i phi_i^2 (Cauchy-Schwarz, from an assumed excursion and a "
+    "split checked exactly to lie in the simplex); the map gives no bound for a claim outside "
+    "the assumed excursion",
 )
 
 

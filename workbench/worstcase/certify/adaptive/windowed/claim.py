@@ -200,7 +200,7 @@ def claim_at(
         failed = why or Failed(DIVERGES, "windowed fixed point does not close")
         if seed is None or isinstance(failed, Failed) and failed.status == SOLVER_FAILED:
             return failed
-        seeded = constrained(problem, (w, seed, {}, PL, alpha))
+        seeded = constrained(problem, (w, seed, {}, PL, alpha), grow=SEED_GROWTHS)
         return seeded if not isinstance(seeded, Failed) else failed
     w.rates = best[0]
     return _settled(w, best[1], dbar, PL, alpha)
@@ -227,9 +227,14 @@ def _settled(
 #: Rounds of the constrained multipliers (:func:`constrained`), each seeded by the last fixed
 #: point, while the float peak tightens by more than KEEP.
 CONSTRAINED_ROUNDS = 3
+#: A seed whose constrained fixed point leaves the excursion it assumes (it diverges) is a
+#: guess that was too small: it is grown by SEED_GROWTH and tried again, at most SEED_GROWTHS
+#: times (only for a seed from outside the search, :func:`claim_at`'s).
+SEED_GROWTH = 1.3
+SEED_GROWTHS = 2
 
 
-def constrained(problem: WorstCaseProblem, got: Claim) -> Claim | Failed:
+def constrained(problem: WorstCaseProblem, got: Claim, grow: int = 0) -> Claim | Failed:
     """A claim with multipliers constrained by psi's bound
     (:mod:`~workbench.worstcase.certify.adaptive.windowed.constraint`), seeded by the claim of
     *got* ``(w, claim, info, PL, alpha)`` on the same model and chunks: the constraint proposed
@@ -245,7 +250,9 @@ def constrained(problem: WorstCaseProblem, got: Claim) -> Claim | Failed:
     tau = (1 - math.exp(-alpha * T)) / alpha
     best: tuple[Windowed, list[list[float]], float] | None = None
     why: Failed = Failed(DIVERGES, "the constrained windowed fixed point does not close")
-    for _round in range(CONSTRAINED_ROUNDS):
+    rounds = 0
+    while rounds < CONSTRAINED_ROUNDS:
+        rounds += 1
         cons = propose(base, seed, dbar)
         w = replace(base, rates={}, constraint=cons)
         solver.constrain(forms(model, cons, exact=False))
@@ -259,6 +266,10 @@ def constrained(problem: WorstCaseProblem, got: Claim) -> Claim | Failed:
         fixed = _iterate(w, dbar, scale)
         if isinstance(fixed, Failed):
             why = Failed(fixed.status, f"with psi constrained: {fixed.reason}")
+            if best is None and grow > 0:  # a growth does not count as a round
+                grow, rounds = grow - 1, rounds - 1
+                seed = [[v * SEED_GROWTH for v in row] for row in seed]
+                continue
             break
         Y = max(windowed_map(w, fixed, dbar, ball=False)[1]["Y"])
         if best is not None and Y >= best[2] * (1 - KEEP):

@@ -26,6 +26,8 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from workbench.worstcase.certify.adaptive.windowed.argument import proven_centre
 from workbench.worstcase.certify.certificate import Failed
 from workbench.worstcase.problem import WorstCaseProblem
@@ -60,6 +62,19 @@ def scaled(claim: list[list[float]], na: int, q: float) -> list[list[float]]:
         [v * q**2 * a for v in row[:na]] + [row[na] * q * b, row[na + 1] * q**3 * g]
         for row in claim
     ]
+
+
+#: Where the search at the last claim's centre diverges, it is tried once more at that centre
+#: moved ahead (:func:`ahead`) before the step is halved.
+AHEAD = True
+
+
+def ahead(got: Any, q: float) -> Any:
+    """The centre for ``q dbar`` from the claim *got* at dbar: theta(0) plus the offset of the
+    centre its claim proves, scaled by ``q^2`` (the drift grows like ``dbar^2``)."""
+    m = got[0].model
+    theta0 = np.asarray(m.theta0, float)
+    return theta0 + (proven_centre(m, got[2]) - theta0) * q**2
 
 
 def continued(
@@ -115,6 +130,8 @@ def continued(
             nxt = target
         seed = scaled(got[1], len(got[0].model.active), nxt / dbar)
         trial = run(nxt, proven_centre(got[0].model, got[2]), count, seed)
+        if isinstance(trial, Failed) and AHEAD:
+            trial = run(nxt, ahead(got, nxt / dbar), count, seed)
         if isinstance(trial, Failed):
             if halvings < HALVINGS:
                 step, halvings = step / 2, halvings + 1
