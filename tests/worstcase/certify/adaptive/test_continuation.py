@@ -38,13 +38,19 @@ def _stand_in(
     both = reach.__code__.co_argcount == 2
 
     def search(
-        problem: Any, c: float, count: int, centre: Any = None, above: Any = None, seed: Any = None
+        problem: Any,
+        c: float,
+        count: int,
+        centre: Any = None,
+        above: Any = None,
+        seed: Any = None,
+        plain: bool = True,
     ) -> Any:
         at = None if centre is None else float(centre[0])
         calls.append((problem.dbar, at, count) if both else (problem.dbar, at))
         if problem.dbar > (reach(at, count) if both else reach(at)):
             return windowed_search.WindowFailed(DIVERGES, "diverges", window=count - 1)
-        model = SimpleNamespace(theta0=np.zeros(1), active=(0,))
+        model = SimpleNamespace(theta0=np.zeros(1), active=(0,), centre=None)
         w = SimpleNamespace(model=model)
         claim = [[problem.dbar, 0.0, 0.0]]  # (delta, S, Psi): what scales into the next seed
         return (w, claim, {"Y": [problem.dbar], "range": [(problem.dbar, problem.dbar)]})
@@ -131,6 +137,18 @@ def test_a_diverging_step_is_tried_again_at_the_centre_moved_ahead(
     # each step: at the lagging centre (diverges), then ahead: 2 * (2.25 / 2)^2 = 2.53125
     assert calls[1:3] == [(2.25, 2.0), (2.25, pytest.approx(2.53125))]
     assert claims and claims[0][0] == 2.5
+
+
+def test_a_seed_is_the_claim_scaled_up_and_measured_from_the_new_centre() -> None:
+    """Excursions grow like dbar^2, s like dbar, psi like dbar^3 (each with its room), and an
+    excursion bound measured from a centre moved by c is larger by |c| (triangle inequality)."""
+    model = SimpleNamespace(theta0=np.array([1.0, 5.0]), active=(0,), centre=np.array([0.5, 5.0]))
+    got = (SimpleNamespace(model=model), [[0.1, 2.0, 0.3], [0.2, 2.5, 0.4]], {})
+    seed = continuation.seed_for(got, 2.0, np.array([0.2, 5.0]))
+    room_d, room_s, room_psi = continuation.SEED_ROOM
+    assert seed[1][0] == pytest.approx(0.2 * 4 * room_d + 0.3, rel=1e-15)
+    assert seed[0][1] == pytest.approx(2.0 * 2 * room_s, rel=1e-15)
+    assert seed[1][2] == pytest.approx(0.4 * 8 * room_psi, rel=1e-15)
 
 
 @pytest.fixture(scope="module")

@@ -235,14 +235,17 @@ def test_finer_windows_reach_dbar_2(attack_signals: Any) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("dbar", "tight"), [(3.0, 0.75), (4.0, 0.6)])
-def test_the_psi_constraint_carries_mrac_to_dbar_3_and_4(
-    attack_signals: Any, dbar: float, tight: float
+@pytest.mark.parametrize(
+    ("controller", "dbar", "tight"), [("mrac", 3.0, 0.75), ("mrac_smc", 4.0, 0.6)]
+)
+def test_the_psi_constraint_carries_the_walk_to_dbar_3_and_4(
+    attack_signals: Any, controller: str, dbar: float, tight: float
 ) -> None:
-    """Paper study, 20 s: at dbar 3 and 4 no plain windowed claim closes (measured: the walk in
-    dbar stopped at 2.7 and 3.5), the storages constrained by psi's bound carry the walk there;
-    the certificate re-checks and no attack exceeds it (measured found/bound 0.84 and 0.68)."""
-    problem = build_problem(load_study(), controller="mrac", objective="peak", dbar=dbar)
+    """Paper study, 20 s: at dbar 3 (mrac) and 4 (mrac_smc) no plain windowed claim closes
+    (measured: the walk in dbar stopped at 2.7 and 3.7), the storages constrained by psi's
+    bound carry the walk there; the certificate re-checks and no attack exceeds it (measured
+    found/bound 0.84 and 0.66)."""
+    problem = build_problem(load_study(), controller=controller, objective="peak", dbar=dbar)
     cert = windowed_bound(problem, descend=True)
     assert cert.certified and cert.bound is not None, cert.reason
     assert cert.details["continuation"]["dbars"][-1] == dbar

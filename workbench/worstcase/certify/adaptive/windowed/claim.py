@@ -136,6 +136,7 @@ def claim_at(
     centre: np.ndarray | None = None,
     above: float | None = None,
     seed: list[list[float]] | None = None,
+    plain: bool = True,
 ) -> Claim | Failed:
     """Model, multipliers and a strict post-fixed point of the windowed map for one ``c``
     (with the loop frozen at *centre* instead of ``theta(0)`` when given). With *above*, a
@@ -143,7 +144,8 @@ def claim_at(
     it is not run: ``Failed(DOMINATED)``. Where the plain multipliers' fixed point diverges and
     a *seed* claim is given (rows ``(delta..., S, Psi)`` per window, e.g. a smaller dbar's claim
     scaled up), the multipliers constrained by the seed's psi (:func:`constrained`) are tried
-    from it."""
+    from it; with a *seed* and not *plain*, only those (where the plain ones are known to
+    diverge: the continuation's steps after one that needed the constraint)."""
     dbar, T = float(problem.dbar), float(problem.horizon)
     built = model_and_chunks(problem, c, windows, centre)
     if isinstance(built, Failed):
@@ -166,6 +168,8 @@ def claim_at(
         rates={},
         offset=None if centre is None else [float(v) for v in model.centre_offset],
     )
+    if seed is not None and not plain:
+        return constrained(problem, (w, seed, {}, PL, alpha), grow=SEED_GROWTHS)
     solver = RateSolver(model, PL, horizon=T, segments=windows)
     scale = 1.0 + float(np.max(np.abs(model.theta0)))
     tau = (1 - math.exp(-alpha * T)) / alpha
@@ -201,7 +205,9 @@ def claim_at(
         if seed is None or isinstance(failed, Failed) and failed.status == SOLVER_FAILED:
             return failed
         seeded = constrained(problem, (w, seed, {}, PL, alpha), grow=SEED_GROWTHS)
-        return seeded if not isinstance(seeded, Failed) else failed
+        if not isinstance(seeded, Failed):
+            return seeded
+        return replace(failed, reason=f"{failed.reason}; from the seed: {seeded.reason}")
     w.rates = best[0]
     return _settled(w, best[1], dbar, PL, alpha)
 
@@ -227,9 +233,10 @@ def _settled(
 #: Rounds of the constrained multipliers (:func:`constrained`), each seeded by the last fixed
 #: point, while the float peak tightens by more than KEEP.
 CONSTRAINED_ROUNDS = 3
-#: A seed whose constrained fixed point leaves the excursion it assumes (it diverges) is a
-#: guess that was too small: it is grown by SEED_GROWTH and tried again, at most SEED_GROWTHS
-#: times (only for a seed from outside the search, :func:`claim_at`'s).
+#: A seed whose constrained fixed point diverges is a guess that was too small: it is grown by
+#: SEED_GROWTH and tried again, at most SEED_GROWTHS times (only for a seed from outside the
+#: search, :func:`claim_at`'s); a fixed point outside the excursion its seed assumed is the next
+#: seed, within the same number of solves.
 SEED_GROWTH = 1.3
 SEED_GROWTHS = 2
 
@@ -250,9 +257,7 @@ def constrained(problem: WorstCaseProblem, got: Claim, grow: int = 0) -> Claim |
     tau = (1 - math.exp(-alpha * T)) / alpha
     best: tuple[Windowed, list[list[float]], float] | None = None
     why: Failed = Failed(DIVERGES, "the constrained windowed fixed point does not close")
-    rounds = 0
-    while rounds < CONSTRAINED_ROUNDS:
-        rounds += 1
+    for _solve in range(CONSTRAINED_ROUNDS + grow):
         cons = propose(base, seed, dbar)
         w = replace(base, rates={}, constraint=cons)
         solver.constrain(forms(model, cons, exact=False))
@@ -263,18 +268,26 @@ def constrained(problem: WorstCaseProblem, got: Claim, grow: int = 0) -> Claim |
             why = rates
             break
         w.rates = rates
-        fixed = _iterate(w, dbar, scale)
+        # where the fixed point lies, the assumed excursion not enforced: a fixed point
+        # outside it is the next seed (the claim must lie inside, which _settled enforces)
+        fixed = _iterate(replace(w, constraint=None), dbar, scale)
         if isinstance(fixed, Failed):
             why = Failed(fixed.status, f"with psi constrained: {fixed.reason}")
-            if best is None and grow > 0:  # a growth does not count as a round
-                grow, rounds = grow - 1, rounds - 1
+            if best is None and grow > 0:  # a seed too small: grown, once per growth allowed
+                grow -= 1
                 seed = [[v * SEED_GROWTH for v in row] for row in seed]
                 continue
             break
-        Y = max(windowed_map(w, fixed, dbar, ball=False)[1]["Y"])
-        if best is not None and Y >= best[2] * (1 - KEEP):
-            break
-        best, seed = (w, fixed, Y), fixed
+        arr = np.maximum.accumulate(np.asarray(fixed, float), axis=0)[:, :na]
+        if np.all(arr <= cons.assumed):
+            Y = max(windowed_map(w, fixed, dbar, ball=False)[1]["Y"])
+            if best is not None and Y >= best[2] * (1 - KEEP):
+                break
+            best = (w, fixed, Y)
+        else:
+            why = Failed(DIVERGES, "with psi constrained: the fixed point leaves the excursion "
+                         "it assumes")  # fmt: skip
+        seed = fixed
     if best is None:
         return why
     return _settled(best[0], best[1], dbar, PL, alpha)

@@ -68,6 +68,8 @@ def propose(w: Any, claim: list[list[float]], dbar: float) -> PsiConstraint:
     m: AdaptiveModel = w.model
     na = len(m.active)
     rows = np.maximum.accumulate(np.asarray(claim, float), axis=0)
+    if w.offset is not None:  # with a centre every excursion claim is at least |theta(0) - centre|
+        rows[:, :na] = np.maximum(rows[:, :na], np.abs(np.asarray(w.offset, float)))
     U = [[dbar, float(r[na + 1]), float(rho_of(m, float(r[na]), ball=False))] for r in rows]
     assumed = rows[:, :na] * (1.0 + ASSUME) + 1e-300
     split = np.zeros((w.windows, na))

@@ -54,14 +54,26 @@ FINER_REACH = 0.9
 SEED_ROOM = (1.2, 1.1, 1.2)
 
 
-def scaled(claim: list[list[float]], na: int, q: float) -> list[list[float]]:
+def scaled(claim: list[list[float]], na: int, q: float, shift: Any = None) -> list[list[float]]:
     """The claim *claim* (rows ``(delta..., S, Psi)``) of a dbar scaled to ``q dbar``, as the
-    seed of the constrained multipliers there (:data:`SEED_ROOM`); a guess, nothing proven."""
+    seed of the constrained multipliers there (:data:`SEED_ROOM`), its excursions measured from
+    a centre moved by *shift* (per active entry: ``|new centre - old centre|`` is added); a
+    guess, nothing proven."""
     a, b, g = SEED_ROOM
+    moved = [0.0] * na if shift is None else [abs(float(v)) for v in shift]
     return [
-        [v * q**2 * a for v in row[:na]] + [row[na] * q * b, row[na + 1] * q**3 * g]
+        [v * q**2 * a + dv for v, dv in zip(row[:na], moved, strict=True)]
+        + [row[na] * q * b, row[na + 1] * q**3 * g]
         for row in claim
     ]
+
+
+def seed_for(got: Any, q: float, centre: Any) -> list[list[float]]:
+    """The seed at ``q dbar`` from the claim *got* at dbar, for the loop frozen at *centre*."""
+    m = got[0].model
+    old = np.asarray(m.theta0 if m.centre is None else m.centre, float)
+    shift = [float(centre[i]) - float(old[i]) for i in m.active]
+    return scaled(got[1], len(m.active), q, shift)
 
 
 #: Where the search at the last claim's centre diverges, it is tried once more at that centre
@@ -95,9 +107,9 @@ def continued(
     (:mod:`~workbench.worstcase.certify.adaptive.windowed.search`). Nothing here is proven."""
     target = float(problem.dbar)
 
-    def run(dbar: float, centre: Any, windows: int, seed: Any = None) -> Any:
+    def run(dbar: float, centre: Any, windows: int, seed: Any = None, plain: bool = True) -> Any:
         step_problem = problem if dbar == target else problem.with_dbar(dbar)
-        got = search(step_problem, c, windows, centre, seed=seed)
+        got = search(step_problem, c, windows, centre, seed=seed, plain=plain)
         entry: dict[str, Any] = {"windows": windows, "c": c, "dbar": dbar, "continuation": True}
         if centre is not None:
             entry["centre"] = [float(v) for v in centre]
@@ -128,10 +140,16 @@ def continued(
         nxt = min(target, round(dbar + step, 12))
         if target - nxt < 1e-9 * target:
             nxt = target
-        seed = scaled(got[1], len(got[0].model.active), nxt / dbar)
-        trial = run(nxt, proven_centre(got[0].model, got[2]), count, seed)
-        if isinstance(trial, Failed) and AHEAD:
-            trial = run(nxt, ahead(got, nxt / dbar), count, seed)
+        q = nxt / dbar
+        centres = [proven_centre(got[0].model, got[2])]
+        if AHEAD:
+            centres.append(ahead(got, q))
+        # once a step needed the constraint, the plain multipliers diverge beyond it too
+        plain = getattr(got[0], "constraint", None) is None
+        for centre in centres:
+            trial = run(nxt, centre, count, seed_for(got, q, centre), plain)
+            if not isinstance(trial, Failed):
+                break
         if isinstance(trial, Failed):
             if halvings < HALVINGS:
                 step, halvings = step / 2, halvings + 1

@@ -25,7 +25,7 @@ from workbench.worstcase.certify.adaptive.windowed.argument import (
     proven_centre,
 )
 from workbench.worstcase.certify.adaptive.windowed.claim import KEEP, claim_at, constrained
-from workbench.worstcase.certify.adaptive.windowed.continuation import continued
+from workbench.worstcase.certify.adaptive.windowed.continuation import continued, seed_for
 from workbench.worstcase.certify.adaptive.windowed.floor import MARGIN, lowest_floor
 from workbench.worstcase.certify.adaptive.windowed.recheck import recheck_windowed
 from workbench.worstcase.certify.certificate import DOMINATED, BoundCertificate, Failed
@@ -405,13 +405,16 @@ def _recentred(
     peak by more than :data:`KEEP` (or end below *ceiling*). Nothing here is proven: the caller
     re-checks what it keeps.
     """
-    floor, (w, _claimed, source, _PL, _alpha) = plain
+    floor, last = plain
+    w, _claimed, source, _PL, _alpha = last
     m = w.model
     best: tuple[float, Any] | None = None
     for _ in range(RECENTRE):
         centre = proven_centre(m, source)
         above = min([floor * (1.0 - KEEP), *(ceiling or [])])
-        got = claim_at(problem, float(m.c), count, centre, above)
+        # seeded by the last claim, on the same cut only (where the plain search diverges)
+        seed = seed_for(last, 1.0, centre) if last[0].windows == count else None
+        got = claim_at(problem, float(m.c), count, centre, above, seed=seed)
         entry: dict[str, Any] = {"windows": count, "c": float(m.c), "centre": centre.tolist()}
         if isinstance(got, Failed):
             scan.append({**entry, "peak": None, "reason": got.reason})
@@ -421,7 +424,7 @@ def _recentred(
         if peak >= floor:
             break
         gain = peak < floor * (1 - RECENTRE_GAIN)
-        best, source, floor = (peak, got), got[2], peak
+        best, source, floor, last = (peak, got), got[2], peak, got
         if not gain:
             break
     return [] if best is None else [best]
