@@ -1,8 +1,8 @@
 """The constraint on psi of the windowed certificate: the inequality it rests on (checked on
-random points against psi computed from its definition), its exact validity checks, its place
-in CLARABEL's conic data (entry by entry), the exact check of a constrained storage LMI, the
-map's refusal of claims outside the assumed excursion, and a re-check that refuses a tampered
-constraint."""
+random points against psi computed from its definition), its exact validity checks, the exact
+check of a constrained storage LMI, the map's refusal of claims outside the assumed excursion,
+and a re-check that refuses a tampered constraint. (Its place in CLARABEL's conic data is
+checked in test_storage_data.py.)"""
 
 from __future__ import annotations
 
@@ -14,7 +14,6 @@ import pytest
 
 from workbench.study.model import load_study, with_overrides
 from workbench.worstcase.certify.adaptive import dissipation as ds
-from workbench.worstcase.certify.adaptive.storage_data import StorageShape
 from workbench.worstcase.certify.adaptive.windowed import search as windowed_search
 from workbench.worstcase.certify.adaptive.windowed.argument import windowed_map
 from workbench.worstcase.certify.adaptive.windowed.claim import claim_at, constrained
@@ -81,53 +80,6 @@ def test_a_split_is_valid_only_when_exactly_within_the_simplex() -> None:
     negative = PsiConstraint(-good.assumed, good.split)
     assert "non-negative" in (split_holds(negative, 2, 2) or "")
     assert "shape" in (split_holds(good, 3, 2) or "")
-
-
-def test_every_constrained_slack_is_the_matrix_it_stands_for() -> None:
-    """With forms G_j, each piece's slack is ``-margin I - M - L_j(P_e) - mu_j G_j`` and the
-    orthant ends with mu; without them the data are the plain shape's, entry for entry."""
-    n, m, N = 3, 2, 3
-    rng = np.random.default_rng(11)
-    A, B = rng.normal(size=(n, n)), rng.normal(size=(n, m))
-    PL = rng.normal(size=(n, n))
-    PL = PL @ PL.T
-    M = rng.normal(size=(n + m, n + m))
-    M = M + M.T
-    G = rng.normal(size=(N, n + m, n + m))
-    G = G + np.transpose(G, (0, 2, 1))
-    inv_h, hw, X2, margin = 1.3, rng.uniform(0.1, 2.0, size=m), 0.4, 1e-3
-    plain, shape = StorageShape(n, m, N), StorageShape(n, m, N, constrained=True)
-    mat0, b0, _ = plain.data(A, B, PL, inv_h, M, hw, X2, margin)
-    mat1, b1, obj1 = shape.data(A, B, PL, inv_h, M, hw, X2, margin, G)
-    assert shape.variables == plain.variables + N and shape.nonneg == plain.nonneg + N
-    x = rng.normal(size=shape.variables)
-    mu = x[shape.first_mu :]
-    s0 = b0 - mat0 @ x[: plain.variables]
-    s1 = b1 - mat1 @ x
-    assert obj1 @ x == x[shape.beta]
-    k0 = plain.nonneg
-    assert np.allclose(s1[:k0], s0[:k0], rtol=0, atol=1e-12)
-    assert np.allclose(s1[k0 : shape.nonneg], mu, rtol=0, atol=1e-12)
-    r0, r1, q = k0, shape.nonneg, n + m
-    for j in range(N):
-        for _end in range(2):
-            got = _unsvec(s1[r1 : r1 + shape.tq], q)
-            want = _unsvec(s0[r0 : r0 + plain.tq], q) - mu[j] * G[j]
-            assert np.allclose(got, want, rtol=0, atol=1e-11)
-            r0, r1 = r0 + plain.tq, r1 + shape.tq
-    assert np.allclose(s1[r1:], s0[r0:], rtol=0, atol=1e-12)
-    with pytest.raises(ValueError, match="forms"):
-        shape.data(A, B, PL, inv_h, M, hw, X2, margin)
-
-
-def _unsvec(v: np.ndarray, q: int) -> np.ndarray:
-    S = np.zeros((q, q))
-    k = 0
-    for c in range(q):
-        for r in range(c + 1):
-            S[r, c] = S[c, r] = v[k] if r == c else v[k] / np.sqrt(2.0)
-            k += 1
-    return S
 
 
 def test_a_constrained_storage_passes_the_exact_check_only_with_its_forms(

@@ -1,5 +1,6 @@
 """CLARABEL's conic data of the storage LMIs, assembled directly: every cone's slack is the
-matrix of the module docstring (checked entry by entry against numpy for random variables), and
+matrix of the module docstring (checked entry by entry against numpy for random variables, with
+and without the multipliers of a constraint on psi), and
 the optimum is the one the cvxpy formulation of the same LMI reaches (a second method)."""
 
 from __future__ import annotations
@@ -76,6 +77,43 @@ def test_every_slack_is_the_matrix_it_stands_for() -> None:
         assert np.allclose(got, P[j] + nu[j] * PL - margin * np.eye(n), rtol=0, atol=1e-12)
         r0 += t
     assert r0 == shape.rows == len(b)
+
+
+def test_every_constrained_slack_is_the_matrix_it_stands_for() -> None:
+    """With forms G_j, each piece's slack is ``-margin I - M - L_j(P_e) - mu_j G_j`` and the
+    orthant ends with mu; without them the data are the plain shape's, entry for entry."""
+    n, m, N = 3, 2, 3
+    rng = np.random.default_rng(11)
+    A, B = rng.normal(size=(n, n)), rng.normal(size=(n, m))
+    PL = rng.normal(size=(n, n))
+    PL = PL @ PL.T
+    M = rng.normal(size=(n + m, n + m))
+    M = M + M.T
+    G = rng.normal(size=(N, n + m, n + m))
+    G = G + np.transpose(G, (0, 2, 1))
+    inv_h, hw, X2, margin = 1.3, rng.uniform(0.1, 2.0, size=m), 0.4, 1e-3
+    plain, shape = StorageShape(n, m, N), StorageShape(n, m, N, constrained=True)
+    mat0, b0, _ = plain.data(A, B, PL, inv_h, M, hw, X2, margin)
+    mat1, b1, obj1 = shape.data(A, B, PL, inv_h, M, hw, X2, margin, G)
+    assert shape.variables == plain.variables + N and shape.nonneg == plain.nonneg + N
+    x = rng.normal(size=shape.variables)
+    mu = x[shape.first_mu :]
+    s0 = b0 - mat0 @ x[: plain.variables]
+    s1 = b1 - mat1 @ x
+    assert obj1 @ x == x[shape.beta]
+    k0 = plain.nonneg
+    assert np.allclose(s1[:k0], s0[:k0], rtol=0, atol=1e-12)
+    assert np.allclose(s1[k0 : shape.nonneg], mu, rtol=0, atol=1e-12)
+    r0, r1, q = k0, shape.nonneg, n + m
+    for j in range(N):
+        for _end in range(2):
+            got = _unsvec(s1[r1 : r1 + shape.tq], q)
+            want = _unsvec(s0[r0 : r0 + plain.tq], q) - mu[j] * G[j]
+            assert np.allclose(got, want, rtol=0, atol=1e-11)
+            r0, r1 = r0 + plain.tq, r1 + shape.tq
+    assert np.allclose(s1[r1:], s0[r0:], rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="forms"):
+        shape.data(A, B, PL, inv_h, M, hw, X2, margin)
 
 
 def _unsvec_P(v: np.ndarray, n: int) -> np.ndarray:
