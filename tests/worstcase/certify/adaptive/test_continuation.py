@@ -51,7 +51,7 @@ def _stand_in(
         if problem.dbar > (reach(at, count) if both else reach(at)):
             return windowed_search.WindowFailed(DIVERGES, "diverges", window=count - 1)
         model = SimpleNamespace(theta0=np.zeros(1), active=(0,), centre=None)
-        w = SimpleNamespace(model=model)
+        w = SimpleNamespace(model=model, constraint=None)
         claim = [[problem.dbar, 0.0, 0.0]]  # (delta, S, Psi): what scales into the next seed
         return (w, claim, {"Y": [problem.dbar], "range": [(problem.dbar, problem.dbar)]})
 

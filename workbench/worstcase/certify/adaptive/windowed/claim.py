@@ -202,7 +202,7 @@ def claim_at(
         U = np.array([dbar, last[na + 1], float(rho_of(model, last[na], ball=False))])
     if best is None:
         failed = why or Failed(DIVERGES, "windowed fixed point does not close")
-        if seed is None or isinstance(failed, Failed) and failed.status == SOLVER_FAILED:
+        if seed is None or failed.status == SOLVER_FAILED:
             return failed
         seeded = constrained(problem, (w, seed, {}, PL, alpha), grow=SEED_GROWTHS)
         if not isinstance(seeded, Failed):
@@ -245,10 +245,12 @@ def constrained(problem: WorstCaseProblem, got: Claim, grow: int = 0) -> Claim |
     """A claim with multipliers constrained by psi's bound
     (:mod:`~workbench.worstcase.certify.adaptive.windowed.constraint`), seeded by the claim of
     *got* ``(w, claim, info, PL, alpha)`` on the same model and chunks: the constraint proposed
-    from the seed, the storage LMIs solved with it, the map's least fixed point under it; then
-    again from that fixed point (up to :data:`CONSTRAINED_ROUNDS`, while it tightens). Returns
-    the tightest claim (a new :class:`Windowed` carrying the constraint), or why none closed.
-    Nothing here is proven."""
+    from the seed, the storage LMIs solved with it, and the least fixed point of the map with
+    those multipliers; a fixed point inside the excursion the constraint assumes is a claim,
+    and every fixed point seeds the next solve (up to :data:`CONSTRAINED_ROUNDS` solves, and
+    *grow* more where a seed was too small, see :data:`SEED_GROWTH`, while the claim tightens).
+    Returns the tightest claim (a new :class:`Windowed` carrying the constraint, settled with the
+    map that gives no bound outside it), or why none closed. Nothing here is proven."""
     base, seed, _info, PL, alpha = got
     model, dbar, T = base.model, float(problem.dbar), float(problem.horizon)
     na = len(model.active)

@@ -11,6 +11,12 @@ walks up to :math:`\bar d` in steps of at most ``STEP`` of it, each search froze
 the range of :math:`\theta(T)` the last claim proves, a step that diverges halved (at most
 ``HALVINGS`` times); at :math:`\bar d` the claim is re-centred as every windowed claim is.
 
+Each step is seeded by the last claim scaled up (:func:`seed_for`): where the plain multipliers
+diverge, the search tries the storages constrained by psi's bound from that seed
+(:func:`~workbench.worstcase.certify.adaptive.windowed.claim.constrained`), and after a step
+that needed them only those. A step that diverges at the last claim's centre is tried once more
+at that centre moved ahead (:func:`ahead`, ``AHEAD``) before it is halved.
+
 Only the claim at :math:`\bar d` itself is a candidate, and it is re-checked like any other
 (its centre stored in ``bound_details.centre``): the claims at the smaller dbar values only
 propose the centre and prove nothing. Measured on the paper study (16 windows): mrac, cold,
@@ -145,7 +151,7 @@ def continued(
         if AHEAD:
             centres.append(ahead(got, q))
         # once a step needed the constraint, the plain multipliers diverge beyond it too
-        plain = getattr(got[0], "constraint", None) is None
+        plain = got[0].constraint is None
         for centre in centres:
             trial = run(nxt, centre, count, seed_for(got, q, centre), plain)
             if not isinstance(trial, Failed):
