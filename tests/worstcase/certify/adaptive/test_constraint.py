@@ -1,7 +1,8 @@
 """The constraint on psi of the windowed certificate: the inequality it rests on (checked on
 random points against psi computed from its definition), its exact validity checks, the exact
 check of a constrained storage LMI, the map's refusal of claims outside the assumed excursion,
-and a re-check that refuses a tampered constraint. (Its place in CLARABEL's conic data is
+a re-check that refuses a tampered constraint, and a certificate only the constraint reaches
+attacked by the search. (Its place in CLARABEL's conic data is
 checked in test_storage_data.py.)"""
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from workbench.worstcase.certify.adaptive.windowed.constraint import (
 from workbench.worstcase.certify.adaptive.windowed.recheck import recheck_windowed
 from workbench.worstcase.certify.certificate import CHECK_FAILED, Failed
 from workbench.worstcase.problem import build_problem
+from workbench.worstcase.search.ocp import solve_ocp
 
 HORIZON = 2.5
 WINDOWS = 4
@@ -143,3 +145,25 @@ def test_the_recheck_refuses_a_tampered_constraint(claim: tuple[Any, Any, Any]) 
     arrays = {k: v for k, v in cert.arrays.items() if not k.startswith("mu_phi_1")}
     got = recheck_windowed(problem, replace(cert, arrays=arrays))
     assert not got.ok and "exact check" in (got.reason or "")
+
+
+def test_a_dbar_only_the_constraint_reaches_is_certified_above_every_attack(
+    attack_signals: Any,
+) -> None:
+    """mrac over 2.5 s at dbar 30: the continuation in dbar needs the constrained storages to get
+    there (measured: without them the walk on 4 windows stopped at 23.4 and the bound was null;
+    at dbar 20 it closes without them), the certificate re-checks, and no signal of the search
+    or of the random and perturbed attacks exceeds it."""
+    study = with_overrides(load_study(), {"worstcase.horizon": HORIZON, "worstcase.grid": 0.01})
+    problem = build_problem(study, controller="mrac", objective="peak", dbar=30.0, jit=False)
+    cert = windowed_search.windowed_bound(problem, windows=(WINDOWS,), descend=True)
+    assert cert.certified and cert.bound is not None, cert.reason
+    assert cert.details["psi_constrained"] is True
+    assert cert.details["continuation"]["dbars"][-1] == 30.0
+    again = recheck_windowed(problem, cert)
+    assert again.ok and again.bound == pytest.approx(cert.bound, rel=1e-12)
+    found = solve_ocp(problem, budget=12, starts=1, seed=30)
+    signals = attack_signals(problem, found.best_d, seed=30)
+    worst = max(found.best_value, *(problem.value(problem.simulate(d)) for d in signals))
+    assert worst <= cert.bound
+    assert worst >= 0.5 * cert.bound  # and it is not vacuous
