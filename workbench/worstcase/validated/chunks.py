@@ -98,6 +98,7 @@ def _chunked(
     (or why not)."""
     W = len(downs) - 1
     chunks = [arb(0) for _ in range(W)]
+    cuts = {*downs, *ups}
 
     def add(lo: float, hi: float, value: arb) -> None:
         for m in range(W):
@@ -115,7 +116,7 @@ def _chunked(
         start = lo
         while True:  # a signed run, closed at the next cut point
             end = pieces[k][1]
-            at_cut = end in downs or end in ups
+            at_cut = end in cuts
             k += 1
             if at_cut or k >= len(pieces) or pieces[k][2] != s:
                 break

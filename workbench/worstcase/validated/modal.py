@@ -141,13 +141,18 @@ def _narrow(x: acb, scale: float) -> bool:
 
 def _diagonalise(A: np.ndarray) -> tuple[list[acb], acb_mat, acb_mat] | tuple[()]:
     """``(eigenvalues, R, L = R^-1)`` of the exact *A* as balls, or ``()`` where the eigenvalues
-    cannot be isolated or ``R`` has a singular member."""
+    cannot be isolated, one of them may be 0, one is wider than :data:`MAX_RELATIVE_RADIUS`
+    allows, or ``R`` has a singular member."""
     M = acb_mat([[float(v) for v in row] for row in A])
     try:
         lam, R = M.eig(right=True)
-        return list(lam), R, R.inv()
+        L = R.inv()
     except (ValueError, ArithmeticError):
         return ()
+    for lm in lam:
+        if lm.contains(0) or not _narrow(lm, float(abs(lm).mid())):
+            return ()
+    return list(lam), R, L
 
 
 def modal_response(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> ModalResponse | None:
@@ -168,9 +173,6 @@ def modal_response(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> ModalResponse
     lb, cr = L * b, c * R
     g = [cr[0, i] * lb[i, 0] for i in range(n)]
     scale = max((float(abs(x).mid()) for x in g), default=0.0)
-    for lm in lam:
-        if lm.contains(0) or not _narrow(lm, float(abs(lm).mid())):
-            return None
     if not all(_narrow(x, scale) for x in g):
         return None
     return ModalResponse(list(lam), g)

@@ -100,11 +100,11 @@ def test_a_fallback_solves_with_clarabels_defaults(
     monkeypatch.setattr(clarabel, "DefaultSolver", recording)
 
     def refuse(skip: tuple[Any, ...]) -> Any:
-        def attempt(*args: Any) -> Any:
+        def attempt(*args: Any, **kwargs: Any) -> Any:
             options = args[-1]
             if any(options is entry[2] for entry in skip):
                 return None  # as if this attempt had failed: the next one follows
-            return real(*args)
+            return real(*args, **kwargs)
 
         return attempt
 

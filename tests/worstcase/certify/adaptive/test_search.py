@@ -297,7 +297,7 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     float screen refuses there is solved again unequilibrated with CLARABEL's refinement, whose
     answer is kept and passes the exact check; one refused there too goes to the equilibrated
     chain. With *quick*, one attempt of that chain follows at most."""
-    from workbench.worstcase.certify.adaptive import dissipation
+    from workbench.worstcase.certify.adaptive import storage_program
     from workbench.worstcase.certify.adaptive.dissipation import (
         RateSolver,
         check_rate,
@@ -312,7 +312,7 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     nm = model.phi_names()[0]
     U = np.array([problem.dbar, 0.01 * problem.dbar, 0.0])
     asked: list[Any] = []
-    real, real_direct = dissipation.solve, StorageShape.solve
+    real, real_direct = storage_program.solve, StorageShape.solve
 
     def spy(prob: Any, name: str, **opts: Any) -> None:  # the solves through cvxpy (SCS)
         asked.append(
@@ -330,7 +330,7 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
         )
         return real_direct(shape, data, options)
 
-    monkeypatch.setattr(dissipation, "solve", spy)
+    monkeypatch.setattr(storage_program, "solve", spy)
     monkeypatch.setattr(StorageShape, "solve", spy_direct)
     got = solver.solve(nm, 1, U, 0.1)
     first = ("CLARABEL", False, False)  # (solver, equilibrated, refined)

@@ -13,6 +13,7 @@ import pytest
 from workbench.verify.lmi import solve
 from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive import dissipation as ds
+from workbench.worstcase.certify.adaptive import storage_program as sp
 from workbench.worstcase.certify.adaptive.storage_data import StorageShape, svec
 
 HORIZON = 2.5
@@ -136,12 +137,13 @@ def storage(storage_model: Any) -> Any:
 
 @pytest.mark.parametrize("phi, sign", [("phi_1", 1), ("phi_2", -1)])
 def test_the_optimum_is_the_cvxpy_formulations(storage: Any, phi: str, sign: int) -> None:
-    """The same storage LMI solved through cvxpy's canonicalisation of :class:`_Program` and
-    through the direct data, both with FIRST's settings: optima within the solver's accuracy,
-    and the direct answer passes the exact check. Measured here: the two differ by 2.4e-5 and
-    8.2e-5 (relative), while each lies 1.3e-3 and 4.3e-3 above the optimum of a solve to
-    tolerances of 1e-12 (where FIRST stops is the solver's accuracy); over the 249 solves of
-    the paper study's ``mrac_smc`` certificate at dbar 2 the median difference was 5e-9."""
+    """The same storage LMI solved through cvxpy's canonicalisation of
+    :class:`storage_program.Program` and through the direct data, both with FIRST's settings:
+    optima within the solver's accuracy, and the direct answer passes the exact check. Measured
+    here: the two differ by 2.4e-5 and 8.2e-5 (relative), while each lies 1.3e-3 and 4.3e-3
+    above the optimum of a solve to tolerances of 1e-12 (where FIRST stops is the solver's
+    accuracy); over the 249 solves of the paper study's ``mrac_smc`` certificate at dbar 2 the
+    median difference was 5e-9."""
     model, PL = storage
     N = 4
     n, m = model.Af.shape[0], model.Bf.shape[1]
@@ -149,7 +151,7 @@ def test_the_optimum_is_the_cvxpy_formulations(storage: Any, phi: str, sign: int
     U, X = np.array([1.0, 0.01, 0.05]), 0.5
     hw, margin = (HORIZON / N) * U**2, 1e-9 * float(np.max(np.abs(M)))
     options = {**attempts.SOLVER_LIMITS["CLARABEL"], **attempts.FIRST[2]}
-    prog = ds._Program(n, m, N)
+    prog = sp.Program(n, m, N)
     prog.A.value, prog.B.value, prog.PL.value = model.Af, model.Bf, PL
     prog.inv_h.value, prog.hweights.value, prog.X2.value = N / HORIZON, hw, X**2
     prog.M.value, prog.margin.value = M, margin
@@ -192,7 +194,7 @@ def test_the_scs_fallback_goes_through_cvxpy(storage: Any) -> None:
     M = ds.quadratic_form(model, "phi_1", exact=False)
     U, X = np.array([1.0, 0.01, 0.05]), 0.5
     used = np.ones(3, bool)
-    given = ds._Weights((HORIZON / 4) * U**2, X**2)
+    given = sp.Weights((HORIZON / 4) * U**2, X**2)
     got = rs._attempt(0, given, M, used, 1e-9 * float(np.max(np.abs(M))), "SCS", {})
     assert got is not None
     P, lam, nu = got

@@ -52,9 +52,8 @@ import math
 import warnings
 from collections import OrderedDict
 from collections.abc import Sequence
-from dataclasses import dataclass
 from fractions import Fraction
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -66,19 +65,13 @@ from workbench.verify.exact import definiteness, qmat, qnum, sym
 from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
 from workbench.worstcase.certify.adaptive.storage_data import SOLVED, StorageShape
+from workbench.worstcase.certify.adaptive.storage_program import (
+    PROGRAMS_KEPT,
+    Program,
+    Weights,
+    program,
+)
 from workbench.worstcase.certify.certificate import CHECK_FAILED, UNSTABLE, Failed
-
-if TYPE_CHECKING:
-    import cvxpy as cp
-
-
-def solve(prob: cp.Problem, solver: str, **opts: Any) -> None:
-    """:func:`workbench.verify.lmi.solve`, imported when a solve goes through cvxpy (SCS, the
-    last fallback): CLARABEL's solves need neither it nor cvxpy, whose import takes about
-    0.7 s."""
-    from workbench.verify.lmi import solve as solve_lmi
-
-    solve_lmi(prob, solver, **opts)
 
 
 def _sym_q(M: np.ndarray) -> np.ndarray:
@@ -169,84 +162,8 @@ def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
     return out
 
 
-@dataclass(frozen=True)
-class _Weights:
-    """What one LMI's solves share besides its quadratic form: ``h U^2`` and ``X^2``."""
-
-    hweights: np.ndarray
-    X2: float
-
-
-class _Program:
-    """The cvxpy problem of :class:`RateSolver` for one shape ``(n, m, N)`` (see there), for the
-    solvers that are not called directly (SCS, the last fallback): the model's matrices, the
-    Lyapunov weight and the segment length are parameters too, so one canonicalisation serves
-    every model of that shape; :meth:`RateSolver._attempt` sets them at each solve."""
-
-    def __init__(self, n: int, m: int, N: int):
-        import cvxpy as cp
-
-        self.P = [cp.Variable((n, n), symmetric=True) for _ in range(N + 1)]
-        self.lam = cp.Variable((N, m), nonneg=True)
-        self.nu = cp.Variable(N + 1, nonneg=True)
-        beta = cp.Variable()
-        self.A = cp.Parameter((n, n))
-        self.B = cp.Parameter((n, m))
-        self.PL = cp.Parameter((n, n), symmetric=True)
-        self.inv_h = cp.Parameter(nonneg=True)  # N / horizon
-        self.M = cp.Parameter((n + m, n + m), symmetric=True)
-        self.hweights = cp.Parameter(m, nonneg=True)  # (horizon / N) * U_k^2
-        self.X2 = cp.Parameter(nonneg=True)
-        self.margin = cp.Parameter(nonneg=True)
-        A, B = self.A, self.B
-        cons = []
-        cum: Any = 0
-        for j in range(N):
-            dP = self.inv_h * (self.P[j + 1] - self.P[j])
-            for P in (self.P[j], self.P[j + 1]):
-                L = cp.bmat([[dP + A.T @ P + P @ A, P @ B], [B.T @ P, -cp.diag(self.lam[j])]])
-                L = L + self.M
-                cons.append(0.5 * (L + L.T) << -self.margin * np.eye(n + m))
-            cum = cum + self.lam[j] @ self.hweights
-            cons.append(beta >= cum + self.X2 * self.nu[j + 1])
-        cons.append(beta >= self.X2 * self.nu[0])
-        for j in range(N + 1):
-            cons.append(self.P[j] + self.nu[j] * self.PL >> self.margin * np.eye(n))
-        self.problem = cp.Problem(cp.Minimize(beta), cons)
-        assert self.problem.is_dpp()
-
-    def solve(
-        self, weights: _Weights, M: np.ndarray, margin: float, solver: str, options: dict[str, Any]
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """``(P, lam, nu)`` of one solve by *solver* with the model's numbers already set
-        (:meth:`RateSolver._program`), or None when it fails."""
-        import cvxpy as cp
-
-        self.hweights.value, self.X2.value = weights.hweights, weights.X2
-        self.M.value, self.margin.value = M, margin
-        try:
-            solve(self.problem, solver, **attempts.SOLVER_LIMITS[solver], **options)
-        except cp.SolverError:
-            return None
-        Ps = [P.value for P in self.P if P.value is not None]
-        lam, nu = self.lam.value, self.nu.value
-        ok = self.problem.status in ("optimal", "optimal_inaccurate")
-        if not (ok and len(Ps) == len(self.P) and lam is not None and nu is not None):
-            return None
-        return np.array(Ps), lam, nu
-
-
-#: Compiled cvxpy programs by shape ``(n, m, N)`` and thread slot, most recently used last:
-#: each is canonicalised once per process (0.2 to 0.4 s), and only where a solve reaches SCS.
-_PROGRAMS: OrderedDict[tuple[int, int, int, int], _Program] = OrderedDict()
-PROGRAMS_KEPT = 16
 #: The conic data layouts of CLARABEL's direct solves by shape (read only, shared by threads).
 _SHAPES: OrderedDict[tuple[int, int, int, bool], StorageShape] = OrderedDict()
-
-
-def _program(n: int, m: int, N: int, slot: int = 0) -> _Program:
-    """The program of shape ``(n, m, N)`` for thread *slot* (one per thread that solves)."""
-    return kept(_PROGRAMS, (n, m, N, slot), lambda: _Program(n, m, N), 2 * PROGRAMS_KEPT)
 
 
 def storage_shape(n: int, m: int, N: int, constrained: bool = False) -> StorageShape:
@@ -277,7 +194,9 @@ class RateSolver:
     (:class:`~workbench.worstcase.certify.adaptive.storage_data.StorageShape`, one layout per
     shape) and a solver object built for each solve, so every answer depends on its own problem
     only, whichever thread solves it. SCS, the last attempt, goes through a cvxpy problem with
-    the model's matrices as parameters (:func:`_program`, compiled once per shape and thread).
+    the model's matrices as parameters
+    (:func:`~workbench.worstcase.certify.adaptive.storage_program.program`, compiled once per
+    shape and thread).
     """
 
     def __init__(
@@ -298,26 +217,21 @@ class RateSolver:
         self.horizon = horizon
         self._A, self._B = np.asarray(A, float), np.asarray(B, float)
         self.shape = storage_shape(n, m, N)
-        #: the forms G_j of a constraint on psi (:meth:`constrain`), or None
-        self.forms: np.ndarray | None = None
 
-    def constrain(self, forms: np.ndarray | None) -> None:
-        """Solve the next LMIs with the multiplier terms ``mu_j G_j`` of a constraint whose
-        forms are *forms* (``(N, n + m, n + m)``), or without (None). Constrained LMIs go to
-        CLARABEL only (no SCS fallback); their answers are ``(P, lam, nu, mu)``."""
-        n, m, N = self.n, self.m, self.N
-        if forms is not None:
-            forms = np.asarray(forms, float)
-            if forms.shape != (N, n + m, n + m):
-                want = (N, n + m, n + m)
-                raise ValueError(f"constraint forms of shape {forms.shape}, not {want}")
-        self.forms = forms
-        self.shape = storage_shape(n, m, N, forms is not None)
+    def _forms(self, forms: np.ndarray | None) -> np.ndarray | None:
+        """*forms* as floats, checked to have one ``(n + m) x (n + m)`` form per piece."""
+        if forms is None:
+            return None
+        forms = np.asarray(forms, float)
+        want = (self.N, self.n + self.m, self.n + self.m)
+        if forms.shape != want:
+            raise ValueError(f"constraint forms of shape {forms.shape}, not {want}")
+        return forms
 
-    def _program(self, slot: int) -> _Program:
+    def _program(self, slot: int) -> Program:
         """Thread *slot*'s cvxpy program (each slot is only ever taken by one thread at a time),
         with the model's numbers set."""
-        prog = _program(self.n, self.m, self.N, slot)
+        prog = program(self.n, self.m, self.N, slot)
         # cvxpy keeps SCS's solver state between solves; start from a new one every time, so
         # that an answer depends on its own problem only
         if isinstance(getattr(prog.problem, "_solver_cache", None), dict):
@@ -333,25 +247,42 @@ class RateSolver:
         ((got, self.violated),) = self.solve_many([(phi, sign, quick)], U, X)
         return got
 
-    def solve_many(self, requests: Sequence[Request], U: np.ndarray, X: float) -> list[Answer]:
-        """The answers of :meth:`solve` to every ``(phi, sign, quick)`` of *requests*, in order.
+    def solve_many(
+        self,
+        requests: Sequence[Request],
+        U: np.ndarray,
+        X: float,
+        forms: np.ndarray | None = None,
+    ) -> list[Answer]:
+        """The answers of :meth:`solve` to every ``(phi, sign, quick)`` of *requests*, in order;
+        with *forms* (``(N, n + m, n + m)``, the forms ``G_j`` of a constraint on psi, the module
+        documentation) the inequalities carry ``mu_j G_j``, CLARABEL alone solves them (no SCS
+        fallback) and the answers are ``(P, lam, nu, mu)``.
 
         On :func:`~workbench.runtime.threads.solver_threads` threads (CLARABEL releases the GIL
         while it solves; :func:`~workbench.runtime.threads.on_threads`): a thread takes the next
         request as it becomes free. Every answer depends on its own problem only, so it is the
         one a batch of that request alone gives, bit for bit.
         """
+        forms = self._forms(forms)
 
         def answer(slot: int, request: Request) -> Answer:
             phi, sign, quick = request
-            return self._solve(slot, phi, sign, U, X, quick)
+            return self._solve(slot, phi, sign, U, X, quick, forms)
 
         with warnings.catch_warnings():  # an inaccurate answer is screened and checked; the
             warnings.simplefilter("ignore")  # filters are the process's, so every thread's
             return on_threads(requests, solver_threads(), lambda slot: slot, answer)
 
     def _solve(
-        self, slot: int, phi: str, sign: int, U: np.ndarray, X: float, quick: bool
+        self,
+        slot: int,
+        phi: str,
+        sign: int,
+        U: np.ndarray,
+        X: float,
+        quick: bool,
+        forms: np.ndarray | None,
     ) -> Answer:
         n, m = self.n, self.m
         M = sign * quadratic_form(self.model, phi, exact=False)
@@ -362,16 +293,17 @@ class RateSolver:
         # an unused input still gets a tiny weight so that its multiplier stays bounded
         weights = np.where(used, np.maximum(U, floor) ** 2, floor**2)
         h = self.horizon / self.N
-        given = _Weights(h * weights, float(X) ** 2)
+        given = Weights(h * weights, float(X) ** 2)
         violated: float | None = None
         tried, unequilibrated = attempts.chain(quick)
-        if self.forms is not None:  # the constrained LMIs are solved by CLARABEL alone
+        if forms is not None:  # the constrained LMIs are solved by CLARABEL alone
             tried = tuple(a for a in tried if a[1] == "CLARABEL")
         for i, (rel, solver, options) in enumerate(tried):
-            got = self._attempt(slot, given, M, used, rel * scale, solver, options)
+            got = self._attempt(slot, given, M, used, rel * scale, solver, options, forms=forms)
             if got is None:
                 continue
-            violation = self.violation(M, *got)
+            P, lam, nu, *mu = got  # mu only with a constraint
+            violation = self.violation(M, P, lam, nu, mu[0] if mu else None, forms)
             if violation <= VIOLATION:
                 return got, violated
             # an inaccurate answer that the exact check would refuse: refuse it here, at the
@@ -386,21 +318,23 @@ class RateSolver:
     def _attempt(
         self,
         slot: int,
-        given: _Weights,
+        given: Weights,
         M: np.ndarray,
         used: np.ndarray,
         margin: float,
         solver: str,
         options: dict[str, Any],
+        forms: np.ndarray | None = None,
     ) -> tuple[np.ndarray, ...] | None:
         """One solve at the safety *margin*, rounded outward a little; None when it fails."""
         mu = None
         if solver == "CLARABEL":
-            data = self.shape.data(
+            shape = self.shape if forms is None else storage_shape(self.n, self.m, self.N, True)
+            data = shape.data(
                 self._A, self._B, self.PL, self.N / self.horizon, M, given.hweights, given.X2,
-                margin, self.forms,
+                margin, forms,
             )  # fmt: skip
-            sol = self.shape.solve(data, {**attempts.SOLVER_LIMITS[solver], **options})
+            sol = shape.solve(data, {**attempts.SOLVER_LIMITS[solver], **options})
             if sol.status not in SOLVED:
                 return None
             P_raw, lam, nu, mu = sol.P, sol.lam, sol.nu, sol.mu
@@ -424,9 +358,11 @@ class RateSolver:
         lam: np.ndarray,
         nu: np.ndarray,
         mu: np.ndarray | None = None,
+        forms: np.ndarray | None = None,
     ) -> float:
         """Largest violation of the matrix inequalities in floats, relative to the data's size
-        (a cheap screen before the exact check: a clearly positive value is refused there)."""
+        (a cheap screen before the exact check: a clearly positive value is refused there);
+        with *mu* and *forms*, of the constrained inequalities."""
         A, B = self.model.Af, self.model.Bf
         h = self.horizon / self.N
         scale = max(1e-30, float(np.max(np.abs(M))))
@@ -435,8 +371,8 @@ class RateSolver:
             dP = (P[j + 1] - P[j]) / h
             for Pe in (P[j], P[j + 1]):
                 L = np.block([[dP + A.T @ Pe + Pe @ A, Pe @ B], [B.T @ Pe, -np.diag(lam[j])]]) + M
-                if mu is not None and self.forms is not None:
-                    L = L + mu[j] * self.forms[j]
+                if mu is not None and forms is not None:
+                    L = L + mu[j] * forms[j]
                 worst = max(worst, float(np.max(np.linalg.eigvalsh(0.5 * (L + L.T)))) / scale)
         size = max(1e-30, float(np.max(np.abs(P))))
         for j in range(self.N + 1):

@@ -27,7 +27,7 @@ A symmetric matrix enters a PSD cone as CLARABEL's ``PSDTriangleConeT`` vector: 
 triangle column by column, the entries off the diagonal times :math:`\sqrt 2`.
 
 This is the problem that the cvxpy formulation (:class:`~workbench.worstcase.certify.adaptive.
-dissipation._Program`) hands CLARABEL, without cvxpy's canonicalisation (0.2 to 0.4 s per shape
+storage_program.Program`) hands CLARABEL, without cvxpy's canonicalisation (0.2 to 0.4 s per shape
 and thread) and its unpacking at every solve. Nothing here is part of the proof: every answer is
 screened in floats and checked in exact arithmetic
 (:func:`~workbench.worstcase.certify.adaptive.dissipation.check_rate`).

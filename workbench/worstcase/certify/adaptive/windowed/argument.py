@@ -93,7 +93,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from flint import arb
@@ -105,6 +105,9 @@ from workbench.worstcase.certify.adaptive.model import (
 from workbench.worstcase.certify.certificate import (
     Failed,
 )
+
+if TYPE_CHECKING:
+    from workbench.worstcase.certify.adaptive.windowed.constraint import PsiConstraint
 
 __all__ = ["ASSUMPTIONS", "METHOD", "WindowFailed", "Windowed", "envelope_sum", "windowed_map"]
 
@@ -154,7 +157,7 @@ class Windowed:
     offset: list[Any] | None = None
     #: the constraint on psi the multipliers assume (:mod:`~workbench.worstcase.certify.
     #: adaptive.windowed.constraint`), or None: the map gives no bound outside it
-    constraint: Any = None
+    constraint: PsiConstraint | None = None
 
 
 def envelope_sum(

@@ -104,10 +104,10 @@ def _iterate(w: Windowed, dbar: float, scale: float) -> list[list[float]] | Wind
 
 
 def _solve_rates(
-    w: Windowed, solver: RateSolver, U: np.ndarray, X: float
+    w: Windowed, solver: RateSolver, U: np.ndarray, X: float, forms: np.ndarray | None = None
 ) -> dict[tuple[str, int], Rates] | Failed:
     pairs = [(nm, sign) for nm in w.model.phi_names() for sign in (1, -1)]
-    answers = solver.solve_many([(nm, sign, False) for nm, sign in pairs], U, X)
+    answers = solver.solve_many([(nm, sign, False) for nm, sign in pairs], U, X, forms)
     rates = {}
     for (nm, sign), (got, violated) in zip(pairs, answers, strict=True):
         if got is None:
@@ -262,10 +262,10 @@ def constrained(problem: WorstCaseProblem, got: Claim, grow: int = 0) -> Claim |
     for _solve in range(CONSTRAINED_ROUNDS + grow):
         cons = propose(base, seed, dbar)
         w = replace(base, rates={}, constraint=cons)
-        solver.constrain(forms(model, cons, exact=False))
         last = np.maximum.accumulate(np.asarray(seed, float), axis=0)[-1]
         U = np.array([dbar, last[na + 1], float(rho_of(model, float(last[na]), ball=False))])
-        rates = _solve_rates(w, solver, U, tau * float(np.dot(base.bnorm, U)))
+        X = tau * float(np.dot(base.bnorm, U))
+        rates = _solve_rates(w, solver, U, X, forms(model, cons, exact=False))
         if isinstance(rates, Failed):
             why = rates
             break

@@ -39,6 +39,7 @@ from flint import fmpq, fmpq_mat
 
 from workbench.worstcase.certify.adaptive.excursion import rho_of
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
+from workbench.worstcase.certify.adaptive.windowed.argument import Windowed, envelope_sum
 
 __all__ = ["ASSUME", "PsiConstraint", "forms", "propose", "split_holds"]
 
@@ -59,13 +60,11 @@ class PsiConstraint:
     split: np.ndarray
 
 
-def propose(w: Any, claim: list[list[float]], dbar: float) -> PsiConstraint:
+def propose(w: Windowed, claim: list[list[float]], dbar: float) -> PsiConstraint:
     """A constraint for the claims near *claim* (rows ``(delta..., S, Psi)`` per window) of the
     windowed data *w*: the claim's excursion inflated by :data:`ASSUME`, the split in
     proportion to :math:`\\delta_{k,i}\\Phi_{k,i}` (floats; nothing here is proven)."""
-    from workbench.worstcase.certify.adaptive.windowed.argument import envelope_sum
-
-    m: AdaptiveModel = w.model
+    m = w.model
     na = len(m.active)
     rows = np.maximum.accumulate(np.asarray(claim, float), axis=0)
     if w.offset is not None:  # with a centre every excursion claim is at least |theta(0) - centre|

@@ -54,32 +54,27 @@ FINER_REACH = 0.9
 
 
 #: How a claim at dbar is scaled up to seed the constrained multipliers at ``q dbar``
-#: (:func:`scaled`): the excursion grows like ``dbar^2`` (the adaptation integrals are
+#: (:func:`seed_for`): the excursion grows like ``dbar^2`` (the adaptation integrals are
 #: quadratic), ``s`` like dbar, ``psi`` (excursion times regressor) like ``dbar^3``, each with
 #: this much room.
 SEED_ROOM = (1.2, 1.1, 1.2)
 
 
-def scaled(claim: list[list[float]], na: int, q: float, shift: Any = None) -> list[list[float]]:
-    """The claim *claim* (rows ``(delta..., S, Psi)``) of a dbar scaled to ``q dbar``, as the
-    seed of the constrained multipliers there (:data:`SEED_ROOM`), its excursions measured from
-    a centre moved by *shift* (per active entry: ``|new centre - old centre|`` is added); a
-    guess, nothing proven."""
+def seed_for(got: Any, q: float, centre: Any) -> list[list[float]]:
+    """The seed at ``q dbar`` for the loop frozen at *centre*, from the claim *got* at dbar (rows
+    ``(delta..., S, Psi)``): scaled up (:data:`SEED_ROOM`), each excursion bound measured from
+    the new centre (``|new centre - old centre|`` added, the triangle inequality); a guess,
+    nothing proven."""
+    m = got[0].model
+    na = len(m.active)
+    old = np.asarray(m.theta0 if m.centre is None else m.centre, float)
+    moved = [abs(float(centre[i]) - float(old[i])) for i in m.active]
     a, b, g = SEED_ROOM
-    moved = [0.0] * na if shift is None else [abs(float(v)) for v in shift]
     return [
         [v * q**2 * a + dv for v, dv in zip(row[:na], moved, strict=True)]
         + [row[na] * q * b, row[na + 1] * q**3 * g]
-        for row in claim
+        for row in got[1]
     ]
-
-
-def seed_for(got: Any, q: float, centre: Any) -> list[list[float]]:
-    """The seed at ``q dbar`` from the claim *got* at dbar, for the loop frozen at *centre*."""
-    m = got[0].model
-    old = np.asarray(m.theta0 if m.centre is None else m.centre, float)
-    shift = [float(centre[i]) - float(old[i]) for i in m.active]
-    return scaled(got[1], len(m.active), q, shift)
 
 
 #: Where the search at the last claim's centre diverges, it is tried once more at that centre
