@@ -1,5 +1,5 @@
-"""The attack signals both adaptive certificates' tests throw at a bound, and the storage model
-the dissipation tests solve on."""
+"""The attack signals both adaptive certificates' tests throw at a bound, the storage model
+the dissipation tests solve on, and a user's two-mode plant."""
 
 from __future__ import annotations
 
@@ -53,3 +53,21 @@ def storage_model() -> tuple[Any, np.ndarray, float]:
     model = build_model(problem.loop, Fraction(9, 10))
     PL, _ = ds.lyapunov_weight(model.Af)
     return model, PL, STORAGE_HORIZON
+
+
+@pytest.fixture(scope="session")
+def user_plant() -> Any:
+    """A two-mode plant built with python-control (modes at 8 and 30 rad/s), in a non-modal
+    realisation (so that the float product C_p A_p is not the exact one)."""
+    import control
+
+    from workbench.plant.model import Plant
+
+    modal = control.ss(
+        [[0, 1, 0, 0], [-64, -0.16, 0, 0], [0, 0, 0, 1], [0, 0, -900, -0.6]],
+        [[0], [-0.3], [0], [0.2]],
+        [[-2, 0, 0.7, 0]],
+        [[0]],
+    )
+    T = np.array([[1.0, 0.1, 0.0, 0.3], [0.0, 1.0, 0.0, 0.0], [0.2, 0.0, 1.0, 0.1], [0, 0, 0, 1]])
+    return Plant.from_statespace(control.similarity_transform(modal, T), name="design")

@@ -74,7 +74,8 @@ def test_a_fallback_solves_with_clarabels_defaults(
     solver: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Where FIRST fails, REFINED (unequilibrated, as FIRST) solves with CLARABEL's defaults,
-    not FIRST's settings; then the equilibrated chain, also with the defaults. The settings are
+    not FIRST's settings, then WIDER (the same at a larger margin); then the equilibrated chain,
+    also with the defaults. The settings are
     read from the solver object CLARABEL is built with."""
     import clarabel
 
@@ -111,10 +112,63 @@ def test_a_fallback_solves_with_clarabels_defaults(
     defaults = {"refinement": True, "regularisation": 1e-8}
     for skip, equilibrate in (
         ((attempts.FIRST,), False),
-        ((attempts.FIRST, attempts.REFINED), True),
+        ((attempts.FIRST, attempts.REFINED), False),  # WIDER: REFINED's at a larger margin
+        ((attempts.FIRST, attempts.REFINED, attempts.WIDER), True),
     ):
         used.clear()
         monkeypatch.setattr(rs, "_attempt", refuse(skip))
         got = rs.solve("phi_2", 1, U, X)
         assert got is not None and ds.check_rate(model, "phi_2", 1, *got, PL, HORIZON)
         assert used and used[0] == {**defaults, "equilibrate": equilibrate}
+
+
+@pytest.fixture(scope="module")
+def user_storage(user_plant: Any) -> tuple[Any, np.ndarray]:
+    """mrac on the two-mode plant over the worst-case study's 20 s: its adaptive model (5 of
+    its states span the reachable subspace) and Lyapunov weight."""
+    from workbench.control.loop import build_closed_loop
+    from workbench.study.model import load_study
+    from workbench.worstcase.certify.adaptive.model import build_model
+
+    model = build_model(build_closed_loop(load_study(), controller="mrac", plant=user_plant))
+    PL, _ = ds.lyapunov_weight(model.Af)
+    return model, PL
+
+
+def test_on_a_badly_scaled_plant_only_proven_answers_pass_the_screen(
+    user_storage: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """On the two-mode plant the solver's answers can violate their inequalities by a hair in
+    floats, and the exact check refuses every such answer. Every attempt's answer the screen
+    passes is proven exactly, and so is what a solve returns. The weights are those of the
+    single fixed point's first round there; measured: for phi_2 with the sign -1 the first
+    attempt fails, the next three answer with violations of 8.4e-7, 4.3e-7 and 1.9e-10, and a
+    screen at 1e-8 had kept the last, which the exact check refuses."""
+    model, PL = user_storage
+    horizon = 20.0
+    rs = ds.RateSolver(model, PL, horizon=horizon, segments=1)
+    answers: list[Any] = []
+    real = rs._attempt
+
+    def recording(*args: Any, **kwargs: Any) -> Any:
+        got = real(*args, **kwargs)
+        if got is not None:
+            answers.append(got)
+        return got
+
+    monkeypatch.setattr(rs, "_attempt", recording)
+    U, X = np.array([1.0, 0.01, 0.0]), 0.3324435220065697
+    solved = 0
+    for phi in model.phi_names():
+        for sign in (1, -1):
+            answers.clear()
+            got = rs.solve(phi, sign, U, X)
+            M = sign * ds.quadratic_form(model, phi, exact=False)
+            for answer in answers:  # the screen passes exactly the proven ones
+                if rs.violation(M, *answer) <= ds.VIOLATION:
+                    assert ds.check_rate(model, phi, sign, *answer, PL, horizon)
+            if got is not None:
+                solved += 1
+                assert rs.violation(M, *got) <= ds.VIOLATION
+                assert ds.check_rate(model, phi, sign, *got, PL, horizon)
+    assert solved >= 3  # measured: four of the six (the other two refused by every attempt)

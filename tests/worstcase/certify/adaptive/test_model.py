@@ -9,7 +9,6 @@ from fractions import Fraction
 from typing import Any
 
 import casadi as ca
-import control
 import numpy as np
 import pytest
 
@@ -96,22 +95,8 @@ def test_one_ulp_in_one_coefficient_is_caught(study: Any) -> None:
     assert isinstance(got, Failed) and got.status == NOT_APPLICABLE
 
 
-def _user_plant() -> Plant:
-    """A two-mode plant built with python-control, in a non-modal realisation (so that the
-    float product C_p A_p is not the exact one)."""
-    modal = control.ss(
-        [[0, 1, 0, 0], [-64, -0.16, 0, 0], [0, 0, 0, 1], [0, 0, -900, -0.6]],
-        [[0], [-0.3], [0], [0.2]],
-        [[-2, 0, 0.7, 0]],
-        [[0]],
-    )
-    T = np.array([[1.0, 0.1, 0.0, 0.3], [0.0, 1.0, 0.0, 0.0], [0.2, 0.0, 1.0, 0.1], [0, 0, 0, 1]])
-    sys = control.similarity_transform(modal, T)
-    return Plant.from_statespace(sys, name="design")
-
-
-def test_user_plant_model_uses_the_loops_product(study: Any) -> None:
-    plant = _user_plant()
+def test_user_plant_model_uses_the_loops_product(study: Any, user_plant: Plant) -> None:
+    plant = user_plant
     Cp, A = np.asarray(plant.C, float).reshape(1, -1), np.asarray(plant.A, float)
     exact = model_mod.qarray(Cp) @ model_mod.qarray(A)
     rounded = model_mod.qarray(Cp @ A)

@@ -12,7 +12,7 @@ from typing import Any
 
 import clarabel
 
-__all__ = ["ATTEMPTS", "FIRST", "REFINED", "SOLVER_LIMITS", "chain"]
+__all__ = ["ATTEMPTS", "FIRST", "REFINED", "SOLVER_LIMITS", "WIDER", "chain"]
 
 # Iteration caps: an infeasible or ill-posed weighting otherwise costs SCS its default 1e5
 # iterations (minutes); a solve that stops at the cap is just a failed proposal.
@@ -85,9 +85,22 @@ REFINED: tuple[float, str, dict[str, Any]] = (
     "CLARABEL",
     {"equilibrate_enable": False, **_DEFAULTS},
 )
-#: (relative safety margin, solver, solver options) tried in turn after :data:`FIRST` and
-#: :data:`REFINED` until one solves; an answer of these that the float screen refuses ends the
-#: attempts.
+#: Where :data:`REFINED`'s answer is refused too (its float check positive: the solver's
+#: feasibility tolerance, 1e-8 relative to its own scaling, ate the 1e-9 margin), the same
+#: solve at ten times the margin. Measured on the two-mode plant above, where the answers of
+#: the first two violated their inequalities by 1.9e-10 to 5.4e-9 (each refused by the exact
+#: check, see :data:`~workbench.worstcase.certify.adaptive.dissipation.VIOLATION`): mrac at dbar
+#: 1 is certified at 0.3211157 (null before; 0.3217229 before the model kept only its reachable
+#: states) and ``mrac_smc`` at 0.2383798 (was 0.2557965). The paper study's eight adaptive
+#: certificates are the same bit for bit.
+WIDER: tuple[float, str, dict[str, Any]] = (
+    1e-8,
+    "CLARABEL",
+    {"equilibrate_enable": False, **_DEFAULTS},
+)
+#: (relative safety margin, solver, solver options) tried in turn after :data:`FIRST`,
+#: :data:`REFINED` and :data:`WIDER` until one solves; an answer of these that the float screen
+#: refuses ends the attempts.
 ATTEMPTS: tuple[tuple[float, str, dict[str, Any]], ...] = (
     (1e-9, "CLARABEL", {"equilibrate_enable": True, **_DEFAULTS}),
     (1e-11, "CLARABEL", {"equilibrate_enable": True, **_DEFAULTS}),
@@ -101,5 +114,5 @@ def chain(quick: bool) -> tuple[tuple[tuple[float, str, dict[str, Any]], ...], i
     equilibrated ones ends the chain). *quick*: only the first of :data:`ATTEMPTS` after them.
     Read at each call, so that the settings are those of this module when the solve runs.
     """
-    unequilibrated = (FIRST, REFINED)
+    unequilibrated = (FIRST, REFINED, WIDER)
     return (*unequilibrated, *(ATTEMPTS[:1] if quick else ATTEMPTS)), len(unequilibrated)

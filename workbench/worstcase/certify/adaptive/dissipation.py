@@ -141,10 +141,16 @@ def state_coefficients(B: np.ndarray, PL: np.ndarray, alpha: float, horizon: flo
 
 SEGMENTS = 5
 
-#: Largest relative float violation of the inequalities an answer may have: well above
-#: rounding, far below the 1e-6 to 3e-5 of the "inaccurate" answers CLARABEL gives on the truth
-#: plant's windowed storages, which the exact check refuses.
-VIOLATION = 1e-8
+#: Largest relative float violation of the inequalities an answer may have: none. Every answer
+#: is solved at a safety margin (:mod:`~workbench.worstcase.certify.adaptive.attempts`), so a
+#: proven one shows a negative largest eigenvalue in floats too; one whose float check is
+#: positive, however slightly, is what the exact check refuses. Measured on the two-mode plant
+#: of ``tests/worstcase/certify/adaptive/test_model.py`` (mrac at dbar 1): the 12 answers that a
+#: screen at 1e-8 had let through with a positive violation (1.9e-10 to 5.4e-9) all failed the
+#: exact check, and since the exact check decides only the chosen claim, each of them cost a
+#: whole candidate (the certificate was null). The 1e-6 to 3e-5 of the "inaccurate" answers
+#: CLARABEL gives on the truth plant's windowed storages are refused as before.
+VIOLATION = 0.0
 
 
 def node_values(lam: Any, nu: Any, U2: Any, X2: Any, horizon: Any) -> list[Any]:
