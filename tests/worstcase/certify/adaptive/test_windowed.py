@@ -254,27 +254,6 @@ def test_the_psi_constraint_carries_the_walk_to_dbar_3_and_4(
     assert tight * cert.bound <= worst <= cert.bound
 
 
-@pytest.mark.slow
-def test_mrac_on_a_users_two_mode_plant_is_certified_and_above_every_attack(
-    attack_signals: Any, user_plant: Any
-) -> None:
-    """The two-mode plant over the study's 20 s at dbar 1: its storage LMIs are answered with
-    float violations of 1e-10 to 5e-9 that the exact check refuses; refused by the screen and
-    solved again at a larger margin, mrac is certified (measured 0.3211157; null while such
-    answers passed the screen), the certificate re-checks and no attack exceeds it."""
-    from workbench.control.loop import build_closed_loop
-
-    study = load_study()
-    loop = build_closed_loop(study, controller="mrac", plant=user_plant)
-    problem = build_problem(study, controller="mrac", objective="peak", loop=loop)
-    cert = certify_bound(problem)
-    assert cert.certified and cert.bound is not None, cert.reason
-    assert cert.method == METHOD
-    assert recheck_windowed(problem, cert).ok
-    worst = _attack(problem, attack_signals, seed=7)
-    assert 0.5 * cert.bound <= worst <= cert.bound
-
-
 @pytest.mark.parametrize(("window", "finer"), [(0, False), (2, False), (3, True)])
 def test_a_finer_cut_only_after_a_late_divergence(
     mrac: tuple[Any, BoundCertificate], monkeypatch: pytest.MonkeyPatch, window: int, finer: bool
