@@ -74,12 +74,12 @@ _DEFAULTS: dict[str, Any] = {
 #: Where :data:`FIRST` fails, the same unequilibrated solve with CLARABEL's defaults (the first
 #: solve before FIRST was unrefined). On badly conditioned storages the unrefined solve at the
 #: small regularisation stops with a ``NumericalError`` after about three iterations. Measured
-#: on the two-mode plant of ``tests/worstcase/certify/adaptive/test_model.py`` (the paper's
-#: controller on a plant with a second mode at 30 rad/s), where FIRST fails on nearly every
-#: storage LMI: its bounds are those of the settings before, bit for bit (``mrac_smc``
-#: 0.2384334, mrac 0.3217229 at dbar 1), at 18 % more time (47.7 s against 40.4 s and 30.2 s
-#: against 25.6 s, back to back, one solver thread). On the paper study, its truth plant and
-#: the coverage designs it is rarely needed.
+#: on the two-mode plant ``user_plant`` of ``tests/worstcase/certify/adaptive/conftest.py``
+#: (the paper's controller on a plant with a second mode at 30 rad/s), where FIRST fails on
+#: nearly every storage LMI: its bounds are those of the settings before, bit for bit
+#: (``mrac_smc`` 0.2384334, mrac 0.3217229 at dbar 1), at 18 % more time (47.7 s against
+#: 40.4 s and 30.2 s against 25.6 s, back to back, one solver thread). On the paper study, its
+#: truth plant and the coverage designs it is rarely needed.
 REFINED: tuple[float, str, dict[str, Any]] = (
     1e-9,
     "CLARABEL",

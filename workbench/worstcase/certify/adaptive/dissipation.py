@@ -143,13 +143,14 @@ SEGMENTS = 5
 
 #: Largest relative float violation of the inequalities an answer may have: none. Every answer
 #: is solved at a safety margin (:mod:`~workbench.worstcase.certify.adaptive.attempts`), so a
-#: proven one shows a negative largest eigenvalue in floats too; one whose float check is
+#: proven one shows no positive eigenvalue in floats either; one whose float check is
 #: positive, however slightly, is what the exact check refuses. Measured on the two-mode plant
-#: of ``tests/worstcase/certify/adaptive/test_model.py`` (mrac at dbar 1): the 12 answers that a
-#: screen at 1e-8 had let through with a positive violation (1.9e-10 to 5.4e-9) all failed the
-#: exact check, and since the exact check decides only the chosen claim, each of them cost a
-#: whole candidate (the certificate was null). The 1e-6 to 3e-5 of the "inaccurate" answers
-#: CLARABEL gives on the truth plant's windowed storages are refused as before.
+#: ``user_plant`` of ``tests/worstcase/certify/adaptive/conftest.py`` (mrac at dbar 1): the 12
+#: answers that a screen at 1e-8 had let through with a positive violation (1.9e-10 to 5.4e-9)
+#: all failed the exact check, and since the exact check decides only the chosen claim, each
+#: of them cost a whole candidate (the certificate was null). The 1e-6 to 3e-5 of the
+#: "inaccurate" answers CLARABEL gives on the truth plant's windowed storages are refused as
+#: before.
 VIOLATION = 0.0
 
 
