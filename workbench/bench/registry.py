@@ -27,6 +27,7 @@ BENCHMARKS: dict[str, str] = {
     "certified_bounds": "workbench.bench.certified:certified_bounds",
     "certified_coverage": "workbench.bench.coverage:certified_coverage",
     "certified_region": "workbench.bench.region:certified_region",
+    "certified_plants": "workbench.bench.plants:certified_plants",
     "validated_l1": "workbench.bench.worstcase:validated_l1",
     "prove": "workbench.bench.verify:prove_speed",
     "run_end_to_end": "workbench.bench.run:bench_run_end_to_end",

@@ -174,39 +174,17 @@ def test_on_a_badly_scaled_plant_only_proven_answers_pass_the_screen(
     assert solved >= 3  # measured: four of the six (the other two refused by every attempt)
 
 
-def _two_mode_plant(rng: np.random.Generator) -> Any:
-    """A random two-mode plant near the conftest's (modes near 8 and 30 rad/s, light damping),
-    in a random non-modal realisation."""
-    import control
-
-    from workbench.plant.model import Plant
-
-    w1, w2 = rng.uniform(6.0, 10.0), rng.uniform(25.0, 35.0)
-    z1, z2 = rng.uniform(0.005, 0.02, 2)
-    modal = control.ss(
-        [
-            [0, 1, 0, 0],
-            [-(w1**2), -2 * z1 * w1, 0, 0],
-            [0, 0, 0, 1],
-            [0, 0, -(w2**2), -2 * z2 * w2],
-        ],
-        [[0], [-0.3], [0], [0.2]],
-        [[-2, 0, 0.7, 0]],
-        [[0]],
-    )
-    T = np.eye(4) + rng.uniform(-0.3, 0.3, (4, 4)) * (rng.random((4, 4)) < 0.4)
-    return Plant.from_statespace(control.similarity_transform(modal, T), name="design")
-
-
 def test_on_random_two_mode_plants_the_screen_passes_only_proven_answers(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """Property: on random two-mode plants (both adaptive loops, every regressor and sign, one
-    storage piece over 20 s), every answer of every solver attempt that the float screen passes
+    """Property: on random two-mode plants (drawn as ``workbench bench --only certified_plants``
+    draws them; both adaptive loops, every regressor and sign, one storage piece over 20 s),
+    every answer of every solver attempt that the float screen passes
     is proven by the exact check. Measured: 60 answers pass it, all proven; with the screen at
     1e-8 instead, 67 passed it and 19 of them failed the exact check."""
     from fractions import Fraction
 
+    from workbench.bench.plants import plant_from, two_mode_plant
     from workbench.control.loop import build_closed_loop
     from workbench.study.model import load_study
     from workbench.worstcase.certify.adaptive.model import build_model
@@ -217,7 +195,7 @@ def test_on_random_two_mode_plants_the_screen_passes_only_proven_answers(
     checked = 0
     answers: list[Any] = []  # every attempt's answer of the solve under way
     for _ in range(6):
-        plant = _two_mode_plant(rng)
+        plant = plant_from(two_mode_plant(rng))
         for controller, c in (("mrac", Fraction(0)), ("mrac_smc", Fraction(9, 10))):
             model = build_model(build_closed_loop(study, controller=controller, plant=plant), c)
             if isinstance(model, Failed):
