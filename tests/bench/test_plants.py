@@ -91,7 +91,9 @@ def test_the_benchmark_is_registered() -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("controller", CONTROLLERS)
-def test_a_point_is_searched_and_certified_above_what_the_search_found(controller: str) -> None:
+def test_a_plant_point_is_searched_and_certified_above_what_the_search_found(
+    controller: str,
+) -> None:
     from workbench.study.model import load_study, with_overrides
 
     study = with_overrides(load_study(), {"worstcase.horizon": 2.5, "worstcase.grid": 0.01})
