@@ -90,11 +90,12 @@ def test_the_benchmark_is_registered() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("controller", CONTROLLERS)
-def test_a_plant_point_is_searched_and_certified_above_what_the_search_found(
-    controller: str,
-) -> None:
+def test_a_plant_point_is_searched_and_certified_above_what_the_search_found() -> None:
+    """One point for real, on a short horizon (both loops on the full horizon: the slow tests
+    of ``tests/worstcase/certify/adaptive/test_user_plant.py``)."""
     from workbench.study.model import load_study, with_overrides
+
+    controller = CONTROLLERS[1]  # mrac_smc: the compensator's remainder and the c scan too
 
     study = with_overrides(load_study(), {"worstcase.horizon": 2.5, "worstcase.grid": 0.01})
     (params,) = plant_parameters(1, seed=7)
