@@ -57,17 +57,10 @@ def storage_model() -> tuple[Any, np.ndarray, float]:
 
 @pytest.fixture(scope="session")
 def user_plant() -> Any:
-    """A two-mode plant built with python-control (modes at 8 and 30 rad/s), in a non-modal
-    realisation (so that the float product C_p A_p is not the exact one)."""
-    import control
+    """A two-mode plant built with python-control (modes at 8 and 30 rad/s, damping 0.01), in a
+    non-modal realisation (so that the float product C_p A_p is not the exact one); built as
+    ``workbench bench --only certified_plants`` builds its plants."""
+    from workbench.bench.plants import plant_from
 
-    from workbench.plant.model import Plant
-
-    modal = control.ss(
-        [[0, 1, 0, 0], [-64, -0.16, 0, 0], [0, 0, 0, 1], [0, 0, -900, -0.6]],
-        [[0], [-0.3], [0], [0.2]],
-        [[-2, 0, 0.7, 0]],
-        [[0]],
-    )
-    T = np.array([[1.0, 0.1, 0.0, 0.3], [0.0, 1.0, 0.0, 0.0], [0.2, 0.0, 1.0, 0.1], [0, 0, 0, 1]])
-    return Plant.from_statespace(control.similarity_transform(modal, T), name="design")
+    T = [[1.0, 0.1, 0.0, 0.3], [0.0, 1.0, 0.0, 0.0], [0.2, 0.0, 1.0, 0.1], [0, 0, 0, 1]]
+    return plant_from({"w": [8.0, 30.0], "zeta": [0.01, 0.01], "T": T})
