@@ -109,7 +109,15 @@ from workbench.worstcase.certify.certificate import (
 if TYPE_CHECKING:
     from workbench.worstcase.certify.adaptive.windowed.constraint import PsiConstraint
 
-__all__ = ["ASSUMPTIONS", "METHOD", "WindowFailed", "Windowed", "envelope_sum", "windowed_map"]
+__all__ = [
+    "ASSUMPTIONS",
+    "METHOD",
+    "WindowFailed",
+    "Windowed",
+    "envelope_sum",
+    "inside",
+    "windowed_map",
+]
 
 METHOD = "windowed_excursion"
 
@@ -179,9 +187,10 @@ def _max(a: Any, b: Any) -> Any:
     return a.max(b) if isinstance(a, arb) else max(a, b)
 
 
-def _inside(assumed: Any, rows: list[list[Any]], na: int, ball: bool) -> bool:
-    """Whether every claimed excursion of *rows* is at most the *assumed* one (exactly, on
-    balls: the claims and the assumed bounds are floats, each the rational it represents)."""
+def inside(assumed: Any, rows: Any, na: int, ball: bool = False) -> bool:
+    """Whether every claimed excursion of *rows* (the first *na* entries of each) is at most the
+    *assumed* one (exactly, on balls: the claims and the assumed bounds are floats, each the
+    rational it represents)."""
     for k, row in enumerate(rows):
         for j in range(na):
             bound = float(assumed[k][j])
@@ -224,7 +233,7 @@ def windowed_map(
     def output(name: str, U: list[list[Any]], k: int) -> Any:
         return envelope_sum(w.chunks[name], U, k, zero, None if w.corr is None else w.corr[name])
 
-    if w.constraint is not None and not _inside(w.constraint.assumed, rows, na, ball):
+    if w.constraint is not None and not inside(w.constraint.assumed, rows, na, ball):
         # the multipliers hold only while the excursion stays inside the assumed one
         inf: Any = arb("inf") if ball else math.inf
         return [[inf] * (na + 2) for _ in range(W)], {

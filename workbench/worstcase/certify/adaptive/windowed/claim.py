@@ -20,6 +20,7 @@ from workbench.worstcase.certify.adaptive.excursion import Rates, rho_of
 from workbench.worstcase.certify.adaptive.windowed.argument import (
     Windowed,
     WindowFailed,
+    inside,
     windowed_map,
 )
 from workbench.worstcase.certify.adaptive.windowed.constraint import forms, propose
@@ -126,6 +127,20 @@ def _solve_rates(
     return rates
 
 
+def _weights(model: Any, dbar: float, row: Any) -> np.ndarray:
+    """The storage LMIs' input weights ``(d, psi, r)`` from a claim's row ``(delta..., S, Psi)``
+    (its last window's, the envelope): ``dbar``, ``Psi`` and the remainder's bound at ``S``."""
+    na = len(model.active)
+    return np.array([dbar, row[na + 1], float(rho_of(model, float(row[na]), ball=False))])
+
+
+def _scales(model: Any, alpha: float, T: float) -> tuple[float, float]:
+    r"""What the searches of one model share: the scale of theta, ``1 + max |theta(0)|`` (an
+    excursion above ten times it counts as diverging, :func:`_iterate`), and the state bound's
+    factor :math:`(1 - e^{-\alpha T})/\alpha`."""
+    return 1.0 + float(np.max(np.abs(model.theta0))), (1 - math.exp(-alpha * T)) / alpha
+
+
 Claim = tuple[Windowed, list[list[float]], dict[str, Any], np.ndarray, float]
 
 
@@ -171,8 +186,7 @@ def claim_at(
     if seed is not None and not plain:
         return constrained(problem, (w, seed, {}, PL, alpha), grow=SEED_GROWTHS)
     solver = RateSolver(model, PL, horizon=T, segments=windows)
-    scale = 1.0 + float(np.max(np.abs(model.theta0)))
-    tau = (1 - math.exp(-alpha * T)) / alpha
+    scale, tau = _scales(model, alpha, T)
     best: tuple[dict, list[list[float]], float] | None = None
     why: Failed | None = None
     U = np.array([dbar, 1e-2 * dbar, 0.0])
@@ -197,9 +211,7 @@ def claim_at(
         best = (rates, got, Y)
         if gained is not None and gained < STOP_GAIN:
             break  # the next round would gain less than KEEP (measured: see STOP_GAIN)
-        na = len(model.active)
-        last = got[-1]
-        U = np.array([dbar, last[na + 1], float(rho_of(model, last[na], ball=False))])
+        U = _weights(model, dbar, got[-1])  # the fixed point is non-decreasing
     if best is None:
         failed = why or Failed(DIVERGES, "windowed fixed point does not close")
         if seed is None or failed.status == SOLVER_FAILED:
@@ -255,15 +267,13 @@ def constrained(problem: WorstCaseProblem, got: Claim, grow: int = 0) -> Claim |
     model, dbar, T = base.model, float(problem.dbar), float(problem.horizon)
     na = len(model.active)
     solver = RateSolver(model, PL, horizon=T, segments=base.windows)
-    scale = 1.0 + float(np.max(np.abs(model.theta0)))
-    tau = (1 - math.exp(-alpha * T)) / alpha
+    scale, tau = _scales(model, alpha, T)
     best: tuple[Windowed, list[list[float]], float] | None = None
     why: Failed = Failed(DIVERGES, "the constrained windowed fixed point does not close")
     for _solve in range(CONSTRAINED_ROUNDS + grow):
         cons = propose(base, seed, dbar)
         w = replace(base, rates={}, constraint=cons)
-        last = np.maximum.accumulate(np.asarray(seed, float), axis=0)[-1]
-        U = np.array([dbar, last[na + 1], float(rho_of(model, float(last[na]), ball=False))])
+        U = _weights(model, dbar, np.maximum.accumulate(np.asarray(seed, float), axis=0)[-1])
         X = tau * float(np.dot(base.bnorm, U))
         rates = _solve_rates(w, solver, U, X, forms(model, cons, exact=False))
         if isinstance(rates, Failed):
@@ -280,8 +290,7 @@ def constrained(problem: WorstCaseProblem, got: Claim, grow: int = 0) -> Claim |
                 seed = [[v * SEED_GROWTH for v in row] for row in seed]
                 continue
             break
-        arr = np.maximum.accumulate(np.asarray(fixed, float), axis=0)[:, :na]
-        if np.all(arr <= cons.assumed):
+        if inside(cons.assumed, np.maximum.accumulate(np.asarray(fixed, float), axis=0), na):
             Y = max(windowed_map(w, fixed, dbar, ball=False)[1]["Y"])
             if best is not None and Y >= best[2] * (1 - KEEP):
                 break
