@@ -74,8 +74,8 @@ def test_a_fallback_solves_with_clarabels_defaults(
     solver: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Where FIRST fails, REFINED (unequilibrated, as FIRST) solves with CLARABEL's defaults,
-    not FIRST's settings, then WIDER (the same at a larger margin); then the equilibrated chain,
-    also with the defaults. The settings are
+    not FIRST's settings, then WIDER (the same at a larger margin); then the attempts in
+    balanced coordinates and the equilibrated chain, also with the defaults. The settings are
     read from the solver object CLARABEL is built with."""
     import clarabel
 
@@ -110,10 +110,13 @@ def test_a_fallback_solves_with_clarabels_defaults(
         return attempt
 
     defaults = {"refinement": True, "regularisation": 1e-8}
+    balanced = attempts.BALANCED
     for skip, equilibrate in (
         ((attempts.FIRST,), False),
         ((attempts.FIRST, attempts.REFINED), False),  # WIDER: REFINED's at a larger margin
-        ((attempts.FIRST, attempts.REFINED, attempts.WIDER), True),
+        # in balanced coordinates: FIRST's and REFINED's settings, then REFINED's at 1e-7
+        ((attempts.FIRST, attempts.REFINED, attempts.WIDER), False),
+        ((attempts.FIRST, attempts.REFINED, attempts.WIDER, balanced[2]), True),
     ):
         used.clear()
         monkeypatch.setattr(rs, "_attempt", refuse(skip))

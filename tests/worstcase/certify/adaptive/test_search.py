@@ -296,7 +296,8 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     """The first solve runs CLARABEL without its equilibration and unrefined; an answer that the
     float screen refuses there is solved again unequilibrated with CLARABEL's refinement, whose
     answer is kept and passes the exact check; one refused there too is solved so once more at
-    a larger margin (WIDER), then goes to the equilibrated chain. With *quick*, one attempt of
+    a larger margin (WIDER), then in balanced coordinates (BALANCED: unrefined, refined, refined
+    at 1e-7, equilibrated), then goes to the equilibrated chain. With *quick*, one attempt of
     that chain follows at most."""
     from workbench.worstcase.certify.adaptive import storage_program
     from workbench.worstcase.certify.adaptive.dissipation import (
@@ -353,11 +354,14 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     assert again is not None and check_rate(model, nm, 1, *again, PL, problem.horizon)
     monkeypatch.setattr(RateSolver, "violation", lambda *_a: 1.0)  # every answer refused
     asked.clear()
+    assert solver.balancing is not None
+    balanced = [first, refined, refined, equilibrated]  # refined twice: at 1e-9 and 1e-7
     assert solver.solve(nm, 1, U, 0.1, quick=True) is None
-    assert asked == [first, refined, refined, equilibrated] and solver.violated == 1.0
+    assert asked == [first, refined, refined, *balanced, equilibrated]
+    assert solver.violated == 1.0
     asked.clear()
     assert solver.solve(nm, 1, U, 0.1) is None  # the chain stops at its first refused answer
-    assert asked == [first, refined, refined, equilibrated]  # refined twice: WIDER
+    assert asked == [first, refined, refined, *balanced, equilibrated]  # refined twice: WIDER
 
 
 def test_flint_and_fractions_rechecks_agree_on_real_and_tampered_multipliers(

@@ -12,7 +12,7 @@ from typing import Any
 
 import clarabel
 
-__all__ = ["ATTEMPTS", "FIRST", "REFINED", "SOLVER_LIMITS", "WIDER", "chain"]
+__all__ = ["ATTEMPTS", "BALANCED", "FIRST", "REFINED", "SOLVER_LIMITS", "WIDER", "Attempt", "chain"]
 
 # Iteration caps: an infeasible or ill-posed weighting otherwise costs SCS its default 1e5
 # iterations (minutes); a solve that stops at the cap is just a failed proposal.
@@ -98,21 +98,49 @@ WIDER: tuple[float, str, dict[str, Any]] = (
     "CLARABEL",
     {"equilibrate_enable": False, **_DEFAULTS},
 )
-#: (relative safety margin, solver, solver options) tried in turn after :data:`FIRST`,
-#: :data:`REFINED` and :data:`WIDER` until one solves; an answer of these that the float screen
-#: refuses ends the attempts.
+_EQUILIBRATED: dict[str, Any] = {"equilibrate_enable": True, **_DEFAULTS}
+#: Where :data:`FIRST`, :data:`REFINED` and :data:`WIDER` fail or are refused: CLARABEL in the
+#: balanced coordinates of :mod:`~workbench.worstcase.certify.adaptive.balance` (the answer
+#: mapped back, then screened and checked in the model's own), FIRST's and REFINED's settings,
+#: REFINED's at the margin 1e-7, and the equilibrated solve. Measured on two of the six random
+#: two-mode plants of ``workbench bench --only certified_plants``, whose storage LMIs CLARABEL
+#: answers in the model's coordinates with a ``NumericalError`` or with violations of 1e-9 to
+#: 1e-3 at every margin and setting (the controllability Gramians of all six frozen loops have
+#: condition numbers of 2e7 to 2e8): in balanced coordinates it solves them (the first LMI of
+#: mrac on the plant of index 4 at the margins 1e-9 to 1e-6, equilibrated or not: 20 to 26
+#: iterations, every answer proven). On the paper study these attempts are reached by 3 of
+#: about 950 storage LMIs of its eight adaptive certificates, which are the same bit for bit.
+BALANCED: tuple[tuple[float, str, dict[str, Any]], ...] = (
+    FIRST,
+    REFINED,
+    (1e-7, "CLARABEL", {"equilibrate_enable": False, **_DEFAULTS}),
+    (1e-9, "CLARABEL", _EQUILIBRATED),
+)
+#: (relative safety margin, solver, solver options) tried in turn after the attempts above
+#: until one solves; an answer of these that the float screen refuses ends the attempts.
 ATTEMPTS: tuple[tuple[float, str, dict[str, Any]], ...] = (
-    (1e-9, "CLARABEL", {"equilibrate_enable": True, **_DEFAULTS}),
-    (1e-11, "CLARABEL", {"equilibrate_enable": True, **_DEFAULTS}),
+    (1e-9, "CLARABEL", _EQUILIBRATED),
+    (1e-11, "CLARABEL", _EQUILIBRATED),
     (1e-9, "SCS", {}),
 )
 
+#: One attempt of :func:`chain`: margin, solver, options, and whether it solves in balanced
+#: coordinates.
+Attempt = tuple[float, str, dict[str, Any], bool]
 
-def chain(quick: bool) -> tuple[tuple[tuple[float, str, dict[str, Any]], ...], int]:
-    """The attempts of one storage LMI, in order, and how many of them come first unequilibrated
-    (an answer of those that the float screen refuses falls back to the next attempt; one of the
-    equilibrated ones ends the chain). *quick*: only the first of :data:`ATTEMPTS` after them.
-    Read at each call, so that the settings are those of this module when the solve runs.
+
+def chain(quick: bool, balanced: bool = True) -> tuple[tuple[Attempt, ...], int]:
+    """The attempts of one storage LMI, in order, and how many of them come first (an answer of
+    those that the float screen refuses falls back to the next attempt; one of the later ones,
+    equilibrated in the model's coordinates, ends the chain): :data:`FIRST`, :data:`REFINED`,
+    :data:`WIDER`, then :data:`BALANCED` (without *balanced*: none of them, where the model has
+    no balancing transformation), then :data:`ATTEMPTS`. *quick*: only the first of
+    :data:`ATTEMPTS` after the others. Read at each call, so that the settings are those of this
+    module when the solve runs.
     """
-    unequilibrated = (FIRST, REFINED, WIDER)
-    return (*unequilibrated, *(ATTEMPTS[:1] if quick else ATTEMPTS)), len(unequilibrated)
+    soft = (
+        *((a[0], a[1], a[2], False) for a in (FIRST, REFINED, WIDER)),
+        *((a[0], a[1], a[2], True) for a in (BALANCED if balanced else ())),
+    )
+    later = tuple((a[0], a[1], a[2], False) for a in (ATTEMPTS[:1] if quick else ATTEMPTS))
+    return (*soft, *later), len(soft)

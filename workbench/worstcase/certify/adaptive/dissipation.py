@@ -62,7 +62,7 @@ from flint import fmpq, fmpq_mat
 from workbench.runtime.lru import kept
 from workbench.runtime.threads import on_threads, solver_threads
 from workbench.verify.exact import definiteness, qmat, qnum, sym
-from workbench.worstcase.certify.adaptive import attempts
+from workbench.worstcase.certify.adaptive import attempts, balance
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel
 from workbench.worstcase.certify.adaptive.storage_data import SOLVED, StorageShape
 from workbench.worstcase.certify.adaptive.storage_program import (
@@ -224,6 +224,10 @@ class RateSolver:
         self.horizon = horizon
         self._A, self._B = np.asarray(A, float), np.asarray(B, float)
         self.shape = storage_shape(n, m, N)
+        #: the balanced coordinates some attempts solve in (None: the model has none)
+        self.balancing = balance.balancing(
+            self._A, self._B, np.vstack([C for C, _ in model.outputs_f.values()])
+        )
 
     def _forms(self, forms: np.ndarray | None) -> np.ndarray | None:
         """*forms* as floats, checked to have one ``(n + m) x (n + m)`` form per piece."""
@@ -302,11 +306,13 @@ class RateSolver:
         h = self.horizon / self.N
         given = Weights(h * weights, float(X) ** 2)
         violated: float | None = None
-        tried, unequilibrated = attempts.chain(quick)
+        tried, soft = attempts.chain(quick, self.balancing is not None)
         if forms is not None:  # the constrained LMIs are solved by CLARABEL alone
             tried = tuple(a for a in tried if a[1] == "CLARABEL")
-        for i, (rel, solver, options) in enumerate(tried):
-            got = self._attempt(slot, given, M, used, rel * scale, solver, options, forms=forms)
+        for i, (rel, solver, options, balanced) in enumerate(tried):
+            got = self._attempt(
+                slot, given, M, used, rel * scale, solver, options, forms=forms, balanced=balanced
+            )
             if got is None:
                 continue
             P, lam, nu, *mu = got  # mu only with a constraint
@@ -315,10 +321,10 @@ class RateSolver:
                 return got, violated
             # an inaccurate answer that the exact check would refuse: refuse it here, at the
             # cost of a few eigenvalues instead of the validated re-check's seconds; after a
-            # refused unequilibrated answer the next attempt follows, while the equilibrated
-            # chain ends at its first refused answer
+            # refused answer of the first attempts the next attempt follows, while the
+            # equilibrated chain in the model's coordinates ends at its first refused answer
             violated = violation
-            if i >= unequilibrated:
+            if i >= soft:
                 return None, violated
         return None, violated
 
@@ -332,19 +338,27 @@ class RateSolver:
         solver: str,
         options: dict[str, Any],
         forms: np.ndarray | None = None,
+        balanced: bool = False,
     ) -> tuple[np.ndarray, ...] | None:
-        """One solve at the safety *margin*, rounded outward a little; None when it fails."""
+        """One solve at the safety *margin*, rounded outward a little; None when it fails.
+        *balanced*: CLARABEL solves in the coordinates of :attr:`balancing` (the margin scaled
+        with the quadratic form there), and the storages are mapped back."""
         mu = None
         if solver == "CLARABEL":
             shape = self.shape if forms is None else storage_shape(self.n, self.m, self.N, True)
+            A, B, PL, Mc, Gc, inner = self._A, self._B, self.PL, M, forms, margin
+            T = self.balancing if balanced else None
+            if T is not None:
+                A, B, PL, Mc, Gc = balance.transform(T, A, B, PL, M, forms)
+                inner = margin * float(np.max(np.abs(Mc))) / max(1e-30, float(np.max(np.abs(M))))
             data = shape.data(
-                self._A, self._B, self.PL, self.N / self.horizon, M, given.hweights, given.X2,
-                margin, forms,
-            )  # fmt: skip
+                A, B, PL, self.N / self.horizon, Mc, given.hweights, given.X2, inner, Gc
+            )
             sol = shape.solve(data, {**attempts.SOLVER_LIMITS[solver], **options})
             if sol.status not in SOLVED:
                 return None
-            P_raw, lam, nu, mu = sol.P, sol.lam, sol.nu, sol.mu
+            P_raw = sol.P if T is None else balance.restore(T, sol.P)
+            lam, nu, mu = sol.lam, sol.nu, sol.mu
         else:
             got = self._program(slot).solve(given, M, margin, solver, options)
             if got is None:

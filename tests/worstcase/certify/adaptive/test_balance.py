@@ -1,0 +1,132 @@
+"""Balanced coordinates for the storage LMIs: the transformation balances (both Gramians equal
+and diagonal), a storage of the new coordinates mapped back satisfies the model's inequalities
+exactly when it satisfies the new ones, and on a plant whose storage LMI CLARABEL cannot solve in
+the model's coordinates it solves in balanced ones, with an answer the exact check proves."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from workbench.worstcase.certify.adaptive import attempts, balance
+from workbench.worstcase.certify.adaptive import dissipation as ds
+
+
+def _stable(rng: np.random.Generator, n: int) -> np.ndarray:
+    A = rng.normal(size=(n, n))
+    return A - (np.max(np.linalg.eigvals(A).real) + 0.3) * np.eye(n)
+
+
+def test_the_transformation_makes_both_gramians_the_same_diagonal() -> None:
+    """Second computation: the Gramians of the transformed system, solved afresh, are equal and
+    diagonal (Moore's balanced realisation), to the Lyapunov solver's accuracy."""
+    rng = np.random.default_rng(3)
+    for n, m, p in ((4, 2, 1), (7, 3, 4)):
+        A, B, C = _stable(rng, n), rng.normal(size=(n, m)), rng.normal(size=(p, n))
+        T = balance.balancing(A, B, C)
+        assert T is not None
+        Ti = np.linalg.inv(T)
+        Ab, Bb, Cb = Ti @ A @ T, Ti @ B, C @ T
+        Wc = sla.solve_continuous_lyapunov(Ab, -Bb @ Bb.T)
+        Wo = sla.solve_continuous_lyapunov(Ab.T, -Cb.T @ Cb)
+        size = float(np.max(np.abs(Wc)))
+        assert np.max(np.abs(Wc - Wo)) <= 1e-8 * size
+        assert np.max(np.abs(Wc - np.diag(np.diag(Wc)))) <= 1e-8 * size
+        assert np.all(np.diag(Wc) > 0)
+
+
+def test_no_transformation_for_an_unstable_or_unreached_system() -> None:
+    A = np.diag([-1.0, 0.5])
+    assert balance.balancing(A, np.ones((2, 1)), np.ones((1, 2))) is None
+    # the second state is reached by no input: its Gramian is singular
+    A = np.diag([-1.0, -2.0])
+    assert balance.balancing(A, np.array([[1.0], [0.0]]), np.ones((1, 2))) is None
+
+
+def test_a_storage_mapped_back_satisfies_the_congruent_inequality() -> None:
+    """For any storage P_xi: the model's LMI block at T^-T P_xi T^-1 is diag(T, I)^-T times
+    the balanced block at P_xi times diag(T, I)^-1 (the same eigenvalue signs), computed both
+    ways."""
+    rng = np.random.default_rng(5)
+    n, m = 5, 3
+    A, B, C = _stable(rng, n), rng.normal(size=(n, m)), rng.normal(size=(2, n))
+    PL = np.eye(n)
+    M = rng.normal(size=(n + m, n + m))
+    M = M + M.T
+    forms = np.array([M * 0.5, -M])
+    T = balance.balancing(A, B, C)
+    assert T is not None
+    Ab, Bb, PLb, Mb, Gb = balance.transform(T, A, B, PL, M, forms)
+    assert Gb is not None
+    Pb = rng.normal(size=(2, n, n))
+    Pb = Pb + np.swapaxes(Pb, 1, 2)
+    P = balance.restore(T, Pb)
+    lam = rng.uniform(0.1, 1.0, m)
+    E = sla.block_diag(T, np.eye(m))
+    Ei = np.linalg.inv(E)
+
+    def block(
+        A_: np.ndarray, B_: np.ndarray, Pj: np.ndarray, dP: np.ndarray, M_: np.ndarray
+    ) -> Any:
+        return np.block([[dP + A_.T @ Pj + Pj @ A_, Pj @ B_], [B_.T @ Pj, -np.diag(lam)]]) + M_
+
+    model_block = block(A, B, P[0], P[1] - P[0], M)
+    balanced_block = block(Ab, Bb, Pb[0], Pb[1] - Pb[0], Mb)
+    size = float(np.max(np.abs(model_block)))
+    assert np.max(np.abs(model_block - Ei.T @ balanced_block @ Ei)) <= 1e-10 * size
+    assert np.max(np.abs(forms[1] - Ei.T @ Gb[1] @ Ei)) <= 1e-10 * float(np.max(np.abs(M)))
+    assert np.max(np.abs(PL - np.linalg.inv(T).T @ PLb @ np.linalg.inv(T))) <= 1e-10
+
+
+@pytest.fixture(scope="module")
+def hard_storage() -> tuple[Any, np.ndarray]:
+    """mrac on the random two-mode plant of index 4 of ``workbench bench --only
+    certified_plants`` (seed 7): its adaptive model and Lyapunov weight."""
+    from workbench.bench.plants import PLANTS, SEED, plant_from, plant_parameters
+    from workbench.control.loop import build_closed_loop
+    from workbench.study.model import load_study
+    from workbench.worstcase.certify.adaptive.model import build_model
+
+    plant = plant_from(plant_parameters(PLANTS, SEED)[4])
+    model = build_model(build_closed_loop(load_study(), controller="mrac", plant=plant))
+    PL, _ = ds.lyapunov_weight(model.Af)
+    return model, PL
+
+
+def test_a_storage_lmi_unsolved_in_the_models_coordinates_is_proven_in_balanced_ones(
+    hard_storage: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The first storage LMI of that plant's single fixed point (phi_1, sign +1, one piece over
+    20 s, the first round's weights): every attempt in the model's coordinates fails or is
+    refused by the float screen; the chain's attempts in balanced coordinates answer, and the
+    answer passes the exact check. Measured: every answer in the model's coordinates is a
+    NumericalError or violates its inequalities by 3e-4; in balanced ones the first attempt
+    gives no proven answer and the second (REFINED's settings) is proven."""
+    model, PL = hard_storage
+    horizon = 20.0
+    U, X = np.array([1.0, 0.01, 0.0]), 13.324317504239222
+    rs = ds.RateSolver(model, PL, horizon=horizon, segments=1)
+    assert rs.balancing is not None
+    real = rs._attempt
+    outcomes: list[tuple[bool, bool]] = []  # (balanced, proven answer)
+    M = ds.quadratic_form(model, "phi_1", exact=False)
+
+    def recording(*args: Any, **kwargs: Any) -> Any:
+        got = real(*args, **kwargs)
+        proven = got is not None and rs.violation(M, *got) <= ds.VIOLATION
+        if proven:
+            assert ds.check_rate(model, "phi_1", 1, *got, PL, horizon)
+        outcomes.append((bool(kwargs.get("balanced")), proven))
+        return got
+
+    monkeypatch.setattr(rs, "_attempt", recording)
+    got = rs.solve("phi_1", 1, U, X)
+    assert got is not None and ds.check_rate(model, "phi_1", 1, *got, PL, horizon)
+    assert outcomes[-1] == (True, True)  # the answer kept came from balanced coordinates
+    assert not any(proven for balanced, proven in outcomes if not balanced)
+    # and without the balanced attempts the chain gives no answer at all
+    monkeypatch.setattr(attempts, "BALANCED", ())
+    assert ds.RateSolver(model, PL, horizon=horizon, segments=1).solve("phi_1", 1, U, X) is None
