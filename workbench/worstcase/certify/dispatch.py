@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from workbench.control.loop import ADAPTIVE_CONTROLLERS
+from workbench.worstcase.certify.adaptive.attempts import remembered
 from workbench.worstcase.certify.adaptive.search import adaptive_bound
 from workbench.worstcase.certify.adaptive.windowed.search import windowed_bound
 from workbench.worstcase.certify.certificate import BoundCertificate
@@ -66,14 +67,15 @@ def _adaptive(problem: Any) -> BoundCertificate:
     on the finer window count
     (:data:`~workbench.worstcase.certify.adaptive.windowed.search.REFINE`)."""
     t0 = time.perf_counter()
-    single = adaptive_bound(problem)
-    t1 = time.perf_counter()
-    if single.certified and single.bound is not None:  # what the windowed search must beat
-        c = single.details.get("c")
-        first_c = None if c is None else float(Fraction(str(c)))
-        windowed = windowed_bound(problem, beat=float(single.bound), first_c=first_c)
-    else:
-        windowed = windowed_bound(problem, descend=True)
+    with remembered():  # both methods' storage LMIs begin where the other's were proven
+        single = adaptive_bound(problem)
+        t1 = time.perf_counter()
+        if single.certified and single.bound is not None:  # what the windowed search must beat
+            c = single.details.get("c")
+            first_c = None if c is None else float(Fraction(str(c)))
+            windowed = windowed_bound(problem, beat=float(single.bound), first_c=first_c)
+        else:
+            windowed = windowed_bound(problem, descend=True)
     return _tightest([single, windowed], [t1 - t0, time.perf_counter() - t1])
 
 

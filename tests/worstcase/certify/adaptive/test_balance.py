@@ -130,3 +130,75 @@ def test_a_storage_lmi_unsolved_in_the_models_coordinates_is_proven_in_balanced_
     # and without the balanced attempts the chain gives no answer at all
     monkeypatch.setattr(attempts, "BALANCED", ())
     assert ds.RateSolver(model, PL, horizon=horizon, segments=1).solve("phi_1", 1, U, X) is None
+
+
+def test_the_memory_moves_its_start_after_two_batches_and_back_after_one() -> None:
+    """The order rule by itself: the start moves to the earliest attempt that proved an answer
+    only after DEMOTE batches in a row proved none before it, back at once when an earlier one
+    proves, and the attempts before the start are still tried, last."""
+    memory = attempts.Memory()
+    assert attempts.DEMOTE == 2
+    assert memory.order(5) == [0, 1, 2, 3, 4]
+    memory.learn([3, None, 4], 5)
+    assert memory.start == 0  # one batch is not enough
+    memory.learn([None, 2, 4], 5)
+    assert memory.start == 2  # the earliest of both batches
+    assert memory.order(5) == [2, 3, 4, 0, 1]
+    memory.learn([None, None], 5)  # nothing proven: no information
+    memory.learn([7, 9], 5)  # proven only after the first attempts: no information either
+    assert memory.start == 2
+    memory.learn([3, 1], 5)  # an attempt before the start proved one
+    assert memory.start == 1 and memory.order(3) == [1, 2, 0]
+    assert memory.order(1) == [0]  # a shorter chain (no balanced attempts) starts at 0
+
+
+def test_remembered_scopes_one_memory_to_a_certificate() -> None:
+    assert attempts.memory() is None
+    with attempts.remembered() as outer:
+        outer.start = 3
+        with attempts.remembered() as inner:  # a certificate inside another shares its memory
+            assert inner is outer
+        assert attempts.memory() is outer
+    assert attempts.memory() is None
+    with attempts.remembered() as fresh:  # the next certificate starts afresh
+        assert fresh.start == 0
+
+
+def test_on_the_hard_plant_later_batches_begin_where_the_first_ones_were_proven(
+    hard_storage: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Three rounds of the six LMIs of that plant (one piece over 20 s) inside a certificate's
+    memory: the first two begin at FIRST and prove nothing before the balanced attempts; the
+    third begins at the earliest attempt that proved one, and every answer it returns still
+    passes the exact check. Outside a memory every solve is given no order (the chain's own)."""
+    model, PL = hard_storage
+    horizon = 20.0
+    U, X = np.array([1.0, 0.01, 0.0]), 13.324317504239222
+    rs = ds.RateSolver(model, PL, horizon=horizon, segments=1)
+    requests = [(phi, sign, False) for phi in model.phi_names() for sign in (1, -1)]
+    orders: list[Any] = []  # per request: the order of the first attempts it was given
+    proved: list[Any] = []  # per request: the index of the attempt that proved it
+    real = rs._solve
+
+    def spy(*args: Any) -> Any:
+        orders.append(args[-1])
+        got = real(*args)
+        proved.append(got[1])
+        return got
+
+    monkeypatch.setattr(rs, "_solve", spy)
+    with attempts.remembered() as memory:
+        for _ in range(2):
+            rs.solve_many(requests, U, X)
+        assert orders[0] == list(range(rs._soft))
+        assert memory.start >= 3 and min(i for i in proved if i is not None) == memory.start
+        orders.clear()
+        got = rs.solve_many(requests, U, X)
+        assert [o[0] for o in orders] == [memory.start] * len(requests)
+    for (phi, sign, _), (answer, _) in zip(requests, got, strict=True):
+        if answer is not None:
+            assert ds.check_rate(model, phi, sign, *answer, PL, horizon)
+    assert sum(answer is not None for answer, _ in got) == len(requests)  # measured: all six
+    orders.clear()
+    rs.solve_many(requests, U, X)  # outside a memory
+    assert orders == [None] * len(requests)

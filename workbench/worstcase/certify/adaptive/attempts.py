@@ -8,11 +8,30 @@ floats and then checked exactly, whichever attempt gave it.
 
 from __future__ import annotations
 
-from typing import Any
+import contextlib
+import functools
+from collections.abc import Callable, Iterator
+from contextvars import ContextVar
+from dataclasses import dataclass
+from typing import Any, ParamSpec, TypeVar
 
 import clarabel
 
-__all__ = ["ATTEMPTS", "BALANCED", "FIRST", "REFINED", "SOLVER_LIMITS", "WIDER", "Attempt", "chain"]
+__all__ = [
+    "ATTEMPTS",
+    "BALANCED",
+    "DEMOTE",
+    "FIRST",
+    "REFINED",
+    "SOLVER_LIMITS",
+    "WIDER",
+    "Attempt",
+    "Memory",
+    "chain",
+    "memory",
+    "remembered",
+    "remembering",
+]
 
 # Iteration caps: an infeasible or ill-posed weighting otherwise costs SCS its default 1e5
 # iterations (minutes); a solve that stops at the cap is just a failed proposal.
@@ -102,7 +121,9 @@ _EQUILIBRATED: dict[str, Any] = {"equilibrate_enable": True, **_DEFAULTS}
 #: Where :data:`FIRST`, :data:`REFINED` and :data:`WIDER` fail or are refused: CLARABEL in the
 #: balanced coordinates of :mod:`~workbench.worstcase.certify.adaptive.balance` (the answer
 #: mapped back, then screened and checked in the model's own), FIRST's and REFINED's settings,
-#: REFINED's at the margin 1e-7, and the equilibrated solve. Measured on two of the six random
+#: REFINED's at the margin 1e-7, and the equilibrated solve at 1e-9 and at 1e-7 (on ``mrac_smc``
+#: of the plant of index 4 below, the first LMIs that every other attempt refuses, by 4e-10 to
+#: 3e-7, pass at 1e-7 equilibrated: seven of seven tried). Measured on two of the six random
 #: two-mode plants of ``workbench bench --only certified_plants``, whose storage LMIs CLARABEL
 #: answers in the model's coordinates with a ``NumericalError`` or with violations of 1e-9 to
 #: 1e-3 at every margin and setting (the controllability Gramians of all six frozen loops have
@@ -115,6 +136,7 @@ BALANCED: tuple[tuple[float, str, dict[str, Any]], ...] = (
     REFINED,
     (1e-7, "CLARABEL", {"equilibrate_enable": False, **_DEFAULTS}),
     (1e-9, "CLARABEL", _EQUILIBRATED),
+    (1e-7, "CLARABEL", _EQUILIBRATED),
 )
 #: (relative safety margin, solver, solver options) tried in turn after the attempts above
 #: until one solves; an answer of these that the float screen refuses ends the attempts.
@@ -144,3 +166,90 @@ def chain(quick: bool, balanced: bool = True) -> tuple[tuple[Attempt, ...], int]
     )
     later = tuple((a[0], a[1], a[2], False) for a in (ATTEMPTS[:1] if quick else ATTEMPTS))
     return (*soft, *later), len(soft)
+
+
+#: Batches of storage LMIs in a row, each with no answer proven before the memory's start, after
+#: which a certificate's solves begin at the earliest attempt that proved one (:class:`Memory`).
+DEMOTE = 2
+
+
+@dataclass
+class Memory:
+    """Where one certificate's storage LMIs begin the first attempts of :func:`chain`.
+
+    On some plants the first attempts fail on nearly every storage LMI of a certificate (on a
+    random two-mode plant of ``workbench bench --only certified_plants``, FIRST failed on all
+    234 of ``mrac_smc``'s and the model's own coordinates proved 35, at 42 of the 100 s the
+    attempts took); they cost their time again at every LMI. After :data:`DEMOTE` batches
+    (:meth:`~workbench.worstcase.certify.adaptive.dissipation.RateSolver.solve_many`) in a row
+    in which no answer was proven before ``start``'s attempt, the next batches begin at the
+    earliest attempt that proved one, and the attempts before it follow after the others
+    (:meth:`order`): an LMI that only those solve is still solved, and the first batch
+    whose earliest proven answer comes from one of them moves ``start`` back.
+
+    Only the order changes, never what an answer must pass. Every batch's order follows from
+    the answers of the batches before it in the same certificate, so a certificate is the same
+    whatever ran before it in the process (:func:`remembered` scopes a memory to one).
+    """
+
+    start: int = 0
+    misses: int = 0
+    earliest: int | None = None
+
+    def order(self, soft: int) -> list[int]:
+        """The indices of the first *soft* attempts in the order to try them."""
+        start = self.start if self.start < soft else 0
+        return [*range(start, soft), *range(start)]
+
+    def learn(self, proved: list[int | None], soft: int) -> None:
+        """Update from one batch: the index of the attempt that proved each answer (None: not
+        proven, or proven by an attempt after the first *soft*)."""
+        got = [i for i in proved if i is not None and i < soft]
+        if not got:
+            return
+        lowest = min(got)
+        if lowest <= self.start:
+            self.start, self.misses, self.earliest = lowest, 0, None
+            return
+        self.misses += 1
+        self.earliest = lowest if self.earliest is None else min(self.earliest, lowest)
+        if self.misses >= DEMOTE:
+            self.start, self.misses, self.earliest = self.earliest, 0, None
+
+
+_MEMORY: ContextVar[Memory | None] = ContextVar("storage_attempt_memory", default=None)
+
+
+def memory() -> Memory | None:
+    """The memory of the certificate under way (None outside :func:`remembered`)."""
+    return _MEMORY.get()
+
+
+@contextlib.contextmanager
+def remembered() -> Iterator[Memory]:
+    """A fresh :class:`Memory` for the certificate computed inside, or the one already active
+    (a certificate computed inside another's shares its memory)."""
+    active = _MEMORY.get()
+    if active is not None:
+        yield active
+        return
+    token = _MEMORY.set(Memory())
+    try:
+        yield _MEMORY.get()  # type: ignore[misc]
+    finally:
+        _MEMORY.reset(token)
+
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
+
+def remembering(func: Callable[_P, _R]) -> Callable[_P, _R]:
+    """*func* (a certificate's search) run inside :func:`remembered`."""
+
+    @functools.wraps(func)
+    def wrapper(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        with remembered():
+            return func(*args, **kwargs)
+
+    return wrapper

@@ -228,6 +228,7 @@ class RateSolver:
         self.balancing = balance.balancing(
             self._A, self._B, np.vstack([C for C, _ in model.outputs_f.values()])
         )
+        self._soft = attempts.chain(False, self.balancing is not None)[1]
 
     def _forms(self, forms: np.ndarray | None) -> np.ndarray | None:
         """*forms* as floats, checked to have one ``(n + m) x (n + m)`` form per piece."""
@@ -276,14 +277,19 @@ class RateSolver:
         one a batch of that request alone gives, bit for bit.
         """
         forms = self._forms(forms)
+        memory = attempts.memory()
+        first = None if memory is None else memory.order(self._soft)
 
-        def answer(slot: int, request: Request) -> Answer:
+        def answer(slot: int, request: Request) -> tuple[Answer, int | None]:
             phi, sign, quick = request
-            return self._solve(slot, phi, sign, U, X, quick, forms)
+            return self._solve(slot, phi, sign, U, X, quick, forms, first)
 
         with warnings.catch_warnings():  # an inaccurate answer is screened and checked; the
             warnings.simplefilter("ignore")  # filters are the process's, so every thread's
-            return on_threads(requests, solver_threads(), lambda slot: slot, answer)
+            got = on_threads(requests, solver_threads(), lambda slot: slot, answer)
+        if memory is not None:  # after the batch: its order never depends on its own answers
+            memory.learn([proved for _, proved in got], self._soft)
+        return [a for a, _ in got]
 
     def _solve(
         self,
@@ -294,7 +300,11 @@ class RateSolver:
         X: float,
         quick: bool,
         forms: np.ndarray | None,
-    ) -> Answer:
+        first: list[int] | None = None,
+    ) -> tuple[Answer, int | None]:
+        """One request's answer, and the index in :func:`attempts.chain` of the attempt that
+        proved it (None: none did); *first*: the order of the chain's first attempts
+        (:meth:`attempts.Memory.order`; default: the chain's)."""
         n, m = self.n, self.m
         M = sign * quadratic_form(self.model, phi, exact=False)
         B = self.model.Bf
@@ -307,9 +317,11 @@ class RateSolver:
         given = Weights(h * weights, float(X) ** 2)
         violated: float | None = None
         tried, soft = attempts.chain(quick, self.balancing is not None)
-        if forms is not None:  # the constrained LMIs are solved by CLARABEL alone
-            tried = tuple(a for a in tried if a[1] == "CLARABEL")
-        for i, (rel, solver, options, balanced) in enumerate(tried):
+        order = [*(range(soft) if first is None else first), *range(soft, len(tried))]
+        for i in order:
+            rel, solver, options, balanced = tried[i]
+            if forms is not None and solver != "CLARABEL":
+                continue  # the constrained LMIs are solved by CLARABEL alone
             got = self._attempt(
                 slot, given, M, used, rel * scale, solver, options, forms=forms, balanced=balanced
             )
@@ -318,15 +330,15 @@ class RateSolver:
             P, lam, nu, *mu = got  # mu only with a constraint
             violation = self.violation(M, P, lam, nu, mu[0] if mu else None, forms)
             if violation <= VIOLATION:
-                return got, violated
+                return (got, violated), i
             # an inaccurate answer that the exact check would refuse: refuse it here, at the
             # cost of a few eigenvalues instead of the validated re-check's seconds; after a
             # refused answer of the first attempts the next attempt follows, while the
             # equilibrated chain in the model's coordinates ends at its first refused answer
             violated = violation
             if i >= soft:
-                return None, violated
-        return None, violated
+                return (None, violated), None
+        return (None, violated), None
 
     def _attempt(
         self,

@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive.c_scan import below_grid, parabola_vertex
 from workbench.worstcase.certify.adaptive.dissipation import (
     SEGMENTS,
@@ -474,6 +475,7 @@ def _validated(
     return certified(cert, check, method=METHOD, assumptions=ASSUMPTIONS, candidates=cand)
 
 
+@attempts.remembering
 def adaptive_bound(
     problem: WorstCaseProblem,
     *,

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive.recheck import certified
 from workbench.worstcase.certify.adaptive.windowed.argument import (
     ASSUMPTIONS,
@@ -156,6 +157,7 @@ def _candidate(
     )
 
 
+@attempts.remembering
 def windowed_bound(
     problem: WorstCaseProblem,
     *,
