@@ -183,8 +183,9 @@ def test_on_random_two_mode_plants_the_screen_passes_only_proven_answers(
     """Property: on random two-mode plants (drawn as ``workbench bench --only certified_plants``
     draws them; both adaptive loops, every regressor and sign, one storage piece over 20 s),
     every answer of every solver attempt that the float screen passes
-    is proven by the exact check. Measured: 60 answers pass it, all proven; with the screen at
-    1e-8 instead, 67 passed it and 19 of them failed the exact check."""
+    is proven by the exact check. Measured: 72 answers pass it, all proven (60 before the
+    attempts in balanced coordinates); with the screen at 1e-8 instead (and before those), 67
+    passed it and 19 of them failed the exact check."""
     from fractions import Fraction
 
     from workbench.bench.plants import plant_from, two_mode_plant
@@ -225,4 +226,4 @@ def test_on_random_two_mode_plants_the_screen_passes_only_proven_answers(
                         if rs.violation(M, *answer) <= ds.VIOLATION:
                             assert ds.check_rate(model, phi, sign, *answer, PL, 20.0)
                             checked += 1
-    assert checked >= 30  # measured: 60
+    assert checked >= 30  # measured: 72 (60 before the attempts in balanced coordinates)

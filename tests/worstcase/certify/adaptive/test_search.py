@@ -297,8 +297,8 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     float screen refuses there is solved again unequilibrated with CLARABEL's refinement, whose
     answer is kept and passes the exact check; one refused there too is solved so once more at
     a larger margin (WIDER), then in balanced coordinates (BALANCED: unrefined, refined, refined
-    at 1e-7, equilibrated, equilibrated at 1e-7), then goes to the equilibrated chain. With *quick*, one attempt of
-    that chain follows at most."""
+    at 1e-7, equilibrated, equilibrated at 1e-7), then goes to the equilibrated chain. With
+    *quick*, one attempt of that chain follows at most."""
     from workbench.worstcase.certify.adaptive import storage_program
     from workbench.worstcase.certify.adaptive.dissipation import (
         RateSolver,

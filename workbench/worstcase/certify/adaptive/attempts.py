@@ -119,18 +119,19 @@ WIDER: tuple[float, str, dict[str, Any]] = (
 )
 _EQUILIBRATED: dict[str, Any] = {"equilibrate_enable": True, **_DEFAULTS}
 #: Where :data:`FIRST`, :data:`REFINED` and :data:`WIDER` fail or are refused: CLARABEL in the
-#: balanced coordinates of :mod:`~workbench.worstcase.certify.adaptive.balance` (the answer
-#: mapped back, then screened and checked in the model's own), FIRST's and REFINED's settings,
-#: REFINED's at the margin 1e-7, and the equilibrated solve at 1e-9 and at 1e-7 (on ``mrac_smc``
-#: of the plant of index 4 below, the first LMIs that every other attempt refuses, by 4e-10 to
-#: 3e-7, pass at 1e-7 equilibrated: seven of seven tried). Measured on two of the six random
-#: two-mode plants of ``workbench bench --only certified_plants``, whose storage LMIs CLARABEL
-#: answers in the model's coordinates with a ``NumericalError`` or with violations of 1e-9 to
-#: 1e-3 at every margin and setting (the controllability Gramians of all six frozen loops have
-#: condition numbers of 2e7 to 2e8): in balanced coordinates it solves them (the first LMI of
-#: mrac on the plant of index 4 at the margins 1e-9 to 1e-6, equilibrated or not: 20 to 26
-#: iterations, every answer proven). On the paper study these attempts are reached by 3 of
-#: about 950 storage LMIs of its eight adaptive certificates, which are the same bit for bit.
+#: balanced coordinates of :mod:`~workbench.worstcase.certify.adaptive.balance` (the answer mapped
+#: back, then screened and checked in the model's own), FIRST's and REFINED's settings, REFINED's at
+#: the margin 1e-7, and the equilibrated solve at 1e-9 and at 1e-7 (on ``mrac_smc`` of the plant of
+#: index 4 below, the first LMIs that every other attempt refuses, by 4e-10 to 3e-7, pass at 1e-7
+#: equilibrated: seven of seven tried). Measured on two of the six random two-mode plants of
+#: ``workbench bench --only certified_plants``, whose storage LMIs CLARABEL answers in the model's
+#: coordinates with a ``NumericalError`` or with violations of 1e-9 to 1e-3 at every margin and
+#: setting (the controllability Gramians of all six frozen loops have condition numbers of 2e7 to
+#: 2e8): in balanced coordinates it solves them (the first LMI of mrac on the plant of index 4 at
+#: the margins 1e-9, 1e-7 and 1e-6, equilibrated or not: 21 to 26 iterations, five of the six
+#: answers passing the float screen once mapped back). On the paper study these attempts are reached
+#: by 3 of about 950 storage LMIs of its eight adaptive certificates, which are the same bit for
+#: bit.
 BALANCED: tuple[tuple[float, str, dict[str, Any]], ...] = (
     FIRST,
     REFINED,
@@ -179,16 +180,17 @@ class Memory:
 
     On some plants the first attempts fail on nearly every storage LMI of a certificate (on a
     random two-mode plant of ``workbench bench --only certified_plants``, FIRST failed on all
-    234 of ``mrac_smc``'s and the model's own coordinates proved 35, at 42 of the 100 s the
-    attempts took); they cost their time again at every LMI. After :data:`DEMOTE` batches
+    234 of ``mrac_smc``'s, and the attempts in the model's own coordinates proved 35 of them and
+    took 42 of the 100 s the attempts took); they cost their time again at every LMI. After
+    :data:`DEMOTE` batches
     (:meth:`~workbench.worstcase.certify.adaptive.dissipation.RateSolver.solve_many`) in a row
     in which no answer was proven before ``start``'s attempt, the next batches begin at the
     earliest attempt that proved one, and the attempts before it follow after the others
-    (:meth:`order`): an LMI that only those solve is still solved, and the first batch
-    whose earliest proven answer comes from one of them moves ``start`` back.
+    (:meth:`order`): an LMI that only those solve is still solved, and the first batch whose
+    earliest proven answer comes from one of them moves ``start`` back.
 
-    Only the order changes, never what an answer must pass. Every batch's order follows from
-    the answers of the batches before it in the same certificate, so a certificate is the same
+    Only the order changes, never what an answer must pass. Every batch's order follows from the
+    answers of the batches before it in the same certificate, so a certificate is the same
     whatever ran before it in the process (:func:`remembered` scopes a memory to one).
     """
 

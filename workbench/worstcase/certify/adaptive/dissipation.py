@@ -274,7 +274,10 @@ class RateSolver:
         On :func:`~workbench.runtime.threads.solver_threads` threads (CLARABEL releases the GIL
         while it solves; :func:`~workbench.runtime.threads.on_threads`): a thread takes the next
         request as it becomes free. Every answer depends on its own problem only, so it is the
-        one a batch of that request alone gives, bit for bit.
+        one a batch of that request alone gives, bit for bit. Inside a certificate's memory
+        (:func:`~workbench.worstcase.certify.adaptive.attempts.remembered`) the first attempts
+        are tried in the memory's order, fixed before the batch, and the memory learns from the
+        batch after it (:class:`~workbench.worstcase.certify.adaptive.attempts.Memory`).
         """
         forms = self._forms(forms)
         memory = attempts.memory()
