@@ -297,8 +297,8 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     float screen refuses there is solved again unequilibrated with CLARABEL's refinement, whose
     answer is kept and passes the exact check; one refused there too is solved so once more at
     a larger margin (WIDER), then in balanced coordinates (BALANCED: unrefined, refined, refined
-    at 1e-7, equilibrated, equilibrated at 1e-7), then goes to the equilibrated chain. With
-    *quick*, one attempt of that chain follows at most."""
+    at 1e-7, equilibrated at 1e-7), then goes to the equilibrated chain. With *quick*, one
+    attempt of that chain follows at most."""
     from workbench.worstcase.certify.adaptive import storage_program
     from workbench.worstcase.certify.adaptive.dissipation import (
         RateSolver,
@@ -355,8 +355,7 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     monkeypatch.setattr(RateSolver, "violation", lambda *_a: 1.0)  # every answer refused
     asked.clear()
     assert solver.balancing is not None
-    # refined and equilibrated twice each: at 1e-9 and 1e-7
-    balanced = [first, refined, refined, equilibrated, equilibrated]
+    balanced = [first, refined, refined, equilibrated]  # refined twice: at 1e-9 and 1e-7
     assert solver.solve(nm, 1, U, 0.1, quick=True) is None
     assert asked == [first, refined, refined, *balanced, equilibrated]
     assert solver.violated == 1.0

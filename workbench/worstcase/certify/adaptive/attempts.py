@@ -120,23 +120,24 @@ WIDER: tuple[float, str, dict[str, Any]] = (
 _EQUILIBRATED: dict[str, Any] = {"equilibrate_enable": True, **_DEFAULTS}
 #: Where :data:`FIRST`, :data:`REFINED` and :data:`WIDER` fail or are refused: CLARABEL in the
 #: balanced coordinates of :mod:`~workbench.worstcase.certify.adaptive.balance` (the answer mapped
-#: back, then screened and checked in the model's own), FIRST's and REFINED's settings, REFINED's at
-#: the margin 1e-7, and the equilibrated solve at 1e-9 and at 1e-7 (on ``mrac_smc`` of the plant of
-#: index 4 below, the first LMIs that every other attempt refuses, by 4e-10 to 3e-7, pass at 1e-7
-#: equilibrated: seven of seven tried). Measured on two of the six random two-mode plants of
-#: ``workbench bench --only certified_plants``, whose storage LMIs CLARABEL answers in the model's
-#: coordinates with a ``NumericalError`` or with violations of 1e-9 to 1e-3 at every margin and
-#: setting (the controllability Gramians of all six frozen loops have condition numbers of 2e7 to
-#: 2e8): in balanced coordinates it solves them (the first LMI of mrac on the plant of index 4 at
-#: the margins 1e-9, 1e-7 and 1e-6, equilibrated or not: 21 to 26 iterations, five of the six
-#: answers passing the float screen once mapped back). On the paper study these attempts are reached
-#: by 3 of about 950 storage LMIs of its eight adaptive certificates, which are the same bit for
-#: bit.
+#: back, then screened and checked in the model's own), FIRST's and REFINED's settings, REFINED's
+#: at the margin 1e-7, and the equilibrated solve at 1e-7. Measured on two of the six random
+#: two-mode plants of ``workbench bench --only certified_plants``, whose storage LMIs CLARABEL
+#: answers in the model's coordinates with a ``NumericalError`` or with violations of 1e-9 to 1e-3
+#: at every margin and setting (the controllability Gramians of all six frozen loops have
+#: condition numbers of 2e7 to 2e8): in balanced coordinates it solves them (the first LMI of mrac
+#: on the plant of index 4 at the margins 1e-9, 1e-7 and 1e-6, equilibrated or not: 21 to 26
+#: iterations, five of the six answers passing the float screen once mapped back). The
+#: equilibrated solve at 1e-7 proves what ``mrac_smc`` needs on that plant: its first LMIs that
+#: every other attempt refuses (by 4e-10 to 3e-7) pass there, seven of seven tried; an
+#: equilibrated solve at 1e-9 before it proved 10 of the 79 LMIs that reached it, and without it
+#: that certificate takes 38 s instead of 43 s, with the same bound bit for bit. On the paper
+#: study these attempts are reached by 3 of about 950 storage LMIs of its eight adaptive
+#: certificates, which are the same bit for bit.
 BALANCED: tuple[tuple[float, str, dict[str, Any]], ...] = (
     FIRST,
     REFINED,
     (1e-7, "CLARABEL", {"equilibrate_enable": False, **_DEFAULTS}),
-    (1e-9, "CLARABEL", _EQUILIBRATED),
     (1e-7, "CLARABEL", _EQUILIBRATED),
 )
 #: (relative safety margin, solver, solver options) tried in turn after the attempts above
