@@ -24,8 +24,9 @@ def test_a_users_two_mode_plant_is_certified_and_above_every_attack(
 ) -> None:
     """The study's 20 s at dbar 1: the plant's storage LMIs are answered with float violations
     of 1e-10 to 5e-9 that the exact check refuses; refused by the screen and solved again at a
-    larger margin, mrac is certified (measured 0.3211157 against a found 0.3027115; null while
-    such answers passed the screen) and so is mrac_smc (0.2383798 against 0.2219597; 0.2557965
+    larger margin, mrac is certified (measured 0.3211157 against a found 0.3027115, and
+    0.3216079 once the balanced attempts solve more of the search's LMIs; null while such
+    answers passed the screen) and so is mrac_smc (0.2383798 against 0.2219597; 0.2557965
     then); each certificate re-checks and no attack exceeds it: the search, its best signal and
     its negative, random, perturbed and periodic signals."""
     study = load_study()
@@ -39,4 +40,4 @@ def test_a_users_two_mode_plant_is_certified_and_above_every_attack(
     best = found.best_d
     attack = [best, -best, *attack_signals(problem, best, 7)]
     worst = max(found.best_value, *(problem.value(problem.simulate(d)) for d in attack))
-    assert 0.85 * cert.bound <= worst <= cert.bound  # measured found/bound 0.943 and 0.931
+    assert 0.85 * cert.bound <= worst <= cert.bound  # measured found/bound 0.941 and 0.931

@@ -110,8 +110,9 @@ REFINED: tuple[float, str, dict[str, Any]] = (
 #: the first two violated their inequalities by 1.9e-10 to 5.4e-9 (each refused by the exact
 #: check, see :data:`~workbench.worstcase.certify.adaptive.dissipation.VIOLATION`): mrac at dbar
 #: 1 is certified at 0.3211157 (null before; 0.3217229 before the model kept only its reachable
-#: states) and ``mrac_smc`` at 0.2383798 (was 0.2557965). The paper study's eight adaptive
-#: certificates are the same bit for bit.
+#: states; 0.3216079 once :data:`BALANCED` solves more of the search's LMIs) and ``mrac_smc`` at
+#: 0.2383798 (was 0.2557965). The paper study's eight adaptive certificates are the same bit for
+#: bit.
 WIDER: tuple[float, str, dict[str, Any]] = (
     1e-8,
     "CLARABEL",
