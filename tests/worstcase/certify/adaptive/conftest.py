@@ -1,5 +1,5 @@
-"""The attack signals both adaptive certificates' tests throw at a bound, the storage model
-the dissipation tests solve on, and a user's two-mode plant."""
+"""The attack signals both adaptive certificates' tests throw at a bound, the storage models
+the dissipation and balancing tests solve on, and a user's two-mode plant."""
 
 from __future__ import annotations
 
@@ -64,3 +64,22 @@ def user_plant() -> Any:
 
     T = [[1.0, 0.1, 0.0, 0.3], [0.0, 1.0, 0.0, 0.0], [0.2, 0.0, 1.0, 0.1], [0, 0, 0, 1]]
     return plant_from({"w": [8.0, 30.0], "zeta": [0.01, 0.01], "T": T})
+
+
+def _mrac_storage(plant: Any) -> tuple[Any, np.ndarray]:
+    """mrac of the paper study on *plant* over its 20 s: the adaptive model and its Lyapunov
+    weight, what the storage LMIs of the dissipation and balancing tests are solved on."""
+    from workbench.control.loop import build_closed_loop
+    from workbench.study.model import load_study
+    from workbench.worstcase.certify.adaptive import dissipation as ds
+    from workbench.worstcase.certify.adaptive.model import build_model
+
+    model = build_model(build_closed_loop(load_study(), controller="mrac", plant=plant))
+    PL, _ = ds.lyapunov_weight(model.Af)
+    return model, PL
+
+
+@pytest.fixture(scope="session")
+def mrac_storage() -> Callable[[Any], tuple[Any, np.ndarray]]:
+    """:func:`_mrac_storage`, for tests (conftest is not importable under importlib mode)."""
+    return _mrac_storage

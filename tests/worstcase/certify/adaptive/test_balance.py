@@ -82,18 +82,12 @@ def test_a_storage_mapped_back_satisfies_the_congruent_inequality() -> None:
 
 
 @pytest.fixture(scope="module")
-def hard_storage() -> tuple[Any, np.ndarray]:
+def hard_storage(mrac_storage: Any) -> tuple[Any, np.ndarray]:
     """mrac on the random two-mode plant of index 4 of ``workbench bench --only
     certified_plants`` (seed 7): its adaptive model and Lyapunov weight."""
     from workbench.bench.plants import PLANTS, SEED, plant_from, plant_parameters
-    from workbench.control.loop import build_closed_loop
-    from workbench.study.model import load_study
-    from workbench.worstcase.certify.adaptive.model import build_model
 
-    plant = plant_from(plant_parameters(PLANTS, SEED)[4])
-    model = build_model(build_closed_loop(load_study(), controller="mrac", plant=plant))
-    PL, _ = ds.lyapunov_weight(model.Af)
-    return model, PL
+    return mrac_storage(plant_from(plant_parameters(PLANTS, SEED)[4]))
 
 
 def test_a_storage_lmi_unsolved_in_the_models_coordinates_is_proven_in_balanced_ones(

@@ -126,16 +126,10 @@ def test_a_fallback_solves_with_clarabels_defaults(
 
 
 @pytest.fixture(scope="module")
-def user_storage(user_plant: Any) -> tuple[Any, np.ndarray]:
+def user_storage(user_plant: Any, mrac_storage: Any) -> tuple[Any, np.ndarray]:
     """mrac on the two-mode plant over the worst-case study's 20 s: its adaptive model (5 of
     its states span the reachable subspace) and Lyapunov weight."""
-    from workbench.control.loop import build_closed_loop
-    from workbench.study.model import load_study
-    from workbench.worstcase.certify.adaptive.model import build_model
-
-    model = build_model(build_closed_loop(load_study(), controller="mrac", plant=user_plant))
-    PL, _ = ds.lyapunov_weight(model.Af)
-    return model, PL
+    return mrac_storage(user_plant)
 
 
 def test_on_a_badly_scaled_plant_only_proven_answers_pass_the_screen(
