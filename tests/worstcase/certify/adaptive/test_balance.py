@@ -146,6 +146,30 @@ def test_the_memory_moves_its_start_after_two_batches_and_back_after_one() -> No
     assert memory.order(1) == [0]  # a shorter chain (no balanced attempts) starts at 0
 
 
+def test_once_the_first_attempt_fails_the_memory_prefers_the_balanced_refined_solve() -> None:
+    """With *prefer* (REFINED in balanced coordinates): leaving FIRST goes there, not to the
+    earliest attempt that proved one; an earlier attempt proving later does not move the start
+    below it, and FIRST proving again resets everything."""
+    memory = attempts.Memory()
+    for _ in range(2):
+        memory.learn([1, 2, None], 7, prefer=4)
+    assert memory.start == 4 and memory.floor == 4
+    assert memory.order(7) == [4, 5, 6, 0, 1, 2, 3]
+    memory.learn([1, 5], 7, prefer=4)  # a wrapped attempt proved one: the start stays
+    assert memory.start == 4
+    for _ in range(2):
+        memory.learn([6, 5], 7, prefer=4)  # nothing before 5: moves on, as without prefer
+    assert memory.start == 5
+    memory.learn([4], 7, prefer=4)
+    assert memory.start == 4
+    memory.learn([0, 6], 7, prefer=4)  # FIRST proves again
+    assert memory.start == 0 and memory.floor == 0
+    plain = attempts.Memory()  # a solver without balanced coordinates passes no prefer
+    for _ in range(2):
+        plain.learn([1, 2], 3)
+    assert plain.start == 1 and plain.floor == 0
+
+
 def test_remembered_scopes_one_memory_to_a_certificate() -> None:
     assert attempts.memory() is None
     with attempts.remembered() as outer:
@@ -163,8 +187,9 @@ def test_on_the_hard_plant_later_batches_begin_where_the_first_ones_were_proven(
 ) -> None:
     """Three rounds of the six LMIs of that plant (one piece over 20 s) inside a certificate's
     memory: the first two begin at FIRST and prove nothing before the balanced attempts; the
-    third begins at the earliest attempt that proved one, and every answer it returns still
-    passes the exact check. Outside a memory every solve is given no order (the chain's own)."""
+    third begins at REFINED in balanced coordinates (or at the earliest attempt that proved one,
+    where that comes later), and every answer it returns still passes the exact check. Outside
+    a memory every solve is given no order (the chain's own)."""
     model, PL = hard_storage
     horizon = 20.0
     U, X = np.array([1.0, 0.01, 0.0]), 13.324317504239222
@@ -185,7 +210,9 @@ def test_on_the_hard_plant_later_batches_begin_where_the_first_ones_were_proven(
         for _ in range(2):
             rs.solve_many(requests, U, X)
         assert orders[0] == list(range(rs._soft))
-        assert memory.start >= 3 and min(i for i in proved if i is not None) == memory.start
+        earliest = min(i for i in proved if i is not None)
+        assert earliest >= 3 and rs._prefer == 4  # REFINED in balanced coordinates
+        assert memory.start == max(earliest, rs._prefer)
         orders.clear()
         got = rs.solve_many(requests, U, X)
         assert [o[0] for o in orders] == [memory.start] * len(requests)

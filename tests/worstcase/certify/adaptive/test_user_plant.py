@@ -25,10 +25,10 @@ def test_a_users_two_mode_plant_is_certified_and_above_every_attack(
     """The study's 20 s at dbar 1: the plant's storage LMIs are answered with float violations
     of 1e-10 to 5e-9 that the exact check refuses; refused by the screen and solved again at a
     larger margin, mrac is certified (measured 0.3211157 against a found 0.3027115, and
-    0.3216079 once the balanced attempts solve more of the search's LMIs; null while such
-    answers passed the screen) and so is mrac_smc (0.2383798 against 0.2219597; 0.2557965
-    then); each certificate re-checks and no attack exceeds it: the search, its best signal and
-    its negative, random, perturbed and periodic signals."""
+    0.3216115 once the balanced attempts solve more of the search's LMIs; null while such
+    answers passed the screen) and so is mrac_smc (0.2383798, now 0.2383840, against
+    0.2219597; 0.2557965 then); each certificate re-checks and no attack exceeds it: the
+    search, its best signal and its negative, random, perturbed and periodic signals."""
     study = load_study()
     loop = build_closed_loop(study, controller=controller, plant=user_plant)
     problem = build_problem(study, controller=controller, objective="peak", loop=loop)

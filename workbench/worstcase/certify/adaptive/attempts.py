@@ -110,7 +110,7 @@ REFINED: tuple[float, str, dict[str, Any]] = (
 #: the first two violated their inequalities by 1.9e-10 to 5.4e-9 (each refused by the exact
 #: check, see :data:`~workbench.worstcase.certify.adaptive.dissipation.VIOLATION`): mrac at dbar
 #: 1 is certified at 0.3211157 (null before; 0.3217229 before the model kept only its reachable
-#: states; 0.3216079 once :data:`BALANCED` solves more of the search's LMIs) and ``mrac_smc`` at
+#: states; 0.3216115 once :data:`BALANCED` solves more of the search's LMIs) and ``mrac_smc`` at
 #: 0.2383798 (was 0.2557965). The paper study's eight adaptive certificates are the same bit for
 #: bit.
 WIDER: tuple[float, str, dict[str, Any]] = (
@@ -187,9 +187,16 @@ class Memory:
     :data:`DEMOTE` batches
     (:meth:`~workbench.worstcase.certify.adaptive.dissipation.RateSolver.solve_many`) in a row
     in which no answer was proven before ``start``'s attempt, the next batches begin at the
-    earliest attempt that proved one, and the attempts before it follow after the others
-    (:meth:`order`): an LMI that only those solve is still solved, and the first batch whose
-    earliest proven answer comes from one of them moves ``start`` back.
+    earliest attempt that proved one (where the first attempt, FIRST, is left: at the balanced
+    REFINED solve or later, see :meth:`learn`), and the attempts before it follow after the
+    others (:meth:`order`): an LMI that only those solve is still solved, and the first batch
+    whose earliest proven answer comes from one of them moves ``start`` back (not before the
+    balanced REFINED solve until FIRST proves again). Measured on the six random plants of
+    ``workbench bench --only certified_plants``: leaving FIRST for the balanced REFINED solve
+    instead of the earliest attempt that proved one takes the benchmark from 305 to 220 s (the
+    median certificate 40 -> 27 s for mrac, 53 -> 36 s for ``mrac_smc``; mrac on the tests'
+    two-mode plant 35 -> 17 s), every plant still certified, the bounds within 4.7e-4 relative
+    (most within 3e-5), and the paper study's adaptive certificates the same bit for bit.
 
     Only the order changes, never what an answer must pass. Every batch's order follows from the
     answers of the batches before it in the same certificate, so a certificate is the same
@@ -199,26 +206,37 @@ class Memory:
     start: int = 0
     misses: int = 0
     earliest: int | None = None
+    #: the earliest start while the first attempt proves nothing (see :meth:`learn`)
+    floor: int = 0
 
     def order(self, soft: int) -> list[int]:
         """The indices of the first *soft* attempts in the order to try them."""
         start = self.start if self.start < soft else 0
         return [*range(start, soft), *range(start)]
 
-    def learn(self, proved: list[int | None], soft: int) -> None:
+    def learn(self, proved: list[int | None], soft: int, prefer: int | None = None) -> None:
         """Update from one batch: the index of the attempt that proved each answer (None: not
-        proven, or proven by an attempt after the first *soft*)."""
+        proven, or proven by an attempt after the first *soft*). *prefer*: where to begin once
+        the first attempt has proved nothing for :data:`DEMOTE` batches in a row (the first
+        attempt in balanced coordinates after FIRST's: FIRST failing is what badly conditioned
+        coordinates do, and there the balanced solves are the fast ones); from then on the start
+        stays at or after it until the first attempt proves an answer again."""
         got = [i for i in proved if i is not None and i < soft]
         if not got:
             return
         lowest = min(got)
+        if lowest == 0:
+            self.start, self.misses, self.earliest, self.floor = 0, 0, None, 0
+            return
         if lowest <= self.start:
-            self.start, self.misses, self.earliest = lowest, 0, None
+            self.start, self.misses, self.earliest = max(lowest, self.floor), 0, None
             return
         self.misses += 1
         self.earliest = lowest if self.earliest is None else min(self.earliest, lowest)
         if self.misses >= DEMOTE:
-            self.start, self.misses, self.earliest = self.earliest, 0, None
+            if self.start == 0 and prefer is not None and prefer < soft:
+                self.floor = prefer
+            self.start, self.misses, self.earliest = max(self.earliest, self.floor), 0, None
 
 
 _MEMORY: ContextVar[Memory | None] = ContextVar("storage_attempt_memory", default=None)

@@ -228,7 +228,11 @@ class RateSolver:
         self.balancing = balance.balancing(
             self._A, self._B, np.vstack([C for C, _ in model.outputs_f.values()])
         )
-        self._soft = attempts.chain(False, self.balancing is not None)[1]
+        tried, self._soft = attempts.chain(False, self.balancing is not None)
+        #: where a certificate's memory begins once FIRST fails: REFINED in balanced coordinates
+        self._prefer = next(
+            (i for i, a in enumerate(tried) if a[3] and a[2] is attempts.REFINED[2]), None
+        )
 
     def _forms(self, forms: np.ndarray | None) -> np.ndarray | None:
         """*forms* as floats, checked to have one ``(n + m) x (n + m)`` form per piece."""
@@ -291,7 +295,7 @@ class RateSolver:
             warnings.simplefilter("ignore")  # filters are the process's, so every thread's
             got = on_threads(requests, solver_threads(), lambda slot: slot, answer)
         if memory is not None:  # after the batch: its order never depends on its own answers
-            memory.learn([proved for _, proved in got], self._soft)
+            memory.learn([proved for _, proved in got], self._soft, self._prefer)
         return [a for a, _ in got]
 
     def _solve(
