@@ -31,7 +31,8 @@ COST_S: dict[str, float] = {
     "test_certified_design_recertifies_every_pareto_point": 175,  # computes the shared design
     "test_a_killed_design_resumes_and_ends_as_an_uninterrupted_one": 168,  # then reads it
     "test_worstcase_per_point_equals_a_direct_search": 47,
-    "test_a_users_two_mode_plant_is_certified_and_above_every_attack": 55,
+    "test_a_users_two_mode_plant_is_certified_and_above_every_attack": 30,
+    "test_a_users_two_mode_plant_is_certified_and_above_every_attack_with_smc": 60,
     "test_a_plant_point_is_searched_and_certified_above_what_the_search_found": 20,
     "test_the_psi_constraint_carries_the_walk_to_dbar_3_and_4": 33,
     "test_finer_windows_reach_dbar_2": 45,
