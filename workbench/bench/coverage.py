@@ -44,6 +44,35 @@ def design_points(study: Study, designs: int, seed: int) -> list[dict[str, float
     return [point(study, box[:, 0] + u * (box[:, 1] - box[:, 0])) for u in unit]
 
 
+def point_record(found: float, cert: Any, search_s: float, certificate_s: float) -> dict[str, Any]:
+    """One point's record of a certifying benchmark: the found peak, the certificate's bound
+    (None unless certified), method and reason, and the search's and certificate's seconds."""
+    return {
+        "found": found,
+        "bound": cert.bound if cert.certified else None,
+        "certified": bool(cert.certified and cert.bound is not None),
+        "method": cert.method,
+        "reason": None if cert.certified else cert.reason,
+        "search_s": search_s,
+        "certificate_s": certificate_s,
+    }
+
+
+def run_points(
+    task: Any, tasks: list[Any], *, label: str, executor: str, scheduler: str | None,
+    workers: int | None,
+) -> tuple[list[Any], float, bool]:  # fmt: skip
+    """*task* over *tasks* on the executors: the records (None where interrupted), the wall
+    seconds and whether the batch was interrupted."""
+    from workbench.runtime.executors import run_tasks
+
+    t0 = time.perf_counter()
+    batch = run_tasks(
+        task, tasks, executor=executor, scheduler=scheduler, workers=workers, label=label
+    )
+    return list(batch.results), time.perf_counter() - t0, bool(batch.interrupted)
+
+
 def coverage_task(task: tuple[Study, dict[str, float]]) -> dict[str, Any]:
     """Picklable unit: search and certify one design point; times kept apart."""
     from workbench.design.bound import certified_bound
@@ -58,16 +87,7 @@ def coverage_task(task: tuple[Study, dict[str, float]]) -> dict[str, Any]:
     t1 = time.perf_counter()
     cert = certified_bound(build_problem(cand, controller=CONTROLLER, objective="peak"))
     t2 = time.perf_counter()
-    return {
-        "parameters": dict(values),
-        "found": found,
-        "bound": cert.bound if cert.certified else None,
-        "certified": bool(cert.certified and cert.bound is not None),
-        "method": cert.method,
-        "reason": None if cert.certified else cert.reason,
-        "search_s": t1 - t0,
-        "certificate_s": t2 - t1,
-    }
+    return {"parameters": dict(values), **point_record(found, cert, t1 - t0, t2 - t1)}
 
 
 def summarise(points: list[dict[str, Any]]) -> dict[str, Any]:
@@ -109,21 +129,16 @@ def certified_coverage(
     study: Study | None = None,
 ) -> dict[str, Any]:
     """The coverage benchmark (module docstring); ``points`` lists every design's record."""
-    from workbench.runtime.executors import run_tasks
-
     base = with_overrides(study or load_study(), {"worstcase.dbar": DBAR})
     points = design_points(base, designs, seed)
-    t0 = time.perf_counter()
-    batch = run_tasks(
+    records, wall, interrupted = run_points(
         coverage_task,
         [(base, values) for values in points],
+        label="certified_coverage",
         executor=executor,
         scheduler=scheduler,
         workers=workers,
-        label="certified_coverage",
     )
-    wall = time.perf_counter() - t0
-    records = list(batch.results)
     summary = summarise(records)
     return {
         "workbench_s": wall,
@@ -133,7 +148,7 @@ def certified_coverage(
         "controller": CONTROLLER,
         "dbar": DBAR,
         "seed": seed,
-        "interrupted": batch.interrupted,
+        "interrupted": interrupted,
         **summary,
         "points": records,
     }

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.bench.coverage import summarise
+from workbench.bench.coverage import point_record, run_points, summarise
 from workbench.plant.model import Plant
 from workbench.study.model import Study, load_study, with_overrides
 
@@ -104,13 +104,7 @@ def plant_task(task: tuple[Study, str, dict[str, Any]]) -> dict[str, Any]:
     return {
         "controller": controller,
         "parameters": params,
-        "found": float(found),
-        "bound": cert.bound if cert.certified else None,
-        "certified": bool(cert.certified and cert.bound is not None),
-        "method": cert.method,
-        "reason": None if cert.certified else cert.reason,
-        "search_s": t1 - t0,
-        "certificate_s": t2 - t1,
+        **point_record(float(found), cert, t1 - t0, t2 - t1),
     }
 
 
@@ -124,22 +118,17 @@ def certified_plants(
     study: Study | None = None,
 ) -> dict[str, Any]:
     """The user-plant benchmark (module docstring); ``points`` lists every record."""
-    from workbench.runtime.executors import run_tasks
-
     base = with_overrides(study or load_study(), {"worstcase.dbar": DBAR})
     params = plant_parameters(plants, seed)
     tasks = [(base, controller, p) for p in params for controller in CONTROLLERS]
-    t0 = time.perf_counter()
-    batch = run_tasks(
+    records, wall, interrupted = run_points(
         plant_task,
         tasks,
+        label="certified_plants",
         executor=executor,
         scheduler=scheduler,
         workers=workers,
-        label="certified_plants",
     )
-    wall = time.perf_counter() - t0
-    records = list(batch.results)
     done = [r for r in records if r is not None]
     per = {
         controller: summarise(
@@ -156,7 +145,7 @@ def certified_plants(
         "plants": plants,
         "dbar": DBAR,
         "seed": seed,
-        "interrupted": batch.interrupted,
+        "interrupted": interrupted,
         "certified_fraction": fraction,
         "controllers": per,
         "points": records,

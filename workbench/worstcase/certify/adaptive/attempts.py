@@ -29,6 +29,7 @@ __all__ = [
     "Memory",
     "chain",
     "memory",
+    "preferred",
     "remembered",
     "remembering",
 ]
@@ -149,6 +150,9 @@ ATTEMPTS: tuple[tuple[float, str, dict[str, Any]], ...] = (
     (1e-9, "SCS", {}),
 )
 
+#: The first attempts, in the model's own coordinates.
+_MODEL_COORDINATES = (FIRST, REFINED, WIDER)
+
 #: One attempt of :func:`chain`: margin, solver, options, and whether it solves in balanced
 #: coordinates.
 Attempt = tuple[float, str, dict[str, Any], bool]
@@ -164,11 +168,19 @@ def chain(quick: bool, balanced: bool = True) -> tuple[tuple[Attempt, ...], int]
     module when the solve runs.
     """
     soft = (
-        *((a[0], a[1], a[2], False) for a in (FIRST, REFINED, WIDER)),
+        *((a[0], a[1], a[2], False) for a in _MODEL_COORDINATES),
         *((a[0], a[1], a[2], True) for a in (BALANCED if balanced else ())),
     )
     later = tuple((a[0], a[1], a[2], False) for a in (ATTEMPTS[:1] if quick else ATTEMPTS))
     return (*soft, *later), len(soft)
+
+
+def preferred(balanced: bool) -> int | None:
+    """The index in :func:`chain` of REFINED's settings in balanced coordinates, where a
+    :class:`Memory` begins once FIRST fails (None without *balanced*)."""
+    if not balanced or REFINED not in BALANCED:
+        return None
+    return len(_MODEL_COORDINATES) + BALANCED.index(REFINED)
 
 
 #: Batches of storage LMIs in a row, each with no answer proven before the memory's start, after

@@ -228,11 +228,9 @@ class RateSolver:
         self.balancing = balance.balancing(
             self._A, self._B, np.vstack([C for C, _ in model.outputs_f.values()])
         )
-        tried, self._soft = attempts.chain(False, self.balancing is not None)
+        self._soft = attempts.chain(False, self.balancing is not None)[1]
         #: where a certificate's memory begins once FIRST fails: REFINED in balanced coordinates
-        self._prefer = next(
-            (i for i, a in enumerate(tried) if a[3] and a[2] is attempts.REFINED[2]), None
-        )
+        self._prefer = attempts.preferred(self.balancing is not None)
 
     def _forms(self, forms: np.ndarray | None) -> np.ndarray | None:
         """*forms* as floats, checked to have one ``(n + m) x (n + m)`` form per piece."""
