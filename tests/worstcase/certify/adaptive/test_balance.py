@@ -170,6 +170,41 @@ def test_once_the_first_attempt_fails_the_memory_prefers_the_balanced_refined_so
     assert plain.start == 1 and plain.floor == 0
 
 
+def test_past_the_first_attempt_a_start_that_proves_too_few_gives_way_to_the_next() -> None:
+    """Once FIRST is left: a start whose attempt proves fewer than three quarters of a batch's
+    LMIs for DEMOTE batches in a row gives way to the next attempt, which becomes the floor too
+    (an earlier attempt proving does not bring it back); a batch where the start proves enough
+    resets the count; the last first attempt stays; FIRST proving resets everything. Before
+    FIRST is left the rule does nothing."""
+    memory = attempts.Memory()
+    for _ in range(2):
+        memory.learn([1, 4, None], 7, prefer=4)
+    assert memory.start == memory.floor == 4 and memory.weak == 0
+    memory.learn([4, 4, 5, 4], 7, prefer=4)  # three of four: enough
+    assert memory.start == 4 and memory.weak == 0
+    memory.learn([4, 4, 5, None], 7, prefer=4)  # two of four: too few, once
+    assert memory.start == 4 and memory.weak == 1
+    memory.learn([4, 4, 4, 4], 7, prefer=4)  # enough again: the count restarts
+    assert memory.weak == 0
+    for _ in range(2):
+        memory.learn([4, 5, 6, 1], 7, prefer=4)
+    assert memory.start == memory.floor == 5 and memory.order(7) == [5, 6, 0, 1, 2, 3, 4]
+    memory.learn([2, 6], 7, prefer=4)  # an attempt before the floor proved one
+    assert memory.start == 5
+    memory.learn([6, 6], 7, prefer=4)  # nothing before 6: the misses count, as before
+    memory.learn([5, 6, 6, 6], 7, prefer=4)  # the start proved one of four
+    assert memory.start == memory.floor == 6
+    for _ in range(3):
+        memory.learn([6, None, None, None], 7, prefer=4)
+    assert memory.start == 6  # the last of the first attempts: nowhere further to go
+    memory.learn([0, 6], 7, prefer=4)
+    assert (memory.start, memory.floor, memory.weak) == (0, 0, 0)
+    first = attempts.Memory()  # at FIRST: proving one answer in four keeps the start there
+    for _ in range(3):
+        first.learn([0, 3, 4, None], 7, prefer=4)
+    assert first.start == 0 and first.weak == 0
+
+
 def test_remembered_scopes_one_memory_to_a_certificate() -> None:
     assert attempts.memory() is None
     with attempts.remembered() as outer:

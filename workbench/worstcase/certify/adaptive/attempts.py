@@ -210,6 +210,13 @@ class Memory:
     two-mode plant 35 -> 17 s), every plant still certified, the bounds within 4.7e-4 relative
     (most within 3e-5), and the paper study's adaptive certificates the same bit for bit.
 
+    Past FIRST, a start that proves fewer than three quarters of a batch's LMIs for
+    :data:`DEMOTE` batches in a row gives way to the next attempt, which becomes the floor (an
+    answer it fails to prove costs a solve that the next attempt makes again). Measured on
+    ``mrac_smc`` on the tests' two-mode plant, where the balanced REFINED solve proved 85 of the
+    217 LMIs it was tried on and the equilibrated balanced solve at 1e-7, reached through the
+    two before it, 64 of 70: the memory now settles on the latter, which proves 195 of 201.
+
     Only the order changes, never what an answer must pass. Every batch's order follows from the
     answers of the batches before it in the same certificate, so a certificate is the same
     whatever ran before it in the process (:func:`remembered` scopes a memory to one).
@@ -220,6 +227,9 @@ class Memory:
     earliest: int | None = None
     #: the earliest start while the first attempt proves nothing (see :meth:`learn`)
     floor: int = 0
+    #: batches in a row, past the first attempt, in which ``start``'s attempt proved fewer than
+    #: half of the batch's LMIs (see :meth:`learn`)
+    weak: int = 0
 
     def order(self, soft: int) -> list[int]:
         """The indices of the first *soft* attempts in the order to try them."""
@@ -238,10 +248,19 @@ class Memory:
             return
         lowest = min(got)
         if lowest == 0:
-            self.start, self.misses, self.earliest, self.floor = 0, 0, None, 0
+            self.start, self.misses, self.earliest, self.floor, self.weak = 0, 0, None, 0, 0
             return
         if lowest <= self.start:
-            self.start, self.misses, self.earliest = max(lowest, self.floor), 0, None
+            start = max(lowest, self.floor)
+            if start != self.start:
+                self.start, self.misses, self.earliest, self.weak = start, 0, None, 0
+                return
+            self.misses, self.earliest = 0, None
+            if self.floor > 0:  # past the first attempt: does the start prove most LMIs?
+                self.weak = self.weak + 1 if 4 * proved.count(start) < 3 * len(proved) else 0
+                if self.weak >= DEMOTE and start + 1 < soft:
+                    self.start = self.floor = start + 1
+                    self.weak = 0
             return
         self.misses += 1
         self.earliest = lowest if self.earliest is None else min(self.earliest, lowest)
@@ -249,6 +268,7 @@ class Memory:
             if self.start == 0 and prefer is not None and prefer < soft:
                 self.floor = prefer
             self.start, self.misses, self.earliest = max(self.earliest, self.floor), 0, None
+            self.weak = 0
 
 
 _MEMORY: ContextVar[Memory | None] = ContextVar("storage_attempt_memory", default=None)
