@@ -5,9 +5,9 @@ draws). This module only finds the drawing function, renders its matplotlib figu
 PNG when the SVG would be large or much heavier than the PNG, as for dense traces; every PNG is
 re-encoded with a palette of :data:`PNG_COLORS` colours, about a third of the size of
 matplotlib's RGBA and the same to the eye for line art, so that the self-contained HTML stays
-light), caches the file under
-``reports/<study>/figures/`` keyed by the result's digest and the figure code, and returns it
-ready to embed.
+light; the figures whose format is known, :data:`DRAWN_AS`, are drawn in that one alone),
+caches the file under ``reports/<study>/figures/`` keyed by the result's digest and the figure
+code, and returns it ready to embed.
 
 Figures are drawn under :data:`SVG_RC`: SVG text stays ``<text>`` in a font stack that
 browsers and WeasyPrint resolve, instead of one glyph outline per character (about half of a
@@ -189,12 +189,39 @@ def _choose(svg: bytes | None, png: bytes | None) -> tuple[bytes, str] | None:
     return None if raster is None else (raster, "png")
 
 
-def _render(fig: Any) -> tuple[bytes, str] | None:
-    """A matplotlib Figure drawn as SVG and as PNG, one of them chosen by :func:`_choose`."""
-    svg, png = io.BytesIO(), io.BytesIO()
-    fig.savefig(svg, format="svg", bbox_inches="tight", metadata={"Date": None})
+#: Drawing functions (by name) whose figures are drawn in one format only, the one
+#: :func:`_choose` keeps for them, instead of in both only to drop one (each drawing costs about
+#: as much as the figure's construction; measured on the paper study, the dropped formats of its
+#: nine figures took 2.1 to 3.7 s of a cold run's CPU): line art of few points as SVG (one
+#: above :data:`SVG_LIMIT` is drawn as PNG too and chosen between like any other), the figures
+#: of dense traces as PNG. Figures of the other functions are drawn in both.
+DRAWN_AS: dict[str, str] = {
+    "mode_shapes_figure": "svg",
+    "pareto_figure": "svg",
+    "sweep_figure": "svg",
+    "bracket_figure": "svg",
+    "region_figure": "svg",
+    "overlay_figure": "png",
+    "worstcase_figure": "png",
+}
+
+
+def _render(fig: Any, only: str | None = None) -> tuple[bytes, str] | None:
+    """A matplotlib Figure drawn as SVG and as PNG, one of them chosen by :func:`_choose`; with
+    *only* (``"svg"`` or ``"png"``, see :data:`DRAWN_AS`) drawn in that format alone (an SVG
+    above :data:`SVG_LIMIT` in both, and chosen between)."""
+    svg = None
+    if only != "png":
+        buf = io.BytesIO()
+        fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
+        svg = buf.getvalue()
+        if only == "svg":
+            small = compact_svg(svg)
+            if len(small) <= SVG_LIMIT:
+                return small, "svg"
+    png = io.BytesIO()
     fig.savefig(png, format="png", dpi=150, bbox_inches="tight")
-    return _choose(svg.getvalue(), png.getvalue())
+    return _choose(svg, png.getvalue())
 
 
 def _pick(files: list[Path]) -> tuple[bytes, str] | None:
@@ -259,9 +286,10 @@ def figure(
     func, reason = _drawer(module, names)
     if func is None:
         return Missing(reason, caption)
+    only = DRAWN_AS.get(getattr(func, "__name__", ""))
     recipe = (
         f"{digest}|{_code_key(module)}|{SVG_LIMIT}|{SVG_OVER_PNG}|{PNG_COLORS}|{PNG_PALETTE}|"
-        f"{SVG_DIGITS}|{sorted(SVG_RC.items())}|{sorted((options or {}).items())}|{names}"
+        f"{SVG_DIGITS}|{sorted(SVG_RC.items())}|{sorted((options or {}).items())}|{names}|{only}"
     )
     key = hashlib.sha256(recipe.encode()).hexdigest()[:12]
     stem = f"{step}.{module}" + (f"-{tag}" if tag else "")
@@ -282,7 +310,7 @@ def figure(
             if isinstance(drawn, list | tuple):
                 picked = _pick([Path(p) for p in drawn])
             else:
-                picked = None if drawn is None else _render(drawn)
+                picked = None if drawn is None else _render(drawn, only)
     except Exception as exc:  # a drawing bug must not take the whole report down
         return Missing(f"drawing failed: {type(exc).__name__}: {exc}", caption)
     if picked is None:
