@@ -88,12 +88,12 @@ def mrac_storage() -> Callable[[Any], tuple[Any, np.ndarray]]:
 def _user_plant_is_certified(attack_signals: Any, user_plant: Any, controller: str) -> None:
     """The study's 20 s at dbar 1: the plant's storage LMIs are answered with float violations
     of 1e-10 to 5e-9 that the exact check refuses; refused by the screen and solved again at a
-    larger margin, mrac is certified (measured 0.3211157 against a found 0.3027115, and
-    0.3216115 once the balanced attempts solve more of the search's LMIs; null while such
-    answers passed the screen) and so is mrac_smc (0.2383798, 0.2383840, now 0.2383874 once
-    the memory settles on the equilibrated balanced solve, against 0.2219597; 0.2557965
-    then); each certificate re-checks and no attack exceeds it: the search, its best signal
-    and its negative, random, perturbed and periodic signals."""
+    larger margin, mrac is certified (measured 0.3211157 against a found 0.3027115,
+    0.3216115 once the balanced attempts solve more of the search's LMIs, now 0.3216175 once
+    the memory's start gives way; null while such answers passed the screen) and so is
+    mrac_smc (0.2383798, 0.2383840, now 0.2383874, against 0.2219597; 0.2557965 then); each
+    certificate re-checks and no attack exceeds it: the search, its best signal and its
+    negative, random, perturbed and periodic signals."""
     from workbench.control.loop import build_closed_loop
     from workbench.study.model import load_study
     from workbench.worstcase.certify.adaptive.windowed.argument import METHOD
