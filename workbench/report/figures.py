@@ -191,10 +191,11 @@ def _choose(svg: bytes | None, png: bytes | None) -> tuple[bytes, str] | None:
 
 #: Drawing functions (by name) whose figures are drawn in one format only, the one
 #: :func:`_choose` keeps for them, instead of in both only to drop one (each drawing costs about
-#: as much as the figure's construction; measured on the paper study, the dropped formats of its
-#: nine figures took 2.1 to 3.7 s of a cold run's CPU): line art of few points as SVG (one
-#: above :data:`SVG_LIMIT` is drawn as PNG too and chosen between like any other), the figures
-#: of dense traces as PNG. Figures of the other functions are drawn in both.
+#: as much as building the figure; measured on the paper study's nine figures of these
+#: functions, the same bytes, and prerendering all its figures 2.1 to 3.4 CPU-s less of about
+#: 17, twice alternated): line art of few points as SVG (one above :data:`SVG_LIMIT` is drawn as
+#: PNG too and chosen between like any other), the figures of dense traces as PNG. Figures of
+#: the other functions are drawn in both.
 DRAWN_AS: dict[str, str] = {
     "mode_shapes_figure": "svg",
     "pareto_figure": "svg",

@@ -228,7 +228,7 @@ class Memory:
     #: the earliest start while the first attempt proves nothing (see :meth:`learn`)
     floor: int = 0
     #: batches in a row, past the first attempt, in which ``start``'s attempt proved fewer than
-    #: half of the batch's LMIs (see :meth:`learn`)
+    #: three quarters of the batch's LMIs (see :meth:`learn`)
     weak: int = 0
 
     def order(self, soft: int) -> list[int]:
@@ -242,7 +242,9 @@ class Memory:
         the first attempt has proved nothing for :data:`DEMOTE` batches in a row (the first
         attempt in balanced coordinates after FIRST's: FIRST failing is what badly conditioned
         coordinates do, and there the balanced solves are the fast ones); from then on the start
-        stays at or after it until the first attempt proves an answer again."""
+        stays at or after it until the first attempt proves an answer again, and a start that
+        proves fewer than three quarters of a batch's LMIs for :data:`DEMOTE` batches in a row
+        gives way to the next attempt (which becomes the floor)."""
         got = [i for i in proved if i is not None and i < soft]
         if not got:
             return
