@@ -174,8 +174,7 @@ def test_past_the_first_attempt_a_start_that_proves_too_few_gives_way_to_the_nex
     """Once FIRST is left: a start whose attempt proves fewer than three quarters of a batch's
     LMIs for DEMOTE batches in a row gives way to the next attempt, which becomes the floor too
     (an earlier attempt proving does not bring it back); a batch where the start proves enough
-    resets the count; the last first attempt stays; FIRST proving resets everything. Before
-    FIRST is left the rule does nothing."""
+    resets the count; the last first attempt stays; FIRST proving resets everything."""
     memory = attempts.Memory()
     for _ in range(2):
         memory.learn([1, 4, None], 7, prefer=4)
@@ -199,10 +198,34 @@ def test_past_the_first_attempt_a_start_that_proves_too_few_gives_way_to_the_nex
     assert memory.start == 6  # the last of the first attempts: nowhere further to go
     memory.learn([0, 6], 7, prefer=4)
     assert (memory.start, memory.floor, memory.weak) == (0, 0, 0)
-    first = attempts.Memory()  # at FIRST: proving one answer in four keeps the start there
+
+
+def test_at_the_first_attempt_a_start_that_proves_fewer_than_half_gives_way_to_the_next() -> None:
+    """At FIRST the bar is one half, not three quarters: proving half of a batch's LMIs keeps
+    the start there; fewer than half for DEMOTE batches in a row moves it, and the floor, to the
+    next attempt (REFINED), FIRST tried last; a batch at half or more resets the count; FIRST
+    proving an answer that every attempt after it failed brings the start back; and the rule
+    past FIRST then goes on from REFINED."""
+    memory = attempts.Memory()
     for _ in range(3):
-        first.learn([0, 3, 4, None], 7, prefer=4)
-    assert first.start == 0 and first.weak == 0
+        memory.learn([0, 0, 3, None], 7, prefer=4)  # two of four: enough at FIRST
+    assert (memory.start, memory.weak) == (0, 0)
+    memory.learn([0, 1, 2, None], 7, prefer=4)  # one of four: too few, once
+    assert (memory.start, memory.weak) == (0, 1)
+    memory.learn([0, 0, 1, 2], 7, prefer=4)  # half again: the count restarts
+    assert (memory.start, memory.weak) == (0, 0)
+    for _ in range(2):
+        memory.learn([0, 1, 2, 2, 1, None], 7, prefer=4)
+    assert memory.start == memory.floor == 1 and memory.weak == 0
+    assert memory.order(7) == [1, 2, 3, 4, 5, 6, 0]
+    memory.learn([0, 1], 7, prefer=4)  # FIRST proved what every attempt after it failed
+    assert (memory.start, memory.floor, memory.weak) == (0, 0, 0)
+    for _ in range(2):
+        memory.learn([0, 2, 2, 2], 7, prefer=4)
+    assert memory.start == memory.floor == 1
+    for _ in range(2):
+        memory.learn([1, 2, 2, 2], 7, prefer=4)  # REFINED proves one of four: on to WIDER
+    assert memory.start == memory.floor == 2
 
 
 def test_remembered_scopes_one_memory_to_a_certificate() -> None:

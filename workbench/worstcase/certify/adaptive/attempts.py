@@ -217,6 +217,20 @@ class Memory:
     217 LMIs it was tried on and the equilibrated balanced solve at 1e-7, reached through the
     two before it, 64 of 70: the memory now settles on the latter, which proves 195 of 201.
 
+    At FIRST the bar is one half: where FIRST proves fewer than half of a batch's LMIs for
+    :data:`DEMOTE` batches in a row, the start and the floor move to REFINED (FIRST then tried
+    last, and its proving an answer brings the start back, as above). Without it, FIRST proving
+    one LMI of a batch kept the memory at FIRST: measured on mrac on the plant of index 3 of
+    ``workbench bench --only certified_plants``, FIRST proved 2 of the 28 unconstrained N=16
+    LMIs, and 13.7 of the 29.3 solver-seconds went to attempts that failed or were refused before
+    the one that proved. With the bar, that certificate takes 20.6 to 21.5 s instead of 35.6 to
+    39.3 s on one solver thread (17.0 to 18.1 s against 20.4 to 21.2 s on two; alternated,
+    twice) and its bound is tighter by 3.1e-6 relative; the other 11 certificates of that
+    benchmark, the paper study's eight, the 16 of ``certified_region``, the 64 of
+    ``certified_coverage`` and the design ``workbench design`` writes are the same bit for bit.
+    The bar is one half rather than three quarters because at three quarters the paper study's
+    ``mrac_smc`` at dbar 2 left FIRST too and its bound got looser by 1.3e-5.
+
     Only the order changes, never what an answer must pass. Every batch's order follows from the
     answers of the batches before it in the same certificate, so a certificate is the same
     whatever ran before it in the process (:func:`remembered` scopes a memory to one).
@@ -227,8 +241,8 @@ class Memory:
     earliest: int | None = None
     #: the earliest start while the first attempt proves nothing (see :meth:`learn`)
     floor: int = 0
-    #: batches in a row, past the first attempt, in which ``start``'s attempt proved fewer than
-    #: three quarters of the batch's LMIs (see :meth:`learn`)
+    #: batches in a row in which ``start``'s attempt proved fewer than three quarters of the
+    #: batch's LMIs (past the first attempt; at the first, fewer than half: see :meth:`learn`)
     weak: int = 0
 
     def order(self, soft: int) -> list[int]:
@@ -244,11 +258,19 @@ class Memory:
         coordinates do, and there the balanced solves are the fast ones); from then on the start
         stays at or after it until the first attempt proves an answer again, and a start that
         proves fewer than three quarters of a batch's LMIs for :data:`DEMOTE` batches in a row
-        gives way to the next attempt (which becomes the floor)."""
+        gives way to the next attempt (which becomes the floor); at the first attempt itself
+        the bar is one half."""
         got = [i for i in proved if i is not None and i < soft]
         if not got:
             return
         lowest = min(got)
+        if lowest == 0 and self.start == 0:  # at FIRST: does it prove at least half?
+            self.misses, self.earliest = 0, None
+            self.weak = self.weak + 1 if 2 * proved.count(0) < len(proved) else 0
+            if self.weak >= DEMOTE and 1 < soft:
+                self.start = self.floor = 1
+                self.weak = 0
+            return
         if lowest == 0:
             self.start, self.misses, self.earliest, self.floor, self.weak = 0, 0, None, 0, 0
             return
