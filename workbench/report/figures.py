@@ -194,7 +194,7 @@ def _choose(svg: bytes | None, png: bytes | None) -> tuple[bytes, str] | None:
 #: as much as building the figure; measured on the paper study's nine figures of these
 #: functions, the same bytes, and prerendering all its figures 2.1 to 3.4 CPU-s less of about
 #: 17, twice alternated): line art of few points as SVG (one above :data:`SVG_LIMIT` is drawn as
-#: PNG too and chosen between like any other), the figures of dense traces as PNG. Figures of
+#: PNG too, and the PNG taken), the figures of dense traces as PNG. Figures of
 #: the other functions are drawn in both.
 DRAWN_AS: dict[str, str] = {
     "mode_shapes_figure": "svg",
@@ -210,7 +210,7 @@ DRAWN_AS: dict[str, str] = {
 def _render(fig: Any, only: str | None = None) -> tuple[bytes, str] | None:
     """A matplotlib Figure drawn as SVG and as PNG, one of them chosen by :func:`_choose`; with
     *only* (``"svg"`` or ``"png"``, see :data:`DRAWN_AS`) drawn in that format alone (an SVG
-    above :data:`SVG_LIMIT` in both, and chosen between)."""
+    above :data:`SVG_LIMIT` as PNG too, which is taken, as :func:`_choose` would)."""
     svg = None
     if only != "png":
         buf = io.BytesIO()
@@ -220,6 +220,7 @@ def _render(fig: Any, only: str | None = None) -> tuple[bytes, str] | None:
             small = compact_svg(svg)
             if len(small) <= SVG_LIMIT:
                 return small, "svg"
+            svg = None  # above the limit: _choose would drop it (not compacted twice)
     png = io.BytesIO()
     fig.savefig(png, format="png", dpi=150, bbox_inches="tight")
     return _choose(svg, png.getvalue())

@@ -13,6 +13,7 @@ import functools
 from collections.abc import Callable, Iterator
 from contextvars import ContextVar
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any, ParamSpec, TypeVar
 
 import clarabel
@@ -22,6 +23,8 @@ __all__ = [
     "BALANCED",
     "DEMOTE",
     "FIRST",
+    "GIVE_WAY",
+    "GIVE_WAY_FIRST",
     "REFINED",
     "SOLVER_LIMITS",
     "WIDER",
@@ -186,6 +189,10 @@ def preferred(balanced: bool) -> int | None:
 #: Batches of storage LMIs in a row, each with no answer proven before the memory's start, after
 #: which a certificate's solves begin at the earliest attempt that proved one (:class:`Memory`).
 DEMOTE = 2
+#: The share of a batch's LMIs below which the memory's start gives way to the next attempt
+#: (:meth:`Memory.learn`): at FIRST, and past it.
+GIVE_WAY_FIRST = Fraction(1, 2)
+GIVE_WAY = Fraction(3, 4)
 
 
 @dataclass
@@ -257,19 +264,15 @@ class Memory:
         attempt in balanced coordinates after FIRST's: FIRST failing is what badly conditioned
         coordinates do, and there the balanced solves are the fast ones); from then on the start
         stays at or after it until the first attempt proves an answer again, and a start that
-        proves fewer than three quarters of a batch's LMIs for :data:`DEMOTE` batches in a row
-        gives way to the next attempt (which becomes the floor); at the first attempt itself
-        the bar is one half."""
+        proves fewer than three quarters (:data:`GIVE_WAY`) of a batch's LMIs for :data:`DEMOTE`
+        batches in a row gives way to the next attempt (which becomes the floor); at the first
+        attempt itself the bar is one half (:data:`GIVE_WAY_FIRST`)."""
         got = [i for i in proved if i is not None and i < soft]
         if not got:
             return
         lowest = min(got)
         if lowest == 0 and self.start == 0:  # at FIRST: does it prove at least half?
-            self.misses, self.earliest = 0, None
-            self.weak = self.weak + 1 if 2 * proved.count(0) < len(proved) else 0
-            if self.weak >= DEMOTE and 1 < soft:
-                self.start = self.floor = 1
-                self.weak = 0
+            self._held(proved, soft, GIVE_WAY_FIRST)
             return
         if lowest == 0:
             self.start, self.misses, self.earliest, self.floor, self.weak = 0, 0, None, 0, 0
@@ -278,13 +281,10 @@ class Memory:
             start = max(lowest, self.floor)
             if start != self.start:
                 self.start, self.misses, self.earliest, self.weak = start, 0, None, 0
-                return
-            self.misses, self.earliest = 0, None
-            if self.floor > 0:  # past the first attempt: does the start prove most LMIs?
-                self.weak = self.weak + 1 if 4 * proved.count(start) < 3 * len(proved) else 0
-                if self.weak >= DEMOTE and start + 1 < soft:
-                    self.start = self.floor = start + 1
-                    self.weak = 0
+            elif self.floor > 0:  # past the first attempt: does the start prove most LMIs?
+                self._held(proved, soft, GIVE_WAY)
+            else:
+                self.misses, self.earliest = 0, None
             return
         self.misses += 1
         self.earliest = lowest if self.earliest is None else min(self.earliest, lowest)
@@ -292,6 +292,16 @@ class Memory:
             if self.start == 0 and prefer is not None and prefer < soft:
                 self.floor = prefer
             self.start, self.misses, self.earliest = max(self.earliest, self.floor), 0, None
+            self.weak = 0
+
+    def _held(self, proved: list[int | None], soft: int, share: Fraction) -> None:
+        """A batch that ``start``'s attempt began and proved answers in: the misses end, and
+        where it proved less than *share* of the batch for :data:`DEMOTE` batches in a row the
+        next attempt becomes the start and the floor (not past the last of the first *soft*)."""
+        self.misses, self.earliest = 0, None
+        self.weak = self.weak + 1 if proved.count(self.start) < share * len(proved) else 0
+        if self.weak >= DEMOTE and self.start + 1 < soft:
+            self.start = self.floor = self.start + 1
             self.weak = 0
 
 
