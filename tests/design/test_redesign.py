@@ -59,7 +59,7 @@ def test_a_study_without_a_redesign_has_no_steps() -> None:
 # sub-box certificate (CLARABEL/SCS for the dissipation multipliers, LAPACK for the l1 norms)
 # returns answers that differ across CPUs and BLAS builds in their last digits, and it stops
 # re-solving the multipliers once a round improves the peak by less than 1e-4 relative
-# (``workbench.worstcase.certify.adaptive.search``), so two machines may stop in different
+# (``workbench.worstcase.certify.adaptive.claim``), so two machines may stop in different
 # rounds and propose different floats to the exact re-check; both certificates are valid.
 # Across machines the re-certified bound is therefore compared with the committed one to 1e-3
 # relative, ten times that stopping rule (measured: 2.3e-5 between two machines). On one

@@ -132,9 +132,9 @@ def test_model_is_the_loop(study: Any) -> None:
 def test_affine_multipliers_embed_exactly_in_the_piecewise_storage(study: Any) -> None:
     """The affine storage's multipliers, written on 5 pieces, pass the exact check of the 5-piece
     inequalities and give the same largest node value (second method: the 1-piece formula)."""
+    from workbench.worstcase.certify.adaptive.claim import embedded, search_c
     from workbench.worstcase.certify.adaptive.dissipation import check_rate, node_values
     from workbench.worstcase.certify.adaptive.excursion import weights
-    from workbench.worstcase.certify.adaptive.search import embedded, search_c
 
     problem = build_problem(study, controller="mrac", objective="peak", jit=False)
     got = search_c(problem.loop, 0.0, problem.dbar, problem.horizon)
@@ -154,8 +154,8 @@ def test_affine_multipliers_embed_exactly_in_the_piecewise_storage(study: Any) -
 def test_a_worse_solver_answer_keeps_the_prior_multipliers(study: Any) -> None:
     """_solve_rates keeps, per regressor and sign, whichever of the solver's answer and the prior
     bounds better at the weights: a solver that returns scaled-up multipliers is overruled."""
+    from workbench.worstcase.certify.adaptive.claim import _solve_rates, search_c
     from workbench.worstcase.certify.adaptive.excursion import Rates, weights
-    from workbench.worstcase.certify.adaptive.search import _solve_rates, search_c
 
     problem = build_problem(study, controller="mrac", objective="peak", jit=False)
     got = search_c(problem.loop, 0.0, problem.dbar, problem.horizon)
@@ -403,7 +403,7 @@ def test_flint_and_fractions_rechecks_agree_on_real_and_tampered_multipliers(
 def test_a_search_repeated_after_others_gives_the_same_numbers_bit_for_bit(study: Any) -> None:
     """The compiled problems are shared across searches, the solver state is not: a search run
     again after searches at other dbar gives the very same multipliers and claimed point."""
-    from workbench.worstcase.certify.adaptive.search import search_c
+    from workbench.worstcase.certify.adaptive.claim import search_c
 
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
     loop, T = problem.loop, problem.horizon
@@ -480,7 +480,7 @@ def test_the_early_stop_of_the_re_solves_is_as_tight_as_every_re_solve(
     """mrac_smc (the scan of c re-solves its multipliers): with STOP_GAIN the certificate is no
     looser than KEEP against the search that re-solves every round (STOP_GAIN = 0), with no more
     LMI solves, and both re-check."""
-    from workbench.worstcase.certify.adaptive import dissipation, search
+    from workbench.worstcase.certify.adaptive import claim, dissipation
 
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
     calls: list[int] = []
@@ -494,11 +494,11 @@ def test_the_early_stop_of_the_re_solves_is_as_tight_as_every_re_solve(
     stopped = adaptive_bound(problem)
     n_stopped = len(calls)
     calls.clear()
-    monkeypatch.setattr(search, "STOP_GAIN", 0.0)
+    monkeypatch.setattr(claim, "STOP_GAIN", 0.0)
     full = adaptive_bound(problem)
     assert stopped.certified and full.certified, (stopped.reason, full.reason)
     assert stopped.bound is not None and full.bound is not None
-    assert stopped.bound <= full.bound * (1 + search.KEEP)
+    assert stopped.bound <= full.bound * (1 + claim.KEEP)
     assert n_stopped <= len(calls)
     assert recheck_adaptive(problem, stopped).ok
 

@@ -7,7 +7,8 @@ dissipation rate, solved with the settings of
 :mod:`~workbench.worstcase.certify.adaptive.attempts`),
 :mod:`~workbench.worstcase.certify.adaptive.excursion` (the parameter excursion's fixed point),
 :mod:`~workbench.worstcase.certify.adaptive.search` (the search over the certificate's free
-parameters, :func:`~workbench.worstcase.certify.adaptive.search.adaptive_bound`) and
+parameters, :func:`~workbench.worstcase.certify.adaptive.search.adaptive_bound`; each one's
+claim in :mod:`~workbench.worstcase.certify.adaptive.claim`) and
 :mod:`~workbench.worstcase.certify.adaptive.recheck` (the independent re-check).
 """
 
@@ -28,11 +29,12 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:  # for type checkers and editors; at run time names load on first use
+    from workbench.worstcase.certify.adaptive.claim import search_c
     from workbench.worstcase.certify.adaptive.dissipation import check_lyapunov, check_rate
     from workbench.worstcase.certify.adaptive.excursion import fixed_point, perturbation_bound
     from workbench.worstcase.certify.adaptive.model import AdaptiveModel, build_model
     from workbench.worstcase.certify.adaptive.recheck import recheck_adaptive
-    from workbench.worstcase.certify.adaptive.search import adaptive_bound, search_c
+    from workbench.worstcase.certify.adaptive.search import adaptive_bound
 
 __getattr__, __dir__ = lazy_exports(
     __name__,
@@ -44,7 +46,7 @@ __getattr__, __dir__ = lazy_exports(
         "fixed_point": "workbench.worstcase.certify.adaptive.excursion",
         "perturbation_bound": "workbench.worstcase.certify.adaptive.excursion",
         "adaptive_bound": "workbench.worstcase.certify.adaptive.search",
-        "search_c": "workbench.worstcase.certify.adaptive.search",
+        "search_c": "workbench.worstcase.certify.adaptive.claim",
         "recheck_adaptive": "workbench.worstcase.certify.adaptive.recheck",
     },
 )

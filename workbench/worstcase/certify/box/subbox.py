@@ -136,8 +136,8 @@ def float_weights(study: Any, box: SubBox, controller: str, c: float) -> tuple[f
     The first stage of the certificate's float search
     (:func:`~workbench.worstcase.certify.adaptive.search.float_search`).
     """
+    from workbench.worstcase.certify.adaptive.claim import search_c
     from workbench.worstcase.certify.adaptive.excursion import weights
-    from workbench.worstcase.certify.adaptive.search import search_c
 
     problem, pert = _centre_problem(study, box, controller)
     got = search_c(problem.loop, c, problem.dbar, problem.horizon, perturbation=pert)
@@ -222,7 +222,7 @@ def initial_depth(
 def _warm_search(problem: Any, pert: PlantPerturbation, c: float, start: Any) -> Any:
     """The affine float search of a sub-box with its multipliers solved once at the input
     weights *start* (no guesses, no re-solving rounds, no fallback)."""
-    from workbench.worstcase.certify.adaptive.search import search_c
+    from workbench.worstcase.certify.adaptive.claim import search_c
 
     return search_c(
         problem.loop,
@@ -242,7 +242,7 @@ def warm_certificate(
 ) -> Any:
     """The sub-box certificate searched from the input weights *start* (a neighbour's), or None.
 
-    The float search of :func:`~workbench.worstcase.certify.adaptive.search.search_c` with the
+    The float search of :func:`~workbench.worstcase.certify.adaptive.claim.search_c` with the
     affine storage, its multipliers solved once at *start* (no guesses, no re-solving rounds):
     the weights at a neighbouring cell's fixed point are close to this cell's, and one solve
     there gives the bound that three solves from a guess give, in a third of the time. Only the
