@@ -4,17 +4,26 @@ A benchmark is a function returning at least ``{"workbench_s", "peer", "peer_s",
 (``ratio`` = peer_s / workbench_s, so larger is better for the workbench), plus whatever else it
 checked (e.g. the maximum deviation between the two answers). Registered by name in
 :data:`BENCHMARKS` as ``"module:function"`` so that importing this module stays cheap.
+
+A benchmark whose function takes a ``study`` keyword runs on the study it is given (``workbench
+bench --study FILE``; by default its own, the paper study): the certified region, coverage and
+user plants measured on a variant of the study (:func:`takes_study`). The others measure the
+workbench's speed on the paper study against fixed budgets and take none.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from workbench.errors import ParameterError
 from workbench.results.record import Result
 from workbench.runtime.progress import Progress
+
+if TYPE_CHECKING:
+    from workbench.study.model import Study
 
 BENCHMARKS: dict[str, str] = {
     "modal_1000_elements": "workbench.bench.beam:modal_1000_elements",
@@ -37,33 +46,60 @@ BENCHMARKS: dict[str, str] = {
 }
 
 
-def run_benchmark(name: str) -> dict[str, Any]:
+def _function(name: str) -> Any:
     if name not in BENCHMARKS:
         raise ParameterError(
             f"only must be one of {', '.join(BENCHMARKS)}, got {name!r}", parameter="only"
         )
     module, func = BENCHMARKS[name].split(":")
+    return getattr(importlib.import_module(module), func)
+
+
+def takes_study(name: str) -> bool:
+    """Whether benchmark *name* runs on a study it is given (its function has a ``study``
+    keyword)."""
+    return "study" in inspect.signature(_function(name)).parameters
+
+
+def run_benchmark(name: str, study: Study | None = None) -> dict[str, Any]:
+    """Benchmark *name*, on *study* when given (only for a benchmark that :func:`takes_study`)."""
+    func = _function(name)
     t0 = time.perf_counter()
-    out: dict[str, Any] = importlib.import_module(module).__getattribute__(func)()
+    out: dict[str, Any] = func() if study is None else func(study=study)
     out.setdefault("total_s", time.perf_counter() - t0)
     return out
 
 
-def run_benchmarks(*, only: list[str] | None = None) -> Result:
-    """Run the benchmarks named in *only* (default: all), in that order; kind ``bench``."""
-    names = only or list(BENCHMARKS)
+def run_benchmarks(*, only: list[str] | None = None, study: Study | None = None) -> Result:
+    """Run the benchmarks named in *only* (default: all), in that order; kind ``bench``.
+
+    With *study*, each of them runs on it, and each must take one (:func:`takes_study`; by
+    default those that do); the document names the study (``study``: name and hash).
+    """
+    if study is None:
+        names = only or list(BENCHMARKS)
+    else:
+        names = only or [name for name in BENCHMARKS if takes_study(name)]
     for name in names:
-        if name not in BENCHMARKS:
+        _function(name)  # an unknown name is refused before anything runs
+    if study is not None:
+        fixed = [name for name in names if not takes_study(name)]
+        if fixed:
+            allowed = ", ".join(name for name in BENCHMARKS if takes_study(name))
             raise ParameterError(
-                f"only must be one of {', '.join(BENCHMARKS)}, got {name!r}", parameter="only"
+                f"--study is taken by the benchmarks {allowed}; {', '.join(fixed)} "
+                "measures the paper study only",
+                parameter="study",
             )
     results: dict[str, Any] = {}
     with Progress("bench", total=len(names)) as progress:
         for name in names:
             progress.step(f"{name} ...", advance=0, force=True)
-            results[name] = run_benchmark(name)
+            results[name] = run_benchmark(name, study)
             progress.step(name, force=True)
     data: dict[str, Any] = {"benchmarks": results}
+    if study is not None:
+        data["study"] = {"name": study.name, "hash": study.hash}
     if "certified_coverage" in results:  # the design-space coverage, also at the top (DESIGN.md)
         cov = results["certified_coverage"]
         data["certified_coverage"] = {

@@ -65,6 +65,8 @@ JSON_KEYS: dict[str, str] = {
     "bench": (
         "``benchmarks``: ``{name: {workbench_s, peer, peer_s, ratio, ...}}``, the workbench and "
         "its peer measured in the same run; ``certified_coverage``: ``{designs, "
-        "certified_fraction, found_over_bound: {median, worst}, seconds_per_certificate}``"
+        "certified_fraction, found_over_bound: {median, worst}, seconds_per_certificate}``; "
+        "with ``--study FILE`` (the benchmarks that take a study run on it), ``study``: "
+        "``{name, hash}``"
     ),
 }
