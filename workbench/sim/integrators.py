@@ -179,7 +179,7 @@ def rk4_simulator(
     jit
         Compile to C (cached in the workbench's cache folder; falls back cleanly).
     jit_derivatives
-        With ``jit``, also compile the first forward/reverse derivatives (needed for gradients
+        With ``jit``, also compile the first reverse derivative (needed for gradients
         through the compiled Function; plain simulation does not need them).
     """
     _check(dt, n_steps)

@@ -146,3 +146,38 @@ def test_a_one_run_scan_is_built_with_the_plain_flags_and_the_lanes_with_o3(
     assert scans and lanes, built
     assert all(extras[n] == () for n in scans)
     assert all("-O3" in extras[n] for n in lanes)
+
+
+@pytest.mark.skipif(jit.compiler() is None, reason="no C compiler")
+def test_a_library_with_derivatives_carries_the_reverse_one_and_gradients_match_the_vm(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With derivatives, the C code holds the Function and its reverse derivative only (the
+    searches' adjoint gradients; no forward one, see :func:`jit.compiled`); the compiled
+    gradient, and a forward derivative CasADi builds from the reverse one, are the VM's."""
+    import numpy as np
+
+    monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path))
+    sources: list[str] = []
+    build = jit.library_from_source
+
+    def keep(name: str, source: str, cc: str, *args: Any) -> Any:
+        sources.append(source)
+        return build(name, source, cc, *args)
+
+    monkeypatch.setattr(jit, "library_from_source", keep)
+    x = ca.MX.sym("x", 3)
+    f = ca.Function("rev_probe", [x], [ca.vertcat(ca.sin(x).T @ x, ca.exp(x[0]) * x[1])])
+    g = jit.compiled(f, derivatives=True)
+    assert jit.last_status() == "compiled" and len(sources) == 1
+    assert f"{f.reverse(1).name()}(" in sources[0]
+    assert f.forward(1).name() not in sources[0]
+    X = ca.MX.sym("X", 3)
+    point, seed = ca.DM([0.3, -1.2, 2.0]), ca.DM([1.0, 0.5, -2.0])
+    answers = []
+    for h in (g, f):
+        grad = ca.Function("grad", [X], [ca.gradient(h(X)[0] + 3 * h(X)[1], X)])(point)
+        fwd = ca.Function("fwd", [X], [ca.jtimes(h(X), X, seed)])(point)
+        answers.append((np.array(grad), np.array(fwd)))
+    for compiled_value, vm_value in zip(answers[0], answers[1], strict=True):
+        assert np.allclose(compiled_value, vm_value, rtol=1e-13, atol=1e-15)

@@ -1,8 +1,8 @@
 """Compile CasADi Functions to C once, cache the shared library, load it back.
 
 ``compiled(f, derivatives=True) -> casadi.Function``: the C code of *f* (and, unless told
-otherwise, of its first forward and reverse derivatives, so gradients through the compiled
-function still work) is generated, hashed, compiled with the system C compiler into
+otherwise, of its first reverse derivative, so gradients through the compiled function still
+work) is generated, hashed, compiled with the system C compiler into
 ``$WORKBENCH_CACHE/jit/<name>_<hash>.so`` (default ``~/.cache/beam-workbench/jit``) and loaded
 with :func:`casadi.external`. A library already in the cache is reused, so the cost of the
 compiler is paid once per expression and machine, and nothing is written into the current
@@ -218,8 +218,12 @@ def compiled(f: ca.Function, *, derivatives: bool = True) -> ca.Function:
     f
         Any CasADi Function (SX or MX based).
     derivatives
-        Also compile ``f.forward(1)`` and ``f.reverse(1)`` so the loaded Function can be
-        differentiated (first order). Roughly triples the compile time of a new expression.
+        Also compile ``f.reverse(1)`` so the loaded Function can be differentiated (first
+        order, by adjoint sweeps: the gradients of the worst-case searches, the only callers).
+        A forward derivative is not compiled: none is taken, and where one were, CasADi would
+        build it from reverse sweeps (the same values, one sweep per output). Measured on the
+        paper's mrac loop over 20 000 RK4 steps: 327 kB of C compiled in 0.4 s, against 422 kB in
+        0.56 to 0.83 s with ``f.forward(1)`` too (0.13 s without derivatives).
     """
     cc = compiler()
     if cc is None:
@@ -235,8 +239,7 @@ def library_of(f: ca.Function, *, derivatives: bool, cc: str) -> Path | None:
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     gen.add(f)
     if derivatives:
-        gen.add(f.forward(1))
-        gen.add(f.reverse(1))
+        gen.add(f.reverse(1))  # the searches' adjoint gradients; no forward (see compiled)
     return library_from_source(name, gen.dump(), cc)
 
 
