@@ -87,3 +87,44 @@ def test_arrays_are_the_archive_numpy_writes_at_a_lower_level(tmp_path) -> None:
         assert {i.compress_type for i in a.infolist()} == {zipfile.ZIP_DEFLATED}
         for name in a.namelist():  # the same .npy members, byte for byte, inflated
             assert a.read(name) == b.read(name)
+
+
+def test_a_verified_load_reads_each_array_when_first_asked_and_the_same_values(tmp_path) -> None:
+    """``load_verified`` with the recorded digest: the arrays are a :class:`SavedArrays`, none
+    decompressed until read, each equal to the eager load's, in the archive's order."""
+    from workbench.results.record import SavedArrays
+    from workbench.results.store import digest_folder, load_verified
+
+    r = _result()
+    folder = r.save(tmp_path / "out")
+    eager = Result.load(folder)
+    lazy = load_verified(folder, digest_folder(folder))
+    assert isinstance(lazy.arrays, SavedArrays) and isinstance(eager.arrays, dict)
+    assert lazy.arrays._read == {}  # nothing decompressed by loading
+    assert list(lazy.arrays) == list(eager.arrays) == ["t", "y"] and len(lazy.arrays) == 2
+    assert lazy.data == eager.data and lazy.meta == eager.meta
+    y = lazy.arrays["y"]
+    assert list(lazy.arrays._read) == ["y"] and lazy.arrays["y"] is y  # read once, then kept
+    for name in eager.arrays:
+        assert np.array_equal(lazy.arrays[name], eager.arrays[name])
+        assert lazy.arrays[name].dtype == eager.arrays[name].dtype
+    assert "z" not in lazy.arrays and lazy.arrays.get("z") is None
+    with pytest.raises(KeyError):
+        lazy.arrays["z"]
+    # saved again, the lazy result writes the same arrays
+    again = Result.load(lazy.save(tmp_path / "again"))
+    assert all(np.array_equal(again.arrays[k], eager.arrays[k]) for k in eager.arrays)
+
+
+def test_a_verified_load_of_an_archive_that_is_not_one_is_corrupt(tmp_path) -> None:
+    """A digest recorded over a broken archive still gives no result: the archive's directory
+    is read when it is loaded, lazily or not."""
+    from workbench.results.store import CorruptResult, digest_folder, load_verified
+
+    folder = _result().save(tmp_path / "out")
+    for payload in (b"not an archive", np.lib.format.magic(1, 0) + b"{'descr': '<f8'}"):
+        (folder / "arrays.npz").write_bytes(payload)
+        with pytest.raises(CorruptResult, match="must hold a valid saved result"):
+            load_verified(folder, digest_folder(folder))
+        with pytest.raises(CorruptResult):
+            load_verified(folder, None)

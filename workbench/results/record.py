@@ -10,10 +10,12 @@ writes, are :mod:`workbench.results.outputs`.
 from __future__ import annotations
 
 import datetime as _dt
+import io
 import json
 import os
 import platform
 import subprocess
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -30,7 +32,7 @@ SCHEMA = 1
 NPZ_LEVEL = 1
 
 
-def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
+def write_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
     """Write *arrays* to *path* as :func:`numpy.savez_compressed` does, at :data:`NPZ_LEVEL`.
 
     The same archive (one ``<name>.npy`` per array, deflated, ZIP64), read back by
@@ -114,13 +116,48 @@ def to_jsonable(value: Any) -> Any:
     return value
 
 
+class SavedArrays(Mapping[str, np.ndarray]):
+    """The arrays of a saved result, each decompressed from the archive's bytes when first read.
+
+    :meth:`Result.load` with ``lazy=True`` (the report's verified loads,
+    :func:`~workbench.results.store.load_verified`): a report whose figures are drawn already
+    reads the data of every result and none of its arrays, and decompressing them all took
+    0.45 of the 0.55 s of loading a paper-study run (390 arrays, the scenarios' traces most of
+    them), measured. The names are read from the archive's directory at once, so an archive
+    that is not one is refused when it is loaded, as before.
+    """
+
+    def __init__(self, payload: bytes) -> None:
+        self._payload = payload
+        archive = np.load(io.BytesIO(payload), allow_pickle=False)
+        if not isinstance(archive, np.lib.npyio.NpzFile):
+            raise ValueError("arrays.npz is not an npz archive")
+        with archive as npz:
+            self._names = tuple(npz.files)
+        self._read: dict[str, np.ndarray] = {}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self._read:
+            if name not in self._names:
+                raise KeyError(name)
+            with np.load(io.BytesIO(self._payload), allow_pickle=False) as npz:
+                self._read[name] = npz[name]
+        return self._read[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+
 @dataclass(frozen=True)
 class Result:
     """The outcome of one command: ``kind`` (e.g. ``"simulate"``), ``data`` and ``arrays``."""
 
     kind: str
     data: dict[str, Any]
-    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    arrays: Mapping[str, np.ndarray] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
@@ -165,13 +202,19 @@ class Result:
         return write_folder(target, write, option=option, keep=("figures",))
 
     @classmethod
-    def load(cls, folder: str | Path) -> Result:
-        """Load a saved result; a missing or corrupt one raises ParameterError."""
+    def load(cls, folder: str | Path, *, lazy: bool = False) -> Result:
+        """Load a saved result; a missing or corrupt one raises ParameterError.
+
+        With *lazy*, each array is decompressed when first read (:class:`SavedArrays`)."""
         folder = Path(folder)
         try:
             doc = json.loads((folder / "result.json").read_text())
-            with np.load(folder / "arrays.npz", allow_pickle=False) as npz:
-                arrays = {k: npz[k] for k in npz.files}
+            arrays: Mapping[str, np.ndarray]
+            if lazy:
+                arrays = SavedArrays((folder / "arrays.npz").read_bytes())
+            else:
+                with np.load(folder / "arrays.npz", allow_pickle=False) as npz:
+                    arrays = {k: npz[k] for k in npz.files}
             if doc.get("schema") != SCHEMA:
                 raise ValueError(f"schema {doc.get('schema')!r}, expected {SCHEMA}")
             return cls(kind=doc["kind"], data=doc["data"], arrays=arrays, meta=doc["meta"])

@@ -276,7 +276,8 @@ def load_verified(folder: Path, digest: str | None) -> Result:
     if digest is not None and actual != digest:
         raise CorruptResult(f"{folder}: files changed since they were saved (digest mismatch)")
     try:
-        return Result.load(folder)
+        # files that match their digest are what the run wrote: their arrays are read on demand
+        return Result.load(folder, lazy=digest is not None)
     except ParameterError as exc:
         raise CorruptResult(str(exc)) from None
 
