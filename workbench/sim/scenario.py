@@ -105,6 +105,21 @@ def _plant(study: Study, which: str) -> Plant:
     return plant_for(study, which)
 
 
+def simulation_order(study: Study, name: str, order: list[str] | tuple[str, ...]) -> list[str]:
+    """The plants of scenario *name* in the order they are simulated: *order* (the order their
+    results are stored in), reversed for every second scenario of the study.
+
+    The scenario steps of a first ``workbench run`` compute side by side and share their
+    compiled loops; simulated in the same order, the second waits at each loop for the first
+    to compile it (about 2.5 s of a cold run's worker time, measured by the lock waits). In
+    alternating orders they compile different loops first. Only the order of the work changes:
+    every simulation is independent, and the result is assembled in *order*.
+    """
+    names = list(study.scenarios)
+    flip = name in names and names.index(name) % 2 == 1
+    return list(reversed(order)) if flip else list(order)
+
+
 def run_scenario(
     study: Study,
     name: str,
@@ -164,20 +179,21 @@ def run_scenario(
     by_plant: dict[str, Any] = {}
     setup: dict[str, Any] = {}
     progress = Progress(f"simulate {name}", total=len(order) * len(chosen), quiet=quiet)
-    for k, which in enumerate(order):
+    # the adaptive loops first: only their dynamics change during a run, so one that
+    # becomes too stiff for CVODES fails within seconds, not after the fixed loops' minutes
+    adaptive_first = sorted(chosen, key=lambda c: c not in ADAPTIVE_CONTROLLERS)
+    runs: dict[tuple[str, str], Trajectory] = {}
+    for which in simulation_order(study, name, order):
         plant = _plant(study, which)
+        for c in adaptive_first:
+            progress.step(f"{c} on the {which} plant ...", force=True)  # k-th of N starts
+            runs[which, c] = simulate_scenario(study, name, c, plant=plant)
+    for k, which in enumerate(order):
         prefix = "" if k == 0 else f"{which}_"
         table: dict[str, Any] = {}
         setups: dict[str, Any] = {}
-        # the adaptive loops first: only their dynamics change during a run, so one that
-        # becomes too stiff for CVODES fails within seconds, not after the fixed loops' minutes
-        adaptive_first = sorted(chosen, key=lambda c: c not in ADAPTIVE_CONTROLLERS)
-        runs: dict[str, Trajectory] = {}
-        for c in adaptive_first:
-            progress.step(f"{c} on the {which} plant ...", force=True)  # k-th of N starts
-            runs[c] = simulate_scenario(study, name, c, plant=plant)
         for c in chosen:
-            tr = runs[c]
+            tr = runs[which, c]
             table[c] = metrics(tr)
             setups[c] = tr.setup
             if f"{prefix}t" not in arrays:
