@@ -222,8 +222,9 @@ def compiled(f: ca.Function, *, derivatives: bool = True) -> ca.Function:
         order, by adjoint sweeps: the gradients of the worst-case searches, the only callers).
         A forward derivative is not compiled: none is taken, and where one were, CasADi would
         build it from reverse sweeps (the same values, one sweep per output). Measured on the
-        paper's mrac loop over 20 000 RK4 steps: 327 kB of C compiled in 0.4 s, against 422 kB in
-        0.56 to 0.83 s with ``f.forward(1)`` too (0.13 s without derivatives).
+        paper's mrac loop over 20 000 RK4 steps: 327 kB of C compiled in 0.40 s of CPU, against
+        422 kB in 0.54 s with ``f.forward(1)`` too (the minimum of five; 0.13 s without
+        derivatives).
     """
     cc = compiler()
     if cc is None:
