@@ -76,7 +76,7 @@ def test_a_benchmark_that_takes_no_study_refuses_one_before_anything_runs(
     assert main(["bench", "--only", "takes", "--only", "fixed", "--study", paper]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err
-    assert "--study is taken by the benchmarks takes; fixed measures the paper study only" in err
+    assert "--study is taken by the benchmarks takes; fixed run on the paper study only" in err
     assert recording == []  # refused before the first benchmark ran
 
 

@@ -88,7 +88,7 @@ def run_benchmarks(*, only: list[str] | None = None, study: Study | None = None)
             allowed = ", ".join(name for name in BENCHMARKS if takes_study(name))
             raise ParameterError(
                 f"--study is taken by the benchmarks {allowed}; {', '.join(fixed)} "
-                "measures the paper study only",
+                "run on the paper study only",
                 parameter="study",
             )
     results: dict[str, Any] = {}
