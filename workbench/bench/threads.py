@@ -2,7 +2,7 @@
 against the same certificate on one (the peer), each cold in a fresh process.
 
 The storage LMIs of a round are solved on :func:`~workbench.runtime.threads.solver_threads`
-threads (:meth:`~workbench.worstcase.certify.adaptive.dissipation.RateSolver.solve_many`). Each
+threads (:meth:`~workbench.worstcase.certify.adaptive.rate_solver.RateSolver.solve_many`). Each
 case certifies one loop through :func:`~workbench.worstcase.certify.dispatch.certify_bound` in a
 new process with ``WORKBENCH_SOLVER_THREADS`` 1 and then 2 (so nothing either one computed is
 kept for the other), and times the certificate alone, imports and the loop's build excluded;

@@ -1,7 +1,7 @@
 """How many threads one process may give to its own parallel work: the storage LMIs of a round.
 
 The adaptive certificates solve their storage LMIs in batches of independent problems
-(:meth:`~workbench.worstcase.certify.adaptive.dissipation.RateSolver.solve_many`); CLARABEL
+(:meth:`~workbench.worstcase.certify.adaptive.rate_solver.RateSolver.solve_many`); CLARABEL
 releases the GIL while it solves, so a process that has the machine to itself solves a batch on
 :func:`solver_threads` threads. Every answer depends on its own problem only, so the number of
 threads changes the time, never a bound.

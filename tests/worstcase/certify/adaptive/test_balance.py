@@ -13,6 +13,7 @@ import scipy.linalg as sla
 
 from workbench.worstcase.certify.adaptive import attempts, balance
 from workbench.worstcase.certify.adaptive import dissipation as ds
+from workbench.worstcase.certify.adaptive import rate_solver as rsolve
 
 
 def _stable(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -102,7 +103,7 @@ def test_a_storage_lmi_unsolved_in_the_models_coordinates_is_proven_in_balanced_
     model, PL = hard_storage
     horizon = 20.0
     U, X = np.array([1.0, 0.01, 0.0]), 13.324317504239222
-    rs = ds.RateSolver(model, PL, horizon=horizon, segments=1)
+    rs = rsolve.RateSolver(model, PL, horizon=horizon, segments=1)
     assert rs.balancing is not None
     real = rs._attempt
     outcomes: list[tuple[bool, bool]] = []  # (balanced, proven answer)
@@ -123,7 +124,7 @@ def test_a_storage_lmi_unsolved_in_the_models_coordinates_is_proven_in_balanced_
     assert not any(proven for balanced, proven in outcomes if not balanced)
     # and without the balanced attempts the chain gives no answer at all
     monkeypatch.setattr(attempts, "BALANCED", ())
-    assert ds.RateSolver(model, PL, horizon=horizon, segments=1).solve("phi_1", 1, U, X) is None
+    assert rsolve.RateSolver(model, PL, horizon=horizon, segments=1).solve("phi_1", 1, U, X) is None
 
 
 def test_the_memory_moves_its_start_after_two_batches_and_back_after_one() -> None:
@@ -251,7 +252,7 @@ def test_on_the_hard_plant_later_batches_begin_where_the_first_ones_were_proven(
     model, PL = hard_storage
     horizon = 20.0
     U, X = np.array([1.0, 0.01, 0.0]), 13.324317504239222
-    rs = ds.RateSolver(model, PL, horizon=horizon, segments=1)
+    rs = rsolve.RateSolver(model, PL, horizon=horizon, segments=1)
     requests = [(phi, sign, False) for phi in model.phi_names() for sign in (1, -1)]
     orders: list[Any] = []  # per request: the order of the first attempts it was given
     proved: list[Any] = []  # per request: the index of the attempt that proved it

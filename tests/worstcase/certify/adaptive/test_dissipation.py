@@ -10,6 +10,7 @@ import pytest
 
 from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive import dissipation as ds
+from workbench.worstcase.certify.adaptive import rate_solver as rsolve
 
 HORIZON = 2.5
 
@@ -18,7 +19,7 @@ HORIZON = 2.5
 def solver(storage_model: Any) -> Any:
     model, PL, horizon = storage_model
     assert horizon == HORIZON
-    return model, PL, ds.RateSolver(model, PL, horizon=HORIZON, segments=4)
+    return model, PL, rsolve.RateSolver(model, PL, horizon=HORIZON, segments=4)
 
 
 def test_screened_answer_passes_the_exact_check(solver: Any) -> None:
@@ -57,7 +58,7 @@ def test_the_unrefined_first_solve_bounds_as_tightly_as_the_refined_default(
     storages measured lower, here 7e-7 higher)."""
     model, PL, _ = solver
     U, X = np.array([1.0, 0.01, 0.05]), 0.5
-    first = ds.RateSolver(model, PL, horizon=HORIZON, segments=4).solve("phi_1", -1, U, X)
+    first = rsolve.RateSolver(model, PL, horizon=HORIZON, segments=4).solve("phi_1", -1, U, X)
     assert first is not None and ds.check_rate(model, "phi_1", -1, *first, PL, HORIZON)
     defaults = (
         attempts.FIRST[0],
@@ -65,7 +66,7 @@ def test_the_unrefined_first_solve_bounds_as_tightly_as_the_refined_default(
         {"equilibrate_enable": False, **attempts._DEFAULTS},
     )
     monkeypatch.setattr(attempts, "FIRST", defaults)
-    refined = ds.RateSolver(model, PL, horizon=HORIZON, segments=4).solve("phi_1", -1, U, X)
+    refined = rsolve.RateSolver(model, PL, horizon=HORIZON, segments=4).solve("phi_1", -1, U, X)
     assert refined is not None
     assert _value(first, U, X) <= _value(refined, U, X) * (1 + 1e-4)
 
@@ -80,7 +81,7 @@ def test_a_fallback_solves_with_clarabels_defaults(
     import clarabel
 
     model, PL, _ = solver
-    rs = ds.RateSolver(model, PL, horizon=HORIZON, segments=4)
+    rs = rsolve.RateSolver(model, PL, horizon=HORIZON, segments=4)
     U, X = np.array([1.0, 0.01, 0.05]), 0.5
     assert rs.solve("phi_2", 1, U, X) is not None  # FIRST
     real = rs._attempt
@@ -143,7 +144,7 @@ def test_on_a_badly_scaled_plant_only_proven_answers_pass_the_screen(
     screen at 1e-8 had kept the last, which the exact check refuses."""
     model, PL = user_storage
     horizon = 20.0
-    rs = ds.RateSolver(model, PL, horizon=horizon, segments=1)
+    rs = rsolve.RateSolver(model, PL, horizon=horizon, segments=1)
     answers: list[Any] = []
     real = rs._attempt
 
@@ -201,7 +202,7 @@ def test_on_random_two_mode_plants_the_screen_passes_only_proven_answers(
             PL, alpha = ds.lyapunov_weight(model.Af)
             if not alpha > 0:
                 continue
-            rs = ds.RateSolver(model, PL, horizon=20.0, segments=1)
+            rs = rsolve.RateSolver(model, PL, horizon=20.0, segments=1)
             real = rs._attempt
 
             def recording(*args: Any, _real: Any = real, **kwargs: Any) -> Any:

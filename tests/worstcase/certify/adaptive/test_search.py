@@ -189,12 +189,9 @@ def test_every_model_of_one_shape_shares_one_data_layout(study: Any) -> None:
     another storage length gets its own. A solve through the shared layout, after another
     model's, gives the bits of a solve through a layout built afresh, and passes the exact
     check (its numbers are the model's, not the earlier one's)."""
-    from workbench.worstcase.certify.adaptive import dissipation
-    from workbench.worstcase.certify.adaptive.dissipation import (
-        RateSolver,
-        check_rate,
-        lyapunov_weight,
-    )
+    from workbench.worstcase.certify.adaptive import rate_solver
+    from workbench.worstcase.certify.adaptive.dissipation import check_rate, lyapunov_weight
+    from workbench.worstcase.certify.adaptive.rate_solver import RateSolver
 
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
     one, other = build_model(problem.loop, Fraction(9, 10)), build_model(problem.loop, 1)
@@ -215,7 +212,7 @@ def test_every_model_of_one_shape_shares_one_data_layout(study: Any) -> None:
     assert check_rate(other, nm, 1, *got, PL2, T)
     assert not check_rate(other, nm, 1, got[0], got[1] * 0.0, got[2], PL2, T)
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(dissipation, "_SHAPES", type(dissipation._SHAPES)())
+        mp.setattr(rate_solver, "_SHAPES", type(rate_solver._SHAPES)())
         fresh = RateSolver(other, PL2, horizon=T, segments=1)
         assert fresh.shape is not first.shape
         alone = fresh.solve(nm, 1, U, 0.1)
@@ -232,11 +229,8 @@ def test_a_batch_on_two_threads_gives_the_answers_of_one_solve_at_a_time(
     bit for bit and in order, for every regressor and sign, a quick one among them; each passes
     the exact check. An error raised on the helper thread reaches the caller."""
     from workbench.runtime.threads import VARIABLE
-    from workbench.worstcase.certify.adaptive.dissipation import (
-        RateSolver,
-        check_rate,
-        lyapunov_weight,
-    )
+    from workbench.worstcase.certify.adaptive.dissipation import check_rate, lyapunov_weight
+    from workbench.worstcase.certify.adaptive.rate_solver import RateSolver
 
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
     model = build_model(problem.loop, Fraction(9, 10))
@@ -300,11 +294,8 @@ def test_the_storage_is_solved_unequilibrated_first_and_a_refused_answer_falls_b
     at 1e-7, equilibrated at 1e-7), then goes to the equilibrated chain. With *quick*, one
     attempt of that chain follows at most."""
     from workbench.worstcase.certify.adaptive import storage_program
-    from workbench.worstcase.certify.adaptive.dissipation import (
-        RateSolver,
-        check_rate,
-        lyapunov_weight,
-    )
+    from workbench.worstcase.certify.adaptive.dissipation import check_rate, lyapunov_weight
+    from workbench.worstcase.certify.adaptive.rate_solver import RateSolver
 
     problem = build_problem(study, controller="mrac", objective="peak", jit=False)
     model = build_model(problem.loop)
@@ -480,17 +471,17 @@ def test_the_early_stop_of_the_re_solves_is_as_tight_as_every_re_solve(
     """mrac_smc (the scan of c re-solves its multipliers): with STOP_GAIN the certificate is no
     looser than KEEP against the search that re-solves every round (STOP_GAIN = 0), with no more
     LMI solves, and both re-check."""
-    from workbench.worstcase.certify.adaptive import claim, dissipation
+    from workbench.worstcase.certify.adaptive import claim, rate_solver
 
     problem = build_problem(study, controller="mrac_smc", objective="peak", jit=False)
     calls: list[int] = []
-    solve = dissipation.RateSolver.solve
+    solve = rate_solver.RateSolver.solve
 
     def counted(self: Any, *args: Any, **kwargs: Any) -> Any:
         calls.append(1)
         return solve(self, *args, **kwargs)
 
-    monkeypatch.setattr(dissipation.RateSolver, "solve", counted)
+    monkeypatch.setattr(rate_solver.RateSolver, "solve", counted)
     stopped = adaptive_bound(problem)
     n_stopped = len(calls)
     calls.clear()

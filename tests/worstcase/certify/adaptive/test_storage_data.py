@@ -13,6 +13,7 @@ import pytest
 from workbench.verify.lmi import solve
 from workbench.worstcase.certify.adaptive import attempts
 from workbench.worstcase.certify.adaptive import dissipation as ds
+from workbench.worstcase.certify.adaptive import rate_solver as rsolve
 from workbench.worstcase.certify.adaptive import storage_program as sp
 from workbench.worstcase.certify.adaptive.storage_data import StorageShape, svec
 
@@ -177,6 +178,7 @@ def test_the_certificates_load_without_cvxpy() -> None:
         "import sys\n"
         "import workbench.worstcase.certify.dispatch\n"
         "import workbench.worstcase.certify.adaptive.dissipation\n"
+        "import workbench.worstcase.certify.adaptive.rate_solver\n"
         "print('cvxpy' in sys.modules)\n"
     )
     out = subprocess.run(
@@ -190,7 +192,7 @@ def test_the_scs_fallback_goes_through_cvxpy(storage: Any) -> None:
     right shapes, close to feasible by the float screen (measured here: a violation of 1.4e-5,
     which the screen refuses; a refused answer ends the chain, as it should)."""
     model, PL = storage
-    rs = ds.RateSolver(model, PL, horizon=HORIZON, segments=4)
+    rs = rsolve.RateSolver(model, PL, horizon=HORIZON, segments=4)
     M = ds.quadratic_form(model, "phi_1", exact=False)
     U, X = np.array([1.0, 0.01, 0.05]), 0.5
     used = np.ones(3, bool)

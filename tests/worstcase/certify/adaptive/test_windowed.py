@@ -710,16 +710,16 @@ def test_centre_shift_is_exact(study: Any) -> None:
 def _counted(problem: Any, patch: pytest.MonkeyPatch) -> tuple[BoundCertificate, int]:
     """The windowed certificate of *problem* and how many LMIs its search solved (the solver
     counted through *patch*, which the caller undoes)."""
-    from workbench.worstcase.certify.adaptive import dissipation
+    from workbench.worstcase.certify.adaptive import rate_solver
 
     calls: list[int] = []
-    solve = dissipation.RateSolver._solve  # under solve and solve_many alike
+    solve = rate_solver.RateSolver._solve  # under solve and solve_many alike
 
     def counted(self: Any, *args: Any, **kwargs: Any) -> Any:
         calls.append(1)
         return solve(self, *args, **kwargs)
 
-    patch.setattr(dissipation.RateSolver, "_solve", counted)
+    patch.setattr(rate_solver.RateSolver, "_solve", counted)
     return windowed_bound(problem, windows=(WINDOWS,)), len(calls)
 
 

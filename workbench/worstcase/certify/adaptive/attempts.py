@@ -1,7 +1,7 @@
 """The solver attempts of a storage LMI of :mod:`~workbench.worstcase.certify.adaptive.dissipation`:
 which CLARABEL settings are tried, in which order, and why (measured).
 
-:class:`~workbench.worstcase.certify.adaptive.dissipation.RateSolver` takes them from
+:class:`~workbench.worstcase.certify.adaptive.rate_solver.RateSolver` takes them from
 :func:`chain` at each solve. Nothing here is part of the proof: every answer is screened in
 floats and then checked exactly, whichever attempt gave it.
 """
@@ -204,7 +204,7 @@ class Memory:
     234 of ``mrac_smc``'s, and the attempts in the model's own coordinates proved 35 of them and
     took 42 of the 100 s the attempts took); they cost their time again at every LMI. After
     :data:`DEMOTE` batches
-    (:meth:`~workbench.worstcase.certify.adaptive.dissipation.RateSolver.solve_many`) in a row
+    (:meth:`~workbench.worstcase.certify.adaptive.rate_solver.RateSolver.solve_many`) in a row
     in which no answer was proven before ``start``'s attempt, the next batches begin at the
     earliest attempt that proved one (where the first attempt, FIRST, is left: at the balanced
     REFINED solve or later, see :meth:`learn`), and the attempts before it follow after the

@@ -16,7 +16,6 @@ from typing import Any
 import numpy as np
 
 from workbench.worstcase.certify.adaptive.dissipation import (
-    RateSolver,
     lyapunov_weight,
     node_values,
     state_coefficients,
@@ -31,6 +30,7 @@ from workbench.worstcase.certify.adaptive.excursion import (
     weights,
 )
 from workbench.worstcase.certify.adaptive.model import AdaptiveModel, PlantPerturbation, build_model
+from workbench.worstcase.certify.adaptive.rate_solver import RateSolver
 from workbench.worstcase.certify.certificate import HOPELESS, SOLVER_FAILED, UNSTABLE, Failed
 from workbench.worstcase.linear.bounds import exp_integral, power_rows
 

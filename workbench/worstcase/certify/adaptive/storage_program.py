@@ -1,6 +1,6 @@
 """The storage LMIs of :mod:`~workbench.worstcase.certify.adaptive.dissipation` as a cvxpy
 problem, for the solvers that are not called directly (SCS, the last fallback of
-:class:`~workbench.worstcase.certify.adaptive.dissipation.RateSolver`): one canonicalisation per
+:class:`~workbench.worstcase.certify.adaptive.rate_solver.RateSolver`): one canonicalisation per
 shape and thread, the model's numbers set as parameters at each solve. Nothing here is part of
 the proof: every answer is screened in floats and checked exactly.
 """
@@ -43,7 +43,7 @@ class Weights:
 
 
 class Program:
-    """The cvxpy problem of :class:`~workbench.worstcase.certify.adaptive.dissipation.RateSolver`
+    """The cvxpy problem of :class:`~workbench.worstcase.certify.adaptive.rate_solver.RateSolver`
     for one shape ``(n, m, N)`` (see there), for the
     solvers that are not called directly (SCS, the last fallback): the model's matrices, the
     Lyapunov weight and the segment length are parameters too, so one canonicalisation serves
@@ -85,7 +85,7 @@ class Program:
         self, weights: Weights, M: np.ndarray, margin: float, solver: str, options: dict[str, Any]
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """``(P, lam, nu)`` of one solve by *solver* with the model's numbers already set
-        (:meth:`~workbench.worstcase.certify.adaptive.dissipation.RateSolver._program`), or None
+        (:meth:`~workbench.worstcase.certify.adaptive.rate_solver.RateSolver._program`), or None
         when it fails."""
         import cvxpy as cp
 

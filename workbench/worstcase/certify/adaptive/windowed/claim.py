@@ -15,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from workbench.worstcase.certify.adaptive.dissipation import RateSolver, lyapunov_weight
+from workbench.worstcase.certify.adaptive.dissipation import lyapunov_weight
 from workbench.worstcase.certify.adaptive.excursion import Rates, rho_of
+from workbench.worstcase.certify.adaptive.rate_solver import RateSolver
 from workbench.worstcase.certify.adaptive.windowed.argument import (
     Windowed,
     WindowFailed,
