@@ -76,18 +76,17 @@ def run_benchmarks(*, only: list[str] | None = None, study: Study | None = None)
     With *study*, each of them runs on it, and each must take one (:func:`takes_study`; by
     default those that do); the document names the study (``study``: name and hash).
     """
+    for name in only or ():
+        _function(name)  # an unknown name is refused before anything runs
     if study is None:
         names = only or list(BENCHMARKS)
     else:
-        names = only or [name for name in BENCHMARKS if takes_study(name)]
-    for name in names:
-        _function(name)  # an unknown name is refused before anything runs
-    if study is not None:
-        fixed = [name for name in names if not takes_study(name)]
+        taking = [name for name in BENCHMARKS if takes_study(name)]
+        names = only or taking
+        fixed = [name for name in names if name not in taking]
         if fixed:
-            allowed = ", ".join(name for name in BENCHMARKS if takes_study(name))
             raise ParameterError(
-                f"--study is taken by the benchmarks {allowed}; {', '.join(fixed)} "
+                f"--study is taken by the benchmarks {', '.join(taking)}; {', '.join(fixed)} "
                 "run on the paper study only",
                 parameter="study",
             )
