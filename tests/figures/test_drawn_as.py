@@ -34,7 +34,7 @@ def test_every_function_drawn_in_one_format_exists_and_names_svg_or_png() -> Non
     modules = {"mode_shapes_figure": "modes", "pareto_figure": "redesign"}
     modules |= {"overlay_figure": "redesign", "sweep_figure": "sweep"}
     modules |= {"bracket_figure": "bounds", "region_figure": "bounds"}
-    modules |= {"worstcase_figure": "worstcase"}
+    modules |= {"worstcase_figure": "worstcase", "scenario_figure": "scenario"}
     assert set(figures.DRAWN_AS) == set(modules)
     for name, fmt in figures.DRAWN_AS.items():
         func = getattr(importlib.import_module(f"workbench.figures.{modules[name]}"), name)

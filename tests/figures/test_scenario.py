@@ -87,7 +87,31 @@ def test_the_report_draws_a_dense_scenario_as_png_alone_as_its_svg_is_never_kept
     svg = figures.compact_svg(both[1].read_bytes())
     assert len(svg) > 2 * figures.SVG_LIMIT
     assert figures._pick(both) == figures._pick(png)  # same bytes embedded, same format
-    assert dict(figures.SPECS["simulate"].options) == {"formats": ("png",)}
+    assert figures.DRAWN_AS["scenario_figure"] == "png"
+
+
+def test_the_report_asks_the_scenario_function_for_the_png_alone(
+    saved: Any, tmp_path: Path, monkeypatch: Any
+) -> None:
+    """Through :func:`figures.for_result`, as the report and the run's workers draw it: the
+    function that writes its own files is called with the format of ``DRAWN_AS``."""
+    from workbench.report import figures
+    from workbench.results.store import ReportPaths
+
+    asked: list[Any] = []
+    real = scenario.scenario_figure
+
+    def spy(result: Any, folder: Path, formats: tuple[str, ...] = ("png", "svg")) -> Any:
+        asked.append(formats)
+        return real(result, folder, formats)
+
+    spy.__name__ = "scenario_figure"
+    monkeypatch.setattr(scenario, "scenario_figure", spy)
+    paths = ReportPaths(tmp_path / "study")
+    got = figures.for_result(paths, step="simulate-fig6", result=_dense(saved, 2.0), digest="d1")
+    assert isinstance(got, figures.Embedded) and got.uri.startswith("data:image/png")
+    assert asked == [("png",)]
+    assert [p.suffix for p in paths.figures.iterdir()] == [".png"]
 
 
 def test_unknown_figure_formats_are_refused(saved: Any, tmp_path: Path) -> None:

@@ -118,7 +118,8 @@ def _code_key(module_name: str) -> str:
 
 
 def _call(func: Any, result: Result, folder: Path, options: dict[str, Any]) -> Any:
-    """``func(result)`` returning a Figure, or ``func(result, folder)`` writing files."""
+    """``func(result)`` returning a Figure, or ``func(result, folder)`` writing files; each of
+    *options* (``formats``: the one :data:`DRAWN_AS` names) passed where *func* takes it."""
     params = list(inspect.signature(func).parameters.values())
     kwargs = {k: v for k, v in options.items() if k in {p.name for p in params}}
     positional = [p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
@@ -194,8 +195,10 @@ def _choose(svg: bytes | None, png: bytes | None) -> tuple[bytes, str] | None:
 #: as much as building the figure; measured on the paper study's nine figures of these
 #: functions, the same bytes, and prerendering all its figures 2.1 to 3.4 CPU-s less of about
 #: 17, twice alternated): line art of few points as SVG (one above :data:`SVG_LIMIT` is drawn as
-#: PNG too, and the PNG taken), the figures of dense traces as PNG. Figures of
-#: the other functions are drawn in both.
+#: PNG too, and the PNG taken), the figures of dense traces as PNG. A function that writes its
+#: files itself is asked for that format alone (``formats``): the scenario figures, whose twelve
+#: dense traces make an SVG several times :data:`SVG_LIMIT` (about 300 kB compacted for a 40 s
+#: scenario), which :func:`_choose` never keeps. Figures of the other functions are drawn in both.
 DRAWN_AS: dict[str, str] = {
     "mode_shapes_figure": "svg",
     "pareto_figure": "svg",
@@ -204,6 +207,7 @@ DRAWN_AS: dict[str, str] = {
     "region_figure": "svg",
     "overlay_figure": "png",
     "worstcase_figure": "png",
+    "scenario_figure": "png",
 }
 
 
@@ -257,7 +261,6 @@ def figure(
     alt: str,
     caption: str = "",
     names: tuple[str, ...] = DRAW_NAMES,
-    options: dict[str, Any] | None = None,
     tag: str = "",
 ) -> Embedded | Missing:
     """Draw (or reuse) one figure of a step's saved result.
@@ -278,8 +281,6 @@ def figure(
         Alternative text and caption of the figure.
     names
         Function names to look for in the module.
-    options
-        Keyword arguments passed to the drawing function when it accepts them.
     tag
         Distinguishes several figures of one module for the same step.
     """
@@ -291,7 +292,7 @@ def figure(
     only = DRAWN_AS.get(getattr(func, "__name__", ""))
     recipe = (
         f"{digest}|{_code_key(module)}|{SVG_LIMIT}|{SVG_OVER_PNG}|{PNG_COLORS}|{PNG_PALETTE}|"
-        f"{SVG_DIGITS}|{sorted(SVG_RC.items())}|{sorted((options or {}).items())}|{names}|{only}"
+        f"{SVG_DIGITS}|{sorted(SVG_RC.items())}|{names}|{only}"
     )
     key = hashlib.sha256(recipe.encode()).hexdigest()[:12]
     stem = f"{step}.{module}" + (f"-{tag}" if tag else "")
@@ -306,7 +307,7 @@ def figure(
             tempfile.TemporaryDirectory(prefix=".draw-", dir=_scratch(paths)) as tmp,
             matplotlib.rc_context(SVG_RC),
         ):
-            drawn = _call(func, result, Path(tmp), options or {})
+            drawn = _call(func, result, Path(tmp), {} if only is None else {"formats": (only,)})
             if isinstance(drawn, str | Path):
                 drawn = [drawn]
             if isinstance(drawn, list | tuple):
@@ -331,15 +332,13 @@ class Spec:
 
     module: str
     names: tuple[str, ...]
-    options: tuple[tuple[str, Any], ...] = ()
 
 
-#: Result kind -> the figure drawn from it. The scenario figures are drawn as PNG alone: their
-#: twelve dense traces make an SVG several times :data:`SVG_LIMIT` (about 300 kB compacted for
-#: a 40 s scenario), which :func:`_choose` never keeps.
+#: Result kind -> the figure drawn from it (in the format :data:`DRAWN_AS` names for its
+#: function, where it names one).
 SPECS: dict[str, Spec] = {
     "modes": Spec("modes", ("mode_shapes_figure",)),
-    "simulate": Spec("scenario", ("scenario_figure",), (("formats", ("png",)),)),
+    "simulate": Spec("scenario", ("scenario_figure",)),
     "prove": Spec("spr_region", ("spr_region_figure",)),
     "worstcase": Spec("worstcase", ("worstcase_figure",)),
     "sweep": Spec("sweep", ("sweep_figure",)),
@@ -381,7 +380,6 @@ def for_result(
         alt=alt,
         caption=caption,
         names=(*spec.names, *DRAW_NAMES),
-        options=dict(spec.options),
     )
 
 
