@@ -128,3 +128,34 @@ def test_a_verified_load_of_an_archive_that_is_not_one_is_corrupt(tmp_path) -> N
             load_verified(folder, digest_folder(folder))
         with pytest.raises(CorruptResult):
             load_verified(folder, None)
+
+
+def test_a_verified_load_loads_the_bytes_it_checked(tmp_path, monkeypatch) -> None:
+    """``load_verified`` reads each file once: a file that changes after its digest was checked
+    (here: on any later read) cannot slip in, and the result is the one the digest covers."""
+    from pathlib import Path
+
+    from workbench.results.store import digest_folder, load_verified
+
+    folder = _result().save(tmp_path / "out")
+    digest = digest_folder(folder)
+    original = Result.load(folder)
+    reads: list[str] = []
+    real_bytes, real_text = Path.read_bytes, Path.read_text
+
+    def tampered(path: Path, real: object) -> object:
+        payload = real(path)  # type: ignore[operator]
+        if path.parent == folder:
+            reads.append(path.name)
+            if reads.count(path.name) > 1 and path.name == "result.json":
+                if isinstance(payload, bytes):
+                    return payload.replace(b'"demo"', b'"other"')
+                assert isinstance(payload, str)
+                return payload.replace('"demo"', '"other"')
+        return payload
+
+    monkeypatch.setattr(Path, "read_bytes", lambda p: tampered(p, real_bytes))
+    monkeypatch.setattr(Path, "read_text", lambda p, *a, **k: tampered(p, real_text))
+    got = load_verified(folder, digest)
+    assert sorted(reads) == ["arrays.npz", "result.json"]  # each file read once
+    assert got.kind == original.kind == "demo" and got.data == original.data

@@ -27,6 +27,8 @@ from workbench.errors import ParameterError
 from workbench.results.outputs import check_output, write_folder
 
 SCHEMA = 1
+#: The files of a saved result, in the order its digest reads them.
+SAVED_FILES = ("result.json", "arrays.npz")
 #: zlib level of ``arrays.npz``: the simulations' float traces shrink about as much at 1 as at
 #: numpy's 6 (12.04 against 11.92 MB for the 28.8 MB of a scenario), in 65 % of the time.
 NPZ_LEVEL = 1
@@ -208,17 +210,32 @@ class Result:
         With *lazy*, each array is decompressed when first read (:class:`SavedArrays`)."""
         folder = Path(folder)
         try:
-            doc = json.loads((folder / "result.json").read_text())
+            payloads = {name: (folder / name).read_bytes() for name in SAVED_FILES}
+        except OSError as exc:
+            raise ParameterError(
+                f"result folder {str(folder)!r} must hold a valid saved result, got: {exc}"
+            ) from None
+        return cls.parse(folder, payloads, lazy=lazy)
+
+    @classmethod
+    def parse(
+        cls, folder: str | Path, payloads: Mapping[str, bytes], *, lazy: bool = False
+    ) -> Result:
+        """The result whose :data:`SAVED_FILES` hold *payloads* (their bytes, read from
+        *folder*, which error messages name); a corrupt one raises ParameterError. With *lazy*,
+        each array is decompressed when first read (:class:`SavedArrays`)."""
+        try:
+            doc = json.loads(payloads["result.json"])
             arrays: Mapping[str, np.ndarray]
             if lazy:
-                arrays = SavedArrays((folder / "arrays.npz").read_bytes())
+                arrays = SavedArrays(payloads["arrays.npz"])
             else:
-                with np.load(folder / "arrays.npz", allow_pickle=False) as npz:
+                with np.load(io.BytesIO(payloads["arrays.npz"]), allow_pickle=False) as npz:
                     arrays = {k: npz[k] for k in npz.files}
             if doc.get("schema") != SCHEMA:
                 raise ValueError(f"schema {doc.get('schema')!r}, expected {SCHEMA}")
             return cls(kind=doc["kind"], data=doc["data"], arrays=arrays, meta=doc["meta"])
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+        except (ValueError, KeyError, TypeError) as exc:
             raise ParameterError(
                 f"result folder {str(folder)!r} must hold a valid saved result, got: {exc}"
             ) from None

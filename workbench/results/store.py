@@ -29,7 +29,7 @@ from typing import Any
 
 from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.results.outputs import atomic_write_text, check_output, only, remove_temporaries
-from workbench.results.record import Result, to_jsonable, versions
+from workbench.results.record import SAVED_FILES, Result, to_jsonable, versions
 
 MANIFEST_SCHEMA = 1
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
@@ -214,10 +214,19 @@ def cache_key(*, step: str, target: str, args: dict[str, Any], study_hash: str, 
 
 def digest_folder(folder: Path) -> str:
     """SHA-256 of a saved result's ``result.json`` and ``arrays.npz`` (raises OSError if absent)."""
+    return _digest(_read_saved(folder))
+
+
+def _read_saved(folder: Path) -> dict[str, bytes]:
+    """The bytes of a saved result's files (:data:`~workbench.results.record.SAVED_FILES`)."""
+    return {name: (folder / name).read_bytes() for name in SAVED_FILES}
+
+
+def _digest(payloads: dict[str, bytes]) -> str:
     digest = hashlib.sha256()
-    for name in ("result.json", "arrays.npz"):
+    for name in SAVED_FILES:
         digest.update(name.encode())
-        digest.update((folder / name).read_bytes())
+        digest.update(payloads[name])
     return digest.hexdigest()[:16]
 
 
@@ -270,14 +279,15 @@ def load_verified(folder: Path, digest: str | None) -> Result:
         The files are missing, unreadable, or differ from what the run wrote.
     """
     try:
-        actual = digest_folder(folder)
+        payloads = _read_saved(folder)
     except OSError as exc:
         raise CorruptResult(f"{folder}: {exc.strerror or exc}") from None
-    if digest is not None and actual != digest:
+    if digest is not None and _digest(payloads) != digest:
         raise CorruptResult(f"{folder}: files changed since they were saved (digest mismatch)")
     try:
-        # files that match their digest are what the run wrote: their arrays are read on demand
-        return Result.load(folder, lazy=digest is not None)
+        # the bytes checked are the bytes loaded (read once); bytes that match their digest are
+        # what the run wrote: their arrays are read on demand
+        return Result.parse(folder, payloads, lazy=digest is not None)
     except ParameterError as exc:
         raise CorruptResult(str(exc)) from None
 
