@@ -348,8 +348,9 @@ def test_a_full_disk_during_report_leaves_the_previous_report_intact(
     disk = _FullDisk(fail_at)
     monkeypatch.setattr(outputs, "os", disk)
     assert main(["report", "--out", str(reports)]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "with free space (No space left on device)" in err, err
+    *shown, err = capsys.readouterr().err.splitlines()
+    assert all(line.startswith("[report 0/1] ") for line in shown), shown  # its progress
+    assert "with free space (No space left on device)" in err and "Traceback" not in err, err
     assert disk.opened == fail_at and len(disk.payloads) == 1  # the failure did happen there
     assert {p.name: p.read_bytes() for p in (paths.html, paths.pdf)} == before
     assert sorted(p.name for p in paths.root.iterdir()) == listing  # no .index.html.XXXX left

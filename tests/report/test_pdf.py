@@ -106,3 +106,51 @@ def test_no_table_header_breaks_inside_a_word(layout) -> None:
             if any(token not in words for line in lines for token in _pieces(line)):
                 broken.append(f"{whole!r} -> {lines!r}")
     assert not broken, broken[:5]
+
+
+def test_the_pdf_tells_its_stages_and_pages_and_is_the_same_pdf(capsys) -> None:
+    """``html_to_pdf(progress=...)`` hands on WeasyPrint's stages in order, the pages it lays
+    out (at most every ``PAGE_EVERY_S``), prints nothing itself, leaves WeasyPrint's progress
+    logger as it found it, and lays out the same PDF as without it."""
+    import logging
+
+    from workbench.report import pdf
+
+    page = (
+        "<html><body>"
+        + "".join(
+            f'<h2 style="break-before: page">Part {i}</h2><p>tip {i} mm</p>' for i in range(6)
+        )
+        + "</body></html>"
+    )
+    logger = logging.getLogger("weasyprint.progress")
+    state = (logger.level, logger.propagate, list(logger.handlers))
+    plain = pdf.html_to_pdf(page)
+    told: list[str] = []
+    with_progress = pdf.html_to_pdf(page, progress=told.append)
+    assert (logger.level, logger.propagate, list(logger.handlers)) == state
+    assert capsys.readouterr().err == ""
+    assert with_progress.pages == plain.pages == 6
+    assert with_progress.payload == plain.payload
+    stages = ["PDF: applying the styles", "PDF: building the boxes", "PDF: writing"]
+    assert [t for t in told if t in stages] == stages
+    pages = [t for t in told if t.startswith("PDF: laying out page ")]
+    assert pages and pages[0] == "PDF: laying out page 1"  # a new stage is always told
+    assert told.index(pages[0]) < told.index("PDF: writing")
+    assert all(1 <= int(t.rsplit(" ", 1)[1]) <= 6 for t in pages)
+
+
+def test_relayed_pages_are_told_at_most_every_half_second(monkeypatch) -> None:
+    """Pages of one stage closer than ``PAGE_EVERY_S`` are dropped; a new stage never is."""
+    import logging
+
+    from workbench.report import pdf
+
+    clock = iter([0.0, 0.1, 0.2, 0.7, 0.8, 0.9])
+    monkeypatch.setattr(pdf.time, "perf_counter", lambda: next(clock))
+    told: list[str] = []
+    relay = pdf._Relay(told.append)
+    messages = [f"Step 5 - Creating layout - Page {i}" for i in (1, 2, 3, 4, 5)]
+    for message in [*messages, "Step 6 - Creating PDF"]:
+        relay.emit(logging.LogRecord("weasyprint.progress", logging.INFO, "", 0, message, (), None))
+    assert told == ["PDF: laying out page 1", "PDF: laying out page 4", "PDF: writing"]

@@ -426,7 +426,11 @@ def _run_locked(
 
             progress.step("report ...", advance=0, force=True)
             cpu0 = runner.cpu_seconds()
-            report_data = render.render_report(paths, no_pdf=no_pdf).data
+            report_data = render.render_report(
+                paths,
+                no_pdf=no_pdf,
+                progress=lambda words: progress.step(f"report: {words}", advance=0),
+            ).data
             report_data["cpu_s"] = runner.cpu_seconds() - cpu0
             manifest["pages"] = report_data.get("pages")
         manifest["report_key"] = key

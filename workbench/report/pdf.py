@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import contextlib
 import logging
-from collections.abc import Iterator
+import re
+import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,7 +38,74 @@ def _quiet() -> Iterator[None]:
             lg.setLevel(level)
 
 
-def html_to_pdf(html: str, *, base_url: str | Path | None = None) -> Pdf:
+#: WeasyPrint's progress messages (logger ``weasyprint.progress``) as the stages a reader is told
+#: of: the styles, the boxes, the layout of each page (again where page numbers changed), the
+#: PDF's writing. The parsing steps before them take milliseconds and are not reported.
+_STAGES = (
+    (re.compile(r"Step 3 - Applying CSS"), "PDF: applying the styles"),
+    (re.compile(r"Step 4 - Creating formatting structure"), "PDF: building the boxes"),
+    (re.compile(r"Step 5 - Creating layout - Page (\d+)$"), "PDF: laying out page {0}"),
+    (
+        re.compile(r"Step 5 - Creating layout - Repagination"),
+        "PDF: laying out again (page numbers)",
+    ),
+    (re.compile(r"Step 6 - Creating PDF"), "PDF: writing"),
+)
+#: Least seconds between two reported pages of the layout (a stage change is always reported).
+PAGE_EVERY_S = 0.5
+
+
+class _Relay(logging.Handler):
+    """Hands WeasyPrint's progress to *report* as :data:`_STAGES` words: each new stage, and
+    the page being laid out at most every :data:`PAGE_EVERY_S` seconds."""
+
+    def __init__(self, report: Callable[[str], None]) -> None:
+        super().__init__(logging.INFO)
+        self.report = report
+        self.stage = ""
+        self.last = -float("inf")
+
+    def emit(self, record: logging.LogRecord) -> None:
+        message = record.getMessage()
+        for pattern, words in _STAGES:
+            match = pattern.match(message)
+            if match is None:
+                continue
+            now = time.perf_counter()
+            if pattern.pattern == self.stage and now - self.last < PAGE_EVERY_S:
+                return
+            self.stage, self.last = pattern.pattern, now
+            self.report(words.format(*match.groups()))
+            return
+
+
+@contextlib.contextmanager
+def _relayed(report: Callable[[str], None] | None) -> Iterator[None]:
+    """While active, WeasyPrint's progress goes to *report* (:class:`_Relay`), and to nothing
+    else: not to the terminal, not to the handlers of the root logger."""
+    if report is None:
+        yield
+        return
+    logger = logging.getLogger("weasyprint.progress")
+    relay = _Relay(report)
+    level, propagate = logger.level, logger.propagate
+    logger.addHandler(relay)
+    logger.setLevel(logging.INFO)
+    logger.propagate = False
+    try:
+        yield
+    finally:
+        logger.removeHandler(relay)
+        logger.setLevel(level)
+        logger.propagate = propagate
+
+
+def html_to_pdf(
+    html: str,
+    *,
+    base_url: str | Path | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Pdf:
     """Lay out *html* as a PDF.
 
     Parameters
@@ -45,6 +114,9 @@ def html_to_pdf(html: str, *, base_url: str | Path | None = None) -> Pdf:
         The complete, self-contained report page.
     base_url
         Folder relative links resolve against (the report has none; kept for safety).
+    progress
+        Called with a few words as the layout goes on (``"PDF: laying out page 12"``; see
+        :data:`_STAGES`): a report's PDF takes seconds.
 
     Returns
     -------
@@ -53,7 +125,7 @@ def html_to_pdf(html: str, *, base_url: str | Path | None = None) -> Pdf:
     """
     from weasyprint import HTML
 
-    with _quiet():
+    with _quiet(), _relayed(progress):
         document = HTML(string=html, base_url=str(base_url) if base_url else None).render()
         payload = document.write_pdf()
     return Pdf(payload=bytes(payload or b""), pages=len(document.pages))

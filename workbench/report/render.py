@@ -9,6 +9,7 @@ rendering or a full disk leaves the previous report (page and PDF) as it was.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
 
@@ -80,7 +81,11 @@ def render_html(
 
 
 def render_report(
-    paths: ReportPaths, *, no_pdf: bool = False, current_hash: str | None = None
+    paths: ReportPaths,
+    *,
+    no_pdf: bool = False,
+    current_hash: str | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> Result:
     """Render and write ``index.html`` (and ``report.pdf`` unless *no_pdf*).
 
@@ -92,6 +97,9 @@ def render_report(
         Skip the PDF.
     current_hash
         Hash of the study as loaded now, to flag results of an older version of it.
+    progress
+        Told in a few words what is being done (the HTML, then the PDF's stages and pages,
+        :func:`~workbench.report.pdf.html_to_pdf`).
 
     Returns
     -------
@@ -102,8 +110,12 @@ def render_report(
     ensure_writable(paths.root, create=False)
     run = load_run(paths)  # no saved run: refused before anything is created
     ensure_writable(paths.root)
+    if progress is not None:
+        progress("HTML")
     html = render_html(paths, current_hash=current_hash, run=run)
-    document = None if no_pdf else pdf_module.html_to_pdf(html, base_url=paths.root)
+    document = (
+        None if no_pdf else pdf_module.html_to_pdf(html, base_url=paths.root, progress=progress)
+    )
     files = {paths.html: html.encode("utf-8")}
     if document is not None:
         files[paths.pdf] = document.payload
@@ -119,11 +131,22 @@ def render_report(
     return Result.create("report", data)
 
 
-def render_study(study: Study, *, out: Path | None = None, no_pdf: bool = False) -> Result:
+def render_study(
+    study: Study, *, out: Path | None = None, no_pdf: bool = False, quiet: bool = False
+) -> Result:
     """Re-render *study*'s report from the results of ``workbench run`` (``workbench report``).
 
-    *out* is the reports folder (default ``reports``); the Result names the study.
+    *out* is the reports folder (default ``reports``); the Result names the study. Progress
+    goes to stderr unless *quiet* (:class:`~workbench.runtime.progress.Progress`).
     """
+    from workbench.runtime.progress import Progress
+
     paths = ReportPaths.for_study(study.name, out)
-    result = render_report(paths, no_pdf=no_pdf, current_hash=study.hash)
+    with Progress("report", total=1, quiet=quiet) as shown:
+
+        def tell(words: str) -> None:
+            shown.step(words, advance=0)
+
+        result = render_report(paths, no_pdf=no_pdf, current_hash=study.hash, progress=tell)
+        shown.step("written")
     return Result.create("report", result.data, study_name=study.name, study_hash=study.hash)
