@@ -396,3 +396,46 @@ def test_simulating_compiles_no_derivatives_until_a_gradient_is_taken(
     again = other.simulate(out.best_d)
     assert np.array_equal(again.y, plain.y) and np.array_equal(again.x_final, plain.x_final)
     assert ascent.best_value == pytest.approx(out.best_value, rel=1e-9)
+
+
+def test_searches_of_one_loop_at_several_dbar_share_one_target(
+    linear: Any, fake: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The objective and its gradient are built once per target in a process
+    (``ocp._functions``): every dbar of one loop reuses it, and each search finds exactly what
+    a search that builds its own target finds; another target (the drift objective, another
+    initial state) gets its own."""
+    from dataclasses import replace
+
+    from workbench.sim import reuse
+    from workbench.worstcase.search import ocp
+
+    study, _, _ = linear
+    loop = fake.loop(*CASE, adaptive=True)
+    problem = build_problem(study, controller="mrac", loop=loop, simulator=fake.rk4)
+    ocp._BUILT.clear()
+    built: list[Any] = []
+    real = ocp._Functions.__init__
+
+    def counted(self: Any, *args: Any, **kwargs: Any) -> None:
+        built.append(self)
+        real(self, *args, **kwargs)
+
+    monkeypatch.setattr(ocp._Functions, "__init__", counted)
+    shared = [solve_ocp(problem.with_dbar(b), budget=6, starts=2) for b in (0.5, 1.0, 2.0)]
+    assert len(built) == 1
+    with reuse.uncached():
+        alone = [solve_ocp(problem.with_dbar(b), budget=6, starts=2) for b in (0.5, 1.0, 2.0)]
+    assert len(built) == 4  # uncached: one each
+    for a, b in zip(shared, alone, strict=True):
+        assert a.best_value == b.best_value and np.array_equal(a.best_d, b.best_d)
+    drift = build_problem(
+        study, controller="mrac", objective="drift", loop=loop, simulator=fake.rk4
+    )
+    solve_ocp(drift, budget=4, starts=1)
+    moved = replace(loop, x0=np.asarray(loop.x0, float) + 1e-3)
+    other = build_problem(study, controller="mrac", loop=moved, simulator=fake.rk4)
+    solve_ocp(other, budget=4, starts=1)
+    assert len(built) == 6  # the drift's target and the moved start's are their own
+    solve_ocp(problem.with_dbar(3.0), budget=4, starts=1)
+    assert len(built) == 6  # and the first is still kept

@@ -41,12 +41,15 @@ Solvers (``solver="auto"`` picks):
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from workbench.runtime.interrupts import deferred_interrupt
+from workbench.runtime.lru import kept
+from workbench.sim import reuse
 from workbench.sim.integrators import evaluate
 from workbench.worstcase.linear.bounds import LinearLoop, l1_grid, linearise
 from workbench.worstcase.problem import (
@@ -83,7 +86,8 @@ def _starts(problem: WorstCaseProblem, count: int, seed: int) -> list[np.ndarray
 
 
 class _Functions:
-    """The compiled objective, its gradient and the response, shared by every start."""
+    """The compiled objective, its gradient and the response, shared by every start (and, by
+    :func:`_functions`, by every search of the same target in a process)."""
 
     def __init__(self, problem: WorstCaseProblem, *, fast: bool) -> None:
         d = ca.MX.sym("d", problem.n_cells)
@@ -91,6 +95,9 @@ class _Functions:
         J, y, x_final = problem.symbolic_target(d, pick, fast=fast)
         self.d, self.pick, self.J = d, pick, J
         self.fg = ca.Function("wc_fg", [d, pick], [J, ca.gradient(J, d), y, x_final])
+        #: the simulator the target calls, held so that its id in :func:`_functions`'s key
+        #: cannot be taken by another object while the entry lives
+        self.simulator = problem.fast_simulator if fast else problem.simulator
 
     def evaluate(
         self, problem: WorstCaseProblem, tracker: Tracker, d: np.ndarray, pick: np.ndarray
@@ -107,8 +114,43 @@ class _Functions:
             J, g, y, xf = evaluate(self.fg, d, pick)
         traj = Response(problem.times, y.ravel(), xf.ravel())
         tracker.offer(d, problem.value(traj))
-        self.last = traj
+        self.last = traj  # the response of the last evaluation (of whichever search)
         return float(J.item()), np.asarray(g).ravel()
+
+
+#: The searches' targets built in this process (:func:`_functions`), at most FUNCTIONS_KEPT.
+_BUILT: OrderedDict[tuple[Any, ...], _Functions] = OrderedDict()
+FUNCTIONS_KEPT = 16
+
+
+def _functions(problem: WorstCaseProblem, *, fast: bool) -> _Functions:
+    """:class:`_Functions` of *problem*, built once per process for every search of the same
+    target: the same simulator (by identity: :meth:`WorstCaseProblem.with_dbar` keeps it), the
+    same initial state, cells, objective and its data. ``dbar`` is not part of it (it bounds
+    the signals, not the target), so the searches of one loop at several ``dbar`` (a region's
+    found peaks, a drift bisection) share one target instead of each building the graph and its
+    gradient again (about 0.06 s each, measured on the paper study's loops). Outside
+    :func:`workbench.sim.reuse.uncached` only."""
+    if not reuse.enabled():
+        return _Functions(problem, fast=fast)
+    sim = problem.fast_simulator if fast else problem.simulator
+    star = None if problem.theta_star is None else np.asarray(problem.theta_star, float)
+    key = (
+        id(sim),
+        fast,
+        problem.objective,
+        problem.n_cells,
+        problem.steps_per_cell,
+        problem.dt,
+        int(np.argmax(problem.window)) if problem.objective == "energy" else None,
+        np.asarray(problem.loop.x0, float).tobytes(),
+        tuple(problem.theta_index),
+        None if star is None else star.tobytes(),
+    )
+    got = kept(_BUILT, key, lambda: _Functions(problem, fast=fast), FUNCTIONS_KEPT)
+    if got.simulator is not sim:  # never: the entry holds its simulator, so the id is its own
+        got = _BUILT[key] = _Functions(problem, fast=fast)
+    return got
 
 
 def _sign_ascent(
@@ -282,7 +324,7 @@ def solve_ocp(
     try:
         exact = use == "ipopt" and problem.linear and problem.objective in ("peak", "final")
         affine = exact and linearise(problem.loop) is not None
-        fun = _Functions(problem, fast=not exact or affine)
+        fun = _functions(problem, fast=not exact or affine)
         if problem.objective == "drift":
             # d = 0 is a stationary point of the drift (its gradient vanishes there), and the
             # estimates at rest may already be the farthest from the reference: count it
