@@ -29,6 +29,14 @@ from workbench.results.outputs import check_output, write_folder
 SCHEMA = 1
 #: The files of a saved result, in the order its digest reads them.
 SAVED_FILES = ("result.json", "arrays.npz")
+
+
+def read_saved(folder: Path) -> dict[str, bytes]:
+    """The bytes of each of a saved result's :data:`SAVED_FILES` (OSError where one is absent
+    or unreadable)."""
+    return {name: (folder / name).read_bytes() for name in SAVED_FILES}
+
+
 #: zlib level of ``arrays.npz``: the simulations' float traces shrink about as much at 1 as at
 #: numpy's 6 (12.04 against 11.92 MB for the 28.8 MB of a scenario), in 65 % of the time.
 NPZ_LEVEL = 1
@@ -210,7 +218,7 @@ class Result:
         With *lazy*, each array is decompressed when first read (:class:`SavedArrays`)."""
         folder = Path(folder)
         try:
-            payloads = {name: (folder / name).read_bytes() for name in SAVED_FILES}
+            payloads = read_saved(folder)
         except OSError as exc:
             raise ParameterError(
                 f"result folder {str(folder)!r} must hold a valid saved result, got: {exc}"

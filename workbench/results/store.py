@@ -29,7 +29,7 @@ from typing import Any
 
 from workbench.errors import ParameterError, WorkbenchWarning
 from workbench.results.outputs import atomic_write_text, check_output, only, remove_temporaries
-from workbench.results.record import SAVED_FILES, Result, to_jsonable, versions
+from workbench.results.record import SAVED_FILES, Result, read_saved, to_jsonable, versions
 
 MANIFEST_SCHEMA = 1
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
@@ -214,12 +214,7 @@ def cache_key(*, step: str, target: str, args: dict[str, Any], study_hash: str, 
 
 def digest_folder(folder: Path) -> str:
     """SHA-256 of a saved result's ``result.json`` and ``arrays.npz`` (raises OSError if absent)."""
-    return _digest(_read_saved(folder))
-
-
-def _read_saved(folder: Path) -> dict[str, bytes]:
-    """The bytes of a saved result's files (:data:`~workbench.results.record.SAVED_FILES`)."""
-    return {name: (folder / name).read_bytes() for name in SAVED_FILES}
+    return _digest(read_saved(folder))
 
 
 def _digest(payloads: dict[str, bytes]) -> str:
@@ -279,7 +274,7 @@ def load_verified(folder: Path, digest: str | None) -> Result:
         The files are missing, unreadable, or differ from what the run wrote.
     """
     try:
-        payloads = _read_saved(folder)
+        payloads = read_saved(folder)
     except OSError as exc:
         raise CorruptResult(f"{folder}: {exc.strerror or exc}") from None
     if digest is not None and _digest(payloads) != digest:
