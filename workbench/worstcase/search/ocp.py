@@ -147,10 +147,8 @@ def _functions(problem: WorstCaseProblem, *, fast: bool) -> _Functions:
         tuple(problem.theta_index),
         None if star is None else star.tobytes(),
     )
-    got = kept(_BUILT, key, lambda: _Functions(problem, fast=fast), FUNCTIONS_KEPT)
-    if got.simulator is not sim:  # never: the entry holds its simulator, so the id is its own
-        got = _BUILT[key] = _Functions(problem, fast=fast)
-    return got
+    # the entry holds its simulator (_Functions.simulator), so no other object takes its id
+    return kept(_BUILT, key, lambda: _Functions(problem, fast=fast), FUNCTIONS_KEPT)
 
 
 def _sign_ascent(
