@@ -129,29 +129,27 @@ def to_jsonable(value: Any) -> Any:
 class SavedArrays(Mapping[str, np.ndarray]):
     """The arrays of a saved result, each decompressed from the archive's bytes when first read.
 
-    :meth:`Result.load` with ``lazy=True`` (the report's verified loads,
+    :meth:`Result.parse` with ``lazy=True`` (the report's verified loads,
     :func:`~workbench.results.store.load_verified`): a report whose figures are drawn already
     reads the data of every result and none of its arrays, and decompressing them all took
     0.45 of the 0.55 s of loading a paper-study run (390 arrays, the scenarios' traces most of
-    them), measured. The names are read from the archive's directory at once, so an archive
-    that is not one is refused when it is loaded, as before.
+    them), measured. The archive's directory is read at once (and kept, over the bytes in
+    memory), so an archive that is not one is refused when it is loaded, as before.
     """
 
     def __init__(self, payload: bytes) -> None:
-        self._payload = payload
         archive = np.load(io.BytesIO(payload), allow_pickle=False)
         if not isinstance(archive, np.lib.npyio.NpzFile):
             raise ValueError("arrays.npz is not an npz archive")
-        with archive as npz:
-            self._names = tuple(npz.files)
+        self._archive = archive
+        self._names = tuple(archive.files)
         self._read: dict[str, np.ndarray] = {}
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self._read:
             if name not in self._names:
                 raise KeyError(name)
-            with np.load(io.BytesIO(self._payload), allow_pickle=False) as npz:
-                self._read[name] = npz[name]
+            self._read[name] = self._archive[name]
         return self._read[name]
 
     def __iter__(self) -> Iterator[str]:
@@ -212,10 +210,8 @@ class Result:
         return write_folder(target, write, option=option, keep=("figures",))
 
     @classmethod
-    def load(cls, folder: str | Path, *, lazy: bool = False) -> Result:
-        """Load a saved result; a missing or corrupt one raises ParameterError.
-
-        With *lazy*, each array is decompressed when first read (:class:`SavedArrays`)."""
+    def load(cls, folder: str | Path) -> Result:
+        """Load a saved result; a missing or corrupt one raises ParameterError."""
         folder = Path(folder)
         try:
             payloads = read_saved(folder)
@@ -223,7 +219,7 @@ class Result:
             raise ParameterError(
                 f"result folder {str(folder)!r} must hold a valid saved result, got: {exc}"
             ) from None
-        return cls.parse(folder, payloads, lazy=lazy)
+        return cls.parse(folder, payloads)
 
     @classmethod
     def parse(

@@ -186,7 +186,7 @@ def run_scenario(
     for which in simulation_order(study, name, order):
         plant = _plant(study, which)
         for c in adaptive_first:
-            progress.step(f"{c} on the {which} plant ...", force=True)  # k-th of N starts
+            progress.step(f"{c} on the {which} plant ...", force=True)
             runs[which, c] = simulate_scenario(study, name, c, plant=plant)
     for k, which in enumerate(order):
         prefix = "" if k == 0 else f"{which}_"
